@@ -1,0 +1,91 @@
+"""Every choice the paper leaves open, written once, with the reason.
+
+The book (chapter 3, "Where the paper is silent") shows how much each choice
+moves the results.  Code everywhere imports these names; nothing else in the
+package hard-codes them.
+
+Paper values
+------------
+DT = 0.01            time step (Sec. 4.2: "tau = 0.01 = dt").
+T_MAX = 5.5          episode horizon (Sec. 3).
+F_SWIM = 0.7         swimming rate f of Eq. (velocity) (Sec. 4).
+C_STATE = 2.8        discretization constant c of the 16 states (Sec. 2.2).
+LAMBDA_NORM = 1.4    the lambda in r_E of Eq. (rE): the paper's measured Lyapunov
+                     exponent, used as a fixed normalization constant.
+
+Our choices where the paper is silent
+-------------------------------------
+STATE_THRESHOLDS     Fig. 2 (the state definition) is missing from the source.
+                     Each of sigma_par, sigma_perp is cut at (-c, 0, +c) into
+                     4 levels: level 0 is sigma < -c (strong contraction /
+                     strong clockwise rotation), 1 is -c <= sigma < 0, 2 is
+                     0 <= sigma < c, 3 is sigma >= c.  Reason: the caption says
+                     the levels tell "closer or farther" and "CW or ACW", which
+                     needs a cut at 0; a single constant c then gives the
+                     symmetric cuts +-c.  State index = 4 * level_par + level_perp.
+N_PERP_ROTATION      n_perp is n_par rotated by +90 degrees (anticlockwise), so
+                     sigma_perp > 0 means the flow turns the pair anticlockwise.
+INTEGRATOR           Heun's method (explicit trapezoid), the field taken at the
+                     OU amplitudes A_n and A_{n+1} at the ends of the step.
+                     Reason: second order for smooth fields, two field
+                     evaluations per step, and the natural scheme for a field
+                     sampled on the dt grid; chapter 2 compares Euler and RK4.
+DELTA0               initial separation of the two-particle model, 1e-6 L.
+                     Reason: the passive separation grows by e^{lambda T_max}
+                     ~ 2e3 on average and its tail must stay well below the
+                     flow scale L/(2 pi); chapter 2 measures this.
+LAST_INTERVAL        when tau does not divide T_max, the decisions are at
+                     t_j = j tau for j < ceil(T_max / tau) and the last interval
+                     is shortened to end exactly at T_max ("truncate"); r_E of
+                     that interval uses its true duration.  Reason: then
+                     -R_lambda is exactly ln(dX(T_max)/dX(0)) / T_max, the
+                     controlled Lyapunov exponent of Eq. (totalRlambda), for
+                     every tau.  The alternative "drop" ends the episode at the
+                     last whole interval floor(T_max / tau) tau.
+INITIAL_STATE        each episode starts from stationary OU amplitudes, a pair
+                     centre uniform in the periodic cell and an orientation
+                     uniform on the circle.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .validation import check_choice, check_multiple, check_positive
+
+DT = 0.01
+T_MAX = 5.5
+F_SWIM = 0.7
+C_STATE = 2.8
+LAMBDA_NORM = 1.4
+DELTA0 = 1e-6
+INTEGRATOR = "heun"
+LAST_INTERVAL = "truncate"
+LAST_INTERVAL_CHOICES = ("truncate", "drop")
+
+
+def state_thresholds(c: float = C_STATE) -> np.ndarray:
+    """The cuts (-c, 0, c) of each of sigma_par and sigma_perp (see STATE_THRESHOLDS)."""
+    c = check_positive("c", c)
+    return np.array([-c, 0.0, c])
+
+
+def decision_steps(tau: float, T_max: float = T_MAX, dt: float = DT, last: str = LAST_INTERVAL) -> np.ndarray:
+    """Number of time steps in each decision interval of an episode.
+
+    ``tau`` and ``T_max`` must be whole multiples of ``dt``.  With
+    ``last="truncate"`` the intervals sum to T_max (the last one shortened when
+    tau does not divide T_max); with ``last="drop"`` only whole intervals are kept.
+    Example: tau = 0.3, T_max = 5.5, dt = 0.01 gives 18 intervals of 30 steps and
+    one of 10 ("truncate"), or 18 intervals ("drop").
+    """
+    dt = check_positive("dt", dt)
+    n_tau = check_multiple("tau", tau, dt)
+    n_total = check_multiple("T_max", T_max, dt)
+    check_choice("last", last, LAST_INTERVAL_CHOICES)
+    n_full, rest = divmod(n_total, n_tau)
+    if n_full == 0 and last == "drop":
+        raise ValueError(f"tau must be <= T_max = {T_max} when last='drop', got {tau!r}")
+    steps = [n_tau] * n_full
+    if rest and last == "truncate":
+        steps.append(rest)
+    return np.array(steps, dtype=np.int64)

@@ -1,0 +1,108 @@
+r"""The two-particle model of Eq. (dynamics) at finite separation.
+
+Both agents are integrated in the flow, each with its own control velocity
+U_alpha = F_alpha dX(t_j) p_alpha(t_j) (Eq. velocity), frozen between decisions.
+The state uses the measured velocity difference, Eqs. (long_vel) and (perp_vel).
+We integrate agent 1's position X_1 and the separation R = X_2 - X_1 (rather
+than X_2) so that a tiny separation keeps its full precision.  Heun's method
+with the field at A_n and A_{n+1}, like :mod:`lagpair.linear`, whose model is
+the limit dX(0) -> 0 of this one.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .flow import velocity, velocity_gradient_reference
+from .states import state_index
+
+__all__ = ["pair_episode", "pair_episode_reference"]
+
+
+@njit(cache=True)
+def pair_episode(amps, k, dt, x0, y0, theta, delta0, policy, directions, swimmers, steps, f, c, lam_norm, T_max):
+    """Cumulative rewards (R_lambda, R_E, final separation) of one episode in the two-particle model.
+
+    ``directions`` is ``actions.AGENT_DIRECTIONS`` (15, 2, 2); R_lambda and R_E as
+    in :func:`lagpair.linear.linear_episode` (Eqs. rlambda, rE, Rtot).
+    """
+    x1 = x0
+    y1 = y0
+    rx = delta0 * np.cos(theta)
+    ry = delta0 * np.sin(theta)
+    R_lambda = 0.0
+    R_E = 0.0
+    n = 0
+    for j in range(steps.shape[0]):
+        d = np.sqrt(rx * rx + ry * ry)
+        nx = rx / d
+        ny = ry / d
+        u1x, u1y = velocity(amps[n], k, x1, y1)
+        u2x, u2y = velocity(amps[n], k, x1 + rx, y1 + ry)
+        dux = (u2x - u1x) / d
+        duy = (u2y - u1y) / d
+        s = state_index(dux * nx + duy * ny, -dux * ny + duy * nx, c)
+        a = policy[s]
+        # lab-frame control velocities of the two agents, frozen for the interval
+        c1x = f * d * (directions[a, 0, 0] * nx - directions[a, 0, 1] * ny)
+        c1y = f * d * (directions[a, 0, 0] * ny + directions[a, 0, 1] * nx)
+        c2x = f * d * (directions[a, 1, 0] * nx - directions[a, 1, 1] * ny)
+        c2y = f * d * (directions[a, 1, 0] * ny + directions[a, 1, 1] * nx)
+        for i in range(steps[j]):
+            if i > 0:
+                u1x, u1y = velocity(amps[n], k, x1, y1)
+                u2x, u2y = velocity(amps[n], k, x1 + rx, y1 + ry)
+            v1x = u1x + c1x
+            v1y = u1y + c1y
+            wx = u2x + c2x - v1x
+            wy = u2y + c2y - v1y
+            px = x1 + dt * v1x
+            py = y1 + dt * v1y
+            qx = rx + dt * wx
+            qy = ry + dt * wy
+            e1x, e1y = velocity(amps[n + 1], k, px, py)
+            e2x, e2y = velocity(amps[n + 1], k, px + qx, py + qy)
+            x1 += 0.5 * dt * (v1x + e1x + c1x)
+            y1 += 0.5 * dt * (v1y + e1y + c1y)
+            rx += 0.5 * dt * (wx + (e2x + c2x) - (e1x + c1x))
+            ry += 0.5 * dt * (wy + (e2y + c2y) - (e1y + c1y))
+            n += 1
+        d_new = np.sqrt(rx * rx + ry * ry)
+        R_lambda -= np.log(d_new / d) / T_max
+        R_E -= lam_norm * steps[j] * dt * swimmers[a] / T_max
+    return R_lambda, R_E, np.sqrt(rx * rx + ry * ry)
+
+
+def pair_episode_reference(amps, k, dt, x0, y0, theta, delta0, policy, directions, swimmers, steps, f, c, lam_norm, T_max):
+    """Plain-NumPy reference of :func:`pair_episode`; also returns the trajectories X_1(t), X_2(t) on the dt grid."""
+    from .states import state_of_sigmas
+
+    X1 = np.array([x0, y0], dtype=float)
+    R = delta0 * np.array([np.cos(theta), np.sin(theta)])
+    R_lambda = R_E = 0.0
+    n = 0
+    path1, path2 = [X1.copy()], [X1 + R]
+
+    def vel(A, X):
+        return velocity_gradient_reference(A, X, k)[0]
+
+    for j, m in enumerate(steps):
+        d = np.linalg.norm(R)
+        e, perp = R / d, np.array([-R[1], R[0]]) / d
+        du = (vel(amps[n], X1 + R) - vel(amps[n], X1)) / d
+        s = int(state_of_sigmas(du @ e, du @ perp, c))
+        a = int(policy[s])
+        U1 = f * d * (directions[a, 0, 0] * e + directions[a, 0, 1] * perp)
+        U2 = f * d * (directions[a, 1, 0] * e + directions[a, 1, 1] * perp)
+        for _ in range(m):
+            X2 = X1 + R
+            v1, v2 = vel(amps[n], X1) + U1, vel(amps[n], X2) + U2
+            P1, P2 = X1 + dt * v1, X2 + dt * v2
+            w1, w2 = vel(amps[n + 1], P1) + U1, vel(amps[n + 1], P1 + (P2 - P1)) + U2
+            X1, R = X1 + 0.5 * dt * (v1 + w1), R + 0.5 * dt * ((v2 - v1) + (w2 - w1))
+            n += 1
+            path1.append(X1.copy())
+            path2.append(X1 + R)
+        R_lambda -= np.log(np.linalg.norm(R) / d) / T_max
+        R_E -= lam_norm * m * dt * swimmers[a] / T_max
+    return R_lambda, R_E, np.linalg.norm(R), np.array(path1), np.array(path2)

@@ -1,0 +1,65 @@
+"""Random numbers: one seeded generator per block of flow realizations.
+
+A flow realization (one episode's flow, initial position and orientation) is
+identified by (seed, stream, index).  Realizations are grouped in blocks of
+``BLOCK`` consecutive indices; block b uses the generator
+``PCG64(SeedSequence(seed, spawn_key=(stream, b)))``.  Results therefore do
+not depend on how blocks are spread over processes or machines, and every
+policy evaluated with the same (seed, stream) sees the same flows (common
+random numbers).  Nothing here touches NumPy's global random state.
+
+Within a realization the numbers are drawn in a fixed order (see
+:func:`draw_realization`): x0, y0, theta, then the OU amplitudes A_0..A_n.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .flow import ou_series_into
+from .validation import check_int, check_seed
+
+BLOCK = 256
+
+#: Named streams, so that learning, validation and diagnostics never share flows by accident.
+STREAMS = {"validation": 0, "learning": 1, "lyapunov": 2, "diagnostics": 3}
+
+__all__ = ["BLOCK", "STREAMS", "block_generator", "blocks", "draw_realization"]
+
+
+def block_generator(seed: int, stream: str | int, block: int) -> np.random.Generator:
+    """The generator of block ``block`` of stream ``stream`` for ``seed``."""
+    seed = check_seed("seed", seed)
+    stream_id = STREAMS[stream] if isinstance(stream, str) else check_int("stream", stream, 0)
+    block = check_int("block", block, 0)
+    return np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(stream_id, block))))
+
+
+def blocks(n: int, start: int = 0, block: int = BLOCK):
+    """Yield (block_index, first, count) covering realizations start..start+n-1.
+
+    ``start`` must be a multiple of ``block`` so that splits fall on block boundaries.
+    """
+    n = check_int("n", n, 1)
+    if start % block:
+        raise ValueError(f"start must be a multiple of the block size {block}, got {start}")
+    first = start
+    end = start + n
+    while first < end:
+        b = first // block
+        count = min(block * (b + 1), end) - first
+        yield b, first, count
+        first += count
+
+
+@njit(cache=True)
+def draw_realization(rng, L, sigma, decay, noise, amps):
+    """Draw one realization: returns (x0, y0, theta) and fills ``amps`` (n_steps+1, 4, 2).
+
+    x0, y0 uniform on [0, L), theta uniform on [0, 2 pi), then a stationary OU series.
+    """
+    x0 = L * rng.random()
+    y0 = L * rng.random()
+    theta = 2.0 * np.pi * rng.random()
+    ou_series_into(rng, sigma, decay, noise, amps)
+    return x0, y0, theta

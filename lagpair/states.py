@@ -1,0 +1,76 @@
+"""The 16 states: discretized longitudinal and transverse velocity gradients (paper Sec. 2.2).
+
+sigma_par  = (u(X_2) - u(X_1)) . n_par  / dX      Eq. (long_vel)
+sigma_perp = (u(X_2) - u(X_1)) . n_perp / dX      Eq. (perp_vel)
+
+In the linear (tangent) limit u(X_2) - u(X_1) = G dX n_par, so
+sigma_par = n_par . G n_par and sigma_perp = n_perp . G n_par.
+Each is cut at (-c, 0, c) into levels 0..3 (see ``lagpair.conventions``,
+STATE_THRESHOLDS, for why); the state is 4 * level_par + level_perp.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .conventions import C_STATE, state_thresholds
+from .validation import check_positive
+
+N_STATES = 16
+N_LEVELS = 4
+
+__all__ = ["N_STATES", "N_LEVELS", "level", "state_index", "state_of_sigmas", "sigmas_linear", "state_label"]
+
+
+@njit(cache=True)
+def level(sigma, c):
+    """Level 0..3 of one gradient component for the cuts (-c, 0, c)."""
+    if sigma < -c:
+        return 0
+    if sigma < 0.0:
+        return 1
+    if sigma < c:
+        return 2
+    return 3
+
+
+@njit(cache=True)
+def state_index(sigma_par, sigma_perp, c):
+    """State 0..15 = 4 * level(sigma_par) + level(sigma_perp)."""
+    return N_LEVELS * level(sigma_par, c) + level(sigma_perp, c)
+
+
+@njit(cache=True)
+def sigmas_linear(g00, g01, g10, g11, nx, ny):
+    """(sigma_par, sigma_perp) for gradient G and unit separation n (Eqs. long_vel, perp_vel, linear limit)."""
+    gx = g00 * nx + g01 * ny
+    gy = g10 * nx + g11 * ny
+    return nx * gx + ny * gy, -ny * gx + nx * gy
+
+
+def state_of_sigmas(sigma_par, sigma_perp, c: float = C_STATE):
+    """Vectorized NumPy reference of :func:`state_index` (arrays of any shape)."""
+    cuts = state_thresholds(c)
+    # np.searchsorted with side="right" puts sigma == cut in the upper level, as `level` does
+    lp = np.searchsorted(cuts, np.asarray(sigma_par), side="right")
+    lq = np.searchsorted(cuts, np.asarray(sigma_perp), side="right")
+    return N_LEVELS * lp + lq
+
+
+_PAR = ("strong contraction", "weak contraction", "weak expansion", "strong expansion")
+_PERP = ("strong CW", "weak CW", "weak ACW", "strong ACW")
+
+
+def state_label(state: int, short: bool = False) -> str:
+    """Human label of a state, e.g. 'strong contraction, weak ACW'."""
+    if not 0 <= int(state) < N_STATES:
+        raise ValueError(f"state must be an integer in [0, 15], got {state!r}")
+    lp, lq = divmod(int(state), N_LEVELS)
+    if short:
+        return f"({lp},{lq})"
+    return f"{_PAR[lp]}, {_PERP[lq]}"
+
+
+def check_c(c) -> float:
+    """Validate the discretization constant c (> 0)."""
+    return check_positive("c", c)
