@@ -26,7 +26,6 @@ sphinx:
     html_show_copyright: false
     nb_merge_streams: true
     suppress_warnings: ["mystnb.unknown_mime_type"]
-    mathjax_path: https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
 
 html:
   use_repository_button: false

@@ -1,0 +1,7 @@
+"""Figures of the book, one module per topic; each function takes results and returns a matplotlib Figure.
+
+flow      the random flow and Lagrangian chaos (chapters 1-2)
+control   agents, actions, states and the two models (chapter 3)
+pareto    Pareto dominance, the 81 heuristics and their fronts (chapters 4-5)
+learning  Q-learning curves, learned policies and the MORL results (chapters 6-7)
+"""

@@ -1,0 +1,112 @@
+"""Policies: tables from the 16 states to the 15 joint actions (paper Sec. 2.3).
+
+A policy is an integer array of shape (16,) with entries in 0..14 (see
+``lagpair.actions`` for the action order).  Baselines: the naive policy (both
+agents always swim toward each other) and the passive one (never swim).  The
+81 reduced heuristics look only at the longitudinal level of sigma_par (0..3)
+and map each level to one of the three longitudinal actions 0 passive,
+1 one toward, 2 both toward: 3^4 = 81 policies.
+"""
+from __future__ import annotations
+
+import itertools
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .actions import BOTH_TOWARD, N_ACTIONS, PASSIVE
+from .states import N_LEVELS, N_STATES
+
+__all__ = [
+    "naive",
+    "passive",
+    "heuristic",
+    "heuristic_codes",
+    "all_heuristics",
+    "check_policy",
+    "load_policy",
+    "save_policy",
+]
+
+
+def check_policy(policy, name: str = "policy") -> np.ndarray:
+    """Return ``policy`` as an int64 array (16,) with entries in 0..14, else raise ValueError."""
+    arr = np.asarray(policy)
+    if arr.shape != (N_STATES,):
+        raise ValueError(f"{name} must be a table of {N_STATES} actions (one per state), got shape {arr.shape}")
+    if not np.issubdtype(arr.dtype, np.integer):
+        if np.issubdtype(arr.dtype, np.floating) and np.all(np.isfinite(arr)) and np.all(arr == np.round(arr)):
+            arr = arr.astype(np.int64)
+        else:
+            raise ValueError(f"{name} entries must be integer action indices in [0, {N_ACTIONS - 1}]")
+    bad = (arr < 0) | (arr >= N_ACTIONS)
+    if bad.any():
+        state = int(np.flatnonzero(bad)[0])
+        raise ValueError(
+            f"{name} has unknown action {int(arr[state])} in state {state}: actions are integers in [0, {N_ACTIONS - 1}]"
+        )
+    return arr.astype(np.int64)
+
+
+def check_policies(policies, name: str = "policies") -> np.ndarray:
+    """Return a stack of policies as int64 (P, 16), each checked by :func:`check_policy`."""
+    arr = np.asarray(policies)
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[0] < 1:
+        raise ValueError(f"{name} must have shape (P, {N_STATES}) with P >= 1, got {np.shape(policies)}")
+    return np.stack([check_policy(p, f"{name}[{i}]") for i, p in enumerate(arr)])
+
+
+def naive() -> np.ndarray:
+    """Both agents always swim toward each other (p_1 = n_par, p_2 = -n_par)."""
+    return np.full(N_STATES, BOTH_TOWARD, dtype=np.int64)
+
+
+def passive() -> np.ndarray:
+    """Both agents never swim (F_1 = F_2 = 0)."""
+    return np.full(N_STATES, PASSIVE, dtype=np.int64)
+
+
+def heuristic(code) -> np.ndarray:
+    """The reduced policy for ``code`` = 4 ints in {0, 1, 2}, one per level of sigma_par.
+
+    Level l of sigma_par (0 strong contraction ... 3 strong expansion) gets action
+    code[l] whatever sigma_perp is.  (2, 2, 2, 2) is naive, (0, 0, 0, 0) passive.
+    """
+    code = np.asarray(code)
+    if code.shape != (N_LEVELS,) or not np.all(np.isin(code, (0, 1, 2))):
+        raise ValueError(f"heuristic code must be 4 integers in {{0, 1, 2}}, got {code.tolist()!r}")
+    return np.repeat(code.astype(np.int64), N_LEVELS)
+
+
+def heuristic_codes() -> np.ndarray:
+    """All 81 codes, shape (81, 4), in lexicographic order ((0,0,0,0) first, (2,2,2,2) last)."""
+    return np.array(list(itertools.product((0, 1, 2), repeat=N_LEVELS)), dtype=np.int64)
+
+
+def all_heuristics() -> np.ndarray:
+    """The 81 reduced heuristic policies, shape (81, 16), in the order of :func:`heuristic_codes`."""
+    return np.stack([heuristic(c) for c in heuristic_codes()])
+
+
+def load_policy(path) -> np.ndarray:
+    """Read a policy from a JSON file: a list of 16 ints, or an object with a "policy" list."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"policy file {str(path)!r} does not exist")
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        raise ValueError(f"policy file {str(path)!r} is not valid JSON: {err.msg}") from None
+    if isinstance(data, dict):
+        if "policy" not in data:
+            raise ValueError(f"policy file {str(path)!r} must hold a list of 16 ints or an object with key 'policy'")
+        data = data["policy"]
+    return check_policy(data)
+
+
+def save_policy(policy, path) -> None:
+    """Write a policy as a JSON object {"policy": [16 ints]}."""
+    Path(path).write_text(json.dumps({"policy": check_policy(policy).tolist()}) + "\n")
