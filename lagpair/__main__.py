@@ -1,0 +1,4 @@
+"""``python -m lagpair``: the command line (see :mod:`lagpair.cli`)."""
+from .cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,154 @@
+"""The command line: ``python -m lagpair {lyapunov,heuristics,evaluate,learn} ...``.
+
+Each subcommand calls one function of the package and prints either one JSON
+object (``--json``) or a readable summary.  Bad input -- from argparse or from
+the package's validation layer (a ValueError) -- prints one line
+``lagpair: error: ...`` on stderr and exits with status 2.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+EXIT_USAGE = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error message and exit status 2."""
+
+    def error(self, message):  # noqa: D401 - argparse API
+        raise _UsageError(message)
+
+
+class _UsageError(Exception):
+    pass
+
+
+def _lyapunov(args):
+    from .lyapunov import lyapunov_estimate
+
+    out = lyapunov_estimate(method=args.method, time=args.time, samples=args.samples, seed=args.seed)
+    text = (f"lambda = {out['lambda']:.4f} +- {out['stderr']:.4f} "
+            f"({out['method']} method, {out['samples']} samples of time {out['time']:g}, dt = {out['dt']:g}, seed {out['seed']})")
+    return out, text
+
+
+def _heuristics(args):
+    from .heuristics import heuristics_study
+
+    out = heuristics_study(tau=args.tau, episodes=args.episodes, seed=args.seed, model=args.model)
+    lines = [f"81 heuristics at tau = {args.tau:g} on {args.episodes} flows ({args.model} model, seed {args.seed})",
+             "policy        <R_lambda>            <R_E>"]
+    for name in ("naive", "passive"):
+        d = out[name]
+        lines.append(f"{name:<12}  {d['R_lambda']:+.4f} +- {d['R_lambda_stderr']:.4f}   {d['R_E']:+.4f}")
+    lines.append("Pareto front:")
+    for i in out["pareto"]:
+        d = out["policies"][i]
+        lines.append(f"{str(tuple(d['policy'])):<12}  {d['R_lambda']:+.4f} +- {d['R_lambda_stderr']:.4f}   {d['R_E']:+.4f}")
+    return out, "\n".join(lines)
+
+
+def _evaluate(args):
+    import numpy as np
+
+    from . import policies
+    from .evaluation import evaluate
+    from .params import ControlParams
+
+    if args.policy == "naive":
+        table = policies.naive()
+    elif args.policy == "passive":
+        table = policies.passive()
+    else:
+        table = policies.load_policy(args.policy)
+    from .validation import check_finite, check_int
+
+    check_int("--episodes", args.episodes, 1)
+    check_finite("--beta", args.beta)
+    params = ControlParams(tau=args.tau)
+    start = time.perf_counter()
+    ev = evaluate(np.vstack([table, policies.naive(), policies.passive()]), params, n_flows=args.episodes,
+                  seed=args.seed, model=args.model)
+    out = {"tau": params.tau, "episodes": args.episodes, "seed": args.seed, "model": args.model,
+           "beta": args.beta, "policy": table.tolist(), **ev.summary(0, beta=args.beta)}
+    for j, name in ((1, "naive"), (2, "passive")):
+        diff, se = ev.paired_difference(0, j, beta=args.beta)
+        out[f"minus_{name}"] = {"R_tot": diff, "R_tot_stderr": se}
+    out["elapsed_s"] = time.perf_counter() - start
+    text = (f"<R_lambda> = {out['R_lambda']:+.4f} +- {out['R_lambda_stderr']:.4f}, <R_E> = {out['R_E']:+.4f} +- "
+            f"{out['R_E_stderr']:.4f}, <R_tot>(beta={args.beta:g}) = {out['R_tot']:+.4f} +- {out['R_tot_stderr']:.4f} "
+            f"(tau = {params.tau:g}, {args.episodes} flows, {args.model} model, seed {args.seed})")
+    return out, text
+
+
+def _learn(args):
+    from .protocol import learn_study
+
+    out = learn_study(tau=args.tau, beta=args.beta, episodes=args.episodes, seeds=args.seeds,
+                      validate=args.validate, seed=args.seed)
+    b, n = out["best"], out["naive"]
+    text = (f"best learned policy at tau = {args.tau:g}, beta = {args.beta:g} ({args.seeds} runs of {args.episodes} "
+            f"episodes, validated on {args.validate} flows): <R_tot> = {b['R_tot']:+.4f} +- {b['R_tot_stderr']:.4f}; "
+            f"naive {n['R_tot']:+.4f} +- {n['R_tot_stderr']:.4f}; policy {b['policy']}")
+    return out, text
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="python -m lagpair", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("lyapunov", help="Lyapunov exponent of the uncontrolled flow")
+    p.add_argument("--method", choices=("tangent", "pair"), default="tangent")
+    p.add_argument("--time", type=float, default=None, help="length of each trajectory (default: module budget)")
+    p.add_argument("--samples", type=int, default=None, help="number of independent trajectories")
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(run=_lyapunov)
+
+    p = sub.add_parser("heuristics", help="the 81 reduced heuristics, naive and passive, and their Pareto front")
+    p.add_argument("--tau", type=float, default=0.3)
+    p.add_argument("--episodes", type=int, default=20_000, help="number of validation flows")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--model", choices=("linear", "pair"), default="linear")
+    p.set_defaults(run=_heuristics)
+
+    p = sub.add_parser("evaluate", help="evaluate one policy table (with naive and passive on the same flows)")
+    p.add_argument("--tau", type=float, default=0.3)
+    p.add_argument("--policy", default="naive", help="naive, passive, or a JSON file with 16 action indices")
+    p.add_argument("--episodes", type=int, default=20_000, help="number of validation flows")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--beta", type=float, default=0.0, help="scalarization weight for R_tot")
+    p.add_argument("--model", choices=("linear", "pair"), default="linear")
+    p.set_defaults(run=_evaluate)
+
+    p = sub.add_parser("learn", help="Q-learning runs at one beta, validated against naive and passive")
+    p.add_argument("--tau", type=float, default=0.3)
+    p.add_argument("--beta", type=float, default=0.0)
+    p.add_argument("--episodes", type=int, default=50_000)
+    p.add_argument("--seeds", type=int, default=4)
+    p.add_argument("--validate", type=int, default=20_000)
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(run=_learn)
+
+    for p in sub.choices.values():
+        p.add_argument("--json", action="store_true", help="print one JSON object")
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        out, text = args.run(args)
+    except (_UsageError, ValueError) as err:
+        msg = " ".join(str(err).split())
+        print(f"lagpair: error: {msg}", file=sys.stderr)
+        return EXIT_USAGE
+    print(json.dumps(out, allow_nan=False) if args.json else text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
