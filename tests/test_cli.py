@@ -1,0 +1,97 @@
+"""The command line: JSON outputs with the promised fields; one-line errors with exit status 2."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+
+def run(*args):
+    proc = subprocess.run([sys.executable, "-m", "lagpair", *args], capture_output=True, text=True, timeout=600)
+    return proc.returncode, proc.stdout, proc.stderr
+
+
+@pytest.mark.parametrize(
+    "args,name",
+    [
+        (["evaluate", "--tau", "-1"], "tau"),
+        (["evaluate", "--tau", "0.305"], "tau"),
+        (["evaluate", "--tau", "nan"], "tau"),
+        (["evaluate", "--episodes", "0"], "--episodes"),
+        (["evaluate", "--policy", "/no/such/file.json"], "policy"),
+        (["heuristics", "--tau", "0"], "tau"),
+        (["heuristics", "--episodes", "0"], "episodes"),
+        (["lyapunov", "--samples", "0"], "samples"),
+        (["lyapunov", "--time", "-2"], "time"),
+        (["lyapunov", "--method", "exact"], "method"),
+        (["learn", "--beta", "-1"], "beta"),
+        (["learn", "--episodes", "0"], "episodes"),
+        (["learn", "--seeds", "0"], "seeds"),
+        (["nonsense"], "command"),
+    ],
+)
+def test_bad_input_one_line_exit_2(args, name):
+    code, out, err = run(*args)
+    assert code == 2
+    assert out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("lagpair: error:") and name in lines[0]
+
+
+def test_bad_policy_file(tmp_path):
+    bad = tmp_path / "p.json"
+    bad.write_text(json.dumps({"policy": [0] * 15 + [99]}))
+    code, _, err = run("evaluate", "--policy", str(bad), "--episodes", "10")
+    assert code == 2 and "unknown action 99" in err
+
+
+def test_evaluate_json_naive_vs_file(tmp_path):
+    path = tmp_path / "naive.json"
+    path.write_text(json.dumps([2] * 16))
+    outs = []
+    for policy in ("naive", str(path)):
+        code, out, err = run("evaluate", "--tau", "0.3", "--policy", policy, "--episodes", "300", "--seed", "3", "--json")
+        assert code == 0, err
+        outs.append(json.loads(out))
+    a, b = outs
+    assert a["R_lambda"] == b["R_lambda"]  # same flows, same table: identical numbers
+    assert a["R_E"] == pytest.approx(-2.8)  # naive: two swimmers all the time, -2 lam_norm
+    assert a["minus_naive"]["R_tot"] == 0.0
+    for key in ("R_lambda_stderr", "R_E", "R_tot", "R_tot_stderr", "minus_passive"):
+        assert key in a
+
+
+def test_evaluate_readable_line():
+    code, out, _ = run("evaluate", "--policy", "passive", "--episodes", "50")
+    assert code == 0 and out.startswith("<R_lambda> =") and len(out.strip().splitlines()) == 1
+
+
+def test_lyapunov_json_small_budget():
+    code, out, err = run("lyapunov", "--method", "tangent", "--time", "20", "--samples", "40", "--seed", "1", "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert {"lambda", "stderr"} <= d.keys()
+    assert abs(d["lambda"] - 1.41) < 5 * d["stderr"] + 0.05
+
+
+def test_heuristics_json_fields():
+    code, out, err = run("heuristics", "--tau", "0.3", "--episodes", "300", "--seed", "2", "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert len(d["policies"]) == 81
+    for p in d["policies"] + [d["naive"], d["passive"]]:
+        assert {"policy", "R_lambda", "R_E", "R_lambda_stderr"} <= p.keys()
+    assert all(len(p["policy"]) == 4 for p in d["policies"])
+    assert d["pareto"] and all(0 <= i < 81 for i in d["pareto"])
+
+
+def test_learn_json_fields():
+    code, out, err = run("learn", "--tau", "0.3", "--beta", "0.3", "--episodes", "300", "--seeds", "2",
+                         "--validate", "300", "--seed", "4", "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert {"policy", "R_lambda", "R_E", "R_tot", "R_tot_stderr"} <= d["best"].keys()
+    assert len(d["best"]["policy"]) == 16 and len(d["runs"]) == 2
+    for name in ("naive", "passive"):
+        assert {"R_lambda", "R_E", "R_tot", "R_tot_stderr"} <= d[name].keys()
