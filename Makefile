@@ -7,7 +7,7 @@ STAMP := $(VENV)/.lagpair-installed
 export MPLBACKEND := Agg
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: book test test-package test-notebooks test-book lab bench clean
+.PHONY: book test test-package test-notebooks test-book lab bench execute clean
 
 $(STAMP): requirements.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -33,6 +33,9 @@ test-book: $(STAMP)
 
 lab: $(STAMP)
 	$(BIN)/jupyter lab book/
+
+execute: $(STAMP)
+	for nb in book/*.ipynb; do echo "== $$nb"; $(BIN)/jupyter nbconvert --to notebook --execute --inplace --ExecutePreprocessor.timeout=600 $$nb || exit 1; done
 
 bench: $(STAMP)
 	for b in benchmarks/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
