@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit
 
 from .flow import ou_series_into
-from .validation import check_int, check_seed
+from .validation import check_choice, check_int, check_seed
 
 BLOCK = 256
 
@@ -30,6 +30,8 @@ __all__ = ["BLOCK", "STREAMS", "block_generator", "blocks", "draw_realization"]
 def block_generator(seed: int, stream: str | int, block: int) -> np.random.Generator:
     """The generator of block ``block`` of stream ``stream`` for ``seed``."""
     seed = check_seed("seed", seed)
+    if isinstance(stream, str):
+        check_choice("stream", stream, tuple(STREAMS))
     stream_id = STREAMS[stream] if isinstance(stream, str) else check_int("stream", stream, 0)
     block = check_int("block", block, 0)
     return np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(stream_id, block))))

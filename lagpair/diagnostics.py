@@ -1,0 +1,413 @@
+"""Diagnostics of the control problem: what the agents see, and how much the open choices matter.
+
+What lives here (chapter 3):
+
+* **traces** -- per-decision records of episodes in the linear model:
+  (sigma_par, sigma_perp) of Eqs. (long_vel), (perp_vel), the state, the action
+  and the log growth of the separation, for several policies on the same flows
+  (:func:`trace_episodes`; kernel :func:`linear_trace`, reference
+  :func:`linear_trace_reference`).  They feed Fig. 2 rebuilt and the 16-state
+  visitation histogram (:func:`visitation`, :func:`visitation_vs_c`).
+* **sensitivity** of <R_lambda>, <R_E> to the choices of
+  :mod:`lagpair.conventions`: the state constant c (:func:`sensitivity_c`), the
+  last interval when tau does not divide T_max (:func:`sensitivity_last`), the
+  initial separation DELTA0 of the two-particle model
+  (:func:`sensitivity_delta0`), and the comparison of the two models on the
+  same flows (:func:`compare_models`).  All return a :class:`Sensitivity`:
+  means with standard errors and paired differences to a reference variant,
+  computed flow by flow on common random numbers.
+
+Why the comparisons are paired: every variant is evaluated on the same flow
+realizations.  Changing c, f, delta0 or the model keeps the number of time
+steps, hence the random stream of each realization, unchanged, so
+:func:`lagpair.evaluation.evaluate` with the same seed sees the same flows.
+Changing ``last`` from "truncate" to "drop" shortens the episode and would
+shift the stream of every realization after the first of each block; so
+:func:`sensitivity_last` instead simulates the "truncate" episode once and
+reads the "drop" episode off it as its first floor(T_max / tau) intervals
+(the decisions of those intervals are identical in both conventions).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from .actions import RELATIVE, SWIMMERS
+from .evaluation import evaluate
+from .flow import ou_series_reference
+from .linear import interval_maps, interval_maps_reference, linear_decision
+from .params import ControlParams
+from .policies import check_policies
+from .sampling import BLOCK, block_generator, blocks, draw_realization
+from .states import N_STATES, sigmas_linear, state_index, state_of_sigmas
+from .validation import check_choice, check_int, check_positive, check_seed
+
+__all__ = [
+    "Trace",
+    "linear_trace",
+    "linear_trace_reference",
+    "trace_episodes",
+    "trace_episodes_reference",
+    "visitation",
+    "visitation_vs_c",
+    "Sensitivity",
+    "sensitivity_c",
+    "sensitivity_last",
+    "sensitivity_delta0",
+    "compare_models",
+    "final_separation",
+]
+
+
+# ---------------------------------------------------------------------------
+# per-decision traces of the linear model
+# ---------------------------------------------------------------------------
+
+@njit(cache=True)
+def linear_trace(G_dec, Phi, Psi, theta, policy, relative, f, c, sig_par, sig_perp, states, actions, log_growth):
+    """Record one episode of a policy table in the linear model, decision by decision.
+
+    Same dynamics as :func:`lagpair.linear.linear_episode`; fills, for each
+    decision j, sigma_par and sigma_perp at t_j (Eqs. long_vel, perp_vel in the
+    linear limit), the state, the action and ln(dX(t_{j+1}) / dX(t_j)), whose
+    sum over j is -T_max R_lambda (Eqs. rlambda, Rtot).
+    """
+    nx = np.cos(theta)
+    ny = np.sin(theta)
+    for j in range(G_dec.shape[0]):
+        sp, sq = sigmas_linear(G_dec[j, 0, 0], G_dec[j, 0, 1], G_dec[j, 1, 0], G_dec[j, 1, 1], nx, ny)
+        s = state_index(sp, sq, c)
+        a = policy[s]
+        sig_par[j] = sp
+        sig_perp[j] = sq
+        states[j] = s
+        actions[j] = a
+        _, nx, ny, g = linear_decision(G_dec[j], Phi[j], Psi[j], nx, ny, a, relative, f, c)
+        log_growth[j] = g
+
+
+def linear_trace_reference(G_dec, Phi, Psi, theta, policy, relative, f, c):
+    """Plain-NumPy reference of :func:`linear_trace`: returns (sig_par, sig_perp, states, actions, log_growth)."""
+    J = len(G_dec)
+    sig_par, sig_perp, log_growth = np.empty(J), np.empty(J), np.empty(J)
+    states, actions = np.empty(J, dtype=np.int64), np.empty(J, dtype=np.int64)
+    n = np.array([np.cos(theta), np.sin(theta)])
+    for j in range(J):
+        perp = np.array([-n[1], n[0]])
+        Gn = G_dec[j] @ n
+        sig_par[j], sig_perp[j] = n @ Gn, perp @ Gn
+        states[j] = int(state_of_sigmas(sig_par[j], sig_perp[j], c))
+        actions[j] = int(policy[states[j]])
+        b = f * (relative[actions[j], 0] * n + relative[actions[j], 1] * perp)
+        R = Phi[j] @ n + Psi[j] @ b
+        log_growth[j] = np.log(np.linalg.norm(R))
+        n = R / np.linalg.norm(R)
+    return sig_par, sig_perp, states, actions, log_growth
+
+
+@njit(cache=True)
+def _block_trace(rng, count, policies, L, sigma, decay, noise, k, dt, steps, relative, f, c,
+                 sig_par, sig_perp, states, actions, log_growth, offset):
+    n_steps = 0
+    for j in range(steps.shape[0]):
+        n_steps += steps[j]
+    J = steps.shape[0]
+    amps = np.empty((n_steps + 1, sigma.shape[0], 2))
+    G = np.empty((J, 2, 2))
+    Phi = np.empty((J, 2, 2))
+    Psi = np.empty((J, 2, 2))
+    for i in range(count):
+        x0, y0, theta = draw_realization(rng, L, sigma, decay, noise, amps)
+        interval_maps(amps, k, dt, x0, y0, steps, G, Phi, Psi)
+        for p in range(policies.shape[0]):
+            v = offset + i
+            linear_trace(G, Phi, Psi, theta, policies[p], relative, f, c,
+                         sig_par[p, v], sig_perp[p, v], states[p, v], actions[p, v], log_growth[p, v])
+
+
+@dataclass(frozen=True)
+class Trace:
+    """Decision-by-decision records of P policies on the same V flows, J decisions each.
+
+    sig_par, sig_perp, log_growth : float arrays (P, V, J); states, actions :
+    int arrays (P, V, J); steps : (J,) time steps of each interval.
+    """
+
+    sig_par: np.ndarray
+    sig_perp: np.ndarray
+    states: np.ndarray
+    actions: np.ndarray
+    log_growth: np.ndarray
+    steps: np.ndarray
+    params: ControlParams
+    seed: int
+    stream: str | int
+
+    def R_lambda(self, n_intervals: int | None = None) -> np.ndarray:
+        """Per-flow R_lambda (P, V) over the first ``n_intervals`` intervals (all by default), Eqs. (rlambda), (Rtot)."""
+        n = self.steps.size if n_intervals is None else check_int("n_intervals", n_intervals, 1, self.steps.size)
+        return -self.log_growth[..., :n].sum(axis=-1) / self.params.T_max
+
+    def R_E(self, n_intervals: int | None = None) -> np.ndarray:
+        """Per-flow R_E (P, V) over the first ``n_intervals`` intervals, Eq. (rE) with tau_j = steps[j] dt."""
+        n = self.steps.size if n_intervals is None else check_int("n_intervals", n_intervals, 1, self.steps.size)
+        tau_j = self.steps[:n] * self.params.flow.dt
+        return -self.params.lam_norm * (SWIMMERS[self.actions[..., :n]] * tau_j).sum(axis=-1) / self.params.T_max
+
+
+def _check_stream(stream):
+    if isinstance(stream, str):
+        from .sampling import STREAMS
+
+        return check_choice("stream", stream, tuple(STREAMS))
+    return check_int("stream", stream, 0)
+
+
+def trace_episodes(policies, params: ControlParams | None = None, n_flows: int = 2000, seed: int = 0,
+                   stream: str | int = "diagnostics", start: int = 0) -> Trace:
+    """Trace each policy of ``policies`` (P, 16) on the same ``n_flows`` realizations (linear model).
+
+    Realizations are those of :func:`lagpair.evaluation.evaluate` for the same
+    (seed, stream, start), so with ``stream="validation"`` the traced rewards
+    equal the evaluated ones flow by flow.
+    """
+    params = ControlParams() if params is None else params
+    if not isinstance(params, ControlParams):
+        raise ValueError(f"params must be a ControlParams, got {type(params).__name__}")
+    pol = check_policies(policies)
+    n_flows = check_int("n_flows", n_flows, 1)
+    seed = check_seed("seed", seed)
+    stream = _check_stream(stream)
+    start = check_int("start", start, 0)
+    fp = params.flow
+    steps = params.steps
+    shape = (pol.shape[0], n_flows, steps.size)
+    sig_par, sig_perp, log_growth = np.empty(shape), np.empty(shape), np.empty(shape)
+    states, actions = np.empty(shape, dtype=np.int64), np.empty(shape, dtype=np.int64)
+    for b, first, count in blocks(n_flows, start=start, block=BLOCK):
+        rng = block_generator(seed, stream, b)
+        _block_trace(rng, count, pol, fp.L, fp.sigma, fp.decay, fp.noise, fp.k, fp.dt, steps, RELATIVE,
+                     params.f, params.c, sig_par, sig_perp, states, actions, log_growth, first - start)
+    return Trace(sig_par, sig_perp, states, actions, log_growth, steps, params, seed, stream)
+
+
+def trace_episodes_reference(policies, params: ControlParams | None = None, n_flows: int = 2, seed: int = 0,
+                             stream: str | int = "diagnostics") -> Trace:
+    """Plain-NumPy reference of :func:`trace_episodes` (slow: a few flows only).
+
+    Draws each realization in the order of :func:`lagpair.sampling.draw_realization`
+    (x0, y0, theta, then the OU series) with :func:`lagpair.flow.ou_series_reference`.
+    """
+    params = ControlParams() if params is None else params
+    pol = check_policies(policies)
+    fp = params.flow
+    steps = params.steps
+    shape = (pol.shape[0], n_flows, steps.size)
+    out = {name: np.empty(shape) for name in ("sig_par", "sig_perp", "log_growth")}
+    out.update({name: np.empty(shape, dtype=np.int64) for name in ("states", "actions")})
+    for b, first, count in blocks(n_flows, block=BLOCK):
+        rng = block_generator(seed, stream, b)
+        for i in range(count):
+            x0, y0, theta = fp.L * rng.random(), fp.L * rng.random(), 2.0 * np.pi * rng.random()
+            amps = ou_series_reference(rng, int(steps.sum()), fp.sigma, fp.decay, fp.noise)
+            G, Phi, Psi = interval_maps_reference(amps, fp.k, fp.dt, x0, y0, steps)
+            for p in range(pol.shape[0]):
+                rec = linear_trace_reference(G, Phi, Psi, theta, pol[p], RELATIVE, params.f, params.c)
+                for name, value in zip(("sig_par", "sig_perp", "states", "actions", "log_growth"), rec):
+                    out[name][p, first + i] = value
+    return Trace(steps=steps, params=params, seed=seed, stream=stream, **out)
+
+
+def visitation(states: np.ndarray) -> np.ndarray:
+    """Visitation frequencies of the 16 states over the last two axes of ``states`` (..., V, J) -> (..., 16).
+
+    Every decision of every episode counts once.
+    """
+    states = np.asarray(states)
+    flat = states.reshape(states.shape[:-2] + (-1,))
+    counts = np.stack([(flat == s).sum(axis=-1) for s in range(N_STATES)], axis=-1)
+    return counts / flat.shape[-1]
+
+
+def _state_blind(policy) -> bool:
+    # a constant table takes the same action whatever the state, so its episodes do not depend on c
+    return bool(np.all(policy == policy[0]))
+
+
+def visitation_vs_c(policies, cs, params: ControlParams | None = None, n_flows: int = 2000, seed: int = 0,
+                    stream: str | int = "diagnostics") -> np.ndarray:
+    """State visitation frequencies (C, P, 16) for each state constant c in ``cs``.
+
+    The thresholds (-c, 0, c) of ``conventions.STATE_THRESHOLDS``.  For policies
+    whose table is constant (naive, passive) the episodes do not depend on c and
+    one trace is re-binned; other policies are traced again for each c.
+    """
+    params = ControlParams() if params is None else params
+    pol = check_policies(policies)
+    cs = [check_positive("c", c) for c in np.atleast_1d(cs)]
+    out = np.empty((len(cs), pol.shape[0], N_STATES))
+    blind = [p for p in range(pol.shape[0]) if _state_blind(pol[p])]
+    if blind:
+        tr = trace_episodes(pol[blind], params, n_flows, seed, stream)
+        for ic, c in enumerate(cs):
+            out[ic, blind] = visitation(state_of_sigmas(tr.sig_par, tr.sig_perp, c))
+    other = [p for p in range(pol.shape[0]) if p not in blind]
+    if other:
+        for ic, c in enumerate(cs):
+            tr = trace_episodes(pol[other], params.replace(c=c), n_flows, seed, stream)
+            out[ic, other] = visitation(tr.states)
+    return out
+
+
+# ---------------------------------------------------------------------------
+# sensitivity to the conventions, on common random numbers
+# ---------------------------------------------------------------------------
+
+def _mean_se(x, axis=-1):
+    x = np.asarray(x, dtype=float)
+    n = x.shape[axis]
+    return x.mean(axis=axis), x.std(axis=axis, ddof=1) / np.sqrt(n)
+
+
+@dataclass(frozen=True)
+class Sensitivity:
+    """Results of P policies under K variants of one choice, on the same V flows.
+
+    ``R_lambda``, ``R_E`` : per-flow arrays (K, P, V); ``variants`` : the K values
+    of the choice (``name``); ``reference`` : index of the variant differences
+    are taken against; ``labels`` : P policy labels; ``budget`` : a text saying
+    which flows (count, seed, stream) produced the numbers.
+    """
+
+    name: str
+    variants: tuple
+    labels: tuple
+    R_lambda: np.ndarray
+    R_E: np.ndarray
+    reference: int
+    budget: str
+
+    def mean(self, what: str = "R_lambda"):
+        """(mean, stderr), each (K, P), of ``what`` in {"R_lambda", "R_E"}."""
+        check_choice("what", what, ("R_lambda", "R_E"))
+        return _mean_se(getattr(self, what))
+
+    def difference(self, what: str = "R_lambda"):
+        """(mean, stderr), each (K, P), of the per-flow difference variant - reference."""
+        check_choice("what", what, ("R_lambda", "R_E"))
+        x = getattr(self, what)
+        return _mean_se(x - x[self.reference][None])
+
+    def rows(self) -> list[dict]:
+        """One dict per (variant, policy): means, stderrs, paired differences to the reference and z = diff / stderr."""
+        ml, sl = self.mean("R_lambda")
+        me, se = self.mean("R_E")
+        dl, dsl = self.difference("R_lambda")
+        de, dse = self.difference("R_E")
+        out = []
+        for k, v in enumerate(self.variants):
+            for p, lab in enumerate(self.labels):
+                z = dl[k, p] / dsl[k, p] if dsl[k, p] > 0 else 0.0
+                out.append({self.name: v, "policy": lab, "R_lambda": ml[k, p], "R_lambda_stderr": sl[k, p],
+                            "R_E": me[k, p], "R_E_stderr": se[k, p], "dR_lambda": dl[k, p],
+                            "dR_lambda_stderr": dsl[k, p], "dR_E": de[k, p], "dR_E_stderr": dse[k, p], "z": z})
+        return out
+
+    def table(self, digits: int = 3) -> str:
+        """A plain-text table of :meth:`rows` (differences are variant - reference, paired)."""
+        ref = self.variants[self.reference]
+        head = (f"{self.name:>10} {'policy':>12} {'<R_lambda>':>16} {'<R_E>':>16} "
+                f"{'d<R_lambda> vs ' + str(ref):>24} {'d<R_E>':>16}")
+        lines = [head]
+        for r in self.rows():
+            def pm(m, s):
+                return f"{m:.{digits}f} ± {s:.{digits}f}"
+            lines.append(f"{str(r[self.name]):>10} {r['policy']:>12} {pm(r['R_lambda'], r['R_lambda_stderr']):>16} "
+                         f"{pm(r['R_E'], r['R_E_stderr']):>16} {pm(r['dR_lambda'], r['dR_lambda_stderr']):>24} "
+                         f"{pm(r['dR_E'], r['dR_E_stderr']):>16}")
+        lines.append(f"budget: {self.budget}")
+        return "\n".join(lines)
+
+
+def _labels(pol, labels):
+    if labels is None:
+        return tuple(f"policy {i}" for i in range(pol.shape[0]))
+    labels = tuple(str(x) for x in labels)
+    if len(labels) != pol.shape[0]:
+        raise ValueError(f"labels must have one entry per policy ({pol.shape[0]}), got {len(labels)}")
+    return labels
+
+
+def _budget(n_flows, seed, stream, params, extra=""):
+    return f"{n_flows} flows, seed {seed}, stream {stream!r}, tau = {params.tau}{extra}"
+
+
+def sensitivity_c(policies, cs=(2.0, 2.8, 3.6), params: ControlParams | None = None, n_flows: int = 5000,
+                  seed: int = 0, labels=None, stream: str = "validation") -> Sensitivity:
+    """<R_lambda>, <R_E> for each state constant c (thresholds -c, 0, c), paired against ``params.c``.
+
+    ``params.c`` (default C_STATE = 2.8) must be one of ``cs``.  Uses
+    :func:`lagpair.evaluation.evaluate`; c does not change the flows.
+    """
+    params = ControlParams() if params is None else params
+    pol = check_policies(policies)
+    cs = tuple(check_positive("c", c) for c in np.atleast_1d(cs))
+    if params.c not in cs:
+        raise ValueError(f"cs must contain the reference c = params.c = {params.c}, got {cs}")
+    evs = [evaluate(pol, params.replace(c=c), n_flows, seed, stream=stream) for c in cs]
+    return Sensitivity("c", cs, _labels(pol, labels), np.stack([e.R_lambda for e in evs]),
+                       np.stack([e.R_E for e in evs]), cs.index(params.c), _budget(n_flows, seed, stream, params))
+
+
+def sensitivity_last(policies, tau: float = 0.3, params: ControlParams | None = None, n_flows: int = 5000,
+                     seed: int = 0, labels=None, stream: str = "validation") -> Sensitivity:
+    """"truncate" versus "drop" for the last decision interval (``conventions.LAST_INTERVAL``), paired.
+
+    The "truncate" episode is traced once (it equals ``evaluate`` with
+    last="truncate" flow by flow); the "drop" episode is its first
+    floor(T_max / tau) intervals, with the same 1/T_max normalization of
+    Eqs. (rlambda), (rE).  If tau divides T_max both variants coincide.
+    """
+    params = ControlParams() if params is None else params
+    params = params.replace(tau=tau, last="truncate")
+    tr = trace_episodes(policies, params, n_flows, seed, stream)
+    n_full = params.replace(last="drop").n_decisions
+    R_lambda = np.stack([tr.R_lambda(), tr.R_lambda(n_full)])
+    R_E = np.stack([tr.R_E(), tr.R_E(n_full)])
+    pol = check_policies(policies)
+    return Sensitivity("last", ("truncate", "drop"), _labels(pol, labels), R_lambda, R_E, 0,
+                       _budget(n_flows, seed, stream, params))
+
+
+def final_separation(R_lambda, delta0: float, T_max: float) -> np.ndarray:
+    """dX(T_max) = delta0 exp(-T_max R_lambda): Eq. (Rtot) summed, the sum of logs telescopes."""
+    return delta0 * np.exp(-T_max * np.asarray(R_lambda))
+
+
+def sensitivity_delta0(policies, delta0s=(1e-8, 1e-6, 1e-4, 1e-3), params: ControlParams | None = None,
+                       n_flows: int = 5000, seed: int = 0, labels=None, stream: str = "validation") -> Sensitivity:
+    """The two-particle model at several initial separations delta0, paired against the linear model.
+
+    Variant 0 is the linear model (the limit delta0 -> 0), the others
+    ``evaluate(model="pair")`` at each delta0; the flows are the same.
+    """
+    params = ControlParams() if params is None else params
+    pol = check_policies(policies)
+    delta0s = tuple(check_positive("delta0", d) for d in np.atleast_1d(delta0s))
+    evs = [evaluate(pol, params, n_flows, seed, model="linear", stream=stream)]
+    evs += [evaluate(pol, params.replace(delta0=d), n_flows, seed, model="pair", stream=stream) for d in delta0s]
+    return Sensitivity("delta0", ("linear",) + delta0s, _labels(pol, labels), np.stack([e.R_lambda for e in evs]),
+                       np.stack([e.R_E for e in evs]), 0, _budget(n_flows, seed, stream, params))
+
+
+def compare_models(policies, params: ControlParams | None = None, n_flows: int = 5000, seed: int = 0,
+                   labels=None, stream: str = "validation") -> Sensitivity:
+    """The linear (tangent) and the two-particle model on the same flows; differences pair - linear."""
+    params = ControlParams() if params is None else params
+    pol = check_policies(policies)
+    evs = [evaluate(pol, params, n_flows, seed, model=m, stream=stream) for m in ("linear", "pair")]
+    return Sensitivity("model", ("linear", "pair"), _labels(pol, labels), np.stack([e.R_lambda for e in evs]),
+                       np.stack([e.R_E for e in evs]), 0,
+                       _budget(n_flows, seed, stream, params, f", delta0 = {params.delta0:g}"))

@@ -1,0 +1,279 @@
+"""The linear (tangent) and the two-particle models: kernels versus references, rewards, conventions, agreement."""
+import numpy as np
+import pytest
+
+from lagpair import diagnostics as D
+from lagpair import policies as P
+from lagpair.actions import AGENT_DIRECTIONS, RELATIVE, SWIMMERS
+from lagpair.conventions import decision_steps
+from lagpair.evaluation import evaluate
+from lagpair.flow import FlowParams, ou_series_reference, velocity_gradient_reference
+from lagpair.linear import interval_maps, interval_maps_reference, linear_episode, linear_episode_reference
+from lagpair.pair import pair_episode, pair_episode_reference
+from lagpair.params import ControlParams
+from lagpair.sampling import BLOCK, block_generator, draw_realization
+from lagpair.states import state_of_sigmas
+
+FP = FlowParams()
+HEURISTIC_CODES = [(2, 2, 0, 0), (0, 0, 2, 2), (2, 1, 1, 0), (1, 2, 2, 0)]
+
+
+def _realization(seed=0, block=0, tau=0.3, last="truncate"):
+    """One realization drawn the NumPy way (order of sampling.draw_realization), with its steps."""
+    steps = decision_steps(tau, last=last)
+    rng = block_generator(seed, "validation", block)
+    x0, y0, theta = rng.random(), rng.random(), 2 * np.pi * rng.random()
+    amps = ou_series_reference(rng, int(steps.sum()), FP.sigma, FP.decay, FP.noise)
+    return amps, x0, y0, theta, steps
+
+
+def _policies(seed=0):
+    rng = np.random.default_rng(seed)
+    tables = [P.naive(), P.passive()] + [P.heuristic(c) for c in HEURISTIC_CODES]
+    tables += [rng.integers(0, 15, size=16) for _ in range(3)]  # random tables use every action
+    return np.stack(tables).astype(np.int64)
+
+
+# ---------------------------------------------------------------------------
+# decision intervals (conventions.LAST_INTERVAL)
+# ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("tau,last,expected", [
+    (0.3, "truncate", [30] * 18 + [10]),
+    (0.3, "drop", [30] * 18),
+    (1.0, "truncate", [100] * 5 + [50]),
+    (1.0, "drop", [100] * 5),
+    (0.01, "truncate", [1] * 550),
+    (0.01, "drop", [1] * 550),
+    (0.5, "truncate", [50] * 11),
+    (0.5, "drop", [50] * 11),
+    (6.0, "truncate", [550]),
+])
+def test_decision_steps(tau, last, expected):
+    steps = decision_steps(tau, last=last)
+    np.testing.assert_array_equal(steps, expected)
+    if last == "truncate":
+        assert steps.sum() == 550  # the intervals end exactly at T_max
+    assert ControlParams(tau=tau, last=last).n_decisions == len(expected)
+
+
+def test_decision_steps_errors():
+    with pytest.raises(ValueError, match="tau must be a positive whole multiple of dt"):
+        decision_steps(0.015)
+    with pytest.raises(ValueError, match="tau must be > 0"):
+        decision_steps(0.0)
+    with pytest.raises(ValueError, match="last must be one of"):
+        decision_steps(0.3, last="round")
+    with pytest.raises(ValueError, match="tau must be <= T_max"):
+        decision_steps(6.0, last="drop")
+
+
+# ---------------------------------------------------------------------------
+# kernels versus NumPy references
+# ---------------------------------------------------------------------------
+
+def test_draw_realization_equals_numpy_order():
+    amps_ref, x0, y0, theta, steps = _realization(seed=3, block=1)
+    rng = block_generator(3, "validation", 1)
+    amps = np.empty_like(amps_ref)
+    out = draw_realization(rng, FP.L, FP.sigma, FP.decay, FP.noise, amps)
+    np.testing.assert_array_equal(out, (x0, y0, theta))
+    np.testing.assert_array_equal(amps, amps_ref)
+
+
+@pytest.mark.parametrize("tau", [0.3, 1.0])
+def test_interval_maps_equal_reference(tau):
+    amps, x0, y0, theta, steps = _realization(seed=1, tau=tau)
+    J = steps.size
+    G, Phi, Psi = np.empty((J, 2, 2)), np.empty((J, 2, 2)), np.empty((J, 2, 2))
+    xf, yf = interval_maps(amps, FP.k, FP.dt, x0, y0, steps, G, Phi, Psi)
+    G_r, Phi_r, Psi_r = interval_maps_reference(amps, FP.k, FP.dt, x0, y0, steps)
+    for a, b in ((G, G_r), (Phi, Phi_r), (Psi, Psi_r)):
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9 * np.abs(b).max())
+    assert np.isfinite([xf, yf]).all()
+
+
+def _maps(amps, x0, y0, steps):
+    J = steps.size
+    G, Phi, Psi = np.empty((J, 2, 2)), np.empty((J, 2, 2)), np.empty((J, 2, 2))
+    interval_maps(amps, FP.k, FP.dt, x0, y0, steps, G, Phi, Psi)
+    return G, Phi, Psi
+
+
+@pytest.mark.parametrize("tau", [0.3, 1.0])
+def test_linear_episode_and_trace_equal_references(tau):
+    amps, x0, y0, theta, steps = _realization(seed=2, tau=tau)
+    G, Phi, Psi = _maps(amps, x0, y0, steps)
+    p = ControlParams(tau=tau)
+    for policy in _policies():
+        args = (G, Phi, Psi, theta, policy, RELATIVE, SWIMMERS, steps, FP.dt, p.f, p.c, p.lam_norm, p.T_max)
+        rl, re = linear_episode(*args)
+        rl_r, re_r, states, actions = linear_episode_reference(*args)
+        assert rl == pytest.approx(rl_r, rel=1e-10, abs=1e-12)
+        assert re == pytest.approx(re_r, rel=1e-12, abs=1e-14)
+        J = steps.size
+        rec = [np.empty(J), np.empty(J), np.empty(J, np.int64), np.empty(J, np.int64), np.empty(J)]
+        D.linear_trace(G, Phi, Psi, theta, policy, RELATIVE, p.f, p.c, *rec)
+        ref = D.linear_trace_reference(G, Phi, Psi, theta, policy, RELATIVE, p.f, p.c)
+        for a, b in zip(rec, ref):
+            np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-10)
+        np.testing.assert_array_equal(rec[2], states)
+        np.testing.assert_array_equal(rec[3], actions)
+        assert -rec[4].sum() / p.T_max == pytest.approx(rl, rel=1e-12, abs=1e-14)
+
+
+def test_pair_episode_equals_reference():
+    amps, x0, y0, theta, steps = _realization(seed=4)
+    p = ControlParams()
+    for delta0 in (1e-6, 1e-3):
+        for policy in _policies()[[0, 1, 2, 6, 7]]:
+            args = (amps, FP.k, FP.dt, x0, y0, theta, delta0, policy, AGENT_DIRECTIONS, SWIMMERS, steps,
+                    p.f, p.c, p.lam_norm, p.T_max)
+            rl, re, d = pair_episode(*args)
+            rl_r, re_r, d_r, path1, path2 = pair_episode_reference(*args)
+            # the reference forms X_2 = X_1 + R and subtracts again: round-off eps |X| / delta0 per step
+            assert rl == pytest.approx(rl_r, rel=1e-7, abs=1e-9)
+            assert re == pytest.approx(re_r, rel=1e-12, abs=1e-14)
+            assert d == pytest.approx(d_r, rel=1e-6)
+            assert np.linalg.norm(path2[-1] - path1[-1]) == pytest.approx(d_r, rel=1e-12)
+            # Eq. (Rtot): the sum of r_lambda telescopes to -ln(dX(T_max)/dX(0)) / T_max
+            assert rl == pytest.approx(-np.log(d / delta0) / p.T_max, rel=1e-10, abs=1e-12)
+
+
+def test_trace_episodes_equal_reference_and_evaluate():
+    pols = _policies()[[0, 1, 2, 3, 7]]
+    tr = D.trace_episodes(pols, n_flows=BLOCK + 3, seed=5, stream="validation")
+    ref = D.trace_episodes_reference(pols, n_flows=2, seed=5, stream="validation")
+    for name in ("sig_par", "sig_perp", "log_growth"):
+        np.testing.assert_allclose(getattr(tr, name)[:, :2], getattr(ref, name), rtol=1e-8, atol=1e-8)
+    for name in ("states", "actions"):
+        np.testing.assert_array_equal(getattr(tr, name)[:, :2], getattr(ref, name))
+    ev = evaluate(pols, n_flows=BLOCK + 3, seed=5)
+    np.testing.assert_allclose(tr.R_lambda(), ev.R_lambda, rtol=1e-12, atol=1e-13)
+    np.testing.assert_allclose(tr.R_E(), ev.R_E, rtol=1e-12, atol=1e-13)
+
+
+# ---------------------------------------------------------------------------
+# the linear model is Heun's method on the tangent dynamics, stepped directly
+# ---------------------------------------------------------------------------
+
+def _direct_heun(amps, x0, y0, theta, policy, steps, f, c, T_max):
+    """Heun steps of (X, R): dX/dt = u(X), dR/dt = G(X) R + b_j, b_j frozen (Eq. velocity), no renormalization."""
+    X = np.array([x0, y0])
+    R = np.array([np.cos(theta), np.sin(theta)])
+    n = 0
+    for m in steps:
+        d = np.linalg.norm(R)
+        e, perp = R / d, np.array([-R[1], R[0]]) / d
+        _, G = velocity_gradient_reference(amps[n], X, FP.k)
+        a = policy[int(state_of_sigmas(e @ G @ e, perp @ G @ e, c))]
+        b = f * d * (RELATIVE[a, 0] * e + RELATIVE[a, 1] * perp)
+        for _ in range(m):
+            u1, G1 = velocity_gradient_reference(amps[n], X, FP.k)
+            u2, G2 = velocity_gradient_reference(amps[n + 1], X + FP.dt * u1, FP.k)
+            R_pred = R + FP.dt * (G1 @ R + b)
+            R = R + 0.5 * FP.dt * ((G1 @ R + b) + (G2 @ R_pred + b))
+            X = X + 0.5 * FP.dt * (u1 + u2)
+            n += 1
+    return -np.log(np.linalg.norm(R)) / T_max
+
+
+@pytest.mark.parametrize("tau", [0.3, 1.0])
+def test_linear_model_equals_direct_heun_stepping(tau):
+    amps, x0, y0, theta, steps = _realization(seed=6, tau=tau)
+    G, Phi, Psi = _maps(amps, x0, y0, steps)
+    p = ControlParams(tau=tau)
+    for policy in _policies()[[0, 1, 2, 4, 6, 8]]:
+        rl, _ = linear_episode(G, Phi, Psi, theta, policy, RELATIVE, SWIMMERS, steps, FP.dt, p.f, p.c,
+                               p.lam_norm, p.T_max)
+        assert rl == pytest.approx(_direct_heun(amps, x0, y0, theta, policy, steps, p.f, p.c, p.T_max),
+                                   rel=1e-9, abs=1e-11)
+
+
+# ---------------------------------------------------------------------------
+# rewards (Eqs. rlambda, rE, Rtot)
+# ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("model", ["linear", "pair"])
+@pytest.mark.parametrize("tau", [0.3, 1.0])
+def test_baseline_energy_rewards(model, tau):
+    p = ControlParams(tau=tau)
+    ev = evaluate(np.stack([P.naive(), P.passive()]), p, n_flows=20, seed=1, model=model)
+    # truncate: sum_j tau_j = T_max, so naive R_E = -2 lambda exactly, passive 0
+    np.testing.assert_allclose(ev.R_E[0], -2 * p.lam_norm, rtol=1e-13)
+    np.testing.assert_array_equal(ev.R_E[1], 0.0)
+    drop = p.replace(last="drop")
+    ev = evaluate(P.naive(), drop, n_flows=5, seed=1, model=model)
+    np.testing.assert_allclose(ev.R_E[0], -2 * p.lam_norm * drop.n_decisions * tau / p.T_max, rtol=1e-13)
+
+
+def test_R_lambda_is_the_log_growth_of_the_separation():
+    # linear model: -T_max R_lambda = ln(|R(T_max)| / |R(0)|) from an unrenormalized direct integration
+    amps, x0, y0, theta, steps = _realization(seed=0, block=0)
+    ev = evaluate(_policies()[:3], n_flows=1, seed=0)
+    for i, policy in enumerate(_policies()[:3]):
+        p = ControlParams()
+        assert ev.R_lambda[i, 0] == pytest.approx(_direct_heun(amps, x0, y0, theta, policy, steps, p.f, p.c,
+                                                               p.T_max), rel=1e-9)
+
+
+def test_passive_R_lambda_does_not_depend_on_tau():
+    # with last="truncate" every tau uses the same flows and passive R_lambda telescopes to ln dX(T_max)
+    ev = [evaluate(P.passive(), ControlParams(tau=tau), n_flows=50, seed=2).R_lambda[0] for tau in (0.01, 0.3, 1.0)]
+    np.testing.assert_allclose(ev[0], ev[1], rtol=1e-9)
+    np.testing.assert_allclose(ev[0], ev[2], rtol=1e-9)
+
+
+def test_drop_episode_is_the_prefix_of_the_truncate_episode():
+    # Realization 0 of each block is the same under both conventions (the stream starts alike),
+    # so evaluate(last="drop") must equal the first floor(T_max/tau) intervals of the truncate episode.
+    pols = _policies()[:6]
+    for tau in (0.3, 1.0):
+        sens = D.sensitivity_last(pols, tau=tau, n_flows=BLOCK + 1, seed=3)
+        ev = evaluate(pols, ControlParams(tau=tau, last="drop"), n_flows=BLOCK + 1, seed=3)
+        for v in (0, BLOCK):
+            np.testing.assert_allclose(sens.R_lambda[1, :, v], ev.R_lambda[:, v], rtol=1e-12, atol=1e-13)
+            np.testing.assert_allclose(sens.R_E[1, :, v], ev.R_E[:, v], rtol=1e-12, atol=1e-13)
+        ev_t = evaluate(pols, ControlParams(tau=tau), n_flows=BLOCK + 1, seed=3)
+        np.testing.assert_allclose(sens.R_lambda[0], ev_t.R_lambda, rtol=1e-12, atol=1e-13)
+
+
+def test_sensitivity_c_leaves_state_blind_policies_unchanged():
+    pols = np.stack([P.naive(), P.passive(), P.heuristic((1, 2, 2, 0))])
+    sens = D.sensitivity_c(pols, cs=(2.0, 2.8), n_flows=300, seed=4)
+    d, se = sens.difference("R_lambda")
+    np.testing.assert_array_equal(d[:, :2], 0.0)
+    # the heuristic does depend on c: with c = 2.0 fewer states are "strong expansion" (passive there)
+    assert abs(d[0, 2]) > 4 * se[0, 2]
+
+
+# ---------------------------------------------------------------------------
+# the two models agree within statistical error (tau = 0.3)
+# ---------------------------------------------------------------------------
+
+N_COMPARE = 2000  # budget of the model comparison: 2000 flows, seed 11, stream "validation"
+
+
+def test_two_models_agree_within_three_paired_stderr():
+    # At delta0 = 1e-8 the pair model stays linear on practically every flow; see the next test for 1e-6.
+    pols = _policies()[:6]
+    sens = D.compare_models(pols, ControlParams(delta0=1e-8), n_flows=N_COMPARE, seed=11)
+    d, se = sens.difference("R_lambda")
+    assert np.all(se[1] > 0)
+    assert np.all(np.abs(d[1]) < 3 * se[1]), (d[1], se[1])
+    dE, seE = sens.difference("R_E")
+    assert np.all(np.abs(dE[1]) <= 3 * seE[1] + 1e-12)
+    # and both agree with the unpaired means within 3 combined stderr
+    m, s = sens.mean("R_lambda")
+    assert np.all(np.abs(m[1] - m[0]) < 3 * np.hypot(s[0], s[1]))
+
+
+def test_finite_separation_bias_grows_with_delta0():
+    # The comparison can fail: at delta0 = 1e-4 the pairs leave the linear regime and grow more slowly.
+    sens = D.sensitivity_delta0(P.passive(), delta0s=(1e-6, 1e-4), n_flows=1000, seed=12)
+    d, se = sens.difference("R_lambda")
+    assert d[2, 0] > 5 * se[2, 0]
+    assert d[2, 0] - d[1, 0] > 3 * np.hypot(se[1, 0], se[2, 0])
+    # final separations follow from R_lambda
+    dx = D.final_separation(sens.R_lambda[1, 0], 1e-6, 5.5)
+    assert np.all(dx > 0) and np.median(dx) > 1e-6
