@@ -1,0 +1,737 @@
+r"""Lagrangian chaos: the Lyapunov exponent of tracers in the random flow (chapter 2).
+
+Paper Sec. 2.1: two tracers at distance :math:`\delta X(0)` separate as
+:math:`\langle\ln\delta X(t)\rangle \simeq \ln\delta X(0) + \lambda t`, and Sec. 2.4
+gives :math:`\lambda \simeq 1.4` for :math:`\tau_f = L = u_{rms} = 1`.  This module
+measures :math:`\lambda` in two independent ways and the finite-time exponents
+that the episodes of the control problem actually see:
+
+* **tangent** (Benettin): a tracer X and a tangent vector R obeying
+  :math:`\dot{\mathbf R} = G(\mathbf X, t)\,\mathbf R`, G the velocity gradient;
+  :math:`\lambda = \lim_{T\to\infty} \ln(|\mathbf R(T)|/|\mathbf R(0)|)/T`, R rescaled
+  whenever it grows large (the dynamics is linear, so only round-off cares);
+* **pair**: two tracers at separation ``delta0``, the separation rescaled back to
+  ``delta0`` every ``renorm_time`` (the classical renormalized pair), the growth
+  logarithms summed;
+* **FTLE**: :math:`\gamma_{T} = \ln(|\mathbf R(T)|/|\mathbf R(0)|)/T` over
+  :math:`T = T_{max} = 5.5` from a stationary start with a uniform orientation,
+  i.e. :math:`-R_\lambda` of the passive policy (Eq. totalRlambda);
+* the **linear regime**: how small ``delta0`` must be for a pair to follow the
+  tangent prediction over :math:`T_{max}` (the evidence for ``conventions.DELTA0``);
+* the **convergence** in ``dt`` and in the integrator.
+
+Integrators (``INTEGRATORS``), applied to the joint system (X, R) or (X_1, X_2):
+``"euler"`` (field at A_n), ``"heun"`` (explicit trapezoid with the field at A_n
+and A_{n+1}: the package default ``conventions.INTEGRATOR``, identical to the step
+of ``lagpair.linear`` and ``lagpair.pair``) and ``"rk4"`` (classical Runge-Kutta,
+the amplitudes linearly interpolated, A_{n+1/2} = (A_n + A_{n+1})/2, at mid-step).
+
+Random numbers.  Sample i is the realization i of stream ``"lyapunov"``: block
+``i // sampling.BLOCK`` of :func:`lagpair.sampling.block_generator`, drawn in the
+order of :func:`lagpair.sampling.draw_realization` (x0, y0, theta, then the OU
+amplitudes of the whole trajectory, generated here in chunks so that a long
+trajectory needs little memory).  A result for a seed therefore does not depend
+on how the samples are split (at block boundaries), and the tangent and pair
+methods see the same flows (their difference is paired).  The FTLE samples over
+T_max are exactly the flows of ``evaluate(passive, stream="lyapunov")``.
+
+Standard errors come from independent samples: each sample is one long
+trajectory started from the stationary law of the flow and of the tracer (the
+uniform measure, invariant because the flow is incompressible) and from a uniform
+orientation; only the orientation is not stationary, so a short ``transient``
+(``DEFAULT_TRANSIENT`` = 5 time units, about 7 Lyapunov times) is discarded
+while R turns onto the most expanding direction.  Without it the estimate
+would be biased by c / time, c the offset of <ln|R(t)|> - lambda t reached after
+the alignment; chapter 2 measures c (a few hundredths), so the transient matters
+at the 1e-4 level for the default budget, and discarding it costs nothing.
+
+Every numba kernel has a plain-NumPy reference (``*_reference``) next to it.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+from numba import njit
+
+from . import conventions as cv
+from .flow import FlowParams, ou_series_reference, velocity, velocity_gradient, velocity_gradient_reference
+from .sampling import BLOCK, block_generator, blocks, draw_realization
+from .validation import check_choice, check_int, check_multiple, check_nonnegative, check_positive, check_seed
+
+__all__ = [
+    "INTEGRATORS",
+    "METHODS",
+    "DEFAULT_TIME",
+    "DEFAULT_SAMPLES",
+    "DEFAULT_TRANSIENT",
+    "DEFAULT_RENORM_TIME",
+    "tangent_series",
+    "tangent_series_reference",
+    "pair_series",
+    "pair_series_reference",
+    "lyapunov_samples",
+    "lyapunov_samples_reference",
+    "lyapunov_estimate",
+    "ftle_samples",
+    "ftle_statistics",
+    "separation_histories",
+    "linear_regime",
+    "linear_regime_verdict",
+    "linear_window",
+    "convergence_study",
+    "mean_stderr",
+]
+
+INTEGRATORS = ("euler", "heun", "rk4")
+METHODS = ("tangent", "pair")
+
+#: Default budget of :func:`lyapunov_estimate`: ``DEFAULT_SAMPLES`` independent
+#: trajectories of ``DEFAULT_TIME`` time units each (after the transient).
+DEFAULT_TIME = 400.0
+DEFAULT_SAMPLES = 100
+#: Discarded start of each trajectory, while R aligns with the expanding direction.
+DEFAULT_TRANSIENT = 5.0
+#: Renormalization interval of the pair method: delta0 grows by ~e^{1.4} ~ 4 in between.
+DEFAULT_RENORM_TIME = 1.0
+#: Amplitude steps generated at once along a long trajectory.
+CHUNK = 4096
+
+_EULER, _HEUN, _RK4 = 0, 1, 2
+
+
+def _scheme(integrator: str) -> int:
+    check_choice("integrator", integrator, INTEGRATORS)
+    return INTEGRATORS.index(integrator)
+
+
+# ---------------------------------------------------------------------------
+# one time step (numba), Eqs. (dynamics) with U_ctrl = 0
+# ---------------------------------------------------------------------------
+
+@njit(cache=True)
+def _tangent_step(A0, A1, Am, k, dt, scheme, x, y, rx, ry):
+    """One step of the tracer X = (x, y) and tangent vector R = (rx, ry): dX/dt = u, dR/dt = G R."""
+    if scheme == _EULER:
+        ux, uy, g00, g01, g10, g11 = velocity_gradient(A0, k, x, y)
+        return (x + dt * ux, y + dt * uy,
+                rx + dt * (g00 * rx + g01 * ry), ry + dt * (g10 * rx + g11 * ry))
+    if scheme == _HEUN:
+        ux, uy, a00, a01, a10, a11 = velocity_gradient(A0, k, x, y)
+        qx = rx + dt * (a00 * rx + a01 * ry)
+        qy = ry + dt * (a10 * rx + a11 * ry)
+        vx, vy, b00, b01, b10, b11 = velocity_gradient(A1, k, x + dt * ux, y + dt * uy)
+        return (x + 0.5 * dt * (ux + vx), y + 0.5 * dt * (uy + vy),
+                rx + 0.5 * dt * ((a00 * rx + a01 * ry) + (b00 * qx + b01 * qy)),
+                ry + 0.5 * dt * ((a10 * rx + a11 * ry) + (b10 * qx + b11 * qy)))
+    # classical RK4, amplitudes A0 at t_n, Am at t_n + dt/2, A1 at t_n + dt
+    h = 0.5 * dt
+    u1x, u1y, g00, g01, g10, g11 = velocity_gradient(A0, k, x, y)
+    s1x = g00 * rx + g01 * ry
+    s1y = g10 * rx + g11 * ry
+    u2x, u2y, g00, g01, g10, g11 = velocity_gradient(Am, k, x + h * u1x, y + h * u1y)
+    px = rx + h * s1x
+    py = ry + h * s1y
+    s2x = g00 * px + g01 * py
+    s2y = g10 * px + g11 * py
+    u3x, u3y, g00, g01, g10, g11 = velocity_gradient(Am, k, x + h * u2x, y + h * u2y)
+    px = rx + h * s2x
+    py = ry + h * s2y
+    s3x = g00 * px + g01 * py
+    s3y = g10 * px + g11 * py
+    u4x, u4y, g00, g01, g10, g11 = velocity_gradient(A1, k, x + dt * u3x, y + dt * u3y)
+    px = rx + dt * s3x
+    py = ry + dt * s3y
+    s4x = g00 * px + g01 * py
+    s4y = g10 * px + g11 * py
+    d6 = dt / 6.0
+    return (x + d6 * (u1x + 2.0 * u2x + 2.0 * u3x + u4x), y + d6 * (u1y + 2.0 * u2y + 2.0 * u3y + u4y),
+            rx + d6 * (s1x + 2.0 * s2x + 2.0 * s3x + s4x), ry + d6 * (s1y + 2.0 * s2y + 2.0 * s3y + s4y))
+
+
+@njit(cache=True)
+def _pair_step(A0, A1, Am, k, dt, scheme, x, y, rx, ry):
+    """One step of two tracers X_1 = (x, y) and X_2 = X_1 + R, R = (rx, ry) kept apart for precision."""
+    if scheme == _EULER:
+        v1x, v1y = velocity(A0, k, x, y)
+        v2x, v2y = velocity(A0, k, x + rx, y + ry)
+        return x + dt * v1x, y + dt * v1y, rx + dt * (v2x - v1x), ry + dt * (v2y - v1y)
+    if scheme == _HEUN:
+        # the same operations as lagpair.pair.pair_episode with no swimming
+        v1x, v1y = velocity(A0, k, x, y)
+        u2x, u2y = velocity(A0, k, x + rx, y + ry)
+        wx = u2x - v1x
+        wy = u2y - v1y
+        px = x + dt * v1x
+        py = y + dt * v1y
+        qx = rx + dt * wx
+        qy = ry + dt * wy
+        e1x, e1y = velocity(A1, k, px, py)
+        e2x, e2y = velocity(A1, k, px + qx, py + qy)
+        return (x + 0.5 * dt * (v1x + e1x), y + 0.5 * dt * (v1y + e1y),
+                rx + 0.5 * dt * (wx + e2x - e1x), ry + 0.5 * dt * (wy + e2y - e1y))
+    h = 0.5 * dt
+    a1x, a1y = velocity(A0, k, x, y)
+    b1x, b1y = velocity(A0, k, x + rx, y + ry)
+    w1x = b1x - a1x
+    w1y = b1y - a1y
+    a2x, a2y = velocity(Am, k, x + h * a1x, y + h * a1y)
+    b2x, b2y = velocity(Am, k, x + h * a1x + rx + h * w1x, y + h * a1y + ry + h * w1y)
+    w2x = b2x - a2x
+    w2y = b2y - a2y
+    a3x, a3y = velocity(Am, k, x + h * a2x, y + h * a2y)
+    b3x, b3y = velocity(Am, k, x + h * a2x + rx + h * w2x, y + h * a2y + ry + h * w2y)
+    w3x = b3x - a3x
+    w3y = b3y - a3y
+    a4x, a4y = velocity(A1, k, x + dt * a3x, y + dt * a3y)
+    b4x, b4y = velocity(A1, k, x + dt * a3x + rx + dt * w3x, y + dt * a3y + ry + dt * w3y)
+    w4x = b4x - a4x
+    w4y = b4y - a4y
+    d6 = dt / 6.0
+    return (x + d6 * (a1x + 2.0 * a2x + 2.0 * a3x + a4x), y + d6 * (a1y + 2.0 * a2y + 2.0 * a3y + a4y),
+            rx + d6 * (w1x + 2.0 * w2x + 2.0 * w3x + w4x), ry + d6 * (w1y + 2.0 * w2y + 2.0 * w3y + w4y))
+
+
+# ---------------------------------------------------------------------------
+# a stretch of trajectory through a stored amplitude series (numba + reference)
+# ---------------------------------------------------------------------------
+
+@njit(cache=True)
+def tangent_series(amps, k, dt, scheme, state, n_first, count_from, history):
+    """Tangent dynamics through the ``len(amps) - 1`` steps of ``amps`` (n+1, 4, 2).
+
+    ``state`` = [x, y, rx, ry] is updated in place; ``n_first`` is the global
+    index of the first step, and only the growth of steps with global index
+    >= ``count_from`` is counted (R is rescaled to unit length at step
+    ``count_from``).  Returns the counted sum of ln|R| increments.  R is rescaled
+    whenever |R| > 1e100 (the dynamics is linear).  If ``history`` has length
+    n, ``history[i]`` receives ln(|R_{i+1}| / |R_i|) of step i.
+    """
+    n_modes = amps.shape[1]
+    Am = np.empty((n_modes, 2))
+    x, y, rx, ry = state[0], state[1], state[2], state[3]
+    total = 0.0
+    record = history.shape[0] > 0
+    r_before = math.sqrt(rx * rx + ry * ry)
+    for i in range(amps.shape[0] - 1):
+        if n_first + i == count_from:
+            r = math.sqrt(rx * rx + ry * ry)
+            rx /= r
+            ry /= r
+            r_before = 1.0
+        if scheme == _RK4:
+            for m in range(n_modes):
+                Am[m, 0] = 0.5 * (amps[i, m, 0] + amps[i + 1, m, 0])
+                Am[m, 1] = 0.5 * (amps[i, m, 1] + amps[i + 1, m, 1])
+        x, y, rx, ry = _tangent_step(amps[i], amps[i + 1], Am, k, dt, scheme, x, y, rx, ry)
+        r2 = rx * rx + ry * ry
+        if record:
+            r_after = math.sqrt(r2)
+            history[i] = math.log(r_after / r_before)
+            r_before = r_after
+        if r2 > 1e200:
+            r = math.sqrt(r2)
+            if n_first + i >= count_from:
+                total += math.log(r)
+            rx /= r
+            ry /= r
+            r_before = 1.0
+    r = math.sqrt(rx * rx + ry * ry)
+    if n_first + amps.shape[0] - 1 > count_from:
+        total += math.log(r)
+    # leave R of unit length so that the next chunk starts from |R| = 1
+    state[0], state[1], state[2], state[3] = x, y, rx / r, ry / r
+    return total
+
+
+def _tangent_step_reference(A0, A1, k, dt, integrator, X, R):
+    def f(A, X, R):
+        u, G = velocity_gradient_reference(A, X, k)
+        return u, G @ R
+
+    if integrator == "euler":
+        u, s = f(A0, X, R)
+        return X + dt * u, R + dt * s
+    if integrator == "heun":
+        u1, s1 = f(A0, X, R)
+        u2, s2 = f(A1, X + dt * u1, R + dt * s1)
+        return X + 0.5 * dt * (u1 + u2), R + 0.5 * dt * (s1 + s2)
+    Am = 0.5 * (A0 + A1)
+    u1, s1 = f(A0, X, R)
+    u2, s2 = f(Am, X + 0.5 * dt * u1, R + 0.5 * dt * s1)
+    u3, s3 = f(Am, X + 0.5 * dt * u2, R + 0.5 * dt * s2)
+    u4, s4 = f(A1, X + dt * u3, R + dt * s3)
+    return X + dt / 6 * (u1 + 2 * u2 + 2 * u3 + u4), R + dt / 6 * (s1 + 2 * s2 + 2 * s3 + s4)
+
+
+def tangent_series_reference(amps, k, dt, integrator, x0, y0, theta, count_from=0):
+    """Plain-NumPy reference of :func:`tangent_series` over a whole series from R = (cos theta, sin theta).
+
+    Returns (counted ln growth, final X, per-step ln|R| increments).
+    """
+    X = np.array([x0, y0], dtype=float)
+    R = np.array([np.cos(theta), np.sin(theta)])
+    total, incr = 0.0, []
+    for n in range(len(amps) - 1):
+        if n == count_from:
+            R = R / np.linalg.norm(R)
+        r0 = np.linalg.norm(R)
+        X, R = _tangent_step_reference(amps[n], amps[n + 1], k, dt, integrator, X, R)
+        incr.append(np.log(np.linalg.norm(R) / r0))
+        if n >= count_from:
+            total += incr[-1]
+    return total, X, np.array(incr)
+
+
+@njit(cache=True)
+def pair_series(amps, k, dt, scheme, state, n_first, n_total, delta0, n_renorm, count_from, history):
+    """Two tracers through the ``len(amps) - 1`` steps of ``amps``; the renormalized pair method.
+
+    ``state`` = [x1, y1, rx, ry] (R = X_2 - X_1) is updated in place.  After
+    global step s (1-based: s = n_first + i + 1) with ``s % n_renorm == 0``,
+    ``s == count_from`` or ``s == n_total``, the separation d = |R| is rescaled
+    back to ``delta0`` and ln(d / delta0) is added to the returned sum if
+    s > ``count_from``.  With ``n_renorm > n_total`` the pair is never rescaled
+    before the end (the unrenormalized separation of a passive pair).  If
+    ``history`` has length n, ``history[i]`` receives ln(|R_{i+1}| / |R_i|) of step i
+    (before any rescaling); ``state`` then also ends with the largest |R| seen in
+    ``state[4]`` if ``state`` has 5 entries.
+    """
+    n_modes = amps.shape[1]
+    Am = np.empty((n_modes, 2))
+    x, y, rx, ry = state[0], state[1], state[2], state[3]
+    track_max = state.shape[0] > 4
+    d_max = state[4] if track_max else 0.0
+    total = 0.0
+    record = history.shape[0] > 0
+    d_before = math.sqrt(rx * rx + ry * ry)
+    for i in range(amps.shape[0] - 1):
+        if scheme == _RK4:
+            for m in range(n_modes):
+                Am[m, 0] = 0.5 * (amps[i, m, 0] + amps[i + 1, m, 0])
+                Am[m, 1] = 0.5 * (amps[i, m, 1] + amps[i + 1, m, 1])
+        x, y, rx, ry = _pair_step(amps[i], amps[i + 1], Am, k, dt, scheme, x, y, rx, ry)
+        s = n_first + i + 1
+        d = math.sqrt(rx * rx + ry * ry)
+        if track_max and d > d_max:
+            d_max = d
+        if record:
+            history[i] = math.log(d / d_before)
+        d_before = d
+        if s % n_renorm == 0 or s == count_from or s == n_total:
+            if s > count_from:
+                total += math.log(d / delta0)
+            rx *= delta0 / d
+            ry *= delta0 / d
+            d_before = delta0
+    state[0], state[1], state[2], state[3] = x, y, rx, ry
+    if track_max:
+        state[4] = d_max
+    return total
+
+
+def _pair_step_reference(A0, A1, k, dt, integrator, X1, R):
+    def f(A, X1, R):
+        v1 = velocity_gradient_reference(A, X1, k)[0]
+        v2 = velocity_gradient_reference(A, X1 + R, k)[0]
+        return v1, v2 - v1
+
+    if integrator == "euler":
+        u, w = f(A0, X1, R)
+        return X1 + dt * u, R + dt * w
+    if integrator == "heun":
+        u1, w1 = f(A0, X1, R)
+        u2, w2 = f(A1, X1 + dt * u1, R + dt * w1)
+        return X1 + 0.5 * dt * (u1 + u2), R + 0.5 * dt * (w1 + w2)
+    Am = 0.5 * (A0 + A1)
+    u1, w1 = f(A0, X1, R)
+    u2, w2 = f(Am, X1 + 0.5 * dt * u1, R + 0.5 * dt * w1)
+    u3, w3 = f(Am, X1 + 0.5 * dt * u2, R + 0.5 * dt * w2)
+    u4, w4 = f(A1, X1 + dt * u3, R + dt * w3)
+    return X1 + dt / 6 * (u1 + 2 * u2 + 2 * u3 + u4), R + dt / 6 * (w1 + 2 * w2 + 2 * w3 + w4)
+
+
+def pair_series_reference(amps, k, dt, integrator, x0, y0, theta, delta0, n_renorm, count_from=0):
+    """Plain-NumPy reference of :func:`pair_series` over a whole series from R = delta0 (cos theta, sin theta).
+
+    Returns (counted sum of ln(d / delta0) at the renormalizations, largest |R|).
+    """
+    X1 = np.array([x0, y0], dtype=float)
+    R = delta0 * np.array([np.cos(theta), np.sin(theta)])
+    n_total = len(amps) - 1
+    total, d_max = 0.0, 0.0
+    for n in range(n_total):
+        X1, R = _pair_step_reference(amps[n], amps[n + 1], k, dt, integrator, X1, R)
+        s = n + 1
+        d = np.linalg.norm(R)
+        d_max = max(d_max, d)
+        if s % n_renorm == 0 or s == count_from or s == n_total:
+            if s > count_from:
+                total += np.log(d / delta0)
+            R = R * (delta0 / d)
+    return total, d_max
+
+
+# ---------------------------------------------------------------------------
+# long trajectories from the stationary state (numba drivers)
+# ---------------------------------------------------------------------------
+
+@njit(cache=True)
+def _ou_continue(rng, sigma, decay, noise, out):
+    """Fill out[1:] by the exact OU update from out[0] (same draws as ``flow.ou_series_into``)."""
+    for n in range(out.shape[0] - 1):
+        for m in range(sigma.shape[0]):
+            for r in range(2):
+                out[n + 1, m, r] = decay * out[n, m, r] + noise * sigma[m] * rng.standard_normal()
+
+
+@njit(cache=True)
+def _block_samples(rng, count, method, L, sigma, decay, noise, k, dt, scheme, n_steps, n_count_from,
+                   delta0, n_renorm, chunk, out, offset):
+    """``count`` consecutive realizations of a block: out[offset + i] = ln growth / counted time."""
+    buf = np.empty((chunk + 1, sigma.shape[0], 2))
+    state = np.empty(4)
+    empty = np.empty(0)
+    for i in range(count):
+        # the order of draw_realization: x0, y0, theta, then A_0 .. A_{n_steps}
+        x0 = L * rng.random()
+        y0 = L * rng.random()
+        theta = 2.0 * np.pi * rng.random()
+        for m in range(sigma.shape[0]):
+            for r in range(2):
+                buf[0, m, r] = sigma[m] * rng.standard_normal()
+        state[0] = x0
+        state[1] = y0
+        if method == 0:
+            state[2] = np.cos(theta)
+            state[3] = np.sin(theta)
+        else:
+            state[2] = delta0 * np.cos(theta)
+            state[3] = delta0 * np.sin(theta)
+        done = 0
+        total = 0.0
+        while done < n_steps:
+            m_steps = min(chunk, n_steps - done)
+            part = buf[: m_steps + 1]
+            _ou_continue(rng, sigma, decay, noise, part)
+            if method == 0:
+                total += tangent_series(part, k, dt, scheme, state, done, n_count_from, empty)
+            else:
+                total += pair_series(part, k, dt, scheme, state, done, n_steps, delta0, n_renorm,
+                                     n_count_from, empty)
+            for m in range(sigma.shape[0]):
+                buf[0, m, 0] = buf[m_steps, m, 0]
+                buf[0, m, 1] = buf[m_steps, m, 1]
+            done += m_steps
+        out[offset + i] = total / ((n_steps - n_count_from) * dt)
+
+
+def _flow(flow, dt) -> FlowParams:
+    if flow is None:
+        flow = FlowParams()
+    if not isinstance(flow, FlowParams):
+        raise ValueError(f"flow must be a FlowParams, got {type(flow).__name__}")
+    return replace(flow, dt=check_positive("dt", dt))
+
+
+def lyapunov_samples(method: str = "tangent", time: float = DEFAULT_TIME, samples: int = DEFAULT_SAMPLES,
+                     seed: int = 0, dt: float = cv.DT, integrator: str = cv.INTEGRATOR, *,
+                     transient: float = DEFAULT_TRANSIENT, delta0: float = cv.DELTA0,
+                     renorm_time: float = DEFAULT_RENORM_TIME, flow: FlowParams | None = None,
+                     start: int = 0) -> np.ndarray:
+    """Per-sample growth rates (samples,): ln growth over ``time`` after ``transient``, divided by ``time``.
+
+    Sample i (``start <= i < start + samples``, ``start`` a multiple of
+    ``sampling.BLOCK``) is realization i of stream "lyapunov" with
+    ``(transient + time) / dt`` steps.  ``method="tangent"``: tangent dynamics
+    (Benettin); ``"pair"``: two tracers at ``delta0`` renormalized every
+    ``renorm_time``.  ``flow`` gives L, tau_f, u_rms (its dt is replaced by ``dt``).
+    The mean over samples estimates lambda (Sec. 2.1).
+    """
+    check_choice("method", method, METHODS)
+    fp = _flow(flow, dt)
+    n_time = check_multiple("time", time, fp.dt)
+    transient = check_nonnegative("transient", transient)
+    n_transient = 0 if transient == 0 else check_multiple("transient", transient, fp.dt)
+    samples = check_int("samples", samples, 1)
+    seed = check_seed("seed", seed)
+    scheme = _scheme(integrator)
+    delta0 = check_positive("delta0", delta0)
+    n_renorm = check_multiple("renorm_time", renorm_time, fp.dt)
+    start = check_int("start", start, 0)
+    if start % BLOCK:
+        raise ValueError(f"start must be a multiple of the block size {BLOCK}, got {start}")
+    n_steps = n_transient + n_time
+    out = np.empty(samples)
+    for b, first, count in blocks(samples, start=start):
+        rng = block_generator(seed, "lyapunov", b)
+        _block_samples(rng, count, METHODS.index(method), fp.L, fp.sigma, fp.decay, fp.noise, fp.k, fp.dt,
+                       scheme, n_steps, n_transient, delta0, n_renorm, CHUNK, out, first - start)
+    return out
+
+
+def lyapunov_samples_reference(method="tangent", time=1.0, samples=2, seed=0, dt=cv.DT, integrator=cv.INTEGRATOR,
+                               *, transient=0.0, delta0=cv.DELTA0, renorm_time=DEFAULT_RENORM_TIME, flow=None):
+    """Plain-NumPy reference of :func:`lyapunov_samples` (first block only; slow, for tests)."""
+    fp = _flow(flow, dt)
+    n_time = int(round(time / fp.dt))
+    n_transient = int(round(transient / fp.dt))
+    n_renorm = int(round(renorm_time / fp.dt))
+    rng = block_generator(seed, "lyapunov", 0)
+    out = np.empty(samples)
+    for i in range(samples):
+        x0, y0, theta = fp.L * rng.random(), fp.L * rng.random(), 2 * np.pi * rng.random()
+        amps = ou_series_reference(rng, n_transient + n_time, fp.sigma, fp.decay, fp.noise)
+        if method == "tangent":
+            total = tangent_series_reference(amps, fp.k, fp.dt, integrator, x0, y0, theta, n_transient)[0]
+        else:
+            total = pair_series_reference(amps, fp.k, fp.dt, integrator, x0, y0, theta, delta0, n_renorm,
+                                          n_transient)[0]
+        out[i] = total / (n_time * fp.dt)
+    return out
+
+
+def mean_stderr(x) -> tuple[float, float]:
+    """Mean and standard error (sample std / sqrt(n)) of independent samples."""
+    x = np.asarray(x, dtype=float)
+    se = float(x.std(ddof=1) / np.sqrt(x.size)) if x.size > 1 else float("nan")
+    return float(x.mean()), se
+
+
+def lyapunov_estimate(method: str = "tangent", time: float | None = None, samples: int | None = None,
+                      seed: int = 0, dt: float = cv.DT, integrator: str = cv.INTEGRATOR, *,
+                      transient: float = DEFAULT_TRANSIENT, delta0: float = cv.DELTA0,
+                      renorm_time: float = DEFAULT_RENORM_TIME, flow: FlowParams | None = None) -> dict:
+    """The Lyapunov exponent lambda (Sec. 2.1, paper value ~1.4) with its standard error, JSON-ready.
+
+    Mean of :func:`lyapunov_samples` over ``samples`` independent trajectories of
+    ``time`` time units (defaults ``DEFAULT_SAMPLES``, ``DEFAULT_TIME``); the
+    standard error is the sample std / sqrt(samples).  Entry point of
+    ``python -m lagpair lyapunov``.
+    """
+    check_choice("method", method, METHODS)
+    time = DEFAULT_TIME if time is None else time
+    samples = DEFAULT_SAMPLES if samples is None else samples
+    rates = lyapunov_samples(method, time, samples, seed, dt, integrator, transient=transient, delta0=delta0,
+                             renorm_time=renorm_time, flow=flow)
+    lam, se = mean_stderr(rates)
+    fp = _flow(flow, dt)
+    out = {"lambda": lam, "stderr": se, "method": method, "time": float(time), "samples": int(samples),
+           "seed": int(seed), "dt": float(fp.dt), "integrator": integrator, "transient": float(transient),
+           "L": fp.L, "tau_f": fp.tau_f, "u_rms": fp.u_rms}
+    if method == "pair":
+        out.update({"delta0": float(delta0), "renorm_time": float(renorm_time)})
+    return out
+
+
+# ---------------------------------------------------------------------------
+# finite-time exponents over T_max (the episodes of the control problem)
+# ---------------------------------------------------------------------------
+
+@njit(cache=True)
+def _block_ftle(rng, count, L, sigma, decay, noise, k, dt, scheme, n_steps, horizons, out, offset):
+    """FTLE at the steps ``horizons`` (H,) of ``count`` realizations: out[offset + i, h]."""
+    amps = np.empty((n_steps + 1, sigma.shape[0], 2))
+    history = np.empty(n_steps)
+    state = np.empty(4)
+    for i in range(count):
+        x0, y0, theta = draw_realization(rng, L, sigma, decay, noise, amps)
+        state[0] = x0
+        state[1] = y0
+        state[2] = np.cos(theta)
+        state[3] = np.sin(theta)
+        tangent_series(amps, k, dt, scheme, state, 0, 0, history)
+        cum = 0.0
+        h = 0
+        for n in range(n_steps):
+            cum += history[n]
+            while h < horizons.shape[0] and horizons[h] == n + 1:
+                out[offset + i, h] = cum / ((n + 1) * dt)
+                h += 1
+
+
+def ftle_samples(samples: int = 10_000, seed: int = 0, T_max: float = cv.T_MAX, dt: float = cv.DT,
+                 integrator: str = cv.INTEGRATOR, *, horizons=None, flow: FlowParams | None = None,
+                 start: int = 0) -> np.ndarray:
+    """Finite-time Lyapunov exponents gamma_T = ln(|R(T)|/|R(0)|) / T of independent tracers.
+
+    Realizations of stream "lyapunov" with ``T_max / dt`` steps (stationary
+    flow, uniform position and orientation, as an episode); with the default
+    ``horizons=None`` returns gamma_{T_max} (samples,), which is -R_lambda of the
+    passive policy (Eqs. Rtot, totalRlambda).  With ``horizons`` (times <= T_max,
+    multiples of dt) returns (samples, H): gamma_T at each T along the same trajectories.
+    """
+    fp = _flow(flow, dt)
+    n_steps = check_multiple("T_max", T_max, fp.dt)
+    samples = check_int("samples", samples, 1)
+    seed = check_seed("seed", seed)
+    scheme = _scheme(integrator)
+    start = check_int("start", start, 0)
+    if start % BLOCK:
+        raise ValueError(f"start must be a multiple of the block size {BLOCK}, got {start}")
+    if horizons is None:
+        hs = np.array([n_steps], dtype=np.int64)
+    else:
+        hs = np.array([check_multiple("horizons", h, fp.dt) for h in np.atleast_1d(horizons)], dtype=np.int64)
+        if np.any(hs > n_steps) or np.any(np.diff(hs) <= 0):
+            raise ValueError(f"horizons must increase and be <= T_max = {T_max}, got {horizons!r}")
+    out = np.empty((samples, hs.size))
+    for b, first, count in blocks(samples, start=start):
+        rng = block_generator(seed, "lyapunov", b)
+        _block_ftle(rng, count, fp.L, fp.sigma, fp.decay, fp.noise, fp.k, fp.dt, scheme, n_steps, hs, out,
+                    first - start)
+    return out[:, 0] if horizons is None else out
+
+
+def ftle_statistics(gamma) -> dict:
+    """Mean, std, skewness of FTLE samples with standard errors (bootstrap-free: normal-theory for the mean/std)."""
+    g = np.asarray(gamma, dtype=float)
+    n = g.size
+    mean, se = mean_stderr(g)
+    std = float(g.std(ddof=1))
+    z = (g - g.mean()) / std
+    return {"n": int(n), "mean": mean, "mean_stderr": se, "std": std,
+            "std_stderr": float(std * np.sqrt((np.mean(z**4) - 1) / (4 * n))),
+            "skewness": float(np.mean(z**3)), "min": float(g.min()), "max": float(g.max()),
+            "fraction_negative": float(np.mean(g < 0))}
+
+
+# ---------------------------------------------------------------------------
+# pair separation histories and the linear regime
+# ---------------------------------------------------------------------------
+
+def _realizations(samples, seed, n_steps, fp):
+    """Yield (x0, y0, theta, amps) of realizations 0.. of stream "lyapunov" (draw_realization order)."""
+    amps = np.empty((n_steps + 1, fp.sigma.size, 2))
+    for b, first, count in blocks(samples):
+        rng = block_generator(seed, "lyapunov", b)
+        for _ in range(count):
+            x0, y0, theta = draw_realization(rng, fp.L, fp.sigma, fp.decay, fp.noise, amps)
+            yield x0, y0, theta, amps
+
+
+def separation_histories(delta0s, samples: int = 200, time: float = 15.0, seed: int = 0, dt: float = cv.DT,
+                         integrator: str = cv.INTEGRATOR, *, flow: FlowParams | None = None) -> dict:
+    """ln delta(t) of unrenormalized tracer pairs, and the tangent prediction, on the same flows.
+
+    For each realization (stream "lyapunov", ``time / dt`` steps) and each initial
+    separation in ``delta0s``, a pair starts at X and X + delta0 (cos theta, sin theta);
+    the tangent vector starts along the same direction.  Returns a dict with
+    ``t`` (n+1,), ``log_sep`` (D, samples, n+1) = ln delta(t), ``log_tangent``
+    (samples, n+1) = ln|R(t)| (|R(0)| = 1), ``delta0s``.
+    """
+    fp = _flow(flow, dt)
+    n_steps = check_multiple("time", time, fp.dt)
+    samples = check_int("samples", samples, 1)
+    scheme = _scheme(integrator)
+    d0 = np.array([check_positive("delta0s", d) for d in np.atleast_1d(delta0s)])
+    log_sep = np.zeros((d0.size, samples, n_steps + 1))
+    log_tan = np.zeros((samples, n_steps + 1))
+    hist = np.empty(n_steps)
+    for i, (x0, y0, theta, amps) in enumerate(_realizations(samples, check_seed("seed", seed), n_steps, fp)):
+        tangent_series(amps, fp.k, fp.dt, scheme, np.array([x0, y0, np.cos(theta), np.sin(theta)]), 0, 0, hist)
+        log_tan[i, 1:] = np.cumsum(hist)
+        for j, d in enumerate(d0):
+            state = np.array([x0, y0, d * np.cos(theta), d * np.sin(theta)])
+            pair_series(amps, fp.k, fp.dt, scheme, state, 0, n_steps + 1, d, n_steps + 1, 0, hist)
+            log_sep[j, i, 0] = np.log(d)
+            log_sep[j, i, 1:] = np.log(d) + np.cumsum(hist)
+    return {"t": fp.dt * np.arange(n_steps + 1), "log_sep": log_sep, "log_tangent": log_tan, "delta0s": d0,
+            "samples": samples, "seed": seed, "dt": fp.dt, "integrator": integrator}
+
+
+def linear_regime(delta0s=tuple(10.0**-e for e in range(14, 2, -1)), samples: int = 1000,
+                  seed: int = 0, T_max: float = cv.T_MAX, dt: float = cv.DT, integrator: str = cv.INTEGRATOR,
+                  *, flow: FlowParams | None = None) -> dict:
+    """How well a pair started at ``delta0`` follows the tangent (linear) prediction over T_max.
+
+    On the same realizations (stream "lyapunov", ``T_max / dt`` steps), compares
+    the pair's ln(delta(T_max)/delta0) with the tangent ln|R(T_max)| from the same
+    start and direction, for each ``delta0``.  Returns per delta0 the per-sample
+    deviations ``dev`` (D, samples) = ln(delta(T)/delta0) - ln|R(T)| and the
+    largest separation reached ``max_sep`` (D, samples) in units of L; the
+    tangent ln|R(T_max)| ``log_tangent`` (samples,).  Deviations grow like delta0
+    (curvature of the flow) at large delta0 and like eps/delta0 (round-off in
+    u(X_2) - u(X_1)) at small delta0.
+    """
+    fp = _flow(flow, dt)
+    n_steps = check_multiple("T_max", T_max, fp.dt)
+    samples = check_int("samples", samples, 1)
+    scheme = _scheme(integrator)
+    d0 = np.array([check_positive("delta0s", d) for d in np.atleast_1d(delta0s)])
+    dev = np.empty((d0.size, samples))
+    max_sep = np.empty((d0.size, samples))
+    log_tan = np.empty(samples)
+    empty = np.empty(0)
+    for i, (x0, y0, theta, amps) in enumerate(_realizations(samples, check_seed("seed", seed), n_steps, fp)):
+        log_tan[i] = tangent_series(amps, fp.k, fp.dt, scheme, np.array([x0, y0, np.cos(theta), np.sin(theta)]),
+                                    0, 0, empty)
+        for j, d in enumerate(d0):
+            state = np.array([x0, y0, d * np.cos(theta), d * np.sin(theta), d])
+            # never renormalized before the end: n_renorm > n_steps; the final rescaling returns ln(delta(T)/delta0)
+            g = pair_series(amps, fp.k, fp.dt, scheme, state, 0, n_steps, d, n_steps + 1, 0, empty)
+            dev[j, i] = g - log_tan[i]
+            max_sep[j, i] = state[4] / fp.L
+    return {"delta0s": d0, "dev": dev, "max_sep": max_sep, "log_tangent": log_tan, "samples": samples,
+            "seed": seed, "T_max": float(T_max), "dt": fp.dt, "integrator": integrator}
+
+
+def linear_regime_verdict(result: dict, delta0: float = cv.DELTA0, tol: float = 0.01, quantile: float = 0.99) -> dict:
+    """Does a pair started at ``delta0`` stay in the linear regime over T_max?
+
+    Criterion: the ``quantile`` (0.99) of |ln(delta(T_max)/delta0) - ln|R(T_max)||
+    is below ``tol`` (0.01): 99 % of the pairs end within 1 % of the tangent
+    (linear) prediction, i.e. their finite-time exponent (-R_lambda) is off by
+    less than 0.01 / T_max ~ 2e-3.  Also reports the rms and mean deviation
+    (with its standard error), the fraction of pairs beyond ``tol``, and the
+    largest separation reached (units of L; the flow scale is L / (2 pi)).
+    """
+    d0 = result["delta0s"]
+    j = int(np.argmin(np.abs(np.log(d0) - np.log(delta0))))
+    if not np.isclose(d0[j], delta0, rtol=1e-9):
+        raise ValueError(f"delta0 must be one of the measured separations {d0.tolist()}, got {delta0!r}")
+    dev = np.abs(result["dev"][j])
+    mean, se = mean_stderr(result["dev"][j])
+    q = float(np.quantile(dev, quantile))
+    return {"delta0": float(d0[j]), "quantile": quantile, "dev_quantile": q, "fraction_beyond_tol": float(np.mean(dev > tol)),
+            "rms_dev": float(np.sqrt(np.mean(dev**2))), "mean_dev": mean, "mean_dev_stderr": se,
+            "max_sep": float(result["max_sep"][j].max()), "median_max_sep": float(np.median(result["max_sep"][j])),
+            "tol": tol, "holds": bool(q < tol)}
+
+
+def linear_window(result: dict, tol: float = 0.01, quantile: float = 0.99) -> np.ndarray:
+    """The measured separations delta0 for which :func:`linear_regime_verdict` holds."""
+    return np.array([d for d in result["delta0s"] if linear_regime_verdict(result, d, tol, quantile)["holds"]])
+
+
+# ---------------------------------------------------------------------------
+# convergence in dt and integrator
+# ---------------------------------------------------------------------------
+
+def convergence_study(dts=(0.05, 0.02, 0.01, 0.005), integrators=INTEGRATORS, time: float = 150.0,
+                      samples: int = 60, seed: int = 0, *, transient: float = DEFAULT_TRANSIENT,
+                      flow: FlowParams | None = None) -> dict:
+    """lambda (tangent method) for each time step in ``dts`` and integrator in ``integrators``.
+
+    Each (dt, integrator) is an independent estimate (:func:`lyapunov_samples`,
+    ``samples`` trajectories of ``time``), so differences have the stderr
+    sqrt(se_1^2 + se_2^2).  Common random numbers would not help here: with the
+    OU amplitudes subsampled from a finer grid, trajectories computed at two time
+    steps separate within T_max (the sub-grid fluctuations of the amplitudes,
+    O(dt^{3/2}) per step, are amplified by the chaos), and the per-sample rates
+    over long times are then nearly uncorrelated (we measured correlations ~0.1).
+    Returns ``lam`` and ``stderr`` (n_dt, n_int) with the budget.
+    """
+    dts = tuple(float(check_positive("dts", d)) for d in dts)
+    integrators = tuple(integrators)
+    for name in integrators:
+        _scheme(name)
+    lam = np.empty((len(dts), len(integrators)))
+    se = np.empty_like(lam)
+    for a, dt in enumerate(dts):
+        for b, name in enumerate(integrators):
+            rates = lyapunov_samples("tangent", time, samples, seed, dt, name, transient=transient, flow=flow)
+            lam[a, b], se[a, b] = mean_stderr(rates)
+    return {"dts": np.array(dts), "integrators": integrators, "lam": lam, "stderr": se, "time": float(time),
+            "samples": int(samples), "seed": int(seed), "transient": float(transient)}
