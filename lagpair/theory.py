@@ -1,0 +1,497 @@
+r"""The heuristic tau -> 0 analysis of paper Sec. 4.2, and what breaks it at finite tau.
+
+Two different lambdas appear in Sec. 4.2 and must not be confused:
+
+* ``lam_norm`` (= 1.4, ``conventions.LAMBDA_NORM``) is the FIXED normalization
+  constant inside r_E, Eq. (rE).  It only converts swimming time into reward.
+* ``lam`` is the uncontrolled (passive) finite-time Lyapunov exponent of the
+  episodes, lam = -<R_lambda>_passive = <ln(dX(T_max)/dX(0))> / T_max.  It is a
+  measured property of the flow; for T_max = 5.5 it is close to, but not
+  exactly, 1.4 (the finite horizon and the random initial orientation lower it
+  slightly from the infinite-time exponent).
+
+The time budget of an episode splits T_max = T_0 + T_1 + T_2 by the number of
+swimming agents N_a (Eq. rE).  For the longitudinal actions of the 81
+heuristics (passive, one toward, both toward) the relative velocity is
+-N_a f dX n_par, so in the tau -> 0 limit
+
+.. math:: \lambda_c \simeq \frac{\lambda T_{max} - f\,(2T_2 + T_1)}{T_{max}}          \quad\text{(Sec. 4.2; the paper prints } -(2fT_2 - fT_1)\text{, a sign typo)}
+
+.. math:: \langle R_E\rangle = -\frac{\lambda_{norm}}{T_{max}}(2T_2 + T_1)             \quad\text{(exact for every tau)}
+
+.. math:: \langle R_\lambda\rangle \simeq -\lambda - \frac{f}{\lambda_{norm}}\langle R_E\rangle  \quad\text{Eq. (linearity\_Rlambda\_Re)}
+
+.. math:: \langle R_{tot}\rangle \simeq -\lambda + \langle R_E\rangle\Big(\beta - \frac{f}{\lambda_{norm}}\Big),
+          \qquad \beta_c = f/\lambda_{norm}.
+
+This module computes the time budget along episodes (a numba kernel and its
+NumPy reference), the formulas above, a weighted least-squares line fit of the
+heuristic points with two kinds of error bars, and, for finite tau, the
+"memory" of the separation direction that explains why a push frozen for a
+time tau stops paying when tau is of order 1/lambda or larger.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from .actions import RELATIVE, SWIMMERS
+from .evaluation import Evaluation
+from .linear import interval_maps, linear_decision, linear_episode_reference
+from .params import ControlParams
+from .policies import check_policies
+from .sampling import BLOCK, block_generator, blocks, draw_realization
+from .validation import check_finite, check_int, check_nonnegative, check_positive, check_seed
+
+__all__ = [
+    "episode_times",
+    "episode_times_reference",
+    "TimeBudget",
+    "time_budget",
+    "time_budget_reference",
+    "lambda_c_estimate",
+    "R_E_from_times",
+    "linear_law",
+    "beta_c",
+    "R_tot_linear",
+    "LineFit",
+    "fit_line",
+    "fit_line_flows",
+    "swimming_efficiency",
+    "DirectionMemory",
+    "direction_memory",
+]
+
+
+# ---------------------------------------------------------------------------
+# time budget T_0, T_1, T_2 along episodes
+# ---------------------------------------------------------------------------
+
+@njit(cache=True)
+def episode_times(G_dec, Phi, Psi, theta, policy, relative, swimmers, steps, dt, f, c, lam_norm, T_max):
+    """One linear-model episode: (R_lambda, R_E, T_0, T_1, T_2).
+
+    The same episode as :func:`lagpair.linear.linear_episode` (Eqs. rlambda, rE,
+    Rtot), which also accumulates T_k, the time spent with k = N_a agents swimming
+    (interval j lasts steps[j] * dt).
+    """
+    nx = np.cos(theta)
+    ny = np.sin(theta)
+    R_lambda = 0.0
+    R_E = 0.0
+    T0 = 0.0
+    T1 = 0.0
+    T2 = 0.0
+    for j in range(steps.shape[0]):
+        s, _, _, _ = linear_decision(G_dec[j], Phi[j], Psi[j], nx, ny, -1, relative, f, c)
+        a = policy[s]
+        s, nx, ny, g = linear_decision(G_dec[j], Phi[j], Psi[j], nx, ny, a, relative, f, c)
+        duration = steps[j] * dt
+        R_lambda -= g / T_max
+        # the same expression as linear_episode, so that R_E agrees to the last bit
+        R_E -= lam_norm * steps[j] * dt * swimmers[a] / T_max
+        if swimmers[a] == 0:
+            T0 += duration
+        elif swimmers[a] == 1:
+            T1 += duration
+        else:
+            T2 += duration
+    return R_lambda, R_E, T0, T1, T2
+
+
+def episode_times_reference(G_dec, Phi, Psi, theta, policy, relative, swimmers, steps, dt, f, c, lam_norm, T_max):
+    """Plain-NumPy reference of :func:`episode_times`, from the actions of ``linear_episode_reference``."""
+    R_lambda, R_E, _, actions = linear_episode_reference(G_dec, Phi, Psi, theta, policy, relative, swimmers,
+                                                         steps, dt, f, c, lam_norm, T_max)
+    durations = np.asarray(steps) * dt
+    n_a = np.asarray(swimmers)[actions]
+    T = [float(durations[n_a == k].sum()) for k in (0, 1, 2)]
+    return (R_lambda, R_E, *T)
+
+
+@njit(cache=True)
+def _block_times(rng, count, policies, L, sigma, decay, noise, k, dt, steps, relative, swimmers,
+                 f, c, lam_norm, T_max, out_lambda, out_E, out_T, offset):
+    n_steps = 0
+    for j in range(steps.shape[0]):
+        n_steps += steps[j]
+    J = steps.shape[0]
+    amps = np.empty((n_steps + 1, sigma.shape[0], 2))
+    G = np.empty((J, 2, 2))
+    Phi = np.empty((J, 2, 2))
+    Psi = np.empty((J, 2, 2))
+    for i in range(count):
+        x0, y0, theta = draw_realization(rng, L, sigma, decay, noise, amps)
+        interval_maps(amps, k, dt, x0, y0, steps, G, Phi, Psi)
+        for p in range(policies.shape[0]):
+            rl, re, t0, t1, t2 = episode_times(G, Phi, Psi, theta, policies[p], relative, swimmers, steps, dt,
+                                               f, c, lam_norm, T_max)
+            out_lambda[p, offset + i] = rl
+            out_E[p, offset + i] = re
+            out_T[p, offset + i, 0] = t0
+            out_T[p, offset + i, 1] = t1
+            out_T[p, offset + i, 2] = t2
+
+
+@dataclass(frozen=True)
+class TimeBudget:
+    """Per-flow rewards and time budget of P policies on the same V flows (linear model).
+
+    R_lambda, R_E : (P, V), identical to :func:`lagpair.evaluation.evaluate` for the
+    same (policies, params, n_flows, seed, stream); T : (P, V, 3), the times T_0, T_1, T_2.
+    """
+
+    R_lambda: np.ndarray
+    R_E: np.ndarray
+    T: np.ndarray
+    params: ControlParams
+    seed: int
+
+    @property
+    def n_flows(self) -> int:
+        return self.R_lambda.shape[1]
+
+    def as_evaluation(self) -> Evaluation:
+        """The rewards as an :class:`~lagpair.evaluation.Evaluation` (for its statistics)."""
+        return Evaluation(self.R_lambda, self.R_E, self.params, self.seed, "linear")
+
+    def mean_times(self):
+        """(mean, stderr) of (T_0, T_1, T_2) per policy, each of shape (P, 3)."""
+        V = self.n_flows
+        se = self.T.std(axis=1, ddof=1) / np.sqrt(V) if V > 1 else np.full(self.T.shape[::2], np.nan)
+        return self.T.mean(axis=1), se
+
+
+def _check_params(params):
+    params = ControlParams() if params is None else params
+    if not isinstance(params, ControlParams):
+        raise ValueError(f"params must be a ControlParams, got {type(params).__name__}")
+    return params
+
+
+def time_budget(policies, params: ControlParams | None = None, n_flows: int = 1024, seed: int = 0,
+                stream: str = "validation") -> TimeBudget:
+    """Rewards and time budget T_0, T_1, T_2 of each policy (P, 16) on flows 0..n_flows-1 of (seed, stream)."""
+    params = _check_params(params)
+    pol = check_policies(policies)
+    n_flows = check_int("n_flows", n_flows, 1)
+    seed = check_seed("seed", seed)
+    fp = params.flow
+    steps = params.steps
+    P = pol.shape[0]
+    out_lambda = np.empty((P, n_flows))
+    out_E = np.empty((P, n_flows))
+    out_T = np.empty((P, n_flows, 3))
+    for b, first, count in blocks(n_flows, start=0, block=BLOCK):
+        rng = block_generator(seed, stream, b)
+        _block_times(rng, count, pol, fp.L, fp.sigma, fp.decay, fp.noise, fp.k, fp.dt, steps, RELATIVE, SWIMMERS,
+                     params.f, params.c, params.lam_norm, params.T_max, out_lambda, out_E, out_T, first)
+    return TimeBudget(out_lambda, out_E, out_T, params, seed)
+
+
+def time_budget_reference(policies, params: ControlParams | None = None, n_flows: int = 8, seed: int = 0,
+                          stream: str = "validation") -> TimeBudget:
+    """Slow reference of :func:`time_budget` (NumPy interval maps and episodes); for tests, few flows."""
+    from .linear import interval_maps_reference
+
+    params = _check_params(params)
+    pol = check_policies(policies)
+    n_flows = check_int("n_flows", n_flows, 1)
+    fp = params.flow
+    steps = params.steps
+    P = pol.shape[0]
+    out_lambda = np.empty((P, n_flows))
+    out_E = np.empty((P, n_flows))
+    out_T = np.empty((P, n_flows, 3))
+    amps = np.empty((params.n_steps + 1, fp.sigma.size, 2))
+    for b, first, count in blocks(n_flows, start=0, block=BLOCK):
+        rng = block_generator(seed, stream, b)
+        for i in range(first, first + count):
+            x0, y0, theta = draw_realization(rng, fp.L, fp.sigma, fp.decay, fp.noise, amps)
+            G, Phi, Psi = interval_maps_reference(amps, fp.k, fp.dt, x0, y0, steps)
+            for p in range(P):
+                rl, re, t0, t1, t2 = episode_times_reference(G, Phi, Psi, theta, pol[p], RELATIVE, SWIMMERS, steps,
+                                                             fp.dt, params.f, params.c, params.lam_norm,
+                                                             params.T_max)
+                out_lambda[p, i], out_E[p, i] = rl, re
+                out_T[p, i] = (t0, t1, t2)
+    return TimeBudget(out_lambda, out_E, out_T, params, seed)
+
+
+# ---------------------------------------------------------------------------
+# the formulas of Sec. 4.2
+# ---------------------------------------------------------------------------
+
+def lambda_c_estimate(T1, T2, lam: float, f: float, T_max: float):
+    """Controlled Lyapunov exponent estimate lambda_c ~ lam - f (2 T_2 + T_1) / T_max (Sec. 4.2, sign corrected).
+
+    ``lam`` is the uncontrolled exponent.  The paper prints
+    (lam T_max - (2 f T_2 - f T_1)) / T_max: with one swimmer the pair closes at
+    rate f, with two at 2f, so both terms lower lambda_c and the minus before
+    f T_1 is a typo for a plus.  Valid for tau -> 0 and longitudinal actions.
+    """
+    lam = check_finite("lam", lam)
+    f = check_nonnegative("f", f)
+    T_max = check_positive("T_max", T_max)
+    return lam - f * (2.0 * np.asarray(T2) + np.asarray(T1)) / T_max
+
+
+def R_E_from_times(T1, T2, lam_norm: float, T_max: float):
+    """<R_E> = -(lam_norm / T_max)(2 T_2 + T_1) (Sec. 4.2; exact, per episode, for any tau: Eq. rE summed)."""
+    lam_norm = check_positive("lam_norm", lam_norm)
+    T_max = check_positive("T_max", T_max)
+    return -lam_norm * (2.0 * np.asarray(T2) + np.asarray(T1)) / T_max
+
+
+def linear_law(R_E, lam: float, f: float, lam_norm: float):
+    """<R_lambda> ~ -lam - (f / lam_norm) <R_E>, Eq. (linearity_Rlambda_Re): intercept -lam, slope -f/lam_norm."""
+    lam = check_finite("lam", lam)
+    f = check_nonnegative("f", f)
+    lam_norm = check_positive("lam_norm", lam_norm)
+    return -lam - (f / lam_norm) * np.asarray(R_E)
+
+
+def beta_c(f: float, lam_norm: float) -> float:
+    """beta_c = f / lam_norm: below it swim all the time, above it never (Sec. 4.2, tau -> 0)."""
+    return check_nonnegative("f", f) / check_positive("lam_norm", lam_norm)
+
+
+def R_tot_linear(R_E, beta: float, lam: float, f: float, lam_norm: float):
+    """<R_tot> ~ -lam + <R_E> (beta - f / lam_norm) (Sec. 4.2, Eq. totreward with the linear law)."""
+    beta = check_finite("beta", beta)
+    return -check_finite("lam", lam) + np.asarray(R_E) * (beta - beta_c(f, lam_norm))
+
+
+# ---------------------------------------------------------------------------
+# line fits
+# ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class LineFit:
+    """y = slope * x + intercept, with standard errors and the method that gave them.
+
+    method "wls": weighted least squares with the points taken as independent
+    (closed form; errors from the sigma_i as given, not rescaled by chi2);
+    method "jackknife": the same estimator, errors from deleting groups of flows
+    (valid when the points are correlated, as on common random numbers).
+    chi2 is the weighted sum of squared residuals, dof = n_points - 2.
+    """
+
+    slope: float
+    intercept: float
+    slope_err: float
+    intercept_err: float
+    chi2: float
+    dof: int
+    method: str
+
+    def __call__(self, x):
+        return self.slope * np.asarray(x) + self.intercept
+
+
+def _wls(x, y, sigma):
+    """Closed-form weighted least squares (exact, unlike an iterative optimizer): slope, intercept, cov, chi2."""
+    w = 1.0 / sigma**2
+    S, Sx, Sy = w.sum(), (w * x).sum(), (w * y).sum()
+    xc = x - Sx / S  # centred, to avoid cancellation
+    Sxx = (w * xc * xc).sum()
+    slope = (w * xc * y).sum() / Sxx
+    intercept = (Sy - slope * Sx) / S
+    # covariance of (slope, intercept) for independent errors sigma
+    x_mean = Sx / S
+    cov = np.array([[1.0 / Sxx, -x_mean / Sxx], [-x_mean / Sxx, 1.0 / S + x_mean**2 / Sxx]])
+    chi2 = float(np.sum(w * (y - slope * x - intercept) ** 2))
+    return float(slope), float(intercept), cov, chi2
+
+
+def _check_xy(x, y, sigma=None):
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if x.ndim != 1 or x.shape != y.shape or x.size < 3:
+        raise ValueError(f"x and y must be 1-d arrays of the same length >= 3, got shapes {x.shape}, {y.shape}")
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        raise ValueError("x and y must be finite")
+    if np.ptp(x) == 0:
+        raise ValueError("x must not be constant (the slope is undefined)")
+    if sigma is None:
+        return x, y, None
+    sigma = np.broadcast_to(np.asarray(sigma, dtype=float), x.shape)
+    if not (np.all(np.isfinite(sigma)) and np.all(sigma > 0)):
+        raise ValueError("sigma must be finite and > 0")
+    return x, y, sigma
+
+
+def fit_line(x, y, sigma) -> LineFit:
+    """Weighted least-squares line through points (x_i, y_i) with errors sigma_i on y, taken independent."""
+    x, y, sigma = _check_xy(x, y, sigma)
+    slope, intercept, cov, chi2 = _wls(x, y, sigma)
+    return LineFit(slope, intercept, float(np.sqrt(cov[0, 0])), float(np.sqrt(cov[1, 1])), chi2, x.size - 2, "wls")
+
+
+def fit_line_flows(R_E, R_lambda, n_groups: int = 32, baseline=None) -> LineFit:
+    """Line <R_lambda>_p = slope <R_E>_p + intercept through P policies evaluated on the same V flows.
+
+    ``R_E``, ``R_lambda`` are per-flow arrays (P, V).  The estimate is the WLS
+    fit of the means weighted by the stderrs of <R_lambda> (as :func:`fit_line`);
+    its errors come from a delete-a-group jackknife over ``n_groups`` contiguous
+    groups of flows, with the weights held fixed.  Unlike the WLS errors they
+    account for the strong correlation between policies (common random
+    numbers) and for the noise in <R_E>.
+
+    ``baseline`` (V,), optional: per-flow values subtracted from every row of
+    R_lambda before fitting (e.g. the passive R_lambda of the same flows).  The
+    slope and the weights are unchanged; the intercept becomes the paired
+    offset to the baseline, and its jackknife error that of a paired difference.
+    """
+    R_E = np.asarray(R_E, dtype=float)
+    R_lambda = np.asarray(R_lambda, dtype=float)
+    if R_E.ndim != 2 or R_E.shape != R_lambda.shape:
+        raise ValueError(f"R_E and R_lambda must be per-flow arrays of the same shape (P, V), got {R_E.shape}, "
+                         f"{R_lambda.shape}")
+    P, V = R_E.shape
+    n_groups = check_int("n_groups", n_groups, 2, V)
+    sigma = R_lambda.std(axis=1, ddof=1) / np.sqrt(V)
+    if baseline is not None:
+        baseline = np.asarray(baseline, dtype=float)
+        if baseline.shape != (V,) or not np.all(np.isfinite(baseline)):
+            raise ValueError(f"baseline must be a finite per-flow array of shape ({V},), got {baseline.shape}")
+        R_lambda = R_lambda - baseline[None, :]
+    x, y = R_E.mean(axis=1), R_lambda.mean(axis=1)
+    x, y, sigma = _check_xy(x, y, sigma)
+    slope, intercept, _, chi2 = _wls(x, y, sigma)
+    edges = np.linspace(0, V, n_groups + 1).astype(int)
+    sum_x, sum_y = R_E.sum(axis=1), R_lambda.sum(axis=1)
+    estimates = np.empty((n_groups, 2))
+    for g in range(n_groups):
+        lo, hi = edges[g], edges[g + 1]
+        m = V - (hi - lo)
+        xg = (sum_x - R_E[:, lo:hi].sum(axis=1)) / m
+        yg = (sum_y - R_lambda[:, lo:hi].sum(axis=1)) / m
+        estimates[g, 0], estimates[g, 1], _, _ = _wls(xg, yg, sigma)
+    var = (n_groups - 1) / n_groups * np.sum((estimates - estimates.mean(axis=0)) ** 2, axis=0)
+    return LineFit(slope, intercept, float(np.sqrt(var[0])), float(np.sqrt(var[1])), chi2, P - 2, "jackknife")
+
+
+# ---------------------------------------------------------------------------
+# finite tau: how much of the ideal gain a frozen push delivers
+# ---------------------------------------------------------------------------
+
+def swimming_efficiency(evaluation: Evaluation, i: int, passive_index: int):
+    """(eta, stderr): the gain of policy i over passive in R_lambda, relative to the tau -> 0 prediction.
+
+    eta = (<R_lambda>_i - <R_lambda>_passive) / (-(f / lam_norm) <R_E>_i); eta = 1 on the
+    line of Eq. (linearity_Rlambda_Re).  The numerator is a paired difference on
+    common random numbers; the error is propagated to first order per flow.
+    """
+    if not isinstance(evaluation, Evaluation):
+        raise ValueError(f"evaluation must be an Evaluation, got {type(evaluation).__name__}")
+    P = evaluation.n_policies
+    i = check_int("i", i, 0, P - 1)
+    passive_index = check_int("passive_index", passive_index, 0, P - 1)
+    p = evaluation.params
+    gain = evaluation.R_lambda[i] - evaluation.R_lambda[passive_index]
+    ideal = -(p.f / p.lam_norm) * evaluation.R_E[i]
+    G, D = gain.mean(), ideal.mean()
+    if D == 0:
+        raise ValueError(f"policy {i} never swims: its efficiency is undefined")
+    eta = G / D
+    # ratio of means: per-flow linearization eta_v = (gain_v - eta ideal_v) / D
+    V = gain.size
+    se = float(np.std((gain - eta * ideal) / D, ddof=1) / np.sqrt(V)) if V > 1 else float("nan")
+    return float(eta), se
+
+
+@dataclass(frozen=True)
+class DirectionMemory:
+    """Memory of the separation direction along passive episodes (linear model).
+
+    lags : (S+1,) times s = 0, dt, ..., s_max.
+    alignment : <n(t) . n(t+s)>, how far the separation direction has turned after s.
+    push : <(|R(t)| / |R(t+s)|) n(t) . n(t+s)>, the share of a push aimed along n(t)
+        with magnitude f|R(t)| that still acts along the separation at t + s.
+    Both are averaged over the flows and over all start times t on the dt grid
+    with t + s_max <= T_max, with their standard errors over flows.
+    """
+
+    lags: np.ndarray
+    alignment: np.ndarray
+    alignment_err: np.ndarray
+    push: np.ndarray
+    push_err: np.ndarray
+    n_flows: int
+
+    def predicted_efficiency(self, tau: float) -> float:
+        """First-order estimate of :func:`swimming_efficiency`: the push share averaged over an interval tau.
+
+        eta(tau) ~ (1/tau) int_0^tau push(s) ds (left Riemann sum on the dt grid,
+        as the push acts from t_j to t_j + tau).  Neglects the change of
+        direction caused by the swimming itself.
+        """
+        dt = self.lags[1] - self.lags[0]
+        m = _check_lag(tau, dt, self.lags[-1])
+        return float(self.push[:m].mean())
+
+
+def _check_lag(tau, dt, s_max) -> int:
+    from .validation import check_multiple
+
+    m = check_multiple("tau", tau, dt)
+    if m * dt > s_max + 1e-12:
+        raise ValueError(f"tau must be <= s_max = {s_max} of the direction memory, got {tau!r}")
+    return m
+
+
+def direction_memory(params: ControlParams | None = None, n_flows: int = 256, seed: int = 0,
+                     s_max: float = 1.5, stream: str = "diagnostics") -> DirectionMemory:
+    """Direction memory of passive separations (see :class:`DirectionMemory`); plain NumPy on dt-step maps.
+
+    Each flow is reduced to its one-step tangent maps (``interval_maps`` with
+    tau = dt); the passive unit separation n(t) and ln|R(t)| follow by products.
+    """
+    params = _check_params(params)
+    n_flows = check_int("n_flows", n_flows, 2)
+    seed = check_seed("seed", seed)
+    fp = params.flow
+    s_max = check_positive("s_max", s_max)
+    n_total = params.n_steps
+    S = _check_lag(s_max, fp.dt, params.T_max)
+    if S >= n_total:
+        raise ValueError(f"s_max must be < T_max = {params.T_max}, got {s_max!r}")
+    steps = np.ones(n_total, dtype=np.int64)
+    Phi_all = np.empty((n_flows, n_total, 2, 2))
+    theta = np.empty(n_flows)
+    amps = np.empty((n_total + 1, fp.sigma.size, 2))
+    G = np.empty((n_total, 2, 2))
+    Psi = np.empty((n_total, 2, 2))
+    for b, first, count in blocks(n_flows, start=0, block=BLOCK):
+        rng = block_generator(seed, stream, b)
+        for i in range(first, first + count):
+            x0, y0, theta[i] = draw_realization(rng, fp.L, fp.sigma, fp.decay, fp.noise, amps)
+            interval_maps(amps, fp.k, fp.dt, x0, y0, steps, G, Phi_all[i], Psi)
+    n = np.empty((n_flows, n_total + 1, 2))
+    log_r = np.zeros((n_flows, n_total + 1))
+    n[:, 0, 0], n[:, 0, 1] = np.cos(theta), np.sin(theta)
+    for j in range(n_total):
+        R = np.einsum("vab,vb->va", Phi_all[:, j], n[:, j])
+        r = np.linalg.norm(R, axis=1)
+        n[:, j + 1] = R / r[:, None]
+        log_r[:, j + 1] = log_r[:, j] + np.log(r)
+    starts = np.arange(0, n_total + 1 - S)
+    per_flow_align = np.empty((S + 1, n_flows))
+    per_flow_push = np.empty((S + 1, n_flows))
+    for s in range(S + 1):
+        dots = np.einsum("vja,vja->vj", n[:, starts], n[:, starts + s])
+        shrink = np.exp(log_r[:, starts] - log_r[:, starts + s])
+        per_flow_align[s] = dots.mean(axis=1)
+        per_flow_push[s] = (dots * shrink).mean(axis=1)
+    root = np.sqrt(n_flows)
+    return DirectionMemory(
+        lags=np.arange(S + 1) * fp.dt,
+        alignment=per_flow_align.mean(axis=1),
+        alignment_err=per_flow_align.std(axis=1, ddof=1) / root,
+        push=per_flow_push.mean(axis=1),
+        push_err=per_flow_push.std(axis=1, ddof=1) / root,
+        n_flows=n_flows,
+    )
