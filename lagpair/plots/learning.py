@@ -1,0 +1,362 @@
+"""Figures of chapters 6-7: learning curves (Fig. 4), the learned front (Fig. 5), <R_tot> vs beta and policy tables (Fig. 6).
+
+Every function takes results -- a :class:`lagpair.learning.LearningRun` or a
+:class:`lagpair.protocol.Study` -- and returns a matplotlib Figure; the
+caption-like title says which scale (runs, episodes, validation flows) made it.
+"""
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import FancyArrowPatch, Rectangle
+
+from ..actions import AGENT_DIRECTIONS
+from ..learning import LearningRun, counter_rotation
+from ..states import N_LEVELS
+
+__all__ = [
+    "running_mean",
+    "learning_curve_figure",
+    "study_curve_figure",
+    "front_figure",
+    "R_tot_vs_beta_figure",
+    "policy_table",
+    "policies_figure",
+    "beta_panel_figure",
+    "schedules_figure",
+    "q0_figure",
+]
+
+COLOR_TOT, COLOR_LAMBDA, COLOR_E = "tab:blue", "tab:red", "tab:blue"
+COLOR_LEARNED = "#56b4e9"
+COLOR_ACW_COUNTER, COLOR_CW_COUNTER = "#b7e4b0", "#fdd0a2"  # green, orange (paper Fig. 6)
+_PAR_LEVELS = ("strong contr.", "weak contr.", "weak exp.", "strong exp.")
+_PERP_LEVELS = ("strong CW", "weak CW", "weak ACW", "strong ACW")
+
+
+def running_mean(x, window: int) -> np.ndarray:
+    """Running average over ``window`` consecutive entries of the last axis ('valid' part only)."""
+    x = np.asarray(x, dtype=float)
+    window = int(min(max(1, window), x.shape[-1]))
+    c = np.cumsum(np.concatenate([np.zeros(x.shape[:-1] + (1,)), x], axis=-1), axis=-1)
+    return (c[..., window:] - c[..., :-window]) / window
+
+
+def _scale_text(study) -> str:
+    return (f"tau = {study.tau:g}; {study.seeds} runs x {study.episodes:,} episodes per beta, "
+            f"validated on {study.validate:,} flows")
+
+
+def learning_curve_figure(run: LearningRun, b: int = 0, window: int = 1500, title: str | None = None,
+                          figsize=(8, 4.6)):
+    """Fig. 4: per-episode R_tot of one learning run (gray) and its running average over ``window`` episodes.
+
+    Inset: the running averages of R_lambda (red) and R_E (blue) (Eqs. Rtot, rE).
+    """
+    tot = run.R_tot[b]
+    E = tot.size
+    window = min(window, E)
+    ep = np.arange(1, E + 1)
+    centre = ep[window - 1:] - (window - 1) / 2
+    fig, ax = plt.subplots(figsize=figsize)
+    ax.plot(ep, tot, color="0.75", lw=0.3, rasterized=True, label="single episodes")
+    ax.plot(centre, running_mean(tot, window), color=COLOR_TOT, lw=2, label=f"running average ({window} episodes)")
+    lo, hi = np.percentile(tot, [0.5, 99.5])
+    ax.set_ylim(lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
+    ax.set_xlabel("episode")
+    ax.set_ylabel(r"$R_{tot}$")
+    ax.legend(loc="lower right", fontsize=8)
+    ins = ax.inset_axes([0.45, 0.12, 0.33, 0.3])
+    ins.plot(centre, running_mean(run.R_lambda[b], window), color=COLOR_LAMBDA, lw=1.5)
+    ins.plot(centre, running_mean(run.R_E[b], window), color=COLOR_E, lw=1.5)
+    ins.set_title(r"$R_\lambda$ (red), $R_E$ (blue)", fontsize=8)
+    ins.tick_params(labelsize=7)
+    if title is None:
+        title = (f"learning at beta = {run.betas[b]:g}, tau = {run.params.tau:g}: run {run.run} of seed {run.seed}, "
+                 f"{E:,} episodes, Q0 = {run.q0[b]:g}")
+    ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def _study_curve(ax, study, b, k, window, inset=True):
+    cb = study.curve_bin
+    curves = study.curves[k, b].astype(float)  # bins x (mean R_tot, mean R_lambda, mean R_E, std R_tot)
+    nb = curves.shape[0]
+    ep = (np.arange(nb) + 0.5) * cb
+    w = max(1, int(round(window / cb)))
+    centre = running_mean(ep, w)
+    mean = running_mean(curves[:, 0], w)
+    std = np.sqrt(np.maximum(running_mean(curves[:, 3] ** 2 + curves[:, 0] ** 2, w) - mean**2, 0.0))
+    ax.fill_between(centre, mean - std, mean + std, color="0.85", lw=0, label="single episodes: mean +- std")
+    ax.plot(centre, mean, color=COLOR_TOT, lw=2, label=f"running average ({w * cb} episodes)")
+    ax.set_xlabel("episode")
+    ax.set_ylabel(r"$R_{tot}$")
+    if inset:
+        ins = ax.inset_axes([0.5, 0.12, 0.3, 0.28])
+        ins.plot(centre, running_mean(curves[:, 1], w), color=COLOR_LAMBDA, lw=1.3)
+        ins.plot(centre, running_mean(curves[:, 2], w), color=COLOR_E, lw=1.3)
+        ins.set_title(r"$R_\lambda$ (red), $R_E$ (blue)", fontsize=7)
+        ins.tick_params(labelsize=6)
+
+
+def study_curve_figure(study, b: int, k: int | None = None, window: int = 1500, figsize=(8, 4.4)):
+    """Fig. 4 from a study's stored curves (bins of ``study.curve_bin`` episodes): run ``k`` (default: the best)."""
+    k = int(study.best_run[b]) if k is None else int(k)
+    fig, ax = plt.subplots(figsize=figsize)
+    _study_curve(ax, study, b, k, window)
+    ax.legend(loc="lower right", fontsize=8)
+    ax.set_title(f"learning curve, beta = {study.betas[b]:g}, run {k}\n{_scale_text(study)}", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def _front(study):
+    from ..pareto import nondominated
+
+    pts = np.vstack([study.learned_mean.reshape(-1, 2), study.heuristic_mean])  # rows (R_lambda, R_E)
+    idx = nondominated(pts[:, ::-1])  # pareto.py takes rows (R_E, R_lambda), both maximized
+    front = pts[idx]
+    return front[np.argsort(front[:, 1])]
+
+
+def front_figure(study, lam: float | None = None, f: float | None = None, figsize=(8.5, 6)):
+    """Fig. 5: <R_lambda> vs <R_E> of every learned policy, the best per beta, the 81 heuristics,
+    the tau -> 0 line <R_lambda> = -lambda - (f/lambda) <R_E> (Eq. linearity_Rlambda_Re) and the Pareto front.
+
+    ``lam`` defaults to minus the passive policy's validated <R_lambda> (the measured
+    Lyapunov exponent) and the slope uses the normalization constant of Eq. (rE).
+    Inset: relative improvement of the best learned <R_tot> over naive and over passive vs beta.
+    """
+    from .. import conventions as cv
+    from ..protocol import NAIVE_ROW, PASSIVE_ROW
+
+    lam = -float(study.heuristic_mean[PASSIVE_ROW, 0]) if lam is None else float(lam)
+    f = cv.F_SWIM if f is None else float(f)
+    fig, ax = plt.subplots(figsize=figsize)
+    lm = study.learned_mean
+    ax.plot(lm[..., 1].ravel(), lm[..., 0].ravel(), "o", ms=5, mfc="none", mec=COLOR_LEARNED, alpha=0.6,
+            label="learned policies")
+    ax.plot(study.heuristic_mean[:, 1], study.heuristic_mean[:, 0], "^", color="k", ms=5, label="81 heuristics")
+    best = lm[study.best_run, np.arange(study.betas.size)]
+    ax.plot(best[:, 1], best[:, 0], "o", ms=10, color=COLOR_LEARNED, mec="k", mew=0.6,
+            label="best learned per beta")
+    for b, beta in enumerate(study.betas):
+        ax.annotate(f"{beta:g}", (best[b, 1], best[b, 0]), xytext=(5, 4), textcoords="offset points", fontsize=7)
+    for row, name, marker in ((NAIVE_ROW, "naive", "s"), (PASSIVE_ROW, "passive", "p")):
+        ax.plot(*study.heuristic_mean[row, ::-1], marker, ms=9, mfc="none", mec="k", mew=1.3)
+        ax.annotate(name, study.heuristic_mean[row, ::-1], xytext=(6, -10), textcoords="offset points", fontsize=8)
+    x = np.linspace(-2 * cv.LAMBDA_NORM, 0, 50)
+    ax.plot(x, -lam - (f / cv.LAMBDA_NORM) * x, "k--", lw=1, label=r"$\tau\to 0$: $-\lambda-(f/\lambda)R_E$")
+    front = _front(study)
+    ax.plot(front[:, 1], front[:, 0], "--", color="tab:blue", lw=1.2, label="Pareto front")
+    ax.set_xlabel(r"$\langle R_E\rangle$")
+    ax.set_ylabel(r"$\langle R_\lambda\rangle$")
+    ax.legend(loc="lower left", fontsize=8)
+    ax.set_title(f"Fig. 5: {_scale_text(study)}\n(error bars of the points ~ their size or smaller)", fontsize=9)
+    ins = ax.inset_axes([0.62, 0.1, 0.35, 0.33])
+    for row, color, marker, name in ((NAIVE_ROW, "tab:red", "s", "vs naive"), (PASSIVE_ROW, "tab:blue", "p",
+                                                                                  "vs passive")):
+        rel = np.array([study.best_minus(b, row)["relative"] for b in range(study.betas.size)])
+        se = np.array([study.best_minus(b, row)["R_tot_stderr"] for b in range(study.betas.size)])
+        base = np.abs(study.heuristic_mean[row, 0] + study.betas * study.heuristic_mean[row, 1])
+        ins.errorbar(study.betas, 100 * rel, yerr=100 * se / base, fmt=marker, color=color, ms=4, capsize=2,
+                     label=name)
+    ins.axhline(0, color="0.5", lw=0.8)
+    ins.set_yscale("symlog", linthresh=10)
+    ins.set_xlabel(r"$\beta$", fontsize=8)
+    ins.set_ylabel(r"improvement of $\langle R_{tot}\rangle$ (%)", fontsize=7)
+    ins.tick_params(labelsize=7)
+    ins.legend(fontsize=6, loc="upper right")
+    fig.tight_layout()
+    return fig
+
+
+def R_tot_vs_beta_figure(study, ax=None, highlight=(), figsize=(7, 5)):
+    """Fig. 6 (left): <R_tot> vs beta, the 81 heuristic straight lines and the best learned policy per beta.
+
+    ``highlight``: beta indices to circle (those whose tables are drawn).
+    """
+    from ..protocol import NAIVE_ROW, PASSIVE_ROW
+
+    own = ax is None
+    if own:
+        fig, ax = plt.subplots(figsize=figsize)
+    else:
+        fig = ax.figure
+    bmax = float(study.betas.max()) if study.betas.max() > 0 else 1.0
+    beta = np.linspace(0, bmax, 50)
+    hm = study.heuristic_mean
+    for q in range(hm.shape[0]):
+        ax.plot(beta, hm[q, 0] + beta * hm[q, 1], color="0.7", lw=0.6, zorder=1)
+    ax.plot(beta, hm[NAIVE_ROW, 0] + beta * hm[NAIVE_ROW, 1], color="tab:red", lw=1.5, label="naive", zorder=2)
+    ax.plot(beta, hm[PASSIVE_ROW, 0] + beta * hm[PASSIVE_ROW, 1], color="tab:blue", lw=1.5, label="passive",
+            zorder=2)
+    ax.plot([], [], color="0.7", lw=0.6, label="81 heuristics")
+    best = study.learned_R_tot[study.best_run, np.arange(study.betas.size)]
+    se = study.learned_R_tot_stderr[study.best_run, np.arange(study.betas.size)]
+    ax.errorbar(study.betas, best, yerr=se, fmt="o", color=COLOR_LEARNED, mec="k", mew=0.5, ms=7, zorder=3,
+                label="best learned")
+    for i, b in enumerate(highlight):
+        ax.plot(study.betas[b], best[b], "o", ms=16, mfc="none", mec="k", zorder=4)
+        ax.annotate("abcdefgh"[i], (study.betas[b], best[b]), xytext=(8, 8), textcoords="offset points")
+    ax.set_xlabel(r"$\beta$")
+    ax.set_ylabel(r"$\langle R_{tot}\rangle$")
+    ax.set_xlim(0, bmax)
+    lo = min(best.min(), hm[PASSIVE_ROW, 0]) - 0.3
+    ax.set_ylim(lo, max(best.max(), (hm[:, 0]).max()) + 0.1)
+    ax.legend(fontsize=8, loc="lower left")
+    if own:
+        ax.set_title(f"Fig. 6 (left): {_scale_text(study)}", fontsize=9)
+        fig.tight_layout()
+    return fig
+
+
+def policy_table(policy, ax=None, title: str | None = None, highlight: bool = True):
+    """A learned policy as a 4 x 4 table: rows the level of sigma_par, columns that of sigma_perp.
+
+    Each cell draws agent 1 (left) and agent 2 (right) on the n_par axis with
+    arrows for their swimming directions (n_perp up); an empty pair is passive.
+    Cells are green where the action turns the pair anticlockwise against a
+    clockwise flow rotation and orange for the opposite counter-move
+    (:func:`lagpair.learning.counter_rotation`).
+    """
+    from ..policies import check_policy
+
+    pol = check_policy(policy)
+    own = ax is None
+    if own:
+        fig, ax = plt.subplots(figsize=(4.2, 4.2))
+    else:
+        fig = ax.figure
+    cr = counter_rotation(pol)
+    for s, a in enumerate(pol):
+        lp, lq = divmod(s, N_LEVELS)
+        x0, y0 = lq, N_LEVELS - 1 - lp  # strong contraction on top
+        face = "white"
+        if highlight and cr[s] > 0:
+            face = COLOR_ACW_COUNTER
+        elif highlight and cr[s] < 0:
+            face = COLOR_CW_COUNTER
+        ax.add_patch(Rectangle((x0, y0), 1, 1, fc=face, ec="0.6", lw=0.8))
+        ax1, ax2 = x0 + 0.3, x0 + 0.7
+        yc = y0 + 0.5
+        ax.plot([ax1, ax2], [yc, yc], ls=":", color="0.5", lw=0.8)
+        for alpha, (xa, color) in enumerate(zip((ax1, ax2), ("tab:blue", "tab:orange"))):
+            ax.plot(xa, yc, "o", ms=5, color=color, zorder=3)
+            dx, dy = AGENT_DIRECTIONS[a, alpha]
+            if dx or dy:
+                ax.add_patch(FancyArrowPatch((xa, yc), (xa + 0.22 * dx, yc + 0.3 * dy), arrowstyle="-|>",
+                                             mutation_scale=8, color=color, lw=1.3, zorder=2))
+        ax.text(x0 + 0.04, y0 + 0.9, str(int(a)), fontsize=6, va="top", color="0.3")
+    ax.set_xlim(0, N_LEVELS)
+    ax.set_ylim(0, N_LEVELS)
+    ax.set_aspect("equal")
+    ax.set_xticks(np.arange(N_LEVELS) + 0.5, _PERP_LEVELS, fontsize=6, rotation=30)
+    ax.set_yticks(np.arange(N_LEVELS) + 0.5, _PAR_LEVELS[::-1], fontsize=6)
+    ax.tick_params(length=0)
+    if title:
+        ax.set_title(title, fontsize=8)
+    if own:
+        fig.tight_layout()
+    return fig
+
+
+def policies_figure(study, betas_idx=None, figsize=None):
+    """Fig. 6: <R_tot> vs beta (left) and the tables of the best learned policies at ``betas_idx`` (right)."""
+    if betas_idx is None:
+        betas_idx = _default_table_betas(study)
+    n = len(betas_idx)
+    cols = 2 if n > 1 else 1
+    rows = int(np.ceil(n / cols))
+    figsize = figsize or (7 + 3.2 * cols, max(5, 3.3 * rows))
+    fig = plt.figure(figsize=figsize)
+    gs = fig.add_gridspec(rows, 2 + cols, width_ratios=[1.1, 1.1] + [1] * cols)
+    R_tot_vs_beta_figure(study, ax=fig.add_subplot(gs[:, :2]), highlight=betas_idx)
+    for i, b in enumerate(betas_idx):
+        ax = fig.add_subplot(gs[i // cols, 2 + i % cols])
+        best = study.best(b)
+        policy_table(best["policy"], ax=ax, title=f"{'abcdefgh'[i]}) beta = {study.betas[b]:g}: "
+                                                   f"<R_tot> = {best['R_tot']:.3f} +- {best['R_tot_stderr']:.3f}")
+    fig.suptitle(f"Fig. 6: {_scale_text(study)}; green/orange: ACW/CW counter-rotation", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def _default_table_betas(study):
+    """Four betas spread over the transition (the paper shows 4 tables around beta = 0.3)."""
+    targets = (0.0, 0.2, 0.3, 0.4)
+    return [int(np.argmin(np.abs(study.betas - t))) for t in targets][: study.betas.size]
+
+
+def beta_panel_figure(study, b: int, figsize=(13, 4.2)):
+    """One beta of a study at a glance (the widget's view): policy table, its point on the front, learning curve."""
+    fig, axes = plt.subplots(1, 3, figsize=figsize, gridspec_kw={"width_ratios": [1, 1.3, 1.5]})
+    best = study.best(b)
+    policy_table(best["policy"], ax=axes[0], title=f"best learned, beta = {study.betas[b]:g} (run {best['run']})")
+    ax = axes[1]
+    lm = study.learned_mean
+    ax.plot(study.heuristic_mean[:, 1], study.heuristic_mean[:, 0], "^", color="0.5", ms=4, label="heuristics")
+    ax.plot(lm[..., 1].ravel(), lm[..., 0].ravel(), "o", ms=4, mfc="none", mec=COLOR_LEARNED, alpha=0.5,
+            label="learned")
+    front = _front(study)
+    ax.plot(front[:, 1], front[:, 0], "--", color="tab:blue", lw=1)
+    ax.errorbar(best["R_E"], best["R_lambda"], xerr=best["R_E_stderr"], yerr=best["R_lambda_stderr"], fmt="o",
+                ms=10, color="tab:red", mec="k", label=f"best at beta = {study.betas[b]:g}")
+    x = np.linspace(ax.get_xlim()[0], ax.get_xlim()[1], 2)
+    ax.plot(x, best["R_tot"] - study.betas[b] * x, ":", color="tab:red", lw=1, label=r"$R_{tot}$ = const")
+    ax.set_xlabel(r"$\langle R_E\rangle$")
+    ax.set_ylabel(r"$\langle R_\lambda\rangle$")
+    ax.legend(fontsize=7, loc="lower left")
+    ax.set_title(f"<R_tot> = {best['R_tot']:.4f} +- {best['R_tot_stderr']:.4f}", fontsize=8)
+    _study_curve(axes[2], study, b, best["run"], 1500, inset=False)
+    axes[2].set_title(f"its learning curve ({study.episodes:,} episodes)", fontsize=8)
+    fig.suptitle(_scale_text(study), fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def schedules_figure(tau: float = 0.3, n_max: float = 2e5, figsize=(7, 3.6)):
+    """Eqs. (alpha) and (eps): the learning rate and the exploration vs the visit counts, for tau."""
+    from ..learning import exploration_rate, learning_rate
+
+    n = np.logspace(0, np.log10(n_max), 200)
+    fig, ax = plt.subplots(figsize=figsize)
+    ax.loglog(n, learning_rate(n, tau), label=r"$\alpha$ vs $n(s,a)$")
+    ax.loglog(n, exploration_rate(n, tau), "--", label=r"$\epsilon$ vs $n(s)$")
+    ax.loglog(n, 5 * (tau * n) ** -0.8, ":", color="0.5", label=r"$5(\tau n)^{-4/5}$")
+    ax.set_ylim(learning_rate(n_max, tau) / 2, 0.05)
+    ax.set_xlabel("visits n")
+    ax.set_ylabel("rate")
+    ax.legend(fontsize=8)
+    ax.set_title(f"schedules of Appendix A at tau = {tau:g} (identical formulas; both start at 5/200)", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def q0_figure(results: dict, window: int = 1500, figsize=(11, 4)):
+    """What the optimistic start does: learning curves (left) and validated <R_tot> (right) for several Q0.
+
+    ``results`` maps Q0 -> dict(curve=(E,) per-episode R_tot of one run,
+    R_tot=(K,) validated <R_tot> of K runs, stderr=(K,), label=str).
+    """
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=figsize, gridspec_kw={"width_ratios": [1.6, 1]})
+    for i, (q0, r) in enumerate(sorted(results.items())):
+        curve = np.asarray(r["curve"])
+        w = min(window, curve.size)
+        ax.plot(np.arange(w, curve.size + 1), running_mean(curve, w), lw=1.5, label=f"Q0 = {q0:g}")
+        k = np.arange(len(r["R_tot"]))
+        bx.errorbar(np.full(k.size, i) + 0.08 * (k - k.mean()), r["R_tot"], yerr=r["stderr"], fmt="o", ms=4)
+    if "naive" in next(iter(results.values())):
+        bx.axhline(next(iter(results.values()))["naive"], color="tab:red", lw=1, label="naive")
+        bx.legend(fontsize=8)
+    ax.set_xlabel("episode")
+    ax.set_ylabel(f"R_tot, running average over {window}")
+    ax.legend(fontsize=8)
+    bx.set_xticks(range(len(results)), [f"{q:g}" for q in sorted(results)])
+    bx.set_xlabel("Q0")
+    bx.set_ylabel(r"validated $\langle R_{tot}\rangle$ of each run")
+    label = next(iter(results.values())).get("label", "")
+    fig.suptitle(f"the optimistic initial value Q0 {label}", fontsize=9)
+    fig.tight_layout()
+    return fig

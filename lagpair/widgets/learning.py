@@ -1,0 +1,50 @@
+"""ipywidgets explorer of MORL studies (chapter 7): a thin wrapper around :func:`lagpair.plots.learning.beta_panel_figure`.
+
+Choose beta (and tau, when studies at several tau are given): the best learned
+policy's table, its point among all learned policies and heuristics, and its
+learning curve are redrawn from the precomputed :class:`~lagpair.protocol.Study`
+objects -- no simulation happens in the widget, so it is instant.
+"""
+from __future__ import annotations
+
+__all__ = ["learning_explorer"]
+
+
+def learning_explorer(studies):
+    """An ipywidgets box: ``studies`` is one Study or a dict {tau: Study}."""
+    import ipywidgets as widgets
+    import matplotlib.pyplot as plt
+    from IPython.display import display
+
+    from ..plots.learning import beta_panel_figure
+    from ..protocol import Study
+
+    if isinstance(studies, Study):
+        studies = {studies.tau: studies}
+    if not studies or not all(isinstance(s, Study) for s in studies.values()):
+        raise ValueError("studies must be a Study or a non-empty dict {tau: Study}")
+    taus = sorted(studies)
+    tau_w = widgets.Dropdown(options=taus, value=taus[0], description="tau", disabled=len(taus) == 1)
+    first = studies[taus[0]]
+    beta_w = widgets.SelectionSlider(options=[(f"{b:g}", i) for i, b in enumerate(first.betas)],
+                                     value=0, description="beta", continuous_update=False)
+    out = widgets.Output()
+
+    def redraw(*_):
+        study = studies[tau_w.value]
+        with out:
+            out.clear_output(wait=True)
+            fig = beta_panel_figure(study, min(beta_w.value, study.betas.size - 1))
+            display(fig)
+            plt.close(fig)
+
+    def new_tau(change):
+        study = studies[change["new"]]
+        beta_w.options = [(f"{b:g}", i) for i, b in enumerate(study.betas)]
+        beta_w.value = 0
+        redraw()
+
+    tau_w.observe(new_tau, names="value")
+    beta_w.observe(redraw, names="value")
+    redraw()
+    return widgets.VBox([widgets.HBox([tau_w, beta_w]), out])

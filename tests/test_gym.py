@@ -1,0 +1,89 @@
+"""The Gymnasium adapter: check_env, vector reward, seeding, agreement with the package's linear model."""
+import numpy as np
+import pytest
+
+gym = pytest.importorskip("gymnasium")
+
+from gymnasium.utils.env_checker import check_env  # noqa: E402
+
+from lagpair.actions import RELATIVE, SWIMMERS  # noqa: E402
+from lagpair.gym_env import ENV_ID, PairEnv  # noqa: E402
+from lagpair.linear import interval_maps, linear_episode  # noqa: E402
+from lagpair.params import ControlParams  # noqa: E402
+from lagpair.policies import all_heuristics  # noqa: E402
+from lagpair.sampling import draw_realization  # noqa: E402
+
+
+def test_check_env_passes():
+    check_env(PairEnv(beta=0.3), skip_render_check=True)
+    env = PairEnv(beta=0.0, tau=0.5)
+    check_env(env, skip_render_check=True)
+    assert env.observation_space == gym.spaces.Discrete(16) and env.action_space == gym.spaces.Discrete(15)
+
+
+def _play(env, policy, seed):
+    obs, _ = env.reset(seed=seed)
+    total, vector, n, done = 0.0, np.zeros(2), 0, False
+    while not done:
+        obs, r, done, truncated, info = env.step(int(policy[obs]))
+        assert not truncated
+        total += r
+        vector += info["vector_reward"]
+        n += 1
+    return total, vector, n
+
+
+def test_vector_reward_and_scalar_reward():
+    beta = 0.4
+    env = PairEnv(beta=beta)
+    policy = all_heuristics()[50]
+    total, vector, n = _play(env, policy, seed=1)
+    assert n == ControlParams().n_decisions == 19
+    assert total == pytest.approx(vector[0] + beta * vector[1], rel=1e-12)
+
+
+def test_episode_equals_the_linear_model_on_the_same_realization():
+    # Gymnasium's np_random for seed s is Generator(PCG64(SeedSequence(s))): rebuild the flow from it
+    p = ControlParams()
+    fp, steps = p.flow, p.steps
+    policy = all_heuristics()[77]
+    env = PairEnv(beta=0.0)
+    for seed in (0, 5):
+        _, vector, _ = _play(env, policy, seed)
+        rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
+        amps = np.empty((p.n_steps + 1, 4, 2))
+        G, Phi, Psi = (np.empty((steps.size, 2, 2)) for _ in range(3))
+        x0, y0, theta = draw_realization(rng, fp.L, fp.sigma, fp.decay, fp.noise, amps)
+        interval_maps(amps, fp.k, fp.dt, x0, y0, steps, G, Phi, Psi)
+        want = linear_episode(G, Phi, Psi, theta, policy, RELATIVE, SWIMMERS, steps, fp.dt, p.f, p.c, p.lam_norm,
+                              p.T_max)
+        np.testing.assert_allclose(vector, want, rtol=1e-12, atol=1e-14)
+
+
+def test_seeding_reproducible():
+    env = PairEnv(beta=0.3)
+    rng = np.random.default_rng(0)
+    policy = rng.integers(0, 15, 16)
+    a = _play(env, policy, seed=42)
+    b = _play(env, policy, seed=42)
+    c = _play(env, policy, seed=43)
+    assert a[0] == b[0] and np.array_equal(a[1], b[1])
+    assert a[0] != c[0]
+
+
+def test_step_after_end_and_bad_input():
+    env = PairEnv(beta=0.0)
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(0)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="action"):
+        env.step(15)
+    with pytest.raises(ValueError, match="beta"):
+        PairEnv(beta=-1.0)
+
+
+def test_registered_with_gymnasium():
+    env = gym.make(ENV_ID, beta=0.2)
+    obs, _ = env.reset(seed=3)
+    assert 0 <= obs < 16
+    env.close()

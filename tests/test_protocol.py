@@ -1,0 +1,129 @@
+"""Sec. 3's protocol: JSON fields, reproducibility, best = argmax validated R_tot, baselines on the same flows."""
+import json
+
+import numpy as np
+import pytest
+
+from lagpair.evaluation import evaluate
+from lagpair.policies import all_heuristics, naive, passive
+from lagpair.protocol import (NAIVE_ROW, PASSIVE_ROW, Study, learn_study, morl_study, validate_policies)
+
+SMALL = dict(tau=0.3, episodes=600, seeds=3, validate=700, seed=4)
+
+
+@pytest.fixture(scope="module")
+def study():
+    return morl_study(betas=[0.0, 0.3, 1.0], n_jobs=1, **SMALL)
+
+
+@pytest.fixture(scope="module")
+def one_beta():
+    return learn_study(beta=0.3, n_jobs=1, **SMALL)
+
+
+def test_learn_study_json_fields(one_beta):
+    out = json.loads(json.dumps(one_beta, allow_nan=False))
+    for key in ("best", "runs", "naive", "passive", "best_minus_naive", "best_minus_passive", "elapsed_s"):
+        assert key in out
+    fields = ("policy", "R_lambda", "R_E", "R_tot", "R_tot_stderr")
+    for obj in [out["best"], out["naive"], out["passive"], *out["runs"]]:
+        for f in fields:
+            assert f in obj
+        assert len(obj["policy"]) == 16 and all(isinstance(a, int) and 0 <= a < 15 for a in obj["policy"])
+    assert len(out["runs"]) == SMALL["seeds"]
+    assert out["naive"]["policy"] == naive().tolist() and out["passive"]["policy"] == passive().tolist()
+    assert "run" in out["best"] and 0 <= out["best"]["run"] < SMALL["seeds"]
+    for key in ("best_minus_naive", "best_minus_passive"):
+        assert out[key]["R_tot_stderr"] > 0
+
+
+def test_best_is_argmax_of_validated_R_tot(one_beta):
+    totals = [r["R_tot"] for r in one_beta["runs"]]
+    k = int(np.argmax(totals))
+    assert one_beta["best"]["run"] == k
+    assert one_beta["best"]["policy"] == one_beta["runs"][k]["policy"]
+    assert one_beta["best"]["R_tot"] == max(totals)
+
+
+def test_figures_are_those_of_evaluate_on_the_validation_flows(one_beta):
+    # naive, passive and the learned policies on the same flows 0..V-1 of (seed, "validation")
+    pols = np.array([r["policy"] for r in one_beta["runs"]] + [naive(), passive()])
+    ev = evaluate(pols, n_flows=SMALL["validate"], seed=SMALL["seed"], stream="validation")
+    beta = 0.3
+    m, s = ev.mean("R_tot", beta)
+    for k, r in enumerate(one_beta["runs"]):
+        assert r["R_tot"] == pytest.approx(m[k], rel=1e-12)
+        assert r["R_tot_stderr"] == pytest.approx(s[k], rel=1e-9)
+    K = len(one_beta["runs"])
+    assert one_beta["naive"]["R_tot"] == pytest.approx(m[K], rel=1e-12)
+    assert one_beta["passive"]["R_tot"] == pytest.approx(m[K + 1], rel=1e-12)
+    k = one_beta["best"]["run"]
+    d, se = ev.paired_difference(k, K, beta=beta)
+    assert one_beta["best_minus_naive"]["R_tot"] == pytest.approx(d, rel=1e-9, abs=1e-12)
+    assert one_beta["best_minus_naive"]["R_tot_stderr"] == pytest.approx(se, rel=1e-6)
+    d, se = ev.paired_difference(k, K + 1, beta=beta)
+    assert one_beta["best_minus_passive"]["R_tot_stderr"] == pytest.approx(se, rel=1e-6)
+
+
+def test_reproducible_and_independent_of_n_jobs(study):
+    again = morl_study(betas=[0.0, 0.3, 1.0], n_jobs=2, **SMALL)
+    for name in ("policies", "Q", "learned_R_tot", "learned_R_tot_stderr", "minus_heuristics", "heuristic_mean"):
+        np.testing.assert_allclose(getattr(study, name), getattr(again, name), rtol=1e-12, atol=1e-15)
+    assert np.array_equal(study.best_run, again.best_run)
+
+
+def test_study_beta_independent_of_the_grid(study, one_beta):
+    b = 1  # beta = 0.3
+    assert study.policies[:, b].tolist() == [r["policy"] for r in one_beta["runs"]]
+    assert study.best(b)["R_tot"] == pytest.approx(one_beta["best"]["R_tot"], rel=1e-12)
+
+
+def test_study_best_and_heuristics(study):
+    for b, beta in enumerate(study.betas):
+        k = int(np.argmax(study.learned_R_tot[:, b]))
+        assert study.best_run[b] == k
+        assert np.array_equal(study.best_policies[b], study.policies[k, b])
+    H = all_heuristics()
+    assert np.array_equal(H[NAIVE_ROW], naive()) and np.array_equal(H[PASSIVE_ROW], passive())
+    ev = evaluate(H, n_flows=SMALL["validate"], seed=SMALL["seed"])
+    m, s = ev.mean("R_tot", 0.3)
+    hm, hs = study.heuristic_R_tot(0.3)
+    np.testing.assert_allclose(hm, m, rtol=1e-12)
+    np.testing.assert_allclose(hs, s, rtol=1e-6)
+
+
+def test_moments_paired_differences_match_evaluate():
+    pols = np.stack([naive(), passive(), all_heuristics()[40]])
+    mom = validate_policies(pols, n_flows=600, seed=9)
+    ev = evaluate(np.vstack([pols, all_heuristics()]), n_flows=600, seed=9)
+    d, se = mom.minus_heuristics(np.array([0.0, 0.4, 1.2]))
+    for p, beta in enumerate((0.0, 0.4, 1.2)):
+        for q in (0, 17, 80):
+            want = ev.paired_difference(p, 3 + q, beta=beta)
+            assert d[p, q] == pytest.approx(want[0], abs=1e-12)
+            # abs: a policy paired with itself has stderr 0; the sums give ~1e-9 (round-off of sums of ~V terms)
+            assert se[p, q] == pytest.approx(want[1], rel=1e-6, abs=1e-7)
+
+
+def test_save_load_roundtrip(study, tmp_path):
+    path = study.save(tmp_path / "s.npz")
+    back = Study.load(path)
+    assert back.summary() == study.summary()
+    np.testing.assert_array_equal(back.curves, study.curves)
+    with pytest.raises(ValueError, match="does not exist"):
+        Study.load(tmp_path / "missing.npz")
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"beta": -0.5}, "beta"),
+    ({"episodes": 0}, "episodes"),
+    ({"seeds": 0}, "seeds"),
+    ({"validate": 1}, "validate"),
+    ({"seed": -2}, "seed"),
+    ({"tau": 0.305}, "tau"),
+])
+def test_bad_input(kwargs, name):
+    args = dict(beta=0.0, episodes=10, seeds=1, validate=10, seed=0, n_jobs=1)
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=name):
+        learn_study(**args)
