@@ -16,9 +16,9 @@ command whose output the book loads if present::
 
     python -m lagpair.protocol --episodes 50000 --seeds 100 --validate 100000 --out results/morl_tau0.3.npz
 
-Validation streams the flows in blocks and keeps, for every policy, the sums
-of (R_lambda, R_E), of their products, and of their products with each of
-the 81 heuristics, so that the mean and the standard error of <R_tot> at any
+Validation streams the flows in blocks and keeps, for every policy, the mean
+of (R_lambda, R_E), its centred second moments, and its centred co-moments
+with each of the 81 heuristics, so that the mean and the standard error of <R_tot> at any
 beta, and of any paired difference learned - heuristic, come out of one pass
 without storing V numbers per policy.  Runs and validation blocks may be
 spread over processes (``n_jobs``); the numbers do not depend on it.
@@ -80,65 +80,69 @@ def _n_jobs(n_jobs, tasks: int) -> int:
 
 @dataclass(frozen=True)
 class ValidationMoments:
-    """Sums over V flows, for P policies and the 81 heuristics, of x = (R_lambda, R_E) and its products.
+    """Means and centred co-moments over V flows of x = (R_lambda, R_E), for P policies and the 81 heuristics.
 
-    s1 (P, 2) = sum x; s2 (P, 2, 2) = sum x x^T; cross (P, 81, 2, 2) = sum x_p h_q^T
-    with h_q the heuristic q's (R_lambda, R_E); h1, h2 the same as s1, s2 for
-    the heuristics.  Everything below follows for any beta.
+    mean (P, 2); M2 (P, 2, 2) = sum over flows of (x - mean)(x - mean)^T;
+    h_mean (81, 2), h_M2 (81, 2, 2) the same for the heuristics;
+    cross (P, 81, 2, 2) = sum (x_p - mean_p)(h_q - h_mean_q)^T.  Chunks of flows are
+    combined exactly (Chan et al.'s pairwise update), which keeps the round-off
+    of a variance at the level of its own size.  Every statistic below follows
+    for any beta.
     """
 
     n: int
-    s1: np.ndarray
-    s2: np.ndarray
-    h1: np.ndarray
-    h2: np.ndarray
+    mean: np.ndarray
+    M2: np.ndarray
+    h_mean: np.ndarray
+    h_M2: np.ndarray
     cross: np.ndarray
 
+    def combine(self, other: "ValidationMoments") -> "ValidationMoments":
+        """The moments of the union of two disjoint sets of flows."""
+        n = self.n + other.n
+        dp = other.mean - self.mean
+        dh = other.h_mean - self.h_mean
+        k = self.n * other.n / n
+        return ValidationMoments(
+            n, self.mean + dp * (other.n / n), self.M2 + other.M2 + k * dp[:, :, None] * dp[:, None, :],
+            self.h_mean + dh * (other.n / n), self.h_M2 + other.h_M2 + k * dh[:, :, None] * dh[:, None, :],
+            self.cross + other.cross + k * dp[:, None, :, None] * dh[None, :, None, :])
+
     @staticmethod
-    def _stats(n, s1, s2, w):
-        # mean and stderr of w . x from its sums (w = (1, beta))
-        total = s1 @ w
-        squares = np.einsum("...ab,a,b->...", s2, w, w)
-        mean = total / n
-        var = np.maximum(squares - n * mean**2, 0.0) / (n - 1)
-        return mean, np.sqrt(var / n)
+    def _stats(n, mean, M2, w):
+        var = np.maximum(np.einsum("...ab,a,b->...", M2, w, w), 0.0) / (n - 1)
+        return mean @ w, np.sqrt(var / n)
 
     def R_tot(self, beta: float):
         """(mean, stderr) of <R_tot> at ``beta`` for the P policies, (P,) each."""
-        return self._stats(self.n, self.s1, self.s2, np.array([1.0, beta]))
+        return self._stats(self.n, self.mean, self.M2, np.array([1.0, beta]))
 
     def heuristics_R_tot(self, beta: float):
         """(mean, stderr) of <R_tot> at ``beta`` for the 81 heuristics."""
-        return self._stats(self.n, self.h1, self.h2, np.array([1.0, beta]))
+        return self._stats(self.n, self.h_mean, self.h_M2, np.array([1.0, beta]))
 
     def means(self):
         """(mean, stderr) of (R_lambda, R_E), (P, 2) each."""
-        mean = self.s1 / self.n
-        var = (np.einsum("...aa->...a", self.s2) - self.n * mean**2) / (self.n - 1)
-        return mean, np.sqrt(np.maximum(var, 0.0) / self.n)
+        var = np.maximum(np.einsum("...aa->...a", self.M2), 0.0) / (self.n - 1)
+        return self.mean, np.sqrt(var / self.n)
 
     def heuristic_means(self):
-        mean = self.h1 / self.n
-        var = (np.einsum("...aa->...a", self.h2) - self.n * mean**2) / (self.n - 1)
-        return mean, np.sqrt(np.maximum(var, 0.0) / self.n)
+        var = np.maximum(np.einsum("...aa->...a", self.h_M2), 0.0) / (self.n - 1)
+        return self.h_mean, np.sqrt(var / self.n)
 
     def minus_heuristics(self, beta):
         """(mean, stderr) of the paired difference R_tot(policy p) - R_tot(heuristic q), (P, 81) each.
 
         ``beta`` is a number or a (P,) array (each policy at its own beta).
         """
-        beta = np.broadcast_to(np.asarray(beta, dtype=float), (self.s1.shape[0],))
+        beta = np.broadcast_to(np.asarray(beta, dtype=float), (self.mean.shape[0],))
         w = np.stack([np.ones_like(beta), beta], axis=-1)  # (P, 2)
-        xp = np.einsum("pa,pa->p", self.s1, w)
-        xq = np.einsum("qa,pa->pq", self.h1, w)
-        sp = np.einsum("pab,pa,pb->p", self.s2, w, w)
-        sq = np.einsum("qab,pa,pb->pq", self.h2, w, w)
-        spq = np.einsum("pqab,pa,pb->pq", self.cross, w, w)
-        n = self.n
-        mean = (xp[:, None] - xq) / n
-        squares = sp[:, None] + sq - 2.0 * spq
-        var = np.maximum(squares - n * mean**2, 0.0) / (n - 1)
-        return mean, np.sqrt(var / n)
+        mean = np.einsum("pa,pa->p", self.mean, w)[:, None] - np.einsum("qa,pa->pq", self.h_mean, w)
+        vp = np.einsum("pab,pa,pb->p", self.M2, w, w)
+        vq = np.einsum("qab,pa,pb->pq", self.h_M2, w, w)
+        vpq = np.einsum("pqab,pa,pb->pq", self.cross, w, w)
+        var = np.maximum(vp[:, None] + vq - 2.0 * vpq, 0.0) / (self.n - 1)
+        return mean, np.sqrt(var / self.n)
 
 
 def _chunk_moments(policies, params, first, count, seed):
@@ -147,11 +151,14 @@ def _chunk_moments(policies, params, first, count, seed):
     ev = evaluate(np.vstack([policies, _HEURISTICS]), params, n_flows=count, seed=seed, stream="validation",
                   start=first)
     x = np.stack([ev.R_lambda, ev.R_E], axis=1)  # (P + 81, 2, V)
-    xp, xh = x[: len(policies)], x[len(policies):]
-    P, H = xp.shape[0], xh.shape[0]
+    P = len(policies)
+    mean = x.mean(-1)
+    dx = x - mean[..., None]
+    xp, xh = dx[:P], dx[P:]
+    H = xh.shape[0]
     cross = (xp.reshape(2 * P, -1) @ xh.reshape(2 * H, -1).T).reshape(P, 2, H, 2).transpose(0, 2, 1, 3)
-    return (xp.sum(-1), np.einsum("pav,pbv->pab", xp, xp), xh.sum(-1), np.einsum("qav,qbv->qab", xh, xh),
-            np.ascontiguousarray(cross))
+    return ValidationMoments(count, mean[:P], np.einsum("pav,pbv->pab", xp, xp), mean[P:],
+                             np.einsum("qav,qbv->qab", xh, xh), np.ascontiguousarray(cross))
 
 
 def validate_policies(policies, params: ControlParams | None = None, n_flows: int = 10_000, seed: int = 0,
@@ -170,11 +177,10 @@ def validate_policies(policies, params: ControlParams | None = None, n_flows: in
         from joblib import Parallel, delayed
 
         parts = Parallel(n_jobs=jobs)(delayed(_chunk_moments)(pol, params, s, c, seed) for s, c in tasks)
-    sums = [parts[0][i].copy() for i in range(5)]
+    total = parts[0]
     for part in parts[1:]:
-        for i in range(5):
-            sums[i] += part[i]
-    return ValidationMoments(n_flows, *sums)
+        total = total.combine(part)
+    return total
 
 
 # ---------------------------------------------------------------------------
@@ -206,8 +212,8 @@ class Study:
     R_tot, R_lambda, R_E and the std of single-episode R_tot.
     learned_mean, learned_stderr (K, B, 2): validated (<R_lambda>, <R_E>);
     learned_R_tot, learned_R_tot_stderr (K, B): validated <R_tot> at the run's beta;
-    heuristic_mean, heuristic_stderr (81, 2); heuristic_s2 (81, 2, 2) the sums of products
-    (for <R_tot> stderrs at any beta);
+    heuristic_mean, heuristic_stderr (81, 2); heuristic_M2 (81, 2, 2) the centred sums of
+    products (for <R_tot> stderrs at any beta);
     minus_heuristics, minus_heuristics_stderr (K, B, 81): paired <R_tot> difference of
     each learned policy and each heuristic at the run's beta;
     best_run (B,): the run whose policy has the highest validated <R_tot>.
@@ -231,7 +237,7 @@ class Study:
     learned_R_tot_stderr: np.ndarray
     heuristic_mean: np.ndarray
     heuristic_stderr: np.ndarray
-    heuristic_s2: np.ndarray
+    heuristic_M2: np.ndarray
     minus_heuristics: np.ndarray
     minus_heuristics_stderr: np.ndarray
     best_run: np.ndarray
@@ -263,10 +269,8 @@ class Study:
         beta = check_nonnegative("beta", beta)
         w = np.array([1.0, beta])
         n = self.validate
-        mean = self.heuristic_mean @ w
-        squares = np.einsum("qab,a,b->q", self.heuristic_s2, w, w)
-        var = np.maximum(squares - n * mean**2, 0.0) / (n - 1)
-        return mean, np.sqrt(var / n)
+        var = np.maximum(np.einsum("qab,a,b->q", self.heuristic_M2, w, w), 0.0) / (n - 1)
+        return self.heuristic_mean @ w, np.sqrt(var / n)
 
     def baseline(self, name: str, b: int) -> dict:
         """Validated figures of "naive" or "passive" at beta index ``b`` (same flows as the learned ones)."""
@@ -399,7 +403,7 @@ def morl_study(tau: float = 0.3, betas=BETAS, episodes: int = BOOK_SCALE["episod
         visits=np.stack([r[2] for r in results]), curves=np.stack([r[3] for r in results]),
         learned_mean=mean[inverse].reshape(K, B, 2), learned_stderr=stderr[inverse].reshape(K, B, 2),
         learned_R_tot=learned_R_tot, learned_R_tot_stderr=R_tot_se.reshape(K, B),
-        heuristic_mean=hm, heuristic_stderr=hs, heuristic_s2=mom.h2,
+        heuristic_mean=hm, heuristic_stderr=hs, heuristic_M2=mom.h_M2,
         minus_heuristics=diff.reshape(K, B, 81), minus_heuristics_stderr=diff_se.reshape(K, B, 81),
         best_run=np.argmax(learned_R_tot, axis=0).astype(np.int64),
         timings={"learning_s": t1 - t0, "validation_s": t2 - t1, "total_s": t2 - t0, "n_jobs": jobs,

@@ -101,8 +101,7 @@ def test_moments_paired_differences_match_evaluate():
         for q in (0, 17, 80):
             want = ev.paired_difference(p, 3 + q, beta=beta)
             assert d[p, q] == pytest.approx(want[0], abs=1e-12)
-            # abs: a policy paired with itself has stderr 0; the sums give ~1e-9 (round-off of sums of ~V terms)
-            assert se[p, q] == pytest.approx(want[1], rel=1e-6, abs=1e-7)
+            assert se[p, q] == pytest.approx(want[1], rel=1e-6, abs=1e-12)
 
 
 def test_save_load_roundtrip(study, tmp_path):
@@ -127,3 +126,22 @@ def test_bad_input(kwargs, name):
     args.update(kwargs)
     with pytest.raises(ValueError, match=name):
         learn_study(**args)
+
+
+def test_chunked_moments_combine_exactly(monkeypatch):
+    from lagpair import protocol
+
+    pols = np.stack([all_heuristics()[5], all_heuristics()[70]])
+    whole = validate_policies(pols, n_flows=600, seed=3)
+    monkeypatch.setattr(protocol, "CHUNK", 256)  # 3 chunks: 256, 256, 88 flows
+    parts = validate_policies(pols, n_flows=600, seed=3, n_jobs=1)
+    for name in ("mean", "M2", "h_mean", "h_M2", "cross"):
+        np.testing.assert_allclose(getattr(parts, name), getattr(whole, name), rtol=1e-10, atol=1e-10)
+    ev = evaluate(pols, n_flows=600, seed=3)
+    m, s = ev.mean("R_tot", 0.7)
+    pm, ps = parts.R_tot(0.7)
+    np.testing.assert_allclose(pm, m, rtol=1e-12)
+    np.testing.assert_allclose(ps, s, rtol=1e-9)
+    # a constant reward has exactly zero spread: naive's R_E
+    _, hs = parts.heuristic_means()
+    assert hs[NAIVE_ROW, 1] < 1e-14 and hs[PASSIVE_ROW, 1] == 0.0

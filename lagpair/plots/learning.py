@@ -334,29 +334,37 @@ def schedules_figure(tau: float = 0.3, n_max: float = 2e5, figsize=(7, 3.6)):
     return fig
 
 
-def q0_figure(results: dict, window: int = 1500, figsize=(11, 4)):
-    """What the optimistic start does: learning curves (left) and validated <R_tot> (right) for several Q0.
+def q0_figure(run: LearningRun, R_tot, stderr, baselines: dict | None = None, window: int = 1500,
+              figsize=(12, 4.2)):
+    """What the optimistic initial value does: learners that differ only by Q0 (same beta, flows, exploration).
 
-    ``results`` maps Q0 -> dict(curve=(E,) per-episode R_tot of one run,
-    R_tot=(K,) validated <R_tot> of K runs, stderr=(K,), label=str).
+    Left: running average of the training R_tot of each learner of ``run``.
+    Right: validated <R_tot> (with stderr) of the greedy policy at each checkpoint of
+    ``run.extra["checkpoints"]``; ``R_tot``, ``stderr`` have shape (C, B).
+    ``baselines``: {name: <R_tot>} drawn as horizontal lines (e.g. naive, best heuristic).
     """
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=figsize, gridspec_kw={"width_ratios": [1.6, 1]})
-    for i, (q0, r) in enumerate(sorted(results.items())):
-        curve = np.asarray(r["curve"])
-        w = min(window, curve.size)
-        ax.plot(np.arange(w, curve.size + 1), running_mean(curve, w), lw=1.5, label=f"Q0 = {q0:g}")
-        k = np.arange(len(r["R_tot"]))
-        bx.errorbar(np.full(k.size, i) + 0.08 * (k - k.mean()), r["R_tot"], yerr=r["stderr"], fmt="o", ms=4)
-    if "naive" in next(iter(results.values())):
-        bx.axhline(next(iter(results.values()))["naive"], color="tab:red", lw=1, label="naive")
-        bx.legend(fontsize=8)
+    marks = run.extra["checkpoints"]
+    R_tot, stderr = np.asarray(R_tot), np.asarray(stderr)
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=figsize)
+    w = min(window, run.episodes)
+    centre = np.arange(w, run.episodes + 1) - (w - 1) / 2
+    colors = plt.cm.viridis(np.linspace(0, 0.9, run.betas.size))
+    for b in range(run.betas.size):
+        label = f"Q0 = {run.q0[b]:g}"
+        ax.plot(centre, running_mean(run.R_tot[b], w), color=colors[b], lw=1.5, label=label)
+        bx.errorbar(marks, R_tot[:, b], yerr=stderr[:, b], fmt="o-", color=colors[b], ms=4, capsize=2, label=label)
+    for (name, value), ls in zip((baselines or {}).items(), ("--", ":", "-.")):
+        bx.axhline(value, color="k", ls=ls, lw=1, label=name)
+        ax.axhline(value, color="k", ls=ls, lw=1)
     ax.set_xlabel("episode")
-    ax.set_ylabel(f"R_tot, running average over {window}")
+    ax.set_ylabel(f"training $R_{{tot}}$, running average over {w}")
     ax.legend(fontsize=8)
-    bx.set_xticks(range(len(results)), [f"{q:g}" for q in sorted(results)])
-    bx.set_xlabel("Q0")
-    bx.set_ylabel(r"validated $\langle R_{tot}\rangle$ of each run")
-    label = next(iter(results.values())).get("label", "")
-    fig.suptitle(f"the optimistic initial value Q0 {label}", fontsize=9)
+    bx.set_xscale("log")
+    bx.set_xlabel("episodes of learning")
+    bx.set_ylabel(r"validated $\langle R_{tot}\rangle$ of the greedy policy")
+    bx.legend(fontsize=7, loc="lower right")
+    fig.suptitle(f"the optimistic start: beta = {run.betas[0]:g}, tau = {run.params.tau:g}, run {run.run} of seed "
+                 f"{run.seed}, {run.episodes:,} episodes (same flows and exploration numbers for every Q0)",
+                 fontsize=9)
     fig.tight_layout()
     return fig
