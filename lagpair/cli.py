@@ -146,7 +146,10 @@ def main(argv=None) -> int:
         msg = " ".join(str(err).split())
         print(f"lagpair: error: {msg}", file=sys.stderr)
         return EXIT_USAGE
-    print(json.dumps(out, allow_nan=False) if args.json else text)
+    try:
+        print(json.dumps(out, allow_nan=False) if args.json else text)
+    except BrokenPipeError:  # e.g. piped into `head`: not an error of ours
+        sys.stderr.close()
     return 0
 
 
