@@ -220,15 +220,23 @@ def trace_episodes_reference(policies, params: ControlParams | None = None, n_fl
     return Trace(steps=steps, params=params, seed=seed, stream=stream, **out)
 
 
-def visitation(states: np.ndarray) -> np.ndarray:
+def visitation(states: np.ndarray, stderr: bool = False):
     """Visitation frequencies of the 16 states over the last two axes of ``states`` (..., V, J) -> (..., 16).
 
-    Every decision of every episode counts once.
+    Every decision of every episode counts once.  With ``stderr=True`` also
+    returns the standard error of each frequency, from the spread of the
+    per-episode frequencies over the V episodes (decisions within an episode
+    are correlated, episodes are independent).
     """
     states = np.asarray(states)
-    flat = states.reshape(states.shape[:-2] + (-1,))
-    counts = np.stack([(flat == s).sum(axis=-1) for s in range(N_STATES)], axis=-1)
-    return counts / flat.shape[-1]
+    if states.ndim < 2:
+        raise ValueError(f"states must have shape (..., episodes, decisions), got {states.shape}")
+    per_episode = np.stack([(states == s).mean(axis=-1) for s in range(N_STATES)], axis=-1)  # (..., V, 16)
+    freqs = per_episode.mean(axis=-2)
+    if not stderr:
+        return freqs
+    n = per_episode.shape[-2]
+    return freqs, per_episode.std(axis=-2, ddof=1) / np.sqrt(n)
 
 
 def _state_blind(policy) -> bool:

@@ -277,3 +277,40 @@ def test_finite_separation_bias_grows_with_delta0():
     # final separations follow from R_lambda
     dx = D.final_separation(sens.R_lambda[1, 0], 1e-6, 5.5)
     assert np.all(dx > 0) and np.median(dx) > 1e-6
+
+
+def test_visitation_frequencies_and_rebinning():
+    pols = np.stack([P.naive(), P.passive(), P.heuristic((1, 2, 2, 0))])
+    tr = D.trace_episodes(pols, n_flows=300, seed=8)
+    freqs, se = D.visitation(tr.states, stderr=True)
+    for p in range(3):
+        np.testing.assert_allclose(freqs[p], np.bincount(tr.states[p].ravel(), minlength=16) / tr.states[p].size)
+    np.testing.assert_allclose(freqs.sum(axis=-1), 1.0)
+    assert np.all(se > 0) and np.all(se < 0.02)
+    # the traced states are the NumPy states of the traced sigmas
+    np.testing.assert_array_equal(state_of_sigmas(tr.sig_par, tr.sig_perp, 2.8), tr.states)
+    # visitation_vs_c: re-binning (state-blind policies) and re-tracing (others) agree with direct traces
+    vc = D.visitation_vs_c(pols, (2.0, 2.8), n_flows=300, seed=8)
+    np.testing.assert_allclose(vc[1], freqs)
+    direct = D.visitation(D.trace_episodes(pols, ControlParams(c=2.0), n_flows=300, seed=8).states)
+    np.testing.assert_allclose(vc[0], direct)
+    with pytest.raises(ValueError, match="c must be > 0"):
+        D.visitation_vs_c(pols, (0.0,), n_flows=10)
+    with pytest.raises(ValueError, match="states must have shape"):
+        D.visitation(np.zeros(5, dtype=int))
+
+
+def test_diagnostics_input_errors():
+    with pytest.raises(ValueError, match="stream must be one of"):
+        D.trace_episodes(P.naive(), n_flows=5, stream="other")
+    with pytest.raises(ValueError, match="n_flows"):
+        D.trace_episodes(P.naive(), n_flows=0)
+    with pytest.raises(ValueError, match="cs must contain the reference c"):
+        D.sensitivity_c(P.naive(), cs=(2.0, 3.0), n_flows=5)
+    with pytest.raises(ValueError, match="labels must have one entry per policy"):
+        D.compare_models(P.naive(), n_flows=5, labels=["a", "b"])
+    with pytest.raises(ValueError, match="delta0 must be > 0"):
+        D.sensitivity_delta0(P.naive(), delta0s=(0.0,), n_flows=5)
+    tr = D.trace_episodes(P.naive(), n_flows=5)
+    with pytest.raises(ValueError, match="n_intervals"):
+        tr.R_lambda(tr.steps.size + 1)

@@ -176,8 +176,7 @@ def visitation_vs_c_figure(cs, freqs, labels, c_ref: float, title: str = "", fig
     cmap = plt.get_cmap("viridis")
     for s in range(N_STATES):
         lp, lq = divmod(s, N_LEVELS)
-        ax0.plot(cs, freqs[:, 0, s], color=cmap(lp / (N_LEVELS - 1)), ls=("-", "--", ":", "-.")[lq], lw=1.2,
-                 label=f"{s}" if lq == 0 or s == 1 else None)
+        ax0.plot(cs, freqs[:, 0, s], color=cmap(lp / (N_LEVELS - 1)), ls=("-", "--", ":", "-.")[lq], lw=1.2)
     ax0.set_yscale("log")
     ax0.set_xlabel("c")
     ax0.set_ylabel("visitation frequency")
