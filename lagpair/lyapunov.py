@@ -77,6 +77,7 @@ __all__ = [
     "ftle_samples",
     "ftle_statistics",
     "separation_histories",
+    "tracer_paths",
     "linear_regime",
     "linear_regime_verdict",
     "linear_window",
@@ -595,6 +596,25 @@ def ftle_statistics(gamma) -> dict:
             "std_stderr": float(std * np.sqrt((np.mean(z**4) - 1) / (4 * n))),
             "skewness": float(np.mean(z**3)), "min": float(g.min()), "max": float(g.max()),
             "fraction_negative": float(np.mean(g < 0))}
+
+
+def tracer_paths(amps, starts, flow: FlowParams | None = None, integrator: str = cv.INTEGRATOR) -> np.ndarray:
+    """Positions (n+1, P, 2) of P tracers advected through the amplitude series ``amps`` (n+1, 4, 2).
+
+    Eq. (dynamics) with no control, dX/dt = u(X, t); plain NumPy, vectorized over
+    the tracers (for figures; the numba kernels above do the statistics).
+    Positions are not wrapped into the periodic cell.
+    """
+    fp = FlowParams() if flow is None else flow
+    _scheme(integrator)
+    X = np.array(starts, dtype=float).reshape(-1, 2)
+    out = np.empty((len(amps), X.shape[0], 2))
+    out[0] = X
+    zero = np.zeros_like(X)
+    for n in range(len(amps) - 1):
+        X = _tangent_step_reference(amps[n], amps[n + 1], fp.k, fp.dt, integrator, X, zero[..., None])[0]
+        out[n + 1] = X
+    return out
 
 
 # ---------------------------------------------------------------------------

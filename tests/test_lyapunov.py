@@ -170,3 +170,18 @@ def test_separation_histories_start_at_delta0_and_match_tangent_when_small():
     np.testing.assert_allclose(h["log_sep"][:, :, 0], np.log([[1e-11] * 5, [1e-2] * 5]))
     np.testing.assert_allclose(h["log_sep"][0] - np.log(1e-11), h["log_tangent"], atol=1e-3)
     assert h["t"][-1] == pytest.approx(2.0)
+
+
+def test_tracer_paths_follow_the_kernel_tracer():
+    from lagpair.flow import ou_series
+
+    fp = FlowParams()
+    amps = ou_series(np.random.default_rng(4), 120, fp.sigma, fp.decay, fp.noise)
+    starts = np.array([[0.2, 0.7], [0.9, 0.1]])
+    paths = ly.tracer_paths(amps, starts, fp)
+    assert paths.shape == (121, 2, 2)
+    np.testing.assert_array_equal(paths[0], starts)
+    for j, (x0, y0) in enumerate(starts):
+        state = np.array([x0, y0, 1.0, 0.0])
+        ly.tangent_series(amps, fp.k, fp.dt, ly.INTEGRATORS.index("heun"), state, 0, 0, np.empty(0))
+        np.testing.assert_allclose(paths[-1, j], state[:2], atol=1e-11)
