@@ -413,6 +413,9 @@ class DirectionMemory:
         with magnitude f|R(t)| that still acts along the separation at t + s.
     Both are averaged over the flows and over all start times t on the dt grid
     with t + s_max <= T_max, with their standard errors over flows.
+    turning_rms : rms angular velocity of the separation direction (= rms of
+        sigma_perp along the passive trajectories), in rad per unit time.
+    growth_rate : mean of d ln|R| / dt over the episodes (the passive exponent lambda).
     """
 
     lags: np.ndarray
@@ -421,6 +424,12 @@ class DirectionMemory:
     push: np.ndarray
     push_err: np.ndarray
     n_flows: int
+    turning_rms: float = float("nan")
+    growth_rate: float = float("nan")
+
+    def memory_time(self) -> float:
+        """int_0^s_max push(s) ds: the time over which a frozen push still acts (trapezoid rule)."""
+        return float(np.trapezoid(self.push, self.lags))
 
     def predicted_efficiency(self, tau: float) -> float:
         """First-order estimate of :func:`swimming_efficiency`: the push share averaged over an interval tau.
@@ -486,6 +495,9 @@ def direction_memory(params: ControlParams | None = None, n_flows: int = 256, se
         shrink = np.exp(log_r[:, starts] - log_r[:, starts + s])
         per_flow_align[s] = dots.mean(axis=1)
         per_flow_push[s] = (dots * shrink).mean(axis=1)
+    # angle turned in each dt step: n(t) x n(t + dt) = sin(angle)
+    cross = n[:, :-1, 0] * n[:, 1:, 1] - n[:, :-1, 1] * n[:, 1:, 0]
+    turning = np.arcsin(np.clip(cross, -1.0, 1.0)) / fp.dt
     root = np.sqrt(n_flows)
     return DirectionMemory(
         lags=np.arange(S + 1) * fp.dt,
@@ -494,4 +506,6 @@ def direction_memory(params: ControlParams | None = None, n_flows: int = 256, se
         push=per_flow_push.mean(axis=1),
         push_err=per_flow_push.std(axis=1, ddof=1) / root,
         n_flows=n_flows,
+        turning_rms=float(np.sqrt(np.mean(turning**2))),
+        growth_rate=float(log_r[:, -1].mean() / params.T_max),
     )

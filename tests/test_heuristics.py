@@ -119,3 +119,48 @@ def test_tau_dt_line_slope_and_intercept():
     intercept_err = np.hypot(paired.intercept_err, lam_se[0])
     assert 4 * intercept_err < 0.05 - 0.025
     assert abs(intercept + LAMBDA_NORM) < 0.05
+
+
+def test_figures_and_explorer_smoke():
+    """The plotting functions and the widget run on a small study (no pixels are compared)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from lagpair import theory
+    from lagpair.plots import pareto as plots
+    from lagpair.widgets.heuristics import HeuristicsExplorer
+
+    studies = study_taus((0.3, 1.0), 64, 0)
+    st = studies[0.3]
+    budget = theory.time_budget(policies.all_heuristics()[::8], ControlParams(tau=0.3), 16, 0)
+    memory = theory.direction_memory(n_flows=8, s_max=0.5)
+    fit = fit_line_flows(st.evaluation.R_E, st.evaluation.R_lambda, n_groups=8)
+    eff = {"naive": (np.array([0.6, 0.1]), np.array([0.01, 0.01]))}
+    figs = [
+        plots.dominance_figure(),
+        plots.heuristics_figure(st),
+        plots.R_tot_lines_figure(st, beta=0.3),
+        plots.fronts_by_tau_figure(studies),
+        plots.explorer_figure(st, 0.3),
+        plots.tau_dt_fit_figure(st, fit),
+        plots.time_budget_figure(budget, policies.heuristic_codes()[::8], lam=1.4),
+        plots.efficiency_figure([0.3, 0.5], eff, lam=1.4, memory=memory),
+        plots.bending_figure(studies),
+    ]
+    assert all(isinstance(f, plt.Figure) for f in figs)
+    plt.close("all")
+    explorer = HeuristicsExplorer(studies, beta=0.2)
+    box = explorer.widget()
+    tau_slider, beta_slider = box.children[0].children
+    text = box.children[1]
+    assert "tau = 0.3" in text.value
+    beta_slider.value = 1.4
+    assert "best heuristic 0000" in text.value  # passive wins at large beta
+    tau_slider.value = 1.0
+    assert "tau = 1" in text.value
+    assert set(explorer.cache) == {0.3, 1.0}
+    plt.close("all")
+    with pytest.raises(ValueError, match="beta"):
+        plots.explorer_figure(st, float("nan"))

@@ -1,0 +1,437 @@
+"""Figures of chapters 4-5: Pareto dominance (Fig. 3), the 81 heuristics and their fronts (Figs. 6 left, 7), tau -> 0.
+
+Every function takes results -- a :class:`lagpair.heuristics.HeuristicStudy`,
+a dict {tau: HeuristicStudy}, a :class:`lagpair.theory.TimeBudget`, ... -- and
+returns a matplotlib Figure whose title says which budget (flows, seed) made it.
+Points live in the plane x = <R_E>, y = <R_lambda>; both are maximized, so
+"better" is up and to the right.
+"""
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ..pareto import nondominated
+from ..validation import check_finite, check_int, check_seed
+
+__all__ = [
+    "illustrative_points",
+    "dominance_figure",
+    "heuristics_figure",
+    "R_tot_lines_figure",
+    "fronts_by_tau_figure",
+    "explorer_figure",
+    "tau_dt_fit_figure",
+    "time_budget_figure",
+    "efficiency_figure",
+    "bending_figure",
+    "code_label",
+]
+
+COLOR_NAIVE, COLOR_PASSIVE, COLOR_BEST = "tab:red", "tab:blue", "tab:orange"
+_TAU_COLORS = ("black", "tab:purple", "tab:green", "tab:orange", "tab:brown", "tab:pink", "tab:cyan", "tab:olive")
+_TAU_MARKERS = ("o", "s", "^", "D", "v", "P", "X", "h")
+
+
+def code_label(code) -> str:
+    """A heuristic code as a 4-digit string, e.g. (2, 2, 0, 0) -> '2200' (levels of sigma_par, contraction first)."""
+    return "".join(str(int(v)) for v in code)
+
+
+def _budget(study) -> str:
+    return f"{study.n_flows:,} flows, seed {study.seed}, {study.model} model"
+
+
+def _new_axes(ax, figsize=(5.5, 4.2)):
+    if ax is None:
+        fig, ax = plt.subplots(figsize=figsize, layout="constrained")
+        return fig, ax
+    return ax.figure, ax
+
+
+def _plane_labels(ax):
+    ax.set_xlabel(r"$\langle R_E\rangle$ (energy; larger = less swimming)")
+    ax.set_ylabel(r"$\langle R_\lambda\rangle$ (separation; larger = slower)")
+
+
+def _front_line(points, front, ax, **kw):
+    f = front[np.argsort(points[front, 0])]
+    return ax.plot(points[f, 0], points[f, 1], **kw)
+
+
+def _uncontrolled_exponent(study):
+    """lambda = -<R_lambda>_passive on the study's flows (see lagpair.theory for the two lambdas)."""
+    return -float(study.R_lambda[study.passive_index])
+
+
+def _tau0_line(ax, study, x_range, **kw):
+    p = study.params
+    lam = _uncontrolled_exponent(study)
+    x = np.linspace(*x_range, 2)
+    kw = {"color": "black", "ls": "--", "lw": 1, **kw}
+    ax.plot(x, -lam - (p.f / p.lam_norm) * x, **kw)
+
+
+# ---------------------------------------------------------------------------
+# Fig. 3: dominance and the front, on illustrative points
+# ---------------------------------------------------------------------------
+
+def illustrative_points(n: int = 40, seed: int = 0) -> np.ndarray:
+    """``n`` made-up points (R_E, R_lambda) shaped like a heuristic cloud, for teaching Pareto dominance.
+
+    x uniform on [-3, 0]; y below a bent frontier -1.4 + 0.9 (1 - e^x) by an
+    exponential distance of mean 0.2.  Not a simulation.
+    """
+    n = check_int("n", n, 1)
+    rng = np.random.default_rng(check_seed("seed", seed))
+    x = -3.0 * rng.random(n)
+    y = -1.4 + 0.9 * (1.0 - np.exp(x)) - rng.exponential(0.2, n)
+    return np.column_stack([x, y])
+
+
+def dominance_figure(points=None, seed: int = 0):
+    """Paper Fig. 3: (a) A and B dominate C but not each other; (b) the front of a cloud of points."""
+    pts = illustrative_points(40, seed) if points is None else np.asarray(points, dtype=float)
+    fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(10, 4.2), layout="constrained")
+    A, B, C = np.array([-2.0, -0.75]), np.array([-0.8, -1.15]), np.array([-2.3, -1.3])
+    lo = np.array([-3.2, -1.7])
+    for P, name, color in ((A, "A", "tab:green"), (B, "B", "tab:purple")):
+        ax_a.fill_between([lo[0], P[0]], lo[1], P[1], color=color, alpha=0.15, lw=0)
+        ax_a.plot(*P, "o", color=color, ms=9)
+        ax_a.annotate(name, P, xytext=(6, 6), textcoords="offset points", fontsize=12)
+    ax_a.plot(*C, "o", color="0.4", ms=9)
+    ax_a.annotate("C", C, xytext=(6, 6), textcoords="offset points", fontsize=12)
+    ax_a.annotate("", xy=(-0.3, -0.35), xytext=(-0.9, -0.35), arrowprops={"arrowstyle": "->"})
+    ax_a.annotate("", xy=(-0.3, -0.35), xytext=(-0.3, -0.75), arrowprops={"arrowstyle": "->"})
+    ax_a.text(-0.6, -0.3, "better", ha="center", va="bottom")
+    ax_a.text(-1.5, -1.6, "shaded: the points A (green) or B (purple) dominate", ha="center", fontsize=8)
+    ax_a.set(xlim=(lo[0], 0), ylim=(lo[1], -0.2), title="(a) A and B dominate C; A, B incomparable")
+    _plane_labels(ax_a)
+    front = nondominated(pts)
+    dominated = np.setdiff1d(np.arange(len(pts)), front)
+    ax_b.plot(pts[dominated, 0], pts[dominated, 1], "o", color="0.7", ms=6, label="dominated")
+    _front_line(pts, front, ax_b, color="black", lw=1, ls="-", zorder=1)
+    ax_b.plot(pts[front, 0], pts[front, 1], "o", color="black", ms=7, label="Pareto front (non-dominated)")
+    ax_b.set(title=f"(b) the front of {len(pts)} illustrative points")
+    ax_b.legend(loc="lower left", fontsize=8)
+    _plane_labels(ax_b)
+    return fig
+
+
+# ---------------------------------------------------------------------------
+# the 81 heuristics at one tau
+# ---------------------------------------------------------------------------
+
+def _draw_study(ax, study, *, errorbars=True, tau0_line=True, label_front=False, highlight=None):
+    pts = study.points
+    front = study.front
+    if errorbars:
+        ax.errorbar(pts[:, 0], pts[:, 1], xerr=study.R_E_stderr, yerr=study.R_lambda_stderr, fmt="none",
+                    ecolor="0.75", lw=0.8, zorder=1)
+    ax.plot(pts[:, 0], pts[:, 1], "^", color="0.35", ms=5, label="81 heuristics", zorder=2)
+    _front_line(pts, front, ax, color="black", lw=1, zorder=2)
+    ax.plot(pts[front, 0], pts[front, 1], "o", mfc="none", mec="black", ms=9, label="their Pareto front", zorder=3)
+    n, p = study.naive_index, study.passive_index
+    ax.plot(*pts[n], "s", color=COLOR_NAIVE, ms=9, label="naive (2222)", zorder=4)
+    ax.plot(*pts[p], "p", color=COLOR_PASSIVE, ms=11, label="passive (0000)", zorder=4)
+    if tau0_line:
+        lo = min(pts[:, 0].min(), -2 * study.params.lam_norm)
+        _tau0_line(ax, study, (lo - 0.1, 0.1), label=r"$\tau\to 0$ law, Eq. (linearity)")
+    if label_front:
+        for i in study.supported:
+            ax.annotate(code_label(study.codes[i]), pts[i], xytext=(6, 8), textcoords="offset points", fontsize=7,
+                        bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8}, zorder=6)
+    if highlight is not None:
+        ax.plot(*pts[highlight], "*", color=COLOR_BEST, ms=18, mec="black", zorder=5,
+                label=f"best at this beta: {code_label(study.codes[highlight])}")
+    _plane_labels(ax)
+
+
+def heuristics_figure(study, ax=None, tau0_line: bool = True, label_front: bool = True):
+    """The 81 heuristics in the (<R_E>, <R_lambda>) plane with error bars, their front and the baselines.
+
+    The dashed line is the tau -> 0 law <R_lambda> = -lambda - (f/lam_norm) <R_E> with
+    lambda = -<R_lambda>_passive measured on the same flows.  Codes of the
+    supported front points (the best for some beta) are written next to them.
+    """
+    fig, ax = _new_axes(ax, (6.5, 4.8))
+    _draw_study(ax, study, tau0_line=tau0_line, label_front=label_front)
+    ax.set_title(f"81 heuristics at tau = {study.tau:g} ({_budget(study)})", fontsize=10)
+    ax.legend(loc="lower left", fontsize=8)
+    return fig
+
+
+def _draw_lines(ax, study, betas, beta=None):
+    lines = study.lines(betas)
+    best = study.best_codes(betas)
+    for i in range(lines.shape[0]):
+        ax.plot(betas, lines[i], color="0.75", lw=0.7, zorder=1)
+    ax.plot(betas, lines[study.naive_index], color=COLOR_NAIVE, lw=2, label="naive (2222)", zorder=3)
+    ax.plot(betas, lines[study.passive_index], color=COLOR_PASSIVE, lw=2, label="passive (0000)", zorder=3)
+    ax.plot(betas, lines[best, np.arange(betas.size)], color="black", lw=1.5, ls="--",
+            label="best heuristic (upper envelope)", zorder=4)
+    # name each heuristic that is the best over an interval of beta, at the middle of its interval
+    change = np.flatnonzero(np.diff(best)) + 1
+    for lo, hi in zip(np.r_[0, change], np.r_[change, betas.size]):
+        mid = (lo + hi - 1) // 2
+        ax.annotate(code_label(study.codes[best[mid]]), (betas[mid], lines[best[mid], mid]), xytext=(0, 6),
+                    textcoords="offset points", ha="center", fontsize=7,
+                    bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8}, zorder=6)
+    if beta is not None:
+        ax.axvline(beta, color=COLOR_BEST, lw=1.5)
+    ax.set_xlabel(r"$\beta$")
+    ax.set_ylabel(r"$\langle R_{tot}\rangle = \langle R_\lambda\rangle + \beta\langle R_E\rangle$")
+    ax.set_xlim(betas[0], betas[-1])
+    envelope = lines[best, np.arange(betas.size)]
+    ax.set_ylim(envelope.min() - 0.6, envelope.max() + 0.15)
+
+
+def R_tot_lines_figure(study, betas=None, ax=None, beta: float | None = None, zoom: bool = True):
+    """<R_tot> vs beta (Eq. totreward) for the 81 heuristics: 81 straight lines (paper Fig. 6, left).
+
+    Each heuristic is a line of intercept <R_lambda> and slope <R_E>; the upper
+    envelope (dashed) is the best heuristic for each beta, labelled by its code.
+    With ``zoom``, an inset magnifies the range of beta where the best heuristic changes.
+    """
+    betas = np.linspace(0.0, 1.5, 301) if betas is None else np.asarray(betas, dtype=float)
+    fig, ax = _new_axes(ax, (7, 4.8))
+    _draw_lines(ax, study, betas, beta)
+    ax.set_title(f"<R_tot> vs beta, tau = {study.tau:g} ({_budget(study)})", fontsize=10)
+    ax.legend(loc="lower left", fontsize=8)
+    best = study.best_codes(betas)
+    change = np.flatnonzero(np.diff(best)) + 1
+    if zoom and change.size >= 2:
+        lo, hi = betas[change[0]], betas[change[-1]]
+        pad = 0.25 * (hi - lo) + 0.01
+        fine = np.linspace(max(betas[0], lo - pad), min(betas[-1], hi + pad), 301)
+        inset = ax.inset_axes([0.47, 0.5, 0.5, 0.46], zorder=10)
+        _draw_lines(inset, study, fine, beta)
+        env = study.lines(fine)[study.best_codes(fine), np.arange(fine.size)]
+        inset.set_ylim(env.min() - 0.04, env.max() + 0.04)
+        inset.set_xlabel("")
+        inset.set_ylabel("")
+        inset.tick_params(labelsize=7)
+        ax.indicate_inset_zoom(inset, edgecolor="0.4")
+    return fig
+
+
+def fronts_by_tau_figure(studies: dict, ax=None, tau0_line: bool = True):
+    """Paper Fig. 7: the 81 heuristics (small filled) and their front (empty, joined) for each tau.
+
+    ``studies`` = {tau: HeuristicStudy}.  The dashed line is the tau -> 0 law with
+    lambda = -<R_lambda>_passive (passive rewards do not depend on tau).
+    """
+    if not studies:
+        raise ValueError("studies must hold at least one HeuristicStudy")
+    fig, ax = _new_axes(ax, (7, 5))
+    taus = sorted(studies)
+    for k, tau in enumerate(taus):
+        st = studies[tau]
+        pts, front = st.points, st.front
+        color, marker = _TAU_COLORS[k % len(_TAU_COLORS)], _TAU_MARKERS[k % len(_TAU_MARKERS)]
+        ax.plot(pts[:, 0], pts[:, 1], marker, color=color, ms=3, alpha=0.45, zorder=1)
+        _front_line(pts, front, ax, color=color, lw=1, zorder=2)
+        ax.plot(pts[front, 0], pts[front, 1], marker, mfc="white", mec=color, ms=7, zorder=3,
+                label=f"tau = {tau:g} (front: {len(front)} of 81)")
+    first = studies[taus[0]]
+    if tau0_line:
+        _tau0_line(ax, first, (-2 * first.params.lam_norm - 0.1, 0.1),
+                   label=rf"$\tau\to 0$ law ($\lambda$ = {_uncontrolled_exponent(first):.3f})")
+    _plane_labels(ax)
+    budgets = {(s.n_flows, s.seed, s.model) for s in studies.values()}
+    text = "; ".join(f"{n:,} flows, seed {s}, {m}" for n, s, m in sorted(budgets))
+    ax.set_title(f"Heuristic fronts for several tau ({text})", fontsize=10)
+    ax.legend(loc="lower left", fontsize=8)
+    return fig
+
+
+def explorer_figure(study, beta: float, betas=None):
+    """Two panels for one (tau, beta): the plane with the best heuristic and its iso-<R_tot> line; the 81 lines.
+
+    Used by the static figure of chapter 4 and by :mod:`lagpair.widgets.heuristics`.
+    On the left the best heuristic maximizes <R_lambda> + beta <R_E>: it is where a
+    line of slope -beta first touches the cloud from the upper right.
+    """
+    beta = check_finite("beta", beta)
+    betas = np.linspace(0.0, 1.5, 151) if betas is None else np.asarray(betas, dtype=float)
+    best = study.best(beta)
+    mean, se = study.R_tot(beta)
+    fig, (ax_p, ax_l) = plt.subplots(1, 2, figsize=(11, 4.4), layout="constrained")
+    _draw_study(ax_p, study, errorbars=False, tau0_line=True, highlight=best)
+    x = np.array([study.points[:, 0].min() - 0.2, 0.1])
+    ax_p.plot(x, mean[best] - beta * x, color=COLOR_BEST, lw=1.2, label=rf"$\langle R_{{tot}}\rangle$ = const")
+    pad = 0.1 * np.ptp(study.points[:, 1])
+    ax_p.set_ylim(study.points[:, 1].min() - pad, study.points[:, 1].max() + pad)
+    ax_p.set_xlim(x[0], x[1])
+    ax_p.legend(loc="lower left", fontsize=7)
+    _draw_lines(ax_l, study, betas, beta)
+    ax_l.plot(beta, mean[best], "*", color=COLOR_BEST, ms=14, mec="black", zorder=5)
+    ax_l.legend(loc="upper right", fontsize=7)
+    fig.suptitle(f"tau = {study.tau:g}, beta = {beta:.2f}: best heuristic {code_label(study.codes[best])}, "
+                 f"<R_tot> = {mean[best]:.3f} +- {se[best]:.3f}  ({_budget(study)})", fontsize=10)
+    return fig
+
+
+# ---------------------------------------------------------------------------
+# chapter 5: the tau -> 0 line, the time budget, the efficiency of a frozen push
+# ---------------------------------------------------------------------------
+
+def tau_dt_fit_figure(study, fit, paired=None):
+    """The 81 points at small tau with the fitted line (left) and the residuals from it (right).
+
+    ``fit``: a :class:`lagpair.theory.LineFit` of <R_lambda> vs <R_E>.  Residual error
+    bars are the stderrs of the paired differences R_lambda - R_lambda(passive) on the
+    same flows (the common part of the noise moves all points together and only
+    shifts the intercept).
+    """
+    pts = study.points
+    p = study.params
+    fig, (ax, ax_r) = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
+    ax.plot(pts[:, 0], pts[:, 1], "^", color="0.35", ms=5, label="81 heuristics")
+    x = np.linspace(pts[:, 0].min() - 0.1, 0.05, 2)
+    ax.plot(x, fit(x), color="tab:red", lw=1.2,
+            label=f"fit: slope {fit.slope:.4f} +- {fit.slope_err:.4f}, intercept {fit.intercept:.3f} "
+                  f"+- {fit.intercept_err:.3f}")
+    ax.plot(x, -p.lam_norm - (p.f / p.lam_norm) * x, "k--", lw=1,
+            label=f"slope -f/lam_norm = {-p.f / p.lam_norm:.2f}, intercept -{p.lam_norm:g}")
+    _plane_labels(ax)
+    ax.legend(loc="lower left", fontsize=8)
+    ax.set_title(f"tau = {study.tau:g}: the heuristics on a line ({_budget(study)})", fontsize=10)
+    pas = study.passive_index
+    err = np.array([study.evaluation.paired_difference(i, pas, what="R_lambda")[1] for i in range(len(pts))])
+    resid = pts[:, 1] - fit(pts[:, 0])
+    ax_r.errorbar(pts[:, 0], resid, yerr=err, fmt="^", color="0.35", ms=4, ecolor="0.7", lw=0.8)
+    ax_r.axhline(0, color="tab:red", lw=1)
+    ax_r.set_xlabel(r"$\langle R_E\rangle$")
+    ax_r.set_ylabel(r"residual $\langle R_\lambda\rangle$ - fit")
+    ax_r.set_title("residuals (error bars: paired stderr vs passive)", fontsize=10)
+    return fig
+
+
+def time_budget_figure(budget, codes, lam: float, order=None):
+    """Left: T_0, T_1, T_2 of each policy (stacked, sorted by <R_E>); right: lambda_c estimate vs measured.
+
+    ``budget``: a :class:`lagpair.theory.TimeBudget` of the policies whose codes are
+    ``codes``; ``lam``: the uncontrolled exponent used in the estimate.
+    """
+    from ..theory import lambda_c_estimate
+
+    p = budget.params
+    T, _ = budget.mean_times()
+    ev = budget.as_evaluation()
+    R_l, R_l_se = ev.mean("R_lambda")
+    R_E = ev.mean("R_E")[0]
+    order = np.argsort(-R_E) if order is None else np.asarray(order)
+    fig, (ax_t, ax_c) = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
+    xs = np.arange(len(order))
+    bottom = np.zeros(len(order))
+    for k, color in enumerate(("0.8", "tab:cyan", "tab:red")):
+        ax_t.bar(xs, T[order, k], bottom=bottom, color=color, width=1.0, label=f"$T_{k}$")
+        bottom += T[order, k]
+    ax_t.set(xlim=(-0.5, len(order) - 0.5), xlabel="heuristic, sorted by <R_E> (passive left, naive right)",
+             ylabel="time (mean over flows)")
+    ax_t.axhline(p.T_max, color="black", lw=0.8)
+    ax_t.legend(loc="upper left", fontsize=8, ncols=3)
+    ax_t.set_title(f"T_0 + T_1 + T_2 = T_max = {p.T_max:g} (tau = {p.tau:g}, {budget.n_flows:,} flows)",
+                   fontsize=10)
+    est = lambda_c_estimate(T[:, 1], T[:, 2], lam, p.f, p.T_max)
+    ax_c.errorbar(est, -R_l, yerr=R_l_se, fmt="^", color="0.35", ms=4, ecolor="0.7")
+    lim = np.array([min(est.min(), (-R_l).min()) - 0.05, max(est.max(), (-R_l).max()) + 0.05])
+    ax_c.plot(lim, lim, "k--", lw=1, label="equality")
+    ax_c.set(xlabel=r"estimate $\lambda - f(2T_2+T_1)/T_{max}$", ylabel=r"measured $\lambda_c = -\langle R_\lambda\rangle$")
+    ax_c.legend(loc="upper left", fontsize=8)
+    ax_c.set_title(f"lambda_c: estimate (lambda = {lam:.3f}) vs measurement", fontsize=10)
+    return fig
+
+
+def efficiency_figure(taus, efficiencies: dict, lam: float, memory=None, n_flows: int | None = None):
+    """How much of the tau -> 0 gain a push frozen for a time tau delivers, vs lambda * tau.
+
+    ``efficiencies`` = {label: (eta array, stderr array)} over ``taus`` (from
+    :func:`lagpair.theory.swimming_efficiency`); ``memory``: an optional
+    :class:`lagpair.theory.DirectionMemory` whose first-order prediction is drawn,
+    with its alignment and push curves in a second panel.
+    """
+    taus = np.asarray(taus, dtype=float)
+    ncols = 2 if memory is not None else 1
+    fig, axes = plt.subplots(1, ncols, figsize=(5.5 * ncols, 4.2), layout="constrained", squeeze=False)
+    ax = axes[0, 0]
+    colors = (COLOR_NAIVE, "tab:green", "tab:purple", "tab:brown")
+    for k, (label, (eta, se)) in enumerate(efficiencies.items()):
+        ax.errorbar(lam * taus, eta, yerr=se, fmt=_TAU_MARKERS[k % len(_TAU_MARKERS)] + "-",
+                    color=colors[k % len(colors)], ms=5, label=label)
+    if memory is not None:
+        grid = taus[lam * taus <= lam * memory.lags[-1] + 1e-12]
+        ax.plot(lam * grid, [memory.predicted_efficiency(t) for t in grid], "k:", lw=1.5,
+                label="push share along the separation (passive flows)")
+    ax.axvline(1.0, color="0.5", lw=0.8)
+    ax.set(xscale="log", ylim=(0, 1.05), xlabel=r"$\lambda\tau$",
+           ylabel=r"$\eta$ = gain / ($\tau\to 0$ gain)")
+    ax.legend(loc="lower left", fontsize=8)
+    ax.set_title("swimming efficiency vs decision time" + (f" ({n_flows:,} flows)" if n_flows else ""),
+                 fontsize=10)
+    if memory is not None:
+        ax2 = axes[0, 1]
+        s = lam * memory.lags
+        ax2.fill_between(s, memory.alignment - 2 * memory.alignment_err, memory.alignment + 2 * memory.alignment_err,
+                         color="tab:green", alpha=0.3, lw=0)
+        ax2.plot(s, memory.alignment, color="tab:green", label=r"$\langle n(t)\cdot n(t+s)\rangle$")
+        ax2.plot(s, memory.push, color="black",
+                 label=r"$\langle (|R(t)|/|R(t+s)|)\, n(t)\cdot n(t+s)\rangle$")
+        ax2.plot(s, np.exp(-s), color="0.5", ls="--", lw=1, label=r"$e^{-\lambda s}$ (growth only, no turning)")
+        ax2.axvline(1.0, color="0.5", lw=0.8)
+        ax2.axhline(0.0, color="0.5", lw=0.5)
+        ax2.set(xlabel=r"$\lambda s$", ylabel="memory")
+        ax2.legend(loc="upper right", fontsize=8)
+        ax2.set_title(f"memory of the separation direction ({memory.n_flows:,} passive flows)", fontsize=10)
+    return fig
+
+
+def bending_figure(studies: dict):
+    """How the front bends as tau grows: fronts in units of the tau -> 0 line (left), beta* vs lambda tau (right).
+
+    Left: x = -<R_E> / (2 lam_norm), the share of the naive policy's energy;
+    y = (<R_lambda> - <R_lambda>_passive) / (2 f), the gain in units of the naive
+    gain at tau -> 0.  The tau -> 0 law is the diagonal y = x.  Right:
+    beta* = max_i gain_i / (-<R_E>_i), the largest beta at which some swimming
+    heuristic beats the passive one, and the beta at which naive and passive tie;
+    both equal beta_c = f / lam_norm on the line.
+    """
+    if not studies:
+        raise ValueError("studies must hold at least one HeuristicStudy")
+    taus = sorted(studies)
+    fig, (ax, ax_b) = plt.subplots(1, 2, figsize=(11, 4.4), layout="constrained")
+    beta_star, beta_naive = [], []
+    colors = plt.get_cmap("viridis")(np.linspace(0.0, 0.9, len(taus)))
+    for k, tau in enumerate(taus):
+        st = studies[tau]
+        p = st.params
+        gain = st.R_lambda - st.R_lambda[st.passive_index]
+        x = -st.R_E / (2 * p.lam_norm)
+        y = gain / (2 * p.f)
+        front = st.front[np.argsort(x[st.front])]
+        color, marker = colors[k], _TAU_MARKERS[k % len(_TAU_MARKERS)]
+        ax.plot(x[front], y[front], marker + "-", color=color, ms=4, lw=1, mfc="white", label=f"tau = {tau:g}")
+        swims = st.R_E < 0
+        beta_star.append(np.max(gain[swims] / -st.R_E[swims]))
+        beta_naive.append(gain[st.naive_index] / -st.R_E[st.naive_index])
+    ax.plot([0, 1], [0, 1], "k--", lw=1, label=r"$\tau\to 0$ law")
+    ax.set(xlabel=r"energy share $-\langle R_E\rangle / (2\lambda_{norm})$",
+           ylabel=r"gain $(\langle R_\lambda\rangle - \langle R_\lambda\rangle_{passive}) / (2f)$",
+           xlim=(-0.02, 1.02), ylim=(-0.02, 1.05))
+    ax.legend(loc="upper left", fontsize=7, ncols=2)
+    first = studies[taus[0]]
+    flows = sorted({s.n_flows for s in studies.values()})
+    ax.set_title(f"heuristic fronts in units of the tau -> 0 line ({' or '.join(f'{n:,}' for n in flows)} flows)",
+                 fontsize=10)
+    lam = _uncontrolled_exponent(first)
+    lt = lam * np.asarray(taus)
+    ax_b.plot(lt, beta_star, "o-", color="black", label=r"$\beta^*$: best swimming heuristic = passive")
+    ax_b.plot(lt, beta_naive, "s-", color=COLOR_NAIVE, label="naive = passive")
+    ax_b.axhline(first.params.f / first.params.lam_norm, color="0.5", ls="--", lw=1,
+                 label=r"$\beta_c = f/\lambda_{norm}$")
+    ax_b.axvline(1.0, color="0.5", lw=0.8)
+    ax_b.set(xscale="log", xlabel=rf"$\lambda\tau$ ($\lambda$ = {lam:.3f})", ylabel=r"$\beta$", ylim=(0, 0.6))
+    ax_b.legend(loc="lower left", fontsize=8)
+    ax_b.set_title("above these beta, not swimming is best", fontsize=10)
+    return fig

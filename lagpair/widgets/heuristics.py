@@ -1,0 +1,91 @@
+"""Explorer of the 81 heuristics: sliders for tau and beta over :func:`lagpair.plots.pareto.explorer_figure`.
+
+The tau slider takes the values of a grid.  Each tau is evaluated once (81
+heuristics on the same flows) and cached, so moving the beta slider only
+redraws, and returning to a tau already seen is immediate.  Pass the studies
+already computed in the notebook (``studies={tau: HeuristicStudy}``) to start
+with a full cache.
+"""
+from __future__ import annotations
+
+from ..heuristics import FIG7_TAUS, study
+from ..validation import check_finite, check_int, check_seed
+
+__all__ = ["HeuristicsExplorer", "heuristics_explorer"]
+
+
+class HeuristicsExplorer:
+    """Cache of heuristic studies per tau and the widget that shows them.
+
+    ``taus``: the grid of the tau slider (default: the taus of ``studies``, else
+    Fig. 7's); ``n_flows``, ``seed``: the budget of studies computed on demand.
+    """
+
+    def __init__(self, studies: dict | None = None, taus=None, n_flows: int = 1024, seed: int = 0,
+                 beta: float = 0.3):
+        self.cache = dict(studies or {})
+        grid = taus if taus is not None else (sorted(self.cache) or FIG7_TAUS)
+        self.taus = sorted(float(check_finite("taus", t)) for t in grid)
+        self.n_flows = check_int("n_flows", n_flows, 2)
+        self.seed = check_seed("seed", seed)
+        self.beta = check_finite("beta", beta)
+
+    def get(self, tau: float):
+        """The study at ``tau``, computed (and cached) if needed."""
+        tau = float(tau)
+        if tau not in self.cache:
+            self.cache[tau] = study(tau, self.n_flows, self.seed)
+        return self.cache[tau]
+
+    def figure(self, tau: float, beta: float):
+        from ..plots.pareto import explorer_figure
+
+        return explorer_figure(self.get(tau), beta)
+
+    def describe(self, tau: float, beta: float) -> str:
+        """One line: the best heuristic at (tau, beta) with its <R_tot> and stderr."""
+        from ..plots.pareto import code_label
+
+        st = self.get(tau)
+        best = st.best(beta)
+        mean, se = st.R_tot(beta)
+        return (f"tau = {tau:g}, beta = {beta:.2f}: best heuristic {code_label(st.codes[best])} "
+                f"(<R_tot> = {mean[best]:.3f} +- {se[best]:.3f}); front {len(st.front)} of 81 "
+                f"({st.n_flows:,} flows, seed {st.seed})")
+
+    def widget(self):
+        """An ipywidgets VBox: tau slider (grid values), beta slider, a text line and the figure."""
+        import ipywidgets as widgets
+        import matplotlib.pyplot as plt
+        from IPython.display import display
+
+        tau_slider = widgets.SelectionSlider(options=[(f"{t:g}", t) for t in self.taus],
+                                             value=min(self.taus, key=lambda t: abs(t - 0.3)), description="tau",
+                                             continuous_update=False)
+        beta_slider = widgets.FloatSlider(value=self.beta, min=0.0, max=1.5, step=0.01, description="beta",
+                                          continuous_update=False, readout_format=".2f")
+        text = widgets.HTML()
+        out = widgets.Output()
+
+        def redraw(_=None):
+            tau, beta = tau_slider.value, beta_slider.value
+            if tau not in self.cache:
+                text.value = f"evaluating the 81 heuristics at tau = {tau:g} on {self.n_flows:,} flows ..."
+            fig = self.figure(tau, beta)
+            text.value = self.describe(tau, beta)
+            with out:
+                out.clear_output(wait=True)
+                display(fig)
+            plt.close(fig)
+
+        tau_slider.observe(redraw, names="value")
+        beta_slider.observe(redraw, names="value")
+        redraw()
+        return widgets.VBox([widgets.HBox([tau_slider, beta_slider]), text, out])
+
+
+def heuristics_explorer(studies: dict | None = None, taus=None, n_flows: int = 1024, seed: int = 0,
+                        beta: float = 0.3):
+    """The explorer widget (see :class:`HeuristicsExplorer`); ``studies`` pre-fill the cache."""
+    return HeuristicsExplorer(studies, taus, n_flows, seed, beta).widget()
+
