@@ -17,8 +17,14 @@ that the episodes of the control problem actually see:
   :math:`T = T_{max} = 5.5` from a stationary start with a uniform orientation,
   i.e. :math:`-R_\lambda` of the passive policy (Eq. totalRlambda);
 * the **linear regime**: how small ``delta0`` must be for a pair to follow the
-  tangent prediction over :math:`T_{max}` (the evidence for ``conventions.DELTA0``);
-* the **convergence** in ``dt`` and in the integrator.
+  tangent prediction over :math:`T_{max}` (the evidence for ``conventions.DELTA0``).
+  Chapter 2 finds that the FTLE distribution is so wide that from
+  ``delta0 = 1e-6`` the fastest passive pairs reach the flow scale within T_max;
+  the separations for which 99 % of the pairs end within 1 % of the linear
+  prediction form a window far below 1e-6 (round-off in u(X_2) - u(X_1) bounds it
+  from below), see :func:`linear_window`;
+* the **convergence** in ``dt`` and in the integrator: Euler is biased upward at
+  the paper's dt, Heun and RK4 agree within the statistical errors for dt <= 0.02.
 
 Integrators (``INTEGRATORS``), applied to the joint system (X, R) or (X_1, X_2):
 ``"euler"`` (field at A_n), ``"heun"`` (explicit trapezoid with the field at A_n
