@@ -30,10 +30,15 @@ INTEGRATOR           Heun's method (explicit trapezoid), the field taken at the
                      Reason: second order for smooth fields, two field
                      evaluations per step, and the natural scheme for a field
                      sampled on the dt grid; chapter 2 compares Euler and RK4.
-DELTA0               initial separation of the two-particle model, 1e-6 L.
-                     Reason: the passive separation grows by e^{lambda T_max}
-                     ~ 2e3 on average and its tail must stay well below the
-                     flow scale L/(2 pi); chapter 2 measures this.
+DELTA0               initial separation of the two-particle model, 1e-11 L.
+                     Reason: the finite-time Lyapunov exponents over T_max are
+                     broad (std ~0.56 around 1.39), so the fastest pairs grow by
+                     up to e^18 in one episode; for 99% of pairs to end within 1%
+                     of the tangent prediction, delta0 must lie in 1e-13..1e-10
+                     (below, round-off in u(X_2) - u(X_1) takes over).  1e-11 is
+                     inside that window; with 1e-6 the passive model bias is
+                     +3 paired stderr and 10% of pairs end beyond L/(2 pi)
+                     (chapters 2 and 3 measure this).
 LAST_INTERVAL        when tau does not divide T_max, the decisions are at
                      t_j = j tau for j < ceil(T_max / tau) and the last interval
                      is shortened to end exactly at T_max ("truncate"); r_E of
@@ -57,7 +62,7 @@ T_MAX = 5.5
 F_SWIM = 0.7
 C_STATE = 2.8
 LAMBDA_NORM = 1.4
-DELTA0 = 1e-6
+DELTA0 = 1e-11
 INTEGRATOR = "heun"
 LAST_INTERVAL = "truncate"
 LAST_INTERVAL_CHOICES = ("truncate", "drop")
