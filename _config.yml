@@ -3,7 +3,7 @@ author: lagpair developers
 copyright: "2026"
 logo: ""
 only_build_toc_files: true
-exclude_patterns: [_build, .venv, "**.ipynb_checkpoints", README.md, tests, benchmarks, lagpair]
+exclude_patterns: [_build, .venv, book/_ext, "**.ipynb_checkpoints", README.md, tests, benchmarks, lagpair]
 
 execute:
   execute_notebooks: force
@@ -22,6 +22,8 @@ parse:
 sphinx:
   extra_extensions:
     - sphinx_exercise
+  local_extensions:
+    lagpair_offline: book/_ext
   config:
     html_show_copyright: false
     nb_merge_streams: true

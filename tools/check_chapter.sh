@@ -8,6 +8,7 @@ cp "$top/_config.yml" "$tmp/"
 sed -i 's/execute_notebooks: force/execute_notebooks: "off"/' "$tmp/_config.yml"
 mkdir -p "$tmp/book"
 cp "$top/book/intro.md" "$tmp/book/"
+cp -r "$top/book/_ext" "$tmp/book/"
 { echo "format: jb-book"; echo "root: book/intro"; echo "chapters:"; } > "$tmp/_toc.yml"
 for nb in "$@"; do
   cp "$top/$nb" "$tmp/book/"
