@@ -47,6 +47,8 @@ __all__ = [
     "learn_study",
     "validate_policies",
     "ValidationMoments",
+    "claims",
+    "claims_report",
 ]
 
 #: The beta grid: dense between 0.2 and 0.6, around beta_c = f / lambda = 0.5 and where,
@@ -469,3 +471,110 @@ def main(argv=None) -> int:
 
 if __name__ == "__main__":
     raise SystemExit(main())
+
+
+# ---------------------------------------------------------------------------
+# the paper's claims (Sec. 4.1), checked on a study
+# ---------------------------------------------------------------------------
+
+#: States with strong contraction or weak contraction and a strong rotation: (level_par, level_perp) =
+#: (0, 0), (0, 3), (1, 0), (1, 3), where the paper reports counter-rotation.
+CONTRACTING_ROTATING = (0, 3, 4, 7)
+
+
+def _verdict(diff, se, z):
+    if se == 0.0:
+        return "identical" if diff == 0.0 else ("better" if diff > 0 else "worse")
+    if diff > z * se:
+        return "better"
+    if diff < -z * se:
+        return "worse"
+    return "equal within error"
+
+
+def claims(study: Study, z: float = 3.0) -> dict:
+    """The paper's claims about the learned policies (Sec. 4.1), measured on ``study``, with verdicts.
+
+    A difference counts when it exceeds ``z`` paired standard errors.
+    Keys: "beta0_vs_naive" (paper: about 12% better), "vs_best_heuristic" (one row per beta;
+    paper: learned policies match or beat every heuristic), "dominance" (point estimates on
+    the (<R_E>, <R_lambda>) plane), "large_beta" (rows for beta >= f/lambda; paper: passive),
+    "counter_rotation" (rows per beta; paper: counter-rotation where the flow contracts and
+    rotates strongly).
+    """
+    from . import conventions as cv
+    from .learning import counter_rotation
+    from .pareto import dominates
+
+    out = {"z": z, "scale": {"tau": study.tau, "seeds": study.seeds, "episodes": study.episodes,
+                             "validate": study.validate}}
+    betas = study.betas
+    zero = np.flatnonzero(betas == 0.0)
+    if zero.size:
+        d = study.best_minus(int(zero[0]), NAIVE_ROW)
+        out["beta0_vs_naive"] = {**d, "z_score": d["R_tot"] / d["R_tot_stderr"],
+                                 "verdict": _verdict(d["R_tot"], d["R_tot_stderr"], z), "paper_relative": 0.12}
+    rows = []
+    for b, beta in enumerate(betas):
+        h = study.best_heuristic(b)
+        d = study.best_minus(b, h)
+        rows.append({"beta": float(beta), "best_heuristic": heuristic_codes()[h].tolist(), **d,
+                     "verdict": _verdict(d["R_tot"], d["R_tot_stderr"], z)})
+    out["vs_best_heuristic"] = rows
+    best = study.learned_mean[study.best_run, np.arange(betas.size)][:, ::-1]  # (R_E, R_lambda)
+    heur = study.heuristic_mean[:, ::-1]
+    dominated_h = [q for q in range(heur.shape[0]) if any(dominates(p, heur[q]) for p in best)]
+    dominated_l = [b for b in range(best.shape[0]) if any(dominates(hq, best[b]) for hq in heur)]
+    out["dominance"] = {"heuristics_dominated_by_best_learned": len(dominated_h),
+                        "best_learned_dominated_by_a_heuristic": [float(betas[b]) for b in dominated_l]}
+    beta_c = cv.F_SWIM / cv.LAMBDA_NORM
+    large = []
+    for b in np.flatnonzero(betas >= beta_c):
+        pol = study.best_policies[b]
+        d = study.best_minus(int(b), PASSIVE_ROW)
+        large.append({"beta": float(betas[b]), "is_passive": bool(np.all(pol == 0)),
+                      "swimming_states": int(np.count_nonzero(pol)), **d,
+                      "verdict": _verdict(d["R_tot"], d["R_tot_stderr"], z)})
+    out["large_beta"] = large
+    cr_rows = []
+    for b, beta in enumerate(betas):
+        cr = counter_rotation(study.best_policies[b])
+        all_cr = np.array([counter_rotation(p) for p in study.policies[:, b]])  # (K, 16)
+        others = [s for s in range(16) if s not in CONTRACTING_ROTATING]
+        cr_rows.append({"beta": float(beta), "best": {int(s): int(cr[s]) for s in CONTRACTING_ROTATING},
+                        "share_all_runs_contracting_rotating": float(np.mean(all_cr[:, CONTRACTING_ROTATING] != 0)),
+                        "share_all_runs_other_states": float(np.mean(all_cr[:, others] != 0))})
+    out["counter_rotation"] = cr_rows
+    return out
+
+
+def claims_report(study: Study, z: float = 3.0) -> str:
+    """:func:`claims` as a short text table (the numbers printed by chapter 7)."""
+    from .states import state_label
+
+    c = claims(study, z)
+    s = c["scale"]
+    lines = [f"scale: tau = {s['tau']:g}, {s['seeds']} runs x {s['episodes']:,} episodes per beta, "
+             f"{s['validate']:,} validation flows; a difference counts beyond {z:g} paired stderr"]
+    if "beta0_vs_naive" in c:
+        d = c["beta0_vs_naive"]
+        lines.append(f"1. beta = 0, best learned - naive: {d['R_tot']:+.4f} +- {d['R_tot_stderr']:.4f} "
+                     f"({100 * d['relative']:+.1f}% of |naive|, {d['z_score']:.1f} stderr; paper ~ +12%): {d['verdict']}")
+    lines.append("2. best learned - best heuristic, per beta:")
+    for r in c["vs_best_heuristic"]:
+        lines.append(f"   beta = {r['beta']:<5g} {r['R_tot']:+.4f} +- {r['R_tot_stderr']:.4f}  "
+                     f"(heuristic {tuple(r['best_heuristic'])})  {r['verdict']}")
+    dm = c["dominance"]
+    lines.append(f"   heuristics dominated by a best learned policy: {dm['heuristics_dominated_by_best_learned']} of 81; "
+                 f"best learned policies dominated by a heuristic: {dm['best_learned_dominated_by_a_heuristic'] or 'none'}")
+    lines.append("3. beta >= f/lambda: is the best learned policy passive?")
+    for r in c["large_beta"]:
+        lines.append(f"   beta = {r['beta']:<5g} passive: {str(r['is_passive']):5s} (swims in {r['swimming_states']:2d} "
+                     f"states); minus passive {r['R_tot']:+.4f} +- {r['R_tot_stderr']:.4f}  {r['verdict']}")
+    names = ", ".join(f"{s_} = {state_label(s_, short=True)}" for s_ in CONTRACTING_ROTATING)
+    lines.append(f"4. counter-rotation (+1 ACW against CW flow, -1 CW against ACW flow) in states {names}:")
+    for r in c["counter_rotation"]:
+        lines.append(f"   beta = {r['beta']:<5g} best: {list(r['best'].values())}; all runs: "
+                     f"{100 * r['share_all_runs_contracting_rotating']:3.0f}% of these states vs "
+                     f"{100 * r['share_all_runs_other_states']:3.0f}% of the others")
+    return "\n".join(lines)

@@ -145,3 +145,18 @@ def test_chunked_moments_combine_exactly(monkeypatch):
     # a constant reward has exactly zero spread: naive's R_E
     _, hs = parts.heuristic_means()
     assert hs[NAIVE_ROW, 1] < 1e-14 and hs[PASSIVE_ROW, 1] == 0.0
+
+
+def test_claims_consistent_with_the_study(study):
+    from lagpair.protocol import _verdict, claims, claims_report
+
+    c = claims(study)
+    assert c["beta0_vs_naive"]["R_tot"] == pytest.approx(study.best_minus(0, NAIVE_ROW)["R_tot"])
+    for b, row in enumerate(c["vs_best_heuristic"]):
+        mt, _ = study.heuristic_R_tot(study.betas[b])
+        assert row["R_tot"] == pytest.approx(study.learned_R_tot[study.best_run[b], b] - mt.max(), abs=1e-12)
+    assert [r["beta"] for r in c["large_beta"]] == [1.0]
+    assert c["large_beta"][0]["is_passive"] == bool(np.all(study.best_policies[2] == 0))
+    assert _verdict(0.4, 0.1, 3) == "better" and _verdict(-0.4, 0.1, 3) == "worse"
+    assert _verdict(0.2, 0.1, 3) == "equal within error" and _verdict(0.0, 0.0, 3) == "identical"
+    assert "beta = 0" in claims_report(study)

@@ -49,7 +49,7 @@ def _scale_text(study) -> str:
 
 def learning_curve_figure(run: LearningRun, b: int = 0, window: int = 1500, title: str | None = None,
                           figsize=(8, 4.6)):
-    """Fig. 4: per-episode R_tot of one learning run (gray) and its running average over ``window`` episodes.
+    """Fig. 4: R_tot of one learning run: running average over ``window`` episodes and the band of single episodes.
 
     Inset: the running averages of R_lambda (red) and R_E (blue) (Eqs. Rtot, rE).
     """
@@ -59,14 +59,20 @@ def learning_curve_figure(run: LearningRun, b: int = 0, window: int = 1500, titl
     ep = np.arange(1, E + 1)
     centre = ep[window - 1:] - (window - 1) / 2
     fig, ax = plt.subplots(figsize=figsize)
-    ax.plot(ep, tot, color="0.75", lw=0.3, rasterized=True, label="single episodes")
+    # the band of single episodes: 5-95% range of R_tot in bins of window/6 episodes
+    width = max(1, window // 6)
+    nb = max(1, E // width)
+    binned = tot[: nb * width].reshape(nb, -1)
+    lo_b, hi_b = np.percentile(binned, [5, 95], axis=1)
+    x_b = (np.arange(nb) + 0.5) * width
+    ax.fill_between(x_b, lo_b, hi_b, color="0.85", lw=0, label="single episodes (5-95%)")
     ax.plot(centre, running_mean(tot, window), color=COLOR_TOT, lw=2, label=f"running average ({window} episodes)")
-    lo, hi = np.percentile(tot, [0.5, 99.5])
-    ax.set_ylim(lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
+    lo, hi = lo_b.min(), hi_b.max()
+    ax.set_ylim(lo - 0.05 * (hi - lo), hi + 0.6 * (hi - lo))
     ax.set_xlabel("episode")
     ax.set_ylabel(r"$R_{tot}$")
     ax.legend(loc="lower right", fontsize=8)
-    ins = ax.inset_axes([0.45, 0.12, 0.33, 0.3])
+    ins = ax.inset_axes([0.56, 0.7, 0.4, 0.25])
     ins.plot(centre, running_mean(run.R_lambda[b], window), color=COLOR_LAMBDA, lw=1.5)
     ins.plot(centre, running_mean(run.R_E[b], window), color=COLOR_E, lw=1.5)
     ins.set_title(r"$R_\lambda$ (red), $R_E$ (blue)", fontsize=8)
@@ -154,7 +160,7 @@ def front_figure(study, lam: float | None = None, f: float | None = None, figsiz
     ax.set_ylabel(r"$\langle R_\lambda\rangle$")
     ax.legend(loc="lower left", fontsize=8)
     ax.set_title(f"Fig. 5: {_scale_text(study)}\n(error bars of the points ~ their size or smaller)", fontsize=9)
-    ins = ax.inset_axes([0.62, 0.1, 0.35, 0.33])
+    ins = ax.inset_axes([0.66, 0.6, 0.32, 0.33])
     for row, color, marker, name in ((NAIVE_ROW, "tab:red", "s", "vs naive"), (PASSIVE_ROW, "tab:blue", "p",
                                                                                   "vs passive")):
         rel = np.array([study.best_minus(b, row)["relative"] for b in range(study.betas.size)])
@@ -163,11 +169,10 @@ def front_figure(study, lam: float | None = None, f: float | None = None, figsiz
         ins.errorbar(study.betas, 100 * rel, yerr=100 * se / base, fmt=marker, color=color, ms=4, capsize=2,
                      label=name)
     ins.axhline(0, color="0.5", lw=0.8)
-    ins.set_yscale("symlog", linthresh=10)
     ins.set_xlabel(r"$\beta$", fontsize=8)
     ins.set_ylabel(r"improvement of $\langle R_{tot}\rangle$ (%)", fontsize=7)
     ins.tick_params(labelsize=7)
-    ins.legend(fontsize=6, loc="upper right")
+    ins.legend(fontsize=6, loc="upper center")
     fig.tight_layout()
     return fig
 
@@ -246,8 +251,8 @@ def policy_table(policy, ax=None, title: str | None = None, highlight: bool = Tr
             ax.plot(xa, yc, "o", ms=5, color=color, zorder=3)
             dx, dy = AGENT_DIRECTIONS[a, alpha]
             if dx or dy:
-                ax.add_patch(FancyArrowPatch((xa, yc), (xa + 0.22 * dx, yc + 0.3 * dy), arrowstyle="-|>",
-                                             mutation_scale=8, color=color, lw=1.3, zorder=2))
+                ax.add_patch(FancyArrowPatch((xa, yc), (xa + 0.26 * dx, yc + 0.34 * dy), arrowstyle="-|>",
+                                             mutation_scale=9, color=color, lw=1.6, zorder=4))
         ax.text(x0 + 0.04, y0 + 0.9, str(int(a)), fontsize=6, va="top", color="0.3")
     ax.set_xlim(0, N_LEVELS)
     ax.set_ylim(0, N_LEVELS)

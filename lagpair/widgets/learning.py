@@ -14,7 +14,6 @@ def learning_explorer(studies):
     """An ipywidgets box: ``studies`` is one Study or a dict {tau: Study}."""
     import ipywidgets as widgets
     import matplotlib.pyplot as plt
-    from IPython.display import display
 
     from ..plots.learning import beta_panel_figure
     from ..protocol import Study
@@ -31,12 +30,12 @@ def learning_explorer(studies):
     out = widgets.Output()
 
     def redraw(*_):
+        # replace the Output widget's contents directly (no capture context): robust under nbclient too
         study = studies[tau_w.value]
-        with out:
-            out.clear_output(wait=True)
-            fig = beta_panel_figure(study, min(beta_w.value, study.betas.size - 1))
-            display(fig)
-            plt.close(fig)
+        fig = beta_panel_figure(study, min(beta_w.value, study.betas.size - 1))
+        out.outputs = ()
+        out.append_display_data(fig)
+        plt.close(fig)
 
     def new_tau(change):
         study = studies[change["new"]]
