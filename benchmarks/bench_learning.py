@@ -17,6 +17,7 @@ import os
 import time
 
 import numpy as np
+from numba import njit
 
 from lagpair.actions import RELATIVE, SWIMMERS
 from lagpair.evaluation import evaluate
@@ -73,14 +74,22 @@ def main():
     u = np.random.default_rng(0).random((J, 2))
     offset = SCHEDULE_START ** (1 / GAMMA)
 
-    def decisions():
-        for i in range(n_maps):
-            learn_episode(G[i], Phi[i], Psi[i], thetas[i], Q, visits, sv, u, 0.3, RELATIVE, SWIMMERS, steps, fp.dt,
-                          params.f, params.c, params.lam_norm, params.T_max, params.tau, GAMMA, SCHEDULE_SCALE,
-                          offset)
+    @njit
+    def decisions(G, Phi, Psi, thetas, Q, visits, sv, u, relative, swimmers, steps, dt, f, c, lam, T, tau, gamma,
+                  scale, offset, repeat):
+        total = 0.0
+        for _ in range(repeat):
+            for i in range(G.shape[0]):
+                rl, re = learn_episode(G[i], Phi[i], Psi[i], thetas[i], Q, visits, sv, u, 0.3, relative, swimmers,
+                                       steps, dt, f, c, lam, T, tau, gamma, scale, offset)
+                total += rl
+        return total
 
-    decisions()
-    t_dec = best_of(decisions, repeat=5) / n_maps  # per episode (J decisions), Python call overhead included
+    args = (G, Phi, Psi, thetas, Q, visits, sv, u, RELATIVE, SWIMMERS, steps, fp.dt, params.f, params.c,
+            params.lam_norm, params.T_max, params.tau, GAMMA, SCHEDULE_SCALE, offset)
+    decisions(*args, 1)
+    repeat = 50
+    t_dec = best_of(lambda: decisions(*args, repeat)) / (n_maps * repeat)  # per episode of J decisions
 
     us = 1e6
     print(f"tau = {params.tau:g}: {J} decisions per episode; {E} episodes per timing (best of 3)")
@@ -90,7 +99,7 @@ def main():
     print(f"  evaluation of 1 policy       : {t_eval1 * us:8.1f} us/episode")
     print(f"  evaluation of 81 heuristics  : {t_eval81 * us:8.1f} us/flow")
     print(f"  learning decisions alone     : {t_dec * us:8.2f} us/episode ({t_dec / J * 1e9:.0f} ns/decision, "
-          f"call overhead included)")
+          f"inside one numba loop)")
     print(f"  ratio learning / evaluation episode (1 beta): {t_learn1 / t_eval1:.2f}")
 
     K, Ep, V = PAPER_SCALE["seeds"], PAPER_SCALE["episodes"], PAPER_SCALE["validate"]
