@@ -29,6 +29,7 @@ test-notebooks: $(STAMP)
 test-book: $(STAMP)
 	rm -rf _build
 	$(BIN)/jupyter-book build . -W -n --keep-going
+	$(BIN)/python tools/check_offline_html.py _build/html $(if $(CI),--require-browser,)
 
 lab: $(STAMP)
 	$(BIN)/jupyter lab book/
