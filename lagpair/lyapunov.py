@@ -10,7 +10,8 @@ that the episodes of the control problem actually see:
   :math:`\dot{\mathbf R} = G(\mathbf X, t)\,\mathbf R`, G the velocity gradient;
   :math:`\lambda = \lim_{T\to\infty} \ln(|\mathbf R(T)|/|\mathbf R(0)|)/T`, R rescaled
   whenever it grows large (the dynamics is linear, so only round-off cares);
-* **pair**: two tracers at separation ``delta0``, the separation rescaled back to
+* **pair**: two tracers at separation ``delta0`` (default ``DEFAULT_PAIR_DELTA0`` =
+  1e-6, not ``conventions.DELTA0``: see that constant), the separation rescaled back to
   ``delta0`` every ``renorm_time`` (the classical renormalized pair), the growth
   logarithms summed;
 * **FTLE**: :math:`\gamma_{T} = \ln(|\mathbf R(T)|/|\mathbf R(0)|)/T` over
@@ -22,7 +23,8 @@ that the episodes of the control problem actually see:
   ``delta0 = 1e-6`` the fastest passive pairs reach the flow scale within T_max;
   the separations for which 99 % of the pairs end within 1 % of the linear
   prediction form a window far below 1e-6 (round-off in u(X_2) - u(X_1) bounds it
-  from below), see :func:`linear_window`;
+  from below), see :func:`linear_window`; ``conventions.DELTA0`` = 1e-11 was then
+  chosen inside that window;
 * the **convergence** in ``dt`` and in the integrator: Euler is biased upward at
   the paper's dt, Heun and RK4 agree within the statistical errors for dt <= 0.02.
 
@@ -73,6 +75,7 @@ __all__ = [
     "DEFAULT_SAMPLES",
     "DEFAULT_TRANSIENT",
     "DEFAULT_RENORM_TIME",
+    "DEFAULT_PAIR_DELTA0",
     "tangent_series",
     "tangent_series_reference",
     "pair_series",
@@ -102,6 +105,17 @@ DEFAULT_SAMPLES = 100
 DEFAULT_TRANSIENT = 5.0
 #: Renormalization interval of the pair method: delta0 grows by ~e^{1.4} ~ 4 in between.
 DEFAULT_RENORM_TIME = 1.0
+#: Separation of the renormalized pair method: its own constant, not ``conventions.DELTA0``.
+#: conventions.DELTA0 (1e-11) is set by a pair that is never renormalized over T_max = 5.5 and
+#: grows by up to e^18 in an episode; this pair is brought back to delta0 every
+#: ``DEFAULT_RENORM_TIME`` = 1 and grows by a factor of a few in between, so 1e-6 stays linear
+#: (chapter 2, exercise 1: pair - tangent within the paired stderr at tau_r = 1).  Chapter 2
+#: finds 1e-11 as good here (the round-off eps |X| / delta0 of u(X_2) - u(X_1), ~1e-5 relative
+#: per step, averages out over a trajectory), so accuracy does not force the choice.  A separate
+#: constant keeps the estimate of lambda (and ``python -m lagpair lyapunov``) from moving whenever
+#: the control problem's convention moves, and keeps the kernels comparable with their NumPy
+#: references to 1e-8 (the references re-subtract (X_1 + R) - X_1 and lose eps / delta0 per step).
+DEFAULT_PAIR_DELTA0 = 1e-6
 #: Amplitude steps generated at once along a long trajectory.
 CHUNK = 4096
 
@@ -444,7 +458,7 @@ def _flow(flow, dt) -> FlowParams:
 
 def lyapunov_samples(method: str = "tangent", time: float = DEFAULT_TIME, samples: int = DEFAULT_SAMPLES,
                      seed: int = 0, dt: float = cv.DT, integrator: str = cv.INTEGRATOR, *,
-                     transient: float = DEFAULT_TRANSIENT, delta0: float = cv.DELTA0,
+                     transient: float = DEFAULT_TRANSIENT, delta0: float = DEFAULT_PAIR_DELTA0,
                      renorm_time: float = DEFAULT_RENORM_TIME, flow: FlowParams | None = None,
                      start: int = 0) -> np.ndarray:
     """Per-sample growth rates (samples,): ln growth over ``time`` after ``transient``, divided by ``time``.
@@ -479,7 +493,7 @@ def lyapunov_samples(method: str = "tangent", time: float = DEFAULT_TIME, sample
 
 
 def lyapunov_samples_reference(method="tangent", time=1.0, samples=2, seed=0, dt=cv.DT, integrator=cv.INTEGRATOR,
-                               *, transient=0.0, delta0=cv.DELTA0, renorm_time=DEFAULT_RENORM_TIME, flow=None):
+                               *, transient=0.0, delta0=DEFAULT_PAIR_DELTA0, renorm_time=DEFAULT_RENORM_TIME, flow=None):
     """Plain-NumPy reference of :func:`lyapunov_samples` (first block only; slow, for tests)."""
     fp = _flow(flow, dt)
     n_time = int(round(time / fp.dt))
@@ -508,7 +522,7 @@ def mean_stderr(x) -> tuple[float, float]:
 
 def lyapunov_estimate(method: str = "tangent", time: float | None = None, samples: int | None = None,
                       seed: int = 0, dt: float = cv.DT, integrator: str = cv.INTEGRATOR, *,
-                      transient: float = DEFAULT_TRANSIENT, delta0: float = cv.DELTA0,
+                      transient: float = DEFAULT_TRANSIENT, delta0: float = DEFAULT_PAIR_DELTA0,
                       renorm_time: float = DEFAULT_RENORM_TIME, flow: FlowParams | None = None) -> dict:
     """The Lyapunov exponent lambda (Sec. 2.1, paper value ~1.4) with its standard error, JSON-ready.
 

@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+from lagpair import conventions as cv
 from lagpair import policies as P
 from lagpair.evaluation import evaluate
 from lagpair.params import ControlParams
@@ -32,11 +33,13 @@ def test_same_flows_for_every_policy(ev):
 
 
 def test_same_flows_for_both_models():
-    # The two models draw identical realizations: at a tiny delta0 the pair model follows the linear one
-    # flow by flow (the per-flow gap scales like |k| dX(t), about 4e-7 at delta0 = 1e-10), while other
-    # flows differ by O(0.3).
+    # The two models draw identical realizations: at the default delta0 (conventions.DELTA0 = 1e-11) the
+    # pair model follows the linear one flow by flow (median per-flow gap ~1e-6, set by round-off in
+    # u(X_2) - u(X_1) at this separation; the curvature term |k| dX(t) is smaller), while other flows
+    # differ by O(0.3).
     lin = evaluate(POLICIES[:2], n_flows=200, seed=3)
-    pair = evaluate(POLICIES[:2], ControlParams(delta0=1e-10), n_flows=200, seed=3, model="pair")
+    assert ControlParams().delta0 == cv.DELTA0
+    pair = evaluate(POLICIES[:2], n_flows=200, seed=3, model="pair")
     other = evaluate(POLICIES[:2], n_flows=200, seed=4)
     assert np.median(np.abs(pair.R_lambda - lin.R_lambda)) < 1e-5
     assert np.median(np.abs(other.R_lambda - lin.R_lambda)) > 0.05

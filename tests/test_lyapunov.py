@@ -18,7 +18,8 @@ def test_kernels_equal_numpy_reference(method, integrator):
     kw = dict(time=0.6, samples=2, seed=3, integrator=integrator, transient=0.15, renorm_time=0.2)
     fast = ly.lyapunov_samples(method, **kw)
     ref = ly.lyapunov_samples_reference(method, **kw)
-    # the pair velocity differences u(X + R) - u(X) at |R| ~ 1e-6 lose ~10 digits to cancellation
+    # at the pair method's default |R| ~ DEFAULT_PAIR_DELTA0 = 1e-6 the velocity differences
+    # u(X + R) - u(X) lose ~10 digits to cancellation
     atol = 1e-12 if method == "tangent" else 1e-8
     np.testing.assert_allclose(fast, ref, rtol=0, atol=atol)
 
@@ -82,6 +83,12 @@ def test_pair_agrees_with_tangent():
     pair = ly.lyapunov_estimate("pair", **kw)
     se = np.hypot(tan["stderr"], pair["stderr"])
     assert abs(tan["lambda"] - pair["lambda"]) < 4 * se
+    # the method's own default separation, not conventions.DELTA0 (see DEFAULT_PAIR_DELTA0)
+    assert pair["delta0"] == ly.DEFAULT_PAIR_DELTA0
+    # at conventions.DELTA0 the renormalized pair agrees as well, on the same flows (round-off
+    # eps / delta0 per step is still far below the statistical error)
+    tiny = ly.lyapunov_estimate("pair", delta0=cv.DELTA0, **kw)
+    assert abs(tan["lambda"] - tiny["lambda"]) < 4 * np.hypot(tan["stderr"], tiny["stderr"])
     # with a larger separation (renormalized, so still nearly linear) on other flows, too
     wide = ly.lyapunov_estimate("pair", delta0=1e-4, renorm_time=0.5, **{**kw, "seed": 13})
     assert abs(tan["lambda"] - wide["lambda"]) < 4 * np.hypot(tan["stderr"], wide["stderr"])
@@ -154,21 +161,26 @@ def test_ftle_validation():
 
 
 def test_linear_regime_small_separations_follow_the_tangent():
-    res = ly.linear_regime(delta0s=(1e-11, 1e-3), samples=60, seed=2)
-    small = ly.linear_regime_verdict(res, 1e-11)
+    # the default conventions.DELTA0 passes the criterion; the first default 1e-6 and 1e-3 do not
+    res = ly.linear_regime(delta0s=(cv.DELTA0, 1e-6, 1e-3), samples=60, seed=2)
+    small = ly.linear_regime_verdict(res)
+    assert small["delta0"] == cv.DELTA0
+    old = ly.linear_regime_verdict(res, 1e-6)
     large = ly.linear_regime_verdict(res, 1e-3)
     assert small["holds"] and small["rms_dev"] < 1e-3
+    assert not old["holds"] and old["dev_quantile"] > 10 * small["dev_quantile"]
     assert not large["holds"] and large["rms_dev"] > 0.1
     assert large["max_sep"] > 1e4 * small["max_sep"]
-    np.testing.assert_array_equal(ly.linear_window(res), [1e-11])
+    np.testing.assert_array_equal(ly.linear_window(res), [cv.DELTA0])
     with pytest.raises(ValueError, match="delta0"):
-        ly.linear_regime_verdict(res, 1e-6)
+        ly.linear_regime_verdict(res, 1e-8)
 
 
 def test_separation_histories_start_at_delta0_and_match_tangent_when_small():
-    h = ly.separation_histories([1e-11, 1e-2], samples=5, time=2.0, seed=3)
-    np.testing.assert_allclose(h["log_sep"][:, :, 0], np.log([[1e-11] * 5, [1e-2] * 5]))
-    np.testing.assert_allclose(h["log_sep"][0] - np.log(1e-11), h["log_tangent"], atol=1e-3)
+    h = ly.separation_histories([cv.DELTA0, 1e-2], samples=5, time=2.0, seed=3)
+    np.testing.assert_allclose(h["log_sep"][:, :, 0], np.log([[cv.DELTA0] * 5, [1e-2] * 5]))
+    np.testing.assert_allclose(h["log_sep"][0] - np.log(cv.DELTA0), h["log_tangent"], atol=1e-3)
+    assert np.abs(h["log_sep"][1, :, -1] - np.log(1e-2) - h["log_tangent"][:, -1]).max() > 1e-2
     assert h["t"][-1] == pytest.approx(2.0)
 
 
@@ -185,3 +197,19 @@ def test_tracer_paths_follow_the_kernel_tracer():
         state = np.array([x0, y0, 1.0, 0.0])
         ly.tangent_series(amps, fp.k, fp.dt, ly.INTEGRATORS.index("heun"), state, 0, 0, np.empty(0))
         np.testing.assert_allclose(paths[-1, j], state[:2], atol=1e-11)
+
+
+def test_linear_regime_figure_marks_the_default_the_rejected_separation_and_the_window():
+    import matplotlib.pyplot as plt
+
+    from lagpair.plots import flow as pf
+
+    res = ly.linear_regime(delta0s=(cv.DELTA0, 1e-6), samples=20, seed=2)
+    window = ly.linear_window(res)
+    fig = pf.linear_regime_figure(res, rejected=1e-6, window=window)
+    for ax in fig.axes:
+        vertical = {float(line.get_xdata()[0]) for line in ax.lines
+                    if len(line.get_xdata()) == 2 and line.get_xdata()[0] == line.get_xdata()[1]}
+        assert {cv.DELTA0, 1e-6} <= vertical
+        assert len(ax.patches) == 1  # the shaded window
+    plt.close(fig)

@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+from lagpair import conventions as cv
 from lagpair import diagnostics as D
 from lagpair import policies as P
 from lagpair.actions import AGENT_DIRECTIONS, RELATIVE, SWIMMERS
@@ -131,7 +132,10 @@ def test_pair_episode_equals_reference():
                     p.f, p.c, p.lam_norm, p.T_max)
             rl, re, d = pair_episode(*args)
             rl_r, re_r, d_r, path1, path2 = pair_episode_reference(*args)
-            # the reference forms X_2 = X_1 + R and subtracts again: round-off eps |X| / delta0 per step
+            # the reference forms X_2 = X_1 + R and subtracts again: round-off eps |X| / delta0 per step.
+            # Not at conventions.DELTA0 = 1e-11: there that round-off of the reference alone reaches
+            # ~1e-4 in R_lambda; the kernel at the default separation is checked against the linear
+            # model instead (test_two_models_agree_within_three_paired_stderr, test_evaluation.py).
             assert rl == pytest.approx(rl_r, rel=1e-7, abs=1e-9)
             assert re == pytest.approx(re_r, rel=1e-12, abs=1e-14)
             assert d == pytest.approx(d_r, rel=1e-6)
@@ -255,9 +259,12 @@ N_COMPARE = 2000  # budget of the model comparison: 2000 flows, seed 11, stream 
 
 
 def test_two_models_agree_within_three_paired_stderr():
-    # At delta0 = 1e-8 the pair model stays linear on practically every flow; see the next test for 1e-6.
+    # At the default delta0 (conventions.DELTA0 = 1e-11, inside the linear-regime window of chapter 2)
+    # the pair model stays linear on practically every flow; see the next test for larger delta0.
     pols = _policies()[:6]
-    sens = D.compare_models(pols, ControlParams(delta0=1e-8), n_flows=N_COMPARE, seed=11)
+    params = ControlParams()
+    assert params.delta0 == cv.DELTA0
+    sens = D.compare_models(pols, params, n_flows=N_COMPARE, seed=11)
     d, se = sens.difference("R_lambda")
     assert np.all(se[1] > 0)
     assert np.all(np.abs(d[1]) < 3 * se[1]), (d[1], se[1])
@@ -269,14 +276,20 @@ def test_two_models_agree_within_three_paired_stderr():
 
 
 def test_finite_separation_bias_grows_with_delta0():
-    # The comparison can fail: at delta0 = 1e-4 the pairs leave the linear regime and grow more slowly.
-    sens = D.sensitivity_delta0(P.passive(), delta0s=(1e-6, 1e-4), n_flows=1000, seed=12)
+    # The comparison can fail: at delta0 = 1e-4 the pairs leave the linear regime and grow more slowly,
+    # while at the default delta0 the same flows show no bias.
+    sens = D.sensitivity_delta0(P.passive(), delta0s=(cv.DELTA0, 1e-6, 1e-4), n_flows=1000, seed=12)
     d, se = sens.difference("R_lambda")
-    assert d[2, 0] > 5 * se[2, 0]
-    assert d[2, 0] - d[1, 0] > 3 * np.hypot(se[1, 0], se[2, 0])
-    # final separations follow from R_lambda
-    dx = D.final_separation(sens.R_lambda[1, 0], 1e-6, 5.5)
+    assert abs(d[1, 0]) < 3 * se[1, 0]
+    assert d[3, 0] > 5 * se[3, 0]
+    assert d[3, 0] - d[1, 0] > 3 * np.hypot(se[1, 0], se[3, 0])
+    # the paired bias grows with delta0: much larger at 1e-4 than at 1e-6
+    assert d[3, 0] - d[2, 0] > 3 * np.hypot(se[2, 0], se[3, 0])
+    # final separations follow from R_lambda; from the default delta0 every passive pair stays below L/2pi
+    dx = D.final_separation(sens.R_lambda[2, 0], 1e-6, 5.5)
     assert np.all(dx > 0) and np.median(dx) > 1e-6
+    dx_default = D.final_separation(sens.R_lambda[1, 0], cv.DELTA0, 5.5)
+    assert dx_default.max() < 1 / (2 * np.pi) < dx.max()
 
 
 def test_visitation_frequencies_and_rebinning():

@@ -244,11 +244,14 @@ def model_comparison_figure(sens, title: str | None = None, figsize=(11, 3.8)):
     return fig
 
 
-def delta0_figure(sens, L: float = 1.0, T_max: float = 5.5, title: str | None = None, figsize=(11, 3.8)):
+def delta0_figure(sens, L: float = 1.0, T_max: float = 5.5, title: str | None = None, figsize=(11, 3.8), *,
+                  default: float | None = None, rejected: float | None = None):
     """The two-particle model versus delta0: paired bias pair - linear of <R_lambda> (left) and, right,
     the fraction of episodes whose final separation delta0 exp(-T_max R_lambda) exceeds the flow scale L/(2 pi).
 
     ``sens`` is :func:`lagpair.diagnostics.sensitivity_delta0` output (variant 0 linear).
+    Optionally marks the ``default`` separation (``conventions.DELTA0``, dashed) and a
+    ``rejected`` one (dotted).
     """
     from ..diagnostics import final_separation
 
@@ -268,6 +271,15 @@ def delta0_figure(sens, L: float = 1.0, T_max: float = 5.5, title: str | None = 
     ax1.set_xscale("log")
     ax1.set_xlabel(r"initial separation $\delta_0$ (units of L)")
     ax1.set_ylabel(r"fraction with $\delta X(T_{max}) > L/2\pi$")
+    for ax in (ax0, ax1):
+        if default is not None:
+            ax.axvline(default, color="0.4", ls="--", lw=0.8)
+            ax.text(default, 0.97, f" conventions.DELTA0 = {default:.0e}", color="0.3", rotation=90, va="top",
+                    fontsize=8, transform=ax.get_xaxis_transform())
+        if rejected is not None:
+            ax.axvline(rejected, color="tab:red", ls=":", lw=1.0)
+            ax.text(rejected, 0.97, f" rejected: {rejected:.0e}", color="tab:red", rotation=90, va="top",
+                    fontsize=8, transform=ax.get_xaxis_transform())
     fig.suptitle(title or f"Two-particle model versus its linear limit ({sens.budget})", fontsize=10)
     fig.tight_layout()
     return fig

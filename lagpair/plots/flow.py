@@ -367,8 +367,25 @@ def convergence_figure(conv: dict, lam: float | None = None, lam_se: float | Non
     return fig
 
 
-def linear_regime_figure(res: dict, verdicts=None, delta0: float = cv.DELTA0, tol: float = 0.01) -> plt.Figure:
-    """Deviation of ln delta(T_max) from the tangent prediction against delta0 (``lyapunov.linear_regime``)."""
+def _mark_separations(ax, delta0, rejected, window) -> list:
+    """Shade the passing window, mark the chosen delta0 (dashed) and a rejected one (dotted); returns the artists."""
+    marks = []
+    if window is not None and len(window):
+        marks.append(ax.axvspan(np.min(window), np.max(window), color="tab:green", alpha=0.12, lw=0,
+                                label=f"window {np.min(window):.0e} .. {np.max(window):.0e}"))
+    marks.append(ax.axvline(delta0, color="0.4", ls="--", lw=0.8, label=f"conventions.DELTA0 = {delta0:.0e}"))
+    if rejected is not None:
+        marks.append(ax.axvline(rejected, color="tab:red", ls=":", lw=1.0, label=f"rejected: {rejected:.0e}"))
+    return marks
+
+
+def linear_regime_figure(res: dict, verdicts=None, delta0: float = cv.DELTA0, tol: float = 0.01, *,
+                         rejected: float | None = None, window=None) -> plt.Figure:
+    """Deviation of ln delta(T_max) from the tangent prediction against delta0 (``lyapunov.linear_regime``).
+
+    ``delta0`` (default ``conventions.DELTA0``) is marked dashed; optionally a ``rejected``
+    separation dotted, and the passing ``window`` (``lyapunov.linear_window`` output) shaded.
+    """
     d0 = res["delta0s"]
     dev = np.abs(res["dev"])
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
@@ -377,23 +394,24 @@ def linear_regime_figure(res: dict, verdicts=None, delta0: float = cv.DELTA0, to
         ax.plot(d0, np.quantile(dev, q, axis=1), style, ms=4, label=f"{int(q * 100)} % of pairs below")
     ax.plot(d0, np.sqrt((dev**2).mean(1)), "k.--", lw=0.8, label="rms")
     ax.axhline(tol, color="tab:red", lw=0.8, ls=":")
-    ax.text(d0[0], tol, f" tolerance {tol:g}", color="tab:red", va="bottom")
-    ax.axvline(delta0, color="0.4", ls="--", lw=0.8)
-    ax.text(delta0, 0.03, " conventions.DELTA0", color="0.3", rotation=90, va="bottom",
-            transform=ax.get_xaxis_transform())
+    ax.text(d0[-1], tol, f"tolerance {tol:g} ", color="tab:red", va="bottom", ha="right")
+    marks = _mark_separations(ax, delta0, rejected, window)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel(r"$\delta_0 / L$")
     ax.set_ylabel(r"$|\ln[\delta(T_{max})/\delta_0] - \ln|\mathbf{R}(T_{max})||$")
     ax.set_title(f"pair vs tangent over $T_{{max}}$ = {res['T_max']:g} ({res['samples']} flows)")
-    ax.legend(fontsize=8)
+    curves = [h for h in ax.get_legend_handles_labels()[0] if h not in marks]
+    ax.add_artist(ax.legend(handles=curves, fontsize=8, loc="lower right"))
+    ax.legend(handles=marks, fontsize=7, loc="upper left")
     ax = axes[1]
     ms = res["max_sep"]
     for q, style in ((0.5, "o-"), (0.99, "^-"), (1.0, "kx-")):
         ax.plot(d0, np.quantile(ms, q, axis=1), style, ms=4, label="largest" if q == 1.0 else f"{int(q * 100)} % quantile")
     ax.axhline(1 / (2 * np.pi), color="tab:red", lw=0.8, ls=":")
     ax.text(d0[0], 1 / (2 * np.pi), r" $L/2\pi$", color="tab:red", va="bottom")
-    ax.axvline(delta0, color="0.4", ls="--", lw=0.8)
+    for mark in _mark_separations(ax, delta0, rejected, window):
+        mark.set_label("_nolegend_")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel(r"$\delta_0 / L$")
