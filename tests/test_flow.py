@@ -220,3 +220,18 @@ def test_flow_params_ou_factors():
     p = FlowParams(tau_f=0.5, dt=0.02)
     assert p.decay == pytest.approx(np.exp(-0.04))
     assert p.noise == pytest.approx(np.sqrt(1 - np.exp(-0.08)))
+
+
+def test_animation_player_needs_no_network():
+    """The animation of chapter 1 plays in the static HTML page offline: no CDN stylesheet, no icon font."""
+    import numpy as np
+
+    from lagpair.flow import FlowParams, ou_series
+    from lagpair.plots import flow as pf
+
+    params = FlowParams()
+    amps = ou_series(np.random.default_rng(0), 40, params.sigma, params.decay, params.noise)
+    anim = pf.flow_animation(amps, params, frames=3, time=0.3, n=8)
+    html = pf.animation_html(anim)
+    assert "font-awesome" not in html and "https://" not in html and 'class="fa ' not in html
+    assert html.count("<button") >= 9 and "data:image/jpeg;base64" in html

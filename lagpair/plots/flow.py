@@ -14,6 +14,8 @@ that figure: it samples the flow's Eulerian statistics.
 """
 from __future__ import annotations
 
+import re
+
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib import animation
@@ -122,10 +124,26 @@ def flow_animation(amps, params: FlowParams = FlowParams(), frames: int = 48, ti
     return anim
 
 
+#: matplotlib's player draws its buttons with Font Awesome icons from a CDN; plain symbols need no network
+_PLAYER_SYMBOLS = {
+    "fa-minus": "&minus;", "fa-fast-backward": "&#x23EE;", "fa-step-backward": "|&#x25C0;",
+    "fa-play fa-flip-horizontal": "&#x25C0;", "fa-pause": "&#x275A;&#x275A;", "fa-play": "&#x25B6;",
+    "fa-step-forward": "&#x25B6;|", "fa-fast-forward": "&#x23ED;", "fa-plus": "+",
+}
+
+
 def animation_html(anim: animation.FuncAnimation, frame_format: str = "jpeg") -> str:
-    """HTML/JavaScript player of ``anim`` (``to_jshtml``), frames embedded as JPEG to keep the page small."""
+    """Self-contained HTML/JavaScript player of ``anim`` (``to_jshtml``) that works offline.
+
+    Frames are embedded as JPEG to keep the page small; the player's Font Awesome
+    stylesheet (loaded from a CDN by matplotlib) is dropped and its icons are
+    replaced by Unicode symbols, so the static HTML book needs no network.
+    """
     with plt.rc_context({"animation.frame_format": frame_format}):
-        return anim.to_jshtml(default_mode="loop")
+        html = anim.to_jshtml(default_mode="loop")
+    html = re.sub(r'<link rel="stylesheet"\s+href="https?://[^"]*font-awesome[^"]*">', "", html)
+    return re.sub(r'<i class="fa ([^"]+)"></i>',
+                  lambda m: f"<span>{_PLAYER_SYMBOLS.get(m.group(1), '')}</span>", html)
 
 
 # ---------------------------------------------------------------------------
