@@ -37,10 +37,10 @@ from numba import njit
 from .actions import RELATIVE, SWIMMERS
 from .evaluation import evaluate
 from .flow import ou_series_reference
-from .linear import interval_maps, interval_maps_reference, linear_decision
+from .linear import allocate_realization, interval_maps_reference, linear_decision, realize
 from .params import ControlParams
 from .policies import check_policies
-from .sampling import BLOCK, block_generator, blocks, draw_realization
+from .sampling import BLOCK, block_generator, blocks
 from .states import N_STATES, sigmas_linear, state_index, state_of_sigmas
 from .validation import check_choice, check_int, check_positive, check_seed
 
@@ -110,17 +110,9 @@ def linear_trace_reference(G_dec, Phi, Psi, theta, policy, relative, f, c):
 @njit(cache=True)
 def _block_trace(rng, count, policies, L, sigma, decay, noise, k, dt, steps, relative, f, c,
                  sig_par, sig_perp, states, actions, log_growth, offset):
-    n_steps = 0
-    for j in range(steps.shape[0]):
-        n_steps += steps[j]
-    J = steps.shape[0]
-    amps = np.empty((n_steps + 1, sigma.shape[0], 2))
-    G = np.empty((J, 2, 2))
-    Phi = np.empty((J, 2, 2))
-    Psi = np.empty((J, 2, 2))
+    amps, G, Phi, Psi = allocate_realization(sigma.shape[0], steps)
     for i in range(count):
-        x0, y0, theta = draw_realization(rng, L, sigma, decay, noise, amps)
-        interval_maps(amps, k, dt, x0, y0, steps, G, Phi, Psi)
+        theta = realize(rng, L, sigma, decay, noise, k, dt, steps, amps, G, Phi, Psi)
         for p in range(policies.shape[0]):
             v = offset + i
             linear_trace(G, Phi, Psi, theta, policies[p], relative, f, c,

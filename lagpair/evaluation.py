@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit
 
 from .actions import AGENT_DIRECTIONS, RELATIVE, SWIMMERS
-from .linear import interval_maps, linear_episode
+from .linear import allocate_realization, linear_episode, realize
 from .pair import pair_episode
 from .params import ControlParams
 from .policies import check_policies
@@ -35,17 +35,9 @@ MODELS = ("linear", "pair")
 @njit(cache=True)
 def _block_linear(rng, count, policies, L, sigma, decay, noise, k, dt, steps, relative, swimmers,
                   f, c, lam_norm, T_max, out_lambda, out_E, offset):
-    n_steps = 0
-    for j in range(steps.shape[0]):
-        n_steps += steps[j]
-    J = steps.shape[0]
-    amps = np.empty((n_steps + 1, sigma.shape[0], 2))
-    G = np.empty((J, 2, 2))
-    Phi = np.empty((J, 2, 2))
-    Psi = np.empty((J, 2, 2))
+    amps, G, Phi, Psi = allocate_realization(sigma.shape[0], steps)
     for i in range(count):
-        x0, y0, theta = draw_realization(rng, L, sigma, decay, noise, amps)
-        interval_maps(amps, k, dt, x0, y0, steps, G, Phi, Psi)
+        theta = realize(rng, L, sigma, decay, noise, k, dt, steps, amps, G, Phi, Psi)
         for p in range(policies.shape[0]):
             rl, re = linear_episode(G, Phi, Psi, theta, policies[p], relative, swimmers, steps, dt, f, c, lam_norm, T_max)
             out_lambda[p, offset + i] = rl

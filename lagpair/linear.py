@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from .flow import velocity_gradient, velocity_gradient_reference
+from .sampling import draw_realization
 from .states import sigmas_linear, state_index
 
 __all__ = [
@@ -34,6 +35,8 @@ __all__ = [
     "linear_decision",
     "linear_episode",
     "linear_episode_reference",
+    "allocate_realization",
+    "realize",
 ]
 
 
@@ -189,3 +192,26 @@ def linear_episode_reference(G_dec, Phi, Psi, theta, policy, relative, swimmers,
         states.append(s)
         actions.append(a)
     return R_lambda, R_E, np.array(states), np.array(actions)
+
+
+@njit(cache=True)
+def allocate_realization(n_modes, steps):
+    """Buffers of one realization: amplitudes (n_steps + 1, n_modes, 2) and G, Phi, Psi (J, 2, 2)."""
+    n_steps = 0
+    for j in range(steps.shape[0]):
+        n_steps += steps[j]
+    J = steps.shape[0]
+    return np.empty((n_steps + 1, n_modes, 2)), np.empty((J, 2, 2)), np.empty((J, 2, 2)), np.empty((J, 2, 2))
+
+
+@njit(cache=True)
+def realize(rng, L, sigma, decay, noise, k, dt, steps, amps, G_dec, Phi, Psi):
+    """Draw the next realization of ``rng`` and reduce it to its per-decision maps; returns theta.
+
+    ``sampling.draw_realization`` (x0, y0, theta, OU amplitudes) followed by
+    :func:`interval_maps`: after this call, any policy's episode on this flow is
+    :func:`linear_episode` (G_dec, Phi, Psi, theta, ...).
+    """
+    x0, y0, theta = draw_realization(rng, L, sigma, decay, noise, amps)
+    interval_maps(amps, k, dt, x0, y0, steps, G_dec, Phi, Psi)
+    return theta

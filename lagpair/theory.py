@@ -39,7 +39,7 @@ from numba import njit
 
 from .actions import RELATIVE, SWIMMERS
 from .evaluation import Evaluation
-from .linear import interval_maps, linear_decision, linear_episode_reference
+from .linear import allocate_realization, interval_maps, linear_decision, linear_episode_reference, realize
 from .params import ControlParams
 from .policies import check_policies
 from .sampling import BLOCK, block_generator, blocks, draw_realization
@@ -114,17 +114,9 @@ def episode_times_reference(G_dec, Phi, Psi, theta, policy, relative, swimmers, 
 @njit(cache=True)
 def _block_times(rng, count, policies, L, sigma, decay, noise, k, dt, steps, relative, swimmers,
                  f, c, lam_norm, T_max, out_lambda, out_E, out_T, offset):
-    n_steps = 0
-    for j in range(steps.shape[0]):
-        n_steps += steps[j]
-    J = steps.shape[0]
-    amps = np.empty((n_steps + 1, sigma.shape[0], 2))
-    G = np.empty((J, 2, 2))
-    Phi = np.empty((J, 2, 2))
-    Psi = np.empty((J, 2, 2))
+    amps, G, Phi, Psi = allocate_realization(sigma.shape[0], steps)
     for i in range(count):
-        x0, y0, theta = draw_realization(rng, L, sigma, decay, noise, amps)
-        interval_maps(amps, k, dt, x0, y0, steps, G, Phi, Psi)
+        theta = realize(rng, L, sigma, decay, noise, k, dt, steps, amps, G, Phi, Psi)
         for p in range(policies.shape[0]):
             rl, re, t0, t1, t2 = episode_times(G, Phi, Psi, theta, policies[p], relative, swimmers, steps, dt,
                                                f, c, lam_norm, T_max)

@@ -21,7 +21,7 @@ import numpy as np
 from matplotlib import animation
 
 from .. import conventions as cv
-from ..flow import FlowParams, ou_series, streamfunction_grid, velocity_gradient_reference, velocity_grid, vorticity_grid
+from ..flow import FlowParams, ou_series, velocity_gradient_reference, velocity_grid, vorticity_grid
 from ..sampling import block_generator
 from ..validation import check_int, check_positive, check_seed
 

@@ -259,7 +259,7 @@ def explorer_figure(study, beta: float, betas=None):
     fig, (ax_p, ax_l) = plt.subplots(1, 2, figsize=(11, 4.4), layout="constrained")
     _draw_study(ax_p, study, errorbars=False, tau0_line=True, highlight=best)
     x = np.array([study.points[:, 0].min() - 0.2, 0.1])
-    ax_p.plot(x, mean[best] - beta * x, color=COLOR_BEST, lw=1.2, label=rf"$\langle R_{{tot}}\rangle$ = const")
+    ax_p.plot(x, mean[best] - beta * x, color=COLOR_BEST, lw=1.2, label=r"$\langle R_{tot}\rangle$ = const")
     pad = 0.1 * np.ptp(study.points[:, 1])
     ax_p.set_ylim(study.points[:, 1].min() - pad, study.points[:, 1].max() + pad)
     ax_p.set_xlim(x[0], x[1])
