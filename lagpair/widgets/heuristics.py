@@ -57,7 +57,6 @@ class HeuristicsExplorer:
         """An ipywidgets VBox: tau slider (grid values), beta slider, a text line and the figure."""
         import ipywidgets as widgets
         import matplotlib.pyplot as plt
-        from IPython.display import display
 
         tau_slider = widgets.SelectionSlider(options=[(f"{t:g}", t) for t in self.taus],
                                              value=min(self.taus, key=lambda t: abs(t - 0.3)), description="tau",
@@ -73,9 +72,10 @@ class HeuristicsExplorer:
                 text.value = f"evaluating the 81 heuristics at tau = {tau:g} on {self.n_flows:,} flows ..."
             fig = self.figure(tau, beta)
             text.value = self.describe(tau, beta)
-            with out:
-                out.clear_output(wait=True)
-                display(fig)
+            # set the Output's content directly: `with out: display(fig)` can stall a
+            # non-interactive kernel (nbconvert, the book build) until the cell times out
+            out.outputs = ()
+            out.append_display_data(fig)
             plt.close(fig)
 
         tau_slider.observe(redraw, names="value")
