@@ -21,7 +21,7 @@ book: $(STAMP)
 test: test-package test-notebooks test-book
 
 test-package: $(STAMP)
-	$(BIN)/python -m pytest tests -q
+	$(BIN)/python -m pytest tests -q -p no:cacheprovider
 
 test-notebooks: $(STAMP)
 	$(BIN)/python -m pytest --nbval-lax --nbval-cell-timeout=600 -p no:cacheprovider book/ -q

@@ -3,7 +3,7 @@ author: lagpair developers
 copyright: "2026"
 logo: ""
 only_build_toc_files: true
-exclude_patterns: [_build, .venv, book/_ext, "**.ipynb_checkpoints", README.md, tests, benchmarks, lagpair]
+exclude_patterns: [_build, .venv, .pytest_cache, "**/.pytest_cache", results, tools, .ci, book/_ext, "**.ipynb_checkpoints", README.md, tests, benchmarks, lagpair]
 
 execute:
   execute_notebooks: force
