@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.lagpair-installed
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: book test test-package test-notebooks test-book lab bench execute clean
+.PHONY: book test test-package test-notebooks test-book lab bench execute paper clean
 
 $(STAMP): requirements.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -36,6 +36,9 @@ lab: $(STAMP)
 
 execute: $(STAMP)
 	for nb in book/*.ipynb; do echo "== $$nb"; $(BIN)/jupyter nbconvert --to notebook --execute --inplace --ExecutePreprocessor.timeout=600 $$nb || exit 1; done
+
+paper: $(STAMP)
+	$(BIN)/python -m lagpair.protocol --episodes 50000 --seeds 100 --validate 100000 --out results/morl_tau0.3.npz
 
 bench: $(STAMP)
 	for b in benchmarks/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done

@@ -26,6 +26,7 @@ spread over processes (``n_jobs``); the numbers do not depend on it.
 from __future__ import annotations
 
 import json
+import sys
 import time
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -462,7 +463,7 @@ def main(argv=None) -> int:
         st = morl_study(tau=args.tau, betas=args.betas, episodes=args.episodes, seeds=args.seeds,
                         validate=args.validate, seed=args.seed, n_jobs=args.jobs)
     except ValueError as err:
-        print(f"lagpair.protocol: error: {err}")
+        print(f"lagpair.protocol: error: {' '.join(str(err).split())}", file=sys.stderr)
         return 2
     path = st.save(args.out)
     print(json.dumps({"out": str(path), **st.timings}))
