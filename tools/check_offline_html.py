@@ -82,6 +82,7 @@ def main(argv=None) -> int:
     ap.add_argument("html_dir", type=Path)
     ap.add_argument("--require-browser", action="store_true", help="fail if chromium is not installed")
     args = ap.parse_args(argv)
+    args.html_dir = args.html_dir.resolve()
     if not (args.html_dir / "index.html").is_file():
         print(f"check_offline_html: {args.html_dir} has no index.html (build the book first)", file=sys.stderr)
         return 1
