@@ -266,24 +266,29 @@ def tangent_series(amps, k, dt, scheme, state, n_first, count_from, history):
     return total
 
 
+def _step_reference(field, A0, A1, dt, integrator, X, R):
+    """One step of dX/dt, dR/dt = field(A, X, R) by ``integrator`` (amplitudes A0 -> A1; RK4 uses their mean at mid-step)."""
+    if integrator == "euler":
+        u, s = field(A0, X, R)
+        return X + dt * u, R + dt * s
+    if integrator == "heun":
+        u1, s1 = field(A0, X, R)
+        u2, s2 = field(A1, X + dt * u1, R + dt * s1)
+        return X + 0.5 * dt * (u1 + u2), R + 0.5 * dt * (s1 + s2)
+    Am = 0.5 * (A0 + A1)
+    u1, s1 = field(A0, X, R)
+    u2, s2 = field(Am, X + 0.5 * dt * u1, R + 0.5 * dt * s1)
+    u3, s3 = field(Am, X + 0.5 * dt * u2, R + 0.5 * dt * s2)
+    u4, s4 = field(A1, X + dt * u3, R + dt * s3)
+    return X + dt / 6 * (u1 + 2 * u2 + 2 * u3 + u4), R + dt / 6 * (s1 + 2 * s2 + 2 * s3 + s4)
+
+
 def _tangent_step_reference(A0, A1, k, dt, integrator, X, R):
-    def f(A, X, R):
+    def field(A, X, R):  # tracer and tangent vector
         u, G = velocity_gradient_reference(A, X, k)
         return u, G @ R
 
-    if integrator == "euler":
-        u, s = f(A0, X, R)
-        return X + dt * u, R + dt * s
-    if integrator == "heun":
-        u1, s1 = f(A0, X, R)
-        u2, s2 = f(A1, X + dt * u1, R + dt * s1)
-        return X + 0.5 * dt * (u1 + u2), R + 0.5 * dt * (s1 + s2)
-    Am = 0.5 * (A0 + A1)
-    u1, s1 = f(A0, X, R)
-    u2, s2 = f(Am, X + 0.5 * dt * u1, R + 0.5 * dt * s1)
-    u3, s3 = f(Am, X + 0.5 * dt * u2, R + 0.5 * dt * s2)
-    u4, s4 = f(A1, X + dt * u3, R + dt * s3)
-    return X + dt / 6 * (u1 + 2 * u2 + 2 * u3 + u4), R + dt / 6 * (s1 + 2 * s2 + 2 * s3 + s4)
+    return _step_reference(field, A0, A1, dt, integrator, X, R)
 
 
 def tangent_series_reference(amps, k, dt, integrator, x0, y0, theta, count_from=0):
@@ -353,24 +358,12 @@ def pair_series(amps, k, dt, scheme, state, n_first, n_total, delta0, n_renorm, 
 
 
 def _pair_step_reference(A0, A1, k, dt, integrator, X1, R):
-    def f(A, X1, R):
+    def field(A, X1, R):  # tracer 1 and the separation to tracer 2
         v1 = velocity_gradient_reference(A, X1, k)[0]
         v2 = velocity_gradient_reference(A, X1 + R, k)[0]
         return v1, v2 - v1
 
-    if integrator == "euler":
-        u, w = f(A0, X1, R)
-        return X1 + dt * u, R + dt * w
-    if integrator == "heun":
-        u1, w1 = f(A0, X1, R)
-        u2, w2 = f(A1, X1 + dt * u1, R + dt * w1)
-        return X1 + 0.5 * dt * (u1 + u2), R + 0.5 * dt * (w1 + w2)
-    Am = 0.5 * (A0 + A1)
-    u1, w1 = f(A0, X1, R)
-    u2, w2 = f(Am, X1 + 0.5 * dt * u1, R + 0.5 * dt * w1)
-    u3, w3 = f(Am, X1 + 0.5 * dt * u2, R + 0.5 * dt * w2)
-    u4, w4 = f(A1, X1 + dt * u3, R + dt * w3)
-    return X1 + dt / 6 * (u1 + 2 * u2 + 2 * u3 + u4), R + dt / 6 * (w1 + 2 * w2 + 2 * w3 + w4)
+    return _step_reference(field, A0, A1, dt, integrator, X1, R)
 
 
 def pair_series_reference(amps, k, dt, integrator, x0, y0, theta, delta0, n_renorm, count_from=0):
