@@ -39,7 +39,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["BASELINE_COMMIT", "BLOCK", "baseline_learn", "baseline_evaluate", "run_seed", "exploration_generator"]
+__all__ = ["BASELINE_COMMIT", "BLOCK", "baseline_evaluate", "baseline_learn", "exploration_generator", "run_seed"]
 
 #: The commit of lagpair whose kernels this file freezes.
 BASELINE_COMMIT = "dfee89fe97d2029fdedf5d60e614a8033afec61b"

@@ -29,6 +29,8 @@ def load_baseline():
     path = Path(__file__).resolve().parent / "baseline_kernels.py"
     spec = importlib.util.spec_from_file_location("lagpair_baseline_kernels", path)
     module = importlib.util.module_from_spec(spec)
+    # registered under the name lagpair.bench uses: numba's cache records the module's name
+    sys.modules[spec.name] = module
     spec.loader.exec_module(module)
     return module
 

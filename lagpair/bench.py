@@ -1,0 +1,437 @@
+r"""The speed benchmark behind ``python -m lagpair bench --json`` (issue 7, item 5 "Speed").
+
+    python -m lagpair.bench [--json] [--quick]
+
+One run times, on the same machine and in the same process:
+
+* **the package's current kernels**: a learning episode of the 12 betas of
+  ``protocol.BETAS`` sharing each flow (``learning.learn``, tau = 0.3), and a
+  validation flow of the 81 heuristics + naive + passive (``evaluation.evaluate``);
+* **the frozen baseline**: the same two workloads run by
+  ``benchmarks/baseline_kernels.py``, a verbatim copy of the kernels of the
+  commit before the rewrite (found next to the package; absent from an
+  installed package, then the baseline keys are ``null``);
+* **the plain-NumPy reference** learner ``learning.learn_reference`` on a few episodes;
+* **parallel scaling**: the same learning sweep (4 runs of 12 betas, via
+  ``joblib.Parallel`` over ``learn(..., run=k)`` as the study does) on 1 and on 2 processes;
+
+and extrapolates the paper's protocol at tau = 0.3 from these measured slices.
+
+Method: every function is called once on a tiny size first (numba compiles or
+loads its cache, joblib starts its workers), then its size is grown (in whole
+blocks of ``sampling.BLOCK`` realizations) until one call lasts at least
+``min_time`` (0.5 s), and the best of ``repeat`` calls is kept
+(``time.perf_counter``).  Timings are wall-clock: on a shared machine they are
+noisy (the 1-minute load average is recorded at start and end); quote figures
+from a quiet machine.  Speed is measured here, not tested.
+
+The paper's protocol (``"paper_protocol_min"``): K = 100 runs x E = 50,000
+episodes of the 12 betas sharing each flow, then V = 100,000 validation flows
+of P = 12 x 100 + 81 = 1281 policies (the 81 heuristics and at most one
+distinct learned policy per (run, beta): the upper bound).  With n =
+``os.cpu_count()`` processes,
+
+.. math::  T = \frac{\lceil K/n\rceil\, E\, t_{\rm ep} + (V/n)\, t_{\rm val}(P)}{\eta},
+           \qquad \eta = \min(1, s_2/2)\ (n \ge 2), \quad \eta = 1\ (n = 1),
+
+where t_ep is ``learning_episode_us``, t_val(P) the measured time per flow of
+``evaluate`` on P = 1281 policies (the heuristics and 1200 fixed random
+tables, which cost what learned tables cost: ``"paper_validation_flow_us"``), and
+s_2 = ``parallel_scaling``, the measured throughput of 2 processes against 1,
+taken to hold per process for n processes.  Not included: process start-up
+and the moment reductions of ``protocol.validate_policies`` (a few seconds).
+"""
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import math
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+
+import lagpair
+
+from .evaluation import evaluate
+from .learning import learn, learn_reference
+from .params import ControlParams
+from .policies import all_heuristics, naive, passive
+from .protocol import BETAS
+from .sampling import BLOCK
+
+__all__ = ["KEYS", "PAPER_PROTOCOL", "baseline_path", "load_baseline", "main", "run_benchmarks"]
+
+#: Decision time of every workload (the paper's main tau).
+TAU = 0.3
+#: The paper's protocol at one tau (Sec. 3): runs per beta, episodes per run, validation flows.
+PAPER_PROTOCOL = {"runs": 100, "episodes": 50_000, "validate": 100_000}
+#: Keys of the result that are always present (the baseline ones may be null).
+KEYS = ("learning_episode_us", "validation_flow_us", "speedup_vs_baseline_learning",
+        "speedup_vs_baseline_validation", "speedup_vs_numpy_learning", "parallel_scaling", "paper_protocol_min")
+#: Runs of the parallel-scaling sweep.
+SWEEP_RUNS = 4
+
+_FULL = {"min_time": 0.5, "repeat": 5, "reference_min_time": 0.5, "reference_repeat": 2, "sweep_min_time": 1.5,
+         "sweep_repeat": 3}
+_QUICK = {"min_time": 0.02, "repeat": 1, "reference_min_time": 0.02, "reference_repeat": 1, "sweep_min_time": 0.05,
+          "sweep_repeat": 1}
+
+
+# ---------------------------------------------------------------------------
+# timing
+# ---------------------------------------------------------------------------
+
+def _best(fn, n: int, repeat: int) -> float:
+    """Best wall time (s) of ``repeat`` calls fn(n)."""
+    times = []
+    for _ in range(max(1, repeat)):
+        t0 = time.perf_counter()
+        fn(n)
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def _size(fn, min_time: float, step: int = BLOCK, n0: int | None = None) -> tuple[int, float]:
+    """(n, seconds): a size n (a multiple of ``step``) at which one call fn(n) lasts >= min_time, and that call's time.
+
+    Starts from ``fn(n0)`` (default ``step``); fn must already be warm.
+    """
+    n = step if n0 is None else n0
+    t = _best(fn, n, 1)
+    while t < min_time:
+        grow = 1.25 * min_time / max(t, 1e-6)
+        n = max(n + step, step * math.ceil(n * grow / step))
+        t = _best(fn, n, 1)
+    return n, t
+
+
+def _time_group(fns: dict, min_time: float, repeat: int, step: int = BLOCK, n0: int | None = None) -> dict:
+    """{name: (seconds per unit, n)} for each fn(n) of ``fns``, each sized by :func:`_size`, best of ``repeat``.
+
+    The repeats go round-robin over the group (a, b, c, a, b, c, ...), so that a busy spell of a
+    shared machine slows every member, not just one: the ratios within a group are what matter.
+    """
+    sized = {name: _size(fn, min_time, step, n0) for name, fn in fns.items()}
+    best = {name: t for name, (_, t) in sized.items()}
+    for _ in range(repeat - 1):
+        for name, fn in fns.items():
+            best[name] = min(best[name], _best(fn, sized[name][0], 1))
+    return {name: (best[name] / sized[name][0], sized[name][0]) for name in fns}
+
+
+def _params() -> ControlParams:
+    return ControlParams(tau=TAU)
+
+
+def validation_policies() -> np.ndarray:
+    """The validation workload: the 81 heuristics, naive and passive, (83, 16)."""
+    return np.vstack([all_heuristics(), naive(), passive()])
+
+
+def paper_validation_policies() -> np.ndarray:
+    """The paper's validation set, upper bound: 12 x 100 fixed random tables and the 81 heuristics, (1281, 16)."""
+    n_learned = len(BETAS) * PAPER_PROTOCOL["runs"]
+    tables = np.random.default_rng(20230101).integers(0, 15, size=(n_learned, 16)).astype(np.int64)
+    return np.vstack([tables, all_heuristics()])
+
+
+# ---------------------------------------------------------------------------
+# the frozen baseline
+# ---------------------------------------------------------------------------
+
+def baseline_path() -> Path:
+    """Where the frozen baseline kernels live: <repository>/benchmarks/baseline_kernels.py."""
+    return Path(lagpair.__file__).resolve().parents[1] / "benchmarks" / "baseline_kernels.py"
+
+
+def load_baseline():
+    """The module ``benchmarks/baseline_kernels.py`` (loaded once), or None when the file is absent."""
+    name = "lagpair_baseline_kernels"
+    if name in sys.modules:
+        return sys.modules[name]
+    path = baseline_path()
+    if not path.is_file():
+        return None
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        del sys.modules[name]
+        raise
+    return module
+
+
+# ---------------------------------------------------------------------------
+# one function per figure
+# ---------------------------------------------------------------------------
+
+def learning_episodes(cfg, params, base=None) -> dict:
+    """Seconds per learning episode, timed as one group: {name: (s, episodes timed)}.
+
+    "learning": ``learning.learn(BETAS, params)``, the 12 betas sharing each flow;
+    "learning_1beta": the same with beta = 0 alone; "baseline_learning": the frozen
+    ``baseline_learn`` on the 12 betas (if ``base``, the baseline module, is given).
+    """
+    betas = list(BETAS)
+    fns = {"learning": lambda n: learn(betas, params, episodes=n),
+           "learning_1beta": lambda n: learn([0.0], params, episodes=n)}
+    if base is not None:
+        fns["baseline_learning"] = lambda n: base.baseline_learn(betas, params, n)
+    for fn in fns.values():
+        fn(2)  # compile, or load numba's cache
+    return _time_group(fns, cfg["min_time"], cfg["repeat"])
+
+
+def validation_flows(cfg, params, base=None) -> dict:
+    """Seconds per validation flow, timed as one group: {name: (s, flows timed)}.
+
+    "validation": ``evaluation.evaluate`` of the 81 heuristics + naive + passive;
+    "validation_1policy": naive alone (about the flow's own cost); "paper_validation":
+    the paper's 1281 policies (:func:`paper_validation_policies`); "baseline_validation":
+    the frozen ``baseline_evaluate`` of the 83 policies (if ``base`` is given).
+    """
+    pol, one, paper = validation_policies(), naive()[None, :], paper_validation_policies()
+    fns = {"validation": lambda n: evaluate(pol, params, n_flows=n),
+           "validation_1policy": lambda n: evaluate(one, params, n_flows=n),
+           "paper_validation": lambda n: evaluate(paper, params, n_flows=n)}
+    if base is not None:
+        fns["baseline_validation"] = lambda n: base.baseline_evaluate(pol, params, n)
+    for fn in fns.values():
+        fn(2)
+    return _time_group(fns, cfg["min_time"], cfg["repeat"])
+
+
+def reference_learning_episode(cfg, params) -> tuple[float, int]:
+    """(s per episode, episodes timed) of the plain-NumPy ``learning.learn_reference`` on the 12 betas."""
+    betas = list(BETAS)
+
+    def fn(n):
+        return learn_reference(betas, params, episodes=n)
+
+    fn(1)
+    return _time_group({"reference": fn}, cfg["reference_min_time"], cfg["reference_repeat"], step=1, n0=1)[
+        "reference"]
+
+
+def _sweep_run(params, episodes: int, run: int):
+    """One run of the sweep, as the study runs it: all betas on the flows of (seed 0, run); returns Q."""
+    return learn(list(BETAS), params, episodes=episodes, seed=0, run=run).Q
+
+
+def _warm_worker(params, seconds: float):
+    """Load the learner in a worker (numba cache) and stay busy, so that the next task goes to another worker."""
+    learn(list(BETAS), params, episodes=2)
+    time.sleep(seconds)
+
+
+def _sweep(params, episodes: int, n_jobs: int, runs: int = SWEEP_RUNS):
+    from joblib import Parallel, delayed
+
+    # the importable lagpair.bench._sweep_run, also under ``python -m lagpair.bench`` (where this module is
+    # __main__, whose functions joblib would ship by value: that made the 2-process sweep twice as slow)
+    run_one = importlib.import_module("lagpair.bench")._sweep_run
+
+    return Parallel(n_jobs=n_jobs)(delayed(run_one)(params, episodes, k) for k in range(runs))
+
+
+def parallel_scaling(cfg, params, episode_s: float) -> tuple[float, int, float, float]:
+    """(t_1 / t_2, episodes per run, t_1, t_2): the 4-run learning sweep on 1 and on 2 joblib processes.
+
+    The episodes per run are chosen from ``episode_s`` so that the 1-process sweep lasts >= sweep_min_time;
+    the two are timed in turn, best of ``sweep_repeat`` each.
+    """
+    from joblib import Parallel, delayed
+
+    warm = importlib.import_module("lagpair.bench")._warm_worker  # by reference (see _sweep)
+    episodes = BLOCK * max(1, math.ceil(cfg["sweep_min_time"] / (SWEEP_RUNS * episode_s * BLOCK)))
+    Parallel(n_jobs=2)(delayed(warm)(params, 0.3) for _ in range(2))  # start both workers, load their caches
+    t1 = t2 = math.inf
+    for _ in range(cfg["sweep_repeat"]):
+        t1 = min(t1, _best(lambda n: _sweep(params, n, n_jobs=1), episodes, 1))
+        t2 = min(t2, _best(lambda n: _sweep(params, n, n_jobs=2), episodes, 1))
+    return t1 / t2, episodes, t1, t2
+
+
+def paper_protocol(episode_s: float, paper_flow_s: float, scaling: float, n: int) -> dict:
+    """The paper's protocol on ``n`` processes, from the measured slices (formula: module docstring)."""
+    K, E, V = PAPER_PROTOCOL["runs"], PAPER_PROTOCOL["episodes"], PAPER_PROTOCOL["validate"]
+    eta = min(1.0, scaling / 2.0) if n >= 2 else 1.0
+    learning_s = math.ceil(K / n) * E * episode_s / eta
+    validation_s = V / n * paper_flow_s / eta
+    return {"learning_min": learning_s / 60, "validation_min": validation_s / 60,
+            "total_min": (learning_s + validation_s) / 60, "processes": n, "efficiency": eta,
+            "runs": K, "episodes": E, "validate": V, "policies": int(paper_validation_policies().shape[0]),
+            "formula": "(ceil(K/n) E t_ep + (V/n) t_val(P)) / eta, eta = min(1, parallel_scaling/2)"}
+
+
+# ---------------------------------------------------------------------------
+# the whole run
+# ---------------------------------------------------------------------------
+
+def _load_avg():
+    try:
+        return round(os.getloadavg()[0], 2)
+    except (AttributeError, OSError):
+        return None
+
+
+def run_benchmarks(quick: bool = False, progress: bool = False) -> dict:
+    """Run every benchmark; returns one JSON-ready dict (times in microseconds, speedups as ratios).
+
+    ``quick=True``: tiny sizes and single timings (for a test; figures meaningless).
+    ``progress``: say on stderr what is being timed.
+    """
+    t_start = time.perf_counter()
+    cfg = _QUICK if quick else _FULL
+    params = _params()
+    n_cpu = os.cpu_count() or 1
+    notes = []
+    sizes = {}
+    load_start = _load_avg()
+
+    def say(what):
+        if progress:
+            print(f"bench: {what} ({time.perf_counter() - t_start:.0f} s)", file=sys.stderr, flush=True)
+
+    base = load_baseline()
+    if base is None:
+        notes.append(f"baseline speedups are null: {baseline_path()} not found (an installed package has no "
+                     "benchmarks/ folder; run from a clone of the repository)")
+    say("learning episodes: 12 betas, 1 beta" + (", baseline" if base else ""))
+    lt = learning_episodes(cfg, params, base)
+    say("validation flows: 83 policies, naive alone, 1281 policies" + (", baseline" if base else ""))
+    vt = validation_flows(cfg, params, base)
+    times = {**lt, **vt}
+    for name, (_, n) in times.items():
+        sizes[f"{name}_{'episodes' if name in lt else 'flows'}"] = n
+    t_learn, t_learn1 = lt["learning"][0], lt["learning_1beta"][0]
+    t_val, t_val1, t_paper_flow = vt["validation"][0], vt["validation_1policy"][0], vt["paper_validation"][0]
+    t_base_learn = lt["baseline_learning"][0] if base else None
+    t_base_val = vt["baseline_validation"][0] if base else None
+    baseline_commit = base.BASELINE_COMMIT if base else None
+    policies = validation_policies()
+
+    say("plain-NumPy reference learning episode")
+    t_ref, sizes["reference_learning_episodes"] = reference_learning_episode(cfg, params)
+    say("parallel scaling (1 and 2 processes)")
+    scaling, sizes["sweep_episodes_per_run"], t_sweep1, t_sweep2 = parallel_scaling(cfg, params, t_learn)
+    sizes["sweep_runs"] = SWEEP_RUNS
+    paper = paper_protocol(t_learn, t_paper_flow, scaling, n_cpu)
+    if quick:
+        notes.append("quick run: tiny sizes, single timings; the figures are not meaningful")
+
+    us = 1e6
+    n_extra = paper["policies"] - policies.shape[0]
+    result = {
+        "learning_episode_us": t_learn * us,
+        "validation_flow_us": t_val * us,
+        "speedup_vs_baseline_learning": None if t_base_learn is None else t_base_learn / t_learn,
+        "speedup_vs_baseline_validation": None if t_base_val is None else t_base_val / t_val,
+        "speedup_vs_numpy_learning": t_ref / t_learn,
+        "parallel_scaling": scaling,
+        "paper_protocol_min": paper["total_min"],
+        # more figures
+        "baseline_learning_episode_us": None if t_base_learn is None else t_base_learn * us,
+        "baseline_validation_flow_us": None if t_base_val is None else t_base_val * us,
+        "numpy_learning_episode_us": t_ref * us,
+        "learning_episode_1beta_us": t_learn1 * us,
+        "learner_episode_us": (t_learn - t_learn1) / (len(BETAS) - 1) * us,
+        "validation_flow_1policy_us": t_val1 * us,
+        "validation_policy_flow_us": (t_paper_flow - t_val) / n_extra * us,
+        "paper_validation_flow_us": t_paper_flow * us,
+        "sweep_1process_s": t_sweep1,
+        "sweep_2processes_s": t_sweep2,
+        "paper_protocol": paper,
+        # context
+        "cpu_count": n_cpu,
+        "tau": params.tau,
+        "betas": [float(b) for b in BETAS],
+        "decisions_per_episode": params.n_decisions,
+        "sizes": sizes,
+        "min_time_s": cfg["min_time"],
+        "repeat": cfg["repeat"],
+        "quick": bool(quick),
+        "baseline_commit": baseline_commit,
+        "lagpair_version": lagpair.__version__,
+        "numba_version": numba.__version__,
+        "numpy_version": np.__version__,
+        "python_version": platform.python_version(),
+        "machine": platform.machine(),
+        "load_avg_start": load_start,
+        "load_avg_end": _load_avg(),
+        "run_time_s": time.perf_counter() - t_start,
+        "notes": notes,
+    }
+    return result
+
+
+def _report(r: dict) -> str:
+    """The result as a short table."""
+    def f(key, unit="", fmt="{:.1f}"):
+        v = r[key]
+        return "n/a" if v is None else fmt.format(v) + unit
+
+    p, sz = r["paper_protocol"], r["sizes"]
+    rows = [
+        ("learning episode, 12 betas on one flow", f("learning_episode_us", " us"),
+         (f"baseline {f('baseline_learning_episode_us', ' us')}: x{f('speedup_vs_baseline_learning', '', '{:.2f}')}; "
+          f"NumPy reference {f('numpy_learning_episode_us', ' us', '{:.0f}')}: "
+          f"x{f('speedup_vs_numpy_learning', '', '{:.0f}')}")),
+        ("learning episode, 1 beta", f("learning_episode_1beta_us", " us"),
+         f"each further learner {f('learner_episode_us', ' us', '{:.2f}')}"),
+        ("validation flow, 83 policies", f("validation_flow_us", " us"),
+         f"baseline {f('baseline_validation_flow_us', ' us')}: x{f('speedup_vs_baseline_validation', '', '{:.2f}')}"),
+        ("validation flow, naive alone", f("validation_flow_1policy_us", " us"),
+         f"each further policy {f('validation_policy_flow_us', ' us', '{:.3f}')}"),
+        ("parallel scaling, 2 processes vs 1", f("parallel_scaling", "", "x{:.2f}"),
+         f"{sz['sweep_runs']} runs x {sz['sweep_episodes_per_run']} episodes x 12 betas"),
+        (f"paper protocol on {p['processes']} processes", f"{p['total_min']:.1f} min",
+         f"learning {p['learning_min']:.1f} min, validation {p['validation_min']:.1f} min ({p['policies']} policies)"),
+    ]
+    quick = " (quick: figures not meaningful)" if r["quick"] else ""
+    head = (f"lagpair bench{quick}: tau = {r['tau']:g}, {len(r['betas'])} betas, {r['cpu_count']} cpus, "
+            f"load {r['load_avg_start']} -> {r['load_avg_end']}")
+    lines = [head]
+    lines += [f"  {name:<40} {value:>10}   ({detail})" for name, value, detail in rows]
+    lines.append(f"  baseline commit {r['baseline_commit']}; run time {r['run_time_s']:.0f} s")
+    lines += [f"  note: {n}" for n in r["notes"] if not n.startswith("quick run")]
+    return "\n".join(lines)
+
+
+def _finite(obj):
+    """The result with floats rounded for printing (4 significant figures are more than the noise allows)."""
+    if isinstance(obj, float):
+        return float(f"{obj:.4g}") if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    return obj
+
+
+def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
+    """The options of the bench command (on ``parser`` if given, e.g. a CLI subparser)."""
+    p = parser or argparse.ArgumentParser(prog="python -m lagpair.bench", description=__doc__.splitlines()[0])
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    p.add_argument("--quick", action="store_true", help="tiny sizes (seconds): checks that everything runs")
+    return p
+
+
+def main(argv=None) -> int:
+    """``python -m lagpair.bench [--json] [--quick]``: progress on stderr, the result on stdout."""
+    args = build_parser().parse_args(argv)
+    result = _finite(run_benchmarks(quick=args.quick, progress=True))
+    print(json.dumps(result, indent=2) if args.json else _report(result))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,93 @@
+"""The benchmark runs and reports every figure (speed itself is measured by `lagpair bench`, not tested)."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from lagpair import bench
+from lagpair.params import ControlParams
+from lagpair.policies import all_heuristics, naive, passive
+from lagpair.protocol import BETAS
+
+BASELINE_KEYS = ("speedup_vs_baseline_learning", "speedup_vs_baseline_validation")
+
+
+@pytest.fixture(scope="module")
+def quick():
+    return bench.run_benchmarks(quick=True)
+
+
+def _positive(value):
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value > 0
+
+
+def test_quick_run_has_every_key(quick):
+    for key in bench.KEYS:
+        assert key in quick, key
+        if key in BASELINE_KEYS and bench.load_baseline() is None:
+            assert quick[key] is None
+        else:
+            assert _positive(quick[key]), (key, quick[key])
+    for key in ("cpu_count", "tau", "betas", "sizes", "numba_version", "numpy_version", "baseline_commit", "notes"):
+        assert key in quick, key
+    assert quick["tau"] == 0.3
+    assert quick["betas"] == list(BETAS)
+    assert quick["cpu_count"] >= 1
+    assert all(isinstance(n, int) and n >= 1 for n in quick["sizes"].values())
+    assert _positive(quick["paper_protocol"]["learning_min"]) and _positive(quick["paper_protocol"]["validation_min"])
+    json.dumps(quick, allow_nan=False)  # JSON-ready
+
+
+def test_baseline_found_in_the_repository(quick):
+    base = bench.load_baseline()
+    assert base is not None, f"benchmarks/baseline_kernels.py should be at {bench.baseline_path()}"
+    assert quick["baseline_commit"] == base.BASELINE_COMMIT
+    assert len(base.BASELINE_COMMIT) == 40
+
+
+def test_baseline_functions_run():
+    base = bench.load_baseline()
+    if base is None:
+        pytest.skip("no benchmarks/ folder next to the package")
+    params = ControlParams(tau=0.3)
+    Q, R_lambda, R_E = base.baseline_learn(list(BETAS), params, 3, seed=1, run=2)
+    assert Q.shape == (len(BETAS), 16, 15) and R_lambda.shape == R_E.shape == (len(BETAS), 3)
+    assert np.isfinite(Q).all() and np.isfinite(R_lambda).all() and (R_E <= 0).all()
+    policies = np.vstack([all_heuristics(), naive(), passive()])
+    R_lambda, R_E = base.baseline_evaluate(policies, params, 3, seed=1)
+    assert R_lambda.shape == R_E.shape == (83, 3)
+    assert np.isfinite(R_lambda).all() and (R_E[-1] == 0).all() and (R_E[-2] < 0).all()
+
+
+def test_missing_baseline_gives_null_and_a_note(monkeypatch):
+    # the assembly of the result without the baseline file, with the timings faked (fast)
+    monkeypatch.setattr(bench, "load_baseline", lambda: None)
+    monkeypatch.setattr(bench, "learning_episodes",
+                        lambda cfg, params, base=None: {"learning": (1e-4, 256), "learning_1beta": (8e-5, 256)})
+    monkeypatch.setattr(bench, "validation_flows", lambda cfg, params, base=None: {
+        "validation": (2e-4, 256), "validation_1policy": (1e-4, 256), "paper_validation": (1e-3, 256)})
+    monkeypatch.setattr(bench, "reference_learning_episode", lambda cfg, params: (4e-3, 5))
+    monkeypatch.setattr(bench, "parallel_scaling", lambda cfg, params, episode_s: (1.9, 512, 1.9, 1.0))
+    result = bench.run_benchmarks(quick=True)
+    assert result["speedup_vs_baseline_learning"] is None
+    assert result["speedup_vs_baseline_validation"] is None
+    assert result["baseline_commit"] is None
+    assert any("baseline" in note for note in result["notes"])
+    assert result["speedup_vs_numpy_learning"] == pytest.approx(40.0)
+    # the formula of the docstring, here on cpu_count processes at efficiency 0.95
+    n = result["cpu_count"]
+    eta = 0.95 if n >= 2 else 1.0
+    expected = (math.ceil(100 / n) * 50_000 * 1e-4 + 100_000 / n * 1e-3) / eta / 60
+    assert result["paper_protocol_min"] == pytest.approx(expected)
+    json.dumps(result, allow_nan=False)
+
+
+def test_main_prints_one_json_object(monkeypatch, capsys, quick):
+    result = dict(quick)
+    monkeypatch.setattr(bench, "run_benchmarks", lambda quick=False, progress=False: result)
+    assert bench.main(["--json", "--quick"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(bench.KEYS) <= set(out)
+    assert bench.main(["--quick"]) == 0
+    assert "learning episode" in capsys.readouterr().out
