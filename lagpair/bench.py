@@ -20,10 +20,13 @@ and extrapolates the paper's protocol at tau = 0.3 from these measured slices.
 Method: every function is called once on a tiny size first (numba compiles or
 loads its cache, joblib starts its workers), then its size is grown (in whole
 blocks of ``sampling.BLOCK`` realizations) until one call lasts at least
-``min_time`` (0.5 s), and the best of ``repeat`` calls is kept
-(``time.perf_counter``).  Timings are wall-clock: on a shared machine they are
-noisy (the 1-minute load average is recorded at start and end); quote figures
-from a quiet machine.  Speed is measured here, not tested.
+``min_time`` (0.5 s), and the best of ``repeat`` (5) calls is kept
+(``time.perf_counter``).  A workload and its baseline are timed in turn
+(current, baseline, current, baseline, ...), so that a busy spell of a shared
+machine slows both and their ratio holds.  Timings are wall-clock: on a shared
+machine they are noisy (the 1-minute load average is recorded at start and
+end); quote figures from a quiet machine.  Speed is measured here, not tested.
+A full run takes about 40 s on 2 cores, ``quick=True`` a few seconds.
 
 The paper's protocol (``"paper_protocol_min"``): K = 100 runs x E = 50,000
 episodes of the 12 betas sharing each flow, then V = 100,000 validation flows
