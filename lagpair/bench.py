@@ -217,7 +217,7 @@ def reference_learning_episode(cfg, params) -> tuple[float, int]:
     betas = list(BETAS)
 
     def fn(n):
-        return learn_reference(betas, params, episodes=n)
+        return learn_reference(betas, params, episodes=n, maps="numpy")
 
     fn(1)
     return _time_group({"reference": fn}, cfg["reference_min_time"], cfg["reference_repeat"], step=1, n0=1)[

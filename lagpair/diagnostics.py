@@ -6,7 +6,7 @@ What lives here (chapter 3):
   (sigma_par, sigma_perp) of Eqs. (long_vel), (perp_vel), the state, the action
   and the log growth of the separation, for several policies on the same flows
   (:func:`trace_episodes`; kernel :func:`linear_trace`, reference
-  :func:`linear_trace_reference`).  They feed Fig. 2 rebuilt and the 16-state
+  :func:`lagpair.linear.episode_reference`).  They feed Fig. 2 rebuilt and the 16-state
   visitation histogram (:func:`visitation`, :func:`visitation_vs_c`).
 * **sensitivity** of <R_lambda>, <R_E> to the choices of
   :mod:`lagpair.conventions`: the state constant c (:func:`sensitivity_c`), the
@@ -37,17 +37,17 @@ from numba import njit
 from .actions import RELATIVE, SWIMMERS
 from .evaluation import evaluate
 from .flow import ou_series_reference
-from .linear import allocate_realization, interval_maps_reference, linear_decision, realize
+from .linear import LANES, allocate_realizations, decision, episode_reference, interval_maps_reference, realize, rescale
 from .params import ControlParams
 from .policies import check_policies
-from .sampling import BLOCK, block_generator, blocks
-from .states import N_STATES, sigmas_linear, state_index, state_of_sigmas
-from .validation import check_choice, check_int, check_positive, check_seed
+from .sampling import BLOCK, STREAMS, block_generator, blocks, for_each_block
+from .states import N_STATES, sigmas, state_index, state_of_sigmas
+from .stats import mean_stderr
+from .validation import check_choice, check_int, check_params, check_positive, check_seed
 
 __all__ = [
     "Trace",
     "linear_trace",
-    "linear_trace_reference",
     "trace_episodes",
     "trace_episodes_reference",
     "visitation",
@@ -66,57 +66,40 @@ __all__ = [
 # ---------------------------------------------------------------------------
 
 @njit(cache=True)
-def linear_trace(G_dec, Phi, Psi, theta, policy, relative, f, c, sig_par, sig_perp, states, actions, log_growth):
+def linear_trace(model, G, Phi, Psi, theta, policy, sig_par, sig_perp, states, actions, log_growth):
     """Record one episode of a policy table in the linear model, decision by decision.
 
-    Same dynamics as :func:`lagpair.linear.linear_episode`; fills, for each
-    decision j, sigma_par and sigma_perp at t_j (Eqs. long_vel, perp_vel in the
-    linear limit), the state, the action and ln(dX(t_{j+1}) / dX(t_j)), whose
-    sum over j is -T_max R_lambda (Eqs. rlambda, Rtot).
+    The episode of :func:`lagpair.evaluation.policy_episodes`, one
+    :func:`lagpair.linear.decision` per interval; fills, for each decision j,
+    sigma_par and sigma_perp at t_j (Eqs. long_vel, perp_vel in the linear limit),
+    the state, the action and ln(dX(t_{j+1}) / dX(t_j)), whose sum over j is
+    -T_max R_lambda (Eqs. rlambda, totalRlambda).
     """
-    nx = np.cos(theta)
-    ny = np.sin(theta)
-    for j in range(G_dec.shape[0]):
-        sp, sq = sigmas_linear(G_dec[j, 0, 0], G_dec[j, 0, 1], G_dec[j, 1, 0], G_dec[j, 1, 1], nx, ny)
-        s = state_index(sp, sq, c)
+    rx = np.cos(theta)
+    ry = np.sin(theta)
+    for j in range(model.steps.shape[0]):
+        sp, sq = sigmas(G[j, 0], G[j, 1], G[j, 2], G[j, 3], rx, ry)
+        s = state_index(sp, sq, model.c)
         a = policy[s]
         sig_par[j] = sp
         sig_perp[j] = sq
         states[j] = s
         actions[j] = a
-        _, nx, ny, g = linear_decision(G_dec[j], Phi[j], Psi[j], nx, ny, a, relative, f, c)
+        _, rx, ry, g = decision(model, G, Phi, Psi, j, rx, ry, a)
+        rx, ry, _ = rescale(rx, ry)
         log_growth[j] = g
 
 
-def linear_trace_reference(G_dec, Phi, Psi, theta, policy, relative, f, c):
-    """Plain-NumPy reference of :func:`linear_trace`: returns (sig_par, sig_perp, states, actions, log_growth)."""
-    J = len(G_dec)
-    sig_par, sig_perp, log_growth = np.empty(J), np.empty(J), np.empty(J)
-    states, actions = np.empty(J, dtype=np.int64), np.empty(J, dtype=np.int64)
-    n = np.array([np.cos(theta), np.sin(theta)])
-    for j in range(J):
-        perp = np.array([-n[1], n[0]])
-        Gn = G_dec[j] @ n
-        sig_par[j], sig_perp[j] = n @ Gn, perp @ Gn
-        states[j] = int(state_of_sigmas(sig_par[j], sig_perp[j], c))
-        actions[j] = int(policy[states[j]])
-        b = f * (relative[actions[j], 0] * n + relative[actions[j], 1] * perp)
-        R = Phi[j] @ n + Psi[j] @ b
-        log_growth[j] = np.log(np.linalg.norm(R))
-        n = R / np.linalg.norm(R)
-    return sig_par, sig_perp, states, actions, log_growth
-
-
 @njit(cache=True)
-def _block_trace(rng, count, policies, L, sigma, decay, noise, k, dt, steps, relative, f, c,
-                 sig_par, sig_perp, states, actions, log_growth, offset):
-    amps, G, Phi, Psi = allocate_realization(sigma.shape[0], steps)
-    for i in range(count):
-        theta = realize(rng, L, sigma, decay, noise, k, dt, steps, amps, G, Phi, Psi)
-        for p in range(policies.shape[0]):
-            v = offset + i
-            linear_trace(G, Phi, Psi, theta, policies[p], relative, f, c,
-                         sig_par[p, v], sig_perp[p, v], states[p, v], actions[p, v], log_growth[p, v])
+def _block_trace(rng, model, count, policies, re, sig_par, sig_perp, states, actions, log_growth, offset):
+    for g in range(0, count, LANES):
+        lanes = min(LANES, count - g)
+        realize(rng, model, re, lanes)
+        for w in range(lanes):
+            v = offset + g + w
+            for p in range(policies.shape[0]):
+                linear_trace(model, re.G[w], re.Phi[w], re.Psi[w], re.theta[w], policies[p],
+                             sig_par[p, v], sig_perp[p, v], states[p, v], actions[p, v], log_growth[p, v])
 
 
 @dataclass(frozen=True)
@@ -151,8 +134,6 @@ class Trace:
 
 def _check_stream(stream):
     if isinstance(stream, str):
-        from .sampling import STREAMS
-
         return check_choice("stream", stream, tuple(STREAMS))
     return check_int("stream", stream, 0)
 
@@ -165,23 +146,23 @@ def trace_episodes(policies, params: ControlParams | None = None, n_flows: int =
     (seed, stream, start), so with ``stream="validation"`` the traced rewards
     equal the evaluated ones flow by flow.
     """
-    params = ControlParams() if params is None else params
-    if not isinstance(params, ControlParams):
-        raise ValueError(f"params must be a ControlParams, got {type(params).__name__}")
+    params = check_params(params)
     pol = check_policies(policies)
     n_flows = check_int("n_flows", n_flows, 1)
     seed = check_seed("seed", seed)
     stream = _check_stream(stream)
     start = check_int("start", start, 0)
-    fp = params.flow
     steps = params.steps
+    model = params.model()
     shape = (pol.shape[0], n_flows, steps.size)
     sig_par, sig_perp, log_growth = np.empty(shape), np.empty(shape), np.empty(shape)
     states, actions = np.empty(shape, dtype=np.int64), np.empty(shape, dtype=np.int64)
-    for b, first, count in blocks(n_flows, start=start, block=BLOCK):
-        rng = block_generator(seed, stream, b)
-        _block_trace(rng, count, pol, fp.L, fp.sigma, fp.decay, fp.noise, fp.k, fp.dt, steps, RELATIVE,
-                     params.f, params.c, sig_par, sig_perp, states, actions, log_growth, first - start)
+    re = allocate_realizations(model)
+
+    def run(rng, offset, count):
+        _block_trace(rng, model, count, pol, re, sig_par, sig_perp, states, actions, log_growth, offset)
+
+    for_each_block(n_flows, seed, stream, start, run)
     return Trace(sig_par, sig_perp, states, actions, log_growth, steps, params, seed, stream)
 
 
@@ -192,7 +173,7 @@ def trace_episodes_reference(policies, params: ControlParams | None = None, n_fl
     Draws each realization in the order of :func:`lagpair.sampling.draw_realization`
     (x0, y0, theta, then the OU series) with :func:`lagpair.flow.ou_series_reference`.
     """
-    params = ControlParams() if params is None else params
+    params = check_params(params)
     pol = check_policies(policies)
     fp = params.flow
     steps = params.steps
@@ -206,8 +187,11 @@ def trace_episodes_reference(policies, params: ControlParams | None = None, n_fl
             amps = ou_series_reference(rng, int(steps.sum()), fp.sigma, fp.decay, fp.noise)
             G, Phi, Psi = interval_maps_reference(amps, fp.k, fp.dt, x0, y0, steps)
             for p in range(pol.shape[0]):
-                rec = linear_trace_reference(G, Phi, Psi, theta, pol[p], RELATIVE, params.f, params.c)
-                for name, value in zip(("sig_par", "sig_perp", "states", "actions", "log_growth"), rec):
+                _, _, st, ac, growth, sp, sq = episode_reference(G, Phi, Psi, theta, pol[p], RELATIVE, SWIMMERS, steps,
+                                                                 fp.dt, params.f, params.c, params.lam_norm,
+                                                                 params.T_max)
+                for name, value in zip(("sig_par", "sig_perp", "states", "actions", "log_growth"),
+                                       (sp, sq, st, ac, growth)):
                     out[name][p, first + i] = value
     return Trace(steps=steps, params=params, seed=seed, stream=stream, **out)
 
@@ -244,7 +228,7 @@ def visitation_vs_c(policies, cs, params: ControlParams | None = None, n_flows: 
     whose table is constant (naive, passive) the episodes do not depend on c and
     one trace is re-binned; other policies are traced again for each c.
     """
-    params = ControlParams() if params is None else params
+    params = check_params(params)
     pol = check_policies(policies)
     cs = [check_positive("c", c) for c in np.atleast_1d(cs)]
     out = np.empty((len(cs), pol.shape[0], N_STATES))
@@ -264,12 +248,6 @@ def visitation_vs_c(policies, cs, params: ControlParams | None = None, n_flows: 
 # ---------------------------------------------------------------------------
 # sensitivity to the conventions, on common random numbers
 # ---------------------------------------------------------------------------
-
-def _mean_se(x, axis=-1):
-    x = np.asarray(x, dtype=float)
-    n = x.shape[axis]
-    return x.mean(axis=axis), x.std(axis=axis, ddof=1) / np.sqrt(n)
-
 
 @dataclass(frozen=True)
 class Sensitivity:
@@ -292,13 +270,13 @@ class Sensitivity:
     def mean(self, what: str = "R_lambda"):
         """(mean, stderr), each (K, P), of ``what`` in {"R_lambda", "R_E"}."""
         check_choice("what", what, ("R_lambda", "R_E"))
-        return _mean_se(getattr(self, what))
+        return mean_stderr(getattr(self, what))
 
     def difference(self, what: str = "R_lambda"):
         """(mean, stderr), each (K, P), of the per-flow difference variant - reference."""
         check_choice("what", what, ("R_lambda", "R_E"))
         x = getattr(self, what)
-        return _mean_se(x - x[self.reference][None])
+        return mean_stderr(x - x[self.reference][None])
 
     def rows(self) -> list[dict]:
         """One dict per (variant, policy): means, stderrs, paired differences to the reference and z = diff / stderr."""
@@ -351,7 +329,7 @@ def sensitivity_c(policies, cs=(2.0, 2.8, 3.6), params: ControlParams | None = N
     ``params.c`` (default C_STATE = 2.8) must be one of ``cs``.  Uses
     :func:`lagpair.evaluation.evaluate`; c does not change the flows.
     """
-    params = ControlParams() if params is None else params
+    params = check_params(params)
     pol = check_policies(policies)
     cs = tuple(check_positive("c", c) for c in np.atleast_1d(cs))
     if params.c not in cs:
@@ -370,7 +348,7 @@ def sensitivity_last(policies, tau: float = 0.3, params: ControlParams | None = 
     floor(T_max / tau) intervals, with the same 1/T_max normalization of
     Eqs. (rlambda), (rE).  If tau divides T_max both variants coincide.
     """
-    params = ControlParams() if params is None else params
+    params = check_params(params)
     params = params.replace(tau=tau, last="truncate")
     tr = trace_episodes(policies, params, n_flows, seed, stream)
     n_full = params.replace(last="drop").n_decisions
@@ -393,7 +371,7 @@ def sensitivity_delta0(policies, delta0s=(1e-8, 1e-6, 1e-4, 1e-3), params: Contr
     Variant 0 is the linear model (the limit delta0 -> 0), the others
     ``evaluate(model="pair")`` at each delta0; the flows are the same.
     """
-    params = ControlParams() if params is None else params
+    params = check_params(params)
     pol = check_policies(policies)
     delta0s = tuple(check_positive("delta0", d) for d in np.atleast_1d(delta0s))
     evs = [evaluate(pol, params, n_flows, seed, model="linear", stream=stream)]
@@ -405,7 +383,7 @@ def sensitivity_delta0(policies, delta0s=(1e-8, 1e-6, 1e-4, 1e-3), params: Contr
 def compare_models(policies, params: ControlParams | None = None, n_flows: int = 5000, seed: int = 0,
                    labels=None, stream: str = "validation") -> Sensitivity:
     """The linear (tangent) and the two-particle model on the same flows; differences pair - linear."""
-    params = ControlParams() if params is None else params
+    params = check_params(params)
     pol = check_policies(policies)
     evs = [evaluate(pol, params, n_flows, seed, model=m, stream=stream) for m in ("linear", "pair")]
     return Sensitivity("model", ("linear", "pair"), _labels(pol, labels), np.stack([e.R_lambda for e in evs]),

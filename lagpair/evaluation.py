@@ -5,12 +5,15 @@ orientation, see ``lagpair.sampling``) is simulated once and every policy is
 applied to it, so differences between policies are paired and their standard
 errors small.  Two models share the flow code: ``"linear"``, the exact tangent
 model (``lagpair.linear``), where a realization is reduced once to per-decision
-matrices, and ``"pair"``, the two-particle model at finite initial separation
+matrices and the policies then advance side by side decision by decision, and
+``"pair"``, the two-particle model at finite initial separation
 (``lagpair.pair``).
 
-Returns cumulative rewards per policy and per flow: R_lambda (Eq. Rtot, summed
-r_lambda of Eq. rlambda) and R_E (summed r_E of Eq. rE); R_tot = R_lambda + beta R_E
-(Eq. totreward) for any beta follows without new simulations.
+Returns cumulative rewards per policy and per flow: R_lambda (Eq. totalRlambda,
+the summed r_lambda of Eq. rlambda) and R_E (summed r_E of Eq. rE); R_tot =
+R_lambda + beta R_E (Eq. totreward) for any beta follows without new
+simulations.  The time spent with 0, 1 and 2 agents swimming (T_0, T_1, T_2 of
+Sec. 4.2) comes from the same kernel (:func:`evaluate` with ``times=True``).
 """
 from __future__ import annotations
 
@@ -19,43 +22,86 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .actions import AGENT_DIRECTIONS, RELATIVE, SWIMMERS
-from .linear import allocate_realization, linear_episode, realize
+from .linear import LANES, allocate_realizations, decision, log_length, observe, realize, rescale
 from .pair import pair_episode
 from .params import ControlParams
 from .policies import check_policies
-from .sampling import BLOCK, block_generator, blocks, draw_realization
-from .validation import check_choice, check_finite, check_int, check_seed
+from .rewards import energy_reward, separation_reward, total_reward
+from .sampling import draw_realization, for_each_block
+from .stats import mean_stderr
+from .validation import check_choice, check_finite, check_int, check_params, check_seed
 
-__all__ = ["Evaluation", "evaluate", "MODELS"]
+__all__ = ["Evaluation", "evaluate", "MODELS", "policy_episodes"]
 
 MODELS = ("linear", "pair")
 
 
 @njit(cache=True)
-def _block_linear(rng, count, policies, L, sigma, decay, noise, k, dt, steps, relative, swimmers,
-                  f, c, lam_norm, T_max, out_lambda, out_E, offset):
-    amps, G, Phi, Psi = allocate_realization(sigma.shape[0], steps)
-    for i in range(count):
-        theta = realize(rng, L, sigma, decay, noise, k, dt, steps, amps, G, Phi, Psi)
-        for p in range(policies.shape[0]):
-            rl, re = linear_episode(G, Phi, Psi, theta, policies[p], relative, swimmers, steps, dt, f, c, lam_norm, T_max)
-            out_lambda[p, offset + i] = rl
-            out_E[p, offset + i] = re
+def policy_episodes(model, G, Phi, Psi, theta, policies, R, state, scale, counts):
+    """Every policy of ``policies`` (P, 16) through one realization's maps, side by side (linear model).
+
+    Fills ``R`` (P, 2) with the final separation vectors (|R(0)| = 1, rescaled by
+    2^(200 scale)), and ``counts`` (P, 3) with the time steps spent with 0, 1 and 2
+    agents swimming.  Each decision is :func:`lagpair.linear.decision`.
+    """
+    P = policies.shape[0]
+    c0 = np.cos(theta)
+    s0 = np.sin(theta)
+    first = observe(G, 0, c0, s0, model.c)
+    for p in range(P):
+        R[p, 0] = c0
+        R[p, 1] = s0
+        state[p] = first
+        scale[p] = 0
+        counts[p, 0] = 0
+        counts[p, 1] = 0
+        counts[p, 2] = 0
+    for j in range(model.steps.shape[0]):
+        n_j = model.steps[j]
+        for p in range(P):
+            a = policies[p, state[p]]
+            s, rx, ry, _ = decision(model, G, Phi, Psi, j, R[p, 0], R[p, 1], a)
+            rx, ry, k = rescale(rx, ry)
+            R[p, 0] = rx
+            R[p, 1] = ry
+            state[p] = s
+            scale[p] += k
+            counts[p, model.swimmers[a]] += n_j
+
+
+@njit(cache=True, inline="always")
+def _episode_rewards(model, R, scale, counts, theta, p):
+    """(R_lambda, R_E) of policy p after :func:`policy_episodes` (Eqs. totalRlambda, rE summed)."""
+    c0 = np.cos(theta)
+    s0 = np.sin(theta)
+    growth = log_length(R[p, 0], R[p, 1], scale[p]) - 0.5 * np.log(c0 * c0 + s0 * s0)
+    return (separation_reward(growth, model.T_max),
+            energy_reward(counts[p, 1] + 2 * counts[p, 2], model.dt, model.lam_norm, model.T_max))
 
 
 @njit(cache=True)
-def _block_pair(rng, count, policies, L, sigma, decay, noise, k, dt, steps, directions, swimmers,
-                f, c, lam_norm, T_max, delta0, out_lambda, out_E, offset):
-    n_steps = 0
-    for j in range(steps.shape[0]):
-        n_steps += steps[j]
-    amps = np.empty((n_steps + 1, sigma.shape[0], 2))
+def _block_linear(rng, model, count, policies, re, R, state, scale, counts, out_lambda, out_E, out_counts, offset):
+    """``count`` realizations of a block: the rewards of every policy into out_*[:, offset + i]."""
+    record = out_counts.shape[0] > 0
+    for g in range(0, count, LANES):
+        lanes = min(LANES, count - g)
+        realize(rng, model, re, lanes)
+        for w in range(lanes):
+            v = offset + g + w
+            policy_episodes(model, re.G[w], re.Phi[w], re.Psi[w], re.theta[w], policies, R, state, scale, counts)
+            for p in range(policies.shape[0]):
+                out_lambda[p, v], out_E[p, v] = _episode_rewards(model, R, scale, counts, re.theta[w], p)
+                if record:
+                    for k in range(3):
+                        out_counts[p, v, k] = counts[p, k]
+
+
+@njit(cache=True)
+def _block_pair(rng, model, count, policies, amps, out_lambda, out_E, offset):
     for i in range(count):
-        x0, y0, theta = draw_realization(rng, L, sigma, decay, noise, amps)
+        x0, y0, theta = draw_realization(rng, model.L, model.sigma, model.decay, model.noise, amps)
         for p in range(policies.shape[0]):
-            rl, re, _ = pair_episode(amps, k, dt, x0, y0, theta, delta0, policies[p], directions, swimmers,
-                                     steps, f, c, lam_norm, T_max)
+            rl, re, _ = pair_episode(model, amps, x0, y0, theta, policies[p])
             out_lambda[p, offset + i] = rl
             out_E[p, offset + i] = re
 
@@ -65,7 +111,8 @@ class Evaluation:
     """Per-flow cumulative rewards of P policies on the same V flows.
 
     R_lambda, R_E : arrays (P, V).  All statistics are means over flows with
-    their standard errors (sample std / sqrt(V)).
+    their standard errors (sample std / sqrt(V), ``stats.mean_stderr``).
+    counts : (P, V, 3) time steps with 0, 1, 2 agents swimming, or None.
     """
 
     R_lambda: np.ndarray
@@ -73,6 +120,7 @@ class Evaluation:
     params: ControlParams
     seed: int
     model: str
+    counts: np.ndarray | None = None
 
     @property
     def n_policies(self) -> int:
@@ -84,83 +132,74 @@ class Evaluation:
 
     def R_tot(self, beta: float) -> np.ndarray:
         """Per-flow R_tot = R_lambda + beta R_E (Eq. totreward), shape (P, V)."""
-        beta = check_finite("beta", beta)
-        return self.R_lambda + beta * self.R_E
+        return total_reward(self.R_lambda, self.R_E, check_finite("beta", beta))
 
-    @staticmethod
-    def _mean_se(x):
-        x = np.asarray(x)
-        n = x.shape[-1]
-        se = x.std(axis=-1, ddof=1) / np.sqrt(n) if n > 1 else np.full(x.shape[:-1], np.nan)
-        return x.mean(axis=-1), se
+    def _values(self, what, beta):
+        check_choice("what", what, ("R_lambda", "R_E", "R_tot"))
+        return self.R_tot(beta) if what == "R_tot" else getattr(self, what)
 
     def mean(self, what: str = "R_lambda", beta: float = 0.0):
         """(mean, stderr) arrays over flows, for ``what`` in {"R_lambda", "R_E", "R_tot"}."""
-        check_choice("what", what, ("R_lambda", "R_E", "R_tot"))
-        x = self.R_tot(beta) if what == "R_tot" else getattr(self, what)
-        return self._mean_se(x)
+        return mean_stderr(self._values(what, beta))
 
     def paired_difference(self, i: int, j: int, beta: float = 0.0, what: str = "R_tot"):
         """(mean, stderr) of the per-flow difference policy i - policy j (common random numbers)."""
-        check_choice("what", what, ("R_lambda", "R_E", "R_tot"))
-        x = self.R_tot(beta) if what == "R_tot" else getattr(self, what)
-        return tuple(float(v) for v in self._mean_se(x[i] - x[j]))
+        x = self._values(what, beta)
+        return tuple(float(v) for v in mean_stderr(x[i] - x[j]))
+
+    def times(self):
+        """(T_0, T_1, T_2) per policy and flow, (P, V, 3): time with 0, 1, 2 agents swimming (Sec. 4.2)."""
+        if self.counts is None:
+            raise ValueError("times: this evaluation did not record them; call evaluate(..., times=True)")
+        return self.counts * self.params.flow.dt
 
     def summary(self, i: int, beta: float | None = None) -> dict:
         """JSON-ready figures of policy i: R_lambda, R_E (and R_tot at ``beta``) with stderrs."""
-        ml, sl = self._mean_se(self.R_lambda[i])
-        me, se = self._mean_se(self.R_E[i])
+        ml, sl = mean_stderr(self.R_lambda[i])
+        me, se = mean_stderr(self.R_E[i])
         out = {"R_lambda": float(ml), "R_lambda_stderr": float(sl), "R_E": float(me), "R_E_stderr": float(se)}
         if beta is not None:
-            mt, st = self._mean_se(self.R_tot(beta)[i])
+            mt, st = mean_stderr(self.R_tot(beta)[i])
             out.update({"beta": float(beta), "R_tot": float(mt), "R_tot_stderr": float(st)})
         return out
 
 
 def evaluate(policies, params: ControlParams | None = None, n_flows: int = 10_000, seed: int = 0,
-             model: str = "linear", stream: str = "validation", start: int = 0, progress: bool = False) -> Evaluation:
+             model: str = "linear", stream: str = "validation", start: int = 0, progress: bool = False,
+             times: bool = False) -> Evaluation:
     """Evaluate each policy of ``policies`` (P, 16) on the same ``n_flows`` flow realizations.
 
     Realizations ``start .. start + n_flows - 1`` of ``(seed, stream)`` are used
     (``start`` a multiple of ``sampling.BLOCK``), so two calls with the same
     arguments, or one call split in block-aligned pieces, give identical numbers.
+    ``times=True`` (linear model) also records the swimming time budget
+    (:meth:`Evaluation.times`).
     """
-    params = ControlParams() if params is None else params
-    if not isinstance(params, ControlParams):
-        raise ValueError(f"params must be a ControlParams, got {type(params).__name__}")
+    params = check_params(params)
     pol = check_policies(policies)
     n_flows = check_int("n_flows", n_flows, 1)
     seed = check_seed("seed", seed)
     check_choice("model", model, MODELS)
     start = check_int("start", start, 0)
-    fp = params.flow
-    steps = params.steps
-    out_lambda = np.empty((pol.shape[0], n_flows))
-    out_E = np.empty((pol.shape[0], n_flows))
-    chunks = list(blocks(n_flows, start=start, block=BLOCK))
-    if progress:
-        from tqdm.auto import tqdm
+    if times and model != "linear":
+        raise ValueError("times: the swimming time budget is recorded by the linear model only")
+    m = params.model()
+    P = pol.shape[0]
+    out_lambda = np.empty((P, n_flows))
+    out_E = np.empty((P, n_flows))
+    out_counts = np.zeros((P, n_flows, 3), dtype=np.int64) if times else np.zeros((0, 0, 3), dtype=np.int64)
+    if model == "linear":
+        re = allocate_realizations(m)
+        R, state, scale = np.empty((P, 2)), np.empty(P, dtype=np.int64), np.empty(P, dtype=np.int64)
+        counts = np.empty((P, 3), dtype=np.int64)
 
-        chunks = tqdm(chunks, desc=f"evaluate ({model})", unit="block")
-    for b, first, count in chunks:
-        rng = block_generator(seed, stream, b)
-        # a block's generator is shared by its realizations in order: skip the ones before `first`
-        skip = first - b * BLOCK
-        if skip:
-            _skip_realizations(rng, skip, params)
-        offset = first - start
-        if model == "linear":
-            _block_linear(rng, count, pol, fp.L, fp.sigma, fp.decay, fp.noise, fp.k, fp.dt, steps, RELATIVE, SWIMMERS,
-                          params.f, params.c, params.lam_norm, params.T_max, out_lambda, out_E, offset)
-        else:
-            _block_pair(rng, count, pol, fp.L, fp.sigma, fp.decay, fp.noise, fp.k, fp.dt, steps, AGENT_DIRECTIONS,
-                        SWIMMERS, params.f, params.c, params.lam_norm, params.T_max, params.delta0,
-                        out_lambda, out_E, offset)
-    return Evaluation(out_lambda, out_E, params, seed, model)
+        def run(rng, offset, count):
+            _block_linear(rng, m, count, pol, re, R, state, scale, counts, out_lambda, out_E, out_counts, offset)
+    else:
+        amps = np.empty((params.n_steps + 1, m.sigma.size, 2))
 
+        def run(rng, offset, count):
+            _block_pair(rng, m, count, pol, amps, out_lambda, out_E, offset)
 
-def _skip_realizations(rng, count, params: ControlParams):
-    fp = params.flow
-    amps = np.empty((params.n_steps + 1, fp.sigma.size, 2))
-    for _ in range(count):
-        draw_realization(rng, fp.L, fp.sigma, fp.decay, fp.noise, amps)
+    for_each_block(n_flows, seed, stream, start, run, progress=f"evaluate ({model})" if progress else None)
+    return Evaluation(out_lambda, out_E, params, seed, model, out_counts if times else None)

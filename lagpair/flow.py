@@ -23,8 +23,7 @@ measurement of both readings).
 **Time discretization.**  The amplitudes are sampled on the grid :math:`t_n = n\,dt`
 with the exact OU update :math:`A_{n+1} = e^{-dt/\tau_f} A_n + \sigma\sqrt{1-e^{-2dt/\tau_f}}\,\xi_n`,
 so their statistics are exact for any ``dt``.  Particles are integrated with
-Heun's method (explicit trapezoid) using the field at :math:`A_n` and :math:`A_{n+1}`
-(``lagpair.pair`` and ``lagpair.linear``); see :mod:`lagpair.conventions`.
+the scheme of ``conventions.INTEGRATOR`` (:mod:`lagpair.integrators`).
 
 Every kernel comes twice: a plain-NumPy reference (``*_reference``) that
 teaches, and a numba ``@njit`` kernel that is tested against it.
@@ -36,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from .mathfn import sincos
 from .validation import check_positive
 
 __all__ = [
@@ -44,6 +44,11 @@ __all__ = [
     "amplitude_std",
     "velocity_gradient",
     "velocity_gradient_reference",
+    "velocity",
+    "field_from_phases",
+    "ou_stationary",
+    "ou_advance",
+    "ou_series_into",
     "ou_series",
     "ou_series_reference",
     "streamfunction_grid",
@@ -72,6 +77,11 @@ class FlowParams:
     def __post_init__(self):
         for name in ("L", "tau_f", "u_rms", "dt"):
             object.__setattr__(self, name, check_positive(name, getattr(self, name)))
+
+    @property
+    def kappa(self) -> float:
+        """The wave number 2 pi / L of the kernels (every wave vector of K is kappa times ``WAVE_NUMBERS``)."""
+        return float(2.0 * np.pi / self.L)
 
     @property
     def k(self) -> np.ndarray:
@@ -134,45 +144,52 @@ def velocity_gradient_reference(A: np.ndarray, x: np.ndarray, k: np.ndarray):
     return u, G
 
 
-@njit(cache=True)
-def velocity_gradient(A, k, x, y):
-    """numba kernel of :func:`velocity_gradient_reference` at one point.
+@njit(cache=True, inline="always")
+def field_from_phases(a0r, a0i, a1r, a1i, a2r, a2i, a3r, a3i, s0, c0, s3, c3, kappa):
+    """Velocity and gradient from the sines and cosines of the two phases kappa x and kappa y.
 
-    Returns the tuple (u_x, u_y, G_00, G_01, G_10, G_11).
+    The wave vectors of K are kappa (1, 0), kappa (1, 1), kappa (-1, 1), kappa (0, 1)
+    (``WAVE_NUMBERS``), so the phases of the middle two follow by angle addition from
+    theta_x = kappa x and theta_y = kappa y: two sine-cosine pairs instead of four.
+    With w_m = A_r sin(theta_m) + A_i cos(theta_m) and dw_m its theta-derivative,
+    u = (-sum k_y w, sum k_x w), G_ij = du_i/dx_j (Eq. streamfunction, u = (d_y psi, -d_x psi)).
+    The amplitudes come as 8 scalars (A_r, A_i of each mode, in ``WAVE_NUMBERS`` order):
+    kernels then read them straight from their arrays, without building views.
+    Returns (u_x, u_y, G_00, G_01, G_10, G_11).
     """
-    ux = 0.0
-    uy = 0.0
-    g00 = 0.0
-    g01 = 0.0
-    g10 = 0.0
-    g11 = 0.0
-    for m in range(k.shape[0]):
-        kx = k[m, 0]
-        ky = k[m, 1]
-        theta = kx * x + ky * y
-        s = np.sin(theta)
-        c = np.cos(theta)
-        w = A[m, 0] * s + A[m, 1] * c
-        dw = A[m, 0] * c - A[m, 1] * s
-        ux -= ky * w
-        uy += kx * w
-        g00 -= ky * kx * dw
-        g01 -= ky * ky * dw
-        g10 += kx * kx * dw
-        g11 += kx * ky * dw
-    return ux, uy, g00, g01, g10, g11
+    s1 = s0 * c3 + c0 * s3
+    c1 = c0 * c3 - s0 * s3
+    s2 = s3 * c0 - c3 * s0
+    c2 = c3 * c0 + s3 * s0
+    w0 = a0r * s0 + a0i * c0
+    w1 = a1r * s1 + a1i * c1
+    w2 = a2r * s2 + a2i * c2
+    w3 = a3r * s3 + a3i * c3
+    d0 = a0r * c0 - a0i * s0
+    d1 = a1r * c1 - a1i * s1
+    d2 = a2r * c2 - a2i * s2
+    d3 = a3r * c3 - a3i * s3
+    k2 = kappa * kappa
+    return (-kappa * (w1 + w2 + w3), kappa * (w0 + w1 - w2),
+            -k2 * (d1 - d2), -k2 * (d1 + d2 + d3), k2 * (d0 + d1 + d2), k2 * (d1 - d2))
 
 
 @njit(cache=True)
-def velocity(A, k, x, y):
-    """numba kernel: velocity only, (u_x, u_y) at one point."""
-    ux = 0.0
-    uy = 0.0
-    for m in range(k.shape[0]):
-        theta = k[m, 0] * x + k[m, 1] * y
-        w = A[m, 0] * np.sin(theta) + A[m, 1] * np.cos(theta)
-        ux -= k[m, 1] * w
-        uy += k[m, 0] * w
+def velocity_gradient(A, kappa, x, y):
+    """numba kernel of :func:`velocity_gradient_reference` at one point; kappa = 2 pi / L.
+
+    Returns the tuple (u_x, u_y, G_00, G_01, G_10, G_11) (:func:`field_from_phases`).
+    """
+    s0, c0 = sincos(kappa * x)
+    s3, c3 = sincos(kappa * y)
+    return field_from_phases(A[0, 0], A[0, 1], A[1, 0], A[1, 1], A[2, 0], A[2, 1], A[3, 0], A[3, 1],
+                             s0, c0, s3, c3, kappa)
+
+
+@njit(cache=True)
+def velocity(A, kappa, x, y):
+    """numba kernel: the velocity (u_x, u_y) at one point (the first two entries of :func:`velocity_gradient`)."""
+    ux, uy, _, _, _, _ = velocity_gradient(A, kappa, x, y)
     return ux, uy
 
 
@@ -196,16 +213,27 @@ def ou_series_reference(rng: np.random.Generator, n_steps: int, sigma, decay: fl
 
 
 @njit(cache=True)
-def ou_series_into(rng, sigma, decay, noise, out):
-    """numba kernel: fill ``out`` (n_steps + 1, 4, 2) with a stationary OU series."""
-    n_modes = sigma.shape[0]
-    for m in range(n_modes):
+def ou_stationary(rng, sigma, out):
+    """Fill ``out`` (4, 2) with a draw of the stationary law N(0, sigma^2) (Eq. Amplitudes)."""
+    for m in range(sigma.shape[0]):
         for r in range(2):
-            out[0, m, r] = sigma[m] * rng.standard_normal()
+            out[m, r] = sigma[m] * rng.standard_normal()
+
+
+@njit(cache=True)
+def ou_advance(rng, sigma, decay, noise, out):
+    """Fill out[1:] from out[0] by the exact OU update A_{n+1} = decay A_n + noise sigma xi_n (Eq. Amplitudes)."""
     for n in range(out.shape[0] - 1):
-        for m in range(n_modes):
+        for m in range(sigma.shape[0]):
             for r in range(2):
                 out[n + 1, m, r] = decay * out[n, m, r] + noise * sigma[m] * rng.standard_normal()
+
+
+@njit(cache=True)
+def ou_series_into(rng, sigma, decay, noise, out):
+    """numba kernel: fill ``out`` (n_steps + 1, 4, 2) with a stationary OU series (:func:`ou_series_reference`)."""
+    ou_stationary(rng, sigma, out[0])
+    ou_advance(rng, sigma, decay, noise, out)
     return out
 
 

@@ -24,13 +24,12 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .actions import N_ACTIONS, RELATIVE, SWIMMERS
-from .flow import velocity_gradient
-from .linear import interval_maps, linear_decision
+from .actions import N_ACTIONS
+from .linear import allocate_realizations, decision, observe, realize, rescale
 from .params import ControlParams
-from .sampling import draw_realization
-from .states import N_STATES, sigmas_linear, state_index
-from .validation import check_nonnegative
+from .rewards import energy_reward, separation_reward, total_reward
+from .states import N_STATES
+from .validation import check_nonnegative, check_params
 
 __all__ = ["PairEnv"]
 
@@ -48,42 +47,28 @@ class PairEnv(gym.Env):
     def __init__(self, beta: float = 0.0, tau: float | None = 0.3, params: ControlParams | None = None):
         super().__init__()
         self.beta = check_nonnegative("beta", beta)
-        params = ControlParams() if params is None else params
-        if not isinstance(params, ControlParams):
-            raise ValueError(f"params must be a ControlParams, got {type(params).__name__}")
+        params = check_params(params)
         self.params = params if tau is None else params.replace(tau=tau)
         self.observation_space = spaces.Discrete(N_STATES)
         self.action_space = spaces.Discrete(N_ACTIONS)
-        self._steps = self.params.steps
-        J = self._steps.size
-        fp = self.params.flow
-        self._amps = np.empty((self.params.n_steps + 1, fp.sigma.size, 2))
-        self._G = np.empty((J, 2, 2))
-        self._Phi = np.empty((J, 2, 2))
-        self._Psi = np.empty((J, 2, 2))
-        self._j = J  # no episode yet
-        self._final_G = np.zeros((2, 2))
+        self._model = self.params.model()
+        self._flow = allocate_realizations(self._model, lanes=1)
+        self._j = self.n_decisions  # no episode yet
 
     @property
     def n_decisions(self) -> int:
         """Decisions per episode (19 at tau = 0.3, T_max = 5.5)."""
-        return int(self._steps.size)
-
-    def _state(self, G):
-        sp, sq = sigmas_linear(G[0, 0], G[0, 1], G[1, 0], G[1, 1], self._nx, self._ny)
-        return int(state_index(sp, sq, self.params.c))
+        return int(self._model.steps.size)
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        fp = self.params.flow
-        x0, y0, theta = draw_realization(self.np_random, fp.L, fp.sigma, fp.decay, fp.noise, self._amps)
-        x, y = interval_maps(self._amps, fp.k, fp.dt, x0, y0, self._steps, self._G, self._Phi, self._Psi)
-        # the gradient at T_max gives the final observation
-        _, _, g00, g01, g10, g11 = velocity_gradient(self._amps[-1], fp.k, x, y)
-        self._final_G = np.array([[g00, g01], [g10, g11]])
-        self._nx, self._ny = float(np.cos(theta)), float(np.sin(theta))
+        # one realization drawn from np_random and reduced to its maps (lagpair.linear.realize)
+        realize(self.np_random, self._model, self._flow, 1)
+        theta = self._flow.theta[0]
+        self._rx, self._ry = float(np.cos(theta)), float(np.sin(theta))
+        self._state = int(observe(self._flow.G[0], 0, self._rx, self._ry, self._model.c))
         self._j = 0
-        return self._state(self._G[0]), {"t": 0.0, "decision": 0}
+        return self._state, {"t": 0.0, "decision": 0}
 
     def step(self, action):
         if self._j >= self.n_decisions:
@@ -92,17 +77,18 @@ class PairEnv(gym.Env):
             raise ValueError(f"action must be an integer in [0, {N_ACTIONS - 1}], got {action!r}")
         a = int(action)
         j = self._j
-        p = self.params
-        _, self._nx, self._ny, g = linear_decision(self._G[j], self._Phi[j], self._Psi[j], self._nx, self._ny, a,
-                                                   RELATIVE, p.f, p.c)
-        r_lambda = -g / p.T_max
-        r_E = -p.lam_norm * self._steps[j] * p.flow.dt * SWIMMERS[a] / p.T_max
+        m = self._model
+        f = self._flow
+        s, rx, ry, growth = decision(m, f.G[0], f.Phi[0], f.Psi[0], j, self._rx, self._ry, a)
+        self._rx, self._ry, _ = rescale(rx, ry)
+        r_lambda = float(separation_reward(growth, m.T_max))
+        r_E = float(energy_reward(m.steps[j] * m.swimmers[a], m.dt, m.lam_norm, m.T_max))
         self._j += 1
+        self._state = int(s)
         terminated = self._j == self.n_decisions
-        obs = self._state(self._final_G if terminated else self._G[self._j])
-        info = {"vector_reward": np.array([r_lambda, r_E]), "t": float(self._steps[: self._j].sum() * p.flow.dt),
+        info = {"vector_reward": np.array([r_lambda, r_E]), "t": float(m.steps[: self._j].sum() * m.dt),
                 "decision": self._j}
-        return obs, float(r_lambda + self.beta * r_E), terminated, False, info
+        return self._state, float(total_reward(r_lambda, r_E, self.beta)), terminated, False, info
 
 
 #: Gymnasium id: ``gymnasium.make("lagpair/Pair-v0", beta=0.3)`` after ``import lagpair.gym_env``.

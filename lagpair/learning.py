@@ -63,23 +63,33 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from .actions import N_ACTIONS, RELATIVE, SWIMMERS
-from .linear import interval_maps, linear_decision
+from .actions import N_ACTIONS, RELATIVE
+from .flow import ou_series_reference
+from .linear import LANES, advance, allocate_realizations, interval_maps_reference, observe, realize, rescale
+from .mathfn import log, log_array
 from .params import ControlParams
-from .sampling import BLOCK, block_generator, blocks, draw_realization
-from .states import N_STATES
-from .validation import check_finite, check_int, check_nonnegative, check_seed
+from .policies import check_policy
+from .rewards import energy_reward, separation_reward, total_reward
+from .sampling import BLOCK, block_generator, blocks
+from .states import N_LEVELS, N_STATES, state_of_sigmas
+from .validation import check_choice, check_finite, check_int, check_nonnegative, check_params, check_seed
 
 __all__ = [
-    "GAMMA",
+    "SCHEDULE_EXPONENT",
     "SCHEDULE_SCALE",
     "SCHEDULE_START",
     "Q0",
+    "Learners",
     "LearningRun",
+    "check_betas",
+    "schedule_table",
+    "schedule_tables",
+    "learn_flow",
     "learn",
     "learn_reference",
     "learning_rate",
@@ -90,8 +100,8 @@ __all__ = [
     "counter_rotation",
 ]
 
-#: gamma of Eqs. (alpha) and (eps).
-GAMMA = 0.8
+#: The exponent gamma = 4/5 of the schedules, Eqs. (alpha) and (eps) (not a discount factor: the update is undiscounted).
+SCHEDULE_EXPONENT = 0.8
 #: The numerator 5 of Eqs. (alpha) and (eps).
 SCHEDULE_SCALE = 5.0
 #: The 200 of Eqs. (alpha) and (eps): alpha = epsilon = SCHEDULE_SCALE / SCHEDULE_START at n = 0.
@@ -104,7 +114,8 @@ _RUN_TAG = 101
 _EXPLORATION_TAG = 102
 
 
-def _check_betas(betas) -> np.ndarray:
+def check_betas(betas) -> np.ndarray:
+    """``betas`` (one number or a 1-d list) as a float array of numbers >= 0."""
     arr = np.atleast_1d(np.asarray(betas, dtype=float))
     if arr.ndim != 1 or arr.size < 1:
         raise ValueError(f"beta must be a number or a 1-d list of numbers >= 0, got {betas!r}")
@@ -127,14 +138,16 @@ def exploration_generator(seed: int, run: int, beta: float) -> np.random.Generat
     return np.random.Generator(np.random.PCG64(ss))
 
 
-def learning_rate(n_sa, tau: float, gamma: float = GAMMA):
-    """alpha = 5 / [200^(1/gamma) + tau n(s,a)]^gamma, Eq. (alpha); ``n_sa`` may be an array."""
-    return SCHEDULE_SCALE / (SCHEDULE_START ** (1.0 / gamma) + tau * np.asarray(n_sa, dtype=float)) ** gamma
+def learning_rate(n_sa, tau: float, schedule_exponent: float = SCHEDULE_EXPONENT):
+    """alpha = 5 / [200^(1/gamma) + tau n(s,a)]^gamma, Eq. (alpha), gamma = ``schedule_exponent``; ``n_sa`` may be an array."""
+    g = schedule_exponent
+    return SCHEDULE_SCALE / (SCHEDULE_START ** (1.0 / g) + tau * np.asarray(n_sa, dtype=float)) ** g
 
 
-def exploration_rate(n_s, tau: float, gamma: float = GAMMA):
+def exploration_rate(n_s, tau: float, schedule_exponent: float = SCHEDULE_EXPONENT):
     """epsilon = 5 / [200^(1/gamma) + tau n(s)]^gamma, Eq. (eps), with n(s) = sum_a n(s,a) / |A|."""
-    return SCHEDULE_SCALE / (SCHEDULE_START ** (1.0 / gamma) + tau * np.asarray(n_s, dtype=float)) ** gamma
+    g = schedule_exponent
+    return SCHEDULE_SCALE / (SCHEDULE_START ** (1.0 / g) + tau * np.asarray(n_s, dtype=float)) ** g
 
 
 def greedy_policy(Q) -> np.ndarray:
@@ -153,9 +166,6 @@ def counter_rotation(policy) -> np.ndarray:
     -1: a clockwise action where the flow turns the pair anticlockwise
     (sigma_perp >= 0, levels 2, 3); 0 otherwise.  (Paper Sec. 4.1, Fig. 6.)
     """
-    from .policies import check_policy
-    from .states import N_LEVELS
-
     pol = check_policy(policy)
     turn = np.sign(RELATIVE[pol, 1]).astype(np.int64)
     flow_turn = np.where(np.arange(N_STATES) % N_LEVELS < 2, -1, 1)
@@ -166,81 +176,161 @@ def counter_rotation(policy) -> np.ndarray:
 # numba kernels
 # ---------------------------------------------------------------------------
 
+class Learners(NamedTuple):
+    """The state of B learners that learn side by side on the same flows (one per beta).
+
+    Q, visits (B, 16, 15): action values and the counts n(s, a); state_visits (B, 16)
+    = sum_a n(s, a); betas (B,); alpha_table[n], eps_table[m]: the schedules of
+    Eqs. (alpha), (eps) tabulated at n(s, a) = n and sum_a n(s, a) = m (computed by the
+    same expression as :func:`learning_rate` and :func:`exploration_rate`, so the
+    same bits); uniforms (B, BLOCK, J, 2): the (u_explore, u_action) of each
+    decision of the current segment; the rest is per-learner scratch.
+    """
+
+    Q: np.ndarray
+    visits: np.ndarray
+    state_visits: np.ndarray
+    betas: np.ndarray
+    alpha_table: np.ndarray
+    eps_table: np.ndarray
+    uniforms: np.ndarray
+    R: np.ndarray
+    state: np.ndarray
+    greedy: np.ndarray
+    totals: np.ndarray
+
+
 @njit(cache=True)
-def _argmax_row(Q, s):
+def schedule_table(n_max, tau, schedule_exponent, per_action):
+    """[5 / (200^(1/gamma) + tau n)^gamma for n = 0..n_max], n = count / 15 if ``per_action`` (Eqs. alpha, eps)."""
+    offset = SCHEDULE_START ** (1.0 / schedule_exponent)
+    out = np.empty(n_max + 1)
+    for m in range(n_max + 1):
+        n = m / N_ACTIONS if per_action else m
+        out[m] = SCHEDULE_SCALE / (offset + tau * n) ** schedule_exponent
+    return out
+
+
+_TABLES: dict = {}
+
+
+def schedule_tables(n_max: int, tau: float, schedule_exponent: float):
+    """(alpha_table, eps_table) of :class:`Learners` for counts 0..n_max, kept for the process's later runs.
+
+    The tables depend on (tau, schedule_exponent) only; a longer table serves a
+    shorter run, so the paper's 100 runs of 50,000 episodes build them once.
+    """
+    key = (float(tau), float(schedule_exponent))
+    have = _TABLES.get(key)
+    if have is None or have[0].shape[0] <= n_max:
+        have = (schedule_table(n_max, tau, schedule_exponent, False), schedule_table(n_max, tau, schedule_exponent, True))
+        _TABLES.clear()
+        _TABLES[key] = have
+    return have
+
+
+@njit(cache=True, inline="always")
+def _argmax_row(Q, b, s):
+    """(first a maximizing Q[b, s, a], that maximum): NumPy's argmax rule, ties to the lowest action.
+
+    Written with selects rather than branches (the comparisons are unpredictable).
+    """
     best = 0
-    value = Q[s, 0]
-    for a in range(1, Q.shape[1]):
-        if Q[s, a] > value:
-            value = Q[s, a]
-            best = a
+    value = Q[b, s, 0]
+    for a in range(1, Q.shape[2]):
+        q = Q[b, s, a]
+        better = q > value
+        best = a if better else best
+        value = q if better else value
     return best, value
 
 
 @njit(cache=True)
-def learn_episode(G_dec, Phi, Psi, theta, Q, visits, state_visits, uniforms, beta, relative, swimmers,
-                  steps, dt, f, c, lam_norm, T_max, tau, gamma, scale, offset):
-    """One learning episode of the Appendix-A Q-learner on one realization's maps; returns (R_lambda, R_E).
+def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
+    """One episode of every learner of ``lr`` on one realization's maps (Appendix A), the learners side by side.
 
-    Updates ``Q`` (16, 15), ``visits`` = n(s, a) (16, 15) and ``state_visits``
-    = sum_a n(s, a) (16,) in place.  ``uniforms`` (J, 2) are the decision's
-    (u_explore, u_action).  ``offset`` = 200^(1/gamma), ``scale`` = 5.
-    Rewards: Eqs. (rlambda), (rE), (rtot); update: Appendix A; schedules: Eqs. (alpha), (eps).
+    Decision j of learner b: epsilon-greedy choice with epsilon of Eq. (eps) at the
+    counts before the decision and the uniforms lr.uniforms[b, i, j]; the pair
+    moves (:func:`lagpair.linear.advance`, as in :func:`lagpair.linear.decision`);
+    rewards of Eqs. (rlambda), (rE), (rtot), the logarithms of the growths of all
+    learners at once (:func:`lagpair.mathfn.log_array`); the undiscounted update
+    Q(s, a) += alpha [r_tot + max_a' Q(s', a') - Q(s, a)] with alpha of Eq. (alpha),
+    no bootstrap at T_max.  The greedy action of the next state, found for the
+    bootstrap, is reused at the next decision unless the update changed that
+    row.  Writes the played (R_lambda, R_E) of learner b to out_lambda[b, column],
+    out_E[b, column].
     """
-    n_actions = Q.shape[1]
-    J = steps.shape[0]
-    nx = np.cos(theta)
-    ny = np.sin(theta)
-    s, _, _, _ = linear_decision(G_dec[0], Phi[0], Psi[0], nx, ny, -1, relative, f, c)
-    R_lambda = 0.0
-    R_E = 0.0
+    B = lr.betas.shape[0]
+    J = model.steps.shape[0]
+    Q = lr.Q
+    n_actions = Q.shape[2]
+    c0 = np.cos(theta)
+    s0 = np.sin(theta)
+    first = observe(G, 0, c0, s0, model.c)
+    action = np.empty(B, dtype=np.int64)
+    ratio = np.empty(B)
+    growth = np.empty(B)
+    scratch = np.empty(B, dtype=np.int64)
+    moved = np.empty((B, 2))
+    for b in range(B):
+        lr.R[b, 0] = c0
+        lr.R[b, 1] = s0
+        lr.state[b] = first
+        lr.greedy[b] = -1
+        lr.totals[b, 0] = 0.0
+        lr.totals[b, 1] = 0.0
     for j in range(J):
-        eps = scale / (offset + tau * (state_visits[s] / n_actions)) ** gamma
-        if uniforms[j, 0] < eps:
-            a = int(uniforms[j, 1] * n_actions)
-            if a >= n_actions:
-                a = n_actions - 1
-        else:
-            a, _ = _argmax_row(Q, s)
-        _, nx, ny, g = linear_decision(G_dec[j], Phi[j], Psi[j], nx, ny, a, relative, f, c)
-        r_lambda = -g / T_max
-        r_E = -lam_norm * steps[j] * dt * swimmers[a] / T_max
-        R_lambda += r_lambda
-        R_E += r_E
-        alpha = scale / (offset + tau * visits[s, a]) ** gamma
-        visits[s, a] += 1
-        state_visits[s] += 1
-        target = r_lambda + beta * r_E
-        s_next = 0
-        if j + 1 < J:
-            s_next, _, _, _ = linear_decision(G_dec[j + 1], Phi[j + 1], Psi[j + 1], nx, ny, -1, relative, f, c)
-            _, q_next = _argmax_row(Q, s_next)
-            target += q_next
-        Q[s, a] += alpha * (target - Q[s, a])
-        s = s_next
-    return R_lambda, R_E
+        for b in range(B):
+            s = lr.state[b]
+            if lr.uniforms[b, i, j, 0] < lr.eps_table[lr.state_visits[b, s]]:
+                a = min(int(lr.uniforms[b, i, j, 1] * n_actions), n_actions - 1)
+            elif lr.greedy[b] >= 0:
+                a = lr.greedy[b]
+            else:
+                a, _ = _argmax_row(Q, b, s)
+            rx, ry = lr.R[b, 0], lr.R[b, 1]
+            nx, ny = advance(model, Phi, Psi, j, rx, ry, a)
+            action[b] = a
+            moved[b, 0] = nx
+            moved[b, 1] = ny
+            ratio[b] = (nx * nx + ny * ny) / (rx * rx + ry * ry)
+        log_array(ratio, growth, scratch)
+        for b in range(B):
+            s = lr.state[b]
+            a = action[b]
+            s_next = observe(G, j + 1, moved[b, 0], moved[b, 1], model.c)
+            rx, ry, _ = rescale(moved[b, 0], moved[b, 1])
+            r_lambda = separation_reward(0.5 * growth[b], model.T_max)
+            r_E = energy_reward(model.steps[j] * model.swimmers[a], model.dt, model.lam_norm, model.T_max)
+            lr.totals[b, 0] += r_lambda
+            lr.totals[b, 1] += r_E
+            alpha = lr.alpha_table[lr.visits[b, s, a]]
+            lr.visits[b, s, a] += 1
+            lr.state_visits[b, s] += 1
+            target = total_reward(r_lambda, r_E, lr.betas[b])
+            lr.greedy[b] = -1
+            if j + 1 < J:
+                a_next, q_next = _argmax_row(Q, b, s_next)
+                target += q_next
+                if s_next != s:
+                    lr.greedy[b] = a_next
+            Q[b, s, a] += alpha * (target - Q[b, s, a])
+            lr.R[b, 0] = rx
+            lr.R[b, 1] = ry
+            lr.state[b] = s_next
+    for b in range(B):
+        out_lambda[b, column] = lr.totals[b, 0]
+        out_E[b, column] = lr.totals[b, 1]
 
 
 @njit(cache=True)
-def _learn_block(rng, count, L, sigma, decay, noise, k, dt, steps, relative, swimmers, f, c, lam_norm, T_max,
-                 tau, gamma, scale, offset, betas, uniforms, Q, visits, state_visits, out_lambda, out_E, first):
-    """``count`` episodes of every learner in ``betas`` on the next realizations of ``rng``."""
-    n_steps = 0
-    for j in range(steps.shape[0]):
-        n_steps += steps[j]
-    J = steps.shape[0]
-    amps = np.empty((n_steps + 1, sigma.shape[0], 2))
-    G = np.empty((J, 2, 2))
-    Phi = np.empty((J, 2, 2))
-    Psi = np.empty((J, 2, 2))
-    for i in range(count):
-        x0, y0, theta = draw_realization(rng, L, sigma, decay, noise, amps)
-        interval_maps(amps, k, dt, x0, y0, steps, G, Phi, Psi)
-        for b in range(betas.shape[0]):
-            rl, re = learn_episode(G, Phi, Psi, theta, Q[b], visits[b], state_visits[b], uniforms[b, i], betas[b],
-                                   relative, swimmers, steps, dt, f, c, lam_norm, T_max, tau, gamma, scale, offset)
-            out_lambda[b, first + i] = rl
-            out_E[b, first + i] = re
+def _learn_block(rng, model, count, lr, re, out_lambda, out_E, first):
+    """``count`` episodes of every learner of ``lr`` on the next realizations of ``rng``."""
+    for g in range(0, count, LANES):
+        lanes = min(LANES, count - g)
+        realize(rng, model, re, lanes)
+        for w in range(lanes):
+            learn_flow(model, re.G[w], re.Phi[w], re.Psi[w], re.theta[w], lr, g + w, out_lambda, out_E, first + g + w)
 
 
 # ---------------------------------------------------------------------------
@@ -253,7 +343,8 @@ class LearningRun:
 
     betas (B,); Q (B, 16, 15) final action values; visits (B, 16, 15) the
     counts n(s, a); R_lambda, R_E (B, E) per-episode cumulative rewards of the
-    episodes *as played* (with exploration); q0 (B,) the initial values.
+    episodes *as played* (with exploration); q0 (B,) the initial values;
+    schedule_exponent the gamma of Eqs. (alpha), (eps).
     """
 
     betas: np.ndarray
@@ -265,7 +356,7 @@ class LearningRun:
     seed: int
     run: int
     q0: np.ndarray
-    gamma: float = GAMMA
+    schedule_exponent: float = SCHEDULE_EXPONENT
     extra: dict = field(default_factory=dict)
 
     @property
@@ -275,7 +366,7 @@ class LearningRun:
     @property
     def R_tot(self) -> np.ndarray:
         """Per-episode R_tot = R_lambda + beta R_E (Eq. totreward), (B, E)."""
-        return self.R_lambda + self.betas[:, None] * self.R_E
+        return total_reward(self.R_lambda, self.R_E, self.betas[:, None])
 
     @property
     def policies(self) -> np.ndarray:
@@ -283,11 +374,9 @@ class LearningRun:
         return greedy_policy(self.Q)
 
 
-def _validated(betas, params, episodes, seed, run, q0, gamma):
-    betas = _check_betas(betas)
-    params = ControlParams() if params is None else params
-    if not isinstance(params, ControlParams):
-        raise ValueError(f"params must be a ControlParams, got {type(params).__name__}")
+def _validated(betas, params, episodes, seed, run, q0, schedule_exponent):
+    betas = check_betas(betas)
+    params = check_params(params)
     episodes = check_int("episodes", episodes, 1)
     seed = check_seed("seed", seed)
     run = check_int("run", run, 0)
@@ -298,14 +387,33 @@ def _validated(betas, params, episodes, seed, run, q0, gamma):
     if q0.ndim != 1 or q0.size not in (1, betas.size):
         raise ValueError(f"q0 must be one number or one per beta ({betas.size}), got {q0.size}")
     q0 = np.array([check_finite("q0", v) for v in np.broadcast_to(q0, betas.shape)])
-    gamma = check_nonnegative("gamma", gamma)
-    if gamma == 0:
-        raise ValueError("gamma must be > 0, got 0.0")
-    return betas, params, episodes, seed, run, q0, gamma
+    schedule_exponent = check_nonnegative("schedule_exponent", schedule_exponent)
+    if schedule_exponent == 0:
+        raise ValueError("schedule_exponent must be > 0, got 0.0")
+    return betas, params, episodes, seed, run, q0, schedule_exponent
+
+
+def _initial_tables(q0, n_betas):
+    Q = np.repeat(q0[:, None, None], N_STATES, 1).repeat(N_ACTIONS, 2)
+    return Q, np.zeros((n_betas, N_STATES, N_ACTIONS), dtype=np.int64), np.zeros((n_betas, N_STATES), dtype=np.int64)
+
+
+def _segments(episodes, marks):
+    """(block, first, count, new_block): blocks of BLOCK realizations, cut further at the checkpoints.
+
+    A block's generator continues across a cut, and so do the exploration
+    generators, so the cuts change no number.
+    """
+    out = []
+    for b_index, first, count in blocks(episodes, block=BLOCK):
+        cuts = [first] + [m for m in marks if first < m < first + count] + [first + count]
+        out += [(b_index, lo, hi - lo, lo == first) for lo, hi in zip(cuts[:-1], cuts[1:])]
+    return out
 
 
 def learn(betas, params: ControlParams | None = None, episodes: int = 50_000, seed: int = 0, run: int = 0,
-          q0: float = Q0, gamma: float = GAMMA, checkpoints=(), progress: bool = False) -> LearningRun:
+          q0: float = Q0, schedule_exponent: float = SCHEDULE_EXPONENT, checkpoints=(),
+          progress: bool = False) -> LearningRun:
     """Learn with the Appendix-A Q-learner, one learner per beta, all on the same flows.
 
     ``betas`` is one beta >= 0 or a list of them; ``episodes`` >= 1 episodes,
@@ -318,47 +426,40 @@ def learn(betas, params: ControlParams | None = None, episodes: int = 50_000, se
     Returns a :class:`LearningRun`; the result for a given (beta, q0) does not
     depend on which other learners learn alongside, nor on the checkpoints.
     """
-    betas, params, episodes, seed, run, q0, gamma = _validated(betas, params, episodes, seed, run, q0, gamma)
+    betas, params, episodes, seed, run, q0, schedule_exponent = _validated(
+        betas, params, episodes, seed, run, q0, schedule_exponent)
     marks = sorted({check_int("checkpoints", c, 1, episodes) for c in np.atleast_1d(checkpoints)})
-    fp = params.flow
-    steps = params.steps
-    J = steps.size
+    model = params.model()
+    J = params.n_decisions
     B = betas.size
-    Q = np.repeat(q0[:, None, None], N_STATES, 1).repeat(N_ACTIONS, 2)
-    visits = np.zeros((B, N_STATES, N_ACTIONS), dtype=np.int64)
-    state_visits = np.zeros((B, N_STATES), dtype=np.int64)
+    Q, visits, state_visits = _initial_tables(q0, B)
+    lr = Learners(Q, visits, state_visits, betas, *schedule_tables(episodes * J, params.tau, schedule_exponent),
+                  np.empty((B, BLOCK, J, 2)), np.empty((B, 2)), np.empty(B, dtype=np.int64),
+                  np.empty(B, dtype=np.int64), np.empty((B, 2)))
+    re = allocate_realizations(model)
     out_lambda = np.empty((B, episodes))
     out_E = np.empty((B, episodes))
     explorers = [exploration_generator(seed, run, b) for b in betas]
     rs = run_seed(seed, run)
-    offset = SCHEDULE_START ** (1.0 / gamma)
-    # blocks of BLOCK realizations, cut further at the checkpoints: a block's generator simply
-    # continues across the cut, and so do the exploration generators, so the numbers do not change
-    segments = []
-    for b_index, first, count in blocks(episodes, block=BLOCK):
-        cuts = [first] + [m for m in marks if first < m < first + count] + [first + count]
-        segments += [(b_index, lo, hi - lo, lo == first) for lo, hi in zip(cuts[:-1], cuts[1:])]
+    segments = _segments(episodes, marks)
     if progress:
         from tqdm.auto import tqdm
 
-        segments = tqdm(segments, desc="learn", unit="block")
-    uniforms = np.empty((B, BLOCK, J, 2))
+        segments = tqdm(segments, desc="learn", unit="block", leave=False)
     snapshots = []
     rng = None
     for b_index, first, count, new_block in segments:
         for b in range(B):
-            uniforms[b, :count] = explorers[b].random((count, J, 2))
+            lr.uniforms[b, :count] = explorers[b].random((count, J, 2))
         if new_block:
             rng = block_generator(rs, "learning", b_index)
-        _learn_block(rng, count, fp.L, fp.sigma, fp.decay, fp.noise, fp.k, fp.dt, steps, RELATIVE, SWIMMERS,
-                     params.f, params.c, params.lam_norm, params.T_max, params.tau, gamma, SCHEDULE_SCALE, offset,
-                     betas, uniforms, Q, visits, state_visits, out_lambda, out_E, first)
+        _learn_block(rng, model, count, lr, re, out_lambda, out_E, first)
         if first + count in marks:
             snapshots.append(greedy_policy(Q))
     extra = {}
     if marks:
         extra = {"checkpoints": np.array(marks), "checkpoint_policies": np.stack(snapshots)}
-    return LearningRun(betas, Q, visits, out_lambda, out_E, params, seed, run, q0, gamma, extra)
+    return LearningRun(betas, Q, visits, out_lambda, out_E, params, seed, run, q0, schedule_exponent, extra)
 
 
 # ---------------------------------------------------------------------------
@@ -366,79 +467,91 @@ def learn(betas, params: ControlParams | None = None, episodes: int = 50_000, se
 # ---------------------------------------------------------------------------
 
 def learn_reference(betas, params: ControlParams | None = None, episodes: int = 10, seed: int = 0, run: int = 0,
-                    q0: float = Q0, gamma: float = GAMMA) -> LearningRun:
+                    q0: float = Q0, schedule_exponent: float = SCHEDULE_EXPONENT,
+                    maps: str = "kernel") -> LearningRun:
     """Plain-Python reference of :func:`learn`, consuming the same random numbers (slow; for tests).
 
-    The flow realization and its interval maps come from the tested kernels
-    ``sampling.draw_realization`` and ``linear.interval_maps``; the states,
-    the epsilon-greedy choice, the rewards and the Q update are written out
-    here in plain Python/NumPy, statement by statement from Appendix A.
+    The states, the epsilon-greedy choice, the rewards and the Q update are
+    written out here in plain Python/NumPy, statement by statement from
+    Appendix A, with the separation advanced as the kernel does (unnormalized R,
+    the same arithmetic), so that ``maps="kernel"`` (the realization's maps from
+    :func:`lagpair.linear.realize`) agrees with :func:`learn` bit for bit.
+    ``maps="numpy"`` draws each realization with NumPy
+    (:func:`lagpair.flow.ou_series_reference`) and reduces it with
+    :func:`lagpair.linear.interval_maps_reference` (Heun): all plain NumPy, equal
+    to the kernel's maps to round-off; the benchmark times this one.
     """
-    from .states import state_of_sigmas
-
-    betas, params, episodes, seed, run, q0, gamma = _validated(betas, params, episodes, seed, run, q0, gamma)
+    betas, params, episodes, seed, run, q0, schedule_exponent = _validated(
+        betas, params, episodes, seed, run, q0, schedule_exponent)
+    check_choice("maps", maps, ("kernel", "numpy"))
+    model = params.model()
     fp = params.flow
     steps = params.steps
     J = steps.size
-    tau, T_max, f, c, lam = params.tau, params.T_max, params.f, params.c, params.lam_norm
+    tau, T_max, f, c, lam, dt = params.tau, params.T_max, params.f, params.c, params.lam_norm, fp.dt
     B = betas.size
-    Q = np.repeat(q0[:, None, None], N_STATES, 1).repeat(N_ACTIONS, 2)
-    visits = np.zeros((B, N_STATES, N_ACTIONS), dtype=np.int64)
+    Q, visits, _ = _initial_tables(q0, B)
     out_lambda = np.empty((B, episodes))
     out_E = np.empty((B, episodes))
     explorers = [exploration_generator(seed, run, b) for b in betas]
     rs = run_seed(seed, run)
-    offset = SCHEDULE_START ** (1.0 / gamma)
-    amps = np.empty((params.n_steps + 1, fp.sigma.size, 2))
-    G, Phi, Psi = (np.empty((J, 2, 2)) for _ in range(3))
+    g = schedule_exponent
+    offset = SCHEDULE_START ** (1.0 / g)
+    re = allocate_realizations(model, lanes=1)
 
-    def state(j, n):
-        # sigma_par = n . G n, sigma_perp = n_perp . G n (Eqs. long_vel, perp_vel, linear limit)
-        nx, ny = n
-        gx = G[j, 0, 0] * nx + G[j, 0, 1] * ny
-        gy = G[j, 1, 0] * nx + G[j, 1, 1] * ny
-        return int(state_of_sigmas(nx * gx + ny * gy, -ny * gx + nx * gy, c))
+    def next_maps(rng):
+        if maps == "kernel":
+            realize(rng, model, re, 1)
+            return re.G[0].reshape(J + 1, 2, 2), re.Phi[0].reshape(J, 2, 2), re.Psi[0].reshape(J, 2, 2), re.theta[0]
+        x0, y0, theta = fp.L * rng.random(), fp.L * rng.random(), 2.0 * np.pi * rng.random()
+        amps = ou_series_reference(rng, int(steps.sum()), fp.sigma, fp.decay, fp.noise)
+        return (*interval_maps_reference(amps, fp.k, dt, x0, y0, steps), theta)
+
+    def state(G, j, R):
+        # sigma_par = R . G R / |R|^2, sigma_perp = R_perp . G R / |R|^2 (Eqs. long_vel, perp_vel, linear limit)
+        rx, ry = R
+        gx = G[j, 0, 0] * rx + G[j, 0, 1] * ry
+        gy = G[j, 1, 0] * rx + G[j, 1, 1] * ry
+        inv = 1.0 / (rx * rx + ry * ry)
+        return int(state_of_sigmas((rx * gx + ry * gy) * inv, (-ry * gx + rx * gy) * inv, c))
 
     for b_index, first, count in blocks(episodes, block=BLOCK):
         us = [explorers[b].random((count, J, 2)) for b in range(B)]
         rng = block_generator(rs, "learning", b_index)
         for i in range(count):
-            x0, y0, theta = draw_realization(rng, fp.L, fp.sigma, fp.decay, fp.noise, amps)
-            interval_maps(amps, fp.k, fp.dt, x0, y0, steps, G, Phi, Psi)
+            G, Phi, Psi, theta = next_maps(rng)
             for b in range(B):
                 q = Q[b]
-                n = np.array([math.cos(theta), math.sin(theta)])
-                s = state(0, n)
+                R = (math.cos(theta), math.sin(theta))  # the C library's, as in the kernel
+                s = state(G, 0, R)
                 R_l = R_e = 0.0
                 for j in range(J):
                     # epsilon-greedy, Eq. (eps): n(s) = sum_a n(s, a) / |A|
-                    eps = SCHEDULE_SCALE / (offset + tau * (int(visits[b, s].sum()) / N_ACTIONS)) ** gamma
+                    eps = SCHEDULE_SCALE / (offset + tau * (int(visits[b, s].sum()) / N_ACTIONS)) ** g
                     u_explore, u_action = us[b][i, j]
                     a = min(int(u_action * N_ACTIONS), N_ACTIONS - 1) if u_explore < eps else int(np.argmax(q[s]))
-                    # the pair moves for one decision interval: R = Phi n + Psi b
-                    # (written component by component, in the kernel's order, so the two agree to the bit)
-                    nx, ny = n
-                    bx = f * (RELATIVE[a, 0] * nx - RELATIVE[a, 1] * ny)
-                    by = f * (RELATIVE[a, 0] * ny + RELATIVE[a, 1] * nx)
+                    # the pair moves for one decision interval: R' = Phi R + Psi b, b = f (alpha R + gamma R_perp)
+                    # (component by component, in the kernel's order, so the two agree to the bit)
+                    rx, ry = R
+                    bx = f * (RELATIVE[a, 0] * rx - RELATIVE[a, 1] * ry)
+                    by = f * (RELATIVE[a, 0] * ry + RELATIVE[a, 1] * rx)
                     P, S = Phi[j], Psi[j]
-                    rx = P[0, 0] * nx + P[0, 1] * ny + S[0, 0] * bx + S[0, 1] * by
-                    ry = P[1, 0] * nx + P[1, 1] * ny + S[1, 0] * bx + S[1, 1] * by
-                    length = math.sqrt(rx * rx + ry * ry)
-                    r_lambda = -math.log(length) / T_max  # Eq. (rlambda)
-                    r_E = -lam * steps[j] * fp.dt * SWIMMERS[a] / T_max  # Eq. (rE)
+                    nx = P[0, 0] * rx + P[0, 1] * ry + S[0, 0] * bx + S[0, 1] * by
+                    ny = P[1, 0] * rx + P[1, 1] * ry + S[1, 0] * bx + S[1, 1] * by
+                    r_lambda = -(0.5 * log((nx * nx + ny * ny) / (rx * rx + ry * ry))) / T_max  # Eq. (rlambda)
+                    r_E = -lam * ((steps[j] * model.swimmers[a]) * dt) / T_max  # Eq. (rE)
                     R_l += r_lambda
                     R_e += r_E
-                    n = np.array([rx / length, ry / length])
+                    R = (nx, ny)
                     # Appendix A update with alpha of Eq. (alpha); no bootstrap at T_max
-                    alpha = SCHEDULE_SCALE / (offset + tau * visits[b, s, a]) ** gamma
+                    alpha = SCHEDULE_SCALE / (offset + tau * visits[b, s, a]) ** g
                     visits[b, s, a] += 1
                     target = r_lambda + betas[b] * r_E  # Eq. (rtot)
+                    s_next = state(G, j + 1, R)
                     if j + 1 < J:
-                        s_next = state(j + 1, n)
                         target += q[s_next].max()
                     q[s, a] += alpha * (target - q[s, a])
-                    if j + 1 < J:
-                        s = s_next
+                    s = s_next
                 out_lambda[b, first + i] = R_l
                 out_E[b, first + i] = R_e
-    return LearningRun(betas, Q, visits, out_lambda, out_E, params, seed, run, q0, gamma)
+    return LearningRun(betas, Q, visits, out_lambda, out_E, params, seed, run, q0, schedule_exponent)

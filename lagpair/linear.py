@@ -6,109 +6,303 @@ separation vector R = X_2 - X_1 obeys (Eq. dynamics linearized, Eq. velocity)
 .. math::  \dot{\mathbf R} = G(\mathbf X(t), t)\,\mathbf R + f\,|\mathbf R(t_j)|\,(\hat{\mathbf p}_2 - \hat{\mathbf p}_1)(t_j),
            \qquad t_j \le t < t_j + \tau,
 
-where G is the velocity gradient.  Both terms are linear in R, and the
-rewards of Eq. (rlambda) depend only on ratios |R(t_{j+1})| / |R(t_j)|, so R
-can be renormalized to unit length at each decision.  Heun's step of the joint
-system (X, R) is linear in (R, b) with b the frozen control velocity:
+where G is the velocity gradient.  Both terms are linear in R: the control
+velocity is b = f (alpha R + gamma R_perp) for a joint action with
+U_2 - U_1 = f |R| (alpha n_par + gamma n_perp) (``actions.RELATIVE``).  One time
+step of the integrator (:mod:`lagpair.integrators`) is R' = M R + N b, so
+chaining the steps of interval j gives R(t_{j+1}) = Phi_j R(t_j) + Psi_j b_j.
+The matrices (G(t_j), Phi_j, Psi_j) do not depend on the policy: one flow
+realization is reduced to 12 numbers per decision (:func:`realization_maps`)
+and then serves any number of policies or learners at a few dozen flops per
+decision (:func:`decision`).  This is exact (to round-off) for the discretized
+tangent dynamics, not an approximation of it.
 
-    R_{n+1} = M_n R_n + N_n b,   M_n = I + dt (G_1 + G_2)/2 + dt^2 G_2 G_1 / 2,   N_n = dt I + dt^2 G_2 / 2,
+R is never renormalized: the state depends only on its direction (Eqs.
+long_vel, perp_vel via ``states.sigmas``) and the rewards only on ratios of its
+length (Eq. rlambda), so an episode's R_lambda is read off the final length
+alone (Eq. totalRlambda).  When |R| nears the range of floating point it is
+rescaled by an exact power of two (:func:`rescale`), which changes no bit of the
+results.
 
-with G_1 = G(X_n, A_n) and G_2 = G(X_n + dt u_n, A_{n+1}).  Chaining the steps of
-interval j gives R(t_{j+1}) = Phi_j R(t_j) + Psi_j b_j.  The matrices
-(G(t_j), Phi_j, Psi_j) do not depend on the policy: one flow realization is
-reduced to 12 numbers per decision and then serves any number of policies at a
-cost of a few dozen flops per decision.  This is exact (to round-off) for the
-Heun-discretized tangent dynamics, not an approximation of it.
+Speed: the flow realizations are reduced ``LANES`` at a time, the stages of all
+lanes evaluated together, so that the sines and cosines (:mod:`lagpair.trig`)
+run as SIMD instructions.  A realization's maps do not depend on its lane nor
+on its companions, bit for bit.
 """
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from .flow import velocity_gradient, velocity_gradient_reference
+from .flow import field_from_phases, velocity_gradient_reference
+from .integrators import MAX_STAGES, n_stages, node, stage_point, tangent_combine
+from .mathfn import sincos
 from .sampling import draw_realization
-from .states import sigmas_linear, state_index
+from .states import sigmas, state_index
 
 __all__ = [
-    "interval_maps",
-    "interval_maps_reference",
-    "linear_decision",
-    "linear_episode",
-    "linear_episode_reference",
-    "allocate_realization",
+    "LANES",
+    "Realizations",
+    "allocate_realizations",
     "realize",
+    "realization_maps",
+    "interval_maps_reference",
+    "observe",
+    "advance",
+    "decision",
+    "rescale",
+    "log_length",
+    "flow_maps",
+    "episode_reference",
 ]
+
+#: Realizations whose maps are computed together (SIMD width times a few, for latency).
+LANES = 16
+#: |R|^2 beyond 2^(+-RESCALE_BITS) is brought back by 2^(-+RESCALE_BITS / 2) (exact in binary).
+RESCALE_BITS = 400
+_BIG = 2.0**RESCALE_BITS
+_SMALL = 2.0**-RESCALE_BITS
+_DOWN = 2.0 ** -(RESCALE_BITS // 2)
+_UP = 2.0 ** (RESCALE_BITS // 2)
+_LOG_STEP = (RESCALE_BITS // 2) * np.log(2.0)
+
+
+class Realizations(NamedTuple):
+    """Buffers for ``LANES`` flow realizations and their per-decision maps (see :func:`allocate_realizations`).
+
+    amps (W, n+1, 4, 2) OU amplitudes; x0, y0, theta (W,) the start and orientation;
+    G (W, J+1, 4) the gradient at each decision time t_j and at T_max (rows
+    G_00, G_01, G_10, G_11); Phi, Psi (W, J, 4) the interval maps.
+    """
+
+    amps: np.ndarray
+    x0: np.ndarray
+    y0: np.ndarray
+    theta: np.ndarray
+    G: np.ndarray
+    Phi: np.ndarray
+    Psi: np.ndarray
+
+
+def allocate_realizations(model, lanes: int = LANES) -> Realizations:
+    """Buffers of :class:`Realizations` for ``model`` (a :class:`~lagpair.params.Model`)."""
+    n_steps = int(model.steps.sum())
+    J = model.steps.size
+    W = lanes
+    return Realizations(amps=np.empty((W, n_steps + 1, model.sigma.size, 2)), x0=np.empty(W), y0=np.empty(W),
+                        theta=np.empty(W), G=np.empty((W, J + 1, 4)), Phi=np.empty((W, J, 4)), Psi=np.empty((W, J, 4)))
+
+
+@njit(cache=True, inline="always")
+def _stage_fields(model, amps, n, s, st, U, GS, angles, sines, cosines):
+    """Velocity and gradient of stage s of step n for every lane, into U[s] and GS[s] (lanes last).
+
+    The phases of all lanes first (their sines and cosines as SIMD instructions,
+    :func:`lagpair.trig.sincos`), then the fields with the amplitudes at the
+    stage's node: A_n, A_{n+1} or, for c = 1/2, their mean.
+    """
+    W = st.shape[1]
+    kappa = model.kappa
+    for w in range(W):
+        xs, ys = stage_point(model.scheme, s, model.dt, st[0, w], st[1, w], U, w)
+        angles[w] = kappa * xs
+        angles[W + w] = kappa * ys
+    for i in range(2 * W):
+        sines[i], cosines[i] = sincos(angles[i])
+    c = node(model.scheme, s)
+    if c == 0.0 or c == 1.0:
+        k = n if c == 0.0 else n + 1
+        for w in range(W):
+            f = field_from_phases(amps[w, k, 0, 0], amps[w, k, 0, 1], amps[w, k, 1, 0], amps[w, k, 1, 1],
+                                  amps[w, k, 2, 0], amps[w, k, 2, 1], amps[w, k, 3, 0], amps[w, k, 3, 1],
+                                  sines[w], cosines[w], sines[W + w], cosines[W + w], kappa)
+            U[s, 0, w], U[s, 1, w] = f[0], f[1]
+            GS[s, 0, w], GS[s, 1, w], GS[s, 2, w], GS[s, 3, w] = f[2], f[3], f[4], f[5]
+    else:
+        for w in range(W):
+            f = field_from_phases(
+                0.5 * (amps[w, n, 0, 0] + amps[w, n + 1, 0, 0]), 0.5 * (amps[w, n, 0, 1] + amps[w, n + 1, 0, 1]),
+                0.5 * (amps[w, n, 1, 0] + amps[w, n + 1, 1, 0]), 0.5 * (amps[w, n, 1, 1] + amps[w, n + 1, 1, 1]),
+                0.5 * (amps[w, n, 2, 0] + amps[w, n + 1, 2, 0]), 0.5 * (amps[w, n, 2, 1] + amps[w, n + 1, 2, 1]),
+                0.5 * (amps[w, n, 3, 0] + amps[w, n + 1, 3, 0]), 0.5 * (amps[w, n, 3, 1] + amps[w, n + 1, 3, 1]),
+                sines[w], cosines[w], sines[W + w], cosines[W + w], kappa)
+            U[s, 0, w], U[s, 1, w] = f[0], f[1]
+            GS[s, 0, w], GS[s, 1, w], GS[s, 2, w], GS[s, 3, w] = f[2], f[3], f[4], f[5]
 
 
 @njit(cache=True)
-def interval_maps(amps, k, dt, x0, y0, steps, G_dec, Phi, Psi):
-    """Fill G_dec, Phi, Psi (J, 2, 2) for one realization; returns the tracer's final (x, y).
+def realization_maps(model, re):
+    """Reduce every lane of ``re`` to its maps G, Phi, Psi (Eq. dynamics linearized, the scheme ``model.scheme``).
 
-    ``amps`` (n+1, 4, 2) are the OU amplitudes on the dt grid, ``steps`` (J,)
-    the number of steps of each decision interval (``conventions.decision_steps``).
+    Every stage of every step is evaluated for all lanes at once.  The lanes'
+    scratch is allocated here, so that LLVM knows it aliases nothing and turns
+    the loops over lanes into SIMD instructions; st[:, w] holds (x, y, Phi (4),
+    Psi (4)) of lane w during the sweep.
     """
-    x = x0
-    y = y0
+    S = n_stages(model.scheme)
+    W = re.x0.shape[0]
+    steps = model.steps
+    st = np.empty((10, W))
+    U = np.empty((MAX_STAGES, 2, W))
+    GS = np.empty((MAX_STAGES, 4, W))
+    angles = np.empty(2 * W)
+    sines = np.empty(2 * W)
+    cosines = np.empty(2 * W)
+    for w in range(W):
+        st[0, w] = re.x0[w]
+        st[1, w] = re.y0[w]
     n = 0
     for j in range(steps.shape[0]):
-        p00 = 1.0
-        p01 = 0.0
-        p10 = 0.0
-        p11 = 1.0
-        q00 = 0.0
-        q01 = 0.0
-        q10 = 0.0
-        q11 = 0.0
+        for w in range(W):
+            st[2, w], st[3, w], st[4, w], st[5, w] = 1.0, 0.0, 0.0, 1.0
+            st[6, w], st[7, w], st[8, w], st[9, w] = 0.0, 0.0, 0.0, 0.0
         for i in range(steps[j]):
-            ux, uy, a00, a01, a10, a11 = velocity_gradient(amps[n], k, x, y)
+            for s in range(S):
+                _stage_fields(model, re.amps, n, s, st, U, GS, angles, sines, cosines)
             if i == 0:
-                G_dec[j, 0, 0] = a00
-                G_dec[j, 0, 1] = a01
-                G_dec[j, 1, 0] = a10
-                G_dec[j, 1, 1] = a11
-            xp = x + dt * ux
-            yp = y + dt * uy
-            vx, vy, b00, b01, b10, b11 = velocity_gradient(amps[n + 1], k, xp, yp)
-            h = 0.5 * dt * dt
-            # M = I + dt (A + B)/2 + dt^2 B A / 2
-            m00 = 1.0 + 0.5 * dt * (a00 + b00) + h * (b00 * a00 + b01 * a10)
-            m01 = 0.5 * dt * (a01 + b01) + h * (b00 * a01 + b01 * a11)
-            m10 = 0.5 * dt * (a10 + b10) + h * (b10 * a00 + b11 * a10)
-            m11 = 1.0 + 0.5 * dt * (a11 + b11) + h * (b10 * a01 + b11 * a11)
-            # N = dt I + dt^2 B / 2
-            n00 = dt + h * b00
-            n01 = h * b01
-            n10 = h * b10
-            n11 = dt + h * b11
-            # Phi <- M Phi ; Psi <- M Psi + N
-            t00 = m00 * p00 + m01 * p10
-            t01 = m00 * p01 + m01 * p11
-            t10 = m10 * p00 + m11 * p10
-            t11 = m10 * p01 + m11 * p11
-            p00, p01, p10, p11 = t00, t01, t10, t11
-            t00 = m00 * q00 + m01 * q10 + n00
-            t01 = m00 * q01 + m01 * q11 + n01
-            t10 = m10 * q00 + m11 * q10 + n10
-            t11 = m10 * q01 + m11 * q11 + n11
-            q00, q01, q10, q11 = t00, t01, t10, t11
-            x += 0.5 * dt * (ux + vx)
-            y += 0.5 * dt * (uy + vy)
+                for w in range(W):
+                    for e in range(4):
+                        re.G[w, j, e] = GS[0, e, w]
+            for w in range(W):
+                x, y, M, N = tangent_combine(model.scheme, model.dt, st[0, w], st[1, w], U, GS, w)
+                p00, p01, p10, p11 = st[2, w], st[3, w], st[4, w], st[5, w]
+                q00, q01, q10, q11 = st[6, w], st[7, w], st[8, w], st[9, w]
+                # Phi <- M Phi ; Psi <- M Psi + N
+                st[2, w] = M[0] * p00 + M[1] * p10
+                st[3, w] = M[0] * p01 + M[1] * p11
+                st[4, w] = M[2] * p00 + M[3] * p10
+                st[5, w] = M[2] * p01 + M[3] * p11
+                st[6, w] = M[0] * q00 + M[1] * q10 + N[0]
+                st[7, w] = M[0] * q01 + M[1] * q11 + N[1]
+                st[8, w] = M[2] * q00 + M[3] * q10 + N[2]
+                st[9, w] = M[2] * q01 + M[3] * q11 + N[3]
+                st[0, w] = x
+                st[1, w] = y
             n += 1
-        Phi[j, 0, 0] = p00
-        Phi[j, 0, 1] = p01
-        Phi[j, 1, 0] = p10
-        Phi[j, 1, 1] = p11
-        Psi[j, 0, 0] = q00
-        Psi[j, 0, 1] = q01
-        Psi[j, 1, 0] = q10
-        Psi[j, 1, 1] = q11
-    return x, y
+        for w in range(W):
+            for e in range(4):
+                re.Phi[w, j, e] = st[2 + e, w]
+                re.Psi[w, j, e] = st[6 + e, w]
+    # the gradient at T_max (node 0 of a step that is not taken): what the agents see at the end
+    _stage_fields(model, re.amps, n, 0, st, U, GS, angles, sines, cosines)
+    for w in range(W):
+        for e in range(4):
+            re.G[w, steps.shape[0], e] = GS[0, e, w]
 
+
+@njit(cache=True)
+def realize(rng, model, re, count):
+    """Draw the next ``count`` (<= LANES) realizations of ``rng`` into ``re`` and reduce them to their maps.
+
+    Realization w is ``sampling.draw_realization`` (x0, y0, theta, OU amplitudes)
+    in the order of the generator; lanes beyond ``count`` repeat lane 0 (and
+    are ignored).  After the call, any policy's episode on realization w is a
+    sequence of :func:`decision` on (re.G[w], re.Phi[w], re.Psi[w]) from
+    R = (cos theta, sin theta).
+    """
+    for w in range(count):
+        re.x0[w], re.y0[w], re.theta[w] = draw_realization(rng, model.L, model.sigma, model.decay, model.noise,
+                                                           re.amps[w])
+    for w in range(count, re.x0.shape[0]):
+        re.x0[w], re.y0[w], re.theta[w] = re.x0[0], re.y0[0], re.theta[0]
+        re.amps[w] = re.amps[0]
+    realization_maps(model, re)
+
+
+@njit(cache=True, inline="always")
+def observe(G, j, rx, ry, c):
+    """The state at decision time t_j seen along R = (rx, ry): Eqs. (long_vel), (perp_vel), cut at (-c, 0, c)."""
+    sp, sq = sigmas(G[j, 0], G[j, 1], G[j, 2], G[j, 3], rx, ry)
+    return state_index(sp, sq, c)
+
+
+@njit(cache=True, inline="always")
+def advance(model, Phi, Psi, j, rx, ry, action):
+    """R(t_{j+1}) = Phi_j R + Psi_j b, b = f (alpha R + gamma R_perp): the move of :func:`decision`."""
+    alpha = model.relative[action, 0]
+    gamma = model.relative[action, 1]
+    f = model.f
+    bx = f * (alpha * rx - gamma * ry)
+    by = f * (alpha * ry + gamma * rx)
+    return (Phi[j, 0] * rx + Phi[j, 1] * ry + Psi[j, 0] * bx + Psi[j, 1] * by,
+            Phi[j, 2] * rx + Phi[j, 3] * ry + Psi[j, 2] * bx + Psi[j, 3] * by)
+
+
+@njit(cache=True, inline="always")
+def decision(model, G, Phi, Psi, j, rx, ry, action):
+    """Decision j of the linear model: the pair takes ``action`` from R(t_j) = (rx, ry) for interval j.
+
+    R(t_{j+1}) = Phi_j R + Psi_j b with b = f (alpha R + gamma R_perp) (Eq. dynamics
+    linearized, Eq. velocity).  Returns (state at t_{j+1}, R(t_{j+1}), log growth
+    ln(|R(t_{j+1})| / |R(t_j)|)); the rewards of the interval are
+    ``rewards.separation_reward(log growth)`` and ``rewards.energy_reward(steps[j] * swimmers[action])``.
+    The learners, which take the logarithms of many growths at once, use the
+    parts (:func:`advance`, :func:`observe`) directly.
+    """
+    nx, ny = advance(model, Phi, Psi, j, rx, ry, action)
+    growth = 0.5 * np.log((nx * nx + ny * ny) / (rx * rx + ry * ry))
+    return observe(G, j + 1, nx, ny, model.c), nx, ny, growth
+
+
+@njit(cache=True, inline="always")
+def rescale(rx, ry):
+    """Keep |R|^2 inside (2^-400, 2^400) by exact powers of two; returns (rx, ry, k) with R_true = R 2^(200 k)."""
+    r2 = rx * rx + ry * ry
+    if r2 > _BIG:
+        return rx * _DOWN, ry * _DOWN, 1
+    if r2 < _SMALL:
+        return rx * _UP, ry * _UP, -1
+    return rx, ry, 0
+
+
+@njit(cache=True, inline="always")
+def log_length(rx, ry, k):
+    """ln|R_true| for R_true = (rx, ry) 2^(200 k) (see :func:`rescale`)."""
+    return 0.5 * np.log(rx * rx + ry * ry) + k * _LOG_STEP
+
+
+def flow_maps(params, n_flows: int, seed: int, stream: str | int, start: int = 0):
+    """The maps of flows start..start+n_flows-1 of (seed, stream): G (V, J+1, 2, 2), Phi, Psi (V, J, 2, 2), theta (V,).
+
+    The same realizations, bit for bit, as every kernel of the package sees
+    (for analyses in NumPy that need the maps themselves).
+    """
+    from .sampling import for_each_block
+
+    model = params.model()
+    J = params.n_decisions
+    G = np.empty((n_flows, J + 1, 4))
+    Phi = np.empty((n_flows, J, 4))
+    Psi = np.empty((n_flows, J, 4))
+    theta = np.empty(n_flows)
+    re = allocate_realizations(model)
+
+    def run(rng, offset, count):
+        for g in range(0, count, LANES):
+            lanes = min(LANES, count - g)
+            realize(rng, model, re, lanes)
+            v = slice(offset + g, offset + g + lanes)
+            G[v], Phi[v], Psi[v], theta[v] = re.G[:lanes], re.Phi[:lanes], re.Psi[:lanes], re.theta[:lanes]
+
+    for_each_block(n_flows, seed, stream, start, run)
+    return G.reshape(n_flows, J + 1, 2, 2), Phi.reshape(n_flows, J, 2, 2), Psi.reshape(n_flows, J, 2, 2), theta
+
+
+# ---------------------------------------------------------------------------
+# plain-NumPy references
+# ---------------------------------------------------------------------------
 
 def interval_maps_reference(amps, k, dt, x0, y0, steps):
-    """Plain-NumPy reference of :func:`interval_maps`: returns (G_dec, Phi, Psi)."""
+    """Plain-NumPy reference of :func:`realization_maps` with Heun's scheme: returns (G (J+1,2,2), Phi, Psi (J,2,2)).
+
+    Written from the formulas of Heun's step for the tangent system,
+    M = I + dt (G_1 + G_2)/2 + dt^2 G_2 G_1 / 2, N = dt I + dt^2 G_2 / 2, with the
+    general wave vectors ``k`` and NumPy's sine and cosine.
+    """
     J = len(steps)
-    G_dec, Phi, Psi = np.zeros((J, 2, 2)), np.zeros((J, 2, 2)), np.zeros((J, 2, 2))
+    G_dec, Phi, Psi = np.zeros((J + 1, 2, 2)), np.zeros((J, 2, 2)), np.zeros((J, 2, 2))
     X = np.array([x0, y0], dtype=float)
     eye = np.eye(2)
     n = 0
@@ -125,93 +319,36 @@ def interval_maps_reference(amps, k, dt, x0, y0, steps):
             X = X + 0.5 * dt * (u1 + u2)
             n += 1
         Phi[j], Psi[j] = P, Q
+    G_dec[J] = velocity_gradient_reference(amps[n], X, k)[1]
     return G_dec, Phi, Psi
 
 
-@njit(cache=True)
-def linear_decision(G_j, Phi_j, Psi_j, nx, ny, action, relative, f, c):
-    """One decision of the linear model from unit separation n = (nx, ny).
+def episode_reference(G_dec, Phi, Psi, theta, policy, relative, swimmers, steps, dt, f, c, lam_norm, T_max):
+    """Plain-NumPy episode of a policy table on one realization's maps (G (J+1,2,2), Phi, Psi (J,2,2)).
 
-    Returns (state, new_nx, new_ny, log_growth) where the state is measured at
-    t_j, ``action`` is applied for the interval and log_growth = ln(|R(t_{j+1})|/|R(t_j)|).
-    If ``action`` < 0 the state is returned with no step (for policies: look up, then call again).
+    Unit separation n renormalized at each decision, r_lambda and r_E summed
+    decision by decision (Eqs. rlambda, rE).  Returns (R_lambda, R_E, states,
+    actions, log growths, sigma_par, sigma_perp) of the episode.
     """
-    sp, sq = sigmas_linear(G_j[0, 0], G_j[0, 1], G_j[1, 0], G_j[1, 1], nx, ny)
-    s = state_index(sp, sq, c)
-    if action < 0:
-        return s, nx, ny, 0.0
-    # control velocity b = f |R| (alpha n_par + gamma n_perp), |R| = 1, n_perp = (-ny, nx)
-    alpha = relative[action, 0]
-    gamma = relative[action, 1]
-    bx = f * (alpha * nx - gamma * ny)
-    by = f * (alpha * ny + gamma * nx)
-    rx = Phi_j[0, 0] * nx + Phi_j[0, 1] * ny + Psi_j[0, 0] * bx + Psi_j[0, 1] * by
-    ry = Phi_j[1, 0] * nx + Phi_j[1, 1] * ny + Psi_j[1, 0] * bx + Psi_j[1, 1] * by
-    r = np.sqrt(rx * rx + ry * ry)
-    return s, rx / r, ry / r, np.log(r)
-
-
-@njit(cache=True)
-def linear_episode(G_dec, Phi, Psi, theta, policy, relative, swimmers, steps, dt, f, c, lam_norm, T_max):
-    """Cumulative rewards (R_lambda, R_E) of one episode of a policy table (16,) in the linear model.
-
-    R_lambda = sum_j r_lambda(t_j), Eq. (rlambda) and (Rtot);  R_E = sum_j r_E(t_j), Eq. (rE),
-    with tau_j = steps[j] * dt the duration of interval j.
-    """
-    nx = np.cos(theta)
-    ny = np.sin(theta)
-    R_lambda = 0.0
-    R_E = 0.0
-    for j in range(steps.shape[0]):
-        s, _, _, _ = linear_decision(G_dec[j], Phi[j], Psi[j], nx, ny, -1, relative, f, c)
-        a = policy[s]
-        s, nx, ny, g = linear_decision(G_dec[j], Phi[j], Psi[j], nx, ny, a, relative, f, c)
-        R_lambda -= g / T_max
-        R_E -= lam_norm * steps[j] * dt * swimmers[a] / T_max
-    return R_lambda, R_E
-
-
-def linear_episode_reference(G_dec, Phi, Psi, theta, policy, relative, swimmers, steps, dt, f, c, lam_norm, T_max):
-    """Plain-NumPy reference of :func:`linear_episode`; also returns the visited states and actions."""
     from .states import state_of_sigmas
 
     n = np.array([np.cos(theta), np.sin(theta)])
     R_lambda = R_E = 0.0
-    states, actions = [], []
-    for j in range(len(steps)):
+    J = len(steps)
+    states, actions = np.empty(J, dtype=np.int64), np.empty(J, dtype=np.int64)
+    growth, sig_par, sig_perp = np.empty(J), np.empty(J), np.empty(J)
+    for j in range(J):
         perp = np.array([-n[1], n[0]])
         Gn = G_dec[j] @ n
-        s = int(state_of_sigmas(n @ Gn, perp @ Gn, c))
+        sig_par[j], sig_perp[j] = n @ Gn, perp @ Gn
+        s = int(state_of_sigmas(sig_par[j], sig_perp[j], c))
         a = int(policy[s])
         b = f * (relative[a, 0] * n + relative[a, 1] * perp)
         R = Phi[j] @ n + Psi[j] @ b
         r = np.linalg.norm(R)
+        growth[j] = np.log(r)
         R_lambda -= np.log(r) / T_max
         R_E -= lam_norm * steps[j] * dt * swimmers[a] / T_max
         n = R / r
-        states.append(s)
-        actions.append(a)
-    return R_lambda, R_E, np.array(states), np.array(actions)
-
-
-@njit(cache=True)
-def allocate_realization(n_modes, steps):
-    """Buffers of one realization: amplitudes (n_steps + 1, n_modes, 2) and G, Phi, Psi (J, 2, 2)."""
-    n_steps = 0
-    for j in range(steps.shape[0]):
-        n_steps += steps[j]
-    J = steps.shape[0]
-    return np.empty((n_steps + 1, n_modes, 2)), np.empty((J, 2, 2)), np.empty((J, 2, 2)), np.empty((J, 2, 2))
-
-
-@njit(cache=True)
-def realize(rng, L, sigma, decay, noise, k, dt, steps, amps, G_dec, Phi, Psi):
-    """Draw the next realization of ``rng`` and reduce it to its per-decision maps; returns theta.
-
-    ``sampling.draw_realization`` (x0, y0, theta, OU amplitudes) followed by
-    :func:`interval_maps`: after this call, any policy's episode on this flow is
-    :func:`linear_episode` (G_dec, Phi, Psi, theta, ...).
-    """
-    x0, y0, theta = draw_realization(rng, L, sigma, decay, noise, amps)
-    interval_maps(amps, k, dt, x0, y0, steps, G_dec, Phi, Psi)
-    return theta
+        states[j], actions[j] = s, a
+    return R_lambda, R_E, states, actions, growth, sig_par, sig_perp

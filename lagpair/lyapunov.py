@@ -64,8 +64,10 @@ import numpy as np
 from numba import njit
 
 from . import conventions as cv
-from .flow import FlowParams, ou_series_reference, velocity, velocity_gradient, velocity_gradient_reference
+from .flow import FlowParams, ou_advance, ou_series_reference, ou_stationary, velocity_gradient_reference
+from .integrators import MAX_STAGES, RK4, SCHEMES, pair_step, scheme_index, tangent_step
 from .sampling import BLOCK, block_generator, blocks, draw_realization
+from .stats import mean_stderr
 from .validation import check_choice, check_int, check_multiple, check_nonnegative, check_positive, check_seed
 
 __all__ = [
@@ -94,7 +96,7 @@ __all__ = [
     "mean_stderr",
 ]
 
-INTEGRATORS = ("euler", "heun", "rk4")
+INTEGRATORS = SCHEMES
 METHODS = ("tangent", "pair")
 
 #: Default budget of :func:`lyapunov_estimate`: ``DEFAULT_SAMPLES`` independent
@@ -119,99 +121,8 @@ DEFAULT_PAIR_DELTA0 = 1e-6
 #: Amplitude steps generated at once along a long trajectory.
 CHUNK = 4096
 
-_EULER, _HEUN, _RK4 = 0, 1, 2
-
-
 def _scheme(integrator: str) -> int:
-    check_choice("integrator", integrator, INTEGRATORS)
-    return INTEGRATORS.index(integrator)
-
-
-# ---------------------------------------------------------------------------
-# one time step (numba), Eqs. (dynamics) with U_ctrl = 0
-# ---------------------------------------------------------------------------
-
-@njit(cache=True)
-def _tangent_step(A0, A1, Am, k, dt, scheme, x, y, rx, ry):
-    """One step of the tracer X = (x, y) and tangent vector R = (rx, ry): dX/dt = u, dR/dt = G R."""
-    if scheme == _EULER:
-        ux, uy, g00, g01, g10, g11 = velocity_gradient(A0, k, x, y)
-        return (x + dt * ux, y + dt * uy,
-                rx + dt * (g00 * rx + g01 * ry), ry + dt * (g10 * rx + g11 * ry))
-    if scheme == _HEUN:
-        ux, uy, a00, a01, a10, a11 = velocity_gradient(A0, k, x, y)
-        qx = rx + dt * (a00 * rx + a01 * ry)
-        qy = ry + dt * (a10 * rx + a11 * ry)
-        vx, vy, b00, b01, b10, b11 = velocity_gradient(A1, k, x + dt * ux, y + dt * uy)
-        return (x + 0.5 * dt * (ux + vx), y + 0.5 * dt * (uy + vy),
-                rx + 0.5 * dt * ((a00 * rx + a01 * ry) + (b00 * qx + b01 * qy)),
-                ry + 0.5 * dt * ((a10 * rx + a11 * ry) + (b10 * qx + b11 * qy)))
-    # classical RK4, amplitudes A0 at t_n, Am at t_n + dt/2, A1 at t_n + dt
-    h = 0.5 * dt
-    u1x, u1y, g00, g01, g10, g11 = velocity_gradient(A0, k, x, y)
-    s1x = g00 * rx + g01 * ry
-    s1y = g10 * rx + g11 * ry
-    u2x, u2y, g00, g01, g10, g11 = velocity_gradient(Am, k, x + h * u1x, y + h * u1y)
-    px = rx + h * s1x
-    py = ry + h * s1y
-    s2x = g00 * px + g01 * py
-    s2y = g10 * px + g11 * py
-    u3x, u3y, g00, g01, g10, g11 = velocity_gradient(Am, k, x + h * u2x, y + h * u2y)
-    px = rx + h * s2x
-    py = ry + h * s2y
-    s3x = g00 * px + g01 * py
-    s3y = g10 * px + g11 * py
-    u4x, u4y, g00, g01, g10, g11 = velocity_gradient(A1, k, x + dt * u3x, y + dt * u3y)
-    px = rx + dt * s3x
-    py = ry + dt * s3y
-    s4x = g00 * px + g01 * py
-    s4y = g10 * px + g11 * py
-    d6 = dt / 6.0
-    return (x + d6 * (u1x + 2.0 * u2x + 2.0 * u3x + u4x), y + d6 * (u1y + 2.0 * u2y + 2.0 * u3y + u4y),
-            rx + d6 * (s1x + 2.0 * s2x + 2.0 * s3x + s4x), ry + d6 * (s1y + 2.0 * s2y + 2.0 * s3y + s4y))
-
-
-@njit(cache=True)
-def _pair_step(A0, A1, Am, k, dt, scheme, x, y, rx, ry):
-    """One step of two tracers X_1 = (x, y) and X_2 = X_1 + R, R = (rx, ry) kept apart for precision."""
-    if scheme == _EULER:
-        v1x, v1y = velocity(A0, k, x, y)
-        v2x, v2y = velocity(A0, k, x + rx, y + ry)
-        return x + dt * v1x, y + dt * v1y, rx + dt * (v2x - v1x), ry + dt * (v2y - v1y)
-    if scheme == _HEUN:
-        # the same operations as lagpair.pair.pair_episode with no swimming
-        v1x, v1y = velocity(A0, k, x, y)
-        u2x, u2y = velocity(A0, k, x + rx, y + ry)
-        wx = u2x - v1x
-        wy = u2y - v1y
-        px = x + dt * v1x
-        py = y + dt * v1y
-        qx = rx + dt * wx
-        qy = ry + dt * wy
-        e1x, e1y = velocity(A1, k, px, py)
-        e2x, e2y = velocity(A1, k, px + qx, py + qy)
-        return (x + 0.5 * dt * (v1x + e1x), y + 0.5 * dt * (v1y + e1y),
-                rx + 0.5 * dt * (wx + e2x - e1x), ry + 0.5 * dt * (wy + e2y - e1y))
-    h = 0.5 * dt
-    a1x, a1y = velocity(A0, k, x, y)
-    b1x, b1y = velocity(A0, k, x + rx, y + ry)
-    w1x = b1x - a1x
-    w1y = b1y - a1y
-    a2x, a2y = velocity(Am, k, x + h * a1x, y + h * a1y)
-    b2x, b2y = velocity(Am, k, x + h * a1x + rx + h * w1x, y + h * a1y + ry + h * w1y)
-    w2x = b2x - a2x
-    w2y = b2y - a2y
-    a3x, a3y = velocity(Am, k, x + h * a2x, y + h * a2y)
-    b3x, b3y = velocity(Am, k, x + h * a2x + rx + h * w2x, y + h * a2y + ry + h * w2y)
-    w3x = b3x - a3x
-    w3y = b3y - a3y
-    a4x, a4y = velocity(A1, k, x + dt * a3x, y + dt * a3y)
-    b4x, b4y = velocity(A1, k, x + dt * a3x + rx + dt * w3x, y + dt * a3y + ry + dt * w3y)
-    w4x = b4x - a4x
-    w4y = b4y - a4y
-    d6 = dt / 6.0
-    return (x + d6 * (a1x + 2.0 * a2x + 2.0 * a3x + a4x), y + d6 * (a1y + 2.0 * a2y + 2.0 * a3y + a4y),
-            rx + d6 * (w1x + 2.0 * w2x + 2.0 * w3x + w4x), ry + d6 * (w1y + 2.0 * w2y + 2.0 * w3y + w4y))
+    return scheme_index(integrator)
 
 
 # ---------------------------------------------------------------------------
@@ -219,18 +130,21 @@ def _pair_step(A0, A1, Am, k, dt, scheme, x, y, rx, ry):
 # ---------------------------------------------------------------------------
 
 @njit(cache=True)
-def tangent_series(amps, k, dt, scheme, state, n_first, count_from, history):
+def tangent_series(amps, kappa, dt, scheme, state, n_first, count_from, history):
     """Tangent dynamics through the ``len(amps) - 1`` steps of ``amps`` (n+1, 4, 2).
 
-    ``state`` = [x, y, rx, ry] is updated in place; ``n_first`` is the global
-    index of the first step, and only the growth of steps with global index
-    >= ``count_from`` is counted (R is rescaled to unit length at step
-    ``count_from``).  Returns the counted sum of ln|R| increments.  R is rescaled
-    whenever |R| > 1e100 (the dynamics is linear).  If ``history`` has length
-    n, ``history[i]`` receives ln(|R_{i+1}| / |R_i|) of step i.
+    Each step is :func:`lagpair.integrators.tangent_step` of ``scheme`` (a code of
+    ``integrators.SCHEMES``), R <- M R.  ``state`` = [x, y, rx, ry] is updated in
+    place; ``n_first`` is the global index of the first step, and only the growth
+    of steps with global index >= ``count_from`` is counted (R is rescaled to unit
+    length at step ``count_from``).  Returns the counted sum of ln|R| increments.
+    R is rescaled whenever |R| > 1e100 (the dynamics is linear).  If ``history``
+    has length n, ``history[i]`` receives ln(|R_{i+1}| / |R_i|) of step i.
     """
     n_modes = amps.shape[1]
     Am = np.empty((n_modes, 2))
+    U = np.empty((MAX_STAGES, 2, 1))
+    G = np.empty((MAX_STAGES, 4, 1))
     x, y, rx, ry = state[0], state[1], state[2], state[3]
     total = 0.0
     record = history.shape[0] > 0
@@ -241,11 +155,12 @@ def tangent_series(amps, k, dt, scheme, state, n_first, count_from, history):
             rx /= r
             ry /= r
             r_before = 1.0
-        if scheme == _RK4:
+        if scheme == RK4:
             for m in range(n_modes):
                 Am[m, 0] = 0.5 * (amps[i, m, 0] + amps[i + 1, m, 0])
                 Am[m, 1] = 0.5 * (amps[i, m, 1] + amps[i + 1, m, 1])
-        x, y, rx, ry = _tangent_step(amps[i], amps[i + 1], Am, k, dt, scheme, x, y, rx, ry)
+        x, y, M, _ = tangent_step(scheme, amps[i], Am, amps[i + 1], kappa, dt, x, y, U, G)
+        rx, ry = M[0] * rx + M[1] * ry, M[2] * rx + M[3] * ry
         r2 = rx * rx + ry * ry
         if record:
             r_after = math.sqrt(r2)
@@ -311,7 +226,7 @@ def tangent_series_reference(amps, k, dt, integrator, x0, y0, theta, count_from=
 
 
 @njit(cache=True)
-def pair_series(amps, k, dt, scheme, state, n_first, n_total, delta0, n_renorm, count_from, history):
+def pair_series(amps, kappa, dt, scheme, state, n_first, n_total, delta0, n_renorm, count_from, history):
     """Two tracers through the ``len(amps) - 1`` steps of ``amps``; the renormalized pair method.
 
     ``state`` = [x1, y1, rx, ry] (R = X_2 - X_1) is updated in place.  After
@@ -326,6 +241,7 @@ def pair_series(amps, k, dt, scheme, state, n_first, n_total, delta0, n_renorm, 
     """
     n_modes = amps.shape[1]
     Am = np.empty((n_modes, 2))
+    V = np.empty((MAX_STAGES, 4))
     x, y, rx, ry = state[0], state[1], state[2], state[3]
     track_max = state.shape[0] > 4
     d_max = state[4] if track_max else 0.0
@@ -333,11 +249,11 @@ def pair_series(amps, k, dt, scheme, state, n_first, n_total, delta0, n_renorm, 
     record = history.shape[0] > 0
     d_before = math.sqrt(rx * rx + ry * ry)
     for i in range(amps.shape[0] - 1):
-        if scheme == _RK4:
+        if scheme == RK4:
             for m in range(n_modes):
                 Am[m, 0] = 0.5 * (amps[i, m, 0] + amps[i + 1, m, 0])
                 Am[m, 1] = 0.5 * (amps[i, m, 1] + amps[i + 1, m, 1])
-        x, y, rx, ry = _pair_step(amps[i], amps[i + 1], Am, k, dt, scheme, x, y, rx, ry)
+        x, y, rx, ry = pair_step(scheme, amps[i], Am, amps[i + 1], kappa, dt, x, y, rx, ry, 0.0, 0.0, 0.0, 0.0, V)
         s = n_first + i + 1
         d = math.sqrt(rx * rx + ry * ry)
         if track_max and d > d_max:
@@ -392,16 +308,7 @@ def pair_series_reference(amps, k, dt, integrator, x0, y0, theta, delta0, n_reno
 # ---------------------------------------------------------------------------
 
 @njit(cache=True)
-def _ou_continue(rng, sigma, decay, noise, out):
-    """Fill out[1:] by the exact OU update from out[0] (same draws as ``flow.ou_series_into``)."""
-    for n in range(out.shape[0] - 1):
-        for m in range(sigma.shape[0]):
-            for r in range(2):
-                out[n + 1, m, r] = decay * out[n, m, r] + noise * sigma[m] * rng.standard_normal()
-
-
-@njit(cache=True)
-def _block_samples(rng, count, method, L, sigma, decay, noise, k, dt, scheme, n_steps, n_count_from,
+def _block_samples(rng, count, method, L, sigma, decay, noise, kappa, dt, scheme, n_steps, n_count_from,
                    delta0, n_renorm, chunk, out, offset):
     """``count`` consecutive realizations of a block: out[offset + i] = ln growth / counted time."""
     buf = np.empty((chunk + 1, sigma.shape[0], 2))
@@ -412,9 +319,7 @@ def _block_samples(rng, count, method, L, sigma, decay, noise, k, dt, scheme, n_
         x0 = L * rng.random()
         y0 = L * rng.random()
         theta = 2.0 * np.pi * rng.random()
-        for m in range(sigma.shape[0]):
-            for r in range(2):
-                buf[0, m, r] = sigma[m] * rng.standard_normal()
+        ou_stationary(rng, sigma, buf[0])
         state[0] = x0
         state[1] = y0
         if method == 0:
@@ -428,11 +333,11 @@ def _block_samples(rng, count, method, L, sigma, decay, noise, k, dt, scheme, n_
         while done < n_steps:
             m_steps = min(chunk, n_steps - done)
             part = buf[: m_steps + 1]
-            _ou_continue(rng, sigma, decay, noise, part)
+            ou_advance(rng, sigma, decay, noise, part)
             if method == 0:
-                total += tangent_series(part, k, dt, scheme, state, done, n_count_from, empty)
+                total += tangent_series(part, kappa, dt, scheme, state, done, n_count_from, empty)
             else:
-                total += pair_series(part, k, dt, scheme, state, done, n_steps, delta0, n_renorm,
+                total += pair_series(part, kappa, dt, scheme, state, done, n_steps, delta0, n_renorm,
                                      n_count_from, empty)
             for m in range(sigma.shape[0]):
                 buf[0, m, 0] = buf[m_steps, m, 0]
@@ -480,7 +385,7 @@ def lyapunov_samples(method: str = "tangent", time: float = DEFAULT_TIME, sample
     out = np.empty(samples)
     for b, first, count in blocks(samples, start=start):
         rng = block_generator(seed, "lyapunov", b)
-        _block_samples(rng, count, METHODS.index(method), fp.L, fp.sigma, fp.decay, fp.noise, fp.k, fp.dt,
+        _block_samples(rng, count, METHODS.index(method), fp.L, fp.sigma, fp.decay, fp.noise, fp.kappa, fp.dt,
                        scheme, n_steps, n_transient, delta0, n_renorm, CHUNK, out, first - start)
     return out
 
@@ -504,13 +409,6 @@ def lyapunov_samples_reference(method="tangent", time=1.0, samples=2, seed=0, dt
                                           n_transient)[0]
         out[i] = total / (n_time * fp.dt)
     return out
-
-
-def mean_stderr(x) -> tuple[float, float]:
-    """Mean and standard error (sample std / sqrt(n)) of independent samples."""
-    x = np.asarray(x, dtype=float)
-    se = float(x.std(ddof=1) / np.sqrt(x.size)) if x.size > 1 else float("nan")
-    return float(x.mean()), se
 
 
 def lyapunov_estimate(method: str = "tangent", time: float | None = None, samples: int | None = None,
@@ -544,7 +442,7 @@ def lyapunov_estimate(method: str = "tangent", time: float | None = None, sample
 # ---------------------------------------------------------------------------
 
 @njit(cache=True)
-def _block_ftle(rng, count, L, sigma, decay, noise, k, dt, scheme, n_steps, horizons, out, offset):
+def _block_ftle(rng, count, L, sigma, decay, noise, kappa, dt, scheme, n_steps, horizons, out, offset):
     """FTLE at the steps ``horizons`` (H,) of ``count`` realizations: out[offset + i, h]."""
     amps = np.empty((n_steps + 1, sigma.shape[0], 2))
     history = np.empty(n_steps)
@@ -555,7 +453,7 @@ def _block_ftle(rng, count, L, sigma, decay, noise, k, dt, scheme, n_steps, hori
         state[1] = y0
         state[2] = np.cos(theta)
         state[3] = np.sin(theta)
-        tangent_series(amps, k, dt, scheme, state, 0, 0, history)
+        tangent_series(amps, kappa, dt, scheme, state, 0, 0, history)
         cum = 0.0
         h = 0
         for n in range(n_steps):
@@ -593,7 +491,7 @@ def ftle_samples(samples: int = 10_000, seed: int = 0, T_max: float = cv.T_MAX, 
     out = np.empty((samples, hs.size))
     for b, first, count in blocks(samples, start=start):
         rng = block_generator(seed, "lyapunov", b)
-        _block_ftle(rng, count, fp.L, fp.sigma, fp.decay, fp.noise, fp.k, fp.dt, scheme, n_steps, hs, out,
+        _block_ftle(rng, count, fp.L, fp.sigma, fp.decay, fp.noise, fp.kappa, fp.dt, scheme, n_steps, hs, out,
                     first - start)
     return out[:, 0] if horizons is None else out
 
@@ -663,11 +561,11 @@ def separation_histories(delta0s, samples: int = 200, time: float = 15.0, seed: 
     log_tan = np.zeros((samples, n_steps + 1))
     hist = np.empty(n_steps)
     for i, (x0, y0, theta, amps) in enumerate(_realizations(samples, check_seed("seed", seed), n_steps, fp)):
-        tangent_series(amps, fp.k, fp.dt, scheme, np.array([x0, y0, np.cos(theta), np.sin(theta)]), 0, 0, hist)
+        tangent_series(amps, fp.kappa, fp.dt, scheme, np.array([x0, y0, np.cos(theta), np.sin(theta)]), 0, 0, hist)
         log_tan[i, 1:] = np.cumsum(hist)
         for j, d in enumerate(d0):
             state = np.array([x0, y0, d * np.cos(theta), d * np.sin(theta)])
-            pair_series(amps, fp.k, fp.dt, scheme, state, 0, n_steps + 1, d, n_steps + 1, 0, hist)
+            pair_series(amps, fp.kappa, fp.dt, scheme, state, 0, n_steps + 1, d, n_steps + 1, 0, hist)
             log_sep[j, i, 0] = np.log(d)
             log_sep[j, i, 1:] = np.log(d) + np.cumsum(hist)
     return {"t": fp.dt * np.arange(n_steps + 1), "log_sep": log_sep, "log_tangent": log_tan, "delta0s": d0,
@@ -698,12 +596,12 @@ def linear_regime(delta0s=tuple(10.0**-e for e in range(14, 2, -1)), samples: in
     log_tan = np.empty(samples)
     empty = np.empty(0)
     for i, (x0, y0, theta, amps) in enumerate(_realizations(samples, check_seed("seed", seed), n_steps, fp)):
-        log_tan[i] = tangent_series(amps, fp.k, fp.dt, scheme, np.array([x0, y0, np.cos(theta), np.sin(theta)]),
+        log_tan[i] = tangent_series(amps, fp.kappa, fp.dt, scheme, np.array([x0, y0, np.cos(theta), np.sin(theta)]),
                                     0, 0, empty)
         for j, d in enumerate(d0):
             state = np.array([x0, y0, d * np.cos(theta), d * np.sin(theta), d])
             # never renormalized before the end: n_renorm > n_steps; the final rescaling returns ln(delta(T)/delta0)
-            g = pair_series(amps, fp.k, fp.dt, scheme, state, 0, n_steps, d, n_steps + 1, 0, empty)
+            g = pair_series(amps, fp.kappa, fp.dt, scheme, state, 0, n_steps, d, n_steps + 1, 0, empty)
             dev[j, i] = g - log_tan[i]
             max_sep[j, i] = state[4] / fp.L
     return {"delta0s": d0, "dev": dev, "max_sep": max_sep, "log_tangent": log_tan, "samples": samples,

@@ -4,9 +4,9 @@ Both agents are integrated in the flow, each with its own control velocity
 U_alpha = F_alpha dX(t_j) p_alpha(t_j) (Eq. velocity), frozen between decisions.
 The state uses the measured velocity difference, Eqs. (long_vel) and (perp_vel).
 We integrate agent 1's position X_1 and the separation R = X_2 - X_1 (rather
-than X_2) so that a tiny separation keeps its full precision.  Heun's method
-with the field at A_n and A_{n+1}, like :mod:`lagpair.linear`, whose model is
-the limit dX(0) -> 0 of this one.
+than X_2) so that a tiny separation keeps its full precision, with the scheme
+of ``ControlParams.integrator`` (:func:`lagpair.integrators.pair_step`).  The
+linear model (:mod:`lagpair.linear`) is the limit dX(0) -> 0 of this one.
 """
 from __future__ import annotations
 
@@ -14,67 +14,64 @@ import numpy as np
 from numba import njit
 
 from .flow import velocity, velocity_gradient_reference
+from .integrators import MAX_STAGES, pair_step
+from .rewards import energy_reward, separation_reward
 from .states import state_index
 
 __all__ = ["pair_episode", "pair_episode_reference"]
 
 
 @njit(cache=True)
-def pair_episode(amps, k, dt, x0, y0, theta, delta0, policy, directions, swimmers, steps, f, c, lam_norm, T_max):
+def pair_episode(model, amps, x0, y0, theta, policy):
     """Cumulative rewards (R_lambda, R_E, final separation) of one episode in the two-particle model.
 
-    ``directions`` is ``actions.AGENT_DIRECTIONS`` (15, 2, 2); R_lambda and R_E as
-    in :func:`lagpair.linear.linear_episode` (Eqs. rlambda, rE, Rtot).
+    ``amps`` (n+1, 4, 2) are the realization's OU amplitudes; R_lambda and R_E are
+    summed decision by decision, Eqs. (rlambda), (rE).
     """
+    kappa, dt, f, directions = model.kappa, model.dt, model.f, model.directions
     x1 = x0
     y1 = y0
-    rx = delta0 * np.cos(theta)
-    ry = delta0 * np.sin(theta)
+    rx = model.delta0 * np.cos(theta)
+    ry = model.delta0 * np.sin(theta)
+    V = np.empty((MAX_STAGES, 4))
+    mid = np.empty((amps.shape[1], 2))
     R_lambda = 0.0
     R_E = 0.0
     n = 0
-    for j in range(steps.shape[0]):
+    for j in range(model.steps.shape[0]):
         d = np.sqrt(rx * rx + ry * ry)
         nx = rx / d
         ny = ry / d
-        u1x, u1y = velocity(amps[n], k, x1, y1)
-        u2x, u2y = velocity(amps[n], k, x1 + rx, y1 + ry)
+        u1x, u1y = velocity(amps[n], kappa, x1, y1)
+        u2x, u2y = velocity(amps[n], kappa, x1 + rx, y1 + ry)
         dux = (u2x - u1x) / d
         duy = (u2y - u1y) / d
-        s = state_index(dux * nx + duy * ny, -dux * ny + duy * nx, c)
-        a = policy[s]
+        a = policy[state_index(dux * nx + duy * ny, -dux * ny + duy * nx, model.c)]
         # lab-frame control velocities of the two agents, frozen for the interval
         c1x = f * d * (directions[a, 0, 0] * nx - directions[a, 0, 1] * ny)
         c1y = f * d * (directions[a, 0, 0] * ny + directions[a, 0, 1] * nx)
         c2x = f * d * (directions[a, 1, 0] * nx - directions[a, 1, 1] * ny)
         c2y = f * d * (directions[a, 1, 0] * ny + directions[a, 1, 1] * nx)
-        for i in range(steps[j]):
-            if i > 0:
-                u1x, u1y = velocity(amps[n], k, x1, y1)
-                u2x, u2y = velocity(amps[n], k, x1 + rx, y1 + ry)
-            v1x = u1x + c1x
-            v1y = u1y + c1y
-            wx = u2x + c2x - v1x
-            wy = u2y + c2y - v1y
-            px = x1 + dt * v1x
-            py = y1 + dt * v1y
-            qx = rx + dt * wx
-            qy = ry + dt * wy
-            e1x, e1y = velocity(amps[n + 1], k, px, py)
-            e2x, e2y = velocity(amps[n + 1], k, px + qx, py + qy)
-            x1 += 0.5 * dt * (v1x + e1x + c1x)
-            y1 += 0.5 * dt * (v1y + e1y + c1y)
-            rx += 0.5 * dt * (wx + (e2x + c2x) - (e1x + c1x))
-            ry += 0.5 * dt * (wy + (e2y + c2y) - (e1y + c1y))
+        for _ in range(model.steps[j]):
+            for m in range(mid.shape[0]):
+                mid[m, 0] = 0.5 * (amps[n, m, 0] + amps[n + 1, m, 0])
+                mid[m, 1] = 0.5 * (amps[n, m, 1] + amps[n + 1, m, 1])
+            x1, y1, rx, ry = pair_step(model.scheme, amps[n], mid, amps[n + 1], kappa, dt, x1, y1, rx, ry,
+                                       c1x, c1y, c2x, c2y, V)
             n += 1
         d_new = np.sqrt(rx * rx + ry * ry)
-        R_lambda -= np.log(d_new / d) / T_max
-        R_E -= lam_norm * steps[j] * dt * swimmers[a] / T_max
+        R_lambda += separation_reward(np.log(d_new / d), model.T_max)
+        R_E += energy_reward(model.steps[j] * model.swimmers[a], dt, model.lam_norm, model.T_max)
     return R_lambda, R_E, np.sqrt(rx * rx + ry * ry)
 
 
-def pair_episode_reference(amps, k, dt, x0, y0, theta, delta0, policy, directions, swimmers, steps, f, c, lam_norm, T_max):
-    """Plain-NumPy reference of :func:`pair_episode`; also returns the trajectories X_1(t), X_2(t) on the dt grid."""
+def pair_episode_reference(amps, k, dt, x0, y0, theta, delta0, policy, directions, swimmers, steps, f, c, lam_norm,
+                           T_max):
+    """Plain-NumPy reference of :func:`pair_episode` with Heun's scheme; also returns the trajectories X_1(t), X_2(t).
+
+    General wave vectors ``k`` and NumPy's sine and cosine; the two positions
+    are stepped as such (X_2 = X_1 + R formed at each stage).
+    """
     from .states import state_of_sigmas
 
     X1 = np.array([x0, y0], dtype=float)

@@ -1,15 +1,54 @@
-"""Parameters of the control problem, validated once (paper values by default)."""
+"""Parameters of the control problem, validated once (paper values by default), and their kernel bundle.
+
+:class:`ControlParams` is what a user sets; :meth:`ControlParams.model` turns it,
+once, into a :class:`Model`, the NamedTuple of plain numbers and arrays that
+every numba kernel of the control problem takes as its one parameter argument
+(the pattern of QuantEcon's ``class Model(NamedTuple)``).
+"""
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 
 from . import conventions as cv
+from .actions import AGENT_DIRECTIONS, RELATIVE, SWIMMERS
 from .flow import FlowParams
+from .integrators import SCHEMES, scheme_index
 from .validation import check_choice, check_nonnegative, check_positive
 
-__all__ = ["ControlParams"]
+__all__ = ["ControlParams", "Model"]
+
+
+class Model(NamedTuple):
+    """What the kernels need, in numba-friendly types (built by :meth:`ControlParams.model`).
+
+    Flow: kappa = 2 pi / L, L, sigma (4,) the amplitude stds, the OU factors decay and
+    noise, the time step dt.  Episode: steps (J,) the dt steps of each decision
+    interval, tau, T_max.  Control: relative (15, 2) and directions (15, 2, 2) of the
+    joint actions, swimmers (15,) their N_a, f, c, lam_norm, delta0.  Integrator:
+    ``scheme``, the code of ``integrator`` (``integrators.scheme_index``).
+    """
+
+    kappa: float
+    L: float
+    sigma: np.ndarray
+    decay: float
+    noise: float
+    dt: float
+    steps: np.ndarray
+    tau: float
+    T_max: float
+    relative: np.ndarray
+    directions: np.ndarray
+    swimmers: np.ndarray
+    f: float
+    c: float
+    lam_norm: float
+    delta0: float
+    scheme: int
 
 
 @dataclass(frozen=True)
@@ -20,7 +59,8 @@ class ControlParams:
     Eq. (velocity); c : state discretization constant; T_max : episode horizon;
     lam_norm : the lambda of Eq. (rE); last : what to do when tau does not divide
     T_max (``conventions.LAST_INTERVAL``); delta0 : initial separation of the
-    two-particle model; flow : the :class:`~lagpair.flow.FlowParams`.
+    two-particle model; integrator : the time stepper (``conventions.INTEGRATOR``,
+    one of ``integrators.SCHEMES``); flow : the :class:`~lagpair.flow.FlowParams`.
     """
 
     tau: float = 0.3
@@ -30,6 +70,7 @@ class ControlParams:
     lam_norm: float = cv.LAMBDA_NORM
     last: str = cv.LAST_INTERVAL
     delta0: float = cv.DELTA0
+    integrator: str = cv.INTEGRATOR
     flow: FlowParams = field(default_factory=FlowParams)
 
     def __post_init__(self):
@@ -40,6 +81,7 @@ class ControlParams:
         object.__setattr__(self, "lam_norm", check_positive("lam_norm", self.lam_norm))
         object.__setattr__(self, "delta0", check_positive("delta0", self.delta0))
         check_choice("last", self.last, cv.LAST_INTERVAL_CHOICES)
+        check_choice("integrator", self.integrator, SCHEMES)
         # validates tau and T_max as whole multiples of dt
         self.steps  # noqa: B018
         object.__setattr__(self, "tau", float(self.tau))
@@ -60,6 +102,16 @@ class ControlParams:
 
     def replace(self, **changes) -> "ControlParams":
         """A copy with some fields changed (validated again)."""
-        from dataclasses import replace
-
         return replace(self, **changes)
+
+    @cached_property
+    def _model(self) -> Model:
+        fp = self.flow
+        return Model(kappa=fp.kappa, L=fp.L, sigma=fp.sigma, decay=fp.decay, noise=fp.noise, dt=fp.dt,
+                     steps=self.steps, tau=self.tau, T_max=self.T_max, relative=RELATIVE,
+                     directions=AGENT_DIRECTIONS, swimmers=SWIMMERS, f=self.f, c=self.c, lam_norm=self.lam_norm,
+                     delta0=self.delta0, scheme=scheme_index(self.integrator))
+
+    def model(self) -> Model:
+        """The kernel bundle of these parameters (built once per ControlParams)."""
+        return self._model

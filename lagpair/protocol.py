@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .learning import GAMMA, Q0, learn, run_seed
+from .learning import SCHEDULE_EXPONENT, Q0, learn, run_seed
 from .params import ControlParams
 from .policies import all_heuristics, check_policies, heuristic_codes, naive, passive
 from .sampling import BLOCK
@@ -361,7 +361,7 @@ def morl_study(tau: float = 0.3, betas=BETAS, episodes: int = BOOK_SCALE["episod
     """
     episodes, seeds, validate, seed = _check_scale(episodes, seeds, validate, seed)
     params = ControlParams(tau=tau) if params is None else params.replace(tau=tau)
-    from .learning import _check_betas
+    from .learning import check_betas as _check_betas
 
     betas = _check_betas(betas)
     curve_bin = max(1, episodes // 500) if curve_bin is None else check_int("curve_bin", curve_bin, 1)
@@ -436,7 +436,7 @@ def learn_study(tau: float = 0.3, beta: float = 0.0, episodes: int = 50_000, see
         runs.append({"run": k, "run_seed": run_seed(seed, k), "policy": st.policies[k, 0].tolist(),
                      **st._learned(k, 0), "training_R_tot_last10pct": float(tail)})
     return {"tau": st.tau, "beta": beta, "episodes": st.episodes, "seeds": st.seeds, "validate": st.validate,
-            "seed": st.seed, "q0": st.q0, "gamma": GAMMA, "best": summary["best"], "runs": runs,
+            "seed": st.seed, "q0": st.q0, "schedule_exponent": SCHEDULE_EXPONENT, "best": summary["best"], "runs": runs,
             "naive": summary["naive"], "passive": summary["passive"],
             "best_heuristic": summary["best_heuristic"], "best_minus_naive": summary["best_minus_naive"],
             "best_minus_passive": summary["best_minus_passive"],

@@ -24,7 +24,7 @@ BLOCK = 256
 #: Named streams, so that learning, validation and diagnostics never share flows by accident.
 STREAMS = {"validation": 0, "learning": 1, "lyapunov": 2, "diagnostics": 3}
 
-__all__ = ["BLOCK", "STREAMS", "block_generator", "blocks", "draw_realization"]
+__all__ = ["BLOCK", "STREAMS", "block_generator", "blocks", "for_each_block", "draw_realization"]
 
 
 def block_generator(seed: int, stream: str | int, block: int) -> np.random.Generator:
@@ -52,6 +52,28 @@ def blocks(n: int, start: int = 0, block: int = BLOCK):
         count = min(block * (b + 1), end) - first
         yield b, first, count
         first += count
+
+
+def for_each_block(n: int, seed: int, stream: str | int, start: int, run, progress: str | None = None) -> None:
+    """The one loop over blocks: ``run(rng, offset, count)`` for each block of realizations start..start+n-1.
+
+    ``rng`` is the block's generator (:func:`block_generator`), ``offset`` the
+    index of the block's first realization counted from ``start``, ``count`` its
+    number of realizations; ``start`` is a multiple of ``BLOCK`` (:func:`blocks`).
+    With ``progress`` (a description), a tqdm progress bar counts the realizations.
+    """
+    chunks = list(blocks(n, start=start))
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=n, desc=progress, unit="flow", leave=False)
+    for b, first, count in chunks:
+        run(block_generator(seed, stream, b), first - start, count)
+        if bar is not None:
+            bar.update(count)
+    if bar is not None:
+        bar.close()
 
 
 @njit(cache=True)

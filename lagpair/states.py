@@ -19,10 +19,10 @@ from .validation import check_positive
 N_STATES = 16
 N_LEVELS = 4
 
-__all__ = ["N_STATES", "N_LEVELS", "level", "state_index", "state_of_sigmas", "sigmas_linear", "state_label"]
+__all__ = ["N_STATES", "N_LEVELS", "level", "state_index", "state_of_sigmas", "sigmas", "state_label"]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def level(sigma, c):
     """Level 0..3 of one gradient component for the cuts (-c, 0, c)."""
     if sigma < -c:
@@ -34,18 +34,23 @@ def level(sigma, c):
     return 3
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def state_index(sigma_par, sigma_perp, c):
     """State 0..15 = 4 * level(sigma_par) + level(sigma_perp)."""
     return N_LEVELS * level(sigma_par, c) + level(sigma_perp, c)
 
 
-@njit(cache=True)
-def sigmas_linear(g00, g01, g10, g11, nx, ny):
-    """(sigma_par, sigma_perp) for gradient G and unit separation n (Eqs. long_vel, perp_vel, linear limit)."""
-    gx = g00 * nx + g01 * ny
-    gy = g10 * nx + g11 * ny
-    return nx * gx + ny * gy, -ny * gx + nx * gy
+@njit(cache=True, inline="always")
+def sigmas(g00, g01, g10, g11, rx, ry):
+    """(sigma_par, sigma_perp) for gradient G and separation R = (rx, ry) of any length (Eqs. long_vel, perp_vel).
+
+    In the linear limit u(X_2) - u(X_1) = G R, so sigma_par = R . G R / |R|^2 and
+    sigma_perp = R_perp . G R / |R|^2 with R_perp = (-ry, rx).
+    """
+    gx = g00 * rx + g01 * ry
+    gy = g10 * rx + g11 * ry
+    inv = 1.0 / (rx * rx + ry * ry)
+    return (rx * gx + ry * gy) * inv, (-ry * gx + rx * gy) * inv
 
 
 def state_of_sigmas(sigma_par, sigma_perp, c: float = C_STATE):

@@ -24,8 +24,8 @@ heuristics (passive, one toward, both toward) the relative velocity is
 .. math:: \langle R_{tot}\rangle \simeq -\lambda + \langle R_E\rangle\Big(\beta - \frac{f}{\lambda_{norm}}\Big),
           \qquad \beta_c = f/\lambda_{norm}.
 
-This module computes the time budget along episodes (a numba kernel and its
-NumPy reference), the formulas above, a weighted least-squares line fit of the
+This module computes the time budget along episodes (counted by the
+evaluation kernel, with a NumPy reference), the formulas above, a weighted least-squares line fit of the
 heuristic points with two kinds of error bars, and, for finite tau, the
 "memory" of the separation direction that explains why a push frozen for a
 time tau stops paying when tau is of order 1/lambda or larger.
@@ -35,19 +35,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from .actions import RELATIVE, SWIMMERS
-from .evaluation import Evaluation
-from .linear import allocate_realization, interval_maps, linear_decision, linear_episode_reference, realize
+from .evaluation import Evaluation, evaluate
+from .flow import ou_series_reference
+from .linear import episode_reference, flow_maps, interval_maps_reference
 from .params import ControlParams
 from .policies import check_policies
-from .sampling import BLOCK, block_generator, blocks, draw_realization
-from .validation import check_finite, check_int, check_nonnegative, check_positive, check_seed
+from .sampling import BLOCK, block_generator, blocks
+from .stats import mean_stderr
+from .validation import check_finite, check_int, check_nonnegative, check_params, check_positive, check_seed
 
 __all__ = [
-    "episode_times",
-    "episode_times_reference",
     "TimeBudget",
     "time_budget",
     "time_budget_reference",
@@ -68,64 +67,6 @@ __all__ = [
 # ---------------------------------------------------------------------------
 # time budget T_0, T_1, T_2 along episodes
 # ---------------------------------------------------------------------------
-
-@njit(cache=True)
-def episode_times(G_dec, Phi, Psi, theta, policy, relative, swimmers, steps, dt, f, c, lam_norm, T_max):
-    """One linear-model episode: (R_lambda, R_E, T_0, T_1, T_2).
-
-    The same episode as :func:`lagpair.linear.linear_episode` (Eqs. rlambda, rE,
-    Rtot), which also accumulates T_k, the time spent with k = N_a agents swimming
-    (interval j lasts steps[j] * dt).
-    """
-    nx = np.cos(theta)
-    ny = np.sin(theta)
-    R_lambda = 0.0
-    R_E = 0.0
-    T0 = 0.0
-    T1 = 0.0
-    T2 = 0.0
-    for j in range(steps.shape[0]):
-        s, _, _, _ = linear_decision(G_dec[j], Phi[j], Psi[j], nx, ny, -1, relative, f, c)
-        a = policy[s]
-        s, nx, ny, g = linear_decision(G_dec[j], Phi[j], Psi[j], nx, ny, a, relative, f, c)
-        duration = steps[j] * dt
-        R_lambda -= g / T_max
-        # the same expression as linear_episode, so that R_E agrees to the last bit
-        R_E -= lam_norm * steps[j] * dt * swimmers[a] / T_max
-        if swimmers[a] == 0:
-            T0 += duration
-        elif swimmers[a] == 1:
-            T1 += duration
-        else:
-            T2 += duration
-    return R_lambda, R_E, T0, T1, T2
-
-
-def episode_times_reference(G_dec, Phi, Psi, theta, policy, relative, swimmers, steps, dt, f, c, lam_norm, T_max):
-    """Plain-NumPy reference of :func:`episode_times`, from the actions of ``linear_episode_reference``."""
-    R_lambda, R_E, _, actions = linear_episode_reference(G_dec, Phi, Psi, theta, policy, relative, swimmers,
-                                                         steps, dt, f, c, lam_norm, T_max)
-    durations = np.asarray(steps) * dt
-    n_a = np.asarray(swimmers)[actions]
-    T = [float(durations[n_a == k].sum()) for k in (0, 1, 2)]
-    return (R_lambda, R_E, *T)
-
-
-@njit(cache=True)
-def _block_times(rng, count, policies, L, sigma, decay, noise, k, dt, steps, relative, swimmers,
-                 f, c, lam_norm, T_max, out_lambda, out_E, out_T, offset):
-    amps, G, Phi, Psi = allocate_realization(sigma.shape[0], steps)
-    for i in range(count):
-        theta = realize(rng, L, sigma, decay, noise, k, dt, steps, amps, G, Phi, Psi)
-        for p in range(policies.shape[0]):
-            rl, re, t0, t1, t2 = episode_times(G, Phi, Psi, theta, policies[p], relative, swimmers, steps, dt,
-                                               f, c, lam_norm, T_max)
-            out_lambda[p, offset + i] = rl
-            out_E[p, offset + i] = re
-            out_T[p, offset + i, 0] = t0
-            out_T[p, offset + i, 1] = t1
-            out_T[p, offset + i, 2] = t2
-
 
 @dataclass(frozen=True)
 class TimeBudget:
@@ -151,22 +92,24 @@ class TimeBudget:
 
     def mean_times(self):
         """(mean, stderr) of (T_0, T_1, T_2) per policy, each of shape (P, 3)."""
-        V = self.n_flows
-        se = self.T.std(axis=1, ddof=1) / np.sqrt(V) if V > 1 else np.full(self.T.shape[::2], np.nan)
-        return self.T.mean(axis=1), se
-
-
-def _check_params(params):
-    params = ControlParams() if params is None else params
-    if not isinstance(params, ControlParams):
-        raise ValueError(f"params must be a ControlParams, got {type(params).__name__}")
-    return params
+        return mean_stderr(self.T, axis=1)
 
 
 def time_budget(policies, params: ControlParams | None = None, n_flows: int = 1024, seed: int = 0,
                 stream: str = "validation") -> TimeBudget:
-    """Rewards and time budget T_0, T_1, T_2 of each policy (P, 16) on flows 0..n_flows-1 of (seed, stream)."""
-    params = _check_params(params)
+    """Rewards and time budget T_0, T_1, T_2 of each policy (P, 16) on flows 0..n_flows-1 of (seed, stream).
+
+    The evaluation kernel itself counts the time steps with 0, 1, 2 agents
+    swimming (:func:`lagpair.evaluation.evaluate` with ``times=True``).
+    """
+    ev = evaluate(policies, params, n_flows, seed, stream=stream, times=True)
+    return TimeBudget(ev.R_lambda, ev.R_E, ev.times(), ev.params, ev.seed)
+
+
+def time_budget_reference(policies, params: ControlParams | None = None, n_flows: int = 8, seed: int = 0,
+                          stream: str = "validation") -> TimeBudget:
+    """Plain-NumPy reference of :func:`time_budget`: NumPy draws, interval maps and episodes; few flows."""
+    params = check_params(params)
     pol = check_policies(policies)
     n_flows = check_int("n_flows", n_flows, 1)
     seed = check_seed("seed", seed)
@@ -178,37 +121,16 @@ def time_budget(policies, params: ControlParams | None = None, n_flows: int = 10
     out_T = np.empty((P, n_flows, 3))
     for b, first, count in blocks(n_flows, start=0, block=BLOCK):
         rng = block_generator(seed, stream, b)
-        _block_times(rng, count, pol, fp.L, fp.sigma, fp.decay, fp.noise, fp.k, fp.dt, steps, RELATIVE, SWIMMERS,
-                     params.f, params.c, params.lam_norm, params.T_max, out_lambda, out_E, out_T, first)
-    return TimeBudget(out_lambda, out_E, out_T, params, seed)
-
-
-def time_budget_reference(policies, params: ControlParams | None = None, n_flows: int = 8, seed: int = 0,
-                          stream: str = "validation") -> TimeBudget:
-    """Slow reference of :func:`time_budget` (NumPy interval maps and episodes); for tests, few flows."""
-    from .linear import interval_maps_reference
-
-    params = _check_params(params)
-    pol = check_policies(policies)
-    n_flows = check_int("n_flows", n_flows, 1)
-    fp = params.flow
-    steps = params.steps
-    P = pol.shape[0]
-    out_lambda = np.empty((P, n_flows))
-    out_E = np.empty((P, n_flows))
-    out_T = np.empty((P, n_flows, 3))
-    amps = np.empty((params.n_steps + 1, fp.sigma.size, 2))
-    for b, first, count in blocks(n_flows, start=0, block=BLOCK):
-        rng = block_generator(seed, stream, b)
         for i in range(first, first + count):
-            x0, y0, theta = draw_realization(rng, fp.L, fp.sigma, fp.decay, fp.noise, amps)
+            x0, y0, theta = fp.L * rng.random(), fp.L * rng.random(), 2.0 * np.pi * rng.random()
+            amps = ou_series_reference(rng, int(steps.sum()), fp.sigma, fp.decay, fp.noise)
             G, Phi, Psi = interval_maps_reference(amps, fp.k, fp.dt, x0, y0, steps)
             for p in range(P):
-                rl, re, t0, t1, t2 = episode_times_reference(G, Phi, Psi, theta, pol[p], RELATIVE, SWIMMERS, steps,
-                                                             fp.dt, params.f, params.c, params.lam_norm,
-                                                             params.T_max)
+                rl, re, _, actions, _, _, _ = episode_reference(G, Phi, Psi, theta, pol[p], RELATIVE, SWIMMERS, steps,
+                                                                fp.dt, params.f, params.c, params.lam_norm, params.T_max)
                 out_lambda[p, i], out_E[p, i] = rl, re
-                out_T[p, i] = (t0, t1, t2)
+                n_a = SWIMMERS[actions]
+                out_T[p, i] = [float((steps * fp.dt)[n_a == k].sum()) for k in (0, 1, 2)]
     return TimeBudget(out_lambda, out_E, out_T, params, seed)
 
 
@@ -448,10 +370,10 @@ def direction_memory(params: ControlParams | None = None, n_flows: int = 256, se
                      s_max: float = 1.5, stream: str = "diagnostics") -> DirectionMemory:
     """Direction memory of passive separations (see :class:`DirectionMemory`); plain NumPy on dt-step maps.
 
-    Each flow is reduced to its one-step tangent maps (``interval_maps`` with
+    Each flow is reduced to its one-step tangent maps (``linear.flow_maps`` with
     tau = dt); the passive unit separation n(t) and ln|R(t)| follow by products.
     """
-    params = _check_params(params)
+    params = check_params(params)
     n_flows = check_int("n_flows", n_flows, 2)
     seed = check_seed("seed", seed)
     fp = params.flow
@@ -460,17 +382,7 @@ def direction_memory(params: ControlParams | None = None, n_flows: int = 256, se
     S = _check_lag(s_max, fp.dt, params.T_max)
     if S >= n_total:
         raise ValueError(f"s_max must be < T_max = {params.T_max}, got {s_max!r}")
-    steps = np.ones(n_total, dtype=np.int64)
-    Phi_all = np.empty((n_flows, n_total, 2, 2))
-    theta = np.empty(n_flows)
-    amps = np.empty((n_total + 1, fp.sigma.size, 2))
-    G = np.empty((n_total, 2, 2))
-    Psi = np.empty((n_total, 2, 2))
-    for b, first, count in blocks(n_flows, start=0, block=BLOCK):
-        rng = block_generator(seed, stream, b)
-        for i in range(first, first + count):
-            x0, y0, theta[i] = draw_realization(rng, fp.L, fp.sigma, fp.decay, fp.noise, amps)
-            interval_maps(amps, fp.k, fp.dt, x0, y0, steps, G, Phi_all[i], Psi)
+    _, Phi_all, _, theta = flow_maps(params.replace(tau=fp.dt), n_flows, seed, stream)
     n = np.empty((n_flows, n_total + 1, 2))
     log_r = np.zeros((n_flows, n_total + 1))
     n[:, 0, 0], n[:, 0, 1] = np.cos(theta), np.sin(theta)

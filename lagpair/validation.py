@@ -21,6 +21,7 @@ __all__ = [
     "check_choice",
     "check_multiple",
     "check_seed",
+    "check_params",
 ]
 
 
@@ -101,3 +102,14 @@ def check_multiple(name: str, value: float, unit: float, unit_name: str = "dt", 
     if n < 1 or abs(ratio - n) > rtol * max(1.0, ratio):
         raise ValueError(f"{name} must be a positive whole multiple of {unit_name} = {unit}, got {value!r}")
     return n
+
+
+def check_params(params):
+    """``params`` if it is a :class:`~lagpair.params.ControlParams`, the paper's values if None; else ValueError."""
+    from .params import ControlParams  # params imports this module: a cycle, so here
+
+    if params is None:
+        return ControlParams()
+    if not isinstance(params, ControlParams):
+        raise ValueError(f"params must be a ControlParams, got {type(params).__name__}")
+    return params

@@ -1,0 +1,38 @@
+r"""The rewards of the control problem (paper Sec. 2.2), each written once.
+
+* Eq. (rlambda): :math:`r_\lambda(t_{j+1}) = -\ln[\delta X(t_{j+1})/\delta X(t_j)]/T_{max}`,
+  :func:`separation_reward` of the log growth of the separation over one interval.
+  Summed over an episode the logarithms telescope (Eq. totalRlambda):
+  :math:`R_\lambda = -\ln[\delta X(T_{max})/\delta X(0)]/T_{max}`, the same
+  function of the episode's total log growth.
+* Eq. (rE): :math:`r_E(t_{j+1}) = -\lambda\,\tau_j N_a/T_{max}`, with lambda the fixed
+  normalization ``lam_norm`` and :math:`\tau_j N_a` written as a count of
+  swimmer time steps (N_a agents swimming for ``steps[j]`` steps of dt);
+  :func:`energy_reward` of that count.  Summed over an episode it is the same
+  function of the total count.
+* Eq. (rtot), (totreward): :math:`r_{tot} = r_\lambda + \beta r_E`, and likewise for
+  the cumulative rewards, :func:`total_reward` (NumPy arrays or numba scalars).
+"""
+from __future__ import annotations
+
+from numba import njit
+
+__all__ = ["separation_reward", "energy_reward", "total_reward"]
+
+
+@njit(cache=True, inline="always")
+def separation_reward(log_growth, T_max):
+    """r_lambda = -ln(dX(t_{j+1}) / dX(t_j)) / T_max, Eq. (rlambda); of a whole episode, Eq. (totalRlambda)."""
+    return -log_growth / T_max
+
+
+@njit(cache=True, inline="always")
+def energy_reward(swimmer_steps, dt, lam_norm, T_max):
+    """r_E = -lam_norm tau_j N_a / T_max, Eq. (rE), with tau_j N_a = ``swimmer_steps`` * dt."""
+    return -lam_norm * (swimmer_steps * dt) / T_max
+
+
+@njit(cache=True)
+def total_reward(r_lambda, r_E, beta):
+    """r_tot = r_lambda + beta r_E, Eqs. (rtot) and (totreward): numba scalars, or NumPy arrays from Python."""
+    return r_lambda + beta * r_E
