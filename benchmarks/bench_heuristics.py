@@ -45,7 +45,7 @@ def realizations_only(params: ControlParams, n_flows: int, seed: int = 0) -> flo
     amps = np.empty((params.n_steps + 1, fp.sigma.size, 2))
     G, Phi, Psi = np.empty((J, 2, 2)), np.empty((J, 2, 2)), np.empty((J, 2, 2))
     t0 = time.perf_counter()
-    for b, first, count in blocks(n_flows, block=BLOCK):
+    for b, _first, count in blocks(n_flows, block=BLOCK):
         rng = block_generator(seed, "validation", b)
         for _ in range(count):
             x0, y0, _theta = draw_realization(rng, fp.L, fp.sigma, fp.decay, fp.noise, amps)

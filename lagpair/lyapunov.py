@@ -637,7 +637,7 @@ def tracer_paths(amps, starts, flow: FlowParams | None = None, integrator: str =
 def _realizations(samples, seed, n_steps, fp):
     """Yield (x0, y0, theta, amps) of realizations 0.. of stream "lyapunov" (draw_realization order)."""
     amps = np.empty((n_steps + 1, fp.sigma.size, 2))
-    for b, first, count in blocks(samples):
+    for b, _first, count in blocks(samples):
         rng = block_generator(seed, "lyapunov", b)
         for _ in range(count):
             x0, y0, theta = draw_realization(rng, fp.L, fp.sigma, fp.decay, fp.noise, amps)

@@ -86,7 +86,7 @@ def pair_episode_reference(amps, k, dt, x0, y0, theta, delta0, policy, direction
     def vel(A, X):
         return velocity_gradient_reference(A, X, k)[0]
 
-    for j, m in enumerate(steps):
+    for m in steps:
         d = np.linalg.norm(R)
         e, perp = R / d, np.array([-R[1], R[0]]) / d
         du = (vel(amps[n], X1 + R) - vel(amps[n], X1)) / d
