@@ -1,12 +1,15 @@
 # The two commands of the README:  make book  (set up + build the HTML book)  and  make test  (every test).
 # Both create the virtual environment .venv from requirements.txt on first use.
+# make check is a contributor's quick loop: the linter and the package tests not marked slow (under a minute).
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.lagpair-installed
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: book test test-package test-notebooks test-book lab bench execute paper clean
+LINT_PATHS := lagpair tests benchmarks tools book/_ext
+
+.PHONY: book test check lint test-package test-notebooks test-book lab bench execute paper clean
 
 $(STAMP): requirements.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -18,7 +21,13 @@ book: $(STAMP)
 	$(BIN)/jupyter-book build .
 	@echo "open _build/html/index.html"
 
-test: test-package test-notebooks test-book
+test: lint test-package test-notebooks test-book
+
+check: lint
+	$(BIN)/python -m pytest tests -q -p no:cacheprovider -m "not slow"
+
+lint: $(STAMP)
+	$(BIN)/ruff check $(LINT_PATHS)
 
 test-package: $(STAMP)
 	$(BIN)/python -m pytest tests -q -p no:cacheprovider

@@ -162,6 +162,7 @@ def test_bad_input(kwargs, name):
         learn_reference(**kwargs)
 
 
+@pytest.mark.slow
 def test_small_learning_run_improves_on_passive_and_nearly_matches_naive():
     # 16,000 episodes at tau = 0.3, beta = 0 (about 6 s), with the barely optimistic Q0 = 0, which drains
     # fastest (the default Q0 = 1 needs ~20,000 episodes more; chapter 6 compares them).  The greedy policy
