@@ -38,7 +38,7 @@ execute: $(STAMP)
 	for nb in book/*.ipynb; do echo "== $$nb"; $(BIN)/jupyter nbconvert --to notebook --execute --inplace --ExecutePreprocessor.timeout=600 $$nb || exit 1; done
 
 paper: $(STAMP)
-	$(BIN)/python -m lagpair.protocol --episodes 50000 --seeds 100 --validate 100000 --out results/morl_tau0.3.npz
+	$(BIN)/python -m lagpair study --scale paper --out results/morl_tau0.3.npz
 
 bench: $(STAMP)
 	for b in benchmarks/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done

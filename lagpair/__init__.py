@@ -16,14 +16,19 @@ linear      the exact linearized (tangent) model of the controlled pair
 pair        the two-particle model of Eq. (dynamics)
 policies    naive, passive, the 81 reduced heuristics; policy tables
 evaluation  many policies on the same flows: rewards, standard errors, paired differences
+stats       mean and stderr, paired differences, streaming co-moments, line fits, jackknife
 pareto      dominance, non-dominated fronts, hypervolume
 heuristics  the 81 heuristics at one or several decision times
 theory      the tau -> 0 analysis of Sec. 4.2
 learning    tabular Q-learning with scalarized rewards (Appendix A)
-protocol    the learning protocol of Sec. 3: betas x seeds, validation, best policies
+config      StudyConfig: the one run configuration of a MORL study (and its named scales)
+parallel    spreading independent tasks over processes
+scoring     validating learned policies with the 81 heuristics on common flows
+protocol    the learning protocol of Sec. 3: the Study, run_study
+claims      the paper's claims about the learned policies (Sec. 4.1), checked on a Study
 plots       the figures of the book
 widgets     ipywidgets explorers around the figures
-cli         the command line: ``python -m lagpair --help``
+cli         the command line: ``python -m lagpair --help`` (learn, study, bench, ...)
 """
 
 __version__ = "0.1.0"

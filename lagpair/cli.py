@@ -1,16 +1,23 @@
-"""The command line: ``python -m lagpair {lyapunov,heuristics,evaluate,learn} ...``.
+"""The command line: ``python -m lagpair {lyapunov,heuristics,evaluate,learn,study,bench} ...``.
 
 Each subcommand calls one function of the package and prints either one JSON
-object (``--json``) or a readable summary.  Bad input -- from argparse or from
-the package's validation layer (a ValueError) -- prints one line
-``lagpair: error: ...`` on stderr and exits with status 2.
+object (``--json``) or a readable summary.  The options of ``learn`` and
+``study`` are built from the fields of :class:`lagpair.config.StudyConfig` and
+their help, so the command line, the defaults and the saved record of a run
+are one object.  Bad input -- from argparse or from the package's validation
+layer (a ValueError) -- prints one line ``lagpair: error: ...`` on stderr and
+exits with status 2.
 """
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import time
+
+from .config import SCALES, StudyConfig
+from .validation import check_finite, check_int
 
 EXIT_USAGE = 2
 
@@ -64,8 +71,6 @@ def _evaluate(args):
         table = policies.passive()
     else:
         table = policies.load_policy(args.policy)
-    from .validation import check_finite, check_int
-
     check_int("--episodes", args.episodes, 1)
     check_finite("--beta", args.beta)
     params = ControlParams(tau=args.tau)
@@ -84,16 +89,57 @@ def _evaluate(args):
     return out, text
 
 
+def _config_changes(args, skip=()) -> dict:
+    """The StudyConfig fields given on the command line (options left out are None)."""
+    return {f.name: getattr(args, f.name) for f in dataclasses.fields(StudyConfig)
+            if f.name not in skip and getattr(args, f.name, None) is not None}
+
+
+def _add_config_options(parser, skip=(), defaults: StudyConfig | None = None):
+    """One option per StudyConfig field (``--T-max`` for T_max), with the field's help and default."""
+    defaults = StudyConfig() if defaults is None else defaults
+    for f in dataclasses.fields(StudyConfig):
+        if f.name in skip:
+            continue
+        default = getattr(defaults, f.name)
+        kind = f.metadata.get("type", type(default))
+        extra = {"nargs": "+", "type": float} if kind is tuple else {"type": kind}
+        shown = "auto" if default is None else (" ".join(f"{v:g}" for v in default) if kind is tuple else default)
+        text = f"{f.metadata['help']} (default: {shown})".replace("%", "%%")
+        parser.add_argument("--" + f.name.replace("_", "-"), dest=f.name, default=None, help=text,
+                            metavar=f.name.upper(), **extra)
+
+
 def _learn(args):
     from .protocol import learn_study
 
-    out = learn_study(tau=args.tau, beta=args.beta, episodes=args.episodes, seeds=args.seeds,
-                      validate=args.validate, seed=args.seed)
+    out = learn_study(StudyConfig(**_config_changes(args), betas=(args.beta,)))
     b, n = out["best"], out["naive"]
-    text = (f"best learned policy at tau = {args.tau:g}, beta = {args.beta:g} ({args.seeds} runs of {args.episodes} "
-            f"episodes, validated on {args.validate} flows): <R_tot> = {b['R_tot']:+.4f} +- {b['R_tot_stderr']:.4f}; "
-            f"naive {n['R_tot']:+.4f} +- {n['R_tot_stderr']:.4f}; policy {b['policy']}")
+    text = (f"best learned policy at tau = {out['tau']:g}, beta = {out['beta']:g} ({out['seeds']} runs of "
+            f"{out['episodes']} episodes, validated on {out['validate']} flows): <R_tot> = {b['R_tot']:+.4f} +- "
+            f"{b['R_tot_stderr']:.4f}; naive {n['R_tot']:+.4f} +- {n['R_tot_stderr']:.4f}; policy {b['policy']}")
     return out, text
+
+
+def _study(args):
+    from .protocol import run_study
+
+    config = SCALES[args.scale](**_config_changes(args))
+    st = run_study(config)
+    path = st.save(args.out)
+    out = {"out": str(path), "timings": st.timings}
+    return out, json.dumps(out, allow_nan=False)
+
+
+def _bench(args):
+    try:
+        from . import bench
+    except ModuleNotFoundError as err:
+        if err.name != f"{__package__}.bench":
+            raise
+        raise ValueError("bench: lagpair.bench is not available in this installation") from None
+    out = bench.run_benchmarks(quick=args.quick)
+    return out, "\n".join(f"{key}: {value}" for key, value in out.items())
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -124,13 +170,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=_evaluate)
 
     p = sub.add_parser("learn", help="Q-learning runs at one beta, validated against naive and passive")
-    p.add_argument("--tau", type=float, default=0.3)
-    p.add_argument("--beta", type=float, default=0.0)
-    p.add_argument("--episodes", type=int, default=50_000)
-    p.add_argument("--seeds", type=int, default=4)
-    p.add_argument("--validate", type=int, default=20_000)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--beta", type=float, default=0.0, help="the weight beta of Eq. (totreward) (default: 0)")
+    _add_config_options(p, skip=("betas",))
     p.set_defaults(run=_learn)
+
+    p = sub.add_parser("study", help="Sec. 3's protocol over a beta grid; writes the study file the book loads",
+                       description="Run the learning protocol (runs x betas, validation with the 81 heuristics) "
+                                   "and save the Study (.npz with its configuration); prints one JSON line "
+                                   "with the output path and the timings.")
+    p.add_argument("--scale", choices=tuple(SCALES), default="book",
+                   help="named scale whose fields the other options change (default: book)")
+    p.add_argument("--out", required=True, help="the .npz file to write, e.g. results/morl_tau0.3.npz")
+    _add_config_options(p)
+    p.set_defaults(run=_study)
+
+    p = sub.add_parser("bench", help="speed of the kernels against the frozen baseline and the NumPy reference")
+    p.add_argument("--quick", action="store_true", help="a short run (a smoke test, not a measurement)")
+    p.set_defaults(run=_bench)
 
     for p in sub.choices.values():
         p.add_argument("--json", action="store_true", help="print one JSON object")

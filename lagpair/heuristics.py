@@ -3,7 +3,8 @@
 For a decision time tau, :func:`study` evaluates the 81 heuristic policies on
 the same flows (common random numbers, :func:`lagpair.evaluation.evaluate`)
 and returns a :class:`HeuristicStudy`: the means and standard errors of
-R_lambda and R_E, the Pareto front of the points (R_E, R_lambda), the lines
+R_lambda and R_E, the Pareto front of the objective vectors (R_lambda, R_E)
+(the order of the Gymnasium vector reward [r_lambda, r_E]), the lines
 <R_tot>(beta) = <R_lambda> + beta <R_E> (Eq. totreward) and the best heuristic
 for each beta.  :func:`study_taus` does it for several taus (Fig. 7) on the
 same flows: the flow realizations do not depend on tau.
@@ -24,21 +25,15 @@ import numpy as np
 from .evaluation import MODELS, Evaluation, evaluate
 from .params import ControlParams
 from .pareto import hypervolume_2d, nondominated, supported
-from .policies import all_heuristics, heuristic_codes
+from .policies import NAIVE_ROW, PASSIVE_ROW, all_heuristics, heuristic_codes
 from .validation import check_choice, check_finite, check_int, check_seed
 
-__all__ = ["FIG7_TAUS", "NAIVE_CODE", "PASSIVE_CODE", "HeuristicStudy", "study", "study_taus", "heuristics_study"]
+__all__ = ["FIG7_TAUS", "HeuristicStudy", "study", "study_taus", "heuristics_study"]
 
 #: The decision times of the paper's Fig. 7.
 FIG7_TAUS = (0.01, 0.1, 0.3, 0.5, 1.0)
-NAIVE_CODE = (2, 2, 2, 2)
-PASSIVE_CODE = (0, 0, 0, 0)
 
 _CODES = heuristic_codes()
-
-
-def _code_index(code) -> int:
-    return int(np.flatnonzero(np.all(_CODES == np.asarray(code), axis=1))[0])
 
 
 @dataclass(frozen=True)
@@ -48,7 +43,9 @@ class HeuristicStudy:
     ``codes`` (81, 4): the action (0 passive, 1 one toward, 2 both toward) of each
     level of sigma_par, in the order of :func:`lagpair.policies.heuristic_codes`;
     ``evaluation``: the per-flow rewards (an :class:`~lagpair.evaluation.Evaluation`
-    of the 81 policies).  Points are rows (R_E, R_lambda): x = energy, y = separation.
+    of the 81 policies).  Points are objective vectors, rows (R_lambda, R_E), both
+    maximized (the order of :class:`lagpair.protocol.Study` and of the Gymnasium
+    vector reward); figures draw R_E on x and R_lambda on y.
     """
 
     codes: np.ndarray
@@ -78,11 +75,11 @@ class HeuristicStudy:
     # -- the points --------------------------------------------------------
     @property
     def naive_index(self) -> int:
-        return _code_index(NAIVE_CODE)
+        return NAIVE_ROW
 
     @property
     def passive_index(self) -> int:
-        return _code_index(PASSIVE_CODE)
+        return PASSIVE_ROW
 
     @property
     def R_lambda(self) -> np.ndarray:
@@ -104,8 +101,8 @@ class HeuristicStudy:
 
     @property
     def points(self) -> np.ndarray:
-        """(81, 2) array of (<R_E>, <R_lambda>), both to maximize."""
-        return np.column_stack([self.R_E, self.R_lambda])
+        """(81, 2) array of objective vectors (<R_lambda>, <R_E>), both to maximize."""
+        return np.column_stack([self.R_lambda, self.R_E])
 
     @property
     def front(self) -> np.ndarray:
@@ -118,7 +115,7 @@ class HeuristicStudy:
         return supported(self.points)
 
     def hypervolume(self, reference=None) -> float:
-        """Area dominated by the 81 points above ``reference`` (default: (min R_E, min R_lambda) of the 81)."""
+        """Area dominated by the 81 points above ``reference`` = (R_lambda, R_E) (default: the minima of the 81)."""
         pts = self.points
         ref = pts.min(axis=0) if reference is None else reference
         return hypervolume_2d(pts, ref)

@@ -1,8 +1,11 @@
 """Pareto dominance, the non-dominated front and the 2-objective hypervolume (paper Sec. 3, Fig. 3).
 
-Both objectives are MAXIMIZED, as in the paper: a point is a row
-``(R_E, R_lambda)`` (x = energy reward, y = separation reward; both are <= 0 and
-larger is better).  The functions work for any two objectives to maximize.
+Both objectives are MAXIMIZED, as in the paper.  In the package a point is an
+objective vector, a row ``(R_lambda, R_E)`` (the order of the Gymnasium vector
+reward [r_lambda, r_E]; both are <= 0 and larger is better), and figures draw
+R_E on x and R_lambda on y.  The functions below do not depend on the order:
+they work for any two objectives to maximize (the reference point of the
+hypervolume is given in the same order as the points).
 
 These are written by hand because chapter 4 teaches them; ``tests/test_pareto.py``
 checks them against :mod:`moocore` (which minimizes: the tests negate).

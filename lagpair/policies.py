@@ -24,6 +24,10 @@ __all__ = [
     "heuristic",
     "heuristic_codes",
     "all_heuristics",
+    "NAIVE_CODE",
+    "PASSIVE_CODE",
+    "NAIVE_ROW",
+    "PASSIVE_ROW",
     "check_policy",
     "load_policy",
     "save_policy",
@@ -89,6 +93,14 @@ def heuristic_codes() -> np.ndarray:
 def all_heuristics() -> np.ndarray:
     """The 81 reduced heuristic policies, shape (81, 16), in the order of :func:`heuristic_codes`."""
     return np.stack([heuristic(c) for c in heuristic_codes()])
+
+
+#: The heuristic codes of the two baselines (Sec. 2.3).
+NAIVE_CODE = (2, 2, 2, 2)
+PASSIVE_CODE = (0, 0, 0, 0)
+#: Their rows among the 81 heuristics (order of :func:`heuristic_codes`): naive and passive ARE two of the 81.
+NAIVE_ROW = int(np.flatnonzero(np.all(heuristic_codes() == np.asarray(NAIVE_CODE), axis=1))[0])
+PASSIVE_ROW = int(np.flatnonzero(np.all(heuristic_codes() == np.asarray(PASSIVE_CODE), axis=1))[0])
 
 
 def load_policy(path) -> np.ndarray:

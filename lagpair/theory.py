@@ -25,10 +25,10 @@ heuristics (passive, one toward, both toward) the relative velocity is
           \qquad \beta_c = f/\lambda_{norm}.
 
 This module computes the time budget along episodes (a numba kernel and its
-NumPy reference), the formulas above, a weighted least-squares line fit of the
-heuristic points with two kinds of error bars, and, for finite tau, the
-"memory" of the separation direction that explains why a push frozen for a
-time tau stops paying when tau is of order 1/lambda or larger.
+NumPy reference), the formulas above, and, for finite tau, the "memory" of the
+separation direction that explains why a push frozen for a time tau stops
+paying when tau is of order 1/lambda or larger.  The line fit of the heuristic
+points with its two kinds of error bars is :func:`lagpair.stats.fit_line_flows`.
 """
 from __future__ import annotations
 
@@ -43,7 +43,8 @@ from .linear import allocate_realization, interval_maps, linear_decision, linear
 from .params import ControlParams
 from .policies import check_policies
 from .sampling import BLOCK, block_generator, blocks, draw_realization
-from .validation import check_finite, check_int, check_nonnegative, check_positive, check_seed
+from .stats import mean_stderr
+from .validation import check_finite, check_int, check_multiple, check_nonnegative, check_positive, check_seed
 
 __all__ = [
     "episode_times",
@@ -56,9 +57,6 @@ __all__ = [
     "linear_law",
     "beta_c",
     "R_tot_linear",
-    "LineFit",
-    "fit_line",
-    "fit_line_flows",
     "swimming_efficiency",
     "DirectionMemory",
     "direction_memory",
@@ -257,116 +255,6 @@ def R_tot_linear(R_E, beta: float, lam: float, f: float, lam_norm: float):
 
 
 # ---------------------------------------------------------------------------
-# line fits
-# ---------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class LineFit:
-    """y = slope * x + intercept, with standard errors and the method that gave them.
-
-    method "wls": weighted least squares with the points taken as independent
-    (closed form; errors from the sigma_i as given, not rescaled by chi2);
-    method "jackknife": the same estimator, errors from deleting groups of flows
-    (valid when the points are correlated, as on common random numbers).
-    chi2 is the weighted sum of squared residuals, dof = n_points - 2.
-    """
-
-    slope: float
-    intercept: float
-    slope_err: float
-    intercept_err: float
-    chi2: float
-    dof: int
-    method: str
-
-    def __call__(self, x):
-        return self.slope * np.asarray(x) + self.intercept
-
-
-def _wls(x, y, sigma):
-    """Closed-form weighted least squares (exact, unlike an iterative optimizer): slope, intercept, cov, chi2."""
-    w = 1.0 / sigma**2
-    S, Sx, Sy = w.sum(), (w * x).sum(), (w * y).sum()
-    xc = x - Sx / S  # centred, to avoid cancellation
-    Sxx = (w * xc * xc).sum()
-    slope = (w * xc * y).sum() / Sxx
-    intercept = (Sy - slope * Sx) / S
-    # covariance of (slope, intercept) for independent errors sigma
-    x_mean = Sx / S
-    cov = np.array([[1.0 / Sxx, -x_mean / Sxx], [-x_mean / Sxx, 1.0 / S + x_mean**2 / Sxx]])
-    chi2 = float(np.sum(w * (y - slope * x - intercept) ** 2))
-    return float(slope), float(intercept), cov, chi2
-
-
-def _check_xy(x, y, sigma=None):
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    if x.ndim != 1 or x.shape != y.shape or x.size < 3:
-        raise ValueError(f"x and y must be 1-d arrays of the same length >= 3, got shapes {x.shape}, {y.shape}")
-    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
-        raise ValueError("x and y must be finite")
-    if np.ptp(x) == 0:
-        raise ValueError("x must not be constant (the slope is undefined)")
-    if sigma is None:
-        return x, y, None
-    sigma = np.broadcast_to(np.asarray(sigma, dtype=float), x.shape)
-    if not (np.all(np.isfinite(sigma)) and np.all(sigma > 0)):
-        raise ValueError("sigma must be finite and > 0")
-    return x, y, sigma
-
-
-def fit_line(x, y, sigma) -> LineFit:
-    """Weighted least-squares line through points (x_i, y_i) with errors sigma_i on y, taken independent."""
-    x, y, sigma = _check_xy(x, y, sigma)
-    slope, intercept, cov, chi2 = _wls(x, y, sigma)
-    return LineFit(slope, intercept, float(np.sqrt(cov[0, 0])), float(np.sqrt(cov[1, 1])), chi2, x.size - 2, "wls")
-
-
-def fit_line_flows(R_E, R_lambda, n_groups: int = 32, baseline=None) -> LineFit:
-    """Line <R_lambda>_p = slope <R_E>_p + intercept through P policies evaluated on the same V flows.
-
-    ``R_E``, ``R_lambda`` are per-flow arrays (P, V).  The estimate is the WLS
-    fit of the means weighted by the stderrs of <R_lambda> (as :func:`fit_line`);
-    its errors come from a delete-a-group jackknife over ``n_groups`` contiguous
-    groups of flows, with the weights held fixed.  Unlike the WLS errors they
-    account for the strong correlation between policies (common random
-    numbers) and for the noise in <R_E>.
-
-    ``baseline`` (V,), optional: per-flow values subtracted from every row of
-    R_lambda before fitting (e.g. the passive R_lambda of the same flows).  The
-    slope and the weights are unchanged; the intercept becomes the paired
-    offset to the baseline, and its jackknife error that of a paired difference.
-    """
-    R_E = np.asarray(R_E, dtype=float)
-    R_lambda = np.asarray(R_lambda, dtype=float)
-    if R_E.ndim != 2 or R_E.shape != R_lambda.shape:
-        raise ValueError(f"R_E and R_lambda must be per-flow arrays of the same shape (P, V), got {R_E.shape}, "
-                         f"{R_lambda.shape}")
-    P, V = R_E.shape
-    n_groups = check_int("n_groups", n_groups, 2, V)
-    sigma = R_lambda.std(axis=1, ddof=1) / np.sqrt(V)
-    if baseline is not None:
-        baseline = np.asarray(baseline, dtype=float)
-        if baseline.shape != (V,) or not np.all(np.isfinite(baseline)):
-            raise ValueError(f"baseline must be a finite per-flow array of shape ({V},), got {baseline.shape}")
-        R_lambda = R_lambda - baseline[None, :]
-    x, y = R_E.mean(axis=1), R_lambda.mean(axis=1)
-    x, y, sigma = _check_xy(x, y, sigma)
-    slope, intercept, _, chi2 = _wls(x, y, sigma)
-    edges = np.linspace(0, V, n_groups + 1).astype(int)
-    sum_x, sum_y = R_E.sum(axis=1), R_lambda.sum(axis=1)
-    estimates = np.empty((n_groups, 2))
-    for g in range(n_groups):
-        lo, hi = edges[g], edges[g + 1]
-        m = V - (hi - lo)
-        xg = (sum_x - R_E[:, lo:hi].sum(axis=1)) / m
-        yg = (sum_y - R_lambda[:, lo:hi].sum(axis=1)) / m
-        estimates[g, 0], estimates[g, 1], _, _ = _wls(xg, yg, sigma)
-    var = (n_groups - 1) / n_groups * np.sum((estimates - estimates.mean(axis=0)) ** 2, axis=0)
-    return LineFit(slope, intercept, float(np.sqrt(var[0])), float(np.sqrt(var[1])), chi2, P - 2, "jackknife")
-
-
-# ---------------------------------------------------------------------------
 # finite tau: how much of the ideal gain a frozen push delivers
 # ---------------------------------------------------------------------------
 
@@ -390,9 +278,8 @@ def swimming_efficiency(evaluation: Evaluation, i: int, passive_index: int):
         raise ValueError(f"policy {i} never swims: its efficiency is undefined")
     eta = G / D
     # ratio of means: per-flow linearization eta_v = (gain_v - eta ideal_v) / D
-    V = gain.size
-    se = float(np.std((gain - eta * ideal) / D, ddof=1) / np.sqrt(V)) if V > 1 else float("nan")
-    return float(eta), se
+    _, se = mean_stderr((gain - eta * ideal) / D)
+    return float(eta), float(se)
 
 
 @dataclass(frozen=True)
@@ -436,8 +323,6 @@ class DirectionMemory:
 
 
 def _check_lag(tau, dt, s_max) -> int:
-    from .validation import check_multiple
-
     m = check_multiple("tau", tau, dt)
     if m * dt > s_max + 1e-12:
         raise ValueError(f"tau must be <= s_max = {s_max} of the direction memory, got {tau!r}")
@@ -490,13 +375,14 @@ def direction_memory(params: ControlParams | None = None, n_flows: int = 256, se
     # angle turned in each dt step: n(t) x n(t + dt) = sin(angle)
     cross = n[:, :-1, 0] * n[:, 1:, 1] - n[:, :-1, 1] * n[:, 1:, 0]
     turning = np.arcsin(np.clip(cross, -1.0, 1.0)) / fp.dt
-    root = np.sqrt(n_flows)
+    alignment, alignment_err = mean_stderr(per_flow_align, axis=1)
+    push, push_err = mean_stderr(per_flow_push, axis=1)
     return DirectionMemory(
         lags=np.arange(S + 1) * fp.dt,
-        alignment=per_flow_align.mean(axis=1),
-        alignment_err=per_flow_align.std(axis=1, ddof=1) / root,
-        push=per_flow_push.mean(axis=1),
-        push_err=per_flow_push.std(axis=1, ddof=1) / root,
+        alignment=alignment,
+        alignment_err=alignment_err,
+        push=push,
+        push_err=push_err,
         n_flows=n_flows,
         turning_rms=float(np.sqrt(np.mean(turning**2))),
         growth_rate=float(log_r[:, -1].mean() / params.T_max),

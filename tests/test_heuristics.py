@@ -7,10 +7,11 @@ import pytest
 from lagpair import policies
 from lagpair.conventions import F_SWIM, LAMBDA_NORM
 from lagpair.evaluation import evaluate
-from lagpair.heuristics import NAIVE_CODE, PASSIVE_CODE, heuristics_study, study, study_taus
+from lagpair.heuristics import heuristics_study, study, study_taus
 from lagpair.params import ControlParams
 from lagpair.pareto import dominates
-from lagpair.theory import fit_line_flows
+from lagpair.policies import NAIVE_CODE, PASSIVE_CODE
+from lagpair.stats import fit_line_flows
 
 FIELDS = {"policy", "R_lambda", "R_E", "R_lambda_stderr", "R_E_stderr"}
 
@@ -37,7 +38,7 @@ def test_json_shape_and_fields(small):
 
 
 def test_front_indices_are_exactly_the_nondominated(small):
-    pts = np.array([[p["R_E"], p["R_lambda"]] for p in small["policies"]])
+    pts = np.array([[p["R_lambda"], p["R_E"]] for p in small["policies"]])  # objective vectors
     front = set(small["pareto"])
     assert front and sorted(front) == small["pareto"]
     for i in range(81):

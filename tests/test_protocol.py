@@ -4,21 +4,23 @@ import json
 import numpy as np
 import pytest
 
+from lagpair.config import StudyConfig
 from lagpair.evaluation import evaluate
-from lagpair.policies import all_heuristics, naive, passive
-from lagpair.protocol import (NAIVE_ROW, PASSIVE_ROW, Study, learn_study, morl_study, validate_policies)
+from lagpair.policies import NAIVE_ROW, PASSIVE_ROW, all_heuristics, naive, passive
+from lagpair.protocol import Study, learn_study, morl_study, run_study
+from lagpair.scoring import validate_policies
 
 SMALL = dict(tau=0.3, episodes=600, seeds=3, validate=700, seed=4)
 
 
 @pytest.fixture(scope="module")
 def study():
-    return morl_study(betas=[0.0, 0.3, 1.0], n_jobs=1, **SMALL)
+    return run_study(StudyConfig(betas=(0.0, 0.3, 1.0), jobs=1, **SMALL))
 
 
 @pytest.fixture(scope="module")
 def one_beta():
-    return learn_study(beta=0.3, n_jobs=1, **SMALL)
+    return learn_study(beta=0.3, jobs=1, **SMALL)
 
 
 def test_learn_study_json_fields(one_beta):
@@ -66,7 +68,7 @@ def test_figures_are_those_of_evaluate_on_the_validation_flows(one_beta):
 
 
 def test_reproducible_and_independent_of_n_jobs(study):
-    again = morl_study(betas=[0.0, 0.3, 1.0], n_jobs=2, **SMALL)
+    again = morl_study(betas=[0.0, 0.3, 1.0], jobs=2, **SMALL)
     for name in ("policies", "Q", "learned_R_tot", "learned_R_tot_stderr", "minus_heuristics", "heuristic_mean"):
         np.testing.assert_allclose(getattr(study, name), getattr(again, name), rtol=1e-12, atol=1e-15)
     assert np.array_equal(study.best_run, again.best_run)
@@ -108,7 +110,11 @@ def test_save_load_roundtrip(study, tmp_path):
     path = study.save(tmp_path / "s.npz")
     back = Study.load(path)
     assert back.summary() == study.summary()
+    assert back.config == study.config and back.curve_bin == study.curve_bin
     np.testing.assert_array_equal(back.curves, study.curves)
+    with np.load(path, allow_pickle=False) as data:  # the configuration is stored as JSON, with the versions
+        meta = json.loads(str(data["meta"]))
+    assert meta["config"] == study.config.to_dict() and "lagpair" in meta and "format" in meta
     with pytest.raises(ValueError, match="does not exist"):
         Study.load(tmp_path / "missing.npz")
 
@@ -122,18 +128,18 @@ def test_save_load_roundtrip(study, tmp_path):
     ({"tau": 0.305}, "tau"),
 ])
 def test_bad_input(kwargs, name):
-    args = dict(beta=0.0, episodes=10, seeds=1, validate=10, seed=0, n_jobs=1)
+    args = dict(beta=0.0, episodes=10, seeds=1, validate=10, seed=0, jobs=1)
     args.update(kwargs)
     with pytest.raises(ValueError, match=name):
         learn_study(**args)
 
 
 def test_chunked_moments_combine_exactly(monkeypatch):
-    from lagpair import protocol
+    from lagpair import scoring
 
     pols = np.stack([all_heuristics()[5], all_heuristics()[70]])
     whole = validate_policies(pols, n_flows=600, seed=3)
-    monkeypatch.setattr(protocol, "CHUNK", 256)  # 3 chunks: 256, 256, 88 flows
+    monkeypatch.setattr(scoring, "CHUNK", 256)  # 3 chunks: 256, 256, 88 flows
     parts = validate_policies(pols, n_flows=600, seed=3, n_jobs=1)
     for name in ("mean", "M2", "h_mean", "h_M2", "cross"):
         np.testing.assert_allclose(getattr(parts, name), getattr(whole, name), rtol=1e-10, atol=1e-10)
@@ -148,9 +154,10 @@ def test_chunked_moments_combine_exactly(monkeypatch):
 
 
 def test_claims_consistent_with_the_study(study):
-    from lagpair.protocol import _verdict, claims, claims_report
+    from lagpair.claims import _verdict, claims, claims_report
 
     c = claims(study)
+    assert c["config"] == study.config.to_dict()
     assert c["beta0_vs_naive"]["R_tot"] == pytest.approx(study.best_minus(0, NAIVE_ROW)["R_tot"])
     for b, row in enumerate(c["vs_best_heuristic"]):
         mt, _ = study.heuristic_R_tot(study.betas[b])
@@ -160,3 +167,24 @@ def test_claims_consistent_with_the_study(study):
     assert _verdict(0.4, 0.1, 3) == "better" and _verdict(-0.4, 0.1, 3) == "worse"
     assert _verdict(0.2, 0.1, 3) == "equal within error" and _verdict(0.0, 0.0, 3) == "identical"
     assert "beta = 0" in claims_report(study)
+
+
+def test_learn_study_carries_its_config(one_beta):
+    cfg = StudyConfig.from_dict(one_beta["config"])
+    assert cfg.betas == (0.3,) and cfg.episodes == SMALL["episodes"] and cfg.jobs == 1
+    assert one_beta["beta"] == 0.3 and one_beta["seeds"] == SMALL["seeds"]
+
+
+def test_learn_study_needs_one_beta():
+    with pytest.raises(ValueError, match="betas"):
+        learn_study(StudyConfig(betas=(0.0, 0.3), episodes=10, seeds=1, validate=10, jobs=1))
+
+
+def test_study_reads_its_physics_from_its_config():
+    st = run_study(StudyConfig(betas=(0.0,), episodes=20, seeds=1, validate=64, jobs=1, f=0.35))
+    assert st.params.f == 0.35 and st.config.f == 0.35
+    # naive swims with both agents all the time: R_E = -2 lam_norm, whatever f
+    assert st.heuristic_mean[NAIVE_ROW, 1] == pytest.approx(-2 * st.config.lam_norm)
+    from lagpair.claims import claims
+
+    assert claims(st)["beta_c"] == pytest.approx(0.35 / st.config.lam_norm)

@@ -1,4 +1,4 @@
-"""The tau -> 0 analysis of lagpair.theory: time budget kernel, Sec. 4.2 identities, line fits."""
+"""The tau -> 0 analysis of lagpair.theory: time budget kernel, Sec. 4.2 identities (line fits: test_stats.py)."""
 import numpy as np
 import pytest
 
@@ -11,8 +11,6 @@ from lagpair.theory import (
     R_tot_linear,
     beta_c,
     direction_memory,
-    fit_line,
-    fit_line_flows,
     lambda_c_estimate,
     linear_law,
     swimming_efficiency,
@@ -80,47 +78,6 @@ def test_formulas():
         beta_c(f, 0.0)
     with pytest.raises(ValueError, match="f must"):
         lambda_c_estimate(0.0, 1.0, lam, -0.1, T_MAX)
-
-
-def test_fit_line_recovers_a_known_line():
-    rng = np.random.default_rng(3)
-    x = np.linspace(-3, 0, 81)
-    sigma = np.full_like(x, 0.01)
-    fits = [fit_line(x, -1.4 - 0.5 * x + sigma * rng.standard_normal(x.size), sigma) for _ in range(200)]
-    slopes = np.array([fi.slope for fi in fits])
-    # the WLS error is the spread of the estimate over repetitions (within 20 % for 200 repetitions)
-    assert slopes.std() == pytest.approx(fits[0].slope_err, rel=0.2)
-    assert abs(slopes.mean() + 0.5) < 4 * fits[0].slope_err / np.sqrt(len(fits))
-    assert fits[0].dof == 79
-    # the closed form agrees with scipy's weighted fit and its unscaled covariance
-    from scipy.optimize import curve_fit
-
-    y = -1.4 - 0.5 * x + sigma * rng.standard_normal(x.size)
-    ours = fit_line(x, y, sigma)
-    popt, pcov = curve_fit(lambda t, a, b: a * t + b, x, y, sigma=sigma, absolute_sigma=True)
-    np.testing.assert_allclose([ours.slope, ours.intercept], popt, rtol=1e-6)
-    np.testing.assert_allclose([ours.slope_err, ours.intercept_err], np.sqrt(np.diag(pcov)), rtol=1e-6)
-    with pytest.raises(ValueError, match="sigma"):
-        fit_line(x, x, 0.0)
-    with pytest.raises(ValueError, match="same length"):
-        fit_line(x, x[:-1], 1.0)
-
-
-def test_jackknife_sees_a_common_offset_that_wls_misses():
-    # P points on an exact line, plus a per-flow offset common to every point: the slope is exact,
-    # the intercept carries the offset's stderr, which WLS (points taken independent) underestimates
-    rng = np.random.default_rng(4)
-    P, V = 80, 2000
-    x_flows = -rng.random((P, 1)) * 3 + 0.1 * rng.standard_normal((P, V))
-    offset = 0.5 * rng.standard_normal(V)
-    y_flows = -1.4 - 0.5 * x_flows + offset[None, :]
-    jk = fit_line_flows(x_flows, y_flows, n_groups=40)
-    assert jk.slope == pytest.approx(-0.5, abs=1e-9)
-    expected = offset.std(ddof=1) / np.sqrt(V)
-    assert jk.intercept_err == pytest.approx(expected, rel=0.35)
-    assert abs(jk.intercept - (-1.4 + offset.mean())) < 1e-9
-    wls = fit_line(x_flows.mean(axis=1), y_flows.mean(axis=1), y_flows.std(axis=1, ddof=1) / np.sqrt(V))
-    assert wls.intercept_err < 0.5 * jk.intercept_err
 
 
 def test_swimming_efficiency_is_one_on_the_line():

@@ -23,6 +23,7 @@ from matplotlib import animation
 from .. import conventions as cv
 from ..flow import FlowParams, ou_series, velocity_gradient_reference, velocity_grid, vorticity_grid
 from ..sampling import block_generator
+from ..stats import mean_stderr
 from ..validation import check_int, check_positive, check_seed
 
 __all__ = [
@@ -195,9 +196,8 @@ def flow_statistics(params: FlowParams = FlowParams(), samples: int = 4000, seed
     k = 2 * np.pi / params.L
 
     def stat(x, promise, name):
-        per_sample = x.mean(axis=-1)
-        return {"name": name, "mean": float(per_sample.mean()),
-                "stderr": float(per_sample.std(ddof=1) / np.sqrt(samples)), "promise": float(promise)}
+        mean, stderr = mean_stderr(x.mean(axis=-1))  # over the independent samples
+        return {"name": name, "mean": float(mean), "stderr": float(stderr), "promise": float(promise)}
 
     rows = [
         stat(ux**2, params.u_rms**2, r"$\langle u_x^2\rangle$"),
@@ -207,9 +207,7 @@ def flow_statistics(params: FlowParams = FlowParams(), samples: int = 4000, seed
         stat(u0[..., 2], 0.0, r"$\langle G_{xx}\rangle$"),
     ]
     prod = fields[:, :, :, 0] * fields[:, :1, :, 0] / params.u_rms**2  # (samples, lags, points)
-    per_sample = prod.mean(axis=2)
-    corr = per_sample.mean(0)
-    corr_se = per_sample.std(axis=0, ddof=1) / np.sqrt(samples)
+    corr, corr_se = mean_stderr(prod.mean(axis=2), axis=0)
     return {"rows": rows, "lags": lags * params.dt, "corr": corr, "corr_stderr": corr_se,
             "corr_promise": np.exp(-lags * params.dt / params.tau_f), "max_abs_trace": float(np.abs(trace).max()),
             "samples": samples, "points": points, "seed": seed, "params": params}
@@ -290,8 +288,7 @@ def separation_figure(hist: dict, lam: float | None = None, n_show: int = 12) ->
     for c, d0, logs in zip(colors, hist["delta0s"], hist["log_sep"]):
         for row in logs[:n_show]:
             ax.plot(t, row / np.log(10), color=c, lw=0.4, alpha=0.5)
-        mean = logs.mean(0)
-        se = logs.std(0, ddof=1) / np.sqrt(logs.shape[0])
+        mean, se = mean_stderr(logs, axis=0)
         ax.plot(t, mean / np.log(10), color=c, lw=2.2, label=rf"$\delta_0$ = {d0:.0e}: mean")
         ax.fill_between(t, (mean - 2 * se) / np.log(10), (mean + 2 * se) / np.log(10), color=c, alpha=0.3)
         if lam is not None:
@@ -344,8 +341,7 @@ def ftle_figure(gamma, lam: float | None = None, T_max: float = cv.T_MAX, horizo
     if two:
         ax = axes[1]
         h = np.asarray(horizons)
-        gm = gamma_T.mean(0)
-        gse = gamma_T.std(0, ddof=1) / np.sqrt(gamma_T.shape[0])
+        gm, gse = mean_stderr(gamma_T, axis=0)
         ax.errorbar(h, gm, yerr=2 * gse, fmt="o-", ms=3, color="tab:blue", label=r"mean $\gamma_T$ (2 stderr)")
         if lam is not None:
             ax.axhline(lam, color="k", ls="--", lw=1, label=r"$\lambda$")

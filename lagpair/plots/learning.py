@@ -11,8 +11,11 @@ import numpy as np
 from matplotlib.patches import FancyArrowPatch, Rectangle
 
 from ..actions import AGENT_DIRECTIONS
-from ..learning import LearningRun, counter_rotation
+from ..learning import LearningRun, counter_rotation, exploration_rate, learning_rate
+from ..pareto import nondominated
+from ..policies import NAIVE_ROW, PASSIVE_ROW, check_policy
 from ..states import N_LEVELS
+from ..theory import linear_law
 
 __all__ = [
     "running_mean",
@@ -118,27 +121,23 @@ def study_curve_figure(study, b: int, k: int | None = None, window: int = 1500, 
 
 
 def _front(study):
-    from ..pareto import nondominated
-
-    pts = np.vstack([study.learned_mean.reshape(-1, 2), study.heuristic_mean])  # rows (R_lambda, R_E)
-    idx = nondominated(pts[:, ::-1])  # pareto.py takes rows (R_E, R_lambda), both maximized
-    front = pts[idx]
+    """The Pareto front of all learned policies and the heuristics: objective vectors (R_lambda, R_E), by R_E."""
+    pts = np.vstack([study.learned_mean.reshape(-1, 2), study.heuristic_mean])
+    front = pts[nondominated(pts)]
     return front[np.argsort(front[:, 1])]
 
 
-def front_figure(study, lam: float | None = None, f: float | None = None, figsize=(8.5, 6)):
+def front_figure(study, lam: float | None = None, figsize=(8.5, 6)):
     """Fig. 5: <R_lambda> vs <R_E> of every learned policy, the best per beta, the 81 heuristics,
-    the tau -> 0 line <R_lambda> = -lambda - (f/lambda) <R_E> (Eq. linearity_Rlambda_Re) and the Pareto front.
+    the tau -> 0 line <R_lambda> = -lambda - (f/lam_norm) <R_E> (Eq. linearity_Rlambda_Re) and the Pareto front.
 
     ``lam`` defaults to minus the passive policy's validated <R_lambda> (the measured
-    Lyapunov exponent) and the slope uses the normalization constant of Eq. (rE).
-    Inset: relative improvement of the best learned <R_tot> over naive and over passive vs beta.
+    Lyapunov exponent); f and the normalization lam_norm of Eq. (rE) are those of the
+    study's configuration.  Inset: relative improvement of the best learned <R_tot>
+    over naive and over passive vs beta.
     """
-    from .. import conventions as cv
-    from ..protocol import NAIVE_ROW, PASSIVE_ROW
-
     lam = -float(study.heuristic_mean[PASSIVE_ROW, 0]) if lam is None else float(lam)
-    f = cv.F_SWIM if f is None else float(f)
+    config = study.config
     fig, ax = plt.subplots(figsize=figsize)
     lm = study.learned_mean
     ax.plot(lm[..., 1].ravel(), lm[..., 0].ravel(), "o", ms=5, mfc="none", mec=COLOR_LEARNED, alpha=0.6,
@@ -150,10 +149,12 @@ def front_figure(study, lam: float | None = None, f: float | None = None, figsiz
     for b, beta in enumerate(study.betas):
         ax.annotate(f"{beta:g}", (best[b, 1], best[b, 0]), xytext=(5, 4), textcoords="offset points", fontsize=7)
     for row, name, marker in ((NAIVE_ROW, "naive", "s"), (PASSIVE_ROW, "passive", "p")):
-        ax.plot(*study.heuristic_mean[row, ::-1], marker, ms=9, mfc="none", mec="k", mew=1.3)
-        ax.annotate(name, study.heuristic_mean[row, ::-1], xytext=(6, -10), textcoords="offset points", fontsize=8)
-    x = np.linspace(-2 * cv.LAMBDA_NORM, 0, 50)
-    ax.plot(x, -lam - (f / cv.LAMBDA_NORM) * x, "k--", lw=1, label=r"$\tau\to 0$: $-\lambda-(f/\lambda)R_E$")
+        R_l, R_E = study.heuristic_mean[row]
+        ax.plot(R_E, R_l, marker, ms=9, mfc="none", mec="k", mew=1.3)
+        ax.annotate(name, (R_E, R_l), xytext=(6, -10), textcoords="offset points", fontsize=8)
+    x = np.linspace(-2 * config.lam_norm, 0, 50)
+    ax.plot(x, linear_law(x, lam, config.f, config.lam_norm), "k--", lw=1,
+            label=r"$\tau\to 0$: $-\lambda-(f/\lambda)R_E$")
     front = _front(study)
     ax.plot(front[:, 1], front[:, 0], "--", color="tab:blue", lw=1.2, label="Pareto front")
     ax.set_xlabel(r"$\langle R_E\rangle$")
@@ -165,7 +166,7 @@ def front_figure(study, lam: float | None = None, f: float | None = None, figsiz
                                                                                   "vs passive")):
         rel = np.array([study.best_minus(b, row)["relative"] for b in range(study.betas.size)])
         se = np.array([study.best_minus(b, row)["R_tot_stderr"] for b in range(study.betas.size)])
-        base = np.abs(study.heuristic_mean[row, 0] + study.betas * study.heuristic_mean[row, 1])
+        base = np.abs([study.heuristic_R_tot(beta)[0][row] for beta in study.betas])
         ins.errorbar(study.betas, 100 * rel, yerr=100 * se / base, fmt=marker, color=color, ms=4, capsize=2,
                      label=name)
     ins.axhline(0, color="0.5", lw=0.8)
@@ -182,8 +183,6 @@ def R_tot_vs_beta_figure(study, ax=None, highlight=(), figsize=(7, 5)):
 
     ``highlight``: beta indices to circle (those whose tables are drawn).
     """
-    from ..protocol import NAIVE_ROW, PASSIVE_ROW
-
     own = ax is None
     if own:
         fig, ax = plt.subplots(figsize=figsize)
@@ -226,8 +225,6 @@ def policy_table(policy, ax=None, title: str | None = None, highlight: bool = Tr
     clockwise flow rotation and orange for the opposite counter-move
     (:func:`lagpair.learning.counter_rotation`).
     """
-    from ..policies import check_policy
-
     pol = check_policy(policy)
     own = ax is None
     if own:
@@ -323,8 +320,6 @@ def beta_panel_figure(study, b: int, figsize=(13, 4.2)):
 
 def schedules_figure(tau: float = 0.3, n_max: float = 2e5, figsize=(7, 3.6)):
     """Eqs. (alpha) and (eps): the learning rate and the exploration vs the visit counts, for tau."""
-    from ..learning import exploration_rate, learning_rate
-
     n = np.logspace(0, np.log10(n_max), 200)
     fig, ax = plt.subplots(figsize=figsize)
     ax.loglog(n, learning_rate(n, tau), label=r"$\alpha$ vs $n(s,a)$")

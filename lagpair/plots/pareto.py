@@ -3,8 +3,9 @@
 Every function takes results -- a :class:`lagpair.heuristics.HeuristicStudy`,
 a dict {tau: HeuristicStudy}, a :class:`lagpair.theory.TimeBudget`, ... -- and
 returns a matplotlib Figure whose title says which budget (flows, seed) made it.
-Points live in the plane x = <R_E>, y = <R_lambda>; both are maximized, so
-"better" is up and to the right.
+Points are objective vectors, rows (<R_lambda>, <R_E>) as everywhere in the
+package; they are drawn in the plane x = <R_E>, y = <R_lambda>.  Both are
+maximized, so "better" is up and to the right.
 """
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ..pareto import nondominated
+from ..theory import beta_c, lambda_c_estimate, linear_law
 from ..validation import check_finite, check_int, check_seed
 
 __all__ = [
@@ -55,8 +57,9 @@ def _plane_labels(ax):
 
 
 def _front_line(points, front, ax, **kw):
-    f = front[np.argsort(points[front, 0])]
-    return ax.plot(points[f, 0], points[f, 1], **kw)
+    """Join the ``front`` rows of ``points`` (R_lambda, R_E) in the (R_E, R_lambda) plane, by increasing R_E."""
+    f = front[np.argsort(points[front, 1])]
+    return ax.plot(points[f, 1], points[f, 0], **kw)
 
 
 def _uncontrolled_exponent(study):
@@ -69,7 +72,7 @@ def _tau0_line(ax, study, x_range, **kw):
     lam = _uncontrolled_exponent(study)
     x = np.linspace(*x_range, 2)
     kw = {"color": "black", "ls": "--", "lw": 1, **kw}
-    ax.plot(x, -lam - (p.f / p.lam_norm) * x, **kw)
+    ax.plot(x, linear_law(x, lam, p.f, p.lam_norm), **kw)
 
 
 # ---------------------------------------------------------------------------
@@ -77,22 +80,26 @@ def _tau0_line(ax, study, x_range, **kw):
 # ---------------------------------------------------------------------------
 
 def illustrative_points(n: int = 40, seed: int = 0) -> np.ndarray:
-    """``n`` made-up points (R_E, R_lambda) shaped like a heuristic cloud, for teaching Pareto dominance.
+    """``n`` made-up objective vectors (R_lambda, R_E) shaped like a heuristic cloud, for teaching Pareto dominance.
 
-    x uniform on [-3, 0]; y below a bent frontier -1.4 + 0.9 (1 - e^x) by an
+    R_E uniform on [-3, 0]; R_lambda below a bent frontier -1.4 + 0.9 (1 - e^R_E) by an
     exponential distance of mean 0.2.  Not a simulation.
     """
     n = check_int("n", n, 1)
     rng = np.random.default_rng(check_seed("seed", seed))
-    x = -3.0 * rng.random(n)
-    y = -1.4 + 0.9 * (1.0 - np.exp(x)) - rng.exponential(0.2, n)
-    return np.column_stack([x, y])
+    R_E = -3.0 * rng.random(n)
+    R_lambda = -1.4 + 0.9 * (1.0 - np.exp(R_E)) - rng.exponential(0.2, n)
+    return np.column_stack([R_lambda, R_E])
 
 
 def dominance_figure(points=None, seed: int = 0):
-    """Paper Fig. 3: (a) A and B dominate C but not each other; (b) the front of a cloud of points."""
+    """Paper Fig. 3: (a) A and B dominate C but not each other; (b) the front of a cloud of points.
+
+    ``points``: objective vectors, rows (R_lambda, R_E) (default: :func:`illustrative_points`).
+    """
     pts = illustrative_points(40, seed) if points is None else np.asarray(points, dtype=float)
     fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(10, 4.2), layout="constrained")
+    # panel (a) is drawn in the plane (x, y) = (R_E, R_lambda)
     A, B, C = np.array([-2.0, -0.75]), np.array([-0.8, -1.15]), np.array([-2.3, -1.3])
     lo = np.array([-3.2, -1.7])
     for P, name, color in ((A, "A", "tab:green"), (B, "B", "tab:purple")):
@@ -109,9 +116,9 @@ def dominance_figure(points=None, seed: int = 0):
     _plane_labels(ax_a)
     front = nondominated(pts)
     dominated = np.setdiff1d(np.arange(len(pts)), front)
-    ax_b.plot(pts[dominated, 0], pts[dominated, 1], "o", color="0.7", ms=6, label="dominated")
+    ax_b.plot(pts[dominated, 1], pts[dominated, 0], "o", color="0.7", ms=6, label="dominated")
     _front_line(pts, front, ax_b, color="black", lw=1, ls="-", zorder=1)
-    ax_b.plot(pts[front, 0], pts[front, 1], "o", color="black", ms=7, label="Pareto front (non-dominated)")
+    ax_b.plot(pts[front, 1], pts[front, 0], "o", color="black", ms=7, label="Pareto front (non-dominated)")
     ax_b.set(title=f"(b) the front of {len(pts)} illustrative points")
     ax_b.legend(loc="lower left", fontsize=8)
     _plane_labels(ax_b)
@@ -123,26 +130,27 @@ def dominance_figure(points=None, seed: int = 0):
 # ---------------------------------------------------------------------------
 
 def _draw_study(ax, study, *, errorbars=True, tau0_line=True, label_front=False, highlight=None):
-    pts = study.points
+    x, y = study.R_E, study.R_lambda
     front = study.front
     if errorbars:
-        ax.errorbar(pts[:, 0], pts[:, 1], xerr=study.R_E_stderr, yerr=study.R_lambda_stderr, fmt="none",
+        ax.errorbar(x, y, xerr=study.R_E_stderr, yerr=study.R_lambda_stderr, fmt="none",
                     ecolor="0.75", lw=0.8, zorder=1)
-    ax.plot(pts[:, 0], pts[:, 1], "^", color="0.35", ms=5, label="81 heuristics", zorder=2)
-    _front_line(pts, front, ax, color="black", lw=1, zorder=2)
-    ax.plot(pts[front, 0], pts[front, 1], "o", mfc="none", mec="black", ms=9, label="their Pareto front", zorder=3)
+    ax.plot(x, y, "^", color="0.35", ms=5, label="81 heuristics", zorder=2)
+    _front_line(study.points, front, ax, color="black", lw=1, zorder=2)
+    ax.plot(x[front], y[front], "o", mfc="none", mec="black", ms=9, label="their Pareto front", zorder=3)
     n, p = study.naive_index, study.passive_index
-    ax.plot(*pts[n], "s", color=COLOR_NAIVE, ms=9, label="naive (2222)", zorder=4)
-    ax.plot(*pts[p], "p", color=COLOR_PASSIVE, ms=11, label="passive (0000)", zorder=4)
+    ax.plot(x[n], y[n], "s", color=COLOR_NAIVE, ms=9, label="naive (2222)", zorder=4)
+    ax.plot(x[p], y[p], "p", color=COLOR_PASSIVE, ms=11, label="passive (0000)", zorder=4)
     if tau0_line:
-        lo = min(pts[:, 0].min(), -2 * study.params.lam_norm)
+        lo = min(x.min(), -2 * study.params.lam_norm)
         _tau0_line(ax, study, (lo - 0.1, 0.1), label=r"$\tau\to 0$ law, Eq. (linearity)")
     if label_front:
         for i in study.supported:
-            ax.annotate(code_label(study.codes[i]), pts[i], xytext=(6, 8), textcoords="offset points", fontsize=7,
-                        bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8}, zorder=6)
+            ax.annotate(code_label(study.codes[i]), (x[i], y[i]), xytext=(6, 8), textcoords="offset points",
+                        fontsize=7, bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8},
+                        zorder=6)
     if highlight is not None:
-        ax.plot(*pts[highlight], "*", color=COLOR_BEST, ms=18, mec="black", zorder=5,
+        ax.plot(x[highlight], y[highlight], "*", color=COLOR_BEST, ms=18, mec="black", zorder=5,
                 label=f"best at this beta: {code_label(study.codes[highlight])}")
     _plane_labels(ax)
 
@@ -227,11 +235,11 @@ def fronts_by_tau_figure(studies: dict, ax=None, tau0_line: bool = True):
     taus = sorted(studies)
     for k, tau in enumerate(taus):
         st = studies[tau]
-        pts, front = st.points, st.front
+        front = st.front
         color, marker = _TAU_COLORS[k % len(_TAU_COLORS)], _TAU_MARKERS[k % len(_TAU_MARKERS)]
-        ax.plot(pts[:, 0], pts[:, 1], marker, color=color, ms=3, alpha=0.45, zorder=1)
-        _front_line(pts, front, ax, color=color, lw=1, zorder=2)
-        ax.plot(pts[front, 0], pts[front, 1], marker, mfc="white", mec=color, ms=7, zorder=3,
+        ax.plot(st.R_E, st.R_lambda, marker, color=color, ms=3, alpha=0.45, zorder=1)
+        _front_line(st.points, front, ax, color=color, lw=1, zorder=2)
+        ax.plot(st.R_E[front], st.R_lambda[front], marker, mfc="white", mec=color, ms=7, zorder=3,
                 label=f"tau = {tau:g} (front: {len(front)} of 81)")
     first = studies[taus[0]]
     if tau0_line:
@@ -258,10 +266,10 @@ def explorer_figure(study, beta: float, betas=None):
     mean, se = study.R_tot(beta)
     fig, (ax_p, ax_l) = plt.subplots(1, 2, figsize=(11, 4.4), layout="constrained")
     _draw_study(ax_p, study, errorbars=False, tau0_line=True, highlight=best)
-    x = np.array([study.points[:, 0].min() - 0.2, 0.1])
+    x = np.array([study.R_E.min() - 0.2, 0.1])
     ax_p.plot(x, mean[best] - beta * x, color=COLOR_BEST, lw=1.2, label=r"$\langle R_{tot}\rangle$ = const")
-    pad = 0.1 * np.ptp(study.points[:, 1])
-    ax_p.set_ylim(study.points[:, 1].min() - pad, study.points[:, 1].max() + pad)
+    pad = 0.1 * np.ptp(study.R_lambda)
+    ax_p.set_ylim(study.R_lambda.min() - pad, study.R_lambda.max() + pad)
     ax_p.set_xlim(x[0], x[1])
     ax_p.legend(loc="lower left", fontsize=7)
     _draw_lines(ax_l, study, betas, beta)
@@ -284,23 +292,24 @@ def tau_dt_fit_figure(study, fit, paired=None):
     same flows (the common part of the noise moves all points together and only
     shifts the intercept).
     """
-    pts = study.points
+    R_E, R_l = study.R_E, study.R_lambda
     p = study.params
     fig, (ax, ax_r) = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
-    ax.plot(pts[:, 0], pts[:, 1], "^", color="0.35", ms=5, label="81 heuristics")
-    x = np.linspace(pts[:, 0].min() - 0.1, 0.05, 2)
+    ax.plot(R_E, R_l, "^", color="0.35", ms=5, label="81 heuristics")
+    x = np.linspace(R_E.min() - 0.1, 0.05, 2)
     ax.plot(x, fit(x), color="tab:red", lw=1.2,
             label=f"fit: slope {fit.slope:.4f} +- {fit.slope_err:.4f}, intercept {fit.intercept:.3f} "
                   f"+- {fit.intercept_err:.3f}")
-    ax.plot(x, -p.lam_norm - (p.f / p.lam_norm) * x, "k--", lw=1,
-            label=f"slope -f/lam_norm = {-p.f / p.lam_norm:.2f}, intercept -{p.lam_norm:g}")
+    # the law with lambda = lam_norm, the paper's value of the exponent
+    ax.plot(x, linear_law(x, p.lam_norm, p.f, p.lam_norm), "k--", lw=1,
+            label=f"slope -f/lam_norm = {-beta_c(p.f, p.lam_norm):.2f}, intercept -{p.lam_norm:g}")
     _plane_labels(ax)
     ax.legend(loc="lower left", fontsize=8)
     ax.set_title(f"tau = {study.tau:g}: the heuristics on a line ({_budget(study)})", fontsize=10)
     pas = study.passive_index
-    err = np.array([study.evaluation.paired_difference(i, pas, what="R_lambda")[1] for i in range(len(pts))])
-    resid = pts[:, 1] - fit(pts[:, 0])
-    ax_r.errorbar(pts[:, 0], resid, yerr=err, fmt="^", color="0.35", ms=4, ecolor="0.7", lw=0.8)
+    err = np.array([study.evaluation.paired_difference(i, pas, what="R_lambda")[1] for i in range(R_E.size)])
+    resid = R_l - fit(R_E)
+    ax_r.errorbar(R_E, resid, yerr=err, fmt="^", color="0.35", ms=4, ecolor="0.7", lw=0.8)
     ax_r.axhline(0, color="tab:red", lw=1)
     ax_r.set_xlabel(r"$\langle R_E\rangle$")
     ax_r.set_ylabel(r"residual $\langle R_\lambda\rangle$ - fit")
@@ -314,8 +323,6 @@ def time_budget_figure(budget, codes, lam: float, order=None):
     ``budget``: a :class:`lagpair.theory.TimeBudget` of the policies whose codes are
     ``codes``; ``lam``: the uncontrolled exponent used in the estimate.
     """
-    from ..theory import lambda_c_estimate
-
     p = budget.params
     T, _ = budget.mean_times()
     ev = budget.as_evaluation()
@@ -428,7 +435,7 @@ def bending_figure(studies: dict):
     lt = lam * np.asarray(taus)
     ax_b.plot(lt, beta_star, "o-", color="black", label=r"$\beta^*$: best swimming heuristic = passive")
     ax_b.plot(lt, beta_naive, "s-", color=COLOR_NAIVE, label="naive = passive")
-    ax_b.axhline(first.params.f / first.params.lam_norm, color="0.5", ls="--", lw=1,
+    ax_b.axhline(beta_c(first.params.f, first.params.lam_norm), color="0.5", ls="--", lw=1,
                  label=r"$\beta_c = f/\lambda_{norm}$")
     ax_b.axvline(1.0, color="0.5", lw=0.8)
     ax_b.set(xscale="log", xlabel=rf"$\lambda\tau$ ($\lambda$ = {lam:.3f})", ylabel=r"$\beta$", ylim=(0, 0.6))

@@ -1,0 +1,123 @@
+"""The paper's claims about the learned policies (Sec. 4.1), measured on a :class:`~lagpair.protocol.Study`.
+
+Four claims, each with a verdict that counts a difference only beyond ``z``
+paired standard errors (common random numbers, :mod:`lagpair.scoring`):
+
+1. at beta = 0 the best learned policy beats naive (paper: by about 12%);
+2. learned policies match or beat every one of the 81 heuristics, at every beta;
+3. for beta >= beta_c = f / lam_norm (Sec. 4.2, :func:`lagpair.theory.beta_c`,
+   with f and lam_norm of the study's configuration) the best policy is passive;
+4. the policies counter-rotate where the flow contracts and rotates strongly.
+
+Chapter 7 prints :func:`claims_report`.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .learning import counter_rotation
+from .pareto import dominates
+from .policies import NAIVE_ROW, PASSIVE_ROW, heuristic_codes
+from .states import state_label
+from .theory import beta_c as critical_beta
+
+__all__ = ["CONTRACTING_ROTATING", "claims", "claims_report"]
+
+
+#: States with strong contraction or weak contraction and a strong rotation: (level_par, level_perp) =
+#: (0, 0), (0, 3), (1, 0), (1, 3), where the paper reports counter-rotation.
+CONTRACTING_ROTATING = (0, 3, 4, 7)
+
+
+def _verdict(diff, se, z):
+    if se == 0.0:
+        return "identical" if diff == 0.0 else ("better" if diff > 0 else "worse")
+    if diff > z * se:
+        return "better"
+    if diff < -z * se:
+        return "worse"
+    return "equal within error"
+
+
+def claims(study, z: float = 3.0) -> dict:
+    """The paper's claims about the learned policies (Sec. 4.1), measured on ``study``, with verdicts.
+
+    A difference counts when it exceeds ``z`` paired standard errors.
+    Keys: "config" (the study's configuration), "beta0_vs_naive" (paper: about 12% better),
+    "vs_best_heuristic" (one row per beta; paper: learned policies match or beat every
+    heuristic), "dominance" (point estimates of the objective vectors (<R_lambda>, <R_E>)),
+    "large_beta" (rows for beta >= beta_c = f/lam_norm; paper: passive), "counter_rotation"
+    (rows per beta; paper: counter-rotation where the flow contracts and rotates strongly).
+    """
+    config = study.config
+    out = {"z": z, "config": config.to_dict(),
+           "scale": {"tau": study.tau, "seeds": study.seeds, "episodes": study.episodes, "validate": study.validate}}
+    betas = study.betas
+    zero = np.flatnonzero(betas == 0.0)
+    if zero.size:
+        d = study.best_minus(int(zero[0]), NAIVE_ROW)
+        out["beta0_vs_naive"] = {**d, "z_score": d["R_tot"] / d["R_tot_stderr"],
+                                 "verdict": _verdict(d["R_tot"], d["R_tot_stderr"], z), "paper_relative": 0.12}
+    rows = []
+    for b, beta in enumerate(betas):
+        h = study.best_heuristic(b)
+        d = study.best_minus(b, h)
+        rows.append({"beta": float(beta), "best_heuristic": heuristic_codes()[h].tolist(), **d,
+                     "verdict": _verdict(d["R_tot"], d["R_tot_stderr"], z)})
+    out["vs_best_heuristic"] = rows
+    best = study.learned_mean[study.best_run, np.arange(betas.size)]  # objective vectors (R_lambda, R_E)
+    heur = study.heuristic_mean
+    dominated_h = [q for q in range(heur.shape[0]) if any(dominates(p, heur[q]) for p in best)]
+    dominated_l = [b for b in range(best.shape[0]) if any(dominates(hq, best[b]) for hq in heur)]
+    out["dominance"] = {"heuristics_dominated_by_best_learned": len(dominated_h),
+                        "best_learned_dominated_by_a_heuristic": [float(betas[b]) for b in dominated_l]}
+    beta_c = critical_beta(config.f, config.lam_norm)
+    out["beta_c"] = beta_c
+    large = []
+    for b in np.flatnonzero(betas >= beta_c):
+        pol = study.best_policies[b]
+        d = study.best_minus(int(b), PASSIVE_ROW)
+        large.append({"beta": float(betas[b]), "is_passive": bool(np.all(pol == 0)),
+                      "swimming_states": int(np.count_nonzero(pol)), **d,
+                      "verdict": _verdict(d["R_tot"], d["R_tot_stderr"], z)})
+    out["large_beta"] = large
+    cr_rows = []
+    for b, beta in enumerate(betas):
+        cr = counter_rotation(study.best_policies[b])
+        all_cr = np.array([counter_rotation(p) for p in study.policies[:, b]])  # (K, 16)
+        others = [s for s in range(16) if s not in CONTRACTING_ROTATING]
+        cr_rows.append({"beta": float(beta), "best": {int(s): int(cr[s]) for s in CONTRACTING_ROTATING},
+                        "share_all_runs_contracting_rotating": float(np.mean(all_cr[:, CONTRACTING_ROTATING] != 0)),
+                        "share_all_runs_other_states": float(np.mean(all_cr[:, others] != 0))})
+    out["counter_rotation"] = cr_rows
+    return out
+
+
+def claims_report(study, z: float = 3.0) -> str:
+    """:func:`claims` as a short text table (the numbers printed by chapter 7)."""
+    c = claims(study, z)
+    s = c["scale"]
+    lines = [f"scale: tau = {s['tau']:g}, {s['seeds']} runs x {s['episodes']:,} episodes per beta, "
+             f"{s['validate']:,} validation flows; a difference counts beyond {z:g} paired stderr"]
+    if "beta0_vs_naive" in c:
+        d = c["beta0_vs_naive"]
+        lines.append(f"1. beta = 0, best learned - naive: {d['R_tot']:+.4f} +- {d['R_tot_stderr']:.4f} "
+                     f"({100 * d['relative']:+.1f}% of |naive|, {d['z_score']:.1f} stderr; paper ~ +12%): {d['verdict']}")
+    lines.append("2. best learned - best heuristic, per beta:")
+    for r in c["vs_best_heuristic"]:
+        lines.append(f"   beta = {r['beta']:<5g} {r['R_tot']:+.4f} +- {r['R_tot_stderr']:.4f}  "
+                     f"(heuristic {tuple(r['best_heuristic'])})  {r['verdict']}")
+    dm = c["dominance"]
+    lines.append(f"   heuristics dominated by a best learned policy: {dm['heuristics_dominated_by_best_learned']} of 81; "
+                 f"best learned policies dominated by a heuristic: {dm['best_learned_dominated_by_a_heuristic'] or 'none'}")
+    lines.append("3. beta >= f/lambda: is the best learned policy passive?")
+    for r in c["large_beta"]:
+        lines.append(f"   beta = {r['beta']:<5g} passive: {str(r['is_passive']):5s} (swims in {r['swimming_states']:2d} "
+                     f"states); minus passive {r['R_tot']:+.4f} +- {r['R_tot_stderr']:.4f}  {r['verdict']}")
+    names = ", ".join(f"{s_} = {state_label(s_, short=True)}" for s_ in CONTRACTING_ROTATING)
+    lines.append(f"4. counter-rotation (+1 ACW against CW flow, -1 CW against ACW flow) in states {names}:")
+    for r in c["counter_rotation"]:
+        lines.append(f"   beta = {r['beta']:<5g} best: {list(r['best'].values())}; all runs: "
+                     f"{100 * r['share_all_runs_contracting_rotating']:3.0f}% of these states vs "
+                     f"{100 * r['share_all_runs_other_states']:3.0f}% of the others")
+    return "\n".join(lines)
