@@ -95,16 +95,27 @@ def _config_changes(args, skip=()) -> dict:
             if f.name not in skip and getattr(args, f.name, None) is not None}
 
 
-def _add_config_options(parser, skip=(), defaults: StudyConfig | None = None):
-    """One option per StudyConfig field (``--T-max`` for T_max), with the field's help and default."""
-    defaults = StudyConfig() if defaults is None else defaults
+def _shown(value) -> str:
+    if value is None:
+        return "auto"
+    return " ".join(f"{v:g}" for v in value) if isinstance(value, tuple) else str(value)
+
+
+def _add_config_options(parser, skip=(), scales: bool = False):
+    """One option per StudyConfig field (``--T-max`` for T_max), with the field's help and default.
+
+    With ``scales``, the defaults are those of the book scale, and the paper's where it differs.
+    """
+    book, paper = StudyConfig.book(), StudyConfig.paper()
     for f in dataclasses.fields(StudyConfig):
         if f.name in skip:
             continue
-        default = getattr(defaults, f.name)
+        default = getattr(book, f.name)
         kind = f.metadata.get("type", type(default))
         extra = {"nargs": "+", "type": float} if kind is tuple else {"type": kind}
-        shown = "auto" if default is None else (" ".join(f"{v:g}" for v in default) if kind is tuple else default)
+        shown = _shown(default)
+        if scales and getattr(paper, f.name) != default:
+            shown = f"{shown}; --scale paper: {_shown(getattr(paper, f.name))}"
         text = f"{f.metadata['help']} (default: {shown})".replace("%", "%%")
         parser.add_argument("--" + f.name.replace("_", "-"), dest=f.name, default=None, help=text,
                             metavar=f.name.upper(), **extra)
@@ -181,7 +192,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scale", choices=tuple(SCALES), default="book",
                    help="named scale whose fields the other options change (default: book)")
     p.add_argument("--out", required=True, help="the .npz file to write, e.g. results/morl_tau0.3.npz")
-    _add_config_options(p)
+    _add_config_options(p, scales=True)
     p.set_defaults(run=_study)
 
     p = sub.add_parser("bench", help="speed of the kernels against the frozen baseline and the NumPy reference")

@@ -72,7 +72,7 @@ class StudyConfig:
                                                           "exploration schedules, Eqs. (alpha), (eps); not a "
                                                           "discount factor (the learning is undiscounted)")
     curve_bin: int | None = _option(None, "width in episodes of the stored learning-curve bins "
-                                          "(default: episodes // 500, at least 1)", type=int)
+                                          "(auto: episodes // 500, at least 1)", type=int)
     jobs: int = _option(-1, "processes sharing the runs, then the validation chunks (-1: all cores); "
                             "the numbers do not depend on it")
     f: float = _option(_CONTROL.f, "swimming rate f of Eq. (velocity)")

@@ -67,10 +67,6 @@ class ValidationMoments(CrossMoments):
         """(mean, stderr) of <R_tot> = <R_lambda> + beta <R_E> (Eq. totreward) for the P policies, (P,) each."""
         return self.x.weighted(np.array([1.0, beta]))
 
-    def heuristics_R_tot(self, beta: float):
-        """(mean, stderr) of <R_tot> at ``beta`` for the 81 heuristics."""
-        return self.y.weighted(np.array([1.0, beta]))
-
     def means(self):
         """(mean, stderr) of (R_lambda, R_E), (P, 2) each."""
         return self.x.mean_stderr()

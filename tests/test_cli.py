@@ -95,3 +95,54 @@ def test_learn_json_fields():
     assert len(d["best"]["policy"]) == 16 and len(d["runs"]) == 2
     for name in ("naive", "passive"):
         assert {"R_lambda", "R_E", "R_tot", "R_tot_stderr"} <= d[name].keys()
+
+
+@pytest.mark.parametrize(
+    "args,name",
+    [
+        (["study", "--out", "x.npz", "--tau", "0.305"], "tau"),
+        (["study", "--out", "x.npz", "--betas", "0", "-1"], "beta"),
+        (["study", "--out", "x.npz", "--scale", "huge"], "scale"),
+        (["study", "--episodes", "10"], "--out"),
+        (["learn", "--lam-norm", "0"], "lam_norm"),
+        (["learn", "--jobs", "0"], "jobs"),
+    ],
+)
+def test_study_and_config_options_bad_input(args, name):
+    code, out, err = run(*args)
+    assert code == 2 and out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("lagpair: error:") and name in lines[0], err
+
+
+def test_study_writes_a_loadable_study(tmp_path):
+    from lagpair.protocol import Study
+
+    path = tmp_path / "s.npz"
+    code, out, err = run("study", "--betas", "0", "0.5", "--episodes", "40", "--seeds", "1", "--validate", "64",
+                         "--seed", "2", "--jobs", "1", "--out", str(path))
+    assert code == 0, err
+    lines = out.strip().splitlines()
+    assert len(lines) == 1
+    d = json.loads(lines[0])
+    assert d["out"] == str(path) and {"learning_s", "validation_s", "total_s"} <= d["timings"].keys()
+    st = Study.load(path)
+    assert st.config.betas == (0.0, 0.5) and st.config.episodes == 40 and st.config.seed == 2
+    assert st.policies.shape == (1, 2, 16)
+
+
+def test_learn_json_carries_the_config():
+    code, out, err = run("learn", "--beta", "0.2", "--episodes", "30", "--seeds", "1", "--validate", "32",
+                         "--jobs", "1", "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["config"]["betas"] == [0.2] and d["config"]["episodes"] == 30 and d["beta"] == 0.2
+
+
+def test_help_of_study_and_bench():
+    code, out, _ = run("study", "--help")
+    text = " ".join(out.split())
+    assert code == 0 and "--schedule-exponent" in text and "--T-max" in text and "not a discount factor" in text
+    assert "--scale paper: 100" in text
+    code, out, _ = run("bench", "--help")
+    assert code == 0 and "--quick" in out

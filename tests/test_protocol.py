@@ -81,7 +81,7 @@ def test_study_beta_independent_of_the_grid(study, one_beta):
 
 
 def test_study_best_and_heuristics(study):
-    for b, beta in enumerate(study.betas):
+    for b in range(study.betas.size):
         k = int(np.argmax(study.learned_R_tot[:, b]))
         assert study.best_run[b] == k
         assert np.array_equal(study.best_policies[b], study.policies[k, b])
