@@ -11,6 +11,7 @@ from matplotlib.colors import LogNorm
 from matplotlib.patches import FancyArrowPatch
 
 from ..actions import AGENT_DIRECTIONS, JOINT_ACTIONS, N_ACTIONS, RELATIVE, SINGLE_ACTIONS, SWIMMERS
+from ..diagnostics import final_separation
 from ..states import N_LEVELS, N_STATES
 from ..validation import check_positive
 
@@ -253,8 +254,6 @@ def delta0_figure(sens, L: float = 1.0, T_max: float = 5.5, title: str | None = 
     Optionally marks the ``default`` separation (``conventions.DELTA0``, dashed) and a
     ``rejected`` one (dotted).
     """
-    from ..diagnostics import final_separation
-
     d0 = np.array([v for v in sens.variants if v != "linear"], dtype=float)
     ks = [k for k, v in enumerate(sens.variants) if v != "linear"]
     d, se = sens.difference("R_lambda")

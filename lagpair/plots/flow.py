@@ -22,6 +22,7 @@ from matplotlib import animation
 
 from .. import conventions as cv
 from ..flow import FlowParams, ou_series, velocity_gradient_reference, velocity_grid, vorticity_grid
+from ..lyapunov import tracer_paths
 from ..sampling import block_generator
 from ..stats import mean_stderr
 from ..validation import check_int, check_positive, check_seed
@@ -92,8 +93,6 @@ def flow_animation(amps, params: FlowParams = FlowParams(), frames: int = 48, ti
     Kept small (few frames, coarse grid, low dpi) so that the notebook that embeds
     it stays light; the figure is closed, only the animation object is returned.
     """
-    from ..lyapunov import tracer_paths
-
     frames = check_int("frames", frames, 2)
     n_steps = int(round(check_positive("time", time) / params.dt))
     if n_steps >= len(amps):

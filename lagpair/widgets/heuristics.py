@@ -9,6 +9,7 @@ with a full cache.
 from __future__ import annotations
 
 from ..heuristics import FIG7_TAUS, study
+from ..plots.pareto import code_label, explorer_figure
 from ..validation import check_finite, check_int, check_seed
 
 __all__ = ["HeuristicsExplorer", "heuristics_explorer"]
@@ -38,14 +39,10 @@ class HeuristicsExplorer:
         return self.cache[tau]
 
     def figure(self, tau: float, beta: float):
-        from ..plots.pareto import explorer_figure
-
         return explorer_figure(self.get(tau), beta)
 
     def describe(self, tau: float, beta: float) -> str:
         """One line: the best heuristic at (tau, beta) with its <R_tot> and stderr."""
-        from ..plots.pareto import code_label
-
         st = self.get(tau)
         best = st.best(beta)
         mean, se = st.R_tot(beta)

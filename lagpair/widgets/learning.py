@@ -7,6 +7,9 @@ objects -- no simulation happens in the widget, so it is instant.
 """
 from __future__ import annotations
 
+from ..plots.learning import beta_panel_figure
+from ..protocol import Study
+
 __all__ = ["learning_explorer"]
 
 
@@ -14,9 +17,6 @@ def learning_explorer(studies):
     """An ipywidgets box: ``studies`` is one Study or a dict {tau: Study}."""
     import ipywidgets as widgets
     import matplotlib.pyplot as plt
-
-    from ..plots.learning import beta_panel_figure
-    from ..protocol import Study
 
     if isinstance(studies, Study):
         studies = {studies.tau: studies}
