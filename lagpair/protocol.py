@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .config import StudyConfig
+from .config import BETAS, StudyConfig
 from .learning import learn, run_seed
 from .params import ControlParams
 from .parallel import n_processes, parallel_map
@@ -41,7 +41,8 @@ from .scoring import HEURISTICS, validate_policies
 from .stats import CoMoments
 from .validation import check_nonnegative
 
-__all__ = ["Study", "run_study", "morl_study", "learn_study"]
+# BETAS (the default beta grid) is defined in lagpair.config; lagpair.bench and chapter 7 read it from here
+__all__ = ["BETAS", "Study", "run_study", "morl_study", "learn_study"]
 
 #: Version of the layout of the .npz written by :meth:`Study.save`.
 STUDY_FORMAT = 1
