@@ -37,63 +37,60 @@ MODELS = ("linear", "pair")
 
 
 @njit(cache=True)
-def policy_episodes(model, G, Phi, Psi, theta, policies, R, state, scale, counts):
+def policy_episodes(model, G, Phi, Psi, theta, policies, out_lambda, out_E, out_counts, v):
     """Every policy of ``policies`` (P, 16) through one realization's maps, side by side (linear model).
 
-    Fills ``R`` (P, 2) with the final separation vectors (|R(0)| = 1, rescaled by
-    2^(200 scale)), and ``counts`` (P, 3) with the time steps spent with 0, 1 and 2
-    agents swimming.  Each decision is :func:`lagpair.linear.decision`.
+    Each decision is :func:`lagpair.linear.decision`; the policies' separation
+    vectors start at (cos theta, sin theta) and are never renormalized, so
+    R_lambda is read off their final lengths (Eq. totalRlambda) and R_E off the
+    time steps spent with 1 and 2 agents swimming (Eq. rE summed).  Writes
+    out_lambda[p, v], out_E[p, v] and, if ``out_counts`` is not empty, the steps
+    with 0, 1, 2 swimmers into out_counts[p, v].  The per-policy state is
+    allocated here, so that LLVM can vectorize the loop over policies.
     """
     P = policies.shape[0]
+    rx = np.empty(P)
+    ry = np.empty(P)
+    state = np.empty(P, dtype=np.int64)
+    scale = np.zeros(P, dtype=np.int64)
+    counts = np.zeros((3, P), dtype=np.int64)
     c0 = np.cos(theta)
     s0 = np.sin(theta)
     first = observe(G, 0, c0, s0, model.c)
     for p in range(P):
-        R[p, 0] = c0
-        R[p, 1] = s0
+        rx[p] = c0
+        ry[p] = s0
         state[p] = first
-        scale[p] = 0
-        counts[p, 0] = 0
-        counts[p, 1] = 0
-        counts[p, 2] = 0
     for j in range(model.steps.shape[0]):
         n_j = model.steps[j]
         for p in range(P):
             a = policies[p, state[p]]
-            s, rx, ry, _ = decision(model, G, Phi, Psi, j, R[p, 0], R[p, 1], a)
-            rx, ry, k = rescale(rx, ry)
-            R[p, 0] = rx
-            R[p, 1] = ry
+            s, x, y, _ = decision(model, G, Phi, Psi, j, rx[p], ry[p], a)
+            x, y, k = rescale(x, y)
+            rx[p] = x
+            ry[p] = y
             state[p] = s
             scale[p] += k
-            counts[p, model.swimmers[a]] += n_j
-
-
-@njit(cache=True, inline="always")
-def _episode_rewards(model, R, scale, counts, theta, p):
-    """(R_lambda, R_E) of policy p after :func:`policy_episodes` (Eqs. totalRlambda, rE summed)."""
-    c0 = np.cos(theta)
-    s0 = np.sin(theta)
-    growth = log_length(R[p, 0], R[p, 1], scale[p]) - 0.5 * np.log(c0 * c0 + s0 * s0)
-    return (separation_reward(growth, model.T_max),
-            energy_reward(counts[p, 1] + 2 * counts[p, 2], model.dt, model.lam_norm, model.T_max))
+            counts[model.swimmers[a], p] += n_j
+    start = 0.5 * np.log(c0 * c0 + s0 * s0)
+    for p in range(P):
+        out_lambda[p, v] = separation_reward(log_length(rx[p], ry[p], scale[p]) - start, model.T_max)
+        out_E[p, v] = energy_reward(counts[1, p] + 2 * counts[2, p], model.dt, model.lam_norm, model.T_max)
+    if out_counts.shape[0] > 0:
+        for p in range(P):
+            for k in range(3):
+                out_counts[p, v, k] = counts[k, p]
 
 
 @njit(cache=True)
-def _block_linear(rng, model, count, policies, re, R, state, scale, counts, out_lambda, out_E, out_counts, offset):
+def _block_linear(rng, model, count, policies, re, out_lambda, out_E, out_counts, offset):
     """``count`` realizations of a block: the rewards of every policy into out_*[:, offset + i]."""
-    record = out_counts.shape[0] > 0
     for g in range(0, count, LANES):
         lanes = min(LANES, count - g)
         realize(rng, model, re, lanes)
         for w in range(lanes):
-            v = offset + g + w
-            policy_episodes(model, re.G[w], re.Phi[w], re.Psi[w], re.theta[w], policies, R, state, scale, counts)
-            for p in range(policies.shape[0]):
-                out_lambda[p, v], out_E[p, v] = _episode_rewards(model, R, scale, counts, re.theta[w], p)
-                if record:
-                    for k in range(3):
-                        out_counts[p, v, k] = counts[p, k]
+            policy_episodes(model, re.G[w], re.Phi[w], re.Psi[w], re.theta[w], policies, out_lambda, out_E,
+                            out_counts, offset + g + w)
 
 
 @njit(cache=True)
@@ -190,11 +187,9 @@ def evaluate(policies, params: ControlParams | None = None, n_flows: int = 10_00
     out_counts = np.zeros((P, n_flows, 3), dtype=np.int64) if times else np.zeros((0, 0, 3), dtype=np.int64)
     if model == "linear":
         re = allocate_realizations(m)
-        R, state, scale = np.empty((P, 2)), np.empty(P, dtype=np.int64), np.empty(P, dtype=np.int64)
-        counts = np.empty((P, 3), dtype=np.int64)
 
         def run(rng, offset, count):
-            _block_linear(rng, m, count, pol, re, R, state, scale, counts, out_lambda, out_E, out_counts, offset)
+            _block_linear(rng, m, count, pol, re, out_lambda, out_E, out_counts, offset)
     else:
         amps = np.empty((params.n_steps + 1, m.sigma.size, 2))
 

@@ -46,8 +46,10 @@ __all__ = [
     "velocity_gradient_reference",
     "velocity",
     "field_from_phases",
+    "ou_update",
     "ou_stationary",
     "ou_advance",
+    "ou_from_normals",
     "ou_series_into",
     "ou_series",
     "ou_series_reference",
@@ -212,6 +214,15 @@ def ou_series_reference(rng: np.random.Generator, n_steps: int, sigma, decay: fl
     return out
 
 
+@njit(cache=True, inline="always")
+def ou_update(a, xi, decay, noise_sigma):
+    """The exact OU update of one amplitude component, A_{n+1} = decay A_n + noise sigma xi_n (Eq. Amplitudes).
+
+    ``noise_sigma`` = noise * sigma(k): the product is formed first, as everywhere.
+    """
+    return decay * a + noise_sigma * xi
+
+
 @njit(cache=True)
 def ou_stationary(rng, sigma, out):
     """Fill ``out`` (4, 2) with a draw of the stationary law N(0, sigma^2) (Eq. Amplitudes)."""
@@ -222,11 +233,11 @@ def ou_stationary(rng, sigma, out):
 
 @njit(cache=True)
 def ou_advance(rng, sigma, decay, noise, out):
-    """Fill out[1:] from out[0] by the exact OU update A_{n+1} = decay A_n + noise sigma xi_n (Eq. Amplitudes)."""
+    """Fill out[1:] from out[0] by :func:`ou_update`, drawing the normals xi_n in the order of the steps."""
     for n in range(out.shape[0] - 1):
         for m in range(sigma.shape[0]):
             for r in range(2):
-                out[n + 1, m, r] = decay * out[n, m, r] + noise * sigma[m] * rng.standard_normal()
+                out[n + 1, m, r] = ou_update(out[n, m, r], rng.standard_normal(), decay, noise * sigma[m])
 
 
 @njit(cache=True)
@@ -235,6 +246,30 @@ def ou_series_into(rng, sigma, decay, noise, out):
     ou_stationary(rng, sigma, out[0])
     ou_advance(rng, sigma, decay, noise, out)
     return out
+
+
+@njit(cache=True)
+def ou_from_normals(sigma, decay, noise, amps):
+    """Turn standard normals into stationary OU series in place, for several series at once.
+
+    ``amps`` (W, n+1, 4, 2) holds, for each series w, the normals xi_0, ..., xi_n in
+    the order a generator drew them; afterwards it holds A_0 = sigma xi_0 and
+    A_{n+1} = :func:`ou_update` (A_n, xi_{n+1}): exactly the numbers of
+    :func:`ou_series_into` fed with the same normals.  The series advance side by
+    side, so that the W recursions overlap instead of waiting on each other.
+    """
+    W = amps.shape[0]
+    n_modes = sigma.shape[0]
+    for w in range(W):
+        for m in range(n_modes):
+            for r in range(2):
+                amps[w, 0, m, r] = sigma[m] * amps[w, 0, m, r]
+    for n in range(amps.shape[1] - 1):
+        for w in range(W):
+            for m in range(n_modes):
+                ns = noise * sigma[m]
+                for r in range(2):
+                    amps[w, n + 1, m, r] = ou_update(amps[w, n, m, r], amps[w, n + 1, m, r], decay, ns)
 
 
 @njit(cache=True)

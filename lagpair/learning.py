@@ -198,6 +198,11 @@ class Learners(NamedTuple):
     state: np.ndarray
     greedy: np.ndarray
     totals: np.ndarray
+    action: np.ndarray
+    moved: np.ndarray
+    ratio: np.ndarray
+    growth: np.ndarray
+    scratch: np.ndarray
 
 
 @njit(cache=True)
@@ -267,11 +272,7 @@ def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
     c0 = np.cos(theta)
     s0 = np.sin(theta)
     first = observe(G, 0, c0, s0, model.c)
-    action = np.empty(B, dtype=np.int64)
-    ratio = np.empty(B)
-    growth = np.empty(B)
-    scratch = np.empty(B, dtype=np.int64)
-    moved = np.empty((B, 2))
+    action, moved, ratio, growth = lr.action, lr.moved, lr.ratio, lr.growth
     for b in range(B):
         lr.R[b, 0] = c0
         lr.R[b, 1] = s0
@@ -294,7 +295,7 @@ def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
             moved[b, 0] = nx
             moved[b, 1] = ny
             ratio[b] = (nx * nx + ny * ny) / (rx * rx + ry * ry)
-        log_array(ratio, growth, scratch)
+        log_array(ratio, growth, lr.scratch)
         for b in range(B):
             s = lr.state[b]
             a = action[b]
@@ -398,6 +399,12 @@ def _initial_tables(q0, n_betas):
     return Q, np.zeros((n_betas, N_STATES, N_ACTIONS), dtype=np.int64), np.zeros((n_betas, N_STATES), dtype=np.int64)
 
 
+def _scratch(B):
+    """The per-learner scratch of :class:`Learners` (R, state, greedy, totals, action, moved, ratio, growth, scratch)."""
+    return (np.empty((B, 2)), np.empty(B, dtype=np.int64), np.empty(B, dtype=np.int64), np.empty((B, 2)),
+            np.empty(B, dtype=np.int64), np.empty((B, 2)), np.empty(B), np.empty(B), np.empty(B, dtype=np.int64))
+
+
 def _segments(episodes, marks):
     """(block, first, count, new_block): blocks of BLOCK realizations, cut further at the checkpoints.
 
@@ -434,8 +441,7 @@ def learn(betas, params: ControlParams | None = None, episodes: int = 50_000, se
     B = betas.size
     Q, visits, state_visits = _initial_tables(q0, B)
     lr = Learners(Q, visits, state_visits, betas, *schedule_tables(episodes * J, params.tau, schedule_exponent),
-                  np.empty((B, BLOCK, J, 2)), np.empty((B, 2)), np.empty(B, dtype=np.int64),
-                  np.empty(B, dtype=np.int64), np.empty((B, 2)))
+                  np.empty((B, BLOCK, J, 2)), *_scratch(B))
     re = allocate_realizations(model)
     out_lambda = np.empty((B, episodes))
     out_E = np.empty((B, episodes))
@@ -450,7 +456,7 @@ def learn(betas, params: ControlParams | None = None, episodes: int = 50_000, se
     rng = None
     for b_index, first, count, new_block in segments:
         for b in range(B):
-            lr.uniforms[b, :count] = explorers[b].random((count, J, 2))
+            explorers[b].random(out=lr.uniforms[b, :count])
         if new_block:
             rng = block_generator(rs, "learning", b_index)
         _learn_block(rng, model, count, lr, re, out_lambda, out_E, first)

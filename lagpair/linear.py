@@ -36,10 +36,10 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .flow import field_from_phases, velocity_gradient_reference
+from .flow import field_from_phases, ou_from_normals, velocity_gradient_reference
 from .integrators import MAX_STAGES, n_stages, node, stage_point, tangent_combine
 from .mathfn import sincos
-from .sampling import draw_realization
+from .sampling import draw_normals
 from .states import sigmas, state_index
 
 __all__ = [
@@ -202,12 +202,13 @@ def realize(rng, model, re, count):
     sequence of :func:`decision` on (re.G[w], re.Phi[w], re.Psi[w]) from
     R = (cos theta, sin theta).
     """
+    # all the random numbers first, realization after realization, then the OU series of all lanes at once
     for w in range(count):
-        re.x0[w], re.y0[w], re.theta[w] = draw_realization(rng, model.L, model.sigma, model.decay, model.noise,
-                                                           re.amps[w])
+        re.x0[w], re.y0[w], re.theta[w] = draw_normals(rng, model.L, re.amps[w])
     for w in range(count, re.x0.shape[0]):
         re.x0[w], re.y0[w], re.theta[w] = re.x0[0], re.y0[0], re.theta[0]
         re.amps[w] = re.amps[0]
+    ou_from_normals(model.sigma, model.decay, model.noise, re.amps)
     realization_maps(model, re)
 
 

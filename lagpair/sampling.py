@@ -24,7 +24,8 @@ BLOCK = 256
 #: Named streams, so that learning, validation and diagnostics never share flows by accident.
 STREAMS = {"validation": 0, "learning": 1, "lyapunov": 2, "diagnostics": 3}
 
-__all__ = ["BLOCK", "STREAMS", "block_generator", "blocks", "for_each_block", "draw_realization"]
+__all__ = ["BLOCK", "STREAMS", "block_generator", "blocks", "for_each_block", "draw_realization", "draw_start",
+           "draw_normals"]
 
 
 def block_generator(seed: int, stream: str | int, block: int) -> np.random.Generator:
@@ -82,8 +83,30 @@ def draw_realization(rng, L, sigma, decay, noise, amps):
 
     x0, y0 uniform on [0, L), theta uniform on [0, 2 pi), then a stationary OU series.
     """
+    x0, y0, theta = draw_start(rng, L)
+    ou_series_into(rng, sigma, decay, noise, amps)
+    return x0, y0, theta
+
+
+@njit(cache=True, inline="always")
+def draw_start(rng, L):
+    """The first three numbers of a realization: x0, y0 uniform on [0, L), theta uniform on [0, 2 pi)."""
     x0 = L * rng.random()
     y0 = L * rng.random()
     theta = 2.0 * np.pi * rng.random()
-    ou_series_into(rng, sigma, decay, noise, amps)
+    return x0, y0, theta
+
+
+@njit(cache=True)
+def draw_normals(rng, L, out):
+    """The random numbers of one realization in the order of :func:`draw_realization`, untransformed.
+
+    Returns (x0, y0, theta) and fills ``out`` (n+1, 4, 2) with the standard normals
+    that :func:`draw_realization` turns into the OU amplitudes
+    (``flow.ou_from_normals`` does it, for several realizations at once).
+    """
+    x0, y0, theta = draw_start(rng, L)
+    flat = out.reshape(-1)
+    for i in range(flat.shape[0]):
+        flat[i] = rng.standard_normal()
     return x0, y0, theta
