@@ -50,7 +50,7 @@ def test_incompressible_to_round_off(params):
     scale = np.abs(G).max()
     assert np.abs(G[:, 0, 0] + G[:, 1, 1]).max() < 1e-13 * scale
     for xy in x[:50]:
-        _, _, g00, _, _, g11 = velocity_gradient(A, params.k, *xy)
+        _, _, g00, _, _, g11 = velocity_gradient(A, params.kappa, *xy)
         assert abs(g00 + g11) < 1e-13 * scale
 
 
@@ -60,8 +60,8 @@ def test_divergence_by_finite_differences_vanishes(params):
     A = _random_amplitudes(rng, params)
     h = 1e-5 * params.L
     for xy in rng.uniform(0, params.L, (20, 2)):
-        dux = (np.array(velocity(A, params.k, xy[0] + h, xy[1])) - velocity(A, params.k, xy[0] - h, xy[1]))[0] / (2 * h)
-        duy = (np.array(velocity(A, params.k, xy[0], xy[1] + h)) - velocity(A, params.k, xy[0], xy[1] - h))[1] / (2 * h)
+        dux = (np.array(velocity(A, params.kappa, xy[0] + h, xy[1])) - velocity(A, params.kappa, xy[0] - h, xy[1]))[0] / (2 * h)
+        duy = (np.array(velocity(A, params.kappa, xy[0], xy[1] + h)) - velocity(A, params.kappa, xy[0], xy[1] - h))[1] / (2 * h)
         assert abs(dux + duy) < 1e-6 * np.abs(A).max() * np.abs(params.k).max() ** 2
 
 
@@ -84,10 +84,10 @@ def test_kernel_equals_reference(params):
         A = _random_amplitudes(rng, params)
         xy = rng.uniform(-2 * params.L, 2 * params.L, 2)
         u, G = velocity_gradient_reference(A, xy, params.k)
-        got = velocity_gradient(A, params.k, xy[0], xy[1])
+        got = velocity_gradient(A, params.kappa, xy[0], xy[1])
         np.testing.assert_allclose(got[:2], u, rtol=1e-13, atol=1e-14)
         np.testing.assert_allclose(np.array(got[2:]).reshape(2, 2), G, rtol=1e-13, atol=1e-13)
-        np.testing.assert_allclose(velocity(A, params.k, xy[0], xy[1]), u, rtol=1e-13, atol=1e-14)
+        np.testing.assert_allclose(velocity(A, params.kappa, xy[0], xy[1]), u, rtol=1e-13, atol=1e-14)
 
 
 @pytest.mark.parametrize("params", PARAMS)
@@ -174,14 +174,14 @@ def test_velocity_rms_is_u_rms_per_component(params):
     rng = np.random.default_rng(10)
     A = _random_amplitudes(rng, params, n=20000)
     for xy in rng.uniform(0, params.L, (3, 2)):
-        u = np.array([velocity(a, params.k, xy[0], xy[1]) for a in A])
+        u = np.array([velocity(a, params.kappa, xy[0], xy[1]) for a in A])
         n = len(u)
         for comp in (0, 1):
             sq = u[:, comp] ** 2
             assert abs(sq.mean() - params.u_rms**2) < 4 * sq.std(ddof=1) / np.sqrt(n)
         cross = u[:, 0] * u[:, 1]
         assert abs(cross.mean()) < 4 * cross.std(ddof=1) / np.sqrt(n)
-        G = np.array([velocity_gradient(a, params.k, xy[0], xy[1])[2:] for a in A])
+        G = np.array([velocity_gradient(a, params.kappa, xy[0], xy[1])[2:] for a in A])
         om2 = (G[:, 2] - G[:, 1]) ** 2
         expected = 3 * (2 * np.pi / params.L) ** 2 * params.u_rms**2
         assert abs(om2.mean() - expected) < 4 * om2.std(ddof=1) / np.sqrt(n)
@@ -191,8 +191,8 @@ def test_eulerian_time_correlation_of_velocity():
     """u at a fixed point is linear in A, so its time correlation is exp(-t / tau_f) too."""
     params = FlowParams(tau_f=0.7, dt=0.05)
     ens = _ou_ensemble(params, 3000, 14, seed=11)
-    ux0 = np.array([velocity(a, params.k, 0.3, 0.1)[0] for a in ens[:, 0]])
-    ux1 = np.array([velocity(a, params.k, 0.3, 0.1)[0] for a in ens[:, 14]])
+    ux0 = np.array([velocity(a, params.kappa, 0.3, 0.1)[0] for a in ens[:, 0]])
+    ux1 = np.array([velocity(a, params.kappa, 0.3, 0.1)[0] for a in ens[:, 14]])
     prod = ux0 * ux1 / params.u_rms**2
     assert abs(prod.mean() - np.exp(-0.7 / 0.7)) < 4 * prod.std(ddof=1) / np.sqrt(len(prod))
 

@@ -6,12 +6,12 @@ gym = pytest.importorskip("gymnasium")
 
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
-from lagpair.actions import RELATIVE, SWIMMERS  # noqa: E402
+from lagpair.actions import SWIMMERS  # noqa: E402
+from lagpair.diagnostics import linear_trace  # noqa: E402
 from lagpair.gym_env import ENV_ID, PairEnv  # noqa: E402
-from lagpair.linear import interval_maps, linear_episode  # noqa: E402
+from lagpair.linear import allocate_realizations, realize  # noqa: E402
 from lagpair.params import ControlParams  # noqa: E402
 from lagpair.policies import all_heuristics  # noqa: E402
-from lagpair.sampling import draw_realization  # noqa: E402
 
 
 def test_check_env_passes():
@@ -45,18 +45,19 @@ def test_vector_reward_and_scalar_reward():
 def test_episode_equals_the_linear_model_on_the_same_realization():
     # Gymnasium's np_random for seed s is Generator(PCG64(SeedSequence(s))): rebuild the flow from it
     p = ControlParams()
-    fp, steps = p.flow, p.steps
+    model, steps = p.model(), p.steps
+    J = steps.size
     policy = all_heuristics()[77]
     env = PairEnv(beta=0.0)
+    re = allocate_realizations(model, lanes=1)
     for seed in (0, 5):
         _, vector, _ = _play(env, policy, seed)
         rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
-        amps = np.empty((p.n_steps + 1, 4, 2))
-        G, Phi, Psi = (np.empty((steps.size, 2, 2)) for _ in range(3))
-        x0, y0, theta = draw_realization(rng, fp.L, fp.sigma, fp.decay, fp.noise, amps)
-        interval_maps(amps, fp.k, fp.dt, x0, y0, steps, G, Phi, Psi)
-        want = linear_episode(G, Phi, Psi, theta, policy, RELATIVE, SWIMMERS, steps, fp.dt, p.f, p.c, p.lam_norm,
-                              p.T_max)
+        realize(rng, model, re, 1)
+        rec = [np.empty(J), np.empty(J), np.empty(J, np.int64), np.empty(J, np.int64), np.empty(J)]
+        linear_trace(model, re.G[0], re.Phi[0], re.Psi[0], re.theta[0], policy, *rec)
+        actions, growth = rec[3], rec[4]
+        want = (-growth.sum() / p.T_max, -p.lam_norm * (steps * SWIMMERS[actions]).sum() * p.flow.dt / p.T_max)
         np.testing.assert_allclose(vector, want, rtol=1e-12, atol=1e-14)
 
 

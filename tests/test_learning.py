@@ -4,10 +4,13 @@ import pytest
 
 from lagpair import learning
 from lagpair.evaluation import evaluate
-from lagpair.learning import (GAMMA, Q0, exploration_rate, greedy_policy, learn,
-                              learn_reference, learning_rate, run_seed)
+from lagpair.actions import SWIMMERS
+from lagpair.learning import (Q0, SCHEDULE_EXPONENT, Learners, exploration_rate, greedy_policy, learn,
+                              learn_flow, learn_reference, learning_rate, run_seed, schedule_tables)
+from lagpair.linear import allocate_realizations, realize
 from lagpair.params import ControlParams
 from lagpair.policies import naive, passive
+from lagpair.sampling import block_generator
 
 
 def test_kernel_equals_reference_bit_for_bit():
@@ -38,76 +41,104 @@ def test_schedules_formulas():
     expected = 5.0 / (200.0 ** (1 / 0.8) + tau * n) ** 0.8
     np.testing.assert_allclose(learning_rate(n, tau), expected, rtol=1e-14)
     # half of the start value when tau n = (2^(1/gamma) - 1) 200^(1/gamma)
-    n_half = (2 ** (1 / GAMMA) - 1) * 200 ** (1 / GAMMA) / tau
+    n_half = (2 ** (1 / SCHEDULE_EXPONENT) - 1) * 200 ** (1 / SCHEDULE_EXPONENT) / tau
     assert learning_rate(n_half, tau) == pytest.approx(0.0125, rel=1e-12)
     # large n: alpha ~ 5 (tau n)^(-gamma)
     assert learning_rate(1e12, tau) == pytest.approx(5 * (tau * 1e12) ** -0.8, rel=1e-6)
 
 
-def _one_decision_maps(growth=2.0):
-    # one decision interval; zero gradient (state 4*2 + 2 = 10), Phi = growth * I, Psi = 0
-    G = np.zeros((1, 2, 2))
-    Phi = growth * np.eye(2)[None]
-    Psi = np.zeros((1, 2, 2))
-    return G, Phi, Psi
+# per-learner scratch of learning.Learners, by field name (what learn() allocates for B learners)
+_SCRATCH = {"R": ((2,), float), "state": ((), np.int64), "greedy": ((), np.int64), "totals": ((2,), float),
+            "action": ((), np.int64), "moved": ((2,), float), "ratio": ((), float), "growth": ((), float),
+            "scratch": ((), np.int64)}
 
 
-def _episode(Q, visits, state_visits, uniforms, maps, beta=0.0, tau=0.3):
-    from lagpair.actions import RELATIVE, SWIMMERS
+def _learners(Q, visits, state_visits, betas, uniforms, tau=0.3, n_max=1000):
+    """A :class:`Learners` bundle around the given tables (B learners), built as ``learn()`` builds it."""
+    B = Q.shape[0]
+    alpha_table, eps_table = schedule_tables(n_max, tau, SCHEDULE_EXPONENT)
+    given = dict(Q=Q, visits=visits, state_visits=state_visits, betas=np.asarray(betas, dtype=float),
+                 alpha_table=alpha_table, eps_table=eps_table, uniforms=uniforms)
+    fields = {}
+    for name in Learners._fields:
+        if name in given:
+            fields[name] = given[name]
+        else:
+            shape, dtype = _SCRATCH[name]
+            fields[name] = np.empty((B,) + shape, dtype=dtype)
+    return Learners(**fields)
 
-    G, Phi, Psi = maps
-    return learning.learn_episode(G, Phi, Psi, 0.0, Q, visits, state_visits, uniforms, beta, RELATIVE, SWIMMERS,
-                                  np.array([30]), 0.01, 0.7, 2.8, 1.4, 5.5, tau, GAMMA, 5.0, 200.0 ** (1 / GAMMA))
+
+def _one_decision(growth=2.0):
+    """A one-decision Model (one interval of 30 steps, T_max = 5.5) and its hand-made maps.
+
+    Zero gradient (state 4 * 2 + 2 = 10 at both ends), Phi = growth * I, Psi = 0: the pair grows by
+    ``growth`` whatever the action.  Layouts of lagpair.linear: G (J + 1, 4), Phi, Psi (J, 4).
+    """
+    model = ControlParams().model()._replace(steps=np.array([30]))
+    G = np.zeros((2, 4))
+    Phi = growth * np.array([[1.0, 0.0, 0.0, 1.0]])
+    Psi = np.zeros((1, 4))
+    return model, G, Phi, Psi
+
+
+def _episode(lr, uniforms, maps):
+    """One episode of the (single) learner of ``lr`` on the one-decision maps; returns (R_lambda, R_E)."""
+    model, G, Phi, Psi = maps
+    lr.uniforms[0, 0] = uniforms
+    out_lambda, out_E = np.empty((1, 1)), np.empty((1, 1))
+    learn_flow(model, G, Phi, Psi, 0.0, lr, 0, out_lambda, out_E, 0)
+    return out_lambda[0, 0], out_E[0, 0]
 
 
 def test_kernel_uses_alpha_and_epsilon_of_the_counts_before_the_decision():
-    Q = np.full((16, 15), 1.0)
-    visits = np.zeros((16, 15), dtype=np.int64)
-    state_visits = np.zeros(16, dtype=np.int64)
-    maps = _one_decision_maps()
+    lr = _learners(np.full((1, 16, 15), 1.0), np.zeros((1, 16, 15), dtype=np.int64), np.zeros((1, 16), dtype=np.int64),
+                   [0.0], np.empty((1, 1, 1, 2)))
+    Q, visits, state_visits = lr.Q[0], lr.visits[0], lr.state_visits[0]
+    maps = _one_decision()
     r = -np.log(2.0) / 5.5
     # greedy (u_explore >= 0.025): argmax of equal values is action 0; terminal update: target r alone
-    R_l, R_E = _episode(Q, visits, state_visits, np.array([[0.9, 0.0]]), maps)
+    R_l, R_E = _episode(lr, np.array([[0.9, 0.0]]), maps)
     assert R_l == pytest.approx(r) and R_E == 0.0
     assert Q[10, 0] == pytest.approx(1.0 + 0.025 * (r - 1.0), rel=1e-14)
     assert visits[10, 0] == 1 and state_visits[10] == 1 and visits.sum() == 1
     # second visit: alpha of n(s, a) = 1
     q_before = Q[10, 0]
     Q[10, 1:] = -5.0  # keep action 0 greedy
-    _episode(Q, visits, state_visits, np.array([[0.9, 0.0]]), maps)
+    _episode(lr, np.array([[0.9, 0.0]]), maps)
     assert Q[10, 0] == pytest.approx(q_before + float(learning_rate(1, 0.3)) * (r - q_before), rel=1e-14)
     # exploration: u_explore just below epsilon(n(s) = 2/15) explores, the random action is floor(15 u_action)
     eps = float(exploration_rate(2 / 15, 0.3))
-    _episode(Q, visits, state_visits, np.array([[eps * 0.999, 0.5]]), maps)
+    _, R_E = _episode(lr, np.array([[eps * 0.999, 0.5]]), maps)
     assert visits[10, 7] == 1
-    # ... just above does not: the greedy action 0 again; and the swimming cost of action 7 entered R_E
-    _episode(Q, visits, state_visits, np.array([[eps * 1.001, 0.5]]), maps)
+    # ... and the swimming cost of action 7 entered R_E: -lambda tau N_a / T_max (Eq. rE)
+    assert R_E == pytest.approx(-1.4 * 0.3 * SWIMMERS[7] / 5.5, rel=1e-14) and SWIMMERS[7] > 0
+    # ... just above does not: the greedy action 0 again
+    _episode(lr, np.array([[eps * 1.001, 0.5]]), maps)
     assert visits[10, 0] == 3
 
 
 def test_played_rewards_equal_the_evaluated_ones_when_greedy():
-    from lagpair.actions import RELATIVE, SWIMMERS
-    from lagpair.linear import interval_maps, linear_episode
-    from lagpair.sampling import block_generator, draw_realization
-
+    # flows 0 and 1 of (seed 7, stream "learning"), one per beta, as evaluate() sees them
     p = ControlParams()
-    fp, steps = p.flow, p.steps
-    amps = np.empty((p.n_steps + 1, 4, 2))
-    G, Phi, Psi = (np.empty((steps.size, 2, 2)) for _ in range(3))
+    model = p.model()
+    J = p.n_decisions
+    re = allocate_realizations(model, lanes=1)
     rng = block_generator(7, "learning", 0)
-    for beta in (0.0, 0.5):
-        x0, y0, theta = draw_realization(rng, fp.L, fp.sigma, fp.decay, fp.noise, amps)
-        interval_maps(amps, fp.k, fp.dt, x0, y0, steps, G, Phi, Psi)
-        Q = np.zeros((16, 15))
-        Q[:, 2] = 10.0  # greedy = naive, and stays so: updates move Q by ~0.025 per visit
-        visits = np.zeros((16, 15), dtype=np.int64)
-        got = learning.learn_episode(G, Phi, Psi, theta, Q, visits, np.zeros(16, dtype=np.int64),
-                                     np.full((steps.size, 2), 0.99), beta, RELATIVE, SWIMMERS, steps, fp.dt, p.f,
-                                     p.c, p.lam_norm, p.T_max, p.tau, GAMMA, 5.0, 200.0 ** (1 / GAMMA))
-        want = linear_episode(G, Phi, Psi, theta, naive(), RELATIVE, SWIMMERS, steps, fp.dt, p.f, p.c,
-                              p.lam_norm, p.T_max)
-        assert got == pytest.approx(want, rel=1e-13, abs=1e-15)
-        assert visits[:, 2].sum() == steps.size
+    want = evaluate(naive(), p, n_flows=2, seed=7, stream="learning")
+    for v, beta in enumerate((0.0, 0.5)):
+        realize(rng, model, re, 1)
+        Q = np.zeros((1, 16, 15))
+        Q[0, :, 2] = 10.0  # greedy = naive, and stays so: updates move Q by ~0.025 per visit
+        lr = _learners(Q, np.zeros((1, 16, 15), dtype=np.int64), np.zeros((1, 16), dtype=np.int64), [beta],
+                       np.full((1, 1, J, 2), 0.99))
+        out_lambda, out_E = np.empty((1, 1)), np.empty((1, 1))
+        learn_flow(model, re.G[0], re.Phi[0], re.Psi[0], re.theta[0], lr, 0, out_lambda, out_E, 0)
+        # the learner sums r_lambda decision by decision, the evaluation reads R_lambda off the final length
+        # (Eq. totalRlambda): equal to round-off
+        assert out_lambda[0, 0] == pytest.approx(want.R_lambda[0, v], rel=1e-13, abs=1e-15)
+        assert out_E[0, 0] == pytest.approx(want.R_E[0, v], rel=1e-13, abs=1e-15)
+        assert lr.visits[0, :, 2].sum() == J
 
 
 def test_greedy_policy():
@@ -153,7 +184,7 @@ def test_recorded_episode_rewards():
     ({"betas": 0.0, "q0": float("nan")}, "q0"),
     ({"betas": 0.0, "seed": -1}, "seed"),
     ({"betas": 0.0, "run": -1}, "run"),
-    ({"betas": 0.0, "gamma": 0.0}, "gamma"),
+    ({"betas": 0.0, "schedule_exponent": 0.0}, "schedule_exponent"),
 ])
 def test_bad_input(kwargs, name):
     with pytest.raises(ValueError, match=name):
@@ -199,4 +230,5 @@ def test_checkpoints_and_per_learner_q0():
 
 def test_module_constants_documented():
     assert learning.SCHEDULE_SCALE / learning.SCHEDULE_START == pytest.approx(0.025)
-    assert np.isfinite(Q0) and GAMMA == pytest.approx(4 / 5)
+    assert np.isfinite(Q0) and SCHEDULE_EXPONENT == pytest.approx(4 / 5)
+    assert not hasattr(learning, "GAMMA")  # renamed: the schedule exponent is not a discount factor

@@ -8,8 +8,9 @@ from lagpair import policies as P
 from lagpair.actions import AGENT_DIRECTIONS, RELATIVE, SWIMMERS
 from lagpair.conventions import decision_steps
 from lagpair.evaluation import evaluate
-from lagpair.flow import FlowParams, ou_series_reference, velocity_gradient_reference
-from lagpair.linear import interval_maps, interval_maps_reference, linear_episode, linear_episode_reference
+from lagpair.flow import FlowParams, ou_series_reference, velocity_gradient, velocity_gradient_reference
+from lagpair.integrators import scheme_index, tangent_step
+from lagpair.linear import LANES, allocate_realizations, episode_reference, interval_maps_reference, realize
 from lagpair.pair import pair_episode, pair_episode_reference
 from lagpair.params import ControlParams
 from lagpair.sampling import BLOCK, block_generator, draw_realization
@@ -82,41 +83,113 @@ def test_draw_realization_equals_numpy_order():
     np.testing.assert_array_equal(amps, amps_ref)
 
 
+def _kernel_maps(seed=0, block=0, tau=0.3, last="truncate", integrator="heun"):
+    """Realization 0 of (seed, "validation", block) reduced by the kernel (lagpair.linear.realize, one lane).
+
+    Returns (amps, x0, y0, theta, steps, G (J+1, 2, 2), Phi, Psi (J, 2, 2)); the realization is checked
+    to be the NumPy-drawn one of :func:`_realization` (same generator, same order).
+    """
+    amps, x0, y0, theta, steps = _realization(seed, block, tau, last)
+    model = ControlParams(tau=tau, last=last, integrator=integrator).model()
+    re = allocate_realizations(model, lanes=1)
+    realize(block_generator(seed, "validation", block), model, re, 1)
+    np.testing.assert_array_equal(re.amps[0], amps)
+    assert (re.x0[0], re.y0[0], re.theta[0]) == (x0, y0, theta)
+    J = steps.size
+    return (amps, x0, y0, theta, steps, re.G[0].reshape(J + 1, 2, 2), re.Phi[0].reshape(J, 2, 2),
+            re.Psi[0].reshape(J, 2, 2))
+
+
 @pytest.mark.parametrize("tau", [0.3, 1.0])
 def test_interval_maps_equal_reference(tau):
-    amps, x0, y0, theta, steps = _realization(seed=1, tau=tau)
-    J = steps.size
-    G, Phi, Psi = np.empty((J, 2, 2)), np.empty((J, 2, 2)), np.empty((J, 2, 2))
-    xf, yf = interval_maps(amps, FP.k, FP.dt, x0, y0, steps, G, Phi, Psi)
+    amps, x0, y0, theta, steps, G, Phi, Psi = _kernel_maps(seed=1, tau=tau)
     G_r, Phi_r, Psi_r = interval_maps_reference(amps, FP.k, FP.dt, x0, y0, steps)
+    # G has J + 1 rows: the gradient at each decision time and at T_max
+    assert G.shape == G_r.shape == (steps.size + 1, 2, 2)
     for a, b in ((G, G_r), (Phi, Phi_r), (Psi, Psi_r)):
         np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9 * np.abs(b).max())
-    assert np.isfinite([xf, yf]).all()
+    assert np.isfinite(G).all() and np.isfinite(Phi).all() and np.isfinite(Psi).all()
 
 
-def _maps(amps, x0, y0, steps):
-    J = steps.size
-    G, Phi, Psi = np.empty((J, 2, 2)), np.empty((J, 2, 2)), np.empty((J, 2, 2))
-    interval_maps(amps, FP.k, FP.dt, x0, y0, steps, G, Phi, Psi)
-    return G, Phi, Psi
+@pytest.mark.parametrize("integrator", ["euler", "heun", "rk4"])
+def test_realization_maps_do_not_depend_on_lane_or_companions(integrator):
+    # the maps of a realization are the same bits with 15 companions, alone (one-lane buffers) or in a
+    # partial group (the SIMD loop over lanes must not change the arithmetic of any lane)
+    model = ControlParams(tau=0.5, integrator=integrator).model()
+    full = allocate_realizations(model)
+    assert full.x0.shape == (LANES,) == (16,)
+    realize(block_generator(9, "validation", 2), model, full, LANES)
+    alone = allocate_realizations(model, lanes=1)
+    rng = block_generator(9, "validation", 2)
+    for w in range(LANES):
+        realize(rng, model, alone, 1)
+        for name in ("amps", "x0", "y0", "theta", "G", "Phi", "Psi"):
+            assert np.array_equal(getattr(alone, name)[0], getattr(full, name)[w]), (w, name)
+    part = allocate_realizations(model)
+    rng = block_generator(9, "validation", 2)
+    for first, count in ((0, 5), (5, 11)):
+        realize(rng, model, part, count)
+        for name in ("G", "Phi", "Psi", "theta"):
+            assert np.array_equal(getattr(part, name)[:count], getattr(full, name)[first:first + count]), name
+    # buffers of another width (7 lanes: no multiple of the SIMD width) give the same bits as well
+    seven = allocate_realizations(model, lanes=7)
+    rng = block_generator(9, "validation", 2)
+    for first in range(0, LANES, 7):
+        count = min(7, LANES - first)
+        realize(rng, model, seven, count)
+        assert np.array_equal(seven.Phi[:count], full.Phi[first:first + count])
+        assert np.array_equal(seven.G[:count], full.G[first:first + count])
+
+
+@pytest.mark.parametrize("integrator", ["euler", "heun", "rk4"])
+def test_realization_maps_chain_the_scalar_tangent_step(integrator):
+    # the batched maps are the scalar stepper of lagpair.integrators chained, bit for bit:
+    # Phi <- M Phi, Psi <- M Psi + N over each interval, G the gradient at the start of the interval
+    p = ControlParams(tau=1.0, integrator=integrator)
+    model = p.model()
+    re = allocate_realizations(model, lanes=1)
+    realize(block_generator(4, "validation", 0), model, re, 1)
+    amps, scheme = re.amps[0], scheme_index(integrator)
+    U, GS = np.empty((4, 2, 1)), np.empty((4, 4, 1))
+    x, y, n = re.x0[0], re.y0[0], 0
+    for j, m in enumerate(p.steps):
+        P, Q = (1.0, 0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 0.0)
+        for i in range(m):
+            x, y, M, N = tangent_step(scheme, amps[n], 0.5 * (amps[n] + amps[n + 1]), amps[n + 1], model.kappa,
+                                      model.dt, x, y, U, GS)
+            if i == 0:
+                assert np.array_equal(GS[0, :, 0], re.G[0, j])
+            P = (M[0] * P[0] + M[1] * P[2], M[0] * P[1] + M[1] * P[3], M[2] * P[0] + M[3] * P[2],
+                 M[2] * P[1] + M[3] * P[3])
+            Q = (M[0] * Q[0] + M[1] * Q[2] + N[0], M[0] * Q[1] + M[1] * Q[3] + N[1],
+                 M[2] * Q[0] + M[3] * Q[2] + N[2], M[2] * Q[1] + M[3] * Q[3] + N[3])
+            n += 1
+        assert np.array_equal(re.Phi[0, j], P) and np.array_equal(re.Psi[0, j], Q), j
+    assert np.array_equal(re.G[0, -1], velocity_gradient(amps[n], model.kappa, x, y)[2:])
+
+
+def _episode_kernel(policies, params, seed):
+    """(R_lambda, R_E) per policy of the evaluation kernel on realization 0 of (seed, "validation")."""
+    ev = evaluate(policies, params, n_flows=1, seed=seed)
+    return ev.R_lambda[:, 0], ev.R_E[:, 0]
 
 
 @pytest.mark.parametrize("tau", [0.3, 1.0])
 def test_linear_episode_and_trace_equal_references(tau):
-    amps, x0, y0, theta, steps = _realization(seed=2, tau=tau)
-    G, Phi, Psi = _maps(amps, x0, y0, steps)
+    amps, x0, y0, theta, steps, G, Phi, Psi = _kernel_maps(seed=2, tau=tau)
     p = ControlParams(tau=tau)
-    for policy in _policies():
+    model = p.model()
+    pols = _policies()
+    rl_all, re_all = _episode_kernel(pols, p, seed=2)
+    for policy, rl, re in zip(pols, rl_all, re_all):
         args = (G, Phi, Psi, theta, policy, RELATIVE, SWIMMERS, steps, FP.dt, p.f, p.c, p.lam_norm, p.T_max)
-        rl, re = linear_episode(*args)
-        rl_r, re_r, states, actions = linear_episode_reference(*args)
+        rl_r, re_r, states, actions, growth, sp_r, sq_r = episode_reference(*args)
         assert rl == pytest.approx(rl_r, rel=1e-10, abs=1e-12)
         assert re == pytest.approx(re_r, rel=1e-12, abs=1e-14)
         J = steps.size
         rec = [np.empty(J), np.empty(J), np.empty(J, np.int64), np.empty(J, np.int64), np.empty(J)]
-        D.linear_trace(G, Phi, Psi, theta, policy, RELATIVE, p.f, p.c, *rec)
-        ref = D.linear_trace_reference(G, Phi, Psi, theta, policy, RELATIVE, p.f, p.c)
-        for a, b in zip(rec, ref):
+        D.linear_trace(model, G.reshape(J + 1, 4), Phi.reshape(J, 4), Psi.reshape(J, 4), theta, policy, *rec)
+        for a, b in zip(rec, (sp_r, sq_r, states, actions, growth)):
             np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-10)
         np.testing.assert_array_equal(rec[2], states)
         np.testing.assert_array_equal(rec[3], actions)
@@ -128,10 +201,10 @@ def test_pair_episode_equals_reference():
     p = ControlParams()
     for delta0 in (1e-6, 1e-3):
         for policy in _policies()[[0, 1, 2, 6, 7]]:
-            args = (amps, FP.k, FP.dt, x0, y0, theta, delta0, policy, AGENT_DIRECTIONS, SWIMMERS, steps,
-                    p.f, p.c, p.lam_norm, p.T_max)
-            rl, re, d = pair_episode(*args)
-            rl_r, re_r, d_r, path1, path2 = pair_episode_reference(*args)
+            rl, re, d = pair_episode(p.replace(delta0=delta0).model(), amps, x0, y0, theta, policy)
+            rl_r, re_r, d_r, path1, path2 = pair_episode_reference(amps, FP.k, FP.dt, x0, y0, theta, delta0, policy,
+                                                                   AGENT_DIRECTIONS, SWIMMERS, steps, p.f, p.c,
+                                                                   p.lam_norm, p.T_max)
             # the reference forms X_2 = X_1 + R and subtracts again: round-off eps |X| / delta0 per step.
             # Not at conventions.DELTA0 = 1e-11: there that round-off of the reference alone reaches
             # ~1e-4 in R_lambda; the kernel at the default separation is checked against the linear
@@ -185,11 +258,9 @@ def _direct_heun(amps, x0, y0, theta, policy, steps, f, c, T_max):
 @pytest.mark.parametrize("tau", [0.3, 1.0])
 def test_linear_model_equals_direct_heun_stepping(tau):
     amps, x0, y0, theta, steps = _realization(seed=6, tau=tau)
-    G, Phi, Psi = _maps(amps, x0, y0, steps)
     p = ControlParams(tau=tau)
-    for policy in _policies()[[0, 1, 2, 4, 6, 8]]:
-        rl, _ = linear_episode(G, Phi, Psi, theta, policy, RELATIVE, SWIMMERS, steps, FP.dt, p.f, p.c,
-                               p.lam_norm, p.T_max)
+    pols = _policies()[[0, 1, 2, 4, 6, 8]]
+    for policy, rl in zip(pols, _episode_kernel(pols, p, seed=6)[0]):
         assert rl == pytest.approx(_direct_heun(amps, x0, y0, theta, policy, steps, p.f, p.c, p.T_max),
                                    rel=1e-9, abs=1e-11)
 

@@ -61,16 +61,16 @@ def test_bad_c(bad):
 
 
 @pytest.mark.parametrize("seed", range(5))
-def test_sigmas_linear_equal_numpy_formula(seed):
+def test_sigmas_equal_numpy_formula(seed):
     fp, A, rng = _random_flow(seed)
     x = rng.uniform(0, 1, size=2)
     phi = rng.uniform(0, 2 * np.pi)
     n = np.array([np.cos(phi), np.sin(phi)])
     perp = np.array([-n[1], n[0]])
     _, G = velocity_gradient_reference(A, x, fp.k)
-    ux, uy, g00, g01, g10, g11 = velocity_gradient(A, fp.k, x[0], x[1])
+    ux, uy, g00, g01, g10, g11 = velocity_gradient(A, fp.kappa, x[0], x[1])
     np.testing.assert_allclose([g00, g01, g10, g11], G.ravel(), rtol=1e-12, atol=1e-12)
-    sp, sq = S.sigmas_linear(g00, g01, g10, g11, n[0], n[1])
+    sp, sq = S.sigmas(g00, g01, g10, g11, n[0], n[1])
     np.testing.assert_allclose([sp, sq], [n @ G @ n, perp @ G @ n], rtol=1e-12, atol=1e-12)
 
 
@@ -83,7 +83,7 @@ def test_sigmas_are_the_small_separation_limit_of_the_velocity_difference(seed):
     n = np.array([np.cos(phi), np.sin(phi)])
     perp = np.array([-n[1], n[0]])
     _, G = velocity_gradient_reference(A, x1, fp.k)
-    lin = np.array(S.sigmas_linear(*G.ravel(), *n))
+    lin = np.array(S.sigmas(*G.ravel(), *n))
     errors = []
     for eps in (1e-3, 1e-4, 1e-5):
         u1, _ = velocity_gradient_reference(A, x1, fp.k)
@@ -100,9 +100,9 @@ def test_sigma_perp_sign_is_the_rotation_of_the_separation():
     omega = 1.7
     G = np.array([[0.0, -omega], [omega, 0.0]])
     for phi in np.linspace(0, 2 * np.pi, 7):
-        sp, sq = S.sigmas_linear(*G.ravel(), np.cos(phi), np.sin(phi))
+        sp, sq = S.sigmas(*G.ravel(), np.cos(phi), np.sin(phi))
         assert abs(sp) < 1e-12 and abs(sq - omega) < 1e-12
     # pure strain along x: expansion along x, contraction along y
     G = np.diag([2.0, -2.0])
-    assert S.sigmas_linear(*G.ravel(), 1.0, 0.0) == (2.0, 0.0)
-    assert S.sigmas_linear(*G.ravel(), 0.0, 1.0)[0] == -2.0
+    assert S.sigmas(*G.ravel(), 1.0, 0.0) == (2.0, 0.0)
+    assert S.sigmas(*G.ravel(), 0.0, 1.0)[0] == -2.0
