@@ -26,9 +26,9 @@ import numpy as np
 
 from lagpair import policies as P
 from lagpair.evaluation import evaluate
-from lagpair.linear import interval_maps
+from lagpair.linear import LANES, allocate_realizations, realize
 from lagpair.params import ControlParams
-from lagpair.sampling import BLOCK, block_generator, blocks, draw_realization
+from lagpair.sampling import for_each_block
 
 
 def _timed(fn, *args, **kwargs):
@@ -39,17 +39,15 @@ def _timed(fn, *args, **kwargs):
 
 def realizations_only(params: ControlParams, n_flows: int, seed: int = 0) -> float:
     """Seconds to draw n_flows realizations and reduce each to its interval maps (no policy)."""
-    fp = params.flow
-    steps = params.steps
-    J = steps.size
-    amps = np.empty((params.n_steps + 1, fp.sigma.size, 2))
-    G, Phi, Psi = np.empty((J, 2, 2)), np.empty((J, 2, 2)), np.empty((J, 2, 2))
+    model = params.model()
+    re = allocate_realizations(model)
+
+    def run(rng, _offset, count):
+        for g in range(0, count, LANES):
+            realize(rng, model, re, min(LANES, count - g))
+
     t0 = time.perf_counter()
-    for b, _first, count in blocks(n_flows, block=BLOCK):
-        rng = block_generator(seed, "validation", b)
-        for _ in range(count):
-            x0, y0, _theta = draw_realization(rng, fp.L, fp.sigma, fp.decay, fp.noise, amps)
-            interval_maps(amps, fp.k, fp.dt, x0, y0, steps, G, Phi, Psi)
+    for_each_block(n_flows, seed, "validation", 0, run)
     return time.perf_counter() - t0
 
 

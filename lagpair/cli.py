@@ -20,6 +20,7 @@ from .config import SCALES, StudyConfig
 from .validation import check_finite, check_int
 
 EXIT_USAGE = 2
+# The subcommands import the package lazily: ``--help`` and bad input answer at once, without loading numba.
 
 
 class _Parser(argparse.ArgumentParser):

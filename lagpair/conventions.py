@@ -30,6 +30,9 @@ INTEGRATOR           Heun's method (explicit trapezoid), the field taken at the
                      Reason: second order for smooth fields, two field
                      evaluations per step, and the natural scheme for a field
                      sampled on the dt grid; chapter 2 compares Euler and RK4.
+                     Every model reads it (``ControlParams.integrator``,
+                     ``lyapunov``'s ``integrator``); the schemes are written once,
+                     as tableaux, in ``lagpair.integrators``.
 DELTA0               initial separation of the two-particle model, 1e-11 L.
                      Reason: the finite-time Lyapunov exponents over T_max are
                      broad (std ~0.56 around 1.39), so the fastest pairs grow by
@@ -39,6 +42,22 @@ DELTA0               initial separation of the two-particle model, 1e-11 L.
                      inside that window; with 1e-6 the passive model bias is
                      +3 paired stderr and 10% of pairs end beyond L/(2 pi)
                      (chapters 2 and 3 measure this).
+PAIR_DELTA0          separation of the renormalized pair method of chapter 2
+                     (``lyapunov``), 1e-6 L: its own constant, not DELTA0.
+                     Reason: DELTA0 is set by a pair that is never renormalized
+                     over T_max = 5.5 and grows by up to e^18 in an episode; this
+                     pair is brought back to PAIR_DELTA0 every renormalization
+                     time (1) and grows by a factor of a few in between, so 1e-6
+                     stays linear (chapter 2, exercise 1: pair - tangent within
+                     the paired stderr).  Chapter 2 finds 1e-11 as good here (the
+                     round-off eps |X| / delta0 of u(X_2) - u(X_1), ~1e-5 relative
+                     per step, averages out over a trajectory), so accuracy does not
+                     force the choice.  A separate constant keeps the estimate of
+                     lambda (``python -m lagpair lyapunov``) from moving whenever the
+                     control problem's convention moves, and keeps the kernels
+                     comparable with their NumPy references to 1e-8 (the
+                     references re-subtract (X_1 + R) - X_1 and lose eps / delta0
+                     per step).
 LAST_INTERVAL        when tau does not divide T_max, the decisions are at
                      t_j = j tau for j < ceil(T_max / tau) and the last interval
                      is shortened to end exactly at T_max ("truncate"); r_E of
@@ -63,6 +82,7 @@ F_SWIM = 0.7
 C_STATE = 2.8
 LAMBDA_NORM = 1.4
 DELTA0 = 1e-11
+PAIR_DELTA0 = 1e-6
 INTEGRATOR = "heun"
 LAST_INTERVAL = "truncate"
 LAST_INTERVAL_CHOICES = ("truncate", "drop")

@@ -40,6 +40,7 @@ from .flow import ou_series_reference
 from .linear import LANES, allocate_realizations, decision, episode_reference, interval_maps_reference, realize, rescale
 from .params import ControlParams
 from .policies import check_policies
+from .rewards import energy_reward, separation_reward
 from .sampling import BLOCK, STREAMS, block_generator, blocks, for_each_block
 from .states import N_STATES, sigmas, state_index, state_of_sigmas
 from .stats import mean_stderr
@@ -123,13 +124,14 @@ class Trace:
     def R_lambda(self, n_intervals: int | None = None) -> np.ndarray:
         """Per-flow R_lambda (P, V) over the first ``n_intervals`` intervals (all by default), Eqs. (rlambda), (Rtot)."""
         n = self.steps.size if n_intervals is None else check_int("n_intervals", n_intervals, 1, self.steps.size)
-        return -self.log_growth[..., :n].sum(axis=-1) / self.params.T_max
+        return separation_reward(self.log_growth[..., :n].sum(axis=-1), self.params.T_max)
 
     def R_E(self, n_intervals: int | None = None) -> np.ndarray:
         """Per-flow R_E (P, V) over the first ``n_intervals`` intervals, Eq. (rE) with tau_j = steps[j] dt."""
         n = self.steps.size if n_intervals is None else check_int("n_intervals", n_intervals, 1, self.steps.size)
         tau_j = self.steps[:n] * self.params.flow.dt
-        return -self.params.lam_norm * (SWIMMERS[self.actions[..., :n]] * tau_j).sum(axis=-1) / self.params.T_max
+        return energy_reward((SWIMMERS[self.actions[..., :n]] * tau_j).sum(axis=-1), self.params.lam_norm,
+                             self.params.T_max)
 
 
 def _check_stream(stream):

@@ -75,7 +75,7 @@ def policy_episodes(model, G, Phi, Psi, theta, policies, out_lambda, out_E, out_
     start = 0.5 * np.log(c0 * c0 + s0 * s0)
     for p in range(P):
         out_lambda[p, v] = separation_reward(log_length(rx[p], ry[p], scale[p]) - start, model.T_max)
-        out_E[p, v] = energy_reward(counts[1, p] + 2 * counts[2, p], model.dt, model.lam_norm, model.T_max)
+        out_E[p, v] = energy_reward((counts[1, p] + 2 * counts[2, p]) * model.dt, model.lam_norm, model.T_max)
     if out_counts.shape[0] > 0:
         for p in range(P):
             for k in range(3):

@@ -82,7 +82,7 @@ class PairEnv(gym.Env):
         s, rx, ry, growth = decision(m, f.G[0], f.Phi[0], f.Psi[0], j, self._rx, self._ry, a)
         self._rx, self._ry, _ = rescale(rx, ry)
         r_lambda = float(separation_reward(growth, m.T_max))
-        r_E = float(energy_reward(m.steps[j] * m.swimmers[a], m.dt, m.lam_norm, m.T_max))
+        r_E = float(energy_reward((m.steps[j] * m.swimmers[a]) * m.dt, m.lam_norm, m.T_max))
         self._j += 1
         self._state = int(s)
         terminated = self._j == self.n_decisions

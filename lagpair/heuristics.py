@@ -26,6 +26,7 @@ from .evaluation import MODELS, Evaluation, evaluate
 from .params import ControlParams
 from .pareto import hypervolume_2d, nondominated, supported
 from .policies import NAIVE_ROW, PASSIVE_ROW, all_heuristics, heuristic_codes
+from .rewards import total_reward
 from .validation import check_choice, check_finite, check_int, check_seed
 
 __all__ = ["FIG7_TAUS", "HeuristicStudy", "study", "study_taus", "heuristics_study"]
@@ -130,12 +131,12 @@ class HeuristicStudy:
         betas = np.asarray(betas, dtype=float)
         if betas.ndim != 1 or not np.all(np.isfinite(betas)):
             raise ValueError("betas must be a 1-d array of finite numbers")
-        return self.R_lambda[:, None] + betas[None, :] * self.R_E[:, None]
+        return total_reward(self.R_lambda[:, None], self.R_E[:, None], betas[None, :])
 
     def best(self, beta: float) -> int:
         """Index of the heuristic with the largest <R_tot> at ``beta`` (first one on exact ties)."""
         beta = check_finite("beta", beta)
-        return int(np.argmax(self.R_lambda + beta * self.R_E))
+        return int(np.argmax(total_reward(self.R_lambda, self.R_E, beta)))
 
     def best_codes(self, betas) -> np.ndarray:
         """Index of the best heuristic for each beta of ``betas``."""

@@ -87,6 +87,7 @@ __all__ = [
     "Learners",
     "LearningRun",
     "check_betas",
+    "schedule",
     "schedule_table",
     "schedule_tables",
     "learn_flow",
@@ -138,16 +139,20 @@ def exploration_generator(seed: int, run: int, beta: float) -> np.random.Generat
     return np.random.Generator(np.random.PCG64(ss))
 
 
+@njit(cache=True)
+def schedule(n, tau, schedule_exponent):
+    """5 / [200^(1/gamma) + tau n]^gamma: the form of Eqs. (alpha) and (eps) (scalars, or arrays from Python)."""
+    return SCHEDULE_SCALE / (SCHEDULE_START ** (1.0 / schedule_exponent) + tau * n) ** schedule_exponent
+
+
 def learning_rate(n_sa, tau: float, schedule_exponent: float = SCHEDULE_EXPONENT):
     """alpha = 5 / [200^(1/gamma) + tau n(s,a)]^gamma, Eq. (alpha), gamma = ``schedule_exponent``; ``n_sa`` may be an array."""
-    g = schedule_exponent
-    return SCHEDULE_SCALE / (SCHEDULE_START ** (1.0 / g) + tau * np.asarray(n_sa, dtype=float)) ** g
+    return schedule(np.asarray(n_sa, dtype=float), float(tau), float(schedule_exponent))
 
 
 def exploration_rate(n_s, tau: float, schedule_exponent: float = SCHEDULE_EXPONENT):
     """epsilon = 5 / [200^(1/gamma) + tau n(s)]^gamma, Eq. (eps), with n(s) = sum_a n(s,a) / |A|."""
-    g = schedule_exponent
-    return SCHEDULE_SCALE / (SCHEDULE_START ** (1.0 / g) + tau * np.asarray(n_s, dtype=float)) ** g
+    return schedule(np.asarray(n_s, dtype=float), float(tau), float(schedule_exponent))
 
 
 def greedy_policy(Q) -> np.ndarray:
@@ -207,12 +212,10 @@ class Learners(NamedTuple):
 
 @njit(cache=True)
 def schedule_table(n_max, tau, schedule_exponent, per_action):
-    """[5 / (200^(1/gamma) + tau n)^gamma for n = 0..n_max], n = count / 15 if ``per_action`` (Eqs. alpha, eps)."""
-    offset = SCHEDULE_START ** (1.0 / schedule_exponent)
+    """[:func:`schedule` (n) for n = 0..n_max], n = count / 15 if ``per_action`` (Eqs. alpha, eps)."""
     out = np.empty(n_max + 1)
     for m in range(n_max + 1):
-        n = m / N_ACTIONS if per_action else m
-        out[m] = SCHEDULE_SCALE / (offset + tau * n) ** schedule_exponent
+        out[m] = schedule(m / N_ACTIONS if per_action else float(m), tau, schedule_exponent)
     return out
 
 
@@ -302,7 +305,7 @@ def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
             s_next = observe(G, j + 1, moved[b, 0], moved[b, 1], model.c)
             rx, ry, _ = rescale(moved[b, 0], moved[b, 1])
             r_lambda = separation_reward(0.5 * growth[b], model.T_max)
-            r_E = energy_reward(model.steps[j] * model.swimmers[a], model.dt, model.lam_norm, model.T_max)
+            r_E = energy_reward((model.steps[j] * model.swimmers[a]) * model.dt, model.lam_norm, model.T_max)
             lr.totals[b, 0] += r_lambda
             lr.totals[b, 1] += r_E
             alpha = lr.alpha_table[lr.visits[b, s, a]]

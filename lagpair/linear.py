@@ -39,8 +39,8 @@ from numba import njit
 from .flow import field_from_phases, ou_from_normals, velocity_gradient_reference
 from .integrators import MAX_STAGES, n_stages, node, stage_point, tangent_combine
 from .mathfn import sincos
-from .sampling import draw_normals
-from .states import sigmas, state_index
+from .sampling import draw_normals, for_each_block
+from .states import sigmas, state_index, state_of_sigmas
 
 __all__ = [
     "LANES",
@@ -238,7 +238,7 @@ def decision(model, G, Phi, Psi, j, rx, ry, action):
     R(t_{j+1}) = Phi_j R + Psi_j b with b = f (alpha R + gamma R_perp) (Eq. dynamics
     linearized, Eq. velocity).  Returns (state at t_{j+1}, R(t_{j+1}), log growth
     ln(|R(t_{j+1})| / |R(t_j)|)); the rewards of the interval are
-    ``rewards.separation_reward(log growth)`` and ``rewards.energy_reward(steps[j] * swimmers[action])``.
+    ``rewards.separation_reward(log growth)`` and ``rewards.energy_reward(steps[j] * swimmers[action] * dt)``.
     The learners, which take the logarithms of many growths at once, use the
     parts (:func:`advance`, :func:`observe`) directly.
     """
@@ -270,8 +270,6 @@ def flow_maps(params, n_flows: int, seed: int, stream: str | int, start: int = 0
     The same realizations, bit for bit, as every kernel of the package sees
     (for analyses in NumPy that need the maps themselves).
     """
-    from .sampling import for_each_block
-
     model = params.model()
     J = params.n_decisions
     G = np.empty((n_flows, J + 1, 4))
@@ -331,8 +329,6 @@ def episode_reference(G_dec, Phi, Psi, theta, policy, relative, swimmers, steps,
     decision by decision (Eqs. rlambda, rE).  Returns (R_lambda, R_E, states,
     actions, log growths, sigma_par, sigma_perp) of the episode.
     """
-    from .states import state_of_sigmas
-
     n = np.array([np.cos(theta), np.sin(theta)])
     R_lambda = R_E = 0.0
     J = len(steps)

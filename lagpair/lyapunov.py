@@ -107,19 +107,11 @@ DEFAULT_SAMPLES = 100
 DEFAULT_TRANSIENT = 5.0
 #: Renormalization interval of the pair method: delta0 grows by ~e^{1.4} ~ 4 in between.
 DEFAULT_RENORM_TIME = 1.0
-#: Separation of the renormalized pair method: its own constant, not ``conventions.DELTA0``.
-#: conventions.DELTA0 (1e-11) is set by a pair that is never renormalized over T_max = 5.5 and
-#: grows by up to e^18 in an episode; this pair is brought back to delta0 every
-#: ``DEFAULT_RENORM_TIME`` = 1 and grows by a factor of a few in between, so 1e-6 stays linear
-#: (chapter 2, exercise 1: pair - tangent within the paired stderr at tau_r = 1).  Chapter 2
-#: finds 1e-11 as good here (the round-off eps |X| / delta0 of u(X_2) - u(X_1), ~1e-5 relative
-#: per step, averages out over a trajectory), so accuracy does not force the choice.  A separate
-#: constant keeps the estimate of lambda (and ``python -m lagpair lyapunov``) from moving whenever
-#: the control problem's convention moves, and keeps the kernels comparable with their NumPy
-#: references to 1e-8 (the references re-subtract (X_1 + R) - X_1 and lose eps / delta0 per step).
-DEFAULT_PAIR_DELTA0 = 1e-6
+#: Separation of the renormalized pair method (``conventions.PAIR_DELTA0``, with its reason).
+DEFAULT_PAIR_DELTA0 = cv.PAIR_DELTA0
 #: Amplitude steps generated at once along a long trajectory.
 CHUNK = 4096
+
 
 def _scheme(integrator: str) -> int:
     return scheme_index(integrator)

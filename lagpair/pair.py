@@ -16,7 +16,7 @@ from numba import njit
 from .flow import velocity, velocity_gradient_reference
 from .integrators import MAX_STAGES, pair_step
 from .rewards import energy_reward, separation_reward
-from .states import state_index
+from .states import state_index, state_of_sigmas
 
 __all__ = ["pair_episode", "pair_episode_reference"]
 
@@ -61,7 +61,7 @@ def pair_episode(model, amps, x0, y0, theta, policy):
             n += 1
         d_new = np.sqrt(rx * rx + ry * ry)
         R_lambda += separation_reward(np.log(d_new / d), model.T_max)
-        R_E += energy_reward(model.steps[j] * model.swimmers[a], dt, model.lam_norm, model.T_max)
+        R_E += energy_reward((model.steps[j] * model.swimmers[a]) * dt, model.lam_norm, model.T_max)
     return R_lambda, R_E, np.sqrt(rx * rx + ry * ry)
 
 
@@ -72,8 +72,6 @@ def pair_episode_reference(amps, k, dt, x0, y0, theta, delta0, policy, direction
     General wave vectors ``k`` and NumPy's sine and cosine; the two positions
     are stepped as such (X_2 = X_1 + R formed at each stage).
     """
-    from .states import state_of_sigmas
-
     X1 = np.array([x0, y0], dtype=float)
     R = delta0 * np.array([np.cos(theta), np.sin(theta)])
     R_lambda = R_E = 0.0

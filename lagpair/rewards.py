@@ -6,10 +6,9 @@ r"""The rewards of the control problem (paper Sec. 2.2), each written once.
   :math:`R_\lambda = -\ln[\delta X(T_{max})/\delta X(0)]/T_{max}`, the same
   function of the episode's total log growth.
 * Eq. (rE): :math:`r_E(t_{j+1}) = -\lambda\,\tau_j N_a/T_{max}`, with lambda the fixed
-  normalization ``lam_norm`` and :math:`\tau_j N_a` written as a count of
-  swimmer time steps (N_a agents swimming for ``steps[j]`` steps of dt);
-  :func:`energy_reward` of that count.  Summed over an episode it is the same
-  function of the total count.
+  normalization ``lam_norm``: :func:`energy_reward` of the swimmer time
+  :math:`\tau_j N_a` (N_a agents swimming for tau_j).  Summed over an episode it
+  is the same function of the total swimmer time, T_1 + 2 T_2 (Sec. 4.2).
 * Eq. (rtot), (totreward): :math:`r_{tot} = r_\lambda + \beta r_E`, and likewise for
   the cumulative rewards, :func:`total_reward` (NumPy arrays or numba scalars).
 """
@@ -27,9 +26,9 @@ def separation_reward(log_growth, T_max):
 
 
 @njit(cache=True, inline="always")
-def energy_reward(swimmer_steps, dt, lam_norm, T_max):
-    """r_E = -lam_norm tau_j N_a / T_max, Eq. (rE), with tau_j N_a = ``swimmer_steps`` * dt."""
-    return -lam_norm * (swimmer_steps * dt) / T_max
+def energy_reward(swimmer_time, lam_norm, T_max):
+    """r_E = -lam_norm tau_j N_a / T_max, Eq. (rE), of the swimmer time tau_j N_a (NumPy arrays too)."""
+    return -lam_norm * swimmer_time / T_max
 
 
 @njit(cache=True)

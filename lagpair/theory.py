@@ -44,6 +44,7 @@ from .linear import episode_reference, flow_maps, interval_maps_reference
 from .params import ControlParams
 from .policies import check_policies
 from .sampling import BLOCK, block_generator, blocks
+from .rewards import energy_reward
 from .stats import mean_stderr
 from .validation import check_finite, check_int, check_multiple, check_nonnegative, check_params, check_positive, check_seed
 
@@ -154,7 +155,7 @@ def R_E_from_times(T1, T2, lam_norm: float, T_max: float):
     """<R_E> = -(lam_norm / T_max)(2 T_2 + T_1) (Sec. 4.2; exact, per episode, for any tau: Eq. rE summed)."""
     lam_norm = check_positive("lam_norm", lam_norm)
     T_max = check_positive("T_max", T_max)
-    return -lam_norm * (2.0 * np.asarray(T2) + np.asarray(T1)) / T_max
+    return energy_reward(2.0 * np.asarray(T2) + np.asarray(T1), lam_norm, T_max)
 
 
 def linear_law(R_E, lam: float, f: float, lam_norm: float):

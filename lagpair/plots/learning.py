@@ -11,9 +11,11 @@ import numpy as np
 from matplotlib.patches import FancyArrowPatch, Rectangle
 
 from ..actions import AGENT_DIRECTIONS
-from ..learning import LearningRun, counter_rotation, exploration_rate, learning_rate
+from ..learning import (SCHEDULE_EXPONENT, SCHEDULE_SCALE, LearningRun, counter_rotation, exploration_rate,
+                        learning_rate)
 from ..pareto import nondominated
 from ..policies import NAIVE_ROW, PASSIVE_ROW, check_policy
+from ..rewards import total_reward
 from ..states import N_LEVELS
 from ..theory import linear_law
 
@@ -192,10 +194,11 @@ def R_tot_vs_beta_figure(study, ax=None, highlight=(), figsize=(7, 5)):
     beta = np.linspace(0, bmax, 50)
     hm = study.heuristic_mean
     for q in range(hm.shape[0]):
-        ax.plot(beta, hm[q, 0] + beta * hm[q, 1], color="0.7", lw=0.6, zorder=1)
-    ax.plot(beta, hm[NAIVE_ROW, 0] + beta * hm[NAIVE_ROW, 1], color="tab:red", lw=1.5, label="naive", zorder=2)
-    ax.plot(beta, hm[PASSIVE_ROW, 0] + beta * hm[PASSIVE_ROW, 1], color="tab:blue", lw=1.5, label="passive",
+        ax.plot(beta, total_reward(hm[q, 0], hm[q, 1], beta), color="0.7", lw=0.6, zorder=1)
+    ax.plot(beta, total_reward(hm[NAIVE_ROW, 0], hm[NAIVE_ROW, 1], beta), color="tab:red", lw=1.5, label="naive",
             zorder=2)
+    ax.plot(beta, total_reward(hm[PASSIVE_ROW, 0], hm[PASSIVE_ROW, 1], beta), color="tab:blue", lw=1.5,
+            label="passive", zorder=2)
     ax.plot([], [], color="0.7", lw=0.6, label="81 heuristics")
     best = study.learned_R_tot[study.best_run, np.arange(study.betas.size)]
     se = study.learned_R_tot_stderr[study.best_run, np.arange(study.betas.size)]
@@ -324,7 +327,8 @@ def schedules_figure(tau: float = 0.3, n_max: float = 2e5, figsize=(7, 3.6)):
     fig, ax = plt.subplots(figsize=figsize)
     ax.loglog(n, learning_rate(n, tau), label=r"$\alpha$ vs $n(s,a)$")
     ax.loglog(n, exploration_rate(n, tau), "--", label=r"$\epsilon$ vs $n(s)$")
-    ax.loglog(n, 5 * (tau * n) ** -0.8, ":", color="0.5", label=r"$5(\tau n)^{-4/5}$")
+    # the large-n law of both: alpha ~ 5 (tau n)^(-gamma)
+    ax.loglog(n, SCHEDULE_SCALE * (tau * n) ** -SCHEDULE_EXPONENT, ":", color="0.5", label=r"$5(\tau n)^{-4/5}$")
     ax.set_ylim(learning_rate(n_max, tau) / 2, 0.05)
     ax.set_xlabel("visits n")
     ax.set_ylabel("rate")
