@@ -1,4 +1,4 @@
-"""Diagnostics of the control problem: what the agents see, and how much the open choices matter.
+"""Diagnostics of the control problem: what the agents see, decision by decision.
 
 What lives here (chapter 3):
 
@@ -8,24 +8,8 @@ What lives here (chapter 3):
   (:func:`trace_episodes`; kernel :func:`linear_trace`, reference
   :func:`lagpair.linear.episode_reference`).  They feed Fig. 2 rebuilt and the 16-state
   visitation histogram (:func:`visitation`, :func:`visitation_vs_c`).
-* **sensitivity** of <R_lambda>, <R_E> to the choices of
-  :mod:`lagpair.conventions`: the state constant c (:func:`sensitivity_c`), the
-  last interval when tau does not divide T_max (:func:`sensitivity_last`), the
-  initial separation DELTA0 of the two-particle model
-  (:func:`sensitivity_delta0`), and the comparison of the two models on the
-  same flows (:func:`compare_models`).  All return a :class:`Sensitivity`:
-  means with standard errors and paired differences to a reference variant,
-  computed flow by flow on common random numbers.
 
-Why the comparisons are paired: every variant is evaluated on the same flow
-realizations.  Changing c, f, delta0 or the model keeps the number of time
-steps, hence the random stream of each realization, unchanged, so
-:func:`lagpair.evaluation.evaluate` with the same seed sees the same flows.
-Changing ``last`` from "truncate" to "drop" shortens the episode and would
-shift the stream of every realization after the first of each block; so
-:func:`sensitivity_last` instead simulates the "truncate" episode once and
-reads the "drop" episode off it as its first floor(T_max / tau) intervals
-(the decisions of those intervals are identical in both conventions).
+The sensitivity of the results to the open choices is :mod:`lagpair.sensitivity`.
 """
 from __future__ import annotations
 
@@ -35,7 +19,6 @@ import numpy as np
 from numba import njit
 
 from .actions import RELATIVE, SWIMMERS
-from .evaluation import evaluate
 from .flow import ou_series_reference
 from .linear import LANES, allocate_realizations, decision, episode_reference, interval_maps_reference, realize, rescale
 from .params import ControlParams
@@ -43,7 +26,6 @@ from .policies import check_policies
 from .rewards import energy_reward, separation_reward
 from .sampling import BLOCK, STREAMS, block_generator, blocks, for_each_block
 from .states import N_STATES, sigmas, state_index, state_of_sigmas
-from .stats import mean_stderr
 from .validation import check_choice, check_int, check_params, check_positive, check_seed
 
 __all__ = [
@@ -53,12 +35,6 @@ __all__ = [
     "trace_episodes_reference",
     "visitation",
     "visitation_vs_c",
-    "Sensitivity",
-    "sensitivity_c",
-    "sensitivity_last",
-    "sensitivity_delta0",
-    "compare_models",
-    "final_separation",
 ]
 
 
@@ -245,149 +221,3 @@ def visitation_vs_c(policies, cs, params: ControlParams | None = None, n_flows: 
             tr = trace_episodes(pol[other], params.replace(c=c), n_flows, seed, stream)
             out[ic, other] = visitation(tr.states)
     return out
-
-
-# ---------------------------------------------------------------------------
-# sensitivity to the conventions, on common random numbers
-# ---------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class Sensitivity:
-    """Results of P policies under K variants of one choice, on the same V flows.
-
-    ``R_lambda``, ``R_E`` : per-flow arrays (K, P, V); ``variants`` : the K values
-    of the choice (``name``); ``reference`` : index of the variant differences
-    are taken against; ``labels`` : P policy labels; ``budget`` : a text saying
-    which flows (count, seed, stream) produced the numbers.
-    """
-
-    name: str
-    variants: tuple
-    labels: tuple
-    R_lambda: np.ndarray
-    R_E: np.ndarray
-    reference: int
-    budget: str
-
-    def mean(self, what: str = "R_lambda"):
-        """(mean, stderr), each (K, P), of ``what`` in {"R_lambda", "R_E"}."""
-        check_choice("what", what, ("R_lambda", "R_E"))
-        return mean_stderr(getattr(self, what))
-
-    def difference(self, what: str = "R_lambda"):
-        """(mean, stderr), each (K, P), of the per-flow difference variant - reference."""
-        check_choice("what", what, ("R_lambda", "R_E"))
-        x = getattr(self, what)
-        return mean_stderr(x - x[self.reference][None])
-
-    def rows(self) -> list[dict]:
-        """One dict per (variant, policy): means, stderrs, paired differences to the reference and z = diff / stderr."""
-        ml, sl = self.mean("R_lambda")
-        me, se = self.mean("R_E")
-        dl, dsl = self.difference("R_lambda")
-        de, dse = self.difference("R_E")
-        out = []
-        for k, v in enumerate(self.variants):
-            for p, lab in enumerate(self.labels):
-                z = dl[k, p] / dsl[k, p] if dsl[k, p] > 0 else 0.0
-                out.append({self.name: v, "policy": lab, "R_lambda": ml[k, p], "R_lambda_stderr": sl[k, p],
-                            "R_E": me[k, p], "R_E_stderr": se[k, p], "dR_lambda": dl[k, p],
-                            "dR_lambda_stderr": dsl[k, p], "dR_E": de[k, p], "dR_E_stderr": dse[k, p], "z": z})
-        return out
-
-    def table(self, digits: int = 3) -> str:
-        """A plain-text table of :meth:`rows` (differences are variant - reference, paired)."""
-        ref = self.variants[self.reference]
-        head = (f"{self.name:>10} {'policy':>12} {'<R_lambda>':>16} {'<R_E>':>16} "
-                f"{'d<R_lambda> vs ' + str(ref):>24} {'d<R_E>':>16}")
-        lines = [head]
-        for r in self.rows():
-            def pm(m, s):
-                return f"{m:.{digits}f} ± {s:.{digits}f}"
-            lines.append(f"{str(r[self.name]):>10} {r['policy']:>12} {pm(r['R_lambda'], r['R_lambda_stderr']):>16} "
-                         f"{pm(r['R_E'], r['R_E_stderr']):>16} {pm(r['dR_lambda'], r['dR_lambda_stderr']):>24} "
-                         f"{pm(r['dR_E'], r['dR_E_stderr']):>16}")
-        lines.append(f"budget: {self.budget}")
-        return "\n".join(lines)
-
-
-def _labels(pol, labels):
-    if labels is None:
-        return tuple(f"policy {i}" for i in range(pol.shape[0]))
-    labels = tuple(str(x) for x in labels)
-    if len(labels) != pol.shape[0]:
-        raise ValueError(f"labels must have one entry per policy ({pol.shape[0]}), got {len(labels)}")
-    return labels
-
-
-def _budget(n_flows, seed, stream, params, extra=""):
-    return f"{n_flows} flows, seed {seed}, stream {stream!r}, tau = {params.tau}{extra}"
-
-
-def sensitivity_c(policies, cs=(2.0, 2.8, 3.6), params: ControlParams | None = None, n_flows: int = 5000,
-                  seed: int = 0, labels=None, stream: str = "validation") -> Sensitivity:
-    """<R_lambda>, <R_E> for each state constant c (thresholds -c, 0, c), paired against ``params.c``.
-
-    ``params.c`` (default C_STATE = 2.8) must be one of ``cs``.  Uses
-    :func:`lagpair.evaluation.evaluate`; c does not change the flows.
-    """
-    params = check_params(params)
-    pol = check_policies(policies)
-    cs = tuple(check_positive("c", c) for c in np.atleast_1d(cs))
-    if params.c not in cs:
-        raise ValueError(f"cs must contain the reference c = params.c = {params.c}, got {cs}")
-    evs = [evaluate(pol, params.replace(c=c), n_flows, seed, stream=stream) for c in cs]
-    return Sensitivity("c", cs, _labels(pol, labels), np.stack([e.R_lambda for e in evs]),
-                       np.stack([e.R_E for e in evs]), cs.index(params.c), _budget(n_flows, seed, stream, params))
-
-
-def sensitivity_last(policies, tau: float = 0.3, params: ControlParams | None = None, n_flows: int = 5000,
-                     seed: int = 0, labels=None, stream: str = "validation") -> Sensitivity:
-    """"truncate" versus "drop" for the last decision interval (``conventions.LAST_INTERVAL``), paired.
-
-    The "truncate" episode is traced once (it equals ``evaluate`` with
-    last="truncate" flow by flow); the "drop" episode is its first
-    floor(T_max / tau) intervals, with the same 1/T_max normalization of
-    Eqs. (rlambda), (rE).  If tau divides T_max both variants coincide.
-    """
-    params = check_params(params)
-    params = params.replace(tau=tau, last="truncate")
-    tr = trace_episodes(policies, params, n_flows, seed, stream)
-    n_full = params.replace(last="drop").n_decisions
-    R_lambda = np.stack([tr.R_lambda(), tr.R_lambda(n_full)])
-    R_E = np.stack([tr.R_E(), tr.R_E(n_full)])
-    pol = check_policies(policies)
-    return Sensitivity("last", ("truncate", "drop"), _labels(pol, labels), R_lambda, R_E, 0,
-                       _budget(n_flows, seed, stream, params))
-
-
-def final_separation(R_lambda, delta0: float, T_max: float) -> np.ndarray:
-    """dX(T_max) = delta0 exp(-T_max R_lambda): Eq. (Rtot) summed, the sum of logs telescopes."""
-    return delta0 * np.exp(-T_max * np.asarray(R_lambda))
-
-
-def sensitivity_delta0(policies, delta0s=(1e-8, 1e-6, 1e-4, 1e-3), params: ControlParams | None = None,
-                       n_flows: int = 5000, seed: int = 0, labels=None, stream: str = "validation") -> Sensitivity:
-    """The two-particle model at several initial separations delta0, paired against the linear model.
-
-    Variant 0 is the linear model (the limit delta0 -> 0), the others
-    ``evaluate(model="pair")`` at each delta0; the flows are the same.
-    """
-    params = check_params(params)
-    pol = check_policies(policies)
-    delta0s = tuple(check_positive("delta0", d) for d in np.atleast_1d(delta0s))
-    evs = [evaluate(pol, params, n_flows, seed, model="linear", stream=stream)]
-    evs += [evaluate(pol, params.replace(delta0=d), n_flows, seed, model="pair", stream=stream) for d in delta0s]
-    return Sensitivity("delta0", ("linear",) + delta0s, _labels(pol, labels), np.stack([e.R_lambda for e in evs]),
-                       np.stack([e.R_E for e in evs]), 0, _budget(n_flows, seed, stream, params))
-
-
-def compare_models(policies, params: ControlParams | None = None, n_flows: int = 5000, seed: int = 0,
-                   labels=None, stream: str = "validation") -> Sensitivity:
-    """The linear (tangent) and the two-particle model on the same flows; differences pair - linear."""
-    params = check_params(params)
-    pol = check_policies(policies)
-    evs = [evaluate(pol, params, n_flows, seed, model=m, stream=stream) for m in ("linear", "pair")]
-    return Sensitivity("model", ("linear", "pair"), _labels(pol, labels), np.stack([e.R_lambda for e in evs]),
-                       np.stack([e.R_E for e in evs]), 0,
-                       _budget(n_flows, seed, stream, params, f", delta0 = {params.delta0:g}"))

@@ -89,9 +89,6 @@ __all__ = [
     "ftle_statistics",
     "separation_histories",
     "tracer_paths",
-    "linear_regime",
-    "linear_regime_verdict",
-    "linear_window",
     "convergence_study",
     "mean_stderr",
 ]
@@ -562,70 +559,6 @@ def separation_histories(delta0s, samples: int = 200, time: float = 15.0, seed: 
             log_sep[j, i, 1:] = np.log(d) + np.cumsum(hist)
     return {"t": fp.dt * np.arange(n_steps + 1), "log_sep": log_sep, "log_tangent": log_tan, "delta0s": d0,
             "samples": samples, "seed": seed, "dt": fp.dt, "integrator": integrator}
-
-
-def linear_regime(delta0s=tuple(10.0**-e for e in range(14, 2, -1)), samples: int = 1000,
-                  seed: int = 0, T_max: float = cv.T_MAX, dt: float = cv.DT, integrator: str = cv.INTEGRATOR,
-                  *, flow: FlowParams | None = None) -> dict:
-    """How well a pair started at ``delta0`` follows the tangent (linear) prediction over T_max.
-
-    On the same realizations (stream "lyapunov", ``T_max / dt`` steps), compares
-    the pair's ln(delta(T_max)/delta0) with the tangent ln|R(T_max)| from the same
-    start and direction, for each ``delta0``.  Returns per delta0 the per-sample
-    deviations ``dev`` (D, samples) = ln(delta(T)/delta0) - ln|R(T)| and the
-    largest separation reached ``max_sep`` (D, samples) in units of L; the
-    tangent ln|R(T_max)| ``log_tangent`` (samples,).  Deviations grow like delta0
-    (curvature of the flow) at large delta0 and like eps/delta0 (round-off in
-    u(X_2) - u(X_1)) at small delta0.
-    """
-    fp = _flow(flow, dt)
-    n_steps = check_multiple("T_max", T_max, fp.dt)
-    samples = check_int("samples", samples, 1)
-    scheme = _scheme(integrator)
-    d0 = np.array([check_positive("delta0s", d) for d in np.atleast_1d(delta0s)])
-    dev = np.empty((d0.size, samples))
-    max_sep = np.empty((d0.size, samples))
-    log_tan = np.empty(samples)
-    empty = np.empty(0)
-    for i, (x0, y0, theta, amps) in enumerate(_realizations(samples, check_seed("seed", seed), n_steps, fp)):
-        log_tan[i] = tangent_series(amps, fp.kappa, fp.dt, scheme, np.array([x0, y0, np.cos(theta), np.sin(theta)]),
-                                    0, 0, empty)
-        for j, d in enumerate(d0):
-            state = np.array([x0, y0, d * np.cos(theta), d * np.sin(theta), d])
-            # never renormalized before the end: n_renorm > n_steps; the final rescaling returns ln(delta(T)/delta0)
-            g = pair_series(amps, fp.kappa, fp.dt, scheme, state, 0, n_steps, d, n_steps + 1, 0, empty)
-            dev[j, i] = g - log_tan[i]
-            max_sep[j, i] = state[4] / fp.L
-    return {"delta0s": d0, "dev": dev, "max_sep": max_sep, "log_tangent": log_tan, "samples": samples,
-            "seed": seed, "T_max": float(T_max), "dt": fp.dt, "integrator": integrator}
-
-
-def linear_regime_verdict(result: dict, delta0: float = cv.DELTA0, tol: float = 0.01, quantile: float = 0.99) -> dict:
-    """Does a pair started at ``delta0`` stay in the linear regime over T_max?
-
-    Criterion: the ``quantile`` (0.99) of |ln(delta(T_max)/delta0) - ln|R(T_max)||
-    is below ``tol`` (0.01): 99 % of the pairs end within 1 % of the tangent
-    (linear) prediction, i.e. their finite-time exponent (-R_lambda) is off by
-    less than 0.01 / T_max ~ 2e-3.  Also reports the rms and mean deviation
-    (with its standard error), the fraction of pairs beyond ``tol``, and the
-    largest separation reached (units of L; the flow scale is L / (2 pi)).
-    """
-    d0 = result["delta0s"]
-    j = int(np.argmin(np.abs(np.log(d0) - np.log(delta0))))
-    if not np.isclose(d0[j], delta0, rtol=1e-9):
-        raise ValueError(f"delta0 must be one of the measured separations {d0.tolist()}, got {delta0!r}")
-    dev = np.abs(result["dev"][j])
-    mean, se = mean_stderr(result["dev"][j])
-    q = float(np.quantile(dev, quantile))
-    return {"delta0": float(d0[j]), "quantile": quantile, "dev_quantile": q, "fraction_beyond_tol": float(np.mean(dev > tol)),
-            "rms_dev": float(np.sqrt(np.mean(dev**2))), "mean_dev": mean, "mean_dev_stderr": se,
-            "max_sep": float(result["max_sep"][j].max()), "median_max_sep": float(np.median(result["max_sep"][j])),
-            "tol": tol, "holds": bool(q < tol)}
-
-
-def linear_window(result: dict, tol: float = 0.01, quantile: float = 0.99) -> np.ndarray:
-    """The measured separations delta0 for which :func:`linear_regime_verdict` holds."""
-    return np.array([d for d in result["delta0s"] if linear_regime_verdict(result, d, tol, quantile)["holds"]])
 
 
 # ---------------------------------------------------------------------------

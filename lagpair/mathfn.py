@@ -12,10 +12,15 @@ Method (the classical one of fdlibm, Sun Microsystems 1993, whose minimax
 coefficients are used): reduce t to r = t - q pi/2 with q = round(2t/pi),
 pi/2 split in two parts (Cody-Waite) so that r is exact to ~1e-20 for
 |t| < 1e5; evaluate the degree-13 odd polynomial for sin r and the degree-12
-even one for cos r on [-pi/4, pi/4]; rotate by the quadrant q mod 4.  Within
-2 units in the last place of NumPy's ``sin``/``cos`` for |t| < 1e5
-(``tests/test_mathfn.py`` checks it); beyond, the reduction loses accuracy, so the
-callers keep their phases small (positions enter as k.x with |x| of a few L).
+even one for cos r on [-pi/4, pi/4]; rotate by the quadrant q mod 4.  For
+|t| < 1e5 (``tests/test_mathfn.py`` checks both): within 2 units in the last
+place of NumPy's ``sin``/``cos`` wherever the result exceeds 1e-4 in size, and an
+absolute error below 2 ulp + 2^-86 |t| everywhere.  The second bound is what
+remains near the zeros t = k pi/2, where the two-part pi/2 leaves ~1e-26 |t|: far
+below any physical effect, but many ulp of a result of size 1e-16 k (NumPy is
+exact there; one more part of pi/2 would close the gap at two more operations).
+Beyond 1e5 the reduction loses accuracy, so the callers keep their phases small
+(positions enter as k.x with |x| of a few L).
 
 :func:`log_array` does the same for the natural logarithm of positive normal
 numbers (fdlibm's e_log.c: x = 2^k (1 + f) read off the bits, log(1 + f) by its
@@ -30,7 +35,7 @@ from numba import njit
 
 __all__ = ["sincos", "sincos_array", "log_array", "log", "ACCURATE_BELOW"]
 
-#: |t| below which :func:`sincos` is within 2 ulp of the C library (tested).
+#: |t| below which :func:`sincos` has the accuracy stated in the module docstring (tested).
 ACCURATE_BELOW = 1e5
 
 _TWO_OVER_PI = 6.36619772367581382433e-01

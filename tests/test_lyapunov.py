@@ -6,6 +6,7 @@ import pytest
 
 from lagpair import conventions as cv
 from lagpair import lyapunov as ly
+from lagpair import sensitivity as S
 from lagpair.evaluation import evaluate
 from lagpair.flow import FlowParams
 from lagpair.policies import passive
@@ -85,7 +86,7 @@ def test_pair_agrees_with_tangent():
     se = np.hypot(tan["stderr"], pair["stderr"])
     assert abs(tan["lambda"] - pair["lambda"]) < 4 * se
     # the method's own default separation, not conventions.DELTA0 (see DEFAULT_PAIR_DELTA0)
-    assert pair["delta0"] == ly.DEFAULT_PAIR_DELTA0
+    assert pair["delta0"] == ly.DEFAULT_PAIR_DELTA0 == cv.PAIR_DELTA0
     # at conventions.DELTA0 the renormalized pair agrees as well, on the same flows (round-off
     # eps / delta0 per step is still far below the statistical error)
     tiny = ly.lyapunov_estimate("pair", delta0=cv.DELTA0, **kw)
@@ -163,18 +164,18 @@ def test_ftle_validation():
 
 def test_linear_regime_small_separations_follow_the_tangent():
     # the default conventions.DELTA0 passes the criterion; the first default 1e-6 and 1e-3 do not
-    res = ly.linear_regime(delta0s=(cv.DELTA0, 1e-6, 1e-3), samples=60, seed=2)
-    small = ly.linear_regime_verdict(res)
+    res = S.linear_regime(delta0s=(cv.DELTA0, 1e-6, 1e-3), samples=60, seed=2)
+    small = S.linear_regime_verdict(res)
     assert small["delta0"] == cv.DELTA0
-    old = ly.linear_regime_verdict(res, 1e-6)
-    large = ly.linear_regime_verdict(res, 1e-3)
+    old = S.linear_regime_verdict(res, 1e-6)
+    large = S.linear_regime_verdict(res, 1e-3)
     assert small["holds"] and small["rms_dev"] < 1e-3
     assert not old["holds"] and old["dev_quantile"] > 10 * small["dev_quantile"]
     assert not large["holds"] and large["rms_dev"] > 0.1
     assert large["max_sep"] > 1e4 * small["max_sep"]
-    np.testing.assert_array_equal(ly.linear_window(res), [cv.DELTA0])
+    np.testing.assert_array_equal(S.linear_window(res), [cv.DELTA0])
     with pytest.raises(ValueError, match="delta0"):
-        ly.linear_regime_verdict(res, 1e-8)
+        S.linear_regime_verdict(res, 1e-8)
 
 
 def test_separation_histories_start_at_delta0_and_match_tangent_when_small():
@@ -205,8 +206,8 @@ def test_linear_regime_figure_marks_the_default_the_rejected_separation_and_the_
 
     from lagpair.plots import flow as pf
 
-    res = ly.linear_regime(delta0s=(cv.DELTA0, 1e-6), samples=20, seed=2)
-    window = ly.linear_window(res)
+    res = S.linear_regime(delta0s=(cv.DELTA0, 1e-6), samples=20, seed=2)
+    window = S.linear_window(res)
     fig = pf.linear_regime_figure(res, rejected=1e-6, window=window)
     for ax in fig.axes:
         vertical = {float(line.get_xdata()[0]) for line in ax.lines

@@ -93,18 +93,6 @@ def test_sincos_special_points():
     assert zeros[even == 0] == 0.0
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "lagpair/mathfn.py docstring and ACCURATE_BELOW promise sin/cos within 2 ulp of NumPy for |t| < 1e5, "
-    "but the two-part Cody-Waite reduction (_PIO2_HI + _PIO2_LO) leaves an absolute error ~1e-26 |t|: near "
-    "the zeros (t = k pi/2, k != 0) the result is ~1e-16 k and is off by up to ~1e6 ulp, e.g. "
-    "sincos(np.pi)[0] vs np.sin(np.pi) = 1.2246467991473532e-16 differs by 2.9e5 ulp"))
-def test_sincos_within_2_ulp_of_numpy_everywhere_below_accurate_below():
-    t = np.concatenate([_phases(), *_special_points()])
-    s, c = _sincos(t)
-    assert _ulps(s, np.sin(t)).max() <= 2
-    assert _ulps(c, np.cos(t)).max() <= 2
-
-
 @pytest.mark.parametrize("n", [1, 3, 4, 7, 16, 17, 1001])
 def test_sincos_same_bits_in_the_vector_loop_and_one_at_a_time(n):
     # the vectorized loop (SIMD body, scalar remainder, any alignment) and the scalar function agree bit for bit

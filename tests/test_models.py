@@ -4,6 +4,7 @@ import pytest
 
 from lagpair import conventions as cv
 from lagpair import diagnostics as D
+from lagpair import sensitivity as S
 from lagpair import policies as P
 from lagpair.actions import AGENT_DIRECTIONS, RELATIVE, SWIMMERS
 from lagpair.conventions import decision_steps
@@ -304,7 +305,7 @@ def test_drop_episode_is_the_prefix_of_the_truncate_episode():
     # so evaluate(last="drop") must equal the first floor(T_max/tau) intervals of the truncate episode.
     pols = _policies()[:6]
     for tau in (0.3, 1.0):
-        sens = D.sensitivity_last(pols, tau=tau, n_flows=BLOCK + 1, seed=3)
+        sens = S.sensitivity_last(pols, tau=tau, n_flows=BLOCK + 1, seed=3)
         ev = evaluate(pols, ControlParams(tau=tau, last="drop"), n_flows=BLOCK + 1, seed=3)
         for v in (0, BLOCK):
             np.testing.assert_allclose(sens.R_lambda[1, :, v], ev.R_lambda[:, v], rtol=1e-12, atol=1e-13)
@@ -315,7 +316,7 @@ def test_drop_episode_is_the_prefix_of_the_truncate_episode():
 
 def test_sensitivity_c_leaves_state_blind_policies_unchanged():
     pols = np.stack([P.naive(), P.passive(), P.heuristic((1, 2, 2, 0))])
-    sens = D.sensitivity_c(pols, cs=(2.0, 2.8), n_flows=300, seed=4)
+    sens = S.sensitivity_c(pols, cs=(2.0, 2.8), n_flows=300, seed=4)
     d, se = sens.difference("R_lambda")
     np.testing.assert_array_equal(d[:, :2], 0.0)
     # the heuristic does depend on c: with c = 2.0 fewer states are "strong expansion" (passive there)
@@ -335,7 +336,7 @@ def test_two_models_agree_within_three_paired_stderr():
     pols = _policies()[:6]
     params = ControlParams()
     assert params.delta0 == cv.DELTA0
-    sens = D.compare_models(pols, params, n_flows=N_COMPARE, seed=11)
+    sens = S.compare_models(pols, params, n_flows=N_COMPARE, seed=11)
     d, se = sens.difference("R_lambda")
     assert np.all(se[1] > 0)
     assert np.all(np.abs(d[1]) < 3 * se[1]), (d[1], se[1])
@@ -349,7 +350,7 @@ def test_two_models_agree_within_three_paired_stderr():
 def test_finite_separation_bias_grows_with_delta0():
     # The comparison can fail: at delta0 = 1e-4 the pairs leave the linear regime and grow more slowly,
     # while at the default delta0 the same flows show no bias.
-    sens = D.sensitivity_delta0(P.passive(), delta0s=(cv.DELTA0, 1e-6, 1e-4), n_flows=1000, seed=12)
+    sens = S.sensitivity_delta0(P.passive(), delta0s=(cv.DELTA0, 1e-6, 1e-4), n_flows=1000, seed=12)
     d, se = sens.difference("R_lambda")
     assert abs(d[1, 0]) < 3 * se[1, 0]
     assert d[3, 0] > 5 * se[3, 0]
@@ -357,9 +358,9 @@ def test_finite_separation_bias_grows_with_delta0():
     # the paired bias grows with delta0: much larger at 1e-4 than at 1e-6
     assert d[3, 0] - d[2, 0] > 3 * np.hypot(se[2, 0], se[3, 0])
     # final separations follow from R_lambda; from the default delta0 every passive pair stays below L/2pi
-    dx = D.final_separation(sens.R_lambda[2, 0], 1e-6, 5.5)
+    dx = S.final_separation(sens.R_lambda[2, 0], 1e-6, 5.5)
     assert np.all(dx > 0) and np.median(dx) > 1e-6
-    dx_default = D.final_separation(sens.R_lambda[1, 0], cv.DELTA0, 5.5)
+    dx_default = S.final_separation(sens.R_lambda[1, 0], cv.DELTA0, 5.5)
     assert dx_default.max() < 1 / (2 * np.pi) < dx.max()
 
 
@@ -390,11 +391,11 @@ def test_diagnostics_input_errors():
     with pytest.raises(ValueError, match="n_flows"):
         D.trace_episodes(P.naive(), n_flows=0)
     with pytest.raises(ValueError, match="cs must contain the reference c"):
-        D.sensitivity_c(P.naive(), cs=(2.0, 3.0), n_flows=5)
+        S.sensitivity_c(P.naive(), cs=(2.0, 3.0), n_flows=5)
     with pytest.raises(ValueError, match="labels must have one entry per policy"):
-        D.compare_models(P.naive(), n_flows=5, labels=["a", "b"])
+        S.compare_models(P.naive(), n_flows=5, labels=["a", "b"])
     with pytest.raises(ValueError, match="delta0 must be > 0"):
-        D.sensitivity_delta0(P.naive(), delta0s=(0.0,), n_flows=5)
+        S.sensitivity_delta0(P.naive(), delta0s=(0.0,), n_flows=5)
     tr = D.trace_episodes(P.naive(), n_flows=5)
     with pytest.raises(ValueError, match="n_intervals"):
         tr.R_lambda(tr.steps.size + 1)

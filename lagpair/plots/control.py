@@ -11,7 +11,7 @@ from matplotlib.colors import LogNorm
 from matplotlib.patches import FancyArrowPatch
 
 from ..actions import AGENT_DIRECTIONS, JOINT_ACTIONS, N_ACTIONS, RELATIVE, SINGLE_ACTIONS, SWIMMERS
-from ..diagnostics import final_separation
+from ..sensitivity import final_separation
 from ..states import N_LEVELS, N_STATES
 from ..validation import check_positive
 
@@ -198,7 +198,7 @@ def visitation_vs_c_figure(cs, freqs, labels, c_ref: float, title: str = "", fig
 def sensitivity_figure(sens, title: str | None = None, figsize=(11, 3.8)):
     """Paired differences variant - reference of <R_lambda> (left) and <R_E> (right), per policy, +-1 stderr bars.
 
-    ``sens`` is a :class:`lagpair.diagnostics.Sensitivity`.
+    ``sens`` is a :class:`lagpair.sensitivity.Sensitivity`.
     """
     fig, axes = plt.subplots(1, 2, figsize=figsize, sharex=True)
     P = len(sens.labels)
@@ -222,7 +222,7 @@ def sensitivity_figure(sens, title: str | None = None, figsize=(11, 3.8)):
 def model_comparison_figure(sens, title: str | None = None, figsize=(11, 3.8)):
     """Linear versus two-particle model: <R_lambda> of both (left) and the paired difference with +-3 stderr (right).
 
-    ``sens`` is :func:`lagpair.diagnostics.compare_models` output (variants linear, pair).
+    ``sens`` is :func:`lagpair.sensitivity.compare_models` output (variants linear, pair).
     """
     ml, sl = sens.mean("R_lambda")
     d, se = sens.difference("R_lambda")
@@ -250,7 +250,7 @@ def delta0_figure(sens, L: float = 1.0, T_max: float = 5.5, title: str | None = 
     """The two-particle model versus delta0: paired bias pair - linear of <R_lambda> (left) and, right,
     the fraction of episodes whose final separation delta0 exp(-T_max R_lambda) exceeds the flow scale L/(2 pi).
 
-    ``sens`` is :func:`lagpair.diagnostics.sensitivity_delta0` output (variant 0 linear).
+    ``sens`` is :func:`lagpair.sensitivity.sensitivity_delta0` output (variant 0 linear).
     Optionally marks the ``default`` separation (``conventions.DELTA0``, dashed) and a
     ``rejected`` one (dotted).
     """

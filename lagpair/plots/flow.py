@@ -394,10 +394,10 @@ def _mark_separations(ax, delta0, rejected, window) -> list:
 
 def linear_regime_figure(res: dict, verdicts=None, delta0: float = cv.DELTA0, tol: float = 0.01, *,
                          rejected: float | None = None, window=None) -> plt.Figure:
-    """Deviation of ln delta(T_max) from the tangent prediction against delta0 (``lyapunov.linear_regime``).
+    """Deviation of ln delta(T_max) from the tangent prediction against delta0 (``sensitivity.linear_regime``).
 
     ``delta0`` (default ``conventions.DELTA0``) is marked dashed; optionally a ``rejected``
-    separation dotted, and the passing ``window`` (``lyapunov.linear_window`` output) shaded.
+    separation dotted, and the passing ``window`` (``sensitivity.linear_window`` output) shaded.
     """
     d0 = res["delta0s"]
     dev = np.abs(res["dev"])
