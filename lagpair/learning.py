@@ -238,19 +238,35 @@ def schedule_tables(n_max: int, tau: float, schedule_exponent: float):
 
 
 @njit(cache=True, inline="always")
-def _argmax_row(Q, b, s):
-    """(first a maximizing Q[b, s, a], that maximum): NumPy's argmax rule, ties to the lowest action.
+def _pick(i, v, j, w):
+    """The better of (action i, value v) and (j, w) for j > i: j only if strictly larger (first maximum wins)."""
+    better = w > v
+    return (j if better else i), (w if better else v)
 
-    Written with selects rather than branches (the comparisons are unpredictable).
+
+@njit(cache=True, inline="always")
+def _argmax_row(Q, b, s):
+    """(first a maximizing Q[b, s, a], that maximum) over the 15 actions: NumPy's argmax rule, ties to the lowest.
+
+    A tournament of pairs (4 rounds instead of a chain of 14 comparisons), written
+    with selects rather than branches (the comparisons are unpredictable); a
+    pair's right member wins only when strictly larger, so the first maximum wins.
     """
-    best = 0
-    value = Q[b, s, 0]
-    for a in range(1, Q.shape[2]):
-        q = Q[b, s, a]
-        better = q > value
-        best = a if better else best
-        value = q if better else value
-    return best, value
+    q = Q[b, s]
+    i0, v0 = _pick(0, q[0], 1, q[1])
+    i1, v1 = _pick(2, q[2], 3, q[3])
+    i2, v2 = _pick(4, q[4], 5, q[5])
+    i3, v3 = _pick(6, q[6], 7, q[7])
+    i4, v4 = _pick(8, q[8], 9, q[9])
+    i5, v5 = _pick(10, q[10], 11, q[11])
+    i6, v6 = _pick(12, q[12], 13, q[13])
+    i0, v0 = _pick(i0, v0, i1, v1)
+    i2, v2 = _pick(i2, v2, i3, v3)
+    i4, v4 = _pick(i4, v4, i5, v5)
+    i6, v6 = _pick(i6, v6, 14, q[14])
+    i0, v0 = _pick(i0, v0, i2, v2)
+    i4, v4 = _pick(i4, v4, i6, v6)
+    return _pick(i0, v0, i4, v4)
 
 
 @njit(cache=True)
