@@ -50,7 +50,9 @@ paper: $(STAMP)
 	$(BIN)/python -m lagpair study --scale paper --out results/morl_tau0.3.npz
 
 bench: $(STAMP)
+	$(BIN)/python -m lagpair bench
 	for b in benchmarks/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
 
 clean:
 	rm -rf _build .pytest_cache
+	find lagpair benchmarks -name '*.nbi' -delete -o -name '*.nbc' -delete

@@ -6,16 +6,21 @@ Lagrangian Chaos with Multi-Objective Reinforcement Learning*, Eur. Phys. J. E
 
 conventions  every choice where the paper is silent, with its reason
 validation  the one validation layer (ValueError naming the parameter)
+mathfn      sine, cosine and logarithm as short polynomials (vectorizable, the same bits in SIMD)
 flow        the random Ornstein-Uhlenbeck Fourier-mode flow (Eqs. streamfunction, Amplitudes)
-sampling    seeded generators per block of flow realizations (common random numbers)
+integrators the time steppers (Euler, Heun, RK4 tableaux) of the tangent map and of two tracers
+sampling    seeded generators per block of flow realizations (common random numbers), the block loop
 lyapunov    Lyapunov exponents: tangent dynamics, tracer pairs, finite-time exponents
 actions     the 5 single-agent actions and the 15 joint actions (Fig. 1)
 states      the 16 states from sigma_par, sigma_perp (Eqs. long_vel, perp_vel)
-params      ControlParams: tau, f, c, T_max, ... validated
-linear      the exact linearized (tangent) model of the controlled pair
+rewards     r_lambda, r_E, r_tot (Eqs. rlambda, rE, rtot), each written once
+params      ControlParams: tau, f, c, T_max, ... validated; Model, the bundle every kernel takes
+linear      the exact linearized (tangent) model of the controlled pair: flow maps, one decision step
 pair        the two-particle model of Eq. (dynamics)
 policies    naive, passive, the 81 reduced heuristics; policy tables
 evaluation  many policies on the same flows: rewards, standard errors, paired differences
+diagnostics per-decision traces of episodes and the visitation of the 16 states
+sensitivity how much the results hinge on the open choices (c, last interval, delta0, the model)
 stats       mean and stderr, paired differences, streaming co-moments, line fits, jackknife
 pareto      dominance, non-dominated fronts, hypervolume
 heuristics  the 81 heuristics at one or several decision times
@@ -28,6 +33,8 @@ protocol    the learning protocol of Sec. 3: the Study, run_study
 claims      the paper's claims about the learned policies (Sec. 4.1), checked on a Study
 plots       the figures of the book
 widgets     ipywidgets explorers around the figures
+gym_env     the pair as a Gymnasium environment
+bench       the speed benchmark (``python -m lagpair bench --json``)
 cli         the command line: ``python -m lagpair --help`` (learn, study, bench, ...)
 """
 
