@@ -60,7 +60,8 @@ def _sample_axis(x, axis: int) -> int:
 def mean_stderr(x, axis: int = -1):
     """(mean, stderr) of the observations along ``axis``: stderr = sample std (ddof = 1) / sqrt(n), NaN if n < 2.
 
-    Scalars for a 1-d ``x``, arrays of the other axes' shape otherwise.
+    Python floats for a 1-d ``x`` (so that JSON, glue and f-strings see plain
+    numbers), arrays of the other axes' shape otherwise.
     """
     x = np.asarray(x)
     n = _sample_axis(x, axis)
@@ -69,6 +70,8 @@ def mean_stderr(x, axis: int = -1):
         se = x.std(axis=axis, ddof=1) / np.sqrt(n)
     else:
         se = np.full(np.shape(mean), np.nan)[()]
+    if np.ndim(mean) == 0:
+        return float(mean), float(se)
     return mean, se
 
 
