@@ -1,22 +1,25 @@
-"""The controlled pair as a Gymnasium environment, so that other algorithms can be tried on the same problem.
+"""The controlled pair as Gymnasium environments: the multi-objective one, its scalarization, a small learner.
 
-Needs the optional extra ``gymnasium`` (``pip install lagpair[gym]``).  One
-episode is one flow realization in the exact linear model
-(:mod:`lagpair.linear`): a random place, orientation and OU history, the
-decisions at t_j = j tau up to T_max (``conventions.LAST_INTERVAL``).
+Needs the optional extra ``gym`` (``pip install lagpair[gym]``); the extra ``mo``
+adds MO-Gymnasium, which nothing here needs but its users do.  One environment:
 
-* observation: the state 0..15 at the decision time (``Discrete(16)``,
-  :mod:`lagpair.states`);
-* action: one of the 15 joint actions (``Discrete(15)``, :mod:`lagpair.actions`);
-* reward: the scalar r_tot = r_lambda + beta r_E of Eq. (rtot), with
-  ``info["vector_reward"] = [r_lambda, r_E]`` (Eqs. rlambda, rE) for
-  multi-objective algorithms;
-* ``terminated`` is True at T_max (a true end of the task, not a time limit:
-  the paper gives no reward after it); ``truncated`` is always False.
+* :class:`MOPairEnv` (``"lagpair/MOPair-v0"``), after MO-Gymnasium's conventions
+  (``deep_sea_treasure.py``): the reward *is* the vector (r_lambda, r_E) of
+  Eqs. (rlambda), (rE), with ``reward_space`` and ``reward_dim = 2``, so that
+  ``mo_gymnasium.make("lagpair/MOPair-v0")`` and its wrappers (``LinearReward``,
+  ``MORecordEpisodeStatistics``, ...) apply as to any of theirs;
+  ``reset(options={"flow": i})`` replays flow i of a named stream, the very flow
+  that :func:`lagpair.evaluation.evaluate` sees;
+* :class:`PairEnv` (``"lagpair/Pair-v0"``), the scalar environment of r_tot
+  (Eq. rtot): a thin wrapper around that same :class:`MOPairEnv` (not a second
+  implementation), which computes what ``mo_gymnasium.wrappers.LinearReward``
+  with weights (1, beta) computes, bit for bit, and needs no MO-Gymnasium;
+* :func:`linear_q_learning`, scalarized epsilon-greedy tabular Q-learning written
+  against the multi-objective interface alone, so that any table it learns can
+  be validated by the package (:func:`lagpair.evaluation.evaluate`).
 
-Seeding: ``reset(seed=s)`` seeds Gymnasium's ``np_random`` and the flows are
-drawn from it (``sampling.draw_realization``), so a seeded reset reproduces
-the episode exactly; these flows are *not* the package's validation flows.
+Importing this module registers both ids with Gymnasium's registry, which is
+the registry ``mo_gymnasium.make`` reads.
 """
 from __future__ import annotations
 
@@ -27,48 +30,176 @@ from gymnasium import spaces
 from .actions import N_ACTIONS
 from .linear import allocate_realizations, decision, observe, realize, rescale
 from .params import ControlParams
-from .rewards import energy_reward, separation_reward, total_reward
+from .rewards import energy_reward, separation_reward
+from .sampling import BLOCK, STREAMS, block_generator, draw_normals
 from .states import N_STATES
-from .validation import check_nonnegative, check_params
+from .validation import check_choice, check_in_range, check_int, check_nonnegative, check_params, check_seed
 
-__all__ = ["PairEnv"]
+__all__ = ["MOPairEnv", "PairEnv", "linear_q_learning", "scalarize", "MO_ENV_ID", "ENV_ID", "FLOW_LIMIT", "REWARD_DIM"]
+
+#: The objectives, in the order of the reward vector and of the whole package: (r_lambda, r_E).
+REWARD_DIM = 2
+
+#: Flow indices of ``reset(options={"flow": i})`` are 0 <= i < FLOW_LIMIT.  The block
+#: index i // BLOCK is one 32-bit word of the SeedSequence spawn key
+#: (``sampling.block_generator``); no study of the package comes near 2**32 flows.
+FLOW_LIMIT = BLOCK * 2**32
+
+#: The keys ``reset`` understands in ``options``.
+RESET_OPTIONS = ("flow", "stream", "seed")
 
 
-class PairEnv(gym.Env):
-    """The Lagrangian pair of the paper with scalarization weight ``beta`` (Eq. rtot).
+def _skip_to(rng, model, re, count) -> None:
+    """Consume the random numbers of the next ``count`` realizations of ``rng``, without building them.
 
-    Parameters: ``beta`` >= 0; ``tau`` the decision time (it replaces
-    ``params.tau`` unless None); ``params`` a :class:`~lagpair.params.ControlParams`
-    (paper values by default).  Each step is one decision interval.
+    :func:`lagpair.linear.realize` takes a realization's random numbers with
+    ``sampling.draw_normals`` and nothing else from ``rng``, so after this call
+    ``realize(rng, model, re, 1)`` gives realization ``count`` of the block, the
+    one ``evaluate`` sees (at a third of the cost of realizing and discarding them).
+    """
+    scratch = re.amps[0]
+    for _ in range(count):
+        draw_normals(rng, model.L, scratch)
+
+
+class MOPairEnv(gym.Env):
+    r"""The Lagrangian pair of the paper with the two objectives as a vector reward.
+
+    ## Description
+
+    Two active particles in the random Ornstein-Uhlenbeck flow of Eq.
+    (streamfunction) try to stay together (objective lambda) while swimming as
+    little as possible (objective E).  In the exact linear model
+    (:mod:`lagpair.linear`, infinitesimal initial separation) one episode is one
+    flow realization: a random place, orientation and OU history, with decisions
+    at t_j = j tau up to T_max (when tau does not divide T_max, the last interval
+    is shortened: ``conventions.LAST_INTERVAL``).  Paper Sec. 2.
+
+    ## Action Space
+
+    ``Discrete(15)``: the 15 joint actions of Fig. 1 (:mod:`lagpair.actions`),
+    0 the passive pair; each agent swims along or across the separation, or not.
+
+    ## Observation Space
+
+    ``Discrete(16)``: the state at the decision time, sigma_par and sigma_perp of
+    Eqs. (long_vel), (perp_vel) each cut into 4 levels at (-c, 0, c)
+    (:mod:`lagpair.states`, ``conventions.STATE_THRESHOLDS``).
+
+    ## Rewards
+
+    The reward of a step is the ``float64`` vector (r_lambda, r_E) of the
+    interval just ended (``reward_dim = 2``):
+
+    * r_lambda = -ln[dX(t_{j+1}) / dX(t_j)] / T_max, Eq. (rlambda); summed over an
+      episode it is R_lambda = -ln[dX(T_max) / dX(0)] / T_max, Eq. (totalRlambda);
+    * r_E = -lambda tau_j N_a / T_max, Eq. (rE), N_a in {0, 1, 2} agents swimming
+      for tau_j.
+
+    ``reward_space`` is ``Box(low=(-inf, -2 lambda max_j tau_j / T_max), high=(inf, 0))``:
+    r_E is bounded exactly, r_lambda is not (the OU amplitudes are Gaussian, so a
+    separation can grow or shrink by any factor in an interval, however rarely).
+    The scalar reward of the paper, r_tot = r_lambda + beta r_E (Eq. rtot), is the
+    weighting (1, beta): ``mo_gymnasium.wrappers.LinearReward(env, np.array([1, beta]))``
+    or :class:`PairEnv`.
+
+    ## Starting State
+
+    The pair's separation points along (cos theta, sin theta), theta uniform,
+    at a uniform random place of a fresh stationary flow realization
+    (``sampling.draw_realization``); the observation is its state at t_0 = 0.
+
+    ## Episode End
+
+    ``terminated`` is True after the last decision, at T_max (19 decisions at
+    tau = 0.3, T_max = 5.5): a true end of the task, after which the paper gives
+    no reward.  ``truncated`` is always False.
+
+    ## Arguments
+
+    ``tau`` the decision time (it replaces ``params.tau`` unless None; default
+    0.3); ``params`` a :class:`~lagpair.params.ControlParams` (the paper's values
+    by default); ``flow_seed`` the seed of the package's flow streams that
+    ``reset(options={"flow": i})`` replays (default 0, the seed of
+    ``evaluate``'s default).
+
+    ## Seeding
+
+    ``reset(seed=s)`` seeds Gymnasium's ``np_random`` and, without options, the
+    episode's flow is drawn from it, so a seeded reset reproduces the episode;
+    these flows are *not* the package's.  ``reset(options={"flow": i})`` replays
+    flow i (0 <= i < ``FLOW_LIMIT``) of the package's ``"stream"`` (default
+    ``"validation"``; one of ``sampling.STREAMS``) for the seed ``"seed"``
+    (default ``flow_seed``): the realization that
+    ``evaluate(..., seed=seed, stream=stream)`` uses as its flow i, whatever was
+    reset before.  The summed vector rewards of a table on that flow are then
+    ``evaluate``'s (R_lambda, R_E) to round-off (the episode sums per-decision
+    logarithms, ``evaluate`` takes the logarithm of the final length).
+    ``step`` and replays never touch ``np_random``.
     """
 
     metadata = {"render_modes": []}
 
-    def __init__(self, beta: float = 0.0, tau: float | None = 0.3, params: ControlParams | None = None):
+    def __init__(self, tau: float | None = 0.3, params: ControlParams | None = None, flow_seed: int = 0):
         super().__init__()
-        self.beta = check_nonnegative("beta", beta)
         params = check_params(params)
         self.params = params if tau is None else params.replace(tau=tau)
+        self.flow_seed = check_seed("flow_seed", flow_seed)
         self.observation_space = spaces.Discrete(N_STATES)
         self.action_space = spaces.Discrete(N_ACTIONS)
-        self._model = self.params.model()
-        self._flow = allocate_realizations(self._model, lanes=1)
+        self._model = m = self.params.model()
+        # r_E is least with both agents swimming through the longest interval (the same formula as in step)
+        r_E_min = float(energy_reward((int(m.steps.max()) * 2) * m.dt, m.lam_norm, m.T_max))
+        self.reward_space = spaces.Box(low=np.array([-np.inf, r_E_min]), high=np.array([np.inf, 0.0]),
+                                       dtype=np.float64)
+        self.reward_dim = REWARD_DIM
+        self._flow = allocate_realizations(m, lanes=1)
         self._j = self.n_decisions  # no episode yet
+        self._replay = None
 
     @property
     def n_decisions(self) -> int:
         """Decisions per episode (19 at tau = 0.3, T_max = 5.5)."""
         return int(self._model.steps.size)
 
+    def _replay_options(self, options: dict):
+        """(seed, stream, flow) of ``options``, each checked; a ValueError names the bad one."""
+        unknown = sorted(set(options) - set(RESET_OPTIONS), key=str)
+        if unknown:
+            raise ValueError(f"options: unknown key {unknown[0]!r}; reset understands {', '.join(RESET_OPTIONS)}")
+        if "flow" not in options:
+            raise ValueError('options: "stream" and "seed" choose the stream of a replayed flow; give "flow" too')
+        flow = check_int('options["flow"]', options["flow"], 0, FLOW_LIMIT - 1)
+        stream = options.get("stream", "validation")
+        check_choice('options["stream"]', stream, tuple(STREAMS))
+        seed = check_seed('options["seed"]', options.get("seed", self.flow_seed))
+        return seed, stream, flow
+
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        # one realization drawn from np_random and reduced to its maps (lagpair.linear.realize)
-        realize(self.np_random, self._model, self._flow, 1)
+        m = self._model
+        if options:
+            flow_seed, stream, flow = self._replay_options(options)
+            rng = block_generator(flow_seed, stream, flow // BLOCK)
+            _skip_to(rng, m, self._flow, flow % BLOCK)
+            realize(rng, m, self._flow, 1)
+            self._replay = {"flow": flow, "stream": stream, "seed": flow_seed}
+        else:
+            # one realization drawn from np_random and reduced to its maps (lagpair.linear.realize)
+            realize(self.np_random, m, self._flow, 1)
+            self._replay = None
         theta = self._flow.theta[0]
         self._rx, self._ry = float(np.cos(theta)), float(np.sin(theta))
-        self._state = int(observe(self._flow.G[0], 0, self._rx, self._ry, self._model.c))
+        self._state = int(observe(self._flow.G[0], 0, self._rx, self._ry, m.c))
         self._j = 0
-        return self._state, {"t": 0.0, "decision": 0}
+        return self._state, self._info()
+
+    def _info(self) -> dict:
+        m = self._model
+        info = {"t": float(m.steps[: self._j].sum() * m.dt), "decision": self._j}
+        if self._replay is not None:
+            info.update(self._replay)
+        return info
 
     def step(self, action):
         if self._j >= self.n_decisions:
@@ -81,17 +212,113 @@ class PairEnv(gym.Env):
         f = self._flow
         s, rx, ry, growth = decision(m, f.G[0], f.Phi[0], f.Psi[0], j, self._rx, self._ry, a)
         self._rx, self._ry, _ = rescale(rx, ry)
-        r_lambda = float(separation_reward(growth, m.T_max))
-        r_E = float(energy_reward((m.steps[j] * m.swimmers[a]) * m.dt, m.lam_norm, m.T_max))
+        reward = np.array([separation_reward(growth, m.T_max),
+                           energy_reward((m.steps[j] * m.swimmers[a]) * m.dt, m.lam_norm, m.T_max)],
+                          dtype=np.float64)
         self._j += 1
         self._state = int(s)
-        terminated = self._j == self.n_decisions
-        info = {"vector_reward": np.array([r_lambda, r_E]), "t": float(m.steps[: self._j].sum() * m.dt),
-                "decision": self._j}
-        return self._state, float(total_reward(r_lambda, r_E, self.beta)), terminated, False, info
+        return self._state, reward, self._j == self.n_decisions, False, self._info()
 
 
-#: Gymnasium id: ``gymnasium.make("lagpair/Pair-v0", beta=0.3)`` after ``import lagpair.gym_env``.
+def _check_weights(weights, reward_dim: int = REWARD_DIM) -> np.ndarray:
+    """``weights`` as a finite float64 vector of length ``reward_dim``, else ValueError naming it."""
+    w = np.asarray(weights, dtype=float)
+    if w.shape != (reward_dim,):
+        raise ValueError(f"weights must be a vector of {reward_dim} numbers (for r_lambda, r_E), got shape {w.shape}")
+    if not np.all(np.isfinite(w)):
+        raise ValueError(f"weights must be finite, got {weights!r}")
+    return w
+
+
+def scalarize(vector_reward, weights: np.ndarray) -> float:
+    """The weighted sum of the objectives, Eq. (rtot) for weights (1, beta), as MO-Gymnasium forms it.
+
+    ``np.dot``, exactly as ``mo_gymnasium.wrappers.LinearReward``: the scalar
+    environment must give that wrapper's numbers bit for bit.  NumPy's dot calls
+    BLAS, which may fuse the multiply-add, so the result can differ from
+    ``rewards.total_reward`` (two roundings) in the last bit (1 ulp, measured in
+    ``tests/test_gym.py``); ``Evaluation.R_tot`` uses ``total_reward``.
+    """
+    return float(np.dot(vector_reward, weights))
+
+
+class PairEnv(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """The scalar pair environment of r_tot = r_lambda + beta r_E (Eq. rtot): :class:`MOPairEnv`, weighted (1, beta).
+
+    ``beta`` >= 0; ``tau``, ``params``, ``flow_seed`` as for :class:`MOPairEnv`
+    (which see for the spaces, episode, seeding and the ``reset`` options).  The
+    reward is ``np.dot(vector, (1, beta))``, what
+    ``mo_gymnasium.wrappers.LinearReward`` returns for the same weights, and
+    ``info["vector_reward"]`` the vector (r_lambda, r_E), ``info["reward_weights"]``
+    the weights, as that wrapper's.  MO-Gymnasium need not be installed.
+    """
+
+    def __init__(self, beta: float = 0.0, tau: float | None = 0.3, params: ControlParams | None = None,
+                 flow_seed: int = 0):
+        gym.utils.RecordConstructorArgs.__init__(self, beta=beta, tau=tau, params=params, flow_seed=flow_seed)
+        gym.Wrapper.__init__(self, MOPairEnv(tau=tau, params=params, flow_seed=flow_seed))
+        self.beta = check_nonnegative("beta", beta)
+        self.weights = np.array([1.0, self.beta])
+
+    @property
+    def params(self) -> ControlParams:
+        return self.env.unwrapped.params
+
+    @property
+    def n_decisions(self) -> int:
+        return self.env.unwrapped.n_decisions
+
+    def step(self, action):
+        observation, vector_reward, terminated, truncated, info = self.env.step(action)
+        info["vector_reward"] = vector_reward
+        info["reward_weights"] = self.weights.copy()  # new data each step (check_env: infos must not share objects)
+        return observation, scalarize(vector_reward, self.weights), terminated, truncated, info
+
+
+def linear_q_learning(env: gym.Env, weights, episodes: int, seed: int = 0, alpha: float = 0.05,
+                      epsilon: float = 0.1, Q0: float = -1.0) -> np.ndarray:
+    """The greedy table (16,) of tabular Q-learning on the scalarized rewards of a multi-objective ``env``.
+
+    Uses only the MO-Gymnasium interface: ``env.reset(seed=...)``, ``env.step``
+    returning the vector reward, ``env.unwrapped.reward_dim``, Discrete spaces.
+    Each step's target is weights . r (:func:`scalarize`, Eq. rtot for weights (1, beta)) plus, before
+    the end, max_a Q(s', a) (undiscounted, as Appendix A); constant ``alpha`` and
+    ``epsilon`` (not the paper's schedules: this is a reference learner for
+    external libraries, :mod:`lagpair.learning` is the paper's).  Episode k is
+    ``reset(seed=seed + k)``; exploration uses ``default_rng(seed)``.  Ties in the
+    greedy choice go to the lowest action (NumPy's argmax), as in the package.
+    ``Q0``, the initial value of every Q(s, a), is -1 by default: between the
+    returns of the passive (-1.42) and the naive pair (-0.60) at beta = 0, it
+    learns faster than an optimistic start in short runs (3000 episodes at
+    beta = 0: R_tot = -0.67 against -1.17 from Q0 = 0, on 2000 validation flows).
+    """
+    w = _check_weights(weights, env.unwrapped.reward_dim)
+    episodes = check_int("episodes", episodes, 1)
+    seed = check_seed("seed", seed)
+    alpha = check_in_range("alpha", alpha, 0.0, 1.0, low_open=True)
+    epsilon = check_in_range("epsilon", epsilon, 0.0, 1.0)
+    n_actions = env.action_space.n
+    q_value = np.full((env.observation_space.n, n_actions), float(Q0))
+    rng = np.random.default_rng(seed)
+    for episode in range(episodes):
+        state, _ = env.reset(seed=seed + episode)
+        done = False
+        while not done:
+            explore = rng.random() < epsilon
+            action = int(rng.integers(n_actions)) if explore else int(np.argmax(q_value[state]))
+            next_state, vector_reward, terminated, truncated, _ = env.step(action)
+            # no bootstrap after the end of the task (T_max): the paper gives no reward after it
+            target = scalarize(vector_reward, w) + (0.0 if terminated else q_value[next_state].max())
+            q_value[state, action] += alpha * (target - q_value[state, action])
+            state, done = next_state, terminated or truncated
+    return np.argmax(q_value, axis=1).astype(np.int64)
+
+
+#: Gymnasium ids, registered on import: ``gymnasium.make("lagpair/Pair-v0", beta=0.3)``,
+#: ``mo_gymnasium.make("lagpair/MOPair-v0", tau=0.3)``.
 ENV_ID = "lagpair/Pair-v0"
+MO_ENV_ID = "lagpair/MOPair-v0"
 if ENV_ID not in gym.registry:
     gym.register(id=ENV_ID, entry_point="lagpair.gym_env:PairEnv")
+if MO_ENV_ID not in gym.registry:
+    gym.register(id=MO_ENV_ID, entry_point="lagpair.gym_env:MOPairEnv")
