@@ -164,6 +164,8 @@ class MOPairEnv(gym.Env):
 
     def _replay_options(self, options: dict):
         """(seed, stream, flow) of ``options``, each checked; a ValueError names the bad one."""
+        if not isinstance(options, dict):
+            raise ValueError(f"options must be a dict with the keys {', '.join(RESET_OPTIONS)}, got {options!r}")
         unknown = sorted(set(options) - set(RESET_OPTIONS), key=str)
         if unknown:
             raise ValueError(f"options: unknown key {unknown[0]!r}; reset understands {', '.join(RESET_OPTIONS)}")
@@ -222,7 +224,10 @@ class MOPairEnv(gym.Env):
 
 def _check_weights(weights, reward_dim: int = REWARD_DIM) -> np.ndarray:
     """``weights`` as a finite float64 vector of length ``reward_dim``, else ValueError naming it."""
-    w = np.asarray(weights, dtype=float)
+    try:
+        w = np.asarray(weights, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"weights must be a vector of {reward_dim} numbers (for r_lambda, r_E), got {weights!r}") from None
     if w.shape != (reward_dim,):
         raise ValueError(f"weights must be a vector of {reward_dim} numbers (for r_lambda, r_E), got shape {w.shape}")
     if not np.all(np.isfinite(w)):

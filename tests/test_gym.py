@@ -268,11 +268,20 @@ def test_registered_for_mo_gymnasium_and_gymnasium():
     scalar.close()
 
 
-def test_importing_the_env_does_not_import_mo_gymnasium():
+def test_the_environments_work_without_mo_gymnasium():
     import subprocess
     import sys
 
-    code = "import sys, lagpair.gym_env; assert 'mo_gymnasium' not in sys.modules, 'mo_gymnasium imported'"
+    # a None entry in sys.modules makes `import mo_gymnasium` fail, as if it were not installed
+    code = ("import sys; sys.modules['mo_gymnasium'] = None\n"
+            "import gymnasium, lagpair.gym_env\n"
+            "env = gymnasium.make('lagpair/Pair-v0', beta=0.3)\n"
+            "env.reset(options={'flow': 0})\n"
+            "_, r, _, _, info = env.step(1)\n"
+            "assert isinstance(r, float) and info['vector_reward'].shape == (2,)\n"
+            "env = gymnasium.make('lagpair/MOPair-v0')\n"
+            "env.reset(seed=0)\n"
+            "assert env.step(1)[1].shape == (2,)\n")
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
@@ -289,6 +298,7 @@ def test_mo_env_bad_input_names_the_parameter():
         ({"flow": 0, "seed": -1}, r'options\["seed"\]'),
         ({"flow": 0, "flows": 3}, "unknown key 'flows'"),
         ({"stream": "validation"}, '"flow"'),
+        ([("flow", 1)], "options must be a dict"),
     ]
     for options, message in bad_options:
         with pytest.raises(ValueError, match=message):
@@ -302,7 +312,7 @@ def test_mo_env_bad_input_names_the_parameter():
         MOPairEnv(flow_seed=-1)
     with pytest.raises(ValueError, match="params"):
         MOPairEnv(params="paper")
-    for weights in ([1.0], [1.0, 0.5, 0.0], [[1.0, 0.5]]):
+    for weights in ([1.0], [1.0, 0.5, 0.0], [[1.0, 0.5]], ["one", "half"]):
         with pytest.raises(ValueError, match="weights"):
             linear_q_learning(env, weights, episodes=1)
     with pytest.raises(ValueError, match="weights"):
