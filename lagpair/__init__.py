@@ -33,7 +33,7 @@ protocol    the learning protocol of Sec. 3: the Study, run_study
 claims      the paper's claims about the learned policies (Sec. 4.1), checked on a Study
 plots       the figures of the book
 widgets     ipywidgets explorers around the figures
-gym_env     the pair as a Gymnasium environment
+gym_env     the pair as a multi-objective Gymnasium environment (vector reward), and its scalarization
 bench       the speed benchmark (``python -m lagpair bench --json``)
 cli         the command line: ``python -m lagpair --help`` (learn, study, bench, ...)
 """
