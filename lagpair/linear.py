@@ -25,7 +25,7 @@ rescaled by an exact power of two (:func:`rescale`), which changes no bit of the
 results.
 
 Speed: the flow realizations are reduced ``LANES`` at a time, the stages of all
-lanes evaluated together, so that the sines and cosines (:mod:`lagpair.trig`)
+lanes evaluated together, so that the sines and cosines (:mod:`lagpair.mathfn`)
 run as SIMD instructions.  A realization's maps do not depend on its lane nor
 on its companions, bit for bit.
 """
@@ -100,7 +100,7 @@ def _stage_fields(model, amps, n, s, st, U, GS, angles, sines, cosines):
     """Velocity and gradient of stage s of step n for every lane, into U[s] and GS[s] (lanes last).
 
     The phases of all lanes first (their sines and cosines as SIMD instructions,
-    :func:`lagpair.trig.sincos`), then the fields with the amplitudes at the
+    :func:`lagpair.mathfn.sincos`), then the fields with the amplitudes at the
     stage's node: A_n, A_{n+1} or, for c = 1/2, their mean.
     """
     W = st.shape[1]
