@@ -32,3 +32,7 @@ cli         the command line: ``python -m lagpair --help`` (learn, study, bench,
 """
 
 __version__ = "0.1.0"
+
+from ._numba_cache import ensure_cache as _ensure_cache  # noqa: E402 - before any module imports numba
+
+_ensure_cache()

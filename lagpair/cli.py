@@ -5,33 +5,105 @@ object (``--json``) or a readable summary.  The options of ``learn`` and
 ``study`` are built from the fields of :class:`lagpair.config.StudyConfig` and
 their help, so the command line, the defaults and the saved record of a run
 are one object.  Bad input -- from argparse or from the package's validation
-layer (a ValueError) -- prints one line ``lagpair: error: ...`` on stderr and
-exits with status 2.
+layer (a ValueError) -- prints one line
+``lagpair: error: <parameter>: <what is allowed>, got <value>`` on stderr and
+exits with status 2; the parameter is named by its option where it has one.
+Ctrl-C (SIGINT) and SIGTERM end with one line and status 130 or 143; a results
+file is written atomically at the end, so an interrupted run leaves any earlier
+file at ``--out`` as it was.  Wall times go under one key, "timings", which
+``--no-timings`` leaves out: then the same command prints the same bytes.
 """
 from __future__ import annotations
 
 import argparse
 import dataclasses
 import json
+import math
+import re
+import signal
 import sys
 import time
 
 from .config import SCALES, StudyConfig
-from .validation import check_finite, check_int
+from .validation import MIN_FLOWS, DomainError, check_beta, check_count
 
 EXIT_USAGE = 2
+#: Exit statuses of an interrupted run: 128 + the signal number, as a shell reports it.
+EXIT_SIGNAL = {signal.SIGINT: 130, signal.SIGTERM: 143}
 # The subcommands import the package lazily: ``--help`` and bad input answer at once, without loading numba.
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line error message and exit status 2."""
+    """argparse with a one-line error message in the package's format and exit status 2."""
 
     def error(self, message):  # noqa: D401 - argparse API
-        raise _UsageError(message)
+        raise _UsageError(_usage_message(message))
 
 
 class _UsageError(Exception):
     pass
+
+
+class _Signalled(Exception):
+    def __init__(self, signum):
+        self.signum = signum
+
+
+_ARGPARSE_FORMS = [
+    (re.compile(r"argument (?P<p>[^:]+): invalid choice: (?P<v>'.*?') \(choose from (?P<c>.*)\)"),
+     lambda m: f"{m['p']}: must be one of {m['c'].replace(chr(39), '')}, got {m['v']}"),
+    (re.compile(r"argument (?P<p>[^:]+): expected (?P<n>.*) arguments?"),
+     lambda m: f"{m['p']}: must be followed by {m['n']} value(s), got none"),
+    (re.compile(r"argument (?P<p>[^:]+): (?P<rest>.*)"), lambda m: f"{m['p']}: {m['rest']}"),
+    (re.compile(r"the following arguments are required: (?P<p>.*)"),
+     lambda m: f"{m['p']}: required, got nothing"),
+    (re.compile(r"unrecognized arguments: (?P<v>.*)"),
+     lambda m: f"arguments: must be options of this subcommand (see --help), got {m['v']!r}"),
+]
+
+
+def _usage_message(message: str) -> str:
+    """argparse's message in the one format ``<parameter>: <what is allowed>, got <value>``."""
+    for pattern, form in _ARGPARSE_FORMS:
+        m = pattern.fullmatch(message)
+        if m:
+            return form(m)
+    return f"arguments: {message}"
+
+
+def _number(text: str) -> float:
+    """The type of the real options: any float syntax (the validation layer judges the value)."""
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+
+
+def _integer(text: str) -> int:
+    """The type of the integer options: digits only (no 1e3, no 2.0)."""
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+
+
+def _finite_json(value):
+    """``value`` with every float finite, else DomainError (a guard: sizes and bounds keep results finite)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        raise DomainError("result", "must be finite (a size or a parameter at the edge of its domain)", value)
+    if isinstance(value, dict):
+        for v in value.values():
+            _finite_json(v)
+    elif isinstance(value, (list, tuple)):
+        for v in value:
+            _finite_json(v)
+    return value
+
+
+def _timings(out: dict, args) -> dict:
+    if getattr(args, "no_timings", False):
+        out.pop("timings", None)
+    return out
 
 
 def _lyapunov(args):
@@ -72,8 +144,8 @@ def _evaluate(args):
         table = policies.passive()
     else:
         table = policies.load_policy(args.policy)
-    check_int("--episodes", args.episodes, 1)
-    check_finite("--beta", args.beta)
+    check_count("--episodes", args.episodes, MIN_FLOWS)
+    check_beta("--beta", args.beta)
     params = ControlParams(tau=args.tau)
     start = time.perf_counter()
     ev = evaluate(np.vstack([table, policies.naive(), policies.passive()]), params, n_flows=args.episodes,
@@ -83,7 +155,7 @@ def _evaluate(args):
     for j, name in ((1, "naive"), (2, "passive")):
         diff, se = ev.paired_difference(0, j, beta=args.beta)
         out[f"minus_{name}"] = {"R_tot": diff, "R_tot_stderr": se}
-    out["elapsed_s"] = time.perf_counter() - start
+    out["timings"] = {"elapsed_s": time.perf_counter() - start}
     text = (f"<R_lambda> = {out['R_lambda']:+.4f} +- {out['R_lambda_stderr']:.4f}, <R_E> = {out['R_E']:+.4f} +- "
             f"{out['R_E_stderr']:.4f}, <R_tot>(beta={args.beta:g}) = {out['R_tot']:+.4f} +- {out['R_tot_stderr']:.4f} "
             f"(tau = {params.tau:g}, {args.episodes} flows, {args.model} model, seed {args.seed})")
@@ -102,6 +174,9 @@ def _shown(value) -> str:
     return " ".join(f"{v:g}" for v in value) if isinstance(value, tuple) else str(value)
 
 
+_OPTION_TYPES = {float: _number, int: _integer}
+
+
 def _add_config_options(parser, skip=(), scales: bool = False):
     """One option per StudyConfig field (``--T-max`` for T_max), with the field's help and default.
 
@@ -113,7 +188,7 @@ def _add_config_options(parser, skip=(), scales: bool = False):
             continue
         default = getattr(book, f.name)
         kind = f.metadata.get("type", type(default))
-        extra = {"nargs": "+", "type": float} if kind is tuple else {"type": kind}
+        extra = {"nargs": "+", "type": _number} if kind is tuple else {"type": _OPTION_TYPES.get(kind, kind)}
         shown = _shown(default)
         if scales and getattr(paper, f.name) != default:
             shown = f"{shown}; --scale paper: {_shown(getattr(paper, f.name))}"
@@ -125,7 +200,7 @@ def _add_config_options(parser, skip=(), scales: bool = False):
 def _learn(args):
     from .protocol import learn_study
 
-    out = learn_study(StudyConfig(**_config_changes(args), betas=(args.beta,)))
+    out = _timings(learn_study(StudyConfig(**_config_changes(args), betas=(args.beta,))), args)
     b, n = out["best"], out["naive"]
     text = (f"best learned policy at tau = {out['tau']:g}, beta = {out['beta']:g} ({out['seeds']} runs of "
             f"{out['episodes']} episodes, validated on {out['validate']} flows): <R_tot> = {b['R_tot']:+.4f} +- "
@@ -134,12 +209,16 @@ def _learn(args):
 
 
 def _study(args):
-    from .protocol import run_study
+    from .fileio import check_output_path
 
     config = SCALES[args.scale](**_config_changes(args))
+    path = check_output_path("--out", args.out, ".npz")  # before any computation
+    from .protocol import check_study_memory, run_study
+
+    check_study_memory(config)
     st = run_study(config)
-    path = st.save(args.out)
-    out = {"out": str(path), "timings": st.timings}
+    st.save(path, timings=not args.no_timings)
+    out = _timings({"out": str(path), "timings": st.timings}, args)
     return out, json.dumps(out, allow_nan=False)
 
 
@@ -160,29 +239,29 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("lyapunov", help="Lyapunov exponent of the uncontrolled flow")
     p.add_argument("--method", choices=("tangent", "pair"), default="tangent")
-    p.add_argument("--time", type=float, default=None, help="length of each trajectory (default: module budget)")
-    p.add_argument("--samples", type=int, default=None, help="number of independent trajectories")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--time", type=_number, default=None, help="length of each trajectory (default: module budget)")
+    p.add_argument("--samples", type=_integer, default=None, help="number of independent trajectories (>= 2)")
+    p.add_argument("--seed", type=_integer, default=0)
     p.set_defaults(run=_lyapunov)
 
     p = sub.add_parser("heuristics", help="the 81 reduced heuristics, naive and passive, and their Pareto front")
-    p.add_argument("--tau", type=float, default=0.3)
-    p.add_argument("--episodes", type=int, default=20_000, help="number of validation flows")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--tau", type=_number, default=0.3)
+    p.add_argument("--episodes", type=_integer, default=20_000, help="number of validation flows (>= 2)")
+    p.add_argument("--seed", type=_integer, default=0)
     p.add_argument("--model", choices=("linear", "pair"), default="linear")
-    p.set_defaults(run=_heuristics)
+    p.set_defaults(run=_heuristics, aliases={"n_flows": "--episodes"})
 
     p = sub.add_parser("evaluate", help="evaluate one policy table (with naive and passive on the same flows)")
-    p.add_argument("--tau", type=float, default=0.3)
+    p.add_argument("--tau", type=_number, default=0.3)
     p.add_argument("--policy", default="naive", help="naive, passive, or a JSON file with 16 action indices")
-    p.add_argument("--episodes", type=int, default=20_000, help="number of validation flows")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--beta", type=float, default=0.0, help="scalarization weight for R_tot")
+    p.add_argument("--episodes", type=_integer, default=20_000, help="number of validation flows (>= 2)")
+    p.add_argument("--seed", type=_integer, default=0)
+    p.add_argument("--beta", type=_number, default=0.0, help="scalarization weight for R_tot (0 to 1e6)")
     p.add_argument("--model", choices=("linear", "pair"), default="linear")
-    p.set_defaults(run=_evaluate)
+    p.set_defaults(run=_evaluate, aliases={"n_flows": "--episodes"})
 
     p = sub.add_parser("learn", help="Q-learning runs at one beta, validated against naive and passive")
-    p.add_argument("--beta", type=float, default=0.0, help="the weight beta of Eq. (totreward) (default: 0)")
+    p.add_argument("--beta", type=_number, default=0.0, help="the weight beta of Eq. (totreward) (default: 0)")
     _add_config_options(p, skip=("betas",))
     p.set_defaults(run=_learn)
 
@@ -194,31 +273,75 @@ def build_parser() -> argparse.ArgumentParser:
                    help="named scale whose fields the other options change (default: book)")
     p.add_argument("--out", required=True, help="the .npz file to write, e.g. results/morl_tau0.3.npz")
     _add_config_options(p, scales=True)
-    p.set_defaults(run=_study)
+    p.set_defaults(run=_study, aliases={"beta": "--betas", "path": "--out"})
 
     p = sub.add_parser("bench", help="speed of the kernels against the frozen baseline and the NumPy reference")
     p.add_argument("--quick", action="store_true", help="a short run (a smoke test, not a measurement)")
     p.set_defaults(run=_bench)
 
-    for p in sub.choices.values():
+    for name, p in sub.choices.items():
         p.add_argument("--json", action="store_true", help="print one JSON object")
+        if name in ("evaluate", "learn", "study"):
+            p.add_argument("--no-timings", action="store_true",
+                           help='leave out the wall times ("timings"): the same command then gives the same bytes')
     return parser
+
+
+def _option_name(parser, args, err: DomainError) -> str:
+    """The message of ``err`` with its parameter named as the option the user typed, where there is one."""
+    message = " ".join(str(err).split())
+    sub = parser._subparsers._group_actions[0].choices.get(getattr(args, "command", None)) if args else None
+    if sub is None:
+        return message
+    options = {a.dest: a.option_strings[0] for a in sub._actions if a.option_strings}
+    options.update(getattr(args, "aliases", {}))
+    option = options.get(err.parameter)
+    if option and message.startswith(err.parameter + ":"):
+        return option + message[len(err.parameter):]
+    return message
+
+
+def _on_signal(signum, frame):
+    raise _Signalled(signum)
 
 
 def main(argv=None) -> int:
     parser = build_parser()
+    args = None
+    previous = signal.signal(signal.SIGTERM, _on_signal)
     try:
         args = parser.parse_args(argv)
         out, text = args.run(args)
-    except (_UsageError, ValueError) as err:
-        msg = " ".join(str(err).split())
-        print(f"lagpair: error: {msg}", file=sys.stderr)
-        return EXIT_USAGE
+        printed = json.dumps(_finite_json(out), allow_nan=False) if args.json else text
+    except _UsageError as err:
+        return _error(str(err))
+    except DomainError as err:
+        return _error(_option_name(parser, args, err))
+    except ValueError as err:
+        return _error(" ".join(str(err).split()))
+    except KeyboardInterrupt:
+        return _interrupted(signal.SIGINT)
+    except _Signalled as sig:
+        return _interrupted(sig.signum)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     try:
-        print(json.dumps(out, allow_nan=False) if args.json else text)
+        print(printed)
     except BrokenPipeError:  # e.g. piped into `head`: not an error of ours
         sys.stderr.close()
     return 0
+
+
+def _error(message: str) -> int:
+    print(f"lagpair: error: {message}", file=sys.stderr)
+    return EXIT_USAGE
+
+
+def _interrupted(signum) -> int:
+    name = signal.Signals(signum).name
+    print(f"lagpair: interrupted by {name}: stopped, nothing half-written (an earlier --out file is untouched)",
+          file=sys.stderr)
+    return EXIT_SIGNAL.get(signum, 128 + int(signum))
 
 
 if __name__ == "__main__":

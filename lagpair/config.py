@@ -22,7 +22,8 @@ from . import conventions as cv
 from .flow import FlowParams
 from .learning import Q0
 from .params import ControlParams
-from .validation import check_finite, check_int, check_nonnegative, check_positive, check_seed
+from .validation import (MAX_JOBS, MAX_Q0, MIN_FLOWS, SCHEDULE_EXPONENT_RANGE, check_beta, check_count,
+                         check_in_range, check_int, check_seed, fail)
 
 from .learning import SCHEDULE_EXPONENT
 
@@ -85,31 +86,23 @@ class StudyConfig:
     dt: float = _option(_FLOW.dt, "time step dt of the flow and of the integrator")
 
     def __post_init__(self):
-        betas = self.betas
-        if isinstance(betas, numbers.Real):
-            betas = (betas,)
-        if isinstance(betas, str):
-            raise ValueError(f"betas must be a list of numbers >= 0, got {betas!r}")
-        try:
-            betas = tuple(betas)
-        except TypeError:
-            raise ValueError(f"betas must be a list of numbers >= 0, got {self.betas!r}") from None
-        if not betas:
-            raise ValueError("betas must hold at least one beta >= 0, got an empty list")
         set_ = object.__setattr__
-        set_(self, "betas", tuple(check_nonnegative("beta", b) for b in betas))
-        set_(self, "episodes", check_int("episodes", self.episodes, 1))
-        set_(self, "seeds", check_int("seeds", self.seeds, 1))
-        set_(self, "validate", check_int("validate", self.validate, 2))
+        set_(self, "betas", _betas(self.betas))
+        set_(self, "episodes", check_count("episodes", self.episodes))
+        set_(self, "seeds", check_count("seeds", self.seeds))
+        set_(self, "validate", check_count("validate", self.validate, MIN_FLOWS))
         set_(self, "seed", check_seed("seed", self.seed))
-        set_(self, "q0", check_finite("q0", self.q0))
-        set_(self, "schedule_exponent", check_positive("schedule_exponent", self.schedule_exponent))
+        set_(self, "q0", check_in_range("q0", self.q0, -MAX_Q0, MAX_Q0))
+        set_(self, "schedule_exponent", check_in_range("schedule_exponent", self.schedule_exponent,
+                                                       *SCHEDULE_EXPONENT_RANGE))
         if self.curve_bin is not None:
             set_(self, "curve_bin", check_int("curve_bin", self.curve_bin, 1, self.episodes))
-        jobs = check_int("jobs", self.jobs, -1)
+        jobs = check_int("jobs", self.jobs, -1, MAX_JOBS)
         if jobs == 0:
-            raise ValueError("jobs must be -1 (all cores) or an integer >= 1, got 0")
+            fail("jobs", f"must be -1 (all cores) or an integer in [1, {MAX_JOBS}]", 0)
         set_(self, "jobs", jobs)
+        if not isinstance(self.last, str):
+            fail("last", f"must be one of {', '.join(cv.LAST_INTERVAL_CHOICES)}", self.last)
         params = self.params()  # validates the physical parameters (same messages as ControlParams, FlowParams)
         for name in ("tau", "f", "c", "T_max", "lam_norm", "delta0"):
             set_(self, name, getattr(params, name))
@@ -172,6 +165,19 @@ class StudyConfig:
     def to_json(self) -> str:
         """:meth:`to_dict` as one line of JSON."""
         return json.dumps(self.to_dict(), allow_nan=False)
+
+
+def _betas(betas) -> tuple:
+    """``betas`` (one number or a list) as a tuple of weights, each checked by :func:`check_beta`."""
+    allowed = "must be a number or a non-empty list of numbers in [0, 1e+06]"
+    if isinstance(betas, numbers.Real) and not isinstance(betas, bool):
+        betas = (betas,)
+    if isinstance(betas, (str, bytes, dict, set)) or not hasattr(betas, "__iter__"):
+        fail("betas", allowed, betas)
+    betas = tuple(betas)
+    if not betas:
+        fail("betas", allowed, [])
+    return tuple(check_beta("beta", b) for b in betas)
 
 
 #: The named scales of ``lagpair study --scale``.

@@ -74,7 +74,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .validation import check_choice, check_multiple, check_positive
+from .validation import check_choice, check_multiple, check_positive, fail
 
 DT = 0.01
 T_MAX = 5.5
@@ -107,9 +107,9 @@ def decision_steps(tau: float, T_max: float = T_MAX, dt: float = DT, last: str =
     n_tau = check_multiple("tau", tau, dt)
     n_total = check_multiple("T_max", T_max, dt)
     check_choice("last", last, LAST_INTERVAL_CHOICES)
+    if n_tau > n_total:  # one decision at t = 0 and none after: not the paper's problem, whatever `last` says
+        fail("tau", f"must be <= T_max = {T_max:g} (a decision every tau within the episode)", tau)
     n_full, rest = divmod(n_total, n_tau)
-    if n_full == 0 and last == "drop":
-        raise ValueError(f"tau must be <= T_max = {T_max} when last='drop', got {tau!r}")
     steps = [n_tau] * n_full
     if rest and last == "truncate":
         steps.append(rest)

@@ -27,9 +27,9 @@ from .pair import pair_episode
 from .params import ControlParams
 from .policies import check_policies
 from .rewards import energy_reward, separation_reward, total_reward
-from .sampling import draw_realization, for_each_block
+from .sampling import BLOCK, draw_realization, for_each_block
 from .stats import mean_stderr
-from .validation import check_choice, check_finite, check_int, check_params, check_seed
+from .validation import check_beta, check_choice, check_count, check_int, check_memory, check_params, check_seed, fail
 
 __all__ = ["Evaluation", "evaluate", "MODELS", "policy_episodes"]
 
@@ -129,7 +129,7 @@ class Evaluation:
 
     def R_tot(self, beta: float) -> np.ndarray:
         """Per-flow R_tot = R_lambda + beta R_E (Eq. totreward), shape (P, V)."""
-        return total_reward(self.R_lambda, self.R_E, check_finite("beta", beta))
+        return total_reward(self.R_lambda, self.R_E, check_beta("beta", beta))
 
     def _values(self, what, beta):
         check_choice("what", what, ("R_lambda", "R_E", "R_tot"))
@@ -161,6 +161,20 @@ class Evaluation:
         return out
 
 
+def flow_bytes(n_policies: int, times: bool = False) -> int:
+    """Bytes an evaluation holds per flow: R_lambda and R_E of every policy and, for the statistics that
+    follow (R_tot, centred copies), as much again; the swimming counts with ``times``."""
+    return 8 * n_policies * (4 + (3 if times else 0))
+
+
+def _check_outputs_finite(params, *arrays):
+    """The guard behind the bounds of the validation layer: refuse, with the parameters, non-finite rewards."""
+    for arr in arrays:
+        if not np.isfinite(arr).all():
+            fail("params", "must give finite rewards (the model overflows for these parameters: bring f, u_rms, "
+                           "L, dt, delta0 closer to the paper's)", params)
+
+
 def evaluate(policies, params: ControlParams | None = None, n_flows: int = 10_000, seed: int = 0,
              model: str = "linear", stream: str = "validation", start: int = 0, progress: bool = False,
              times: bool = False) -> Evaluation:
@@ -174,14 +188,16 @@ def evaluate(policies, params: ControlParams | None = None, n_flows: int = 10_00
     """
     params = check_params(params)
     pol = check_policies(policies)
-    n_flows = check_int("n_flows", n_flows, 1)
+    n_flows = check_count("n_flows", n_flows)
     seed = check_seed("seed", seed)
     check_choice("model", model, MODELS)
     start = check_int("start", start, 0)
     if times and model != "linear":
         raise ValueError("times: the swimming time budget is recorded by the linear model only")
-    m = params.model()
     P = pol.shape[0]
+    check_memory("n_flows", n_flows, flow_bytes(P, times),
+                 split=f"split the flows into calls with start = multiples of {BLOCK} and combine them")
+    m = params.model()
     out_lambda = np.empty((P, n_flows))
     out_E = np.empty((P, n_flows))
     out_counts = np.zeros((P, n_flows, 3), dtype=np.int64) if times else np.zeros((0, 0, 3), dtype=np.int64)
@@ -197,4 +213,5 @@ def evaluate(policies, params: ControlParams | None = None, n_flows: int = 10_00
             _block_pair(rng, m, count, pol, amps, out_lambda, out_E, offset)
 
     for_each_block(n_flows, seed, stream, start, run, progress=f"evaluate ({model})" if progress else None)
+    _check_outputs_finite(params, out_lambda, out_E)
     return Evaluation(out_lambda, out_E, params, seed, model, out_counts if times else None)

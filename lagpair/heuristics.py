@@ -27,7 +27,7 @@ from .params import ControlParams
 from .pareto import hypervolume_2d, nondominated, supported
 from .policies import NAIVE_ROW, PASSIVE_ROW, all_heuristics, heuristic_codes
 from .rewards import total_reward
-from .validation import check_choice, check_finite, check_int, check_seed
+from .validation import MIN_FLOWS, check_choice, check_count, check_finite, check_int, check_seed
 
 __all__ = ["FIG7_TAUS", "HeuristicStudy", "study", "study_taus", "heuristics_study"]
 
@@ -177,7 +177,7 @@ def study(tau: float = 0.3, n_flows: int = 4096, seed: int = 0, model: str = "li
     ``params`` (a ControlParams) sets everything but tau (default: paper values).
     """
     p = _params_for(tau, params)
-    n_flows = check_int("n_flows", n_flows, 2)
+    n_flows = check_count("n_flows", n_flows, MIN_FLOWS)
     seed = check_seed("seed", seed)
     check_choice("model", model, MODELS)
     ev = evaluate(all_heuristics(), p, n_flows, seed, model=model, progress=progress)
@@ -202,7 +202,7 @@ def heuristics_study(tau: float, episodes: int, seed: int, model: str = "linear"
     "naive": {...}, "passive": {...}} (same fields; codes (2,2,2,2) and (0,0,0,0)).
     ``episodes`` >= 2 (a standard error needs two flows).
     """
-    episodes = check_int("episodes", episodes, 2)
+    episodes = check_count("episodes", episodes, MIN_FLOWS)
     seed = check_seed("seed", seed)
     check_choice("model", model, MODELS)
     tau = check_finite("tau", tau)

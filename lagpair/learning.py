@@ -77,7 +77,9 @@ from .policies import check_policy
 from .rewards import energy_reward, separation_reward, total_reward
 from .sampling import BLOCK, block_generator, blocks
 from .states import N_LEVELS, N_STATES, state_of_sigmas
-from .validation import check_choice, check_finite, check_int, check_nonnegative, check_params, check_seed
+from .validation import (MAX_Q0, SCHEDULE_EXPONENT_RANGE, check_beta, check_choice, check_count,
+                         check_in_range, check_int, check_memory, check_nonnegative, check_params, check_seed,
+                         fail)
 
 __all__ = [
     "SCHEDULE_EXPONENT",
@@ -116,11 +118,11 @@ _EXPLORATION_TAG = 102
 
 
 def check_betas(betas) -> np.ndarray:
-    """``betas`` (one number or a 1-d list) as a float array of numbers >= 0."""
-    arr = np.atleast_1d(np.asarray(betas, dtype=float))
-    if arr.ndim != 1 or arr.size < 1:
-        raise ValueError(f"beta must be a number or a 1-d list of numbers >= 0, got {betas!r}")
-    return np.array([check_nonnegative("beta", b) for b in arr])
+    """``betas`` (one number or a 1-d list) as a float array of weights in [0, MAX_BETA] (no strings, no bools)."""
+    items = [betas] if np.ndim(betas) == 0 else betas
+    if isinstance(betas, (str, bytes)) or np.ndim(betas) > 1 or len(items) < 1:
+        fail("beta", "must be a number or a 1-d list of numbers in [0, 1e+06]", betas)
+    return np.array([check_beta("beta", b) for b in np.atleast_1d(np.asarray(items, dtype=object))])
 
 
 def run_seed(seed: int, run: int = 0) -> int:
@@ -133,7 +135,7 @@ def run_seed(seed: int, run: int = 0) -> int:
 
 def exploration_generator(seed: int, run: int, beta: float) -> np.random.Generator:
     """The exploration generator of the learner for ``beta`` in run (seed, run)."""
-    beta = check_nonnegative("beta", beta)
+    beta = check_beta("beta", beta)
     key = int(round(beta * 1e9))
     ss = np.random.SeedSequence(run_seed(seed, run), spawn_key=(_EXPLORATION_TAG, key))
     return np.random.Generator(np.random.PCG64(ss))
@@ -397,19 +399,14 @@ class LearningRun:
 def _validated(betas, params, episodes, seed, run, q0, schedule_exponent):
     betas = check_betas(betas)
     params = check_params(params)
-    episodes = check_int("episodes", episodes, 1)
+    episodes = check_count("episodes", episodes)
     seed = check_seed("seed", seed)
     run = check_int("run", run, 0)
-    try:
-        q0 = np.atleast_1d(np.asarray(q0, dtype=float) if not isinstance(q0, bool) else np.nan)
-    except (TypeError, ValueError):
-        raise ValueError(f"q0 must be a finite number (or one per beta), got {q0!r}") from None
-    if q0.ndim != 1 or q0.size not in (1, betas.size):
-        raise ValueError(f"q0 must be one number or one per beta ({betas.size}), got {q0.size}")
-    q0 = np.array([check_finite("q0", v) for v in np.broadcast_to(q0, betas.shape)])
-    schedule_exponent = check_nonnegative("schedule_exponent", schedule_exponent)
-    if schedule_exponent == 0:
-        raise ValueError("schedule_exponent must be > 0, got 0.0")
+    q0s = [q0] if np.ndim(q0) == 0 else list(np.ravel(np.asarray(q0, dtype=object)))
+    if isinstance(q0, (str, bytes)) or len(q0s) not in (1, betas.size):
+        fail("q0", f"must be one number or one per beta ({betas.size})", q0)
+    q0 = np.array([check_in_range("q0", v, -MAX_Q0, MAX_Q0) for v in q0s * (betas.size // len(q0s))])
+    schedule_exponent = check_in_range("schedule_exponent", schedule_exponent, *SCHEDULE_EXPONENT_RANGE)
     return betas, params, episodes, seed, run, q0, schedule_exponent
 
 
@@ -437,6 +434,17 @@ def _segments(episodes, marks):
     return out
 
 
+def episode_bytes(n_betas: int, n_decisions: int) -> int:
+    """Bytes a learning run holds per episode: R_lambda, R_E and R_tot (B each) and the two schedule tables
+    (J counts each), float64."""
+    return 8 * (3 * n_betas + 2 * n_decisions)
+
+
+def run_fixed_bytes(n_betas: int, n_decisions: int) -> int:
+    """Bytes of a learning run that do not grow with the episodes: the uniforms of a block and the tables."""
+    return 8 * n_betas * (2 * BLOCK * n_decisions + 4 * N_STATES * N_ACTIONS) + 2**20
+
+
 def learn(betas, params: ControlParams | None = None, episodes: int = 50_000, seed: int = 0, run: int = 0,
           q0: float = Q0, schedule_exponent: float = SCHEDULE_EXPONENT, checkpoints=(),
           progress: bool = False) -> LearningRun:
@@ -458,6 +466,8 @@ def learn(betas, params: ControlParams | None = None, episodes: int = 50_000, se
     model = params.model()
     J = params.n_decisions
     B = betas.size
+    check_memory("episodes", episodes, episode_bytes(B, J), run_fixed_bytes(B, J),
+                 split="learn fewer episodes (or fewer betas) per run")
     Q, visits, state_visits = _initial_tables(q0, B)
     lr = Learners(Q, visits, state_visits, betas, *schedule_tables(episodes * J, params.tau, schedule_exponent),
                   np.empty((B, BLOCK, J, 2)), *_scratch(B))

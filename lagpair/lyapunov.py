@@ -68,7 +68,8 @@ from .flow import FlowParams, ou_advance, ou_series_reference, ou_stationary, ve
 from .integrators import MAX_STAGES, RK4, SCHEMES, pair_step, scheme_index, tangent_step
 from .sampling import BLOCK, block_generator, blocks, draw_realization
 from .stats import mean_stderr
-from .validation import check_choice, check_int, check_multiple, check_nonnegative, check_positive, check_seed
+from .validation import (MAX_DELTA0_OVER_L, MIN_FLOWS, check_choice, check_count, check_flow, check_int,
+                         check_memory, check_multiple, check_nonnegative, check_positive, check_seed, fail)
 
 __all__ = [
     "INTEGRATORS",
@@ -339,8 +340,16 @@ def _flow(flow, dt) -> FlowParams:
     if flow is None:
         flow = FlowParams()
     if not isinstance(flow, FlowParams):
-        raise ValueError(f"flow must be a FlowParams, got {type(flow).__name__}")
-    return replace(flow, dt=check_positive("dt", dt))
+        fail("flow", "must be a FlowParams", type(flow).__name__)
+    return check_flow(replace(flow, dt=check_positive("dt", dt)))
+
+
+def _finite(name, out):
+    """The guard behind the bounds: refuse non-finite growth rates rather than return them."""
+    if not np.isfinite(out).all():
+        fail(name, "must give finite growth rates (the integration overflows: bring dt, u_rms, L closer to "
+                   "the paper's)", "non-finite rates")
+    return out
 
 
 def lyapunov_samples(method: str = "tangent", time: float = DEFAULT_TIME, samples: int = DEFAULT_SAMPLES,
@@ -362,10 +371,13 @@ def lyapunov_samples(method: str = "tangent", time: float = DEFAULT_TIME, sample
     n_time = check_multiple("time", time, fp.dt)
     transient = check_nonnegative("transient", transient)
     n_transient = 0 if transient == 0 else check_multiple("transient", transient, fp.dt)
-    samples = check_int("samples", samples, 1)
+    samples = check_count("samples", samples)
+    check_memory("samples", samples, 16, split="split the samples into calls with start = multiples of 256")
     seed = check_seed("seed", seed)
     scheme = _scheme(integrator)
     delta0 = check_positive("delta0", delta0)
+    if delta0 > MAX_DELTA0_OVER_L * fp.L:  # the bound's reason: validation.MAX_DELTA0_OVER_L
+        fail("delta0", f"must be at most {MAX_DELTA0_OVER_L:g} L = {MAX_DELTA0_OVER_L * fp.L:g}", delta0)
     n_renorm = check_multiple("renorm_time", renorm_time, fp.dt)
     start = check_int("start", start, 0)
     if start % BLOCK:
@@ -376,7 +388,7 @@ def lyapunov_samples(method: str = "tangent", time: float = DEFAULT_TIME, sample
         rng = block_generator(seed, "lyapunov", b)
         _block_samples(rng, count, METHODS.index(method), fp.L, fp.sigma, fp.decay, fp.noise, fp.kappa, fp.dt,
                        scheme, n_steps, n_transient, delta0, n_renorm, CHUNK, out, first - start)
-    return out
+    return _finite("samples", out)
 
 
 def lyapunov_samples_reference(method="tangent", time=1.0, samples=2, seed=0, dt=cv.DT, integrator=cv.INTEGRATOR,
@@ -413,7 +425,7 @@ def lyapunov_estimate(method: str = "tangent", time: float | None = None, sample
     """
     check_choice("method", method, METHODS)
     time = DEFAULT_TIME if time is None else time
-    samples = DEFAULT_SAMPLES if samples is None else samples
+    samples = DEFAULT_SAMPLES if samples is None else check_count("samples", samples, MIN_FLOWS)
     rates = lyapunov_samples(method, time, samples, seed, dt, integrator, transient=transient, delta0=delta0,
                              renorm_time=renorm_time, flow=flow)
     lam, se = mean_stderr(rates)
@@ -465,7 +477,7 @@ def ftle_samples(samples: int = 10_000, seed: int = 0, T_max: float = cv.T_MAX, 
     """
     fp = _flow(flow, dt)
     n_steps = check_multiple("T_max", T_max, fp.dt)
-    samples = check_int("samples", samples, 1)
+    samples = check_count("samples", samples)
     seed = check_seed("seed", seed)
     scheme = _scheme(integrator)
     start = check_int("start", start, 0)
@@ -477,6 +489,7 @@ def ftle_samples(samples: int = 10_000, seed: int = 0, T_max: float = cv.T_MAX, 
         hs = np.array([check_multiple("horizons", h, fp.dt) for h in np.atleast_1d(horizons)], dtype=np.int64)
         if np.any(hs > n_steps) or np.any(np.diff(hs) <= 0):
             raise ValueError(f"horizons must increase and be <= T_max = {T_max}, got {horizons!r}")
+    check_memory("samples", samples, 16 * hs.size, split="split the samples into calls with start = multiples of 256")
     out = np.empty((samples, hs.size))
     for b, first, count in blocks(samples, start=start):
         rng = block_generator(seed, "lyapunov", b)

@@ -25,6 +25,8 @@ from __future__ import annotations
 
 import json
 import time
+import zipfile
+import zlib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
@@ -32,13 +34,14 @@ import numpy as np
 
 from . import __version__
 from .config import BETAS, StudyConfig
-from .learning import learn, run_seed
+from .fileio import atomic_write, check_output_path, write_npz
+from .learning import episode_bytes, learn, run_fixed_bytes, run_seed
 from .params import ControlParams
 from .parallel import n_processes, parallel_map
 from .policies import NAIVE_ROW, PASSIVE_ROW, heuristic_codes
-from .scoring import HEURISTICS, validate_policies
+from .scoring import HEURISTICS, validate_policies, validation_bytes
 from .stats import CoMoments
-from .validation import check_nonnegative
+from .validation import check_beta, check_memory
 
 # BETAS (the default beta grid) is defined in lagpair.config; lagpair.bench and chapter 7 read it from here
 __all__ = ["BETAS", "Study", "run_study", "morl_study", "learn_study"]
@@ -161,7 +164,7 @@ class Study:
 
     def heuristic_R_tot(self, beta: float):
         """(mean, stderr) of the 81 heuristics' <R_tot> at ``beta`` (Eq. totreward), (81,) each."""
-        beta = check_nonnegative("beta", beta)
+        beta = check_beta("beta", beta)
         return CoMoments(self.validate, self.heuristic_mean, self.heuristic_M2).weighted(np.array([1.0, beta]))
 
     def baseline(self, name: str, b: int) -> dict:
@@ -205,30 +208,132 @@ class Study:
         return out
 
     # --- files --------------------------------------------------------------
-    def save(self, path) -> Path:
-        """Write the study to ``path`` (.npz: the arrays, and as JSON the config, curve_bin, timings, versions)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
+    def save(self, path, timings: bool = True) -> Path:
+        """Write the study to ``path`` (must end in .npz): the arrays, and as JSON the config, curve_bin,
+        the versions and (unless ``timings=False``) the timings.
+
+        The write is atomic (:func:`lagpair.fileio.atomic_write`): a failure leaves an existing file as it
+        was.  The same study gives the same bytes (with ``timings=False``).
+        """
+        path = check_output_path("path", path, ".npz")
         arrays = {f.name: getattr(self, f.name) for f in fields(self) if isinstance(getattr(self, f.name), np.ndarray)}
         meta = {"format": STUDY_FORMAT, "lagpair": __version__, "config": self.config.to_dict(),
-                "curve_bin": self.curve_bin, "timings": self.timings}
-        np.savez_compressed(path, meta=np.array(json.dumps(meta)), **arrays)
-        return path
+                "curve_bin": self.curve_bin, "timings": self.timings if timings else {}}
+        return atomic_write(path, lambda f: write_npz(f, {"meta": np.array(json.dumps(meta)), **arrays}))
 
     @classmethod
     def load(cls, path) -> "Study":
-        """Read a study written by :meth:`save`."""
+        """Read a study written by :meth:`save`, checked: one ValueError naming the file and what is wrong
+        (not a study file, truncated, corrupt, hand-edited, non-finite), never unpickling."""
         path = Path(path)
         if not path.is_file():
-            raise ValueError(f"study file {str(path)!r} does not exist")
+            raise ValueError(f"study file {str(path)!r}: does not exist (or is not a file)")
+        try:
+            meta, arrays = _read_npz(path)
+            return _study_from(meta, arrays)
+        except _BadFile as err:
+            raise ValueError(f"study file {str(path)!r}: {err}") from None
+
+
+class _BadFile(Exception):
+    pass
+
+
+def _read_npz(path):
+    """The meta (dict) and the arrays of a study file; _BadFile on anything but a readable .npz of arrays."""
+    try:
         with np.load(path, allow_pickle=False) as data:
-            meta = json.loads(str(data["meta"]))
+            if not hasattr(data, "files"):
+                raise _BadFile("is a single .npy array, not a study (.npz)")
+            if "meta" not in data.files:
+                raise _BadFile("has no 'meta' entry: not a study written by lagpair")
+            meta = data["meta"]
             arrays = {k: data[k] for k in data.files if k != "meta"}
-        if meta.get("format") != STUDY_FORMAT:
-            raise ValueError(f"study file {str(path)!r} has format {meta.get('format')!r}, expected {STUDY_FORMAT} "
-                             "(written by another version of lagpair: run `python -m lagpair study` again)")
-        return cls(config=StudyConfig.from_dict(meta["config"]), curve_bin=int(meta["curve_bin"]),
-                   timings=meta["timings"], **arrays)
+    except _BadFile:
+        raise
+    except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, zlib.error, RuntimeError) as err:
+        raise _BadFile(f"cannot be read as a .npz archive (truncated, corrupt or another format: "
+                       f"{type(err).__name__}: {' '.join(str(err).split())[:120]})") from None
+    if meta.shape != () or meta.dtype.kind != "U":
+        raise _BadFile("its 'meta' entry is not a JSON text")
+    try:
+        meta = json.loads(str(meta))
+    except json.JSONDecodeError as err:
+        raise _BadFile(f"its 'meta' entry is not valid JSON ({err.msg})") from None
+    if not isinstance(meta, dict):
+        raise _BadFile("its 'meta' entry is not a JSON object")
+    return meta, arrays
+
+
+def _expected_arrays(K, B, bins):
+    """{name: (shape, dtype kind)} of the arrays of a study of K runs, B betas and ``bins`` curve bins."""
+    H = len(HEURISTICS)
+    return {"policies": ((K, B, 16), "i"), "Q": ((K, B, 16, 15), "f"), "visits": ((K, B, 16, 15), "i"),
+            "curves": ((K, B, bins, 4), "f"), "learned_mean": ((K, B, 2), "f"), "learned_stderr": ((K, B, 2), "f"),
+            "learned_R_tot": ((K, B), "f"), "learned_R_tot_stderr": ((K, B), "f"),
+            "heuristic_mean": ((H, 2), "f"), "heuristic_stderr": ((H, 2), "f"), "heuristic_M2": ((H, 2, 2), "f"),
+            "minus_heuristics": ((K, B, H), "f"), "minus_heuristics_stderr": ((K, B, H), "f"),
+            "best_run": ((B,), "i")}
+
+
+def _study_from(meta, arrays) -> "Study":
+    if meta.get("format") != STUDY_FORMAT:
+        raise _BadFile(f"has format {meta.get('format')!r}, expected {STUDY_FORMAT} (written by another "
+                       "version of lagpair: run `python -m lagpair study` again)")
+    try:
+        config = StudyConfig.from_dict(meta.get("config"))
+    except ValueError as err:
+        raise _BadFile(f"its configuration is invalid ({err})") from None
+    curve_bin = meta.get("curve_bin")
+    if isinstance(curve_bin, bool) or not isinstance(curve_bin, int) or not 1 <= curve_bin <= config.episodes:
+        raise _BadFile(f"its curve_bin must be an integer in [1, {config.episodes}], got {curve_bin!r}")
+    timings = meta.get("timings", {})
+    if not isinstance(timings, dict):
+        raise _BadFile(f"its timings must be a JSON object, got {timings!r}")
+    K, B = config.seeds, len(config.betas)
+    expected = _expected_arrays(K, B, config.episodes // curve_bin)
+    if set(arrays) != set(expected):
+        missing, extra = sorted(set(expected) - set(arrays)), sorted(set(arrays) - set(expected))
+        raise _BadFile(f"has the wrong arrays (missing {missing}, unexpected {extra})")
+    for name, (shape, kind) in expected.items():
+        arr = arrays[name]
+        if arr.shape != shape or arr.dtype.kind != kind:
+            raise _BadFile(f"array {name!r} must have shape {shape} and dtype kind {kind!r} (the configuration "
+                           f"says K = {K}, B = {B}), got shape {arr.shape}, dtype {arr.dtype}")
+        if kind == "f" and not np.isfinite(arr).all():
+            raise _BadFile(f"array {name!r} holds {int(np.size(arr) - np.isfinite(arr).sum())} non-finite values")
+    _check_ranges(arrays, K)
+    return Study(config=config, curve_bin=curve_bin, timings=timings, **arrays)
+
+
+def _check_ranges(arrays, K):
+    if ((arrays["policies"] < 0) | (arrays["policies"] > 14)).any():
+        raise _BadFile("array 'policies' holds actions outside 0..14")
+    if (arrays["visits"] < 0).any():
+        raise _BadFile("array 'visits' holds negative counts")
+    if ((arrays["best_run"] < 0) | (arrays["best_run"] >= K)).any():
+        raise _BadFile(f"array 'best_run' holds runs outside 0..{K - 1}")
+    for name in ("learned_stderr", "learned_R_tot_stderr", "heuristic_stderr", "minus_heuristics_stderr"):
+        if (arrays[name] < 0).any():
+            raise _BadFile(f"array {name!r} holds negative standard errors")
+
+
+def check_study_memory(config: StudyConfig) -> None:
+    """Refuse at once a study whose arrays would not fit in memory (:func:`lagpair.validation.check_memory`).
+
+    Each process holds one learning run at a time (R_lambda, R_E per episode and beta, the schedule tables);
+    the study keeps per run and beta its Q and visit tables, its curve bins, its validated figures and its
+    paired differences with the 81 heuristics, and the validation holds the co-moments of every policy.
+    """
+    B, J = len(config.betas), config.params().n_decisions
+    procs = n_processes(config.jobs, config.seeds)
+    check_memory("episodes", config.episodes, procs * episode_bytes(B, J), procs * run_fixed_bytes(B, J),
+                 split="fewer episodes per run, or fewer jobs (each process holds one run)")
+    bins = config.episodes // config.bin_width
+    per_run = B * (8 * 2 * 16 * 15 + 4 * 4 * bins + 8 * 16 + 8 * 8 * len(HEURISTICS)) + validation_bytes(B) \
+        - validation_bytes(0)
+    check_memory("seeds", config.seeds, per_run, validation_bytes(0, procs),
+                 split="fewer runs per study (studies of other seeds are independent runs)")
 
 
 def run_study(config: StudyConfig | None = None) -> Study:
@@ -245,6 +350,7 @@ def run_study(config: StudyConfig | None = None) -> Study:
         raise ValueError(f"config must be a StudyConfig, got {type(config).__name__}")
     params = config.params()
     curve_bin = config.bin_width
+    check_study_memory(config)
     t0 = time.perf_counter()
     results = parallel_map(_one_run, [(config, params, k, curve_bin) for k in range(config.seeds)], config.jobs)
     policies = np.stack([r[0] for r in results])
@@ -300,13 +406,14 @@ def learn_study(config: StudyConfig | None = None, *, beta: float | None = None,
     "runs" (one object per run with its validated figures), "naive", "passive"
     (same fields, validated on the same flows), "best_minus_naive",
     "best_minus_passive", "best_minus_best_heuristic" (paired differences with
-    stderr and relative size), "best_heuristic", the scale, and the run time "elapsed_s".
+    stderr and relative size), "best_heuristic", the scale, and under "timings" the wall times
+    "learning_s", "validation_s", "elapsed_s" (the only entries that differ between two equal calls).
     """
     config = StudyConfig() if config is None else config
     if not isinstance(config, StudyConfig):
         raise ValueError(f"config must be a StudyConfig, got {type(config).__name__}")
     if beta is not None:
-        changes["betas"] = (check_nonnegative("beta", beta),)
+        changes["betas"] = (check_beta("beta", beta),)
     config = config.replace(**changes) if changes else config
     if len(config.betas) != 1:
         raise ValueError(f"betas must hold exactly one beta for learn_study, got {list(config.betas)}")
@@ -326,5 +433,5 @@ def learn_study(config: StudyConfig | None = None, *, beta: float | None = None,
             "best_heuristic": summary["best_heuristic"], "best_minus_naive": summary["best_minus_naive"],
             "best_minus_passive": summary["best_minus_passive"],
             "best_minus_best_heuristic": summary["best_minus_best_heuristic"],
-            "learning_s": st.timings["learning_s"], "validation_s": st.timings["validation_s"],
-            "elapsed_s": time.perf_counter() - t0}
+            "timings": {"learning_s": st.timings["learning_s"], "validation_s": st.timings["validation_s"],
+                        "elapsed_s": time.perf_counter() - t0}}

@@ -17,11 +17,11 @@ import numpy as np
 
 from .evaluation import evaluate
 from .params import ControlParams
-from .parallel import parallel_map
+from .parallel import n_processes, parallel_map
 from .policies import all_heuristics, check_policies
 from .sampling import BLOCK
 from .stats import CrossMoments
-from .validation import check_int, check_params, check_seed
+from .validation import MIN_FLOWS, check_count, check_memory, check_params, check_seed
 
 __all__ = ["CHUNK", "HEURISTICS", "ValidationMoments", "validate_policies"]
 
@@ -29,6 +29,17 @@ __all__ = ["CHUNK", "HEURISTICS", "ValidationMoments", "validate_policies"]
 HEURISTICS = all_heuristics()
 #: Flows per validation chunk (a multiple of sampling.BLOCK; fixed, so sums do not depend on n_jobs).
 CHUNK = 8 * BLOCK
+#: Chunks evaluated before their moments are folded into the total: bounds the memory of a long validation
+#: (the fold is always chunk 0, 1, 2, ... in order, so the numbers do not depend on it nor on n_jobs).
+FOLD_EVERY = 64
+
+
+def validation_bytes(n_policies: int, n_jobs: int = 1) -> int:
+    """Bytes a validation of ``n_policies`` holds: per process the rewards of one chunk (policies and the 81
+    heuristics, with their centred copies), and the co-moments (P x 81 x 2 x 2) of FOLD_EVERY + 1 chunks."""
+    per_chunk = 8 * (n_policies + len(HEURISTICS)) * 2 * CHUNK * 3
+    moments = 8 * (n_policies * len(HEURISTICS) * 4 + (n_policies + len(HEURISTICS)) * 6)
+    return max(1, n_jobs) * per_chunk + (FOLD_EVERY + 1) * moments
 
 
 class ValidationMoments(CrossMoments):
@@ -97,12 +108,14 @@ def validate_policies(policies, params: ControlParams | None = None, n_flows: in
     """Validate ``policies`` (P, 16) with the 81 heuristics on flows 0..n_flows-1 of (seed, "validation")."""
     params = check_params(params)
     pol = check_policies(policies)
-    n_flows = check_int("validate", n_flows, 2)
+    n_flows = check_count("validate", n_flows, MIN_FLOWS)
     seed = check_seed("seed", seed)
-    tasks = [(pol, params, s, min(CHUNK, n_flows - s), seed) for s in range(0, n_flows, CHUNK)]
-    parts = parallel_map(_chunk_moments, tasks, n_jobs)
-    total = parts[0]
-    for part in parts[1:]:
-        total = total.combine(part)
+    check_memory("policies", len(pol), validation_bytes(1, n_processes(n_jobs, FOLD_EVERY)),
+                 split="validate the policies in several calls")
+    starts = range(0, n_flows, CHUNK)
+    total = None
+    for i in range(0, len(starts), FOLD_EVERY):
+        tasks = [(pol, params, s, min(CHUNK, n_flows - s), seed) for s in starts[i:i + FOLD_EVERY]]
+        for part in parallel_map(_chunk_moments, tasks, n_jobs):  # in chunk order, whatever n_jobs
+            total = part if total is None else total.combine(part)
     return total
-

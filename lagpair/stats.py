@@ -172,7 +172,9 @@ class CrossMoments:
             raise ValueError(f"x and y must have shapes (X, d, n) and (Y, d, n), got {dx.shape}, {dy.shape}")
         X, d, V = dx.shape
         Y = dy.shape[0]
-        C = (dx.reshape(d * X, -1) @ dy.reshape(d * Y, -1).T).reshape(X, d, Y, d).transpose(0, 2, 1, 3)
+        # einsum's own loops, not BLAS: a BLAS product's rounding depends on its thread count, which differs in
+        # worker processes (joblib caps it), and the numbers must not depend on n_jobs
+        C = np.einsum("pav,qbv->pqab", dx, dy)
         return cls(CoMoments(V, mx, np.einsum("pav,pbv->pab", dx, dx)),
                    CoMoments(V, my, np.einsum("qav,qbv->qab", dy, dy)), np.ascontiguousarray(C))
 

@@ -107,7 +107,7 @@ def test_learn_json_fields():
         (["study", "--out", "x.npz", "--betas", "0", "-1"], "beta"),
         (["study", "--out", "x.npz", "--scale", "huge"], "scale"),
         (["study", "--episodes", "10"], "--out"),
-        (["learn", "--lam-norm", "0"], "lam_norm"),
+        (["learn", "--lam-norm", "0"], "--lam-norm"),
         (["learn", "--jobs", "0"], "jobs"),
     ],
 )

@@ -92,7 +92,7 @@ def test_naive_beats_passive_on_R_lambda(ev):
     (dict(c=0.0), "c"), (dict(c=-1.0), "c"), (dict(f=-0.7), "f"),
 ])
 def test_parameter_errors(kwargs, name):
-    with pytest.raises(ValueError, match=rf"^{name} must"):
+    with pytest.raises(ValueError, match=rf"^{name}: must"):
         evaluate(P.naive(), ControlParams(**kwargs), n_flows=10)
 
 
@@ -120,7 +120,7 @@ def test_other_errors(kwargs, name):
 
 def test_unknown_stream_is_a_value_error():
     # regression: an unknown stream name used to raise KeyError from the STREAMS lookup
-    with pytest.raises(ValueError, match="stream must be one of"):
+    with pytest.raises(ValueError, match="stream: must be one of"):
         block_generator(0, "nonsense", 0)
     with pytest.raises(ValueError, match="stream"):
         block_generator(0, -1, 0)

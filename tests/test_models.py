@@ -50,7 +50,7 @@ def _policies(seed=0):
     (0.01, "drop", [1] * 550),
     (0.5, "truncate", [50] * 11),
     (0.5, "drop", [50] * 11),
-    (6.0, "truncate", [550]),
+    (5.5, "truncate", [550]),
 ])
 def test_decision_steps(tau, last, expected):
     steps = decision_steps(tau, last=last)
@@ -61,14 +61,15 @@ def test_decision_steps(tau, last, expected):
 
 
 def test_decision_steps_errors():
-    with pytest.raises(ValueError, match="tau must be a positive whole multiple of dt"):
+    with pytest.raises(ValueError, match="tau: must be a positive whole multiple of dt"):
         decision_steps(0.015)
-    with pytest.raises(ValueError, match="tau must be > 0"):
+    with pytest.raises(ValueError, match="tau: must be > 0"):
         decision_steps(0.0)
-    with pytest.raises(ValueError, match="last must be one of"):
+    with pytest.raises(ValueError, match="last: must be one of"):
         decision_steps(0.3, last="round")
-    with pytest.raises(ValueError, match="tau must be <= T_max"):
-        decision_steps(6.0, last="drop")
+    for last in ("drop", "truncate"):  # tau > T_max is refused, not read as one interval of T_max
+        with pytest.raises(ValueError, match="tau: must be <= T_max"):
+            decision_steps(6.0, last=last)
 
 
 # ---------------------------------------------------------------------------
@@ -379,14 +380,14 @@ def test_visitation_frequencies_and_rebinning():
     np.testing.assert_allclose(vc[1], freqs)
     direct = D.visitation(D.trace_episodes(pols, ControlParams(c=2.0), n_flows=300, seed=8).states)
     np.testing.assert_allclose(vc[0], direct)
-    with pytest.raises(ValueError, match="c must be > 0"):
+    with pytest.raises(ValueError, match="c: must be > 0"):
         D.visitation_vs_c(pols, (0.0,), n_flows=10)
     with pytest.raises(ValueError, match="states must have shape"):
         D.visitation(np.zeros(5, dtype=int))
 
 
 def test_diagnostics_input_errors():
-    with pytest.raises(ValueError, match="stream must be one of"):
+    with pytest.raises(ValueError, match="stream: must be one of"):
         D.trace_episodes(P.naive(), n_flows=5, stream="other")
     with pytest.raises(ValueError, match="n_flows"):
         D.trace_episodes(P.naive(), n_flows=0)
@@ -394,7 +395,7 @@ def test_diagnostics_input_errors():
         S.sensitivity_c(P.naive(), cs=(2.0, 3.0), n_flows=5)
     with pytest.raises(ValueError, match="labels must have one entry per policy"):
         S.compare_models(P.naive(), n_flows=5, labels=["a", "b"])
-    with pytest.raises(ValueError, match="delta0 must be > 0"):
+    with pytest.raises(ValueError, match="delta0: must be > 0"):
         S.sensitivity_delta0(P.naive(), delta0s=(0.0,), n_flows=5)
     tr = D.trace_episodes(P.naive(), n_flows=5)
     with pytest.raises(ValueError, match="n_intervals"):

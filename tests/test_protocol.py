@@ -25,7 +25,7 @@ def one_beta():
 
 def test_learn_study_json_fields(one_beta):
     out = json.loads(json.dumps(one_beta, allow_nan=False))
-    for key in ("best", "runs", "naive", "passive", "best_minus_naive", "best_minus_passive", "elapsed_s"):
+    for key in ("best", "runs", "naive", "passive", "best_minus_naive", "best_minus_passive", "timings"):
         assert key in out
     fields = ("policy", "R_lambda", "R_E", "R_tot", "R_tot_stderr")
     for obj in [out["best"], out["naive"], out["passive"], *out["runs"]]:

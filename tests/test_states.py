@@ -54,9 +54,9 @@ def test_state_index_layout_and_labels():
 
 @pytest.mark.parametrize("bad", [0.0, -2.8, np.nan])
 def test_bad_c(bad):
-    with pytest.raises(ValueError, match="c must"):
+    with pytest.raises(ValueError, match="c: must"):
         cv.state_thresholds(bad)
-    with pytest.raises(ValueError, match="c must"):
+    with pytest.raises(ValueError, match="c: must"):
         S.check_c(bad)
 
 

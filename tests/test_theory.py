@@ -76,7 +76,7 @@ def test_formulas():
     np.testing.assert_allclose(R_tot_linear(R_E, beta_c(f, LAMBDA_NORM), lam, f, LAMBDA_NORM), -lam)
     with pytest.raises(ValueError, match="lam_norm"):
         beta_c(f, 0.0)
-    with pytest.raises(ValueError, match="f must"):
+    with pytest.raises(ValueError, match="f: must"):
         lambda_c_estimate(0.0, 1.0, lam, -0.1, T_MAX)
 
 

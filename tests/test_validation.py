@@ -33,15 +33,15 @@ def test_check_int_accepts_integral_float():
 
 def test_check_multiple():
     assert v.check_multiple("tau", 0.3, 0.01) == 30
-    with pytest.raises(ValueError, match="tau must be a positive whole multiple of dt"):
+    with pytest.raises(ValueError, match="tau: must be a positive whole multiple of dt"):
         v.check_multiple("tau", 0.305, 0.01)
 
 
 def test_check_in_range_and_choice():
     assert v.check_in_range("beta", 0.5, 0, 1) == 0.5
-    with pytest.raises(ValueError, match=r"beta must be in \[0, 1\)"):
+    with pytest.raises(ValueError, match=r"beta: must be in \[0, 1\)"):
         v.check_in_range("beta", 1.0, 0, 1, high_open=True)
-    with pytest.raises(ValueError, match="method must be one of tangent, pair"):
+    with pytest.raises(ValueError, match="method: must be one of tangent, pair"):
         v.check_choice("method", "x", ("tangent", "pair"))
 
 
