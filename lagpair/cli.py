@@ -84,6 +84,8 @@ def _integer(text: str) -> int:
     try:
         return int(text)
     except ValueError:
+        if text.strip().lstrip("+-").isdigit():  # Python reads at most 4300 digits
+            raise argparse.ArgumentTypeError(f"must be an integer of at most 4300 digits, got {text[:20]}...") from None
         raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
 
 
@@ -143,7 +145,11 @@ def _evaluate(args):
     elif args.policy == "passive":
         table = policies.passive()
     else:
-        table = policies.load_policy(args.policy)
+        try:
+            table = policies.load_policy(args.policy)
+        except ValueError as err:
+            raise DomainError("--policy", f"must be naive, passive or a JSON file of 16 actions ({err})",
+                              args.policy) from None
     check_count("--episodes", args.episodes, MIN_FLOWS)
     check_beta("--beta", args.beta)
     params = ControlParams(tau=args.tau)

@@ -109,9 +109,11 @@ def load_policy(path) -> np.ndarray:
     if not path.is_file():
         raise ValueError(f"policy file {str(path)!r} does not exist")
     try:
-        data = json.loads(path.read_text())
+        data = json.loads(path.read_text(encoding="utf-8"))
     except json.JSONDecodeError as err:
         raise ValueError(f"policy file {str(path)!r} is not valid JSON: {err.msg}") from None
+    except (UnicodeDecodeError, OSError) as err:
+        raise ValueError(f"policy file {str(path)!r} cannot be read as JSON text ({type(err).__name__})") from None
     if isinstance(data, dict):
         if "policy" not in data:
             raise ValueError(f"policy file {str(path)!r} must hold a list of 16 ints or an object with key 'policy'")
@@ -120,5 +122,8 @@ def load_policy(path) -> np.ndarray:
 
 
 def save_policy(policy, path) -> None:
-    """Write a policy as a JSON object {"policy": [16 ints]}."""
-    Path(path).write_text(json.dumps({"policy": check_policy(policy).tolist()}) + "\n")
+    """Write a policy as a JSON object {"policy": [16 ints]} (atomically: a failed write leaves an old file)."""
+    from .fileio import atomic_write, check_output_path
+
+    text = (json.dumps({"policy": check_policy(policy).tolist()}) + "\n").encode()
+    atomic_write(check_output_path("path", path, ".json"), lambda f: f.write(text))

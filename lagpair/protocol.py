@@ -242,19 +242,23 @@ class _BadFile(Exception):
 def _read_npz(path):
     """The meta (dict) and the arrays of a study file; _BadFile on anything but a readable .npz of arrays."""
     try:
-        with np.load(path, allow_pickle=False) as data:
-            if not hasattr(data, "files"):
-                raise _BadFile("is a single .npy array, not a study (.npz)")
+        data = np.load(path, allow_pickle=False)
+        if not isinstance(data, np.lib.npyio.NpzFile):
+            raise _BadFile("is a single .npy array, not a study (.npz)")
+        with data:
             if "meta" not in data.files:
                 raise _BadFile("has no 'meta' entry: not a study written by lagpair")
             meta = data["meta"]
             arrays = {k: data[k] for k in data.files if k != "meta"}
     except _BadFile:
         raise
-    except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, zlib.error, RuntimeError) as err:
+    except (OSError, EOFError, ValueError, KeyError, TypeError, zipfile.BadZipFile, zlib.error, RuntimeError) as err:
         raise _BadFile(f"cannot be read as a .npz archive (truncated, corrupt or another format: "
                        f"{type(err).__name__}: {' '.join(str(err).split())[:120]})") from None
-    if meta.shape != () or meta.dtype.kind != "U":
+    bad = sorted(k for k, v in arrays.items() if not isinstance(v, np.ndarray))
+    if bad:
+        raise _BadFile(f"entries {bad} are not arrays")
+    if not isinstance(meta, np.ndarray) or meta.shape != () or meta.dtype.kind != "U":
         raise _BadFile("its 'meta' entry is not a JSON text")
     try:
         meta = json.loads(str(meta))

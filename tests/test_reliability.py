@@ -1,0 +1,496 @@
+"""Reliability (issue 11): every bad input answered in one line with status 2, nothing lost, nothing silently wrong.
+
+The command line runs in process (``lagpair.cli.main(argv)`` with stderr
+captured) for speed, and a few cases through a subprocess; the files are
+truncated, corrupted and hand-edited; a write fails over a good file; a long
+run is interrupted.
+"""
+import json
+import math
+import os
+import resource
+import shutil
+import signal
+import subprocess
+import sys
+import time
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from lagpair import cli, fileio
+from lagpair.config import StudyConfig
+from lagpair.params import ControlParams
+from lagpair.protocol import Study, run_study
+
+REPO = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "PYTHONPATH": str(REPO)}
+
+
+def run_cli(argv, capsys):
+    """(status, stdout, stderr) of ``lagpair.cli.main(argv)`` in this process."""
+    code = cli.main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def assert_one_line_error(code, out, err, name=None):
+    assert code == 2, (code, err)
+    assert out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("lagpair: error: ") and "Traceback" not in err
+    assert ", got " in lines[0], lines[0]  # the one format: <parameter>: <what is allowed>, got <value>
+    if name is not None:
+        assert name in lines[0], lines[0]
+
+
+# ---------------------------------------------------------------------------
+# fuzz of the numeric options (Hypothesis)
+# ---------------------------------------------------------------------------
+
+HOSTILE_FLOATS = st.one_of(
+    st.sampled_from(["0", "-0", "-1", "nan", "-nan", "inf", "-inf", "1e308", "1.7976931348623157e308", "-1e308",
+                     "5e-324", "1e-300", "1e400", "abc", "", "0x10", "1,5", "true"]),
+    st.floats(allow_nan=True, allow_infinity=True).filter(lambda x: not (1e-6 <= abs(x) <= 1e6)).map(repr),
+)
+HOSTILE_INTS = st.one_of(
+    st.sampled_from(["0", "-1", "-5", "1e12", "2.5", "1.0", "nan", "inf", "", "abc", "10000000000000",
+                     "1000000000000", "9" * 30, "-" + "9" * 30, "9" * 5000, "0x10"]),
+    st.integers(min_value=10**9 + 1, max_value=10**40).map(str),
+    st.integers(max_value=-2).map(str),
+)
+FLOAT_OPTIONS = [("evaluate", "--tau"), ("evaluate", "--beta"), ("heuristics", "--tau"), ("lyapunov", "--time"),
+                 ("learn", "--beta"), ("learn", "--tau"), ("learn", "--f"), ("learn", "--c"), ("learn", "--T-max"),
+                 ("learn", "--lam-norm"), ("learn", "--delta0"), ("learn", "--L"), ("learn", "--tau-f"),
+                 ("learn", "--u-rms"), ("learn", "--dt"), ("learn", "--q0"), ("learn", "--schedule-exponent"),
+                 ("study", "--betas")]
+INT_OPTIONS = [("evaluate", "--episodes"), ("evaluate", "--seed"), ("heuristics", "--episodes"),
+               ("heuristics", "--seed"), ("lyapunov", "--samples"), ("lyapunov", "--seed"), ("learn", "--episodes"),
+               ("learn", "--seeds"), ("learn", "--validate"), ("learn", "--seed"), ("learn", "--jobs"),
+               ("learn", "--curve-bin"), ("study", "--episodes"), ("study", "--seeds"), ("study", "--validate")]
+
+
+def _maybe_valid(option, x) -> bool:
+    """Whether ``x`` may lie in the option's domain (then the fuzz skips it: it would start a computation)."""
+    if x is None or not math.isfinite(x):
+        return False
+    bounds = {"--beta": (0, 1e6), "--betas": (0, 1e6), "--f": (0, 100), "--q0": (-1e9, 1e9)}
+    if option in bounds:
+        return bounds[option][0] <= x <= bounds[option][1]
+    if option in ("--delta0", "--dt"):
+        return 0 < x <= 1
+    return 1e-6 <= x <= 1e6
+
+
+def _argv(command, option, value, tmp="/tmp/never-written-by-the-fuzz.npz"):
+    extra = ["--out", tmp] if command == "study" else []
+    return [command, *extra, f"{option}={value}", "--json"]
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(case=st.sampled_from(FLOAT_OPTIONS), value=HOSTILE_FLOATS)
+def test_fuzz_float_options(case, value, capsys):
+    command, option = case
+    try:
+        x = float(value)
+    except ValueError:
+        x = None
+    if _maybe_valid(option, x):
+        return
+    assert_one_line_error(*run_cli(_argv(command, option, value), capsys))
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(case=st.sampled_from(INT_OPTIONS), value=HOSTILE_INTS)
+def test_fuzz_integer_options(case, value, capsys):
+    command, option = case
+    if option == "--seed" and value.isdigit() and len(value) < 4300:
+        return  # any seed >= 0 is valid
+    if option == "--jobs" and value == "-1":
+        return
+    assert_one_line_error(*run_cli(_argv(command, option, value), capsys))
+
+
+# ---------------------------------------------------------------------------
+# hostile cases, named
+# ---------------------------------------------------------------------------
+
+CASES = [
+    (["learn", "--validate", "1000000000000"], "--validate"),
+    (["learn", "--seeds", "1000000000000"], "--seeds"),
+    (["learn", "--seeds", "100000000"], "memory limit"),
+    (["learn", "--episodes", "1000000000"], "memory limit"),
+    (["evaluate", "--episodes", "1000000000"], "memory limit"),
+    (["heuristics", "--episodes", "1000000000"], "memory limit"),
+    (["evaluate", "--episodes", "1"], "--episodes"),
+    (["heuristics", "--episodes", "1"], "--episodes"),
+    (["lyapunov", "--samples", "1"], "--samples"),
+    (["learn", "--validate", "1"], "--validate"),
+    (["learn", "--tau", "1e308"], "--tau"),
+    (["learn", "--beta", "1e300"], "--beta"),
+    (["learn", "--beta", "true"], "--beta"),
+    (["evaluate", "--beta", "-1"], "--beta"),
+    (["evaluate", "--tau", "100"], "T_max"),
+    (["learn", "--tau", "6"], "T_max"),
+    (["learn", "--f", "1e300"], "--f"),
+    (["learn", "--u-rms", "1e300"], "--u-rms"),
+    (["learn", "--L", "1e-300"], "--L"),
+    (["learn", "--delta0", "1e300"], "--delta0"),
+    (["learn", "--dt", "1e-300"], "--"),
+    (["learn", "--dt", "0.5"], "--dt"),
+    (["learn", "--schedule-exponent", "1e-300"], "--schedule-exponent"),
+    (["learn", "--q0", "1e300"], "--q0"),
+    (["learn", "--jobs", "0"], "--jobs"),
+    (["learn", "--jobs", "100000"], "--jobs"),
+    (["learn", "--last", "round"], "--last"),
+    (["lyapunov", "--time", "1e300"], "--time"),
+    (["lyapunov", "--time", "0.005"], "--time"),
+    (["lyapunov", "--method", "exact"], "--method"),
+    (["heuristics", "--model", "exact"], "--model"),
+    (["heuristics", "--episodes", "1e12"], "--episodes"),
+    (["study", "--episodes", "10"], "--out"),
+    (["study", "--out", "x"], "--out"),
+    (["study", "--out", "x.npy"], "--out"),
+    (["study", "--out", "/proc/x.npz"], "--out"),
+    (["study", "--out", "/etc/passwd/x.npz"], "--out"),
+    (["study", "--out", "/tmp"], "--out"),
+    (["study", "--out", "x.npz", "--betas"], "--betas"),
+    (["study", "--out", "x.npz", "--betas", "0", "-1"], "--betas"),
+    (["study", "--out", "x.npz", "--scale", "huge"], "--scale"),
+    (["learn", "--foo"], "arguments"),
+    (["nonsense"], "command"),
+    ([], "command"),
+    (["evaluate", "--policy", "/no/such/file.json"], "policy"),
+]
+
+
+@pytest.mark.parametrize("argv,name", CASES, ids=[" ".join(a) or "empty" for a, _ in CASES])
+def test_hostile_cli_case(argv, name, capsys):
+    start = time.perf_counter()
+    code, out, err = run_cli(argv, capsys)
+    assert_one_line_error(code, out, err, name)
+    assert time.perf_counter() - start < 1.0  # refused before any computation
+
+
+def test_absurd_sizes_in_a_subprocess_under_a_memory_cap():
+    """--validate and --seeds 10^12: one line, status 2, under a second, in 1 GB of address space."""
+    def cap():
+        resource.setrlimit(resource.RLIMIT_AS, (2**31, 2**31))
+
+    for option in ("--validate", "--seeds"):
+        start = time.perf_counter()
+        proc = subprocess.run([sys.executable, "-m", "lagpair", "learn", option, "1000000000000"], env=ENV,
+                              capture_output=True, text=True, timeout=30, preexec_fn=cap)
+        assert proc.returncode == 2 and proc.stdout == "" and len(proc.stderr.strip().splitlines()) == 1
+        assert option in proc.stderr and time.perf_counter() - start < 5  # interpreter start included
+
+
+def test_json_result_guard_refuses_non_finite():
+    with pytest.raises(ValueError, match="result: must be finite"):
+        cli._finite_json({"a": [1.0, {"b": float("nan")}]})
+
+
+# ---------------------------------------------------------------------------
+# the API: the same domain
+# ---------------------------------------------------------------------------
+
+API_CASES = [
+    (lambda: ControlParams(f=1e300), "f"),
+    (lambda: ControlParams(tau=1e308), "tau"),
+    (lambda: ControlParams(tau=6.0), "tau"),
+    (lambda: ControlParams(delta0=1e300), "delta0"),
+    (lambda: ControlParams(lam_norm=1e-320), "lam_norm"),
+    (lambda: StudyConfig(betas=("0.3",)), "beta"),
+    (lambda: StudyConfig(betas=True), "betas"),
+    (lambda: StudyConfig(betas="0.3"), "betas"),
+    (lambda: StudyConfig(betas=()), "betas"),
+    (lambda: StudyConfig(betas=(1e300,)), "beta"),
+    (lambda: StudyConfig(schedule_exponent=1e-300), "schedule_exponent"),
+    (lambda: StudyConfig(episodes=10**12), "episodes"),
+    (lambda: StudyConfig(seeds=True), "seeds"),
+    (lambda: StudyConfig(validate=1), "validate"),
+    (lambda: StudyConfig(u_rms=1e300), "u_rms"),
+    (lambda: StudyConfig(L=1e-300), "L"),
+    (lambda: StudyConfig(last=3), "last"),
+]
+
+
+@pytest.mark.parametrize("make,name", API_CASES)
+def test_api_domain(make, name):
+    from lagpair.validation import DomainError
+
+    with pytest.raises(DomainError) as info:
+        make()
+    assert str(info.value).startswith(f"{name}: ") and ", got " in str(info.value)
+
+
+def test_api_learn_and_evaluate_bounds():
+    from lagpair import policies
+    from lagpair.evaluation import evaluate
+    from lagpair.learning import learn
+    from lagpair.lyapunov import lyapunov_estimate
+    from lagpair.scoring import validate_policies
+
+    for call, name in [(lambda: learn("0.3", episodes=2), "beta"), (lambda: learn(True, episodes=2), "beta"),
+                       (lambda: learn(0.3, episodes=10**12), "episodes"),
+                       (lambda: learn(0.3, episodes=10**9), "episodes"),
+                       (lambda: learn(0.3, episodes=2, q0=1e300), "q0"),
+                       (lambda: evaluate(policies.naive(), n_flows=10**9), "n_flows"),
+                       (lambda: evaluate(policies.naive(), n_flows=10**12), "n_flows"),
+                       (lambda: validate_policies(policies.naive(), n_flows=10**12), "validate"),
+                       (lambda: lyapunov_estimate(samples=1), "samples"),
+                       (lambda: lyapunov_estimate(time=1e300), "time")]:
+        with pytest.raises(ValueError, match=f"^{name}: "):
+            call()
+
+
+def test_memory_limit_from_the_environment(monkeypatch):
+    from lagpair import validation as v
+
+    monkeypatch.setenv("LAGPAIR_MEMORY_LIMIT", "1000")
+    assert v.memory_limit() == 1000
+    with pytest.raises(v.DomainError, match="at most 12 fit in the memory limit"):
+        v.check_memory("n", 13, 80)
+    monkeypatch.delenv("LAGPAIR_MEMORY_LIMIT")
+    assert 0 < v.memory_limit() <= v.physical_memory()
+
+
+# ---------------------------------------------------------------------------
+# files: the study file, checked on load, written atomically
+# ---------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def small_study():
+    return run_study(StudyConfig(betas=(0.0, 0.5), episodes=20, seeds=1, validate=16, seed=2, jobs=1))
+
+
+@pytest.fixture
+def good_file(small_study, tmp_path):
+    return small_study.save(tmp_path / "good.npz", timings=False)
+
+
+def test_save_is_deterministic(small_study, tmp_path):
+    a = small_study.save(tmp_path / "a.npz", timings=False).read_bytes()
+    b = small_study.save(tmp_path / "b.npz", timings=False).read_bytes()
+    assert a == b
+
+
+def test_save_refuses_a_path_without_npz(small_study, tmp_path):
+    with pytest.raises(ValueError, match="ending in .npz"):
+        small_study.save(tmp_path / "s")
+    assert not list(tmp_path.iterdir())
+
+
+def _rewrite(path, change):
+    """Rewrite the .npz at ``path`` with ``change(dict of arrays)`` applied (a hand edit)."""
+    with np.load(path, allow_pickle=False) as data:
+        arrays = {k: data[k] for k in data.files}
+    change(arrays)
+    with open(path, "wb") as f:
+        fileio.write_npz(f, arrays)
+
+
+def _meta_edit(key, value):
+    def change(arrays):
+        meta = json.loads(str(arrays["meta"]))
+        meta[key] = value
+        arrays["meta"] = np.array(json.dumps(meta))
+    return change
+
+
+CORRUPTIONS = {
+    "empty": lambda p: p.write_bytes(b""),
+    "truncated half": lambda p: p.write_bytes(p.read_bytes()[: len(p.read_bytes()) // 2]),
+    "truncated tail": lambda p: p.write_bytes(p.read_bytes()[:-10]),
+    "random bytes": lambda p: p.write_bytes(os.urandom(4096)),
+    "flipped byte": lambda p: p.write_bytes(p.read_bytes()[:200] + bytes([p.read_bytes()[200] ^ 0xFF])
+                                            + p.read_bytes()[201:]),
+    "json file": lambda p: p.write_text('{"policy": [2]}'),
+    "npy file": lambda p: np.save(open(p, "wb"), np.zeros(3)),
+    "zip of text": lambda p: zipfile.ZipFile(p, "w").writestr("meta.npy", "hello"),
+    "nan filled": lambda p: _rewrite(p, lambda a: a.__setitem__("learned_mean", np.full_like(a["learned_mean"], np.nan))),
+    "inf stderr": lambda p: _rewrite(p, lambda a: a["heuristic_stderr"].__setitem__((0, 0), np.inf)),
+    "missing array": lambda p: _rewrite(p, lambda a: a.pop("Q")),
+    "extra array": lambda p: _rewrite(p, lambda a: a.__setitem__("x", np.zeros(2))),
+    "wrong shape": lambda p: _rewrite(p, lambda a: a.__setitem__("policies", a["policies"][:, :1])),
+    "wrong dtype": lambda p: _rewrite(p, lambda a: a.__setitem__("policies", a["policies"].astype(float))),
+    "object array": lambda p: _rewrite(p, lambda a: a.__setitem__("best_run", np.array([None, 1], dtype=object))),
+    "bad action": lambda p: _rewrite(p, lambda a: a["policies"].__setitem__((0, 0, 0), 99)),
+    "bad best_run": lambda p: _rewrite(p, lambda a: a["best_run"].__setitem__(0, 7)),
+    "negative stderr": lambda p: _rewrite(p, lambda a: a["learned_stderr"].__setitem__((0, 0, 0), -1.0)),
+    "no meta": lambda p: _rewrite(p, lambda a: a.pop("meta")),
+    "meta not json": lambda p: _rewrite(p, lambda a: a.__setitem__("meta", np.array("{nope"))),
+    "meta a number": lambda p: _rewrite(p, lambda a: a.__setitem__("meta", np.array(3.0))),
+    "other format": lambda p: _rewrite(p, _meta_edit("format", 99)),
+    "config edited": lambda p: _rewrite(p, _meta_edit("config", {"version": 1, "seeds": 5})),
+    "config bad field": lambda p: _rewrite(p, _meta_edit("config", {"version": 1, "nonsense": 1})),
+    "curve_bin string": lambda p: _rewrite(p, _meta_edit("curve_bin", "4")),
+    "timings list": lambda p: _rewrite(p, _meta_edit("timings", [1, 2])),
+}
+
+
+@pytest.mark.parametrize("how", list(CORRUPTIONS))
+def test_corrupt_study_file_one_error_naming_the_file(good_file, how):
+    if how == "object array":
+        pytest.importorskip("numpy")  # write_npz refuses pickles: write the object array as numpy would
+        with np.load(good_file, allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files}
+        arrays["best_run"] = np.array([None, 1], dtype=object)
+        np.savez(good_file, **arrays)
+    else:
+        CORRUPTIONS[how](good_file)
+    with pytest.raises(ValueError) as info:
+        Study.load(good_file)
+    message = str(info.value)
+    assert message.startswith(f"study file {str(good_file)!r}: "), message
+    assert "\n" not in message
+
+
+def test_load_missing_and_folder(tmp_path):
+    for path in (tmp_path / "missing.npz", tmp_path):
+        with pytest.raises(ValueError, match="does not exist"):
+            Study.load(path)
+
+
+def test_good_file_loads_back(good_file, small_study):
+    back = Study.load(good_file)
+    np.testing.assert_array_equal(back.minus_heuristics_stderr, small_study.minus_heuristics_stderr)
+
+
+def test_failed_write_leaves_the_old_file(good_file, small_study, monkeypatch):
+    """A writer failing halfway (after some bytes) over a good file: the file is byte-identical after."""
+    before = good_file.read_bytes()
+
+    def half_then_fail(f, arrays, compress=True):
+        f.write(b"PK\x03\x04 half a zip")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr("lagpair.protocol.write_npz", half_then_fail)
+    with pytest.raises(OSError):
+        small_study.save(good_file)
+    assert good_file.read_bytes() == before
+    assert [p.name for p in good_file.parent.iterdir()] == [good_file.name]  # no temporary left behind
+
+
+def test_failed_write_under_a_file_size_limit(good_file):
+    """``setrlimit(RLIMIT_FSIZE)`` in a subprocess: the save fails (EFBIG), the old file is byte-identical."""
+    before = good_file.read_bytes()
+    code = f"""
+import resource, signal
+signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+from lagpair.protocol import Study
+st = Study.load({str(good_file)!r})
+st.curves = st.curves.repeat(50, axis=2)  # a bigger file than the limit
+st.curve_bin = 1
+resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))
+try:
+    st.save({str(good_file)!r})
+except OSError as err:
+    print("failed", err.errno)
+"""
+    proc = subprocess.run([sys.executable, "-c", code], env=ENV, capture_output=True, text=True, timeout=120)
+    assert "failed 27" in proc.stdout, proc.stderr  # EFBIG
+    assert good_file.read_bytes() == before
+    assert [p.name for p in good_file.parent.iterdir()] == [good_file.name]
+
+
+def test_policy_files(tmp_path):
+    from lagpair import policies
+
+    path = tmp_path / "p.json"
+    policies.save_policy(policies.naive(), path)
+    before = path.read_bytes()
+    with pytest.raises(ValueError):
+        policies.save_policy(np.full(16, 99), path)
+    assert path.read_bytes() == before
+    for text in (b"\xff\xfe", b"[1, 2", b'{"a": 1}', b'"abc"', b"[1.5]" , b"[true]"):
+        path.write_bytes(text)
+        with pytest.raises(ValueError, match="policy"):
+            policies.load_policy(path)
+
+
+# ---------------------------------------------------------------------------
+# reproducibility
+# ---------------------------------------------------------------------------
+
+@pytest.mark.slow
+def test_jobs_do_not_change_any_array():
+    """jobs = 1 and jobs = 2 give equal arrays, bit for bit (stderrs included), over several chunks."""
+    from dataclasses import fields
+
+    config = StudyConfig(betas=(0.0, 0.3), episodes=200, seeds=2, validate=5000, seed=1)
+    a, b = run_study(config.replace(jobs=1)), run_study(config.replace(jobs=2))
+    for f in fields(a):
+        x = getattr(a, f.name)
+        if isinstance(x, np.ndarray):
+            assert np.array_equal(x, getattr(b, f.name)), f.name
+
+
+@pytest.mark.slow
+def test_same_command_same_bytes(tmp_path):
+    argv = ["learn", "--beta", "0.3", "--episodes", "30", "--seeds", "1", "--validate", "32", "--jobs", "1",
+            "--json", "--no-timings"]
+    outs = [subprocess.run([sys.executable, "-m", "lagpair", *argv], env=ENV, capture_output=True,
+                           timeout=300).stdout for _ in range(2)]
+    assert outs[0] == outs[1] and b"timings" not in outs[0]
+    files = []
+    for i in range(2):
+        path = tmp_path / f"s{i}.npz"
+        subprocess.run([sys.executable, "-m", "lagpair", "study", "--betas", "0", "--episodes", "20", "--seeds", "1",
+                        "--validate", "16", "--jobs", "1", "--no-timings", "--out", str(path)], env=ENV,
+                       check=True, capture_output=True, timeout=300)
+        files.append(path.read_bytes())
+    assert files[0] == files[1]
+
+
+# ---------------------------------------------------------------------------
+# signals and the read-only installation (subprocesses)
+# ---------------------------------------------------------------------------
+
+@pytest.mark.slow
+@pytest.mark.parametrize("signum,status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_signal_during_a_long_run(signum, status, tmp_path, good_file):
+    """Interrupt a long study: one line, status 130/143, the earlier --out file byte-identical."""
+    before = good_file.read_bytes()
+    proc = subprocess.Popen([sys.executable, "-m", "lagpair", "study", "--episodes", "200000", "--seeds", "1",
+                             "--jobs", "1", "--out", str(good_file)], env=ENV, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    time.sleep(4)
+    proc.send_signal(signum)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == status, err
+    assert out == "" and len(err.strip().splitlines()) == 1 and "interrupted" in err, err
+    assert good_file.read_bytes() == before
+
+
+@pytest.mark.slow
+def test_read_only_installation_falls_back_to_no_caching(tmp_path):
+    """A read-only copy of the package, no NUMBA_CACHE_DIR, a read-only home: one warning, and it runs."""
+    root = tmp_path / "ro"
+    (root / "home").mkdir(parents=True)
+    shutil.copytree(REPO / "lagpair", root / "lagpair", ignore=shutil.ignore_patterns("__pycache__"))
+    env = {k: v for k, v in ENV.items() if k not in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME")}
+    env.update(PYTHONPATH=str(root), HOME=str(root / "home"))
+    code = "import lagpair, lagpair.mathfn as m; assert lagpair.__file__.startswith('" + str(root) + "'); " \
+           "print(m.sincos(0.5)[0])"
+    if os.geteuid() == 0:  # root writes through permission bits: a read-only bind mount in a mount namespace
+        if not shutil.which("unshare"):
+            pytest.skip("needs unshare to make a read-only folder as root")
+        argv = ["unshare", "-m", "sh", "-c", f'mount --bind "{root}" "{root}" && mount -o remount,bind,ro "{root}" '
+                f'&& exec "{sys.executable}" -c "{code}"']
+    else:
+        for p in [root, *root.rglob("*")]:
+            p.chmod(0o555 if p.is_dir() else 0o444)
+        argv = [sys.executable, "-c", code]
+    proc = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=300, cwd=root / "home")
+    if os.geteuid() == 0 and "mount" in proc.stderr and proc.returncode != 0:
+        pytest.skip(f"no mount namespace here: {proc.stderr.strip()}")
+    assert proc.returncode == 0, proc.stderr
+    assert float(proc.stdout) == pytest.approx(math.sin(0.5))
+    warnings = [line for line in proc.stderr.splitlines() if "RuntimeWarning" in line]
+    assert len(warnings) == 1 and "no writable cache folder for numba" in warnings[0], proc.stderr
