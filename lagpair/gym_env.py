@@ -29,7 +29,7 @@ from .linear import allocate_realizations, decision, observe, realize, rescale
 from .params import ControlParams
 from .rewards import energy_reward, separation_reward, total_reward
 from .states import N_STATES
-from .validation import check_nonnegative, check_params
+from .validation import check_beta, check_params
 
 __all__ = ["PairEnv"]
 
@@ -46,7 +46,7 @@ class PairEnv(gym.Env):
 
     def __init__(self, beta: float = 0.0, tau: float | None = 0.3, params: ControlParams | None = None):
         super().__init__()
-        self.beta = check_nonnegative("beta", beta)
+        self.beta = check_beta("beta", beta)
         params = check_params(params)
         self.params = params if tau is None else params.replace(tau=tau)
         self.observation_space = spaces.Discrete(N_STATES)

@@ -78,7 +78,7 @@ from .rewards import energy_reward, separation_reward, total_reward
 from .sampling import BLOCK, block_generator, blocks
 from .states import N_LEVELS, N_STATES, state_of_sigmas
 from .validation import (MAX_Q0, SCHEDULE_EXPONENT_RANGE, check_beta, check_choice, check_count,
-                         check_in_range, check_int, check_memory, check_nonnegative, check_params, check_seed,
+                         check_in_range, check_int, check_memory, check_params, check_seed,
                          fail)
 
 __all__ = [

@@ -68,7 +68,7 @@ from .flow import FlowParams, ou_advance, ou_series_reference, ou_stationary, ve
 from .integrators import MAX_STAGES, RK4, SCHEMES, pair_step, scheme_index, tangent_step
 from .sampling import BLOCK, block_generator, blocks, draw_realization
 from .stats import mean_stderr
-from .validation import (MAX_DELTA0_OVER_L, MIN_FLOWS, check_choice, check_count, check_flow, check_int,
+from .validation import (MIN_FLOWS, check_delta0, check_choice, check_count, check_flow, check_int,
                          check_memory, check_multiple, check_nonnegative, check_positive, check_seed, fail)
 
 __all__ = [
@@ -375,9 +375,7 @@ def lyapunov_samples(method: str = "tangent", time: float = DEFAULT_TIME, sample
     check_memory("samples", samples, 16, split="split the samples into calls with start = multiples of 256")
     seed = check_seed("seed", seed)
     scheme = _scheme(integrator)
-    delta0 = check_positive("delta0", delta0)
-    if delta0 > MAX_DELTA0_OVER_L * fp.L:  # the bound's reason: validation.MAX_DELTA0_OVER_L
-        fail("delta0", f"must be at most {MAX_DELTA0_OVER_L:g} L = {MAX_DELTA0_OVER_L * fp.L:g}", delta0)
+    delta0 = check_delta0(delta0, fp.L)
     n_renorm = check_multiple("renorm_time", renorm_time, fp.dt)
     start = check_int("start", start, 0)
     if start % BLOCK:

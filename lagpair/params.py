@@ -17,8 +17,8 @@ from . import conventions as cv
 from .actions import AGENT_DIRECTIONS, RELATIVE, SWIMMERS
 from .flow import FlowParams
 from .integrators import SCHEMES, scheme_index
-from .validation import (MAX_DELTA0_OVER_L, MAX_RATE_DT, check_choice, check_flow, check_nonnegative,
-                         check_positive, check_scale, fail)
+from .validation import (MAX_RATE_DT, check_choice, check_delta0, check_flow, check_nonnegative, check_scale,
+                         fail)
 
 __all__ = ["ControlParams", "Model"]
 
@@ -82,9 +82,7 @@ class ControlParams:
             fail("f", f"must keep f dt at most {MAX_RATE_DT:g}, i.e. f <= {MAX_RATE_DT / dt:g} at dt = {dt:g}", self.f)
         object.__setattr__(self, "c", check_scale("c", self.c))
         object.__setattr__(self, "lam_norm", check_scale("lam_norm", self.lam_norm))
-        object.__setattr__(self, "delta0", check_positive("delta0", self.delta0))
-        if self.delta0 > MAX_DELTA0_OVER_L * L:  # the bound's reason: validation.MAX_DELTA0_OVER_L
-            fail("delta0", f"must be at most {MAX_DELTA0_OVER_L:g} L = {MAX_DELTA0_OVER_L * L:g}", self.delta0)
+        object.__setattr__(self, "delta0", check_delta0(self.delta0, L))
         check_choice("last", self.last, cv.LAST_INTERVAL_CHOICES)
         check_choice("integrator", self.integrator, SCHEMES)
         # validates tau and T_max as whole multiples of dt

@@ -170,8 +170,7 @@ class CrossMoments:
         my, dy = _centred(y)
         if dx.ndim != 3 or dy.ndim != 3 or dx.shape[1:] != dy.shape[1:]:
             raise ValueError(f"x and y must have shapes (X, d, n) and (Y, d, n), got {dx.shape}, {dy.shape}")
-        X, d, V = dx.shape
-        Y = dy.shape[0]
+        V = dx.shape[-1]
         # einsum's own loops, not BLAS: a BLAS product's rounding depends on its thread count, which differs in
         # worker processes (joblib caps it), and the numbers must not depend on n_jobs
         C = np.einsum("pav,qbv->pqab", dx, dy)

@@ -53,6 +53,8 @@ __all__ = [
     "SCALE_RANGE",
     "MAX_RATE_DT",
     "MAX_DELTA0_OVER_L",
+    "MIN_DELTA0_OVER_L",
+    "check_delta0",
     "SCHEDULE_EXPONENT_RANGE",
     "MEMORY_FRACTION",
 ]
@@ -94,6 +96,9 @@ MAX_RATE_DT = 1.0
 #: a period of the cell, else its nearest periodic images are closer than delta0 and delta0 is not its
 #: separation (the paper's model is a pair in the linear regime, delta0 << L; conventions.DELTA0 = 1e-11 L).
 MAX_DELTA0_OVER_L = 0.5
+#: Smallest initial separation in units of L: the models square the separation (|R|^2), which underflows to 0
+#: below ~1e-154 L; 1e-150 keeps it a normal float (the linear regime needs 1e-13..1e-10, conventions.DELTA0).
+MIN_DELTA0_OVER_L = 1e-150
 #: Range of the exponent gamma of Eqs. (alpha), (eps) (paper: 4/5): 200^(1/gamma) is finite for gamma > 1/134
 #: (an OverflowError below); at gamma = 10 a state-action pair's second visit still has alpha ~ 0.03.
 SCHEDULE_EXPONENT_RANGE = (0.01, 10.0)
@@ -305,3 +310,12 @@ def check_flow(flow):
         fail("dt", f"must keep the strain rate times dt, 2 pi u_rms dt / L, at most {MAX_RATE_DT:g} "
                    f"(here {rate_dt:.3g}: lower dt or u_rms)", flow.dt)
     return flow
+
+
+def check_delta0(value, L: float) -> float:
+    """The initial separation of a pair: in [MIN_DELTA0_OVER_L L, MAX_DELTA0_OVER_L L] (reasons above)."""
+    value = check_positive("delta0", value)
+    low, high = MIN_DELTA0_OVER_L * L, MAX_DELTA0_OVER_L * L
+    if not low <= value <= high:
+        fail("delta0", f"must be in [{low:g}, {high:g}], i.e. [{MIN_DELTA0_OVER_L:g} L, {MAX_DELTA0_OVER_L:g} L]", value)
+    return value
