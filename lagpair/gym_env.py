@@ -33,7 +33,7 @@ from .params import ControlParams
 from .rewards import energy_reward, separation_reward
 from .sampling import BLOCK, STREAMS, block_generator, draw_normals
 from .states import N_STATES
-from .validation import check_choice, check_in_range, check_int, check_nonnegative, check_params, check_seed
+from .validation import check_beta, check_choice, check_in_range, check_int, check_params, check_seed
 
 __all__ = ["MOPairEnv", "PairEnv", "linear_q_learning", "scalarize", "MO_ENV_ID", "ENV_ID", "FLOW_LIMIT", "REWARD_DIM"]
 
@@ -262,7 +262,7 @@ class PairEnv(gym.Wrapper, gym.utils.RecordConstructorArgs):
                  flow_seed: int = 0):
         gym.utils.RecordConstructorArgs.__init__(self, beta=beta, tau=tau, params=params, flow_seed=flow_seed)
         gym.Wrapper.__init__(self, MOPairEnv(tau=tau, params=params, flow_seed=flow_seed))
-        self.beta = check_nonnegative("beta", beta)
+        self.beta = check_beta("beta", beta)
         self.weights = np.array([1.0, self.beta])
 
     @property
