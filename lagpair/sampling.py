@@ -22,7 +22,8 @@ from .validation import check_choice, check_int, check_seed
 BLOCK = 256
 
 #: Named streams, so that learning, validation and diagnostics never share flows by accident.
-STREAMS = {"validation": 0, "learning": 1, "lyapunov": 2, "diagnostics": 3}
+#: "test": held-out flows for reporting a choice made on other flows (lagpair.search).
+STREAMS = {"validation": 0, "learning": 1, "lyapunov": 2, "diagnostics": 3, "test": 4}
 
 __all__ = ["BLOCK", "STREAMS", "block_generator", "blocks", "for_each_block", "draw_realization", "draw_start",
            "draw_normals"]

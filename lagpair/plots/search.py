@@ -1,0 +1,125 @@
+"""Figures of chapter 8: local search around the learned policies (:mod:`lagpair.search`).
+
+Every function takes results -- a :class:`lagpair.search.HeldOut` (tables
+evaluated on held-out flows) and :class:`lagpair.search.SearchResult` s -- and
+returns a matplotlib Figure whose title says which flows and which scale made it.
+"""
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Rectangle
+
+from ..policies import check_policies, passive
+from ..states import N_LEVELS
+from ..theory import linear_law
+from .learning import COLOR_LEARNED, policy_table
+
+__all__ = ["search_front_figure", "gain_check_figure", "moves_figure", "LABEL_STYLE"]
+
+#: Marker and colour of each kind of starting table.
+LABEL_STYLE = {"learned": ("*", "tab:red"), "heuristic": ("D", "tab:green"), "random": ("X", "tab:purple")}
+
+
+def _style(label: str):
+    return LABEL_STYLE.get(label.split()[0] if label else "", ("o", "0.3"))
+
+
+def search_front_figure(held, learned, searched, heuristics, params, scale: str = "", figsize=(8.5, 6)):
+    """<R_lambda> vs <R_E> on the held-out flows: the 81 heuristics, the best learned policies (their front,
+    joined by beta), the searched tables and the tau -> 0 line of Eq. (linearity_Rlambda_Re).
+
+    ``learned`` (B, 16) the best learned policy per beta; ``searched``: the
+    :class:`~lagpair.search.SearchResult` s, drawn by the label of their start
+    (:data:`LABEL_STYLE`), those from the learned tables joined as the searched
+    front; ``heuristics`` (81, 16).  lambda of the line is minus the passive
+    policy's held-out <R_lambda> (passive must be among the evaluated tables).
+    """
+    fig, ax = plt.subplots(figsize=figsize)
+    h = held.objectives(check_policies(heuristics, "heuristics"))
+    ax.plot(h[:, 1], h[:, 0], "^", color="0.45", ms=5, label=f"{h.shape[0]} heuristics")
+    lp = held.objectives(learned)
+    order = np.argsort(lp[:, 1])
+    ax.plot(lp[order, 1], lp[order, 0], "o-", color=COLOR_LEARNED, mec="k", mew=0.5, ms=8, lw=1,
+            label="best learned per beta")
+    seen = set()
+    from_learned = []
+    for r in searched:
+        marker, color = _style(r.label)
+        kind = r.label.split()[0] if r.label else "other"
+        x = held.objectives(r.final[None])[0]
+        ax.plot(x[1], x[0], marker, color=color, ms=10 if kind == "learned" else 7, mec="k", mew=0.5,
+                alpha=0.9, label=f"searched from {kind}" if kind not in seen else None)
+        seen.add(kind)
+        if kind == "learned":
+            from_learned.append(x)
+    if from_learned:
+        f = np.array(from_learned)
+        f = f[np.argsort(f[:, 1])]
+        ax.plot(f[:, 1], f[:, 0], ":", color="tab:red", lw=1)
+    lam = -held.objectives(passive()[None])[0, 0]
+    xs = np.linspace(min(h[:, 1].min(), lp[:, 1].min()) * 1.05, 0, 2)
+    ax.plot(xs, linear_law(xs, lam, params.f, params.lam_norm), "k--", lw=1,
+            label=r"$\tau\to 0$: $-\lambda-(f/\lambda)R_E$")
+    ax.set_xlabel(r"$\langle R_E\rangle$ (held-out flows)")
+    ax.set_ylabel(r"$\langle R_\lambda\rangle$ (held-out flows)")
+    ax.legend(loc="lower left", fontsize=8)
+    ax.set_title(f"searched vs learned, tau = {params.tau:g}; held out: {held.describe()}\n{scale}", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def gain_check_figure(reports, scale: str = "", figsize=(11, 4.4)):
+    """Selection noise: each accepted move's gain on the selection flows (x) against its paired gain on the
+    held-out flows (y, with its standard error); left the moves of the searches from learned tables, right
+    the others (heuristic and random starts).  On the diagonal a move's gain is real; below it, selected noise.
+    """
+    fig, axes = plt.subplots(1, 2, figsize=figsize)
+    groups = ([r for r in reports if r.label.startswith("learned")],
+              [r for r in reports if not r.label.startswith("learned")])
+    titles = ("moves from the learned tables", "moves from heuristic and random tables")
+    for ax, group, title in zip(axes, groups, titles):
+        seen = set()
+        allx = [0.0]
+        for r in group:
+            if r.n_moves == 0:
+                continue
+            marker, color = _style(r.label)
+            kind = r.label.split()[0]
+            ax.errorbar(r.selection_move_gain, r.move_gain, yerr=r.move_gain_stderr, fmt=marker, color=color,
+                        ms=6, mec="k", mew=0.4, capsize=2, lw=0.8, alpha=0.85,
+                        label=kind if kind not in seen else None)
+            seen.add(kind)
+            allx.extend(r.selection_move_gain.tolist())
+            allx.extend((r.move_gain + r.move_gain_stderr).tolist())
+        hi = max(allx) * 1.1 or 1.0
+        ax.plot([0, hi], [0, hi], "k--", lw=0.8, label="held-out = selection")
+        ax.axhline(0, color="0.6", lw=0.8)
+        ax.set_xlabel(r"gain of the move in $\langle R_{tot}\rangle$, selection flows")
+        ax.set_ylabel("its gain on the held-out flows")
+        ax.set_title(title, fontsize=9)
+        if seen:
+            ax.legend(fontsize=7, loc="upper left")
+        if group and group[0].n_moves == 0 and len(seen) == 0:
+            ax.text(0.5, 0.5, "no moves", transform=ax.transAxes, ha="center")
+    fig.suptitle(f"is the search's gain real?  {scale}", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def moves_figure(results, scale: str = "", figsize=None):
+    """The start and the final table of each search in ``results`` side by side, the changed states boxed in red
+    (colours: counter-rotation, as in Fig. 6 and :func:`lagpair.plots.learning.policy_table`)."""
+    n = len(results)
+    figsize = figsize or (6.4, 3.2 * n)
+    fig, axes = plt.subplots(n, 2, figsize=figsize, squeeze=False)
+    for i, r in enumerate(results):
+        policy_table(r.start, ax=axes[i, 0], title=f"{r.label}: start, beta = {r.beta:g}")
+        policy_table(r.final, ax=axes[i, 1], title=f"after {r.n_moves} move(s)")
+        for s in r.changed_states:
+            lp, lq = divmod(int(s), N_LEVELS)
+            for ax in axes[i]:
+                ax.add_patch(Rectangle((lq, N_LEVELS - 1 - lp), 1, 1, fill=False, ec="tab:red", lw=2.2, zorder=5))
+    fig.suptitle(f"what the search changes (red boxes); {scale}", fontsize=9)
+    fig.tight_layout()
+    return fig
