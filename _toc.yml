@@ -8,3 +8,4 @@ chapters:
   - file: book/05_tau_to_zero
   - file: book/06_q_learning
   - file: book/07_morl_results
+  - file: book/08_policy_search

@@ -73,6 +73,9 @@ __all__ = [
     "HeldOut",
     "HeldOutReport",
     "evaluate_held_out",
+    "best_searched",
+    "comparison_table",
+    "moves_table",
 ]
 
 #: Default significance threshold of a move, in paired standard errors (as in lagpair.claims).
@@ -438,3 +441,61 @@ def evaluate_held_out(items, params: ControlParams | None = None, n_flows: int =
     tables = np.unique(np.vstack(stacks), axis=0)
     ev = evaluate(tables, params, n_flows=n_flows, seed=seed, stream=stream, start=start)
     return HeldOut(tables, ev, stream, start)
+
+
+# ---------------------------------------------------------------------------
+# the chapter's tables
+# ---------------------------------------------------------------------------
+
+def best_searched(results, beta: float):
+    """Among ``results`` at ``beta``, the one whose final table has the highest <R_tot> on the selection flows.
+
+    The choice uses the selection flows only, so that its held-out value stays an unbiased estimate.
+    """
+    beta = check_nonnegative("beta", beta)
+    at = [r for r in results if r.beta == beta]
+    if not at:
+        raise ValueError(f"beta: no search at beta = {beta}")
+    return max(at, key=lambda r: r.value[-1])
+
+
+def comparison_table(held: HeldOut, results, betas, learned: dict, heuristic: dict) -> str:
+    """Text table, per beta: held-out <R_tot> of the learned table, of the best heuristic, of each search's final
+    table (with its number of moves), and the paired difference best searched - learned.
+
+    ``learned``, ``heuristic``: beta -> table; ``results``: the searches, labelled by their start.
+    """
+    lines = [f"held-out <R_tot> ({held.describe()}), +- stderr; (moves) of each search",
+             f"{'beta':>5}  {'learned':>16}  {'best heuristic':>16}  searched from: learned, heuristic, random ...  "
+             f"{'best searched - learned (paired)':>33}"]
+    for beta in betas:
+        lv, ls = held.value(learned[beta], beta)
+        hv, hs = held.value(heuristic[beta], beta)
+        at = [r for r in results if r.beta == beta]
+        cells = "  ".join(f"{held.value(r.final, beta)[0]:+.4f} ({r.n_moves})" for r in at)
+        best = best_searched(results, beta)
+        d, ds = held.difference(best.final, learned[beta], beta)
+        lines.append(f"{beta:5.2f}  {lv:+.4f} +- {ls:.4f}  {hv:+.4f} +- {hs:.4f}  {cells}  "
+                     f"{d:+.4f} +- {ds:.4f} ({best.label.split(',')[0]})")
+    return "\n".join(lines)
+
+
+def moves_table(held: HeldOut, results) -> str:
+    """Text table of every accepted move of ``results``: the state, old -> new action, the counter-rotation of the
+    new action (``learning.counter_rotation``: +1 ACW against a CW flow, -1 the opposite), the gain on the
+    selection flows and on the held-out flows (paired, +- stderr)."""
+    from .actions import action_label
+    from .states import state_label
+
+    lines = [f"{'search':24s} {'state':34s} {'old -> new action':46s} ctr  {'gain: selection':>22s}  {'held-out':>17s}"]
+    for r in results:
+        if not r.moves:
+            lines.append(f"{r.label:24s} (no move)")
+            continue
+        rep = held.report(r)
+        for k, mv in enumerate(r.moves):
+            change = f"{action_label(mv.old)} -> {action_label(mv.new)}"
+            lines.append(f"{r.label:24s} {mv.state:2d} {state_label(mv.state):31s} {change:46s} {mv.counter:+d}  "
+                         f"{mv.gain:+.4f} +- {mv.stderr:.4f} ({mv.z:4.1f})  "
+                         f"{rep.move_gain[k]:+.4f} +- {rep.move_gain_stderr[k]:.4f}")
+    return "\n".join(lines)

@@ -188,3 +188,15 @@ def test_figures(bad_search, flows):
                 plots.moves_figure([bad_search, r], scale="test")):
         assert fig.axes
         plt.close(fig)
+
+
+def test_chapter_tables(flows, bad_search):
+    r = S.local_search(heuristic((2, 2, 0, 0)), 0.0, flows, label="heuristic, beta = 0")
+    held = S.evaluate_held_out([bad_search, r], PARAMS, n_flows=300, seed=3)
+    assert S.best_searched([bad_search, r], 0.0) is max((bad_search, r), key=lambda x: x.value[-1])
+    text = S.comparison_table(held, [bad_search, r], [0.0], {0.0: bad_search.start}, {0.0: r.start})
+    assert text.count("\n") == 2 and "0.00" in text
+    moves = S.moves_table(held, [bad_search, r])
+    assert moves.count("\n") == bad_search.n_moves + max(r.n_moves, 1)
+    with pytest.raises(ValueError, match="beta"):
+        S.best_searched([r], 0.5)

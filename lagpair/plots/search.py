@@ -21,8 +21,14 @@ __all__ = ["search_front_figure", "gain_check_figure", "moves_figure", "LABEL_ST
 LABEL_STYLE = {"learned": ("*", "tab:red"), "heuristic": ("D", "tab:green"), "random": ("X", "tab:purple")}
 
 
+def _kind(label: str) -> str:
+    """The kind of start of a search from its label, e.g. "random 1, beta = 0.3" -> "random"."""
+    words = label.split(",")[0].split()
+    return words[0] if words else "other"
+
+
 def _style(label: str):
-    return LABEL_STYLE.get(label.split()[0] if label else "", ("o", "0.3"))
+    return LABEL_STYLE.get(_kind(label), ("o", "0.3"))
 
 
 def search_front_figure(held, learned, searched, heuristics, params, scale: str = "", figsize=(8.5, 6)):
@@ -46,7 +52,7 @@ def search_front_figure(held, learned, searched, heuristics, params, scale: str 
     from_learned = []
     for r in searched:
         marker, color = _style(r.label)
-        kind = r.label.split()[0] if r.label else "other"
+        kind = _kind(r.label)
         x = held.objectives(r.final[None])[0]
         ax.plot(x[1], x[0], marker, color=color, ms=10 if kind == "learned" else 7, mec="k", mew=0.5,
                 alpha=0.9, label=f"searched from {kind}" if kind not in seen else None)
@@ -75,8 +81,8 @@ def gain_check_figure(reports, scale: str = "", figsize=(11, 4.4)):
     the others (heuristic and random starts).  On the diagonal a move's gain is real; below it, selected noise.
     """
     fig, axes = plt.subplots(1, 2, figsize=figsize)
-    groups = ([r for r in reports if r.label.startswith("learned")],
-              [r for r in reports if not r.label.startswith("learned")])
+    groups = ([r for r in reports if _kind(r.label) == "learned"],
+              [r for r in reports if _kind(r.label) != "learned"])
     titles = ("moves from the learned tables", "moves from heuristic and random tables")
     for ax, group, title in zip(axes, groups, titles):
         seen = set()
@@ -85,7 +91,7 @@ def gain_check_figure(reports, scale: str = "", figsize=(11, 4.4)):
             if r.n_moves == 0:
                 continue
             marker, color = _style(r.label)
-            kind = r.label.split()[0]
+            kind = _kind(r.label)
             ax.errorbar(r.selection_move_gain, r.move_gain, yerr=r.move_gain_stderr, fmt=marker, color=color,
                         ms=6, mec="k", mew=0.4, capsize=2, lw=0.8, alpha=0.85,
                         label=kind if kind not in seen else None)
@@ -100,26 +106,31 @@ def gain_check_figure(reports, scale: str = "", figsize=(11, 4.4)):
         ax.set_title(title, fontsize=9)
         if seen:
             ax.legend(fontsize=7, loc="upper left")
-        if group and group[0].n_moves == 0 and len(seen) == 0:
+        else:
             ax.text(0.5, 0.5, "no moves", transform=ax.transAxes, ha="center")
     fig.suptitle(f"is the search's gain real?  {scale}", fontsize=9)
     fig.tight_layout()
     return fig
 
 
-def moves_figure(results, scale: str = "", figsize=None):
-    """The start and the final table of each search in ``results`` side by side, the changed states boxed in red
-    (colours: counter-rotation, as in Fig. 6 and :func:`lagpair.plots.learning.policy_table`)."""
+def moves_figure(results, scale: str = "", per_row: int = 2, figsize=None):
+    """The start and the final table of each search in ``results`` side by side (``per_row`` pairs a row), the
+    changed states boxed in red (cell colours: counter-rotation, as :func:`lagpair.plots.learning.policy_table`)."""
     n = len(results)
-    figsize = figsize or (6.4, 3.2 * n)
-    fig, axes = plt.subplots(n, 2, figsize=figsize, squeeze=False)
+    per_row = max(1, min(per_row, n))
+    rows = int(np.ceil(n / per_row))
+    figsize = figsize or (3.3 * 2 * per_row, 3.4 * rows)
+    fig, axes = plt.subplots(rows, 2 * per_row, figsize=figsize, squeeze=False)
+    for ax in axes.ravel()[2 * n:]:
+        ax.set_axis_off()
     for i, r in enumerate(results):
-        policy_table(r.start, ax=axes[i, 0], title=f"{r.label}: start, beta = {r.beta:g}")
-        policy_table(r.final, ax=axes[i, 1], title=f"after {r.n_moves} move(s)")
+        pair = axes[i // per_row, 2 * (i % per_row): 2 * (i % per_row) + 2]
+        policy_table(r.start, ax=pair[0], title=f"{r.label.split(',')[0]} table, beta = {r.beta:g}")
+        policy_table(r.final, ax=pair[1], title=f"after {r.n_moves} move(s)")
         for s in r.changed_states:
             lp, lq = divmod(int(s), N_LEVELS)
-            for ax in axes[i]:
+            for ax in pair:
                 ax.add_patch(Rectangle((lq, N_LEVELS - 1 - lp), 1, 1, fill=False, ec="tab:red", lw=2.2, zorder=5))
-    fig.suptitle(f"what the search changes (red boxes); {scale}", fontsize=9)
+    fig.suptitle(f"what the search changes (red boxes; green/orange: ACW/CW counter-rotation); {scale}", fontsize=9)
     fig.tight_layout()
     return fig
