@@ -294,7 +294,7 @@ def test_mo_env_bad_input_names_the_parameter():
         ({"flow": 2.5}, r'options\["flow"\]'),
         ({"flow": "3"}, r'options\["flow"\]'),
         ({"flow": FLOW_LIMIT}, r'options\["flow"\]'),
-        ({"flow": 0, "stream": "test"}, r'options\["stream"\]'),
+        ({"flow": 0, "stream": "nonsense"}, r'options\["stream"\]'),
         ({"flow": 0, "seed": -1}, r'options\["seed"\]'),
         ({"flow": 0, "flows": 3}, "unknown key 'flows'"),
         ({"stream": "validation"}, '"flow"'),
