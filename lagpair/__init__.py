@@ -31,6 +31,8 @@ parallel    spreading independent tasks over processes
 scoring     validating learned policies with the 81 heuristics on common flows
 protocol    the learning protocol of Sec. 3: the Study, run_study
 claims      the paper's claims about the learned policies (Sec. 4.1), checked on a Study
+search      local search over policy tables on common random numbers: how far from optimal (chapter 8)
+fileio      results files written atomically and read back validated
 plots       the figures of the book
 widgets     ipywidgets explorers around the figures
 gym_env     the pair as a multi-objective Gymnasium environment (vector reward), and its scalarization

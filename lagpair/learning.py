@@ -112,7 +112,7 @@ SCHEDULE_START = 200.0
 #: The optimistic initial value of every Q(s, a) (see the module docstring).
 Q0 = 1.0
 
-# spawn-key tags of the seed sequences derived here (sampling.STREAMS uses 0..3 with a block index)
+# spawn-key tags of the seed sequences derived here (sampling.STREAMS uses small integers with a block index)
 _RUN_TAG = 101
 _EXPLORATION_TAG = 102
 
