@@ -334,8 +334,9 @@ def check_study_memory(config: StudyConfig) -> None:
     check_memory("episodes", config.episodes, procs * episode_bytes(B, J), procs * run_fixed_bytes(B, J),
                  split="fewer episodes per run, or fewer jobs (each process holds one run)")
     bins = config.episodes // config.bin_width
-    per_run = B * (8 * 2 * 16 * 15 + 4 * 4 * bins + 8 * 16 + 8 * 8 * len(HEURISTICS)) + validation_bytes(B) \
-        - validation_bytes(0)
+    # the validation's share of a run: its B policies, with the estimate validate_policies itself checks
+    per_run = B * (8 * 2 * 16 * 15 + 4 * 4 * bins + 8 * 16 + 8 * 8 * len(HEURISTICS)) \
+        + validation_bytes(B, procs) - validation_bytes(0, procs)
     check_memory("seeds", config.seeds, per_run, validation_bytes(0, procs),
                  split="fewer runs per study (studies of other seeds are independent runs)")
 

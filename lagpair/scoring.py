@@ -110,8 +110,10 @@ def validate_policies(policies, params: ControlParams | None = None, n_flows: in
     pol = check_policies(policies)
     n_flows = check_count("validate", n_flows, MIN_FLOWS)
     seed = check_seed("seed", seed)
-    check_memory("policies", len(pol), validation_bytes(1, n_processes(n_jobs, FOLD_EVERY)),
-                 split="validate the policies in several calls")
+    procs = n_processes(n_jobs, FOLD_EVERY)
+    # each policy adds its share of a chunk's rewards and of the co-moments; the 81 heuristics are the fixed part
+    check_memory("policies", len(pol), validation_bytes(1, procs) - validation_bytes(0, procs),
+                 validation_bytes(0, procs), split="validate the policies in several calls")
     starts = range(0, n_flows, CHUNK)
     total = None
     for i in range(0, len(starts), FOLD_EVERY):

@@ -494,3 +494,17 @@ def test_read_only_installation_falls_back_to_no_caching(tmp_path):
     assert float(proc.stdout) == pytest.approx(math.sin(0.5))
     warnings = [line for line in proc.stderr.splitlines() if "RuntimeWarning" in line]
     assert len(warnings) == 1 and "no writable cache folder for numba" in warnings[0], proc.stderr
+
+
+def test_the_paper_scale_fits_and_its_validation_passes_the_same_memory_check():
+    # the paper's protocol (100 runs x 12 betas: at most 1200 learned policies) must pass the check made before
+    # learning, and validate_policies' own check (made after learning) must accept every policy count that the
+    # first check let through: a study is never refused after its learning has been paid for
+    from lagpair.config import StudyConfig
+    from lagpair.protocol import check_study_memory
+    from lagpair.scoring import validate_policies
+
+    config = StudyConfig.paper()
+    check_study_memory(config)
+    most = config.seeds * len(config.betas)
+    validate_policies(np.zeros((most, 16), dtype=np.int64), n_flows=2, n_jobs=config.jobs)
