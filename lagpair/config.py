@@ -149,15 +149,15 @@ class StudyConfig:
     def from_dict(cls, data: dict) -> "StudyConfig":
         """The configuration written by :meth:`to_dict` (fields missing from ``data`` take their defaults)."""
         if not isinstance(data, dict):
-            raise ValueError(f"a study configuration must be a dict, got {type(data).__name__}")
+            fail("config", "must be a dict of study fields", type(data).__name__)
         data = dict(data)
         version = data.pop("version", None)
         if version != CONFIG_VERSION:
-            raise ValueError(f"config version must be {CONFIG_VERSION}, got {version!r}")
+            fail("config version", f"must be {CONFIG_VERSION}", version)
         names = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(data) - names)
         if unknown:
-            raise ValueError(f"unknown config fields {unknown}; known: {sorted(names)}")
+            fail("config fields", f"must be among {sorted(names)} (unknown config fields {unknown})", unknown)
         if "betas" in data:
             data["betas"] = tuple(data["betas"])
         return cls(**data)

@@ -17,6 +17,7 @@ import numpy as np
 
 from .actions import BOTH_TOWARD, N_ACTIONS, PASSIVE
 from .states import N_LEVELS, N_STATES
+from .validation import fail
 
 __all__ = [
     "naive",
@@ -38,18 +39,17 @@ def check_policy(policy, name: str = "policy") -> np.ndarray:
     """Return ``policy`` as an int64 array (16,) with entries in 0..14, else raise ValueError."""
     arr = np.asarray(policy)
     if arr.shape != (N_STATES,):
-        raise ValueError(f"{name} must be a table of {N_STATES} actions (one per state), got shape {arr.shape}")
+        fail(name, f"must be a table of {N_STATES} actions (one per state)", f"shape {arr.shape}")
     if not np.issubdtype(arr.dtype, np.integer):
         if np.issubdtype(arr.dtype, np.floating) and np.all(np.isfinite(arr)) and np.all(arr == np.round(arr)):
             arr = arr.astype(np.int64)
         else:
-            raise ValueError(f"{name} entries must be integer action indices in [0, {N_ACTIONS - 1}]")
+            fail(name, f"must hold integer action indices in [0, {N_ACTIONS - 1}]", f"dtype {arr.dtype}")
     bad = (arr < 0) | (arr >= N_ACTIONS)
     if bad.any():
         state = int(np.flatnonzero(bad)[0])
-        raise ValueError(
-            f"{name} has unknown action {int(arr[state])} in state {state}: actions are integers in [0, {N_ACTIONS - 1}]"
-        )
+        fail(name, f"must hold actions in [0, {N_ACTIONS - 1}] (unknown action {int(arr[state])} in state {state})",
+             arr.tolist())
     return arr.astype(np.int64)
 
 
@@ -59,7 +59,7 @@ def check_policies(policies, name: str = "policies") -> np.ndarray:
     if arr.ndim == 1:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[0] < 1:
-        raise ValueError(f"{name} must have shape (P, {N_STATES}) with P >= 1, got {np.shape(policies)}")
+        fail(name, f"must have shape (P, {N_STATES}) with P >= 1", f"shape {np.shape(policies)}")
     return np.stack([check_policy(p, f"{name}[{i}]") for i, p in enumerate(arr)])
 
 
@@ -81,7 +81,7 @@ def heuristic(code) -> np.ndarray:
     """
     code = np.asarray(code)
     if code.shape != (N_LEVELS,) or not np.all(np.isin(code, (0, 1, 2))):
-        raise ValueError(f"heuristic code must be 4 integers in {{0, 1, 2}}, got {code.tolist()!r}")
+        fail("heuristic code", "must be 4 integers in {0, 1, 2}", code.tolist())
     return np.repeat(code.astype(np.int64), N_LEVELS)
 
 

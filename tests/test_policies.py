@@ -37,7 +37,7 @@ def test_heuristic_depends_on_sigma_par_level_only():
 
 @pytest.mark.parametrize("bad", [(0, 1, 2), (0, 1, 2, 3), (0, 1, 2, -1), (0, 1, 2, 1, 0), ("a", 0, 0, 0)])
 def test_heuristic_errors(bad):
-    with pytest.raises(ValueError, match="heuristic code must be 4 integers"):
+    with pytest.raises(ValueError, match="heuristic code: must be 4 integers"):
         P.heuristic(bad)
 
 
@@ -65,9 +65,9 @@ def test_check_policy_errors(bad, match):
 
 
 def test_check_policies_errors():
-    with pytest.raises(ValueError, match=r"policies\[1\] has unknown action 20"):
+    with pytest.raises(ValueError, match=r"policies\[1\]: .*unknown action 20"):
         P.check_policies([P.naive(), np.full(16, 20)])
-    with pytest.raises(ValueError, match="policies must have shape"):
+    with pytest.raises(ValueError, match="policies: must have shape"):
         P.check_policies(np.zeros((2, 2, 16), dtype=int))
 
 

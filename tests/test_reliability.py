@@ -469,6 +469,23 @@ def test_signal_during_a_long_run(signum, status, tmp_path, good_file):
 
 
 @pytest.mark.slow
+def test_sigkill_during_a_long_run_leaves_the_earlier_file_intact(tmp_path, good_file):
+    """SIGKILL cannot be caught: nothing is written until the study is done, so the earlier --out file and its
+    folder are exactly as they were (no partial file, no temporary left)."""
+    before = good_file.read_bytes()
+    listing = sorted(p.name for p in good_file.parent.iterdir())
+    proc = subprocess.Popen([sys.executable, "-m", "lagpair", "study", "--episodes", "200000", "--seeds", "1",
+                             "--jobs", "1", "--out", str(good_file)], env=ENV, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    time.sleep(4)
+    proc.kill()
+    proc.communicate(timeout=60)
+    assert proc.returncode == -signal.SIGKILL
+    assert good_file.read_bytes() == before
+    assert sorted(p.name for p in good_file.parent.iterdir()) == listing
+
+
+@pytest.mark.slow
 def test_read_only_installation_falls_back_to_no_caching(tmp_path):
     """A read-only copy of the package, no NUMBA_CACHE_DIR, a read-only home: one warning, and it runs."""
     root = tmp_path / "ro"

@@ -10,9 +10,12 @@ from __future__ import annotations
 
 from ..heuristics import FIG7_TAUS, study
 from ..plots.pareto import code_label, explorer_figure
-from ..validation import check_finite, check_int, check_seed
+from ..validation import check_finite, check_in_range, check_int, check_seed
 
 __all__ = ["HeuristicsExplorer", "heuristics_explorer"]
+
+#: The beta slider's range is [0, BETA_MAX]: a starting beta outside it is refused, not clamped by the slider.
+BETA_MAX = 1.5
 
 
 class HeuristicsExplorer:
@@ -29,7 +32,7 @@ class HeuristicsExplorer:
         self.taus = sorted(float(check_finite("taus", t)) for t in grid)
         self.n_flows = check_int("n_flows", n_flows, 2)
         self.seed = check_seed("seed", seed)
-        self.beta = check_finite("beta", beta)
+        self.beta = check_in_range("beta", beta, 0.0, BETA_MAX)
 
     def get(self, tau: float):
         """The study at ``tau``, computed (and cached) if needed."""
@@ -58,7 +61,7 @@ class HeuristicsExplorer:
         tau_slider = widgets.SelectionSlider(options=[(f"{t:g}", t) for t in self.taus],
                                              value=min(self.taus, key=lambda t: abs(t - 0.3)), description="tau",
                                              continuous_update=False)
-        beta_slider = widgets.FloatSlider(value=self.beta, min=0.0, max=1.5, step=0.01, description="beta",
+        beta_slider = widgets.FloatSlider(value=self.beta, min=0.0, max=BETA_MAX, step=0.01, description="beta",
                                           continuous_update=False, readout_format=".2f")
         text = widgets.HTML()
         out = widgets.Output()
