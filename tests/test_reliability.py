@@ -525,3 +525,81 @@ def test_the_paper_scale_fits_and_its_validation_passes_the_same_memory_check():
     check_study_memory(config)
     most = config.seeds * len(config.betas)
     validate_policies(np.zeros((most, 16), dtype=np.int64), n_flows=2, n_jobs=config.jobs)
+
+
+# ---------------------------------------------------------------------------
+# the public API, fuzzed: any value gets a result or one ValueError naming the parameter, nothing else
+# ---------------------------------------------------------------------------
+
+API_VALUES = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.integers(min_value=-10**30, max_value=10**30),
+    st.sampled_from([0, 1, 2, -1, 0.5, 5e-324, 1.7976931348623157e308, True, False, None, "1", "", [1.0], ()]),
+)
+API_FIELDS = ("tau", "f", "c", "T_max", "lam_norm", "delta0")
+FLOW_FIELDS = ("L", "tau_f", "u_rms", "dt")
+STUDY_FIELDS = ("tau", "episodes", "seeds", "validate", "seed", "q0", "schedule_exponent", "jobs", "betas")
+
+
+def _value_error_naming(err: ValueError, name: str) -> None:
+    message = str(err)
+    assert "\n" not in message.strip() and name in message, message
+
+
+@settings(max_examples=200, deadline=None)
+@given(field=st.sampled_from(API_FIELDS + FLOW_FIELDS), value=API_VALUES)
+def test_fuzz_the_physical_parameters(field, value):
+    """ControlParams / FlowParams: a valid object whose kernel bundle is finite, or one ValueError naming the field."""
+    from lagpair.flow import FlowParams
+    from lagpair.params import ControlParams
+
+    try:
+        if field in FLOW_FIELDS:
+            params = ControlParams(flow=FlowParams(**{field: value}))
+        else:
+            params = ControlParams(**{field: value})
+    except ValueError as err:
+        _value_error_naming(err, field)
+        return
+    model = params.model()
+    assert all(np.isfinite(v).all() for v in (model.kappa, model.sigma, model.decay, model.noise, model.dt, model.f,
+                                               model.c, model.lam_norm, model.T_max, model.delta0))
+
+
+@settings(max_examples=200, deadline=None)
+@given(field=st.sampled_from(STUDY_FIELDS), value=API_VALUES)
+def test_fuzz_the_run_configuration(field, value):
+    """StudyConfig: constructed, or refused with one ValueError naming the field, before any computation."""
+    from lagpair.config import StudyConfig
+
+    try:
+        StudyConfig(**{field: value})
+    except ValueError as err:
+        _value_error_naming(err, "beta" if field == "betas" else field)  # each weight is refused as a beta
+
+
+@settings(max_examples=60, deadline=None)
+@given(n=API_VALUES, beta=API_VALUES)
+def test_fuzz_evaluate_and_learn_arguments(n, beta):
+    """evaluate(n_flows=n) and learn(beta): a result or one ValueError naming the parameter, never a crash.
+
+    A valid but large count is replaced by a small one (its cost is what the sizes' bounds allow, not a bug).
+    """
+    from lagpair.evaluation import evaluate
+    from lagpair.learning import learn
+    from lagpair.policies import naive
+
+    if isinstance(n, int) and not isinstance(n, bool) and 64 < n <= 10**9:
+        n = 64
+    try:
+        ev = evaluate(naive(), n_flows=n, seed=0)
+    except ValueError as err:
+        _value_error_naming(err, "n_flows")
+    else:
+        assert np.isfinite(ev.R_lambda).all()
+    try:
+        run = learn(beta, episodes=8, seed=0)
+    except ValueError as err:
+        _value_error_naming(err, "beta")
+    else:
+        assert np.isfinite(run.Q).all()
