@@ -24,9 +24,8 @@ import numpy as np
 from numba import njit
 
 from lagpair.flow import FlowParams, ou_series, ou_series_reference, velocity_gradient, velocity_gradient_reference
-from lagpair.integrators import HEUN
 from lagpair.linear import LANES, allocate_realizations, interval_maps_reference, realize
-from lagpair.lyapunov import tangent_series
+from lagpair.lyapunov import tangent_series, trajectory
 from lagpair.params import ControlParams
 from lagpair.sampling import block_generator, draw_realization
 
@@ -67,7 +66,8 @@ def main(argv=None):
 
     # warm up (compile or load from the numba cache)
     _loop_kernel(amps, kappa, 10)
-    tangent_series(amps[:11].copy(), kappa, fp.dt, HEUN, np.array([0.1, 0.3, 1.0, 0.0]), 0, 0, np.empty(0))
+    traj = trajectory(fp, "heun", n)
+    tangent_series(amps[:11].copy(), traj, np.array([0.1, 0.3, 1.0, 0.0]), 0, np.empty(0))
     params = ControlParams()
     model = params.model()
     re = allocate_realizations(model)
@@ -98,7 +98,7 @@ def main(argv=None):
     t_ou_ref = _best(lambda: ou_series_reference(np.random.default_rng(3), n_ou_ref, fp.sigma, fp.decay, fp.noise), 1) / n_ou_ref
 
     state = np.array([0.1, 0.3, 1.0, 0.0])
-    t_tan = _best(lambda: tangent_series(amps, kappa, fp.dt, HEUN, state, 0, 0, np.empty(0)), args.repeat) / n
+    t_tan = _best(lambda: tangent_series(amps, traj, state, 0, np.empty(0)), args.repeat) / n
 
     print("velocity + gradient evaluations per second (one point per call, along a tracer path)")
     print(f"  numba kernel            {1 / (t_kernel / n):12.3e} /s   ({t_kernel / n * 1e9:7.1f} ns)"

@@ -59,6 +59,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -66,7 +67,7 @@ from numba import njit
 from . import conventions as cv
 from .flow import FlowParams, ou_advance, ou_series_reference, ou_stationary, velocity_gradient_reference
 from .integrators import MAX_STAGES, RK4, SCHEMES, pair_step, scheme_index, tangent_step
-from .sampling import BLOCK, block_generator, blocks, draw_realization
+from .sampling import BLOCK, block_generator, blocks, draw_realization, for_each_block
 from .stats import mean_stderr
 from .validation import (MIN_FLOWS, check_delta0, check_choice, check_count, check_flow, check_int,
                          check_memory, check_multiple, check_nonnegative, check_positive, check_seed, fail)
@@ -79,6 +80,8 @@ __all__ = [
     "DEFAULT_TRANSIENT",
     "DEFAULT_RENORM_TIME",
     "DEFAULT_PAIR_DELTA0",
+    "Trajectory",
+    "trajectory",
     "tangent_series",
     "tangent_series_reference",
     "pair_series",
@@ -115,22 +118,53 @@ def _scheme(integrator: str) -> int:
     return scheme_index(integrator)
 
 
+class Trajectory(NamedTuple):
+    """What the Lyapunov kernels take: the flow, the scheme and the budget of a trajectory (see :func:`trajectory`).
+
+    kappa, L, sigma (4,), decay, noise, dt: the flow (``FlowParams``); scheme: the
+    code of the integrator; n_steps: steps of a trajectory; count_from: the first
+    counted step; delta0, n_renorm: the separation of the pair method and its
+    renormalization interval in steps; chunk: amplitude steps generated at once.
+    """
+
+    kappa: float
+    L: float
+    sigma: np.ndarray
+    decay: float
+    noise: float
+    dt: float
+    scheme: int
+    n_steps: int
+    count_from: int
+    delta0: float
+    n_renorm: int
+    chunk: int
+
+
+def trajectory(fp: FlowParams, integrator: str, n_steps: int, count_from: int = 0, delta0: float = cv.PAIR_DELTA0,
+               n_renorm: int | None = None, chunk: int = 4096) -> Trajectory:
+    """The :class:`Trajectory` bundle of a flow, an integrator and a budget (n_renorm default: never before the end)."""
+    return Trajectory(fp.kappa, fp.L, fp.sigma, fp.decay, fp.noise, fp.dt, _scheme(integrator), int(n_steps),
+                      int(count_from), float(delta0), int(n_steps + 1 if n_renorm is None else n_renorm), int(chunk))
+
+
 # ---------------------------------------------------------------------------
 # a stretch of trajectory through a stored amplitude series (numba + reference)
 # ---------------------------------------------------------------------------
 
 @njit(cache=True)
-def tangent_series(amps, kappa, dt, scheme, state, n_first, count_from, history):
+def tangent_series(amps, traj, state, n_first, history):
     """Tangent dynamics through the ``len(amps) - 1`` steps of ``amps`` (n+1, 4, 2).
 
-    Each step is :func:`lagpair.integrators.tangent_step` of ``scheme`` (a code of
+    Each step is :func:`lagpair.integrators.tangent_step` of ``traj.scheme`` (a code of
     ``integrators.SCHEMES``), R <- M R.  ``state`` = [x, y, rx, ry] is updated in
     place; ``n_first`` is the global index of the first step, and only the growth
-    of steps with global index >= ``count_from`` is counted (R is rescaled to unit
+    of steps with global index >= ``traj.count_from`` is counted (R is rescaled to unit
     length at step ``count_from``).  Returns the counted sum of ln|R| increments.
     R is rescaled whenever |R| > 1e100 (the dynamics is linear).  If ``history``
     has length n, ``history[i]`` receives ln(|R_{i+1}| / |R_i|) of step i.
     """
+    kappa, dt, scheme, count_from = traj.kappa, traj.dt, traj.scheme, traj.count_from
     n_modes = amps.shape[1]
     Am = np.empty((n_modes, 2))
     U = np.empty((MAX_STAGES, 2, 1))
@@ -216,7 +250,7 @@ def tangent_series_reference(amps, k, dt, integrator, x0, y0, theta, count_from=
 
 
 @njit(cache=True)
-def pair_series(amps, kappa, dt, scheme, state, n_first, n_total, delta0, n_renorm, count_from, history):
+def pair_series(amps, traj, state, n_first, history):
     """Two tracers through the ``len(amps) - 1`` steps of ``amps``; the renormalized pair method.
 
     ``state`` = [x1, y1, rx, ry] (R = X_2 - X_1) is updated in place.  After
@@ -227,8 +261,11 @@ def pair_series(amps, kappa, dt, scheme, state, n_first, n_total, delta0, n_reno
     before the end (the unrenormalized separation of a passive pair).  If
     ``history`` has length n, ``history[i]`` receives ln(|R_{i+1}| / |R_i|) of step i
     (before any rescaling); ``state`` then also ends with the largest |R| seen in
-    ``state[4]`` if ``state`` has 5 entries.
+    ``state[4]`` if ``state`` has 5 entries.  n_total, delta0, n_renorm and count_from are those of ``traj``
+    (:class:`Trajectory`: n_total = traj.n_steps).
     """
+    kappa, dt, scheme, n_total = traj.kappa, traj.dt, traj.scheme, traj.n_steps
+    delta0, n_renorm, count_from = traj.delta0, traj.n_renorm, traj.count_from
     n_modes = amps.shape[1]
     Am = np.empty((n_modes, 2))
     V = np.empty((MAX_STAGES, 4))
@@ -298,9 +335,10 @@ def pair_series_reference(amps, k, dt, integrator, x0, y0, theta, delta0, n_reno
 # ---------------------------------------------------------------------------
 
 @njit(cache=True)
-def _block_samples(rng, count, method, L, sigma, decay, noise, kappa, dt, scheme, n_steps, n_count_from,
-                   delta0, n_renorm, chunk, out, offset):
+def _block_samples(rng, count, method, traj, out, offset):
     """``count`` consecutive realizations of a block: out[offset + i] = ln growth / counted time."""
+    L, sigma, decay, noise, dt = traj.L, traj.sigma, traj.decay, traj.noise, traj.dt
+    n_steps, n_count_from, delta0, chunk = traj.n_steps, traj.count_from, traj.delta0, traj.chunk
     buf = np.empty((chunk + 1, sigma.shape[0], 2))
     state = np.empty(4)
     empty = np.empty(0)
@@ -325,10 +363,9 @@ def _block_samples(rng, count, method, L, sigma, decay, noise, kappa, dt, scheme
             part = buf[: m_steps + 1]
             ou_advance(rng, sigma, decay, noise, part)
             if method == 0:
-                total += tangent_series(part, kappa, dt, scheme, state, done, n_count_from, empty)
+                total += tangent_series(part, traj, state, done, empty)
             else:
-                total += pair_series(part, kappa, dt, scheme, state, done, n_steps, delta0, n_renorm,
-                                     n_count_from, empty)
+                total += pair_series(part, traj, state, done, empty)
             for m in range(sigma.shape[0]):
                 buf[0, m, 0] = buf[m_steps, m, 0]
                 buf[0, m, 1] = buf[m_steps, m, 1]
@@ -374,18 +411,18 @@ def lyapunov_samples(method: str = "tangent", time: float = DEFAULT_TIME, sample
     samples = check_count("samples", samples)
     check_memory("samples", samples, 16, split="split the samples into calls with start = multiples of 256")
     seed = check_seed("seed", seed)
-    scheme = _scheme(integrator)
-    delta0 = check_delta0(delta0, fp.L)
-    n_renorm = check_multiple("renorm_time", renorm_time, fp.dt)
+    traj = trajectory(fp, integrator, n_transient + n_time, n_transient, check_delta0(delta0, fp.L),
+                      check_multiple("renorm_time", renorm_time, fp.dt), CHUNK)
     start = check_int("start", start, 0)
     if start % BLOCK:
         raise ValueError(f"start must be a multiple of the block size {BLOCK}, got {start}")
-    n_steps = n_transient + n_time
     out = np.empty(samples)
-    for b, first, count in blocks(samples, start=start):
-        rng = block_generator(seed, "lyapunov", b)
-        _block_samples(rng, count, METHODS.index(method), fp.L, fp.sigma, fp.decay, fp.noise, fp.kappa, fp.dt,
-                       scheme, n_steps, n_transient, delta0, n_renorm, CHUNK, out, first - start)
+    method_code = METHODS.index(method)
+
+    def run(rng, offset, count):
+        _block_samples(rng, count, method_code, traj, out, offset)
+
+    for_each_block(samples, seed, "lyapunov", start, run)
     return _finite("samples", out)
 
 
@@ -441,18 +478,19 @@ def lyapunov_estimate(method: str = "tangent", time: float | None = None, sample
 # ---------------------------------------------------------------------------
 
 @njit(cache=True)
-def _block_ftle(rng, count, L, sigma, decay, noise, kappa, dt, scheme, n_steps, horizons, out, offset):
+def _block_ftle(rng, count, traj, horizons, out, offset):
     """FTLE at the steps ``horizons`` (H,) of ``count`` realizations: out[offset + i, h]."""
-    amps = np.empty((n_steps + 1, sigma.shape[0], 2))
+    n_steps, dt = traj.n_steps, traj.dt
+    amps = np.empty((n_steps + 1, traj.sigma.shape[0], 2))
     history = np.empty(n_steps)
     state = np.empty(4)
     for i in range(count):
-        x0, y0, theta = draw_realization(rng, L, sigma, decay, noise, amps)
+        x0, y0, theta = draw_realization(rng, traj.L, traj.sigma, traj.decay, traj.noise, amps)
         state[0] = x0
         state[1] = y0
         state[2] = np.cos(theta)
         state[3] = np.sin(theta)
-        tangent_series(amps, kappa, dt, scheme, state, 0, 0, history)
+        tangent_series(amps, traj, state, 0, history)
         cum = 0.0
         h = 0
         for n in range(n_steps):
@@ -477,7 +515,7 @@ def ftle_samples(samples: int = 10_000, seed: int = 0, T_max: float = cv.T_MAX, 
     n_steps = check_multiple("T_max", T_max, fp.dt)
     samples = check_count("samples", samples)
     seed = check_seed("seed", seed)
-    scheme = _scheme(integrator)
+    traj = trajectory(fp, integrator, n_steps)
     start = check_int("start", start, 0)
     if start % BLOCK:
         raise ValueError(f"start must be a multiple of the block size {BLOCK}, got {start}")
@@ -489,10 +527,11 @@ def ftle_samples(samples: int = 10_000, seed: int = 0, T_max: float = cv.T_MAX, 
             raise ValueError(f"horizons must increase and be <= T_max = {T_max}, got {horizons!r}")
     check_memory("samples", samples, 16 * hs.size, split="split the samples into calls with start = multiples of 256")
     out = np.empty((samples, hs.size))
-    for b, first, count in blocks(samples, start=start):
-        rng = block_generator(seed, "lyapunov", b)
-        _block_ftle(rng, count, fp.L, fp.sigma, fp.decay, fp.noise, fp.kappa, fp.dt, scheme, n_steps, hs, out,
-                    first - start)
+
+    def run(rng, offset, count):
+        _block_ftle(rng, count, traj, hs, out, offset)
+
+    for_each_block(samples, seed, "lyapunov", start, run)
     return out[:, 0] if horizons is None else out
 
 
@@ -555,17 +594,17 @@ def separation_histories(delta0s, samples: int = 200, time: float = 15.0, seed: 
     fp = _flow(flow, dt)
     n_steps = check_multiple("time", time, fp.dt)
     samples = check_int("samples", samples, 1)
-    scheme = _scheme(integrator)
+    traj = trajectory(fp, integrator, n_steps)
     d0 = np.array([check_positive("delta0s", d) for d in np.atleast_1d(delta0s)])
     log_sep = np.zeros((d0.size, samples, n_steps + 1))
     log_tan = np.zeros((samples, n_steps + 1))
     hist = np.empty(n_steps)
     for i, (x0, y0, theta, amps) in enumerate(_realizations(samples, check_seed("seed", seed), n_steps, fp)):
-        tangent_series(amps, fp.kappa, fp.dt, scheme, np.array([x0, y0, np.cos(theta), np.sin(theta)]), 0, 0, hist)
+        tangent_series(amps, traj, np.array([x0, y0, np.cos(theta), np.sin(theta)]), 0, hist)
         log_tan[i, 1:] = np.cumsum(hist)
         for j, d in enumerate(d0):
             state = np.array([x0, y0, d * np.cos(theta), d * np.sin(theta)])
-            pair_series(amps, fp.kappa, fp.dt, scheme, state, 0, n_steps + 1, d, n_steps + 1, 0, hist)
+            pair_series(amps, traj._replace(n_steps=n_steps + 1, delta0=float(d)), state, 0, hist)
             log_sep[j, i, 0] = np.log(d)
             log_sep[j, i, 1:] = np.log(d) + np.cumsum(hist)
     return {"t": fp.dt * np.arange(n_steps + 1), "log_sep": log_sep, "log_tangent": log_tan, "delta0s": d0,

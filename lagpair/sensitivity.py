@@ -32,7 +32,7 @@ from . import conventions as cv
 from .diagnostics import trace_episodes
 from .evaluation import evaluate
 from .flow import FlowParams
-from .lyapunov import _flow, _realizations, _scheme, pair_series, tangent_series
+from .lyapunov import _flow, _realizations, pair_series, tangent_series, trajectory
 from .params import ControlParams
 from .policies import check_policies
 from .stats import mean_stderr
@@ -218,19 +218,18 @@ def linear_regime(delta0s=tuple(10.0**-e for e in range(14, 2, -1)), samples: in
     fp = _flow(flow, dt)
     n_steps = check_multiple("T_max", T_max, fp.dt)
     samples = check_int("samples", samples, 1)
-    scheme = _scheme(integrator)
+    traj = trajectory(fp, integrator, n_steps)
     d0 = np.array([check_positive("delta0s", d) for d in np.atleast_1d(delta0s)])
     dev = np.empty((d0.size, samples))
     max_sep = np.empty((d0.size, samples))
     log_tan = np.empty(samples)
     empty = np.empty(0)
     for i, (x0, y0, theta, amps) in enumerate(_realizations(samples, check_seed("seed", seed), n_steps, fp)):
-        log_tan[i] = tangent_series(amps, fp.kappa, fp.dt, scheme, np.array([x0, y0, np.cos(theta), np.sin(theta)]),
-                                    0, 0, empty)
+        log_tan[i] = tangent_series(amps, traj, np.array([x0, y0, np.cos(theta), np.sin(theta)]), 0, empty)
         for j, d in enumerate(d0):
             state = np.array([x0, y0, d * np.cos(theta), d * np.sin(theta), d])
             # never renormalized before the end: n_renorm > n_steps; the final rescaling returns ln(delta(T)/delta0)
-            g = pair_series(amps, fp.kappa, fp.dt, scheme, state, 0, n_steps, d, n_steps + 1, 0, empty)
+            g = pair_series(amps, traj._replace(delta0=float(d)), state, 0, empty)
             dev[j, i] = g - log_tan[i]
             max_sep[j, i] = state[4] / fp.L
     return {"delta0s": d0, "dev": dev, "max_sep": max_sep, "log_tangent": log_tan, "samples": samples,

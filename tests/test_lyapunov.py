@@ -33,7 +33,7 @@ def test_tangent_series_history_and_reference(integrator):
     amps = ou_series(np.random.default_rng(1), 80, fp.sigma, fp.decay, fp.noise)
     hist = np.empty(80)
     state = np.array([0.2, 0.7, np.cos(1.0), np.sin(1.0)])
-    total = ly.tangent_series(amps, fp.kappa, fp.dt, ly.INTEGRATORS.index(integrator), state, 0, 0, hist)
+    total = ly.tangent_series(amps, ly.trajectory(fp, integrator, len(amps) - 1), state, 0, hist)
     ref_total, ref_X, ref_incr = ly.tangent_series_reference(amps, fp.k, fp.dt, integrator, 0.2, 0.7, 1.0)
     assert total == pytest.approx(ref_total, abs=1e-12)
     np.testing.assert_allclose(hist, ref_incr, atol=1e-12)
@@ -51,11 +51,11 @@ def test_integrator_order_in_a_frozen_flow(integrator, order):
     def final(n):
         state = np.array([0.1, 0.4, 1.0, 0.0])
         amps = np.repeat(A[None], n + 1, axis=0)
-        ly.tangent_series(amps, fp.kappa, 0.2 / n, scheme, state, 0, 0, np.empty(0))
+        ly.tangent_series(amps, ly.trajectory(fp, ly.INTEGRATORS[scheme], n)._replace(dt=0.2 / n), state, 0, np.empty(0))
         return state
 
     state = np.array([0.1, 0.4, 1.0, 0.0])
-    ly.tangent_series(np.repeat(A[None], 4097, axis=0), fp.kappa, 0.2 / 4096, ly.INTEGRATORS.index("rk4"), state, 0, 0,
+    ly.tangent_series(np.repeat(A[None], 4097, axis=0), ly.trajectory(fp, "rk4", 4096)._replace(dt=0.2 / 4096), state, 0,
                       np.empty(0))
     e1 = np.abs(final(16)[:2] - state[:2]).max()
     e2 = np.abs(final(32)[:2] - state[:2]).max()
@@ -197,7 +197,7 @@ def test_tracer_paths_follow_the_kernel_tracer():
     np.testing.assert_array_equal(paths[0], starts)
     for j, (x0, y0) in enumerate(starts):
         state = np.array([x0, y0, 1.0, 0.0])
-        ly.tangent_series(amps, fp.kappa, fp.dt, ly.INTEGRATORS.index("heun"), state, 0, 0, np.empty(0))
+        ly.tangent_series(amps, ly.trajectory(fp, "heun", len(amps) - 1), state, 0, np.empty(0))
         np.testing.assert_allclose(paths[-1, j], state[:2], atol=1e-11)
 
 
