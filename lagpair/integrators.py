@@ -1,4 +1,4 @@
-r"""The time steppers of every model: explicit Runge-Kutta schemes written once, as Butcher tableaux.
+r"""The time steppers of every model: explicit Runge-Kutta schemes, each written once from its Butcher tableau.
 
 A scheme is its tableau (a, b, c): stage s evaluates the field at
 :math:`X_s = X + dt \sum_{r<s} a_{sr} k_r` with the OU amplitudes at
@@ -6,10 +6,15 @@ A scheme is its tableau (a, b, c): stage s evaluates the field at
 The amplitudes live on the dt grid, so a node c = 1/2 uses their mean
 :math:`(A_n + A_{n+1})/2`.  ``SCHEMES``:
 
-* ``"euler"``: one stage at A_n;
+* ``"euler"``: one stage at A_n (a = [[0]], b = [1], c = [0]);
 * ``"heun"`` (``conventions.INTEGRATOR``): the explicit trapezoid, field at A_n
-  and at the Euler predictor with A_{n+1};
-* ``"rk4"``: the classical fourth-order scheme.
+  and at the Euler predictor with A_{n+1} (a_21 = 1, b = [1/2, 1/2], c = [0, 1]);
+* ``"rk4"``: the classical fourth-order scheme (a_21 = a_32 = 1/2, a_43 = 1,
+  b = [1/6, 1/3, 1/3, 1/6], c = [0, 1/2, 1/2, 1]).
+
+The tableaux are written out in :func:`stage_point` (a), :func:`node` (c),
+:func:`n_stages` and :func:`tangent_combine` / :func:`pair_step` (b), where the
+kernels need them as constants.
 
 Two systems are stepped, both for Eq. (dynamics):
 
@@ -31,43 +36,17 @@ the scalar :func:`tangent_step`.
 """
 from __future__ import annotations
 
-from typing import NamedTuple
-
-import numpy as np
 from numba import njit
 
 from .flow import velocity, velocity_gradient
 from .validation import check_choice
 
-__all__ = ["SCHEMES", "EULER", "HEUN", "RK4", "MAX_STAGES", "Tableau", "tableau", "scheme_index", "n_stages", "node",
+__all__ = ["SCHEMES", "EULER", "HEUN", "RK4", "MAX_STAGES", "scheme_index", "n_stages", "node",
            "stage_amplitudes", "stage_point", "tangent_combine", "tangent_step", "pair_step"]
 
 SCHEMES = ("euler", "heun", "rk4")
 EULER, HEUN, RK4 = 0, 1, 2
 MAX_STAGES = 4
-
-
-class Tableau(NamedTuple):
-    """Butcher tableau of an explicit scheme: a (S, S) strictly lower triangular, b (S,), c (S,)."""
-
-    a: np.ndarray
-    b: np.ndarray
-    c: np.ndarray
-
-
-_TABLEAUX = {
-    "euler": ([[0.0]], [1.0], [0.0]),
-    "heun": ([[0.0, 0.0], [1.0, 0.0]], [0.5, 0.5], [0.0, 1.0]),
-    "rk4": ([[0.0, 0.0, 0.0, 0.0], [0.5, 0.0, 0.0, 0.0], [0.0, 0.5, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]],
-            [1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0], [0.0, 0.5, 0.5, 1.0]),
-}
-
-
-def tableau(scheme: str) -> Tableau:
-    """The tableau of ``scheme`` (one of ``SCHEMES``)."""
-    check_choice("integrator", scheme, SCHEMES)
-    a, b, c = _TABLEAUX[scheme]
-    return Tableau(np.array(a), np.array(b), np.array(c))
 
 
 def scheme_index(scheme: str) -> int:
