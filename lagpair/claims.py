@@ -1,7 +1,9 @@
 """The paper's claims about the learned policies (Sec. 4.1), measured on a :class:`~lagpair.protocol.Study`.
 
 Four claims, each with a verdict that counts a difference only beyond ``z``
-paired standard errors (common random numbers, :mod:`lagpair.scoring`):
+paired standard errors (common random numbers, :mod:`lagpair.scoring`), all
+judged on the study's **test** flows, which did not choose the best learned
+policy nor the best heuristic (chosen on the selection flows):
 
 1. at beta = 0 the best learned policy beats naive (paper: by about 12%);
 2. learned policies match or beat every one of the 81 heuristics, at every beta;
@@ -50,8 +52,9 @@ def claims(study, z: float = 3.0) -> dict:
     (rows per beta; paper: counter-rotation where the flow contracts and rotates strongly).
     """
     config = study.config
-    out = {"z": z, "config": config.to_dict(),
-           "scale": {"tau": study.tau, "seeds": study.seeds, "episodes": study.episodes, "validate": study.validate}}
+    out = {"z": z, "config": config.to_dict(), "flows": "test",
+           "scale": {"tau": study.tau, "seeds": study.seeds, "episodes": study.episodes, "validate": study.validate,
+                     "test": study.test.n}}
     betas = study.betas
     zero = np.flatnonzero(betas == 0.0)
     if zero.size:
@@ -65,8 +68,8 @@ def claims(study, z: float = 3.0) -> dict:
         rows.append({"beta": float(beta), "best_heuristic": heuristic_codes()[h].tolist(), **d,
                      "verdict": _verdict(d["R_tot"], d["R_tot_stderr"], z)})
     out["vs_best_heuristic"] = rows
-    best = study.learned_mean[study.best_run, np.arange(betas.size)]  # objective vectors (R_lambda, R_E)
-    heur = study.heuristic_mean
+    best = study.test.mean[study.best_run, np.arange(betas.size)]  # objective vectors (R_lambda, R_E)
+    heur = study.test.heuristic_mean
     dominated_h = [q for q in range(heur.shape[0]) if any(dominates(p, heur[q]) for p in best)]
     dominated_l = [b for b in range(best.shape[0]) if any(dominates(hq, best[b]) for hq in heur)]
     out["dominance"] = {"heuristics_dominated_by_best_learned": len(dominated_h),
@@ -98,7 +101,8 @@ def claims_report(study, z: float = 3.0) -> str:
     c = claims(study, z)
     s = c["scale"]
     lines = [f"scale: tau = {s['tau']:g}, {s['seeds']} runs x {s['episodes']:,} episodes per beta, "
-             f"{s['validate']:,} validation flows; a difference counts beyond {z:g} paired stderr"]
+             f"best chosen on {s['validate']:,} selection flows, judged on {s['test']:,} test flows; "
+             f"a difference counts beyond {z:g} paired stderr"]
     if "beta0_vs_naive" in c:
         d = c["beta0_vs_naive"]
         lines.append(f"1. beta = 0, best learned - naive: {d['R_tot']:+.4f} +- {d['R_tot_stderr']:.4f} "
@@ -110,7 +114,7 @@ def claims_report(study, z: float = 3.0) -> str:
     dm = c["dominance"]
     lines.append(f"   heuristics dominated by a best learned policy: {dm['heuristics_dominated_by_best_learned']} of 81; "
                  f"best learned policies dominated by a heuristic: {dm['best_learned_dominated_by_a_heuristic'] or 'none'}")
-    lines.append("3. beta >= f/lambda: is the best learned policy passive?")
+    lines.append(f"3. beta >= beta_c = f/lambda_norm = {c['beta_c']:.3g}: is the best learned policy passive?")
     for r in c["large_beta"]:
         lines.append(f"   beta = {r['beta']:<5g} passive: {str(r['is_passive']):5s} (swims in {r['swimming_states']:2d} "
                      f"states); minus passive {r['R_tot']:+.4f} +- {r['R_tot_stderr']:.4f}  {r['verdict']}")

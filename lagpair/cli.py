@@ -1,4 +1,4 @@
-"""The command line: ``python -m lagpair {lyapunov,heuristics,evaluate,learn,study,bench} ...``.
+"""The command line: ``python -m lagpair {lyapunov,heuristics,evaluate,learn,study,reproduce,bench} ...``.
 
 Each subcommand calls one function of the package and prints either one JSON
 object (``--json``) or a readable summary.  The options of ``learn`` and
@@ -214,7 +214,13 @@ def _learn(args):
     return out, text
 
 
+def _command(argv=None) -> str:
+    return "python -m lagpair " + " ".join(sys.argv[1:] if argv is None else argv)
+
+
 def _study(args):
+    from pathlib import Path
+
     from .fileio import check_output_path
 
     config = SCALES[args.scale](**_config_changes(args))
@@ -222,10 +228,20 @@ def _study(args):
     from .protocol import check_study_memory, run_study
 
     check_study_memory(config)
-    st = run_study(config)
+    cache = Path(args.cache) if args.cache else path.with_suffix(".tasks")
+    st = run_study(config, cache=cache, scheduler=args.scheduler, progress=args.progress, command=_command())
     st.save(path, timings=not args.no_timings)
     out = _timings({"out": str(path), "timings": st.timings}, args)
     return out, json.dumps(out, allow_nan=False)
+
+
+def _reproduce(args):
+    from .reproduce import reproduce
+
+    out = reproduce(args.scale, out=args.out, cache=args.cache, jobs=args.jobs, scheduler=args.scheduler,
+                    progress=args.progress, command=_command())
+    out = _timings(out, args)
+    return out, "\n".join(["wrote " + f for f in out["files"]] + [json.dumps(out.get("timings", {}))])
 
 
 def _bench(args):
@@ -278,8 +294,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scale", choices=tuple(SCALES), default="book",
                    help="named scale whose fields the other options change (default: book)")
     p.add_argument("--out", required=True, help="the .npz file to write, e.g. results/morl_tau0.3.npz")
+    _add_task_options(p, "OUT with .tasks for .npz")
     _add_config_options(p, scales=True)
     p.set_defaults(run=_study, aliases={"beta": "--betas", "path": "--out"})
+
+    p = sub.add_parser("reproduce", help="every study the chapters load (MORL over the tau grid, the heuristics)",
+                       description="Run the MORL protocol at every tau of lagpair.reproduce.TAU_GRID and the 81 "
+                                   "heuristics at every tau of chapter 4, and write the files the chapters read. "
+                                   "Resumable: run the same command again after an interruption.")
+    p.add_argument("--scale", choices=tuple(SCALES), default="book", help="book (minutes) or paper (the paper's "
+                   "protocol at every tau: about half an hour on two cores)")
+    p.add_argument("--out", default=None, help="folder of the files (default: book/data/SCALE)")
+    p.add_argument("--jobs", type=_integer, default=-1, help="local processes (-1: all cores)")
+    _add_task_options(p, "results/cache/SCALE")
+    p.set_defaults(run=_reproduce)
 
     p = sub.add_parser("bench", help="speed of the kernels against the frozen baseline and the NumPy reference")
     p.add_argument("--quick", action="store_true", help="a short run (a smoke test, not a measurement)")
@@ -287,10 +315,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     for name, p in sub.choices.items():
         p.add_argument("--json", action="store_true", help="print one JSON object")
-        if name in ("evaluate", "learn", "study"):
+        if name in ("evaluate", "learn", "study", "reproduce"):
             p.add_argument("--no-timings", action="store_true",
                            help='leave out the wall times ("timings"): the same command then gives the same bytes')
     return parser
+
+
+def _add_task_options(p, cache_default: str):
+    p.add_argument("--cache", default=None, help=f"folder of the finished tasks, reused by a run started again "
+                                                 f"(default: {cache_default})")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="address of a Dask scheduler (tcp://host:8786) to run the tasks on (default: local)")
+    p.add_argument("--progress", action="store_true", help="progress bars on stderr")
 
 
 def _option_name(parser, args, err: DomainError) -> str:

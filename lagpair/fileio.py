@@ -67,6 +67,7 @@ def atomic_write(path, write) -> Path:
             write(f)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it private; a results file is as readable as any other
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -75,6 +76,12 @@ def atomic_write(path, write) -> Path:
             pass
         raise
     return path
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def write_npz(f, arrays: dict, compress: bool = True) -> None:

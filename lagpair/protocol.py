@@ -1,33 +1,37 @@
-r"""The learning protocol of paper Sec. 3: many learning runs per beta, validation, best learned policy.
+r"""The learning protocol of paper Sec. 3: many learning runs per beta, an honest selection, the best policy.
 
 For each beta of a grid, K independent learning runs (seeds) of E episodes
 (:func:`lagpair.learning.learn`; one simulated flow serves every beta of a
-run), then every learned greedy policy is validated on V flow realizations of
-stream "validation" -- the same V flows for the learned policies, the 81
-heuristics, naive and passive (common random numbers,
-:func:`lagpair.scoring.validate_policies`).  The best learned policy of a beta
-is the one with the highest validated <R_tot> = <R_lambda> + beta <R_E>
-(Eq. totreward).
+run).  Every learned greedy policy is then validated twice with the 81
+heuristics (naive and passive are two of them), each time on flows common to
+all (common random numbers, :mod:`lagpair.scoring`): on V **selection** flows
+(stream "validation"), which choose the best learned policy of each beta (the
+highest <R_tot> = <R_lambda> + beta <R_E>, Eq. totreward) and the best
+heuristic, and on V independent **test** flows (stream "test"), on which the
+chosen ones are reported.  The best of K runs looks better on the flows that
+chose it than it is: :meth:`Study.selection_bias` measures by how much.
 
 A study is defined by one :class:`lagpair.config.StudyConfig` (the named
 scales ``StudyConfig.book()``, the default, and ``StudyConfig.paper()``:
-K = 100, E = 50,000, V = 100,000); :func:`run_study` runs it and returns a
-:class:`Study`, which keeps its configuration and saves it with the results.
-The paper-scale grid is one command whose output the book loads if present::
+K = 100, E = 50,000, V = 100,000); :func:`run_study` runs it as tasks
+(:mod:`lagpair.tasks`: serially, on local processes or on a Dask cluster,
+resumable from a folder of finished tasks) and returns a :class:`Study`, which
+keeps its configuration and provenance and saves them with the compact results::
 
     python -m lagpair study --scale paper --out results/morl_tau0.3.npz
 
-Runs and validation chunks may be spread over processes (``config.jobs``);
-the numbers do not depend on it.  The paper's claims checked on a study are
-in :mod:`lagpair.claims`.
+The numbers do not depend on where the tasks ran.  The paper's claims checked
+on a study are in :mod:`lagpair.claims`; the file the book loads at paper
+scale comes from ``python -m lagpair reproduce --scale paper``.
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import time
 import zipfile
 import zlib
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -37,18 +41,23 @@ from .config import BETAS, StudyConfig
 from .fileio import atomic_write, check_output_path, write_npz
 from .learning import episode_bytes, learn, run_fixed_bytes, run_seed
 from .params import ControlParams
-from .parallel import n_processes, parallel_map
+from .parallel import n_processes
 from .policies import NAIVE_ROW, PASSIVE_ROW, heuristic_codes
-from .scoring import HEURISTICS, validate_policies, validation_bytes
+from .scoring import HEURISTICS, fold, moments_arrays, moments_from_arrays, validation_bytes, validation_ranges, \
+    validation_task
 from .stats import CoMoments
-from .validation import check_beta, check_memory
+from .tasks import TaskStore, connect, run_tasks
+from .validation import check_beta, check_choice, check_memory
 
 # BETAS (the default beta grid) is defined in lagpair.config; lagpair.bench and chapter 7 read it from here
-__all__ = ["BETAS", "Study", "run_study", "morl_study", "learn_study"]
+__all__ = ["BETAS", "FLOWS", "Study", "Validated", "run_study", "morl_study", "learn_study", "learning_task",
+           "run_digest", "verify_slice", "provenance"]
 
-#: Version of the layout of the .npz written by :meth:`Study.save`.
-STUDY_FORMAT = 1
-
+#: Version of the layout of the .npz written by :meth:`Study.save` (2: selection and test flows, compact).
+STUDY_FORMAT = 2
+#: The two validations of a study: the flows that choose the best policies, and the independent flows that
+#: report them (streams of :mod:`lagpair.sampling`).
+FLOWS = {"selection": "validation", "test": "test"}
 
 
 def _bin_curve(x, width):
@@ -57,55 +66,136 @@ def _bin_curve(x, width):
     return xb.mean(-1), xb.std(-1)
 
 
-def _one_run(config: StudyConfig, params: ControlParams, run: int, curve_bin: int):
+def learning_task(config: StudyConfig, params: ControlParams, run: int, curve_bin: int) -> dict:
+    """Task ``learn-<run>`` of a study: learning run ``run`` for every beta (:func:`lagpair.learning.learn`).
+
+    Returns the arrays a study keeps of it: greedy ``policies`` (B, 16), ``Q`` and
+    ``visits`` (B, 16, 15), and ``curves`` (B, bins, 4): per bin of ``curve_bin``
+    episodes the mean R_tot, R_lambda, R_E and the std of single-episode R_tot.
+    """
     lr = learn(np.asarray(config.betas), params, episodes=config.episodes, seed=config.seed, run=run, q0=config.q0,
                schedule_exponent=config.schedule_exponent)
-    tot = lr.R_tot
     mean_l, _ = _bin_curve(lr.R_lambda, curve_bin)
     mean_e, _ = _bin_curve(lr.R_E, curve_bin)
-    mean_t, std_t = _bin_curve(tot, curve_bin)
+    mean_t, std_t = _bin_curve(lr.R_tot, curve_bin)
     curves = np.stack([mean_t, mean_l, mean_e, std_t], axis=-1).astype(np.float32)  # (B, bins, 4)
-    return lr.policies, lr.Q, lr.visits, curves
+    return {"policies": lr.policies, "Q": lr.Q, "visits": lr.visits, "curves": curves}
+
+
+def _tail(curves) -> np.ndarray:
+    """Mean training R_tot over the last 10% of the bins of a run's curves (B, bins, 4): (B,)."""
+    return curves[:, -max(1, curves.shape[1] // 10):, 0].astype(float).mean(axis=1)
+
+
+def run_digest(task: dict) -> np.ndarray:
+    """SHA-256 (32 bytes) of a learning task's arrays (policies, Q, visits, curves, in that order)."""
+    h = hashlib.sha256()
+    for name in ("policies", "Q", "visits", "curves"):
+        arr = np.ascontiguousarray(task[name])
+        h.update(f"{name}{arr.dtype.str}{arr.shape}".encode())
+        h.update(arr.tobytes())
+    return np.frombuffer(h.digest(), dtype=np.uint8).copy()
+
+
+def _validation_task(policies, params, seed, stream, first, count) -> dict:
+    return moments_arrays(validation_task(policies, params, seed, stream, first, count))
+
+
+@dataclass
+class Validated:
+    """One validation of a study's learned policies with the 81 heuristics, on the flows ``flows`` (common
+    random numbers): "selection" (stream "validation", the flows that choose the best runs) or "test"
+    (stream "test", independent flows that report them).
+
+    mean, stderr (K, B, 2): (<R_lambda>, <R_E>) of every learned policy; R_tot, R_tot_stderr (K, B):
+    <R_tot> at the run's beta (Eq. totreward); heuristic_mean, heuristic_stderr (81, 2), heuristic_M2
+    (81, 2, 2) the centred sums of products (for <R_tot> stderrs at any beta); minus_heuristics,
+    minus_heuristics_stderr (B, 81): the paired <R_tot> difference of the best learned policy of each
+    beta (chosen on the selection flows) and each heuristic.  n: the number of flows.
+    """
+
+    flows: str
+    n: int
+    mean: np.ndarray
+    stderr: np.ndarray
+    R_tot: np.ndarray
+    R_tot_stderr: np.ndarray
+    heuristic_mean: np.ndarray
+    heuristic_stderr: np.ndarray
+    heuristic_M2: np.ndarray
+    minus_heuristics: np.ndarray
+    minus_heuristics_stderr: np.ndarray
+
+    ARRAYS = ("mean", "stderr", "R_tot", "R_tot_stderr", "heuristic_mean", "heuristic_stderr", "heuristic_M2",
+              "minus_heuristics", "minus_heuristics_stderr")
+
+    def heuristic_R_tot(self, beta: float):
+        """(mean, stderr) of the 81 heuristics' <R_tot> at ``beta`` (Eq. totreward), (81,) each."""
+        beta = check_beta("beta", beta)
+        return CoMoments(self.n, self.heuristic_mean, self.heuristic_M2).weighted(np.array([1.0, beta]))
+
+
+def _validated(flows, mom, inverse, betas, K, best_run) -> Validated:
+    """The :class:`Validated` of one validation's moments (of the distinct policies, ``inverse`` maps runs)."""
+    B = betas.size
+    mean, stderr = mom.means()
+    R_tot = np.empty(K * B)
+    R_tot_se = np.empty(K * B)
+    for b, beta in enumerate(betas):
+        m, se = mom.R_tot(beta)
+        rows = np.arange(b, K * B, B)
+        R_tot[rows], R_tot_se[rows] = m[inverse[rows]], se[inverse[rows]]
+    best_rows = inverse[best_run * B + np.arange(B)]
+    diff = np.empty((B, len(HEURISTICS)))
+    diff_se = np.empty_like(diff)
+    for b, beta in enumerate(betas):
+        db, sb = mom.minus_heuristics(beta)
+        diff[b], diff_se[b] = db[best_rows[b]], sb[best_rows[b]]
+    hm, hs = mom.heuristic_means()
+    return Validated(flows=flows, n=int(mom.n), mean=mean[inverse].reshape(K, B, 2),
+                     stderr=stderr[inverse].reshape(K, B, 2), R_tot=R_tot.reshape(K, B),
+                     R_tot_stderr=R_tot_se.reshape(K, B), heuristic_mean=hm, heuristic_stderr=hs,
+                     heuristic_M2=mom.h_M2, minus_heuristics=diff, minus_heuristics_stderr=diff_se)
 
 
 @dataclass
 class Study:
-    """Everything a MORL study at one tau produced (arrays indexed [run k, beta b, ...]), with its configuration.
+    """Everything a MORL study at one tau produced, compact, with its configuration (paper Sec. 3).
 
-    config: the :class:`~lagpair.config.StudyConfig` that made it (``tau``, ``betas``,
-    ``episodes``, ``seeds``, ``validate``, ``seed``, ``q0`` and ``params`` read it);
-    curve_bin: the width in episodes of the stored learning-curve bins.
-    policies (K, B, 16) learned greedy policies; Q (K, B, 16, 15); visits (K, B, 16, 15);
-    curves (K, B, bins, 4): per bin of ``curve_bin`` training episodes, the mean
-    R_tot, R_lambda, R_E and the std of single-episode R_tot.
-    learned_mean, learned_stderr (K, B, 2): validated (<R_lambda>, <R_E>);
-    learned_R_tot, learned_R_tot_stderr (K, B): validated <R_tot> at the run's beta;
-    heuristic_mean, heuristic_stderr (81, 2); heuristic_M2 (81, 2, 2) the centred sums of
-    products (for <R_tot> stderrs at any beta);
-    minus_heuristics, minus_heuristics_stderr (K, B, 81): paired <R_tot> difference of
-    each learned policy and each heuristic at the run's beta;
-    best_run (B,): the run whose policy has the highest validated <R_tot>.
-    timings: wall times of the learning and the validation (not part of the results).
+    config: the :class:`~lagpair.config.StudyConfig` that made it (``tau``, ``betas``, ``episodes``,
+    ``seeds``, ``validate``, ``seed``, ``q0`` and ``params`` read it); curve_bin: the width in episodes
+    of the stored learning-curve bins.
+    policies (K, B, 16): the greedy policy learned by every run k and beta b;
+    run_digest (K, 32): the SHA-256 of each run's full result (policies, Q, visits, curves; :func:`run_digest`),
+    the proof that a recomputed run is the same bit for bit;
+    best_run (B,): the run whose policy has the highest <R_tot> on the **selection** flows;
+    best_Q (B, 16, 15): the Q table of each best run; curves (B, bins, 4): its learning curve (per bin the
+    mean R_tot, R_lambda, R_E and the std of single-episode R_tot); training_tail (K, B): every run's mean
+    training R_tot over its last 10% of episodes (the behaviour policy, exploring, not the greedy one);
+    selection, test: the two :class:`Validated` (config.validate flows each, independent);
+    first_task_mean (K, B, 2), first_task_heuristic_mean (81, 2): means on the flows of the first selection
+    task (``scoring.validation_ranges``), for checking a slice of the study bit for bit (:func:`verify_slice`);
+    timings: wall times (not part of the results); provenance: command, package version, commit, machine, date.
     Objective vectors are (R_lambda, R_E) everywhere, as the Gymnasium vector reward.
     """
 
     config: StudyConfig
     curve_bin: int
     policies: np.ndarray
-    Q: np.ndarray
-    visits: np.ndarray
-    curves: np.ndarray
-    learned_mean: np.ndarray
-    learned_stderr: np.ndarray
-    learned_R_tot: np.ndarray
-    learned_R_tot_stderr: np.ndarray
-    heuristic_mean: np.ndarray
-    heuristic_stderr: np.ndarray
-    heuristic_M2: np.ndarray
-    minus_heuristics: np.ndarray
-    minus_heuristics_stderr: np.ndarray
+    run_digest: np.ndarray
     best_run: np.ndarray
+    best_Q: np.ndarray
+    curves: np.ndarray
+    training_tail: np.ndarray
+    selection: Validated
+    test: Validated
+    first_task_mean: np.ndarray
+    first_task_heuristic_mean: np.ndarray
     timings: dict = field(default_factory=dict)
+    provenance: dict = field(default_factory=dict)
+
+    ARRAYS = ("policies", "run_digest", "best_run", "best_Q", "curves", "training_tail", "first_task_mean",
+              "first_task_heuristic_mean")
 
     # --- the configuration --------------------------------------------------
     @property
@@ -146,54 +236,79 @@ class Study:
     def heuristic_codes(self) -> np.ndarray:
         return heuristic_codes()
 
+    def flows(self, flows: str) -> Validated:
+        """The validation on ``flows``: "test" (reported figures) or "selection" (the flows that chose)."""
+        check_choice("flows", flows, tuple(FLOWS))
+        return self.test if flows == "test" else self.selection
+
     @property
     def best_policies(self) -> np.ndarray:
-        """The best learned policy of each beta, (B, 16)."""
+        """The best learned policy of each beta (chosen on the selection flows), (B, 16)."""
         return self.policies[self.best_run, np.arange(self.betas.size)]
 
-    def best(self, b: int) -> dict:
-        """JSON-ready figures of the best learned policy at beta index ``b``."""
+    def best(self, b: int, flows: str = "test") -> dict:
+        """JSON-ready figures of the best learned policy at beta index ``b``, on ``flows``."""
         k = int(self.best_run[b])
         return {"policy": self.policies[k, b].tolist(), "run": k, "run_seed": run_seed(self.seed, k),
-                **self._learned(k, b)}
+                **self._learned(k, b, flows)}
 
-    def _learned(self, k, b):
-        return {"R_lambda": float(self.learned_mean[k, b, 0]), "R_lambda_stderr": float(self.learned_stderr[k, b, 0]),
-                "R_E": float(self.learned_mean[k, b, 1]), "R_E_stderr": float(self.learned_stderr[k, b, 1]),
-                "R_tot": float(self.learned_R_tot[k, b]), "R_tot_stderr": float(self.learned_R_tot_stderr[k, b])}
+    def _learned(self, k, b, flows="test"):
+        v = self.flows(flows)
+        return {"R_lambda": float(v.mean[k, b, 0]), "R_lambda_stderr": float(v.stderr[k, b, 0]),
+                "R_E": float(v.mean[k, b, 1]), "R_E_stderr": float(v.stderr[k, b, 1]),
+                "R_tot": float(v.R_tot[k, b]), "R_tot_stderr": float(v.R_tot_stderr[k, b])}
 
-    def heuristic_R_tot(self, beta: float):
-        """(mean, stderr) of the 81 heuristics' <R_tot> at ``beta`` (Eq. totreward), (81,) each."""
-        beta = check_beta("beta", beta)
-        return CoMoments(self.validate, self.heuristic_mean, self.heuristic_M2).weighted(np.array([1.0, beta]))
+    def heuristic_R_tot(self, beta: float, flows: str = "test"):
+        """(mean, stderr) of the 81 heuristics' <R_tot> at ``beta`` (Eq. totreward) on ``flows``, (81,) each."""
+        return self.flows(flows).heuristic_R_tot(beta)
 
-    def baseline(self, name: str, b: int) -> dict:
-        """Validated figures of "naive" or "passive" at beta index ``b`` (same flows as the learned ones)."""
+    def baseline(self, name: str, b: int, flows: str = "test") -> dict:
+        """Figures of "naive" or "passive" at beta index ``b`` on ``flows`` (the learned policies' flows)."""
         row = {"naive": NAIVE_ROW, "passive": PASSIVE_ROW}[name]
-        mt, st = self.heuristic_R_tot(self.betas[b])
-        return {"policy": HEURISTICS[row].tolist(), "R_lambda": float(self.heuristic_mean[row, 0]),
-                "R_lambda_stderr": float(self.heuristic_stderr[row, 0]), "R_E": float(self.heuristic_mean[row, 1]),
-                "R_E_stderr": float(self.heuristic_stderr[row, 1]), "R_tot": float(mt[row]),
+        v = self.flows(flows)
+        mt, st = v.heuristic_R_tot(self.betas[b])
+        return {"policy": HEURISTICS[row].tolist(), "R_lambda": float(v.heuristic_mean[row, 0]),
+                "R_lambda_stderr": float(v.heuristic_stderr[row, 0]), "R_E": float(v.heuristic_mean[row, 1]),
+                "R_E_stderr": float(v.heuristic_stderr[row, 1]), "R_tot": float(mt[row]),
                 "R_tot_stderr": float(st[row])}
 
-    def best_minus(self, b: int, row: int) -> dict:
-        """Paired <R_tot> difference best learned - heuristic ``row`` at beta index ``b``, with its relative size."""
-        k = int(self.best_run[b])
-        mt, _ = self.heuristic_R_tot(self.betas[b])
-        d = float(self.minus_heuristics[k, b, row])
-        return {"R_tot": d, "R_tot_stderr": float(self.minus_heuristics_stderr[k, b, row]),
-                "relative": d / abs(float(mt[row]))}
+    def best_minus(self, b: int, row: int, flows: str = "test") -> dict:
+        """Paired <R_tot> difference best learned - heuristic ``row`` at beta index ``b`` on ``flows``,
+        with its relative size (to |heuristic|)."""
+        v = self.flows(flows)
+        mt, _ = v.heuristic_R_tot(self.betas[b])
+        d = float(v.minus_heuristics[b, row])
+        return {"R_tot": d, "R_tot_stderr": float(v.minus_heuristics_stderr[b, row]), "relative": d / abs(float(mt[row]))}
 
     def best_heuristic(self, b: int) -> int:
-        """Row of the heuristic with the highest validated <R_tot> at beta index ``b``."""
-        mt, _ = self.heuristic_R_tot(self.betas[b])
+        """Row of the heuristic with the highest <R_tot> at beta index ``b`` on the selection flows (chosen
+        there like the best learned policy, reported on the test flows)."""
+        mt, _ = self.selection.heuristic_R_tot(self.betas[b])
         return int(np.argmax(mt))
+
+    def selection_bias(self, b: int) -> dict:
+        """The best learned policy of beta index ``b``: its <R_tot> on the selection flows that chose it and on
+        the test flows, and their difference (the selection bias) with its stderr (independent flows);
+        the same for the best heuristic (one choice among 81 instead of K)."""
+        k = int(self.best_run[b])
+        h = self.best_heuristic(b)
+        sel_h, sel_hs = self.selection.heuristic_R_tot(self.betas[b])
+        tst_h, tst_hs = self.test.heuristic_R_tot(self.betas[b])
+
+        def pair(a, sa, t, st):
+            return {"selection": float(a), "test": float(t), "bias": float(a - t),
+                    "bias_stderr": float(np.hypot(sa, st))}
+
+        return {"learned": pair(self.selection.R_tot[k, b], self.selection.R_tot_stderr[k, b],
+                                self.test.R_tot[k, b], self.test.R_tot_stderr[k, b]),
+                "heuristic": pair(sel_h[h], sel_hs[h], tst_h[h], tst_hs[h])}
 
     def summary(self) -> dict:
         """JSON-ready summary: the configuration and, per beta, the best learned policy, naive, passive,
-        the best heuristic and the paired differences."""
+        the best heuristic and the paired differences, on the test flows, and the selection bias."""
         out = {"config": self.config.to_dict(), "tau": self.tau, "episodes": self.episodes, "seeds": self.seeds,
-               "validate": self.validate, "seed": self.seed, "q0": self.q0, "timings": self.timings, "betas": []}
+               "validate": self.validate, "seed": self.seed, "q0": self.q0, "flows": "test",
+               "timings": self.timings, "provenance": self.provenance, "betas": []}
         for b, beta in enumerate(self.betas):
             h = self.best_heuristic(b)
             mt, st = self.heuristic_R_tot(beta)
@@ -204,21 +319,25 @@ class Study:
                                    "R_tot_stderr": float(st[h])},
                 "best_minus_naive": self.best_minus(b, NAIVE_ROW),
                 "best_minus_passive": self.best_minus(b, PASSIVE_ROW),
-                "best_minus_best_heuristic": self.best_minus(b, h)})
+                "best_minus_best_heuristic": self.best_minus(b, h),
+                "selection_bias": self.selection_bias(b)})
         return out
 
     # --- files --------------------------------------------------------------
     def save(self, path, timings: bool = True) -> Path:
         """Write the study to ``path`` (must end in .npz): the arrays, and as JSON the config, curve_bin,
-        the versions and (unless ``timings=False``) the timings.
+        the versions, the provenance and (unless ``timings=False``) the timings and provenance.
 
         The write is atomic (:func:`lagpair.fileio.atomic_write`): a failure leaves an existing file as it
         was.  The same study gives the same bytes (with ``timings=False``).
         """
         path = check_output_path("path", path, ".npz")
-        arrays = {f.name: getattr(self, f.name) for f in fields(self) if isinstance(getattr(self, f.name), np.ndarray)}
+        arrays = {name: getattr(self, name) for name in self.ARRAYS}
+        for v in (self.selection, self.test):
+            arrays.update({f"{v.flows}_{name}": getattr(v, name) for name in Validated.ARRAYS})
         meta = {"format": STUDY_FORMAT, "lagpair": __version__, "config": self.config.to_dict(),
-                "curve_bin": self.curve_bin, "timings": self.timings if timings else {}}
+                "curve_bin": self.curve_bin, "n_selection": self.selection.n, "n_test": self.test.n,
+                "timings": self.timings if timings else {}, "provenance": self.provenance if timings else {}}
         return atomic_write(path, lambda f: write_npz(f, {"meta": np.array(json.dumps(meta)), **arrays}))
 
     @classmethod
@@ -272,12 +391,16 @@ def _read_npz(path):
 def _expected_arrays(K, B, bins):
     """{name: (shape, dtype kind)} of the arrays of a study of K runs, B betas and ``bins`` curve bins."""
     H = len(HEURISTICS)
-    return {"policies": ((K, B, 16), "i"), "Q": ((K, B, 16, 15), "f"), "visits": ((K, B, 16, 15), "i"),
-            "curves": ((K, B, bins, 4), "f"), "learned_mean": ((K, B, 2), "f"), "learned_stderr": ((K, B, 2), "f"),
-            "learned_R_tot": ((K, B), "f"), "learned_R_tot_stderr": ((K, B), "f"),
-            "heuristic_mean": ((H, 2), "f"), "heuristic_stderr": ((H, 2), "f"), "heuristic_M2": ((H, 2, 2), "f"),
-            "minus_heuristics": ((K, B, H), "f"), "minus_heuristics_stderr": ((K, B, H), "f"),
-            "best_run": ((B,), "i")}
+    out = {"policies": ((K, B, 16), "i"), "run_digest": ((K, 32), "u"), "best_run": ((B,), "i"),
+           "best_Q": ((B, 16, 15), "f"), "curves": ((B, bins, 4), "f"), "training_tail": ((K, B), "f"), "first_task_mean": ((K, B, 2), "f"),
+           "first_task_heuristic_mean": ((H, 2), "f")}
+    for flows in FLOWS:
+        out.update({f"{flows}_mean": ((K, B, 2), "f"), f"{flows}_stderr": ((K, B, 2), "f"),
+                    f"{flows}_R_tot": ((K, B), "f"), f"{flows}_R_tot_stderr": ((K, B), "f"),
+                    f"{flows}_heuristic_mean": ((H, 2), "f"), f"{flows}_heuristic_stderr": ((H, 2), "f"),
+                    f"{flows}_heuristic_M2": ((H, 2, 2), "f"), f"{flows}_minus_heuristics": ((B, H), "f"),
+                    f"{flows}_minus_heuristics_stderr": ((B, H), "f")})
+    return out
 
 
 def _study_from(meta, arrays) -> "Study":
@@ -291,14 +414,21 @@ def _study_from(meta, arrays) -> "Study":
     curve_bin = meta.get("curve_bin")
     if isinstance(curve_bin, bool) or not isinstance(curve_bin, int) or not 1 <= curve_bin <= config.episodes:
         raise _BadFile(f"its curve_bin must be an integer in [1, {config.episodes}], got {curve_bin!r}")
-    timings = meta.get("timings", {})
-    if not isinstance(timings, dict):
-        raise _BadFile(f"its timings must be a JSON object, got {timings!r}")
+    extra = {}
+    for name in ("timings", "provenance"):
+        extra[name] = meta.get(name, {})
+        if not isinstance(extra[name], dict):
+            raise _BadFile(f"its {name} must be a JSON object, got {extra[name]!r}")
+    n = {}
+    for flows in FLOWS:
+        n[flows] = meta.get(f"n_{flows}")
+        if isinstance(n[flows], bool) or not isinstance(n[flows], int) or n[flows] != config.validate:
+            raise _BadFile(f"its n_{flows} must equal validate = {config.validate}, got {n[flows]!r}")
     K, B = config.seeds, len(config.betas)
     expected = _expected_arrays(K, B, config.episodes // curve_bin)
     if set(arrays) != set(expected):
-        missing, extra = sorted(set(expected) - set(arrays)), sorted(set(arrays) - set(expected))
-        raise _BadFile(f"has the wrong arrays (missing {missing}, unexpected {extra})")
+        missing, unexpected = sorted(set(expected) - set(arrays)), sorted(set(arrays) - set(expected))
+        raise _BadFile(f"has the wrong arrays (missing {missing}, unexpected {unexpected})")
     for name, (shape, kind) in expected.items():
         arr = arrays[name]
         if arr.shape != shape or arr.dtype.kind != kind:
@@ -307,27 +437,28 @@ def _study_from(meta, arrays) -> "Study":
         if kind == "f" and not np.isfinite(arr).all():
             raise _BadFile(f"array {name!r} holds {int(np.size(arr) - np.isfinite(arr).sum())} non-finite values")
     _check_ranges(arrays, K)
-    return Study(config=config, curve_bin=curve_bin, timings=timings, **arrays)
+    validated = {flows: Validated(flows=flows, n=n[flows], **{k: arrays.pop(f"{flows}_{k}") for k in Validated.ARRAYS})
+                 for flows in FLOWS}
+    return Study(config=config, curve_bin=curve_bin, **validated, **arrays, **extra)
 
 
 def _check_ranges(arrays, K):
     if ((arrays["policies"] < 0) | (arrays["policies"] > 14)).any():
         raise _BadFile("array 'policies' holds actions outside 0..14")
-    if (arrays["visits"] < 0).any():
-        raise _BadFile("array 'visits' holds negative counts")
     if ((arrays["best_run"] < 0) | (arrays["best_run"] >= K)).any():
         raise _BadFile(f"array 'best_run' holds runs outside 0..{K - 1}")
-    for name in ("learned_stderr", "learned_R_tot_stderr", "heuristic_stderr", "minus_heuristics_stderr"):
-        if (arrays[name] < 0).any():
-            raise _BadFile(f"array {name!r} holds negative standard errors")
+    for flows in FLOWS:
+        for name in ("stderr", "R_tot_stderr", "heuristic_stderr", "minus_heuristics_stderr"):
+            if (arrays[f"{flows}_{name}"] < 0).any():
+                raise _BadFile(f"array {flows + '_' + name!r} holds negative standard errors")
 
 
 def check_study_memory(config: StudyConfig) -> None:
     """Refuse at once a study whose arrays would not fit in memory (:func:`lagpair.validation.check_memory`).
 
     Each process holds one learning run at a time (R_lambda, R_E per episode and beta, the schedule tables);
-    the study keeps per run and beta its Q and visit tables, its curve bins, its validated figures and its
-    paired differences with the 81 heuristics, and the validation holds the co-moments of every policy.
+    the study keeps per run and beta its Q and visit tables and its curve bins until the end, its validated
+    figures, and the validation holds the co-moments of every policy with the 81 heuristics.
     """
     B, J = len(config.betas), config.params().n_decisions
     procs = n_processes(config.jobs, config.seeds)
@@ -341,14 +472,50 @@ def check_study_memory(config: StudyConfig) -> None:
                  split="fewer runs per study (studies of other seeds are independent runs)")
 
 
-def run_study(config: StudyConfig | None = None) -> Study:
-    """Sec. 3's protocol at one tau: ``config.seeds`` runs of ``config.episodes`` episodes for every beta, then
-    validation of every learned policy with the 81 heuristics on ``config.validate`` common flows.
+def provenance(command: str | None = None) -> dict:
+    """Where and how a results file was made: the command, the package version, the git commit (if the package
+    runs from a checkout), the machine (platform, cores, memory) and the date (UTC)."""
+    import datetime
+    import os
+    import platform
+    import subprocess
 
-    All betas of run k learn on the same flows (stream "learning" of
-    ``learning.run_seed(config.seed, k)``); all policies are validated on flows
-    0..validate-1 of (seed, "validation").  ``config.jobs`` processes share the
-    runs and then the validation chunks; the numbers do not depend on it.
+    root = Path(__file__).resolve().parent.parent
+    commit = None
+    try:
+        out = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
+                             timeout=10)
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10)
+        if out.returncode == 0:
+            commit = out.stdout.strip() + ("+local changes" if dirty.stdout.strip() else "")
+    except (OSError, subprocess.SubprocessError):
+        pass
+    try:
+        memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        memory = None
+    return {"command": command, "lagpair": __version__, "commit": commit,
+            "machine": {"platform": platform.platform(), "python": platform.python_version(),
+                        "cores": os.cpu_count(), "memory_GiB": None if memory is None else round(memory / 2**30, 1)},
+            "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
+
+
+def run_study(config: StudyConfig | None = None, cache=None, scheduler=None, progress: bool = False,
+              command: str | None = None) -> Study:
+    """Sec. 3's protocol at one tau, as tasks: ``config.seeds`` learning runs of ``config.episodes`` episodes for
+    every beta, then the validation of every learned policy with the 81 heuristics on ``config.validate``
+    selection flows, which choose the best run of each beta, and on as many independent test flows, which
+    report it.
+
+    All betas of run k learn on the same flows (stream "learning" of ``learning.run_seed(config.seed, k)``);
+    the validations use flows 0..validate-1 of (seed, "validation") and of (seed, "test").  The tasks
+    (:mod:`lagpair.tasks`: ``learn-<k>``, then ``selection-<digest>-<i>`` and ``test-<digest>-<i>`` over the
+    distinct policies) run on ``config.jobs`` local processes or, with ``scheduler`` (an address or a
+    ``distributed.Client``), on a Dask cluster; with ``cache`` (a folder) each finished task is stored
+    there as it completes and a study started again with the same folder recomputes only the missing ones.
+    The numbers do not depend on any of this.  ``progress``: tqdm bars; ``command``: recorded in the
+    provenance.
     """
     config = StudyConfig() if config is None else config
     if not isinstance(config, StudyConfig):
@@ -356,43 +523,74 @@ def run_study(config: StudyConfig | None = None) -> Study:
     params = config.params()
     curve_bin = config.bin_width
     check_study_memory(config)
-    t0 = time.perf_counter()
-    results = parallel_map(_one_run, [(config, params, k, curve_bin) for k in range(config.seeds)], config.jobs)
-    policies = np.stack([r[0] for r in results])
-    t1 = time.perf_counter()
-    K, B = policies.shape[:2]
+    store = TaskStore(cache, config.to_dict()).open() if cache is not None else {}
+    client = connect(scheduler) if isinstance(scheduler, str) else scheduler  # unreachable: refused now
+    get = store.load if isinstance(store, TaskStore) else store.__getitem__
+    where = None if client is None else str(client.scheduler.address)
+    try:
+        t0 = time.perf_counter()
+        tasks = {f"learn-{k:04d}": (config, params, k, curve_bin) for k in range(config.seeds)}
+        run_tasks(learning_task, tasks, store, config.jobs, client, progress and f"learning, tau = {config.tau:g}")
+        runs = [get(key) for key in sorted(tasks)]
+        t1 = time.perf_counter()
+        policies = np.stack([r["policies"] for r in runs])
+        K, B = policies.shape[:2]
+        unique, inverse = np.unique(policies.reshape(K * B, -1), axis=0, return_inverse=True)
+        inverse = inverse.ravel()
+        tag = hashlib.sha256(np.ascontiguousarray(unique, dtype=np.int64).tobytes()).hexdigest()[:8]
+        moments = {}
+        for flows, stream in FLOWS.items():
+            tasks = {f"{flows}-{tag}-{i:03d}": (unique, params, config.seed, stream, first, count)
+                     for i, (first, count) in enumerate(validation_ranges(config.validate))}
+            run_tasks(_validation_task, tasks, store, config.jobs, client,
+                      progress and f"{flows} flows, tau = {config.tau:g}")
+            moments[flows] = [moments_from_arrays(get(key)) for key in sorted(tasks)]
+        t2 = time.perf_counter()
+    finally:
+        if client is not None and client is not scheduler:
+            client.close()
     betas = np.asarray(config.betas, dtype=float)
-    # validate each distinct learned policy once
-    flat = policies.reshape(K * B, -1)
-    unique, inverse = np.unique(flat, axis=0, return_inverse=True)
-    mom = validate_policies(unique, params, n_flows=config.validate, seed=config.seed, n_jobs=config.jobs)
-    t2 = time.perf_counter()
-    inverse = inverse.ravel()
-    beta_of = np.tile(betas, K)
-    mean, stderr = mom.means()
-    R_tot = np.empty(K * B)
-    R_tot_se = np.empty(K * B)
-    for i in range(K * B):
-        m, s = mom.R_tot(beta_of[i])
-        R_tot[i], R_tot_se[i] = m[inverse[i]], s[inverse[i]]
-    diff = np.empty((K * B, 81))
-    diff_se = np.empty((K * B, 81))
+    sel_R_tot = np.empty((K, B))
+    selection = fold(moments["selection"])
     for b, beta in enumerate(betas):
-        d, s = mom.minus_heuristics(beta)
-        rows = np.arange(b, K * B, B)
-        diff[rows], diff_se[rows] = d[inverse[rows]], s[inverse[rows]]
-    hm, hs = mom.heuristic_means()
-    learned_R_tot = R_tot.reshape(K, B)
+        sel_R_tot[:, b] = selection.R_tot(beta)[0][inverse[np.arange(b, K * B, B)]]
+    best_run = np.argmax(sel_R_tot, axis=0).astype(np.int64)
+    first = moments["selection"][0]
     return Study(
-        config=config, curve_bin=curve_bin, policies=policies, Q=np.stack([r[1] for r in results]),
-        visits=np.stack([r[2] for r in results]), curves=np.stack([r[3] for r in results]),
-        learned_mean=mean[inverse].reshape(K, B, 2), learned_stderr=stderr[inverse].reshape(K, B, 2),
-        learned_R_tot=learned_R_tot, learned_R_tot_stderr=R_tot_se.reshape(K, B),
-        heuristic_mean=hm, heuristic_stderr=hs, heuristic_M2=mom.h_M2,
-        minus_heuristics=diff.reshape(K, B, 81), minus_heuristics_stderr=diff_se.reshape(K, B, 81),
-        best_run=np.argmax(learned_R_tot, axis=0).astype(np.int64),
+        config=config, curve_bin=curve_bin, policies=policies, run_digest=np.stack([run_digest(r) for r in runs]),
+        best_run=best_run, best_Q=np.stack([runs[best_run[b]]["Q"][b] for b in range(B)]),
+        curves=np.stack([runs[best_run[b]]["curves"][b] for b in range(B)]),
+        training_tail=np.stack([_tail(r["curves"]) for r in runs]),
+        selection=_validated("selection", selection, inverse, betas, K, best_run),
+        test=_validated("test", fold(moments["test"]), inverse, betas, K, best_run),
+        first_task_mean=first.x.mean[inverse].reshape(K, B, 2), first_task_heuristic_mean=first.y.mean,
         timings={"learning_s": t1 - t0, "validation_s": t2 - t1, "total_s": t2 - t0,
-                 "n_jobs": n_processes(config.jobs, config.seeds), "distinct_policies": int(unique.shape[0])})
+                 "n_jobs": n_processes(config.jobs, config.seeds), "distinct_policies": int(unique.shape[0]),
+                 "scheduler": where},
+        provenance=provenance(command))
+
+
+def verify_slice(study: Study, runs=(0, 1), betas=(0, -1)) -> dict:
+    """Recompute a slice of ``study`` and compare it bit for bit: learning runs ``runs`` (their full results,
+    by :func:`run_digest`, and their policies) and, for their policies at beta indices ``betas``, the means on
+    the flows of the first selection task.  Returns {"runs": [bool], "first_task": [bool], "heuristics": bool}."""
+    config, params = study.config, study.params
+    out = {"runs": [], "first_task": []}
+    first, count = validation_ranges(config.validate)[0]
+    pols = []
+    for k in runs:
+        task = learning_task(config, params, int(k), study.curve_bin)
+        out["runs"].append(bool(np.array_equal(run_digest(task), study.run_digest[k])
+                                and np.array_equal(task["policies"], study.policies[k])))
+        pols += [task["policies"][b] for b in betas]
+    mom = validation_task(np.array(pols), params, config.seed, FLOWS["selection"], first, count)
+    i = 0
+    for k in runs:
+        for b in betas:
+            out["first_task"].append(bool(np.array_equal(mom.x.mean[i], study.first_task_mean[k, b])))
+            i += 1
+    out["heuristics"] = bool(np.array_equal(mom.y.mean, study.first_task_heuristic_mean))
+    return out
 
 
 def morl_study(**fields) -> Study:
@@ -408,10 +606,11 @@ def learn_study(config: StudyConfig | None = None, *, beta: float | None = None,
     ``changes`` replaced and, if given, ``betas = (beta,)``; it must hold one beta.
     Keys: "config" (:meth:`StudyConfig.to_dict`), "best" (the best learned policy:
     "policy" 16 ints, "R_lambda", "R_E", "R_tot" with stderrs, "run", "run_seed"),
-    "runs" (one object per run with its validated figures), "naive", "passive"
-    (same fields, validated on the same flows), "best_minus_naive",
-    "best_minus_passive", "best_minus_best_heuristic" (paired differences with
-    stderr and relative size), "best_heuristic", the scale, and under "timings" the wall times
+    "runs" (one object per run with its figures on the test flows, and "selection_R_tot" with its stderr,
+    on the selection flows that chose the best), "naive", "passive" (same fields, on the same test flows),
+    "best_minus_naive", "best_minus_passive", "best_minus_best_heuristic" (paired differences with
+    stderr and relative size, test flows), "best_heuristic" (chosen on the selection flows),
+    "selection_bias" (:meth:`Study.selection_bias`), the scale, and under "timings" the wall times
     "learning_s", "validation_s", "elapsed_s" (the only entries that differ between two equal calls).
     """
     config = StudyConfig() if config is None else config
@@ -427,10 +626,11 @@ def learn_study(config: StudyConfig | None = None, *, beta: float | None = None,
     summary = st.summary()["betas"][0]
     runs = []
     for k in range(st.seeds):
-        # the last stored bins of the training curve: how the run was doing while learning
-        tail = st.curves[k, 0, -max(1, st.curves.shape[2] // 10):, 0].mean()
+        tail = st.training_tail[k, 0]  # how the run was doing while learning (exploring)
         runs.append({"run": k, "run_seed": run_seed(st.seed, k), "policy": st.policies[k, 0].tolist(),
-                     **st._learned(k, 0), "training_R_tot_last10pct": float(tail)})
+                     **st._learned(k, 0), "selection_R_tot": float(st.selection.R_tot[k, 0]),
+                     "selection_R_tot_stderr": float(st.selection.R_tot_stderr[k, 0]),
+                     "training_R_tot_last10pct": float(tail)})
     return {"config": config.to_dict(), "tau": st.tau, "beta": config.betas[0], "episodes": st.episodes,
             "seeds": st.seeds, "validate": st.validate, "seed": st.seed, "q0": st.q0,
             "gamma": config.schedule_exponent, "best": summary["best"], "runs": runs,
@@ -438,5 +638,5 @@ def learn_study(config: StudyConfig | None = None, *, beta: float | None = None,
             "best_heuristic": summary["best_heuristic"], "best_minus_naive": summary["best_minus_naive"],
             "best_minus_passive": summary["best_minus_passive"],
             "best_minus_best_heuristic": summary["best_minus_best_heuristic"],
-            "timings": {"learning_s": st.timings["learning_s"], "validation_s": st.timings["validation_s"],
+            "selection_bias": summary["selection_bias"], "timings": {"learning_s": st.timings["learning_s"], "validation_s": st.timings["validation_s"],
                         "elapsed_s": time.perf_counter() - t0}}

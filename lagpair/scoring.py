@@ -19,18 +19,23 @@ from .evaluation import evaluate
 from .params import ControlParams
 from .parallel import n_processes, parallel_map
 from .policies import all_heuristics, check_policies
-from .sampling import BLOCK
-from .stats import CrossMoments
-from .validation import MIN_FLOWS, check_count, check_memory, check_params, check_seed
+from .sampling import BLOCK, STREAMS
+from .stats import CoMoments, CrossMoments
+from .validation import MIN_FLOWS, check_choice, check_count, check_memory, check_params, check_seed
 
-__all__ = ["CHUNK", "HEURISTICS", "ValidationMoments", "validate_policies"]
+__all__ = ["CHUNK", "TASK_FLOWS", "HEURISTICS", "ValidationMoments", "validate_policies", "validation_task",
+           "validation_ranges", "fold", "moments_arrays", "moments_from_arrays"]
 
 #: The 81 heuristic policies, rows in the order of ``policies.heuristic_codes``.
 HEURISTICS = all_heuristics()
 #: Flows per validation chunk (a multiple of sampling.BLOCK; fixed, so sums do not depend on n_jobs).
 CHUNK = 8 * BLOCK
-#: Chunks evaluated before their moments are folded into the total: bounds the memory of a long validation
-#: (the fold is always chunk 0, 1, 2, ... in order, so the numbers do not depend on it nor on n_jobs).
+#: Chunks per validation task (one task of a study's sweep, :mod:`lagpair.tasks`): its chunks are folded in
+#: order inside the task, and the tasks in order (:func:`fold`), so the numbers do not depend on where tasks run.
+TASK_CHUNKS = 8
+#: Flows per validation task.
+TASK_FLOWS = TASK_CHUNKS * CHUNK
+#: Tasks evaluated before their moments are folded into the total: bounds the memory of a long validation.
 FOLD_EVERY = 64
 
 
@@ -95,29 +100,69 @@ class ValidationMoments(CrossMoments):
         return self.difference(np.stack([np.ones_like(beta), beta], axis=-1))
 
 
-def _chunk_moments(policies, params, first, count, seed) -> ValidationMoments:
-    ev = evaluate(np.vstack([policies, HEURISTICS]), params, n_flows=count, seed=seed, stream="validation",
-                  start=first)
+def _chunk_moments(policies, params, first, count, seed, stream) -> ValidationMoments:
+    ev = evaluate(np.vstack([policies, HEURISTICS]), params, n_flows=count, seed=seed, stream=stream, start=first)
     x = np.stack([ev.R_lambda, ev.R_E], axis=1)  # (P + 81, 2, V)
     P = len(policies)
     return ValidationMoments.from_data(x[:P], x[P:])
 
 
+def validation_task(policies, params: ControlParams, seed: int, stream: str, first: int,
+                    count: int) -> ValidationMoments:
+    """One task of a validation: flows first..first+count-1 of (seed, stream), chunk by chunk, folded in order."""
+    total = None
+    for s in range(first, first + count, CHUNK):
+        part = _chunk_moments(policies, params, s, min(CHUNK, first + count - s), seed, stream)
+        total = part if total is None else total.combine(part)
+    return total
+
+
+def validation_ranges(n_flows: int) -> list[tuple[int, int]]:
+    """(first, count) of the tasks of a validation on ``n_flows`` flows: TASK_CHUNKS chunks each (the last fewer)."""
+    return [(s, min(TASK_FLOWS, n_flows - s)) for s in range(0, n_flows, TASK_FLOWS)]
+
+
+def fold(parts) -> ValidationMoments:
+    """The moments of the union of the tasks' flows: ``parts`` combined in task order (the one fold)."""
+    total = None
+    for part in parts:
+        total = part if total is None else total.combine(part)
+    return total
+
+
+def moments_arrays(m: ValidationMoments) -> dict:
+    """A task result as a dict of arrays (what :class:`lagpair.tasks.TaskStore` stores)."""
+    return {"n": np.array(m.n, dtype=np.int64), "mean": m.x.mean, "M2": m.x.M2, "h_mean": m.y.mean,
+            "h_M2": m.y.M2, "C": m.C}
+
+
+def moments_from_arrays(a: dict) -> ValidationMoments:
+    """The inverse of :func:`moments_arrays`."""
+    n = int(a["n"])
+    return ValidationMoments(CoMoments(n, a["mean"], a["M2"]), CoMoments(n, a["h_mean"], a["h_M2"]), a["C"])
+
+
 def validate_policies(policies, params: ControlParams | None = None, n_flows: int = 10_000, seed: int = 0,
-                      n_jobs: int | None = 1) -> ValidationMoments:
-    """Validate ``policies`` (P, 16) with the 81 heuristics on flows 0..n_flows-1 of (seed, "validation")."""
+                      n_jobs: int | None = 1, stream: str = "validation") -> ValidationMoments:
+    """Validate ``policies`` (P, 16) with the 81 heuristics on flows 0..n_flows-1 of (seed, ``stream``).
+
+    The flows are cut into the tasks of :func:`validation_ranges` and folded in
+    task order (:func:`fold`): the same numbers as a study's validation tasks,
+    whatever ``n_jobs``.
+    """
     params = check_params(params)
     pol = check_policies(policies)
     n_flows = check_count("validate", n_flows, MIN_FLOWS)
     seed = check_seed("seed", seed)
+    check_choice("stream", stream, tuple(STREAMS))
     procs = n_processes(n_jobs, FOLD_EVERY)
     # each policy adds its share of a chunk's rewards and of the co-moments; the 81 heuristics are the fixed part
     check_memory("policies", len(pol), validation_bytes(1, procs) - validation_bytes(0, procs),
                  validation_bytes(0, procs), split="validate the policies in several calls")
-    starts = range(0, n_flows, CHUNK)
+    ranges = validation_ranges(n_flows)
     total = None
-    for i in range(0, len(starts), FOLD_EVERY):
-        tasks = [(pol, params, s, min(CHUNK, n_flows - s), seed) for s in starts[i:i + FOLD_EVERY]]
-        for part in parallel_map(_chunk_moments, tasks, n_jobs):  # in chunk order, whatever n_jobs
-            total = part if total is None else total.combine(part)
+    for i in range(0, len(ranges), FOLD_EVERY):
+        tasks = [(pol, params, seed, stream, first, count) for first, count in ranges[i:i + FOLD_EVERY]]
+        part = fold(parallel_map(validation_task, tasks, n_jobs))  # in task order, whatever n_jobs
+        total = part if total is None else total.combine(part)
     return total

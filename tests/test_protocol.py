@@ -39,23 +39,29 @@ def test_learn_study_json_fields(one_beta):
         assert out[key]["R_tot_stderr"] > 0
 
 
-def test_best_is_argmax_of_validated_R_tot(one_beta):
-    totals = [r["R_tot"] for r in one_beta["runs"]]
+def test_best_is_argmax_of_R_tot_on_the_selection_flows(one_beta):
+    totals = [r["selection_R_tot"] for r in one_beta["runs"]]
     k = int(np.argmax(totals))
     assert one_beta["best"]["run"] == k
     assert one_beta["best"]["policy"] == one_beta["runs"][k]["policy"]
-    assert one_beta["best"]["R_tot"] == max(totals)
+    assert one_beta["best"]["R_tot"] == one_beta["runs"][k]["R_tot"]  # reported on the test flows
+    bias = one_beta["selection_bias"]["learned"]
+    assert bias["selection"] == max(totals) and bias["test"] == one_beta["best"]["R_tot"]
 
 
-def test_figures_are_those_of_evaluate_on_the_validation_flows(one_beta):
-    # naive, passive and the learned policies on the same flows 0..V-1 of (seed, "validation")
+def test_figures_are_those_of_evaluate_on_the_selection_and_test_flows(one_beta):
+    # naive, passive and the learned policies on the same flows 0..V-1 of (seed, "test"); chosen on "validation"
     pols = np.array([r["policy"] for r in one_beta["runs"]] + [naive(), passive()])
-    ev = evaluate(pols, n_flows=SMALL["validate"], seed=SMALL["seed"], stream="validation")
     beta = 0.3
+    sel = evaluate(pols, n_flows=SMALL["validate"], seed=SMALL["seed"], stream="validation")
+    ms, ss = sel.mean("R_tot", beta)
+    ev = evaluate(pols, n_flows=SMALL["validate"], seed=SMALL["seed"], stream="test")
     m, s = ev.mean("R_tot", beta)
     for k, r in enumerate(one_beta["runs"]):
         assert r["R_tot"] == pytest.approx(m[k], rel=1e-12)
         assert r["R_tot_stderr"] == pytest.approx(s[k], rel=1e-9)
+        assert r["selection_R_tot"] == pytest.approx(ms[k], rel=1e-12)
+        assert r["selection_R_tot_stderr"] == pytest.approx(ss[k], rel=1e-9)
     K = len(one_beta["runs"])
     assert one_beta["naive"]["R_tot"] == pytest.approx(m[K], rel=1e-12)
     assert one_beta["passive"]["R_tot"] == pytest.approx(m[K + 1], rel=1e-12)
@@ -69,9 +75,11 @@ def test_figures_are_those_of_evaluate_on_the_validation_flows(one_beta):
 
 def test_reproducible_and_independent_of_n_jobs(study):
     again = morl_study(betas=[0.0, 0.3, 1.0], jobs=2, **SMALL)
-    for name in ("policies", "Q", "learned_R_tot", "learned_R_tot_stderr", "minus_heuristics", "heuristic_mean"):
-        np.testing.assert_allclose(getattr(study, name), getattr(again, name), rtol=1e-12, atol=1e-15)
-    assert np.array_equal(study.best_run, again.best_run)
+    for name in Study.ARRAYS:
+        assert np.array_equal(getattr(study, name), getattr(again, name)), name
+    for flows in ("selection", "test"):
+        for name in ("R_tot", "R_tot_stderr", "minus_heuristics", "minus_heuristics_stderr", "heuristic_M2"):
+            assert np.array_equal(getattr(study.flows(flows), name), getattr(again.flows(flows), name))
 
 
 def test_study_beta_independent_of_the_grid(study, one_beta):
@@ -82,16 +90,18 @@ def test_study_beta_independent_of_the_grid(study, one_beta):
 
 def test_study_best_and_heuristics(study):
     for b in range(study.betas.size):
-        k = int(np.argmax(study.learned_R_tot[:, b]))
+        k = int(np.argmax(study.selection.R_tot[:, b]))
         assert study.best_run[b] == k
         assert np.array_equal(study.best_policies[b], study.policies[k, b])
     H = all_heuristics()
     assert np.array_equal(H[NAIVE_ROW], naive()) and np.array_equal(H[PASSIVE_ROW], passive())
-    ev = evaluate(H, n_flows=SMALL["validate"], seed=SMALL["seed"])
-    m, s = ev.mean("R_tot", 0.3)
-    hm, hs = study.heuristic_R_tot(0.3)
-    np.testing.assert_allclose(hm, m, rtol=1e-12)
-    np.testing.assert_allclose(hs, s, rtol=1e-6)
+    for flows, stream in (("selection", "validation"), ("test", "test")):
+        ev = evaluate(H, n_flows=SMALL["validate"], seed=SMALL["seed"], stream=stream)
+        m, s = ev.mean("R_tot", 0.3)
+        hm, hs = study.heuristic_R_tot(0.3, flows=flows)
+        np.testing.assert_allclose(hm, m, rtol=1e-12)
+        np.testing.assert_allclose(hs, s, rtol=1e-6)
+    assert study.best_heuristic(1) == int(np.argmax(study.heuristic_R_tot(0.3, flows="selection")[0]))
 
 
 def test_moments_paired_differences_match_evaluate():
@@ -160,8 +170,9 @@ def test_claims_consistent_with_the_study(study):
     assert c["config"] == study.config.to_dict()
     assert c["beta0_vs_naive"]["R_tot"] == pytest.approx(study.best_minus(0, NAIVE_ROW)["R_tot"])
     for b, row in enumerate(c["vs_best_heuristic"]):
-        mt, _ = study.heuristic_R_tot(study.betas[b])
-        assert row["R_tot"] == pytest.approx(study.learned_R_tot[study.best_run[b], b] - mt.max(), abs=1e-12)
+        mt, _ = study.heuristic_R_tot(study.betas[b])  # test flows; the heuristic chosen on the selection flows
+        h = study.best_heuristic(b)
+        assert row["R_tot"] == pytest.approx(study.test.R_tot[study.best_run[b], b] - mt[h], abs=1e-12)
     assert [r["beta"] for r in c["large_beta"]] == [1.0]
     assert c["large_beta"][0]["is_passive"] == bool(np.all(study.best_policies[2] == 0))
     assert _verdict(0.4, 0.1, 3) == "better" and _verdict(-0.4, 0.1, 3) == "worse"
@@ -184,7 +195,7 @@ def test_study_reads_its_physics_from_its_config():
     st = run_study(StudyConfig(betas=(0.0,), episodes=20, seeds=1, validate=64, jobs=1, f=0.35))
     assert st.params.f == 0.35 and st.config.f == 0.35
     # naive swims with both agents all the time: R_E = -2 lam_norm, whatever f
-    assert st.heuristic_mean[NAIVE_ROW, 1] == pytest.approx(-2 * st.config.lam_norm)
+    assert st.test.heuristic_mean[NAIVE_ROW, 1] == pytest.approx(-2 * st.config.lam_norm)
     from lagpair.claims import claims
 
     assert claims(st)["beta_c"] == pytest.approx(0.35 / st.config.lam_norm)

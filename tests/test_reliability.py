@@ -313,16 +313,16 @@ CORRUPTIONS = {
     "json file": lambda p: p.write_text('{"policy": [2]}'),
     "npy file": lambda p: np.save(open(p, "wb"), np.zeros(3)),
     "zip of text": lambda p: zipfile.ZipFile(p, "w").writestr("meta.npy", "hello"),
-    "nan filled": lambda p: _rewrite(p, lambda a: a.__setitem__("learned_mean", np.full_like(a["learned_mean"], np.nan))),
-    "inf stderr": lambda p: _rewrite(p, lambda a: a["heuristic_stderr"].__setitem__((0, 0), np.inf)),
-    "missing array": lambda p: _rewrite(p, lambda a: a.pop("Q")),
+    "nan filled": lambda p: _rewrite(p, lambda a: a.__setitem__("test_mean", np.full_like(a["test_mean"], np.nan))),
+    "inf stderr": lambda p: _rewrite(p, lambda a: a["test_heuristic_stderr"].__setitem__((0, 0), np.inf)),
+    "missing array": lambda p: _rewrite(p, lambda a: a.pop("best_Q")),
     "extra array": lambda p: _rewrite(p, lambda a: a.__setitem__("x", np.zeros(2))),
     "wrong shape": lambda p: _rewrite(p, lambda a: a.__setitem__("policies", a["policies"][:, :1])),
     "wrong dtype": lambda p: _rewrite(p, lambda a: a.__setitem__("policies", a["policies"].astype(float))),
     "object array": lambda p: _rewrite(p, lambda a: a.__setitem__("best_run", np.array([None, 1], dtype=object))),
     "bad action": lambda p: _rewrite(p, lambda a: a["policies"].__setitem__((0, 0, 0), 99)),
     "bad best_run": lambda p: _rewrite(p, lambda a: a["best_run"].__setitem__(0, 7)),
-    "negative stderr": lambda p: _rewrite(p, lambda a: a["learned_stderr"].__setitem__((0, 0, 0), -1.0)),
+    "negative stderr": lambda p: _rewrite(p, lambda a: a["selection_stderr"].__setitem__((0, 0, 0), -1.0)),
     "no meta": lambda p: _rewrite(p, lambda a: a.pop("meta")),
     "meta not json": lambda p: _rewrite(p, lambda a: a.__setitem__("meta", np.array("{nope"))),
     "meta a number": lambda p: _rewrite(p, lambda a: a.__setitem__("meta", np.array(3.0))),
@@ -359,7 +359,7 @@ def test_load_missing_and_folder(tmp_path):
 
 def test_good_file_loads_back(good_file, small_study):
     back = Study.load(good_file)
-    np.testing.assert_array_equal(back.minus_heuristics_stderr, small_study.minus_heuristics_stderr)
+    np.testing.assert_array_equal(back.test.minus_heuristics_stderr, small_study.test.minus_heuristics_stderr)
 
 
 def test_failed_write_leaves_the_old_file(good_file, small_study, monkeypatch):
@@ -385,7 +385,7 @@ import resource, signal
 signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
 from lagpair.protocol import Study
 st = Study.load({str(good_file)!r})
-st.curves = st.curves.repeat(50, axis=2)  # a bigger file than the limit
+st.curves = st.curves.repeat(50, axis=1)  # a bigger file than the limit
 st.curve_bin = 1
 resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))
 try:

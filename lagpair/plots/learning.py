@@ -48,8 +48,8 @@ def running_mean(x, window: int) -> np.ndarray:
 
 
 def _scale_text(study) -> str:
-    return (f"tau = {study.tau:g}; {study.seeds} runs x {study.episodes:,} episodes per beta, "
-            f"validated on {study.validate:,} flows")
+    return (f"tau = {study.tau:g}; {study.seeds} runs x {study.episodes:,} episodes per beta; best run chosen on "
+            f"{study.validate:,} flows, shown on {study.test.n:,} others")
 
 
 def learning_curve_figure(run: LearningRun, b: int = 0, window: int = 1500, title: str | None = None,
@@ -90,9 +90,9 @@ def learning_curve_figure(run: LearningRun, b: int = 0, window: int = 1500, titl
     return fig
 
 
-def _study_curve(ax, study, b, k, window, inset=True):
+def _study_curve(ax, study, b, window, inset=True):
     cb = study.curve_bin
-    curves = study.curves[k, b].astype(float)  # bins x (mean R_tot, mean R_lambda, mean R_E, std R_tot)
+    curves = study.curves[b].astype(float)  # bins x (mean R_tot, mean R_lambda, mean R_E, std R_tot)
     nb = curves.shape[0]
     ep = (np.arange(nb) + 0.5) * cb
     w = max(1, int(round(window / cb)))
@@ -111,11 +111,11 @@ def _study_curve(ax, study, b, k, window, inset=True):
         ins.tick_params(labelsize=6)
 
 
-def study_curve_figure(study, b: int, k: int | None = None, window: int = 1500, figsize=(8, 4.4)):
-    """Fig. 4 from a study's stored curves (bins of ``study.curve_bin`` episodes): run ``k`` (default: the best)."""
-    k = int(study.best_run[b]) if k is None else int(k)
+def study_curve_figure(study, b: int, window: int = 1500, figsize=(8, 4.4)):
+    """Fig. 4 from a study's stored curve of the best run at beta index ``b`` (bins of ``study.curve_bin``)."""
+    k = int(study.best_run[b])
     fig, ax = plt.subplots(figsize=figsize)
-    _study_curve(ax, study, b, k, window)
+    _study_curve(ax, study, b, window)
     ax.legend(loc="lower right", fontsize=8)
     ax.set_title(f"learning curve, beta = {study.betas[b]:g}, run {k}\n{_scale_text(study)}", fontsize=9)
     fig.tight_layout()
@@ -124,45 +124,61 @@ def study_curve_figure(study, b: int, k: int | None = None, window: int = 1500, 
 
 def _front(study):
     """The Pareto front of all learned policies and the heuristics: objective vectors (R_lambda, R_E), by R_E."""
-    pts = np.vstack([study.learned_mean.reshape(-1, 2), study.heuristic_mean])
+    pts = np.vstack([study.test.mean.reshape(-1, 2), study.test.heuristic_mean])
     front = pts[nondominated(pts)]
     return front[np.argsort(front[:, 1])]
+
+
+def _beta_labels(ax, x, y, betas):
+    """Label each best point with its beta; labels of points closer than a label's size go to alternate sides."""
+    span = np.ptp(np.concatenate([x, [0.0]])) or 1.0
+    order = np.argsort(x)
+    side = 1
+    for i, b in enumerate(order):
+        near = i > 0 and abs(x[b] - x[order[i - 1]]) < 0.04 * span
+        side = -side if near else 1
+        ax.annotate(f"{betas[b]:g}", (x[b], y[b]), xytext=(5, 5 if side > 0 else -11), textcoords="offset points",
+                    fontsize=7)
 
 
 def front_figure(study, lam: float | None = None, figsize=(8.5, 6)):
     """Fig. 5: <R_lambda> vs <R_E> of every learned policy, the best per beta, the 81 heuristics,
     the tau -> 0 line <R_lambda> = -lambda - (f/lam_norm) <R_E> (Eq. linearity_Rlambda_Re) and the Pareto front.
 
-    ``lam`` defaults to minus the passive policy's validated <R_lambda> (the measured
-    Lyapunov exponent); f and the normalization lam_norm of Eq. (rE) are those of the
+    All on the test flows (the best run of each beta chosen on the selection flows).
+    ``lam`` defaults to minus the passive policy's <R_lambda> (the measured
+    Lyapunov exponent lambda); f and the normalization lambda_norm of Eq. (rE) are those of the
     study's configuration.  Inset: relative improvement of the best learned <R_tot>
-    over naive and over passive vs beta.
+    over naive and over passive vs beta (+- 1 paired standard error).
     """
-    lam = -float(study.heuristic_mean[PASSIVE_ROW, 0]) if lam is None else float(lam)
+    hm = study.test.heuristic_mean
+    lam = -float(hm[PASSIVE_ROW, 0]) if lam is None else float(lam)
     config = study.config
     fig, ax = plt.subplots(figsize=figsize)
-    lm = study.learned_mean
+    lm = study.test.mean
     ax.plot(lm[..., 1].ravel(), lm[..., 0].ravel(), "o", ms=5, mfc="none", mec=COLOR_LEARNED, alpha=0.6,
             label="learned policies")
-    ax.plot(study.heuristic_mean[:, 1], study.heuristic_mean[:, 0], "^", color="k", ms=5, label="81 heuristics")
+    ax.plot(hm[:, 1], hm[:, 0], "^", color="k", ms=5, label="81 heuristics")
     best = lm[study.best_run, np.arange(study.betas.size)]
     ax.plot(best[:, 1], best[:, 0], "o", ms=10, color=COLOR_LEARNED, mec="k", mew=0.6,
             label="best learned per beta")
-    for b, beta in enumerate(study.betas):
-        ax.annotate(f"{beta:g}", (best[b, 1], best[b, 0]), xytext=(5, 4), textcoords="offset points", fontsize=7)
+    _beta_labels(ax, best[:, 1], best[:, 0], study.betas)
     for row, name, marker in ((NAIVE_ROW, "naive", "s"), (PASSIVE_ROW, "passive", "p")):
-        R_l, R_E = study.heuristic_mean[row]
+        R_l, R_E = hm[row]
         ax.plot(R_E, R_l, marker, ms=9, mfc="none", mec="k", mew=1.3)
         ax.annotate(name, (R_E, R_l), xytext=(6, -10), textcoords="offset points", fontsize=8)
     x = np.linspace(-2 * config.lam_norm, 0, 50)
     ax.plot(x, linear_law(x, lam, config.f, config.lam_norm), "k--", lw=1,
-            label=r"$\tau\to 0$: $-\lambda-(f/\lambda)R_E$")
+            label=r"$\tau\to 0$: $-\lambda-(f/\lambda_{norm})R_E$")
     front = _front(study)
     ax.plot(front[:, 1], front[:, 0], "--", color="tab:blue", lw=1.2, label="Pareto front")
     ax.set_xlabel(r"$\langle R_E\rangle$")
     ax.set_ylabel(r"$\langle R_\lambda\rangle$")
     ax.legend(loc="lower left", fontsize=8)
-    ax.set_title(f"Fig. 5: {_scale_text(study)}\n(error bars of the points ~ their size or smaller)", fontsize=9)
+    se = study.test.stderr[study.best_run, np.arange(study.betas.size)]
+    ax.set_title(f"Fig. 5: {_scale_text(study)}\n(+- 1 stderr of the best points: at most "
+                 f"{se[:, 1].max():.1g} in R_E, {se[:, 0].max():.1g} in R_lambda, smaller than the markers)",
+                 fontsize=9)
     ins = ax.inset_axes([0.66, 0.6, 0.32, 0.33])
     for row, color, marker, name in ((NAIVE_ROW, "tab:red", "s", "vs naive"), (PASSIVE_ROW, "tab:blue", "p",
                                                                                   "vs passive")):
@@ -192,7 +208,7 @@ def R_tot_vs_beta_figure(study, ax=None, highlight=(), figsize=(7, 5)):
         fig = ax.figure
     bmax = float(study.betas.max()) if study.betas.max() > 0 else 1.0
     beta = np.linspace(0, bmax, 50)
-    hm = study.heuristic_mean
+    hm = study.test.heuristic_mean
     for q in range(hm.shape[0]):
         ax.plot(beta, total_reward(hm[q, 0], hm[q, 1], beta), color="0.7", lw=0.6, zorder=1)
     ax.plot(beta, total_reward(hm[NAIVE_ROW, 0], hm[NAIVE_ROW, 1], beta), color="tab:red", lw=1.5, label="naive",
@@ -200,8 +216,8 @@ def R_tot_vs_beta_figure(study, ax=None, highlight=(), figsize=(7, 5)):
     ax.plot(beta, total_reward(hm[PASSIVE_ROW, 0], hm[PASSIVE_ROW, 1], beta), color="tab:blue", lw=1.5,
             label="passive", zorder=2)
     ax.plot([], [], color="0.7", lw=0.6, label="81 heuristics")
-    best = study.learned_R_tot[study.best_run, np.arange(study.betas.size)]
-    se = study.learned_R_tot_stderr[study.best_run, np.arange(study.betas.size)]
+    best = study.test.R_tot[study.best_run, np.arange(study.betas.size)]
+    se = study.test.R_tot_stderr[study.best_run, np.arange(study.betas.size)]
     ax.errorbar(study.betas, best, yerr=se, fmt="o", color=COLOR_LEARNED, mec="k", mew=0.5, ms=7, zorder=3,
                 label="best learned")
     for i, b in enumerate(highlight):
@@ -300,8 +316,8 @@ def beta_panel_figure(study, b: int, figsize=(13, 4.2)):
     best = study.best(b)
     policy_table(best["policy"], ax=axes[0], title=f"best learned, beta = {study.betas[b]:g} (run {best['run']})")
     ax = axes[1]
-    lm = study.learned_mean
-    ax.plot(study.heuristic_mean[:, 1], study.heuristic_mean[:, 0], "^", color="0.5", ms=4, label="heuristics")
+    lm, hm = study.test.mean, study.test.heuristic_mean
+    ax.plot(hm[:, 1], hm[:, 0], "^", color="0.5", ms=4, label="heuristics")
     ax.plot(lm[..., 1].ravel(), lm[..., 0].ravel(), "o", ms=4, mfc="none", mec=COLOR_LEARNED, alpha=0.5,
             label="learned")
     front = _front(study)
@@ -314,7 +330,7 @@ def beta_panel_figure(study, b: int, figsize=(13, 4.2)):
     ax.set_ylabel(r"$\langle R_\lambda\rangle$")
     ax.legend(fontsize=7, loc="lower left")
     ax.set_title(f"<R_tot> = {best['R_tot']:.4f} +- {best['R_tot_stderr']:.4f}", fontsize=8)
-    _study_curve(axes[2], study, b, best["run"], 1500, inset=False)
+    _study_curve(axes[2], study, b, 1500, inset=False)
     axes[2].set_title(f"its learning curve ({study.episodes:,} episodes)", fontsize=8)
     fig.suptitle(_scale_text(study), fontsize=9)
     fig.tight_layout()
