@@ -58,7 +58,7 @@ class TaskStore:
 
     def __init__(self, folder, config: dict):
         self.folder = Path(folder)
-        self.config = {k: v for k, v in config.items() if k not in NEUTRAL_FIELDS}
+        self.config = _without_neutral(config)
         self.tasks = self.folder / "tasks"
         self._keys: set[str] = set()
 
@@ -121,10 +121,27 @@ class TaskStore:
                  str(self.folder))
 
 
+def _without_neutral(config):
+    """``config`` without the fields of NEUTRAL_FIELDS, at any depth."""
+    if isinstance(config, dict):
+        return {k: _without_neutral(v) for k, v in config.items() if k not in NEUTRAL_FIELDS}
+    return config
+
+
+def _flat(d, prefix=""):
+    out = {}
+    for k, v in (d.items() if isinstance(d, dict) else ()):
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
 def _differences(found, expected) -> str:
-    if found.get("format") != expected["format"]:
-        return f"format: {found.get('format')!r} instead of {expected['format']!r}"
-    a, b = found.get("config") or {}, expected["config"]
+    if not isinstance(found, dict) or found.get("format") != expected["format"]:
+        return f"format: {found.get('format') if isinstance(found, dict) else found!r} instead of {expected['format']!r}"
+    a, b = _flat(found.get("config") or {}), _flat(expected["config"])
     names = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
     return ", ".join(f"{k}: {a.get(k)!r} instead of {b.get(k)!r}" for k in names[:4]) or "its layout"
 
