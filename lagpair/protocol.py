@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .config import BETAS, StudyConfig
+from .config import BETAS, SCALES, StudyConfig
 from .fileio import atomic_write, check_output_path, write_npz
 from .learning import episode_bytes, learn, run_fixed_bytes, run_seed
 from .params import ControlParams
@@ -230,6 +230,16 @@ class Study:
     @property
     def q0(self) -> float:
         return self.config.q0
+
+    @property
+    def scale(self) -> str:
+        """"paper" or "book" when the runs, episodes and flows are those of a named scale, else "custom"."""
+        c = self.config
+        for name, make in SCALES.items():
+            ref = make()
+            if (c.seeds, c.episodes, c.validate) == (ref.seeds, ref.episodes, ref.validate):
+                return name
+        return "custom"
 
     # --- derived ----------------------------------------------------------
     @property

@@ -29,6 +29,7 @@ __all__ = [
     "policies_figure",
     "beta_panel_figure",
     "schedules_figure",
+    "selection_bias_figure",
     "q0_figure",
 ]
 
@@ -48,7 +49,7 @@ def running_mean(x, window: int) -> np.ndarray:
 
 
 def _scale_text(study) -> str:
-    return (f"tau = {study.tau:g}; {study.seeds} runs x {study.episodes:,} episodes per beta; best run chosen on "
+    return (f"{study.scale} scale, tau = {study.tau:g}: {study.seeds} runs x {study.episodes:,} episodes per beta; best run chosen on "
             f"{study.validate:,} flows, shown on {study.test.n:,} others")
 
 
@@ -333,6 +334,33 @@ def beta_panel_figure(study, b: int, figsize=(13, 4.2)):
     _study_curve(axes[2], study, b, 1500, inset=False)
     axes[2].set_title(f"its learning curve ({study.episodes:,} episodes)", fontsize=8)
     fig.suptitle(_scale_text(study), fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def selection_bias_figure(*studies, figsize=(8, 4)):
+    """The selection bias of each study: <R_tot> of the best learned policy (and of the best heuristic) on the
+    selection flows that chose it minus on the independent test flows, vs beta, +- 1 stderr (independent flows).
+
+    The best of K runs is chosen for its value on the selection flows, noise included, so that value is biased
+    upward; the best of the 81 heuristics is one choice among fewer, mostly far apart: a smaller bias.
+    """
+    fig, ax = plt.subplots(figsize=figsize)
+    for i, study in enumerate(studies):
+        rows = [study.selection_bias(b) for b in range(study.betas.size)]
+        for j, (what, marker) in enumerate((("learned", "o"), ("heuristic", "^"))):
+            bias = np.array([r[what]["bias"] for r in rows])
+            se = np.array([r[what]["bias_stderr"] for r in rows])
+            shift = (2 * i + j - len(studies) + 0.5) * 0.006
+            ax.errorbar(study.betas + shift, bias, yerr=se, fmt=marker, ms=5, capsize=2,
+                        color=f"C{i}", mfc="white" if what == "heuristic" else f"C{i}",
+                        label=f"{study.scale} scale ({study.seeds} runs, {study.validate:,} flows each): "
+                              f"best {what}")
+    ax.axhline(0, color="0.5", lw=0.8)
+    ax.set_xlabel(r"$\beta$")
+    ax.set_ylabel(r"$\langle R_{tot}\rangle$ selection $-$ test")
+    ax.set_title("selection bias of the best policy (+- 1 stderr)", fontsize=9)
+    ax.legend(fontsize=7)
     fig.tight_layout()
     return fig
 
