@@ -2,15 +2,20 @@
 
 The tau slider takes the values of a grid.  Each tau is evaluated once (81
 heuristics on the same flows) and cached, so moving the beta slider only
-redraws, and returning to a tau already seen is immediate.  Pass the studies
+redraws, and returning to a tau already seen is immediate.  A burst of slider
+events (keys held down) draws once (:class:`lagpair.widgets.redraw.Redraw`);
+the returned box's ``redraw.count`` says how many draws were made.  Pass the studies
 already computed in the notebook (``studies={tau: HeuristicStudy}``) to start
 with a full cache.
 """
 from __future__ import annotations
 
+import html
+
 from ..heuristics import FIG7_TAUS, study
 from ..plots.pareto import code_label, explorer_figure
 from ..validation import check_finite, check_in_range, check_int, check_seed
+from .redraw import Redraw
 
 __all__ = ["HeuristicsExplorer", "heuristics_explorer"]
 
@@ -54,7 +59,10 @@ class HeuristicsExplorer:
                 f"({st.n_flows:,} flows, seed {st.seed})")
 
     def widget(self):
-        """An ipywidgets VBox: tau slider (grid values), beta slider, a text line and the figure."""
+        """An ipywidgets VBox: tau slider (grid values), beta slider, a text line and the figure.
+
+        The box's attribute ``redraw`` is the :class:`~lagpair.widgets.redraw.Redraw` of its sliders.
+        """
         import ipywidgets as widgets
         import matplotlib.pyplot as plt
 
@@ -69,19 +77,27 @@ class HeuristicsExplorer:
         def redraw(_=None):
             tau, beta = tau_slider.value, beta_slider.value
             if tau not in self.cache:
-                text.value = f"evaluating the 81 heuristics at tau = {tau:g} on {self.n_flows:,} flows ..."
+                text.value = _as_html(f"evaluating the 81 heuristics at tau = {tau:g} on {self.n_flows:,} flows ...")
             fig = self.figure(tau, beta)
-            text.value = self.describe(tau, beta)
+            text.value = _as_html(self.describe(tau, beta))
             # set the Output's content directly: `with out: display(fig)` can stall a
             # non-interactive kernel (nbconvert, the book build) until the cell times out
             out.outputs = ()
             out.append_display_data(fig)
             plt.close(fig)
 
-        tau_slider.observe(redraw, names="value")
-        beta_slider.observe(redraw, names="value")
-        redraw()
-        return widgets.VBox([widgets.HBox([tau_slider, beta_slider]), text, out])
+        coalesced = Redraw(redraw)
+        tau_slider.observe(coalesced, names="value")
+        beta_slider.observe(coalesced, names="value")
+        coalesced.now()
+        box = widgets.VBox([widgets.HBox([tau_slider, beta_slider]), text, out])
+        box.redraw = coalesced
+        return box
+
+
+def _as_html(text: str) -> str:
+    """``text`` for an HTML widget: "<R_tot>" would otherwise be read as a tag and vanish."""
+    return html.escape(text)
 
 
 def heuristics_explorer(studies: dict | None = None, taus=None, n_flows: int = 1024, seed: int = 0,

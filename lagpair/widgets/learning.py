@@ -3,12 +3,14 @@
 Choose beta (and tau, when studies at several tau are given): the best learned
 policy's table, its point among all learned policies and heuristics, and its
 learning curve are redrawn from the precomputed :class:`~lagpair.protocol.Study`
-objects -- no simulation happens in the widget, so it is instant.
+objects -- no simulation happens in the widget.  A burst of slider events draws
+once (:class:`lagpair.widgets.redraw.Redraw`; the box's ``redraw.count``).
 """
 from __future__ import annotations
 
 from ..plots.learning import beta_panel_figure
 from ..protocol import Study
+from .redraw import Redraw
 
 __all__ = ["learning_explorer"]
 
@@ -37,13 +39,19 @@ def learning_explorer(studies):
         out.append_display_data(fig)
         plt.close(fig)
 
+    coalesced = Redraw(redraw)
+
     def new_tau(change):
         study = studies[change["new"]]
+        beta_w.unobserve(coalesced, names="value")  # the new options reset the value: one draw, not two
         beta_w.options = [(f"{b:g}", i) for i, b in enumerate(study.betas)]
         beta_w.value = 0
-        redraw()
+        beta_w.observe(coalesced, names="value")
+        coalesced()
 
     tau_w.observe(new_tau, names="value")
-    beta_w.observe(redraw, names="value")
-    redraw()
-    return widgets.VBox([widgets.HBox([tau_w, beta_w]), out])
+    beta_w.observe(coalesced, names="value")
+    coalesced.now()
+    box = widgets.VBox([widgets.HBox([tau_w, beta_w]), out])
+    box.redraw = coalesced
+    return box
