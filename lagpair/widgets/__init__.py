@@ -1,5 +1,7 @@
-"""ipywidgets explorers: thin wrappers around the functions of :mod:`lagpair.plots`.
+"""Explorers: ipywidgets wrappers around the functions of :mod:`lagpair.plots`, and their kernel-free versions.
 
 heuristics  tau and beta sliders over the 81 heuristics and their front (chapter 4)
 learning    beta (and tau) over learned policies, fronts and learning curves (chapter 7)
+redraw      a burst of slider events draws once (used by both live explorers)
+static      the same two explorers as self-contained HTML + script, for the built book (no kernel, offline)
 """

@@ -1,0 +1,251 @@
+"""Kernel-free explorers for the HTML book: sliders over data computed at build time, drawn in SVG by a small script.
+
+:func:`static_heuristics_explorer` shows what :mod:`lagpair.widgets.heuristics`
+shows (the 81 heuristics, their front, the best heuristic at (tau, beta) with
+its line of constant <R_tot>, the 81 lines <R_tot>(beta), the text line) and
+:func:`static_learning_explorer` what :mod:`lagpair.widgets.learning` shows
+(the best learned policy's table, its point among learned policies and
+heuristics, its learning curve).  Each returns a :class:`StaticExplorer`, which
+a notebook displays as one self-contained ``text/html`` output: a ``<div>``,
+the drawing script ``static.js`` (shipped inline, 17 kB) and the
+numbers as JSON.  Nothing is loaded from the network and no kernel is needed,
+so the sliders move in the built book, offline.
+
+Why data and not pictures: a picture per slider position (8 tau x 151 beta
+for chapter 4) would weigh tens of megabytes; the numbers of every position
+weigh 0.2 MB (chapter 4: 8 tau x 151 beta) and 0.55 MB (chapter 7 at the paper's
+shape: 6 tau x 12 beta, 100 runs), measured in tests/test_static_explorers.py.  Every number is computed here from the
+studies; the script only scales and draws them.
+"""
+from __future__ import annotations
+
+import hashlib
+import html
+import json
+from importlib.resources import files
+
+import numpy as np
+
+from ..actions import AGENT_DIRECTIONS
+from ..learning import counter_rotation
+from ..plots.learning import _PAR_LEVELS, _PERP_LEVELS, _front, _scale_text, running_mean
+from ..plots.pareto import code_label
+from ..protocol import Study
+from ..theory import linear_law
+from ..validation import fail
+from .heuristics import BETA_MAX, HeuristicsExplorer
+
+__all__ = ["StaticExplorer", "static_heuristics_explorer", "static_learning_explorer", "BETAS", "CURVE_POINTS"]
+
+#: The beta positions of the static heuristics explorer: those of the live slider (0 to BETA_MAX by 0.01).
+BETAS = tuple(round(0.01 * i, 2) for i in range(int(round(BETA_MAX / 0.01)) + 1))
+#: Points kept of each learning curve (its running average is smooth on that scale; a page stays light).
+CURVE_POINTS = 160
+#: Digits kept of the plotted numbers: far below a pixel and below every standard error of the book.
+_DIGITS = 6
+#: The learning curve's running average, in episodes (that of :func:`lagpair.plots.learning.beta_panel_figure`).
+_WINDOW = 1500
+
+
+class StaticExplorer:
+    """A kernel-free explorer: ``kind`` ("heuristics" or "learning") and ``data``, the numbers it draws.
+
+    Displayed by a notebook as HTML (:meth:`_repr_html_`); :meth:`save` writes
+    it as a standalone page; ``nbytes`` is the size of its HTML in bytes.
+    """
+
+    def __init__(self, kind: str, data: dict, first_text: str = ""):
+        self.kind = kind
+        self.data = data
+        self.first_text = first_text
+
+    def _repr_html_(self) -> str:
+        return _html(self.kind, self.data, self.first_text)
+
+    @property
+    def nbytes(self) -> int:
+        return len(self._repr_html_().encode())
+
+    def save(self, path) -> None:
+        """Write a standalone HTML page holding the explorer (for a browser, or to share)."""
+        from pathlib import Path
+
+        Path(path).write_text(f'<!DOCTYPE html>\n<html><head><meta charset="utf-8"><title>lagpair {self.kind} '
+                              f'explorer</title></head><body>\n{self._repr_html_()}\n</body></html>\n')
+
+    def __repr__(self) -> str:
+        return f"<lagpair static {self.kind} explorer, {self.nbytes:,} bytes of HTML>"
+
+
+def _script() -> str:
+    return files(__package__).joinpath("static.js").read_text()
+
+
+def _json(data) -> str:
+    """JSON safe inside a <script>: no "<", ">" or "&" (a string holding "</script>" cannot end the script)."""
+    text = json.dumps(data, separators=(",", ":"), allow_nan=False)
+    return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
+
+
+def _html(kind, data, first_text) -> str:
+    payload = _json(data)
+    uid = "lagpair-" + hashlib.sha256(payload.encode()).hexdigest()[:12]
+    return (f'<div class="lagpair-static" data-lagpair="{uid}" data-kind="{kind}" '
+            f'style="font:13px sans-serif;max-width:1000px">'
+            f'<div class="lp-controls"></div><div class="lp-text" style="margin:4px 0">{html.escape(first_text)}</div>'
+            f'<div class="lp-figure"></div></div>\n'
+            f'<script>{_script()}</script>\n'
+            f'<script>window.lagpairStatic.mount("{uid}", "{kind}", {payload});</script>')
+
+
+def _r(x):
+    """Numbers rounded to :data:`_DIGITS` decimals, as (nested) lists of floats for JSON."""
+    return np.round(np.asarray(x, dtype=float), _DIGITS).tolist()
+
+
+def _check_dict(name, studies, cls):
+    if isinstance(studies, cls):
+        return {float(studies.tau): studies}
+    if not isinstance(studies, dict) or not studies or not all(isinstance(s, cls) for s in studies.values()):
+        fail(name, f"must be a {cls.__name__} or a non-empty dict {{tau: {cls.__name__}}}", studies)
+    for tau, s in studies.items():
+        if not np.isclose(float(tau), s.tau, rtol=1e-12, atol=0.0):
+            fail(name, f"must map each tau to a study at that tau (key {tau:g} holds tau = {s.tau:g})", tau)
+    return {float(t): studies[t] for t in sorted(studies)}
+
+
+# ---------------------------------------------------------------------------
+# chapter 4: the 81 heuristics
+# ---------------------------------------------------------------------------
+
+def _heuristics_frame(explorer, tau, st, betas):
+    """The numbers drawn at one tau: the plane and the lines panels, and per beta the best heuristic and text."""
+    R_E, R_l = st.R_E, st.R_lambda
+    p = st.params
+    lam = -float(R_l[st.passive_index])
+    line_x = [min(R_E.min(), -2 * p.lam_norm) - 0.1, 0.1]  # the tau -> 0 law as explorer_figure draws it
+    pad = 0.1 * np.ptp(R_l)
+    lines = st.lines(np.array(betas))
+    best = st.best_codes(np.array(betas))
+    envelope = lines[best, np.arange(len(betas))]
+    change = np.flatnonzero(np.diff(best)) + 1
+    labels = []
+    for lo, hi in zip(np.r_[0, change], np.r_[change, len(betas)]):
+        mid = (lo + hi - 1) // 2
+        labels.append([int(best[mid]), betas[mid], float(envelope[mid])])
+    front = st.front[np.argsort(R_E[st.front])]
+    per_beta = []
+    for beta, b in zip(betas, best):
+        mean, se = st.R_tot(beta)
+        per_beta.append([int(b), float(mean[b]), float(se[b]), explorer.describe(tau, beta)])
+    return {
+        "tau": tau, "R_E": _r(R_E), "R_lambda": _r(R_l), "front": front.tolist(),
+        "supported": st.supported.tolist(),
+        "law": [_r(line_x), _r(linear_law(np.array(line_x), lam, p.f, p.lam_norm))],
+        "xlim": _r([R_E.min() - 0.2, 0.1]), "ylim": _r([R_l.min() - pad, R_l.max() + pad]),
+        "lines_ylim": _r([envelope.min() - 0.6, envelope.max() + 0.15]),
+        "envelope": _r(envelope), "labels": [[i, b, round(y, _DIGITS)] for i, b, y in labels],
+        "best": [row[0] for row in per_beta], "mean": _r([row[1] for row in per_beta]),
+        "stderr": _r([row[2] for row in per_beta]), "text": [row[3] for row in per_beta],
+        "title": f"81 heuristics at tau = {tau:g} ({st.n_flows:,} flows, seed {st.seed}, {st.model} model)",
+    }
+
+
+def static_heuristics_explorer(studies: dict, betas=BETAS, beta: float = 0.3) -> StaticExplorer:
+    """The kernel-free heuristics explorer of chapter 4: sliders over the taus of ``studies`` and over ``betas``.
+
+    ``studies``: {tau: HeuristicStudy} (one HeuristicStudy is taken as a grid of one tau);
+    ``betas``: the positions of the beta slider, increasing, in [0, BETA_MAX]; ``beta``:
+    the starting one (the nearest of ``betas``); the tau slider starts at the tau nearest 0.3,
+    as the live one.  The text line is that of the live explorer
+    (:meth:`HeuristicsExplorer.describe`), shown as text, never parsed as HTML.
+    Size (measured in tests/test_static_explorers.py): chapter 4's grid of 8 taus x 151
+    betas is 215 kB of HTML (about 0.17 kB per position, the script included), whatever
+    the number of flows.
+    """
+    from ..heuristics import HeuristicStudy
+
+    studies = _check_dict("studies", studies, HeuristicStudy)
+    betas = _check_betas(betas)
+    explorer = HeuristicsExplorer(studies)
+    taus = list(studies)
+    data = {
+        "taus": taus, "betas": betas, "codes": [code_label(c) for c in next(iter(studies.values())).codes],
+        "naive": int(next(iter(studies.values())).naive_index),
+        "passive": int(next(iter(studies.values())).passive_index),
+        "start": [int(np.argmin(np.abs(np.array(taus) - 0.3))), int(np.argmin(np.abs(np.array(betas) - beta)))],
+        "frames": [_heuristics_frame(explorer, tau, studies[tau], betas) for tau in taus],
+    }
+    t0, b0 = data["start"]
+    return StaticExplorer("heuristics", data, data["frames"][t0]["text"][b0])
+
+
+def _check_betas(betas) -> list:
+    try:
+        arr = np.asarray(betas, dtype=float)
+    except (TypeError, ValueError):
+        arr = np.array([np.nan])
+    if arr.ndim != 1 or arr.size < 2 or not np.all(np.isfinite(arr)) or np.any(np.diff(arr) <= 0) \
+            or arr[0] < 0 or arr[-1] > BETA_MAX:
+        fail("betas", f"must be at least 2 increasing numbers in [0, {BETA_MAX:g}]", betas)
+    return [float(b) for b in arr]
+
+
+# ---------------------------------------------------------------------------
+# chapter 7: learned policies
+# ---------------------------------------------------------------------------
+
+def _curve(study, b, k):
+    """The learning curve of run k at beta index b as beta_panel_figure draws it, thinned to CURVE_POINTS."""
+    cb = study.curve_bin
+    curves = study.curves[k, b].astype(float)
+    ep = (np.arange(curves.shape[0]) + 0.5) * cb
+    w = max(1, int(round(_WINDOW / cb)))
+    centre = running_mean(ep, w)
+    mean = running_mean(curves[:, 0], w)
+    std = np.sqrt(np.maximum(running_mean(curves[:, 3] ** 2 + curves[:, 0] ** 2, w) - mean**2, 0.0))
+    keep = np.unique(np.linspace(0, centre.size - 1, min(CURVE_POINTS, centre.size)).round().astype(int))
+    return {"x": _r(centre[keep]), "mean": _r(mean[keep]), "std": _r(std[keep]), "window": w * cb}
+
+
+def _learning_frame(tau, study):
+    per_beta = []
+    for b, beta in enumerate(study.betas):
+        best = study.best(b)
+        per_beta.append({
+            "beta": float(beta), "run": best["run"], "policy": best["policy"],
+            "counter": counter_rotation(best["policy"]).tolist(),
+            "point": _r([best["R_E"], best["R_lambda"], best["R_E_stderr"], best["R_lambda_stderr"]]),
+            "R_tot": round(best["R_tot"], _DIGITS), "R_tot_stderr": round(best["R_tot_stderr"], _DIGITS),
+            "curve": _curve(study, b, best["run"]),
+            "text": (f"tau = {tau:g}, beta = {beta:g}: best learned policy of run {best['run']}, "
+                     f"<R_tot> = {best['R_tot']:.4f} +- {best['R_tot_stderr']:.4f} "
+                     f"(<R_lambda> = {best['R_lambda']:.3f}, <R_E> = {best['R_E']:.3f})"),
+        })
+    front = _front(study)
+    return {"tau": tau, "heuristics": _r(study.heuristic_mean[:, ::-1]),
+            "learned": _r(study.learned_mean.reshape(-1, 2)[:, ::-1]), "front": _r(front[:, ::-1]),
+            "episodes": study.episodes, "scale": _scale_text(study), "betas": per_beta}
+
+
+def static_learning_explorer(studies, beta: float = 0.3) -> StaticExplorer:
+    """The kernel-free explorer of chapter 7: sliders over tau (the keys of ``studies``) and the betas of each study.
+
+    ``studies``: one :class:`~lagpair.protocol.Study` or {tau: Study}; the beta slider
+    starts at the beta nearest ``beta``.  For each (tau, beta): the best learned policy's
+    table (green/orange: counter-rotation), its point with error bars and its line of
+    constant <R_tot> among all learned policies, the 81 heuristics and their joint front,
+    and its learning curve (running average over 1500 episodes, +- the std of single
+    episodes), as :func:`lagpair.plots.learning.beta_panel_figure`.  Points are
+    (<R_E>, <R_lambda>), as drawn.  Size (measured in tests/test_static_explorers.py): 6 taus
+    x 12 betas at the paper's 100 runs is 0.55 MB of HTML (about 6 kB per (tau, beta), mostly
+    the thinned curve, and 25 bytes per learned point).
+    """
+    studies = _check_dict("studies", studies, Study)
+    frames = [_learning_frame(tau, s) for tau, s in studies.items()]
+    first = frames[0]
+    b0 = int(np.argmin(np.abs(np.array([f["beta"] for f in first["betas"]]) - beta)))
+    data = {"taus": list(studies), "start": [0, b0], "frames": frames,
+            "directions": AGENT_DIRECTIONS.tolist(), "par_levels": list(_PAR_LEVELS),
+            "perp_levels": list(_PERP_LEVELS)}
+    return StaticExplorer("learning", data, first["betas"][b0]["text"])
