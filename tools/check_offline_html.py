@@ -6,8 +6,13 @@
 2. In headless Chromium (Debian's ``chromium`` package, started with the
    network features off), a chapter with equations renders them with the local
    MathJax (``mjx-container`` elements appear) and shows its figures.
+3. On every page holding a kernel-free explorer (:mod:`lagpair.widgets.static`),
+   opened in Chromium through Playwright with every network request aborted,
+   each slider is moved by keyboard and the explorer's text and figure must
+   change; two screenshots per explorer (before, after) go to ``--screenshots``
+   (default ``_build/screenshots``).
 
-Usage: python tools/check_offline_html.py _build/html [--require-browser]
+Usage: python tools/check_offline_html.py _build/html [--require-browser] [--screenshots DIR]
 Exit status 1 on any failure, with one line per problem.
 """
 from __future__ import annotations
@@ -77,10 +82,92 @@ def browser_check(html_dir: Path, chromium: str) -> list[str]:
     return problems
 
 
+def offline_page(browser, blocked: list):
+    """A Playwright page that may load file: and data: URLs only; every other request is aborted and listed."""
+    context = browser.new_context(offline=True, viewport={"width": 1200, "height": 900})
+
+    def route(r):
+        if r.request.url.startswith(("file:", "data:")):
+            r.continue_()
+        else:
+            blocked.append(r.request.url)
+            r.abort()
+
+    context.route("**/*", route)
+    page = context.new_page()
+    errors = []
+    page.on("pageerror", lambda err: errors.append(str(err)))
+    page.errors = errors
+    return page
+
+
+#: keys pressed on each slider of a static explorer: a burst of arrows for beta, the far end for tau
+_MOVES = (("beta", ("ArrowRight",) * 12), ("tau", ("End",)))
+
+
+def exercise_explorer(root, shots: Path, stem: str) -> tuple[list[str], list[str]]:
+    """Move each enabled slider of one static explorer (a Playwright locator); screenshot it before and after.
+
+    Returns (problems, texts): a problem where a move changed neither the text nor the
+    figure; the text line before and after each move.
+    """
+    text, svg = root.locator(".lp-text"), root.locator(".lp-figure svg")
+    if svg.count() == 0 or not svg.inner_html():
+        return [f"{stem}: the explorer drew nothing"], [text.inner_text()]
+    state = (text.inner_text(), svg.inner_html())
+    texts, problems = [state[0]], []
+    shots.mkdir(parents=True, exist_ok=True)
+    root.screenshot(path=str(shots / f"{stem}_1.png"))
+    for name, keys in _MOVES:
+        slider = root.locator(f"input.lp-{name}")
+        if slider.is_disabled():
+            continue
+        slider.focus()
+        for key in keys:
+            slider.press(key)
+        new = (text.inner_text(), svg.inner_html())
+        texts.append(new[0])
+        if new[0] == state[0] or new[1] == state[1]:
+            problems.append(f"{stem}: moving the {name} slider did not change the "
+                            f"{'text' if new[0] == state[0] else 'figure'}")
+        state = new
+    root.screenshot(path=str(shots / f"{stem}_2.png"))
+    return problems, texts
+
+
+def static_explorers_check(html_dir: Path, chromium: str, shots: Path) -> list[str]:
+    """Exercise every static explorer of the built book offline (see the module's point 3)."""
+    from playwright.sync_api import sync_playwright
+
+    pages = [p for p in sorted(html_dir.rglob("*.html")) if 'class="lagpair-static"' in p.read_text(errors="replace")]
+    problems, blocked, n = [], [], 0
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=chromium)
+        try:
+            for path in pages:
+                page = offline_page(browser, blocked)
+                page.goto(path.as_uri())
+                roots = page.locator(".lagpair-static")
+                for i in range(roots.count()):
+                    stem = f"{path.stem}_{roots.nth(i).get_attribute('data-kind')}{i}"
+                    found, _ = exercise_explorer(roots.nth(i), shots, stem)
+                    problems += [f"{path.relative_to(html_dir)}: {p}" for p in found]
+                    n += 1
+                problems += [f"{path.relative_to(html_dir)}: script error {e}" for e in page.errors]
+                page.context.close()
+        finally:
+            browser.close()
+    problems += [f"a page requested {url} (blocked: the book must work offline)" for url in sorted(set(blocked))]
+    print(f"{n} static explorers on {len(pages)} pages moved offline; screenshots in {shots}")
+    return problems
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("html_dir", type=Path)
     ap.add_argument("--require-browser", action="store_true", help="fail if chromium is not installed")
+    ap.add_argument("--screenshots", type=Path, default=Path("_build/screenshots"),
+                    help="where the screenshots of the static explorers go (default: _build/screenshots)")
     args = ap.parse_args(argv)
     args.html_dir = args.html_dir.resolve()
     if not (args.html_dir / "index.html").is_file():
@@ -90,6 +177,7 @@ def main(argv=None) -> int:
     chromium = shutil.which("chromium") or shutil.which("chromium-browser")
     if chromium:
         problems += browser_check(args.html_dir, chromium)
+        problems += static_explorers_check(args.html_dir, chromium, args.screenshots.resolve())
     elif args.require_browser:
         problems.append("chromium is not installed (Debian package 'chromium')")
     else:
