@@ -117,11 +117,42 @@ def test_the_book_check_moves_every_static_explorer(browser, static_pages, tmp_p
     (site / "07_page.html").write_text(body)
     broken = (static_pages / "heuristics.html").read_text().replace("window.lagpairStatic.mount(", "void (")
     (site / "08_broken.html").write_text(broken)
-    shots = tmp_path / "shots"  # (the fixture browser skips or fails without chromium; the check starts its own)
-    problems = check.static_explorers_check(site, str(CHROMIUM), shots)
+    shots = tmp_path / "shots"
+    problems = check.static_explorers_check(site, str(CHROMIUM), shots, browser)
     assert problems == ["08_broken.html: 08_broken_heuristics0: the explorer drew nothing"], problems
     assert sorted(p.name for p in shots.iterdir()) == ["07_page_heuristics0_1.png", "07_page_heuristics0_2.png",
                                                       "07_page_learning1_1.png", "07_page_learning1_2.png"]
+
+
+@pytest.mark.slow
+def test_static_explorers_work_in_a_built_jupyter_book(browser, tmp_path):
+    """A one-page Jupyter Book with the book's configuration (theme, offline extension) and a notebook showing
+    both explorers: its inline scripts run in the built HTML and the sliders move, offline."""
+    import shutil
+
+    shutil.copy(ROOT / "_config.yml", tmp_path / "_config.yml")
+    shutil.copytree(ROOT / "book" / "_ext", tmp_path / "book" / "_ext")
+    (tmp_path / "_toc.yml").write_text("format: jb-book\nroot: explorers\n")
+    code = ["from lagpair.config import StudyConfig\nfrom lagpair.heuristics import study_taus\n"
+            "from lagpair.protocol import run_study\n"
+            "from lagpair.widgets.static import static_heuristics_explorer, static_learning_explorer\n"
+            "static_heuristics_explorer(study_taus((0.3, 1.0), 8, 0))",
+            "static_learning_explorer({t: run_study(StudyConfig(tau=t, betas=(0.0, 0.3), episodes=1000, seeds=2, "
+            "validate=16, jobs=1)) for t in (0.3, 0.5)})"]
+    cells = [{"cell_type": "markdown", "metadata": {}, "source": "# Explorers"}] + [
+        {"cell_type": "code", "metadata": {}, "outputs": [], "execution_count": None, "source": c} for c in code]
+    (tmp_path / "explorers.ipynb").write_text(json.dumps({
+        "nbformat": 4, "nbformat_minor": 5, "cells": cells,
+        "metadata": {"kernelspec": {"name": "python3", "display_name": "Python 3", "language": "python"}}}))
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    build = subprocess.run([str(Path(sys.executable).with_name("jupyter-book")), "build", ".", "-W", "-n",
+                            "--keep-going"], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert build.returncode == 0, build.stdout[-1500:] + build.stderr[-1500:]
+    html_dir = tmp_path / "_build" / "html"
+    assert (html_dir / "explorers.html").read_text().count('class="lagpair-static"') == 2
+    problems = check.static_explorers_check(html_dir, str(CHROMIUM), SHOTS / "jupyter_book", browser)
+    assert problems == [], problems
+    assert len(list((SHOTS / "jupyter_book").glob("explorers_*.png"))) == 4
 
 
 # ---------------------------------------------------------------------------

@@ -101,8 +101,11 @@ def offline_page(browser, blocked: list):
     return page
 
 
-#: keys pressed on each slider of a static explorer: a burst of arrows for beta, the far end for tau
-_MOVES = (("beta", ("ArrowRight",) * 12), ("tau", ("End",)))
+#: keys pressed on each slider of a static explorer: a burst of arrows for beta, the far end for tau (toward
+#: the other end where a slider starts at its maximum)
+_MOVES = (("beta", ("ArrowRight",) * 12, ("ArrowLeft",) * 12), ("tau", ("End",), ("Home",)))
+#: errors of the theme, not of the book: sphinx-thebe writes its `const THEBE_JS_URL` script twice in every page
+_THEME_ERRORS = ("Identifier 'THEBE_JS_URL' has already been declared",)
 
 
 def exercise_explorer(root, shots: Path, stem: str) -> tuple[list[str], list[str]]:
@@ -118,10 +121,11 @@ def exercise_explorer(root, shots: Path, stem: str) -> tuple[list[str], list[str
     texts, problems = [state[0]], []
     shots.mkdir(parents=True, exist_ok=True)
     root.screenshot(path=str(shots / f"{stem}_1.png"))
-    for name, keys in _MOVES:
+    for name, up, down in _MOVES:
         slider = root.locator(f"input.lp-{name}")
         if slider.is_disabled():
             continue
+        keys = down if slider.input_value() == slider.get_attribute("max") else up
         slider.focus()
         for key in keys:
             slider.press(key)
@@ -135,28 +139,36 @@ def exercise_explorer(root, shots: Path, stem: str) -> tuple[list[str], list[str
     return problems, texts
 
 
-def static_explorers_check(html_dir: Path, chromium: str, shots: Path) -> list[str]:
-    """Exercise every static explorer of the built book offline (see the module's point 3)."""
-    from playwright.sync_api import sync_playwright
+def static_explorers_check(html_dir: Path, chromium: str, shots: Path, browser=None) -> list[str]:
+    """Exercise every static explorer of the built book offline (see the module's point 3).
 
+    ``browser``: a Playwright browser to use (default: start chromium for this check).
+    """
+    if browser is None:
+        from playwright.sync_api import sync_playwright
+
+        with sync_playwright() as pw:
+            own = pw.chromium.launch(executable_path=chromium)
+            try:
+                return static_explorers_check(html_dir, chromium, shots, own)
+            finally:
+                own.close()
     pages = [p for p in sorted(html_dir.rglob("*.html")) if 'class="lagpair-static"' in p.read_text(errors="replace")]
     problems, blocked, n = [], [], 0
-    with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=chromium)
+    for path in pages:
+        page = offline_page(browser, blocked)
         try:
-            for path in pages:
-                page = offline_page(browser, blocked)
-                page.goto(path.as_uri())
-                roots = page.locator(".lagpair-static")
-                for i in range(roots.count()):
-                    stem = f"{path.stem}_{roots.nth(i).get_attribute('data-kind')}{i}"
-                    found, _ = exercise_explorer(roots.nth(i), shots, stem)
-                    problems += [f"{path.relative_to(html_dir)}: {p}" for p in found]
-                    n += 1
-                problems += [f"{path.relative_to(html_dir)}: script error {e}" for e in page.errors]
-                page.context.close()
+            page.goto(path.as_uri())
+            roots = page.locator(".lagpair-static")
+            for i in range(roots.count()):
+                stem = f"{path.stem}_{roots.nth(i).get_attribute('data-kind')}{i}"
+                found, _ = exercise_explorer(roots.nth(i), shots, stem)
+                problems += [f"{path.relative_to(html_dir)}: {p}" for p in found]
+                n += 1
+            problems += [f"{path.relative_to(html_dir)}: script error {e}" for e in page.errors
+                         if not e.startswith(_THEME_ERRORS)]
         finally:
-            browser.close()
+            page.context.close()
     problems += [f"a page requested {url} (blocked: the book must work offline)" for url in sorted(set(blocked))]
     print(f"{n} static explorers on {len(pages)} pages moved offline; screenshots in {shots}")
     return problems
