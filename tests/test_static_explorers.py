@@ -85,8 +85,8 @@ def test_learning_frames_are_the_studies_numbers(learned):
     assert d["taus"] == [0.3, 0.5] and d["start"] == [0, 1]
     for tau, f in zip(d["taus"], d["frames"]):
         st = learned[tau]
-        np.testing.assert_allclose(np.array(f["heuristics"])[:, ::-1], st.heuristic_mean, atol=TOL)
-        np.testing.assert_allclose(np.array(f["learned"])[:, ::-1], st.learned_mean.reshape(-1, 2), atol=TOL)
+        np.testing.assert_allclose(np.array(f["heuristics"])[:, ::-1], st.test.heuristic_mean, atol=TOL)
+        np.testing.assert_allclose(np.array(f["learned"])[:, ::-1], st.test.mean.reshape(-1, 2), atol=TOL)
         for b, p in enumerate(f["betas"]):
             best = st.best(b)
             assert p["beta"] == st.betas[b] and p["run"] == best["run"] and p["policy"] == best["policy"]
@@ -94,7 +94,7 @@ def test_learning_frames_are_the_studies_numbers(learned):
             np.testing.assert_allclose(p["point"], [best["R_E"], best["R_lambda"], best["R_E_stderr"],
                                                     best["R_lambda_stderr"]], atol=TOL)
             assert abs(p["R_tot"] - best["R_tot"]) <= TOL
-            curve = st.curves[best["run"], b].astype(float)
+            curve = st.curves[b].astype(float)
             w = max(1, round(1500 / st.curve_bin))
             full = running_mean(curve[:, 0], w)
             assert p["curve"]["mean"][0] == pytest.approx(full[0], abs=TOL)
@@ -113,8 +113,8 @@ def test_sizes_within_a_chapter_budget(learned):
     small = run_study(StudyConfig(betas=STUDY_BETAS, episodes=200, seeds=2, validate=16, jobs=1))
     # the paper's shape: 100 runs of 50,000 episodes in 500 bins (values repeated: only the size is measured)
     paper = dataclasses.replace(small, config=small.config.replace(episodes=50_000, seeds=100), curve_bin=100,
-                                learned_mean=np.tile(small.learned_mean, (50, 1, 1)),
-                                curves=np.tile(small.curves, (1, 1, 500, 1)))
+                                test=dataclasses.replace(small.test, mean=np.tile(small.test.mean, (50, 1, 1))),
+                                curves=np.tile(small.curves, (1, 500, 1)))
     six = {tau: dataclasses.replace(paper, config=paper.config.replace(tau=tau))
            for tau in (0.1, 0.2, 0.3, 0.5, 0.7, 1.0)}
     lx = static.static_learning_explorer(six)

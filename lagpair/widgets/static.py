@@ -195,10 +195,10 @@ def _check_betas(betas) -> list:
 # chapter 7: learned policies
 # ---------------------------------------------------------------------------
 
-def _curve(study, b, k):
-    """The learning curve of run k at beta index b as beta_panel_figure draws it, thinned to CURVE_POINTS."""
+def _curve(study, b):
+    """The learning curve of the best run at beta index b as beta_panel_figure draws it, thinned to CURVE_POINTS."""
     cb = study.curve_bin
-    curves = study.curves[k, b].astype(float)
+    curves = study.curves[b].astype(float)
     ep = (np.arange(curves.shape[0]) + 0.5) * cb
     w = max(1, int(round(_WINDOW / cb)))
     centre = running_mean(ep, w)
@@ -217,14 +217,14 @@ def _learning_frame(tau, study):
             "counter": counter_rotation(best["policy"]).tolist(),
             "point": _r([best["R_E"], best["R_lambda"], best["R_E_stderr"], best["R_lambda_stderr"]]),
             "R_tot": round(best["R_tot"], _DIGITS), "R_tot_stderr": round(best["R_tot_stderr"], _DIGITS),
-            "curve": _curve(study, b, best["run"]),
+            "curve": _curve(study, b),
             "text": (f"tau = {tau:g}, beta = {beta:g}: best learned policy of run {best['run']}, "
                      f"<R_tot> = {best['R_tot']:.4f} +- {best['R_tot_stderr']:.4f} "
                      f"(<R_lambda> = {best['R_lambda']:.3f}, <R_E> = {best['R_E']:.3f})"),
         })
     front = _front(study)
-    return {"tau": tau, "heuristics": _r(study.heuristic_mean[:, ::-1]),
-            "learned": _r(study.learned_mean.reshape(-1, 2)[:, ::-1]), "front": _r(front[:, ::-1]),
+    return {"tau": tau, "heuristics": _r(study.test.heuristic_mean[:, ::-1]),
+            "learned": _r(study.test.mean.reshape(-1, 2)[:, ::-1]), "front": _r(front[:, ::-1]),
             "episodes": study.episodes, "scale": _scale_text(study), "betas": per_beta}
 
 
