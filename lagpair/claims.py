@@ -23,7 +23,8 @@ from .policies import NAIVE_ROW, PASSIVE_ROW, heuristic_codes
 from .states import state_label
 from .theory import beta_c as critical_beta
 
-__all__ = ["CONTRACTING_ROTATING", "claims", "claims_report"]
+__all__ = ["CONTRACTING_ROTATING", "claims", "claims_report", "results_table", "heights_above_tau0_line",
+           "verdict_lists", "selection_bias_summary"]
 
 
 #: States with strong contraction or weak contraction and a strong rotation: (level_par, level_perp) =
@@ -125,3 +126,67 @@ def claims_report(study, z: float = 3.0) -> str:
                      f"{100 * r['share_all_runs_contracting_rotating']:3.0f}% of these states vs "
                      f"{100 * r['share_all_runs_other_states']:3.0f}% of the others")
     return "\n".join(lines)
+
+
+def results_table(study) -> str:
+    """Per beta, on the test flows: the best learned <R_tot> (+- stderr), naive, passive, the best heuristic (chosen
+    on the selection flows) and the relative improvements best - naive and best - passive (chapter 7's table)."""
+    lines = [f"{study.scale} scale: {study.seeds} runs x {study.episodes:,} episodes per beta; chosen on "
+             f"{study.validate:,} selection flows, shown on {study.test.n:,} test flows, seed {study.seed}",
+             " beta  best learned <R_tot>   naive    passive  best heuristic        best - naive  best - passive"]
+    for b, beta in enumerate(study.betas):
+        best, nv, ps = study.best(b), study.baseline("naive", b), study.baseline("passive", b)
+        h = study.best_heuristic(b)
+        dn, dp = study.best_minus(b, NAIVE_ROW), study.best_minus(b, PASSIVE_ROW)
+        code = "".join(str(a) for a in heuristic_codes()[h])
+        lines.append(f"{beta:5.2f}  {best['R_tot']:+.3f} +- {best['R_tot_stderr']:.3f}    {nv['R_tot']:+.3f}   "
+                     f"{ps['R_tot']:+.3f}  {study.heuristic_R_tot(beta)[0][h]:+.3f} ({code})      "
+                     f"{100 * dn['relative']:+6.1f}%        {100 * dp['relative']:+6.1f}%")
+    return "\n".join(lines)
+
+
+def heights_above_tau0_line(study, n_flows: int | None = None):
+    """Height of each best learned policy above the tau -> 0 line of Eq. (linearity_Rlambda_Re), with its paired
+    stderr, on the first ``n_flows`` test flows (default: all of the study's): (B, 2) rows (height, stderr).
+
+    The height <R_lambda> + lambda + (f/lambda_norm) <R_E>, with the intercept -lambda taken as the passive
+    <R_lambda> on the same flows, is exactly <R_tot>(beta_c) of the policy minus that of passive (R_E = 0),
+    so it is a paired difference on common flows.
+    """
+    from .evaluation import evaluate
+    from .policies import passive
+
+    n = study.test.n if n_flows is None else int(n_flows)
+    ev = evaluate(np.vstack([study.best_policies, passive()]), study.params, n_flows=n, seed=study.seed,
+                  stream="test")
+    bc = critical_beta(study.config.f, study.config.lam_norm)
+    return np.array([ev.paired_difference(b, len(study.betas), beta=bc) for b in range(len(study.betas))])
+
+
+def verdict_lists(study, z: float = 3.0) -> dict:
+    """The betas where the best learned policy is "better", "worse", "equal within error" or "identical" compared
+    with the best heuristic (chosen on the selection flows), and where it is worse than passive, on the test flows
+    (a difference counts beyond ``z`` paired stderr)."""
+    c = claims(study, z)
+    out = {v: [r["beta"] for r in c["vs_best_heuristic"] if r["verdict"] == v]
+           for v in ("better", "worse", "equal within error", "identical")}
+    out["worse_than_passive"] = []
+    for b, beta in enumerate(study.betas):
+        d = study.best_minus(b, PASSIVE_ROW)
+        if _verdict(d["R_tot"], d["R_tot_stderr"], z) == "worse":
+            out["worse_than_passive"].append(float(beta))
+    return out
+
+
+def selection_bias_summary(study) -> dict:
+    """The selection bias of :meth:`~lagpair.protocol.Study.selection_bias` over the betas of ``study``: for the
+    best learned policy and the best heuristic, the mean over betas of selection - test <R_tot>, the largest,
+    and the mean in units of the stderr of one difference."""
+    out = {}
+    for what in ("learned", "heuristic"):
+        rows = [study.selection_bias(b)[what] for b in range(study.betas.size)]
+        bias = np.array([r["bias"] for r in rows])
+        se = np.array([r["bias_stderr"] for r in rows])
+        out[what] = {"mean": float(bias.mean()), "max": float(bias.max()), "beta_of_max": float(study.betas[bias.argmax()]),
+                     "mean_stderr_units": float(np.mean(bias / se))}
+    return out

@@ -484,7 +484,8 @@ def check_study_memory(config: StudyConfig) -> None:
 
 def provenance(command: str | None = None) -> dict:
     """Where and how a results file was made: the command, the package version, the git commit (if the package
-    runs from a checkout), the machine (platform, cores, memory) and the date (UTC)."""
+    runs from a checkout; "+local changes" when tracked files differ from it), the machine (platform, cores,
+    memory) and the date (UTC).  Taken when a computation starts."""
     import datetime
     import os
     import platform
@@ -534,6 +535,7 @@ def run_study(config: StudyConfig | None = None, cache=None, scheduler=None, pro
     curve_bin = config.bin_width
     check_study_memory(config)
     store = TaskStore(cache, config.to_dict()).open() if cache is not None else {}
+    record = provenance(command)  # the code and the machine at the start: what runs is what was loaded then
     client = connect(scheduler) if isinstance(scheduler, str) else scheduler  # unreachable: refused now
     get = store.load if isinstance(store, TaskStore) else store.__getitem__
     where = None if client is None else str(client.scheduler.address)
@@ -577,7 +579,7 @@ def run_study(config: StudyConfig | None = None, cache=None, scheduler=None, pro
         timings={"learning_s": t1 - t0, "validation_s": t2 - t1, "total_s": t2 - t0,
                  "n_jobs": n_processes(config.jobs, config.seeds), "distinct_policies": int(unique.shape[0]),
                  "scheduler": where},
-        provenance=provenance(command))
+        provenance=record)
 
 
 def verify_slice(study: Study, runs=(0, 1), betas=(0, -1)) -> dict:

@@ -110,6 +110,7 @@ def heuristic_moments(config: StudyConfig, taus=HEURISTIC_TAUS, cache=None, sche
     """The 81 heuristics at every tau of ``taus`` on the selection and test flows of ``config`` (tasks, resumable
     in ``cache`` like a study's)."""
     store = TaskStore(cache, {"heuristics": config.to_dict(), "taus": list(taus)}).open() if cache else {}
+    record = provenance(command)
     get = store.load if isinstance(store, TaskStore) else store.__getitem__
     tasks, names = {}, {}
     for t, tau in enumerate(taus):
@@ -126,7 +127,7 @@ def heuristic_moments(config: StudyConfig, taus=HEURISTIC_TAUS, cache=None, sche
     for (t, flows), keys in names.items():
         m = fold(moments_from_arrays(get(k)) for k in keys)
         mean[flows][t], M2[flows][t] = m.y.mean, m.y.M2
-    return HeuristicMoments(config, np.asarray(taus, dtype=float), config.validate, mean, M2, provenance(command))
+    return HeuristicMoments(config, np.asarray(taus, dtype=float), config.validate, mean, M2, record)
 
 
 def reproduce(scale: str = "book", out=None, cache=None, jobs: int = -1, scheduler=None, taus=TAU_GRID,
