@@ -1,0 +1,160 @@
+"""Where in tau learning pays: the MORL protocol over a grid of decision times (the abstract's claim).
+
+The abstract: "there is a range of decision times, in between the Lyapunov time and the continuous updating
+limit, where Reinforcement Learning finds strategies that significantly improve over heuristics".  Given a
+study per tau (:func:`lagpair.protocol.run_study`, files of ``lagpair reproduce``), this module measures,
+on each study's **test** flows:
+
+* :func:`improvement`: the paired <R_tot> difference best learned - best heuristic (the best of each chosen
+  on the selection flows) at every (tau, beta), with its standard error;
+* :func:`learning_pays`: the taus where it exceeds ``z`` standard errors at some beta, the range they span,
+  and the Lyapunov time 1/lambda of the uncontrolled flow (lambda = -<R_lambda> of passive);
+* :func:`hypervolumes`: the hypervolume of the heuristic front and of the front of the heuristics together
+  with the best learned policies, and their difference, with standard errors from parametric draws of the
+  points (each point normal around its mean with its stderr, independently: a stated approximation, since
+  the policies share flows);
+* :func:`bend`: the concavity of a front, the mean height of its points above the chord joining its ends,
+  in units of the chord's height (0 for a straight front, positive for one bulging toward better values:
+  the paper's "concave", Sec. 4.2, Fig. 7).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .pareto import hypervolume_2d, nondominated
+from .policies import PASSIVE_ROW
+from .validation import check_count, check_seed, fail
+
+__all__ = ["REFERENCE", "load_grid", "improvement", "learning_pays", "front_of", "front_points", "bend", "bends",
+           "hypervolumes"]
+
+#: Reference point (R_lambda, R_E) of the hypervolumes: below passive's R_lambda and naive's R_E (-2 lambda_norm).
+REFERENCE = np.array([-1.6, -3.0])
+
+
+def load_grid(folder, taus) -> dict:
+    """{tau: Study} of the files ``morl_tau<tau>.npz`` in ``folder`` (:func:`lagpair.reproduce.study_path`)."""
+    from .protocol import Study
+    from .reproduce import study_path
+
+    grid = {}
+    for tau in taus:
+        path = study_path(folder, tau)
+        if not Path(path).is_file():
+            fail("folder", f"must hold {Path(path).name} (run `python -m lagpair reproduce`)", str(folder))
+        grid[float(tau)] = Study.load(path)
+    return grid
+
+
+def _taus(grid):
+    if not isinstance(grid, dict) or not grid:
+        fail("grid", "must be a non-empty dict {tau: Study}", type(grid).__name__)
+    return sorted(grid)
+
+
+def improvement(grid) -> dict:
+    """Best learned - best heuristic <R_tot> on the test flows at every (tau, beta) of ``grid`` ({tau: Study},
+    the same betas): {"taus" (T,), "betas" (B,), "diff" (T, B), "stderr" (T, B), "z" (T, B)}."""
+    taus = _taus(grid)
+    betas = grid[taus[0]].betas
+    if any(not np.array_equal(grid[t].betas, betas) for t in taus):
+        fail("grid", "must hold studies of the same betas", [grid[t].betas.tolist() for t in taus])
+    diff = np.empty((len(taus), betas.size))
+    se = np.empty_like(diff)
+    for i, tau in enumerate(taus):
+        st = grid[tau]
+        for b in range(betas.size):
+            d = st.best_minus(b, st.best_heuristic(b))
+            diff[i, b], se[i, b] = d["R_tot"], d["R_tot_stderr"]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.where(se > 0, diff / np.where(se > 0, se, 1.0), 0.0)
+    return {"taus": np.array(taus), "betas": betas, "diff": diff, "stderr": se, "z": z}
+
+
+def learning_pays(grid, z: float = 3.0) -> dict:
+    """The taus where the best learned policy beats the best heuristic by more than ``z`` paired stderr at some
+    beta; the largest improvement at each tau (with its beta and stderr); and 1/lambda, lambda = -<R_lambda>
+    of passive on the test flows of the grid's studies (the same uncontrolled flow at every tau)."""
+    imp = improvement(grid)
+    pays = [float(t) for t, row in zip(imp["taus"], imp["z"]) if (row > z).any()]
+    best = imp["diff"].argmax(axis=1)
+    rows = np.arange(imp["taus"].size)
+    lam = np.array([-grid[t].test.heuristic_mean[PASSIVE_ROW, 0] for t in imp["taus"]])
+    return {"z": z, "taus": imp["taus"].tolist(), "pays": pays,
+            "range": (min(pays), max(pays)) if pays else None,
+            "max_diff": imp["diff"][rows, best].tolist(), "max_stderr": imp["stderr"][rows, best].tolist(),
+            "max_beta": imp["betas"][best].tolist(), "lambda": float(lam.mean()), "lyapunov_time": float(1 / lam.mean())}
+
+
+def front_of(points) -> np.ndarray:
+    """The non-dominated rows of ``points`` (N, 2) = (R_lambda, R_E), sorted by R_E."""
+    pts = np.asarray(points, dtype=float)
+    front = pts[nondominated(pts)]
+    return front[np.argsort(front[:, 1])]
+
+
+def front_points(study, learned: bool = True) -> np.ndarray:
+    """The Pareto front (R_lambda, R_E), sorted by R_E, of the 81 heuristics and, if ``learned``, the best
+    learned policy of each beta, on the test flows of ``study``."""
+    pts = study.test.heuristic_mean
+    if learned:
+        pts = np.vstack([pts, study.test.mean[study.best_run, np.arange(study.betas.size)]])
+    return front_of(pts)
+
+
+def bends(grid, heuristics=None) -> dict:
+    """The bend of the heuristic front at every tau of ``heuristics`` (a
+    :class:`~lagpair.reproduce.HeuristicMoments`, test flows) or else of ``grid``, and of the front with the
+    best learned policies at every tau of ``grid``: {"heuristic_taus", "heuristic", "taus", "learned"}."""
+    taus = _taus(grid)
+    if heuristics is not None:
+        h_taus = [float(t) for t in heuristics.taus]
+        h = [bend(front_of(heuristics.mean["test"][i])) for i in range(len(h_taus))]
+    else:
+        h_taus, h = taus, [bend(front_points(grid[t], learned=False)) for t in taus]
+    return {"heuristic_taus": np.array(h_taus), "heuristic": np.array(h), "taus": np.array(taus),
+            "learned": np.array([bend(front_points(grid[t])) for t in taus])}
+
+
+def bend(front) -> float:
+    """Concavity of a front (rows (R_lambda, R_E), at least 2): the mean height of its points above the chord
+    joining its two ends, in units of the chord's R_lambda extent (0: straight; > 0 bulging toward better)."""
+    f = np.asarray(front, dtype=float)
+    if f.ndim != 2 or f.shape[1] != 2 or f.shape[0] < 2:
+        fail("front", "must be an array of at least 2 points (R_lambda, R_E)", np.shape(front))
+    f = f[np.argsort(f[:, 1])]
+    (y0, x0), (y1, x1) = f[0], f[-1]
+    if x1 == x0 or y1 == y0:
+        return 0.0
+    chord = y0 + (f[:, 1] - x0) * (y1 - y0) / (x1 - x0)
+    return float(np.mean(f[1:-1, 0] - chord[1:-1]) / abs(y1 - y0)) if f.shape[0] > 2 else 0.0
+
+
+def hypervolumes(grid, reference=REFERENCE, draws: int = 200, seed: int = 0) -> dict:
+    """Hypervolume (both objectives maximized, above ``reference``) of the heuristic front and of the
+    heuristics with the best learned policies, at every tau, on the test flows; the standard errors are the
+    spread over ``draws`` parametric draws of the points (module docstring).  Returns {"taus", "heuristics",
+    "with_learned", "gain", and the same with "_stderr"} as arrays (T,)."""
+    taus = _taus(grid)
+    draws = check_count("draws", draws, 2)
+    rng = np.random.Generator(np.random.PCG64(check_seed("seed", seed)))
+    out = {k: np.empty(len(taus)) for k in ("heuristics", "with_learned", "gain", "heuristics_stderr",
+                                            "with_learned_stderr", "gain_stderr")}
+    for i, tau in enumerate(taus):
+        st = grid[tau]
+        rows = st.best_run, np.arange(st.betas.size)
+        mean = np.vstack([st.test.heuristic_mean, st.test.mean[rows]])
+        se = np.vstack([st.test.heuristic_stderr, st.test.stderr[rows]])
+        H = st.test.heuristic_mean.shape[0]
+        sample = mean + se * rng.standard_normal((draws,) + mean.shape)
+        hv_h = np.array([hypervolume_2d(s[:H], reference) for s in sample])
+        hv_a = np.array([hypervolume_2d(s, reference) for s in sample])
+        out["heuristics"][i] = hypervolume_2d(mean[:H], reference)
+        out["with_learned"][i] = hypervolume_2d(mean, reference)
+        out["gain"][i] = out["with_learned"][i] - out["heuristics"][i]
+        out["heuristics_stderr"][i], out["with_learned_stderr"][i] = hv_h.std(ddof=1), hv_a.std(ddof=1)
+        out["gain_stderr"][i] = (hv_a - hv_h).std(ddof=1)
+    out["taus"] = np.array(taus)
+    return out

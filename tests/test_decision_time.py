@@ -1,0 +1,77 @@
+"""lagpair.decision_time: the improvement map, the range where learning pays, hypervolumes and the bend."""
+import dataclasses
+
+import numpy as np
+import pytest
+
+from lagpair import decision_time as dtime
+from lagpair.config import StudyConfig
+from lagpair.pareto import hypervolume_2d
+from lagpair.protocol import run_study
+
+
+@pytest.fixture(scope="module")
+def grid():
+    return {tau: run_study(StudyConfig(tau=tau, betas=(0.0, 0.3, 1.0), episodes=300, seeds=2, validate=600, jobs=1))
+            for tau in (0.3, 1.0)}
+
+
+def test_improvement_is_the_studies_paired_difference(grid):
+    imp = dtime.improvement(grid)
+    assert imp["taus"].tolist() == [0.3, 1.0] and imp["diff"].shape == (2, 3)
+    for i, tau in enumerate(imp["taus"]):
+        st = grid[tau]
+        for b in range(3):
+            d = st.best_minus(b, st.best_heuristic(b))
+            assert imp["diff"][i, b] == d["R_tot"] and imp["stderr"][i, b] == d["R_tot_stderr"]
+    pays = dtime.learning_pays(grid, z=3.0)
+    assert set(pays["pays"]) == {float(t) for t, row in zip(imp["taus"], imp["z"]) if (row > 3).any()}
+    assert pays["lyapunov_time"] == pytest.approx(1 / pays["lambda"]) and 1.0 < pays["lambda"] < 2.0
+
+
+def test_bend_of_straight_concave_and_convex_fronts():
+    x = np.linspace(-3, 0, 7)
+    line = np.stack([-1.4 - 0.3 * x, x], axis=1)  # (R_lambda, R_E)
+    assert dtime.bend(line) == pytest.approx(0.0, abs=1e-12)
+    bulge = line.copy()
+    bulge[1:-1, 0] += 0.05
+    dip = line.copy()
+    dip[1:-1, 0] -= 0.05
+    chord = abs(line[0, 0] - line[-1, 0])
+    assert dtime.bend(bulge) == pytest.approx(0.05 / chord) and dtime.bend(dip) == pytest.approx(-0.05 / chord)
+    assert dtime.bend(line[::-1]) == pytest.approx(0.0, abs=1e-12)  # the order of the rows does not matter
+    with pytest.raises(ValueError, match="^front: must be an array of at least 2 points"):
+        dtime.bend(line[:1])
+
+
+def test_hypervolumes_means_and_draws(grid):
+    hv = dtime.hypervolumes(grid, draws=50, seed=1)
+    for i, tau in enumerate(hv["taus"]):
+        st = grid[tau]
+        assert hv["heuristics"][i] == hypervolume_2d(st.test.heuristic_mean, dtime.REFERENCE)
+        assert hv["gain"][i] >= 0 and hv["gain_stderr"][i] >= 0 and hv["heuristics_stderr"][i] > 0
+    exact = {tau: dataclasses.replace(st, test=dataclasses.replace(
+        st.test, stderr=np.zeros_like(st.test.stderr), heuristic_stderr=np.zeros_like(st.test.heuristic_stderr)))
+        for tau, st in grid.items()}
+    zero = dtime.hypervolumes(exact, draws=5)
+    assert np.all(zero["heuristics_stderr"] == 0) and np.all(zero["gain_stderr"] == 0)
+    assert np.array_equal(dtime.hypervolumes(grid, draws=20, seed=3)["gain_stderr"],
+                          dtime.hypervolumes(grid, draws=20, seed=3)["gain_stderr"])
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="^grid: must be a non-empty dict"):
+        dtime.improvement({})
+    with pytest.raises(ValueError, match="^folder: must hold morl_tau0.3.npz"):
+        dtime.load_grid("/nonexistent", (0.3,))
+
+
+def test_figures(grid):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from lagpair.plots import decision_time as plots
+
+    for fig in (plots.improvement_map_figure(grid, lyapunov_time=0.7), plots.improvement_curves_figure(grid),
+                plots.hypervolume_figure(grid), plots.fronts_figure(grid), plots.bend_figure(grid)):
+        assert fig.axes
