@@ -47,7 +47,7 @@ execute: $(STAMP)
 	for nb in book/*.ipynb; do echo "== $$nb"; $(BIN)/jupyter nbconvert --to notebook --execute --inplace --ExecutePreprocessor.timeout=600 $$nb || exit 1; done
 
 paper: $(STAMP)
-	$(BIN)/python -m lagpair study --scale paper --out results/morl_tau0.3.npz
+	$(BIN)/python -m lagpair reproduce --scale paper --progress
 
 bench: $(STAMP)
 	$(BIN)/python -m lagpair bench

@@ -9,3 +9,5 @@ chapters:
   - file: book/06_q_learning
   - file: book/07_morl_results
   - file: book/08_policy_search
+  - file: book/09_decision_time
+  - file: book/A2_paper_scale

@@ -28,13 +28,16 @@ theory      the tau -> 0 analysis of Sec. 4.2
 learning    tabular Q-learning with scalarized rewards (Appendix A)
 config      StudyConfig: the one run configuration of a MORL study (and its named scales)
 parallel    spreading independent tasks over processes
-scoring     validating learned policies with the 81 heuristics on common flows
-protocol    the learning protocol of Sec. 3: the Study, run_study
+tasks       a study as tasks: the resumable on-disk store, local processes or a Dask cluster
+scoring     validating learned policies with the 81 heuristics on common flows (validation tasks)
+protocol    the learning protocol of Sec. 3: selection and test flows, the Study, run_study
 claims      the paper's claims about the learned policies (Sec. 4.1), checked on a Study
+reproduce   every study the chapters load, in one call (``python -m lagpair reproduce``)
+decision_time  where in tau learning pays: improvement map, hypervolumes, concavity of the fronts
 search      local search over policy tables on common random numbers: how far from optimal (chapter 8)
 fileio      results files written atomically and read back validated
 plots       the figures of the book
-widgets     ipywidgets explorers around the figures
+widgets     ipywidgets explorers around the figures, and their kernel-free versions for the HTML
 gym_env     the pair as a multi-objective Gymnasium environment (vector reward), and its scalarization
 bench       the speed benchmark (``python -m lagpair bench --json``)
 cli         the command line: ``python -m lagpair --help`` (learn, study, bench, ...)
