@@ -139,6 +139,23 @@ def exercise_explorer(root, shots: Path, stem: str) -> tuple[list[str], list[str
     return problems, texts
 
 
+def exercise_animation(root, shots: Path, stem: str) -> list[str]:
+    """Move the frame slider of a matplotlib JavaScript animation (the flow of chapter 1, kernel-free) to its
+    middle and its end; the frame shown must change.  Screenshots before and after."""
+    slider, img = root.locator("input[type=range]").first, root.locator("img").first
+    if slider.count() == 0 or img.count() == 0:
+        return [f"{stem}: the animation has no frame slider or no frame"]
+    shots.mkdir(parents=True, exist_ok=True)
+    root.screenshot(path=str(shots / f"{stem}_1.png"))
+    frames = [img.get_attribute("src")]
+    top = int(slider.get_attribute("max") or 0)
+    for value in (top // 2, top):
+        slider.evaluate("(el, v) => { el.value = v; el.dispatchEvent(new Event('input')); }", str(value))
+        frames.append(img.get_attribute("src"))
+    root.screenshot(path=str(shots / f"{stem}_2.png"))
+    return [] if len(set(frames)) == 3 else [f"{stem}: moving the frame slider did not change the frame"]
+
+
 def static_explorers_check(html_dir: Path, chromium: str, shots: Path, browser=None) -> list[str]:
     """Exercise every static explorer of the built book offline (see the module's point 3).
 
@@ -153,7 +170,8 @@ def static_explorers_check(html_dir: Path, chromium: str, shots: Path, browser=N
                 return static_explorers_check(html_dir, chromium, shots, own)
             finally:
                 own.close()
-    pages = [p for p in sorted(html_dir.rglob("*.html")) if 'class="lagpair-static"' in p.read_text(errors="replace")]
+    pages = [p for p in sorted(html_dir.rglob("*.html"))
+             if any(k in p.read_text(errors="replace") for k in ('class="lagpair-static"', 'class="animation"'))]
     problems, blocked, n = [], [], 0
     for path in pages:
         page = offline_page(browser, blocked)
@@ -165,12 +183,17 @@ def static_explorers_check(html_dir: Path, chromium: str, shots: Path, browser=N
                 found, _ = exercise_explorer(roots.nth(i), shots, stem)
                 problems += [f"{path.relative_to(html_dir)}: {p}" for p in found]
                 n += 1
+            anims = page.locator("div.animation")
+            for i in range(anims.count()):
+                found = exercise_animation(anims.nth(i), shots, f"{path.stem}_animation{i}")
+                problems += [f"{path.relative_to(html_dir)}: {p}" for p in found]
+                n += 1
             problems += [f"{path.relative_to(html_dir)}: script error {e}" for e in page.errors
                          if not e.startswith(_THEME_ERRORS)]
         finally:
             page.context.close()
     problems += [f"a page requested {url} (blocked: the book must work offline)" for url in sorted(set(blocked))]
-    print(f"{n} static explorers on {len(pages)} pages moved offline; screenshots in {shots}")
+    print(f"{n} static explorers and animations on {len(pages)} pages moved offline; screenshots in {shots}")
     return problems
 
 
