@@ -179,14 +179,15 @@ def verdict_lists(study, z: float = 3.0) -> dict:
 
 
 def selection_bias_summary(study) -> dict:
-    """The selection bias of :meth:`~lagpair.protocol.Study.selection_bias` over the betas of ``study``: for the
-    best learned policy and the best heuristic, the mean over betas of selection - test <R_tot>, the largest,
-    and the mean in units of the stderr of one difference."""
-    out = {}
-    for what in ("learned", "heuristic"):
-        rows = [study.selection_bias(b)[what] for b in range(study.betas.size)]
-        bias = np.array([r["bias"] for r in rows])
-        se = np.array([r["bias_stderr"] for r in rows])
-        out[what] = {"mean": float(bias.mean()), "max": float(bias.max()), "beta_of_max": float(study.betas[bias.argmax()]),
-                     "mean_stderr_units": float(np.mean(bias / se))}
-    return out
+    """The selection bias (:meth:`~lagpair.protocol.Study.selection_bias`, "paired": the best learned policy's
+    margin over passive on the selection flows minus on the test flows) over the betas where the best policy
+    is not passive: its mean, its largest value and beta, and the mean in units of its stderr; and the offset
+    of the two sets of flows (passive's <R_tot> on the selection minus on the test flows) with its stderr."""
+    swimming = [b for b in range(study.betas.size) if np.any(study.best_policies[b] != 0)]
+    rows = [study.selection_bias(b)["paired"] for b in swimming]
+    bias = np.array([r["bias"] for r in rows])
+    se = np.array([r["bias_stderr"] for r in rows])
+    off = study.selection_bias(0)["offset"]
+    return {"betas": [float(study.betas[b]) for b in swimming], "mean": float(bias.mean()),
+            "max": float(bias.max()), "beta_of_max": float(study.betas[swimming[int(bias.argmax())]]),
+            "mean_stderr_units": float(np.mean(bias / se)), "offset": off["bias"], "offset_stderr": off["bias_stderr"]}

@@ -297,13 +297,19 @@ class Study:
         return int(np.argmax(mt))
 
     def selection_bias(self, b: int) -> dict:
-        """The best learned policy of beta index ``b``: its <R_tot> on the selection flows that chose it and on
-        the test flows, and their difference (the selection bias) with its stderr (independent flows);
-        the same for the best heuristic (one choice among 81 instead of K)."""
+        """How much better the best learned policy of beta index ``b`` looks on the selection flows that chose it
+        than on the test flows.
+
+        "learned": its <R_tot> on both sets and their difference (with the stderr of independent flows);
+        "offset": the same difference for passive, which no choice favours: what the two sets of flows differ
+        by for every policy; "paired": the selection bias proper, the learned policy's margin over passive
+        (a paired difference on each set) on the selection flows minus on the test flows, which removes that
+        common offset, with its stderr.
+        """
         k = int(self.best_run[b])
-        h = self.best_heuristic(b)
-        sel_h, sel_hs = self.selection.heuristic_R_tot(self.betas[b])
-        tst_h, tst_hs = self.test.heuristic_R_tot(self.betas[b])
+        beta = self.betas[b]
+        sel_h, sel_hs = self.selection.heuristic_R_tot(beta)
+        tst_h, tst_hs = self.test.heuristic_R_tot(beta)
 
         def pair(a, sa, t, st):
             return {"selection": float(a), "test": float(t), "bias": float(a - t),
@@ -311,7 +317,11 @@ class Study:
 
         return {"learned": pair(self.selection.R_tot[k, b], self.selection.R_tot_stderr[k, b],
                                 self.test.R_tot[k, b], self.test.R_tot_stderr[k, b]),
-                "heuristic": pair(sel_h[h], sel_hs[h], tst_h[h], tst_hs[h])}
+                "offset": pair(sel_h[PASSIVE_ROW], sel_hs[PASSIVE_ROW], tst_h[PASSIVE_ROW], tst_hs[PASSIVE_ROW]),
+                "paired": pair(self.selection.minus_heuristics[b, PASSIVE_ROW],
+                               self.selection.minus_heuristics_stderr[b, PASSIVE_ROW],
+                               self.test.minus_heuristics[b, PASSIVE_ROW],
+                               self.test.minus_heuristics_stderr[b, PASSIVE_ROW])}
 
     def summary(self) -> dict:
         """JSON-ready summary: the configuration and, per beta, the best learned policy, naive, passive,

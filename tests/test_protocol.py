@@ -199,3 +199,13 @@ def test_study_reads_its_physics_from_its_config():
     from lagpair.claims import claims
 
     assert claims(st)["beta_c"] == pytest.approx(0.35 / st.config.lam_norm)
+
+
+def test_selection_bias_is_the_margin_over_passive_on_the_two_sets(study):
+    for b in range(study.betas.size):
+        sb = study.selection_bias(b)
+        sel, tst = study.best_minus(b, PASSIVE_ROW, "selection"), study.best_minus(b, PASSIVE_ROW, "test")
+        assert sb["paired"]["bias"] == pytest.approx(sel["R_tot"] - tst["R_tot"], abs=1e-15)
+        assert sb["paired"]["bias_stderr"] == pytest.approx(np.hypot(sel["R_tot_stderr"], tst["R_tot_stderr"]))
+        # the learned value's raw difference is the paired one plus passive's offset of the two sets of flows
+        assert sb["learned"]["bias"] == pytest.approx(sb["paired"]["bias"] + sb["offset"]["bias"], abs=1e-12)

@@ -339,27 +339,25 @@ def beta_panel_figure(study, b: int, figsize=(13, 4.2)):
 
 
 def selection_bias_figure(*studies, figsize=(8, 4)):
-    """The selection bias of each study: <R_tot> of the best learned policy (and of the best heuristic) on the
-    selection flows that chose it minus on the independent test flows, vs beta, +- 1 stderr (independent flows).
-
-    The best of K runs is chosen for its value on the selection flows, noise included, so that value is biased
-    upward; the best of the 81 heuristics is one choice among fewer, mostly far apart: a smaller bias.
-    """
+    """The selection bias of each study vs beta, +- 1 stderr (:meth:`lagpair.protocol.Study.selection_bias`):
+    the best learned policy's margin over passive (paired, common flows) on the selection flows that chose it
+    minus the same on the independent test flows; the dashed line of each colour is the offset of the two
+    sets of flows (passive's <R_tot> on the selection minus on the test flows), common to every policy."""
     fig, ax = plt.subplots(figsize=figsize)
     for i, study in enumerate(studies):
         rows = [study.selection_bias(b) for b in range(study.betas.size)]
-        for j, (what, marker) in enumerate((("learned", "o"), ("heuristic", "^"))):
-            bias = np.array([r[what]["bias"] for r in rows])
-            se = np.array([r[what]["bias_stderr"] for r in rows])
-            shift = (2 * i + j - len(studies) + 0.5) * 0.006
-            ax.errorbar(study.betas + shift, bias, yerr=se, fmt=marker, ms=5, capsize=2,
-                        color=f"C{i}", mfc="white" if what == "heuristic" else f"C{i}",
-                        label=f"{study.scale} scale ({study.seeds} runs, {study.validate:,} flows each): "
-                              f"best {what}")
+        keep = np.array([np.any(study.best_policies[b] != 0) for b in range(study.betas.size)])
+        bias = np.array([r["paired"]["bias"] for r in rows])[keep]
+        se = np.array([r["paired"]["bias_stderr"] for r in rows])[keep]
+        shift = (i - (len(studies) - 1) / 2) * 0.008
+        ax.errorbar(study.betas[keep] + shift, bias, yerr=se, fmt="o", ms=5, capsize=2, color=f"C{i}",
+                    label=f"{study.scale} scale: best of {study.seeds} runs, {study.validate:,} flows per set")
+        ax.axhline(rows[0]["offset"]["bias"], color=f"C{i}", ls="--", lw=1,
+                   label=f"{study.scale} scale: offset of the two sets of flows (passive)")
     ax.axhline(0, color="0.5", lw=0.8)
     ax.set_xlabel(r"$\beta$")
-    ax.set_ylabel(r"$\langle R_{tot}\rangle$ selection $-$ test")
-    ax.set_title("selection bias of the best policy (+- 1 stderr)", fontsize=9)
+    ax.set_ylabel(r"(best $-$ passive) on selection $-$ on test")
+    ax.set_title("selection bias of the best learned policy (betas where it swims; +- 1 stderr)", fontsize=9)
     ax.legend(fontsize=7)
     fig.tight_layout()
     return fig
