@@ -14,6 +14,7 @@ from ..actions import AGENT_DIRECTIONS, JOINT_ACTIONS, N_ACTIONS, RELATIVE, SING
 from ..sensitivity import final_separation
 from ..states import N_LEVELS, N_STATES
 from ..validation import check_positive
+from . import errorbars
 
 __all__ = [
     "action_kind",
@@ -151,20 +152,27 @@ def states_figure(sig_par, sig_perp, c: float, lim: float = 9.0, bins: int = 72,
     return fig
 
 
-def visitation_figure(freqs, labels, title: str = "", figsize=(9, 3.6)):
-    """Bar chart of the state visitation frequencies ``freqs`` (P, 16) for P policies named ``labels``."""
+def visitation_figure(freqs, labels, title: str = "", figsize=(9, 3.6), stderr=None):
+    """Bar chart of the state visitation frequencies ``freqs`` (P, 16) for P policies named ``labels``.
+
+    ``stderr`` (P, 16), optional: +-1 stderr of each frequency over episodes, drawn as error bars.
+    """
     freqs = np.atleast_2d(freqs)
     fig, ax = plt.subplots(figsize=figsize)
     width = 0.8 / freqs.shape[0]
     states = np.arange(N_STATES)
+    errs = [None] * freqs.shape[0] if stderr is None else np.atleast_2d(stderr)
     for p, (f, lab) in enumerate(zip(freqs, labels)):
-        ax.bar(states + (p - (freqs.shape[0] - 1) / 2) * width, f, width=width, label=lab)
+        ax.bar(states + (p - (freqs.shape[0] - 1) / 2) * width, f, width=width, label=lab, yerr=errs[p],
+               error_kw={"elinewidth": 0.8, "capsize": 1.5})
     ax.axhline(1 / N_STATES, color="k", ls="--", lw=1, label="uniform 1/16")
     ax.set_xticks(states, [f"{s}\n({s // N_LEVELS},{s % N_LEVELS})" for s in states], fontsize=8)
     ax.set_xlabel("state  (level of $\\sigma_\\parallel$, level of $\\sigma_\\perp$)")
     ax.set_ylabel("visitation frequency")
     ax.legend(fontsize=8, ncol=3)
     ax.set_title(title, fontsize=10)
+    if stderr is not None:
+        errorbars.label(ax, text=errorbars.LEGEND_TITLE.replace("flows", "episodes"))
     fig.tight_layout()
     return fig
 
@@ -214,13 +222,14 @@ def sensitivity_figure(sens, title: str | None = None, figsize=(11, 3.8)):
         ax.set_xticks(xs, sens.labels, rotation=30, fontsize=8)
         ax.set_ylabel(rf"$\Delta {sym}$ vs {sens.name} = {sens.variants[sens.reference]}")
     axes[0].legend(fontsize=8)
-    fig.suptitle(title or f"Sensitivity to {sens.name} (paired, +-1 stderr; {sens.budget})", fontsize=10)
+    errorbars.label(axes[0], paired=True)
+    fig.suptitle(title or f"Sensitivity to {sens.name} (paired; {sens.budget})", fontsize=10)
     fig.tight_layout()
     return fig
 
 
 def model_comparison_figure(sens, title: str | None = None, figsize=(11, 3.8)):
-    """Linear versus two-particle model: <R_lambda> of both (left) and the paired difference with +-3 stderr (right).
+    """Linear versus two-particle model: <R_lambda> of both (left) and the paired difference (right), +-1 stderr bars.
 
     ``sens`` is :func:`lagpair.sensitivity.compare_models` output (variants linear, pair).
     """
@@ -233,11 +242,13 @@ def model_comparison_figure(sens, title: str | None = None, figsize=(11, 3.8)):
         ax0.errorbar(xs + (i - 0.5) * 0.25, ml[i], yerr=sl[i], fmt="os"[i], ms=5, capsize=3, label=f"{v} model")
     ax0.set_ylabel(r"$\langle R_\lambda\rangle$")
     ax0.legend(fontsize=8)
-    ax1.errorbar(xs, d[k], yerr=3 * se[k], fmt="o", ms=5, capsize=3, color="tab:green",
-                 label=f"{sens.variants[k]} - {sens.variants[sens.reference]}, $\\pm 3$ stderr")
+    errorbars.label(ax0)
+    ax1.errorbar(xs, d[k], yerr=se[k], fmt="o", ms=5, capsize=3, color="tab:green",
+                 label=f"{sens.variants[k]} - {sens.variants[sens.reference]}")
     ax1.axhline(0, color="k", lw=0.8)
     ax1.set_ylabel(r"paired $\Delta\langle R_\lambda\rangle$")
     ax1.legend(fontsize=8)
+    errorbars.label(ax1, paired=True)
     for ax in (ax0, ax1):
         ax.set_xticks(xs, sens.labels, rotation=30, fontsize=8)
     fig.suptitle(title or f"The two models on the same flows ({sens.budget})", fontsize=10)
@@ -267,6 +278,7 @@ def delta0_figure(sens, L: float = 1.0, T_max: float = 5.5, title: str | None = 
     ax0.set_xlabel(r"initial separation $\delta_0$ (units of L)")
     ax0.set_ylabel(r"paired $\langle R_\lambda\rangle_{pair} - \langle R_\lambda\rangle_{linear}$")
     ax0.legend(fontsize=8)
+    errorbars.label(ax0, paired=True)
     ax1.set_xscale("log")
     ax1.set_xlabel(r"initial separation $\delta_0$ (units of L)")
     ax1.set_ylabel(r"fraction with $\delta X(T_{max}) > L/2\pi$")

@@ -26,6 +26,7 @@ from ..lyapunov import tracer_paths
 from ..sampling import block_generator
 from ..stats import mean_stderr
 from ..validation import check_int, check_positive, check_seed
+from . import errorbars
 
 __all__ = [
     "sample_amplitudes",
@@ -224,17 +225,19 @@ def statistics_figure(stats: dict) -> plt.Figure:
     ax1.set_xticks(range(len(rows)))
     ax1.set_xticklabels([r["name"] for r in rows], rotation=20)
     ax1.set_ylabel("(measured - promised) / stderr")
+    ax1.text(0.02, 0.97, "shaded: within 2 stderr", transform=ax1.transAxes, va="top", fontsize=8, color="0.35")
     ax1.set_ylim(-5, 5)
     ax1.set_title(f"one-point statistics ({stats['samples']} flows)")
     p = stats["params"]
     t = stats["lags"]
     ax2.plot(t, stats["corr_promise"], "k-", label=r"promise $e^{-t/\tau_f}$")
-    ax2.errorbar(t, stats["corr"], yerr=2 * stats["corr_stderr"], fmt="o", ms=3, color="tab:blue",
-                 label="measured (2 stderr)")
+    ax2.errorbar(t, stats["corr"], yerr=stats["corr_stderr"], fmt="o", ms=3, color="tab:blue",
+                 label="measured")
     ax2.set_xlabel(r"$t$")
     ax2.set_ylabel(r"$\langle u_x(\mathbf{x},0)\,u_x(\mathbf{x},t)\rangle / u_{rms}^2$")
     ax2.set_title(rf"Eulerian time correlation, $\tau_f$ = {p.tau_f:g}")
     ax2.legend()
+    errorbars.label(ax2)
     return fig
 
 
@@ -289,7 +292,7 @@ def separation_figure(hist: dict, lam: float | None = None, n_show: int = 12) ->
             ax.plot(t, row / np.log(10), color=c, lw=0.4, alpha=0.5)
         mean, se = mean_stderr(logs, axis=0)
         ax.plot(t, mean / np.log(10), color=c, lw=2.2, label=rf"$\delta_0$ = {d0:.0e}: mean")
-        ax.fill_between(t, (mean - 2 * se) / np.log(10), (mean + 2 * se) / np.log(10), color=c, alpha=0.3)
+        ax.fill_between(t, (mean - se) / np.log(10), (mean + se) / np.log(10), color=c, alpha=0.3)
         if lam is not None:
             line = np.log(d0) + lam * t
             keep = line < 0.0
@@ -303,6 +306,7 @@ def separation_figure(hist: dict, lam: float | None = None, n_show: int = 12) ->
         title += rf"; dashed: $\ln\delta_0 + \lambda t$, $\lambda$ = {lam:.3f}"
     ax.set_title(title)
     ax.legend(fontsize=8, loc="lower right")
+    errorbars.label(ax, text="bands: \u00b11 s.e. of the mean over pairs (independent flows)")
     ax = axes[1]
     for j, (c, d0, logs) in enumerate(zip(colors, hist["delta0s"], hist["log_sep"])):
         dev = np.abs(logs - np.log(d0) - hist["log_tangent"])
@@ -341,7 +345,7 @@ def ftle_figure(gamma, lam: float | None = None, T_max: float = cv.T_MAX, horizo
         ax = axes[1]
         h = np.asarray(horizons)
         gm, gse = mean_stderr(gamma_T, axis=0)
-        ax.errorbar(h, gm, yerr=2 * gse, fmt="o-", ms=3, color="tab:blue", label=r"mean $\gamma_T$ (2 stderr)")
+        ax.errorbar(h, gm, yerr=gse, fmt="o-", ms=3, color="tab:blue", label=r"mean $\gamma_T$")
         if lam is not None:
             ax.axhline(lam, color="k", ls="--", lw=1, label=r"$\lambda$")
         ax.set_xlabel("T")
@@ -355,28 +359,30 @@ def ftle_figure(gamma, lam: float | None = None, T_max: float = cv.T_MAX, horizo
         lines = ax.get_legend_handles_labels()
         lines2 = ax2.get_legend_handles_labels()
         ax.legend(lines[0] + lines2[0], lines[1] + lines2[1], fontsize=8, loc="center right")
+        errorbars.label(ax)
     return fig
 
 
 def convergence_figure(conv: dict, lam: float | None = None, lam_se: float | None = None) -> plt.Figure:
-    """lambda against dt for each integrator (``lyapunov.convergence_study``), with 2-stderr bars."""
+    """lambda against dt for each integrator (``lyapunov.convergence_study``), with +-1 stderr bars and band."""
     fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
     dts = conv["dts"]
     for b, name in enumerate(conv["integrators"]):
         color, marker = _INTEGRATOR_STYLE.get(name, ("k", "o"))
         shift = 1 + 0.04 * (b - 1)
-        ax.errorbar(dts * shift, conv["lam"][:, b], yerr=2 * conv["stderr"][:, b], fmt=marker + "-", color=color,
+        ax.errorbar(dts * shift, conv["lam"][:, b], yerr=conv["stderr"][:, b], fmt=marker + "-", color=color,
                     ms=5, capsize=2, label=name)
     if lam is not None:
         ax.axhline(lam, color="k", ls="--", lw=0.8, label="default estimate")
         if lam_se is not None:
-            ax.axhspan(lam - 2 * lam_se, lam + 2 * lam_se, color="0.85")
+            ax.axhspan(lam - lam_se, lam + lam_se, color="0.85")
     ax.axvline(cv.DT, color="0.5", ls=":", lw=0.8)
     ax.set_xscale("log")
     ax.set_xlabel("dt")
     ax.set_ylabel(r"$\lambda$")
     ax.set_title(f"{conv['samples']} trajectories of {conv['time']:g} time units per point")
     ax.legend(fontsize=8)
+    errorbars.label(ax)
     return fig
 
 

@@ -15,6 +15,7 @@ import numpy as np
 from ..pareto import nondominated
 from ..theory import beta_c, lambda_c_estimate, linear_law
 from ..validation import check_finite, check_int, check_seed
+from . import errorbars
 
 __all__ = [
     "illustrative_points",
@@ -27,6 +28,8 @@ __all__ = [
     "time_budget_figure",
     "efficiency_figure",
     "bending_figure",
+    "hypervolume_figure",
+    "hypervolume_table",
     "code_label",
 ]
 
@@ -166,10 +169,11 @@ def heuristics_figure(study, ax=None, tau0_line: bool = True, label_front: bool 
     _draw_study(ax, study, tau0_line=tau0_line, label_front=label_front)
     ax.set_title(f"81 heuristics at tau = {study.tau:g} ({_budget(study)})", fontsize=10)
     ax.legend(loc="lower left", fontsize=8)
+    errorbars.label(ax)
     return fig
 
 
-def _draw_lines(ax, study, betas, beta=None):
+def _draw_lines(ax, study, betas, beta=None, min_label_share: float = 0.0):
     lines = study.lines(betas)
     best = study.best_codes(betas)
     for i in range(lines.shape[0]):
@@ -178,9 +182,12 @@ def _draw_lines(ax, study, betas, beta=None):
     ax.plot(betas, lines[study.passive_index], color=COLOR_PASSIVE, lw=2, label="passive (0000)", zorder=3)
     ax.plot(betas, lines[best, np.arange(betas.size)], color="black", lw=1.5, ls="--",
             label="best heuristic (upper envelope)", zorder=4)
-    # name each heuristic that is the best over an interval of beta, at the middle of its interval
+    # name each heuristic that is the best over an interval of beta, at the middle of its interval;
+    # intervals narrower than min_label_share of the range are left to the zoomed inset (labels would overlap)
     change = np.flatnonzero(np.diff(best)) + 1
     for lo, hi in zip(np.r_[0, change], np.r_[change, betas.size]):
+        if hi - lo < min_label_share * betas.size:
+            continue
         mid = (lo + hi - 1) // 2
         ax.annotate(code_label(study.codes[best[mid]]), (betas[mid], lines[best[mid], mid]), xytext=(0, 6),
                     textcoords="offset points", ha="center", fontsize=7,
@@ -203,12 +210,13 @@ def R_tot_lines_figure(study, betas=None, ax=None, beta: float | None = None, zo
     """
     betas = np.linspace(0.0, 1.5, 301) if betas is None else np.asarray(betas, dtype=float)
     fig, ax = _new_axes(ax, (7, 4.8))
-    _draw_lines(ax, study, betas, beta)
-    ax.set_title(f"<R_tot> vs beta, tau = {study.tau:g} ({_budget(study)})", fontsize=10)
-    ax.legend(loc="lower left", fontsize=8)
     best = study.best_codes(betas)
     change = np.flatnonzero(np.diff(best)) + 1
-    if zoom and change.size >= 2:
+    zoomed = zoom and change.size >= 2
+    _draw_lines(ax, study, betas, beta, min_label_share=0.12 if zoomed else 0.0)
+    ax.set_title(f"<R_tot> vs beta, tau = {study.tau:g} ({_budget(study)})", fontsize=10)
+    ax.legend(loc="lower left", fontsize=8)
+    if zoomed:
         lo, hi = betas[change[0]], betas[change[-1]]
         pad = 0.25 * (hi - lo) + 0.01
         fine = np.linspace(max(betas[0], lo - pad), min(betas[-1], hi + pad), 301)
@@ -238,6 +246,8 @@ def fronts_by_tau_figure(studies: dict, ax=None, tau0_line: bool = True):
         front = st.front
         color, marker = _TAU_COLORS[k % len(_TAU_COLORS)], _TAU_MARKERS[k % len(_TAU_MARKERS)]
         ax.plot(st.R_E, st.R_lambda, marker, color=color, ms=3, alpha=0.45, zorder=1)
+        ax.errorbar(st.R_E[front], st.R_lambda[front], xerr=st.R_E_stderr[front], yerr=st.R_lambda_stderr[front],
+                    fmt="none", ecolor=color, lw=0.7, alpha=0.8, zorder=2)
         _front_line(st.points, front, ax, color=color, lw=1, zorder=2)
         ax.plot(st.R_E[front], st.R_lambda[front], marker, mfc="white", mec=color, ms=7, zorder=3,
                 label=f"tau = {tau:g} (front: {len(front)} of 81)")
@@ -250,6 +260,7 @@ def fronts_by_tau_figure(studies: dict, ax=None, tau0_line: bool = True):
     text = "; ".join(f"{n:,} flows, seed {s}, {m}" for n, s, m in sorted(budgets))
     ax.set_title(f"Heuristic fronts for several tau ({text})", fontsize=10)
     ax.legend(loc="lower left", fontsize=8)
+    errorbars.label(ax)
     return fig
 
 
@@ -313,7 +324,8 @@ def tau_dt_fit_figure(study, fit, paired=None):
     ax_r.axhline(0, color="tab:red", lw=1)
     ax_r.set_xlabel(r"$\langle R_E\rangle$")
     ax_r.set_ylabel(r"residual $\langle R_\lambda\rangle$ - fit")
-    ax_r.set_title("residuals (error bars: paired stderr vs passive)", fontsize=10)
+    ax_r.set_title("residuals from the fit", fontsize=10)
+    errorbars.label(ax_r, paired=True)
     return fig
 
 
@@ -348,6 +360,7 @@ def time_budget_figure(budget, codes, lam: float, order=None):
     ax_c.set(xlabel=r"estimate $\lambda - f(2T_2+T_1)/T_{max}$", ylabel=r"measured $\lambda_c = -\langle R_\lambda\rangle$")
     ax_c.legend(loc="upper left", fontsize=8)
     ax_c.set_title(f"lambda_c: estimate (lambda = {lam:.3f}) vs measurement", fontsize=10)
+    errorbars.label(ax_c)
     return fig
 
 
@@ -377,10 +390,11 @@ def efficiency_figure(taus, efficiencies: dict, lam: float, memory=None, n_flows
     ax.legend(loc="lower left", fontsize=8)
     ax.set_title("swimming efficiency vs decision time" + (f" ({n_flows:,} flows)" if n_flows else ""),
                  fontsize=10)
+    errorbars.label(ax, paired=True)
     if memory is not None:
         ax2 = axes[0, 1]
         s = lam * memory.lags
-        ax2.fill_between(s, memory.alignment - 2 * memory.alignment_err, memory.alignment + 2 * memory.alignment_err,
+        ax2.fill_between(s, memory.alignment - memory.alignment_err, memory.alignment + memory.alignment_err,
                          color="tab:green", alpha=0.3, lw=0)
         ax2.plot(s, memory.alignment, color="tab:green", label=r"$\langle n(t)\cdot n(t+s)\rangle$")
         ax2.plot(s, memory.push, color="black",
@@ -391,7 +405,21 @@ def efficiency_figure(taus, efficiencies: dict, lam: float, memory=None, n_flows
         ax2.set(xlabel=r"$\lambda s$", ylabel="memory")
         ax2.legend(loc="upper right", fontsize=8)
         ax2.set_title(f"memory of the separation direction ({memory.n_flows:,} passive flows)", fontsize=10)
+        errorbars.label(ax2)
     return fig
+
+
+def _beta_stars(st):
+    """(beta*, its stderr, beta of naive = passive, its stderr) of one study; see :func:`bending_figure`."""
+    ev = st.evaluation
+    gain = ev.R_lambda - ev.R_lambda[st.passive_index]        # per flow, paired with passive
+    swims = np.flatnonzero(st.R_E < 0)
+    ratios = (st.R_lambda[swims] - st.R_lambda[st.passive_index]) / -st.R_E[swims]
+    i = swims[int(np.argmax(ratios))]
+    b_star, se_star = errorbars.ratio_stderr(gain[i], -ev.R_E[i])
+    n = st.naive_index
+    b_naive, se_naive = errorbars.ratio_stderr(gain[n], -ev.R_E[n])
+    return b_star, se_star, b_naive, se_naive
 
 
 def bending_figure(studies: dict):
@@ -399,16 +427,18 @@ def bending_figure(studies: dict):
 
     Left: x = -<R_E> / (2 lam_norm), the share of the naive policy's energy;
     y = (<R_lambda> - <R_lambda>_passive) / (2 f), the gain in units of the naive
-    gain at tau -> 0.  The tau -> 0 law is the diagonal y = x.  Right:
-    beta* = max_i gain_i / (-<R_E>_i), the largest beta at which some swimming
-    heuristic beats the passive one, and the beta at which naive and passive tie;
-    both equal beta_c = f / lam_norm on the line.
+    gain at tau -> 0.  The tau -> 0 law is the diagonal y = x.  Error bars: +-1
+    stderr of x and of the paired gain.  Right: beta* = max_i gain_i / (-<R_E>_i),
+    the largest beta at which some swimming heuristic beats the passive one, and
+    the beta at which naive and passive tie, each with the delta-method stderr of
+    its ratio of means (:func:`lagpair.plots.errorbars.ratio_stderr`; for beta*,
+    that of the maximizing heuristic); both equal beta_c = f / lam_norm on the line.
     """
     if not studies:
         raise ValueError("studies must hold at least one HeuristicStudy")
     taus = sorted(studies)
     fig, (ax, ax_b) = plt.subplots(1, 2, figsize=(11, 4.4), layout="constrained")
-    beta_star, beta_naive = [], []
+    stars = []
     colors = plt.get_cmap("viridis")(np.linspace(0.0, 0.9, len(taus)))
     for k, tau in enumerate(taus):
         st = studies[tau]
@@ -417,28 +447,71 @@ def bending_figure(studies: dict):
         x = -st.R_E / (2 * p.lam_norm)
         y = gain / (2 * p.f)
         front = st.front[np.argsort(x[st.front])]
+        x_se = st.R_E_stderr[front] / (2 * p.lam_norm)
+        y_se = np.array([st.evaluation.paired_difference(i, st.passive_index, what="R_lambda")[1]
+                         for i in front]) / (2 * p.f)
         color, marker = colors[k], _TAU_MARKERS[k % len(_TAU_MARKERS)]
-        ax.plot(x[front], y[front], marker + "-", color=color, ms=4, lw=1, mfc="white", label=f"tau = {tau:g}")
-        swims = st.R_E < 0
-        beta_star.append(np.max(gain[swims] / -st.R_E[swims]))
-        beta_naive.append(gain[st.naive_index] / -st.R_E[st.naive_index])
+        ax.errorbar(x[front], y[front], xerr=x_se, yerr=y_se, fmt=marker + "-", color=color, ms=4, lw=1,
+                    mfc="white", elinewidth=0.7, label=f"tau = {tau:g}")
+        stars.append(_beta_stars(st))
     ax.plot([0, 1], [0, 1], "k--", lw=1, label=r"$\tau\to 0$ law")
     ax.set(xlabel=r"energy share $-\langle R_E\rangle / (2\lambda_{norm})$",
            ylabel=r"gain $(\langle R_\lambda\rangle - \langle R_\lambda\rangle_{passive}) / (2f)$",
            xlim=(-0.02, 1.02), ylim=(-0.02, 1.05))
     ax.legend(loc="upper left", fontsize=7, ncols=2)
+    errorbars.label(ax, paired=True)
     first = studies[taus[0]]
     flows = sorted({s.n_flows for s in studies.values()})
     ax.set_title(f"heuristic fronts in units of the tau -> 0 line ({' or '.join(f'{n:,}' for n in flows)} flows)",
                  fontsize=10)
     lam = _uncontrolled_exponent(first)
     lt = lam * np.asarray(taus)
-    ax_b.plot(lt, beta_star, "o-", color="black", label=r"$\beta^*$: best swimming heuristic = passive")
-    ax_b.plot(lt, beta_naive, "s-", color=COLOR_NAIVE, label="naive = passive")
+    b_star, se_star, b_naive, se_naive = (np.array(v) for v in zip(*stars))
+    ax_b.errorbar(lt, b_star, yerr=se_star, fmt="o-", color="black", ms=5, capsize=2,
+                  label=r"$\beta^*$: best swimming heuristic = passive")
+    ax_b.errorbar(lt, b_naive, yerr=se_naive, fmt="s-", color=COLOR_NAIVE, ms=4, capsize=2,
+                  label="naive = passive")
     ax_b.axhline(beta_c(first.params.f, first.params.lam_norm), color="0.5", ls="--", lw=1,
                  label=r"$\beta_c = f/\lambda_{norm}$")
     ax_b.axvline(1.0, color="0.5", lw=0.8)
     ax_b.set(xscale="log", xlabel=rf"$\lambda\tau$ ($\lambda$ = {lam:.3f})", ylabel=r"$\beta$", ylim=(0, 0.6))
     ax_b.legend(loc="lower left", fontsize=8)
+    errorbars.label(ax_b, paired=True)
     ax_b.set_title("above these beta, not swimming is best", fontsize=10)
+    return fig
+
+
+def hypervolume_table(studies: dict, reference, n_batches: int = 8) -> dict:
+    """{tau: (hypervolume, stderr)} of the 81 heuristics of each study above ``reference`` = (R_lambda, R_E).
+
+    The stderr is the spread over ``n_batches`` independent batches of the
+    study's flows (:func:`lagpair.plots.errorbars.hypervolume_stderr`).
+    """
+    out = {}
+    for tau in sorted(studies):
+        ev = studies[tau].evaluation
+        hv, se, _ = errorbars.hypervolume_stderr(ev.R_lambda, ev.R_E, reference, n_batches)
+        out[tau] = (hv, se)
+    return out
+
+
+def hypervolume_figure(studies: dict, reference, normalize: float | None = None, n_batches: int = 8):
+    """Hypervolume of the 81 heuristics against tau, with +-1 stderr bars from independent batches of flows.
+
+    ``reference`` = (R_lambda, R_E), the lower-left corner of Eq. (eq-ch4-hypervolume);
+    ``normalize``: divide by this hypervolume (e.g. that of the tau -> 0 line).
+    The stderr is that of :func:`hypervolume_table`.
+    """
+    table = hypervolume_table(studies, reference, n_batches)
+    taus = np.array(sorted(table))
+    hv, se = (np.array(v) for v in zip(*(table[t] for t in taus)))
+    scale = 1.0 if normalize is None else float(normalize)
+    fig, ax = plt.subplots(figsize=(5.5, 3.8), layout="constrained")
+    ax.errorbar(taus, hv / scale, yerr=se / scale, fmt="o-", ms=5, capsize=3, color="black")
+    flows = sorted({s.n_flows for s in studies.values()})
+    ax.set(xscale="log", xlabel=r"$\tau$",
+           ylabel="hypervolume" + ("" if normalize is None else r" / that of the $\tau\to 0$ line"))
+    ax.set_title(f"81 heuristics, {' or '.join(f'{n:,}' for n in flows)} flows; reference "
+                 f"({reference[1]:.2f}, {reference[0]:.3f})", fontsize=9)
+    errorbars.label(ax, text=f"bars: \u00b11 s.e., from {n_batches} independent batches of flows")
     return fig
