@@ -1,0 +1,133 @@
+"""Cheap textual checks on every notebook of the book, on its sources and its stored outputs.
+
+* no C0 control character (nor DEL) anywhere except the newline, and the tab
+  only in code: a LaTeX command typed in a Python string without escaping
+  (``"\\tau"`` written as ``"\tau"``) turns into a TAB, ``"\beta"`` into a
+  backspace, and the page silently shows nonsense;
+* code lines no longer than 88 characters, so that no code cell scrolls
+  sideways in the HTML book;
+* every ``{glue:text}`` (and ``{glue}``) key used in prose is glued by a code
+  cell of the same notebook, so that each number in prose comes from the
+  computation;
+* a cell whose output is only pass/fail checks (every line ends in True or
+  False) is a test for nbval, not reading matter: it is tagged ``remove-cell``
+  (executed, and compared by nbval, but not shown);
+* the introduction's chapter table lists every chapter of ``_toc.yml``.
+"""
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+NOTEBOOKS = sorted((ROOT / "book").glob("*.ipynb"))
+MAX_CODE_LINE = 88
+# chapters whose code cells still have longer lines (edited on another branch); remove once they comply
+LONG_LINES_PENDING = {"07_morl_results.ipynb", "08_policy_search.ipynb"}
+
+CONTROL = re.compile(r"[\x00-\x08\x0b-\x1f\x7f]")   # C0 controls and DEL, except \t (0x09) and \n (0x0a)
+GLUE_ROLE = re.compile(r"\{glue(?::text|:any)?\}`([A-Za-z0-9_]+)")
+GLUE_CALL = re.compile(r"""glue\(\s*(?:f?["']([A-Za-z0-9_{}]+)["']|(\w+))""")
+CHECK_LINE = re.compile(r"\b(True|False)\s*$")
+
+
+def _cells(path):
+    return json.loads(path.read_text(encoding="utf-8"))["cells"]
+
+
+def _text(value) -> str:
+    return "".join(value) if isinstance(value, list) else str(value)
+
+
+def _outputs(cell):
+    """The text of each output of a code cell (stream text, text/* and application/json-free data)."""
+    for out in cell.get("outputs", []):
+        if "text" in out:
+            yield _text(out["text"])
+        for mime, data in out.get("data", {}).items():
+            if mime.startswith("text/"):
+                yield _text(data)
+        if out.get("output_type") == "error":
+            yield "\n".join(out.get("traceback", []))
+
+
+def _ids(paths):
+    return [p.name for p in paths]
+
+
+def test_there_are_notebooks():
+    assert len(NOTEBOOKS) >= 6
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=_ids(NOTEBOOKS))
+def test_no_control_characters(path):
+    bad = []
+    for k, cell in enumerate(_cells(path)):
+        source = _text(cell["source"])
+        pattern = CONTROL if cell["cell_type"] == "code" else re.compile(CONTROL.pattern[:-1] + r"\t]")
+        for m in pattern.finditer(source):
+            bad.append(f"cell {k} ({cell['cell_type']}) source: {source[max(0, m.start() - 20):m.end() + 20]!r}")
+        for text in _outputs(cell):
+            for m in re.finditer(r"[\x00-\x08\x0b-\x1f\x7f]", text):
+                bad.append(f"cell {k} output: {text[max(0, m.start() - 20):m.end() + 20]!r}")
+    assert not bad, "\n".join(bad)
+
+
+def test_no_control_characters_in_markdown_pages():
+    for page in sorted((ROOT / "book").glob("*.md")):
+        text = page.read_text(encoding="utf-8")
+        assert not re.search(r"[\x00-\x09\x0b-\x1f\x7f]", text), page.name
+
+
+CHECKED = [p for p in NOTEBOOKS if p.name not in LONG_LINES_PENDING]
+
+
+@pytest.mark.parametrize("path", CHECKED, ids=_ids(CHECKED))
+def test_code_lines_fit_the_page(path):
+    long = [(k, len(line), line[:40]) for k, cell in enumerate(_cells(path)) if cell["cell_type"] == "code"
+            for line in _text(cell["source"]).split("\n") if len(line) > MAX_CODE_LINE]
+    assert not long, f"code lines longer than {MAX_CODE_LINE} characters (cell, length, start): {long}"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=_ids(NOTEBOOKS))
+def test_every_glued_key_in_prose_is_glued(path):
+    cells = _cells(path)
+    used = {key for c in cells if c["cell_type"] == "markdown" for key in GLUE_ROLE.findall(_text(c["source"]))}
+    glued, patterns = set(), []
+    for c in cells:
+        if c["cell_type"] != "code":
+            continue
+        for literal, _name in GLUE_CALL.findall(_text(c["source"])):
+            if literal and "{" in literal:         # an f-string key: glue(f"ch_{x}", ...)
+                patterns.append(re.compile(re.sub(r"\{[^}]*\}", r"[A-Za-z0-9_.]+", literal) + "$"))
+            elif literal:
+                glued.add(literal)
+            else:                                  # glue(key, ...) with a variable: the cell's string literals
+                glued.update(re.findall(r"""["']([A-Za-z0-9_]+)["']""", _text(c["source"])))
+    missing = sorted(k for k in used - glued if not any(p.match(k) for p in patterns))
+    assert not missing, f"keys used in prose but never glued: {missing}"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=_ids(NOTEBOOKS))
+def test_pure_check_cells_are_hidden(path):
+    shown = []
+    for k, cell in enumerate(_cells(path)):
+        if cell["cell_type"] != "code":
+            continue
+        lines = [line for text in _outputs(cell) for line in text.splitlines() if line.strip()]
+        tags = set(cell.get("metadata", {}).get("tags", []))
+        hidden = "remove-cell" in tags or {"remove-input", "remove-output"} <= tags
+        if lines and all(CHECK_LINE.search(line) for line in lines) and not hidden:
+            shown.append(k)
+    assert not shown, f"cells that only print True/False checks but are shown in the HTML: {shown}"
+
+
+def test_the_introduction_lists_every_chapter():
+    toc = (ROOT / "_toc.yml").read_text(encoding="utf-8")
+    files = re.findall(r"file:\s*book/(\S+)", toc)
+    intro = (ROOT / "book" / "intro.md").read_text(encoding="utf-8")
+    missing = [f for f in files if f"{{doc}}`{f}`" not in intro]
+    assert files and not missing, f"chapters of _toc.yml missing from the introduction's table: {missing}"
