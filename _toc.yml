@@ -1,11 +1,16 @@
 format: jb-book
 root: book/intro
-chapters:
-  - file: book/01_flow
-  - file: book/02_lagrangian_chaos
-  - file: book/03_control_problem
-  - file: book/04_heuristics_pareto
-  - file: book/05_tau_to_zero
-  - file: book/06_q_learning
-  - file: book/07_morl_results
-  - file: book/08_policy_search
+parts:
+  - caption: Chapters
+    chapters:
+      - file: book/01_flow
+      - file: book/02_lagrangian_chaos
+      - file: book/03_control_problem
+      - file: book/04_heuristics_pareto
+      - file: book/05_tau_to_zero
+      - file: book/06_q_learning
+      - file: book/07_morl_results
+      - file: book/08_policy_search
+  - caption: Appendix
+    chapters:
+      - file: book/A1_open_choices
