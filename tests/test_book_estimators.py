@@ -79,3 +79,17 @@ def test_figures_with_error_bars_state_the_convention():
         plt.close(fig)
     table = pareto.hypervolume_table(studies, ref)
     assert all(se > 0 for _, se in table.values())
+
+
+def test_generalized_exponent_of_gaussian_exponents():
+    from lagpair.plots.flow import generalized_exponent
+
+    rng = np.random.default_rng(3)
+    m, sd, T = 1.4, 0.25, 5.5
+    g = m + sd * rng.standard_normal(200_000)
+    L1, se = generalized_exponent(g, T, 1.0)
+    assert L1 == pytest.approx(m + sd**2 * T / 2, abs=4 * se) and se > 0
+    assert generalized_exponent(g, T, 0.0)[0] == pytest.approx(0.0, abs=1e-12)
+    assert generalized_exponent(g, T, 1.0)[0] > g.mean()
+    with pytest.raises(ValueError, match="T"):
+        generalized_exponent(g, -1.0)

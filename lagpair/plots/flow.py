@@ -35,6 +35,7 @@ __all__ = [
     "animation_html",
     "flow_statistics",
     "statistics_figure",
+    "generalized_exponent",
     "tracers_figure",
     "separation_figure",
     "ftle_figure",
@@ -211,6 +212,28 @@ def flow_statistics(params: FlowParams = FlowParams(), samples: int = 4000, seed
     return {"rows": rows, "lags": lags * params.dt, "corr": corr, "corr_stderr": corr_se,
             "corr_promise": np.exp(-lags * params.dt / params.tau_f), "max_abs_trace": float(np.abs(trace).max()),
             "samples": samples, "points": points, "seed": seed, "params": params}
+
+
+def generalized_exponent(gamma, T: float, q: float = 1.0) -> tuple[float, float]:
+    """(L_T(q), stderr): the finite-time generalized Lyapunov exponent of order q from FTLE samples.
+
+    L_T(q) = (1/T) ln < exp(q T gamma_T) > = (1/T) ln < [delta(T)/delta(0)]^q >, with
+    ``gamma`` the finite-time exponents gamma_T of independent pairs over the time T
+    (chapter 2).  L_T(0) = 0, dL/dq at q = 0 is the mean of gamma_T, and L_T(1) >= that
+    mean (Jensen); for Gaussian gamma_T of variance v, L_T(q) = q <gamma_T> + q^2 v T / 2.
+    The stderr is first order (delta method: stderr of the mean of exp(q T gamma) over
+    that mean, over T); the estimate is dominated by the fastest pairs, so for large
+    q T its error is larger than this first-order value suggests.
+    """
+    g = np.asarray(gamma, dtype=float)
+    if g.ndim != 1 or g.size < 2:
+        raise ValueError("gamma must be a 1-d array of at least 2 finite-time exponents")
+    T = check_positive("T", T)
+    x = q * T * g
+    shift = x.max()                      # ln <e^x> computed without overflow
+    w = np.exp(x - shift)
+    mean, se = mean_stderr(w)
+    return float((np.log(mean) + shift) / T), float(se / mean / T)
 
 
 def statistics_figure(stats: dict) -> plt.Figure:
