@@ -30,7 +30,7 @@ LONG_LINES_PENDING = {"07_morl_results.ipynb", "08_policy_search.ipynb"}
 
 CONTROL = re.compile(r"[\x00-\x08\x0b-\x1f\x7f]")   # C0 controls and DEL, except \t (0x09) and \n (0x0a)
 GLUE_ROLE = re.compile(r"\{glue(?::text|:any)?\}`([A-Za-z0-9_]+)")
-GLUE_CALL = re.compile(r"""glue\(\s*(?:f?["']([A-Za-z0-9_{}]+)["']|(\w+))""")
+GLUE_CALL = re.compile(r"""glue\(\s*(?:f?["']([^"']+)["']|(\w+))""")
 CHECK_LINE = re.compile(r"\b(True|False)\s*$")
 
 
