@@ -26,10 +26,10 @@ ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((ROOT / "book").glob("*.ipynb"))
 MAX_CODE_LINE = 88
 # chapters whose code cells still have longer lines (edited on another branch); remove once they comply
-LONG_LINES_PENDING = {"07_morl_results.ipynb", "08_policy_search.ipynb"}
+LONG_LINES_PENDING = set()
 
 CONTROL = re.compile(r"[\x00-\x08\x0b-\x1f\x7f]")   # C0 controls and DEL, except \t (0x09) and \n (0x0a)
-GLUE_ROLE = re.compile(r"\{glue(?::text|:any)?\}`([A-Za-z0-9_]+)")
+GLUE_ROLE = re.compile(r"\{glue(?::text|:any|:md)?\}`([A-Za-z0-9_]+)")
 GLUE_CALL = re.compile(r"""glue\(\s*(?:f?["']([^"']+)["']|(\w+))""")
 CHECK_LINE = re.compile(r"\b(True|False)\s*$")
 
