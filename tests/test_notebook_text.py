@@ -102,7 +102,8 @@ def test_every_glued_key_in_prose_is_glued(path):
             continue
         for literal, _name in GLUE_CALL.findall(_text(c["source"])):
             if literal and "{" in literal:         # an f-string key: glue(f"ch_{x}", ...)
-                patterns.append(re.compile(re.sub(r"\{[^}]*\}", r"[A-Za-z0-9_.]+", literal) + "$"))
+                pieces = re.split(r"\{[^}]*\}?", literal)   # the literal text between placeholders
+                patterns.append(re.compile("[A-Za-z0-9_.]+".join(map(re.escape, pieces)) + "$"))
             elif literal:
                 glued.add(literal)
             else:                                  # glue(key, ...) with a variable: the cell's string literals
