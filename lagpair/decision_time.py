@@ -73,19 +73,32 @@ def improvement(grid) -> dict:
     return {"taus": np.array(taus), "betas": betas, "diff": diff, "stderr": se, "z": z}
 
 
-def learning_pays(grid, z: float = 3.0) -> dict:
-    """The taus where the best learned policy beats the best heuristic by more than ``z`` paired stderr at some
-    beta; the largest improvement at each tau (with its beta and stderr); and 1/lambda, lambda = -<R_lambda>
-    of passive on the test flows of the grid's studies (the same uncontrolled flow at every tau)."""
+def learning_pays(grid, z: float = 3.0, relative: float = 0.01) -> dict:
+    """Where learning pays over the grid {tau: Study}, on the test flows.
+
+    Per tau: the largest gain best learned - best heuristic over the betas (with its stderr and beta), that
+    gain relative to |<R_tot>| of the best heuristic there, and the betas where learning *loses* beyond ``z``
+    paired stderr.  "resolved": the taus where some gain exceeds ``z`` stderr; "pays": those where, in
+    addition, it exceeds ``relative`` of |<R_tot>| (a gain that matters, not only one that is measurable);
+    "range" the smallest and largest tau of "pays".  "lambda": -<R_lambda> of passive (the exponent of the
+    uncontrolled flow, the same at every tau), "lyapunov_time" 1/lambda.
+    """
     imp = improvement(grid)
-    pays = [float(t) for t, row in zip(imp["taus"], imp["z"]) if (row > z).any()]
+    taus, betas = imp["taus"], imp["betas"]
     best = imp["diff"].argmax(axis=1)
-    rows = np.arange(imp["taus"].size)
-    lam = np.array([-grid[t].test.heuristic_mean[PASSIVE_ROW, 0] for t in imp["taus"]])
-    return {"z": z, "taus": imp["taus"].tolist(), "pays": pays,
+    rows = np.arange(taus.size)
+    base = np.array([abs(grid[t].heuristic_R_tot(betas[b])[0][grid[t].best_heuristic(b)])
+                     for t, b in zip(taus, best)])
+    rel = imp["diff"][rows, best] / base
+    resolved = [float(t) for t, row in zip(taus, imp["z"]) if (row > z).any()]
+    pays = [float(t) for t, row, r in zip(taus, imp["z"], rel) if (row > z).any() and r > relative]
+    lam = np.array([-grid[t].test.heuristic_mean[PASSIVE_ROW, 0] for t in taus])
+    return {"z": z, "relative_threshold": relative, "taus": taus.tolist(), "resolved": resolved, "pays": pays,
             "range": (min(pays), max(pays)) if pays else None,
             "max_diff": imp["diff"][rows, best].tolist(), "max_stderr": imp["stderr"][rows, best].tolist(),
-            "max_beta": imp["betas"][best].tolist(), "lambda": float(lam.mean()), "lyapunov_time": float(1 / lam.mean())}
+            "max_beta": betas[best].tolist(), "max_relative": rel.tolist(),
+            "losses": [[float(b) for b, zz in zip(betas, row) if zz < -z] for row in imp["z"]],
+            "lambda": float(lam.mean()), "lyapunov_time": float(1 / lam.mean())}
 
 
 def front_of(points) -> np.ndarray:
