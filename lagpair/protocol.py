@@ -523,7 +523,7 @@ def provenance(command: str | None = None) -> dict:
 
 
 def run_study(config: StudyConfig | None = None, cache=None, scheduler=None, progress: bool = False,
-              command: str | None = None) -> Study:
+              command: str | None = None, record: dict | None = None) -> Study:
     """Sec. 3's protocol at one tau, as tasks: ``config.seeds`` learning runs of ``config.episodes`` episodes for
     every beta, then the validation of every learned policy with the 81 heuristics on ``config.validate``
     selection flows, which choose the best run of each beta, and on as many independent test flows, which
@@ -536,7 +536,7 @@ def run_study(config: StudyConfig | None = None, cache=None, scheduler=None, pro
     ``distributed.Client``), on a Dask cluster; with ``cache`` (a folder) each finished task is stored
     there as it completes and a study started again with the same folder recomputes only the missing ones.
     The numbers do not depend on any of this.  ``progress``: tqdm bars; ``command``: recorded in the
-    provenance.
+    provenance, which is taken now (or is ``record``, the provenance of a command that runs several studies).
     """
     config = StudyConfig() if config is None else config
     if not isinstance(config, StudyConfig):
@@ -545,7 +545,7 @@ def run_study(config: StudyConfig | None = None, cache=None, scheduler=None, pro
     curve_bin = config.bin_width
     check_study_memory(config)
     store = TaskStore(cache, config.to_dict()).open() if cache is not None else {}
-    record = provenance(command)  # the code and the machine at the start: what runs is what was loaded then
+    record = dict(provenance(command) if record is None else record)  # at the start: what runs is what was loaded
     client = connect(scheduler) if isinstance(scheduler, str) else scheduler  # unreachable: refused now
     get = store.load if isinstance(store, TaskStore) else store.__getitem__
     where = None if client is None else str(client.scheduler.address)

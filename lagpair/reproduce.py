@@ -106,11 +106,11 @@ def _heuristics_task(params, seed, stream, first, count) -> dict:
 
 
 def heuristic_moments(config: StudyConfig, taus=HEURISTIC_TAUS, cache=None, scheduler=None, progress=False,
-                      command=None) -> HeuristicMoments:
+                      command=None, record=None) -> HeuristicMoments:
     """The 81 heuristics at every tau of ``taus`` on the selection and test flows of ``config`` (tasks, resumable
     in ``cache`` like a study's)."""
     store = TaskStore(cache, {"heuristics": config.to_dict(), "taus": list(taus)}).open() if cache else {}
-    record = provenance(command)
+    record = dict(provenance(command) if record is None else record)
     get = store.load if isinstance(store, TaskStore) else store.__getitem__
     tasks, names = {}, {}
     for t, tau in enumerate(taus):
@@ -149,6 +149,7 @@ def reproduce(scale: str = "book", out=None, cache=None, jobs: int = -1, schedul
     heur_config = SCALES[scale](jobs=jobs, **changes)
     TaskStore(cache / "heuristics", {"heuristics": heur_config.to_dict(), "taus": list(HEURISTIC_TAUS)}).open()
     client = connect(scheduler) if isinstance(scheduler, str) else scheduler
+    record = provenance(command)  # once, when the command starts: the code every file of it comes from
     files, timings = [], {}
     t0 = time.perf_counter()
     try:
@@ -156,13 +157,13 @@ def reproduce(scale: str = "book", out=None, cache=None, jobs: int = -1, schedul
         for tau, config in sorted(configs.items(), key=lambda item: (item[0] != StudyConfig().tau, item[0])):
             t = time.perf_counter()
             study: Study = run_study(config, cache=stores[tau].folder, scheduler=client, progress=progress,
-                                     command=command)
+                                     record=record)
             study.provenance["wall_s"] = round(time.perf_counter() - t, 1)
             files.append(str(study.save(paths[tau])))
             timings[f"morl_tau{tau:g}_s"] = round(time.perf_counter() - t, 1)
         t = time.perf_counter()
         hm = heuristic_moments(heur_config, HEURISTIC_TAUS, cache=cache / "heuristics", scheduler=client,
-                               progress=progress, command=command)
+                               progress=progress, record=record)
         hm.provenance["wall_s"] = round(time.perf_counter() - t, 1)
         files.append(str(hm.save(heur_path)))
         timings["heuristics_s"] = round(time.perf_counter() - t, 1)
