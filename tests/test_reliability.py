@@ -470,8 +470,9 @@ def test_signal_during_a_long_run(signum, status, tmp_path, good_file):
 
 @pytest.mark.slow
 def test_sigkill_during_a_long_run_leaves_the_earlier_file_intact(tmp_path, good_file):
-    """SIGKILL cannot be caught: nothing is written until the study is done, so the earlier --out file and its
-    folder are exactly as they were (no partial file, no temporary left)."""
+    """SIGKILL cannot be caught: the --out file is written only when the study is done, so the earlier file is
+    exactly as it was and no partial or temporary file is left; what was finished is in the task folder
+    next to it (--out with .tasks), complete files only (tests/test_tasks.py resumes from it)."""
     before = good_file.read_bytes()
     listing = sorted(p.name for p in good_file.parent.iterdir())
     proc = subprocess.Popen([sys.executable, "-m", "lagpair", "study", "--episodes", "200000", "--seeds", "1",
@@ -482,7 +483,10 @@ def test_sigkill_during_a_long_run_leaves_the_earlier_file_intact(tmp_path, good
     proc.communicate(timeout=60)
     assert proc.returncode == -signal.SIGKILL
     assert good_file.read_bytes() == before
-    assert sorted(p.name for p in good_file.parent.iterdir()) == listing
+    assert sorted(p.name for p in good_file.parent.iterdir()) == sorted(listing + ["good.tasks"])
+    cache = good_file.parent / "good.tasks"
+    assert (cache / "config.json").is_file()
+    assert all(p.suffix == ".npz" and not p.name.startswith(".") for p in (cache / "tasks").iterdir())
 
 
 @pytest.mark.slow
