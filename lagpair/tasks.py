@@ -86,6 +86,8 @@ class TaskStore:
             except OSError as err:
                 fail("cache", f"must be a folder where files can be written ({err.strerror})", str(self.folder))
         self.tasks.mkdir(exist_ok=True)
+        for stale in self.tasks.glob(".*.tmp"):  # a write cut by a kill: never a result, the task is redone
+            stale.unlink(missing_ok=True)
         self._keys = set()
         for path in sorted(self.tasks.glob("*.npz")):
             self._read(path)  # a truncated or corrupt file is reported now, not after hours of work

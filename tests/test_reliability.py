@@ -486,7 +486,8 @@ def test_sigkill_during_a_long_run_leaves_the_earlier_file_intact(tmp_path, good
     assert sorted(p.name for p in good_file.parent.iterdir()) == sorted(listing + ["good.tasks"])
     cache = good_file.parent / "good.tasks"
     assert (cache / "config.json").is_file()
-    assert all(p.suffix == ".npz" and not p.name.startswith(".") for p in (cache / "tasks").iterdir())
+    # a temporary file may be left only if the kill fell inside a write; the next run removes it
+    assert all(p.suffix == ".npz" for p in (cache / "tasks").iterdir() if not p.name.endswith(".tmp"))
 
 
 @pytest.mark.slow

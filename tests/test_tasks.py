@@ -103,7 +103,7 @@ def test_killed_study_resumes_and_ends_with_the_same_file(tmp_path):
     after = {p.name: (p.stat().st_ino, p.stat().st_mtime_ns) for p in tasks.glob("*.npz")}
     assert all(after[name] == stamp for name, stamp in done.items())
     assert sorted(after) == sorted(p.name for p in (tmp_path / "ref_cache" / "tasks").glob("*.npz"))
-    assert not list(tasks.glob(".*.tmp"))  # no temporary file left but the one the kill may have cut
+    assert not list(tasks.glob(".*.tmp"))  # a write the kill may have cut is removed when the study restarts
     assert out.read_bytes() == ref.read_bytes()  # the same bytes (no timings, no provenance)
 
 
