@@ -132,3 +132,4 @@ def test_the_introduction_lists_every_chapter():
     intro = (ROOT / "book" / "intro.md").read_text(encoding="utf-8")
     missing = [f for f in files if f"{{doc}}`{f}`" not in intro]
     assert files and not missing, f"chapters of _toc.yml missing from the introduction's table: {missing}"
+

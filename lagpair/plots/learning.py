@@ -131,15 +131,25 @@ def _front(study):
 
 
 def _beta_labels(ax, x, y, betas):
-    """Label each best point with its beta; labels of points closer than a label's size go to alternate sides."""
-    span = np.ptp(np.concatenate([x, [0.0]])) or 1.0
-    order = np.argsort(x)
-    side = 1
-    for i, b in enumerate(order):
-        near = i > 0 and abs(x[b] - x[order[i - 1]]) < 0.04 * span
+    """Label each best point with its beta: betas sharing a point share one label ("0.8, 1"); labels of points
+    closer than a label's size go to alternate sides, so that none hides another."""
+    groups = []
+    for i in np.argsort(x):
+        if groups and np.isclose(x[i], x[groups[-1][0]]) and np.isclose(y[i], y[groups[-1][0]]):
+            groups[-1].append(i)
+        else:
+            groups.append([i])
+    span_x = np.ptp(np.concatenate([x, [0.0]])) or 1.0
+    span_y = np.ptp(y) or 1.0
+    side, prev = 1, None
+    for g in groups:
+        i = g[0]
+        near = prev is not None and abs(x[i] - x[prev]) < 0.06 * span_x and abs(y[i] - y[prev]) < 0.06 * span_y
         side = -side if near else 1
-        ax.annotate(f"{betas[b]:g}", (x[b], y[b]), xytext=(5, 5 if side > 0 else -11), textcoords="offset points",
-                    fontsize=7)
+        ax.annotate(", ".join(f"{betas[j]:g}" for j in sorted(g, key=lambda j: betas[j])), (x[i], y[i]),
+                    xytext=(6, 6) if side > 0 else (-8, -13), textcoords="offset points", fontsize=7,
+                    ha="left" if side > 0 else "right")
+        prev = i
 
 
 def front_figure(study, lam: float | None = None, figsize=(8.5, 6)):
