@@ -230,7 +230,7 @@ def R_tot_vs_beta_figure(study, ax=None, highlight=(), figsize=(7, 5)):
     best = study.test.R_tot[study.best_run, np.arange(study.betas.size)]
     se = study.test.R_tot_stderr[study.best_run, np.arange(study.betas.size)]
     ax.errorbar(study.betas, best, yerr=se, fmt="o", color=COLOR_LEARNED, mec="k", mew=0.5, ms=7, zorder=3,
-                label="best learned")
+                label="best learned (+- 1 stderr, test flows)")
     for i, b in enumerate(highlight):
         ax.plot(study.betas[b], best[b], "o", ms=16, mfc="none", mec="k", zorder=4)
         ax.annotate("abcdefgh"[i], (study.betas[b], best[b]), xytext=(8, 8), textcoords="offset points")
