@@ -457,9 +457,12 @@ def test_same_command_same_bytes(tmp_path):
 def test_signal_during_a_long_run(signum, status, tmp_path, good_file):
     """Interrupt a long study: one line, status 130/143, the earlier --out file byte-identical."""
     before = good_file.read_bytes()
+    # the child starts with SIGINT at its default: a runner started in the background (`cmd &`) ignores
+    # SIGINT, and Python then keeps ignoring it, as a background job should
     proc = subprocess.Popen([sys.executable, "-m", "lagpair", "study", "--episodes", "200000", "--seeds", "1",
                              "--jobs", "1", "--out", str(good_file)], env=ENV, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(4)
     proc.send_signal(signum)
     out, err = proc.communicate(timeout=60)
