@@ -124,7 +124,7 @@ def bends(grid, heuristics=None) -> dict:
     taus = _taus(grid)
     if heuristics is not None:
         h_taus = [float(t) for t in heuristics.taus]
-        h = [bend(front_of(heuristics.mean["test"][i])) for i in range(len(h_taus))]
+        h = [bend(front_of(heuristics.moments(t).mean)) for t in h_taus]
     else:
         h_taus, h = taus, [bend(front_points(grid[t], learned=False)) for t in taus]
     return {"heuristic_taus": np.array(h_taus), "heuristic": np.array(h), "taus": np.array(taus),

@@ -46,7 +46,7 @@ from .policies import NAIVE_ROW, PASSIVE_ROW, heuristic_codes
 from .scoring import HEURISTICS, fold, moments_arrays, moments_from_arrays, validation_bytes, validation_ranges, \
     validation_task
 from .stats import CoMoments
-from .tasks import TaskStore, connect, run_tasks
+from .tasks import connect, open_store, run_tasks
 from .validation import check_beta, check_choice, check_memory
 
 # BETAS (the default beta grid) is defined in lagpair.config; lagpair.bench and chapter 7 read it from here
@@ -544,16 +544,15 @@ def run_study(config: StudyConfig | None = None, cache=None, scheduler=None, pro
     params = config.params()
     curve_bin = config.bin_width
     check_study_memory(config)
-    store = TaskStore(cache, config.to_dict()).open() if cache is not None else {}
+    store = open_store(cache, config.to_dict())
     record = dict(provenance(command) if record is None else record)  # at the start: what runs is what was loaded
     client = connect(scheduler) if isinstance(scheduler, str) else scheduler  # unreachable: refused now
-    get = store.load if isinstance(store, TaskStore) else store.__getitem__
     where = None if client is None else str(client.scheduler.address)
     try:
         t0 = time.perf_counter()
         tasks = {f"learn-{k:04d}": (config, params, k, curve_bin) for k in range(config.seeds)}
         run_tasks(learning_task, tasks, store, config.jobs, client, progress and f"learning, tau = {config.tau:g}")
-        runs = [get(key) for key in sorted(tasks)]
+        runs = [store[key] for key in sorted(tasks)]
         t1 = time.perf_counter()
         policies = np.stack([r["policies"] for r in runs])
         K, B = policies.shape[:2]
@@ -566,7 +565,7 @@ def run_study(config: StudyConfig | None = None, cache=None, scheduler=None, pro
                      for i, (first, count) in enumerate(validation_ranges(config.validate))}
             run_tasks(_validation_task, tasks, store, config.jobs, client,
                       progress and f"{flows} flows, tau = {config.tau:g}")
-            moments[flows] = [moments_from_arrays(get(key)) for key in sorted(tasks)]
+            moments[flows] = [moments_from_arrays(store[key]) for key in sorted(tasks)]
         t2 = time.perf_counter()
     finally:
         if client is not None and client is not scheduler:

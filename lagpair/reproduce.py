@@ -29,7 +29,7 @@ from .fileio import atomic_write, check_output_path, write_npz
 from .protocol import FLOWS, Study, provenance, run_study
 from .scoring import HEURISTICS, fold, moments_arrays, moments_from_arrays, validation_ranges, validation_task
 from .stats import CoMoments
-from .tasks import TaskStore, connect, run_tasks
+from .tasks import connect, open_store, run_tasks
 from .validation import check_choice, fail
 
 __all__ = ["TAU_GRID", "HEURISTIC_TAUS", "HeuristicMoments", "study_path", "reproduce", "heuristic_moments"]
@@ -101,6 +101,11 @@ class HeuristicMoments:
                 from None
 
 
+def _heuristics_record(config: StudyConfig, taus) -> dict:
+    """What the heuristics' numbers depend on: the configuration (its tau replaced by each of ``taus``)."""
+    return {"heuristics": config.to_dict(), "taus": list(taus)}
+
+
 def _heuristics_task(params, seed, stream, first, count) -> dict:
     return moments_arrays(validation_task(np.zeros((0, 16), dtype=np.int64), params, seed, stream, first, count))
 
@@ -109,9 +114,8 @@ def heuristic_moments(config: StudyConfig, taus=HEURISTIC_TAUS, cache=None, sche
                       command=None, record=None) -> HeuristicMoments:
     """The 81 heuristics at every tau of ``taus`` on the selection and test flows of ``config`` (tasks, resumable
     in ``cache`` like a study's)."""
-    store = TaskStore(cache, {"heuristics": config.to_dict(), "taus": list(taus)}).open() if cache else {}
+    store = open_store(cache, _heuristics_record(config, taus))
     record = dict(provenance(command) if record is None else record)
-    get = store.load if isinstance(store, TaskStore) else store.__getitem__
     tasks, names = {}, {}
     for t, tau in enumerate(taus):
         params = config.replace(tau=tau).params()
@@ -125,7 +129,7 @@ def heuristic_moments(config: StudyConfig, taus=HEURISTIC_TAUS, cache=None, sche
     mean = {f: np.empty((len(taus), len(HEURISTICS), 2)) for f in FLOWS}
     M2 = {f: np.empty((len(taus), len(HEURISTICS), 2, 2)) for f in FLOWS}
     for (t, flows), keys in names.items():
-        m = fold(moments_from_arrays(get(k)) for k in keys)
+        m = fold(moments_from_arrays(store[k]) for k in keys)
         mean[flows][t], M2[flows][t] = m.y.mean, m.y.M2
     return HeuristicMoments(config, np.asarray(taus, dtype=float), config.validate, mean, M2, record)
 
@@ -145,9 +149,10 @@ def reproduce(scale: str = "book", out=None, cache=None, jobs: int = -1, schedul
     configs = {tau: SCALES[scale](tau=tau, jobs=jobs, **changes) for tau in taus}
     paths = {tau: check_output_path("out", study_path(out, tau), ".npz") for tau in taus}
     heur_path = check_output_path("out", out / "heuristics.npz", ".npz")
-    stores = {tau: TaskStore(cache / f"morl_tau{tau:g}", c.to_dict()).open() for tau, c in configs.items()}
+    # every folder checked (and its files read) once, before anything is computed; the stores are passed on
+    stores = {tau: open_store(cache / f"morl_tau{tau:g}", c.to_dict()) for tau, c in configs.items()}
     heur_config = SCALES[scale](jobs=jobs, **changes)
-    TaskStore(cache / "heuristics", {"heuristics": heur_config.to_dict(), "taus": list(HEURISTIC_TAUS)}).open()
+    heur_store = open_store(cache / "heuristics", _heuristics_record(heur_config, HEURISTIC_TAUS))
     client = connect(scheduler) if isinstance(scheduler, str) else scheduler
     record = provenance(command)  # once, when the command starts: the code every file of it comes from
     files, timings = [], {}
@@ -156,13 +161,13 @@ def reproduce(scale: str = "book", out=None, cache=None, jobs: int = -1, schedul
         # the paper's tau first: chapters 7 and 8 need it, the tau-grid chapter all of them
         for tau, config in sorted(configs.items(), key=lambda item: (item[0] != StudyConfig().tau, item[0])):
             t = time.perf_counter()
-            study: Study = run_study(config, cache=stores[tau].folder, scheduler=client, progress=progress,
+            study: Study = run_study(config, cache=stores[tau], scheduler=client, progress=progress,
                                      record=record)
             study.provenance["wall_s"] = round(time.perf_counter() - t, 1)
             files.append(str(study.save(paths[tau])))
             timings[f"morl_tau{tau:g}_s"] = round(time.perf_counter() - t, 1)
         t = time.perf_counter()
-        hm = heuristic_moments(heur_config, HEURISTIC_TAUS, cache=cache / "heuristics", scheduler=client,
+        hm = heuristic_moments(heur_config, HEURISTIC_TAUS, cache=heur_store, scheduler=client,
                                progress=progress, record=record)
         hm.provenance["wall_s"] = round(time.perf_counter() - t, 1)
         files.append(str(hm.save(heur_path)))

@@ -110,11 +110,8 @@ def _chunk_moments(policies, params, first, count, seed, stream) -> ValidationMo
 def validation_task(policies, params: ControlParams, seed: int, stream: str, first: int,
                     count: int) -> ValidationMoments:
     """One task of a validation: flows first..first+count-1 of (seed, stream), chunk by chunk, folded in order."""
-    total = None
-    for s in range(first, first + count, CHUNK):
-        part = _chunk_moments(policies, params, s, min(CHUNK, first + count - s), seed, stream)
-        total = part if total is None else total.combine(part)
-    return total
+    return fold(_chunk_moments(policies, params, s, min(CHUNK, first + count - s), seed, stream)
+                for s in range(first, first + count, CHUNK))
 
 
 def validation_ranges(n_flows: int) -> list[tuple[int, int]]:
@@ -122,9 +119,9 @@ def validation_ranges(n_flows: int) -> list[tuple[int, int]]:
     return [(s, min(TASK_FLOWS, n_flows - s)) for s in range(0, n_flows, TASK_FLOWS)]
 
 
-def fold(parts) -> ValidationMoments:
-    """The moments of the union of the tasks' flows: ``parts`` combined in task order (the one fold)."""
-    total = None
+def fold(parts, total: ValidationMoments | None = None) -> ValidationMoments:
+    """The moments of the union of the tasks' flows: ``parts`` combined in task order after ``total`` (the one
+    fold: a left fold, so folding the tasks in several batches gives the same numbers as in one)."""
     for part in parts:
         total = part if total is None else total.combine(part)
     return total
@@ -163,6 +160,5 @@ def validate_policies(policies, params: ControlParams | None = None, n_flows: in
     total = None
     for i in range(0, len(ranges), FOLD_EVERY):
         tasks = [(pol, params, seed, stream, first, count) for first, count in ranges[i:i + FOLD_EVERY]]
-        part = fold(parallel_map(validation_task, tasks, n_jobs))  # in task order, whatever n_jobs
-        total = part if total is None else total.combine(part)
+        total = fold(parallel_map(validation_task, tasks, n_jobs), total)  # in task order, whatever n_jobs
     return total

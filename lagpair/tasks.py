@@ -39,7 +39,7 @@ from .fileio import atomic_write, write_npz
 from .parallel import n_processes
 from .validation import fail
 
-__all__ = ["STORE_FORMAT", "TaskStore", "connect", "run_tasks"]
+__all__ = ["STORE_FORMAT", "TaskStore", "open_store", "connect", "run_tasks"]
 
 #: Version of the layout of a task folder (config.json and tasks/*.npz).
 STORE_FORMAT = 1
@@ -101,17 +101,16 @@ class TaskStore:
     def __contains__(self, key: str) -> bool:
         return key in self._keys
 
-    def keys(self) -> set[str]:
-        return set(self._keys)
-
     def save(self, key: str, arrays: dict) -> None:
         """Store the result of task ``key`` (a dict of arrays), atomically."""
         atomic_write(self.path(key), lambda f: write_npz(f, arrays))
         self._keys.add(key)
 
     def load(self, key: str) -> dict:
-        """The arrays of task ``key``."""
+        """The arrays of task ``key`` (also ``store[key]``, as for a dict store)."""
         return self._read(self.path(key))
+
+    __getitem__ = load
 
     def _read(self, path: Path) -> dict:
         try:
@@ -146,6 +145,22 @@ def _differences(found, expected) -> str:
     a, b = _flat(found.get("config") or {}), _flat(expected["config"])
     names = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
     return ", ".join(f"{k}: {a.get(k)!r} instead of {b.get(k)!r}" for k in names[:4]) or "its layout"
+
+
+def open_store(cache, config: dict) -> "TaskStore | dict":
+    """The store of a computation of configuration ``config``: a dict (in memory) if ``cache`` is None, else the
+    folder ``cache`` opened and checked (:meth:`TaskStore.open`); an already opened TaskStore must be of
+    ``config`` (so a caller may check every folder before computing anything and pass the stores on)."""
+    if cache is None:
+        return {}
+    if isinstance(cache, TaskStore):
+        expected = _without_neutral(config)
+        if cache.config != expected:
+            found, wanted = ({"format": STORE_FORMAT, "config": c} for c in (cache.config, expected))
+            fail("cache", f"holds the tasks of another configuration (it differs in {_differences(found, wanted)})",
+                 str(cache.folder))
+        return cache
+    return TaskStore(cache, config).open()
 
 
 # -- where tasks run ------------------------------------------------------------

@@ -184,3 +184,14 @@ def test_reproduce_writes_what_the_chapters_read(tmp_path):
     assert np.array_equal(hm.mean["test"][i], st.test.heuristic_mean)
     assert np.array_equal(hm.M2["selection"][i], st.selection.heuristic_M2)
     assert st.provenance["lagpair"] and st.provenance["machine"]["cores"] >= 1
+
+
+def test_an_opened_store_of_another_configuration_is_refused(tmp_path):
+    from lagpair.tasks import open_store
+
+    config = SMALL.replace(episodes=20, validate=256)
+    store = open_store(tmp_path / "c", config.to_dict())
+    assert open_store(store, config.replace(jobs=2).to_dict()) is store
+    with pytest.raises(ValueError, match=r"^cache: holds the tasks of another configuration \(it differs in "
+                                         r"episodes: 20 instead of 30\)"):
+        run_study(config.replace(episodes=30), cache=store)
