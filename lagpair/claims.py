@@ -24,7 +24,7 @@ from .states import state_label
 from .theory import beta_c as critical_beta
 
 __all__ = ["CONTRACTING_ROTATING", "claims", "claims_report", "results_table", "heights_above_tau0_line",
-           "verdict_lists", "selection_bias_summary"]
+           "verdict_lists", "selection_bias_summary", "top_tables"]
 
 
 #: States with strong contraction or weak contraction and a strong rotation: (level_par, level_perp) =
@@ -191,3 +191,20 @@ def selection_bias_summary(study) -> dict:
     return {"betas": [float(study.betas[b]) for b in swimming], "mean": float(bias.mean()),
             "max": float(bias.max()), "beta_of_max": float(study.betas[swimming[int(bias.argmax())]]),
             "mean_stderr_units": float(np.mean(bias / se)), "offset": off["bias"], "offset_stderr": off["bias_stderr"]}
+
+
+def top_tables(study) -> dict:
+    """What the selection of the best run chooses among, per beta: the number of distinct tables the K runs
+    ended in, and the number of states in which the chosen table and the runner-up (the best other distinct
+    table on the selection flows) differ.  Returns {"betas", "distinct", "states_differing"} (lists; None
+    where all runs ended in one table)."""
+    out = {"betas": [float(b) for b in study.betas], "distinct": [], "states_differing": []}
+    for b in range(study.betas.size):
+        tables, inverse = np.unique(study.policies[:, b], axis=0, return_inverse=True)
+        inverse = inverse.ravel()
+        value = np.array([study.selection.R_tot[inverse == t, b].max() for t in range(len(tables))])
+        order = np.argsort(value)[::-1]
+        out["distinct"].append(len(tables))
+        out["states_differing"].append(int(np.count_nonzero(tables[order[0]] != tables[order[1]]))
+                                       if len(tables) > 1 else None)
+    return out

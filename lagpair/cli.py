@@ -302,7 +302,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Run the MORL protocol at every tau of lagpair.reproduce.TAU_GRID and the 81 "
                                    "heuristics at every tau of chapter 4, and write the files the chapters read. "
                                    "Resumable: run the same command again after an interruption.")
-    p.add_argument("--scale", choices=tuple(SCALES), default="book", help="book (minutes) or paper (the paper's "
+    p.add_argument("--scale", choices=tuple(SCALES), default="book", help="book (about a minute on two cores) or paper (the paper's "
                    "protocol at every tau: about half an hour on two cores)")
     p.add_argument("--out", default=None, help="folder of the files (default: book/data/SCALE)")
     p.add_argument("--jobs", type=_integer, default=-1, help="local processes (-1: all cores)")

@@ -209,3 +209,14 @@ def test_selection_bias_is_the_margin_over_passive_on_the_two_sets(study):
         assert sb["paired"]["bias_stderr"] == pytest.approx(np.hypot(sel["R_tot_stderr"], tst["R_tot_stderr"]))
         # the learned value's raw difference is the paired one plus passive's offset of the two sets of flows
         assert sb["learned"]["bias"] == pytest.approx(sb["paired"]["bias"] + sb["offset"]["bias"], abs=1e-12)
+
+
+def test_top_tables_counts_the_distinct_tables_and_the_runner_up_difference(study):
+    from lagpair.claims import top_tables
+
+    top = top_tables(study)
+    for b in range(study.betas.size):
+        tables = np.unique(study.policies[:, b], axis=0)
+        assert top["distinct"][b] == len(tables)
+        n = top["states_differing"][b]
+        assert (n is None) == (len(tables) == 1) and (n is None or 1 <= n <= 16)
