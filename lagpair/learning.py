@@ -70,7 +70,8 @@ from numba import njit
 
 from .actions import N_ACTIONS, RELATIVE
 from .flow import ou_series_reference
-from .linear import LANES, advance, allocate_realizations, interval_maps_reference, observe, realize, rescale
+from .linear import (LANES, advance, allocate_maps, allocate_realizations, compose, draw_lanes, interval_maps_reference,
+                     observe, pass_unit, realize, rescale)
 from .mathfn import log, log_array
 from .params import ControlParams
 from .policies import check_policy
@@ -94,6 +95,8 @@ __all__ = [
     "schedule_tables",
     "learn_flow",
     "learn",
+    "learn_taus",
+    "check_pass",
     "learn_reference",
     "learning_rate",
     "exploration_rate",
@@ -222,19 +225,23 @@ def schedule_table(n_max, tau, schedule_exponent, per_action):
 
 
 _TABLES: dict = {}
+#: Schedule tables a process keeps (one pair per (tau, gamma)): every tau of a grid learning together.
+_MAX_TABLES = 32
 
 
 def schedule_tables(n_max: int, tau: float, schedule_exponent: float):
     """(alpha_table, eps_table) of :class:`Learners` for counts 0..n_max, kept for the process's later runs.
 
     The tables depend on (tau, schedule_exponent) only; a longer table serves a
-    shorter run, so the paper's 100 runs of 50,000 episodes build them once.
+    shorter run, so the paper's 100 runs of 50,000 episodes build them once
+    per tau of the grid.
     """
     key = (float(tau), float(schedule_exponent))
     have = _TABLES.get(key)
     if have is None or have[0].shape[0] <= n_max:
         have = (schedule_table(n_max, tau, schedule_exponent, False), schedule_table(n_max, tau, schedule_exponent, True))
-        _TABLES.clear()
+        if len(_TABLES) >= _MAX_TABLES:
+            _TABLES.clear()
         _TABLES[key] = have
     return have
 
@@ -346,13 +353,19 @@ def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
 
 
 @njit(cache=True)
-def _learn_block(rng, model, count, lr, re, out_lambda, out_E, first):
-    """``count`` episodes of every learner of ``lr`` on the next realizations of ``rng``."""
+def _learn_block(rng, models, unit, count, lrs, re, maps, out_lambda, out_E, first):
+    """``count`` episodes of every learner of ``lrs[t]`` at the decision time of ``models[t]``, for every t,
+    on the next realizations of ``rng``: one flow pass at ``unit`` steps (:func:`lagpair.linear.draw_lanes`),
+    the interval maps of each tau composed from it (:func:`lagpair.linear.compose`)."""
     for g in range(0, count, LANES):
         lanes = min(LANES, count - g)
-        realize(rng, model, re, lanes)
-        for w in range(lanes):
-            learn_flow(model, re.G[w], re.Phi[w], re.Psi[w], re.theta[w], lr, g + w, out_lambda, out_E, first + g + w)
+        draw_lanes(rng, models[0], re, lanes)
+        for t in range(len(models)):
+            G, Phi, Psi = maps[t]
+            for w in range(lanes):
+                compose(models[t], unit, re.Gu, re.Phiu, re.Psiu, w, G, Phi, Psi)
+                learn_flow(models[t], G[w], Phi[w], Psi[w], re.theta[w], lrs[t], g + w, out_lambda[t], out_E[t],
+                           first + g + w)
 
 
 # ---------------------------------------------------------------------------
@@ -445,6 +458,20 @@ def run_fixed_bytes(n_betas: int, n_decisions: int) -> int:
     return 8 * n_betas * (2 * BLOCK * n_decisions + 4 * N_STATES * N_ACTIONS) + 2**20
 
 
+def check_pass(params_list) -> list:
+    """``params_list`` (ControlParams, one per tau) checked to share one flow pass: the same flow, integrator and
+    episode length in steps (they may differ in tau and, under "truncate", in nothing else that the flow sees)."""
+    params_list = [check_params(p) for p in params_list]
+    if not params_list:
+        fail("params", "must hold at least one ControlParams", params_list)
+    first = params_list[0]
+    for p in params_list[1:]:
+        if (p.flow, p.integrator, p.n_steps) != (first.flow, first.integrator, first.n_steps):
+            fail("params", "must share the flow, the integrator and the episode length in steps to learn on one "
+                           "flow pass (learn separately otherwise)", p)
+    return params_list
+
+
 def learn(betas, params: ControlParams | None = None, episodes: int = 50_000, seed: int = 0, run: int = 0,
           q0: float = Q0, schedule_exponent: float = SCHEDULE_EXPONENT, checkpoints=(),
           progress: bool = False) -> LearningRun:
@@ -458,23 +485,45 @@ def learn(betas, params: ControlParams | None = None, episodes: int = 50_000, se
     which the greedy policies are stored in ``run.extra["checkpoints"]``
     (episodes,) and ``run.extra["checkpoint_policies"]`` (C, B, 16).
     Returns a :class:`LearningRun`; the result for a given (beta, q0) does not
-    depend on which other learners learn alongside, nor on the checkpoints.
+    depend on which other learners learn alongside, nor on the checkpoints,
+    nor on other decision times learning on the same flows (:func:`learn_taus`).
     """
-    betas, params, episodes, seed, run, q0, schedule_exponent = _validated(
-        betas, params, episodes, seed, run, q0, schedule_exponent)
+    return learn_taus(betas, [check_params(params)], episodes, seed, run, q0, schedule_exponent, checkpoints,
+                      progress)[0]
+
+
+def learn_taus(betas, params_list, episodes: int = 50_000, seed: int = 0, run: int = 0, q0: float = Q0,
+               schedule_exponent: float = SCHEDULE_EXPONENT, checkpoints=(), progress: bool = False) -> list:
+    """:func:`learn` at several decision times on one flow pass: one :class:`LearningRun` per ControlParams.
+
+    Every episode's flow is integrated once, at the common unit of the taus
+    (:func:`lagpair.linear.pass_unit`); each tau's interval maps are composed
+    from it, and its learners (one per beta, with their own exploration
+    generators, as in :func:`learn`) learn on them.  Run ``i`` of the result is
+    bit for bit ``learn(betas, params_list[i], ...)``: the pass only saves the
+    flow integration of all but one tau.
+    """
+    params_list = check_pass(params_list)
+    betas, _, episodes, seed, run, q0, schedule_exponent = _validated(
+        betas, params_list[0], episodes, seed, run, q0, schedule_exponent)
     marks = sorted({check_int("checkpoints", c, 1, episodes) for c in np.atleast_1d(checkpoints)})
-    model = params.model()
-    J = params.n_decisions
-    B = betas.size
-    check_memory("episodes", episodes, episode_bytes(B, J), run_fixed_bytes(B, J),
-                 split="learn fewer episodes (or fewer betas) per run")
-    Q, visits, state_visits = _initial_tables(q0, B)
-    lr = Learners(Q, visits, state_visits, betas, *schedule_tables(episodes * J, params.tau, schedule_exponent),
-                  np.empty((B, BLOCK, J, 2)), *_scratch(B))
-    re = allocate_realizations(model)
-    out_lambda = np.empty((B, episodes))
-    out_E = np.empty((B, episodes))
-    explorers = [exploration_generator(seed, run, b) for b in betas]
+    models = tuple(p.model() for p in params_list)
+    Js = [p.n_decisions for p in params_list]
+    B, T = betas.size, len(params_list)
+    check_memory("episodes", episodes, sum(episode_bytes(B, J) for J in Js), sum(run_fixed_bytes(B, J) for J in Js),
+                 split="learn fewer episodes (or fewer betas or taus) per run")
+    lrs = []
+    for p, J in zip(params_list, Js):
+        Q, visits, state_visits = _initial_tables(q0, B)
+        lrs.append(Learners(Q, visits, state_visits, betas, *schedule_tables(episodes * J, p.tau, schedule_exponent),
+                            np.empty((B, BLOCK, J, 2)), *_scratch(B)))
+    lrs = tuple(lrs)
+    unit = pass_unit(models)
+    re = allocate_realizations(models[0], unit=unit)
+    maps = tuple(allocate_maps(m) for m in models)
+    out_lambda = tuple(np.empty((B, episodes)) for _ in range(T))
+    out_E = tuple(np.empty((B, episodes)) for _ in range(T))
+    explorers = [[exploration_generator(seed, run, b) for b in betas] for _ in range(T)]
     rs = run_seed(seed, run)
     segments = _segments(episodes, marks)
     if progress:
@@ -484,17 +533,22 @@ def learn(betas, params: ControlParams | None = None, episodes: int = 50_000, se
     snapshots = []
     rng = None
     for b_index, first, count, new_block in segments:
-        for b in range(B):
-            explorers[b].random(out=lr.uniforms[b, :count])
+        for t in range(T):
+            for b in range(B):
+                explorers[t][b].random(out=lrs[t].uniforms[b, :count])
         if new_block:
             rng = block_generator(rs, "learning", b_index)
-        _learn_block(rng, model, count, lr, re, out_lambda, out_E, first)
+        _learn_block(rng, models, unit, count, lrs, re, maps, out_lambda, out_E, first)
         if first + count in marks:
-            snapshots.append(greedy_policy(Q))
-    extra = {}
-    if marks:
-        extra = {"checkpoints": np.array(marks), "checkpoint_policies": np.stack(snapshots)}
-    return LearningRun(betas, Q, visits, out_lambda, out_E, params, seed, run, q0, schedule_exponent, extra)
+            snapshots.append([greedy_policy(lr.Q) for lr in lrs])
+    out = []
+    for t, p in enumerate(params_list):
+        extra = {}
+        if marks:
+            extra = {"checkpoints": np.array(marks), "checkpoint_policies": np.stack([snap[t] for snap in snapshots])}
+        out.append(LearningRun(betas, lrs[t].Q, lrs[t].visits, out_lambda[t], out_E[t], p, seed, run, q0,
+                               schedule_exponent, extra))
+    return out
 
 
 # ---------------------------------------------------------------------------

@@ -31,6 +31,7 @@ on its companions, bit for bit.
 """
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -48,6 +49,13 @@ __all__ = [
     "allocate_realizations",
     "realize",
     "realization_maps",
+    "UNIT_STEPS",
+    "map_unit",
+    "pass_unit",
+    "allocate_maps",
+    "unit_maps",
+    "compose",
+    "draw_lanes",
     "interval_maps_reference",
     "observe",
     "advance",
@@ -60,6 +68,10 @@ __all__ = [
 
 #: Realizations whose maps are computed together (SIMD width times a few, for latency).
 LANES = 16
+#: The unit, in dt steps, of the flow pass from which the interval maps of every tau are composed
+#: (:func:`map_unit`): 5 dt = 0.05, the common step of the paper-scale tau grid (every tau of it and
+#: every truncated last interval is a multiple), so that one pass at 0.05 serves the whole grid.
+UNIT_STEPS = 5
 #: |R|^2 beyond 2^(+-RESCALE_BITS) is brought back by 2^(-+RESCALE_BITS / 2) (exact in binary).
 RESCALE_BITS = 400
 _BIG = 2.0**RESCALE_BITS
@@ -74,7 +86,10 @@ class Realizations(NamedTuple):
 
     amps (W, n+1, 4, 2) OU amplitudes; x0, y0, theta (W,) the start and orientation;
     G (W, J+1, 4) the gradient at each decision time t_j and at T_max (rows
-    G_00, G_01, G_10, G_11); Phi, Psi (W, J, 4) the interval maps.
+    G_00, G_01, G_10, G_11); Phi, Psi (W, J, 4) the interval maps;
+    Gu (W, U+1, 4), Phiu, Psiu (W, U, 4) the same at the level of the U units of
+    ``unit`` steps the flow pass reduces to (:func:`unit_maps`), from which every
+    tau's interval maps are composed (:func:`compose`).
     """
 
     amps: np.ndarray
@@ -84,15 +99,45 @@ class Realizations(NamedTuple):
     G: np.ndarray
     Phi: np.ndarray
     Psi: np.ndarray
+    Gu: np.ndarray
+    Phiu: np.ndarray
+    Psiu: np.ndarray
 
 
-def allocate_realizations(model, lanes: int = LANES) -> Realizations:
-    """Buffers of :class:`Realizations` for ``model`` (a :class:`~lagpair.params.Model`)."""
+def map_unit(steps) -> int:
+    """The unit (in dt steps) from which the interval maps of a decision schedule ``steps`` are composed.
+
+    :data:`UNIT_STEPS` when it divides every interval, else a single step: a
+    property of the schedule alone, so a tau's maps are the same bits in a
+    pass of its own and in a pass shared with other taus (:func:`pass_unit`).
+    """
+    return math.gcd(UNIT_STEPS, *(int(n) for n in np.asarray(steps)))
+
+
+def pass_unit(models) -> int:
+    """The unit of a flow pass that serves every model of ``models``: the gcd of their :func:`map_unit`."""
+    return math.gcd(*(map_unit(m.steps) for m in models))
+
+
+def allocate_realizations(model, lanes: int = LANES, unit: int | None = None) -> Realizations:
+    """Buffers of :class:`Realizations` for ``model`` (a :class:`~lagpair.params.Model`), for a flow pass
+    at ``unit`` steps (default: the model's own :func:`map_unit`)."""
     n_steps = int(model.steps.sum())
+    unit = map_unit(model.steps) if unit is None else int(unit)
+    if n_steps % unit or map_unit(model.steps) % unit:
+        raise ValueError(f"unit must divide every decision interval of the model, got {unit}")
     J = model.steps.size
+    U = n_steps // unit
     W = lanes
     return Realizations(amps=np.empty((W, n_steps + 1, model.sigma.size, 2)), x0=np.empty(W), y0=np.empty(W),
-                        theta=np.empty(W), G=np.empty((W, J + 1, 4)), Phi=np.empty((W, J, 4)), Psi=np.empty((W, J, 4)))
+                        theta=np.empty(W), G=np.empty((W, J + 1, 4)), Phi=np.empty((W, J, 4)), Psi=np.empty((W, J, 4)),
+                        Gu=np.empty((W, U + 1, 4)), Phiu=np.empty((W, U, 4)), Psiu=np.empty((W, U, 4)))
+
+
+def allocate_maps(model, lanes: int = LANES):
+    """(G (W, J+1, 4), Phi, Psi (W, J, 4)): the interval maps of ``model`` for ``lanes`` realizations."""
+    J = model.steps.size
+    return np.empty((lanes, J + 1, 4)), np.empty((lanes, J, 4)), np.empty((lanes, J, 4))
 
 
 @njit(cache=True, inline="always")
@@ -133,17 +178,20 @@ def _stage_fields(model, amps, n, s, st, U, GS, angles, sines, cosines):
 
 
 @njit(cache=True)
-def realization_maps(model, re):
-    """Reduce every lane of ``re`` to its maps G, Phi, Psi (Eq. dynamics linearized, the scheme ``model.scheme``).
+def unit_maps(model, unit, re):
+    """Reduce every lane of ``re`` to the maps of its units of ``unit`` steps: re.Gu, re.Phiu, re.Psiu.
 
-    Every stage of every step is evaluated for all lanes at once.  The lanes'
-    scratch is allocated here, so that LLVM knows it aliases nothing and turns
-    the loops over lanes into SIMD instructions; st[:, w] holds (x, y, Phi (4),
-    Psi (4)) of lane w during the sweep.
+    One sweep over the flow's steps (Eq. dynamics linearized, the scheme
+    ``model.scheme``); unit u maps R at its start to R at its end,
+    R' = Phi_u R + Psi_u b, chained step by step from the identity
+    (Phi <- M Phi, Psi <- M Psi + N).  Every stage of every step is evaluated
+    for all lanes at once.  The lanes' scratch is allocated here, so that LLVM
+    knows it aliases nothing and turns the loops over lanes into SIMD
+    instructions; st[:, w] holds (x, y, Phi (4), Psi (4)) of lane w.
     """
     S = n_stages(model.scheme)
     W = re.x0.shape[0]
-    steps = model.steps
+    n_steps = re.amps.shape[1] - 1
     st = np.empty((10, W))
     U = np.empty((MAX_STAGES, 2, W))
     GS = np.empty((MAX_STAGES, 4, W))
@@ -153,43 +201,115 @@ def realization_maps(model, re):
     for w in range(W):
         st[0, w] = re.x0[w]
         st[1, w] = re.y0[w]
-    n = 0
-    for j in range(steps.shape[0]):
-        for w in range(W):
-            st[2, w], st[3, w], st[4, w], st[5, w] = 1.0, 0.0, 0.0, 1.0
-            st[6, w], st[7, w], st[8, w], st[9, w] = 0.0, 0.0, 0.0, 0.0
-        for i in range(steps[j]):
-            for s in range(S):
-                _stage_fields(model, re.amps, n, s, st, U, GS, angles, sines, cosines)
-            if i == 0:
-                for w in range(W):
-                    for e in range(4):
-                        re.G[w, j, e] = GS[0, e, w]
+    for n in range(n_steps):
+        u, i = divmod(n, unit)
+        if i == 0:
             for w in range(W):
-                x, y, M, N = tangent_combine(model.scheme, model.dt, st[0, w], st[1, w], U, GS, w)
-                p00, p01, p10, p11 = st[2, w], st[3, w], st[4, w], st[5, w]
-                q00, q01, q10, q11 = st[6, w], st[7, w], st[8, w], st[9, w]
-                # Phi <- M Phi ; Psi <- M Psi + N
-                st[2, w] = M[0] * p00 + M[1] * p10
-                st[3, w] = M[0] * p01 + M[1] * p11
-                st[4, w] = M[2] * p00 + M[3] * p10
-                st[5, w] = M[2] * p01 + M[3] * p11
-                st[6, w] = M[0] * q00 + M[1] * q10 + N[0]
-                st[7, w] = M[0] * q01 + M[1] * q11 + N[1]
-                st[8, w] = M[2] * q00 + M[3] * q10 + N[2]
-                st[9, w] = M[2] * q01 + M[3] * q11 + N[3]
-                st[0, w] = x
-                st[1, w] = y
-            n += 1
+                st[2, w], st[3, w], st[4, w], st[5, w] = 1.0, 0.0, 0.0, 1.0
+                st[6, w], st[7, w], st[8, w], st[9, w] = 0.0, 0.0, 0.0, 0.0
+        for s in range(S):
+            _stage_fields(model, re.amps, n, s, st, U, GS, angles, sines, cosines)
+        if i == 0:
+            for w in range(W):
+                for e in range(4):
+                    re.Gu[w, u, e] = GS[0, e, w]
         for w in range(W):
-            for e in range(4):
-                re.Phi[w, j, e] = st[2 + e, w]
-                re.Psi[w, j, e] = st[6 + e, w]
+            x, y, M, N = tangent_combine(model.scheme, model.dt, st[0, w], st[1, w], U, GS, w)
+            p00, p01, p10, p11 = st[2, w], st[3, w], st[4, w], st[5, w]
+            q00, q01, q10, q11 = st[6, w], st[7, w], st[8, w], st[9, w]
+            # Phi <- M Phi ; Psi <- M Psi + N
+            st[2, w] = M[0] * p00 + M[1] * p10
+            st[3, w] = M[0] * p01 + M[1] * p11
+            st[4, w] = M[2] * p00 + M[3] * p10
+            st[5, w] = M[2] * p01 + M[3] * p11
+            st[6, w] = M[0] * q00 + M[1] * q10 + N[0]
+            st[7, w] = M[0] * q01 + M[1] * q11 + N[1]
+            st[8, w] = M[2] * q00 + M[3] * q10 + N[2]
+            st[9, w] = M[2] * q01 + M[3] * q11 + N[3]
+            st[0, w] = x
+            st[1, w] = y
+        if i == unit - 1:
+            for w in range(W):
+                for e in range(4):
+                    re.Phiu[w, u, e] = st[2 + e, w]
+                    re.Psiu[w, u, e] = st[6 + e, w]
     # the gradient at T_max (node 0 of a step that is not taken): what the agents see at the end
-    _stage_fields(model, re.amps, n, 0, st, U, GS, angles, sines, cosines)
+    _stage_fields(model, re.amps, n_steps, 0, st, U, GS, angles, sines, cosines)
     for w in range(W):
         for e in range(4):
-            re.G[w, steps.shape[0], e] = GS[0, e, w]
+            re.Gu[w, n_steps // unit, e] = GS[0, e, w]
+
+
+@njit(cache=True, inline="always")
+def _then(A, P, Q, B):
+    """(A P, A Q + B) for 2x2 matrices as 4-sequences: the maps of a span followed by a span of maps (A, B)."""
+    return ((A[0] * P[0] + A[1] * P[2], A[0] * P[1] + A[1] * P[3], A[2] * P[0] + A[3] * P[2], A[2] * P[1] + A[3] * P[3]),
+            (A[0] * Q[0] + A[1] * Q[2] + B[0], A[0] * Q[1] + A[1] * Q[3] + B[1],
+             A[2] * Q[0] + A[3] * Q[2] + B[2], A[2] * Q[1] + A[3] * Q[3] + B[3]))
+
+
+@njit(cache=True)
+def compose(model, unit, Gu, Phiu, Psiu, w, G, Phi, Psi):
+    r"""The interval maps of ``model``'s decision schedule for lane ``w``, composed from the unit maps of a pass.
+
+    The maps of consecutive spans compose exactly (the control b is held over
+    the interval): :math:`\Phi_{a+b} = \Phi_b \Phi_a`, :math:`\Psi_{a+b} = \Phi_b \Psi_a + \Psi_b`.
+    The pass's units of ``unit`` steps are first chained into the model's own
+    units (:func:`map_unit`), these into the intervals, always from the
+    identity, so the bits depend on the model's schedule only, not on the pass
+    (with model unit = pass unit = 1 this is the step-by-step chain itself).
+    Writes G[w] (J+1, 4) (the gradient at each t_j and at the end), Phi[w], Psi[w] (J, 4).
+    """
+    eye = (1.0, 0.0, 0.0, 1.0)
+    zero = (0.0, 0.0, 0.0, 0.0)
+    own = model.unit
+    ratio = own // unit
+    u = 0
+    steps = model.steps
+    for j in range(steps.shape[0]):
+        for e in range(4):
+            G[w, j, e] = Gu[w, u, e]
+        P, Q = eye, zero
+        for _ in range(steps[j] // own):
+            Pb, Qb = eye, zero
+            for _ in range(ratio):
+                Pb, Qb = _then((Phiu[w, u, 0], Phiu[w, u, 1], Phiu[w, u, 2], Phiu[w, u, 3]), Pb, Qb,
+                               (Psiu[w, u, 0], Psiu[w, u, 1], Psiu[w, u, 2], Psiu[w, u, 3]))
+                u += 1
+            P, Q = _then(Pb, P, Q, Qb)
+        for e in range(4):
+            Phi[w, j, e] = P[e]
+            Psi[w, j, e] = Q[e]
+    for e in range(4):
+        G[w, steps.shape[0], e] = Gu[w, u, e]
+
+
+@njit(cache=True)
+def realization_maps(model, re):
+    """Reduce every lane of ``re`` to its interval maps G, Phi, Psi (:func:`unit_maps`, then :func:`compose`)."""
+    unit = (re.amps.shape[1] - 1) // re.Phiu.shape[1]
+    unit_maps(model, unit, re)
+    for w in range(re.x0.shape[0]):
+        compose(model, unit, re.Gu, re.Phiu, re.Psiu, w, re.G, re.Phi, re.Psi)
+
+
+@njit(cache=True)
+def draw_lanes(rng, model, re, count):
+    """Draw the next ``count`` (<= LANES) realizations of ``rng`` into ``re`` and reduce them to unit maps.
+
+    Realization w is ``sampling.draw_realization`` (x0, y0, theta, OU amplitudes)
+    in the order of the generator; lanes beyond ``count`` repeat lane 0 (and
+    are ignored).  Any model whose schedule the pass's unit divides then
+    composes its interval maps from re.Gu, re.Phiu, re.Psiu (:func:`compose`).
+    """
+    # all the random numbers first, realization after realization, then the OU series of all lanes at once
+    for w in range(count):
+        re.x0[w], re.y0[w], re.theta[w] = draw_normals(rng, model.L, re.amps[w])
+    for w in range(count, re.x0.shape[0]):
+        re.x0[w], re.y0[w], re.theta[w] = re.x0[0], re.y0[0], re.theta[0]
+        re.amps[w] = re.amps[0]
+    ou_from_normals(model.sigma, model.decay, model.noise, re.amps)
+    unit_maps(model, (re.amps.shape[1] - 1) // re.Phiu.shape[1], re)
 
 
 @njit(cache=True)
@@ -202,14 +322,10 @@ def realize(rng, model, re, count):
     sequence of :func:`decision` on (re.G[w], re.Phi[w], re.Psi[w]) from
     R = (cos theta, sin theta).
     """
-    # all the random numbers first, realization after realization, then the OU series of all lanes at once
-    for w in range(count):
-        re.x0[w], re.y0[w], re.theta[w] = draw_normals(rng, model.L, re.amps[w])
-    for w in range(count, re.x0.shape[0]):
-        re.x0[w], re.y0[w], re.theta[w] = re.x0[0], re.y0[0], re.theta[0]
-        re.amps[w] = re.amps[0]
-    ou_from_normals(model.sigma, model.decay, model.noise, re.amps)
-    realization_maps(model, re)
+    draw_lanes(rng, model, re, count)
+    unit = (re.amps.shape[1] - 1) // re.Phiu.shape[1]
+    for w in range(re.x0.shape[0]):
+        compose(model, unit, re.Gu, re.Phiu, re.Psiu, w, re.G, re.Phi, re.Psi)
 
 
 @njit(cache=True, inline="always")

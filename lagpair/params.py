@@ -17,6 +17,7 @@ from . import conventions as cv
 from .actions import AGENT_DIRECTIONS, RELATIVE, SWIMMERS
 from .flow import FlowParams
 from .integrators import SCHEMES, scheme_index
+from .linear import map_unit
 from .validation import (MAX_RATE_DT, check_choice, check_delta0, check_flow, check_nonnegative, check_scale,
                          fail)
 
@@ -30,7 +31,8 @@ class Model(NamedTuple):
     noise, the time step dt.  Episode: steps (J,) the dt steps of each decision
     interval, tau, T_max.  Control: relative (15, 2) and directions (15, 2, 2) of the
     joint actions, swimmers (15,) their N_a, f, c, lam_norm, delta0.  Integrator:
-    ``scheme``, the code of ``integrator`` (``integrators.scheme_index``).
+    ``scheme``, the code of ``integrator`` (``integrators.scheme_index``).  Maps: ``unit``, the
+    steps of the units the interval maps are composed from (``linear.map_unit``).
     """
 
     kappa: float
@@ -50,6 +52,7 @@ class Model(NamedTuple):
     lam_norm: float
     delta0: float
     scheme: int
+    unit: int
 
 
 @dataclass(frozen=True)
@@ -113,7 +116,8 @@ class ControlParams:
         return Model(kappa=fp.kappa, L=fp.L, sigma=fp.sigma, decay=fp.decay, noise=fp.noise, dt=fp.dt,
                      steps=self.steps, tau=self.tau, T_max=self.T_max, relative=RELATIVE,
                      directions=AGENT_DIRECTIONS, swimmers=SWIMMERS, f=self.f, c=self.c, lam_norm=self.lam_norm,
-                     delta0=self.delta0, scheme=scheme_index(self.integrator))
+                     delta0=self.delta0, scheme=scheme_index(self.integrator),
+                     unit=map_unit(self.steps))
 
     def model(self) -> Model:
         """The kernel bundle of these parameters (built once per ControlParams)."""

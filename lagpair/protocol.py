@@ -39,7 +39,7 @@ import numpy as np
 from . import __version__
 from .config import BETAS, SCALES, StudyConfig
 from .fileio import atomic_write, check_output_path, write_npz
-from .learning import episode_bytes, learn, run_fixed_bytes, run_seed
+from .learning import episode_bytes, learn_taus, run_fixed_bytes, run_seed
 from .params import ControlParams
 from .parallel import n_processes
 from .policies import NAIVE_ROW, PASSIVE_ROW, heuristic_codes
@@ -66,20 +66,32 @@ def _bin_curve(x, width):
     return xb.mean(-1), xb.std(-1)
 
 
-def learning_task(config: StudyConfig, params: ControlParams, run: int, curve_bin: int) -> dict:
-    """Task ``learn-<run>`` of a study: learning run ``run`` for every beta (:func:`lagpair.learning.learn`).
+def learning_task(config: StudyConfig, params_list, run: int, curve_bin: int) -> dict:
+    """Task ``learn-<run>`` of a study: learning run ``run`` for every beta and every tau of ``params_list``, on
+    one flow pass (:func:`lagpair.learning.learn_taus`).
 
-    Returns the arrays a study keeps of it: greedy ``policies`` (B, 16), ``Q`` and
-    ``visits`` (B, 16, 15), and ``curves`` (B, bins, 4): per bin of ``curve_bin``
-    episodes the mean R_tot, R_lambda, R_E and the std of single-episode R_tot.
+    Returns the arrays a study keeps of it, with a leading tau axis (T): greedy ``policies`` (T, B, 16),
+    ``Q`` and ``visits`` (T, B, 16, 15), and ``curves`` (T, B, bins, 4): per bin of ``curve_bin`` episodes the
+    mean R_tot, R_lambda, R_E and the std of single-episode R_tot.  Slice t is the same bits as the task of
+    ``params_list[t]`` alone.
     """
-    lr = learn(np.asarray(config.betas), params, episodes=config.episodes, seed=config.seed, run=run, q0=config.q0,
-               schedule_exponent=config.schedule_exponent)
-    mean_l, _ = _bin_curve(lr.R_lambda, curve_bin)
-    mean_e, _ = _bin_curve(lr.R_E, curve_bin)
-    mean_t, std_t = _bin_curve(lr.R_tot, curve_bin)
-    curves = np.stack([mean_t, mean_l, mean_e, std_t], axis=-1).astype(np.float32)  # (B, bins, 4)
-    return {"policies": lr.policies, "Q": lr.Q, "visits": lr.visits, "curves": curves}
+    runs = learn_taus(np.asarray(config.betas), list(params_list), episodes=config.episodes, seed=config.seed,
+                      run=run, q0=config.q0, schedule_exponent=config.schedule_exponent)
+    out = {"policies": [], "Q": [], "visits": [], "curves": []}
+    for lr in runs:
+        mean_l, _ = _bin_curve(lr.R_lambda, curve_bin)
+        mean_e, _ = _bin_curve(lr.R_E, curve_bin)
+        mean_t, std_t = _bin_curve(lr.R_tot, curve_bin)
+        out["policies"].append(lr.policies)
+        out["Q"].append(lr.Q)
+        out["visits"].append(lr.visits)
+        out["curves"].append(np.stack([mean_t, mean_l, mean_e, std_t], axis=-1).astype(np.float32))  # (B, bins, 4)
+    return {name: np.stack(arrays) for name, arrays in out.items()}
+
+
+def _slice(task: dict, t: int) -> dict:
+    """Tau ``t`` of a learning task's arrays."""
+    return {name: task[name][t] for name in ("policies", "Q", "visits", "curves")}
 
 
 def _tail(curves) -> np.ndarray:
@@ -492,6 +504,17 @@ def check_study_memory(config: StudyConfig) -> None:
                  split="fewer runs per study (studies of other seeds are independent runs)")
 
 
+def check_pass_memory(configs) -> None:
+    """Refuse at once studies whose learning pass would not fit in memory: each process holds one learning run
+    of every tau of a pass at a time (:func:`lagpair.learning.episode_bytes` summed over the taus)."""
+    B = len(configs[0].betas)
+    procs = n_processes(configs[0].jobs, configs[0].seeds)
+    Js = [c.params().n_decisions for c in configs]
+    check_memory("episodes", configs[0].episodes, procs * sum(episode_bytes(B, J) for J in Js),
+                 procs * sum(run_fixed_bytes(B, J) for J in Js),
+                 split="fewer episodes per run, fewer taus per command, or fewer jobs (each process holds one run)")
+
+
 def provenance(command: str | None = None) -> dict:
     """Where and how a results file was made: the command, the package version, the git commit (if the package
     runs from a checkout; "+local changes" when tracked files differ from it), the machine (platform, cores,
@@ -522,54 +545,160 @@ def provenance(command: str | None = None) -> dict:
             "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
 
 
+def _check_configs(configs) -> list:
+    """A non-empty list of StudyConfig that differ in tau alone, each tau once."""
+    configs = list(configs)
+    if not configs or not all(isinstance(c, StudyConfig) for c in configs):
+        raise ValueError("config must be a StudyConfig (or a non-empty list of them that differ in tau alone)")
+    base = configs[0].replace(tau=configs[0].tau)
+    for c in configs[1:]:
+        if c.replace(tau=base.tau) != base:
+            raise ValueError(f"configs must differ in tau alone (tau = {c.tau:g} differs from tau = {base.tau:g} "
+                             "in other fields)")
+    taus = [c.tau for c in configs]
+    if len(set(taus)) != len(taus):
+        raise ValueError(f"configs must have distinct taus, got {taus}")
+    return configs
+
+
+def study_record(configs) -> dict:
+    """What the numbers of the studies of ``configs`` depend on (the task store's record): the configuration,
+    its tau replaced by the list of taus when there are several."""
+    record = configs[0].to_dict()
+    if len(configs) > 1:
+        record["tau"] = [c.tau for c in configs]
+    return record
+
+
+def _passes(configs) -> list:
+    """The taus of ``configs`` grouped into flow passes (:func:`lagpair.learning.check_pass`): one pass for every
+    tau under the "truncate" convention (every episode lasts T_max); one per episode length under "drop"."""
+    groups: dict = {}
+    for t, c in enumerate(configs):
+        groups.setdefault(c.params().n_steps, []).append(t)
+    return list(groups.values())
+
+
+def study_tasks(configs, curve_bin: int) -> dict:
+    """The learning tasks of the studies of ``configs``: ``learn-<k>`` (one pass, every tau) or, when the taus
+    need several passes, ``learn-<k>-p<i>``; each maps to (its task function's arguments, the taus' indices)."""
+    params = [c.params() for c in configs]
+    groups = _passes(configs)
+    tasks = {}
+    for k in range(configs[0].seeds):
+        for i, group in enumerate(groups):
+            key = f"learn-{k:04d}" if len(groups) == 1 else f"learn-{k:04d}-p{i}"
+            tasks[key] = ((configs[0], [params[t] for t in group], k, curve_bin), group)
+    return tasks
+
+
 def run_study(config: StudyConfig | None = None, cache=None, scheduler=None, progress: bool = False,
               command: str | None = None, record: dict | None = None) -> Study:
     """Sec. 3's protocol at one tau, as tasks: ``config.seeds`` learning runs of ``config.episodes`` episodes for
     every beta, then the validation of every learned policy with the 81 heuristics on ``config.validate``
     selection flows, which choose the best run of each beta, and on as many independent test flows, which
-    report it.
-
-    All betas of run k learn on the same flows (stream "learning" of ``learning.run_seed(config.seed, k)``);
-    the validations use flows 0..validate-1 of (seed, "validation") and of (seed, "test").  The tasks
-    (:mod:`lagpair.tasks`: ``learn-<k>``, then ``selection-<digest>-<i>`` and ``test-<digest>-<i>`` over the
-    distinct policies) run on ``config.jobs`` local processes or, with ``scheduler`` (an address or a
-    ``distributed.Client``), on a Dask cluster; with ``cache`` (a folder) each finished task is stored
-    there as it completes and a study started again with the same folder recomputes only the missing ones.
-    The numbers do not depend on any of this.  ``progress``: tqdm bars; ``command``: recorded in the
-    provenance, which is taken now (or is ``record``, the provenance of a command that runs several studies).
+    report it.  :func:`run_studies` with one configuration (the arguments are those of :func:`run_studies`).
     """
     config = StudyConfig() if config is None else config
-    if not isinstance(config, StudyConfig):
-        raise ValueError(f"config must be a StudyConfig, got {type(config).__name__}")
-    params = config.params()
-    curve_bin = config.bin_width
-    check_study_memory(config)
-    store = open_store(cache, config.to_dict())
+    return run_studies([config], cache=cache, scheduler=scheduler, progress=progress, command=command,
+                       record=record)[config.tau]
+
+
+def run_studies(configs, cache=None, scheduler=None, progress: bool = False, command: str | None = None,
+                record: dict | None = None, extra_tasks: dict | None = None) -> dict:
+    """Sec. 3's protocol at every tau of ``configs`` (StudyConfigs that differ in tau alone), as one set of tasks.
+
+    All betas and all taus of run k learn on the same flows (stream "learning" of
+    ``learning.run_seed(config.seed, k)``), integrated once per run (:func:`learning_task`); the validations
+    of tau use flows 0..validate-1 of (seed, "validation") and of (seed, "test").  The tasks
+    (:mod:`lagpair.tasks`: ``learn-<k>``, then ``tau<tau>-selection-<digest>-<i>`` and
+    ``tau<tau>-test-<digest>-<i>`` over each tau's distinct policies) run on ``config.jobs`` local processes
+    or, with ``scheduler`` (an address or a ``distributed.Client``), on a Dask cluster; with ``cache`` (a
+    folder, or an opened :class:`~lagpair.tasks.TaskStore`) each finished task is stored there as it
+    completes and a computation started again with the same folder recomputes only the missing ones.
+    ``extra_tasks``: {key: (function, args)} that need no learned policy (the heuristics at other taus), run
+    with the learning tasks and stored with them; their results are under ``result["extra"]``.  The numbers do
+    not depend on any of this.  ``progress``: one tqdm bar over all the tasks; ``command``: recorded in the
+    provenance, which is taken now (or is ``record``).  Returns {tau: Study} (and "extra": {key: arrays}).
+    """
+    configs = _check_configs(configs)
+    curve_bin = configs[0].bin_width
+    for c in configs:
+        check_study_memory(c)
+    check_pass_memory(configs)
+    extra_tasks = dict(extra_tasks or {})
+    store = open_store(cache, {**study_record(configs), **({"extra_tasks": sorted(extra_tasks)} if extra_tasks else {})})
     record = dict(provenance(command) if record is None else record)  # at the start: what runs is what was loaded
     client = connect(scheduler) if isinstance(scheduler, str) else scheduler  # unreachable: refused now
     where = None if client is None else str(client.scheduler.address)
+    jobs = configs[0].jobs
+    learning = study_tasks(configs, curve_bin)
+    n_val = len(validation_ranges(configs[0].validate))
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        total = len(learning) + len(extra_tasks) + len(configs) * len(FLOWS) * n_val
+        bar = tqdm(total=total, desc="tasks", unit="task")
     try:
         t0 = time.perf_counter()
-        tasks = {f"learn-{k:04d}": (config, params, k, curve_bin) for k in range(config.seeds)}
-        run_tasks(learning_task, tasks, store, config.jobs, client, progress and f"learning, tau = {config.tau:g}")
-        runs = [store[key] for key in sorted(tasks)]
+        tasks = {key: ("learn", args) for key, (args, _) in learning.items()}
+        tasks.update({key: ("call", (func, args)) for key, (func, args) in extra_tasks.items()})
+        run_tasks(_any_task, tasks, store, jobs, client, bar)
         t1 = time.perf_counter()
-        policies = np.stack([r["policies"] for r in runs])
-        K, B = policies.shape[:2]
-        unique, inverse = np.unique(policies.reshape(K * B, -1), axis=0, return_inverse=True)
-        inverse = inverse.ravel()
-        tag = hashlib.sha256(np.ascontiguousarray(unique, dtype=np.int64).tobytes()).hexdigest()[:8]
-        moments = {}
-        for flows, stream in FLOWS.items():
-            tasks = {f"{flows}-{tag}-{i:03d}": (unique, params, config.seed, stream, first, count)
-                     for i, (first, count) in enumerate(validation_ranges(config.validate))}
-            run_tasks(_validation_task, tasks, store, config.jobs, client,
-                      progress and f"{flows} flows, tau = {config.tau:g}")
-            moments[flows] = [moments_from_arrays(store[key]) for key in sorted(tasks)]
+        runs = {t: [] for t in range(len(configs))}
+        for k in range(configs[0].seeds):
+            for key, (_, group) in learning.items():
+                if key.startswith(f"learn-{k:04d}"):
+                    task = store[key]
+                    for i, t in enumerate(group):
+                        runs[t].append(_slice(task, i))
+        validations, tags = {}, {}
+        for t, c in enumerate(configs):
+            policies = np.stack([r["policies"] for r in runs[t]])
+            K, B = policies.shape[:2]
+            unique, inverse = np.unique(policies.reshape(K * B, -1), axis=0, return_inverse=True)
+            tags[t] = (policies, unique, inverse.ravel())
+            tag = hashlib.sha256(np.ascontiguousarray(unique, dtype=np.int64).tobytes()).hexdigest()[:8]
+            for flows, stream in FLOWS.items():
+                for i, (first, count) in enumerate(validation_ranges(c.validate)):
+                    validations[f"tau{c.tau:g}-{flows}-{tag}-{i:03d}"] = (t, flows, (unique, c.params(), c.seed,
+                                                                                    stream, first, count))
+        run_tasks(_any_task, {key: ("validate", args) for key, (_, _, args) in validations.items()}, store, jobs,
+                  client, bar)
         t2 = time.perf_counter()
     finally:
+        if bar is not None:
+            bar.close()
         if client is not None and client is not scheduler:
             client.close()
+    out = {}
+    for t, c in enumerate(configs):
+        moments = {flows: [moments_from_arrays(store[key]) for key in sorted(validations)
+                           if validations[key][:2] == (t, flows)] for flows in FLOWS}
+        policies, unique, inverse = tags[t]
+        out[c.tau] = _assemble(c, curve_bin, runs[t], policies, unique, inverse, moments,
+                               {"learning_s": t1 - t0, "validation_s": t2 - t1, "total_s": t2 - t0,
+                                "n_jobs": n_processes(jobs, c.seeds), "distinct_policies": int(unique.shape[0]),
+                                "scheduler": where, "taus_in_pass": len(configs)}, record)
+    out["extra"] = {key: store[key] for key in extra_tasks}
+    return out
+
+
+def _any_task(kind: str, args) -> dict:
+    """The one task function of :func:`run_studies`: a learning task, a validation task or an extra task
+    ((function, arguments): the function travels with its task, by reference, to any process)."""
+    if kind == "learn":
+        return learning_task(*args)
+    if kind == "validate":
+        return _validation_task(*args)
+    func, func_args = args
+    return func(*func_args)
+
+
+def _assemble(config, curve_bin, runs, policies, unique, inverse, moments, timings, record) -> Study:
+    """The :class:`Study` of one tau from its learning runs and the moments of its two validations."""
+    K, B = policies.shape[:2]
     betas = np.asarray(config.betas, dtype=float)
     sel_R_tot = np.empty((K, B))
     selection = fold(moments["selection"])
@@ -585,10 +714,7 @@ def run_study(config: StudyConfig | None = None, cache=None, scheduler=None, pro
         selection=_validated("selection", selection, inverse, betas, K, best_run),
         test=_validated("test", fold(moments["test"]), inverse, betas, K, best_run),
         first_task_mean=first.x.mean[inverse].reshape(K, B, 2), first_task_heuristic_mean=first.y.mean,
-        timings={"learning_s": t1 - t0, "validation_s": t2 - t1, "total_s": t2 - t0,
-                 "n_jobs": n_processes(config.jobs, config.seeds), "distinct_policies": int(unique.shape[0]),
-                 "scheduler": where},
-        provenance=record)
+        timings=timings, provenance=record)
 
 
 def verify_slice(study: Study, runs=(0, 1), betas=(0, -1)) -> dict:
@@ -600,7 +726,7 @@ def verify_slice(study: Study, runs=(0, 1), betas=(0, -1)) -> dict:
     first, count = validation_ranges(config.validate)[0]
     pols = []
     for k in runs:
-        task = learning_task(config, params, int(k), study.curve_bin)
+        task = _slice(learning_task(config, [params], int(k), study.curve_bin), 0)
         out["runs"].append(bool(np.array_equal(run_digest(task), study.run_digest[k])
                                 and np.array_equal(task["policies"], study.policies[k])))
         pols += [task["policies"][b] for b in betas]

@@ -8,7 +8,8 @@
   holds Fig. 7's), on the same selection and test flows as the studies, written to
   ``OUT/heuristics.npz`` (:class:`HeuristicMoments`).
 
-Every piece is a task of :mod:`lagpair.tasks`, stored in ``CACHE`` as it
+Every piece is a task of :mod:`lagpair.tasks`, one set of tasks for the whole
+command (every tau of a learning run learns on one flow pass), stored in ``CACHE`` as it
 finishes: a run killed at any point and started again with the same command
 recomputes only what was not finished, and ends with the same files.  The
 tasks run serially, on local processes (``jobs``) or on a Dask cluster
@@ -26,10 +27,10 @@ import numpy as np
 from . import __version__
 from .config import SCALES, StudyConfig
 from .fileio import atomic_write, check_output_path, write_npz
-from .protocol import FLOWS, Study, provenance, run_study
+from .protocol import FLOWS, Study, provenance, run_studies
 from .scoring import HEURISTICS, fold, moments_arrays, moments_from_arrays, validation_ranges, validation_task
 from .stats import CoMoments
-from .tasks import connect, open_store, run_tasks
+from .tasks import open_store, run_tasks
 from .validation import check_choice, fail
 
 __all__ = ["TAU_GRID", "HEURISTIC_TAUS", "HeuristicMoments", "study_path", "reproduce", "heuristic_moments"]
@@ -110,27 +111,54 @@ def _heuristics_task(params, seed, stream, first, count) -> dict:
     return moments_arrays(validation_task(np.zeros((0, 16), dtype=np.int64), params, seed, stream, first, count))
 
 
+def heuristic_tasks(config: StudyConfig, taus) -> dict:
+    """The tasks of the 81 heuristics at ``taus`` on the selection and test flows of ``config``:
+    {key: (function, arguments)}, keys ``heuristics-tau<tau>-<flows>-<i>``."""
+    tasks = {}
+    for tau in taus:
+        params = config.replace(tau=tau).params()
+        for flows, stream in FLOWS.items():
+            for i, (first, count) in enumerate(validation_ranges(config.validate)):
+                tasks[f"heuristics-tau{tau:g}-{flows}-{i:03d}"] = (_heuristics_task, (params, config.seed, stream,
+                                                                                     first, count))
+    return tasks
+
+
+def _fold_heuristics(results: dict, tau: float, flows: str):
+    keys = sorted(k for k in results if k.startswith(f"heuristics-tau{tau:g}-{flows}-"))
+    return fold(moments_from_arrays(results[k]) for k in keys).y
+
+
 def heuristic_moments(config: StudyConfig, taus=HEURISTIC_TAUS, cache=None, scheduler=None, progress=False,
                       command=None, record=None) -> HeuristicMoments:
     """The 81 heuristics at every tau of ``taus`` on the selection and test flows of ``config`` (tasks, resumable
     in ``cache`` like a study's)."""
     store = open_store(cache, _heuristics_record(config, taus))
     record = dict(provenance(command) if record is None else record)
-    tasks, names = {}, {}
-    for t, tau in enumerate(taus):
-        params = config.replace(tau=tau).params()
-        for flows, stream in FLOWS.items():
-            names[t, flows] = []
-            for i, (first, count) in enumerate(validation_ranges(config.validate)):
-                key = f"heuristics-{t:02d}-{flows}-{i:03d}"
-                tasks[key] = (params, config.seed, stream, first, count)
-                names[t, flows].append(key)
-    run_tasks(_heuristics_task, tasks, store, config.jobs, scheduler, progress and "81 heuristics over tau")
+    tasks = heuristic_tasks(config, taus)
+    run_tasks(_call, {k: (f, a) for k, (f, a) in tasks.items()}, store, config.jobs, scheduler,
+              progress and "81 heuristics over tau")
+    results = {k: store[k] for k in tasks}
+    return _heuristic_file(config, taus, {}, results, record)
+
+
+def _call(func, args):
+    return func(*args)
+
+
+def _heuristic_file(config, taus, studies: dict, results: dict, record) -> HeuristicMoments:
+    """The heuristics file at ``taus``: from the studies' validations where a study of that tau exists (the same
+    flows, the same numbers), from the heuristic tasks' ``results`` elsewhere."""
     mean = {f: np.empty((len(taus), len(HEURISTICS), 2)) for f in FLOWS}
     M2 = {f: np.empty((len(taus), len(HEURISTICS), 2, 2)) for f in FLOWS}
-    for (t, flows), keys in names.items():
-        m = fold(moments_from_arrays(store[k]) for k in keys)
-        mean[flows][t], M2[flows][t] = m.y.mean, m.y.M2
+    for t, tau in enumerate(taus):
+        for flows in FLOWS:
+            if tau in studies:
+                v = studies[tau].flows(flows)
+                mean[flows][t], M2[flows][t] = v.heuristic_mean, v.heuristic_M2
+            else:
+                m = _fold_heuristics(results, tau, flows)
+                mean[flows][t], M2[flows][t] = m.mean, m.M2
     return HeuristicMoments(config, np.asarray(taus, dtype=float), config.validate, mean, M2, record)
 
 
@@ -138,42 +166,37 @@ def reproduce(scale: str = "book", out=None, cache=None, jobs: int = -1, schedul
               progress: bool = False, command: str | None = None, **changes) -> dict:
     """Run every study the chapters load at ``scale`` ("book" or "paper") and write them to ``out``.
 
-    ``out`` (default ``book/data/<scale>``): the folder of the files; ``cache`` (default
-    ``results/cache/<scale>``): the folder of finished tasks; ``changes``: StudyConfig fields to change
-    (tests use few episodes).  Everything is checked before any computation (the folders writable, the
-    cache of this configuration, the scheduler reachable).  Returns {"files": [...], "timings": {...}}.
+    One set of tasks for the whole reproduction (:func:`lagpair.protocol.run_studies`): every learning run
+    learns every tau of ``taus`` on one flow pass; the heuristics at the taus of chapter 4's grid without a
+    study (:data:`HEURISTIC_TAUS`) run beside the learning; the heuristics at the studies' taus are the
+    studies' own (the same flows).  ``out`` (default ``book/data/<scale>``): the folder of the files;
+    ``cache`` (default ``results/cache/<scale>``): the folder of finished tasks; ``changes``: StudyConfig
+    fields to change (tests use few episodes).  Everything is checked before any computation (the folders
+    writable, the cache of this configuration and code, the memory, the scheduler reachable).  Returns
+    {"files": [...], "timings": {...}}.
     """
     check_choice("scale", scale, tuple(SCALES))
     out = Path(f"book/data/{scale}" if out is None else out)
     cache = Path(f"results/cache/{scale}" if cache is None else cache)
-    configs = {tau: SCALES[scale](tau=tau, jobs=jobs, **changes) for tau in taus}
-    paths = {tau: check_output_path("out", study_path(out, tau), ".npz") for tau in taus}
+    taus = tuple(sorted({float(t) for t in taus}))
+    configs = [SCALES[scale](tau=tau, jobs=jobs, **changes) for tau in taus]
+    paths = {c.tau: check_output_path("out", study_path(out, c.tau), ".npz") for c in configs}
     heur_path = check_output_path("out", out / "heuristics.npz", ".npz")
-    # every folder checked (and its files read) once, before anything is computed; the stores are passed on
-    stores = {tau: open_store(cache / f"morl_tau{tau:g}", c.to_dict()) for tau, c in configs.items()}
     heur_config = SCALES[scale](jobs=jobs, **changes)
-    heur_store = open_store(cache / "heuristics", _heuristics_record(heur_config, HEURISTIC_TAUS))
-    client = connect(scheduler) if isinstance(scheduler, str) else scheduler
+    extra = heuristic_tasks(heur_config, [t for t in HEURISTIC_TAUS if t not in paths])
     record = provenance(command)  # once, when the command starts: the code every file of it comes from
-    files, timings = [], {}
     t0 = time.perf_counter()
-    try:
-        # the paper's tau first: chapters 7 and 8 need it, the tau-grid chapter all of them
-        for tau, config in sorted(configs.items(), key=lambda item: (item[0] != StudyConfig().tau, item[0])):
-            t = time.perf_counter()
-            study: Study = run_study(config, cache=stores[tau], scheduler=client, progress=progress,
-                                     record=record)
-            study.provenance["wall_s"] = round(time.perf_counter() - t, 1)
-            files.append(str(study.save(paths[tau])))
-            timings[f"morl_tau{tau:g}_s"] = round(time.perf_counter() - t, 1)
-        t = time.perf_counter()
-        hm = heuristic_moments(heur_config, HEURISTIC_TAUS, cache=heur_store, scheduler=client,
-                               progress=progress, record=record)
-        hm.provenance["wall_s"] = round(time.perf_counter() - t, 1)
-        files.append(str(hm.save(heur_path)))
-        timings["heuristics_s"] = round(time.perf_counter() - t, 1)
-    finally:
-        if client is not None and client is not scheduler:
-            client.close()
+    studies = run_studies(configs, cache=cache, scheduler=scheduler, progress=progress, record=record,
+                          extra_tasks=extra)
+    wall = round(time.perf_counter() - t0, 1)
+    files, timings = [], {}
+    for c in configs:
+        study: Study = studies[c.tau]
+        study.provenance["wall_s"] = wall
+        files.append(str(study.save(paths[c.tau])))
+        timings[f"morl_tau{c.tau:g}_validation_s"] = round(study.timings["validation_s"], 1)
+    hm = _heuristic_file(heur_config, HEURISTIC_TAUS, studies, studies["extra"], dict(record, wall_s=wall))
+    files.append(str(hm.save(heur_path)))
+    timings["learning_s"] = round(studies[configs[0].tau].timings["learning_s"], 1)
     timings["total_s"] = round(time.perf_counter() - t0, 1)
     return {"scale": scale, "files": files, "cache": str(cache), "timings": timings}

@@ -190,16 +190,20 @@ def run_tasks(func, tasks: dict, store: TaskStore | dict, jobs: int | None = 1, 
     ``store``: a :class:`TaskStore` (results on disk) or a dict (in memory).
     ``scheduler``: a Dask scheduler address or :class:`distributed.Client`
     (then ``jobs`` is ignored); otherwise ``jobs`` local processes.  With
-    ``progress`` (a description) a tqdm bar counts the finished tasks.
+    ``progress`` (a description) a tqdm bar counts the finished tasks; ``progress`` may also be a bar
+    (anything with ``update``) that several calls share, left open.
     """
     todo = [k for k in sorted(tasks) if k not in store]
+    bar, own_bar = None, False
+    if progress is not None and hasattr(progress, "update"):  # a bar shared by several calls (a task graph)
+        bar = progress
+        bar.update(len(tasks) - len(todo))
     if not todo:
         return
-    bar = None
-    if progress:
+    if progress and bar is None:
         from tqdm.auto import tqdm
 
-        bar = tqdm(total=len(tasks), initial=len(tasks) - len(todo), desc=progress, unit="task")
+        bar, own_bar = tqdm(total=len(tasks), initial=len(tasks) - len(todo), desc=progress, unit="task"), True
 
     def put(key, result):
         if isinstance(store, TaskStore):
@@ -222,7 +226,7 @@ def run_tasks(func, tasks: dict, store: TaskStore | dict, jobs: int | None = 1, 
             for key, result in par(delayed(_call)(key, func, tasks[key]) for key in todo):
                 put(key, result)
     finally:
-        if bar is not None:
+        if own_bar:
             bar.close()
 
 
