@@ -22,7 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .linear import LANES, allocate_realizations, decision, log_length, observe, realize, rescale
+from .linear import (LANES, allocate_maps, allocate_realizations, compose, decision, draw_lanes, log_length,
+                     observe, pass_unit, rescale)
 from .pair import pair_episode
 from .params import ControlParams
 from .policies import check_policies
@@ -31,7 +32,7 @@ from .sampling import BLOCK, draw_realization, for_each_block
 from .stats import mean_stderr
 from .validation import check_beta, check_choice, check_count, check_int, check_memory, check_params, check_seed, fail
 
-__all__ = ["Evaluation", "evaluate", "MODELS", "policy_episodes"]
+__all__ = ["Evaluation", "evaluate", "evaluate_taus", "MODELS", "policy_episodes"]
 
 MODELS = ("linear", "pair")
 
@@ -83,14 +84,19 @@ def policy_episodes(model, G, Phi, Psi, theta, policies, out_lambda, out_E, out_
 
 
 @njit(cache=True)
-def _block_linear(rng, model, count, policies, re, out_lambda, out_E, out_counts, offset):
-    """``count`` realizations of a block: the rewards of every policy into out_*[:, offset + i]."""
+def _block_linear(rng, models, unit, count, policies, re, maps, out_lambda, out_E, out_counts, offset):
+    """``count`` realizations of a block on one flow pass at ``unit`` steps: for every t, the rewards of every
+    policy of ``policies[t]`` at the decision time of ``models[t]`` into out_*[t][:, offset + i] (the interval
+    maps of each tau composed from the pass, :func:`lagpair.linear.compose`)."""
     for g in range(0, count, LANES):
         lanes = min(LANES, count - g)
-        realize(rng, model, re, lanes)
-        for w in range(lanes):
-            policy_episodes(model, re.G[w], re.Phi[w], re.Psi[w], re.theta[w], policies, out_lambda, out_E,
-                            out_counts, offset + g + w)
+        draw_lanes(rng, models[0], re, lanes)
+        for t in range(len(models)):
+            G, Phi, Psi = maps[t]
+            for w in range(lanes):
+                compose(models[t], unit, re.Gu, re.Phiu, re.Psiu, w, G, Phi, Psi)
+                policy_episodes(models[t], G[w], Phi[w], Psi[w], re.theta[w], policies[t], out_lambda[t], out_E[t],
+                                out_counts[t], offset + g + w)
 
 
 @njit(cache=True)
@@ -187,31 +193,67 @@ def evaluate(policies, params: ControlParams | None = None, n_flows: int = 10_00
     (:meth:`Evaluation.times`).
     """
     params = check_params(params)
+    check_choice("model", model, MODELS)
+    if times and model != "linear":
+        raise ValueError("times: the swimming time budget is recorded by the linear model only")
+    if model == "linear":
+        return evaluate_taus([policies], [params], n_flows, seed, stream, start, progress, times)[0]
     pol = check_policies(policies)
     n_flows = check_count("n_flows", n_flows)
     seed = check_seed("seed", seed)
-    check_choice("model", model, MODELS)
     start = check_int("start", start, 0)
-    if times and model != "linear":
-        raise ValueError("times: the swimming time budget is recorded by the linear model only")
     P = pol.shape[0]
     check_memory("n_flows", n_flows, flow_bytes(P, times),
                  split=f"split the flows into calls with start = multiples of {BLOCK} and combine them")
     m = params.model()
     out_lambda = np.empty((P, n_flows))
     out_E = np.empty((P, n_flows))
-    out_counts = np.zeros((P, n_flows, 3), dtype=np.int64) if times else np.zeros((0, 0, 3), dtype=np.int64)
-    if model == "linear":
-        re = allocate_realizations(m)
+    amps = np.empty((params.n_steps + 1, m.sigma.size, 2))
 
-        def run(rng, offset, count):
-            _block_linear(rng, m, count, pol, re, out_lambda, out_E, out_counts, offset)
-    else:
-        amps = np.empty((params.n_steps + 1, m.sigma.size, 2))
-
-        def run(rng, offset, count):
-            _block_pair(rng, m, count, pol, amps, out_lambda, out_E, offset)
+    def run(rng, offset, count):
+        _block_pair(rng, m, count, pol, amps, out_lambda, out_E, offset)
 
     for_each_block(n_flows, seed, stream, start, run, progress=f"evaluate ({model})" if progress else None)
     _check_outputs_finite(params, out_lambda, out_E)
-    return Evaluation(out_lambda, out_E, params, seed, model, out_counts if times else None)
+    return Evaluation(out_lambda, out_E, params, seed, model, None)
+
+
+def evaluate_taus(policies_list, params_list, n_flows: int = 10_000, seed: int = 0, stream: str = "validation",
+                  start: int = 0, progress: bool = False, times: bool = False) -> list:
+    """:func:`evaluate` (linear model) at several decision times on one flow pass: for each t, the policies
+    ``policies_list[t]`` (P_t, 16) with ``params_list[t]``, on the same flows.
+
+    Each flow is integrated once (:func:`lagpair.linear.draw_lanes`) and every tau's interval maps composed
+    from it; result t is bit for bit ``evaluate(policies_list[t], params_list[t], ...)``.  The
+    ControlParams must share the flow, the integrator and the episode length
+    (:func:`lagpair.learning.check_pass`).
+    """
+    from .learning import check_pass
+
+    params_list = check_pass(params_list)
+    if len(policies_list) != len(params_list):
+        fail("policies", f"must hold one array of policies per ControlParams ({len(params_list)})", len(policies_list))
+    pols = tuple(np.ascontiguousarray(check_policies(p)) for p in policies_list)
+    n_flows = check_count("n_flows", n_flows)
+    seed = check_seed("seed", seed)
+    start = check_int("start", start, 0)
+    P = sum(p.shape[0] for p in pols)
+    check_memory("n_flows", n_flows, flow_bytes(P, times),
+                 split=f"split the flows into calls with start = multiples of {BLOCK} and combine them")
+    models = tuple(p.model() for p in params_list)
+    unit = pass_unit(models)
+    out_lambda = tuple(np.empty((p.shape[0], n_flows)) for p in pols)
+    out_E = tuple(np.empty((p.shape[0], n_flows)) for p in pols)
+    out_counts = tuple(np.zeros((p.shape[0], n_flows, 3) if times else (0, 0, 3), dtype=np.int64) for p in pols)
+    re = allocate_realizations(models[0], unit=unit)
+    maps = tuple(allocate_maps(m) for m in models)
+
+    def run(rng, offset, count):
+        _block_linear(rng, models, unit, count, pols, re, maps, out_lambda, out_E, out_counts, offset)
+
+    for_each_block(n_flows, seed, stream, start, run, progress="evaluate (linear)" if progress else None)
+    out = []
+    for t, params in enumerate(params_list):
+        _check_outputs_finite(params, out_lambda[t], out_E[t])
+        out.append(Evaluation(out_lambda[t], out_E[t], params, seed, "linear", out_counts[t] if times else None))
+    return out

@@ -44,7 +44,7 @@ from .params import ControlParams
 from .parallel import n_processes
 from .policies import NAIVE_ROW, PASSIVE_ROW, heuristic_codes
 from .scoring import HEURISTICS, fold, moments_arrays, moments_from_arrays, validation_bytes, validation_ranges, \
-    validation_task
+    validation_task, validation_task_taus
 from .stats import CoMoments
 from .tasks import connect, open_store, run_tasks
 from .validation import check_beta, check_choice, check_memory
@@ -107,10 +107,6 @@ def run_digest(task: dict) -> np.ndarray:
         h.update(f"{name}{arr.dtype.str}{arr.shape}".encode())
         h.update(arr.tobytes())
     return np.frombuffer(h.digest(), dtype=np.uint8).copy()
-
-
-def _validation_task(policies, params, seed, stream, first, count) -> dict:
-    return moments_arrays(validation_task(policies, params, seed, stream, first, count))
 
 
 @dataclass
@@ -570,20 +566,11 @@ def study_record(configs) -> dict:
     return record
 
 
-def _passes(configs) -> list:
-    """The taus of ``configs`` grouped into flow passes (:func:`lagpair.learning.check_pass`): one pass for every
-    tau under the "truncate" convention (every episode lasts T_max); one per episode length under "drop"."""
-    groups: dict = {}
-    for t, c in enumerate(configs):
-        groups.setdefault(c.params().n_steps, []).append(t)
-    return list(groups.values())
-
-
 def study_tasks(configs, curve_bin: int) -> dict:
     """The learning tasks of the studies of ``configs``: ``learn-<k>`` (one pass, every tau) or, when the taus
     need several passes, ``learn-<k>-p<i>``; each maps to (its task function's arguments, the taus' indices)."""
     params = [c.params() for c in configs]
-    groups = _passes(configs)
+    groups = _passes_of([c.params() for c in configs])
     tasks = {}
     for k in range(configs[0].seeds):
         for i, group in enumerate(groups):
@@ -605,65 +592,74 @@ def run_study(config: StudyConfig | None = None, cache=None, scheduler=None, pro
 
 
 def run_studies(configs, cache=None, scheduler=None, progress: bool = False, command: str | None = None,
-                record: dict | None = None, extra_tasks: dict | None = None) -> dict:
+                record: dict | None = None, heuristic_taus=()) -> dict:
     """Sec. 3's protocol at every tau of ``configs`` (StudyConfigs that differ in tau alone), as one set of tasks.
 
     All betas and all taus of run k learn on the same flows (stream "learning" of
-    ``learning.run_seed(config.seed, k)``), integrated once per run (:func:`learning_task`); the validations
-    of tau use flows 0..validate-1 of (seed, "validation") and of (seed, "test").  The tasks
-    (:mod:`lagpair.tasks`: ``learn-<k>``, then ``tau<tau>-selection-<digest>-<i>`` and
-    ``tau<tau>-test-<digest>-<i>`` over each tau's distinct policies) run on ``config.jobs`` local processes
-    or, with ``scheduler`` (an address or a ``distributed.Client``), on a Dask cluster; with ``cache`` (a
-    folder, or an opened :class:`~lagpair.tasks.TaskStore`) each finished task is stored there as it
-    completes and a computation started again with the same folder recomputes only the missing ones.
-    ``extra_tasks``: {key: (function, args)} that need no learned policy (the heuristics at other taus), run
-    with the learning tasks and stored with them; their results are under ``result["extra"]``.  The numbers do
-    not depend on any of this.  ``progress``: one tqdm bar over all the tasks; ``command``: recorded in the
-    provenance, which is taken now (or is ``record``).  Returns {tau: Study} (and "extra": {key: arrays}).
+    ``learning.run_seed(config.seed, k)``), integrated once per run (:func:`learning_task`).  Then every tau's
+    distinct learned policies are validated with the 81 heuristics on flows 0..validate-1 of (seed,
+    "validation") and of (seed, "test"), all taus on one flow pass per task
+    (:func:`lagpair.scoring.validation_task_taus`); ``heuristic_taus`` (taus without a study) join that pass
+    with the heuristics alone.  The tasks (:mod:`lagpair.tasks`: ``learn-<k>``, then
+    ``<flows>-<digest>-<i>`` over every tau's distinct policies) run on ``config.jobs`` local processes or,
+    with ``scheduler`` (an address or a ``distributed.Client``), on a Dask cluster; with ``cache`` (a folder,
+    or an opened :class:`~lagpair.tasks.TaskStore`) each finished task is stored there as it completes and a
+    computation started again with the same folder recomputes only the missing ones.  The numbers do not
+    depend on any of this.  ``progress``: one tqdm bar over all the tasks; ``command``: recorded in the
+    provenance, which is taken now (or is ``record``).  Returns {tau: Study} and, under "heuristics",
+    {tau: {flows: CoMoments}} of the heuristic taus.
     """
     configs = _check_configs(configs)
-    curve_bin = configs[0].bin_width
+    base = configs[0]
+    heuristic_taus = [float(t) for t in heuristic_taus if float(t) not in {c.tau for c in configs}]
+    params = [c.params() for c in configs] + [base.replace(tau=t).params() for t in heuristic_taus]
+    curve_bin = base.bin_width
     for c in configs:
         check_study_memory(c)
     check_pass_memory(configs)
-    extra_tasks = dict(extra_tasks or {})
-    store = open_store(cache, {**study_record(configs), **({"extra_tasks": sorted(extra_tasks)} if extra_tasks else {})})
+    store = open_store(cache, {**study_record(configs), **({"heuristic_taus": heuristic_taus} if heuristic_taus
+                                                            else {})})
     record = dict(provenance(command) if record is None else record)  # at the start: what runs is what was loaded
     client = connect(scheduler) if isinstance(scheduler, str) else scheduler  # unreachable: refused now
     where = None if client is None else str(client.scheduler.address)
-    jobs = configs[0].jobs
+    jobs = base.jobs
     learning = study_tasks(configs, curve_bin)
-    n_val = len(validation_ranges(configs[0].validate))
+    ranges = validation_ranges(base.validate)
+    passes = _passes_of(params)
     bar = None
     if progress:
         from tqdm.auto import tqdm
 
-        total = len(learning) + len(extra_tasks) + len(configs) * len(FLOWS) * n_val
-        bar = tqdm(total=total, desc="tasks", unit="task")
+        bar = tqdm(total=len(learning) + len(passes) * len(FLOWS) * len(ranges), desc="tasks", unit="task")
     try:
         t0 = time.perf_counter()
-        tasks = {key: ("learn", args) for key, (args, _) in learning.items()}
-        tasks.update({key: ("call", (func, args)) for key, (func, args) in extra_tasks.items()})
-        run_tasks(_any_task, tasks, store, jobs, client, bar)
+        run_tasks(_any_task, {key: ("learn", args) for key, (args, _) in learning.items()}, store, jobs, client, bar)
         t1 = time.perf_counter()
         runs = {t: [] for t in range(len(configs))}
-        for k in range(configs[0].seeds):
-            for key, (_, group) in learning.items():
-                if key.startswith(f"learn-{k:04d}"):
-                    task = store[key]
-                    for i, t in enumerate(group):
-                        runs[t].append(_slice(task, i))
-        validations, tags = {}, {}
-        for t, c in enumerate(configs):
-            policies = np.stack([r["policies"] for r in runs[t]])
-            K, B = policies.shape[:2]
-            unique, inverse = np.unique(policies.reshape(K * B, -1), axis=0, return_inverse=True)
-            tags[t] = (policies, unique, inverse.ravel())
-            tag = hashlib.sha256(np.ascontiguousarray(unique, dtype=np.int64).tobytes()).hexdigest()[:8]
+        for key in sorted(learning):
+            task, group = store[key], learning[key][1]
+            for i, t in enumerate(group):
+                runs[t].append(_slice(task, i))
+        distinct = []
+        for t in range(len(params)):
+            if t < len(configs):
+                policies = np.stack([r["policies"] for r in runs[t]])
+                K, B = policies.shape[:2]
+                unique, inverse = np.unique(policies.reshape(K * B, -1), axis=0, return_inverse=True)
+                distinct.append((policies, unique, inverse.ravel()))
+            else:
+                distinct.append((None, np.zeros((0, 16), dtype=np.int64), None))
+        validations = {}
+        for g, group in enumerate(passes):
+            uniques = [distinct[t][1] for t in group]
+            digest = hashlib.sha256()
+            for t, u in zip(group, uniques):
+                digest.update(f"{params[t].tau!r}".encode() + np.ascontiguousarray(u, dtype=np.int64).tobytes())
+            tag = digest.hexdigest()[:8] + ("" if len(passes) == 1 else f"-p{g}")
             for flows, stream in FLOWS.items():
-                for i, (first, count) in enumerate(validation_ranges(c.validate)):
-                    validations[f"tau{c.tau:g}-{flows}-{tag}-{i:03d}"] = (t, flows, (unique, c.params(), c.seed,
-                                                                                    stream, first, count))
+                for i, (first, count) in enumerate(ranges):
+                    validations[f"{flows}-{tag}-{i:03d}"] = (g, flows, (uniques, [params[t] for t in group],
+                                                                        base.seed, stream, first, count))
         run_tasks(_any_task, {key: ("validate", args) for key, (_, _, args) in validations.items()}, store, jobs,
                   client, bar)
         t2 = time.perf_counter()
@@ -672,28 +668,48 @@ def run_studies(configs, cache=None, scheduler=None, progress: bool = False, com
             bar.close()
         if client is not None and client is not scheduler:
             client.close()
+    moments = {t: {flows: [] for flows in FLOWS} for t in range(len(params))}
+    for key in sorted(validations):
+        g, flows, _ = validations[key]
+        arrays = store[key]
+        for i, t in enumerate(passes[g]):
+            moments[t][flows].append(moments_from_arrays({k[len(f"t{i}_"):]: v for k, v in arrays.items()
+                                                          if k.startswith(f"t{i}_")}))
     out = {}
     for t, c in enumerate(configs):
-        moments = {flows: [moments_from_arrays(store[key]) for key in sorted(validations)
-                           if validations[key][:2] == (t, flows)] for flows in FLOWS}
-        policies, unique, inverse = tags[t]
-        out[c.tau] = _assemble(c, curve_bin, runs[t], policies, unique, inverse, moments,
+        policies, unique, inverse = distinct[t]
+        out[c.tau] = _assemble(c, curve_bin, runs[t], policies, unique, inverse, moments[t],
                                {"learning_s": t1 - t0, "validation_s": t2 - t1, "total_s": t2 - t0,
                                 "n_jobs": n_processes(jobs, c.seeds), "distinct_policies": int(unique.shape[0]),
-                                "scheduler": where, "taus_in_pass": len(configs)}, record)
-    out["extra"] = {key: store[key] for key in extra_tasks}
+                                "scheduler": where, "taus_in_pass": len(params)}, record)
+    out["heuristics"] = {tau: {flows: fold(moments[len(configs) + h][flows]).y for flows in FLOWS}
+                         for h, tau in enumerate(heuristic_taus)}
+    return out
+
+
+def _passes_of(params) -> list:
+    """The indices of ``params`` grouped into flow passes: equal episode lengths (every one under "truncate")."""
+    groups: dict = {}
+    for t, p in enumerate(params):
+        groups.setdefault(p.n_steps, []).append(t)
+    return list(groups.values())
+
+
+def _validation_task(policies_list, params_list, seed, stream, first, count) -> dict:
+    """A validation task of :func:`run_studies`: the moments of every tau of a pass, keyed ``t<i>_<name>``."""
+    out = {}
+    for i, m in enumerate(validation_task_taus(policies_list, params_list, seed, stream, first, count)):
+        out.update({f"t{i}_{k}": v for k, v in moments_arrays(m).items()})
     return out
 
 
 def _any_task(kind: str, args) -> dict:
-    """The one task function of :func:`run_studies`: a learning task, a validation task or an extra task
-    ((function, arguments): the function travels with its task, by reference, to any process)."""
+    """The one task function of :func:`run_studies`: a learning task or a validation task."""
     if kind == "learn":
         return learning_task(*args)
     if kind == "validate":
         return _validation_task(*args)
-    func, func_args = args
-    return func(*func_args)
+    raise ValueError(f"kind must be 'learn' or 'validate', got {kind!r}")
 
 
 def _assemble(config, curve_bin, runs, policies, unique, inverse, moments, timings, record) -> Study:

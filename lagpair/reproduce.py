@@ -28,12 +28,11 @@ from . import __version__
 from .config import SCALES, StudyConfig
 from .fileio import atomic_write, check_output_path, write_npz
 from .protocol import FLOWS, Study, provenance, run_studies
-from .scoring import HEURISTICS, fold, moments_arrays, moments_from_arrays, validation_ranges, validation_task
+from .scoring import HEURISTICS
 from .stats import CoMoments
-from .tasks import open_store, run_tasks
 from .validation import check_choice, fail
 
-__all__ = ["TAU_GRID", "HEURISTIC_TAUS", "HeuristicMoments", "study_path", "reproduce", "heuristic_moments"]
+__all__ = ["TAU_GRID", "HEURISTIC_TAUS", "HeuristicMoments", "study_path", "reproduce"]
 
 #: Decision times of the MORL grid: from near dt (0.01) to beyond 1/lambda (1/1.4 = 0.71).
 TAU_GRID = (0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 2.0)
@@ -102,53 +101,10 @@ class HeuristicMoments:
                 from None
 
 
-def _heuristics_record(config: StudyConfig, taus) -> dict:
-    """What the heuristics' numbers depend on: the configuration (its tau replaced by each of ``taus``)."""
-    return {"heuristics": config.to_dict(), "taus": list(taus)}
-
-
-def _heuristics_task(params, seed, stream, first, count) -> dict:
-    return moments_arrays(validation_task(np.zeros((0, 16), dtype=np.int64), params, seed, stream, first, count))
-
-
-def heuristic_tasks(config: StudyConfig, taus) -> dict:
-    """The tasks of the 81 heuristics at ``taus`` on the selection and test flows of ``config``:
-    {key: (function, arguments)}, keys ``heuristics-tau<tau>-<flows>-<i>``."""
-    tasks = {}
-    for tau in taus:
-        params = config.replace(tau=tau).params()
-        for flows, stream in FLOWS.items():
-            for i, (first, count) in enumerate(validation_ranges(config.validate)):
-                tasks[f"heuristics-tau{tau:g}-{flows}-{i:03d}"] = (_heuristics_task, (params, config.seed, stream,
-                                                                                     first, count))
-    return tasks
-
-
-def _fold_heuristics(results: dict, tau: float, flows: str):
-    keys = sorted(k for k in results if k.startswith(f"heuristics-tau{tau:g}-{flows}-"))
-    return fold(moments_from_arrays(results[k]) for k in keys).y
-
-
-def heuristic_moments(config: StudyConfig, taus=HEURISTIC_TAUS, cache=None, scheduler=None, progress=False,
-                      command=None, record=None) -> HeuristicMoments:
-    """The 81 heuristics at every tau of ``taus`` on the selection and test flows of ``config`` (tasks, resumable
-    in ``cache`` like a study's)."""
-    store = open_store(cache, _heuristics_record(config, taus))
-    record = dict(provenance(command) if record is None else record)
-    tasks = heuristic_tasks(config, taus)
-    run_tasks(_call, {k: (f, a) for k, (f, a) in tasks.items()}, store, config.jobs, scheduler,
-              progress and "81 heuristics over tau")
-    results = {k: store[k] for k in tasks}
-    return _heuristic_file(config, taus, {}, results, record)
-
-
-def _call(func, args):
-    return func(*args)
-
-
-def _heuristic_file(config, taus, studies: dict, results: dict, record) -> HeuristicMoments:
-    """The heuristics file at ``taus``: from the studies' validations where a study of that tau exists (the same
-    flows, the same numbers), from the heuristic tasks' ``results`` elsewhere."""
+def _heuristic_file(config, taus, studies: dict, record) -> HeuristicMoments:
+    """The heuristics file at ``taus`` from :func:`lagpair.protocol.run_studies`' result: each study's own
+    validation where a study of that tau exists (the same flows, the same numbers), the heuristic taus' moments
+    elsewhere."""
     mean = {f: np.empty((len(taus), len(HEURISTICS), 2)) for f in FLOWS}
     M2 = {f: np.empty((len(taus), len(HEURISTICS), 2, 2)) for f in FLOWS}
     for t, tau in enumerate(taus):
@@ -157,7 +113,7 @@ def _heuristic_file(config, taus, studies: dict, results: dict, record) -> Heuri
                 v = studies[tau].flows(flows)
                 mean[flows][t], M2[flows][t] = v.heuristic_mean, v.heuristic_M2
             else:
-                m = _fold_heuristics(results, tau, flows)
+                m = studies["heuristics"][tau][flows]
                 mean[flows][t], M2[flows][t] = m.mean, m.M2
     return HeuristicMoments(config, np.asarray(taus, dtype=float), config.validate, mean, M2, record)
 
@@ -167,9 +123,9 @@ def reproduce(scale: str = "book", out=None, cache=None, jobs: int = -1, schedul
     """Run every study the chapters load at ``scale`` ("book" or "paper") and write them to ``out``.
 
     One set of tasks for the whole reproduction (:func:`lagpair.protocol.run_studies`): every learning run
-    learns every tau of ``taus`` on one flow pass; the heuristics at the taus of chapter 4's grid without a
-    study (:data:`HEURISTIC_TAUS`) run beside the learning; the heuristics at the studies' taus are the
-    studies' own (the same flows).  ``out`` (default ``book/data/<scale>``): the folder of the files;
+    learns every tau of ``taus`` on one flow pass, and one validation pass per task serves every tau and the
+    heuristics at the taus of chapter 4's grid without a study (:data:`HEURISTIC_TAUS`); the heuristics at the
+    studies' taus are the studies' own (the same flows).  ``out`` (default ``book/data/<scale>``): the folder of the files;
     ``cache`` (default ``results/cache/<scale>``): the folder of finished tasks; ``changes``: StudyConfig
     fields to change (tests use few episodes).  Everything is checked before any computation (the folders
     writable, the cache of this configuration and code, the memory, the scheduler reachable).  Returns
@@ -183,11 +139,10 @@ def reproduce(scale: str = "book", out=None, cache=None, jobs: int = -1, schedul
     paths = {c.tau: check_output_path("out", study_path(out, c.tau), ".npz") for c in configs}
     heur_path = check_output_path("out", out / "heuristics.npz", ".npz")
     heur_config = SCALES[scale](jobs=jobs, **changes)
-    extra = heuristic_tasks(heur_config, [t for t in HEURISTIC_TAUS if t not in paths])
     record = provenance(command)  # once, when the command starts: the code every file of it comes from
     t0 = time.perf_counter()
     studies = run_studies(configs, cache=cache, scheduler=scheduler, progress=progress, record=record,
-                          extra_tasks=extra)
+                          heuristic_taus=HEURISTIC_TAUS)
     wall = round(time.perf_counter() - t0, 1)
     files, timings = [], {}
     for c in configs:
@@ -195,7 +150,7 @@ def reproduce(scale: str = "book", out=None, cache=None, jobs: int = -1, schedul
         study.provenance["wall_s"] = wall
         files.append(str(study.save(paths[c.tau])))
         timings[f"morl_tau{c.tau:g}_validation_s"] = round(study.timings["validation_s"], 1)
-    hm = _heuristic_file(heur_config, HEURISTIC_TAUS, studies, studies["extra"], dict(record, wall_s=wall))
+    hm = _heuristic_file(heur_config, HEURISTIC_TAUS, studies, dict(record, wall_s=wall))
     files.append(str(hm.save(heur_path)))
     timings["learning_s"] = round(studies[configs[0].tau].timings["learning_s"], 1)
     timings["total_s"] = round(time.perf_counter() - t0, 1)

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .evaluation import evaluate
+from .evaluation import evaluate_taus
 from .params import ControlParams
 from .parallel import n_processes, parallel_map
 from .policies import all_heuristics, check_policies
@@ -23,7 +23,7 @@ from .sampling import BLOCK, STREAMS
 from .stats import CoMoments, CrossMoments
 from .validation import MIN_FLOWS, check_choice, check_count, check_memory, check_params, check_seed
 
-__all__ = ["CHUNK", "TASK_FLOWS", "HEURISTICS", "ValidationMoments", "validate_policies", "validation_task",
+__all__ = ["CHUNK", "TASK_FLOWS", "HEURISTICS", "ValidationMoments", "validate_policies", "validation_task", "validation_task_taus",
            "validation_ranges", "fold", "moments_arrays", "moments_from_arrays"]
 
 #: The 81 heuristic policies, rows in the order of ``policies.heuristic_codes``.
@@ -100,18 +100,30 @@ class ValidationMoments(CrossMoments):
         return self.difference(np.stack([np.ones_like(beta), beta], axis=-1))
 
 
-def _chunk_moments(policies, params, first, count, seed, stream) -> ValidationMoments:
-    ev = evaluate(np.vstack([policies, HEURISTICS]), params, n_flows=count, seed=seed, stream=stream, start=first)
-    x = np.stack([ev.R_lambda, ev.R_E], axis=1)  # (P + 81, 2, V)
-    P = len(policies)
-    return ValidationMoments.from_data(x[:P], x[P:])
+def _chunk_moments(policies_list, params_list, first, count, seed, stream) -> list:
+    evs = evaluate_taus([np.vstack([p, HEURISTICS]) for p in policies_list], params_list, n_flows=count, seed=seed,
+                        stream=stream, start=first)
+    out = []
+    for policies, ev in zip(policies_list, evs):
+        x = np.stack([ev.R_lambda, ev.R_E], axis=1)  # (P + 81, 2, V)
+        P = len(policies)
+        out.append(ValidationMoments.from_data(x[:P], x[P:]))
+    return out
 
 
 def validation_task(policies, params: ControlParams, seed: int, stream: str, first: int,
                     count: int) -> ValidationMoments:
     """One task of a validation: flows first..first+count-1 of (seed, stream), chunk by chunk, folded in order."""
-    return fold(_chunk_moments(policies, params, s, min(CHUNK, first + count - s), seed, stream)
-                for s in range(first, first + count, CHUNK))
+    return validation_task_taus([policies], [params], seed, stream, first, count)[0]
+
+
+def validation_task_taus(policies_list, params_list, seed: int, stream: str, first: int, count: int) -> list:
+    """:func:`validation_task` at several decision times on one flow pass (:func:`lagpair.evaluation.evaluate_taus`):
+    the policies ``policies_list[t]`` (P_t, 16, possibly none) with the 81 heuristics at ``params_list[t]``;
+    one :class:`ValidationMoments` per tau, each the same bits as that tau's task alone."""
+    chunks = [_chunk_moments(policies_list, params_list, s, min(CHUNK, first + count - s), seed, stream)
+              for s in range(first, first + count, CHUNK)]
+    return [fold(chunk[t] for chunk in chunks) for t in range(len(params_list))]
 
 
 def validation_ranges(n_flows: int) -> list[tuple[int, int]]:

@@ -24,14 +24,13 @@ __all__ = ["N_STATES", "N_LEVELS", "level", "state_index", "state_of_sigmas", "s
 
 @njit(cache=True, inline="always")
 def level(sigma, c):
-    """Level 0..3 of one gradient component for the cuts (-c, 0, c)."""
-    if sigma < -c:
-        return 0
-    if sigma < 0.0:
-        return 1
-    if sigma < c:
-        return 2
-    return 3
+    """Level 0..3 of one gradient component for the cuts (-c, 0, c): 0 below -c, 1 below 0, 2 below c, else 3.
+
+    Written without branches (3 minus the cuts that sigma lies below), since the
+    level of a chaotic flow's gradient is unpredictable; the same value for every
+    sigma as the chain of ``if``s, NaN included (level 3).
+    """
+    return 3 - (sigma < -c) - (sigma < 0.0) - (sigma < c)
 
 
 @njit(cache=True, inline="always")

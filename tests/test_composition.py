@@ -63,11 +63,15 @@ def test_studies_of_several_taus_equal_each_study_alone():
     from lagpair.protocol import run_studies, run_study
 
     configs = [StudyConfig(tau=t, betas=(0.0, 0.5), episodes=60, seeds=2, validate=64, jobs=1) for t in (0.3, 1.0)]
-    together = run_studies(configs)
+    together = run_studies(configs, heuristic_taus=(0.02,))  # a pass at single steps: tau = 0.02 needs them
     for c in configs:
         alone = run_study(c)
         assert np.array_equal(together[c.tau].run_digest, alone.run_digest)
-        assert np.array_equal(together[c.tau].test.mean, alone.test.mean)
+        for flows in ("selection", "test"):
+            a, b = together[c.tau].flows(flows), alone.flows(flows)
+            assert np.array_equal(a.mean, b.mean) and np.array_equal(a.heuristic_M2, b.heuristic_M2)
+    heuristics = run_study(configs[0].replace(tau=0.02)).test
+    assert np.array_equal(together["heuristics"][0.02]["test"].mean, heuristics.heuristic_mean)
 
 
 def test_studies_must_differ_in_tau_alone():
