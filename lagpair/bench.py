@@ -62,7 +62,7 @@ import numpy as np
 import lagpair
 
 from .evaluation import evaluate
-from .learning import learn, learn_reference
+from .learning import learn, learn_reference, learn_taus
 from .params import ControlParams
 from .policies import all_heuristics, naive, passive
 from .protocol import BETAS
@@ -190,6 +190,21 @@ def learning_episodes(cfg, params, base=None) -> dict:
         fns["baseline_learning"] = lambda n: base.baseline_learn(betas, params, n)
     for fn in fns.values():
         fn(2)  # compile, or load numba's cache
+    return _time_group(fns, cfg["min_time"], cfg["repeat"])
+
+
+def all_tau_learning(cfg) -> dict:
+    """Seconds per learning episode of the whole tau grid (``reproduce.TAU_GRID``, the 12 betas), timed as one
+    group: "grid_one_pass", every tau on one flow pass (:func:`lagpair.learning.learn_taus`, what a
+    reproduction's learning task does) and "grid_per_tau", one :func:`lagpair.learning.learn` per tau."""
+    from .reproduce import TAU_GRID
+
+    betas = list(BETAS)
+    grid = [ControlParams(tau=t) for t in TAU_GRID]
+    fns = {"grid_one_pass": lambda n: learn_taus(betas, grid, episodes=n),
+           "grid_per_tau": lambda n: [learn(betas, p, episodes=n) for p in grid]}
+    for fn in fns.values():
+        fn(2)
     return _time_group(fns, cfg["min_time"], cfg["repeat"])
 
 
@@ -322,6 +337,9 @@ def run_benchmarks(quick: bool = False, progress: bool = False) -> dict:
     baseline_commit = base.BASELINE_COMMIT if base else None
     policies = validation_policies()
 
+    say("the tau grid's learning: one flow pass against one per tau")
+    grid = all_tau_learning(cfg)
+    sizes.update({f"{name}_episodes": n for name, (_, n) in grid.items()})
     say("plain-NumPy reference learning episode")
     t_ref, sizes["reference_learning_episodes"] = reference_learning_episode(cfg, params)
     say("parallel scaling (1 and 2 processes)")
@@ -341,7 +359,10 @@ def run_benchmarks(quick: bool = False, progress: bool = False) -> dict:
         "speedup_vs_numpy_learning": t_ref / t_learn,
         "parallel_scaling": scaling,
         "paper_protocol_min": paper["total_min"],
+        "all_tau_learning_speedup": grid["grid_per_tau"][0] / grid["grid_one_pass"][0],
         # more figures
+        "grid_one_pass_episode_us": grid["grid_one_pass"][0] * us,
+        "grid_per_tau_episode_us": grid["grid_per_tau"][0] * us,
         "baseline_learning_episode_us": None if t_base_learn is None else t_base_learn * us,
         "baseline_validation_flow_us": None if t_base_val is None else t_base_val * us,
         "numpy_learning_episode_us": t_ref * us,

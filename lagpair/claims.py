@@ -145,22 +145,22 @@ def results_table(study) -> str:
     return "\n".join(lines)
 
 
-def heights_above_tau0_line(study, n_flows: int | None = None):
+def heights_above_tau0_line(study, flows: str = "test"):
     """Height of each best learned policy above the tau -> 0 line of Eq. (linearity_Rlambda_Re), with its paired
-    stderr, on the first ``n_flows`` test flows (default: all of the study's): (B, 2) rows (height, stderr).
+    stderr, on the study's ``flows``: (B, 2) rows (height, stderr).
 
     The height <R_lambda> + lambda + (f/lambda_norm) <R_E>, with the intercept -lambda taken as the passive
     <R_lambda> on the same flows, is exactly <R_tot>(beta_c) of the policy minus that of passive (R_E = 0),
-    so it is a paired difference on common flows.
+    so it is a paired difference on common flows, read off the study's co-moments
+    (:meth:`lagpair.protocol.Validated.best_minus_heuristics`).
     """
-    from .evaluation import evaluate
-    from .policies import passive
-
-    n = study.test.n if n_flows is None else int(n_flows)
-    ev = evaluate(np.vstack([study.best_policies, passive()]), study.params, n_flows=n, seed=study.seed,
-                  stream="test")
     bc = critical_beta(study.config.f, study.config.lam_norm)
-    return np.array([ev.paired_difference(b, len(study.betas), beta=bc) for b in range(len(study.betas))])
+    v = study.flows(flows)
+    rows = []
+    for b in range(len(study.betas)):
+        mean, se = v.best_minus_heuristics(b, bc)
+        rows.append((mean[PASSIVE_ROW], se[PASSIVE_ROW]))
+    return np.array(rows)
 
 
 def verdict_lists(study, z: float = 3.0) -> dict:

@@ -45,7 +45,7 @@ from .parallel import n_processes
 from .policies import NAIVE_ROW, PASSIVE_ROW, heuristic_codes
 from .scoring import HEURISTICS, fold, moments_arrays, moments_from_arrays, validation_bytes, validation_ranges, \
     validation_task, validation_task_taus
-from .stats import CoMoments
+from .stats import CoMoments, CrossMoments
 from .tasks import connect, open_store, run_tasks
 from .validation import check_beta, check_choice, check_memory
 
@@ -53,8 +53,9 @@ from .validation import check_beta, check_choice, check_memory
 __all__ = ["BETAS", "FLOWS", "Study", "Validated", "run_study", "morl_study", "learn_study", "learning_task",
            "run_digest", "verify_slice", "provenance"]
 
-#: Version of the layout of the .npz written by :meth:`Study.save` (2: selection and test flows, compact).
-STUDY_FORMAT = 2
+#: Version of the layout of the .npz written by :meth:`Study.save` (2: selection and test flows, compact;
+#: 3: with the best policies' co-moments, so that any paired difference at any beta needs no new simulation).
+STUDY_FORMAT = 3
 #: The two validations of a study: the flows that choose the best policies, and the independent flows that
 #: report them (streams of :mod:`lagpair.sampling`).
 FLOWS = {"selection": "validation", "test": "test"}
@@ -119,7 +120,9 @@ class Validated:
     <R_tot> at the run's beta (Eq. totreward); heuristic_mean, heuristic_stderr (81, 2), heuristic_M2
     (81, 2, 2) the centred sums of products (for <R_tot> stderrs at any beta); minus_heuristics,
     minus_heuristics_stderr (B, 81): the paired <R_tot> difference of the best learned policy of each
-    beta (chosen on the selection flows) and each heuristic.  n: the number of flows.
+    beta (chosen on the selection flows) and each heuristic; best_M2 (B, 2, 2) the centred sums of products of
+    the best learned policy of each beta and best_cross (B, 81, 2, 2) its co-moments with each heuristic (for
+    its paired difference with any heuristic at any beta, :meth:`best_minus_heuristics`).  n: the number of flows.
     """
 
     flows: str
@@ -133,9 +136,21 @@ class Validated:
     heuristic_M2: np.ndarray
     minus_heuristics: np.ndarray
     minus_heuristics_stderr: np.ndarray
+    best_mean: np.ndarray
+    best_M2: np.ndarray
+    best_cross: np.ndarray
 
     ARRAYS = ("mean", "stderr", "R_tot", "R_tot_stderr", "heuristic_mean", "heuristic_stderr", "heuristic_M2",
-              "minus_heuristics", "minus_heuristics_stderr")
+              "minus_heuristics", "minus_heuristics_stderr", "best_mean", "best_M2", "best_cross")
+
+    def best_minus_heuristics(self, b: int, beta: float):
+        """(mean, stderr) of the paired <R_tot> difference at ``beta`` (Eq. totreward) of the best learned policy
+        of beta index ``b`` and each of the 81 heuristics, (81,) each, from the stored co-moments."""
+        beta = check_beta("beta", beta)
+        x = CoMoments(self.n, self.best_mean[b][None], self.best_M2[b][None])
+        y = CoMoments(self.n, self.heuristic_mean, self.heuristic_M2)
+        mean, se = CrossMoments(x, y, self.best_cross[b][None]).difference(np.array([[1.0, beta]]))
+        return mean[0], se[0]
 
     def heuristic_R_tot(self, beta: float):
         """(mean, stderr) of the 81 heuristics' <R_tot> at ``beta`` (Eq. totreward), (81,) each."""
@@ -163,7 +178,8 @@ def _validated(flows, mom, inverse, betas, K, best_run) -> Validated:
     return Validated(flows=flows, n=int(mom.n), mean=mean[inverse].reshape(K, B, 2),
                      stderr=stderr[inverse].reshape(K, B, 2), R_tot=R_tot.reshape(K, B),
                      R_tot_stderr=R_tot_se.reshape(K, B), heuristic_mean=hm, heuristic_stderr=hs,
-                     heuristic_M2=mom.h_M2, minus_heuristics=diff, minus_heuristics_stderr=diff_se)
+                     heuristic_M2=mom.h_M2, minus_heuristics=diff, minus_heuristics_stderr=diff_se,
+                     best_mean=mom.x.mean[best_rows], best_M2=mom.x.M2[best_rows], best_cross=mom.C[best_rows])
 
 
 @dataclass
@@ -427,7 +443,8 @@ def _expected_arrays(K, B, bins):
                     f"{flows}_R_tot": ((K, B), "f"), f"{flows}_R_tot_stderr": ((K, B), "f"),
                     f"{flows}_heuristic_mean": ((H, 2), "f"), f"{flows}_heuristic_stderr": ((H, 2), "f"),
                     f"{flows}_heuristic_M2": ((H, 2, 2), "f"), f"{flows}_minus_heuristics": ((B, H), "f"),
-                    f"{flows}_minus_heuristics_stderr": ((B, H), "f")})
+                    f"{flows}_minus_heuristics_stderr": ((B, H), "f"), f"{flows}_best_mean": ((B, 2), "f"),
+                    f"{flows}_best_M2": ((B, 2, 2), "f"), f"{flows}_best_cross": ((B, H, 2, 2), "f")})
     return out
 
 

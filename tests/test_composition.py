@@ -108,3 +108,22 @@ def test_the_whole_reproduction_gives_the_same_arrays_serially_on_two_processes_
                     for k in a.files:
                         if k != "meta":
                             assert np.array_equal(a[k], b[k]), (names[i], other, k)
+
+
+def test_the_study_holds_the_co_moments_the_claims_need():
+    """Heights above the tau -> 0 line from the stored co-moments equal a new simulation of the same test flows."""
+    from lagpair.claims import critical_beta, heights_above_tau0_line
+    from lagpair.evaluation import evaluate
+    from lagpair.policies import passive
+    from lagpair.protocol import run_study
+
+    st = run_study(StudyConfig(betas=(0.0, 0.5), episodes=60, seeds=2, validate=300, jobs=1))
+    heights = heights_above_tau0_line(st)
+    ev = evaluate(np.vstack([st.best_policies, passive()]), st.params, n_flows=300, seed=st.seed, stream="test")
+    bc = critical_beta(st.config.f, st.config.lam_norm)
+    for b in range(2):
+        mean, se = ev.paired_difference(b, 2, beta=bc)
+        assert heights[b, 0] == pytest.approx(mean, abs=1e-12) and heights[b, 1] == pytest.approx(se, rel=1e-9)
+        own, own_se = st.test.best_minus_heuristics(b, st.betas[b])
+        assert np.allclose(own, st.test.minus_heuristics[b], rtol=0, atol=1e-12)
+        assert np.allclose(own_se, st.test.minus_heuristics_stderr[b], rtol=1e-9)
