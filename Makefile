@@ -35,9 +35,13 @@ test-package: $(STAMP)
 test-notebooks: $(STAMP)
 	$(BIN)/python -m pytest --nbval-lax --nbval-cell-timeout=600 -p no:cacheprovider book/ -q
 
+# each chapter is executed once in make test: by nbval (test-notebooks); the strict build renders the stored
+# outputs (execution off), which tests/test_notebook_text.py requires to be present in every chapter
 test-book: $(STAMP)
 	rm -rf _build
-	$(BIN)/jupyter-book build . -W -n --keep-going
+	mkdir -p _build
+	sed 's/execute_notebooks: force/execute_notebooks: "off"/' _config.yml > _build/_config_stored.yml
+	$(BIN)/jupyter-book build . --config _build/_config_stored.yml -W -n --keep-going
 	$(BIN)/python tools/check_offline_html.py _build/html $(if $(CI),--require-browser,)
 
 lab: $(STAMP)

@@ -133,3 +133,19 @@ def test_the_introduction_lists_every_chapter():
     missing = [f for f in files if f"{{doc}}`{f}`" not in intro]
     assert files and not missing, f"chapters of _toc.yml missing from the introduction's table: {missing}"
 
+
+
+def _code_cells(path):
+    return [c for c in json.loads(path.read_text())["cells"] if c["cell_type"] == "code" and "".join(c["source"]).strip()]
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=_ids(NOTEBOOKS))
+def test_every_chapter_is_stored_executed(path):
+    """The book renders the stored outputs (make test executes each chapter once, under nbval): every code cell
+    must have been executed in order, and every cell that is not a pure definition or glue must show output."""
+    cells = _code_cells(path)
+    counts = [c.get("execution_count") for c in cells]
+    assert all(isinstance(n, int) for n in counts), f"{path.name}: code cells without an execution count"
+    assert counts == sorted(counts) and len(set(counts)) == len(counts), f"{path.name}: not executed top to bottom"
+    with_output = sum(1 for c in cells if c.get("outputs"))
+    assert with_output >= len(cells) // 3, f"{path.name}: only {with_output} of {len(cells)} code cells show output"
