@@ -6,15 +6,16 @@ seeded random numbers), so they can go to several processes.
 """
 from __future__ import annotations
 
-import os
+from .resources import cpu_count
 
 __all__ = ["n_processes", "parallel_map"]
 
 
 def n_processes(jobs: int | None, tasks: int) -> int:
-    """Processes to use for ``tasks`` tasks: ``jobs`` (-1 or None: all cores), at most one per task."""
+    """Processes to use for ``tasks`` tasks: ``jobs`` (-1 or None: every CPU this process may use, its affinity
+    and cgroup quota counted: :func:`lagpair.resources.cpu_count`), at most one per task."""
     if jobs is None or jobs < 1:
-        jobs = os.cpu_count() or 1
+        jobs = cpu_count()
     return max(1, min(int(jobs), tasks))
 
 

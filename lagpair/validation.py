@@ -27,6 +27,8 @@ import os
 
 import numpy as np
 
+from .resources import memory_total
+
 __all__ = [
     "DomainError",
     "fail",
@@ -267,7 +269,7 @@ def memory_limit() -> int:
             return max(1, int(float(env)))
         except ValueError:
             fail("LAGPAIR_MEMORY_LIMIT", "must be a number of bytes", env)
-    phys = physical_memory()
+    phys = memory_total()  # the physical memory, at most the cgroup limit (lagpair.resources)
     return int(MEMORY_FRACTION * phys) if phys else 8 * 2**30
 
 
