@@ -161,7 +161,7 @@ def _evaluate(args):
     for j, name in ((1, "naive"), (2, "passive")):
         diff, se = ev.paired_difference(0, j, beta=args.beta)
         out[f"minus_{name}"] = {"R_tot": diff, "R_tot_stderr": se}
-    out["timings"] = {"elapsed_s": time.perf_counter() - start}
+    out = _timings({**out, "timings": {"elapsed_s": time.perf_counter() - start}}, args)
     text = (f"<R_lambda> = {out['R_lambda']:+.4f} +- {out['R_lambda_stderr']:.4f}, <R_E> = {out['R_E']:+.4f} +- "
             f"{out['R_E_stderr']:.4f}, <R_tot>(beta={args.beta:g}) = {out['R_tot']:+.4f} +- {out['R_tot_stderr']:.4f} "
             f"(tau = {params.tau:g}, {args.episodes} flows, {args.model} model, seed {args.seed})")

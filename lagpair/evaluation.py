@@ -29,7 +29,7 @@ from .policies import check_policies
 from .rewards import energy_reward, separation_reward, total_reward
 from .sampling import BLOCK, draw_realization, for_each_block
 from .stats import mean_stderr
-from .validation import check_beta, check_choice, check_count, check_int, check_memory, check_params, check_seed, fail
+from .validation import MIN_FLOWS, check_beta, check_choice, check_count, check_int, check_memory, check_params, check_seed, fail
 
 __all__ = ["Evaluation", "evaluate", "MODELS", "policy_episodes"]
 
@@ -133,6 +133,7 @@ class Evaluation:
 
     def _values(self, what, beta):
         check_choice("what", what, ("R_lambda", "R_E", "R_tot"))
+        check_count("n_flows", self.n_flows, MIN_FLOWS)  # a standard error needs 2 flows, as on the command line
         return self.R_tot(beta) if what == "R_tot" else getattr(self, what)
 
     def mean(self, what: str = "R_lambda", beta: float = 0.0):
@@ -152,6 +153,7 @@ class Evaluation:
 
     def summary(self, i: int, beta: float | None = None) -> dict:
         """JSON-ready figures of policy i: R_lambda, R_E (and R_tot at ``beta``) with stderrs."""
+        check_count("n_flows", self.n_flows, MIN_FLOWS)
         ml, sl = mean_stderr(self.R_lambda[i])
         me, se = mean_stderr(self.R_E[i])
         out = {"R_lambda": float(ml), "R_lambda_stderr": float(sl), "R_E": float(me), "R_E_stderr": float(se)}
