@@ -33,6 +33,3 @@ html:
   use_repository_button: false
   use_issues_button: false
   home_page_in_navbar: true
-
-launch_buttons:
-  notebook_interface: jupyterlab

@@ -42,7 +42,7 @@ def test_serial_processes_and_dask_cluster_give_the_same_bits(serial, tmp_path):
     _, serial_file = serial
     procs = run_study(SMALL.replace(jobs=2), cache=tmp_path / "procs")
     _assert_same_file(serial_file, procs.save(tmp_path / "p.npz", timings=False))
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
         dask = run_study(SMALL, cache=tmp_path / "dask", scheduler=cluster.scheduler_address)
     assert dask.timings["scheduler"] == cluster.scheduler_address
     _assert_same_file(serial_file, dask.save(tmp_path / "d.npz", timings=False))
