@@ -18,24 +18,38 @@ adds MO-Gymnasium, which nothing here needs but its users do.  One environment:
   against the multi-objective interface alone, so that any table it learns can
   be validated by the package (:func:`lagpair.evaluation.evaluate`).
 
+Both environments follow the ecosystem's conventions: ``render_mode`` None or
+"ansi" (one text line of the state, the last action and the last rewards);
+``gymnasium.make_vec(..., vectorization_mode="sync")`` and MO-Gymnasium's
+``MOSyncVectorEnv`` run them side by side (``tests/test_gym.py``); and
+``MOPairEnv.pareto_front(gamma=1.0)``, as MO-Gymnasium's environments offer it,
+gives the *approximate* front of the committed paper-scale results
+(:func:`approximate_front`).
+
 Importing this module registers both ids with Gymnasium's registry, which is
 the registry ``mo_gymnasium.make`` reads.
 """
 from __future__ import annotations
 
+import numbers
+from dataclasses import fields
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .actions import N_ACTIONS
+from .actions import N_ACTIONS, action_label
 from .linear import allocate_realizations, decision, observe, realize, rescale
 from .params import ControlParams
 from .rewards import energy_reward, separation_reward
 from .sampling import BLOCK, STREAMS, block_generator, draw_normals
-from .states import N_STATES
-from .validation import check_beta, check_choice, check_in_range, check_int, check_params, check_seed
+from .pareto import nondominated
+from .states import N_LEVELS, N_STATES, state_label
+from .validation import check_beta, check_choice, check_in_range, check_int, check_params, check_seed, fail
 
-__all__ = ["MOPairEnv", "PairEnv", "linear_q_learning", "scalarize", "MO_ENV_ID", "ENV_ID", "FLOW_LIMIT", "REWARD_DIM"]
+__all__ = ["MOPairEnv", "PairEnv", "linear_q_learning", "scalarize", "approximate_front", "MO_ENV_ID", "ENV_ID",
+           "FLOW_LIMIT", "REWARD_DIM", "RENDER_MODES", "PAPER_DATA"]
 
 #: The objectives, in the order of the reward vector and of the whole package: (r_lambda, r_E).
 REWARD_DIM = 2
@@ -47,6 +61,85 @@ FLOW_LIMIT = BLOCK * 2**32
 
 #: The keys ``reset`` understands in ``options``.
 RESET_OPTIONS = ("flow", "stream", "seed")
+
+#: ``render_mode`` None (no rendering) or "ansi": :meth:`MOPairEnv.render` returns one line of text.
+RENDER_MODES = ("ansi",)
+
+#: The committed paper-scale results that :func:`approximate_front` reads: ``book/data/paper/`` of the source
+#: tree (``python -m lagpair reproduce --scale paper``).  An installed package holds ``lagpair/`` only, not
+#: these 2 MB of results: there, pass ``folder=`` a copy of that folder or the output of the command.
+PAPER_DATA = Path(__file__).resolve().parents[1] / "book" / "data" / "paper"
+
+
+def _check_render_mode(render_mode):
+    """``render_mode`` if it is None or one of :data:`RENDER_MODES`, else the one-line ValueError naming it."""
+    if render_mode is not None and (not isinstance(render_mode, str) or render_mode not in RENDER_MODES):
+        fail("render_mode", "must be None or 'ansi' (a text line of the state, the last action and rewards)",
+             render_mode)
+    return render_mode
+
+
+def _check_gamma(gamma) -> float:
+    """The discount of ``pareto_front``: only 1, the paper's undiscounted return."""
+    if isinstance(gamma, bool) or not isinstance(gamma, (numbers.Real, np.floating, np.integer)) or gamma != 1:
+        fail("gamma", "must be 1 (the paper's returns are undiscounted sums over the episode; no discounted "
+                      "front was computed)", gamma)
+    return 1.0
+
+
+def approximate_front(params: ControlParams, folder=None) -> list[np.ndarray]:
+    """The approximate Pareto front of (R_lambda, R_E) at ``params.tau``, from the committed paper-scale results.
+
+    **Approximate**: the non-dominated points among the policies that were
+    computed, not the front of all 15**16 tables.  The candidates are the 81
+    heuristics (``heuristics.npz``, :class:`lagpair.reproduce.HeuristicMoments`)
+    and, when a MORL study at this tau exists (``morl_tau<tau>.npz``,
+    :class:`lagpair.protocol.Study`: the taus of ``reproduce.TAU_GRID``), the
+    greedy policy of every learning run at every beta (100 runs x 12 betas at
+    paper scale).  Each point is a mean over the study's **test** flows (100,000
+    at paper scale; standard errors about 0.003 in R_lambda), so the front of
+    these noisy means sits slightly above the true front of the same policies
+    (the maximum of noisy estimates); :mod:`lagpair.pareto` decides dominance
+    (both objectives maximized, copies kept once).
+
+    ``folder`` holds the files (default :data:`PAPER_DATA`); ``params`` must be
+    the configuration the files were made with (the paper's), its tau one of the
+    heuristics file's.  Returns the points as float64 arrays (R_lambda, R_E), from
+    the least swimming (R_E nearest 0) to the most, a list as MO-Gymnasium's
+    ``pareto_front`` returns.  Every refusal is one ValueError line.
+    """
+    from .protocol import Study  # the package's loaders, imported only when a front is asked for
+    from .reproduce import HeuristicMoments, study_path
+
+    params = check_params(params)
+    folder = PAPER_DATA if folder is None else Path(folder)
+    heuristics = folder / "heuristics.npz"
+    if not heuristics.is_file():
+        fail("folder", "must hold the paper-scale results (heuristics.npz, morl_tau<tau>.npz) of `python -m "
+                       "lagpair reproduce --scale paper`: book/data/paper/ of the source tree, which an installed "
+                       "package does not include", str(folder))
+    moments = HeuristicMoments.load(heuristics)
+    if not np.isclose(moments.taus, params.tau, rtol=1e-12, atol=0).any():
+        fail("tau", f"must be one of {', '.join(f'{t:g}' for t in moments.taus)} (the taus of the paper-scale "
+                    f"results in {str(folder)!r})", params.tau)
+    _check_same_params(params, moments.config.replace(tau=params.tau).params(), heuristics)
+    points = [moments.moments(params.tau, "test").mean]
+    path = study_path(folder, params.tau)
+    if path.is_file():
+        study = Study.load(path)
+        _check_same_params(params, study.params, path)
+        points.append(study.test.mean.reshape(-1, 2))
+    points = np.vstack(points)
+    front = np.unique(points[nondominated(points)], axis=0)
+    front = front[np.argsort(-front[:, 1], kind="stable")]
+    return [np.array(p, dtype=np.float64) for p in front]
+
+
+def _check_same_params(params: ControlParams, made_with: ControlParams, path) -> None:
+    """Refuse, naming the fields, an environment whose parameters are not those of the file at ``path``."""
+    differ = [f.name for f in fields(ControlParams) if getattr(params, f.name) != getattr(made_with, f.name)]
+    if differ:
+        fail("params", f"must be those of {str(path)!r} to use its front (differing: {', '.join(differ)})", params)
 
 
 def _skip_to(rng, model, re, count) -> None:
@@ -121,7 +214,21 @@ class MOPairEnv(gym.Env):
     0.3); ``params`` a :class:`~lagpair.params.ControlParams` (the paper's values
     by default); ``flow_seed`` the seed of the package's flow streams that
     ``reset(options={"flow": i})`` replays (default 0, the seed of
-    ``evaluate``'s default).
+    ``evaluate``'s default); ``render_mode`` None (default) or "ansi".
+
+    ## Rendering
+
+    With ``render_mode="ansi"``, :meth:`render` returns one line of text: the
+    time and decision, the state (its index and the levels 0-3 of sigma_par and
+    sigma_perp, with their names), the last joint action (index and name) and
+    the last rewards r_lambda, r_E; with None it returns None (and warns, as
+    Gymnasium's environments do).  ``gymnasium.make(..., render_mode="ansi_list")``
+    collects the lines (Gymnasium's ``RenderCollection``).
+
+    ## Pareto front
+
+    :meth:`pareto_front` ``(gamma=1.0)``: the approximate front of the committed
+    paper-scale results at this tau (:func:`approximate_front`).
 
     ## Seeding
 
@@ -138,10 +245,13 @@ class MOPairEnv(gym.Env):
     ``step`` and replays never touch ``np_random``.
     """
 
-    metadata = {"render_modes": []}
+    # render_fps: Gymnasium asks every rendering environment for one; a text line per decision has no clock
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 4}
 
-    def __init__(self, tau: float | None = 0.3, params: ControlParams | None = None, flow_seed: int = 0):
+    def __init__(self, tau: float | None = 0.3, params: ControlParams | None = None, flow_seed: int = 0,
+                 render_mode: str | None = None):
         super().__init__()
+        self.render_mode = _check_render_mode(render_mode)
         params = check_params(params)
         self.params = params if tau is None else params.replace(tau=tau)
         self.flow_seed = check_seed("flow_seed", flow_seed)
@@ -156,6 +266,8 @@ class MOPairEnv(gym.Env):
         self._flow = allocate_realizations(m, lanes=1)
         self._j = self.n_decisions  # no episode yet
         self._replay = None
+        self._state = None
+        self._last = None  # (action, reward vector) of the last step, for render
 
     @property
     def n_decisions(self) -> int:
@@ -194,6 +306,7 @@ class MOPairEnv(gym.Env):
         self._rx, self._ry = float(np.cos(theta)), float(np.sin(theta))
         self._state = int(observe(self._flow.G[0], 0, self._rx, self._ry, m.c))
         self._j = 0
+        self._last = None
         return self._state, self._info()
 
     def _info(self) -> dict:
@@ -219,7 +332,39 @@ class MOPairEnv(gym.Env):
                           dtype=np.float64)
         self._j += 1
         self._state = int(s)
+        self._last = (a, reward.copy())
         return self._state, reward, self._j == self.n_decisions, False, self._info()
+
+    def render(self) -> str | None:
+        """One line of text with ``render_mode="ansi"`` (see Rendering above), None without a render mode."""
+        if self.render_mode is None:
+            gym.logger.warn('calling render() without a render mode: make the environment with render_mode="ansi"')
+            return None
+        m = self._model
+        head = f"tau = {self.params.tau:g}"
+        if self._state is None:
+            return f"{head}: no episode yet (call reset)"
+        t = float(m.steps[: self._j].sum() * m.dt)
+        par, perp = divmod(self._state, N_LEVELS)
+        text = (f"{head}, t = {t:.2f} of {m.T_max:g} (decision {self._j} of {self.n_decisions}): "
+                f"state {self._state} (sigma_par level {par}, sigma_perp level {perp}: {state_label(self._state)})")
+        if self._last is None:
+            return text + "; no action yet"
+        a, reward = self._last
+        r_lambda, r_E = reward + 0.0  # + 0.0 turns the passive pair's r_E = -0.0 into 0 (no "-0" printed)
+        return f"{text}; last action {a} ({action_label(a)}): r_lambda = {r_lambda:+.6g}, r_E = {r_E:+.6g}"
+
+    def pareto_front(self, gamma: float = 1.0, folder=None) -> list[np.ndarray]:
+        """The **approximate** Pareto front of (R_lambda, R_E) at this tau, as MO-Gymnasium's environments offer it.
+
+        From the committed paper-scale results (the heuristics and, at the taus
+        of the MORL grid, every learned policy; :func:`approximate_front` says in
+        what sense it is approximate).  ``gamma`` must be 1: the paper's returns
+        are undiscounted.  ``folder``: where the results are (default
+        ``book/data/paper/`` of the source tree, :data:`PAPER_DATA`).
+        """
+        _check_gamma(gamma)
+        return approximate_front(self.params, folder)
 
 
 def _check_weights(weights, reward_dim: int = REWARD_DIM) -> np.ndarray:
@@ -256,14 +401,20 @@ class PairEnv(gym.Wrapper, gym.utils.RecordConstructorArgs):
     ``mo_gymnasium.wrappers.LinearReward`` returns for the same weights, and
     ``info["vector_reward"]`` the vector (r_lambda, r_E), ``info["reward_weights"]``
     the weights, as that wrapper's.  MO-Gymnasium need not be installed.
+    ``render_mode`` None or "ansi": the line of :meth:`MOPairEnv.render`, with the
+    last r_tot and beta.
     """
 
+    metadata = MOPairEnv.metadata  # at class level too, where gymnasium.make reads the render modes
+
     def __init__(self, beta: float = 0.0, tau: float | None = 0.3, params: ControlParams | None = None,
-                 flow_seed: int = 0):
-        gym.utils.RecordConstructorArgs.__init__(self, beta=beta, tau=tau, params=params, flow_seed=flow_seed)
-        gym.Wrapper.__init__(self, MOPairEnv(tau=tau, params=params, flow_seed=flow_seed))
+                 flow_seed: int = 0, render_mode: str | None = None):
+        gym.utils.RecordConstructorArgs.__init__(self, beta=beta, tau=tau, params=params, flow_seed=flow_seed,
+                                                 render_mode=render_mode)
+        gym.Wrapper.__init__(self, MOPairEnv(tau=tau, params=params, flow_seed=flow_seed, render_mode=render_mode))
         self.beta = check_beta("beta", beta)
         self.weights = np.array([1.0, self.beta])
+        self._last_reward = None
 
     @property
     def params(self) -> ControlParams:
@@ -277,7 +428,19 @@ class PairEnv(gym.Wrapper, gym.utils.RecordConstructorArgs):
         observation, vector_reward, terminated, truncated, info = self.env.step(action)
         info["vector_reward"] = vector_reward
         info["reward_weights"] = self.weights.copy()  # new data each step (check_env: infos must not share objects)
-        return observation, scalarize(vector_reward, self.weights), terminated, truncated, info
+        self._last_reward = scalarize(vector_reward, self.weights)
+        return observation, self._last_reward, terminated, truncated, info
+
+    def reset(self, *, seed=None, options=None):
+        self._last_reward = None
+        return self.env.reset(seed=seed, options=options)
+
+    def render(self) -> str | None:
+        """The line of :meth:`MOPairEnv.render` and, after a step, the last r_tot at this beta (Eq. rtot)."""
+        text = self.env.render()
+        if text is None or self._last_reward is None:
+            return text
+        return f"{text}, r_tot = {self._last_reward:+.6g} (beta = {self.beta:g})"
 
 
 def linear_q_learning(env: gym.Env, weights, episodes: int, seed: int = 0, alpha: float = 0.05,

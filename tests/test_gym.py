@@ -333,3 +333,275 @@ def test_linear_q_learning_through_the_mo_interface_validated_by_the_package():
     mean, stderr = ev.paired_difference(0, 1, beta=beta)
     # even 400 episodes learn to stay closer than the passive pair, by many paired standard errors
     assert mean > 10 * stderr
+
+
+# ---------------------------------------------------------------------------
+# the ecosystem's conventions (issue 18, item 10): render_mode, vectorized environments, pareto_front
+# ---------------------------------------------------------------------------
+
+import re  # noqa: E402
+import shutil  # noqa: E402
+import warnings  # noqa: E402
+import zipfile  # noqa: E402
+
+from lagpair.actions import action_label  # noqa: E402
+from lagpair.gym_env import PAPER_DATA, RENDER_MODES, approximate_front  # noqa: E402
+from lagpair.policies import PASSIVE_ROW  # noqa: E402
+from lagpair.protocol import Study  # noqa: E402
+from lagpair.reproduce import HeuristicMoments, study_path  # noqa: E402
+from lagpair.states import state_label  # noqa: E402
+
+RENDER_LINE = re.compile(
+    r"^tau = (?P<tau>[\d.]+), t = (?P<t>[\d.]+) of 5\.5 \(decision (?P<j>\d+) of (?P<n>\d+)\): "
+    r"state (?P<s>\d+) \(sigma_par level (?P<par>\d), sigma_perp level (?P<perp>\d): (?P<label>[^)]*)\)"
+    r"(?:; no action yet|; last action (?P<a>\d+) \((?P<name>.*)\): r_lambda = (?P<rl>\S+), r_E = (?P<rE>[^,]+))"
+    r"(?:, r_tot = (?P<rt>\S+) \(beta = (?P<beta>[\d.]+)\))?$")
+
+
+def _parse_render(text):
+    assert isinstance(text, str) and "\n" not in text
+    match = RENDER_LINE.match(text)
+    assert match, text
+    return match.groupdict()
+
+
+def test_render_modes_declared_and_accepted_by_make():
+    assert RENDER_MODES == ("ansi",)
+    warnings.filterwarnings("ignore", message=".*The reward returned by `step..` must be a float")  # MO env
+    for env_id, kwargs in ((MO_ENV_ID, {}), (ENV_ID, {"beta": 0.3})):
+        for mode in ("ansi", None):
+            env = gym.make(env_id, render_mode=mode, **kwargs)
+            assert env.render_mode == mode and env.unwrapped.render_mode == mode
+            assert env.metadata["render_modes"] == ["ansi"]
+            env.reset(options={"flow": 0})
+            env.step(1)
+            if mode is None:
+                with pytest.warns(UserWarning, match="render mode"):
+                    assert env.render() is None
+            else:
+                assert _parse_render(env.render())["a"] == "1"
+            env.close()
+    # Gymnasium's render checks pass (check_env makes the environment again for each declared mode)
+    with pytest.warns(UserWarning) as record:
+        check_env(gym.make(MO_ENV_ID, render_mode="ansi").unwrapped)
+    assert all(VECTOR_REWARD_WARNING in str(w.message) for w in record), [str(w.message) for w in record]
+
+
+def test_ansi_render_states_the_state_action_rewards_and_time():
+    env = MOPairEnv(render_mode="ansi")
+    assert env.render() == "tau = 0.3: no episode yet (call reset)"
+    obs, _ = env.reset(options={"flow": 257})
+    first = _parse_render(env.render())
+    assert int(first["s"]) == obs and first["a"] is None and first["t"] == "0.00" and first["j"] == "0"
+    assert (int(first["par"]), int(first["perp"])) == divmod(obs, 4) and first["label"] == state_label(obs)
+    policy = _tables()[6]
+    done, j = False, 0
+    while not done:
+        a = int(policy[obs])
+        obs, reward, done, _, info = env.step(a)
+        j += 1
+        line = _parse_render(env.render())
+        assert int(line["s"]) == obs and (int(line["par"]), int(line["perp"])) == divmod(obs, 4)
+        assert line["label"] == state_label(obs)
+        assert int(line["a"]) == a and line["name"] == action_label(a)
+        assert float(line["rl"]) == pytest.approx(reward[0], rel=1e-5, abs=1e-12)
+        assert float(line["rE"]) == pytest.approx(reward[1], rel=1e-5, abs=1e-12)
+        assert float(line["t"]) == pytest.approx(info["t"], abs=0.005) and int(line["j"]) == j == info["decision"]
+        assert line["n"] == "19" and line["rt"] is None
+    assert line["t"] == "5.50"
+    # a new episode forgets the last action
+    env.reset(seed=0)
+    assert env.render().endswith("; no action yet")
+
+
+def test_ansi_render_of_the_scalar_env_adds_r_tot():
+    env = PairEnv(beta=0.4, render_mode="ansi")
+    obs, _ = env.reset(options={"flow": 3})
+    assert _parse_render(env.render())["rt"] is None
+    _, r, _, _, info = env.step(2)
+    line = _parse_render(env.render())
+    assert float(line["rt"]) == pytest.approx(r, rel=1e-5) and line["beta"] == "0.4"
+    assert float(line["rl"]) == pytest.approx(info["vector_reward"][0], rel=1e-5)
+    env.reset(options={"flow": 3})
+    assert _parse_render(env.render())["rt"] is None
+    # the passive pair spends nothing: r_E printed as +0, not -0
+    env.step(0)
+    assert "r_E = +0," in env.render()
+
+
+@pytest.mark.parametrize("mode", ["human", "rgb_array", "ANSI", "", 3, ["ansi"]])
+def test_unknown_render_mode_refused_in_one_line(mode):
+    want = "render_mode: must be None or 'ansi' (a text line of the state, the last action and rewards), got "
+    for make in (lambda: MOPairEnv(render_mode=mode), lambda: PairEnv(beta=0.1, render_mode=mode)):
+        with pytest.raises(ValueError) as err:
+            make()
+        assert str(err.value).startswith(want) and "\n" not in str(err.value)
+    if not isinstance(mode, str):
+        return  # gymnasium.make itself fails on a mode that is not a string, before making the environment
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # gymnasium.make's own warning of a mode not declared
+        for env_id in (MO_ENV_ID, ENV_ID):
+            with pytest.raises(ValueError, match="^render_mode: must be None or 'ansi'"):
+                gym.make(env_id, render_mode=mode)
+
+
+def _single_rewards(env, policy, **reset):
+    """Per-step rewards and observations of one episode of ``env``."""
+    obs, _ = env.reset(**reset)
+    rewards, observations, done = [], [obs], False
+    while not done:
+        obs, r, done, _, _ = env.step(int(policy[obs]))
+        rewards.append(r)
+        observations.append(obs)
+    return np.array(rewards), observations
+
+
+def _vector_episode(envs, policies, **reset):
+    """Per-step rewards (steps, num_envs, ...) of one episode of every sub-environment, played in lock step."""
+    obs, infos = envs.reset(**reset)
+    assert obs.shape == (envs.num_envs,)
+    rewards, observations = [], [obs]
+    for _ in range(envs.envs[0].unwrapped.n_decisions):
+        obs, r, terminated, truncated, infos = envs.step(np.array([p[o] for p, o in zip(policies, obs)]))
+        rewards.append(r)
+        observations.append(obs)
+        assert not truncated.any()
+    assert terminated.all()
+    return np.array(rewards), np.array(observations), infos
+
+
+def test_make_vec_sync_reproduces_the_single_env():
+    beta = 0.3
+    tables = _tables()[[2, 6]]
+    envs = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="sync", beta=beta)
+    assert envs.single_observation_space == gym.spaces.Discrete(16)
+    assert envs.action_space.shape == (2,)
+    # seeded: sub-env i is reset with seed 5 + i (Gymnasium's convention), the single env's episode exactly
+    rewards, observations, _ = _vector_episode(envs, tables, seed=5)
+    assert rewards.shape == (19, 2) and rewards.dtype == np.float64
+    for i in range(2):
+        single, single_obs = _single_rewards(PairEnv(beta=beta), tables[i], seed=5 + i)
+        assert np.array_equal(rewards[:, i], single) and list(observations[:, i]) == single_obs
+    # the flow option goes to every sub-env: both replay flow 3, each with its own table
+    rewards, _, infos = _vector_episode(envs, tables, options={"flow": 3})
+    for i in range(2):
+        assert np.array_equal(rewards[:, i], _single_rewards(PairEnv(beta=beta), tables[i], options={"flow": 3})[0])
+    assert infos["flow"].tolist() == [3, 3] and np.array_equal(infos["vector_reward"].shape, (2, 2))
+    # autoreset (Gymnasium's next-step mode): the step after the end starts a new episode, reward 0
+    obs, r, terminated, _, _ = envs.step(np.zeros(2, dtype=np.int64))
+    assert np.array_equal(r, [0.0, 0.0]) and not terminated.any() and obs.shape == (2,)
+    envs.close()
+
+
+def test_mo_sync_vector_env_reproduces_the_single_env():
+    mo_gym = pytest.importorskip("mo_gymnasium")
+    from mo_gymnasium.wrappers.vector import MOSyncVectorEnv
+
+    tables = _tables()[[0, 7]]
+    # two sub-environments on the flows of two seeds; the same flow option replays flow 5 of each
+    envs = MOSyncVectorEnv([lambda: MOPairEnv(flow_seed=0), lambda: MOPairEnv(flow_seed=1)])
+    assert envs.reward_space.shape == (2,)
+    rewards, observations, infos = _vector_episode(envs, tables, options={"flow": 5})
+    assert rewards.shape == (19, 2, 2)
+    assert infos["seed"].tolist() == [0, 1] and infos["flow"].tolist() == [5, 5]
+    singles = [_single_rewards(MOPairEnv(flow_seed=i), tables[i], options={"flow": 5}) for i in range(2)]
+    for i, (single, single_obs) in enumerate(singles):
+        # MOSyncVectorEnv keeps the rewards in a float32 buffer (MO-Gymnasium's choice): the single env's
+        # float64 rewards exactly, rounded to float32
+        assert rewards.dtype == np.float32
+        assert np.array_equal(rewards[:, i], single.astype(np.float32))
+        assert list(observations[:, i]) == single_obs
+    assert not np.array_equal(singles[0][0], singles[1][0])  # two seeds, two flows
+    envs.close()
+    # seeded resets (sub-env i: seed 11 + i), with mo_gymnasium.make inside the vector env, at another tau
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the env checker's word on vector rewards
+        envs = MOSyncVectorEnv([lambda: mo_gym.make(MO_ENV_ID, tau=0.5) for _ in range(2)])
+        rewards, observations, _ = _vector_episode(envs, tables, seed=11)
+    assert rewards.shape == (11, 2, 2)
+    for i in range(2):
+        single, single_obs = _single_rewards(MOPairEnv(tau=0.5), tables[i], seed=11 + i)
+        assert np.array_equal(rewards[:, i], single.astype(np.float32)) and list(observations[:, i]) == single_obs
+    envs.close()
+
+
+def _paper_points(tau, flows="test"):
+    """Every candidate point at ``tau``: the 81 heuristics and, where a study exists, every learned policy."""
+    points = [HeuristicMoments.load(PAPER_DATA / "heuristics.npz").moments(tau, flows).mean]
+    path = study_path(PAPER_DATA, tau)
+    if path.is_file():
+        points.append(Study.load(path).test.mean.reshape(-1, 2))
+    return np.vstack(points)
+
+
+@pytest.mark.parametrize("tau", [0.3, 0.01, 2.0])
+def test_pareto_front_is_the_nondominated_set_of_the_committed_results(tau):
+    moocore = pytest.importorskip("moocore")
+    front = MOPairEnv(tau=tau).pareto_front(gamma=1.0)
+    assert isinstance(front, list) and all(p.shape == (2,) and p.dtype == np.float64 for p in front)
+    front = np.array(front)
+    # the independent oracle: moocore (which minimizes) on every candidate, copies counted once
+    points = _paper_points(tau)
+    want = np.unique(points[moocore.is_nondominated(-points, keep_weakly=True)], axis=0)
+    assert np.array_equal(np.unique(front, axis=0), want)
+    # ordered from the least swimming to the most; along a front, more swimming buys a larger R_lambda
+    assert (np.diff(front[:, 1]) < 0).all() and (np.diff(front[:, 0]) > 0).all()
+    # the least swimming point is the passive pair's (R_E = 0), the heuristics' own number
+    heuristics = HeuristicMoments.load(PAPER_DATA / "heuristics.npz").moments(tau, "test").mean
+    assert np.array_equal(front[0], heuristics[PASSIVE_ROW]) and front[0][1] == 0.0
+    learned = ~(front[:, None, :] == heuristics[None]).all(axis=2).any(axis=1)
+    if tau == 0.3:
+        # the learned policies of the study reach beyond the heuristics (the paper's claim, chapter 7)
+        assert learned.sum() > len(front) // 2
+    if tau == 0.01:
+        assert not learned.any()  # no MORL study at this tau: the heuristics alone
+
+
+def test_pareto_front_through_mo_gymnasium_and_from_a_copied_folder(tmp_path):
+    mo_gym = pytest.importorskip("mo_gymnasium")
+    env = mo_gym.make(MO_ENV_ID, tau=0.3)
+    front = env.unwrapped.pareto_front(gamma=1.0)
+    assert np.array_equal(np.array(front), np.array(MOPairEnv().pareto_front()))
+    # an installed package has no book/data/paper: a copy of the folder, passed in, gives the same front
+    copy = tmp_path / "paper"
+    copy.mkdir()
+    for name in ("heuristics.npz", "morl_tau0.3.npz"):
+        shutil.copy(PAPER_DATA / name, copy / name)
+    assert np.array_equal(np.array(approximate_front(ControlParams(tau=0.3), copy)), np.array(front))
+    # without the study only the heuristics compete
+    (copy / "morl_tau0.3.npz").unlink()
+    assert len(approximate_front(ControlParams(tau=0.3), copy)) < len(front)
+
+
+def test_pareto_front_refusals_are_one_line(tmp_path, monkeypatch):
+    env = MOPairEnv()
+
+    def message(call):
+        with pytest.raises(ValueError) as err:
+            call()
+        assert "\n" not in str(err.value)
+        return str(err.value)
+
+    for gamma in (0.99, 0.0, True, "1", None, np.nan):
+        assert message(lambda g=gamma: env.pareto_front(gamma=g)).startswith("gamma: must be 1 (the paper's returns")
+    assert np.array_equal(np.array(env.pareto_front(gamma=1)), np.array(env.pareto_front(gamma=np.float64(1.0))))
+    assert message(lambda: MOPairEnv(tau=0.4).pareto_front()).startswith(
+        "tau: must be one of 0.01, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1, 2 (the taus of the paper-scale results")
+    assert "differing: c)" in message(lambda: MOPairEnv(params=ControlParams(c=2.0)).pareto_front())
+    assert "differing: f)" in message(lambda: MOPairEnv(params=ControlParams(f=0.5)).pareto_front())
+    # the files absent, as in an installed package: the one line says where they are
+    monkeypatch.setattr("lagpair.gym_env.PAPER_DATA", tmp_path / "absent")
+    text = message(lambda: env.pareto_front())
+    assert text.startswith("folder: must hold the paper-scale results") and "installed" in text
+    # a file of other content: the package's loader names it
+    (tmp_path / "other").mkdir()
+    shutil.copy(study_path(PAPER_DATA, 0.3), tmp_path / "other" / "heuristics.npz")
+    assert message(lambda: env.pareto_front(folder=tmp_path / "other")).startswith("heuristics file ")
+
+
+@pytest.mark.xfail(raises=zipfile.BadZipFile, strict=False,
+                   reason="issue 18, Deliver 1: HeuristicMoments.load lets a truncated file's BadZipFile through")
+def test_pareto_front_of_a_truncated_file_is_one_line(tmp_path):
+    (tmp_path / "heuristics.npz").write_bytes((PAPER_DATA / "heuristics.npz").read_bytes()[:1000])
+    with pytest.raises(ValueError, match="^heuristics file "):
+        MOPairEnv().pareto_front(folder=tmp_path)
