@@ -1,9 +1,10 @@
 // Kernel-free explorers of lagpair (lagpair/widgets/static.py builds the data; this file only scales and draws).
 // window.lagpairStatic.mount(uid, kind, data) fills the <div data-lagpair=uid> with sliders and an SVG figure.
 // Every text goes through textContent, never parsed as HTML: "<R_tot>" is shown as written.
+// Points and curves carry a <title> child (the browser's tooltip on hover) with their values.
 (function () {
   "use strict";
-  var VERSION = 1;
+  var VERSION = 2;
   if (window.lagpairStatic && window.lagpairStatic.version >= VERSION) return;
   var NS = "http://www.w3.org/2000/svg";
   var C = {naive: "#d62728", passive: "#1f77b4", best: "#ff7f0e", grey: "#595959", light: "#bfbfbf",
@@ -15,6 +16,27 @@
     if (text !== undefined) e.textContent = text;
     parent.appendChild(e);
     return e;
+  }
+
+  // The hover values of an SVG element: a <title> child, set as text (escaped like every other text).
+  function tip(e, text) {
+    el(e, "title", {}, text);
+    return e;
+  }
+
+  function f4(v) { return v.toFixed(4); }
+
+  // The stderr of <R_tot> = <R_lambda> + beta <R_E> from the parts of static.py's _stderr_parts.
+  function seAt(parts, i, beta) {
+    var a = parts.se_lambda[i], c = parts.se_E[i];
+    return Math.sqrt(Math.max(0, a * a + 2 * beta * parts.rho[i] * a * c + beta * beta * c * c));
+  }
+
+  // "<R_lambda> = ... +- ..., <R_E> = ... +- ...; <R_tot>(beta = b) = ... +- ..." of point i.
+  function values(Rl, RE, parts, i, beta, betaText) {
+    return "<R_lambda> = " + f4(Rl) + " +- " + f4(parts.se_lambda[i]) + ", <R_E> = " + f4(RE) + " +- " +
+           f4(parts.se_E[i]) + "; <R_tot>(beta = " + betaText + ") = " + f4(Rl + beta * RE) + " +- " +
+           f4(seAt(parts, i, beta));
   }
 
   function niceTicks(lo, hi, n) {
@@ -129,22 +151,38 @@
   // ---- chapter 4: the 81 heuristics at (tau, beta) ----------------------------------------------------------
   function drawHeuristics(svg, uid, d, t, b) {
     var f = d.frames[t], beta = d.betas[b], best = f.best[b], mean = f.mean[b];
+    var bt = beta.toFixed(2), at = " (tau = " + fmt(f.tau) + "): ";
+    var name = function (i) {
+      return (i === d.naive ? "naive, " : i === d.passive ? "passive, " : "") + "heuristic " + d.codes[i];
+    };
+    var hover = function (i) { return name(i) + at + values(f.R_lambda[i], f.R_E[i], f, i, beta, bt); };
+    var bestText = "best heuristic at beta = " + bt + ": " + hover(best);
+    var slope = (f.law[1][1] - f.law[1][0]) / (f.law[0][1] - f.law[0][0]);
     var pl = new Axes(svg, uid + "-p", [70, 30, 380, 300], f.xlim, f.ylim,
                       {xlabel: "<R_E> (energy; larger = less swimming)",
                        ylabel: "<R_lambda> (separation; larger = slower)", title: f.title});
-    pl.line(f.law[0], f.law[1], {stroke: "black", "stroke-dasharray": "5,3"});
-    pl.line(f.front.map(function (i) { return f.R_E[i]; }), f.front.map(function (i) { return f.R_lambda[i]; }),
-            {stroke: "black"});
-    f.R_E.forEach(function (x, i) { pl.marker(x, f.R_lambda[i], "^", 6, {fill: C.grey}); });
-    f.front.forEach(function (i) { pl.marker(f.R_E[i], f.R_lambda[i], "o", 11, {fill: "none", stroke: "black"}); });
-    pl.marker(f.R_E[d.naive], f.R_lambda[d.naive], "s", 9, {fill: C.naive});
-    pl.marker(f.R_E[d.passive], f.R_lambda[d.passive], "p", 11, {fill: C.passive});
+    tip(pl.line(f.law[0], f.law[1], {stroke: "black", "stroke-dasharray": "5,3"}),
+        "tau -> 0 law, Eq. (linearity): <R_lambda> = " + f4(f.law[1][0] - slope * f.law[0][0]) + " + " +
+        f4(slope) + " <R_E>");
+    tip(pl.line(f.front.map(function (i) { return f.R_E[i]; }), f.front.map(function (i) { return f.R_lambda[i]; }),
+                {stroke: "black"}),
+        "Pareto front at tau = " + fmt(f.tau) + ": " + f.front.length + " of 81 heuristics, <R_E> from " +
+        f4(f.R_E[f.front[0]]) + " to " + f4(f.R_E[f.front[f.front.length - 1]]));
+    f.R_E.forEach(function (x, i) { tip(pl.marker(x, f.R_lambda[i], "^", 6, {fill: C.grey}), hover(i)); });
+    f.front.forEach(function (i) {
+      tip(pl.marker(f.R_E[i], f.R_lambda[i], "o", 11, {fill: "none", stroke: "black"}), "on the front: " + hover(i));
+    });
+    tip(pl.marker(f.R_E[d.naive], f.R_lambda[d.naive], "s", 9, {fill: C.naive}), hover(d.naive));
+    tip(pl.marker(f.R_E[d.passive], f.R_lambda[d.passive], "p", 11, {fill: C.passive}), hover(d.passive));
     f.supported.forEach(function (i) {
       pl.text(f.R_E[i], f.R_lambda[i], d.codes[i], {dx: 6, dy: -8, "font-size": 9});
     });
-    pl.line(f.xlim, f.xlim.map(function (x) { return mean - beta * x; }), {stroke: C.best, "stroke-width": 1.5,
-                                                                            "class": "lp-iso"});
-    pl.marker(f.R_E[best], f.R_lambda[best], "*", 18, {fill: C.best, stroke: "black", "class": "lp-best"});
+    tip(pl.line(f.xlim, f.xlim.map(function (x) { return mean - beta * x; }), {stroke: C.best, "stroke-width": 1.5,
+                                                                                "class": "lp-iso"}),
+        "constant <R_tot> = " + f4(mean) + " +- " + f4(f.stderr[b]) + " at beta = " + bt + " (tau = " + fmt(f.tau) +
+        "), through the best heuristic " + d.codes[best]);
+    tip(pl.marker(f.R_E[best], f.R_lambda[best], "*", 18, {fill: C.best, stroke: "black", "class": "lp-best"}),
+        bestText);
     legend(svg, 80, 250, [["81 heuristics", null, "^", {fill: C.grey}],
                           ["their Pareto front", {stroke: "black"}, "o", {fill: "none", stroke: "black"}],
                           ["naive (" + d.codes[d.naive] + ")", null, "s", {fill: C.naive}],
@@ -157,16 +195,21 @@
                        title: "<R_tot> vs beta: one line per heuristic"});
     var ends = [d.betas[0], d.betas[d.betas.length - 1]];
     var lineOf = function (i, style) {
-      return bl.line(ends, ends.map(function (x) { return f.R_lambda[i] + x * f.R_E[i]; }), style);
+      return tip(bl.line(ends, ends.map(function (x) { return f.R_lambda[i] + x * f.R_E[i]; }), style),
+                 name(i) + at + "<R_tot> = " + f4(f.R_lambda[i]) + " + (" + f4(f.R_E[i]) + ") beta; at beta = " + bt +
+                 ": " + f4(f.R_lambda[i] + beta * f.R_E[i]) + " +- " + f4(seAt(f, i, beta)));
     };
     f.R_E.forEach(function (_, i) { lineOf(i, {stroke: C.light, "stroke-width": 0.7}); });
     lineOf(d.naive, {stroke: C.naive, "stroke-width": 2});
     lineOf(d.passive, {stroke: C.passive, "stroke-width": 2});
-    bl.line(d.betas, f.envelope, {stroke: "black", "stroke-width": 1.5, "stroke-dasharray": "6,3"});
+    tip(bl.line(d.betas, f.envelope, {stroke: "black", "stroke-width": 1.5, "stroke-dasharray": "6,3"}),
+        "best heuristic at each beta (upper envelope, tau = " + fmt(f.tau) + "); at beta = " + bt + ": " +
+        d.codes[best] + ", <R_tot> = " + f4(mean) + " +- " + f4(f.stderr[b]));
     f.labels.forEach(function (l) { bl.text(l[1], l[2], d.codes[l[0]], {dy: -6, "text-anchor": "middle",
                                                                         "font-size": 9}); });
-    bl.line([beta, beta], f.lines_ylim, {stroke: C.best, "stroke-width": 1.5, "class": "lp-beta"});
-    bl.marker(beta, mean, "*", 14, {fill: C.best, stroke: "black"});
+    tip(bl.line([beta, beta], f.lines_ylim, {stroke: C.best, "stroke-width": 1.5, "class": "lp-beta"}),
+        "beta = " + bt);
+    tip(bl.marker(beta, mean, "*", 14, {fill: C.best, stroke: "black"}), bestText);
     legend(svg, 790, 45, [["naive", {stroke: C.naive, "stroke-width": 2}],
                           ["passive", {stroke: C.passive, "stroke-width": 2}],
                           ["best heuristic (upper envelope)", {stroke: "black", "stroke-dasharray": "6,3"}]]);
@@ -213,7 +256,11 @@
   }
 
   function drawLearning(svg, uid, d, t, b) {
-    var f = d.frames[t], p = f.betas[b], pt = p.point;
+    var f = d.frames[t], p = f.betas[b], pt = p.point, B = f.betas.length, bt = fmt(p.beta);
+    var at = " (tau = " + fmt(f.tau) + "): ";
+    var bestText = "best learned policy at beta = " + bt + ", run " + p.run + at + "<R_lambda> = " + f4(pt[1]) +
+                   " +- " + f4(pt[3]) + ", <R_E> = " + f4(pt[0]) + " +- " + f4(pt[2]) + "; <R_tot> = " +
+                   f4(p.R_tot) + " +- " + f4(p.R_tot_stderr);
     el(svg, "text", {x: 550, y: 14, "text-anchor": "middle", "font-size": 11}, f.scale);
     el(svg, "text", {x: 210, y: 40, "text-anchor": "middle", "font-size": 11},
        "best learned, beta = " + fmt(p.beta) + " (run " + p.run + ")");
@@ -224,16 +271,27 @@
     var ax = new Axes(svg, uid + "-f", [450, 50, 280, 260], xl, yl,
                       {xlabel: "<R_E>", ylabel: "<R_lambda>",
                        title: "<R_tot> = " + p.R_tot.toFixed(4) + " +- " + p.R_tot_stderr.toFixed(4)});
-    f.heuristics.forEach(function (q) { ax.marker(q[0], q[1], "^", 5, {fill: "#808080"}); });
-    f.learned.forEach(function (q) {
-      ax.marker(q[0], q[1], "o", 6, {fill: "none", stroke: C.learned, "stroke-opacity": 0.6});
+    f.heuristics.forEach(function (q, i) {
+      tip(ax.marker(q[0], q[1], "^", 5, {fill: "#808080"}),
+          "heuristic " + d.codes[i] + at + values(q[1], q[0], f.heuristics_stderr, i, p.beta, bt));
     });
-    ax.line(f.front.map(function (q) { return q[0]; }), f.front.map(function (q) { return q[1]; }),
-            {stroke: C.passive, "stroke-dasharray": "5,3"});
-    ax.line(xl, xl.map(function (x) { return p.R_tot - p.beta * x; }), {stroke: C.naive, "stroke-dasharray": "2,2"});
-    ax.line([pt[0] - pt[2], pt[0] + pt[2]], [pt[1], pt[1]], {stroke: C.naive, "stroke-width": 1.5});
-    ax.line([pt[0], pt[0]], [pt[1] - pt[3], pt[1] + pt[3]], {stroke: C.naive, "stroke-width": 1.5});
-    ax.marker(pt[0], pt[1], "o", 11, {fill: C.naive, stroke: "black", "class": "lp-best"});
+    f.learned.forEach(function (q, i) {  // point i is run floor(i / B) at beta index i % B (Study.test.mean)
+      var own = f.betas[i % B].beta;
+      tip(ax.marker(q[0], q[1], "o", 6, {fill: "none", stroke: C.learned, "stroke-opacity": 0.6}),
+          "learned, run " + Math.floor(i / B) + ", beta = " + fmt(own) + at + "<R_lambda> = " + f4(q[1]) +
+          ", <R_E> = " + f4(q[0]) + "; <R_tot>(beta = " + fmt(own) + ") = " + f4(q[1] + own * q[0]) + " +- " +
+          f4(f.learned_stderr[i]));
+    });
+    tip(ax.line(f.front.map(function (q) { return q[0]; }), f.front.map(function (q) { return q[1]; }),
+                {stroke: C.passive, "stroke-dasharray": "5,3"}),
+        "Pareto front of the learned policies and the heuristics at tau = " + fmt(f.tau) + ": " + f.front.length +
+        " points");
+    tip(ax.line(xl, xl.map(function (x) { return p.R_tot - p.beta * x; }), {stroke: C.naive, "stroke-dasharray": "2,2"}),
+        "constant <R_tot> = " + f4(p.R_tot) + " +- " + f4(p.R_tot_stderr) + " at beta = " + bt + " (tau = " +
+        fmt(f.tau) + ")");
+    tip(ax.line([pt[0] - pt[2], pt[0] + pt[2]], [pt[1], pt[1]], {stroke: C.naive, "stroke-width": 1.5}), bestText);
+    tip(ax.line([pt[0], pt[0]], [pt[1] - pt[3], pt[1] + pt[3]], {stroke: C.naive, "stroke-width": 1.5}), bestText);
+    tip(ax.marker(pt[0], pt[1], "o", 11, {fill: C.naive, stroke: "black", "class": "lp-best"}), bestText);
     legend(svg, 460, 250, [["heuristics", null, "^", {fill: "#808080"}],
                            ["learned", null, "o", {fill: "none", stroke: C.learned}],
                            ["best at beta = " + fmt(p.beta), null, "o", {fill: C.naive, stroke: "black"}],
@@ -243,8 +301,13 @@
     var cx = new Axes(svg, uid + "-c", [810, 50, 270, 260], extent(c.x, 0.02), extent(lo.concat(hi), 0.05),
                       {xlabel: "episode", ylabel: "R_tot",
                        title: "its learning curve (" + f.episodes.toLocaleString("en-US") + " episodes)"});
-    cx.band(c.x, lo, hi, {fill: "#d9d9d9"});
-    cx.line(c.x, c.mean, {stroke: C.passive, "stroke-width": 2, "class": "lp-curve"});
+    var last = c.x.length - 1, of = "run " + p.run + ", beta = " + bt + at;
+    tip(cx.band(c.x, lo, hi, {fill: "#d9d9d9"}),
+        "single episodes, " + of + "R_tot = " + f4(c.mean[last]) + " +- " + f4(c.std[last]) + " (std) near episode " +
+        Math.round(c.x[last]));
+    tip(cx.line(c.x, c.mean, {stroke: C.passive, "stroke-width": 2, "class": "lp-curve"}),
+        "learning curve, " + of + "running average of R_tot over " + c.window + " episodes, from " + f4(c.mean[0]) +
+        " to " + f4(c.mean[last]) + " (episode " + Math.round(c.x[last]) + ")");
     legend(svg, 880, 280, [["single episodes: mean +- std", {stroke: "#d9d9d9", "stroke-width": 6}],
                            ["running average (" + c.window + " episodes)", {stroke: C.passive, "stroke-width": 2}]]);
     return p.text;

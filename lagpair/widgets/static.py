@@ -7,13 +7,21 @@ its line of constant <R_tot>, the 81 lines <R_tot>(beta), the text line) and
 (the best learned policy's table, its point among learned policies and
 heuristics, its learning curve).  Each returns a :class:`StaticExplorer`, which
 a notebook displays as one self-contained ``text/html`` output: a ``<div>``,
-the drawing script ``static.js`` (shipped inline, 17 kB) and the
+the drawing script ``static.js`` (shipped inline, 21 kB) and the
 numbers as JSON.  Nothing is loaded from the network and no kernel is needed,
 so the sliders move in the built book, offline.
 
+Hovering a point or a curve shows its values (a native SVG ``<title>``, set as
+text): tau, beta, <R_lambda>, <R_E> and <R_tot> with their standard errors.
+The standard error of <R_tot> = <R_lambda> + beta <R_E> at any beta of the
+slider is computed by the script from three numbers per heuristic, the two
+standard errors and the correlation rho of R_lambda and R_E over the flows
+(:func:`_stderr_parts`): se(beta)^2 = se_lambda^2 + 2 beta rho se_lambda se_E
++ beta^2 se_E^2, the formula of ``stats.CoMoments.weighted``.
+
 Why data and not pictures: a picture per slider position (8 tau x 151 beta
 for chapter 4) would weigh tens of megabytes; the numbers of every position
-weigh 0.2 MB (chapter 4: 8 tau x 151 beta) and 0.55 MB (chapter 7 at the paper's
+weigh 0.24 MB (chapter 4: 8 tau x 151 beta) and 0.63 MB (chapter 7 at the paper's
 shape: 6 tau x 12 beta, 100 runs), measured in tests/test_static_explorers.py.  Every number is computed here from the
 studies; the script only scales and draws them.
 """
@@ -103,6 +111,18 @@ def _r(x):
     return np.round(np.asarray(x, dtype=float), _DIGITS).tolist()
 
 
+def _stderr_parts(stderr, M2):
+    """(se_lambda, se_E, rho) of each policy, for the script's stderr of <R_tot> at any beta (module docstring).
+
+    ``stderr`` (P, 2): the standard errors of (<R_lambda>, <R_E>); ``M2`` (P, 2, 2): the centred sums of
+    products over the flows.  rho is 0 where an objective does not vary (the passive pair's R_E = 0).
+    """
+    M2 = np.asarray(M2, dtype=float)
+    scale = np.sqrt(M2[:, 0, 0] * M2[:, 1, 1])
+    rho = np.divide(M2[:, 0, 1], scale, out=np.zeros(len(M2)), where=scale > 0)
+    return {"se_lambda": _r(stderr[:, 0]), "se_E": _r(stderr[:, 1]), "rho": _r(np.clip(rho, -1.0, 1.0))}
+
+
 def _check_dict(name, studies, cls):
     if isinstance(studies, cls):
         return {float(studies.tau): studies}
@@ -138,8 +158,13 @@ def _heuristics_frame(explorer, tau, st, betas):
     for beta, b in zip(betas, best):
         mean, se = st.R_tot(beta)
         per_beta.append([int(b), float(mean[b]), float(se[b]), explorer.describe(tau, beta)])
+    ev = st.evaluation
+    centred = np.stack([ev.R_lambda - ev.R_lambda.mean(axis=1, keepdims=True),
+                        ev.R_E - ev.R_E.mean(axis=1, keepdims=True)], axis=1)  # (81, 2, V)
+    M2 = np.einsum("pav,pbv->pab", centred, centred)
     return {
         "tau": tau, "R_E": _r(R_E), "R_lambda": _r(R_l), "front": front.tolist(),
+        **_stderr_parts(np.column_stack([st.R_lambda_stderr, st.R_E_stderr]), M2),
         "supported": st.supported.tolist(),
         "law": [_r(line_x), _r(linear_law(np.array(line_x), lam, p.f, p.lam_norm))],
         "xlim": _r([R_E.min() - 0.2, 0.1]), "ylim": _r([R_l.min() - pad, R_l.max() + pad]),
@@ -160,7 +185,7 @@ def static_heuristics_explorer(studies: dict, betas=BETAS, beta: float = 0.3) ->
     as the live one.  The text line is that of the live explorer
     (:meth:`HeuristicsExplorer.describe`), shown as text, never parsed as HTML.
     Size (measured in tests/test_static_explorers.py): chapter 4's grid of 8 taus x 151
-    betas is 215 kB of HTML (about 0.17 kB per position, the script included), whatever
+    betas is 237 kB of HTML (about 0.2 kB per position, the script included), whatever
     the number of flows.
     """
     from ..heuristics import HeuristicStudy
@@ -223,8 +248,12 @@ def _learning_frame(tau, study):
                      f"(<R_lambda> = {best['R_lambda']:.3f}, <R_E> = {best['R_E']:.3f})"),
         })
     front = _front(study)
-    return {"tau": tau, "heuristics": _r(study.test.heuristic_mean[:, ::-1]),
-            "learned": _r(study.test.mean.reshape(-1, 2)[:, ::-1]), "front": _r(front[:, ::-1]),
+    test = study.test
+    return {"tau": tau, "heuristics": _r(test.heuristic_mean[:, ::-1]),
+            "heuristics_stderr": _stderr_parts(test.heuristic_stderr, test.heuristic_M2),
+            "learned": _r(test.mean.reshape(-1, 2)[:, ::-1]),
+            # <R_tot> stderr of learned point k * B + b at its own beta b (for the hover values)
+            "learned_stderr": _r(test.R_tot_stderr.reshape(-1)), "front": _r(front[:, ::-1]),
             "episodes": study.episodes, "scale": _scale_text(study), "betas": per_beta}
 
 
@@ -238,14 +267,15 @@ def static_learning_explorer(studies, beta: float = 0.3) -> StaticExplorer:
     and its learning curve (running average over 1500 episodes, +- the std of single
     episodes), as :func:`lagpair.plots.learning.beta_panel_figure`.  Points are
     (<R_E>, <R_lambda>), as drawn.  Size (measured in tests/test_static_explorers.py): 6 taus
-    x 12 betas at the paper's 100 runs is 0.55 MB of HTML (about 6 kB per (tau, beta), mostly
-    the thinned curve, and 25 bytes per learned point).
+    x 12 betas at the paper's 100 runs is 0.63 MB of HTML (about 8 kB per (tau, beta): the
+    thinned curve, and 34 bytes per learned point, its two means and the stderr of its <R_tot>).
     """
     studies = _check_dict("studies", studies, Study)
     frames = [_learning_frame(tau, s) for tau, s in studies.items()]
     first = frames[0]
     b0 = int(np.argmin(np.abs(np.array([f["beta"] for f in first["betas"]]) - beta)))
     data = {"taus": list(studies), "start": [0, b0], "frames": frames,
+            "codes": [code_label(c) for c in next(iter(studies.values())).heuristic_codes],
             "directions": AGENT_DIRECTIONS.tolist(), "par_levels": list(_PAR_LEVELS),
             "perp_levels": list(_PERP_LEVELS)}
     return StaticExplorer("learning", data, first["betas"][b0]["text"])
