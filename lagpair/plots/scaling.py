@@ -1,0 +1,58 @@
+"""The reproduction on a cluster: simulated makespan and efficiency against the number of workers (appendix A2)."""
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+
+from ..validation import fail
+
+__all__ = ["scaling_rows", "scaling_figure"]
+
+#: The efficiency issue 15 asks of 100 workers.
+TARGET = 0.8
+
+
+def scaling_rows(schedule: dict) -> list[tuple[int, int, float, float, float, float]]:
+    """(chunk flows, workers, makespan s, critical path s, ideal s, efficiency), one row per simulation.
+
+    ``schedule``: the ``"cluster_schedule"`` of ``lagpair bench --json``
+    (:func:`lagpair.bench.cluster_schedule`): the package's validation chunk
+    and the chunk that reaches 0.8 on 100 workers (once if they are the same).
+    """
+    if not isinstance(schedule, dict) or "workers" not in schedule or "chunk_for_0.8" not in schedule:
+        fail("schedule", "must be the 'cluster_schedule' dict of lagpair.bench.cluster_schedule", schedule)
+    rows = []
+    runs = [(schedule["chunk_flows"], schedule["workers"])]
+    if schedule["chunk_for_0.8"]["chunk_flows"] != schedule["chunk_flows"]:
+        runs.append((schedule["chunk_for_0.8"]["chunk_flows"], schedule["chunk_for_0.8"]["workers"]))
+    for chunk, by_workers in runs:
+        for s in sorted(by_workers.values(), key=lambda s: s["workers"]):
+            rows.append((int(chunk), int(s["workers"]), s["makespan_s"], s["critical_path_s"], s["ideal_s"],
+                         s["efficiency"]))
+    return rows
+
+
+def scaling_figure(schedule: dict, figsize=(10, 3.8)):
+    """Makespan (min, log-log, with the ideal work/W and the critical path) and efficiency against workers.
+
+    One curve per validation chunk of :func:`scaling_rows`; the dotted line on
+    the right is the target efficiency 0.8 at 100 workers.
+    """
+    rows = scaling_rows(schedule)
+    fig, (ax_t, ax_e) = plt.subplots(1, 2, figsize=figsize, constrained_layout=True)
+    for n, chunk in enumerate(dict.fromkeys(r[0] for r in rows)):
+        mine = [r for r in rows if r[0] == chunk]
+        W = [r[1] for r in mine]
+        color = f"C{n}"
+        ax_t.plot(W, [r[2] / 60 for r in mine], "o-", color=color, label=f"chunks of {chunk:,} flows")
+        ax_t.plot(W, [r[3] / 60 for r in mine], ":", color=color, label="critical path")
+        ax_e.plot(W, [r[5] for r in mine], "o-", color=color, label=f"chunks of {chunk:,} flows")
+    first = [r for r in rows if r[0] == rows[0][0]]
+    ax_t.plot([r[1] for r in first], [r[4] / 60 for r in first], "--", color="0.5", label="ideal: work / W")
+    ax_t.set(xscale="log", yscale="log", xlabel="workers W", ylabel="simulated makespan (min)",
+             title="reproduce --scale paper, one task graph")
+    ax_e.axhline(TARGET, color="0.5", ls=":", label=f"target {TARGET:g} at W = 100")
+    ax_e.set(xscale="log", ylim=(0, 1.05), xlabel="workers W", ylabel="efficiency = ideal / makespan",
+             title="efficiency")
+    ax_t.legend(fontsize=7)
+    ax_e.legend(fontsize=7)
+    return fig
