@@ -67,6 +67,7 @@ from .params import ControlParams
 from .policies import all_heuristics, naive, passive
 from .protocol import BETAS
 from .sampling import BLOCK
+from .schedule import WORKERS, measure_task_overhead, project, validation_tasks
 
 __all__ = ["KEYS", "PAPER_PROTOCOL", "baseline_path", "load_baseline", "main", "run_benchmarks"]
 
@@ -275,6 +276,60 @@ def paper_protocol(episode_s: float, paper_flow_s: float, scaling: float, n: int
             "formula": "(ceil(K/n) E t_ep + (V/n) t_val(P)) / eta, eta = min(1, parallel_scaling/2)"}
 
 
+def cluster_schedule(lt: dict, vt: dict, n_tasks: int = 200, workers=WORKERS) -> dict:
+    r"""The simulated schedule of ``reproduce --scale paper`` as one task graph on 10, 100, 1000 workers.
+
+    ``lt``, ``vt``: the timings of :func:`learning_episodes` and :func:`validation_flows` (tau = 0.3);
+    ``n_tasks``: trivial tasks of :func:`lagpair.schedule.measure_task_overhead`.  The graph
+    (:func:`lagpair.schedule.reproduction_graph`): K learning tasks, each every (tau, beta) of its run on
+    one flow pass of E episodes, then 2 ceil(V/F) validation tasks of F = ``scoring.TASK_FLOWS`` flows,
+    each every tau's P = 1281 policies (upper bound), all waiting for every learning task.  A task's
+    time is the flow's share of a measured episode (or validation flow), paid once, plus the rest
+    scaled by the decisions of every tau of ``reproduce.TAU_GRID`` against those of tau = 0.3:
+
+    .. math::  t_{\rm learn} = E\,[t_f + (t_{\rm ep} - t_f)\, r], \quad
+               t_{\rm val} = F\,[t_g + (t_{\rm val}(P) - t_g)\, r], \quad
+               r = \textstyle\sum_\tau n(\tau) / n(0.3),
+
+    t_f = t_ep1 - (t_ep - t_ep1)/11 (one beta's episode less one learner), t_g = t_val1 - (t_val(P) -
+    t_val83)/(P - 83) (naive's flow less one policy).  Not included: composing the maps of each tau,
+    shipping policies and results.  Also given: the largest chunk (a multiple of ``scoring.CHUNK``)
+    at which 100 workers reach an efficiency of 0.8.
+    """
+    from .reproduce import TAU_GRID
+    from .scoring import CHUNK, TASK_FLOWS
+
+    K, E, V = PAPER_PROTOCOL["runs"], PAPER_PROTOCOL["episodes"], PAPER_PROTOCOL["validate"]
+    P, P83 = paper_validation_policies().shape[0], validation_policies().shape[0]
+    decisions = [ControlParams(tau=tau).n_decisions for tau in TAU_GRID]
+    r = sum(decisions) / _params().n_decisions
+    t_ep, t_ep1 = lt["learning"][0], lt["learning_1beta"][0]
+    t_flow = min(t_ep, max(0.0, t_ep1 - (t_ep - t_ep1) / (len(BETAS) - 1)))
+    t_val, t_val1 = vt["paper_validation"][0], vt["validation_1policy"][0]
+    t_vflow = min(t_val, max(0.0, t_val1 - (t_val - vt["validation"][0]) / (P - P83)))
+    learn_s = E * (t_flow + (t_ep - t_flow) * r)
+    flow_s = t_vflow + (t_val - t_vflow) * r
+
+    overhead_ms = measure_task_overhead(n_tasks)
+
+    def run(chunk, on):
+        return {str(W): s for W, s in project(learn_s, K, chunk * flow_s, validation_tasks(V, chunk),
+                                              overhead_ms / 1e3, on).items()}
+
+    chunks = range(TASK_FLOWS, 0, -CHUNK)
+    fits = next((c for c in chunks if run(c, (100,))["100"]["efficiency"] >= 0.8), CHUNK)
+    return {"task_overhead_ms": overhead_ms, "overhead_tasks": n_tasks, "learn_task_s": learn_s,
+            "validate_task_s": TASK_FLOWS * flow_s, "learn_tasks": K, "validate_tasks": validation_tasks(V, TASK_FLOWS),
+            "chunk_flows": TASK_FLOWS, "policies": P, "taus": list(TAU_GRID), "decisions": decisions,
+            "decision_ratio": r, "workers": run(TASK_FLOWS, workers),
+            "chunk_for_0.8": {"chunk_flows": fits, "validate_tasks": validation_tasks(V, fits),
+                              "workers": run(fits, workers)},
+            "formula": "t_learn = E (t_f + (t_ep - t_f) r), t_f = t_ep1 - (t_ep - t_ep1)/11; t_val = F (t_g + "
+                       "(t_val(P) - t_g) r), t_g = t_val1 - (t_val(P) - t_val83)/(P - 83); r = sum_tau n(tau)/n(0.3); "
+                       "K learning tasks, then 2 ceil(V/F) validation tasks after all of them, each + task_overhead, "
+                       "list-scheduled (lagpair.schedule.simulate)"}
+
+
 # ---------------------------------------------------------------------------
 # the whole run
 # ---------------------------------------------------------------------------
@@ -328,6 +383,8 @@ def run_benchmarks(quick: bool = False, progress: bool = False) -> dict:
     scaling, sizes["sweep_episodes_per_run"], t_sweep1, t_sweep2 = parallel_scaling(cfg, params, t_learn)
     sizes["sweep_runs"] = SWEEP_RUNS
     paper = paper_protocol(t_learn, t_paper_flow, scaling, n_cpu)
+    say("Dask task overhead (LocalCluster), simulated cluster schedule")
+    cluster = cluster_schedule(lt, vt, n_tasks=20 if quick else 200)
     if quick:
         notes.append("quick run: tiny sizes, single timings; the figures are not meaningful")
 
@@ -353,6 +410,9 @@ def run_benchmarks(quick: bool = False, progress: bool = False) -> dict:
         "sweep_1process_s": t_sweep1,
         "sweep_2processes_s": t_sweep2,
         "paper_protocol": paper,
+        "task_overhead_ms": cluster["task_overhead_ms"],
+        "cluster_efficiency_100": cluster["workers"]["100"]["efficiency"],
+        "cluster_schedule": cluster,
         # context
         "cpu_count": n_cpu,
         "tau": params.tau,

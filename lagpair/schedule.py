@@ -181,15 +181,19 @@ def measure_task_overhead(n_tasks: int = 200) -> float:
     and warmed up first, not timed): ``client.map`` of a no-op over n items,
     results taken with ``as_completed`` and gathered; wall is that whole round,
     work the summed durations of the no-ops.  The cluster is closed before
-    returning; its logs below ERROR are silenced, so that nothing reaches stderr.
+    returning; its logs below ERROR are silenced and its HTTP server takes a
+    free port, so that nothing reaches stderr.
     """
     import logging
 
     from distributed import Client, LocalCluster, as_completed
 
     n = check_count("n_tasks", n_tasks)
+    # the scheduler's HTTP server (metrics, health) on a free port: on its default 8787, taken by any
+    # other cluster of the machine, it warns that it moved
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                      silence_logs=logging.ERROR) as cluster, Client(cluster, set_as_default=False) as client:
+                      scheduler_kwargs={"dashboard_address": ":0"}, silence_logs=logging.ERROR) as cluster, \
+            Client(cluster, set_as_default=False) as client:
         client.gather(client.map(_noop, range(-4, 0), pure=False))   # workers up, the function shipped
         t0 = time.perf_counter()
         futures = client.map(_noop, range(n), pure=False)

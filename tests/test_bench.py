@@ -9,6 +9,8 @@ from lagpair import bench
 from lagpair.params import ControlParams
 from lagpair.policies import all_heuristics, naive, passive
 from lagpair.protocol import BETAS
+from lagpair.reproduce import TAU_GRID
+from lagpair.scoring import TASK_FLOWS
 
 BASELINE_KEYS = ("speedup_vs_baseline_learning", "speedup_vs_baseline_validation")
 
@@ -37,6 +39,19 @@ def test_quick_run_has_every_key(quick):
     assert all(isinstance(n, int) and n >= 1 for n in quick["sizes"].values())
     assert _positive(quick["paper_protocol"]["learning_min"]) and _positive(quick["paper_protocol"]["validation_min"])
     json.dumps(quick, allow_nan=False)  # JSON-ready
+
+
+def test_quick_run_simulates_the_cluster(quick):
+    assert _positive(quick["task_overhead_ms"]) and 0 < quick["cluster_efficiency_100"] <= 1
+    cluster = quick["cluster_schedule"]
+    assert cluster["task_overhead_ms"] == quick["task_overhead_ms"]
+    assert set(cluster["workers"]) == set(cluster["chunk_for_0.8"]["workers"]) == {"10", "100", "1000"}
+    assert cluster["workers"]["100"]["efficiency"] == quick["cluster_efficiency_100"]
+    for by_workers in (cluster["workers"], cluster["chunk_for_0.8"]["workers"]):
+        for s in by_workers.values():
+            assert s["makespan_s"] >= max(s["critical_path_s"], s["ideal_s"]) * (1 - 1e-12)
+    assert cluster["chunk_for_0.8"]["chunk_flows"] <= cluster["chunk_flows"]
+    assert "t_learn" in cluster["formula"] and "simulate" in cluster["formula"]
 
 
 def test_baseline_found_in_the_repository(quick):
@@ -69,6 +84,7 @@ def test_missing_baseline_gives_null_and_a_note(monkeypatch):
         "validation": (2e-4, 256), "validation_1policy": (1e-4, 256), "paper_validation": (1e-3, 256)})
     monkeypatch.setattr(bench, "reference_learning_episode", lambda cfg, params: (4e-3, 5))
     monkeypatch.setattr(bench, "parallel_scaling", lambda cfg, params, episode_s: (1.9, 512, 1.9, 1.0))
+    monkeypatch.setattr(bench, "measure_task_overhead", lambda n_tasks=200: 2.0)
     result = bench.run_benchmarks(quick=True)
     assert result["speedup_vs_baseline_learning"] is None
     assert result["speedup_vs_baseline_validation"] is None
@@ -80,6 +96,18 @@ def test_missing_baseline_gives_null_and_a_note(monkeypatch):
     eta = 0.95 if n >= 2 else 1.0
     expected = (math.ceil(100 / n) * 50_000 * 1e-4 + 100_000 / n * 1e-3) / eta / 60
     assert result["paper_protocol_min"] == pytest.approx(expected)
+    # the cluster schedule: the formula of cluster_schedule's docstring, then on 100 workers one round of the
+    # 100 learning tasks and one of the 14 validation tasks (100,000 selection + 100,000 test flows / 16,384)
+    r = sum(ControlParams(tau=tau).n_decisions for tau in TAU_GRID) / ControlParams(tau=0.3).n_decisions
+    t_f = 8e-5 - (1e-4 - 8e-5) / 11
+    t_g = 1e-4 - (1e-3 - 2e-4) / (1281 - 83)
+    learn_s, validate_s = 50_000 * (t_f + (1e-4 - t_f) * r), TASK_FLOWS * (t_g + (1e-3 - t_g) * r)
+    cluster = result["cluster_schedule"]
+    assert cluster["learn_task_s"] == pytest.approx(learn_s) and cluster["validate_task_s"] == pytest.approx(validate_s)
+    assert result["task_overhead_ms"] == 2.0 and cluster["validate_tasks"] == 2 * math.ceil(100_000 / TASK_FLOWS)
+    n_val = cluster["validate_tasks"]
+    ideal = (100 * learn_s + n_val * validate_s) / 100
+    assert result["cluster_efficiency_100"] == pytest.approx(ideal / (learn_s + validate_s + 2 * 2e-3))
     json.dumps(result, allow_nan=False)
 
 

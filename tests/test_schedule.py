@@ -1,6 +1,8 @@
 """lagpair.schedule: the list-scheduling simulation against hand-worked graphs and its bounds, the
 reproduction's graph, the measured Dask overhead, and the scaling figure."""
 import math
+import socket
+import warnings
 
 import matplotlib
 import pytest
@@ -158,7 +160,16 @@ def test_bad_graph_sizes_name_the_parameter():
 # ---------------------------------------------------------------------------
 
 def test_task_overhead_is_measured_quietly(capfd):
-    ms = schedule.measure_task_overhead(n_tasks=10)
+    # with the dashboard's default port 8787 taken (by this socket, or already by another cluster), where a
+    # default cluster warns that its HTTP server moved; any warning of this process fails the test
+    with socket.socket() as taken, warnings.catch_warnings():
+        warnings.simplefilter("error")
+        try:
+            taken.bind(("", 8787))
+            taken.listen()
+        except OSError:
+            pass
+        ms = schedule.measure_task_overhead(n_tasks=10)
     assert math.isfinite(ms) and 0 < ms < 1000
     out, err = capfd.readouterr()
     assert err == "" and out == ""
