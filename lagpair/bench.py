@@ -67,7 +67,7 @@ from .params import ControlParams
 from .policies import all_heuristics, naive, passive
 from .protocol import BETAS
 from .sampling import BLOCK
-from .schedule import WORKERS, measure_task_overhead, project, validation_tasks
+from .schedule import WORKERS, measure_task_overhead, project, validation_chunks
 
 __all__ = ["KEYS", "PAPER_PROTOCOL", "baseline_path", "load_baseline", "main", "run_benchmarks"]
 
@@ -282,7 +282,8 @@ def cluster_schedule(lt: dict, vt: dict, n_tasks: int = 200, workers=WORKERS) ->
     ``lt``, ``vt``: the timings of :func:`learning_episodes` and :func:`validation_flows` (tau = 0.3);
     ``n_tasks``: trivial tasks of :func:`lagpair.schedule.measure_task_overhead`.  The graph
     (:func:`lagpair.schedule.reproduction_graph`): K learning tasks, each every (tau, beta) of its run on
-    one flow pass of E episodes, then 2 ceil(V/F) validation tasks of F = ``scoring.TASK_FLOWS`` flows,
+    one flow pass of E episodes, then 2 ceil(V/F) validation tasks of F = ``scoring.TASK_FLOWS`` flows
+    (the last of the selection and of the test flows shorter),
     each every tau's P = 1281 policies (upper bound), all waiting for every learning task.  A task's
     time is the flow's share of a measured episode (or validation flow), paid once, plus the rest
     scaled by the decisions of every tau of ``reproduce.TAU_GRID`` against those of tau = 0.3:
@@ -294,7 +295,7 @@ def cluster_schedule(lt: dict, vt: dict, n_tasks: int = 200, workers=WORKERS) ->
     t_f = t_ep1 - (t_ep - t_ep1)/11 (one beta's episode less one learner), t_g = t_val1 - (t_val(P) -
     t_val83)/(P - 83) (naive's flow less one policy).  Not included: composing the maps of each tau,
     shipping policies and results.  Also given: the largest chunk (a multiple of ``scoring.CHUNK``)
-    at which 100 workers reach an efficiency of 0.8.
+    at which 100 workers reach an efficiency of 0.8 (else ``scoring.CHUNK``, with ``"reaches_0.8"`` false).
     """
     from .reproduce import TAU_GRID
     from .scoring import CHUNK, TASK_FLOWS
@@ -313,21 +314,23 @@ def cluster_schedule(lt: dict, vt: dict, n_tasks: int = 200, workers=WORKERS) ->
     overhead_ms = measure_task_overhead(n_tasks)
 
     def run(chunk, on):
-        return {str(W): s for W, s in project(learn_s, K, chunk * flow_s, validation_tasks(V, chunk),
+        flows = validation_chunks(V, chunk)
+        return {str(W): s for W, s in project(learn_s, K, [f * flow_s for f in flows], len(flows),
                                               overhead_ms / 1e3, on).items()}
 
     chunks = range(TASK_FLOWS, 0, -CHUNK)
     fits = next((c for c in chunks if run(c, (100,))["100"]["efficiency"] >= 0.8), CHUNK)
+    fit = {"chunk_flows": fits, "validate_tasks": len(validation_chunks(V, fits)), "workers": run(fits, workers),
+           "reaches_0.8": run(fits, (100,))["100"]["efficiency"] >= 0.8}
     return {"task_overhead_ms": overhead_ms, "overhead_tasks": n_tasks, "learn_task_s": learn_s,
-            "validate_task_s": TASK_FLOWS * flow_s, "learn_tasks": K, "validate_tasks": validation_tasks(V, TASK_FLOWS),
-            "chunk_flows": TASK_FLOWS, "policies": P, "taus": list(TAU_GRID), "decisions": decisions,
-            "decision_ratio": r, "workers": run(TASK_FLOWS, workers),
-            "chunk_for_0.8": {"chunk_flows": fits, "validate_tasks": validation_tasks(V, fits),
-                              "workers": run(fits, workers)},
+            "validate_task_s": TASK_FLOWS * flow_s, "learn_tasks": K,
+            "validate_tasks": len(validation_chunks(V, TASK_FLOWS)), "chunk_flows": TASK_FLOWS, "policies": P,
+            "taus": list(TAU_GRID), "decisions": decisions, "decision_ratio": r, "workers": run(TASK_FLOWS, workers),
+            "chunk_for_0.8": fit,
             "formula": "t_learn = E (t_f + (t_ep - t_f) r), t_f = t_ep1 - (t_ep - t_ep1)/11; t_val = F (t_g + "
                        "(t_val(P) - t_g) r), t_g = t_val1 - (t_val(P) - t_val83)/(P - 83); r = sum_tau n(tau)/n(0.3); "
-                       "K learning tasks, then 2 ceil(V/F) validation tasks after all of them, each + task_overhead, "
-                       "list-scheduled (lagpair.schedule.simulate)"}
+                       "K learning tasks, then 2 ceil(V/F) validation tasks of F flows (the last of each set V mod F) "
+                       "after all of them, each + task_overhead, list-scheduled (lagpair.schedule.simulate)"}
 
 
 # ---------------------------------------------------------------------------

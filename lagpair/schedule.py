@@ -30,13 +30,13 @@ milliseconds the difference is below a second per thousand tasks
 from __future__ import annotations
 
 import heapq
-import math
 import time
 from typing import NamedTuple, Sequence
 
 from .validation import check_count, check_int, check_nonnegative, fail
 
-__all__ = ["Schedule", "simulate", "reproduction_graph", "project", "measure_task_overhead"]
+__all__ = ["Schedule", "simulate", "reproduction_graph", "project", "validation_chunks",
+           "measure_task_overhead"]
 
 #: Worker counts of the projection shown by ``lagpair bench`` and appendix A2.
 WORKERS = (10, 100, 1000)
@@ -140,28 +140,40 @@ def simulate(durations: Sequence[float], deps: Sequence[Sequence[int]], workers:
                     start_s=tuple(start), worker=tuple(where), scheduler_serial_s=n * o)
 
 
-def reproduction_graph(learn_s: float, n_learn: int, validate_s: float,
+def reproduction_graph(learn_s: float, n_learn: int, validate_s,
                        n_validate: int) -> tuple[list[float], list[tuple[int, ...]]]:
     """(durations, deps) of the reproduction: ``n_learn`` independent learning tasks of ``learn_s`` seconds,
-    then ``n_validate`` validation tasks of ``validate_s`` seconds, each waiting for every learning task."""
-    learn_s, validate_s = check_nonnegative("learn_s", learn_s), check_nonnegative("validate_s", validate_s)
+    then ``n_validate`` validation tasks, each waiting for every learning task.
+
+    ``validate_s``: the seconds of a validation task, one number for all or one
+    per task (a last, shorter chunk: :func:`validation_chunks`).
+    """
+    learn_s = check_nonnegative("learn_s", learn_s)
     n_learn, n_validate = check_count("n_learn", n_learn), check_int("n_validate", n_validate, minimum=0)
+    if isinstance(validate_s, (str, bytes)):
+        fail("validate_s", "must be seconds (one number, or one per validation task)", validate_s)
+    if hasattr(validate_s, "__len__"):
+        if len(validate_s) != n_validate:
+            fail("validate_s", f"must give one duration per validation task ({n_validate})", validate_s)
+        validation = [check_nonnegative("validate_s", x) for x in validate_s]
+    else:
+        validation = [check_nonnegative("validate_s", validate_s)] * n_validate
     learning = tuple(range(n_learn))
-    durations = [learn_s] * n_learn + [validate_s] * n_validate
-    deps = [()] * n_learn + [learning] * n_validate
-    return durations, deps
+    return [learn_s] * n_learn + validation, [()] * n_learn + [learning] * n_validate
 
 
-def project(learn_s: float, n_learn: int, validate_s: float, n_validate: int, overhead_s: float,
+def project(learn_s: float, n_learn: int, validate_s, n_validate: int, overhead_s: float,
             workers: Sequence[int] = WORKERS) -> dict:
-    """{W: Schedule.summary()} of the reproduction graph simulated on each worker count of ``workers``."""
+    """{W: Schedule.summary()} of :func:`reproduction_graph` simulated on each worker count of ``workers``."""
     durations, deps = reproduction_graph(learn_s, n_learn, validate_s, n_validate)
     return {int(W): simulate(durations, deps, W, overhead_s).summary() for W in workers}
 
 
-def validation_tasks(n_flows: int, chunk: int) -> int:
-    """Validation tasks of ``n_flows`` selection and ``n_flows`` test flows in chunks of ``chunk`` flows."""
-    return 2 * math.ceil(check_count("n_flows", n_flows) / check_count("chunk", chunk))
+def validation_chunks(n_flows: int, chunk: int) -> list[int]:
+    """Flows of each validation task: ``n_flows`` selection, then ``n_flows`` test flows, in chunks of
+    ``chunk`` (the last of each set shorter when ``chunk`` does not divide ``n_flows``)."""
+    n, c = check_count("n_flows", n_flows), check_count("chunk", chunk)
+    return [min(c, n - first) for first in range(0, n, c)] * 2
 
 
 # ---------------------------------------------------------------------------

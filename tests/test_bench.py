@@ -51,6 +51,7 @@ def test_quick_run_simulates_the_cluster(quick):
         for s in by_workers.values():
             assert s["makespan_s"] >= max(s["critical_path_s"], s["ideal_s"]) * (1 - 1e-12)
     assert cluster["chunk_for_0.8"]["chunk_flows"] <= cluster["chunk_flows"]
+    assert isinstance(cluster["chunk_for_0.8"]["reaches_0.8"], bool)
     assert "t_learn" in cluster["formula"] and "simulate" in cluster["formula"]
 
 
@@ -97,7 +98,8 @@ def test_missing_baseline_gives_null_and_a_note(monkeypatch):
     expected = (math.ceil(100 / n) * 50_000 * 1e-4 + 100_000 / n * 1e-3) / eta / 60
     assert result["paper_protocol_min"] == pytest.approx(expected)
     # the cluster schedule: the formula of cluster_schedule's docstring, then on 100 workers one round of the
-    # 100 learning tasks and one of the 14 validation tasks (100,000 selection + 100,000 test flows / 16,384)
+    # 100 learning tasks and one of the 14 validation tasks (100,000 selection + 100,000 test flows / 16,384,
+    # the last of each set shorter: the work is that of 200,000 flows)
     r = sum(ControlParams(tau=tau).n_decisions for tau in TAU_GRID) / ControlParams(tau=0.3).n_decisions
     t_f = 8e-5 - (1e-4 - 8e-5) / 11
     t_g = 1e-4 - (1e-3 - 2e-4) / (1281 - 83)
@@ -105,8 +107,7 @@ def test_missing_baseline_gives_null_and_a_note(monkeypatch):
     cluster = result["cluster_schedule"]
     assert cluster["learn_task_s"] == pytest.approx(learn_s) and cluster["validate_task_s"] == pytest.approx(validate_s)
     assert result["task_overhead_ms"] == 2.0 and cluster["validate_tasks"] == 2 * math.ceil(100_000 / TASK_FLOWS)
-    n_val = cluster["validate_tasks"]
-    ideal = (100 * learn_s + n_val * validate_s) / 100
+    ideal = (100 * learn_s + 200_000 / TASK_FLOWS * validate_s) / 100
     assert result["cluster_efficiency_100"] == pytest.approx(ideal / (learn_s + validate_s + 2 * 2e-3))
     json.dumps(result, allow_nan=False)
 

@@ -87,9 +87,17 @@ def test_reproduction_on_as_many_workers_as_runs():
     assert s.efficiency == pytest.approx(170 / 200)
 
 
-def test_project_and_validation_tasks():
-    assert schedule.validation_tasks(100_000, 16_384) == 14
-    assert schedule.validation_tasks(100_000, 2_048) == 98
+def test_a_shorter_last_chunk():
+    assert schedule.validation_chunks(100_000, 16_384) == [16_384] * 6 + [1_696] + [16_384] * 6 + [1_696]
+    assert len(schedule.validation_chunks(100_000, 2_048)) == 98
+    assert schedule.validation_chunks(4, 2) == [2, 2, 2, 2]
+    durations, deps = reproduction_graph(10.0, 2, [4.0, 1.0], 2)
+    assert durations == [10, 10, 4, 1] and deps == [(), (), (0, 1), (0, 1)]
+    with pytest.raises(ValueError, match="^validate_s: "):
+        reproduction_graph(10.0, 2, [4.0], 2)
+
+
+def test_project():
     out = schedule.project(10.0, 100, 50.0, 14, 0.0, workers=(10, 100))
     assert set(out) == {10, 100}
     assert out[100]["makespan_s"] == 60 and out[100]["efficiency"] == pytest.approx(17 / 60)
