@@ -282,9 +282,9 @@ def cluster_schedule(lt: dict, vt: dict, n_tasks: int = 200, workers=WORKERS) ->
     ``lt``, ``vt``: the timings of :func:`learning_episodes` and :func:`validation_flows` (tau = 0.3);
     ``n_tasks``: trivial tasks of :func:`lagpair.schedule.measure_task_overhead`.  The graph
     (:func:`lagpair.schedule.reproduction_graph`): K learning tasks, each every (tau, beta) of its run on
-    one flow pass of E episodes, then 2 ceil(V/F) validation tasks of F = ``scoring.TASK_FLOWS`` flows
-    (the last of the selection and of the test flows shorter),
-    each every tau's P = 1281 policies (upper bound), all waiting for every learning task.  A task's
+    one flow pass of E episodes, then 2 ceil(V/F) validation tasks of F = ``scoring.TASK_FLOWS`` flows (the
+    last of the selection and of the test flows shorter), each every tau's P = 1281 policies (upper
+    bound), all waiting for every learning task.  A task's
     time is the flow's share of a measured episode (or validation flow), paid once, plus the rest
     scaled by the decisions of every tau of ``reproduce.TAU_GRID`` against those of tau = 0.3:
 
