@@ -78,7 +78,8 @@ TAU = 0.3
 PAPER_PROTOCOL = {"runs": 100, "episodes": 50_000, "validate": 100_000}
 #: Keys of the result that are always present (the baseline ones may be null).
 KEYS = ("learning_episode_us", "validation_flow_us", "speedup_vs_baseline_learning",
-        "speedup_vs_baseline_validation", "speedup_vs_numpy_learning", "parallel_scaling", "paper_protocol_min")
+        "speedup_vs_baseline_validation", "speedup_vs_numpy_learning", "parallel_scaling", "paper_protocol_min",
+        "all_tau_learning_speedup", "task_overhead_ms", "cluster_efficiency_100")
 #: Runs of the parallel-scaling sweep.
 SWEEP_RUNS = 4
 
