@@ -239,7 +239,7 @@ def _reproduce(args):
     from .reproduce import reproduce
 
     out = reproduce(args.scale, out=args.out, cache=args.cache, jobs=args.jobs, scheduler=args.scheduler,
-                    progress=args.progress, command=_command())
+                    progress=args.progress, command=_command(), measure_speed=True)
     out = _timings(out, args)
     return out, "\n".join(["wrote " + f for f in out["files"]] + [json.dumps(out.get("timings", {}))])
 

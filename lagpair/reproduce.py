@@ -18,6 +18,7 @@ tasks run serially, on local processes (``jobs``) or on a Dask cluster
 from __future__ import annotations
 
 import json
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -118,8 +119,71 @@ def _heuristic_file(config, taus, studies: dict, record) -> HeuristicMoments:
     return HeuristicMoments(config, np.asarray(taus, dtype=float), config.validate, mean, M2, record)
 
 
+class WallClock:
+    """The wall time of a command summed over every run of it on one cache folder (a resumed command adds to
+    what the earlier runs took): this run's elapsed time is written to ``<cache>/wall.json`` every
+    ``period`` seconds, beside the earlier runs' times, so a run that is killed loses at most that much."""
+
+    def __init__(self, cache, period: float = 10.0):
+        self.path = None if cache is None else Path(cache) / "wall.json"
+        self.period = period
+        self.earlier = self._read()
+        self.t0 = time.perf_counter()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._beat, daemon=True)
+
+    def _read(self) -> list:
+        if self.path is None or not self.path.is_file():
+            return []
+        try:
+            runs = json.loads(self.path.read_text())["runs_s"]
+            if not all(isinstance(x, (int, float)) and 0 <= x < 1e9 for x in runs):
+                raise ValueError("not a list of seconds")
+            return [float(x) for x in runs]
+        except (OSError, ValueError, KeyError, TypeError, RecursionError) as err:
+            fail("cache", f"must hold a readable wall.json ({type(err).__name__}; delete that file to restart the "
+                          "count)", str(self.path.parent))
+
+    @property
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.t0
+
+    @property
+    def total(self) -> float:
+        """Seconds over every run so far, this one included."""
+        return sum(self.earlier) + self.elapsed
+
+    def _write(self) -> None:
+        if self.path is not None and self.path.parent.is_dir():
+            record = {"runs_s": [round(x, 1) for x in self.earlier + [self.elapsed]]}
+            atomic_write(self.path, lambda f: f.write(json.dumps(record).encode()))
+
+    def _beat(self) -> None:
+        while not self._stop.wait(self.period):
+            self._write()
+
+    def __enter__(self) -> "WallClock":
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._stop.set()
+        self._thread.join()
+        self._write()
+
+
+def machine_speed() -> float:
+    """``lagpair bench``'s ``learning_episode_us`` measured in a short slice (about a second): what a wall time is
+    to be read beside, since machines here differ up to fivefold."""
+    from .bench import learning_episodes
+    from .params import ControlParams
+
+    return learning_episodes({"min_time": 0.2, "repeat": 3}, ControlParams(tau=0.3))["learning"][0] * 1e6
+
+
 def reproduce(scale: str = "book", out=None, cache=None, jobs: int = -1, scheduler=None, taus=TAU_GRID,
-              progress: bool = False, command: str | None = None, **changes) -> dict:
+              progress: bool = False, command: str | None = None, measure_speed: bool = False,
+              **changes) -> dict:
     """Run every study the chapters load at ``scale`` ("book" or "paper") and write them to ``out``.
 
     One set of tasks for the whole reproduction (:func:`lagpair.protocol.run_studies`): every learning run
@@ -128,7 +192,9 @@ def reproduce(scale: str = "book", out=None, cache=None, jobs: int = -1, schedul
     studies' taus are the studies' own (the same flows).  ``out`` (default ``book/data/<scale>``): the folder of the files;
     ``cache`` (default ``results/cache/<scale>``): the folder of finished tasks; ``changes``: StudyConfig
     fields to change (tests use few episodes).  Everything is checked before any computation (the folders
-    writable, the cache of this configuration and code, the memory, the scheduler reachable).  Returns
+    writable, the cache of this configuration and code, the memory, the scheduler reachable).  Every file's
+    provenance records the command's wall time summed over every run of it on this cache (:class:`WallClock`)
+    and, with ``measure_speed``, the machine's speed measured when it started (:func:`machine_speed`).  Returns
     {"files": [...], "timings": {...}}.
     """
     check_choice("scale", scale, tuple(SCALES))
@@ -140,18 +206,19 @@ def reproduce(scale: str = "book", out=None, cache=None, jobs: int = -1, schedul
     heur_path = check_output_path("out", out / "heuristics.npz", ".npz")
     heur_config = SCALES[scale](jobs=jobs, **changes)
     record = provenance(command)  # once, when the command starts: the code every file of it comes from
-    t0 = time.perf_counter()
-    studies = run_studies(configs, cache=cache, scheduler=scheduler, progress=progress, record=record,
-                          heuristic_taus=HEURISTIC_TAUS)
-    wall = round(time.perf_counter() - t0, 1)
-    files, timings = [], {}
+    if measure_speed:
+        record["learning_episode_us"] = round(machine_speed(), 2)
+    with WallClock(cache) as clock:
+        studies = run_studies(configs, cache=cache, scheduler=scheduler, progress=progress, record=record,
+                              heuristic_taus=HEURISTIC_TAUS)
+    record.update(wall_s=round(clock.total, 1), runs=len(clock.earlier) + 1, this_run_s=round(clock.elapsed, 1))
+    files = []
     for c in configs:
         study: Study = studies[c.tau]
-        study.provenance["wall_s"] = wall
+        study.provenance = dict(record)
         files.append(str(study.save(paths[c.tau])))
-        timings[f"morl_tau{c.tau:g}_validation_s"] = round(study.timings["validation_s"], 1)
-    hm = _heuristic_file(heur_config, HEURISTIC_TAUS, studies, dict(record, wall_s=wall))
-    files.append(str(hm.save(heur_path)))
-    timings["learning_s"] = round(studies[configs[0].tau].timings["learning_s"], 1)
-    timings["total_s"] = round(time.perf_counter() - t0, 1)
+    files.append(str(_heuristic_file(heur_config, HEURISTIC_TAUS, studies, dict(record)).save(heur_path)))
+    first = studies[configs[0].tau].timings
+    timings = {"learning_s": round(first["learning_s"], 1), "validation_s": round(first["validation_s"], 1),
+               "total_s": round(clock.elapsed, 1), "all_runs_s": round(clock.total, 1)}
     return {"scale": scale, "files": files, "cache": str(cache), "timings": timings}
