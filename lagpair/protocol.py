@@ -618,7 +618,7 @@ def run_studies(configs, cache=None, scheduler=None, progress: bool = False, com
     "validation") and of (seed, "test"), all taus on one flow pass per task
     (:func:`lagpair.scoring.validation_task_taus`); ``heuristic_taus`` (taus without a study) join that pass
     with the heuristics alone.  The tasks (:mod:`lagpair.tasks`: ``learn-<k>``, then
-    ``<flows>-<digest>-<i>`` over every tau's distinct policies) run on ``config.jobs`` local processes or,
+    ``<flows>-<digest>-<first>+<count>`` over every tau's distinct policies and a range of flows) run on ``config.jobs`` local processes or,
     with ``scheduler`` (an address or a ``distributed.Client``), on a Dask cluster; with ``cache`` (a folder,
     or an opened :class:`~lagpair.tasks.TaskStore`) each finished task is stored there as it completes and a
     computation started again with the same folder recomputes only the missing ones.  The numbers do not
@@ -674,9 +674,10 @@ def run_studies(configs, cache=None, scheduler=None, progress: bool = False, com
                 digest.update(f"{params[t].tau!r}".encode() + np.ascontiguousarray(u, dtype=np.int64).tobytes())
             tag = digest.hexdigest()[:8] + ("" if len(passes) == 1 else f"-p{g}")
             for flows, stream in FLOWS.items():
-                for i, (first, count) in enumerate(ranges):
-                    validations[f"{flows}-{tag}-{i:03d}"] = (g, flows, (uniques, [params[t] for t in group],
-                                                                        base.seed, stream, first, count))
+                for first, count in ranges:
+                    # the key names the flows it covers: a task of another chunking is never taken for this one
+                    validations[f"{flows}-{tag}-{first:07d}+{count}"] = (g, flows, (uniques, [params[t] for t in group],
+                                                                                base.seed, stream, first, count))
         run_tasks(_any_task, {key: ("validate", args) for key, (_, _, args) in validations.items()}, store, jobs,
                   client, bar)
         t2 = time.perf_counter()

@@ -32,7 +32,9 @@ HEURISTICS = all_heuristics()
 CHUNK = 8 * BLOCK
 #: Chunks per validation task (one task of a study's sweep, :mod:`lagpair.tasks`): its chunks are folded in
 #: order inside the task, and the tasks in order (:func:`fold`), so the numbers do not depend on where tasks run.
-TASK_CHUNKS = 8
+#: One chunk: 2 x 49 tasks for the paper's 2 x 100,000 flows, so that a cluster of 100 workers has validation
+#: work for every worker (``lagpair bench``'s "cluster_efficiency_100"; with 8 chunks it had 14 tasks).
+TASK_CHUNKS = 1
 #: Flows per validation task.
 TASK_FLOWS = TASK_CHUNKS * CHUNK
 #: Tasks evaluated before their moments are folded into the total: bounds the memory of a long validation.
