@@ -149,3 +149,9 @@ def test_every_chapter_is_stored_executed(path):
     assert counts == sorted(counts) and len(set(counts)) == len(counts), f"{path.name}: not executed top to bottom"
     with_output = sum(1 for c in cells if c.get("outputs"))
     assert with_output >= len(cells) // 3, f"{path.name}: only {with_output} of {len(cells)} code cells show output"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=_ids(NOTEBOOKS))
+def test_nbval_markers_are_tags_not_visible_comments(path):
+    for cell in _code_cells(path):
+        assert "NBVAL_" not in "".join(cell["source"]), f"{path.name}: an nbval marker in a cell's code (use a tag)"
