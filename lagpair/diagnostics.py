@@ -16,8 +16,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from ._jit import jit
 from .actions import RELATIVE, SWIMMERS
 from .flow import ou_series_reference
 from .linear import LANES, allocate_realizations, decision, episode_reference, interval_maps_reference, realize, rescale
@@ -42,7 +42,7 @@ __all__ = [
 # per-decision traces of the linear model
 # ---------------------------------------------------------------------------
 
-@njit(cache=True)
+@jit
 def linear_trace(model, G, Phi, Psi, theta, policy, sig_par, sig_perp, states, actions, log_growth):
     """Record one episode of a policy table in the linear model, decision by decision.
 
@@ -67,7 +67,7 @@ def linear_trace(model, G, Phi, Psi, theta, policy, sig_par, sig_perp, states, a
         log_growth[j] = g
 
 
-@njit(cache=True)
+@jit
 def _block_trace(rng, model, count, policies, re, sig_par, sig_perp, states, actions, log_growth, offset):
     for g in range(0, count, LANES):
         lanes = min(LANES, count - g)

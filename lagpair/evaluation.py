@@ -20,8 +20,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from ._jit import jit
 from .linear import LANES, allocate_realizations, decision, log_length, observe, realize, rescale
 from .pair import pair_episode
 from .params import ControlParams
@@ -36,7 +36,7 @@ __all__ = ["Evaluation", "evaluate", "MODELS", "policy_episodes"]
 MODELS = ("linear", "pair")
 
 
-@njit(cache=True)
+@jit
 def policy_episodes(model, G, Phi, Psi, theta, policies, out_lambda, out_E, out_counts, v):
     """Every policy of ``policies`` (P, 16) through one realization's maps, side by side (linear model).
 
@@ -82,7 +82,7 @@ def policy_episodes(model, G, Phi, Psi, theta, policies, out_lambda, out_E, out_
                 out_counts[p, v, k] = counts[k, p]
 
 
-@njit(cache=True)
+@jit
 def _block_linear(rng, model, count, policies, re, out_lambda, out_E, out_counts, offset):
     """``count`` realizations of a block: the rewards of every policy into out_*[:, offset + i]."""
     for g in range(0, count, LANES):
@@ -93,7 +93,7 @@ def _block_linear(rng, model, count, policies, re, out_lambda, out_E, out_counts
                             out_counts, offset + g + w)
 
 
-@njit(cache=True)
+@jit
 def _block_pair(rng, model, count, policies, amps, out_lambda, out_E, offset):
     for i in range(count):
         x0, y0, theta = draw_realization(rng, model.L, model.sigma, model.decay, model.noise, amps)

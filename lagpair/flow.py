@@ -26,15 +26,15 @@ so their statistics are exact for any ``dt``.  Particles are integrated with
 the scheme of ``conventions.INTEGRATOR`` (:mod:`lagpair.integrators`).
 
 Every kernel comes twice: a plain-NumPy reference (``*_reference``) that
-teaches, and a numba ``@njit`` kernel that is tested against it.
+teaches, and a numba kernel (``@jit``, :mod:`lagpair._jit`) that is tested against it.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from ._jit import jit, jit_inline
 from .mathfn import sincos
 from .validation import check_positive
 
@@ -146,7 +146,7 @@ def velocity_gradient_reference(A: np.ndarray, x: np.ndarray, k: np.ndarray):
     return u, G
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def field_from_phases(a0r, a0i, a1r, a1i, a2r, a2i, a3r, a3i, s0, c0, s3, c3, kappa):
     """Velocity and gradient from the sines and cosines of the two phases kappa x and kappa y.
 
@@ -176,7 +176,7 @@ def field_from_phases(a0r, a0i, a1r, a1i, a2r, a2i, a3r, a3i, s0, c0, s3, c3, ka
             -k2 * (d1 - d2), -k2 * (d1 + d2 + d3), k2 * (d0 + d1 + d2), k2 * (d1 - d2))
 
 
-@njit(cache=True)
+@jit
 def velocity_gradient(A, kappa, x, y):
     """numba kernel of :func:`velocity_gradient_reference` at one point; kappa = 2 pi / L.
 
@@ -188,7 +188,7 @@ def velocity_gradient(A, kappa, x, y):
                              s0, c0, s3, c3, kappa)
 
 
-@njit(cache=True)
+@jit
 def velocity(A, kappa, x, y):
     """numba kernel: the velocity (u_x, u_y) at one point (the first two entries of :func:`velocity_gradient`)."""
     ux, uy, _, _, _, _ = velocity_gradient(A, kappa, x, y)
@@ -214,7 +214,7 @@ def ou_series_reference(rng: np.random.Generator, n_steps: int, sigma, decay: fl
     return out
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def ou_update(a, xi, decay, noise_sigma):
     """The exact OU update of one amplitude component, A_{n+1} = decay A_n + noise sigma xi_n (Eq. Amplitudes).
 
@@ -223,7 +223,7 @@ def ou_update(a, xi, decay, noise_sigma):
     return decay * a + noise_sigma * xi
 
 
-@njit(cache=True)
+@jit
 def ou_stationary(rng, sigma, out):
     """Fill ``out`` (4, 2) with a draw of the stationary law N(0, sigma^2) (Eq. Amplitudes)."""
     for m in range(sigma.shape[0]):
@@ -231,7 +231,7 @@ def ou_stationary(rng, sigma, out):
             out[m, r] = sigma[m] * rng.standard_normal()
 
 
-@njit(cache=True)
+@jit
 def ou_advance(rng, sigma, decay, noise, out):
     """Fill out[1:] from out[0] by :func:`ou_update`, drawing the normals xi_n in the order of the steps."""
     for n in range(out.shape[0] - 1):
@@ -240,7 +240,7 @@ def ou_advance(rng, sigma, decay, noise, out):
                 out[n + 1, m, r] = ou_update(out[n, m, r], rng.standard_normal(), decay, noise * sigma[m])
 
 
-@njit(cache=True)
+@jit
 def ou_series_into(rng, sigma, decay, noise, out):
     """numba kernel: fill ``out`` (n_steps + 1, 4, 2) with a stationary OU series (:func:`ou_series_reference`)."""
     ou_stationary(rng, sigma, out[0])
@@ -248,7 +248,7 @@ def ou_series_into(rng, sigma, decay, noise, out):
     return out
 
 
-@njit(cache=True)
+@jit
 def ou_from_normals(sigma, decay, noise, amps):
     """Turn standard normals into stationary OU series in place, for several series at once.
 
@@ -272,7 +272,7 @@ def ou_from_normals(sigma, decay, noise, amps):
                     amps[w, n + 1, m, r] = ou_update(amps[w, n, m, r], amps[w, n + 1, m, r], decay, ns)
 
 
-@njit(cache=True)
+@jit
 def ou_series(rng, n_steps, sigma, decay, noise):
     """numba kernel of :func:`ou_series_reference`."""
     out = np.empty((n_steps + 1, sigma.shape[0], 2))

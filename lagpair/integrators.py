@@ -36,8 +36,7 @@ the scalar :func:`tangent_step`.
 """
 from __future__ import annotations
 
-from numba import njit
-
+from ._jit import jit, jit_inline
 from .flow import velocity, velocity_gradient
 from .validation import check_choice
 
@@ -55,7 +54,7 @@ def scheme_index(scheme: str) -> int:
     return SCHEMES.index(scheme)
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def stage_amplitudes(c, A0, Am, A1):
     """The amplitudes at node c of the step: A_n (c = 0), A_{n+1} (c = 1), their mean otherwise (c = 1/2)."""
     if c == 0.0:
@@ -65,25 +64,25 @@ def stage_amplitudes(c, A0, Am, A1):
     return Am
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def _mul(A, B):
     """2x2 product of matrices stored as 4-tuples (row-major)."""
     return (A[0] * B[0] + A[1] * B[2], A[0] * B[1] + A[1] * B[3],
             A[2] * B[0] + A[3] * B[2], A[2] * B[1] + A[3] * B[3])
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def _eye_plus(h, A):
     """I + h A for a 4-tuple matrix."""
     return (1.0 + h * A[0], h * A[1], h * A[2], 1.0 + h * A[3])
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def _row(G, lane, s):
     return (G[s, 0, lane], G[s, 1, lane], G[s, 2, lane], G[s, 3, lane])
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def tangent_combine(scheme, dt, x, y, U, G, lane):
     """One step of the tracer and its tangent map from the stage velocities U (S, 2, W) and gradients G (S, 4, W).
 
@@ -128,7 +127,7 @@ def tangent_combine(scheme, dt, x, y, U, G, lane):
     return xs, ys, M, N
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def stage_point(scheme, s, dt, x, y, U, lane):
     """Where stage s of the tracer evaluates the field: X + dt sum_{r<s} a_sr U[r, :, lane] (the tableau's row s)."""
     if s == 0:
@@ -140,7 +139,7 @@ def stage_point(scheme, s, dt, x, y, U, lane):
     return x + h * U[s - 1, 0, lane], y + h * U[s - 1, 1, lane]
 
 
-@njit(cache=True)
+@jit
 def tangent_step(scheme, A0, Am, A1, kappa, dt, x, y, U, G):
     """One step of a tracer and its tangent map at one point: the stages evaluated, then :func:`tangent_combine`.
 
@@ -160,13 +159,13 @@ def tangent_step(scheme, A0, Am, A1, kappa, dt, x, y, U, G):
     return tangent_combine(scheme, dt, x, y, U, G, 0)
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def n_stages(scheme):
     """Number of stages of the scheme with code ``scheme`` (its tableau's size)."""
     return 1 if scheme == EULER else (2 if scheme == HEUN else 4)
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def node(scheme, s):
     """c_s of the tableau: 0 at the first stage, 1 at the last one of heun and rk4, 1/2 in between."""
     if s == 0:
@@ -176,7 +175,7 @@ def node(scheme, s):
     return 0.5
 
 
-@njit(cache=True)
+@jit
 def pair_step(scheme, A0, Am, A1, kappa, dt, x, y, rx, ry, c1x, c1y, c2x, c2y, V):
     """One step of two tracers, X_1 = (x, y) and X_2 = X_1 + R with R = (rx, ry), each with its frozen control velocity.
 

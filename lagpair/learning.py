@@ -66,8 +66,8 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from ._jit import jit, jit_inline
 from .actions import N_ACTIONS, RELATIVE
 from .flow import ou_series_reference
 from .linear import LANES, advance, allocate_realizations, interval_maps_reference, observe, realize, rescale
@@ -141,7 +141,7 @@ def exploration_generator(seed: int, run: int, beta: float) -> np.random.Generat
     return np.random.Generator(np.random.PCG64(ss))
 
 
-@njit(cache=True)
+@jit
 def schedule(n, tau, schedule_exponent):
     """5 / [200^(1/gamma) + tau n]^gamma: the form of Eqs. (alpha) and (eps) (scalars, or arrays from Python)."""
     return SCHEDULE_SCALE / (SCHEDULE_START ** (1.0 / schedule_exponent) + tau * n) ** schedule_exponent
@@ -212,7 +212,7 @@ class Learners(NamedTuple):
     scratch: np.ndarray
 
 
-@njit(cache=True)
+@jit
 def schedule_table(n_max, tau, schedule_exponent, per_action):
     """[:func:`schedule` (n) for n = 0..n_max], n = count / 15 if ``per_action`` (Eqs. alpha, eps)."""
     out = np.empty(n_max + 1)
@@ -239,14 +239,14 @@ def schedule_tables(n_max: int, tau: float, schedule_exponent: float):
     return have
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def _pick(i, v, j, w):
     """The better of (action i, value v) and (j, w) for j > i: j only if strictly larger (first maximum wins)."""
     better = w > v
     return (j if better else i), (w if better else v)
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def _argmax_row(Q, b, s):
     """(first a maximizing Q[b, s, a], that maximum) over the 15 actions: NumPy's argmax rule, ties to the lowest.
 
@@ -271,7 +271,7 @@ def _argmax_row(Q, b, s):
     return _pick(i0, v0, i4, v4)
 
 
-@njit(cache=True)
+@jit
 def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
     """One episode of every learner of ``lr`` on one realization's maps (Appendix A), the learners side by side.
 
@@ -345,7 +345,7 @@ def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
         out_E[b, column] = lr.totals[b, 1]
 
 
-@njit(cache=True)
+@jit
 def _learn_block(rng, model, count, lr, re, out_lambda, out_E, first):
     """``count`` episodes of every learner of ``lr`` on the next realizations of ``rng``."""
     for g in range(0, count, LANES):

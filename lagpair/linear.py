@@ -34,8 +34,8 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from ._jit import jit, jit_inline
 from .flow import field_from_phases, ou_from_normals, velocity_gradient_reference
 from .integrators import MAX_STAGES, n_stages, node, stage_point, tangent_combine
 from .mathfn import sincos
@@ -95,7 +95,7 @@ def allocate_realizations(model, lanes: int = LANES) -> Realizations:
                         theta=np.empty(W), G=np.empty((W, J + 1, 4)), Phi=np.empty((W, J, 4)), Psi=np.empty((W, J, 4)))
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def _stage_fields(model, amps, n, s, st, U, GS, angles, sines, cosines):
     """Velocity and gradient of stage s of step n for every lane, into U[s] and GS[s] (lanes last).
 
@@ -132,7 +132,7 @@ def _stage_fields(model, amps, n, s, st, U, GS, angles, sines, cosines):
             GS[s, 0, w], GS[s, 1, w], GS[s, 2, w], GS[s, 3, w] = f[2], f[3], f[4], f[5]
 
 
-@njit(cache=True)
+@jit
 def realization_maps(model, re):
     """Reduce every lane of ``re`` to its maps G, Phi, Psi (Eq. dynamics linearized, the scheme ``model.scheme``).
 
@@ -192,7 +192,7 @@ def realization_maps(model, re):
             re.G[w, steps.shape[0], e] = GS[0, e, w]
 
 
-@njit(cache=True)
+@jit
 def realize(rng, model, re, count):
     """Draw the next ``count`` (<= LANES) realizations of ``rng`` into ``re`` and reduce them to their maps.
 
@@ -212,14 +212,14 @@ def realize(rng, model, re, count):
     realization_maps(model, re)
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def observe(G, j, rx, ry, c):
     """The state at decision time t_j seen along R = (rx, ry): Eqs. (long_vel), (perp_vel), cut at (-c, 0, c)."""
     sp, sq = sigmas(G[j, 0], G[j, 1], G[j, 2], G[j, 3], rx, ry)
     return state_index(sp, sq, c)
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def advance(model, Phi, Psi, j, rx, ry, action):
     """R(t_{j+1}) = Phi_j R + Psi_j b, b = f (alpha R + gamma R_perp): the move of :func:`decision`."""
     alpha = model.relative[action, 0]
@@ -231,7 +231,7 @@ def advance(model, Phi, Psi, j, rx, ry, action):
             Phi[j, 2] * rx + Phi[j, 3] * ry + Psi[j, 2] * bx + Psi[j, 3] * by)
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def decision(model, G, Phi, Psi, j, rx, ry, action):
     """Decision j of the linear model: the pair takes ``action`` from R(t_j) = (rx, ry) for interval j.
 
@@ -247,7 +247,7 @@ def decision(model, G, Phi, Psi, j, rx, ry, action):
     return observe(G, j + 1, nx, ny, model.c), nx, ny, growth
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def rescale(rx, ry):
     """Keep |R|^2 inside (2^-400, 2^400) by exact powers of two; returns (rx, ry, k) with R_true = R 2^(200 k)."""
     r2 = rx * rx + ry * ry
@@ -258,7 +258,7 @@ def rescale(rx, ry):
     return rx, ry, 0
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def log_length(rx, ry, k):
     """ln|R_true| for R_true = (rx, ry) 2^(200 k) (see :func:`rescale`)."""
     return 0.5 * np.log(rx * rx + ry * ry) + k * _LOG_STEP

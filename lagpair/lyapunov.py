@@ -62,8 +62,8 @@ from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from ._jit import jit
 from . import conventions as cv
 from .flow import FlowParams, ou_advance, ou_series_reference, ou_stationary, velocity_gradient_reference
 from .integrators import MAX_STAGES, RK4, SCHEMES, pair_step, scheme_index, tangent_step
@@ -152,7 +152,7 @@ def trajectory(fp: FlowParams, integrator: str, n_steps: int, count_from: int = 
 # a stretch of trajectory through a stored amplitude series (numba + reference)
 # ---------------------------------------------------------------------------
 
-@njit(cache=True)
+@jit
 def tangent_series(amps, traj, state, n_first, history):
     """Tangent dynamics through the ``len(amps) - 1`` steps of ``amps`` (n+1, 4, 2).
 
@@ -249,7 +249,7 @@ def tangent_series_reference(amps, k, dt, integrator, x0, y0, theta, count_from=
     return total, X, np.array(incr)
 
 
-@njit(cache=True)
+@jit
 def pair_series(amps, traj, state, n_first, history):
     """Two tracers through the ``len(amps) - 1`` steps of ``amps``; the renormalized pair method.
 
@@ -334,7 +334,7 @@ def pair_series_reference(amps, k, dt, integrator, x0, y0, theta, delta0, n_reno
 # long trajectories from the stationary state (numba drivers)
 # ---------------------------------------------------------------------------
 
-@njit(cache=True)
+@jit
 def _block_samples(rng, count, method, traj, out, offset):
     """``count`` consecutive realizations of a block: out[offset + i] = ln growth / counted time."""
     L, sigma, decay, noise, dt = traj.L, traj.sigma, traj.decay, traj.noise, traj.dt
@@ -477,7 +477,7 @@ def lyapunov_estimate(method: str = "tangent", time: float | None = None, sample
 # finite-time exponents over T_max (the episodes of the control problem)
 # ---------------------------------------------------------------------------
 
-@njit(cache=True)
+@jit
 def _block_ftle(rng, count, traj, horizons, out, offset):
     """FTLE at the steps ``horizons`` (H,) of ``count`` realizations: out[offset + i, h]."""
     n_steps, dt = traj.n_steps, traj.dt

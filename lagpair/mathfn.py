@@ -31,7 +31,8 @@ Within 1 unit in the last place of ``math.log`` (tested).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from ._jit import jit, jit_inline
 
 __all__ = ["sincos", "sincos_array", "log_array", "log", "ACCURATE_BELOW"]
 
@@ -47,7 +48,7 @@ _C1, _C2, _C3 = 4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015
 _C4, _C5, _C6 = -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def sincos(t):
     """(sin t, cos t) by quadrant reduction and the fdlibm polynomials (see the module docstring)."""
     q = np.floor(t * _TWO_OVER_PI + 0.5)
@@ -66,7 +67,7 @@ def sincos(t):
     return sin_t, cos_t
 
 
-@njit(cache=True)
+@jit
 def sincos_array(t, sin_out, cos_out):
     """Fill ``sin_out``, ``cos_out`` with sin and cos of the 1-d array ``t`` (a loop that LLVM vectorizes)."""
     for i in range(t.shape[0]):
@@ -83,7 +84,7 @@ _ONE_BITS = 0x3FF0000000000000
 _SQRT2_MANTISSA = 0x6A09E667F3BCD  # mantissa bits of sqrt(2)
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def log_array(x, out, scratch):
     """out[i] = ln x[i] for positive normal floats x (1-d); ``scratch`` is an int64 array of x's size.
 
@@ -114,7 +115,7 @@ def log_array(x, out, scratch):
         out[i] = k * _LN2_HI - ((hfsq - (s * (hfsq + R) + k * _LN2_LO)) - f)
 
 
-@njit(cache=True)
+@jit
 def log(x):
     """ln x of one positive normal float, by :func:`log_array` (the same bits; for references and tests)."""
     out = np.empty(1)

@@ -11,8 +11,8 @@ linear model (:mod:`lagpair.linear`) is the limit dX(0) -> 0 of this one.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from ._jit import jit
 from .flow import velocity, velocity_gradient_reference
 from .integrators import MAX_STAGES, pair_step
 from .rewards import energy_reward, separation_reward
@@ -21,7 +21,7 @@ from .states import state_index, state_of_sigmas
 __all__ = ["pair_episode", "pair_episode_reference"]
 
 
-@njit(cache=True)
+@jit
 def pair_episode(model, amps, x0, y0, theta, policy):
     """Cumulative rewards (R_lambda, R_E, final separation) of one episode in the two-particle model.
 

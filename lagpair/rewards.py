@@ -14,24 +14,24 @@ r"""The rewards of the control problem (paper Sec. 2.2), each written once.
 """
 from __future__ import annotations
 
-from numba import njit
+from ._jit import jit, jit_inline
 
 __all__ = ["separation_reward", "energy_reward", "total_reward"]
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def separation_reward(log_growth, T_max):
     """r_lambda = -ln(dX(t_{j+1}) / dX(t_j)) / T_max, Eq. (rlambda); of a whole episode, Eq. (totalRlambda)."""
     return -log_growth / T_max
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def energy_reward(swimmer_time, lam_norm, T_max):
     """r_E = -lam_norm tau_j N_a / T_max, Eq. (rE), of the swimmer time tau_j N_a (NumPy arrays too)."""
     return -lam_norm * swimmer_time / T_max
 
 
-@njit(cache=True)
+@jit
 def total_reward(r_lambda, r_E, beta):
     """r_tot = r_lambda + beta r_E, Eqs. (rtot) and (totreward): numba scalars, or NumPy arrays from Python."""
     return r_lambda + beta * r_E

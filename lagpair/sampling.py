@@ -14,8 +14,8 @@ Within a realization the numbers are drawn in a fixed order (see
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from ._jit import jit, jit_inline
 from .flow import ou_series_into
 from .validation import check_choice, check_int, check_seed
 
@@ -78,7 +78,7 @@ def for_each_block(n: int, seed: int, stream: str | int, start: int, run, progre
         bar.close()
 
 
-@njit(cache=True)
+@jit
 def draw_realization(rng, L, sigma, decay, noise, amps):
     """Draw one realization: returns (x0, y0, theta) and fills ``amps`` (n_steps+1, 4, 2).
 
@@ -89,7 +89,7 @@ def draw_realization(rng, L, sigma, decay, noise, amps):
     return x0, y0, theta
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def draw_start(rng, L):
     """The first three numbers of a realization: x0, y0 uniform on [0, L), theta uniform on [0, 2 pi)."""
     x0 = L * rng.random()
@@ -98,7 +98,7 @@ def draw_start(rng, L):
     return x0, y0, theta
 
 
-@njit(cache=True)
+@jit
 def draw_normals(rng, L, out):
     """The random numbers of one realization in the order of :func:`draw_realization`, untransformed.
 

@@ -43,8 +43,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from ._jit import jit
 from .actions import N_ACTIONS
 from .evaluation import Evaluation, evaluate, policy_episodes
 from .learning import counter_rotation
@@ -129,7 +129,7 @@ def flow_set(params: ControlParams | None = None, n_flows: int = 5_000, seed: in
     return FlowSet(params, seed, stream, start, as_rows(G), as_rows(Phi), as_rows(Psi), np.ascontiguousarray(theta))
 
 
-@njit(cache=True)
+@jit
 def _episodes_on_maps(model, G, Phi, Psi, theta, policies, out_lambda, out_E):
     """Every policy through every stored flow: out_*[p, v] (:func:`lagpair.evaluation.policy_episodes`)."""
     no_counts = np.zeros((0, 0, 3), dtype=np.int64)

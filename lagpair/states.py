@@ -11,8 +11,8 @@ STATE_THRESHOLDS, for why); the state is 4 * level_par + level_perp.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from ._jit import jit_inline
 from .conventions import C_STATE, state_thresholds
 from .validation import check_positive
 
@@ -22,7 +22,7 @@ N_LEVELS = 4
 __all__ = ["N_STATES", "N_LEVELS", "level", "state_index", "state_of_sigmas", "sigmas", "state_label"]
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def level(sigma, c):
     """Level 0..3 of one gradient component for the cuts (-c, 0, c)."""
     if sigma < -c:
@@ -34,13 +34,13 @@ def level(sigma, c):
     return 3
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def state_index(sigma_par, sigma_perp, c):
     """State 0..15 = 4 * level(sigma_par) + level(sigma_perp)."""
     return N_LEVELS * level(sigma_par, c) + level(sigma_perp, c)
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def sigmas(g00, g01, g10, g11, rx, ry):
     """(sigma_par, sigma_perp) for gradient G and separation R = (rx, ry) of any length (Eqs. long_vel, perp_vel).
 
