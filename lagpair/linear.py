@@ -37,7 +37,7 @@ import numpy as np
 
 from ._jit import jit, jit_inline
 from .flow import field_from_phases, ou_from_normals, velocity_gradient_reference
-from .integrators import MAX_STAGES, n_stages, node, stage_point, tangent_combine
+from .integrators import MAX_STAGES, n_stages, node, node_amplitude, stage_point, tangent_combine
 from .mathfn import sincos
 from .sampling import draw_normals, for_each_block
 from .states import sigmas, state_index, state_of_sigmas
@@ -101,7 +101,7 @@ def _stage_fields(model, amps, n, s, st, U, GS, angles, sines, cosines):
 
     The phases of all lanes first (their sines and cosines as SIMD instructions,
     :func:`lagpair.mathfn.sincos`), then the fields with the amplitudes at the
-    stage's node: A_n, A_{n+1} or, for c = 1/2, their mean.
+    stage's node: A_n, A_{n+1} or, for c = 1/2, their mean (``integrators.node_amplitude``).
     """
     W = st.shape[1]
     kappa = model.kappa
@@ -112,24 +112,19 @@ def _stage_fields(model, amps, n, s, st, U, GS, angles, sines, cosines):
     for i in range(2 * W):
         sines[i], cosines[i] = sincos(angles[i])
     c = node(model.scheme, s)
-    if c == 0.0 or c == 1.0:
-        k = n if c == 0.0 else n + 1
-        for w in range(W):
-            f = field_from_phases(amps[w, k, 0, 0], amps[w, k, 0, 1], amps[w, k, 1, 0], amps[w, k, 1, 1],
-                                  amps[w, k, 2, 0], amps[w, k, 2, 1], amps[w, k, 3, 0], amps[w, k, 3, 1],
-                                  sines[w], cosines[w], sines[W + w], cosines[W + w], kappa)
-            U[s, 0, w], U[s, 1, w] = f[0], f[1]
-            GS[s, 0, w], GS[s, 1, w], GS[s, 2, w], GS[s, 3, w] = f[2], f[3], f[4], f[5]
-    else:
-        for w in range(W):
-            f = field_from_phases(
-                0.5 * (amps[w, n, 0, 0] + amps[w, n + 1, 0, 0]), 0.5 * (amps[w, n, 0, 1] + amps[w, n + 1, 0, 1]),
-                0.5 * (amps[w, n, 1, 0] + amps[w, n + 1, 1, 0]), 0.5 * (amps[w, n, 1, 1] + amps[w, n + 1, 1, 1]),
-                0.5 * (amps[w, n, 2, 0] + amps[w, n + 1, 2, 0]), 0.5 * (amps[w, n, 2, 1] + amps[w, n + 1, 2, 1]),
-                0.5 * (amps[w, n, 3, 0] + amps[w, n + 1, 3, 0]), 0.5 * (amps[w, n, 3, 1] + amps[w, n + 1, 3, 1]),
-                sines[w], cosines[w], sines[W + w], cosines[W + w], kappa)
-            U[s, 0, w], U[s, 1, w] = f[0], f[1]
-            GS[s, 0, w], GS[s, 1, w], GS[s, 2, w], GS[s, 3, w] = f[2], f[3], f[4], f[5]
+    for w in range(W):
+        f = field_from_phases(
+            node_amplitude(c, amps[w, n, 0, 0], amps[w, n + 1, 0, 0]),
+            node_amplitude(c, amps[w, n, 0, 1], amps[w, n + 1, 0, 1]),
+            node_amplitude(c, amps[w, n, 1, 0], amps[w, n + 1, 1, 0]),
+            node_amplitude(c, amps[w, n, 1, 1], amps[w, n + 1, 1, 1]),
+            node_amplitude(c, amps[w, n, 2, 0], amps[w, n + 1, 2, 0]),
+            node_amplitude(c, amps[w, n, 2, 1], amps[w, n + 1, 2, 1]),
+            node_amplitude(c, amps[w, n, 3, 0], amps[w, n + 1, 3, 0]),
+            node_amplitude(c, amps[w, n, 3, 1], amps[w, n + 1, 3, 1]),
+            sines[w], cosines[w], sines[W + w], cosines[W + w], kappa)
+        U[s, 0, w], U[s, 1, w] = f[0], f[1]
+        GS[s, 0, w], GS[s, 1, w], GS[s, 2, w], GS[s, 3, w] = f[2], f[3], f[4], f[5]
 
 
 @jit

@@ -66,7 +66,7 @@ import numpy as np
 from ._jit import jit
 from . import conventions as cv
 from .flow import FlowParams, ou_advance, ou_series_reference, ou_stationary, velocity_gradient_reference
-from .integrators import MAX_STAGES, RK4, SCHEMES, pair_step, scheme_index, tangent_step
+from .integrators import MAX_STAGES, RK4, SCHEMES, mid_amplitudes, pair_step, scheme_index, tangent_step
 from .sampling import BLOCK, block_generator, blocks, draw_realization, for_each_block
 from .stats import mean_stderr
 from .validation import (MIN_FLOWS, check_delta0, check_choice, check_count, check_flow, check_int,
@@ -180,9 +180,7 @@ def tangent_series(amps, traj, state, n_first, history):
             ry /= r
             r_before = 1.0
         if scheme == RK4:
-            for m in range(n_modes):
-                Am[m, 0] = 0.5 * (amps[i, m, 0] + amps[i + 1, m, 0])
-                Am[m, 1] = 0.5 * (amps[i, m, 1] + amps[i + 1, m, 1])
+            mid_amplitudes(amps[i], amps[i + 1], Am)
         x, y, M, _ = tangent_step(scheme, amps[i], Am, amps[i + 1], kappa, dt, x, y, U, G)
         rx, ry = M[0] * rx + M[1] * ry, M[2] * rx + M[3] * ry
         r2 = rx * rx + ry * ry
@@ -268,7 +266,7 @@ def pair_series(amps, traj, state, n_first, history):
     delta0, n_renorm, count_from = traj.delta0, traj.n_renorm, traj.count_from
     n_modes = amps.shape[1]
     Am = np.empty((n_modes, 2))
-    V = np.empty((MAX_STAGES, 4))
+    V = np.empty((MAX_STAGES, 2, 2))
     x, y, rx, ry = state[0], state[1], state[2], state[3]
     track_max = state.shape[0] > 4
     d_max = state[4] if track_max else 0.0
@@ -277,9 +275,7 @@ def pair_series(amps, traj, state, n_first, history):
     d_before = math.sqrt(rx * rx + ry * ry)
     for i in range(amps.shape[0] - 1):
         if scheme == RK4:
-            for m in range(n_modes):
-                Am[m, 0] = 0.5 * (amps[i, m, 0] + amps[i + 1, m, 0])
-                Am[m, 1] = 0.5 * (amps[i, m, 1] + amps[i + 1, m, 1])
+            mid_amplitudes(amps[i], amps[i + 1], Am)
         x, y, rx, ry = pair_step(scheme, amps[i], Am, amps[i + 1], kappa, dt, x, y, rx, ry, 0.0, 0.0, 0.0, 0.0, V)
         s = n_first + i + 1
         d = math.sqrt(rx * rx + ry * ry)

@@ -14,7 +14,7 @@ import numpy as np
 
 from ._jit import jit
 from .flow import velocity, velocity_gradient_reference
-from .integrators import MAX_STAGES, pair_step
+from .integrators import MAX_STAGES, mid_amplitudes, pair_step
 from .rewards import energy_reward, separation_reward
 from .states import state_index, state_of_sigmas
 
@@ -33,7 +33,7 @@ def pair_episode(model, amps, x0, y0, theta, policy):
     y1 = y0
     rx = model.delta0 * np.cos(theta)
     ry = model.delta0 * np.sin(theta)
-    V = np.empty((MAX_STAGES, 4))
+    V = np.empty((MAX_STAGES, 2, 2))
     mid = np.empty((amps.shape[1], 2))
     R_lambda = 0.0
     R_E = 0.0
@@ -53,9 +53,7 @@ def pair_episode(model, amps, x0, y0, theta, policy):
         c2x = f * d * (directions[a, 1, 0] * nx - directions[a, 1, 1] * ny)
         c2y = f * d * (directions[a, 1, 0] * ny + directions[a, 1, 1] * nx)
         for _ in range(model.steps[j]):
-            for m in range(mid.shape[0]):
-                mid[m, 0] = 0.5 * (amps[n, m, 0] + amps[n + 1, m, 0])
-                mid[m, 1] = 0.5 * (amps[n, m, 1] + amps[n + 1, m, 1])
+            mid_amplitudes(amps[n], amps[n + 1], mid)
             x1, y1, rx, ry = pair_step(model.scheme, amps[n], mid, amps[n + 1], kappa, dt, x1, y1, rx, ry,
                                        c1x, c1y, c2x, c2y, V)
             n += 1
