@@ -21,12 +21,12 @@ from ._jit import jit
 from .actions import RELATIVE, SWIMMERS
 from .flow import ou_series_reference
 from .linear import LANES, allocate_realizations, decision, episode_reference, interval_maps_reference, realize, rescale
-from .params import ControlParams
+from .params import ControlParams, check_params
 from .policies import check_policies
 from .rewards import energy_reward, separation_reward
 from .sampling import BLOCK, STREAMS, block_generator, blocks, for_each_block
 from .states import N_STATES, sigmas, state_index, state_of_sigmas
-from .validation import check_choice, check_int, check_params, check_positive, check_seed
+from .validation import check_choice, check_int, check_positive, check_seed
 
 __all__ = [
     "Trace",

@@ -24,12 +24,12 @@ import numpy as np
 from ._jit import jit
 from .linear import LANES, allocate_realizations, decision, log_length, observe, realize, rescale
 from .pair import pair_episode
-from .params import ControlParams
+from .params import ControlParams, check_params
 from .policies import check_policies
 from .rewards import energy_reward, separation_reward, total_reward
 from .sampling import BLOCK, draw_realization, for_each_block
 from .stats import mean_stderr
-from .validation import check_beta, check_choice, check_count, check_int, check_memory, check_params, check_seed, fail
+from .validation import check_beta, check_choice, check_count, check_int, check_memory, check_seed, fail
 
 __all__ = ["Evaluation", "evaluate", "MODELS", "policy_episodes"]
 

@@ -36,10 +36,11 @@ import numpy as np
 
 from ._jit import jit, jit_inline
 from .mathfn import sincos
-from .validation import check_positive
+from .validation import check_flow, check_positive, fail
 
 __all__ = [
     "FlowParams",
+    "check_flow_params",
     "wave_vectors",
     "amplitude_std",
     "velocity_gradient",
@@ -104,6 +105,14 @@ class FlowParams:
     def noise(self) -> float:
         """OU noise factor sqrt(1 - exp(-2 dt/tau_f)), multiplied by sigma(k)."""
         return float(np.sqrt(-np.expm1(-2.0 * self.dt / self.tau_f)))
+
+
+def check_flow_params(flow) -> FlowParams:
+    """``flow`` if it is a :class:`FlowParams` within the bounds of :func:`lagpair.validation.check_flow`."""
+    if not isinstance(flow, FlowParams):
+        fail("flow", "must be a FlowParams", type(flow).__name__)
+    check_flow(flow.L, flow.tau_f, flow.u_rms, flow.dt)
+    return flow
 
 
 def wave_vectors(L: float = 1.0) -> np.ndarray:

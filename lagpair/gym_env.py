@@ -29,11 +29,11 @@ from gymnasium import spaces
 
 from .actions import N_ACTIONS
 from .linear import allocate_realizations, decision, observe, realize, rescale
-from .params import ControlParams
+from .params import ControlParams, check_params
 from .rewards import energy_reward, separation_reward
 from .sampling import BLOCK, STREAMS, block_generator, draw_normals
 from .states import N_STATES
-from .validation import check_beta, check_choice, check_in_range, check_int, check_params, check_seed
+from .validation import check_beta, check_choice, check_in_range, check_int, check_seed
 
 __all__ = ["MOPairEnv", "PairEnv", "linear_q_learning", "scalarize", "MO_ENV_ID", "ENV_ID", "FLOW_LIMIT", "REWARD_DIM"]
 

@@ -72,13 +72,13 @@ from .actions import N_ACTIONS, RELATIVE
 from .flow import ou_series_reference
 from .linear import LANES, advance, allocate_realizations, interval_maps_reference, observe, realize, rescale
 from .mathfn import log, log_array
-from .params import ControlParams
+from .params import ControlParams, check_params
 from .policies import check_policy
 from .rewards import energy_reward, separation_reward, total_reward
 from .sampling import BLOCK, block_generator, blocks
 from .states import N_LEVELS, N_STATES, state_of_sigmas
 from .validation import (MAX_Q0, SCHEDULE_EXPONENT_RANGE, check_beta, check_choice, check_count,
-                         check_in_range, check_int, check_memory, check_params, check_seed,
+                         check_in_range, check_int, check_memory, check_seed,
                          fail)
 
 __all__ = [

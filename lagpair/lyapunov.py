@@ -65,11 +65,12 @@ import numpy as np
 
 from ._jit import jit
 from . import conventions as cv
-from .flow import FlowParams, ou_advance, ou_series_reference, ou_stationary, velocity_gradient_reference
+from .flow import (FlowParams, check_flow_params, ou_advance, ou_series_reference, ou_stationary,
+                   velocity_gradient_reference)
 from .integrators import MAX_STAGES, RK4, SCHEMES, mid_amplitudes, pair_step, scheme_index, tangent_step
 from .sampling import BLOCK, block_generator, blocks, draw_realization, for_each_block
 from .stats import mean_stderr
-from .validation import (MIN_FLOWS, check_delta0, check_choice, check_count, check_flow, check_int,
+from .validation import (MIN_FLOWS, check_delta0, check_choice, check_count, check_int,
                          check_memory, check_multiple, check_nonnegative, check_positive, check_seed, fail)
 
 __all__ = [
@@ -374,7 +375,7 @@ def _flow(flow, dt) -> FlowParams:
         flow = FlowParams()
     if not isinstance(flow, FlowParams):
         fail("flow", "must be a FlowParams", type(flow).__name__)
-    return check_flow(replace(flow, dt=check_positive("dt", dt)))
+    return check_flow_params(replace(flow, dt=check_positive("dt", dt)))
 
 
 def _finite(name, out):

@@ -15,12 +15,12 @@ import numpy as np
 
 from . import conventions as cv
 from .actions import AGENT_DIRECTIONS, RELATIVE, SWIMMERS
-from .flow import FlowParams
+from . import validation as _validation
+from .flow import FlowParams, check_flow_params
 from .integrators import SCHEMES, scheme_index
-from .validation import (MAX_RATE_DT, check_choice, check_delta0, check_flow, check_nonnegative, check_scale,
-                         fail)
+from .validation import MAX_RATE_DT, check_choice, check_delta0, check_nonnegative, check_scale, fail
 
-__all__ = ["ControlParams", "Model"]
+__all__ = ["ControlParams", "Model", "check_params"]
 
 
 class Model(NamedTuple):
@@ -75,7 +75,7 @@ class ControlParams:
     flow: FlowParams = field(default_factory=FlowParams)
 
     def __post_init__(self):
-        check_flow(self.flow)
+        check_flow_params(self.flow)
         dt, L = self.flow.dt, self.flow.L
         object.__setattr__(self, "f", check_nonnegative("f", self.f))
         if self.f * dt > MAX_RATE_DT:  # the bound's reason: validation.MAX_RATE_DT
@@ -118,3 +118,16 @@ class ControlParams:
     def model(self) -> Model:
         """The kernel bundle of these parameters (built once per ControlParams)."""
         return self._model
+
+
+def check_params(params) -> ControlParams:
+    """``params`` if it is a :class:`ControlParams`, the paper's values if None; else ValueError."""
+    if params is None:
+        return ControlParams()
+    if not isinstance(params, ControlParams):
+        fail("params", "must be a ControlParams", type(params).__name__)
+    return params
+
+
+# the modules that still import check_params from the validation layer get this one (see validation.check_params)
+_validation.check_params = check_params

@@ -49,12 +49,12 @@ from .actions import N_ACTIONS
 from .evaluation import Evaluation, evaluate, policy_episodes
 from .learning import counter_rotation
 from .linear import flow_maps
-from .params import ControlParams
+from .params import ControlParams, check_params
 from .policies import check_policies, check_policy
 from .sampling import BLOCK, STREAMS
 from .states import N_STATES
 from .stats import mean_stderr
-from .validation import check_choice, check_int, check_nonnegative, check_params, check_positive, check_seed
+from .validation import check_choice, check_int, check_nonnegative, check_positive, check_seed
 
 __all__ = [
     "Z_DEFAULT",

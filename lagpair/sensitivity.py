@@ -33,10 +33,10 @@ from .diagnostics import trace_episodes
 from .evaluation import evaluate
 from .flow import FlowParams
 from .lyapunov import _flow, _realizations, pair_series, tangent_series, trajectory
-from .params import ControlParams
+from .params import ControlParams, check_params
 from .policies import check_policies
 from .stats import mean_stderr
-from .validation import check_choice, check_multiple, check_int, check_params, check_positive, check_seed
+from .validation import check_choice, check_multiple, check_int, check_positive, check_seed
 
 __all__ = [
     "Sensitivity",

@@ -41,12 +41,12 @@ from .actions import RELATIVE, SWIMMERS
 from .evaluation import Evaluation, evaluate
 from .flow import ou_series_reference
 from .linear import episode_reference, flow_maps, interval_maps_reference
-from .params import ControlParams
+from .params import ControlParams, check_params
 from .policies import check_policies
 from .sampling import BLOCK, block_generator, blocks
 from .rewards import energy_reward
 from .stats import mean_stderr
-from .validation import check_finite, check_int, check_multiple, check_nonnegative, check_params, check_positive, check_seed
+from .validation import check_finite, check_int, check_multiple, check_nonnegative, check_positive, check_seed
 
 __all__ = [
     "TimeBudget",

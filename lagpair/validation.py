@@ -1,5 +1,9 @@
 """The one validation layer: every public entry point checks its inputs here.
 
+It is the ground of the package: its checkers take plain values (numbers, strings, sequences) and it
+imports no module of lagpair, so that every module can import it (``tests/test_imports.py``).  A check of
+a parameter object lives beside its class (``params.check_params``, ``flow.check_flow_params``).
+
 Each checker raises :class:`DomainError` (a :class:`ValueError`) whose message
 has the one form ``<parameter>: <what is allowed>, got <value>``, so that bad
 input never reaches a numba kernel (where it would give a traceback or a
@@ -236,14 +240,12 @@ def check_multiple(name: str, value: float, unit: float, unit_name: str = "dt", 
 
 
 def check_params(params):
-    """``params`` if it is a :class:`~lagpair.params.ControlParams`, the paper's values if None; else ValueError."""
-    from .params import ControlParams  # params imports this module: a cycle, so here
+    """Where :func:`lagpair.params.check_params` was: ``lagpair.params`` binds it to this name when imported.
 
-    if params is None:
-        return ControlParams()
-    if not isinstance(params, ControlParams):
-        fail("params", "must be a ControlParams", type(params).__name__)
-    return params
+    Kept only for the modules that still import it from here (``lagpair.scoring``): this layer takes plain
+    values and imports no module of the package, so it cannot know ControlParams itself.
+    """
+    raise RuntimeError("lagpair.validation.check_params: use lagpair.params.check_params")
 
 
 # ---------------------------------------------------------------------------
@@ -296,20 +298,16 @@ def check_memory(name: str, value: int, per_unit: float, fixed: float = 0.0, spl
 # the physical parameters as a whole
 # ---------------------------------------------------------------------------
 
-def check_flow(flow):
-    """``flow`` (a :class:`~lagpair.flow.FlowParams`) within the bounds above: its scales in
-    :data:`SCALE_RANGE` and its strain rate 2 pi u_rms / L times dt at most :data:`MAX_RATE_DT`."""
-    from .flow import FlowParams  # flow imports this module
-
-    if not isinstance(flow, FlowParams):
-        fail("flow", "must be a FlowParams", type(flow).__name__)
-    for name in ("L", "tau_f", "u_rms"):
-        check_scale(name, getattr(flow, name))
-    rate_dt = 2 * math.pi * flow.u_rms * flow.dt / flow.L
+def check_flow(L, tau_f, u_rms, dt) -> tuple:
+    """The flow's parameters within the bounds above: L, tau_f, u_rms in :data:`SCALE_RANGE`, dt > 0, and the
+    strain rate 2 pi u_rms / L times dt at most :data:`MAX_RATE_DT`.  Returns (L, tau_f, u_rms, dt) as floats."""
+    L, tau_f, u_rms = check_scale("L", L), check_scale("tau_f", tau_f), check_scale("u_rms", u_rms)
+    dt = check_positive("dt", dt)
+    rate_dt = 2 * math.pi * u_rms * dt / L
     if rate_dt > MAX_RATE_DT:
         fail("dt", f"must keep the strain rate times dt, 2 pi u_rms dt / L, at most {MAX_RATE_DT:g} "
-                   f"(here {rate_dt:.3g}: lower dt or u_rms)", flow.dt)
-    return flow
+                   f"(here {rate_dt:.3g}: lower dt or u_rms)", dt)
+    return L, tau_f, u_rms, dt
 
 
 def check_delta0(value, L: float) -> float:

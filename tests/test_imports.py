@@ -1,0 +1,99 @@
+"""The package's imports: no circle between its modules."""
+import ast
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parents[1] / "lagpair"
+
+
+def _module_name(path: Path) -> str:
+    parts = ("lagpair",) + path.relative_to(PACKAGE).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _resolve(module: str, is_package: bool, level: int, name: str | None) -> str:
+    """The absolute name of ``from <level dots><name> import ...`` written in ``module``."""
+    if level == 0:
+        return name or ""
+    base = module.split(".")
+    base = base if is_package else base[:-1]  # a package's own dot is the package; a module's is its parent
+    if level > 1:
+        base = base[:-(level - 1)]
+    return ".".join(base + ([name] if name else []))
+
+
+def import_graph(package: Path = PACKAGE) -> dict:
+    """Module -> the package's modules it imports, at any depth of the file (function-level imports too).
+
+    ``from . import x`` counts as an import of the submodule ``x`` where there is one, else of the package.
+    Importing a submodule imports its parents too, but the parents' ``__init__`` is left out as a target:
+    lagpair/__init__.py imports no module of the package (checked below), so it closes no circle.
+    """
+    files = {_module_name(p): p for p in package.rglob("*.py")}
+    graph = {}
+    for module, path in files.items():
+        is_package = path.name == "__init__.py"
+        targets = set()
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                base = _resolve(module, is_package, node.level, node.module)
+                names = [f"{base}.{alias.name}" if f"{base}.{alias.name}" in files else base for alias in node.names]
+            for name in names:
+                while name and name not in files:  # `import lagpair.flow.x` -> lagpair.flow
+                    name = name.rpartition(".")[0]
+                if name and name != "lagpair" and name != module:
+                    targets.add(name)
+        graph[module] = targets
+    return graph
+
+
+def find_cycle(graph: dict):
+    """One circle of ``graph`` as a list of modules (first = last), or None."""
+    state = {}  # module -> 1 on the current path, 2 done
+    path = []
+
+    def visit(module):
+        state[module] = 1
+        path.append(module)
+        for target in sorted(graph.get(module, ())):
+            if state.get(target) == 1:
+                return path[path.index(target):] + [target]
+            if target not in state:
+                found = visit(target)
+                if found:
+                    return found
+        path.pop()
+        state[module] = 2
+        return None
+
+    for module in sorted(graph):
+        if module not in state:
+            found = visit(module)
+            if found:
+                return found
+    return None
+
+
+def test_the_graph_sees_imports_at_every_depth():
+    # the test's own parser: a function-level relative import is an edge, and a circle is found and printed
+    graph = import_graph()
+    assert "lagpair.flow" in graph["lagpair.linear"]
+    assert "lagpair.lyapunov" in graph["lagpair.cli"]  # imported inside the subcommand's function
+    assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
+    assert find_cycle({"a": {"b"}, "b": set()}) is None
+
+
+def test_no_import_circle_in_the_package():
+    cycle = find_cycle(import_graph())
+    assert cycle is None, "import circle: " + " -> ".join(cycle)
+
+
+def test_validation_is_at_the_ground():
+    # the validation layer takes plain values and imports no module of the package
+    assert import_graph()["lagpair.validation"] == set()
+
+
+def test_the_package_init_imports_only_the_numba_cache_fallback():
+    assert import_graph()["lagpair"] <= {"lagpair._numba_cache"}
