@@ -1,10 +1,11 @@
 """The command line: ``python -m lagpair {lyapunov,heuristics,evaluate,learn,study,reproduce,bench} ...``.
 
 Each subcommand calls one function of the package and prints either one JSON
-object (``--json``) or a readable summary.  The options of ``learn`` and
-``study`` are built from the fields of :class:`lagpair.config.StudyConfig` and
-their help, so the command line, the defaults and the saved record of a run
-are one object.  Bad input -- from argparse or from the package's validation
+object (``--json``) or a readable summary.  Every option is a field of a
+dataclass of :mod:`lagpair.config`, with its help: those of ``learn`` and
+``study`` are :class:`lagpair.config.StudyConfig`'s, so the command line, the
+defaults and the saved record of a run are one object; the other subcommands
+have theirs (:class:`~lagpair.config.EvaluateOptions`, ...).  Bad input -- from argparse or from the package's validation
 layer (a ValueError) -- prints one line
 ``lagpair: error: <parameter>: <what is allowed>, got <value>`` on stderr and
 exits with status 2; the parameter is named by its option where it has one.
@@ -24,13 +25,15 @@ import signal
 import sys
 import time
 
-from .config import SCALES, StudyConfig
+from .config import (SCALE_CHANGES, SCALES, BenchOptions, EvaluateOptions, HeuristicsOptions, LearnOptions,
+                     LyapunovOptions, OutputOptions, ReproduceOptions, StudyConfig, StudyOptions, TaskOptions)
 from .validation import MIN_FLOWS, DomainError, check_beta, check_count
 
 EXIT_USAGE = 2
 #: Exit statuses of an interrupted run: 128 + the signal number, as a shell reports it.
 EXIT_SIGNAL = {signal.SIGINT: 130, signal.SIGTERM: 143}
-# The subcommands import the package lazily: ``--help`` and bad input answer at once, without loading numba.
+# The subcommands import the package lazily: ``--help`` and bad input answer at once, without loading numba
+# (lagpair.config and lagpair.validation import no kernel; tests/test_imports.py checks it).
 
 
 class _Parser(argparse.ArgumentParser):
@@ -103,7 +106,7 @@ def _finite_json(value):
 
 
 def _timings(out: dict, args) -> dict:
-    if getattr(args, "no_timings", False):
+    if getattr(args, "no_timings", None):
         out.pop("timings", None)
     return out
 
@@ -111,7 +114,8 @@ def _timings(out: dict, args) -> dict:
 def _lyapunov(args):
     from .lyapunov import lyapunov_estimate
 
-    out = lyapunov_estimate(method=args.method, time=args.time, samples=args.samples, seed=args.seed)
+    o = _options(args, LyapunovOptions)
+    out = lyapunov_estimate(method=o.method, time=o.time, samples=o.samples, seed=o.seed)
     text = (f"lambda = {out['lambda']:.4f} +- {out['stderr']:.4f} "
             f"({out['method']} method, {out['samples']} samples of time {out['time']:g}, dt = {out['dt']:g}, seed {out['seed']})")
     return out, text
@@ -120,8 +124,9 @@ def _lyapunov(args):
 def _heuristics(args):
     from .heuristics import heuristics_study
 
-    out = heuristics_study(tau=args.tau, episodes=args.episodes, seed=args.seed, model=args.model)
-    lines = [f"81 heuristics at tau = {args.tau:g} on {args.episodes} flows ({args.model} model, seed {args.seed})",
+    o = _options(args, HeuristicsOptions)
+    out = heuristics_study(tau=o.tau, episodes=o.episodes, seed=o.seed, model=o.model)
+    lines = [f"81 heuristics at tau = {o.tau:g} on {o.episodes} flows ({o.model} model, seed {o.seed})",
              "policy        <R_lambda>            <R_E>"]
     for name in ("naive", "passive"):
         d = out[name]
@@ -140,38 +145,44 @@ def _evaluate(args):
     from .evaluation import evaluate
     from .params import ControlParams
 
-    if args.policy == "naive":
+    o = _options(args, EvaluateOptions)
+    if o.policy == "naive":
         table = policies.naive()
-    elif args.policy == "passive":
+    elif o.policy == "passive":
         table = policies.passive()
     else:
         try:
-            table = policies.load_policy(args.policy)
+            table = policies.load_policy(o.policy)
         except ValueError as err:
             raise DomainError("--policy", f"must be naive, passive or a JSON file of 16 actions ({err})",
-                              args.policy) from None
-    check_count("--episodes", args.episodes, MIN_FLOWS)
-    check_beta("--beta", args.beta)
-    params = ControlParams(tau=args.tau)
+                              o.policy) from None
+    check_count("--episodes", o.episodes, MIN_FLOWS)
+    check_beta("--beta", o.beta)
+    params = ControlParams(tau=o.tau)
     start = time.perf_counter()
-    ev = evaluate(np.vstack([table, policies.naive(), policies.passive()]), params, n_flows=args.episodes,
-                  seed=args.seed, model=args.model)
-    out = {"tau": params.tau, "episodes": args.episodes, "seed": args.seed, "model": args.model,
-           "beta": args.beta, "policy": table.tolist(), **ev.summary(0, beta=args.beta)}
+    ev = evaluate(np.vstack([table, policies.naive(), policies.passive()]), params, n_flows=o.episodes,
+                  seed=o.seed, model=o.model)
+    out = {"tau": params.tau, "episodes": o.episodes, "seed": o.seed, "model": o.model,
+           "beta": o.beta, "policy": table.tolist(), **ev.summary(0, beta=o.beta)}
     for j, name in ((1, "naive"), (2, "passive")):
-        diff, se = ev.paired_difference(0, j, beta=args.beta)
+        diff, se = ev.paired_difference(0, j, beta=o.beta)
         out[f"minus_{name}"] = {"R_tot": diff, "R_tot_stderr": se}
     out["timings"] = {"elapsed_s": time.perf_counter() - start}
     text = (f"<R_lambda> = {out['R_lambda']:+.4f} +- {out['R_lambda_stderr']:.4f}, <R_E> = {out['R_E']:+.4f} +- "
-            f"{out['R_E_stderr']:.4f}, <R_tot>(beta={args.beta:g}) = {out['R_tot']:+.4f} +- {out['R_tot_stderr']:.4f} "
-            f"(tau = {params.tau:g}, {args.episodes} flows, {args.model} model, seed {args.seed})")
+            f"{out['R_E_stderr']:.4f}, <R_tot>(beta={o.beta:g}) = {out['R_tot']:+.4f} +- {out['R_tot_stderr']:.4f} "
+            f"(tau = {params.tau:g}, {o.episodes} flows, {o.model} model, seed {o.seed})")
     return out, text
 
 
-def _config_changes(args, skip=()) -> dict:
-    """The StudyConfig fields given on the command line (options left out are None)."""
-    return {f.name: getattr(args, f.name) for f in dataclasses.fields(StudyConfig)
+def _changes(args, cls, skip=()) -> dict:
+    """The fields of the dataclass ``cls`` given on the command line (options left out are None)."""
+    return {f.name: getattr(args, f.name) for f in dataclasses.fields(cls)
             if f.name not in skip and getattr(args, f.name, None) is not None}
+
+
+def _options(args, cls):
+    """The options of dataclass ``cls``: the fields given on the command line, the defaults for the others."""
+    return cls(**_changes(args, cls))
 
 
 def _shown(value) -> str:
@@ -183,30 +194,47 @@ def _shown(value) -> str:
 _OPTION_TYPES = {float: _number, int: _integer}
 
 
-def _add_config_options(parser, skip=(), scales: bool = False):
-    """One option per StudyConfig field (``--T-max`` for T_max), with the field's help and default.
+def _add_options(parser, cls, skip=(), shown=None, scales: bool = False):
+    """One option per field of the dataclass ``cls`` (``--T-max`` for T_max), with the field's help and default.
 
-    With ``scales``, the defaults are those of the book scale, and the paper's where it differs.
+    Every option defaults to None, so that :func:`_options` knows what was given; a bool field is a switch.
+    The field's metadata (``config._option``) gives the help, and where needed the type, the choices, the
+    metavar, "required" and the default as shown; ``shown`` overrides the last per field.  With ``scales``
+    (StudyConfig), the defaults are those of the book scale, and the paper's where it differs.
     """
-    book, paper = StudyConfig.book(), StudyConfig.paper()
-    for f in dataclasses.fields(StudyConfig):
+    shown = shown or {}
+    for f in dataclasses.fields(cls):
         if f.name in skip:
             continue
-        default = getattr(book, f.name)
-        kind = f.metadata.get("type", type(default))
+        meta, option = f.metadata, "--" + f.name.replace("_", "-")
+        default = SCALE_CHANGES["book"].get(f.name, f.default) if scales else f.default
+        kind = meta.get("type", type(default))
+        if kind is bool:
+            parser.add_argument(option, dest=f.name, action="store_true", default=None,
+                                help=meta["help"].replace("%", "%%"))
+            continue
         extra = {"nargs": "+", "type": _number} if kind is tuple else {"type": _OPTION_TYPES.get(kind, kind)}
-        shown = _shown(default)
-        if scales and getattr(paper, f.name) != default:
-            shown = f"{shown}; --scale paper: {_shown(getattr(paper, f.name))}"
-        text = f"{f.metadata['help']} (default: {shown})".replace("%", "%%")
-        parser.add_argument("--" + f.name.replace("_", "-"), dest=f.name, default=None, help=text,
-                            metavar=f.name.upper(), **extra)
+        if "choices" in meta:
+            extra["choices"] = meta["choices"]
+        else:
+            extra["metavar"] = meta.get("metavar", f.name.upper())
+        if meta.get("required"):
+            extra["required"] = True
+            text = meta["help"]
+        else:
+            text = shown.get(f.name, meta.get("shown", _shown(default)))
+            paper = SCALE_CHANGES["paper"].get(f.name, default)
+            if scales and paper != default:
+                text = f"{text}; --scale paper: {_shown(paper)}"
+            text = f"{meta['help']} (default: {text})"
+        parser.add_argument(option, dest=f.name, default=None, help=text.replace("%", "%%"), **extra)
 
 
 def _learn(args):
     from .protocol import learn_study
 
-    out = _timings(learn_study(StudyConfig(**_config_changes(args), betas=(args.beta,))), args)
+    beta = _options(args, LearnOptions).beta
+    out = _timings(learn_study(StudyConfig(**_changes(args, StudyConfig), betas=(beta,))), args)
     b, n = out["best"], out["naive"]
     text = (f"best learned policy at tau = {out['tau']:g}, beta = {out['beta']:g} ({out['seeds']} runs of "
             f"{out['episodes']} episodes, validated on {out['validate']} flows): <R_tot> = {b['R_tot']:+.4f} +- "
@@ -223,14 +251,15 @@ def _study(args):
 
     from .fileio import check_output_path
 
-    config = SCALES[args.scale](**_config_changes(args))
-    path = check_output_path("--out", args.out, ".npz")  # before any computation
+    o, tasks = _options(args, StudyOptions), _options(args, TaskOptions)
+    config = SCALES[o.scale](**_changes(args, StudyConfig))
+    path = check_output_path("--out", o.out, ".npz")  # before any computation
     from .protocol import check_study_memory, run_study
 
     check_study_memory(config)
-    cache = Path(args.cache) if args.cache else path.with_suffix(".tasks")
-    st = run_study(config, cache=cache, scheduler=args.scheduler, progress=args.progress, command=_command())
-    st.save(path, timings=not args.no_timings)
+    cache = Path(tasks.cache) if tasks.cache else path.with_suffix(".tasks")
+    st = run_study(config, cache=cache, scheduler=tasks.scheduler, progress=tasks.progress, command=_command())
+    st.save(path, timings=not _options(args, OutputOptions).no_timings)
     out = _timings({"out": str(path), "timings": st.timings}, args)
     return out, json.dumps(out, allow_nan=False)
 
@@ -238,8 +267,9 @@ def _study(args):
 def _reproduce(args):
     from .reproduce import reproduce
 
-    out = reproduce(args.scale, out=args.out, cache=args.cache, jobs=args.jobs, scheduler=args.scheduler,
-                    progress=args.progress, command=_command())
+    o, tasks = _options(args, ReproduceOptions), _options(args, TaskOptions)
+    out = reproduce(o.scale, out=o.out, cache=tasks.cache, jobs=o.jobs, scheduler=tasks.scheduler,
+                    progress=tasks.progress, command=_command())
     out = _timings(out, args)
     return out, "\n".join(["wrote " + f for f in out["files"]] + [json.dumps(out.get("timings", {}))])
 
@@ -251,7 +281,7 @@ def _bench(args):
         if err.name != f"{__package__}.bench":
             raise
         raise ValueError("bench: lagpair.bench is not available in this installation") from None
-    out = bench.run_benchmarks(quick=args.quick)
+    out = bench.run_benchmarks(quick=_options(args, BenchOptions).quick)
     return out, "\n".join(f"{key}: {value}" for key, value in out.items())
 
 
@@ -260,73 +290,47 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("lyapunov", help="Lyapunov exponent of the uncontrolled flow")
-    p.add_argument("--method", choices=("tangent", "pair"), default="tangent")
-    p.add_argument("--time", type=_number, default=None, help="length of each trajectory (default: module budget)")
-    p.add_argument("--samples", type=_integer, default=None, help="number of independent trajectories (>= 2)")
-    p.add_argument("--seed", type=_integer, default=0)
+    _add_options(p, LyapunovOptions)
     p.set_defaults(run=_lyapunov)
 
     p = sub.add_parser("heuristics", help="the 81 reduced heuristics, naive and passive, and their Pareto front")
-    p.add_argument("--tau", type=_number, default=0.3)
-    p.add_argument("--episodes", type=_integer, default=20_000, help="number of validation flows (>= 2)")
-    p.add_argument("--seed", type=_integer, default=0)
-    p.add_argument("--model", choices=("linear", "pair"), default="linear")
+    _add_options(p, HeuristicsOptions)
     p.set_defaults(run=_heuristics, aliases={"n_flows": "--episodes"})
 
     p = sub.add_parser("evaluate", help="evaluate one policy table (with naive and passive on the same flows)")
-    p.add_argument("--tau", type=_number, default=0.3)
-    p.add_argument("--policy", default="naive", help="naive, passive, or a JSON file with 16 action indices")
-    p.add_argument("--episodes", type=_integer, default=20_000, help="number of validation flows (>= 2)")
-    p.add_argument("--seed", type=_integer, default=0)
-    p.add_argument("--beta", type=_number, default=0.0, help="scalarization weight for R_tot (0 to 1e6)")
-    p.add_argument("--model", choices=("linear", "pair"), default="linear")
+    _add_options(p, EvaluateOptions)
     p.set_defaults(run=_evaluate, aliases={"n_flows": "--episodes"})
 
     p = sub.add_parser("learn", help="Q-learning runs at one beta, validated against naive and passive")
-    p.add_argument("--beta", type=_number, default=0.0, help="the weight beta of Eq. (totreward) (default: 0)")
-    _add_config_options(p, skip=("betas",))
+    _add_options(p, LearnOptions)
+    _add_options(p, StudyConfig, skip=("betas",))
     p.set_defaults(run=_learn)
 
     p = sub.add_parser("study", help="Sec. 3's protocol over a beta grid; writes the study file the book loads",
                        description="Run the learning protocol (runs x betas, validation with the 81 heuristics) "
                                    "and save the Study (.npz with its configuration); prints one JSON line "
                                    "with the output path and the timings.")
-    p.add_argument("--scale", choices=tuple(SCALES), default="book",
-                   help="named scale whose fields the other options change (default: book)")
-    p.add_argument("--out", required=True, help="the .npz file to write, e.g. results/morl_tau0.3.npz")
-    _add_task_options(p, "OUT with .tasks for .npz")
-    _add_config_options(p, scales=True)
+    _add_options(p, StudyOptions)
+    _add_options(p, TaskOptions, shown={"cache": "OUT with .tasks for .npz"})
+    _add_options(p, StudyConfig, scales=True)
     p.set_defaults(run=_study, aliases={"beta": "--betas", "path": "--out"})
 
     p = sub.add_parser("reproduce", help="every study the chapters load (MORL over the tau grid, the heuristics)",
                        description="Run the MORL protocol at every tau of lagpair.reproduce.TAU_GRID and the 81 "
                                    "heuristics at every tau of chapter 4, and write the files the chapters read. "
                                    "Resumable: run the same command again after an interruption.")
-    p.add_argument("--scale", choices=tuple(SCALES), default="book", help="book (about a minute on two cores) or paper (the paper's "
-                   "protocol at every tau: about half an hour on two cores)")
-    p.add_argument("--out", default=None, help="folder of the files (default: book/data/SCALE)")
-    p.add_argument("--jobs", type=_integer, default=-1, help="local processes (-1: all cores)")
-    _add_task_options(p, "results/cache/SCALE")
+    _add_options(p, ReproduceOptions)
+    _add_options(p, TaskOptions, shown={"cache": "results/cache/SCALE"})
     p.set_defaults(run=_reproduce)
 
     p = sub.add_parser("bench", help="speed of the kernels against the frozen baseline and the NumPy reference")
-    p.add_argument("--quick", action="store_true", help="a short run (a smoke test, not a measurement)")
+    _add_options(p, BenchOptions)
     p.set_defaults(run=_bench)
 
     for name, p in sub.choices.items():
-        p.add_argument("--json", action="store_true", help="print one JSON object")
-        if name in ("evaluate", "learn", "study", "reproduce"):
-            p.add_argument("--no-timings", action="store_true",
-                           help='leave out the wall times ("timings"): the same command then gives the same bytes')
+        # --no-timings where the output holds wall times
+        _add_options(p, OutputOptions, skip=() if name in ("evaluate", "learn", "study", "reproduce") else ("no_timings",))
     return parser
-
-
-def _add_task_options(p, cache_default: str):
-    p.add_argument("--cache", default=None, help=f"folder of the finished tasks, reused by a run started again "
-                                                 f"(default: {cache_default})")
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="address of a Dask scheduler (tcp://host:8786) to run the tasks on (default: local)")
-    p.add_argument("--progress", action="store_true", help="progress bars on stderr")
 
 
 def _option_name(parser, args, err: DomainError) -> str:

@@ -1,4 +1,4 @@
-"""The one run configuration of a MORL study (paper Sec. 3): :class:`StudyConfig`.
+"""The run configurations: of a MORL study (paper Sec. 3), :class:`StudyConfig`; of every other subcommand.
 
 Like CleanRL's ``Args`` dataclass, one frozen object is at the same time the
 set of defaults, the command line (``lagpair study`` and ``lagpair learn``
@@ -10,6 +10,12 @@ module constants of :mod:`lagpair.conventions`.
 Two named scales: :meth:`StudyConfig.book` (the defaults: full-length runs,
 2 per beta, 10,000 validation flows, about a minute on two cores) and
 :meth:`StudyConfig.paper` (Sec. 3: 100 runs per beta, 100,000 validation flows).
+
+The other subcommands' options are small frozen dataclasses of the same kind
+(:class:`LyapunovOptions`, :class:`HeuristicsOptions`, :class:`EvaluateOptions`,
+:class:`ReproduceOptions`, ...): each field is one option, with its help in the
+field's metadata, and :mod:`lagpair.cli` builds every parser from them.  They
+hold the options as typed; the functions they are passed to validate them.
 """
 from __future__ import annotations
 
@@ -17,17 +23,18 @@ import dataclasses
 import json
 import numbers
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from . import conventions as cv
-from .flow import FlowParams
-from .learning import Q0
-from .params import ControlParams
 from .validation import (MAX_JOBS, MAX_Q0, MIN_FLOWS, SCHEDULE_EXPONENT_RANGE, check_beta, check_count,
                          check_in_range, check_int, check_seed, fail)
 
-from .learning import SCHEDULE_EXPONENT
+if TYPE_CHECKING:
+    from .params import ControlParams
 
-__all__ = ["BETAS", "CONFIG_VERSION", "StudyConfig", "SCALES"]
+__all__ = ["BETAS", "CONFIG_VERSION", "StudyConfig", "SCALES", "SCALE_CHANGES", "LyapunovOptions", "HeuristicsOptions",
+           "EvaluateOptions", "LearnOptions", "StudyOptions", "ReproduceOptions", "TaskOptions", "BenchOptions",
+           "OutputOptions"]
 
 #: The beta grid: dense between 0.2 and 0.6, around beta_c = f / lambda = 0.5 and where,
 #: at tau = 0.3, the best heuristic turns passive (between 0.3 and 0.5).
@@ -35,13 +42,17 @@ BETAS = (0.0, 0.1, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.6, 0.8, 1.0)
 #: Version of the layout written by :meth:`StudyConfig.to_dict`.
 CONFIG_VERSION = 1
 
-# the physical defaults are those of ControlParams and FlowParams (paper values, conventions.py)
-_CONTROL = ControlParams()
-_FLOW = FlowParams()
+# The defaults are those of ControlParams, FlowParams and the learner, read from conventions.py as they do:
+# this module imports no kernel (nor numba), so that the command line builds its options and answers --help
+# at once; the physical parameters are validated by ControlParams, imported when a StudyConfig is made.
 
 
 def _option(default, help: str, **extra):  # noqa: A002 - the argparse word
-    """A dataclass field with its command-line help (and optional "type" for argparse) in its metadata."""
+    """A dataclass field with its command-line help in its metadata, and what else the parser needs to know.
+
+    ``extra``: "type" where the default does not tell it (None), "choices", "metavar", "required", and
+    "shown", the default as the help states it where its value does not say it ("module budget").
+    """
     return field(default=default, metadata={"help": help, **extra})
 
 
@@ -57,7 +68,7 @@ class StudyConfig:
     :class:`~lagpair.params.ControlParams` that the kernels read.
     """
 
-    tau: float = _option(_CONTROL.tau, "decision time tau: a new action every tau (a whole multiple of dt)")
+    tau: float = _option(cv.TAU, "decision time tau: a new action every tau (a whole multiple of dt)")
     betas: tuple = _option(BETAS, "weights beta of Eq. (totreward), R_tot = R_lambda + beta R_E, one learner each")
     episodes: int = _option(50_000, "learning episodes per run (E; paper: 50,000)")
     seeds: int = _option(2, "independent learning runs per beta (K; paper: 100)")
@@ -65,25 +76,25 @@ class StudyConfig:
                                     "(V; paper: 100,000)")
     seed: int = _option(0, "seed of the study: run k learns on the flows of learning.run_seed(seed, k), "
                            "validation uses flows 0..V-1 of (seed, 'validation')")
-    q0: float = _option(Q0, "optimistic initial value Q0 of every Q(s, a) (Appendix A; chapter 6)")
-    schedule_exponent: float = _option(SCHEDULE_EXPONENT, "exponent gamma = 4/5 of the learning-rate and "
+    q0: float = _option(cv.Q0, "optimistic initial value Q0 of every Q(s, a) (Appendix A; chapter 6)")
+    schedule_exponent: float = _option(cv.SCHEDULE_EXPONENT, "exponent gamma = 4/5 of the learning-rate and "
                                                           "exploration schedules, Eqs. (alpha), (eps); not a "
                                                           "discount factor (the learning is undiscounted)")
     curve_bin: int | None = _option(None, "width in episodes of the stored learning-curve bins "
                                           "(auto: episodes // 500, at least 1)", type=int)
     jobs: int = _option(-1, "processes sharing the runs, then the validation chunks (-1: all cores); "
                             "the numbers do not depend on it")
-    f: float = _option(_CONTROL.f, "swimming rate f of Eq. (velocity)")
-    c: float = _option(_CONTROL.c, "state discretization constant c (Sec. 2.2)")
-    T_max: float = _option(_CONTROL.T_max, "episode horizon T_max (a whole multiple of dt)")
-    lam_norm: float = _option(_CONTROL.lam_norm, "the fixed normalization lambda of r_E, Eq. (rE)")
-    last: str = _option(_CONTROL.last, "the last decision interval when tau does not divide T_max: "
+    f: float = _option(cv.F_SWIM, "swimming rate f of Eq. (velocity)")
+    c: float = _option(cv.C_STATE, "state discretization constant c (Sec. 2.2)")
+    T_max: float = _option(cv.T_MAX, "episode horizon T_max (a whole multiple of dt)")
+    lam_norm: float = _option(cv.LAMBDA_NORM, "the fixed normalization lambda of r_E, Eq. (rE)")
+    last: str = _option(cv.LAST_INTERVAL, "the last decision interval when tau does not divide T_max: "
                                        f"{' or '.join(cv.LAST_INTERVAL_CHOICES)} (conventions.LAST_INTERVAL)")
-    delta0: float = _option(_CONTROL.delta0, "initial separation of the two-particle model (conventions.DELTA0)")
-    L: float = _option(_FLOW.L, "periodicity L of the flow")
-    tau_f: float = _option(_FLOW.tau_f, "correlation time tau_f of the flow amplitudes, Eq. (Amplitudes)")
-    u_rms: float = _option(_FLOW.u_rms, "rms of each velocity component")
-    dt: float = _option(_FLOW.dt, "time step dt of the flow and of the integrator")
+    delta0: float = _option(cv.DELTA0, "initial separation of the two-particle model (conventions.DELTA0)")
+    L: float = _option(cv.L_FLOW, "periodicity L of the flow")
+    tau_f: float = _option(cv.TAU_F, "correlation time tau_f of the flow amplitudes, Eq. (Amplitudes)")
+    u_rms: float = _option(cv.U_RMS, "rms of each velocity component")
+    dt: float = _option(cv.DT, "time step dt of the flow and of the integrator")
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -112,6 +123,9 @@ class StudyConfig:
     # -- what the kernels read ---------------------------------------------
     def params(self) -> ControlParams:
         """The :class:`~lagpair.params.ControlParams` of this study (validated)."""
+        from .flow import FlowParams
+        from .params import ControlParams
+
         flow = FlowParams(L=self.L, tau_f=self.tau_f, u_rms=self.u_rms, dt=self.dt)
         return ControlParams(tau=self.tau, f=self.f, c=self.c, T_max=self.T_max, lam_norm=self.lam_norm,
                              last=self.last, delta0=self.delta0, flow=flow)
@@ -129,12 +143,12 @@ class StudyConfig:
     @classmethod
     def book(cls, **changes) -> "StudyConfig":
         """The book's scale (chapter 7), the defaults: 2 full-length runs per beta, 10,000 validation flows."""
-        return cls(**changes)
+        return cls(**{**SCALE_CHANGES["book"], **changes})
 
     @classmethod
     def paper(cls, **changes) -> "StudyConfig":
         """The paper's scale (Sec. 3): 100 runs of 50,000 episodes per beta, 100,000 validation flows."""
-        return cls(**{"episodes": 50_000, "seeds": 100, "validate": 100_000, **changes})
+        return cls(**{**SCALE_CHANGES["paper"], **changes})
 
     # -- the saved record -----------------------------------------------------
     def to_dict(self) -> dict:
@@ -180,5 +194,101 @@ def _betas(betas) -> tuple:
     return tuple(check_beta("beta", b) for b in betas)
 
 
+#: What each named scale changes in the defaults (the command line shows them without making a StudyConfig).
+SCALE_CHANGES = {"book": {}, "paper": {"episodes": 50_000, "seeds": 100, "validate": 100_000}}
 #: The named scales of ``lagpair study --scale``.
 SCALES = {"book": StudyConfig.book, "paper": StudyConfig.paper}
+
+
+# ---------------------------------------------------------------------------
+# the options of the other subcommands (``python -m lagpair <subcommand> --help``)
+# ---------------------------------------------------------------------------
+
+#: Validation flows of ``lagpair evaluate`` and ``lagpair heuristics`` by default.
+CLI_FLOWS = 20_000
+
+
+@dataclass(frozen=True)
+class LyapunovOptions:
+    """``lagpair lyapunov``: the arguments of :func:`lagpair.lyapunov.lyapunov_estimate`."""
+
+    method: str = _option("tangent", "tangent dynamics (Benettin) or a renormalized pair of tracers",
+                          choices=("tangent", "pair"))
+    time: float | None = _option(None, "length of each trajectory", type=float, shown="module budget")
+    samples: int | None = _option(None, "number of independent trajectories (>= 2)", type=int,
+                                  shown="module budget")
+    seed: int = _option(0, "seed of the flows")
+
+
+@dataclass(frozen=True)
+class HeuristicsOptions:
+    """``lagpair heuristics``: the arguments of :func:`lagpair.heuristics.heuristics_study`."""
+
+    tau: float = _option(cv.TAU, "decision time tau (a whole multiple of dt)")
+    episodes: int = _option(CLI_FLOWS, "number of validation flows (>= 2)")
+    seed: int = _option(0, "seed of the validation flows")
+    model: str = _option("linear", "the linear model or the two-particle model", choices=("linear", "pair"))
+
+
+@dataclass(frozen=True)
+class EvaluateOptions:
+    """``lagpair evaluate``: one policy table, evaluated with naive and passive on the same flows."""
+
+    tau: float = _option(cv.TAU, "decision time tau (a whole multiple of dt)")
+    policy: str = _option("naive", "naive, passive, or a JSON file with 16 action indices")
+    episodes: int = _option(CLI_FLOWS, "number of validation flows (>= 2)")
+    seed: int = _option(0, "seed of the validation flows")
+    beta: float = _option(0.0, "scalarization weight for R_tot (0 to 1e6)")
+    model: str = _option("linear", "the linear model or the two-particle model", choices=("linear", "pair"))
+
+
+@dataclass(frozen=True)
+class LearnOptions:
+    """``lagpair learn``: the one beta of its runs (the other options are :class:`StudyConfig`'s)."""
+
+    beta: float = _option(0.0, "the weight beta of Eq. (totreward)", shown="0")
+
+
+@dataclass(frozen=True)
+class StudyOptions:
+    """``lagpair study``: the scale and the file (the other options are :class:`StudyConfig`'s and :class:`TaskOptions`)."""
+
+    scale: str = _option("book", "named scale whose fields the other options change", choices=tuple(SCALE_CHANGES))
+    out: str | None = _option(None, "the .npz file to write, e.g. results/morl_tau0.3.npz", type=str, required=True)
+
+
+@dataclass(frozen=True)
+class ReproduceOptions:
+    """``lagpair reproduce``: the arguments of :func:`lagpair.reproduce.reproduce` (with :class:`TaskOptions`)."""
+
+    scale: str = _option("book", "book (about a minute on two cores) or paper (the paper's protocol at every tau: "
+                                 "about half an hour on two cores)", choices=tuple(SCALE_CHANGES))
+    out: str | None = _option(None, "folder of the files", type=str, shown="book/data/SCALE")
+    jobs: int = _option(-1, "local processes (-1: all cores)")
+
+
+@dataclass(frozen=True)
+class TaskOptions:
+    """Where a resumable run (``study``, ``reproduce``) keeps its finished tasks and where it runs them."""
+
+    cache: str | None = _option(None, "folder of the finished tasks, reused by a run started again", type=str)
+    scheduler: str | None = _option(None, "address of a Dask scheduler (tcp://host:8786) to run the tasks on",
+                                    type=str, metavar="ADDRESS", shown="local")
+    progress: bool = _option(False, "progress bars on stderr")
+
+
+@dataclass(frozen=True)
+class BenchOptions:
+    """``lagpair bench``: the arguments of :func:`lagpair.bench.run_benchmarks`."""
+
+    quick: bool = _option(False, "a short run (a smoke test, not a measurement)")
+
+
+@dataclass(frozen=True)
+class OutputOptions:
+    """What every subcommand prints: a readable summary, or one JSON object; with or without wall times."""
+
+    json: bool = _option(False, "print one JSON object")
+    no_timings: bool = _option(False, 'leave out the wall times ("timings"): the same command then gives the same '
+                                      'bytes')
+

@@ -7,11 +7,17 @@ package hard-codes them.
 Paper values
 ------------
 DT = 0.01            time step (Sec. 4.2: "tau = 0.01 = dt").
+L_FLOW, TAU_F, U_RMS = 1, 1, 1
+                     the flow's period, correlation time and rms velocity (Sec. 2.4).
+TAU = 0.3            the decision time of the paper's main results (Sec. 4).
 T_MAX = 5.5          episode horizon (Sec. 3).
 F_SWIM = 0.7         swimming rate f of Eq. (velocity) (Sec. 4).
 C_STATE = 2.8        discretization constant c of the 16 states (Sec. 2.2).
 LAMBDA_NORM = 1.4    the lambda in r_E of Eq. (rE): the paper's measured Lyapunov
                      exponent, used as a fixed normalization constant.
+SCHEDULE_EXPONENT = 0.8
+                     the exponent gamma = 4/5 of the learning-rate and exploration
+                     schedules, Eqs. (alpha) and (eps) (Appendix A).
 
 Our choices where the paper is silent
 -------------------------------------
@@ -69,6 +75,11 @@ LAST_INTERVAL        when tau does not divide T_max, the decisions are at
 INITIAL_STATE        each episode starts from stationary OU amplitudes, a pair
                      centre uniform in the periodic cell and an orientation
                      uniform on the circle.
+Q0                   the optimistic initial value of every Q(s, a), 1.  Reason:
+                     every return is <= 0 on average, so 1 is above every
+                     achievable value, and its optimism drains out within the
+                     paper's 50,000 episodes (``lagpair.learning``'s docstring
+                     gives the details; chapter 6 varies it).
 """
 from __future__ import annotations
 
@@ -77,6 +88,10 @@ import numpy as np
 from .validation import check_choice, check_multiple, check_positive, fail
 
 DT = 0.01
+L_FLOW = 1.0
+TAU_F = 1.0
+U_RMS = 1.0
+TAU = 0.3
 T_MAX = 5.5
 F_SWIM = 0.7
 C_STATE = 2.8
@@ -86,6 +101,8 @@ PAIR_DELTA0 = 1e-6
 INTEGRATOR = "heun"
 LAST_INTERVAL = "truncate"
 LAST_INTERVAL_CHOICES = ("truncate", "drop")
+SCHEDULE_EXPONENT = 0.8
+Q0 = 1.0
 
 
 def state_thresholds(c: float = C_STATE) -> np.ndarray:

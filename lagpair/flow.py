@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import conventions as cv
 from ._jit import jit, jit_inline
 from .mathfn import sincos
 from .validation import check_flow, check_positive, fail
@@ -72,10 +73,10 @@ class FlowParams:
     dt : time step of the OU sampling and of the particle integrator (paper: 0.01).
     """
 
-    L: float = 1.0
-    tau_f: float = 1.0
-    u_rms: float = 1.0
-    dt: float = 0.01
+    L: float = cv.L_FLOW
+    tau_f: float = cv.TAU_F
+    u_rms: float = cv.U_RMS
+    dt: float = cv.DT
 
     def __post_init__(self):
         for name in ("L", "tau_f", "u_rms", "dt"):

@@ -26,7 +26,7 @@ The learner, to the letter of Appendix A:
   :mod:`lagpair.linear`, in which the pair's separation is renormalized at
   each decision.
 
-Choices the paper leaves open, made here (named constants below):
+Choices the paper leaves open, made here (named constants below; Q0 is ``conventions.Q0``):
 
 ``Q0 = 1.0``
     "large (optimistic)": every return of the problem is <= 0 on average
@@ -67,6 +67,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import conventions as cv
 from ._jit import jit, jit_inline
 from .actions import N_ACTIONS, RELATIVE
 from .flow import ou_series_reference
@@ -104,13 +105,13 @@ __all__ = [
 ]
 
 #: The exponent gamma = 4/5 of the schedules, Eqs. (alpha) and (eps) (not a discount factor: the update is undiscounted).
-SCHEDULE_EXPONENT = 0.8
+SCHEDULE_EXPONENT = cv.SCHEDULE_EXPONENT
 #: The numerator 5 of Eqs. (alpha) and (eps).
 SCHEDULE_SCALE = 5.0
 #: The 200 of Eqs. (alpha) and (eps): alpha = epsilon = SCHEDULE_SCALE / SCHEDULE_START at n = 0.
 SCHEDULE_START = 200.0
-#: The optimistic initial value of every Q(s, a) (see the module docstring).
-Q0 = 1.0
+#: The optimistic initial value of every Q(s, a) (``conventions.Q0``; see the module docstring).
+Q0 = cv.Q0
 
 # spawn-key tags of the seed sequences derived here (sampling.STREAMS uses small integers with a block index)
 _RUN_TAG = 101

@@ -64,7 +64,7 @@ class ControlParams:
     one of ``integrators.SCHEMES``); flow : the :class:`~lagpair.flow.FlowParams`.
     """
 
-    tau: float = 0.3
+    tau: float = cv.TAU
     f: float = cv.F_SWIM
     c: float = cv.C_STATE
     T_max: float = cv.T_MAX

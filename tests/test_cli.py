@@ -149,3 +149,52 @@ def test_help_of_study_and_bench():
     assert "--scale paper: 100" in text
     code, out, _ = run("bench", "--help")
     assert code == 0 and "--quick" in out
+
+
+def test_every_option_is_a_field_of_a_config_dataclass():
+    # every subcommand builds its options from dataclasses of lagpair.config (the field's help in its metadata):
+    # no option is written by hand, and each one's dest is the field it fills
+    import dataclasses
+
+    from lagpair import config
+    from lagpair.cli import build_parser
+
+    records = [config.StudyConfig, config.LyapunovOptions, config.HeuristicsOptions, config.EvaluateOptions,
+               config.LearnOptions, config.StudyOptions, config.ReproduceOptions, config.TaskOptions,
+               config.BenchOptions, config.OutputOptions]
+    helps = {}
+    for cls in records:
+        for f in dataclasses.fields(cls):
+            helps.setdefault(f.name, set()).add(f.metadata["help"].replace("%", "%%"))
+    sub = build_parser()._subparsers._group_actions[0].choices
+    assert set(sub) == {"lyapunov", "heuristics", "evaluate", "learn", "study", "reproduce", "bench"}
+    for name, parser in sub.items():
+        options = [a for a in parser._actions if a.option_strings and a.dest != "help"]
+        assert options, name
+        for action in options:
+            assert action.dest in helps, (name, action.option_strings)
+            assert any(action.help.startswith(h) for h in helps[action.dest]), (name, action.dest)
+
+
+def test_options_defaults_and_choices_are_the_packages():
+    # the options left out take the dataclass's defaults, which are the package's (e.g. ControlParams().tau),
+    # and the choices are those the package's functions accept
+    from lagpair import config
+    from lagpair.cli import _options, build_parser
+    from lagpair.evaluation import MODELS
+    from lagpair.lyapunov import METHODS
+    from lagpair.params import ControlParams
+
+    parser = build_parser()
+    assert _options(parser.parse_args(["evaluate"]), config.EvaluateOptions) == config.EvaluateOptions()
+    assert config.EvaluateOptions().tau == config.HeuristicsOptions().tau == ControlParams().tau
+    given = _options(parser.parse_args(["heuristics", "--tau", "0.5", "--model", "pair"]), config.HeuristicsOptions)
+    assert (given.tau, given.model, given.episodes) == (0.5, "pair", config.CLI_FLOWS)
+    tasks = _options(parser.parse_args(["reproduce", "--progress"]), config.TaskOptions)
+    assert tasks == config.TaskOptions(progress=True)
+    assert _options(parser.parse_args(["reproduce"]), config.TaskOptions).progress is False
+    for cls in (config.EvaluateOptions, config.HeuristicsOptions):
+        assert cls.__dataclass_fields__["model"].metadata["choices"] == MODELS
+    assert config.LyapunovOptions.__dataclass_fields__["method"].metadata["choices"] == METHODS
+    for cls in (config.StudyOptions, config.ReproduceOptions):
+        assert cls.__dataclass_fields__["scale"].metadata["choices"] == tuple(config.SCALES)

@@ -1,6 +1,10 @@
-"""The package's imports: no circle between its modules."""
+"""The package's imports: no circle between its modules, and a command line that answers --help without numba."""
 import ast
+import subprocess
+import sys
 from pathlib import Path
+
+import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "lagpair"
 
@@ -97,3 +101,20 @@ def test_validation_is_at_the_ground():
 
 def test_the_package_init_imports_only_the_numba_cache_fallback():
     assert import_graph()["lagpair"] <= {"lagpair._numba_cache"}
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["study", "--help"], ["learn", "--help"], ["evaluate", "--help"],
+                                  ["heuristics", "--help"], ["lyapunov", "--help"], ["reproduce", "--help"]])
+def test_help_does_not_import_numba(argv):
+    # what cli.py promises: --help answers without loading numba (nor the kernels)
+    code = ("import runpy, sys\n"
+            f"sys.argv = ['lagpair', *{argv!r}]\n"
+            "try:\n"
+            "    runpy.run_module('lagpair', run_name='__main__')\n"
+            "except SystemExit as e:\n"
+            "    assert e.code in (0, None), e.code\n"
+            "print('numba' in sys.modules, 'lagpair.flow' in sys.modules)\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "usage:" in proc.stdout
+    assert proc.stdout.strip().splitlines()[-1] == "False False"
