@@ -23,7 +23,7 @@ from .flow import ou_series_reference
 from .linear import LANES, allocate_realizations, decision, episode_reference, interval_maps_reference, realize, rescale
 from .params import ControlParams, check_params
 from .policies import check_policies
-from .rewards import energy_reward, separation_reward
+from .rewards import energy_reward, separation_reward, swim_time
 from .sampling import BLOCK, STREAMS, block_generator, blocks, for_each_block
 from .states import N_STATES, sigmas, state_index, state_of_sigmas
 from .validation import check_choice, check_int, check_positive, check_seed
@@ -105,9 +105,8 @@ class Trace:
     def R_E(self, n_intervals: int | None = None) -> np.ndarray:
         """Per-flow R_E (P, V) over the first ``n_intervals`` intervals, Eq. (rE) with tau_j = steps[j] dt."""
         n = self.steps.size if n_intervals is None else check_int("n_intervals", n_intervals, 1, self.steps.size)
-        tau_j = self.steps[:n] * self.params.flow.dt
-        return energy_reward((SWIMMERS[self.actions[..., :n]] * tau_j).sum(axis=-1), self.params.lam_norm,
-                             self.params.T_max)
+        swim = swim_time(self.steps[:n], SWIMMERS[self.actions[..., :n]], self.params.flow.dt)
+        return energy_reward(swim.sum(axis=-1), self.params.lam_norm, self.params.T_max)
 
 
 def _check_stream(stream):

@@ -30,7 +30,7 @@ from gymnasium import spaces
 from .actions import N_ACTIONS
 from .linear import allocate_realizations, decision, observe, realize, rescale
 from .params import ControlParams, check_params
-from .rewards import energy_reward, separation_reward
+from .rewards import energy_reward, separation_reward, swim_time
 from .sampling import BLOCK, STREAMS, block_generator, draw_normals
 from .states import N_STATES
 from .validation import check_beta, check_choice, check_in_range, check_int, check_seed
@@ -149,7 +149,7 @@ class MOPairEnv(gym.Env):
         self.action_space = spaces.Discrete(N_ACTIONS)
         self._model = m = self.params.model()
         # r_E is least with both agents swimming through the longest interval (the same formula as in step)
-        r_E_min = float(energy_reward((int(m.steps.max()) * 2) * m.dt, m.lam_norm, m.T_max))
+        r_E_min = float(energy_reward(swim_time(int(m.steps.max()), 2, m.dt), m.lam_norm, m.T_max))
         self.reward_space = spaces.Box(low=np.array([-np.inf, r_E_min]), high=np.array([np.inf, 0.0]),
                                        dtype=np.float64)
         self.reward_dim = REWARD_DIM
@@ -215,7 +215,7 @@ class MOPairEnv(gym.Env):
         s, rx, ry, growth = decision(m, f.G[0], f.Phi[0], f.Psi[0], j, self._rx, self._ry, a)
         self._rx, self._ry, _ = rescale(rx, ry)
         reward = np.array([separation_reward(growth, m.T_max),
-                           energy_reward((m.steps[j] * m.swimmers[a]) * m.dt, m.lam_norm, m.T_max)],
+                           energy_reward(swim_time(m.steps[j], m.swimmers[a], m.dt), m.lam_norm, m.T_max)],
                           dtype=np.float64)
         self._j += 1
         self._state = int(s)

@@ -7,8 +7,9 @@ r"""The rewards of the control problem (paper Sec. 2.2), each written once.
   function of the episode's total log growth.
 * Eq. (rE): :math:`r_E(t_{j+1}) = -\lambda\,\tau_j N_a/T_{max}`, with lambda the fixed
   normalization ``lam_norm``: :func:`energy_reward` of the swimmer time
-  :math:`\tau_j N_a` (N_a agents swimming for tau_j).  Summed over an episode it
-  is the same function of the total swimmer time, T_1 + 2 T_2 (Sec. 4.2).
+  :math:`\tau_j N_a` (N_a agents swimming for tau_j), :func:`swim_time` of the
+  interval's steps.  Summed over an episode it is the same function of the total
+  swimmer time, T_1 + 2 T_2 (Sec. 4.2).
 * Eq. (rtot), (totreward): :math:`r_{tot} = r_\lambda + \beta r_E`, and likewise for
   the cumulative rewards, :func:`total_reward` (NumPy arrays or numba scalars).
 """
@@ -16,13 +17,22 @@ from __future__ import annotations
 
 from ._jit import jit, jit_inline
 
-__all__ = ["separation_reward", "energy_reward", "total_reward"]
+__all__ = ["separation_reward", "swim_time", "energy_reward", "total_reward"]
 
 
 @jit_inline
 def separation_reward(log_growth, T_max):
     """r_lambda = -ln(dX(t_{j+1}) / dX(t_j)) / T_max, Eq. (rlambda); of a whole episode, Eq. (totalRlambda)."""
     return -log_growth / T_max
+
+
+@jit_inline
+def swim_time(n_steps, swimmers, dt):
+    """tau_j N_a, the argument of Eq. (rE): ``swimmers`` = N_a agents swimming for ``n_steps`` steps of dt.
+
+    The integer count n_steps N_a first (exact), then times dt: the same bits in every kernel (NumPy arrays too).
+    """
+    return (n_steps * swimmers) * dt
 
 
 @jit_inline

@@ -6,8 +6,6 @@ reference does the same arithmetic the comparison is bit for bit; otherwise the 
 its reason.  The kernels' own properties (incompressibility, OU statistics, learner details) are tested
 in test_flow.py, test_models.py, test_learning.py and test_states.py.
 """
-import inspect
-
 import numpy as np
 import pytest
 
@@ -25,23 +23,12 @@ from lagpair.lyapunov import _step_reference
 from lagpair.pair import pair_episode, pair_episode_reference
 from lagpair.params import ControlParams
 from lagpair.policies import all_heuristics, naive, passive
-from lagpair.rewards import energy_reward, separation_reward, total_reward
+from lagpair.rewards import energy_reward, separation_reward, swim_time, total_reward
 from lagpair.sampling import block_generator, draw_realization
 from lagpair.states import sigmas, state_of_sigmas
 
 FLOWS = [FlowParams(), FlowParams(L=2.5, tau_f=0.5, u_rms=1.7, dt=0.02)]
 SCHEMES = ["euler", "heun", "rk4"]
-
-
-def _energy_reward(swimmer_steps, dt, lam_norm, T_max):
-    """rewards.energy_reward of N_a agents swimming ``swimmer_steps`` / N_a steps of dt.
-
-    The engine's signature is moving from (swimmer_steps, dt, lam_norm, T_max) to (swimmer_time, lam_norm,
-    T_max) with swimmer_time = swimmer_steps * dt (the same arithmetic); either is accepted here.
-    """
-    if len(inspect.signature(energy_reward.py_func).parameters) == 4:
-        return energy_reward(swimmer_steps, dt, lam_norm, T_max)
-    return energy_reward(swimmer_steps * dt, lam_norm, T_max)
 
 
 def _policies(seed=0):
@@ -301,13 +288,18 @@ def test_eq_rlambda():
 
 
 def test_eq_rE():
-    # r_E = -lambda tau N_a / T_max with tau N_a written as a count of swimmer steps times dt:
+    # r_E = -lambda tau N_a / T_max with tau N_a = rewards.swim_time (a count of swimmer steps times dt) and
     # rewards.energy_reward; the paper's order of operations differs, so within 2 ulp
     for steps, dt, lam, T_max in ((30, 0.01, 1.4, 5.5), (10, 0.01, 1.4, 5.5), (1, 0.02, 0.7, 3.0)):
         for a in range(N_ACTIONS):
             N_a = SWIMMERS[a]
             want = -(1.0 / T_max) * lam * (steps * dt) * N_a
-            assert _energy_reward(steps * N_a, dt, lam, T_max) == pytest.approx(want, rel=4.5e-16, abs=0)
+            assert energy_reward(swim_time(steps, N_a, dt), lam, T_max) == pytest.approx(want, rel=4.5e-16, abs=0)
+            assert swim_time(steps, N_a, dt) == (steps * N_a) * dt  # the integer count first, in every kernel
+    # on arrays (the per-decision traces) it is the same numbers as on scalars
+    steps, actions = np.array([30] * 18 + [10]), np.random.default_rng(7).integers(0, N_ACTIONS, (3, 19))
+    scalar = [[swim_time(int(s), int(SWIMMERS[a]), 0.01) for s, a in zip(steps, row)] for row in actions]
+    assert np.array_equal(swim_time(steps, SWIMMERS[actions], 0.01), scalar)
     assert sorted(set(SWIMMERS.tolist())) == [0, 1, 2] and SWIMMERS[0] == 0 and SWIMMERS[2] == 2
 
 
@@ -333,7 +325,7 @@ def test_eq_rtot_totreward():
             linear_trace(model, G[v].reshape(J + 1, 4), Phi[v].reshape(J, 4), Psi[v].reshape(J, 4), theta[v],
                          policy, *rec)
             r_lambda = separation_reward(rec[4], p.T_max)
-            r_E = _energy_reward(p.steps * SWIMMERS[rec[3]], p.flow.dt, p.lam_norm, p.T_max)
+            r_E = energy_reward(swim_time(p.steps, SWIMMERS[rec[3]], p.flow.dt), p.lam_norm, p.T_max)
             for beta in (0.0, 0.7):
                 assert total_reward(r_lambda, r_E, beta).sum() == pytest.approx(ev.R_tot(beta)[i, v], rel=1e-12,
                                                                                 abs=1e-14)
