@@ -304,15 +304,18 @@ def test_eq_rE():
 
 
 def test_eq_rtot_totreward():
-    # r_tot = r_lambda + beta r_E (Eq. rtot) and R_tot = R_lambda + beta R_E (Eq. totreward): bit for bit
-    rng = np.random.default_rng(5)
-    r_l, r_E = rng.standard_normal(200), -rng.uniform(0, 1, 200)
-    for beta in (0.0, 0.3, 2.0):
-        assert np.array_equal(total_reward(r_l, r_E, beta), r_l + beta * r_E)
-        assert total_reward(float(r_l[0]), float(r_E[0]), beta) == r_l[0] + beta * r_E[0]
+    # R_tot = R_lambda + beta R_E (Eq. totreward) on evaluated policies, where the paper fixes R_E: passive
+    # never swims (R_E = 0: R_tot is R_lambda at every beta, bit for bit), naive swims with both agents all the
+    # time (R_E = -lambda 2 T_max / T_max = -2 lambda: R_tot falls by 2 lambda per unit of beta)
     ev = evaluate(_policies(), n_flows=40, seed=6)
+    naive_row, passive_row, lam = 0, 1, ev.params.lam_norm
+    assert np.all(ev.R_E[passive_row] == 0.0)
+    np.testing.assert_allclose(ev.R_E[naive_row], -2 * lam, rtol=1e-14)
     for beta in (0.0, 0.3, 2.0):
-        assert np.array_equal(ev.R_tot(beta), ev.R_lambda + beta * ev.R_E)
+        assert np.array_equal(ev.R_tot(beta)[passive_row], ev.R_lambda[passive_row])
+        np.testing.assert_allclose(ev.R_tot(beta)[naive_row], ev.R_lambda[naive_row] - 2 * lam * beta, rtol=1e-14,
+                                   atol=1e-14)
+    assert np.all(np.diff([ev.R_tot(beta) for beta in (0.0, 0.3, 2.0)], axis=0) <= 0)  # r_E <= 0: falls with beta
     # Eq. (totreward) as a sum over decisions of Eq. (rtot), per episode: the per-decision rewards of the
     # kernel's trace (linear_trace) summed, against the episode totals of evaluate (R_lambda telescoped,
     # R_E from the counts): round-off of 19 additions

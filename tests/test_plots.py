@@ -29,11 +29,23 @@ def test_study_figures(small_study):
         plt.close(fig)
 
 
-def test_learning_explorer(small_study):
-    from lagpair.widgets.learning import learning_explorer
+def test_learning_explorer(small_study, monkeypatch):
+    from lagpair.widgets import learning as wl
 
-    box = learning_explorer(small_study)
-    assert box is not None
+    drawn = []  # (study, beta index) of every panel the explorer draws
+    monkeypatch.setattr(wl, "beta_panel_figure", lambda st, i: drawn.append((st, i)) or pl.beta_panel_figure(st, i))
+    box = wl.learning_explorer(small_study)
+    (tau_w, beta_w), out = box.children[0].children, box.children[1]
+    # one study: its tau, fixed; a beta slider over its betas; the first beta's panel drawn at once
+    assert tau_w.options == (small_study.tau,) and tau_w.disabled
+    assert [label for label, _ in beta_w.options] == ["0", "0.3", "0.6"]
+    assert drawn == [(small_study, 0)]
+    assert len(out.outputs) == 1 and out.outputs[0]["data"]["text/plain"].endswith("with 3 Axes>")
+    beta_w.value = 2
+    box.redraw.now()
+    assert drawn[-1] == (small_study, 2) and len(out.outputs) == 1  # the panel replaced, not appended
+    with pytest.raises(ValueError, match="studies"):
+        wl.learning_explorer({})
     plt.close("all")
 
 
