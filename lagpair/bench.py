@@ -32,7 +32,7 @@ The paper's protocol (``"paper_protocol_min"``): K = 100 runs x E = 50,000
 episodes of the 12 betas sharing each flow, then V = 100,000 validation flows
 of P = 12 x 100 + 81 = 1281 policies (the 81 heuristics and at most one
 distinct learned policy per (run, beta): the upper bound).  With n =
-``os.cpu_count()`` processes,
+``parallel.cpu_count()`` processes (the usable cores),
 
 .. math::  T = \frac{\lceil K/n\rceil\, E\, t_{\rm ep} + (V/n)\, t_{\rm val}(P)}{\eta},
            \qquad \eta = \min(1, s_2/2)\ (n \ge 2), \quad \eta = 1\ (n = 1),
@@ -63,6 +63,7 @@ import lagpair
 
 from .evaluation import evaluate
 from .learning import learn, learn_reference
+from .parallel import cpu_count
 from .params import ControlParams
 from .policies import all_heuristics, naive, passive
 from .protocol import BETAS
@@ -295,7 +296,7 @@ def run_benchmarks(quick: bool = False, progress: bool = False) -> dict:
     t_start = time.perf_counter()
     cfg = _QUICK if quick else _FULL
     params = _params()
-    n_cpu = os.cpu_count() or 1
+    n_cpu = cpu_count()
     notes = []
     sizes = {}
     load_start = _load_avg()

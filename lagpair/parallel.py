@@ -6,15 +6,22 @@ seeded random numbers), so they can go to several processes.
 """
 from __future__ import annotations
 
-import os
+__all__ = ["cpu_count", "n_processes", "parallel_map"]
 
-__all__ = ["n_processes", "parallel_map"]
+
+def cpu_count() -> int:
+    """The cores this process may use: ``joblib.cpu_count()``, which heeds the CPU affinity and a container's
+    CPU quota (``os.cpu_count()`` counts the machine's cores, more than a job on a cluster node may use)."""
+    from joblib import cpu_count as joblib_cpu_count  # joblib is imported only where processes are counted
+
+    return max(1, int(joblib_cpu_count()))
 
 
 def n_processes(jobs: int | None, tasks: int) -> int:
-    """Processes to use for ``tasks`` tasks: ``jobs`` (-1 or None: all cores), at most one per task."""
+    """Processes to use for ``tasks`` tasks: ``jobs`` (-1 or None: all usable cores, :func:`cpu_count`), at most
+    one per task."""
     if jobs is None or jobs < 1:
-        jobs = os.cpu_count() or 1
+        jobs = cpu_count()
     return max(1, min(int(jobs), tasks))
 
 
