@@ -16,17 +16,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from ._jit import jit
 from .actions import RELATIVE, SWIMMERS
 from .flow import ou_series_reference
 from .linear import LANES, allocate_realizations, decision, episode_reference, interval_maps_reference, realize, rescale
-from .params import ControlParams
+from .params import ControlParams, check_params
 from .policies import check_policies
-from .rewards import energy_reward, separation_reward
+from .rewards import energy_reward, separation_reward, swim_time
 from .sampling import BLOCK, STREAMS, block_generator, blocks, for_each_block
 from .states import N_STATES, sigmas, state_index, state_of_sigmas
-from .validation import check_choice, check_int, check_params, check_positive, check_seed
+from .validation import check_choice, check_int, check_positive, check_seed
 
 __all__ = [
     "Trace",
@@ -42,7 +42,7 @@ __all__ = [
 # per-decision traces of the linear model
 # ---------------------------------------------------------------------------
 
-@njit(cache=True)
+@jit
 def linear_trace(model, G, Phi, Psi, theta, policy, sig_par, sig_perp, states, actions, log_growth):
     """Record one episode of a policy table in the linear model, decision by decision.
 
@@ -67,7 +67,7 @@ def linear_trace(model, G, Phi, Psi, theta, policy, sig_par, sig_perp, states, a
         log_growth[j] = g
 
 
-@njit(cache=True)
+@jit
 def _block_trace(rng, model, count, policies, re, sig_par, sig_perp, states, actions, log_growth, offset):
     for g in range(0, count, LANES):
         lanes = min(LANES, count - g)
@@ -105,9 +105,8 @@ class Trace:
     def R_E(self, n_intervals: int | None = None) -> np.ndarray:
         """Per-flow R_E (P, V) over the first ``n_intervals`` intervals, Eq. (rE) with tau_j = steps[j] dt."""
         n = self.steps.size if n_intervals is None else check_int("n_intervals", n_intervals, 1, self.steps.size)
-        tau_j = self.steps[:n] * self.params.flow.dt
-        return energy_reward((SWIMMERS[self.actions[..., :n]] * tau_j).sum(axis=-1), self.params.lam_norm,
-                             self.params.T_max)
+        swim = swim_time(self.steps[:n], SWIMMERS[self.actions[..., :n]], self.params.flow.dt)
+        return energy_reward(swim.sum(axis=-1), self.params.lam_norm, self.params.T_max)
 
 
 def _check_stream(stream):

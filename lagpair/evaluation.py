@@ -20,24 +20,24 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from ._jit import jit
 from .linear import (LANES, allocate_maps, allocate_realizations, compose, decision, draw_lanes, log_length,
                      observe, pass_unit, rescale)
 from .pair import pair_episode
-from .params import ControlParams
+from .params import ControlParams, check_params
 from .policies import check_policies
 from .rewards import energy_reward, separation_reward, total_reward
 from .sampling import BLOCK, draw_realization, for_each_block
 from .stats import mean_stderr
-from .validation import MIN_FLOWS, check_beta, check_choice, check_count, check_int, check_memory, check_params, check_seed, fail
+from .validation import MIN_FLOWS, check_beta, check_choice, check_count, check_int, check_memory, check_seed, fail
 
 __all__ = ["Evaluation", "evaluate", "evaluate_taus", "MODELS", "policy_episodes"]
 
 MODELS = ("linear", "pair")
 
 
-@njit(cache=True)
+@jit
 def policy_episodes(model, G, Phi, Psi, theta, policies, out_lambda, out_E, out_counts, v):
     """Every policy of ``policies`` (P, 16) through one realization's maps, side by side (linear model).
 
@@ -83,7 +83,7 @@ def policy_episodes(model, G, Phi, Psi, theta, policies, out_lambda, out_E, out_
                 out_counts[p, v, k] = counts[k, p]
 
 
-@njit(cache=True)
+@jit
 def _block_linear(rng, models, unit, count, policies, re, maps, out_lambda, out_E, out_counts, offset):
     """``count`` realizations of a block on one flow pass at ``unit`` steps: for every t, the rewards of every
     policy of ``policies[t]`` at the decision time of ``models[t]`` into out_*[t][:, offset + i] (the interval
@@ -99,7 +99,7 @@ def _block_linear(rng, models, unit, count, policies, re, maps, out_lambda, out_
                                 out_counts[t], offset + g + w)
 
 
-@njit(cache=True)
+@jit
 def _block_pair(rng, model, count, policies, amps, out_lambda, out_E, offset):
     for i in range(count):
         x0, y0, theta = draw_realization(rng, model.L, model.sigma, model.decay, model.noise, amps)

@@ -26,20 +26,22 @@ so their statistics are exact for any ``dt``.  Particles are integrated with
 the scheme of ``conventions.INTEGRATOR`` (:mod:`lagpair.integrators`).
 
 Every kernel comes twice: a plain-NumPy reference (``*_reference``) that
-teaches, and a numba ``@njit`` kernel that is tested against it.
+teaches, and a numba kernel (``@jit``, :mod:`lagpair._jit`) that is tested against it.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from . import conventions as cv
+from ._jit import jit, jit_inline
 from .mathfn import sincos
-from .validation import check_positive
+from .validation import check_flow, check_positive, fail
 
 __all__ = [
     "FlowParams",
+    "check_flow_params",
     "wave_vectors",
     "amplitude_std",
     "velocity_gradient",
@@ -71,10 +73,10 @@ class FlowParams:
     dt : time step of the OU sampling and of the particle integrator (paper: 0.01).
     """
 
-    L: float = 1.0
-    tau_f: float = 1.0
-    u_rms: float = 1.0
-    dt: float = 0.01
+    L: float = cv.L_FLOW
+    tau_f: float = cv.TAU_F
+    u_rms: float = cv.U_RMS
+    dt: float = cv.DT
 
     def __post_init__(self):
         for name in ("L", "tau_f", "u_rms", "dt"):
@@ -104,6 +106,14 @@ class FlowParams:
     def noise(self) -> float:
         """OU noise factor sqrt(1 - exp(-2 dt/tau_f)), multiplied by sigma(k)."""
         return float(np.sqrt(-np.expm1(-2.0 * self.dt / self.tau_f)))
+
+
+def check_flow_params(flow) -> FlowParams:
+    """``flow`` if it is a :class:`FlowParams` within the bounds of :func:`lagpair.validation.check_flow`."""
+    if not isinstance(flow, FlowParams):
+        fail("flow", "must be a FlowParams", type(flow).__name__)
+    check_flow(flow.L, flow.tau_f, flow.u_rms, flow.dt)
+    return flow
 
 
 def wave_vectors(L: float = 1.0) -> np.ndarray:
@@ -146,7 +156,7 @@ def velocity_gradient_reference(A: np.ndarray, x: np.ndarray, k: np.ndarray):
     return u, G
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def field_from_phases(a0r, a0i, a1r, a1i, a2r, a2i, a3r, a3i, s0, c0, s3, c3, kappa):
     """Velocity and gradient from the sines and cosines of the two phases kappa x and kappa y.
 
@@ -176,7 +186,7 @@ def field_from_phases(a0r, a0i, a1r, a1i, a2r, a2i, a3r, a3i, s0, c0, s3, c3, ka
             -k2 * (d1 - d2), -k2 * (d1 + d2 + d3), k2 * (d0 + d1 + d2), k2 * (d1 - d2))
 
 
-@njit(cache=True)
+@jit
 def velocity_gradient(A, kappa, x, y):
     """numba kernel of :func:`velocity_gradient_reference` at one point; kappa = 2 pi / L.
 
@@ -188,7 +198,7 @@ def velocity_gradient(A, kappa, x, y):
                              s0, c0, s3, c3, kappa)
 
 
-@njit(cache=True)
+@jit
 def velocity(A, kappa, x, y):
     """numba kernel: the velocity (u_x, u_y) at one point (the first two entries of :func:`velocity_gradient`)."""
     ux, uy, _, _, _, _ = velocity_gradient(A, kappa, x, y)
@@ -214,7 +224,7 @@ def ou_series_reference(rng: np.random.Generator, n_steps: int, sigma, decay: fl
     return out
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def ou_update(a, xi, decay, noise_sigma):
     """The exact OU update of one amplitude component, A_{n+1} = decay A_n + noise sigma xi_n (Eq. Amplitudes).
 
@@ -223,7 +233,7 @@ def ou_update(a, xi, decay, noise_sigma):
     return decay * a + noise_sigma * xi
 
 
-@njit(cache=True)
+@jit
 def ou_stationary(rng, sigma, out):
     """Fill ``out`` (4, 2) with a draw of the stationary law N(0, sigma^2) (Eq. Amplitudes)."""
     for m in range(sigma.shape[0]):
@@ -231,7 +241,7 @@ def ou_stationary(rng, sigma, out):
             out[m, r] = sigma[m] * rng.standard_normal()
 
 
-@njit(cache=True)
+@jit
 def ou_advance(rng, sigma, decay, noise, out):
     """Fill out[1:] from out[0] by :func:`ou_update`, drawing the normals xi_n in the order of the steps."""
     for n in range(out.shape[0] - 1):
@@ -240,7 +250,7 @@ def ou_advance(rng, sigma, decay, noise, out):
                 out[n + 1, m, r] = ou_update(out[n, m, r], rng.standard_normal(), decay, noise * sigma[m])
 
 
-@njit(cache=True)
+@jit
 def ou_series_into(rng, sigma, decay, noise, out):
     """numba kernel: fill ``out`` (n_steps + 1, 4, 2) with a stationary OU series (:func:`ou_series_reference`)."""
     ou_stationary(rng, sigma, out[0])
@@ -248,7 +258,7 @@ def ou_series_into(rng, sigma, decay, noise, out):
     return out
 
 
-@njit(cache=True)
+@jit
 def ou_from_normals(sigma, decay, noise, amps):
     """Turn standard normals into stationary OU series in place, for several series at once.
 
@@ -272,7 +282,7 @@ def ou_from_normals(sigma, decay, noise, amps):
                     amps[w, n + 1, m, r] = ou_update(amps[w, n, m, r], amps[w, n + 1, m, r], decay, ns)
 
 
-@njit(cache=True)
+@jit
 def ou_series(rng, n_steps, sigma, decay, noise):
     """numba kernel of :func:`ou_series_reference`."""
     out = np.empty((n_steps + 1, sigma.shape[0], 2))

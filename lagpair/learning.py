@@ -26,7 +26,7 @@ The learner, to the letter of Appendix A:
   :mod:`lagpair.linear`, in which the pair's separation is renormalized at
   each decision.
 
-Choices the paper leaves open, made here (named constants below):
+Choices the paper leaves open, made here (named constants below; Q0 is ``conventions.Q0``):
 
 ``Q0 = 1.0``
     "large (optimistic)": every return of the problem is <= 0 on average
@@ -66,20 +66,21 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from . import conventions as cv
+from ._jit import jit, jit_inline
 from .actions import N_ACTIONS, RELATIVE
 from .flow import ou_series_reference
 from .linear import (LANES, advance, allocate_maps, allocate_realizations, compose, draw_lanes, interval_maps_reference,
                      observe, pass_unit, realize, rescale)
 from .mathfn import log, log_array
-from .params import ControlParams
+from .params import ControlParams, check_params
 from .policies import check_policy
-from .rewards import energy_reward, separation_reward, total_reward
+from .rewards import energy_reward, separation_reward, swim_time, total_reward
 from .sampling import BLOCK, block_generator, blocks
 from .states import N_LEVELS, N_STATES, state_of_sigmas
 from .validation import (MAX_Q0, SCHEDULE_EXPONENT_RANGE, check_beta, check_choice, check_count,
-                         check_in_range, check_int, check_memory, check_params, check_seed,
+                         check_in_range, check_int, check_memory, check_seed,
                          fail)
 
 __all__ = [
@@ -107,13 +108,13 @@ __all__ = [
 ]
 
 #: The exponent gamma = 4/5 of the schedules, Eqs. (alpha) and (eps) (not a discount factor: the update is undiscounted).
-SCHEDULE_EXPONENT = 0.8
+SCHEDULE_EXPONENT = cv.SCHEDULE_EXPONENT
 #: The numerator 5 of Eqs. (alpha) and (eps).
 SCHEDULE_SCALE = 5.0
 #: The 200 of Eqs. (alpha) and (eps): alpha = epsilon = SCHEDULE_SCALE / SCHEDULE_START at n = 0.
 SCHEDULE_START = 200.0
-#: The optimistic initial value of every Q(s, a) (see the module docstring).
-Q0 = 1.0
+#: The optimistic initial value of every Q(s, a) (``conventions.Q0``; see the module docstring).
+Q0 = cv.Q0
 
 # spawn-key tags of the seed sequences derived here (sampling.STREAMS uses small integers with a block index)
 _RUN_TAG = 101
@@ -144,7 +145,7 @@ def exploration_generator(seed: int, run: int, beta: float) -> np.random.Generat
     return np.random.Generator(np.random.PCG64(ss))
 
 
-@njit(cache=True)
+@jit
 def schedule(n, tau, schedule_exponent):
     """5 / [200^(1/gamma) + tau n]^gamma: the form of Eqs. (alpha) and (eps) (scalars, or arrays from Python)."""
     return SCHEDULE_SCALE / (SCHEDULE_START ** (1.0 / schedule_exponent) + tau * n) ** schedule_exponent
@@ -215,7 +216,7 @@ class Learners(NamedTuple):
     scratch: np.ndarray
 
 
-@njit(cache=True)
+@jit
 def schedule_table(n_max, tau, schedule_exponent, per_action):
     """[:func:`schedule` (n) for n = 0..n_max], n = count / 15 if ``per_action`` (Eqs. alpha, eps)."""
     out = np.empty(n_max + 1)
@@ -246,14 +247,14 @@ def schedule_tables(n_max: int, tau: float, schedule_exponent: float):
     return have
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def _pick(i, v, j, w):
     """The better of (action i, value v) and (j, w) for j > i: j only if strictly larger (first maximum wins)."""
     better = w > v
     return (j if better else i), (w if better else v)
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def _argmax_row(Q, b, s):
     """(first a maximizing Q[b, s, a], that maximum) over the 15 actions: NumPy's argmax rule, ties to the lowest.
 
@@ -278,7 +279,7 @@ def _argmax_row(Q, b, s):
     return _pick(i0, v0, i4, v4)
 
 
-@njit(cache=True)
+@jit
 def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
     """One episode of every learner of ``lr`` on one realization's maps (Appendix A), the learners side by side.
 
@@ -330,7 +331,7 @@ def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
             s_next = observe(G, j + 1, moved[b, 0], moved[b, 1], model.c)
             rx, ry, _ = rescale(moved[b, 0], moved[b, 1])
             r_lambda = separation_reward(0.5 * growth[b], model.T_max)
-            r_E = energy_reward((model.steps[j] * model.swimmers[a]) * model.dt, model.lam_norm, model.T_max)
+            r_E = energy_reward(swim_time(model.steps[j], model.swimmers[a], model.dt), model.lam_norm, model.T_max)
             lr.totals[b, 0] += r_lambda
             lr.totals[b, 1] += r_E
             alpha = lr.alpha_table[lr.visits[b, s, a]]
@@ -352,7 +353,7 @@ def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
         out_E[b, column] = lr.totals[b, 1]
 
 
-@njit(cache=True)
+@jit
 def _learn_block(rng, models, unit, count, lrs, re, maps, out_lambda, out_E, first):
     """``count`` episodes of every learner of ``lrs[t]`` at the decision time of ``models[t]``, for every t,
     on the next realizations of ``rng``: one flow pass at ``unit`` steps (:func:`lagpair.linear.draw_lanes`),

@@ -35,10 +35,10 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from ._jit import jit, jit_inline
 from .flow import field_from_phases, ou_from_normals, velocity_gradient_reference
-from .integrators import MAX_STAGES, n_stages, node, stage_point, tangent_combine
+from .integrators import MAX_STAGES, n_stages, node, node_amplitude, stage_point, tangent_combine
 from .mathfn import sincos
 from .sampling import draw_normals, for_each_block
 from .states import sigmas, state_index, state_of_sigmas
@@ -140,13 +140,13 @@ def allocate_maps(model, lanes: int = LANES):
     return np.empty((lanes, J + 1, 4)), np.empty((lanes, J, 4)), np.empty((lanes, J, 4))
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def _stage_fields(model, amps, n, s, st, U, GS, angles, sines, cosines):
     """Velocity and gradient of stage s of step n for every lane, into U[s] and GS[s] (lanes last).
 
     The phases of all lanes first (their sines and cosines as SIMD instructions,
     :func:`lagpair.mathfn.sincos`), then the fields with the amplitudes at the
-    stage's node: A_n, A_{n+1} or, for c = 1/2, their mean.
+    stage's node: A_n, A_{n+1} or, for c = 1/2, their mean (``integrators.node_amplitude``).
     """
     W = st.shape[1]
     kappa = model.kappa
@@ -157,27 +157,22 @@ def _stage_fields(model, amps, n, s, st, U, GS, angles, sines, cosines):
     for i in range(2 * W):
         sines[i], cosines[i] = sincos(angles[i])
     c = node(model.scheme, s)
-    if c == 0.0 or c == 1.0:
-        k = n if c == 0.0 else n + 1
-        for w in range(W):
-            f = field_from_phases(amps[w, k, 0, 0], amps[w, k, 0, 1], amps[w, k, 1, 0], amps[w, k, 1, 1],
-                                  amps[w, k, 2, 0], amps[w, k, 2, 1], amps[w, k, 3, 0], amps[w, k, 3, 1],
-                                  sines[w], cosines[w], sines[W + w], cosines[W + w], kappa)
-            U[s, 0, w], U[s, 1, w] = f[0], f[1]
-            GS[s, 0, w], GS[s, 1, w], GS[s, 2, w], GS[s, 3, w] = f[2], f[3], f[4], f[5]
-    else:
-        for w in range(W):
-            f = field_from_phases(
-                0.5 * (amps[w, n, 0, 0] + amps[w, n + 1, 0, 0]), 0.5 * (amps[w, n, 0, 1] + amps[w, n + 1, 0, 1]),
-                0.5 * (amps[w, n, 1, 0] + amps[w, n + 1, 1, 0]), 0.5 * (amps[w, n, 1, 1] + amps[w, n + 1, 1, 1]),
-                0.5 * (amps[w, n, 2, 0] + amps[w, n + 1, 2, 0]), 0.5 * (amps[w, n, 2, 1] + amps[w, n + 1, 2, 1]),
-                0.5 * (amps[w, n, 3, 0] + amps[w, n + 1, 3, 0]), 0.5 * (amps[w, n, 3, 1] + amps[w, n + 1, 3, 1]),
-                sines[w], cosines[w], sines[W + w], cosines[W + w], kappa)
-            U[s, 0, w], U[s, 1, w] = f[0], f[1]
-            GS[s, 0, w], GS[s, 1, w], GS[s, 2, w], GS[s, 3, w] = f[2], f[3], f[4], f[5]
+    for w in range(W):
+        f = field_from_phases(
+            node_amplitude(c, amps[w, n, 0, 0], amps[w, n + 1, 0, 0]),
+            node_amplitude(c, amps[w, n, 0, 1], amps[w, n + 1, 0, 1]),
+            node_amplitude(c, amps[w, n, 1, 0], amps[w, n + 1, 1, 0]),
+            node_amplitude(c, amps[w, n, 1, 1], amps[w, n + 1, 1, 1]),
+            node_amplitude(c, amps[w, n, 2, 0], amps[w, n + 1, 2, 0]),
+            node_amplitude(c, amps[w, n, 2, 1], amps[w, n + 1, 2, 1]),
+            node_amplitude(c, amps[w, n, 3, 0], amps[w, n + 1, 3, 0]),
+            node_amplitude(c, amps[w, n, 3, 1], amps[w, n + 1, 3, 1]),
+            sines[w], cosines[w], sines[W + w], cosines[W + w], kappa)
+        U[s, 0, w], U[s, 1, w] = f[0], f[1]
+        GS[s, 0, w], GS[s, 1, w], GS[s, 2, w], GS[s, 3, w] = f[2], f[3], f[4], f[5]
 
 
-@njit(cache=True)
+@jit
 def unit_maps(model, unit, re):
     """Reduce every lane of ``re`` to the maps of its units of ``unit`` steps: re.Gu, re.Phiu, re.Psiu.
 
@@ -240,7 +235,7 @@ def unit_maps(model, unit, re):
             re.Gu[w, n_steps // unit, e] = GS[0, e, w]
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def _then(A, P, Q, B):
     """(A P, A Q + B) for 2x2 matrices as 4-sequences: the maps of a span followed by a span of maps (A, B)."""
     return ((A[0] * P[0] + A[1] * P[2], A[0] * P[1] + A[1] * P[3], A[2] * P[0] + A[3] * P[2], A[2] * P[1] + A[3] * P[3]),
@@ -248,7 +243,7 @@ def _then(A, P, Q, B):
              A[2] * Q[0] + A[3] * Q[2] + B[2], A[2] * Q[1] + A[3] * Q[3] + B[3]))
 
 
-@njit(cache=True)
+@jit
 def compose(model, unit, Gu, Phiu, Psiu, w, G, Phi, Psi):
     r"""The interval maps of ``model``'s decision schedule for lane ``w``, composed from the unit maps of a pass.
 
@@ -284,7 +279,7 @@ def compose(model, unit, Gu, Phiu, Psiu, w, G, Phi, Psi):
         G[w, steps.shape[0], e] = Gu[w, u, e]
 
 
-@njit(cache=True)
+@jit
 def realization_maps(model, re):
     """Reduce every lane of ``re`` to its interval maps G, Phi, Psi (:func:`unit_maps`, then :func:`compose`)."""
     unit = (re.amps.shape[1] - 1) // re.Phiu.shape[1]
@@ -293,7 +288,7 @@ def realization_maps(model, re):
         compose(model, unit, re.Gu, re.Phiu, re.Psiu, w, re.G, re.Phi, re.Psi)
 
 
-@njit(cache=True)
+@jit
 def draw_lanes(rng, model, re, count):
     """Draw the next ``count`` (<= LANES) realizations of ``rng`` into ``re`` and reduce them to unit maps.
 
@@ -312,7 +307,7 @@ def draw_lanes(rng, model, re, count):
     unit_maps(model, (re.amps.shape[1] - 1) // re.Phiu.shape[1], re)
 
 
-@njit(cache=True)
+@jit
 def realize(rng, model, re, count):
     """Draw the next ``count`` (<= LANES) realizations of ``rng`` into ``re`` and reduce them to their maps.
 
@@ -328,14 +323,14 @@ def realize(rng, model, re, count):
         compose(model, unit, re.Gu, re.Phiu, re.Psiu, w, re.G, re.Phi, re.Psi)
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def observe(G, j, rx, ry, c):
     """The state at decision time t_j seen along R = (rx, ry): Eqs. (long_vel), (perp_vel), cut at (-c, 0, c)."""
     sp, sq = sigmas(G[j, 0], G[j, 1], G[j, 2], G[j, 3], rx, ry)
     return state_index(sp, sq, c)
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def advance(model, Phi, Psi, j, rx, ry, action):
     """R(t_{j+1}) = Phi_j R + Psi_j b, b = f (alpha R + gamma R_perp): the move of :func:`decision`."""
     alpha = model.relative[action, 0]
@@ -347,7 +342,7 @@ def advance(model, Phi, Psi, j, rx, ry, action):
             Phi[j, 2] * rx + Phi[j, 3] * ry + Psi[j, 2] * bx + Psi[j, 3] * by)
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def decision(model, G, Phi, Psi, j, rx, ry, action):
     """Decision j of the linear model: the pair takes ``action`` from R(t_j) = (rx, ry) for interval j.
 
@@ -363,7 +358,7 @@ def decision(model, G, Phi, Psi, j, rx, ry, action):
     return observe(G, j + 1, nx, ny, model.c), nx, ny, growth
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def rescale(rx, ry):
     """Keep |R|^2 inside (2^-400, 2^400) by exact powers of two; returns (rx, ry, k) with R_true = R 2^(200 k)."""
     r2 = rx * rx + ry * ry
@@ -374,7 +369,7 @@ def rescale(rx, ry):
     return rx, ry, 0
 
 
-@njit(cache=True, inline="always")
+@jit_inline
 def log_length(rx, ry, k):
     """ln|R_true| for R_true = (rx, ry) 2^(200 k) (see :func:`rescale`)."""
     return 0.5 * np.log(rx * rx + ry * ry) + k * _LOG_STEP

@@ -62,14 +62,15 @@ from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from ._jit import jit
 from . import conventions as cv
-from .flow import FlowParams, ou_advance, ou_series_reference, ou_stationary, velocity_gradient_reference
-from .integrators import MAX_STAGES, RK4, SCHEMES, pair_step, scheme_index, tangent_step
+from .flow import (FlowParams, check_flow_params, ou_advance, ou_series_reference, ou_stationary,
+                   velocity_gradient_reference)
+from .integrators import MAX_STAGES, RK4, SCHEMES, mid_amplitudes, pair_step, scheme_index, tangent_step
 from .sampling import BLOCK, block_generator, blocks, draw_realization, for_each_block
 from .stats import mean_stderr
-from .validation import (MIN_FLOWS, check_delta0, check_choice, check_count, check_flow, check_int,
+from .validation import (MIN_FLOWS, check_delta0, check_choice, check_count, check_int,
                          check_memory, check_multiple, check_nonnegative, check_positive, check_seed, fail)
 
 __all__ = [
@@ -152,7 +153,7 @@ def trajectory(fp: FlowParams, integrator: str, n_steps: int, count_from: int = 
 # a stretch of trajectory through a stored amplitude series (numba + reference)
 # ---------------------------------------------------------------------------
 
-@njit(cache=True)
+@jit
 def tangent_series(amps, traj, state, n_first, history):
     """Tangent dynamics through the ``len(amps) - 1`` steps of ``amps`` (n+1, 4, 2).
 
@@ -180,9 +181,7 @@ def tangent_series(amps, traj, state, n_first, history):
             ry /= r
             r_before = 1.0
         if scheme == RK4:
-            for m in range(n_modes):
-                Am[m, 0] = 0.5 * (amps[i, m, 0] + amps[i + 1, m, 0])
-                Am[m, 1] = 0.5 * (amps[i, m, 1] + amps[i + 1, m, 1])
+            mid_amplitudes(amps[i], amps[i + 1], Am)
         x, y, M, _ = tangent_step(scheme, amps[i], Am, amps[i + 1], kappa, dt, x, y, U, G)
         rx, ry = M[0] * rx + M[1] * ry, M[2] * rx + M[3] * ry
         r2 = rx * rx + ry * ry
@@ -249,7 +248,7 @@ def tangent_series_reference(amps, k, dt, integrator, x0, y0, theta, count_from=
     return total, X, np.array(incr)
 
 
-@njit(cache=True)
+@jit
 def pair_series(amps, traj, state, n_first, history):
     """Two tracers through the ``len(amps) - 1`` steps of ``amps``; the renormalized pair method.
 
@@ -268,7 +267,7 @@ def pair_series(amps, traj, state, n_first, history):
     delta0, n_renorm, count_from = traj.delta0, traj.n_renorm, traj.count_from
     n_modes = amps.shape[1]
     Am = np.empty((n_modes, 2))
-    V = np.empty((MAX_STAGES, 4))
+    V = np.empty((MAX_STAGES, 2, 2))
     x, y, rx, ry = state[0], state[1], state[2], state[3]
     track_max = state.shape[0] > 4
     d_max = state[4] if track_max else 0.0
@@ -277,9 +276,7 @@ def pair_series(amps, traj, state, n_first, history):
     d_before = math.sqrt(rx * rx + ry * ry)
     for i in range(amps.shape[0] - 1):
         if scheme == RK4:
-            for m in range(n_modes):
-                Am[m, 0] = 0.5 * (amps[i, m, 0] + amps[i + 1, m, 0])
-                Am[m, 1] = 0.5 * (amps[i, m, 1] + amps[i + 1, m, 1])
+            mid_amplitudes(amps[i], amps[i + 1], Am)
         x, y, rx, ry = pair_step(scheme, amps[i], Am, amps[i + 1], kappa, dt, x, y, rx, ry, 0.0, 0.0, 0.0, 0.0, V)
         s = n_first + i + 1
         d = math.sqrt(rx * rx + ry * ry)
@@ -334,7 +331,7 @@ def pair_series_reference(amps, k, dt, integrator, x0, y0, theta, delta0, n_reno
 # long trajectories from the stationary state (numba drivers)
 # ---------------------------------------------------------------------------
 
-@njit(cache=True)
+@jit
 def _block_samples(rng, count, method, traj, out, offset):
     """``count`` consecutive realizations of a block: out[offset + i] = ln growth / counted time."""
     L, sigma, decay, noise, dt = traj.L, traj.sigma, traj.decay, traj.noise, traj.dt
@@ -378,7 +375,7 @@ def _flow(flow, dt) -> FlowParams:
         flow = FlowParams()
     if not isinstance(flow, FlowParams):
         fail("flow", "must be a FlowParams", type(flow).__name__)
-    return check_flow(replace(flow, dt=check_positive("dt", dt)))
+    return check_flow_params(replace(flow, dt=check_positive("dt", dt)))
 
 
 def _finite(name, out):
@@ -477,7 +474,7 @@ def lyapunov_estimate(method: str = "tangent", time: float | None = None, sample
 # finite-time exponents over T_max (the episodes of the control problem)
 # ---------------------------------------------------------------------------
 
-@njit(cache=True)
+@jit
 def _block_ftle(rng, count, traj, horizons, out, offset):
     """FTLE at the steps ``horizons`` (H,) of ``count`` realizations: out[offset + i, h]."""
     n_steps, dt = traj.n_steps, traj.dt

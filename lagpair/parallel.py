@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from .resources import cpu_count
 
-__all__ = ["n_processes", "parallel_map"]
+__all__ = ["cpu_count", "n_processes", "parallel_map"]
 
 
 def n_processes(jobs: int | None, tasks: int) -> int:

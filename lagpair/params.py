@@ -15,13 +15,12 @@ import numpy as np
 
 from . import conventions as cv
 from .actions import AGENT_DIRECTIONS, RELATIVE, SWIMMERS
-from .flow import FlowParams
+from .flow import FlowParams, check_flow_params
 from .integrators import SCHEMES, scheme_index
 from .linear import map_unit
-from .validation import (MAX_RATE_DT, check_choice, check_delta0, check_flow, check_nonnegative, check_scale,
-                         fail)
+from .validation import MAX_RATE_DT, check_choice, check_delta0, check_nonnegative, check_scale, fail
 
-__all__ = ["ControlParams", "Model"]
+__all__ = ["ControlParams", "Model", "check_params"]
 
 
 class Model(NamedTuple):
@@ -67,7 +66,7 @@ class ControlParams:
     one of ``integrators.SCHEMES``); flow : the :class:`~lagpair.flow.FlowParams`.
     """
 
-    tau: float = 0.3
+    tau: float = cv.TAU
     f: float = cv.F_SWIM
     c: float = cv.C_STATE
     T_max: float = cv.T_MAX
@@ -78,7 +77,7 @@ class ControlParams:
     flow: FlowParams = field(default_factory=FlowParams)
 
     def __post_init__(self):
-        check_flow(self.flow)
+        check_flow_params(self.flow)
         dt, L = self.flow.dt, self.flow.L
         object.__setattr__(self, "f", check_nonnegative("f", self.f))
         if self.f * dt > MAX_RATE_DT:  # the bound's reason: validation.MAX_RATE_DT
@@ -122,3 +121,13 @@ class ControlParams:
     def model(self) -> Model:
         """The kernel bundle of these parameters (built once per ControlParams)."""
         return self._model
+
+
+def check_params(params) -> ControlParams:
+    """``params`` if it is a :class:`ControlParams`, the paper's values if None; else ValueError."""
+    if params is None:
+        return ControlParams()
+    if not isinstance(params, ControlParams):
+        fail("params", "must be a ControlParams", type(params).__name__)
+    return params
+

@@ -16,12 +16,12 @@ from __future__ import annotations
 import numpy as np
 
 from .evaluation import evaluate_taus
-from .params import ControlParams
+from .params import ControlParams, check_params
 from .parallel import n_processes, parallel_map
 from .policies import all_heuristics, check_policies
 from .sampling import BLOCK, STREAMS
 from .stats import CoMoments, CrossMoments
-from .validation import MIN_FLOWS, check_choice, check_count, check_memory, check_params, check_seed
+from .validation import MIN_FLOWS, check_choice, check_count, check_memory, check_seed
 
 __all__ = ["CHUNK", "TASK_FLOWS", "HEURISTICS", "ValidationMoments", "validate_policies", "validation_task", "validation_task_taus",
            "validation_ranges", "fold", "moments_arrays", "moments_from_arrays"]

@@ -43,18 +43,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from ._jit import jit
 from .actions import N_ACTIONS
 from .evaluation import Evaluation, evaluate, policy_episodes
 from .learning import counter_rotation
 from .linear import flow_maps
-from .params import ControlParams
+from .params import ControlParams, check_params
 from .policies import check_policies, check_policy
 from .sampling import BLOCK, STREAMS
 from .states import N_STATES
 from .stats import mean_stderr
-from .validation import check_choice, check_int, check_nonnegative, check_params, check_positive, check_seed
+from .validation import check_choice, check_int, check_nonnegative, check_positive, check_seed
 
 __all__ = [
     "Z_DEFAULT",
@@ -129,7 +129,7 @@ def flow_set(params: ControlParams | None = None, n_flows: int = 5_000, seed: in
     return FlowSet(params, seed, stream, start, as_rows(G), as_rows(Phi), as_rows(Psi), np.ascontiguousarray(theta))
 
 
-@njit(cache=True)
+@jit
 def _episodes_on_maps(model, G, Phi, Psi, theta, policies, out_lambda, out_E):
     """Every policy through every stored flow: out_*[p, v] (:func:`lagpair.evaluation.policy_episodes`)."""
     no_counts = np.zeros((0, 0, 3), dtype=np.int64)
