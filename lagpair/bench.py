@@ -65,7 +65,7 @@ from .evaluation import evaluate
 from .learning import learn, learn_reference, learn_taus
 from .params import ControlParams
 from .policies import all_heuristics, naive, passive
-from .protocol import BETAS
+from .config import BETAS, TAU_GRID
 from .resources import cpu_count
 from .sampling import BLOCK
 from .schedule import WORKERS, measure_task_overhead, project, validation_chunks
@@ -197,11 +197,9 @@ def learning_episodes(cfg, params, base=None) -> dict:
 
 
 def all_tau_learning(cfg) -> dict:
-    """Seconds per learning episode of the whole tau grid (``reproduce.TAU_GRID``, the 12 betas), timed as one
+    """Seconds per learning episode of the whole tau grid (``config.TAU_GRID``, the 12 betas), timed as one
     group: "grid_one_pass", every tau on one flow pass (:func:`lagpair.learning.learn_taus`, what a
     reproduction's learning task does) and "grid_per_tau", one :func:`lagpair.learning.learn` per tau."""
-    from .reproduce import TAU_GRID
-
     betas = list(BETAS)
     grid = [ControlParams(tau=t) for t in TAU_GRID]
     fns = {"grid_one_pass": lambda n: learn_taus(betas, grid, episodes=n),
@@ -303,7 +301,7 @@ def cluster_schedule(lt: dict, vt: dict, n_tasks: int = 200, workers=WORKERS) ->
     last of the selection and of the test flows shorter), each every tau's P = 1281 policies (upper
     bound), all waiting for every learning task.  A task's
     time is the flow's share of a measured episode (or validation flow), paid once, plus the rest
-    scaled by the decisions of every tau of ``reproduce.TAU_GRID`` against those of tau = 0.3:
+    scaled by the decisions of every tau of ``config.TAU_GRID`` against those of tau = 0.3:
 
     .. math::  t_{\rm learn} = E\,[t_f + (t_{\rm ep} - t_f)\, r], \quad
                t_{\rm val} = F\,[t_g + (t_{\rm val}(P) - t_g)\, r], \quad
@@ -314,7 +312,6 @@ def cluster_schedule(lt: dict, vt: dict, n_tasks: int = 200, workers=WORKERS) ->
     shipping policies and results.  Also given: the largest chunk (a multiple of ``scoring.CHUNK``)
     at which 100 workers reach an efficiency of 0.8 (else ``scoring.CHUNK``, with ``"reaches_0.8"`` false).
     """
-    from .reproduce import TAU_GRID
     from .scoring import CHUNK, TASK_FLOWS
 
     K, E, V = PAPER_PROTOCOL["runs"], PAPER_PROTOCOL["episodes"], PAPER_PROTOCOL["validate"]

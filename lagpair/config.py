@@ -32,13 +32,17 @@ from .validation import (MAX_JOBS, MAX_Q0, MIN_FLOWS, SCHEDULE_EXPONENT_RANGE, c
 if TYPE_CHECKING:
     from .params import ControlParams
 
-__all__ = ["BETAS", "CONFIG_VERSION", "StudyConfig", "SCALES", "SCALE_CHANGES", "LyapunovOptions", "HeuristicsOptions",
+__all__ = ["BETAS", "TAU_GRID", "HEURISTIC_TAUS", "CONFIG_VERSION", "StudyConfig", "SCALES", "SCALE_CHANGES", "LyapunovOptions", "HeuristicsOptions",
            "EvaluateOptions", "LearnOptions", "StudyOptions", "ReproduceOptions", "TaskOptions", "BenchOptions",
            "OutputOptions"]
 
 #: The beta grid: dense between 0.2 and 0.6, around beta_c = f / lambda = 0.5 and where,
 #: at tau = 0.3, the best heuristic turns passive (between 0.3 and 0.5).
 BETAS = (0.0, 0.1, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.6, 0.8, 1.0)
+#: Decision times of the MORL grid: from near dt (0.01) to beyond 1/lambda (1/1.4 = 0.71).
+TAU_GRID = (0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 2.0)
+#: Decision times of the heuristics file: chapter 4's explorer grid (it holds Fig. 7's 0.01, 0.1, 0.3, 0.5, 1) and 2.
+HEURISTIC_TAUS = (0.01, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 2.0)
 #: Version of the layout written by :meth:`StudyConfig.to_dict`.
 CONFIG_VERSION = 1
 

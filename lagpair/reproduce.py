@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .config import SCALES, StudyConfig
+from .config import HEURISTIC_TAUS, SCALES, TAU_GRID, StudyConfig
 from .fileio import atomic_write, check_output_path, write_npz
 from .protocol import FLOWS, Study, provenance, run_studies
 from .scoring import HEURISTICS
@@ -35,10 +35,6 @@ from .validation import check_choice, fail
 
 __all__ = ["TAU_GRID", "HEURISTIC_TAUS", "HeuristicMoments", "study_path", "reproduce"]
 
-#: Decision times of the MORL grid: from near dt (0.01) to beyond 1/lambda (1/1.4 = 0.71).
-TAU_GRID = (0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 2.0)
-#: Decision times of the heuristics file: chapter 4's explorer grid (it holds Fig. 7's 0.01, 0.1, 0.3, 0.5, 1) and 2.
-HEURISTIC_TAUS = (0.01, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 2.0)
 #: Layout version of heuristics.npz.
 HEURISTICS_FORMAT = 1
 

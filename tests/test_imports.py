@@ -95,8 +95,11 @@ def test_no_import_circle_in_the_package():
 
 
 def test_validation_is_at_the_ground():
-    # the validation layer takes plain values and imports no module of the package
-    assert import_graph()["lagpair.validation"] == set()
+    # the validation layer takes plain values and imports no module of the package but the machine's resources
+    # (its memory guard), which import none either
+    graph = import_graph()
+    assert graph["lagpair.validation"] <= {"lagpair.resources"}
+    assert graph["lagpair.resources"] == set()
 
 
 def test_the_package_init_imports_only_the_numba_cache_fallback():
