@@ -17,8 +17,10 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import io
 import json
 import math
+import os
 import re
 import signal
 import sys
@@ -351,6 +353,8 @@ def main(argv=None) -> int:
     parser = build_parser()
     args = None
     previous = signal.signal(signal.SIGTERM, _on_signal)
+    if hasattr(signal, "SIGXFSZ"):  # a file-size limit: the write fails (EFBIG, one line) instead of a core dump
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     try:
         args = parser.parse_args(argv)
         out, text = args.run(args)
@@ -369,9 +373,22 @@ def main(argv=None) -> int:
         signal.signal(signal.SIGTERM, previous)
     try:
         print(printed)
+        sys.stdout.flush()
     except BrokenPipeError:  # e.g. piped into `head`: not an error of ours
         sys.stderr.close()
+    except OSError as err:  # e.g. > /dev/full: one line, and nothing more at exit
+        _discard_stdout()
+        return _error(f"output: must be writable (standard output refused it: {err.strerror or err}), got "
+                      f"{len(printed) + 1} bytes")
     return 0
+
+
+def _discard_stdout() -> None:
+    """Point standard output at /dev/null, so that the interpreter's flush at exit does not fail a second time."""
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError, io.UnsupportedOperation):
+        pass
 
 
 def _error(message: str) -> int:

@@ -41,9 +41,8 @@ def check_policy(policy, name: str = "policy") -> np.ndarray:
     if arr.shape != (N_STATES,):
         fail(name, f"must be a table of {N_STATES} actions (one per state)", f"shape {arr.shape}")
     if not np.issubdtype(arr.dtype, np.integer):
-        if np.issubdtype(arr.dtype, np.floating) and np.all(np.isfinite(arr)) and np.all(arr == np.round(arr)):
-            arr = arr.astype(np.int64)
-        else:
+        # whole floats pass (1.0 from a JSON file); they are cast only once in range (2**63 would not cast)
+        if not (np.issubdtype(arr.dtype, np.floating) and np.all(np.isfinite(arr)) and np.all(arr == np.round(arr))):
             fail(name, f"must hold integer action indices in [0, {N_ACTIONS - 1}]", f"dtype {arr.dtype}")
     bad = (arr < 0) | (arr >= N_ACTIONS)
     if bad.any():
@@ -105,15 +104,12 @@ PASSIVE_ROW = int(np.flatnonzero(np.all(heuristic_codes() == np.asarray(PASSIVE_
 
 def load_policy(path) -> np.ndarray:
     """Read a policy from a JSON file: a list of 16 ints, or an object with a "policy" list."""
+    from .fileio import read_json
+
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"policy file {str(path)!r} does not exist")
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as err:
-        raise ValueError(f"policy file {str(path)!r} is not valid JSON: {err.msg}") from None
-    except (UnicodeDecodeError, OSError) as err:
-        raise ValueError(f"policy file {str(path)!r} cannot be read as JSON text ({type(err).__name__})") from None
+    data = read_json(path, "policy file")  # bounded: size, nesting, finite numbers
     if isinstance(data, dict):
         if "policy" not in data:
             raise ValueError(f"policy file {str(path)!r} must hold a list of 16 ints or an object with key 'policy'")

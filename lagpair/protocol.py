@@ -29,8 +29,6 @@ from __future__ import annotations
 import hashlib
 import json
 import time
-import zipfile
-import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -38,7 +36,7 @@ import numpy as np
 
 from . import __version__
 from .config import BETAS, SCALES, StudyConfig
-from .fileio import atomic_write, check_output_path, write_npz
+from .fileio import BadFile, atomic_write, check_output_path, read_npz, write_npz
 from .learning import episode_bytes, learn, run_fixed_bytes, run_seed
 from .params import ControlParams
 from .parallel import n_processes
@@ -363,49 +361,32 @@ class Study:
     @classmethod
     def load(cls, path) -> "Study":
         """Read a study written by :meth:`save`, checked: one ValueError naming the file and what is wrong
-        (not a study file, truncated, corrupt, hand-edited, non-finite), never unpickling."""
+        (not a study file, truncated, corrupt, hand-edited, non-finite), never unpickling; every array's
+        name, dtype and shape is checked from its header before any is decompressed
+        (:func:`lagpair.fileio.read_npz`)."""
         path = Path(path)
         if not path.is_file():
             raise ValueError(f"study file {str(path)!r}: does not exist (or is not a file)")
+        meta, arrays = _read_npz(path)
         try:
-            meta, arrays = _read_npz(path)
             return _study_from(meta, arrays)
         except _BadFile as err:
             raise ValueError(f"study file {str(path)!r}: {err}") from None
 
 
-class _BadFile(Exception):
+class _BadFile(BadFile):
     pass
 
 
 def _read_npz(path):
-    """The meta (dict) and the arrays of a study file; _BadFile on anything but a readable .npz of arrays."""
-    try:
-        data = np.load(path, allow_pickle=False)
-        if not isinstance(data, np.lib.npyio.NpzFile):
-            raise _BadFile("is a single .npy array, not a study (.npz)")
-        with data:
-            if "meta" not in data.files:
-                raise _BadFile("has no 'meta' entry: not a study written by lagpair")
-            meta = data["meta"]
-            arrays = {k: data[k] for k in data.files if k != "meta"}
-    except _BadFile:
-        raise
-    except (OSError, EOFError, ValueError, KeyError, TypeError, zipfile.BadZipFile, zlib.error, RuntimeError) as err:
-        raise _BadFile(f"cannot be read as a .npz archive (truncated, corrupt or another format: "
-                       f"{type(err).__name__}: {' '.join(str(err).split())[:120]})") from None
-    bad = sorted(k for k, v in arrays.items() if not isinstance(v, np.ndarray))
-    if bad:
-        raise _BadFile(f"entries {bad} are not arrays")
-    if not isinstance(meta, np.ndarray) or meta.shape != () or meta.dtype.kind != "U":
-        raise _BadFile("its 'meta' entry is not a JSON text")
-    try:
-        meta = json.loads(str(meta))
-    except json.JSONDecodeError as err:
-        raise _BadFile(f"its 'meta' entry is not valid JSON ({err.msg})") from None
-    if not isinstance(meta, dict):
-        raise _BadFile("its 'meta' entry is not a JSON object")
-    return meta, arrays
+    """The meta (dict) and the arrays of a study file, the arrays checked against the shapes its meta implies
+    before any is decompressed; one ValueError naming the file on anything but a study's .npz of arrays."""
+    def schema(meta):
+        config, curve_bin, _, _ = _study_meta(meta)
+        return _expected_arrays(config.seeds, len(config.betas), config.episodes // curve_bin)
+
+    arrays = read_npz(path, schema, what="study file")
+    return arrays.pop("meta"), arrays
 
 
 def _expected_arrays(K, B, bins):
@@ -423,14 +404,15 @@ def _expected_arrays(K, B, bins):
     return out
 
 
-def _study_from(meta, arrays) -> "Study":
+def _study_meta(meta: dict):
+    """(config, curve_bin, {flows: n}, {"timings", "provenance"}) of a study file's meta, checked (_BadFile)."""
     if meta.get("format") != STUDY_FORMAT:
         raise _BadFile(f"has format {meta.get('format')!r}, expected {STUDY_FORMAT} (written by another "
                        "version of lagpair: run `python -m lagpair study` again)")
     try:
         config = StudyConfig.from_dict(meta.get("config"))
-    except ValueError as err:
-        raise _BadFile(f"its configuration is invalid ({err})") from None
+    except (ValueError, TypeError) as err:
+        raise _BadFile(f"its configuration is invalid ({' '.join(str(err).split())[:160]})") from None
     curve_bin = meta.get("curve_bin")
     if isinstance(curve_bin, bool) or not isinstance(curve_bin, int) or not 1 <= curve_bin <= config.episodes:
         raise _BadFile(f"its curve_bin must be an integer in [1, {config.episodes}], got {curve_bin!r}")
@@ -438,31 +420,39 @@ def _study_from(meta, arrays) -> "Study":
     for name in ("timings", "provenance"):
         extra[name] = meta.get(name, {})
         if not isinstance(extra[name], dict):
-            raise _BadFile(f"its {name} must be a JSON object, got {extra[name]!r}")
+            raise _BadFile(f"its {name} must be a JSON object, got {str(extra[name])[:40]}")
     n = {}
     for flows in FLOWS:
         n[flows] = meta.get(f"n_{flows}")
         if isinstance(n[flows], bool) or not isinstance(n[flows], int) or n[flows] != config.validate:
             raise _BadFile(f"its n_{flows} must equal validate = {config.validate}, got {n[flows]!r}")
-    K, B = config.seeds, len(config.betas)
-    expected = _expected_arrays(K, B, config.episodes // curve_bin)
+    return config, curve_bin, n, extra
+
+
+def _study_from(meta, arrays) -> "Study":
+    """The Study of a file's meta and arrays (names, shapes and dtypes already checked by :func:`_read_npz`):
+    the values checked (finite, in range); _BadFile naming what is wrong."""
+    config, curve_bin, n, extra = _study_meta(meta)
+    expected = _expected_arrays(config.seeds, len(config.betas), config.episodes // curve_bin)
     if set(arrays) != set(expected):
         missing, unexpected = sorted(set(expected) - set(arrays)), sorted(set(arrays) - set(expected))
         raise _BadFile(f"has the wrong arrays (missing {missing}, unexpected {unexpected})")
     for name, (shape, kind) in expected.items():
         arr = arrays[name]
         if arr.shape != shape or arr.dtype.kind != kind:
-            raise _BadFile(f"array {name!r} must have shape {shape} and dtype kind {kind!r} (the configuration "
-                           f"says K = {K}, B = {B}), got shape {arr.shape}, dtype {arr.dtype}")
+            raise _BadFile(f"array {name!r} must have shape {shape} and dtype kind {kind!r}, got shape "
+                           f"{arr.shape}, dtype {arr.dtype}")
         if kind == "f" and not np.isfinite(arr).all():
             raise _BadFile(f"array {name!r} holds {int(np.size(arr) - np.isfinite(arr).sum())} non-finite values")
-    _check_ranges(arrays, K)
+    _check_ranges(arrays, config.seeds)
     validated = {flows: Validated(flows=flows, n=n[flows], **{k: arrays.pop(f"{flows}_{k}") for k in Validated.ARRAYS})
                  for flows in FLOWS}
     return Study(config=config, curve_bin=curve_bin, **validated, **arrays, **extra)
 
 
 def _check_ranges(arrays, K):
+    """Refuse (_BadFile) actions outside 0..14, best runs outside 0..K-1, negative standard errors or
+    co-moments with a negative variance."""
     if ((arrays["policies"] < 0) | (arrays["policies"] > 14)).any():
         raise _BadFile("array 'policies' holds actions outside 0..14")
     if ((arrays["best_run"] < 0) | (arrays["best_run"] >= K)).any():
@@ -471,6 +461,8 @@ def _check_ranges(arrays, K):
         for name in ("stderr", "R_tot_stderr", "heuristic_stderr", "minus_heuristics_stderr"):
             if (arrays[f"{flows}_{name}"] < 0).any():
                 raise _BadFile(f"array {flows + '_' + name!r} holds negative standard errors")
+        if (np.diagonal(arrays[f"{flows}_heuristic_M2"], axis1=-2, axis2=-1) < 0).any():
+            raise _BadFile(f"array {flows + '_heuristic_M2'!r} holds negative sums of squares (its diagonal)")
 
 
 def check_study_memory(config: StudyConfig) -> None:

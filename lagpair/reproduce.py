@@ -25,7 +25,7 @@ import numpy as np
 
 from . import __version__
 from .config import SCALES, StudyConfig
-from .fileio import atomic_write, check_output_path, write_npz
+from .fileio import BadFile, atomic_write, check_output_path, check_values, read_npz, write_npz
 from .protocol import FLOWS, Study, provenance, run_study
 from .scoring import HEURISTICS, fold, moments_arrays, moments_from_arrays, validation_ranges, validation_task
 from .stats import CoMoments
@@ -81,24 +81,39 @@ class HeuristicMoments:
 
     @classmethod
     def load(cls, path) -> "HeuristicMoments":
+        """Read a heuristics file written by :meth:`save`, checked: the arrays' names, dtypes and shapes from
+        their headers before any is decompressed (:func:`lagpair.fileio.read_npz`), then the values (finite,
+        M2 >= 0 on its diagonal, the count n that of the configuration); one ValueError naming the file."""
         path = Path(path)
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                meta = json.loads(str(data["meta"]))
-                arrays = {k: data[k] for k in data.files if k != "meta"}
+        H, found = len(HEURISTICS), {}
+
+        def schema(meta):
             if meta.get("format") != HEURISTICS_FORMAT:
-                raise ValueError(f"format {meta.get('format')!r}, expected {HEURISTICS_FORMAT}")
-            taus = arrays["taus"]
-            T, H = taus.size, len(HEURISTICS)
-            for flows in FLOWS:
-                if arrays[f"{flows}_mean"].shape != (T, H, 2) or arrays[f"{flows}_M2"].shape != (T, H, 2, 2):
-                    raise ValueError(f"arrays of {flows} have the wrong shapes")
-            return cls(StudyConfig.from_dict(meta["config"]), taus, int(meta["n"]),
-                       {f: arrays[f"{f}_mean"] for f in FLOWS}, {f: arrays[f"{f}_M2"] for f in FLOWS},
-                       meta.get("provenance", {}))
-        except (OSError, KeyError, ValueError, TypeError) as err:
-            raise ValueError(f"heuristics file {str(path)!r}: cannot be read ({' '.join(str(err).split())[:120]})") \
-                from None
+                raise BadFile(f"has format {meta.get('format')!r}, expected {HEURISTICS_FORMAT}")
+            try:
+                found["config"] = StudyConfig.from_dict(meta.get("config"))
+            except (ValueError, TypeError) as err:
+                raise BadFile(f"its configuration is invalid ({' '.join(str(err).split())[:160]})") from None
+            n = meta.get("n")
+            if isinstance(n, bool) or not isinstance(n, int) or n < 1 or n != found["config"].validate:
+                raise BadFile(f"its count n must equal validate = {found['config'].validate}, got {n!r}")
+            if not isinstance(meta.get("provenance", {}), dict):
+                raise BadFile("its provenance must be a JSON object")
+            return {"taus": ((None,), "f"), **{f"{f}_mean": ((None, H, 2), "f") for f in FLOWS},
+                    **{f"{f}_M2": ((None, H, 2, 2), "f") for f in FLOWS}}
+
+        arrays = read_npz(path, schema, what="heuristics file")
+        meta = arrays.pop("meta")
+        try:
+            T = arrays["taus"].size
+            if T < 1 or (arrays["taus"] <= 0).any() or any(a.shape[0] != T for a in arrays.values()):
+                raise BadFile(f"must hold positive taus and one row per tau in every array, got shapes "
+                              f"{ {k: a.shape for k, a in arrays.items()} }")
+            check_values(arrays, sums_of_squares=[f"{f}_M2" for f in FLOWS])
+        except BadFile as err:
+            raise ValueError(f"heuristics file {str(path)!r}: {err}") from None
+        return cls(found["config"], arrays["taus"], meta["n"], {f: arrays[f"{f}_mean"] for f in FLOWS},
+                   {f: arrays[f"{f}_M2"] for f in FLOWS}, meta.get("provenance", {}))
 
 
 def _heuristics_record(config: StudyConfig, taus) -> dict:

@@ -264,9 +264,13 @@ def memory_limit() -> int:
     env = os.environ.get("LAGPAIR_MEMORY_LIMIT")
     if env:
         try:
-            return max(1, int(float(env)))
+            limit = float(env)
         except ValueError:
-            fail("LAGPAIR_MEMORY_LIMIT", "must be a number of bytes", env)
+            limit = math.nan
+        if not (math.isfinite(limit) and limit >= 1):
+            fail("LAGPAIR_MEMORY_LIMIT", "must be a positive number of bytes (e.g. 4e9), at least 1 "
+                                         "(unset it for the default)", env)
+        return int(limit)
     phys = physical_memory()
     return int(MEMORY_FRACTION * phys) if phys else 8 * 2**30
 
