@@ -53,6 +53,7 @@ def check_output_path(name: str, path, suffix: str) -> Path:
     path = Path(path)
     if path.suffix != suffix:
         fail(name, f"must be a file path ending in {suffix} (nothing is appended)", str(path))
+    _check_name_lengths(name, path)
     if path.is_dir():
         fail(name, f"must be a file path ending in {suffix}, not a folder", str(path))
     if path.exists() and not path.is_file():
@@ -62,7 +63,6 @@ def check_output_path(name: str, path, suffix: str) -> Path:
         parent = parent.parent
     if not parent.is_dir():
         fail(name, f"must be in a folder, but {str(parent)!r} is a file", str(path))
-    _check_name_lengths(name, path, parent)
     try:
         with tempfile.TemporaryFile(dir=parent):
             pass
@@ -82,6 +82,9 @@ def atomic_write(path, write) -> Path:
     removes it only once this process is gone.
     """
     path = Path(path)
+    if os.path.lexists(path) and not path.is_file():  # never rename over a device, a FIFO or a folder
+        raise WriteError(errno.EEXIST, f"file {str(path)!r}: cannot be written (it is not a regular file): "
+                                       "write to another path")
     tmp = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -157,18 +160,25 @@ def is_stale_temporary(name: str) -> bool:
     return False
 
 
-def _check_name_lengths(name: str, path: Path, parent: Path) -> None:
+def _name_limits(path: Path) -> tuple:
+    """(NAME_MAX, PATH_MAX) of the file system of the nearest existing folder above ``path``."""
+    for folder in path.parents:
+        try:
+            return int(os.pathconf(folder, "PC_NAME_MAX")), int(os.pathconf(folder, "PC_PATH_MAX"))
+        except (OSError, ValueError):
+            continue
+    return 255, 4096
+
+
+def _check_name_lengths(name: str, path: Path) -> None:
     """Refuse a path the system would refuse for its length (before any computation, not at the write)."""
-    try:
-        name_max = int(os.pathconf(parent, "PC_NAME_MAX"))
-        path_max = int(os.pathconf(parent, "PC_PATH_MAX"))
-    except (OSError, ValueError):
-        name_max, path_max = 255, 4096
-    for part in path.absolute().parts:
+    path = path.absolute()
+    name_max, path_max = _name_limits(path)
+    for part in path.parts:
         if len(os.fsencode(part)) > name_max:
             fail(name, f"must have file and folder names of at most {name_max} bytes (one has "
                        f"{len(os.fsencode(part))})", str(path))
-    if len(os.fsencode(str(path.absolute()))) >= path_max:
+    if len(os.fsencode(str(path))) >= path_max:
         fail(name, f"must be a path of fewer than {path_max} bytes", str(path))
 
 
