@@ -1,9 +1,13 @@
 """Studies as tasks (lagpair.tasks): the same bits serially, on processes and on a Dask cluster; resumable after
 SIGKILL; bad folders, caches and schedulers refused with one line before any computation."""
+import json
 import os
+import shutil
 import signal
+import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -195,3 +199,284 @@ def test_an_opened_store_of_another_configuration_is_refused(tmp_path):
     with pytest.raises(ValueError, match=r"^cache: holds the tasks of another configuration \(it differs in "
                                          r"episodes: 20 instead of 30\)"):
         run_study(config.replace(episodes=30), cache=store)
+
+
+# -- issue 18: task files know their study, the cache knows its code, nothing hangs, two processes share ---------
+def _store(folder, seed=1):
+    return TaskStore(folder, {"seed": seed, "episodes": 5}).open()
+
+
+def test_a_task_file_of_another_study_is_refused_by_name(tmp_path):
+    a, b = _store(tmp_path / "a", seed=1), _store(tmp_path / "b", seed=2)
+    a.save("learn-0000", {"x": np.arange(3.0)})
+    assert np.array_equal(_store(tmp_path / "a")["learn-0000"]["x"], np.arange(3.0))
+    # copied from another seed's cache, same key
+    (b.tasks / "learn-0000.npz").write_bytes(a.path("learn-0000").read_bytes())
+    with pytest.raises(ValueError, match=r"^cache: holds a task file of another study: learn-0000.npz records the "
+                                         r"key 'learn-0000' and the configuration digest \w{16}, this folder's is "):
+        _store(tmp_path / "b", seed=2)
+    # renamed within its own cache: the key it records is not its name
+    (a.tasks / "learn-0001.npz").write_bytes(a.path("learn-0000").read_bytes())
+    with pytest.raises(ValueError, match=r"learn-0001.npz records the key 'learn-0000'"):
+        _store(tmp_path / "a")
+
+
+def test_a_cache_of_other_code_is_refused_naming_both_digests(tmp_path):
+    from lagpair.codeid import code_digest
+
+    _store(tmp_path / "c")
+    meta = tmp_path / "c" / "config.json"
+    record = json.loads(meta.read_text())
+    assert record["code"]["digest"] == code_digest() and record["format"] == 2
+    record["code"]["digest"] = "f" * 64
+    meta.write_text(json.dumps(record))
+    with pytest.raises(ValueError, match=rf"^cache: holds tasks computed by other code \(lagpair '.*', code digest "
+                                         rf"ffffffffffffffff; this is lagpair '.*', code digest {code_digest()[:16]}\): "
+                                         r"delete the folder or pass another --cache to start a fresh cache"):
+        _store(tmp_path / "c")
+    record["code"] = {"digest": code_digest(), "commit": "another commit"}  # the same code in other words
+    meta.write_text(json.dumps(record))
+    _store(tmp_path / "c")
+
+
+def test_code_digest_reads_every_source_file(tmp_path):
+    from lagpair import codeid
+
+    root = tmp_path / "pkg"
+    shutil.copytree(codeid.PACKAGE, root, ignore=shutil.ignore_patterns("__pycache__"))
+    before = codeid.code_digest(root)
+    assert before == codeid.code_digest(codeid.PACKAGE)
+    for name in ("tasks.py", "widgets/static.js"):
+        edited = tmp_path / f"edit-{name.replace('/', '-')}"
+        shutil.copytree(root, edited)
+        with open(edited / name, "ab") as f:
+            f.write(b"\n")
+        assert codeid.code_digest(edited) != before, name
+    (root / "notes.txt").write_text("not code")
+    assert codeid.code_digest(root) == before
+
+
+def _special(path, kind):
+    if kind == "fifo":
+        os.mkfifo(path)
+    elif kind == "socket":
+        sock = socket.socket(socket.AF_UNIX)
+        sock.bind(str(path))
+        return sock
+    elif kind == "folder":
+        path.mkdir()
+    elif kind == "symlink loop":
+        path.symlink_to(path)
+    elif kind == "dangling symlink":
+        path.symlink_to(path.parent / "nowhere")
+    elif kind == "symlink to a file":
+        (path.parent.parent / "elsewhere.npz").write_bytes(b"")
+        path.symlink_to(path.parent.parent / "elsewhere.npz")
+
+
+def _opens_within(folder, seconds=10):
+    """The error of opening the store at ``folder``, run in a thread that must end within ``seconds``."""
+    out = []
+
+    def target():
+        try:
+            _store(folder)
+        except ValueError as err:
+            out.append(str(err))
+
+    thread = threading.Thread(target=target, daemon=True)
+    thread.start()
+    thread.join(seconds)
+    assert not thread.is_alive(), "opening the cache hangs"
+    return out[0] if out else None
+
+
+@pytest.mark.parametrize("kind", ["fifo", "socket", "folder", "symlink loop", "dangling symlink",
+                                  "symlink to a file"])
+def test_an_entry_of_tasks_that_is_not_a_regular_file_is_refused_by_name(tmp_path, kind):
+    _store(tmp_path / "c")
+    _special(tmp_path / "c" / "tasks" / "learn-0000.npz", kind)
+    message = _opens_within(tmp_path / "c")
+    assert message and message.startswith("cache: holds tasks/learn-0000.npz, a ") and "\n" not in message, message
+
+
+@pytest.mark.parametrize("kind", ["fifo", "folder", "symlink loop"])
+def test_a_config_json_that_is_not_a_regular_file_is_refused(tmp_path, kind):
+    (tmp_path / "c").mkdir()
+    _special(tmp_path / "c" / "config.json", kind)
+    message = _opens_within(tmp_path / "c")
+    assert message and message.startswith("cache: must hold config.json as a regular file, not a "), message
+
+
+def test_a_tasks_entry_that_is_a_file_and_deep_config_json(tmp_path):
+    _store(tmp_path / "c")
+    shutil.rmtree(tmp_path / "c" / "tasks")
+    (tmp_path / "c" / "tasks").write_text("x")
+    with pytest.raises(ValueError, match=r"^cache: must hold a folder 'tasks', not a file"):
+        _store(tmp_path / "c")
+    (tmp_path / "d").mkdir()
+    (tmp_path / "d" / "config.json").write_text("[" * 100_000 + "]" * 100_000)
+    with pytest.raises(ValueError, match=r"^cache: must hold a readable config.json \(nests JSON 100000 levels"):
+        _store(tmp_path / "d")
+
+
+def test_a_read_only_cache_with_missing_tasks_is_refused_before_computing(tmp_path, monkeypatch):
+    from lagpair import tasks
+
+    store = _store(tmp_path / "c")
+    store.save("a", {"x": np.zeros(1)})
+    monkeypatch.setattr(tasks, "_can_write", lambda folder: False)  # as a read-only folder answers (root writes)
+    store = _store(tmp_path / "c")
+    tasks.run_tasks(lambda: pytest.fail("computed"), {"a": ()}, store)  # complete: read from a read-only copy
+    with pytest.raises(ValueError, match=r"^cache: is read-only and lacks 1 of its 2 tasks \(b, ...\)"):
+        tasks.run_tasks(lambda: pytest.fail("computed before the check"), {"a": (), "b": ()}, store)
+
+
+def _writer_code(folder, hold):
+    return f"""
+import sys, time
+from pathlib import Path
+from lagpair.fileio import atomic_write
+def slow(f):
+    f.write(b"partial")
+    print("writing", flush=True)
+    while not Path({str(hold)!r}).exists():
+        time.sleep(0.02)
+atomic_write(Path({str(folder)!r}) / "x.bin", slow)
+print("done", flush=True)
+"""
+
+
+def test_opening_a_cache_keeps_the_temporaries_of_live_processes(tmp_path):
+    """Two processes on one folder: while one is writing, the other opens the cache; the first's temporary is
+    kept and its write completes; a temporary of a process that is gone is removed, one of another host kept."""
+    from lagpair.fileio import _temporary_prefix
+
+    store = _store(tmp_path / "c")
+    hold = tmp_path / "hold"
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    proc = subprocess.Popen([sys.executable, "-c", _writer_code(store.tasks, hold)], stdout=subprocess.PIPE,
+                            text=True, env=env)
+    try:
+        assert proc.stdout.readline().strip() == "writing"
+        live = [p.name for p in store.tasks.glob(".*.tmp")]
+        assert len(live) == 1 and f"~{proc.pid}~" in live[0]
+        gone = subprocess.Popen([sys.executable, "-c", "pass"])
+        gone.wait()
+        stale = store.tasks / (_temporary_prefix("learn-0002.npz").replace(f"~{os.getpid()}~", f"~{gone.pid}~")
+                               + "abc.tmp")
+        foreign = store.tasks / f".learn-0003.npz~{gone.pid}~another-host~abc.tmp"
+        for p in (stale, foreign):
+            p.write_bytes(b"cut")
+        _store(tmp_path / "c")
+        assert sorted(p.name for p in store.tasks.glob(".*.tmp")) == sorted([live[0], foreign.name])
+        hold.touch()
+        assert proc.stdout.readline().strip() == "done" and proc.wait(timeout=30) == 0
+    finally:
+        hold.touch()
+        proc.wait(timeout=30)
+    assert (store.tasks / "x.bin").read_bytes() == b"partial"
+
+
+@pytest.mark.slow
+def test_two_studies_on_one_cache_share_it(tmp_path):
+    """Two `lagpair study` processes started together on one cache: both end, with the file of a lone run."""
+    ref = tmp_path / "ref.npz"
+    subprocess.run(_study_cmd(ref, tmp_path / "ref_cache"), check=True, capture_output=True, timeout=600)
+    outs = [tmp_path / f"out{i}.npz" for i in range(2)]
+    procs = [subprocess.Popen(_study_cmd(out, tmp_path / "shared"), stdout=subprocess.DEVNULL,
+                              stderr=subprocess.PIPE, text=True) for out in outs]
+    for p in procs:
+        _, err = p.communicate(timeout=600)
+        assert p.returncode == 0, err
+    assert all(out.read_bytes() == ref.read_bytes() for out in outs)
+    assert not list((tmp_path / "shared" / "tasks").glob(".*.tmp"))
+
+
+# -- Dask: bounded connections ----------------------------------------------------------------------------------
+@pytest.mark.parametrize("address", ["tcp://", "inproc://x", "http://127.0.0.1:8786", "tcp://127.0.0.1",
+                                     "tcp://127.0.0.1:99999", "127.0.0.1:8786:1", "", " tcp://a:1", 8786])
+def test_malformed_scheduler_addresses_are_refused_at_once(address):
+    from lagpair.tasks import connect
+
+    start = time.monotonic()
+    with pytest.raises(ValueError, match=r"^scheduler: must be the address of a Dask scheduler, tcp://HOST:PORT"):
+        connect(address)
+    assert time.monotonic() - start < 1
+
+
+class _Listener:
+    """A TCP server on 127.0.0.1 that accepts and then says ``reply`` (nothing if None), never Dask."""
+
+    def __init__(self, reply):
+        self.sock = socket.socket()
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.listen(8)
+        self.address = f"tcp://127.0.0.1:{self.sock.getsockname()[1]}"
+        self.reply, self.conns = reply, []
+        threading.Thread(target=self._serve, daemon=True).start()
+
+    def _serve(self):
+        while True:
+            try:
+                conn, _ = self.sock.accept()
+            except OSError:
+                return
+            self.conns.append(conn)
+            if self.reply:
+                conn.sendall(self.reply)
+
+    def close(self):
+        self.sock.close()
+        for c in self.conns:
+            c.close()
+
+
+@pytest.mark.parametrize("reply, message", [
+    (None, r"the listener there said nothing Dask-like within 1.5 s"),
+    (b"HTTP/1.1 200 OK\r\n\r\nhello" * 20, r"the listener there answered something else"),
+    ((24).to_bytes(8, "little") + b"x" * 24, r"the listener there answered something else"),
+])
+def test_a_listener_that_is_not_dask_is_refused_within_the_timeout(reply, message):
+    from lagpair.tasks import connect
+
+    listener = _Listener(reply)
+    try:
+        start = time.monotonic()
+        with pytest.raises(ValueError, match=rf"^scheduler: must be a Dask scheduler \({message}\), got "):
+            connect(listener.address, timeout=1.5)
+        assert time.monotonic() - start < 1.5 + 1.0
+    finally:
+        listener.close()
+
+
+@pytest.mark.slow
+def test_a_scheduler_without_workers_and_a_worker_of_other_code(monkeypatch):
+    from distributed import Client, LocalCluster, get_worker
+
+    from lagpair import tasks
+
+    with LocalCluster(n_workers=0, processes=True, dashboard_address=None) as cluster:
+        start = time.monotonic()
+        with pytest.raises(ValueError, match=r"^scheduler: must have a worker \(none joined within 1 s\): start one "
+                                             r"with `dask worker tcp://"):
+            tasks.connect(cluster.scheduler_address, timeout=5, wait=1)
+        assert time.monotonic() - start < 5
+    real = tasks.worker_identity
+
+    def other_code_on_workers():
+        try:
+            get_worker()
+        except ValueError:  # in the client
+            return real()
+        return {**real(), "digest": "0" * 64}
+
+    monkeypatch.setattr(tasks, "worker_identity", other_code_on_workers)
+    with LocalCluster(n_workers=1, processes=False, dashboard_address=None) as cluster, Client(cluster) as client:
+        with pytest.raises(ValueError, match=r"^scheduler: must have workers running this code, but worker \S+ has "
+                                             r"digest 0000000000000000 instead of "):
+            tasks.run_tasks(lambda: pytest.fail("a task was sent"), {"a": ()}, {}, scheduler=client)
+        monkeypatch.setattr(tasks, "worker_identity", real)
+        store = {}
+        tasks.run_tasks(lambda: {"x": np.ones(1)}, {"a": ()}, store, scheduler=client)
+        assert np.array_equal(store["a"]["x"], np.ones(1))
