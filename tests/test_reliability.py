@@ -611,3 +611,129 @@ def test_fuzz_evaluate_and_learn_arguments(n, beta):
         _value_error_naming(err, "beta")
     else:
         assert np.isfinite(run.Q).all()
+
+
+# ---------------------------------------------------------------------------
+# issue 18: one line instead of a traceback, before computing where it can be known
+# ---------------------------------------------------------------------------
+
+MEMORY_LIMIT_TEXTS = st.one_of(
+    st.sampled_from(["-1", "0", "0.5", "abc", "1e999", "-1e999", "nan", "inf", "-inf", "1,000", "0x10", " "]),
+    st.floats(max_value=0.999).map(repr), st.floats(allow_nan=True).filter(lambda x: not x >= 1).map(repr),
+    st.text(alphabet=st.characters(blacklist_categories=("Cs",), blacklist_characters="\x00"), min_size=1,
+            max_size=6).filter(lambda t: not _positive_number(t)),
+)
+
+
+def _positive_number(text):
+    try:
+        return math.isfinite(float(text)) and float(text) >= 1
+    except ValueError:
+        return False
+
+
+@settings(max_examples=40, deadline=None)
+@given(text=MEMORY_LIMIT_TEXTS)
+def test_fuzz_memory_limit_from_the_environment(text):
+    old = os.environ.get("LAGPAIR_MEMORY_LIMIT")
+    os.environ["LAGPAIR_MEMORY_LIMIT"] = text
+    from lagpair import validation as v
+
+    try:
+        with pytest.raises(ValueError, match=r"^LAGPAIR_MEMORY_LIMIT: must be a positive number of bytes"):
+            v.memory_limit()
+    finally:
+        if old is None:
+            del os.environ["LAGPAIR_MEMORY_LIMIT"]
+        else:
+            os.environ["LAGPAIR_MEMORY_LIMIT"] = old
+
+
+@pytest.mark.parametrize("text", ["-1", "0", "abc", "1e999"])
+def test_memory_limit_on_the_command_line_names_the_variable(text, capsys, monkeypatch):
+    monkeypatch.setenv("LAGPAIR_MEMORY_LIMIT", text)
+    code, out, err = run_cli(["evaluate", "--episodes", "16"], capsys)
+    assert code == 2 and err.startswith("lagpair: error: LAGPAIR_MEMORY_LIMIT: must be a positive number") \
+        and err.count("\n") == 1, err
+
+
+def test_output_to_dev_full_is_one_line(tmp_path):
+    if not Path("/dev/full").exists():
+        pytest.skip("no /dev/full")
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run([sys.executable, "-m", "lagpair", "evaluate", "--episodes", "16", "--json"],
+                              stdout=full, stderr=subprocess.PIPE, text=True, env=ENV, timeout=120)
+    assert proc.returncode == 2 and proc.stderr.startswith("lagpair: error: output: must be writable (standard "
+                                                           "output refused it: No space left on device)")
+    assert proc.stderr.count("\n") == 1, proc.stderr
+
+
+def test_a_file_size_limit_during_a_study_is_one_line(tmp_path):
+    """``setrlimit(RLIMIT_FSIZE)`` under the command line: the first write beyond it (a task file, or the study
+    file) fails with EFBIG, answered in one line with status 2 and no temporary left."""
+    def limit():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (2000, 2000))
+
+    proc = subprocess.run([sys.executable, "-m", "lagpair", "study", "--out", str(tmp_path / "s.npz"), "--cache",
+                           str(tmp_path / "c"), "--jobs", "1", "--episodes", "20", "--seeds", "1", "--validate",
+                           "16", "--betas", "0"], capture_output=True, text=True, env=ENV, timeout=300,
+                          preexec_fn=limit)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.count("\n") == 1 and "cannot be written (File too large): raise the file-size limit" \
+        in proc.stderr, proc.stderr
+    assert not list(tmp_path.rglob("*.tmp"))
+
+
+def test_a_name_too_long_is_refused_before_computing(tmp_path, capsys, monkeypatch):
+    from lagpair import protocol
+
+    monkeypatch.setattr(protocol, "run_study", lambda *a, **k: pytest.fail("computed before the check"))
+    code, _, err = run_cli(["study", "--out", tmp_path / ("x" * 300 + ".npz"), "--episodes", "20"], capsys)
+    assert code == 2 and err.startswith("lagpair: error: --out: must have file and folder names of at most"), err
+
+
+@pytest.mark.parametrize("text, message", [
+    (json.dumps([2**63] + [0] * 15), "unknown action 9223372036854775808 in state 0"),
+    (json.dumps([2**64, -1] + [0] * 14), "must hold integer action indices"),
+    ("[" * 100_000 + "]" * 100_000, "nests JSON 100000 levels deep"),
+    ('{"policy": [NaN]}', "holds NaN"),
+])
+def test_hostile_policy_files_are_one_line_without_warnings(tmp_path, capsys, text, message):
+    import warnings
+
+    path = tmp_path / "p.json"
+    path.write_text(text)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # NumPy's RuntimeWarning would leak before the error
+        code, _, err = run_cli(["evaluate", "--policy", path, "--episodes", "16"], capsys)
+    assert code == 2 and err.startswith("lagpair: error: --policy: must be naive, passive or a JSON file") \
+        and message in err and err.count("\n") == 1, err
+
+
+@pytest.mark.parametrize("how", ["deep meta", "betas null", "huge shape claimed"])
+def test_hostile_study_files_are_one_line(good_file, how):
+    if how == "deep meta":
+        _rewrite(good_file, lambda a: a.__setitem__("meta", np.array("[" * 50_000 + "]" * 50_000)))
+    elif how == "betas null":
+        def change(arrays):
+            meta = json.loads(str(arrays["meta"]))
+            meta["config"]["betas"] = None
+            arrays["meta"] = np.array(json.dumps(meta))
+        _rewrite(good_file, change)
+    else:
+        _rewrite(good_file, _meta_edit("config", {**StudyConfig(seeds=10**8).to_dict()}))
+    with pytest.raises(ValueError) as info:
+        Study.load(good_file)
+    assert str(info.value).startswith(f"study file {str(good_file)!r}: ") and "\n" not in str(info.value)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("address", ["tcp://", "inproc://x", "http://127.0.0.1:8786"])
+def test_malformed_scheduler_on_the_command_line_is_one_line_at_once(tmp_path, address):
+    start = time.monotonic()
+    proc = subprocess.run([sys.executable, "-m", "lagpair", "study", "--out", str(tmp_path / "s.npz"),
+                           "--scheduler", address, "--episodes", "5", "--seeds", "1", "--validate", "64"],
+                          capture_output=True, text=True, env=ENV, timeout=120)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+    assert proc.stderr.startswith("lagpair: error: --scheduler: must be the address of a Dask scheduler")
+    assert time.monotonic() - start < 15  # the interpreter and numba's start, no 20 s wait
