@@ -452,7 +452,7 @@ def test_a_listener_that_is_not_dask_is_refused_within_the_timeout(reply, messag
 
 @pytest.mark.slow
 def test_a_scheduler_without_workers_and_a_worker_of_other_code(monkeypatch):
-    from distributed import Client, LocalCluster, get_worker
+    from distributed import Client, LocalCluster
 
     from lagpair import tasks
 
@@ -464,19 +464,15 @@ def test_a_scheduler_without_workers_and_a_worker_of_other_code(monkeypatch):
         assert time.monotonic() - start < 5
     real = tasks.worker_identity
 
-    def other_code_on_workers():
-        try:
-            get_worker()
-        except ValueError:  # in the client
-            return real()
-        return {**real(), "digest": "0" * 64}
+    def other_code_on_workers(dask_worker=None):  # client.run passes the worker; the client calls it bare
+        return real() if dask_worker is None else {**real(), "digest": "0" * 64}
 
     monkeypatch.setattr(tasks, "worker_identity", other_code_on_workers)
+    store = {}
     with LocalCluster(n_workers=1, processes=False, dashboard_address=None) as cluster, Client(cluster) as client:
         with pytest.raises(ValueError, match=r"^scheduler: must have workers running this code, but worker \S+ has "
                                              r"digest 0000000000000000 instead of "):
-            tasks.run_tasks(lambda: pytest.fail("a task was sent"), {"a": ()}, {}, scheduler=client)
+            tasks.run_tasks(lambda: {"x": np.ones(1)}, {"a": ()}, store, scheduler=client)
+        assert not store  # refused before any task was sent
         monkeypatch.setattr(tasks, "worker_identity", real)
-        store = {}
-        tasks.run_tasks(lambda: {"x": np.ones(1)}, {"a": ()}, store, scheduler=client)
-        assert np.array_equal(store["a"]["x"], np.ones(1))
+        tasks.check_workers(client)  # the same code passes (a whole study on a cluster: the first test above)
