@@ -203,8 +203,8 @@ def measure_task_overhead(n_tasks: int = 200) -> float:
     n = check_count("n_tasks", n_tasks)
     # the scheduler's HTTP server (metrics, health) on a free port: on its default 8787, taken by any
     # other cluster of the machine, it warns that it moved
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                      scheduler_kwargs={"dashboard_address": ":0"}, silence_logs=logging.ERROR) as cluster, \
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
+                      silence_logs=logging.ERROR) as cluster, \
             Client(cluster, set_as_default=False) as client:
         client.gather(client.map(_noop, range(-4, 0), pure=False))   # workers up, the function shipped
         t0 = time.perf_counter()

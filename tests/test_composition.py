@@ -95,7 +95,7 @@ def test_the_whole_reproduction_gives_the_same_arrays_serially_on_two_processes_
     for name, kwargs in (("serial", {"jobs": 1}), ("procs", {"jobs": 2})):
         outs[name] = reproduce("book", out=tmp_path / name, cache=tmp_path / f"c-{name}", taus=(0.3, 1.0),
                                **kwargs, **small)["files"]
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
         outs["dask"] = reproduce("book", out=tmp_path / "dask", cache=tmp_path / "c-dask", taus=(0.3, 1.0),
                                  scheduler=cluster.scheduler_address, **small)["files"]
     names = [p.rsplit("/", 1)[1] for p in outs["serial"]]

@@ -58,7 +58,8 @@ def test_hypervolumes_means_and_draws(grid):
         st.test, stderr=np.zeros_like(st.test.stderr), heuristic_stderr=np.zeros_like(st.test.heuristic_stderr)))
         for tau, st in grid.items()}
     zero = dtime.hypervolumes(exact, draws=5)
-    assert np.all(zero["heuristics_stderr"] == 0) and np.all(zero["gain_stderr"] == 0)
+    # draws with zero spread: the stderr is the std of identical hypervolumes, zero to round-off
+    assert np.allclose(zero["heuristics_stderr"], 0, atol=1e-12) and np.allclose(zero["gain_stderr"], 0, atol=1e-12)
     assert np.array_equal(dtime.hypervolumes(grid, draws=20, seed=3)["gain_stderr"],
                           dtime.hypervolumes(grid, draws=20, seed=3)["gain_stderr"])
 

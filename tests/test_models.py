@@ -145,27 +145,37 @@ def test_realization_maps_do_not_depend_on_lane_or_companions(integrator):
 
 @pytest.mark.parametrize("integrator", ["euler", "heun", "rk4"])
 def test_realization_maps_chain_the_scalar_tangent_step(integrator):
-    # the batched maps are the scalar stepper of lagpair.integrators chained, bit for bit:
-    # Phi <- M Phi, Psi <- M Psi + N over each interval, G the gradient at the start of the interval
+    # the batched maps are the scalar stepper of lagpair.integrators chained, bit for bit: over each unit of
+    # model.unit steps Phi_u <- M Phi_u, Psi_u <- M Psi_u + N from the identity, then over each interval
+    # Phi <- Phi_u Phi, Psi <- Phi_u Psi + Psi_u (linear.compose); G the gradient at the start of the interval
     p = ControlParams(tau=1.0, integrator=integrator)
     model = p.model()
+    assert model.unit == 5
     re = allocate_realizations(model, lanes=1)
     realize(block_generator(4, "validation", 0), model, re, 1)
     amps, scheme = re.amps[0], scheme_index(integrator)
     U, GS = np.empty((4, 2, 1)), np.empty((4, 4, 1))
     x, y, n = re.x0[0], re.y0[0], 0
+
+    def then(A, P, Q, B):
+        return ((A[0] * P[0] + A[1] * P[2], A[0] * P[1] + A[1] * P[3], A[2] * P[0] + A[3] * P[2],
+                 A[2] * P[1] + A[3] * P[3]),
+                (A[0] * Q[0] + A[1] * Q[2] + B[0], A[0] * Q[1] + A[1] * Q[3] + B[1],
+                 A[2] * Q[0] + A[3] * Q[2] + B[2], A[2] * Q[1] + A[3] * Q[3] + B[3]))
+
+    eye, zero = (1.0, 0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 0.0)
     for j, m in enumerate(p.steps):
-        P, Q = (1.0, 0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 0.0)
-        for i in range(m):
-            x, y, M, N = tangent_step(scheme, amps[n], 0.5 * (amps[n] + amps[n + 1]), amps[n + 1], model.kappa,
-                                      model.dt, x, y, U, GS)
-            if i == 0:
-                assert np.array_equal(GS[0, :, 0], re.G[0, j])
-            P = (M[0] * P[0] + M[1] * P[2], M[0] * P[1] + M[1] * P[3], M[2] * P[0] + M[3] * P[2],
-                 M[2] * P[1] + M[3] * P[3])
-            Q = (M[0] * Q[0] + M[1] * Q[2] + N[0], M[0] * Q[1] + M[1] * Q[3] + N[1],
-                 M[2] * Q[0] + M[3] * Q[2] + N[2], M[2] * Q[1] + M[3] * Q[3] + N[3])
-            n += 1
+        P, Q = eye, zero
+        for u in range(m // model.unit):
+            Pu, Qu = eye, zero
+            for i in range(model.unit):
+                x, y, M, N = tangent_step(scheme, amps[n], 0.5 * (amps[n] + amps[n + 1]), amps[n + 1], model.kappa,
+                                          model.dt, x, y, U, GS)
+                if u == 0 and i == 0:
+                    assert np.array_equal(GS[0, :, 0], re.G[0, j])
+                Pu, Qu = then(M, Pu, Qu, N)
+                n += 1
+            P, Q = then(Pu, P, Q, Qu)
         assert np.array_equal(re.Phi[0, j], P) and np.array_equal(re.Psi[0, j], Q), j
     assert np.array_equal(re.G[0, -1], velocity_gradient(amps[n], model.kappa, x, y)[2:])
 

@@ -456,7 +456,7 @@ def test_a_scheduler_without_workers_and_a_worker_of_other_code(monkeypatch):
 
     from lagpair import tasks
 
-    with LocalCluster(n_workers=0, processes=True, dashboard_address=None) as cluster:
+    with LocalCluster(n_workers=0, processes=True, dashboard_address=":0") as cluster:
         start = time.monotonic()
         with pytest.raises(ValueError, match=r"^scheduler: must have a worker \(none joined within 1 s\): start one "
                                              r"with `dask worker tcp://"):
@@ -469,7 +469,7 @@ def test_a_scheduler_without_workers_and_a_worker_of_other_code(monkeypatch):
 
     monkeypatch.setattr(tasks, "worker_identity", other_code_on_workers)
     store = {}
-    with LocalCluster(n_workers=1, processes=False, dashboard_address=None) as cluster, Client(cluster) as client:
+    with LocalCluster(n_workers=1, processes=False, dashboard_address=":0") as cluster, Client(cluster) as client:
         with pytest.raises(ValueError, match=r"^scheduler: must have workers running this code, but worker \S+ has "
                                              r"digest 0000000000000000 instead of "):
             tasks.run_tasks(lambda: {"x": np.ones(1)}, {"a": ()}, store, scheduler=client)
