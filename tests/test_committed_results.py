@@ -40,6 +40,14 @@ def test_a_slice_of_the_paper_study_recomputes_bit_for_bit(grid):
     assert out == {"runs": [True, True], "first_task": [True] * 4, "heuristics": True}
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("tau", [0.05, 2.0])
+def test_every_tau_of_the_one_pass_recomputes_alone_bit_for_bit(grid, tau):
+    # the files' runs learned every tau on one flow pass; tau alone gives the same bits
+    out = verify_slice(grid[tau], runs=(7,), betas=(0,))
+    assert out == {"runs": [True], "first_task": [True], "heuristics": True}
+
+
 def test_heuristics_file_saw_the_same_flows(grid):
     hm = HeuristicMoments.load(DATA / "heuristics.npz")
     assert hm.taus.tolist() == list(HEURISTIC_TAUS) and hm.n == 100_000
