@@ -21,7 +21,7 @@ import os
 
 from lagpair import bench
 from lagpair.params import ControlParams
-from lagpair.protocol import BETAS
+from lagpair.config import BETAS
 
 
 def main():

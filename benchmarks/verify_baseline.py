@@ -22,7 +22,7 @@ from lagpair.evaluation import evaluate
 from lagpair.learning import learn
 from lagpair.params import ControlParams
 from lagpair.policies import all_heuristics, naive, passive
-from lagpair.protocol import BETAS
+from lagpair.config import BETAS
 
 
 def load_baseline():

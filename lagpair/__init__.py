@@ -30,7 +30,8 @@ config      StudyConfig: the one run configuration of a MORL study (and its name
 parallel    spreading independent tasks over processes
 tasks       a study as tasks: the resumable on-disk store, local processes or a Dask cluster
 scoring     validating learned policies with the 81 heuristics on common flows (validation tasks)
-protocol    the learning protocol of Sec. 3: selection and test flows, the Study, run_study
+study       a MORL study's result held as moments (Study, Validated) and its file format
+protocol    the learning protocol of Sec. 3 as tasks: selection and test flows, run_study / run_studies
 claims      the paper's claims about the learned policies (Sec. 4.1), checked on a Study
 reproduce   every study the chapters load, in one call (``python -m lagpair reproduce``)
 decision_time  where in tau learning pays: improvement map, hypervolumes, concavity of the fronts

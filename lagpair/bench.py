@@ -5,7 +5,7 @@ r"""The speed benchmark behind ``python -m lagpair bench --json`` (issue 7, item
 One run times, on the same machine and in the same process:
 
 * **the package's current kernels**: a learning episode of the 12 betas of
-  ``protocol.BETAS`` sharing each flow (``learning.learn``, tau = 0.3), and a
+  ``config.BETAS`` sharing each flow (``learning.learn``, tau = 0.3), and a
   validation flow of the 81 heuristics + naive + passive (``evaluation.evaluate``);
 * **the frozen baseline**: the same two workloads run by
   ``benchmarks/baseline_kernels.py``, a verbatim copy of the kernels of the

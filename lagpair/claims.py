@@ -1,4 +1,4 @@
-"""The paper's claims about the learned policies (Sec. 4.1), measured on a :class:`~lagpair.protocol.Study`.
+"""The paper's claims about the learned policies (Sec. 4.1), measured on a :class:`~lagpair.study.Study`.
 
 Four claims, each with a verdict that counts a difference only beyond ``z``
 paired standard errors (common random numbers, :mod:`lagpair.scoring`), all
@@ -152,7 +152,7 @@ def heights_above_tau0_line(study, flows: str = "test"):
     The height <R_lambda> + lambda + (f/lambda_norm) <R_E>, with the intercept -lambda taken as the passive
     <R_lambda> on the same flows, is exactly <R_tot>(beta_c) of the policy minus that of passive (R_E = 0),
     so it is a paired difference on common flows, read off the study's co-moments
-    (:meth:`lagpair.protocol.Validated.best_minus_heuristics`).
+    (:meth:`lagpair.study.Validated.best_minus_heuristics`).
     """
     bc = critical_beta(study.config.f, study.config.lam_norm)
     v = study.flows(flows)
@@ -179,7 +179,7 @@ def verdict_lists(study, z: float = 3.0) -> dict:
 
 
 def selection_bias_summary(study) -> dict:
-    """The selection bias (:meth:`~lagpair.protocol.Study.selection_bias`, "paired": the best learned policy's
+    """The selection bias (:meth:`~lagpair.study.Study.selection_bias`, "paired": the best learned policy's
     margin over passive on the selection flows minus on the test flows) over the betas where the best policy
     is not passive: its mean, its largest value and beta, and the mean in units of its stderr; and the offset
     of the two sets of flows (passive's <R_tot> on the selection minus on the test flows) with its stderr."""

@@ -3,7 +3,7 @@
 Like CleanRL's ``Args`` dataclass, one frozen object is at the same time the
 set of defaults, the command line (``lagpair study`` and ``lagpair learn``
 build their options and help from its fields) and the saved record of a run:
-every results file (:meth:`lagpair.protocol.Study.save`) and every JSON output
+every results file (:meth:`lagpair.study.Study.save`) and every JSON output
 carries :meth:`StudyConfig.to_dict`, so nothing downstream falls back to the
 module constants of :mod:`lagpair.conventions`.
 

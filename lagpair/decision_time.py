@@ -36,7 +36,7 @@ REFERENCE = np.array([-1.6, -3.0])
 
 def load_grid(folder, taus) -> dict:
     """{tau: Study} of the files ``morl_tau<tau>.npz`` in ``folder`` (:func:`lagpair.reproduce.study_path`)."""
-    from .protocol import Study
+    from .study import Study
     from .reproduce import study_path
 
     grid = {}

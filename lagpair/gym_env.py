@@ -94,7 +94,7 @@ def approximate_front(params: ControlParams, folder=None) -> list[np.ndarray]:
     computed, not the front of all 15**16 tables.  The candidates are the 81
     heuristics (``heuristics.npz``, :class:`lagpair.reproduce.HeuristicMoments`)
     and, when a MORL study at this tau exists (``morl_tau<tau>.npz``,
-    :class:`lagpair.protocol.Study`: the taus of ``reproduce.TAU_GRID``), the
+    :class:`lagpair.study.Study`: the taus of ``reproduce.TAU_GRID``), the
     greedy policy of every learning run at every beta (100 runs x 12 betas at
     paper scale).  Each point is a mean over the study's **test** flows (100,000
     at paper scale; standard errors about 0.003 in R_lambda), so the front of
@@ -108,7 +108,7 @@ def approximate_front(params: ControlParams, folder=None) -> list[np.ndarray]:
     the least swimming (R_E nearest 0) to the most, a list as MO-Gymnasium's
     ``pareto_front`` returns.  Every refusal is one ValueError line.
     """
-    from .protocol import Study  # the package's loaders, imported only when a front is asked for
+    from .study import Study  # the package's loaders, imported only when a front is asked for
     from .reproduce import HeuristicMoments, study_path
 
     params = check_params(params)

@@ -45,7 +45,7 @@ class HeuristicStudy:
     level of sigma_par, in the order of :func:`lagpair.policies.heuristic_codes`;
     ``evaluation``: the per-flow rewards (an :class:`~lagpair.evaluation.Evaluation`
     of the 81 policies).  Points are objective vectors, rows (R_lambda, R_E), both
-    maximized (the order of :class:`lagpair.protocol.Study` and of the Gymnasium
+    maximized (the order of :class:`lagpair.study.Study` and of the Gymnasium
     vector reward); figures draw R_E on x and R_lambda on y.
     """
 

@@ -28,7 +28,8 @@ import numpy as np
 from . import __version__
 from .config import HEURISTIC_TAUS, SCALES, TAU_GRID, StudyConfig
 from .fileio import BadFile, atomic_write, check_output_path, check_values, read_npz, write_npz
-from .protocol import FLOWS, Study, provenance, run_studies
+from .study import FLOWS, Study
+from .protocol import provenance, run_studies
 from .scoring import HEURISTICS
 from .stats import CoMoments
 from .validation import check_choice, fail

@@ -8,7 +8,7 @@ import pytest
 from lagpair import bench
 from lagpair.params import ControlParams
 from lagpair.policies import all_heuristics, naive, passive
-from lagpair.protocol import BETAS
+from lagpair.config import BETAS
 from lagpair.reproduce import TAU_GRID
 from lagpair.scoring import TASK_FLOWS
 

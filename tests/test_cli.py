@@ -119,7 +119,7 @@ def test_study_and_config_options_bad_input(args, name):
 
 
 def test_study_writes_a_loadable_study(tmp_path):
-    from lagpair.protocol import Study
+    from lagpair.study import Study
 
     path = tmp_path / "s.npz"
     code, out, err = run("study", "--betas", "0", "0.5", "--episodes", "40", "--seeds", "1", "--validate", "64",

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from lagpair.config import StudyConfig
-from lagpair.protocol import Study, verify_slice
+from lagpair.study import Study
+from lagpair.protocol import verify_slice
 from lagpair.reproduce import HEURISTIC_TAUS, TAU_GRID, HeuristicMoments, study_path
 
 DATA = Path(__file__).resolve().parent.parent / "book" / "data" / "paper"

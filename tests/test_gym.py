@@ -347,7 +347,7 @@ import zipfile  # noqa: E402
 from lagpair.actions import action_label  # noqa: E402
 from lagpair.gym_env import PAPER_DATA, RENDER_MODES, approximate_front  # noqa: E402
 from lagpair.policies import PASSIVE_ROW  # noqa: E402
-from lagpair.protocol import Study  # noqa: E402
+from lagpair.study import Study  # noqa: E402
 from lagpair.reproduce import HeuristicMoments, study_path  # noqa: E402
 from lagpair.states import state_label  # noqa: E402
 

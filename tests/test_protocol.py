@@ -7,7 +7,8 @@ import pytest
 from lagpair.config import StudyConfig
 from lagpair.evaluation import evaluate
 from lagpair.policies import NAIVE_ROW, PASSIVE_ROW, all_heuristics, naive, passive
-from lagpair.protocol import Study, learn_study, morl_study, run_study
+from lagpair.study import Study
+from lagpair.protocol import learn_study, morl_study, run_study
 from lagpair.scoring import validate_policies
 
 SMALL = dict(tau=0.3, episodes=600, seeds=3, validate=700, seed=4)

@@ -25,7 +25,8 @@ from hypothesis import strategies as st
 from lagpair import cli, fileio
 from lagpair.config import StudyConfig
 from lagpair.params import ControlParams
-from lagpair.protocol import Study, run_study
+from lagpair.study import Study
+from lagpair.protocol import run_study
 
 REPO = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "PYTHONPATH": str(REPO)}
@@ -383,7 +384,7 @@ def test_failed_write_under_a_file_size_limit(good_file):
     code = f"""
 import resource, signal
 signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
-from lagpair.protocol import Study
+from lagpair.study import Study
 st = Study.load({str(good_file)!r})
 st.curves = st.curves.repeat(50, axis=1)  # a bigger file than the limit
 st.curve_bin = 1

@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 from lagpair.config import StudyConfig
-from lagpair.protocol import Study, run_study, verify_slice
+from lagpair.study import Study
+from lagpair.protocol import run_study, verify_slice
 from lagpair.tasks import TaskStore
 
 SMALL = StudyConfig(betas=(0.0, 0.3, 1.0), episodes=300, seeds=3, validate=3000, seed=5, jobs=1)

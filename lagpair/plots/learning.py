@@ -1,7 +1,7 @@
 """Figures of chapters 6-7: learning curves (Fig. 4), the learned front (Fig. 5), <R_tot> vs beta and policy tables (Fig. 6).
 
 Every function takes results -- a :class:`lagpair.learning.LearningRun` or a
-:class:`lagpair.protocol.Study` -- and returns a matplotlib Figure; the
+:class:`lagpair.study.Study` -- and returns a matplotlib Figure; the
 caption-like title says which scale (runs, episodes, validation flows) made it.
 """
 from __future__ import annotations
@@ -349,7 +349,7 @@ def beta_panel_figure(study, b: int, figsize=(13, 4.2)):
 
 
 def selection_bias_figure(*studies, figsize=(8, 4)):
-    """The selection bias of each study vs beta, +- 1 stderr (:meth:`lagpair.protocol.Study.selection_bias`):
+    """The selection bias of each study vs beta, +- 1 stderr (:meth:`lagpair.study.Study.selection_bias`):
     the best learned policy's margin over passive (paired, common flows) on the selection flows that chose it
     minus the same on the independent test flows; the dashed line of each colour is the offset of the two
     sets of flows (passive's <R_tot> on the selection minus on the test flows), common to every policy."""

@@ -2,14 +2,14 @@
 
 Choose beta (and tau, when studies at several tau are given): the best learned
 policy's table, its point among all learned policies and heuristics, and its
-learning curve are redrawn from the precomputed :class:`~lagpair.protocol.Study`
+learning curve are redrawn from the precomputed :class:`~lagpair.study.Study`
 objects -- no simulation happens in the widget.  A burst of slider events draws
 once (:class:`lagpair.widgets.redraw.Redraw`; the box's ``redraw.count``).
 """
 from __future__ import annotations
 
 from ..plots.learning import beta_panel_figure
-from ..protocol import Study
+from ..study import Study
 from .redraw import Redraw
 
 __all__ = ["learning_explorer"]

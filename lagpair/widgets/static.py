@@ -38,7 +38,7 @@ from ..actions import AGENT_DIRECTIONS
 from ..learning import counter_rotation
 from ..plots.learning import _PAR_LEVELS, _PERP_LEVELS, _front, _scale_text, running_mean
 from ..plots.pareto import code_label
-from ..protocol import Study
+from ..study import Study
 from ..theory import linear_law
 from ..validation import fail
 from .heuristics import BETA_MAX, HeuristicsExplorer
@@ -260,7 +260,7 @@ def _learning_frame(tau, study):
 def static_learning_explorer(studies, beta: float = 0.3) -> StaticExplorer:
     """The kernel-free explorer of chapter 7: sliders over tau (the keys of ``studies``) and the betas of each study.
 
-    ``studies``: one :class:`~lagpair.protocol.Study` or {tau: Study}; the beta slider
+    ``studies``: one :class:`~lagpair.study.Study` or {tau: Study}; the beta slider
     starts at the beta nearest ``beta``.  For each (tau, beta): the best learned policy's
     table (green/orange: counter-rotation), its point with error bars and its line of
     constant <R_tot> among all learned policies, the 81 heuristics and their joint front,
