@@ -37,6 +37,23 @@ STUDY_FORMAT = 3
 FLOWS = {"selection": "validation", "test": "test"}
 
 
+#: The arrays of a study file, each (shape in K runs, B betas, H = 81 heuristics and ``bins`` curve bins,
+#: dtype kind): the fields of :class:`Study` that are arrays, in this order.
+STUDY_SCHEMA = {
+    "policies": (("K", "B", 16), "i"), "run_digest": (("K", 32), "u"), "best_run": (("B",), "i"),
+    "best_Q": (("B", 16, 15), "f"), "curves": (("B", "bins", 4), "f"), "training_tail": (("K", "B"), "f"),
+    "first_task_mean": (("K", "B", 2), "f"), "first_task_heuristic_mean": (("H", 2), "f"),
+}
+#: The arrays of each validation (:class:`Validated`), stored as ``<flows>_<name>``.
+VALIDATED_SCHEMA = {
+    "mean": (("K", "B", 2), "f"), "stderr": (("K", "B", 2), "f"), "R_tot": (("K", "B"), "f"),
+    "R_tot_stderr": (("K", "B"), "f"), "heuristic_mean": (("H", 2), "f"), "heuristic_stderr": (("H", 2), "f"),
+    "heuristic_M2": (("H", 2, 2), "f"), "minus_heuristics": (("B", "H"), "f"),
+    "minus_heuristics_stderr": (("B", "H"), "f"), "best_mean": (("B", 2), "f"), "best_M2": (("B", 2, 2), "f"),
+    "best_cross": (("B", "H", 2, 2), "f"),
+}
+
+
 @dataclass
 class Validated:
     """One validation of a study's learned policies with the 81 heuristics, on the flows ``flows`` (common
@@ -67,8 +84,7 @@ class Validated:
     best_M2: np.ndarray
     best_cross: np.ndarray
 
-    ARRAYS = ("mean", "stderr", "R_tot", "R_tot_stderr", "heuristic_mean", "heuristic_stderr", "heuristic_M2",
-              "minus_heuristics", "minus_heuristics_stderr", "best_mean", "best_M2", "best_cross")
+    ARRAYS = tuple(VALIDATED_SCHEMA)
 
     def best_minus_heuristics(self, b: int, beta: float):
         """(mean, stderr) of the paired <R_tot> difference at ``beta`` (Eq. totreward) of the best learned policy
@@ -145,8 +161,7 @@ class Study:
     timings: dict = field(default_factory=dict)
     provenance: dict = field(default_factory=dict)
 
-    ARRAYS = ("policies", "run_digest", "best_run", "best_Q", "curves", "training_tail", "first_task_mean",
-              "first_task_heuristic_mean")
+    ARRAYS = tuple(STUDY_SCHEMA)
 
     # --- the configuration --------------------------------------------------
     @property
@@ -343,18 +358,16 @@ def _read_npz(path):
 
 
 def _expected_arrays(K, B, bins):
-    """{name: (shape, dtype kind)} of the arrays of a study of K runs, B betas and ``bins`` curve bins."""
-    H = len(HEURISTICS)
-    out = {"policies": ((K, B, 16), "i"), "run_digest": ((K, 32), "u"), "best_run": ((B,), "i"),
-           "best_Q": ((B, 16, 15), "f"), "curves": ((B, bins, 4), "f"), "training_tail": ((K, B), "f"), "first_task_mean": ((K, B, 2), "f"),
-           "first_task_heuristic_mean": ((H, 2), "f")}
+    """{name: (shape, dtype kind)} of the arrays of a study of K runs, B betas and ``bins`` curve bins, from the
+    one schema (:data:`STUDY_SCHEMA`, :data:`VALIDATED_SCHEMA`)."""
+    sizes = {"K": K, "B": B, "bins": bins, "H": len(HEURISTICS)}
+
+    def shape(spec):
+        return tuple(sizes[d] if isinstance(d, str) else d for d in spec)
+
+    out = {name: (shape(spec), kind) for name, (spec, kind) in STUDY_SCHEMA.items()}
     for flows in FLOWS:
-        out.update({f"{flows}_mean": ((K, B, 2), "f"), f"{flows}_stderr": ((K, B, 2), "f"),
-                    f"{flows}_R_tot": ((K, B), "f"), f"{flows}_R_tot_stderr": ((K, B), "f"),
-                    f"{flows}_heuristic_mean": ((H, 2), "f"), f"{flows}_heuristic_stderr": ((H, 2), "f"),
-                    f"{flows}_heuristic_M2": ((H, 2, 2), "f"), f"{flows}_minus_heuristics": ((B, H), "f"),
-                    f"{flows}_minus_heuristics_stderr": ((B, H), "f"), f"{flows}_best_mean": ((B, 2), "f"),
-                    f"{flows}_best_M2": ((B, 2, 2), "f"), f"{flows}_best_cross": ((B, H, 2, 2), "f")})
+        out.update({f"{flows}_{name}": (shape(spec), kind) for name, (spec, kind) in VALIDATED_SCHEMA.items()})
     return out
 
 
