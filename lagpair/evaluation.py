@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._jit import jit
-from .linear import (LANES, allocate_maps, allocate_realizations, compose, decision, draw_lanes, log_length,
+from .linear import (LANES, allocate_maps, allocate_realizations, decision, log_length, pass_maps,
                      observe, pass_unit, rescale)
 from .pair import pair_episode
 from .params import ControlParams, check_params
@@ -90,11 +90,10 @@ def _block_linear(rng, models, unit, count, policies, re, maps, out_lambda, out_
     maps of each tau composed from the pass, :func:`lagpair.linear.compose`)."""
     for g in range(0, count, LANES):
         lanes = min(LANES, count - g)
-        draw_lanes(rng, models[0], re, lanes)
+        pass_maps(rng, models, unit, re, maps, lanes)
         for t in range(len(models)):
             G, Phi, Psi = maps[t]
             for w in range(lanes):
-                compose(models[t], unit, re.Gu, re.Phiu, re.Psiu, w, G, Phi, Psi)
                 policy_episodes(models[t], G[w], Phi[w], Psi[w], re.theta[w], policies[t], out_lambda[t], out_E[t],
                                 out_counts[t], offset + g + w)
 

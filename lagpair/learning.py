@@ -71,7 +71,7 @@ from . import conventions as cv
 from ._jit import jit, jit_inline
 from .actions import N_ACTIONS, RELATIVE
 from .flow import ou_series_reference
-from .linear import (LANES, advance, allocate_maps, allocate_realizations, compose, draw_lanes, interval_maps_reference,
+from .linear import (LANES, advance, allocate_maps, allocate_realizations, pass_maps, interval_maps_reference,
                      observe, pass_unit, realize, rescale)
 from .mathfn import log, log_array
 from .params import ControlParams, check_params
@@ -360,11 +360,10 @@ def _learn_block(rng, models, unit, count, lrs, re, maps, out_lambda, out_E, fir
     the interval maps of each tau composed from it (:func:`lagpair.linear.compose`)."""
     for g in range(0, count, LANES):
         lanes = min(LANES, count - g)
-        draw_lanes(rng, models[0], re, lanes)
+        pass_maps(rng, models, unit, re, maps, lanes)
         for t in range(len(models)):
             G, Phi, Psi = maps[t]
             for w in range(lanes):
-                compose(models[t], unit, re.Gu, re.Phiu, re.Psiu, w, G, Phi, Psi)
                 learn_flow(models[t], G[w], Phi[w], Psi[w], re.theta[w], lrs[t], g + w, out_lambda[t], out_E[t],
                            first + g + w)
 

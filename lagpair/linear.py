@@ -56,6 +56,7 @@ __all__ = [
     "unit_maps",
     "compose",
     "draw_lanes",
+    "pass_maps",
     "interval_maps_reference",
     "observe",
     "advance",
@@ -305,6 +306,18 @@ def draw_lanes(rng, model, re, count):
         re.amps[w] = re.amps[0]
     ou_from_normals(model.sigma, model.decay, model.noise, re.amps)
     unit_maps(model, (re.amps.shape[1] - 1) // re.Phiu.shape[1], re)
+
+
+@jit
+def pass_maps(rng, models, unit, re, maps, lanes):
+    """One flow pass for several decision times: draw the next ``lanes`` realizations of ``rng`` into ``re``,
+    reduced to unit maps (:func:`draw_lanes`), and compose the interval maps of every model of ``models``
+    for each lane into ``maps[t]`` = (G, Phi, Psi) (:func:`compose`, :func:`allocate_maps`)."""
+    draw_lanes(rng, models[0], re, lanes)
+    for t in range(len(models)):
+        G, Phi, Psi = maps[t]
+        for w in range(lanes):
+            compose(models[t], unit, re.Gu, re.Phiu, re.Psiu, w, G, Phi, Psi)
 
 
 @jit

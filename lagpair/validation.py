@@ -244,14 +244,6 @@ def check_multiple(name: str, value: float, unit: float, unit_name: str = "dt", 
 # memory
 # ---------------------------------------------------------------------------
 
-def physical_memory() -> int:
-    """The machine's physical memory in bytes (``os.sysconf``), or 0 where it cannot be read."""
-    try:
-        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
-    except (AttributeError, ValueError, OSError):
-        return 0
-
-
 def memory_limit() -> int:
     """Bytes one call may plan to hold: ``LAGPAIR_MEMORY_LIMIT`` if set, else :data:`MEMORY_FRACTION` of
     the physical memory (8 GiB where it cannot be read)."""

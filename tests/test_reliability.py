@@ -23,6 +23,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from lagpair import cli, fileio
+from lagpair.resources import physical_memory
 from lagpair.config import StudyConfig
 from lagpair.params import ControlParams
 from lagpair.study import Study
@@ -258,7 +259,7 @@ def test_memory_limit_from_the_environment(monkeypatch):
     with pytest.raises(v.DomainError, match="at most 12 fit in the memory limit"):
         v.check_memory("n", 13, 80)
     monkeypatch.delenv("LAGPAIR_MEMORY_LIMIT")
-    assert 0 < v.memory_limit() <= v.physical_memory()
+    assert 0 < v.memory_limit() <= physical_memory()
 
 
 # ---------------------------------------------------------------------------
