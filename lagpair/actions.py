@@ -121,3 +121,7 @@ def action_label(action: int) -> str:
 
 #: (15, 2, 2) array: swimming direction of agent 1 and agent 2 (index 1) in the (n_par, n_perp) basis.
 AGENT_DIRECTIONS = np.array([[SINGLE_ACTIONS[p[0]], SINGLE_ACTIONS[p[1]]] for p in JOINT_ACTIONS])
+# the tables every kernel reads are read-only: a caller that writes into them (through a Model) gets an error,
+# not silently wrong results in every later evaluation of the process
+for _table in (RELATIVE, SWIMMERS, AGENT_DIRECTIONS):
+    _table.flags.writeable = False

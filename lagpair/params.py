@@ -23,6 +23,13 @@ from .validation import MAX_RATE_DT, check_choice, check_delta0, check_nonnegati
 __all__ = ["ControlParams", "Model", "check_params"]
 
 
+def _read_only(a) -> np.ndarray:
+    """A read-only copy of ``a``: a Model's arrays cannot be changed by whoever holds the Model."""
+    out = np.array(a)
+    out.flags.writeable = False
+    return out
+
+
 class Model(NamedTuple):
     """What the kernels need, in numba-friendly types (built by :meth:`ControlParams.model`).
 
@@ -30,8 +37,8 @@ class Model(NamedTuple):
     noise, the time step dt.  Episode: steps (J,) the dt steps of each decision
     interval, tau, T_max.  Control: relative (15, 2) and directions (15, 2, 2) of the
     joint actions, swimmers (15,) their N_a, f, c, lam_norm, delta0.  Integrator:
-    ``scheme``, the code of ``integrator`` (``integrators.scheme_index``).  Maps: ``unit``, the
-    steps of the units the interval maps are composed from (``linear.map_unit``).
+    ``scheme``, the code of ``integrator`` (``integrators.scheme_index``).  Every array is read-only.  Maps:
+    ``unit``, the steps of the units the interval maps are composed from (``linear.map_unit``).
     """
 
     kappa: float
@@ -112,8 +119,8 @@ class ControlParams:
     @cached_property
     def _model(self) -> Model:
         fp = self.flow
-        return Model(kappa=fp.kappa, L=fp.L, sigma=fp.sigma, decay=fp.decay, noise=fp.noise, dt=fp.dt,
-                     steps=self.steps, tau=self.tau, T_max=self.T_max, relative=RELATIVE,
+        return Model(kappa=fp.kappa, L=fp.L, sigma=_read_only(fp.sigma), decay=fp.decay, noise=fp.noise, dt=fp.dt,
+                     steps=_read_only(self.steps), tau=self.tau, T_max=self.T_max, relative=RELATIVE,
                      directions=AGENT_DIRECTIONS, swimmers=SWIMMERS, f=self.f, c=self.c, lam_norm=self.lam_norm,
                      delta0=self.delta0, scheme=scheme_index(self.integrator),
                      unit=map_unit(self.steps))

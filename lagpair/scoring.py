@@ -28,6 +28,7 @@ __all__ = ["CHUNK", "TASK_FLOWS", "HEURISTICS", "ValidationMoments", "validate_p
 
 #: The 81 heuristic policies, rows in the order of ``policies.heuristic_codes``.
 HEURISTICS = all_heuristics()
+HEURISTICS.flags.writeable = False
 #: Flows per validation chunk (a multiple of sampling.BLOCK; fixed, so sums do not depend on n_jobs).
 CHUNK = 8 * BLOCK
 #: Chunks per validation task (one task of a study's sweep, :mod:`lagpair.tasks`): its chunks are folded in

@@ -410,3 +410,20 @@ def test_diagnostics_input_errors():
     tr = D.trace_episodes(P.naive(), n_flows=5)
     with pytest.raises(ValueError, match="n_intervals"):
         tr.R_lambda(tr.steps.size + 1)
+
+
+def test_the_arrays_a_kernel_reads_cannot_be_changed_through_a_model():
+    from lagpair.actions import AGENT_DIRECTIONS, RELATIVE, SWIMMERS
+    from lagpair.scoring import HEURISTICS
+
+    model = ControlParams(tau=0.5).model()
+    for name in ("sigma", "steps", "relative", "directions", "swimmers"):
+        with pytest.raises(ValueError, match="read-only"):
+            getattr(model, name)[:] = 0
+    for table in (RELATIVE, SWIMMERS, AGENT_DIRECTIONS, HEURISTICS):
+        with pytest.raises(ValueError, match="read-only"):
+            table[0] = 0
+    # a later evaluation is unaffected (it would have R_E = 0 had the swimmers been zeroed)
+    from lagpair import policies
+
+    assert evaluate(policies.naive()[None], ControlParams(tau=0.5), n_flows=2).R_E[0, 0] < 0
