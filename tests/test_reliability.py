@@ -23,9 +23,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from lagpair import cli, fileio
+from lagpair.resources import physical_memory
 from lagpair.config import StudyConfig
 from lagpair.params import ControlParams
-from lagpair.protocol import Study, run_study
+from lagpair.study import Study
+from lagpair.protocol import run_study
 
 REPO = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "PYTHONPATH": str(REPO)}
@@ -257,7 +259,7 @@ def test_memory_limit_from_the_environment(monkeypatch):
     with pytest.raises(v.DomainError, match="at most 12 fit in the memory limit"):
         v.check_memory("n", 13, 80)
     monkeypatch.delenv("LAGPAIR_MEMORY_LIMIT")
-    assert 0 < v.memory_limit() <= v.physical_memory()
+    assert 0 < v.memory_limit() <= physical_memory()
 
 
 # ---------------------------------------------------------------------------
@@ -383,7 +385,7 @@ def test_failed_write_under_a_file_size_limit(good_file):
     code = f"""
 import resource, signal
 signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
-from lagpair.protocol import Study
+from lagpair.study import Study
 st = Study.load({str(good_file)!r})
 st.curves = st.curves.repeat(50, axis=1)  # a bigger file than the limit
 st.curve_bin = 1
