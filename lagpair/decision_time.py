@@ -27,7 +27,7 @@ from .pareto import hypervolume_2d, nondominated
 from .policies import PASSIVE_ROW
 from .validation import check_count, check_seed, fail
 
-__all__ = ["REFERENCE", "load_grid", "improvement", "learning_pays", "front_of", "front_points", "bend", "bends",
+__all__ = ["REFERENCE", "load_grid", "improvement", "learning_pays", "gains_across_taus", "front_of", "front_points", "bend", "bends",
            "hypervolumes"]
 
 #: Reference point (R_lambda, R_E) of the hypervolumes: below passive's R_lambda and naive's R_E (-2 lambda_norm).
@@ -99,6 +99,38 @@ def learning_pays(grid, z: float = 3.0, relative: float = 0.01) -> dict:
             "max_beta": betas[best].tolist(), "max_relative": rel.tolist(),
             "losses": [[float(b) for b, zz in zip(betas, row) if zz < -z] for row in imp["z"]],
             "lambda": float(lam.mean()), "lyapunov_time": float(1 / lam.mean())}
+
+
+def gains_across_taus(grid, beta_index: int, n_flows: int | None = None) -> dict:
+    """The gain best learned - best heuristic at beta index ``beta_index`` at every tau of ``grid``, and the
+    differences of those gains between taus, **paired across tau**.
+
+    Every tau of a reproduction is validated on the same test flows (flows 0..V-1 of (seed, "test"), one flow
+    pass for all taus: :func:`lagpair.evaluation.evaluate_taus`), so the gain at one tau and at another are
+    measured on common flows and their difference has the standard error of the per-flow difference of
+    gains, smaller than the two stderrs combined.  The per-flow gains are not stored in the files, so the
+    chosen policies (the best learned and the best heuristic of each tau) are played again on the first
+    ``n_flows`` test flows (default: all of them).  Returns {"taus" (T,), "gain", "stderr" (T,): the gain on
+    those flows; "diff", "diff_stderr" (T, T): gain at row tau minus gain at column tau, paired}.
+    """
+    from .evaluation import evaluate_taus
+    from .scoring import HEURISTICS
+
+    taus = _taus(grid)
+    first = grid[taus[0]]
+    b = int(beta_index)
+    if not 0 <= b < first.betas.size:
+        fail("beta_index", f"must be an integer in [0, {first.betas.size - 1}]", beta_index)
+    n = first.test.n if n_flows is None else check_count("n_flows", n_flows, 2)
+    beta = float(first.betas[b])
+    pols = [np.vstack([grid[t].best_policies[b], HEURISTICS[grid[t].best_heuristic(b)]]) for t in taus]
+    evs = evaluate_taus(pols, [grid[t].params for t in taus], n_flows=n, seed=first.seed, stream="test")
+    g = np.stack([ev.R_tot(beta)[0] - ev.R_tot(beta)[1] for ev in evs])  # (T, n) per-flow gains
+    gain, se = g.mean(axis=1), g.std(axis=1, ddof=1) / np.sqrt(n)
+    d = g[:, None, :] - g[None, :, :]
+    return {"taus": np.array(taus), "beta": beta, "n": n, "gain": gain, "stderr": se, "diff": d.mean(axis=2),
+            "diff_stderr": d.std(axis=2, ddof=1) / np.sqrt(n),
+            "unpaired_stderr": np.hypot(se[:, None], se[None, :])}
 
 
 def front_of(points) -> np.ndarray:

@@ -9,7 +9,7 @@ from lagpair import bench
 from lagpair.params import ControlParams
 from lagpair.policies import all_heuristics, naive, passive
 from lagpair.config import BETAS
-from lagpair.reproduce import TAU_GRID
+from lagpair.config import TAU_GRID
 from lagpair.scoring import TASK_FLOWS
 
 BASELINE_KEYS = ("speedup_vs_baseline_learning", "speedup_vs_baseline_validation")

@@ -12,7 +12,8 @@ import pytest
 from lagpair.config import StudyConfig
 from lagpair.study import Study
 from lagpair.protocol import verify_slice
-from lagpair.reproduce import HEURISTIC_TAUS, TAU_GRID, HeuristicMoments, study_path
+from lagpair.config import HEURISTIC_TAUS, TAU_GRID
+from lagpair.reproduce import HeuristicMoments, study_path
 
 DATA = Path(__file__).resolve().parent.parent / "book" / "data" / "paper"
 

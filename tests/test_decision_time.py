@@ -80,3 +80,15 @@ def test_figures(grid):
     for fig in (plots.improvement_map_figure(grid, lyapunov_time=0.7), plots.improvement_curves_figure(grid),
                 plots.hypervolume_figure(grid), plots.fronts_figure(grid), plots.bend_figure(grid)):
         assert fig.axes
+
+
+def test_gains_across_taus_are_the_studies_gains_paired_across_tau(grid):
+    out = dtime.gains_across_taus(grid, 0)
+    imp = dtime.improvement(grid)
+    assert np.allclose(out["gain"], imp["diff"][:, 0], rtol=0, atol=1e-12)
+    assert np.allclose(out["stderr"], imp["stderr"][:, 0], rtol=1e-9)
+    assert np.allclose(np.diag(out["diff"]), 0) and np.allclose(out["diff"], -out["diff"].T)
+    i, j = 0, 1
+    assert out["diff"][i, j] == pytest.approx(out["gain"][i] - out["gain"][j], abs=1e-12)
+    with pytest.raises(ValueError, match="^beta_index: must be an integer in"):
+        dtime.gains_across_taus(grid, 9)
