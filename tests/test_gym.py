@@ -342,7 +342,6 @@ def test_linear_q_learning_through_the_mo_interface_validated_by_the_package():
 import re  # noqa: E402
 import shutil  # noqa: E402
 import warnings  # noqa: E402
-import zipfile  # noqa: E402
 
 from lagpair.actions import action_label  # noqa: E402
 from lagpair.gym_env import PAPER_DATA, RENDER_MODES, approximate_front  # noqa: E402
@@ -599,8 +598,6 @@ def test_pareto_front_refusals_are_one_line(tmp_path, monkeypatch):
     assert message(lambda: env.pareto_front(folder=tmp_path / "other")).startswith("heuristics file ")
 
 
-@pytest.mark.xfail(raises=zipfile.BadZipFile, strict=False,
-                   reason="issue 18, Deliver 1: HeuristicMoments.load lets a truncated file's BadZipFile through")
 def test_pareto_front_of_a_truncated_file_is_one_line(tmp_path):
     (tmp_path / "heuristics.npz").write_bytes((PAPER_DATA / "heuristics.npz").read_bytes()[:1000])
     with pytest.raises(ValueError, match="^heuristics file "):
