@@ -372,7 +372,7 @@ def test_failed_write_leaves_the_old_file(good_file, small_study, monkeypatch):
         f.write(b"PK\x03\x04 half a zip")
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr("lagpair.protocol.write_npz", half_then_fail)
+    monkeypatch.setattr("lagpair.study.write_npz", half_then_fail)
     with pytest.raises(OSError):
         small_study.save(good_file)
     assert good_file.read_bytes() == before

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from lagpair.config import StudyConfig
+from lagpair.scoring import validation_ranges
 from lagpair.study import Study
 from lagpair.protocol import run_study, verify_slice
 from lagpair.tasks import TaskStore
@@ -54,7 +55,8 @@ def test_serial_processes_and_dask_cluster_give_the_same_bits(serial, tmp_path):
     # and the stored tasks themselves: every task file of the two caches holds the same arrays
     names = sorted(p.name for p in (tmp_path / "procs" / "tasks").glob("*.npz"))
     assert names == sorted(p.name for p in (tmp_path / "dask" / "tasks").glob("*.npz"))
-    assert len(names) == SMALL.seeds + 2  # 3 learning runs, one selection and one test task (3000 flows)
+    # 3 learning runs; the selection and the test flows (3000 each) in tasks of scoring.TASK_FLOWS
+    assert len(names) == SMALL.seeds + 2 * len(validation_ranges(SMALL.validate))
     for name in names:
         _assert_same_file(tmp_path / "procs" / "tasks" / name, tmp_path / "dask" / "tasks" / name)
 
