@@ -29,7 +29,7 @@ import time
 
 from .config import (SCALE_CHANGES, SCALES, BenchOptions, EvaluateOptions, HeuristicsOptions, LearnOptions,
                      LyapunovOptions, OutputOptions, ReproduceOptions, StudyConfig, StudyOptions, TaskOptions)
-from .validation import MIN_FLOWS, DomainError, check_beta, check_count
+from .validation import MIN_FLOWS, DomainError, check_beta, check_count, fail
 
 EXIT_USAGE = 2
 #: Exit statuses of an interrupted run: 128 + the signal number, as a shell reports it.
@@ -260,6 +260,8 @@ def _study(args):
 
     check_study_memory(config)
     cache = Path(tasks.cache) if tasks.cache else path.with_suffix(".tasks")
+    if cache.resolve() == path.resolve() or path.resolve().is_relative_to(cache.resolve()):
+        fail("--cache", "must be a folder apart from the --out file (the study's tasks are kept there)", str(cache))
     st = run_study(config, cache=cache, scheduler=tasks.scheduler, progress=tasks.progress, command=_command())
     st.save(path, timings=not _options(args, OutputOptions).no_timings)
     out = _timings({"out": str(path), "timings": st.timings}, args)

@@ -266,7 +266,7 @@ class ReproduceOptions:
     """``lagpair reproduce``: the arguments of :func:`lagpair.reproduce.reproduce` (with :class:`TaskOptions`)."""
 
     scale: str = _option("book", "book (about a minute on two cores) or paper (the paper's protocol at every tau: "
-                                 "about half an hour on two cores)", choices=tuple(SCALE_CHANGES))
+                                 "about 18 minutes on two cores)", choices=tuple(SCALE_CHANGES))
     out: str | None = _option(None, "folder of the files", type=str, shown="book/data/SCALE")
     jobs: int = _option(-1, "local processes (-1: all cores)")
 

@@ -230,10 +230,16 @@ def run_studies(configs, cache=None, scheduler=None, progress: bool = False, com
     for c in configs:
         check_study_memory(c)
     check_pass_memory(configs)
-    store = open_store(cache, {**study_record(configs), **({"heuristic_taus": heuristic_taus} if heuristic_taus
-                                                            else {})})
-    record = dict(provenance(command) if record is None else record)  # at the start: what runs is what was loaded
+    # the scheduler first: a refused one leaves no cache folder behind
     client = connect(scheduler) if isinstance(scheduler, str) else scheduler  # unreachable: refused now
+    try:
+        store = open_store(cache, {**study_record(configs),
+                                   **({"heuristic_taus": heuristic_taus} if heuristic_taus else {})})
+    except ValueError:
+        if client is not None and client is not scheduler:
+            client.close()
+        raise
+    record = dict(provenance(command) if record is None else record)  # at the start: what runs is what was loaded
     where = None if client is None else str(client.scheduler.address)
     jobs = base.jobs
     learning = study_tasks(configs, curve_bin)

@@ -198,3 +198,18 @@ def test_options_defaults_and_choices_are_the_packages():
     assert config.LyapunovOptions.__dataclass_fields__["method"].metadata["choices"] == METHODS
     for cls in (config.StudyOptions, config.ReproduceOptions):
         assert cls.__dataclass_fields__["scale"].metadata["choices"] == tuple(config.SCALES)
+
+
+def test_study_refuses_a_cache_that_is_its_output_before_computing(tmp_path):
+    out = tmp_path / "x.npz"
+    code, _, err = run("study", "--episodes", "5", "--seeds", "1", "--validate", "16", "--out", str(out),
+                       "--cache", str(out))
+    assert code == 2 and err.startswith("lagpair: error: --cache: must be a folder apart from the --out file"), err
+    assert len(err.strip().splitlines()) == 1 and not out.exists()
+
+
+def test_a_refused_scheduler_leaves_no_cache_folder(tmp_path):
+    code, _, err = run("study", "--episodes", "5", "--seeds", "1", "--validate", "16", "--out",
+                       str(tmp_path / "x.npz"), "--scheduler", "tcp://127.0.0.1:9")  # nothing listens
+    assert code == 2 and err.startswith("lagpair: error:") and "scheduler" in err, err
+    assert list(tmp_path.iterdir()) == []
