@@ -40,7 +40,7 @@ test-notebooks: $(STAMP)
 test-book: $(STAMP)
 	rm -rf _build
 	mkdir -p _build
-	sed 's/execute_notebooks: force/execute_notebooks: "off"/' _config.yml > _build/_config_stored.yml
+	sed -e 's/execute_notebooks: force/execute_notebooks: "off"/' -e 's|lagpair_offline: book/_ext|lagpair_offline: $(CURDIR)/book/_ext|' _config.yml > _build/_config_stored.yml
 	$(BIN)/jupyter-book build . --config _build/_config_stored.yml -W -n --keep-going
 	$(BIN)/python tools/check_offline_html.py _build/html $(if $(CI),--require-browser,)
 
