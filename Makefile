@@ -1,6 +1,6 @@
 # The two commands of the README:  make book  (set up + build the HTML book)  and  make test  (every test).
 # Both create the virtual environment .venv from requirements.txt on first use.
-# make check is a contributor's quick loop: the linter and the package tests not marked slow (about a minute).
+# make check is a contributor's quick loop: the linter and the package tests not marked slow (about two minutes).
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
