@@ -27,7 +27,7 @@ import numpy as np
 
 from . import __version__
 from .config import HEURISTIC_TAUS, SCALES, TAU_GRID, StudyConfig
-from .fileio import BadFile, atomic_write, check_output_path, check_values, read_npz, write_npz
+from .fileio import BadFile, atomic_write, check_output_path, check_values, read_json, read_npz, write_npz
 from .study import FLOWS, Study
 from .protocol import provenance, run_studies
 from .scoring import HEURISTICS
@@ -145,16 +145,17 @@ class WallClock:
         self._thread = threading.Thread(target=self._beat, daemon=True)
 
     def _read(self) -> list:
-        if self.path is None or not self.path.is_file():
+        if self.path is None or not self.path.exists():
             return []
         try:
-            runs = json.loads(self.path.read_text())["runs_s"]
-            if not all(isinstance(x, (int, float)) and 0 <= x < 1e9 for x in runs):
-                raise ValueError("not a list of seconds")
+            runs = read_json(self.path, "wall-time file")["runs_s"]
+            if not isinstance(runs, list) or not all(
+                    isinstance(x, (int, float)) and not isinstance(x, bool) and 0 <= x < 1e9 for x in runs):
+                raise ValueError("runs_s must be a list of seconds")
             return [float(x) for x in runs]
-        except (OSError, ValueError, KeyError, TypeError, RecursionError) as err:
-            fail("cache", f"must hold a readable wall.json ({type(err).__name__}; delete that file to restart the "
-                          "count)", str(self.path.parent))
+        except (ValueError, KeyError, TypeError) as err:
+            fail("cache", f"must hold a readable wall.json ({' '.join(str(err).split())[:100]}; delete that file to "
+                          "restart the count)", str(self.path.parent))
 
     @property
     def elapsed(self) -> float:
