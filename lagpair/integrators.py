@@ -32,7 +32,7 @@ Two systems are stepped, both for Eq. (dynamics):
   X_1 and R = X_2 - X_1 are stepped (R kept apart for precision), :func:`pair_step`.
 
 The stage evaluations of the tangent system are batched over realizations in
-:func:`lagpair.linear.realization_maps` (for SIMD sines and cosines); the
+:func:`lagpair.linear.unit_maps` (for SIMD sines and cosines); the
 combination of stages is this module's :func:`tangent_combine` there as in
 the scalar :func:`tangent_step`.
 """

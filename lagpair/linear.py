@@ -12,7 +12,7 @@ U_2 - U_1 = f |R| (alpha n_par + gamma n_perp) (``actions.RELATIVE``).  One time
 step of the integrator (:mod:`lagpair.integrators`) is R' = M R + N b, so
 chaining the steps of interval j gives R(t_{j+1}) = Phi_j R(t_j) + Psi_j b_j.
 The matrices (G(t_j), Phi_j, Psi_j) do not depend on the policy: one flow
-realization is reduced to 12 numbers per decision (:func:`realization_maps`)
+realization is reduced to 12 numbers per decision (:func:`realize`)
 and then serves any number of policies or learners at a few dozen flops per
 decision (:func:`decision`).  This is exact (to round-off) for the discretized
 tangent dynamics, not an approximation of it.
@@ -48,7 +48,6 @@ __all__ = [
     "Realizations",
     "allocate_realizations",
     "realize",
-    "realization_maps",
     "UNIT_STEPS",
     "map_unit",
     "pass_unit",
@@ -281,15 +280,6 @@ def compose(model, unit, Gu, Phiu, Psiu, w, G, Phi, Psi):
 
 
 @jit
-def realization_maps(model, re):
-    """Reduce every lane of ``re`` to its interval maps G, Phi, Psi (:func:`unit_maps`, then :func:`compose`)."""
-    unit = (re.amps.shape[1] - 1) // re.Phiu.shape[1]
-    unit_maps(model, unit, re)
-    for w in range(re.x0.shape[0]):
-        compose(model, unit, re.Gu, re.Phiu, re.Psiu, w, re.G, re.Phi, re.Psi)
-
-
-@jit
 def draw_lanes(rng, model, re, count):
     """Draw the next ``count`` (<= LANES) realizations of ``rng`` into ``re`` and reduce them to unit maps.
 
@@ -418,7 +408,7 @@ def flow_maps(params, n_flows: int, seed: int, stream: str | int, start: int = 0
 # ---------------------------------------------------------------------------
 
 def interval_maps_reference(amps, k, dt, x0, y0, steps):
-    """Plain-NumPy reference of :func:`realization_maps` with Heun's scheme: returns (G (J+1,2,2), Phi, Psi (J,2,2)).
+    """Plain-NumPy reference of the maps of :func:`realize` with Heun's scheme: returns (G (J+1,2,2), Phi, Psi (J,2,2)).
 
     Written from the formulas of Heun's step for the tangent system,
     M = I + dt (G_1 + G_2)/2 + dt^2 G_2 G_1 / 2, N = dt I + dt^2 G_2 / 2, with the

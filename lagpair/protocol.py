@@ -159,7 +159,7 @@ def _check_configs(configs) -> list:
     configs = list(configs)
     if not configs or not all(isinstance(c, StudyConfig) for c in configs):
         raise ValueError("config must be a StudyConfig (or a non-empty list of them that differ in tau alone)")
-    base = configs[0].replace(tau=configs[0].tau)
+    base = configs[0]
     for c in configs[1:]:
         if c.replace(tau=base.tau) != base:
             raise ValueError(f"configs must differ in tau alone (tau = {c.tau:g} differs from tau = {base.tau:g} "
