@@ -269,11 +269,16 @@ def _study(args):
 
 
 def _reproduce(args):
-    from .reproduce import reproduce
+    from .reproduce import reproduce, reproduce_extension
 
     o, tasks = _options(args, ReproduceOptions), _options(args, TaskOptions)
-    out = reproduce(o.scale, out=o.out, cache=tasks.cache, jobs=o.jobs, scheduler=tasks.scheduler,
-                    progress=tasks.progress, command=_command(), measure_speed=True)
+    if o.extension is not None:
+        out = reproduce_extension(o.extension, o.scale, out=o.out, cache=tasks.cache, jobs=o.jobs,
+                                  scheduler=tasks.scheduler, progress=tasks.progress, command=_command(),
+                                  measure_speed=True)
+    else:
+        out = reproduce(o.scale, out=o.out, cache=tasks.cache, jobs=o.jobs, scheduler=tasks.scheduler,
+                        progress=tasks.progress, command=_command(), measure_speed=True)
     out = _timings(out, args)
     return out, "\n".join(["wrote " + f for f in out["files"]] + [json.dumps(out.get("timings", {}))])
 

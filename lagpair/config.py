@@ -32,7 +32,7 @@ from .validation import (MAX_JOBS, MAX_Q0, MIN_FLOWS, SCHEDULE_EXPONENT_RANGE, c
 if TYPE_CHECKING:
     from .params import ControlParams
 
-__all__ = ["BETAS", "TAU_GRID", "HEURISTIC_TAUS", "CONFIG_VERSION", "StudyConfig", "SCALES", "SCALE_CHANGES", "LyapunovOptions", "HeuristicsOptions",
+__all__ = ["BETAS", "TAU_GRID", "HEURISTIC_TAUS", "EXTENSIONS", "CONFIG_VERSION", "StudyConfig", "SCALES", "SCALE_CHANGES", "LyapunovOptions", "HeuristicsOptions",
            "EvaluateOptions", "LearnOptions", "StudyOptions", "ReproduceOptions", "TaskOptions", "BenchOptions",
            "OutputOptions"]
 
@@ -43,6 +43,20 @@ BETAS = (0.0, 0.1, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.6, 0.8, 1.0)
 TAU_GRID = (0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 2.0)
 #: Decision times of the heuristics file: chapter 4's explorer grid (it holds Fig. 7's 0.01, 0.1, 0.3, 0.5, 1) and 2.
 HEURISTIC_TAUS = (0.01, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 2.0)
+#: The studies beyond the tau grid that the verdicts of chapters 7-9 and appendix A1 rest on, as named sets of
+#: changes to the scale's StudyConfig; each variant of a set is a list of changes that differ in tau alone (one
+#: set of tasks, one flow pass).  "replications": the whole protocol at tau = 0.3 again with other study seeds
+#: (other learning, selection and test flows), for the spread of the protocol itself.  "open_choices": tau =
+#: 0.3 learned again under each other value of the choices the paper leaves open (conventions.py: the state
+#: constant c, the initial Q0, the last interval).  "lower_edge": the smallest decision times, down to tau = dt,
+#: with 20 runs per beta instead of 100 (tau = 0.01 costs 6 times tau = 0.3 per episode) and tau = 0.05 at the
+#: same 20 runs, so that the edge is judged at one protocol.
+EXTENSIONS = {
+    "replications": {f"seed{s}": [{"tau": 0.3, "seed": s}] for s in (1, 2, 3)},
+    "open_choices": {"c2": [{"tau": 0.3, "c": 2.0}], "c3.6": [{"tau": 0.3, "c": 3.6}],
+                     "q0_0": [{"tau": 0.3, "q0": 0.0}], "drop": [{"tau": 0.3, "last": "drop"}]},
+    "lower_edge": {"runs20": [{"tau": t, "seeds": 20} for t in (0.01, 0.02, 0.05)]},
+}
 #: Version of the layout written by :meth:`StudyConfig.to_dict`.
 CONFIG_VERSION = 1
 
@@ -269,6 +283,9 @@ class ReproduceOptions:
                                  "about 18 minutes on two cores)", choices=tuple(SCALE_CHANGES))
     out: str | None = _option(None, "folder of the files", type=str, shown="book/data/SCALE")
     jobs: int = _option(-1, "local processes (-1: all cores)")
+    extension: str | None = _option(None, "instead of the tau grid, one set of studies beyond it "
+                                          "(config.EXTENSIONS), written to OUT/EXTENSION/", type=str,
+                                    choices=tuple(EXTENSIONS))
 
 
 @dataclass(frozen=True)

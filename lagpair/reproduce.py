@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .config import HEURISTIC_TAUS, SCALES, TAU_GRID, StudyConfig
+from .config import EXTENSIONS, HEURISTIC_TAUS, SCALES, TAU_GRID, StudyConfig
 from .fileio import BadFile, atomic_write, check_output_path, check_values, read_json, read_npz, write_npz
 from .study import FLOWS, Study
 from .protocol import provenance, run_studies
@@ -34,7 +34,8 @@ from .scoring import HEURISTICS
 from .stats import CoMoments
 from .validation import check_choice, fail
 
-__all__ = ["TAU_GRID", "HEURISTIC_TAUS", "HeuristicMoments", "study_path", "reproduce"]
+__all__ = ["TAU_GRID", "HEURISTIC_TAUS", "EXTENSIONS", "HeuristicMoments", "study_path", "extension_path",
+           "extension_configs", "load_extension", "reproduce", "reproduce_extension"]
 
 #: Layout version of heuristics.npz.
 HEURISTICS_FORMAT = 1
@@ -185,6 +186,35 @@ class WallClock:
         self._write()
 
 
+def extension_path(folder, name: str, variant: str, tau: float) -> Path:
+    """The file of one study of extension set ``name``: ``<folder>/<name>/morl_tau<tau>_<variant>.npz``."""
+    return Path(folder) / name / f"morl_tau{tau:g}_{variant}.npz"
+
+
+def extension_configs(name: str, scale: str = "paper", jobs: int = -1, **changes) -> dict:
+    """{variant: [StudyConfig]} of extension set ``name`` (:data:`EXTENSIONS`) at ``scale``, with ``changes``
+    (tests use few episodes) applied under the set's own."""
+    check_choice("extension", name, tuple(EXTENSIONS))
+    check_choice("scale", scale, tuple(SCALES))
+    return {variant: [SCALES[scale](jobs=jobs, **{**changes, **c}) for c in group]
+            for variant, group in EXTENSIONS[name].items()}
+
+
+def load_extension(folder, name: str) -> dict:
+    """{variant: {tau: Study}} of extension set ``name`` written by :func:`reproduce_extension` into ``folder``."""
+    check_choice("extension", name, tuple(EXTENSIONS))
+    out = {}
+    for variant, group in EXTENSIONS[name].items():
+        out[variant] = {}
+        for c in group:
+            path = extension_path(folder, name, variant, c["tau"])
+            if not path.is_file():
+                fail("folder", f"must hold {name}/{path.name} (run `python -m lagpair reproduce --extension "
+                               f"{name}`)", str(folder))
+            out[variant][float(c["tau"])] = Study.load(path)
+    return out
+
+
 def machine_speed() -> float:
     """``lagpair bench``'s ``learning_episode_us`` measured in a short slice (about a second): what a wall time is
     to be read beside, since machines here differ up to fivefold."""
@@ -235,3 +265,36 @@ def reproduce(scale: str = "book", out=None, cache=None, jobs: int = -1, schedul
     timings = {"learning_s": round(first["learning_s"], 1), "validation_s": round(first["validation_s"], 1),
                "total_s": round(clock.elapsed, 1), "all_runs_s": round(clock.total, 1)}
     return {"scale": scale, "files": files, "cache": str(cache), "timings": timings}
+
+
+def reproduce_extension(name: str, scale: str = "paper", out=None, cache=None, jobs: int = -1, scheduler=None,
+                        progress: bool = False, command: str | None = None, measure_speed: bool = False,
+                        **changes) -> dict:
+    """Run extension set ``name`` (:data:`EXTENSIONS`) at ``scale`` and write its studies under ``out/<name>/``.
+
+    Each variant runs as one set of tasks (:func:`lagpair.protocol.run_studies`) with its own cache folder
+    ``cache/<name>/<variant>`` (default ``cache``: ``results/cache/<scale>``), resumable like :func:`reproduce`;
+    every file records the provenance, the wall time of its variant summed over runs and, with
+    ``measure_speed``, the machine's speed.  Returns {"files": [...], "timings": {variant: seconds}}.
+    """
+    variants = extension_configs(name, scale, jobs, **changes)
+    out = Path(f"book/data/{scale}" if out is None else out)
+    cache = Path(f"results/cache/{scale}" if cache is None else cache)
+    paths = {v: [check_output_path("out", extension_path(out, name, v, c.tau), ".npz") for c in configs]
+             for v, configs in variants.items()}
+    record = provenance(command)
+    if measure_speed:
+        record["learning_episode_us"] = round(machine_speed(), 2)
+    files, timings = [], {}
+    for variant, configs in variants.items():
+        folder = cache / name / variant
+        with WallClock(folder) as clock:
+            studies = run_studies(configs, cache=folder, scheduler=scheduler, progress=progress, record=record)
+        rec = {**record, "wall_s": round(clock.total, 1), "runs": len(clock.earlier) + 1,
+               "this_run_s": round(clock.elapsed, 1)}
+        for c, path in zip(configs, paths[variant]):
+            study = studies[c.tau]
+            study.provenance = dict(rec)
+            files.append(str(study.save(path)))
+        timings[variant] = round(clock.elapsed, 1)
+    return {"scale": scale, "extension": name, "files": files, "cache": str(cache), "timings": timings}
