@@ -17,14 +17,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from .headlines import dominated_count
 from .learning import counter_rotation
 from .pareto import dominates
 from .policies import NAIVE_ROW, PASSIVE_ROW, heuristic_codes
 from .states import state_label
 from .theory import beta_c as critical_beta
+from .verdicts import NOT_RESOLVED, verdict
 
 __all__ = ["CONTRACTING_ROTATING", "claims", "claims_report", "results_table", "heights_above_tau0_line",
-           "verdict_lists", "selection_bias_summary", "top_tables"]
+           "verdict_lists", "top_tables"]
 
 
 #: States with strong contraction or weak contraction and a strong rotation: (level_par, level_perp) =
@@ -33,13 +35,10 @@ CONTRACTING_ROTATING = (0, 3, 4, 7)
 
 
 def _verdict(diff, se, z):
-    if se == 0.0:
-        return "identical" if diff == 0.0 else ("better" if diff > 0 else "worse")
-    if diff > z * se:
-        return "better"
-    if diff < -z * se:
-        return "worse"
-    return "equal within error"
+    """"better", "worse" or "not resolved at this scale" (:mod:`lagpair.verdicts`), "identical" for one table."""
+    if se == 0.0 and diff == 0.0:
+        return "identical"
+    return verdict("difference", diff, se, z=z, labels=("better", "worse")).answer
 
 
 def claims(study, z: float = 3.0) -> dict:
@@ -71,9 +70,8 @@ def claims(study, z: float = 3.0) -> dict:
     out["vs_best_heuristic"] = rows
     best = study.test.mean[study.best_run, np.arange(betas.size)]  # objective vectors (R_lambda, R_E)
     heur = study.test.heuristic_mean
-    dominated_h = [q for q in range(heur.shape[0]) if any(dominates(p, heur[q]) for p in best)]
     dominated_l = [b for b in range(best.shape[0]) if any(dominates(hq, best[b]) for hq in heur)]
-    out["dominance"] = {"heuristics_dominated_by_best_learned": len(dominated_h),
+    out["dominance"] = {"heuristics_dominated_by_best_learned": dominated_count(study),
                         "best_learned_dominated_by_a_heuristic": [float(betas[b]) for b in dominated_l]}
     beta_c = critical_beta(config.f, config.lam_norm)
     out["beta_c"] = beta_c
@@ -164,33 +162,18 @@ def heights_above_tau0_line(study, flows: str = "test"):
 
 
 def verdict_lists(study, z: float = 3.0) -> dict:
-    """The betas where the best learned policy is "better", "worse", "equal within error" or "identical" compared
+    """The betas where the best learned policy is "better", "worse", "not resolved at this scale" or "identical" compared
     with the best heuristic (chosen on the selection flows), and where it is worse than passive, on the test flows
     (a difference counts beyond ``z`` paired stderr)."""
     c = claims(study, z)
     out = {v: [r["beta"] for r in c["vs_best_heuristic"] if r["verdict"] == v]
-           for v in ("better", "worse", "equal within error", "identical")}
+           for v in ("better", "worse", NOT_RESOLVED, "identical")}
     out["worse_than_passive"] = []
     for b, beta in enumerate(study.betas):
         d = study.best_minus(b, PASSIVE_ROW)
         if _verdict(d["R_tot"], d["R_tot_stderr"], z) == "worse":
             out["worse_than_passive"].append(float(beta))
     return out
-
-
-def selection_bias_summary(study) -> dict:
-    """The selection bias (:meth:`~lagpair.study.Study.selection_bias`, "paired": the best learned policy's
-    margin over passive on the selection flows minus on the test flows) over the betas where the best policy
-    is not passive: its mean, its largest value and beta, and the mean in units of its stderr; and the offset
-    of the two sets of flows (passive's <R_tot> on the selection minus on the test flows) with its stderr."""
-    swimming = [b for b in range(study.betas.size) if np.any(study.best_policies[b] != 0)]
-    rows = [study.selection_bias(b)["paired"] for b in swimming]
-    bias = np.array([r["bias"] for r in rows])
-    se = np.array([r["bias_stderr"] for r in rows])
-    off = study.selection_bias(0)["offset"]
-    return {"betas": [float(study.betas[b]) for b in swimming], "mean": float(bias.mean()),
-            "max": float(bias.max()), "beta_of_max": float(study.betas[swimming[int(bias.argmax())]]),
-            "mean_stderr_units": float(np.mean(bias / se)), "offset": off["bias"], "offset_stderr": off["bias_stderr"]}
 
 
 def top_tables(study) -> dict:

@@ -7,8 +7,9 @@ on each study's **test** flows:
 
 * :func:`improvement`: the paired <R_tot> difference best learned - best heuristic (the best of each chosen
   on the selection flows) at every (tau, beta), with its standard error;
-* :func:`learning_pays`: the taus where it exceeds ``z`` standard errors at some beta, the range they span,
-  and the Lyapunov time 1/lambda of the uncontrolled flow (lambda = -<R_lambda> of passive);
+* :func:`learning_pays`: the verdict of the book's one rule (:func:`lagpair.headlines.pays_threshold`) at
+  every (tau, beta), the range of taus where learning pays, its lower edge, and the Lyapunov time 1/lambda of
+  the uncontrolled flow (lambda = -<R_lambda> of passive);
 * :func:`hypervolumes`: the hypervolume of the heuristic front and of the front of the heuristics together
   with the best learned policies, and their difference, with standard errors from parametric draws of the
   points (each point normal around its mean with its stderr, independently: a stated approximation, since
@@ -26,6 +27,7 @@ import numpy as np
 from .pareto import hypervolume_2d, nondominated
 from .policies import PASSIVE_ROW
 from .validation import check_count, check_seed, fail
+from .verdicts import NOT_RESOLVED, Z, verdict
 
 __all__ = ["REFERENCE", "load_grid", "improvement", "learning_pays", "gains_across_taus", "front_of", "front_points", "bend", "bends",
            "hypervolumes"]
@@ -73,30 +75,43 @@ def improvement(grid) -> dict:
     return {"taus": np.array(taus), "betas": betas, "diff": diff, "stderr": se, "z": z}
 
 
-def learning_pays(grid, z: float = 3.0, relative: float = 0.01) -> dict:
-    """Where learning pays over the grid {tau: Study}, on the test flows.
+def learning_pays(grid, threshold: float = 0.0, z: float = Z) -> dict:
+    """Where learning pays over the grid {tau: Study}, on the test flows, by the book's one rule.
 
-    Per tau: the largest gain best learned - best heuristic over the betas (with its stderr and beta), that
-    gain relative to |<R_tot>| of the best heuristic there, and the betas where learning *loses* beyond ``z``
-    paired stderr.  "resolved": the taus where some gain exceeds ``z`` stderr; "pays": those where, in
-    addition, it exceeds ``relative`` of |<R_tot>| (a gain that matters, not only one that is measurable);
-    "range" the smallest and largest tau of "pays".  "lambda": -<R_lambda> of passive (the exponent of the
-    uncontrolled flow, the same at every tau), "lyapunov_time" 1/lambda.
+    The rule (:func:`lagpair.headlines.pays_threshold`, which measures ``threshold`` from the open choices and
+    the replications): learning pays at (tau, beta) when the gain over the best heuristic exceeds
+    ``threshold`` by ``z`` paired stderr, a :class:`~lagpair.verdicts.Verdict` against it.  Per tau: "pays"
+    when it does at some beta, "does not pay" when the gain is below the threshold beyond ``z`` stderr at every
+    beta, else "not resolved at this scale".  Returns {"threshold", "z", "taus", "betas", "verdicts" (T lists
+    of B Verdicts), "answers" (T,), "pays" (the taus that pay), "range" (smallest and largest of them, or
+    None), "lower_edge" (the largest tau below the range that does not pay, None when the grid's smallest tau
+    pays: no edge within the grid), "best_beta", "max_gain", "max_stderr" (the largest gain of each tau and
+    where), "losses" (betas where learning loses to the best heuristic beyond ``z`` stderr), "lambda" (-<R_lambda>
+    of passive), "lyapunov_time" 1/lambda}.
     """
     imp = improvement(grid)
     taus, betas = imp["taus"], imp["betas"]
+    verdicts = [[verdict(f"gain over the best heuristic at tau = {t:g}, beta = {b:g}", d, s, threshold, z,
+                         labels=("pays", "does not pay"), scale=f"{grid[t].test.n:,} test flows", n=grid[t].test.n)
+                 for b, d, s in zip(betas, drow, srow)]
+                for t, drow, srow in zip(taus, imp["diff"], imp["stderr"])]
+    answers = []
+    for row in verdicts:
+        got = {v.answer for v in row}
+        answers.append("pays" if "pays" in got else ("does not pay" if got == {"does not pay"} else NOT_RESOLVED))
+    pays = [float(t) for t, a in zip(taus, answers) if a == "pays"]
+    edge = None
+    if pays:
+        below = [float(t) for t, a in zip(taus, answers) if t < min(pays) and a == "does not pay"]
+        edge = max(below) if below else None
     best = imp["diff"].argmax(axis=1)
     rows = np.arange(taus.size)
-    base = np.array([abs(grid[t].heuristic_R_tot(betas[b])[0][grid[t].best_heuristic(b)])
-                     for t, b in zip(taus, best)])
-    rel = imp["diff"][rows, best] / base
-    resolved = [float(t) for t, row in zip(taus, imp["z"]) if (row > z).any()]
-    pays = [float(t) for t, row, r in zip(taus, imp["z"], rel) if (row > z).any() and r > relative]
     lam = np.array([-grid[t].test.heuristic_mean[PASSIVE_ROW, 0] for t in taus])
-    return {"z": z, "relative_threshold": relative, "taus": taus.tolist(), "resolved": resolved, "pays": pays,
-            "range": (min(pays), max(pays)) if pays else None,
-            "max_diff": imp["diff"][rows, best].tolist(), "max_stderr": imp["stderr"][rows, best].tolist(),
-            "max_beta": betas[best].tolist(), "max_relative": rel.tolist(),
+    return {"threshold": float(threshold), "z": z, "taus": taus.tolist(), "betas": betas.tolist(),
+            "verdicts": verdicts, "answers": answers, "pays": pays,
+            "range": (min(pays), max(pays)) if pays else None, "lower_edge": edge,
+            "best_beta": betas[best].tolist(), "max_gain": imp["diff"][rows, best].tolist(),
+            "max_stderr": imp["stderr"][rows, best].tolist(),
             "losses": [[float(b) for b, zz in zip(betas, row) if zz < -z] for row in imp["z"]],
             "lambda": float(lam.mean()), "lyapunov_time": float(1 / lam.mean())}
 

@@ -25,9 +25,15 @@ def test_improvement_is_the_studies_paired_difference(grid):
             d = st.best_minus(b, st.best_heuristic(b))
             assert imp["diff"][i, b] == d["R_tot"] and imp["stderr"][i, b] == d["R_tot_stderr"]
     pays = dtime.learning_pays(grid, z=3.0)
-    assert set(pays["resolved"]) == {float(t) for t, row in zip(imp["taus"], imp["z"]) if (row > 3).any()}
-    assert set(pays["pays"]) <= set(pays["resolved"])
-    assert all(r > 0.01 for t, r in zip(pays["taus"], pays["max_relative"]) if t in pays["pays"])
+    assert set(pays["pays"]) == {float(t) for t, row in zip(imp["taus"], imp["z"]) if (row > 3).any()}
+    strict = dtime.learning_pays(grid, threshold=0.05, z=3.0)
+    for t, row in enumerate(strict["verdicts"]):
+        for b, v in enumerate(row):
+            margin = imp["diff"][t, b] - 0.05
+            se = imp["stderr"][t, b]
+            assert v.answer == ("pays" if margin > 3 * se else "does not pay" if margin < -3 * se
+                                else "not resolved at this scale")
+    assert set(strict["pays"]) <= set(pays["pays"])
     for row, lost in zip(imp["z"], pays["losses"]):
         assert lost == [float(b) for b, zz in zip(imp["betas"], row) if zz < -3]
     assert pays["lyapunov_time"] == pytest.approx(1 / pays["lambda"]) and 1.0 < pays["lambda"] < 2.0

@@ -177,7 +177,7 @@ def test_claims_consistent_with_the_study(study):
     assert [r["beta"] for r in c["large_beta"]] == [1.0]
     assert c["large_beta"][0]["is_passive"] == bool(np.all(study.best_policies[2] == 0))
     assert _verdict(0.4, 0.1, 3) == "better" and _verdict(-0.4, 0.1, 3) == "worse"
-    assert _verdict(0.2, 0.1, 3) == "equal within error" and _verdict(0.0, 0.0, 3) == "identical"
+    assert _verdict(0.2, 0.1, 3) == "not resolved at this scale" and _verdict(0.0, 0.0, 3) == "identical"
     assert "beta = 0" in claims_report(study)
 
 
