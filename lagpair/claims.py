@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .headlines import dominated_count
+from .headlines import dominated_count, gain_over_best_heuristic, gain_over_naive
 from .learning import counter_rotation
 from .pareto import dominates
 from .policies import NAIVE_ROW, PASSIVE_ROW, heuristic_codes
@@ -25,7 +25,7 @@ from .states import state_label
 from .theory import beta_c as critical_beta
 from .verdicts import NOT_RESOLVED, verdict
 
-__all__ = ["CONTRACTING_ROTATING", "claims", "claims_report", "results_table", "heights_above_tau0_line",
+__all__ = ["CONTRACTING_ROTATING", "claims", "claims_report", "results_table", "heights_above_tau0_line", "tau0_line_verdicts", "summary_values",
            "verdict_lists", "top_tables"]
 
 
@@ -159,6 +159,30 @@ def heights_above_tau0_line(study, flows: str = "test"):
         mean, se = v.best_minus_heuristics(b, bc)
         rows.append((mean[PASSIVE_ROW], se[PASSIVE_ROW]))
     return np.array(rows)
+
+
+def tau0_line_verdicts(study, flows: str = "test", z: float = 3.0) -> list:
+    """Per beta, "is the best learned policy above the tau -> 0 line?" as a
+    :class:`~lagpair.verdicts.Verdict` of its height (:func:`heights_above_tau0_line`) against 0, labels
+    "above" / "below"; a passive best policy is on the line exactly (stderr 0, "not resolved")."""
+    h = heights_above_tau0_line(study, flows)
+    return [verdict(f"height above the tau -> 0 line at beta = {b:g}", hb, se, z=z, labels=("above", "below"),
+                    scale=f"{study.flows(flows).n:,} {flows} flows", n=study.flows(flows).n)
+            for b, (hb, se) in zip(study.betas, h)]
+
+
+def summary_values(study, z: float = 3.0) -> dict:
+    """The numbers chapter 7 quotes from the claims of one study (test flows): the gain over naive at beta = 0
+    in percent ("beta0_pct", "beta0_pct_se", "beta0_vs12_z": its distance from the paper's 12% in stderr), the
+    gain over the best heuristic at beta = 0.3 ("b03", "b03_se"), the dominated heuristics ("dominated"),
+    and the betas of each verdict against the best heuristic and against passive (lists)."""
+    g0 = gain_over_naive(study, z)
+    rel, rel_se = 100 * g0["relative"], 100 * g0["relative_stderr"]
+    b03 = gain_over_best_heuristic(study, 0.3, z)
+    out = {"beta0_pct": rel, "beta0_pct_se": rel_se, "beta0_vs12_z": (rel - 12) / rel_se, "b03": b03.effect,
+           "b03_se": b03.stderr, "dominated": dominated_count(study)}
+    out.update({k.replace(" ", "_"): v for k, v in verdict_lists(study, z).items()})
+    return out
 
 
 def verdict_lists(study, z: float = 3.0) -> dict:

@@ -29,7 +29,7 @@ from .policies import PASSIVE_ROW
 from .validation import check_count, check_seed, fail
 from .verdicts import NOT_RESOLVED, Z, verdict
 
-__all__ = ["REFERENCE", "load_grid", "improvement", "learning_pays", "gains_across_taus", "front_of", "front_points", "bend", "bends",
+__all__ = ["REFERENCE", "load_grid", "improvement", "learning_pays", "range_verdict", "pays_table", "gains_across_taus", "front_of", "front_points", "bend", "bends",
            "hypervolumes"]
 
 #: Reference point (R_lambda, R_E) of the hypervolumes: below passive's R_lambda and naive's R_E (-2 lambda_norm).
@@ -114,6 +114,53 @@ def learning_pays(grid, threshold: float = 0.0, z: float = Z) -> dict:
             "max_stderr": imp["stderr"][rows, best].tolist(),
             "losses": [[float(b) for b, zz in zip(betas, row) if zz < -z] for row in imp["z"]],
             "lambda": float(lam.mean()), "lyapunov_time": float(1 / lam.mean())}
+
+
+def range_verdict(pays: dict, edge: dict | None = None) -> dict:
+    """The abstract's claim, computed: "there is a range of decision times, in between the Lyapunov time and
+    the continuous updating limit, where Reinforcement Learning finds strategies that significantly improve
+    over heuristics".  From :func:`learning_pays` of the grid (``pays``) and, optionally, of a grid of
+    smaller taus (``edge``, judged by the same rule and threshold): the range of taus that pay, its upper
+    edge (the smallest tau above the range that does not pay) and its lower edge (the largest tau below it
+    that does not pay, looked for in ``edge`` too).  "answer": "holds" when both edges are observed; otherwise
+    which edge is missing ("no lower edge down to tau = ..."); "does not hold" when no tau pays."""
+    if edge is not None and edge["threshold"] != pays["threshold"]:
+        fail("edge", "must be judged against the same threshold as the grid", edge["threshold"])
+    taus = list(pays["taus"]) + ([] if edge is None else [t for t in edge["taus"] if t < min(pays["taus"])])
+    answers = dict(zip(pays["taus"], pays["answers"]))
+    if edge is not None:
+        answers.update({t: a for t, a in zip(edge["taus"], edge["answers"]) if t < min(pays["taus"])})
+    paying = sorted(t for t in taus if answers[t] == "pays")
+    if not paying:
+        return {"answer": "does not hold", "range": None, "upper_edge": None, "lower_edge": None,
+                "answers": answers}
+    above = sorted(t for t in taus if t > paying[-1] and answers[t] == "does not pay")
+    below = sorted(t for t in taus if t < paying[0] and answers[t] == "does not pay")
+    upper, lower = (above[0] if above else None), (below[-1] if below else None)
+    if upper is not None and lower is not None:
+        answer = "holds"
+    elif upper is not None:
+        answer = f"holds above; no lower edge down to tau = {min(taus):g}"
+    elif lower is not None:
+        answer = f"holds below; no upper edge up to tau = {max(taus):g}"
+    else:
+        answer = f"learning pays over the whole grid, tau = {min(taus):g} to {max(taus):g}: no edge observed"
+    return {"answer": answer, "range": (paying[0], paying[-1]), "upper_edge": upper, "lower_edge": lower,
+            "answers": answers}
+
+
+def pays_table(pays: dict, lyapunov_time: float | None = None) -> str:
+    """:func:`learning_pays` as a Markdown table: per tau, tau lambda, the largest gain over the best
+    heuristic with its paired stderr and beta, the answer of the rule, and the betas where learning loses."""
+    T = pays["lyapunov_time"] if lyapunov_time is None else lyapunov_time
+    lines = ["| $\\tau$ | $\\tau\\lambda$ | largest gain over the best heuristic | at $\\beta$ | "
+             f"learning pays (threshold {pays['threshold']:.4f}) | loses at $\\beta$ |",
+             "|---:|---:|---:|---:|:---|:---|"]
+    for t, g, se, b, a, lost in zip(pays["taus"], pays["max_gain"], pays["max_stderr"], pays["best_beta"],
+                                    pays["answers"], pays["losses"]):
+        lines.append(f"| {t:g} | {t / T:.2f} | {g:+.4f} ± {se:.4f} | {b:g} | {a} | "
+                     f"{', '.join(f'{x:g}' for x in lost) or '-'} |")
+    return "\n".join(lines)
 
 
 def gains_across_taus(grid, beta_index: int, n_flows: int | None = None) -> dict:

@@ -28,7 +28,7 @@ from .validation import check_count, check_seed, fail
 from .verdicts import Z, count_verdict, verdict
 
 __all__ = ["HEADLINE_BETA", "gain_over_naive", "gain_over_best_heuristic", "dominated_count", "headlines",
-           "protocol_spread", "open_choice_shifts", "pays_threshold", "selection_bias"]
+           "protocol_spread", "spread_table", "open_choice_shifts", "shifts_table", "pays_threshold", "selection_bias"]
 
 #: The beta at which chapter 7 quotes the gain over the best heuristic (the middle of the swimming range at
 #: tau = 0.3, below beta_c = 0.5).
@@ -95,6 +95,40 @@ def protocol_spread(studies, beta: float = HEADLINE_BETA) -> dict:
                     "flow_stderr": (float(np.mean([r[key + "_stderr"] for r in rows]))
                                     if key + "_stderr" in rows[0] else None)}
     return out
+
+
+_NAMES = {"gain_over_naive": "gain over naive at beta = 0", "gain": "gain over the best heuristic at beta = {beta:g}",
+          "dominated": "heuristics dominated (of 81)"}
+
+
+def _fmt(key, x):
+    return f"{100 * x:.2f}%" if key == "gain_over_naive" else (f"{x:.0f}" if key == "dominated" else f"{x:+.4f}")
+
+
+def spread_table(spread: dict) -> str:
+    """:func:`protocol_spread` as a Markdown table: one row per headline, one column per replication (seed),
+    then the mean, the protocol's standard deviation and one study's flow stderr."""
+    seeds = spread["seeds"]
+    lines = ["| headline | " + " | ".join(f"seed {s}" for s in seeds) + " | mean | protocol sd | flow stderr |",
+             "|:---|" + "---:|" * (len(seeds) + 3)]
+    for key in ("gain_over_naive", "gain", "dominated"):
+        r = spread[key]
+        flow = "-" if r["flow_stderr"] is None else _fmt(key, r["flow_stderr"]).lstrip("+")
+        lines.append(f"| {_NAMES[key].format(beta=spread['beta'])} | "
+                     + " | ".join(_fmt(key, v) for v in r["values"])
+                     + f" | {_fmt(key, r['mean'])} | {_fmt(key, r['sd']).lstrip('+')} | {flow} |")
+    return "\n".join(lines)
+
+
+def shifts_table(shifts: dict, beta: float = HEADLINE_BETA) -> str:
+    """:func:`open_choice_shifts` as a Markdown table: per variant each headline and its shift (+- stderr)."""
+    lines = [f"| learned with | gain over naive at beta = 0 | shift | gain over the best heuristic at "
+             f"beta = {beta:g} | shift | dominated | shift |", "|:---|---:|---:|---:|---:|---:|---:|"]
+    for name, r in shifts.items():
+        lines.append(f"| {name} | {100 * r['gain_over_naive']:.2f}% | {100 * r['gain_over_naive_shift']:+.2f}% ± "
+                     f"{100 * r['gain_over_naive_shift_stderr']:.2f}% | {r['gain']:+.4f} | {r['gain_shift']:+.4f} ± "
+                     f"{r['gain_shift_stderr']:.4f} | {r['dominated']} | {r['dominated_shift']:+d} |")
+    return "\n".join(lines)
 
 
 def open_choice_shifts(baseline, variants: dict, beta: float = HEADLINE_BETA) -> dict:

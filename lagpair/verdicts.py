@@ -25,7 +25,7 @@ from dataclasses import asdict, dataclass
 
 from .validation import check_in_range, fail
 
-__all__ = ["Z", "POWER_Z", "NOT_RESOLVED", "Verdict", "verdict", "count_verdict"]
+__all__ = ["Z", "POWER_Z", "NOT_RESOLVED", "Verdict", "verdict", "count_verdict", "table"]
 
 #: A difference counts beyond Z standard errors (the one rule of evidence of the book).
 Z = 3.0
@@ -134,3 +134,12 @@ def count_verdict(question: str, values, threshold: float, z: float = Z, scale: 
     mean = sum(vals) / len(vals)
     sd = math.sqrt(sum((v - mean) ** 2 for v in vals) / (len(vals) - 1))
     return verdict(question, mean, sd / math.sqrt(len(vals)), threshold, z, scale=scale, n=len(vals))
+
+
+def table(verdicts, digits: int = 4) -> str:
+    """Verdicts as a Markdown table: question, effect +- stderr, threshold, detectable, answer."""
+    lines = ["| question | effect ± stderr | threshold | detectable | answer |", "|:---|---:|---:|---:|:---|"]
+    for v in verdicts:
+        lines.append(f"| {v.question} | {v.effect:+.{digits}f} ± {v.stderr:.{digits}f} | {v.threshold:+.{digits}f} "
+                     f"| {v.detectable:.{digits}f} | {v.answer} |")
+    return "\n".join(lines)
