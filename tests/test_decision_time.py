@@ -98,3 +98,22 @@ def test_gains_across_taus_are_the_studies_gains_paired_across_tau(grid):
     assert out["diff"][i, j] == pytest.approx(out["gain"][i] - out["gain"][j], abs=1e-12)
     with pytest.raises(ValueError, match="^beta_index: must be an integer in"):
         dtime.gains_across_taus(grid, 9)
+
+
+def _pays(taus, answers, threshold=0.01):
+    return {"taus": list(taus), "answers": list(answers), "threshold": threshold}
+
+
+def test_range_verdict_finds_both_edges_or_says_which_is_missing():
+    P, N, U = "pays", "does not pay", "not resolved at this scale"
+    both = dtime.range_verdict(_pays((0.05, 0.1, 0.3, 1.0, 2.0), (N, P, P, U, N)))
+    assert both["answer"] == "holds" and both["range"] == (0.1, 0.3)
+    assert both["lower_edge"] == 0.05 and both["upper_edge"] == 2.0
+    no_lower = dtime.range_verdict(_pays((0.05, 0.3, 2.0), (P, P, N)))
+    assert no_lower["lower_edge"] is None and no_lower["answer"].startswith("holds above; no lower edge")
+    edge = _pays((0.01, 0.02, 0.05), (N, U, U))
+    with_edge = dtime.range_verdict(_pays((0.05, 0.3, 2.0), (P, P, N)), edge)
+    assert with_edge["answer"] == "holds" and with_edge["lower_edge"] == 0.01
+    assert dtime.range_verdict(_pays((0.3, 1.0), (U, N)))["answer"] == "does not hold"
+    with pytest.raises(ValueError, match="^edge: must be judged against the same threshold"):
+        dtime.range_verdict(_pays((0.3,), (P,)), _pays((0.01,), (N,), threshold=0.0))

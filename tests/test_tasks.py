@@ -499,3 +499,19 @@ def test_the_wall_time_adds_over_the_runs_of_a_command(tmp_path):
     with WallClock(tmp_path) as second:
         pass
     assert second.earlier == [12.5] and second.total >= 12.5 and first.total < 12.5
+
+
+def test_reproduce_extension_writes_each_variant_and_reads_back(tmp_path):
+    from lagpair.config import EXTENSIONS
+    from lagpair.reproduce import extension_path, load_extension, reproduce_extension
+
+    out = reproduce_extension("open_choices", "book", out=tmp_path / "data", cache=tmp_path / "cache", jobs=1,
+                              episodes=20, seeds=2, validate=600, betas=(0.0, 0.3))
+    assert len(out["files"]) == len(EXTENSIONS["open_choices"])
+    got = load_extension(tmp_path / "data", "open_choices")
+    assert got["c2"][0.3].config.c == 2.0 and got["q0_0"][0.3].q0 == 0.0 and got["drop"][0.3].config.last == "drop"
+    assert extension_path(tmp_path / "data", "open_choices", "c2", 0.3).is_file()
+    with pytest.raises(ValueError, match="^extension: must be one of"):
+        load_extension(tmp_path / "data", "nothing")
+    with pytest.raises(ValueError, match="^folder: must hold replications/"):
+        load_extension(tmp_path / "data", "replications")
