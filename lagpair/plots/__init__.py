@@ -4,6 +4,7 @@ flow      the random flow and Lagrangian chaos (chapters 1-2)
 control   agents, actions, states and the two models (chapter 3)
 pareto    Pareto dominance, the 81 heuristics and their fronts (chapters 4-5)
 learning  Q-learning curves, learned policies and the MORL results (chapters 6-7)
+mechanism counter-rotation over the 16 states and the alignment it buys (chapter 7)
 search    local search from the learned policies and what it changes (chapter 8)
 scaling   the reproduction's task graph simulated on a cluster (appendix A2)
 """
