@@ -9,7 +9,8 @@ policy nor the best heuristic (chosen on the selection flows):
 2. learned policies match or beat every one of the 81 heuristics, at every beta;
 3. for beta >= beta_c = f / lam_norm (Sec. 4.2, :func:`lagpair.theory.beta_c`,
    with f and lam_norm of the study's configuration) the best policy is passive;
-4. the policies counter-rotate where the flow contracts and rotates strongly.
+4. the policies counter-rotate where the flow contracts and rotates strongly (checked over all 16 states:
+   :func:`lagpair.mechanism.counter_rotation_table`; the mechanism in :func:`lagpair.mechanism.mechanism_summary`).
 
 Chapter 7 prints :func:`claims_report`.
 """
@@ -18,10 +19,9 @@ from __future__ import annotations
 import numpy as np
 
 from .headlines import dominated_count, gain_over_best_heuristic, gain_over_naive
-from .learning import counter_rotation
+from .mechanism import counter_rotation_table
 from .pareto import dominates
 from .policies import NAIVE_ROW, PASSIVE_ROW, heuristic_codes
-from .states import state_label
 from .theory import beta_c as critical_beta
 from .verdicts import NOT_RESOLVED, verdict
 
@@ -83,14 +83,7 @@ def claims(study, z: float = 3.0) -> dict:
                       "swimming_states": int(np.count_nonzero(pol)), **d,
                       "verdict": _verdict(d["R_tot"], d["R_tot_stderr"], z)})
     out["large_beta"] = large
-    cr_rows = []
-    for b, beta in enumerate(betas):
-        cr = counter_rotation(study.best_policies[b])
-        all_cr = np.array([counter_rotation(p) for p in study.policies[:, b]])  # (K, 16)
-        others = [s for s in range(16) if s not in CONTRACTING_ROTATING]
-        cr_rows.append({"beta": float(beta), "best": {int(s): int(cr[s]) for s in CONTRACTING_ROTATING},
-                        "share_all_runs_contracting_rotating": float(np.mean(all_cr[:, CONTRACTING_ROTATING] != 0)),
-                        "share_all_runs_other_states": float(np.mean(all_cr[:, others] != 0))})
+    cr_rows = counter_rotation_table(study).summary()  # all 16 states, contracting and expanding
     out["counter_rotation"] = cr_rows
     return out
 
@@ -117,12 +110,13 @@ def claims_report(study, z: float = 3.0) -> str:
     for r in c["large_beta"]:
         lines.append(f"   beta = {r['beta']:<5g} passive: {str(r['is_passive']):5s} (swims in {r['swimming_states']:2d} "
                      f"states); minus passive {r['R_tot']:+.4f} +- {r['R_tot_stderr']:.4f}  {r['verdict']}")
-    names = ", ".join(f"{s_} = {state_label(s_, short=True)}" for s_ in CONTRACTING_ROTATING)
-    lines.append(f"4. counter-rotation (+1 ACW against CW flow, -1 CW against ACW flow) in states {names}:")
+    lines.append("4. counter-rotation over the 16 states: the best table's states [contracting | expanding]; share of "
+                 "the runs' states that counter-rotate (+- stderr over runs), contracting / expanding:")
     for r in c["counter_rotation"]:
-        lines.append(f"   beta = {r['beta']:<5g} best: {list(r['best'].values())}; all runs: "
-                     f"{100 * r['share_all_runs_contracting_rotating']:3.0f}% of these states vs "
-                     f"{100 * r['share_all_runs_other_states']:3.0f}% of the others")
+        co, ex = r["contracting"], r["expanding"]
+        lines.append(f"   beta = {r['beta']:<5g} best {co['best_states']} | {ex['best_states']}; runs "
+                     f"{co['share_runs']:.3f} +- {co['share_runs_stderr']:.3f} / "
+                     f"{ex['share_runs']:.3f} +- {ex['share_runs_stderr']:.3f}")
     return "\n".join(lines)
 
 

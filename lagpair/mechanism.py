@@ -83,6 +83,7 @@ from .validation import check_choice, check_count, check_int, check_memory, chec
 from .verdicts import Verdict, Z, verdict
 
 __all__ = [
+    "swimming_efficiency",
     "CONTRACTING",
     "EXPANDING",
     "STATE_GROUPS",
@@ -654,3 +655,28 @@ def mechanism_summary(study, betas=(0.0, 0.3, 0.5), n_flows: int = 20_000, seed:
         vp = measure_alignment(np.array(pols), study.params, n_flows, seed, stream, reference=PASSIVE,
                                sample_steps=sample_steps, labels=labels, progress=progress)
     return Mechanism(table, al, {float(table.betas[b]): i for i, b in enumerate(idx)}, vp)
+
+
+def swimming_efficiency(params: ControlParams | None = None, n_flows: int = 4096, seed: int = 0,
+                        stream: str = "test") -> np.ndarray:
+    """Per state, how much swimming toward each other (the naive action) reduces ln|R| over one decision
+    interval, against passive from the same R(t_j) on the same flow, in units of the tau -> 0 line's rate
+    2 f tau: (16, 2) rows (efficiency, stderr).
+
+    The tau -> 0 line of Eq. (linearity_Rlambda_Re) (chapter 5) takes every unit of swimming time to reduce
+    ln|R| by f per swimmer, whatever the state: the line's slope f / lambda_norm.  At a finite tau the speed
+    is f dX(t_j), set at the decision (Eq. velocity), and the direction is held: where the flow rotates R
+    strongly the held direction goes stale (efficiency < 1), while where it contracts R without turning it,
+    the held speed grows against the shrinking separation (efficiency > 1).  A policy that swims only where
+    the efficiency exceeds 1 lies above the line.  Measured on whole intervals (``last="drop"``, so that every
+    interval lasts tau), from the counterfactual of :func:`measure_alignment` (passive's interval log growth
+    minus naive's from the same R).
+    """
+    params = check_params(params).replace(last="drop")
+    al = measure_alignment(passive()[None], params, n_flows=n_flows, seed=seed, stream=stream, reference=BOTH_TOWARD)
+    rate = 2 * params.f * params.tau
+    out = np.empty((N_STATES, 2))
+    for s in range(N_STATES):
+        m, se = al.counterfactual(0, (s,), "growth")
+        out[s] = m / rate, se / rate
+    return out
