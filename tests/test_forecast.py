@@ -1,0 +1,139 @@
+"""The forecast reference (lagpair.forecast): kernel against its plain-NumPy oracle, and never below the heuristics."""
+import numpy as np
+import pytest
+
+from lagpair import policies as P
+from lagpair.actions import N_ACTIONS, RELATIVE, SWIMMERS
+from lagpair.evaluation import evaluate
+from lagpair.forecast import forecast_episodes, forecast_gap, forecast_reference, forecast_taus, gains, gap_fraction
+from lagpair.linear import flow_maps
+from lagpair.params import ControlParams
+
+
+@pytest.mark.parametrize("tau, beta", [(0.3, 0.0), (0.3, 0.4), (1.0, 0.2), (0.7, 0.0)])
+def test_kernel_matches_plain_loop_over_the_actions(tau, beta):
+    # 0.7 does not divide T_max = 5.5: the truncated last interval is priced by its own steps
+    params = ControlParams(tau=tau)
+    n = 12
+    fc = forecast_taus([params], [beta], n_flows=n, seed=3, stream="test")[0]
+    ev = fc.reference
+    _, Phi, Psi, theta = flow_maps(params, n, 3, "test")
+    for v in range(n):
+        R_lambda, R_E, actions = forecast_reference(Phi[v], Psi[v], theta[v], beta, RELATIVE, SWIMMERS, params.steps,
+                                                    params.flow.dt, params.f, params.lam_norm, params.T_max)
+        assert abs(ev.R_lambda[0, v] - R_lambda) < 1e-12
+        assert abs(ev.R_E[0, v] - R_E) < 1e-12
+        steps = np.bincount(SWIMMERS[actions], weights=params.steps, minlength=3)
+        np.testing.assert_array_equal(ev.counts[0, v], steps)
+        np.testing.assert_array_equal(fc.actions[0, v], np.bincount(actions, minlength=N_ACTIONS))
+
+
+def test_actions_and_ties():
+    params = ControlParams(tau=0.3)
+    fc = forecast_taus([params], [0.0, 0.3], n_flows=300, seed=1)[0]
+    J = params.n_decisions
+    assert (fc.actions.sum(axis=2) == J).all()
+    # at beta = 0 actions 6 and 7 (both agents swim the same way: R unchanged) tie exactly with passive 0,
+    # which the lowest-index rule takes; at beta > 0 they cost more for the same growth
+    for beta in (0.0, 0.3):
+        frac = fc.action_fractions(beta)
+        assert frac.shape == (N_ACTIONS,) and frac[6] == frac[7] == 0.0
+    # without swimming every action gives the same interval: the forecast is the passive policy, bit for bit
+    still = params.replace(f=0.0)
+    ref = forecast_episodes(still, 0.0, n_flows=300, seed=1)
+    pas = evaluate(P.passive(), still, n_flows=300, seed=1, stream="test")
+    np.testing.assert_array_equal(ref.R_lambda, pas.R_lambda)
+    np.testing.assert_array_equal(ref.R_E, pas.R_E)
+
+
+def test_same_flows_as_evaluate_and_one_pass_is_each_alone():
+    taus = [ControlParams(tau=0.3), ControlParams(tau=1.0)]
+    pols = P.all_heuristics()[[0, 40, 80]]
+    both = forecast_taus(taus, [0.0, 0.5], n_flows=BLOCK_PLUS, seed=2, policies_list=[pols, pols[:1]])
+    for t, params in enumerate(taus):
+        ev = evaluate(pols if t == 0 else pols[:1], params, n_flows=BLOCK_PLUS, seed=2, stream="test")
+        np.testing.assert_array_equal(both[t].policies.R_lambda, ev.R_lambda)
+        np.testing.assert_array_equal(both[t].policies.R_E, ev.R_E)
+        for b, beta in enumerate((0.0, 0.5)):
+            alone = forecast_episodes(params, beta, n_flows=BLOCK_PLUS, seed=2)
+            np.testing.assert_array_equal(alone.R_lambda[0], both[t].reference.R_lambda[b])
+            np.testing.assert_array_equal(alone.R_E[0], both[t].reference.R_E[b])
+    # block-aligned pieces give the same flows
+    tail = forecast_episodes(taus[0], 0.0, n_flows=BLOCK_PLUS - 256, seed=2, start=256)
+    np.testing.assert_array_equal(tail.R_lambda[0], both[0].reference.R_lambda[0, 256:])
+
+
+BLOCK_PLUS = 256 + 40
+
+
+@pytest.mark.parametrize("tau", [0.3, 1.0])
+def test_never_below_the_best_heuristic(tau):
+    fc = forecast_taus([ControlParams(tau=tau)], [0.0, 0.3], n_flows=2000, seed=0,
+                       policies_list=[P.all_heuristics()])[0]
+    for beta in (0.0, 0.3):
+        diff, se = fc.difference(beta)  # against the best of the 81 on the same flows
+        assert diff > -3 * se
+        # and by far: it is above by many paired stderrs (about +0.8 at tau = 0.3, +0.2 at tau = 1)
+        assert diff > 10 * se
+
+
+def test_gap_fraction_delta_method():
+    rng = np.random.default_rng(0)
+    H = rng.normal(size=4000)
+    F = H + 1.0 + 0.3 * rng.normal(size=4000)
+    assert gap_fraction(H, H, F).fraction[0] == 0.0
+    half = gap_fraction(H + 0.5 * (F - H), H, F)
+    assert abs(half.fraction[0] - 0.5) < 1e-12 and half.stderr[0] < 1e-12
+    L = H + 0.4 + 0.5 * rng.normal(size=4000)
+    gap = gap_fraction(L, H, F)
+    boot = []
+    for _ in range(300):
+        i = rng.integers(0, 4000, 4000)
+        boot.append((L[i] - H[i]).mean() / (F[i] - H[i]).mean())
+    assert abs(gap.stderr[0] / np.std(boot) - 1) < 0.2
+
+
+def test_forecast_gap_places_heuristics_at_zero_and_naive_below():
+    params = ControlParams(tau=0.3)
+    H = P.all_heuristics()
+    gap = forecast_gap(np.stack([P.naive(), P.passive()]), params, 0.0, n_flows=512, seed=0)
+    assert gap.reach > 10 * gap.reach_stderr
+    # naive is the best heuristic at beta = 0, tau = 0.3 on these flows, so its fraction is 0 exactly
+    assert np.array_equal(H[gap.heuristic], P.naive()) and gap.fraction[0] == 0.0 and gap.stderr[0] == 0.0
+    assert gap.fraction[1] < 0
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda: forecast_episodes(None, -0.1, n_flows=10), "beta"),
+    (lambda: forecast_episodes(None, 0.0, n_flows=1), "n_flows"),
+    (lambda: forecast_episodes(None, 0.0, n_flows=10, stream="training"), "stream"),
+    (lambda: forecast_episodes(None, 0.0, n_flows=10, start=5), "start"),
+    (lambda: forecast_taus([ControlParams()], [0.0, -1.0], n_flows=10), "beta"),
+    (lambda: forecast_gap(P.naive(), None, 0.0, n_flows=10, heuristic=81), "heuristic"),
+])
+def test_bad_input_names_the_parameter(call, name):
+    with pytest.raises(ValueError) as err:
+        call()
+    msg = str(err.value)
+    assert msg.startswith(f"{name}:") and "\n" not in msg
+
+
+def test_gains_and_figure():
+    import matplotlib.pyplot as plt
+
+    from lagpair.plots.forecast import forecast_gains_figure
+
+    taus = [ControlParams(tau=0.3), ControlParams(tau=1.0)]
+    pols = np.vstack([P.all_heuristics(), P.naive()[None], P.passive()[None]])
+    fcs = forecast_taus(taus, [0.0, 0.3], n_flows=300, seed=0, policies_list=[pols, pols])
+    g = gains(fcs, 0.0)
+    assert g["policies"].shape == (2, 2) and (g["forecast"] > 0).all()
+    # each extra row is the same as forecast_gap's on the same flows
+    gap = forecast_gap(pols[81:], taus[1], 0.0, n_flows=300, seed=0)
+    np.testing.assert_allclose(g["fraction"][1], gap.fraction, rtol=0, atol=1e-14)
+    fig = forecast_gains_figure(fcs, betas=(0.0, 0.3), labels=("naive", "passive"))
+    assert len(fig.axes) == 2
+    plt.close(fig)
+    fig = forecast_gains_figure(fcs, betas=(0.0, 0.3), labels=("learned",), matched=True)
+    assert len(fig.axes[0].containers) == 2  # the forecast and one policy per panel
+    plt.close(fig)
