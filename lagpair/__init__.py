@@ -37,9 +37,14 @@ schedule    a task graph simulated on W workers (list scheduling), and Dask's pe
 scoring     validating learned policies with the 81 heuristics on common flows (validation tasks)
 study       a MORL study's result held as moments (Study, Validated) and its file format
 protocol    the learning protocol of Sec. 3 as tasks: selection and test flows, run_study / run_studies
+verdicts    every verdict in one form: effect, stderr, threshold, the smallest detectable effect, the answer
+headlines   the three named gains, the protocol's spread over replications, the open-choice shifts, the rule
+            for "learning pays", the selection bias and its null
+mechanism   counter-rotation over the 16 states and the alignment with the compressing direction it buys
 claims      the paper's claims about the learned policies (Sec. 4.1), checked on a Study
 reproduce   every study the chapters load, in one call (``python -m lagpair reproduce``)
 decision_time  where in tau learning pays: improvement map, hypervolumes, concavity of the fronts
+forecast    the one-interval clairvoyant reference: the best action knowing the coming interval's maps
 search      local search over policy tables on common random numbers: how far from optimal (chapter 8)
 fileio      the one reader and writer of every file: .npz checked from its headers, bounded JSON, atomic writes
 plots       the figures of the book
