@@ -19,9 +19,16 @@ parse:
     - deflist
     - substitution
 
+# references: book/references.bib, cited with {cite:p}`key`, listed on book/references.md
+# (Jupyter Book 1 reads bibtex_bibfiles at the top level, relative to the book root)
+bibtex_bibfiles:
+  - book/references.bib
+bibtex_reference_style: author_year
+
 sphinx:
   extra_extensions:
     - sphinx_exercise
+    - sphinxcontrib.bibtex
   local_extensions:
     lagpair_offline: book/_ext
   config:

@@ -16,3 +16,4 @@ parts:
     chapters:
       - file: book/A1_open_choices
       - file: book/A2_paper_scale
+      - file: book/references
