@@ -34,6 +34,9 @@ sphinx:
   config:
     html_show_copyright: false
     nb_merge_streams: true
+    # results tables (lagpair.plots.tables) are text/markdown outputs: render them as MyST, so that
+    # pipe tables and $math$ in their cells work (commonmark, the default, has neither)
+    nb_render_markdown_format: myst
     suppress_warnings: ["mystnb.unknown_mime_type"]
 
 html:

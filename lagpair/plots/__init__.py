@@ -6,4 +6,5 @@ pareto    Pareto dominance, the 81 heuristics and their fronts (chapters 4-5)
 learning  Q-learning curves, learned policies and the MORL results (chapters 6-7)
 search    local search from the learned policies and what it changes (chapter 8)
 scaling   the reproduction's task graph simulated on a cluster (appendix A2)
+tables    results as Markdown tables that fit the page, aligned text elsewhere (every chapter)
 """
