@@ -28,3 +28,10 @@ def test_plain_text_is_aligned():
 def test_rows_must_match_the_header():
     with pytest.raises(ValueError, match="row 0 has 1 cells"):
         Table(["a", "b"], [["only one"]])
+
+
+def test_a_long_caption_is_wrapped_in_plain_text_only():
+    caption = "word " * 40
+    t = Table(["a"], [["1"]], caption=caption.strip())
+    assert max(len(line) for line in repr(t).split("\n")) <= 88
+    assert t.markdown().endswith(caption.strip())

@@ -3,9 +3,11 @@
 A chapter that prints a table line by line overflows the page as soon as a row holds a few numbers with
 their errors.  :class:`Table` holds the already formatted cells; Jupyter shows it as a Markdown table
 (``_repr_markdown_``, rendered by the book, math included), while its ``repr`` is the same table as
-aligned plain text, the output a terminal or nbval compares.
+aligned plain text (the caption wrapped at 88 characters), the output a terminal or nbval compares.
 """
 from __future__ import annotations
+
+import textwrap
 
 __all__ = ["Table"]
 
@@ -42,4 +44,5 @@ class Table:
     def __repr__(self) -> str:
         widths = [max(len(c) for c in column) for column in zip(self.header, *self.rows)]
         lines = ["  ".join(c.rjust(w) for c, w in zip(row, widths)) for row in [self.header, *self.rows]]
-        return "\n".join(lines + ([self.caption] if self.caption else []))
+        caption = [textwrap.fill(self.caption, width=88)] if self.caption else []
+        return "\n".join(lines + caption)
