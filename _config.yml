@@ -23,7 +23,6 @@ parse:
 # (Jupyter Book 1 reads bibtex_bibfiles at the top level, relative to the book root)
 bibtex_bibfiles:
   - book/references.bib
-bibtex_reference_style: author_year
 
 sphinx:
   extra_extensions:
@@ -34,6 +33,8 @@ sphinx:
   config:
     html_show_copyright: false
     nb_merge_streams: true
+    # in-text citations as (Author et al., year); Jupyter Book passes only bibtex_bibfiles through
+    bibtex_reference_style: author_year
     # results tables (lagpair.plots.tables) are text/markdown outputs: render them as MyST, so that
     # pipe tables and $math$ in their cells work (commonmark, the default, has neither)
     nb_render_markdown_format: myst
