@@ -19,14 +19,25 @@ parse:
     - deflist
     - substitution
 
+# references: book/references.bib, cited with {cite:p}`key`, listed on book/references.md
+# (Jupyter Book 1 reads bibtex_bibfiles at the top level, relative to the book root)
+bibtex_bibfiles:
+  - book/references.bib
+
 sphinx:
   extra_extensions:
     - sphinx_exercise
+    - sphinxcontrib.bibtex
   local_extensions:
     lagpair_offline: book/_ext
   config:
     html_show_copyright: false
     nb_merge_streams: true
+    # in-text citations as (Author et al., year); Jupyter Book passes only bibtex_bibfiles through
+    bibtex_reference_style: author_year
+    # results tables (lagpair.plots.tables) are text/markdown outputs: render them as MyST, so that
+    # pipe tables and $math$ in their cells work (commonmark, the default, has neither)
+    nb_render_markdown_format: myst
     suppress_warnings: ["mystnb.unknown_mime_type"]
 
 html:

@@ -8,4 +8,5 @@ forecast  the one-interval clairvoyant reference against the learned policies (c
 mechanism counter-rotation over the 16 states and the alignment it buys (chapter 7)
 search    local search from the learned policies and what it changes (chapter 8)
 scaling   the reproduction's task graph simulated on a cluster (appendix A2)
+tables    results as Markdown tables that fit the page, aligned text elsewhere (every chapter)
 """
