@@ -149,18 +149,19 @@ def range_verdict(pays: dict, edge: dict | None = None) -> dict:
             "answers": answers}
 
 
-def pays_table(pays: dict, lyapunov_time: float | None = None) -> str:
-    """:func:`learning_pays` as a Markdown table: per tau, tau lambda, the largest gain over the best
-    heuristic with its paired stderr and beta, the answer of the rule, and the betas where learning loses."""
+def pays_table(pays: dict, lyapunov_time: float | None = None):
+    """:func:`learning_pays` as a :class:`~lagpair.plots.tables.Table`: per tau, tau lambda, the largest gain
+    over the best heuristic with its paired stderr and beta, the answer of the rule, and the betas where
+    learning loses beyond z stderr."""
+    from .plots.tables import Table
+
     T = pays["lyapunov_time"] if lyapunov_time is None else lyapunov_time
-    lines = ["| $\\tau$ | $\\tau\\lambda$ | largest gain over the best heuristic | at $\\beta$ | "
-             f"learning pays (threshold {pays['threshold']:.4f}) | loses at $\\beta$ |",
-             "|---:|---:|---:|---:|:---|:---|"]
-    for t, g, se, b, a, lost in zip(pays["taus"], pays["max_gain"], pays["max_stderr"], pays["best_beta"],
-                                    pays["answers"], pays["losses"]):
-        lines.append(f"| {t:g} | {t / T:.2f} | {g:+.4f} ± {se:.4f} | {b:g} | {a} | "
-                     f"{', '.join(f'{x:g}' for x in lost) or '-'} |")
-    return "\n".join(lines)
+    rows = [[f"{t:g}", f"{t / T:.2f}", f"{g:+.4f} ± {se:.4f}", f"{b:g}", a, ", ".join(f"{x:g}" for x in lost) or "-"]
+            for t, g, se, b, a, lost in zip(pays["taus"], pays["max_gain"], pays["max_stderr"], pays["best_beta"],
+                                            pays["answers"], pays["losses"])]
+    return Table(["tau", "tau lambda", "largest gain over the best heuristic", "at beta", "learning pays",
+                  "loses at beta"], rows, f"test flows, paired stderr; the rule's threshold {pays['threshold']:.4f},"
+                                         f" z = {pays['z']:g}")
 
 
 def gains_across_taus(grid, beta_index: int, n_flows: int | None = None) -> dict:

@@ -105,30 +105,34 @@ def _fmt(key, x):
     return f"{100 * x:.2f}%" if key == "gain_over_naive" else (f"{x:.0f}" if key == "dominated" else f"{x:+.4f}")
 
 
-def spread_table(spread: dict) -> str:
-    """:func:`protocol_spread` as a Markdown table: one row per headline, one column per replication (seed),
-    then the mean, the protocol's standard deviation and one study's flow stderr."""
-    seeds = spread["seeds"]
-    lines = ["| headline | " + " | ".join(f"seed {s}" for s in seeds) + " | mean | protocol sd | flow stderr |",
-             "|:---|" + "---:|" * (len(seeds) + 3)]
+def spread_table(spread: dict):
+    """:func:`protocol_spread` as a :class:`~lagpair.plots.tables.Table`: one row per headline, one column per
+    replication (seed), then the mean, the protocol's standard deviation and one study's flow stderr."""
+    from .plots.tables import Table
+
+    rows = []
     for key in ("gain_over_naive", "gain", "dominated"):
         r = spread[key]
         flow = "-" if r["flow_stderr"] is None else _fmt(key, r["flow_stderr"]).lstrip("+")
-        lines.append(f"| {_NAMES[key].format(beta=spread['beta'])} | "
-                     + " | ".join(_fmt(key, v) for v in r["values"])
-                     + f" | {_fmt(key, r['mean'])} | {_fmt(key, r['sd']).lstrip('+')} | {flow} |")
-    return "\n".join(lines)
+        rows.append([_NAMES[key].format(beta=spread["beta"])] + [_fmt(key, v) for v in r["values"]]
+                    + [_fmt(key, r["mean"]), _fmt(key, r["sd"]).lstrip("+"), flow])
+    header = ["headline"] + [f"seed {s}" for s in spread["seeds"]] + ["mean", "protocol sd", "flow stderr"]
+    return Table(header, rows, "test flows of each replication; protocol sd: the standard deviation over the "
+                               "replications")
 
 
-def shifts_table(shifts: dict, beta: float = HEADLINE_BETA) -> str:
-    """:func:`open_choice_shifts` as a Markdown table: per variant each headline and its shift (+- stderr)."""
-    lines = [f"| learned with | gain over naive at beta = 0 | shift | gain over the best heuristic at "
-             f"beta = {beta:g} | shift | dominated | shift |", "|:---|---:|---:|---:|---:|---:|---:|"]
-    for name, r in shifts.items():
-        lines.append(f"| {name} | {100 * r['gain_over_naive']:.2f}% | {100 * r['gain_over_naive_shift']:+.2f}% ± "
-                     f"{100 * r['gain_over_naive_shift_stderr']:.2f}% | {r['gain']:+.4f} | {r['gain_shift']:+.4f} ± "
-                     f"{r['gain_shift_stderr']:.4f} | {r['dominated']} | {r['dominated_shift']:+d} |")
-    return "\n".join(lines)
+def shifts_table(shifts: dict, beta: float = HEADLINE_BETA):
+    """:func:`open_choice_shifts` as a :class:`~lagpair.plots.tables.Table`: per variant each headline and its
+    shift (+- stderr)."""
+    from .plots.tables import Table
+
+    rows = [[name, f"{100 * r['gain_over_naive']:.2f}%",
+             f"{100 * r['gain_over_naive_shift']:+.2f}% ± {100 * r['gain_over_naive_shift_stderr']:.2f}%",
+             f"{r['gain']:+.4f}", f"{r['gain_shift']:+.4f} ± {r['gain_shift_stderr']:.4f}", str(r["dominated"]),
+             f"{r['dominated_shift']:+d}"] for name, r in shifts.items()]
+    return Table(["learned with", "gain over naive at beta = 0", "shift", f"gain over the best heuristic at "
+                  f"beta = {beta:g}", "shift", "dominated", "shift"], rows,
+                 "tau = 0.3, paper scale, test flows; a shift's stderr combines the two studies' flow stderrs")
 
 
 def open_choice_shifts(baseline, variants: dict, beta: float = HEADLINE_BETA) -> dict:

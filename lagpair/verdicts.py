@@ -136,10 +136,11 @@ def count_verdict(question: str, values, threshold: float, z: float = Z, scale: 
     return verdict(question, mean, sd / math.sqrt(len(vals)), threshold, z, scale=scale, n=len(vals))
 
 
-def table(verdicts, digits: int = 4) -> str:
-    """Verdicts as a Markdown table: question, effect +- stderr, threshold, detectable, answer."""
-    lines = ["| question | effect ± stderr | threshold | detectable | answer |", "|:---|---:|---:|---:|:---|"]
-    for v in verdicts:
-        lines.append(f"| {v.question} | {v.effect:+.{digits}f} ± {v.stderr:.{digits}f} | {v.threshold:+.{digits}f} "
-                     f"| {v.detectable:.{digits}f} | {v.answer} |")
-    return "\n".join(lines)
+def table(verdicts, digits: int = 4, caption: str | None = None):
+    """Verdicts as a :class:`~lagpair.plots.tables.Table`: question, effect +- stderr, threshold, detectable,
+    answer (Markdown in the page, aligned text elsewhere)."""
+    from .plots.tables import Table
+
+    rows = [[v.question, f"{v.effect:+.{digits}f} ± {v.stderr:.{digits}f}", f"{v.threshold:+.{digits}f}",
+             f"{v.detectable:.{digits}f}", v.answer] for v in verdicts]
+    return Table(["question", "effect ± stderr", "threshold", "detectable", "answer"], rows, caption)
