@@ -28,6 +28,24 @@ that is why the result of a search is judged on *held-out* flows
 (:func:`evaluate_held_out`: stream "test" of ``lagpair.sampling``, never used
 for learning, validation or selection), paired with its starting table.
 
+Power, and the two-stage (sequential) test.  On V selection flows a single-state move has a paired
+stderr of about 0.07-0.16 / sqrt(V) at tau = 0.3 (0.0016-0.0036 on 2,000 flows), so a test at z = 3 on
+2,000 flows cannot see a gain below about 0.005-0.01, while the paper's protocol picks its tables on
+100,000 flows, where gains of 0.002 separate them.  Deciding every neighbour on 100,000 flows is
+affordable but wasteful: from a good table almost every neighbour is far worse.  Given ``confirm`` flows,
+:func:`two_stage` (and so :func:`local_search`, :func:`screen_neighbourhood`) therefore
+
+a. *screens* the candidates on the selection flows and keeps the promising ones, d_k > screen_z se_k
+   (``screen_z`` = -1 by default: a neighbour whose true gain is delta is lost at the screen with
+   probability Phi(-(delta / se_k + 1)), 6% for delta = 0.002 and the largest screening stderr);
+b. *decides* the at most ``max_confirm`` most promising of them on the separate confirmation flows: a move
+   counts when its paired gain there exceeds z stderr, so the smallest gain the decision can detect is
+   :attr:`Decision.detectable` = z x its stderr on the confirmation flows.
+
+The verdicts (:func:`local_optimum_verdict`, :func:`better_table_verdict`) are then taken on held-out
+flows, as :class:`lagpair.verdicts.Verdict` s.  Pair moves (:func:`pair_moves`) test "is there a better
+table that no single change reaches?" among two-state changes in the most promising states.
+
 Costs: the neighbourhood of a table on V flows is 225 policy episodes per flow
 on stored maps (a fraction of a microsecond each, ``benchmarks/bench_search.py``),
 the flows' maps being computed once per search, not once per step or per
@@ -55,6 +73,7 @@ from .sampling import BLOCK, STREAMS
 from .states import N_STATES
 from .stats import mean_stderr
 from .validation import check_choice, check_int, check_nonnegative, check_positive, check_seed
+from .verdicts import Verdict, verdict
 
 __all__ = [
     "Z_DEFAULT",
@@ -65,6 +84,12 @@ __all__ = [
     "neighbours",
     "neighbourhood",
     "neighbourhood_reference",
+    "SCREEN_Z",
+    "MAX_CONFIRM",
+    "Decision",
+    "two_stage",
+    "screen_neighbourhood",
+    "pair_moves",
     "Move",
     "SearchResult",
     "local_search",
@@ -73,6 +98,10 @@ __all__ = [
     "HeldOut",
     "HeldOutReport",
     "evaluate_held_out",
+    "held_out_on",
+    "local_optimum_verdict",
+    "better_table_verdict",
+    "verdicts_markdown",
     "best_searched",
     "comparison_table",
     "moves_table",
@@ -82,6 +111,10 @@ __all__ = [
 Z_DEFAULT = 3.0
 #: Single-state changes of a table: 16 states x 14 other actions.
 N_NEIGHBOURS = N_STATES * (N_ACTIONS - 1)
+#: Screening threshold of the two-stage test, in paired stderrs on the selection flows (module docstring).
+SCREEN_Z = -1.0
+#: At most this many screened candidates are decided on the confirmation flows, the best screened first.
+MAX_CONFIRM = 8
 
 
 # ---------------------------------------------------------------------------
@@ -198,6 +231,149 @@ def neighbourhood_reference(policy, params: ControlParams | None = None, n_flows
 
 
 # ---------------------------------------------------------------------------
+# one decision: screen on the selection flows, decide on the confirmation flows
+# ---------------------------------------------------------------------------
+
+def _describe(flows) -> tuple:
+    return (flows.seed, flows.stream, flows.start, flows.n_flows)
+
+
+@dataclass(frozen=True)
+class Decision:
+    """Candidates (M, 16) against a ``base`` table at weight ``beta``, decided in one or two stages.
+
+    screen_gain, screen_stderr (M,): the paired <R_tot> gain candidate - base (Eq. totreward) on the
+    selection flows; ``confirmed`` (K,): the indices of the candidates decided on the decision flows, with
+    their paired ``gain``, ``stderr`` (K,) there.  The decision flows are the confirmation flows
+    (``confirmation`` = (seed, stream, start, n_flows)) in a two-stage test and the selection flows
+    themselves otherwise (then every candidate is decided: ``confirmed`` = all).  base_value, base_stderr:
+    <R_tot> of the base table on the decision flows.
+    """
+
+    beta: float
+    z: float
+    screen_z: float | None
+    base: np.ndarray
+    candidates: np.ndarray
+    screen_gain: np.ndarray
+    screen_stderr: np.ndarray
+    confirmed: np.ndarray
+    gain: np.ndarray
+    stderr: np.ndarray
+    base_value: float
+    base_stderr: float
+    selection: tuple
+    confirmation: tuple | None = None
+
+    @property
+    def two_stage(self) -> bool:
+        return self.confirmation is not None
+
+    @property
+    def n_decision_flows(self) -> int:
+        return (self.confirmation or self.selection)[3]
+
+    @property
+    def passing(self) -> np.ndarray:
+        """Indices (into the candidates) whose decided gain exceeds z stderr, largest gain first."""
+        ok = self.gain > self.z * self.stderr
+        order = np.argsort(-self.gain[ok], kind="stable")
+        return self.confirmed[ok][order]
+
+    @property
+    def best(self) -> int:
+        """Index of the candidate with the largest decided gain (the largest screened one if none was decided;
+        the first on a tie)."""
+        if self.confirmed.size:
+            return int(self.confirmed[int(np.argmax(self.gain))])
+        return int(np.argmax(self.screen_gain))
+
+    @property
+    def best_table(self) -> np.ndarray:
+        return self.candidates[self.best]
+
+    @property
+    def detectable(self) -> np.ndarray:
+        """z stderr of each decided candidate: the smallest gain the decision can tell from none."""
+        return self.z * self.stderr
+
+
+def two_stage(base, candidates, beta: float, flows: FlowSet, confirm: FlowSet | None = None, z: float = Z_DEFAULT,
+              screen_z: float = SCREEN_Z, max_confirm: int = MAX_CONFIRM) -> Decision:
+    """Decide which of ``candidates`` (M, 16) beat the table ``base`` in <R_tot> at ``beta`` (Eq. totreward).
+
+    All candidates and the base are evaluated once on the selection ``flows`` (paired gains d_k, se_k).
+    Without ``confirm`` that is the decision (one stage, as the original :func:`local_search`).  With
+    ``confirm`` (flows disjoint from ``flows``), the candidates with d_k > ``screen_z`` se_k, at most
+    ``max_confirm`` of them with the largest d_k, are evaluated again with the base on ``confirm``, and the
+    decision uses only those flows: a candidate passes when its paired gain there exceeds ``z`` stderr.
+    """
+    base = check_policy(base, "base")
+    cand = check_policies(candidates, "candidates")
+    beta = check_nonnegative("beta", beta)
+    flows = _check_flows(flows)
+    z = check_positive("z", z)
+    R = evaluate_on(flows, np.vstack([base[None], cand])).R_tot(beta)
+    d, se = mean_stderr(R[1:] - R[0], axis=-1)
+    d, se = np.atleast_1d(d), np.atleast_1d(se)
+    if confirm is None:
+        m0, s0 = mean_stderr(R[0])
+        return Decision(beta, z, None, base, cand, d, se, np.arange(len(cand)), d, se, float(m0), float(s0),
+                        _describe(flows))
+    confirm = _check_flows(confirm)
+    if (confirm.seed, confirm.stream) == (flows.seed, flows.stream) and (
+            confirm.start < flows.start + flows.n_flows and flows.start < confirm.start + confirm.n_flows):
+        raise ValueError("confirm: the confirmation flows overlap the selection flows; take another range")
+    if not np.isfinite(screen_z):
+        raise ValueError(f"screen_z must be a finite number, got {screen_z!r}")
+    max_confirm = check_int("max_confirm", max_confirm, 1)
+    promising = np.flatnonzero(d > screen_z * se)
+    keep = promising[np.argsort(-d[promising], kind="stable")[:max_confirm]]
+    keep = np.sort(keep)
+    Rc = evaluate_on(confirm, np.vstack([base[None], cand[keep]])).R_tot(beta)
+    m0, s0 = mean_stderr(Rc[0])
+    if keep.size:
+        g, gs = mean_stderr(Rc[1:] - Rc[0], axis=-1)
+    else:
+        g, gs = np.empty(0), np.empty(0)
+    return Decision(beta, z, float(screen_z), base, cand, d, se, keep, np.atleast_1d(g), np.atleast_1d(gs),
+                    float(m0), float(s0), _describe(flows), _describe(confirm))
+
+
+def screen_neighbourhood(table, beta: float, flows: FlowSet, confirm: FlowSet | None = None, z: float = Z_DEFAULT,
+                         screen_z: float = SCREEN_Z, max_confirm: int = MAX_CONFIRM) -> Decision:
+    """:func:`two_stage` on the 224 neighbours of ``table`` (order of :func:`neighbours`)."""
+    cand, _, _ = neighbours(table)
+    return two_stage(table, cand, beta, flows, confirm, z, screen_z, max_confirm)
+
+
+def pair_moves(decision: Decision, n_states: int = 4):
+    """Two-state changes of ``decision.base`` in its most promising states: (tables (P, 16), states (P, 2)).
+
+    ``decision`` is a :func:`screen_neighbourhood` of the base; its states are ranked by the largest screened
+    gain of their single changes, and every pair of the ``n_states`` best, with every pair of other actions
+    (14 x 14 per pair of states), is returned: C(n_states, 2) x 196 tables.
+    """
+    base = check_policy(decision.base, "base")
+    n_states = check_int("n_states", n_states, 2)
+    if decision.candidates.shape[0] != N_NEIGHBOURS:
+        raise ValueError("decision must be a screen_neighbourhood (224 single changes)")
+    best_per_state = decision.screen_gain.reshape(N_STATES, N_ACTIONS - 1).max(axis=1)
+    top = np.sort(np.argsort(-best_per_state, kind="stable")[:min(n_states, N_STATES)])
+    tables, states = [], []
+    for i, s in enumerate(top):
+        for t in top[i + 1:]:
+            for a in range(N_ACTIONS):
+                for b in range(N_ACTIONS):
+                    if a != base[s] and b != base[t]:
+                        new = base.copy()
+                        new[s], new[t] = a, b
+                        tables.append(new)
+                        states.append((s, t))
+    return np.array(tables, dtype=np.int64), np.array(states, dtype=np.int64)
+
+
+# ---------------------------------------------------------------------------
 # the search
 # ---------------------------------------------------------------------------
 
@@ -206,8 +382,9 @@ class Move:
     """One accepted move: ``state`` changed from action ``old`` to ``new``.
 
     gain, stderr: the paired <R_tot> difference new table - old table at the
-    search's beta (Eq. totreward) on the selection flows, and its standard error;
-    counter: ``learning.counter_rotation`` of the new action in that state (+1 an
+    search's beta (Eq. totreward) on the decision flows (the confirmation flows of a two-stage search, the
+    selection flows otherwise), and its standard error; screen_gain, screen_stderr: the same on the
+    selection flows; counter: ``learning.counter_rotation`` of the new action in that state (+1 an
     anticlockwise turn against a clockwise flow, -1 the opposite, 0 neither).
     """
 
@@ -217,6 +394,8 @@ class Move:
     gain: float
     stderr: float
     counter: int
+    screen_gain: float = float("nan")
+    screen_stderr: float = float("nan")
 
     @property
     def z(self) -> float:
@@ -229,10 +408,11 @@ class SearchResult:
 
     tables (n_moves + 1, 16): the start, then the table after each move;
     moves: the accepted :class:`Move` s; value, value_stderr (n_moves + 1,): <R_tot>
-    of each table on the selection flows; converged: True if the search stopped
+    of each table on the decision flows; converged: True if the search stopped
     because no neighbour passed the threshold (False: it hit ``max_moves``);
     label: a name for the start (e.g. "learned"); selection: (seed, stream, start, n_flows)
-    of the selection flows.
+    of the selection flows; confirmation: the same for the confirmation flows (None: one stage);
+    decisions: the :class:`Decision` on the neighbourhood of each table of the path.
     """
 
     beta: float
@@ -244,10 +424,13 @@ class SearchResult:
     converged: bool
     label: str
     selection: tuple
+    confirmation: tuple | None = None
+    decisions: tuple = ()
 
     @property
     def n_flows(self) -> int:
-        return self.selection[3]
+        """The number of flows the moves were decided on."""
+        return (self.confirmation or self.selection)[3]
 
     @property
     def start(self) -> np.ndarray:
@@ -267,51 +450,53 @@ class SearchResult:
         return np.flatnonzero(self.start != self.final)
 
     def selection_gain(self) -> float:
-        """<R_tot> final - start on the selection flows (the sum of the accepted gains, up to round-off)."""
+        """<R_tot> final - start on the decision flows (the sum of the accepted gains, up to round-off)."""
         return float(self.value[-1] - self.value[0])
 
 
 def local_search(start, beta: float, flows: FlowSet, z: float = Z_DEFAULT, max_moves: int = 100,
-                 label: str = "") -> SearchResult:
+                 label: str = "", confirm: FlowSet | None = None, screen_z: float = SCREEN_Z,
+                 max_confirm: int = MAX_CONFIRM) -> SearchResult:
     """Best-improvement local search over single-state changes from the table ``start``, at weight ``beta``.
 
-    See the module docstring for the rule: at each step every one of the 224
-    neighbours is evaluated on the same selection ``flows``; the search moves to
-    the neighbour with the largest paired gain in <R_tot> = <R_lambda> + beta <R_E>
-    (Eq. totreward) among those whose gain exceeds ``z`` paired standard errors,
-    and stops when none does (or after ``max_moves`` moves).
+    See the module docstring for the rule: at each step the 224 neighbours are decided by
+    :func:`screen_neighbourhood` (on the selection ``flows`` alone, or screened there and decided on the
+    ``confirm`` flows); the search moves to the neighbour with the largest paired gain in
+    <R_tot> = <R_lambda> + beta <R_E> (Eq. totreward) among those whose gain exceeds ``z`` paired standard
+    errors, and stops when none does (or after ``max_moves`` moves).
     """
     table = check_policy(start, "start").copy()
     beta = check_nonnegative("beta", beta)
     flows = _check_flows(flows)
     z = check_positive("z", z)
     max_moves = check_int("max_moves", max_moves, 0)
-    tables, moves, value, value_se = [table.copy()], [], [], []
+    tables, moves, value, value_se, decisions = [table.copy()], [], [], [], []
     converged = False
     while True:
-        cand, states, actions = neighbours(table)
-        ev = evaluate_on(flows, np.vstack([table[None], cand]))
-        R = ev.R_tot(beta)
-        m0, s0 = mean_stderr(R[0])
-        value.append(float(m0))
-        value_se.append(float(s0))
-        gain, se = mean_stderr(R[1:] - R[0], axis=-1)
-        passing = gain > z * se
-        if not passing.any():
+        dec = screen_neighbourhood(table, beta, flows, confirm, z, screen_z, max_confirm)
+        decisions.append(dec)
+        value.append(dec.base_value)
+        value_se.append(dec.base_stderr)
+        passing = dec.passing
+        if passing.size == 0:
             converged = True
             break
         if len(moves) == max_moves:
             break
-        k = int(np.argmax(np.where(passing, gain, -np.inf)))
-        s, a = int(states[k]), int(actions[k])
+        k = int(passing[0])
+        j = int(np.flatnonzero(dec.confirmed == k)[0])
+        s = int(np.flatnonzero(dec.candidates[k] != table)[0])
+        a = int(dec.candidates[k, s])
         new = table.copy()
         new[s] = a
-        moves.append(Move(s, int(table[s]), a, float(gain[k]), float(se[k]), int(counter_rotation(new)[s])))
+        moves.append(Move(s, int(table[s]), a, float(dec.gain[j]), float(dec.stderr[j]),
+                          int(counter_rotation(new)[s]), float(dec.screen_gain[k]), float(dec.screen_stderr[k])))
         table = new
         tables.append(table.copy())
     return SearchResult(beta=beta, z=z, tables=np.stack(tables), moves=tuple(moves), value=np.array(value),
                         value_stderr=np.array(value_se), converged=converged, label=str(label),
-                        selection=(flows.seed, flows.stream, flows.start, flows.n_flows))
+                        selection=_describe(flows), confirmation=None if confirm is None else _describe(confirm),
+                        decisions=tuple(decisions))
 
 
 def random_tables(count: int, rng: np.random.Generator) -> np.ndarray:
@@ -398,6 +583,12 @@ class HeldOut:
         rows = [self.row(t) for t in check_policies(tables, "tables")]
         return np.stack([self.evaluation.R_lambda[rows].mean(-1), self.evaluation.R_E[rows].mean(-1)], axis=-1)
 
+    def objectives_stderr(self, tables) -> np.ndarray:
+        """The standard errors of :meth:`objectives`, (P, 2)."""
+        rows = [self.row(t) for t in check_policies(tables, "tables")]
+        return np.stack([mean_stderr(self.evaluation.R_lambda[rows], axis=-1)[1],
+                         mean_stderr(self.evaluation.R_E[rows], axis=-1)[1]], axis=-1)
+
     def report(self, result: SearchResult) -> HeldOutReport:
         """The held-out verdict on one search: its path's values, its total and per-move gains."""
         beta = result.beta
@@ -411,36 +602,100 @@ class HeldOut:
                              selection_move_gain=np.array([mv.gain for mv in result.moves]))
 
 
-def evaluate_held_out(items, params: ControlParams | None = None, n_flows: int = 20_000, seed: int = 0,
-                      stream: str = "test", start: int = 0) -> HeldOut:
-    """Evaluate, once, every distinct table among ``items`` on held-out flows (default: stream "test").
+def _overlaps(a: tuple, b: tuple) -> bool:
+    """Whether two (seed, stream, start, n_flows) ranges share a flow."""
+    return (a[0], a[1]) == (b[0], b[1]) and a[2] < b[2] + b[3] and b[2] < a[2] + a[3]
 
-    ``items``: a list mixing :class:`SearchResult` s (their whole path is
-    evaluated) and tables or stacks of tables (e.g. the learned policies, the 81
-    heuristics), so that every comparison the chapter makes is paired on the same flows.
-    """
-    params = check_params(params)
-    check_choice("stream", stream, tuple(STREAMS))
-    if isinstance(items, (SearchResult, np.ndarray)):
+
+def _held_out_tables(items, held: tuple) -> np.ndarray:
+    """The distinct tables of ``items`` (SearchResults: their path and the best candidate of each of their
+    decisions; Decisions: their base and best candidate; tables or stacks), refusing any search or decision
+    whose selection or confirmation flows overlap the ``held`` range."""
+    if isinstance(items, (SearchResult, Decision, np.ndarray)):
         items = [items]
-    n_flows = check_int("n_flows", n_flows, 2)
-    seed = check_seed("seed", seed)
-    start = check_int("start", start, 0)
     stacks = []
     for i, item in enumerate(items):
-        if isinstance(item, SearchResult):
-            s_seed, s_stream, s_start, s_n = item.selection
-            if (s_seed, s_stream) == (seed, stream) and s_start < start + n_flows and start < s_start + s_n:
-                raise ValueError(f"stream: the held-out flows {start}..{start + n_flows - 1} of ({seed}, {stream!r}) "
-                                 f"overlap the selection flows of items[{i}]; take another stream or range")
-            stacks.append(item.tables)
+        if isinstance(item, (SearchResult, Decision)):
+            for used in (item.selection, item.confirmation):
+                if used is not None and _overlaps(used, held):
+                    raise ValueError(f"stream: the held-out flows {held[2]}..{held[2] + held[3] - 1} of "
+                                     f"({held[0]}, {held[1]!r}) overlap the selection or confirmation flows of "
+                                     f"items[{i}]; take another stream or range")
+            if isinstance(item, SearchResult):
+                stacks.append(item.tables)
+                stacks += [d.best_table[None] for d in item.decisions]
+            else:
+                stacks += [item.base[None], item.best_table[None]]
         else:
             stacks.append(check_policies(item, f"items[{i}]"))
     if not stacks:
         raise ValueError("items must hold at least one table or SearchResult")
-    tables = np.unique(np.vstack(stacks), axis=0)
+    return np.unique(np.vstack(stacks), axis=0)
+
+
+def evaluate_held_out(items, params: ControlParams | None = None, n_flows: int = 20_000, seed: int = 0,
+                      stream: str = "test", start: int = 0) -> HeldOut:
+    """Evaluate, once, every distinct table among ``items`` on held-out flows (default: stream "test").
+
+    ``items``: a list mixing :class:`SearchResult` s (their whole path, and the best candidate of each of
+    their decisions, is evaluated), :class:`Decision` s (base and best candidate) and tables or stacks of
+    tables (e.g. the learned policies, the 81 heuristics), so that every comparison the chapter makes is
+    paired on the same flows.
+    """
+    params = check_params(params)
+    check_choice("stream", stream, tuple(STREAMS))
+    n_flows = check_int("n_flows", n_flows, 2)
+    seed = check_seed("seed", seed)
+    start = check_int("start", start, 0)
+    tables = _held_out_tables(items, (seed, stream, start, n_flows))
     ev = evaluate(tables, params, n_flows=n_flows, seed=seed, stream=stream, start=start)
     return HeldOut(tables, ev, stream, start)
+
+
+def held_out_on(items, flows: FlowSet) -> HeldOut:
+    """:func:`evaluate_held_out` on flows already reduced to maps (:func:`flow_set`), the same numbers bit for
+    bit (:func:`evaluate_on`): cheaper when many tables are judged on many held-out flows."""
+    flows = _check_flows(flows)
+    tables = _held_out_tables(items, _describe(flows))
+    return HeldOut(tables, evaluate_on(flows, tables), flows.stream, flows.start)
+
+
+# ---------------------------------------------------------------------------
+# verdicts on held-out flows (lagpair.verdicts)
+# ---------------------------------------------------------------------------
+
+def local_optimum_verdict(held: HeldOut, decision: Decision, name: str = "the table", z: float = Z_DEFAULT,
+                          ) -> Verdict:
+    """Is ``decision.base`` a local optimum at ``decision.beta``?  Judged on the held-out flows ``held``: the
+    paired <R_tot> gain of the best decided candidate (:attr:`Decision.best`) over the base, against 0.
+
+    "no" (not a local optimum) when the gain exceeds z paired stderr, "yes" when it is below -z stderr (the
+    best single change the decision found is worse), "not resolved at this scale" otherwise.  For pair moves
+    pass their :func:`two_stage` decision: the same question among two-state changes.
+    """
+    d, s = held.difference(decision.best_table, decision.base, decision.beta)
+    kind = "single" if np.sum(decision.best_table != decision.base) == 1 else "two-state"
+    return verdict(f"is {name} a local optimum at beta = {decision.beta:g} (best {kind} change - it)", d, s,
+                   0.0, z, labels=("no", "yes"), scale=held.describe(), n=held.n_flows)
+
+
+def better_table_verdict(held: HeldOut, table, other, beta: float, question: str, z: float = Z_DEFAULT) -> Verdict:
+    """Does ``table`` beat ``other`` at ``beta``?  The paired held-out <R_tot> difference table - other
+    against 0 ("yes", "no" or "not resolved at this scale")."""
+    d, s = held.difference(table, other, beta)
+    return verdict(question, d, s, 0.0, z, scale=held.describe(), n=held.n_flows)
+
+
+def verdicts_markdown(verdicts, names=None, digits: int = 4) -> str:
+    """A Markdown table of :class:`~lagpair.verdicts.Verdict` s: effect +- stderr, detectable (z stderr),
+    the answer; ``names`` (one per verdict) for the first column, else the questions."""
+    names = [v.question for v in verdicts] if names is None else list(names)
+    f = f"{{:+.{digits}f}}"
+    rows = ["| | effect $\\pm$ stderr | detectable | answer |", "|:--|--:|--:|:--|"]
+    for name, v in zip(names, verdicts):
+        rows.append(f"| {name} | {f.format(v.effect)} $\\pm$ {v.stderr:.{digits}f} | {v.detectable:.{digits}f} "
+                    f"| {v.answer} |")
+    return "\n".join(rows)
 
 
 # ---------------------------------------------------------------------------
@@ -460,42 +715,45 @@ def best_searched(results, beta: float):
 
 
 def comparison_table(held: HeldOut, results, betas, learned: dict, heuristic: dict) -> str:
-    """Text table, per beta: held-out <R_tot> of the learned table, of the best heuristic, of each search's final
-    table (with its number of moves), and the paired difference best searched - learned.
+    """Markdown table, per beta: held-out <R_tot> of the learned table, of the best heuristic, of each search's
+    final table (with its number of moves), and the paired difference best searched - learned.
 
     ``learned``, ``heuristic``: beta -> table; ``results``: the searches, labelled by their start.
     """
-    lines = [f"held-out <R_tot> ({held.describe()}), +- stderr; (moves) of each search",
-             f"{'beta':>5}  {'learned':>16}  {'best heuristic':>16}  searched from: learned, heuristic, random ...  "
-             f"{'best searched - learned (paired)':>33}"]
+    pm = "$\\pm$"
+    starts = [r.label.split(",")[0] for r in results if r.beta == betas[0]]
+    head = ", ".join(starts)
+    rows = [f"| $\\beta$ | learned | best heuristic | searched from {head} (moves) | best searched - learned |",
+            "|--:|--:|--:|:--|--:|"]
     for beta in betas:
         lv, ls = held.value(learned[beta], beta)
         hv, hs = held.value(heuristic[beta], beta)
         at = [r for r in results if r.beta == beta]
-        cells = "  ".join(f"{held.value(r.final, beta)[0]:+.4f} ({r.n_moves})" for r in at)
+        cells = ", ".join(f"{held.value(r.final, beta)[0]:+.4f} ({r.n_moves})" for r in at)
         best = best_searched(results, beta)
         d, ds = held.difference(best.final, learned[beta], beta)
-        lines.append(f"{beta:5.2f}  {lv:+.4f} +- {ls:.4f}  {hv:+.4f} +- {hs:.4f}  {cells}  "
-                     f"{d:+.4f} +- {ds:.4f} ({best.label.split(',')[0]})")
-    return "\n".join(lines)
+        rows.append(f"| {beta:g} | {lv:+.4f} {pm} {ls:.4f} | {hv:+.4f} {pm} {hs:.4f} | {cells} | "
+                    f"{d:+.4f} {pm} {ds:.4f} ({best.label.split(',')[0]}) |")
+    return "\n".join(rows)
 
 
 def moves_table(held: HeldOut, results) -> str:
-    """Text table of every accepted move of ``results``: the state, old -> new action, the counter-rotation of the
-    new action (``learning.counter_rotation``: +1 ACW against a CW flow, -1 the opposite), the gain on the
-    selection flows and on the held-out flows (paired, +- stderr)."""
+    """Markdown table of every accepted move of ``results``: the state, old -> new action, the counter-rotation
+    of the new action (``learning.counter_rotation``: +1 ACW against a CW flow, -1 the opposite), the gain on
+    the decision flows (+- stderr, and in stderrs) and on the held-out flows (paired, +- stderr)."""
     from .actions import action_label
     from .states import state_label
 
-    lines = [f"{'search':24s} {'state':34s} {'old -> new action':46s} ctr  {'gain: selection':>22s}  {'held-out':>17s}"]
+    pm = "$\\pm$"
+    rows = ["| search | state | old $\\to$ new action | ctr | gain: decided on | held-out |",
+            "|:--|:--|:--|--:|--:|--:|"]
     for r in results:
         if not r.moves:
-            lines.append(f"{r.label:24s} (no move)")
+            rows.append(f"| {r.label} | (no move) | | | | |")
             continue
         rep = held.report(r)
         for k, mv in enumerate(r.moves):
-            change = f"{action_label(mv.old)} -> {action_label(mv.new)}"
-            lines.append(f"{r.label:24s} {mv.state:2d} {state_label(mv.state):31s} {change:46s} {mv.counter:+d}  "
-                         f"{mv.gain:+.4f} +- {mv.stderr:.4f} ({mv.z:4.1f})  "
-                         f"{rep.move_gain[k]:+.4f} +- {rep.move_gain_stderr[k]:.4f}")
-    return "\n".join(lines)
+            rows.append(f"| {r.label} | {mv.state} {state_label(mv.state)} | {action_label(mv.old)} $\\to$ "
+                        f"{action_label(mv.new)} | {mv.counter:+d} | {mv.gain:+.4f} {pm} {mv.stderr:.4f} "
+                        f"({mv.z:.1f}) | {rep.move_gain[k]:+.4f} {pm} {rep.move_gain_stderr[k]:.4f} |")
+    return "\n".join(rows)

@@ -195,8 +195,138 @@ def test_chapter_tables(flows, bad_search):
     held = S.evaluate_held_out([bad_search, r], PARAMS, n_flows=300, seed=3)
     assert S.best_searched([bad_search, r], 0.0) is max((bad_search, r), key=lambda x: x.value[-1])
     text = S.comparison_table(held, [bad_search, r], [0.0], {0.0: bad_search.start}, {0.0: r.start})
-    assert text.count("\n") == 2 and "0.00" in text
-    moves = S.moves_table(held, [bad_search, r])
-    assert moves.count("\n") == bad_search.n_moves + max(r.n_moves, 1)
+    lines = text.split("\n")
+    assert len(lines) == 3 and lines[2].startswith("| 0 |")
+    assert all(line.count("|") == lines[0].count("|") for line in lines)  # a well-formed Markdown table
+    moves = S.moves_table(held, [bad_search, r]).split("\n")
+    assert len(moves) == 2 + bad_search.n_moves + max(r.n_moves, 1)
+    assert all(line.count("|") == moves[0].count("|") for line in moves)
     with pytest.raises(ValueError, match="beta"):
         S.best_searched([r], 0.5)
+
+
+# ---------------------------------------------------------------------------
+# the two-stage test, pair moves and the verdicts (issue 16)
+# ---------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def confirm():
+    # disjoint from the 600 selection flows (0..599 of seed 3): from the fourth block on
+    return S.flow_set(PARAMS, n_flows=1500, seed=3, start=3 * BLOCK)
+
+
+def test_one_stage_decision_is_the_plain_neighbourhood(flows, bad_table):
+    dec = S.screen_neighbourhood(bad_table, 0.0, flows)
+    R = S.neighbourhood(bad_table, flows).R_tot(0.0)
+    d = R[1:] - R[0]
+    np.testing.assert_array_equal(dec.confirmed, np.arange(S.N_NEIGHBOURS))
+    np.testing.assert_allclose(dec.gain, d.mean(-1), rtol=0, atol=1e-14)
+    assert not dec.two_stage and dec.n_decision_flows == 600
+    assert np.all(dec.gain[dec.passing] > dec.z * dec.stderr[dec.passing])
+    np.testing.assert_array_equal(dec.detectable, dec.z * dec.stderr)
+
+
+def test_two_stage_decides_on_the_confirmation_flows(flows, confirm, bad_table):
+    dec = S.screen_neighbourhood(bad_table, 0.0, flows, confirm, screen_z=0.0, max_confirm=5)
+    assert dec.two_stage and dec.n_decision_flows == 1500
+    # at most 5, all promising on the screen, and the 5 largest screened gains
+    assert 1 <= dec.confirmed.size <= 5
+    assert np.all(dec.screen_gain[dec.confirmed] > 0)
+    assert dec.screen_gain[dec.confirmed].min() >= np.sort(dec.screen_gain)[-5]
+    # the decided gains are the paired gains on the confirmation flows
+    R = S.evaluate_on(confirm, np.vstack([bad_table[None], dec.candidates[dec.confirmed]])).R_tot(0.0)
+    np.testing.assert_allclose(dec.gain, (R[1:] - R[0]).mean(-1), rtol=0, atol=1e-14)
+    assert dec.base_value == pytest.approx(R[0].mean(), abs=1e-14)
+    # a search that decides there repairs the wasteful action, each move passing on the confirmation flows
+    r = S.local_search(bad_table, 0.0, flows, confirm=confirm, label="bad")
+    assert r.moves and r.moves[0].state == BAD_STATE and r.confirmation == (3, "validation", 768, 1500)
+    assert all(mv.gain > r.z * mv.stderr for mv in r.moves) and len(r.decisions) == r.n_moves + 1
+    assert np.all(np.diff(r.value) > 0) and r.n_flows == 1500
+    with pytest.raises(ValueError, match="confirm"):
+        S.screen_neighbourhood(bad_table, 0.0, flows, flows)
+    with pytest.raises(ValueError, match="max_confirm"):
+        S.screen_neighbourhood(bad_table, 0.0, flows, confirm, max_confirm=0)
+
+
+def test_screen_threshold_drops_the_hopeless(flows, confirm, bad_table):
+    # from the repaired table almost nothing is promising at screen_z = 3: fewer candidates than at -1
+    good = S.local_search(bad_table, 0.0, flows).final
+    strict = S.screen_neighbourhood(good, 0.0, flows, confirm, screen_z=3.0, max_confirm=224)
+    loose = S.screen_neighbourhood(good, 0.0, flows, confirm, screen_z=-1.0, max_confirm=224)
+    assert strict.confirmed.size < loose.confirmed.size
+    assert set(strict.confirmed) <= set(loose.confirmed)
+    assert np.all(loose.screen_gain[loose.confirmed] > -loose.screen_stderr[loose.confirmed])
+
+
+def test_pair_moves_are_two_state_changes_in_the_promising_states(flows, bad_table):
+    dec = S.screen_neighbourhood(bad_table, 0.0, flows)
+    tables, states = S.pair_moves(dec, n_states=4)
+    assert tables.shape == (6 * 14 * 14, 16) and states.shape == (6 * 196, 2)
+    assert np.all((tables != bad_table).sum(axis=1) == 2)
+    assert len(np.unique(tables, axis=0)) == len(tables)
+    # the wasteful state is among the most promising ones
+    assert BAD_STATE in set(states.ravel())
+    pair = S.two_stage(bad_table, tables, 0.0, flows)
+    assert pair.candidates.shape[0] == len(tables)
+    with pytest.raises(ValueError, match="decision"):
+        S.pair_moves(pair)
+
+
+def _synthetic_held(effect, sd=1.0, n=400):
+    """Two tables on synthetic held-out flows: the candidate gains ``effect`` over the base, paired noise sd."""
+    rng = np.random.default_rng(0)
+    base_r = rng.normal(-1.0, 1.0, n)
+    cand_r = base_r + effect + rng.normal(0.0, sd, n)
+    base, cand = naive(), naive()
+    cand[0] = 0
+    tables = np.stack([base, cand])
+    ev = S.Evaluation(np.stack([base_r, cand_r]), np.zeros((2, n)), PARAMS, 0, "linear")
+    held = S.HeldOut(tables, ev, "test", 0)
+    dec = S.Decision(0.0, 3.0, None, base, cand[None], np.array([effect]), np.array([0.1]), np.array([0]),
+                     np.array([effect]), np.array([0.1]), -1.0, 0.05, (0, "validation", 0, n))
+    return held, dec, base, cand
+
+
+@pytest.mark.parametrize("effect, answer", [(0.02, "not resolved at this scale"), (0.5, "no"), (-0.5, "yes")])
+def test_local_optimum_verdict_below_and_above_the_detectable_size(effect, answer):
+    held, dec, base, cand = _synthetic_held(effect)
+    v = S.local_optimum_verdict(held, dec, name="the base")
+    # stderr of the paired difference ~ 1 / sqrt(400) = 0.05: detectable ~ 0.15
+    assert 0.04 < v.stderr < 0.06 and v.detectable == pytest.approx(3 * v.stderr)
+    assert v.answer == answer
+    assert v.n == 400 and "single change" in v.question and "local optimum" in v.question
+    if answer.startswith("not"):
+        assert abs(v.effect) < v.detectable and v.flows_to_detect(0.3) < 400
+
+
+@pytest.mark.parametrize("effect, answer", [(0.02, "not resolved at this scale"), (0.5, "yes"), (-0.5, "no")])
+def test_better_table_verdict_below_and_above_the_detectable_size(effect, answer):
+    held, _, base, cand = _synthetic_held(effect)
+    v = S.better_table_verdict(held, cand, base, 0.0, "does the candidate beat the base")
+    assert v.answer == answer and v.effect == pytest.approx(held.difference(cand, base, 0.0)[0])
+
+
+def test_held_out_on_stored_flows_equals_evaluate_held_out(bad_search, flows, confirm):
+    test_flows = S.flow_set(PARAMS, n_flows=300, seed=3, stream="test")
+    a = S.held_out_on([bad_search, passive()], test_flows)
+    b = S.evaluate_held_out([bad_search, passive()], PARAMS, n_flows=300, seed=3)
+    np.testing.assert_array_equal(a.tables, b.tables)
+    np.testing.assert_array_equal(a.evaluation.R_lambda, b.evaluation.R_lambda)
+    # the best candidate of each decision is among the tables judged
+    for d in bad_search.decisions:
+        a.row(d.best_table)
+    assert a.objectives_stderr(passive()[None]).shape == (1, 2)
+    with pytest.raises(ValueError, match="overlap"):
+        S.held_out_on([bad_search], flows)
+    r = S.local_search(bad_search.final, 0.0, flows, confirm=confirm)
+    with pytest.raises(ValueError, match="overlap"):
+        S.held_out_on([r], confirm)
+
+
+def test_verdicts_markdown():
+    held, dec, base, cand = _synthetic_held(0.5)
+    v = S.local_optimum_verdict(held, dec)
+    text = S.verdicts_markdown([v, v], names=["a", "b"])
+    lines = text.split("\n")
+    assert len(lines) == 4 and lines[2].startswith("| a |") and "no" in lines[2]
+    assert all(line.count("|") == 5 for line in lines)

@@ -33,7 +33,8 @@ def _style(label: str):
 
 def search_front_figure(held, learned, searched, heuristics, params, scale: str = "", figsize=(8.5, 6)):
     """<R_lambda> vs <R_E> on the held-out flows: the 81 heuristics, the best learned policies (their front,
-    joined by beta), the searched tables and the tau -> 0 line of Eq. (linearity_Rlambda_Re).
+    joined by beta), the searched tables and the tau -> 0 line of Eq. (linearity_Rlambda_Re); error bars: one
+    standard error of each mean on the held-out flows (often smaller than the markers).
 
     ``learned`` (B, 16) the best learned policy per beta; ``searched``: the
     :class:`~lagpair.search.SearchResult` s, drawn by the label of their start
@@ -44,18 +45,19 @@ def search_front_figure(held, learned, searched, heuristics, params, scale: str 
     fig, ax = plt.subplots(figsize=figsize)
     h = held.objectives(check_policies(heuristics, "heuristics"))
     ax.plot(h[:, 1], h[:, 0], "^", color="0.45", ms=5, label=f"{h.shape[0]} heuristics")
-    lp = held.objectives(learned)
+    lp, lse = held.objectives(learned), held.objectives_stderr(learned)
     order = np.argsort(lp[:, 1])
-    ax.plot(lp[order, 1], lp[order, 0], "o-", color=COLOR_LEARNED, mec="k", mew=0.5, ms=8, lw=1,
-            label="best learned per beta")
+    ax.errorbar(lp[order, 1], lp[order, 0], xerr=lse[order, 1], yerr=lse[order, 0], fmt="o-",
+                color=COLOR_LEARNED, mec="k", mew=0.5, ms=8, lw=1, capsize=2, label="best learned per beta")
     seen = set()
     from_learned = []
     for r in searched:
         marker, color = _style(r.label)
         kind = _kind(r.label)
-        x = held.objectives(r.final[None])[0]
-        ax.plot(x[1], x[0], marker, color=color, ms=10 if kind == "learned" else 7, mec="k", mew=0.5,
-                alpha=0.9, label=f"searched from {kind}" if kind not in seen else None)
+        x, xe = held.objectives(r.final[None])[0], held.objectives_stderr(r.final[None])[0]
+        ax.errorbar(x[1], x[0], xerr=xe[1], yerr=xe[0], fmt=marker, color=color,
+                    ms=10 if kind == "learned" else 7, mec="k", mew=0.5, capsize=2, alpha=0.9,
+                    label=f"searched from {kind}" if kind not in seen else None)
         seen.add(kind)
         if kind == "learned":
             from_learned.append(x)
@@ -66,7 +68,8 @@ def search_front_figure(held, learned, searched, heuristics, params, scale: str 
     lam = -held.objectives(passive()[None])[0, 0]
     xs = np.linspace(min(h[:, 1].min(), lp[:, 1].min()) * 1.05, 0, 2)
     ax.plot(xs, linear_law(xs, lam, params.f, params.lam_norm), "k--", lw=1,
-            label=r"$\tau\to 0$: $-\lambda-(f/\lambda)R_E$")
+            label=(rf"$\tau\to 0$: $-\lambda-(f/\lambda_{{norm}})\langle R_E\rangle$, "
+                   rf"$f = {params.f:g}$, $\lambda_{{norm}} = {params.lam_norm:g}$"))
     ax.set_xlabel(r"$\langle R_E\rangle$ (held-out flows)")
     ax.set_ylabel(r"$\langle R_\lambda\rangle$ (held-out flows)")
     ax.legend(loc="lower left", fontsize=8)
