@@ -102,6 +102,8 @@ __all__ = [
     "local_optimum_verdict",
     "better_table_verdict",
     "verdicts_markdown",
+    "chapter_verdicts",
+    "noise_check",
     "best_searched",
     "comparison_table",
     "moves_table",
@@ -684,6 +686,44 @@ def better_table_verdict(held: HeldOut, table, other, beta: float, question: str
     against 0 ("yes", "no" or "not resolved at this scale")."""
     d, s = held.difference(table, other, beta)
     return verdict(question, d, s, 0.0, z, scale=held.describe(), n=held.n_flows)
+
+
+def chapter_verdicts(held: HeldOut, results, learned: dict, name: str = "the learned table",
+                     z: float = Z_DEFAULT) -> dict:
+    """Per beta of ``learned`` (beta -> table) with a search from it among ``results`` (labelled "learned ..."):
+    {"local": :func:`local_optimum_verdict` on the first decision of that search (the neighbourhood of the
+    learned table), "restart": :func:`better_table_verdict` best searched from another start - learned (None
+    when no other search ran at that beta), "restart_label": the start of that best other search}."""
+    out = {}
+    for beta, table in learned.items():
+        mine = [r for r in results if r.beta == beta and r.label.startswith("learned")]
+        if not mine:
+            continue
+        others = [r for r in results if r.beta == beta and not r.label.startswith("learned")]
+        row = {"local": local_optimum_verdict(held, mine[0].decisions[0], name, z), "restart": None,
+               "restart_label": None}
+        if others:
+            best = best_searched(others, beta)
+            row["restart"] = better_table_verdict(held, best.final, table, beta,
+                                                  f"does a search from another start beat {name} at beta = "
+                                                  f"{beta:g}", z)
+            row["restart_label"] = best.label.split(",")[0]
+        out[float(beta)] = row
+    return out
+
+
+def noise_check(reports, z: float = Z_DEFAULT) -> dict:
+    """The moves of ``reports`` (:class:`HeldOutReport` s) against selection noise: their number, how many
+    have a held-out gain <= z paired stderr ("weak") and <= 0 ("negative"), and the sum of the held-out gains
+    over the sum of the gains on the decision flows ("ratio": below 1 where the choice overstated them)."""
+    moved = [r for r in reports if r.n_moves]
+    if not moved:
+        return {"n": 0, "weak": 0, "negative": 0, "ratio": float("nan")}
+    sel = np.concatenate([r.selection_move_gain for r in moved])
+    out = np.concatenate([r.move_gain for r in moved])
+    se = np.concatenate([r.move_gain_stderr for r in moved])
+    return {"n": int(sel.size), "weak": int(np.sum(out <= z * se)), "negative": int(np.sum(out <= 0)),
+            "ratio": float(out.sum() / sel.sum())}
 
 
 def verdicts_markdown(verdicts, names=None, digits: int = 4) -> str:

@@ -330,3 +330,18 @@ def test_verdicts_markdown():
     lines = text.split("\n")
     assert len(lines) == 4 and lines[2].startswith("| a |") and "no" in lines[2]
     assert all(line.count("|") == 5 for line in lines)
+
+
+def test_chapter_verdicts_and_noise_check(flows, confirm, bad_table):
+    learned = S.local_search(bad_table, 0.0, flows, confirm=confirm, label="learned, beta = 0")
+    other = S.local_search(naive(), 0.0, flows, confirm=confirm, label="heuristic, beta = 0")
+    held = S.held_out_on([learned, other], S.flow_set(PARAMS, n_flows=1000, seed=3, stream="test"))
+    v = S.chapter_verdicts(held, [learned, other], {0.0: bad_table}, name="the bad table")
+    assert set(v) == {0.0} and v[0.0]["restart_label"] == "heuristic"
+    # the wasteful table is not a local optimum: its best single change gains many stderr on held-out flows
+    assert v[0.0]["local"].answer == "no" and v[0.0]["local"].effect > 0
+    d, s = held.difference(other.final, bad_table, 0.0)
+    assert v[0.0]["restart"].effect == pytest.approx(d) and v[0.0]["restart"].stderr == pytest.approx(s)
+    nc = S.noise_check([held.report(learned), held.report(other)])
+    assert nc["n"] == learned.n_moves + other.n_moves and 0 <= nc["negative"] <= nc["weak"] <= nc["n"]
+    assert S.noise_check([])["n"] == 0
