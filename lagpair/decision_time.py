@@ -11,9 +11,8 @@ on each study's **test** flows:
   every (tau, beta), the range of taus where learning pays, its lower edge, and the Lyapunov time 1/lambda of
   the uncontrolled flow (lambda = -<R_lambda> of passive);
 * :func:`hypervolumes`: the hypervolume of the heuristic front and of the front of the heuristics together
-  with the best learned policies, and their difference, with standard errors from parametric draws of the
-  points (each point normal around its mean with its stderr, independently: a stated approximation, since
-  the policies share flows);
+  with the best learned policies, and their difference, with the book's one error convention for a
+  hypervolume, the spread over independent batches of the flows;
 * :func:`bend`: the concavity of a front, the mean height of its points above the chord joining its ends,
   in units of the chord's height (0 for a straight front, positive for one bulging toward better values:
   the paper's "concave", Sec. 4.2, Fig. 7).
@@ -24,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .pareto import hypervolume_2d, nondominated
+from .pareto import nondominated
 from .policies import PASSIVE_ROW
-from .validation import check_count, check_seed, fail
+from .validation import check_count, fail
 from .verdicts import NOT_RESOLVED, Z, verdict
 
 __all__ = ["REFERENCE", "load_grid", "improvement", "learning_pays", "range_verdict", "pays_table", "gains_across_taus", "front_of", "front_points", "bend", "bends",
@@ -240,29 +239,34 @@ def bend(front) -> float:
     return float(np.mean(f[1:-1, 0] - chord[1:-1]) / abs(y1 - y0)) if f.shape[0] > 2 else 0.0
 
 
-def hypervolumes(grid, reference=REFERENCE, draws: int = 200, seed: int = 0) -> dict:
+def hypervolumes(grid, reference=REFERENCE, n_batches: int = 8) -> dict:
     """Hypervolume (both objectives maximized, above ``reference``) of the heuristic front and of the
-    heuristics with the best learned policies, at every tau, on the test flows; the standard errors are the
-    spread over ``draws`` parametric draws of the points (module docstring).  Returns {"taus", "heuristics",
-    "with_learned", "gain", and the same with "_stderr"} as arrays (T,)."""
+    heuristics with the best learned policies, at every tau, on the test flows, with the book's one error
+    convention for a hypervolume (:func:`lagpair.plots.errorbars.hypervolume_stderr`): the spread over
+    ``n_batches`` independent batches of the flows.  The files keep moments, not per-flow values, so the 81
+    heuristics and the best learned policies of every tau are played again on all the test flows (one flow pass
+    for every tau, :func:`lagpair.evaluation.evaluate_taus`: the same flows, so the means are the studies'); the
+    gain's batches are paired (each batch's gain).  Returns {"taus", "heuristics", "with_learned", "gain", and
+    the same with "_stderr"} as arrays (T,), and "n_flows"."""
+    from .evaluation import evaluate_taus
+    from .plots.errorbars import hypervolume_stderr
+    from .scoring import HEURISTICS
+
     taus = _taus(grid)
-    draws = check_count("draws", draws, 2)
-    rng = np.random.Generator(np.random.PCG64(check_seed("seed", seed)))
+    first = grid[taus[0]]
+    n_batches = check_count("n_batches", n_batches, 2)
+    pols = [np.vstack([HEURISTICS, grid[t].best_policies]) for t in taus]
+    evs = evaluate_taus(pols, [grid[t].params for t in taus], n_flows=first.test.n, seed=first.seed, stream="test")
     out = {k: np.empty(len(taus)) for k in ("heuristics", "with_learned", "gain", "heuristics_stderr",
                                             "with_learned_stderr", "gain_stderr")}
-    for i, tau in enumerate(taus):
-        st = grid[tau]
-        rows = st.best_run, np.arange(st.betas.size)
-        mean = np.vstack([st.test.heuristic_mean, st.test.mean[rows]])
-        se = np.vstack([st.test.heuristic_stderr, st.test.stderr[rows]])
-        H = st.test.heuristic_mean.shape[0]
-        sample = mean + se * rng.standard_normal((draws,) + mean.shape)
-        hv_h = np.array([hypervolume_2d(s[:H], reference) for s in sample])
-        hv_a = np.array([hypervolume_2d(s, reference) for s in sample])
-        out["heuristics"][i] = hypervolume_2d(mean[:H], reference)
-        out["with_learned"][i] = hypervolume_2d(mean, reference)
-        out["gain"][i] = out["with_learned"][i] - out["heuristics"][i]
-        out["heuristics_stderr"][i], out["with_learned_stderr"][i] = hv_h.std(ddof=1), hv_a.std(ddof=1)
-        out["gain_stderr"][i] = (hv_a - hv_h).std(ddof=1)
+    H = len(HEURISTICS)
+    for i, ev in enumerate(evs):
+        hv_h, se_h, b_h = hypervolume_stderr(ev.R_lambda[:H], ev.R_E[:H], reference, n_batches)
+        hv_a, se_a, b_a = hypervolume_stderr(ev.R_lambda, ev.R_E, reference, n_batches)
+        out["heuristics"][i], out["heuristics_stderr"][i] = hv_h, se_h
+        out["with_learned"][i], out["with_learned_stderr"][i] = hv_a, se_a
+        out["gain"][i] = hv_a - hv_h
+        out["gain_stderr"][i] = float(np.std(b_a - b_h, ddof=1) / np.sqrt(n_batches))
     out["taus"] = np.array(taus)
+    out["n_flows"] = int(first.test.n)
     return out

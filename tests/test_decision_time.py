@@ -1,5 +1,4 @@
 """lagpair.decision_time: the improvement map, the range where learning pays, hypervolumes and the bend."""
-import dataclasses
 
 import numpy as np
 import pytest
@@ -54,20 +53,17 @@ def test_bend_of_straight_concave_and_convex_fronts():
         dtime.bend(line[:1])
 
 
-def test_hypervolumes_means_and_draws(grid):
-    hv = dtime.hypervolumes(grid, draws=50, seed=1)
+def test_hypervolumes_means_and_batches(grid):
+    hv = dtime.hypervolumes(grid, n_batches=4)
     for i, tau in enumerate(hv["taus"]):
         st = grid[tau]
-        assert hv["heuristics"][i] == hypervolume_2d(st.test.heuristic_mean, dtime.REFERENCE)
+        # the replayed flows are the study's test flows: the same means, to round-off
+        assert hv["heuristics"][i] == pytest.approx(hypervolume_2d(st.test.heuristic_mean, dtime.REFERENCE), abs=1e-12)
+        pts = np.vstack([st.test.heuristic_mean, st.test.mean[st.best_run, np.arange(st.betas.size)]])
+        assert hv["with_learned"][i] == pytest.approx(hypervolume_2d(pts, dtime.REFERENCE), abs=1e-12)
         assert hv["gain"][i] >= 0 and hv["gain_stderr"][i] >= 0 and hv["heuristics_stderr"][i] > 0
-    exact = {tau: dataclasses.replace(st, test=dataclasses.replace(
-        st.test, stderr=np.zeros_like(st.test.stderr), heuristic_stderr=np.zeros_like(st.test.heuristic_stderr)))
-        for tau, st in grid.items()}
-    zero = dtime.hypervolumes(exact, draws=5)
-    # draws with zero spread: the stderr is the std of identical hypervolumes, zero to round-off
-    assert np.allclose(zero["heuristics_stderr"], 0, atol=1e-12) and np.allclose(zero["gain_stderr"], 0, atol=1e-12)
-    assert np.array_equal(dtime.hypervolumes(grid, draws=20, seed=3)["gain_stderr"],
-                          dtime.hypervolumes(grid, draws=20, seed=3)["gain_stderr"])
+    with pytest.raises(ValueError, match="^n_batches"):
+        dtime.hypervolumes(grid, n_batches=1)
 
 
 def test_bad_input():
