@@ -81,7 +81,7 @@ class StudyConfig:
     Fields, with their command-line help (``python -m lagpair study --help``):
     the learning protocol (tau, betas, episodes, seeds, validate, seed, q0,
     schedule_exponent, curve_bin, jobs), then the physical parameters of the
-    control problem (f, c, T_max, lam_norm, last, delta0) and of the flow
+    control problem (f, c, observation, T_max, lam_norm, last, delta0) and of the flow
     (L, tau_f, u_rms, dt).  :meth:`params` turns the physical ones into the
     :class:`~lagpair.params.ControlParams` that the kernels read.
     """
@@ -104,6 +104,11 @@ class StudyConfig:
                             "the numbers do not depend on it")
     f: float = _option(cv.F_SWIM, "swimming rate f of Eq. (velocity)")
     c: float = _option(cv.C_STATE, "state discretization constant c (Sec. 2.2)")
+    observation: str = _option(cv.OBSERVATION, "what the agents see at a decision (conventions.OBSERVATION): "
+                                               "paper (the 16 states), fine (8 x 8 levels), vorticity (16 x 4 "
+                                               "levels of omega), prev_action (16 x the previous action: 240), "
+                                               "change (16 x the signs of the change of sigma_par, sigma_perp: "
+                                               "64)", choices=cv.OBSERVATIONS)
     T_max: float = _option(cv.T_MAX, "episode horizon T_max (a whole multiple of dt)")
     lam_norm: float = _option(cv.LAMBDA_NORM, "the fixed normalization lambda of r_E, Eq. (rE)")
     last: str = _option(cv.LAST_INTERVAL, "the last decision interval when tau does not divide T_max: "
@@ -132,6 +137,7 @@ class StudyConfig:
         set_(self, "jobs", jobs)
         if not isinstance(self.last, str):
             fail("last", f"must be one of {', '.join(cv.LAST_INTERVAL_CHOICES)}", self.last)
+        cv.observation_code(self.observation)
         params = self.params()  # validates the physical parameters (same messages as ControlParams, FlowParams)
         for name in ("tau", "f", "c", "T_max", "lam_norm", "delta0"):
             set_(self, name, getattr(params, name))
@@ -146,7 +152,7 @@ class StudyConfig:
 
         flow = FlowParams(L=self.L, tau_f=self.tau_f, u_rms=self.u_rms, dt=self.dt)
         return ControlParams(tau=self.tau, f=self.f, c=self.c, T_max=self.T_max, lam_norm=self.lam_norm,
-                             last=self.last, delta0=self.delta0, flow=flow)
+                             last=self.last, delta0=self.delta0, observation=self.observation, flow=flow)
 
     @property
     def bin_width(self) -> int:

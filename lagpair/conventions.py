@@ -29,6 +29,40 @@ STATE_THRESHOLDS     Fig. 2 (the state definition) is missing from the source.
                      the levels tell "closer or farther" and "CW or ACW", which
                      needs a cut at 0; a single constant c then gives the
                      symmetric cuts +-c.  State index = 4 * level_par + level_perp.
+OBSERVATION          what the agents see at a decision (``ControlParams.observation``),
+                     one of OBSERVATIONS, each a state index in 0..n-1 (N_OBSERVATION_STATES):
+                     "paper" (16) the paper's state, STATE_THRESHOLDS above;
+                     "fine" (64) 8 levels of each of sigma_par, sigma_perp, cut at
+                     FINE_CUTS = (-2c, -c, -c/2, 0, c/2, c, 2c).  Reason: these cuts
+                     contain the paper's (-c, 0, c), so the fine partition refines the
+                     paper's and every 16-state table (the 81 heuristics, a learned
+                     paper table) is exactly a 64-state table (``states.paper_state``);
+                     quantiles of the stationary distribution would not nest.  With
+                     c = 2.8 they also spread the mass: at a random direction of the
+                     stationary flow (std of sigma_par 3.9, of sigma_perp 6.7), the
+                     four bands |sigma_par| < 1.4, < 2.8, < 5.6, beyond hold 29%, 25%,
+                     32%, 14% (sigma_perp 17%, 16%, 26%, 41%).  State 8 fine_par + fine_perp.
+                     "vorticity" (64) the whole gradient in the pair's frame: in 2D with
+                     zero divergence it has three independent components, sigma_par,
+                     sigma_perp and the vorticity omega = G_10 - G_01 (rotation-invariant;
+                     n.G n_perp = sigma_perp - omega, n_perp.G n_perp = -sigma_par),
+                     omega cut at VORTICITY_CUTS = (-2c, 0, 2c) into 4 levels.  Reason:
+                     omega / 2 is the solid-body rotation rate, the part of sigma_perp
+                     that does not turn with the pair, so omega / 2 is cut at the same
+                     +-c as sigma_perp; at the stationary flow (std of omega 11) the
+                     levels hold about 31%, 19%, 19%, 31%.  State 4 paper + level(omega).
+                     "prev_action" (240) the paper's state and the action taken at the
+                     previous decision: state 15 paper + a_prev, with a_prev = passive
+                     (0) at the first decision (FIRST_PREV_ACTION).  Reason: before t = 0
+                     the pair is released, nobody swimming; a 16th "none" value would
+                     add a column used once per episode.
+                     "change" (64) the paper's state and the signs of the change of the
+                     observed sigma_par and sigma_perp since the previous decision:
+                     state 4 paper + 2 [sigma_par(t_j) > sigma_par(t_{j-1})]
+                     + [sigma_perp(t_j) > sigma_perp(t_{j-1})], both 0 at the first
+                     decision (no change yet: the previous values are the current ones).
+                     Every richer state determines its paper state (the paper part,
+                     ``states.paper_state``): a 16-state table lifted to it acts the same.
 N_PERP_ROTATION      n_perp is n_par rotated by +90 degrees (anticlockwise), so
                      sigma_perp > 0 means the flow turns the pair anticlockwise.
 INTEGRATOR           Heun's method (explicit trapezoid), the field taken at the
@@ -103,12 +137,36 @@ LAST_INTERVAL = "truncate"
 LAST_INTERVAL_CHOICES = ("truncate", "drop")
 SCHEDULE_EXPONENT = 0.8
 Q0 = 1.0
+OBSERVATION = "paper"
+#: The observation models, in the order of their kernel codes (``ControlParams.model().observation``).
+OBSERVATIONS = ("paper", "fine", "vorticity", "prev_action", "change")
+#: States of each observation model (OBSERVATION above), by name.
+N_OBSERVATION_STATES = {"paper": 16, "fine": 64, "vorticity": 64, "prev_action": 240, "change": 64}
+#: The previous action of "prev_action" at the first decision: passive (nobody swam before t = 0).
+FIRST_PREV_ACTION = 0
 
 
 def state_thresholds(c: float = C_STATE) -> np.ndarray:
     """The cuts (-c, 0, c) of each of sigma_par and sigma_perp (see STATE_THRESHOLDS)."""
     c = check_positive("c", c)
     return np.array([-c, 0.0, c])
+
+
+def fine_cuts(c: float = C_STATE) -> np.ndarray:
+    """The cuts (-2c, -c, -c/2, 0, c/2, c, 2c) of the "fine" observation (see OBSERVATION): the paper's and more."""
+    c = check_positive("c", c)
+    return np.array([-2.0 * c, -c, -0.5 * c, 0.0, 0.5 * c, c, 2.0 * c])
+
+
+def vorticity_cuts(c: float = C_STATE) -> np.ndarray:
+    """The cuts (-2c, 0, 2c) of the vorticity omega of the "vorticity" observation (omega / 2 cut at +-c)."""
+    c = check_positive("c", c)
+    return np.array([-2.0 * c, 0.0, 2.0 * c])
+
+
+def observation_code(observation) -> int:
+    """The kernel code of an observation model (its index in OBSERVATIONS); ValueError naming ``observation``."""
+    return OBSERVATIONS.index(check_choice("observation", observation, OBSERVATIONS))
 
 
 def decision_steps(tau: float, T_max: float = T_MAX, dt: float = DT, last: str = LAST_INTERVAL) -> np.ndarray:

@@ -22,8 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._jit import jit
-from .linear import (LANES, allocate_maps, allocate_realizations, decision, log_length, pass_maps,
-                     observe, pass_unit, rescale)
+from .linear import (LANES, allocate_maps, allocate_realizations, decision, first_observation, log_length,
+                     pass_maps, pass_unit, rescale)
 from .pair import pair_episode
 from .params import ControlParams, check_params
 from .policies import check_policies
@@ -39,7 +39,10 @@ MODELS = ("linear", "pair")
 
 @jit
 def policy_episodes(model, G, Phi, Psi, theta, policies, out_lambda, out_E, out_counts, v):
-    """Every policy of ``policies`` (P, 16) through one realization's maps, side by side (linear model).
+    """Every policy of ``policies`` (P, S) through one realization's maps, side by side (linear model).
+
+    S = ``model.n_states``: the tables are over the states of the model's observation model
+    (:func:`lagpair.linear.observe_model`, through :func:`lagpair.linear.decision`).
 
     Each decision is :func:`lagpair.linear.decision`; the policies' separation
     vectors start at (cos theta, sin theta) and are never renormalized, so
@@ -57,7 +60,7 @@ def policy_episodes(model, G, Phi, Psi, theta, policies, out_lambda, out_E, out_
     counts = np.zeros((3, P), dtype=np.int64)
     c0 = np.cos(theta)
     s0 = np.sin(theta)
-    first = observe(G, 0, c0, s0, model.c)
+    first = first_observation(model, G, c0, s0)
     for p in range(P):
         rx[p] = c0
         ry[p] = s0
@@ -185,7 +188,10 @@ def _check_outputs_finite(params, *arrays):
 def evaluate(policies, params: ControlParams | None = None, n_flows: int = 10_000, seed: int = 0,
              model: str = "linear", stream: str = "validation", start: int = 0, progress: bool = False,
              times: bool = False) -> Evaluation:
-    """Evaluate each policy of ``policies`` (P, 16) on the same ``n_flows`` flow realizations.
+    """Evaluate each policy of ``policies`` (P, S) on the same ``n_flows`` flow realizations.
+
+    S = ``params.n_states``, the states of ``params.observation`` (16 for "paper"; a 16-state table acts on
+    a richer observation as ``states.lift`` of it).  The two-particle model ("pair") sees the paper's states only.
 
     Realizations ``start .. start + n_flows - 1`` of ``(seed, stream)`` are used
     (``start`` a multiple of ``sampling.BLOCK``), so two calls with the same
@@ -197,6 +203,9 @@ def evaluate(policies, params: ControlParams | None = None, n_flows: int = 10_00
     check_choice("model", model, MODELS)
     if times and model != "linear":
         raise ValueError("times: the swimming time budget is recorded by the linear model only")
+    if model == "pair" and params.observation != "paper":
+        fail("observation", "must be paper with model='pair' (the two-particle model sees the paper's 16 states)",
+             params.observation)
     if model == "linear":
         return evaluate_taus([policies], [params], n_flows, seed, stream, start, progress, times)[0]
     pol = check_policies(policies)
@@ -222,7 +231,7 @@ def evaluate(policies, params: ControlParams | None = None, n_flows: int = 10_00
 def evaluate_taus(policies_list, params_list, n_flows: int = 10_000, seed: int = 0, stream: str = "validation",
                   start: int = 0, progress: bool = False, times: bool = False) -> list:
     """:func:`evaluate` (linear model) at several decision times on one flow pass: for each t, the policies
-    ``policies_list[t]`` (P_t, 16) with ``params_list[t]``, on the same flows.
+    ``policies_list[t]`` (P_t, S_t) (S_t = ``params_list[t].n_states``) with ``params_list[t]``, on the same flows.
 
     Each flow is integrated once (:func:`lagpair.linear.draw_lanes`) and every tau's interval maps composed
     from it; result t is bit for bit ``evaluate(policies_list[t], params_list[t], ...)``.  The
@@ -234,7 +243,8 @@ def evaluate_taus(policies_list, params_list, n_flows: int = 10_000, seed: int =
     params_list = check_pass(params_list)
     if len(policies_list) != len(params_list):
         fail("policies", f"must hold one array of policies per ControlParams ({len(params_list)})", len(policies_list))
-    pols = tuple(np.ascontiguousarray(check_policies(p)) for p in policies_list)
+    pols = tuple(np.ascontiguousarray(check_policies(p, n_states=q.n_states))
+                 for p, q in zip(policies_list, params_list))
     n_flows = check_count("n_flows", n_flows)
     seed = check_seed("seed", seed)
     start = check_int("start", start, 0)

@@ -40,12 +40,12 @@ import numpy as np
 from gymnasium import spaces
 
 from .actions import N_ACTIONS, action_label
-from .linear import allocate_realizations, decision, observe, realize, rescale
+from .linear import allocate_realizations, decision, first_observation, realize, rescale
 from .params import ControlParams, check_params
 from .rewards import energy_reward, separation_reward, swim_time
 from .sampling import BLOCK, STREAMS, block_generator, draw_normals
 from .pareto import nondominated
-from .states import N_LEVELS, N_STATES, state_label
+from .states import N_LEVELS, paper_state, state_label
 from .validation import check_beta, check_choice, check_in_range, check_int, check_seed, fail
 
 __all__ = ["MOPairEnv", "PairEnv", "linear_q_learning", "scalarize", "approximate_front", "MO_ENV_ID", "ENV_ID",
@@ -177,7 +177,11 @@ class MOPairEnv(gym.Env):
 
     ``Discrete(16)``: the state at the decision time, sigma_par and sigma_perp of
     Eqs. (long_vel), (perp_vel) each cut into 4 levels at (-c, 0, c)
-    (:mod:`lagpair.states`, ``conventions.STATE_THRESHOLDS``).
+    (:mod:`lagpair.states`, ``conventions.STATE_THRESHOLDS``).  With the argument
+    ``observation`` (or ``params.observation``) another observation model of
+    ``conventions.OBSERVATION``: ``Discrete(S)``, S its states ("fine" 64,
+    "vorticity" 64, "prev_action" 240, "change" 64), the state the package's
+    learner and evaluation see (:func:`lagpair.linear.observe_model`).
 
     ## Rewards
 
@@ -214,7 +218,9 @@ class MOPairEnv(gym.Env):
     0.3); ``params`` a :class:`~lagpair.params.ControlParams` (the paper's values
     by default); ``flow_seed`` the seed of the package's flow streams that
     ``reset(options={"flow": i})`` replays (default 0, the seed of
-    ``evaluate``'s default); ``render_mode`` None (default) or "ansi".
+    ``evaluate``'s default); ``render_mode`` None (default) or "ansi";
+    ``observation`` the observation model (it replaces ``params.observation``
+    unless None): ``gymnasium.make("lagpair/MOPair-v0", observation="fine")``.
 
     ## Rendering
 
@@ -249,13 +255,15 @@ class MOPairEnv(gym.Env):
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 4}
 
     def __init__(self, tau: float | None = 0.3, params: ControlParams | None = None, flow_seed: int = 0,
-                 render_mode: str | None = None):
+                 render_mode: str | None = None, observation: str | None = None):
         super().__init__()
         self.render_mode = _check_render_mode(render_mode)
         params = check_params(params)
-        self.params = params if tau is None else params.replace(tau=tau)
+        params = params if tau is None else params.replace(tau=tau)
+        self.params = params if observation is None else params.replace(observation=observation)
         self.flow_seed = check_seed("flow_seed", flow_seed)
-        self.observation_space = spaces.Discrete(N_STATES)
+        self.observation_space = spaces.Discrete(self.params.n_states)
+        self._paper_state = paper_state(self.params.observation)
         self.action_space = spaces.Discrete(N_ACTIONS)
         self._model = m = self.params.model()
         # r_E is least with both agents swimming through the longest interval (the same formula as in step)
@@ -304,7 +312,7 @@ class MOPairEnv(gym.Env):
             self._replay = None
         theta = self._flow.theta[0]
         self._rx, self._ry = float(np.cos(theta)), float(np.sin(theta))
-        self._state = int(observe(self._flow.G[0], 0, self._rx, self._ry, m.c))
+        self._state = int(first_observation(m, self._flow.G[0], self._rx, self._ry))
         self._j = 0
         self._last = None
         return self._state, self._info()
@@ -345,9 +353,13 @@ class MOPairEnv(gym.Env):
         if self._state is None:
             return f"{head}: no episode yet (call reset)"
         t = float(m.steps[: self._j].sum() * m.dt)
-        par, perp = divmod(self._state, N_LEVELS)
+        paper = int(self._paper_state[self._state])
+        par, perp = divmod(paper, N_LEVELS)
+        rich = "" if self.params.observation == "paper" else f"{self.params.observation} "
+        seen = "" if not rich else f"paper state {paper}: "
         text = (f"{head}, t = {t:.2f} of {m.T_max:g} (decision {self._j} of {self.n_decisions}): "
-                f"state {self._state} (sigma_par level {par}, sigma_perp level {perp}: {state_label(self._state)})")
+                f"{rich}state {self._state} ({seen}sigma_par level {par}, sigma_perp level {perp}: "
+                f"{state_label(paper)})")
         if self._last is None:
             return text + "; no action yet"
         a, reward = self._last
@@ -395,7 +407,7 @@ def scalarize(vector_reward, weights: np.ndarray) -> float:
 class PairEnv(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """The scalar pair environment of r_tot = r_lambda + beta r_E (Eq. rtot): :class:`MOPairEnv`, weighted (1, beta).
 
-    ``beta`` >= 0; ``tau``, ``params``, ``flow_seed`` as for :class:`MOPairEnv`
+    ``beta`` >= 0; ``tau``, ``params``, ``flow_seed``, ``observation`` as for :class:`MOPairEnv`
     (which see for the spaces, episode, seeding and the ``reset`` options).  The
     reward is ``np.dot(vector, (1, beta))``, what
     ``mo_gymnasium.wrappers.LinearReward`` returns for the same weights, and
@@ -408,10 +420,11 @@ class PairEnv(gym.Wrapper, gym.utils.RecordConstructorArgs):
     metadata = MOPairEnv.metadata  # at class level too, where gymnasium.make reads the render modes
 
     def __init__(self, beta: float = 0.0, tau: float | None = 0.3, params: ControlParams | None = None,
-                 flow_seed: int = 0, render_mode: str | None = None):
+                 flow_seed: int = 0, render_mode: str | None = None, observation: str | None = None):
         gym.utils.RecordConstructorArgs.__init__(self, beta=beta, tau=tau, params=params, flow_seed=flow_seed,
-                                                 render_mode=render_mode)
-        gym.Wrapper.__init__(self, MOPairEnv(tau=tau, params=params, flow_seed=flow_seed, render_mode=render_mode))
+                                                 render_mode=render_mode, observation=observation)
+        gym.Wrapper.__init__(self, MOPairEnv(tau=tau, params=params, flow_seed=flow_seed, render_mode=render_mode,
+                                             observation=observation))
         self.beta = check_beta("beta", beta)
         self.weights = np.array([1.0, self.beta])
         self._last_reward = None
@@ -445,7 +458,7 @@ class PairEnv(gym.Wrapper, gym.utils.RecordConstructorArgs):
 
 def linear_q_learning(env: gym.Env, weights, episodes: int, seed: int = 0, alpha: float = 0.05,
                       epsilon: float = 0.1, Q0: float = -1.0) -> np.ndarray:
-    """The greedy table (16,) of tabular Q-learning on the scalarized rewards of a multi-objective ``env``.
+    """The greedy table (S,) (S = ``env.observation_space.n``) of tabular Q-learning on the scalarized rewards of a multi-objective ``env``.
 
     Uses only the MO-Gymnasium interface: ``env.reset(seed=...)``, ``env.step``
     returning the vector reward, ``env.unwrapped.reward_dim``, Discrete spaces.

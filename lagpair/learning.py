@@ -71,14 +71,15 @@ from . import conventions as cv
 from ._jit import jit, jit_inline
 from .actions import N_ACTIONS, RELATIVE
 from .flow import ou_series_reference
-from .linear import (LANES, advance, allocate_maps, allocate_realizations, pass_maps, interval_maps_reference,
-                     observe, pass_unit, realize, rescale)
+from .conventions import N_OBSERVATION_STATES
+from .linear import (LANES, advance, allocate_maps, allocate_realizations, first_observation, pass_maps,
+                     interval_maps_reference, observe_model, pass_unit, realize, rescale)
 from .mathfn import log, log_array
 from .params import ControlParams, check_params
 from .policies import check_policy
 from .rewards import energy_reward, separation_reward, swim_time, total_reward
 from .sampling import BLOCK, block_generator, blocks
-from .states import N_LEVELS, N_STATES, state_of_sigmas
+from .states import N_LEVELS, N_STATES, observation_of
 from .validation import (MAX_Q0, SCHEDULE_EXPONENT_RANGE, check_beta, check_choice, check_count,
                          check_in_range, check_int, check_memory, check_seed,
                          fail)
@@ -162,10 +163,12 @@ def exploration_rate(n_s, tau: float, schedule_exponent: float = SCHEDULE_EXPONE
 
 
 def greedy_policy(Q) -> np.ndarray:
-    """The greedy policy a(s) = argmax_a Q(s, a) (first maximum on ties); Q (..., 16, 15) -> (..., 16) ints."""
+    """The greedy policy a(s) = argmax_a Q(s, a) (first maximum on ties); Q (..., S, 15) -> (..., S) ints, S the
+    states of an observation model (16 for the paper's)."""
     Q = np.asarray(Q, dtype=float)
-    if Q.shape[-2:] != (N_STATES, N_ACTIONS):
-        raise ValueError(f"Q must have shape (..., {N_STATES}, {N_ACTIONS}), got {Q.shape}")
+    sizes = sorted(set(N_OBSERVATION_STATES.values()))
+    if Q.ndim < 2 or Q.shape[-1] != N_ACTIONS or Q.shape[-2] not in sizes:
+        raise ValueError(f"Q must have shape (..., S, {N_ACTIONS}) with S in {sizes}, got {Q.shape}")
     return np.argmax(Q, axis=-1).astype(np.int64)
 
 
@@ -190,7 +193,8 @@ def counter_rotation(policy) -> np.ndarray:
 class Learners(NamedTuple):
     """The state of B learners that learn side by side on the same flows (one per beta).
 
-    Q, visits (B, 16, 15): action values and the counts n(s, a); state_visits (B, 16)
+    Q, visits (B, S, 15): action values and the counts n(s, a) over the S states of the model's observation
+    model (16 for "paper"); state_visits (B, S)
     = sum_a n(s, a); betas (B,); alpha_table[n], eps_table[m]: the schedules of
     Eqs. (alpha), (eps) tabulated at n(s, a) = n and sum_a n(s, a) = m (computed by the
     same expression as :func:`learning_rate` and :func:`exploration_rate`, so the
@@ -300,7 +304,7 @@ def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
     n_actions = Q.shape[2]
     c0 = np.cos(theta)
     s0 = np.sin(theta)
-    first = observe(G, 0, c0, s0, model.c)
+    first = first_observation(model, G, c0, s0)
     action, moved, ratio, growth = lr.action, lr.moved, lr.ratio, lr.growth
     for b in range(B):
         lr.R[b, 0] = c0
@@ -328,7 +332,8 @@ def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
         for b in range(B):
             s = lr.state[b]
             a = action[b]
-            s_next = observe(G, j + 1, moved[b, 0], moved[b, 1], model.c)
+            # the state at t_{j+1}: lr.R[b] still holds R(t_j), a the action just taken (the memory models')
+            s_next = observe_model(model, G, j + 1, moved[b, 0], moved[b, 1], a, lr.R[b, 0], lr.R[b, 1])
             rx, ry, _ = rescale(moved[b, 0], moved[b, 1])
             r_lambda = separation_reward(0.5 * growth[b], model.T_max)
             r_E = energy_reward(swim_time(model.steps[j], model.swimmers[a], model.dt), model.lam_norm, model.T_max)
@@ -376,7 +381,7 @@ def _learn_block(rng, models, unit, count, lrs, re, maps, out_lambda, out_E, fir
 class LearningRun:
     """What one learning run (seed, run) produced for each of its betas.
 
-    betas (B,); Q (B, 16, 15) final action values; visits (B, 16, 15) the
+    betas (B,); Q (B, S, 15) final action values; visits (B, S, 15) the
     counts n(s, a); R_lambda, R_E (B, E) per-episode cumulative rewards of the
     episodes *as played* (with exploration); q0 (B,) the initial values;
     schedule_exponent the gamma of Eqs. (alpha), (eps).
@@ -405,7 +410,7 @@ class LearningRun:
 
     @property
     def policies(self) -> np.ndarray:
-        """Greedy policies from the final Q tables, (B, 16)."""
+        """Greedy policies from the final Q tables, (B, S) (S = ``params.n_states``)."""
         return greedy_policy(self.Q)
 
 
@@ -423,9 +428,9 @@ def _validated(betas, params, episodes, seed, run, q0, schedule_exponent):
     return betas, params, episodes, seed, run, q0, schedule_exponent
 
 
-def _initial_tables(q0, n_betas):
-    Q = np.repeat(q0[:, None, None], N_STATES, 1).repeat(N_ACTIONS, 2)
-    return Q, np.zeros((n_betas, N_STATES, N_ACTIONS), dtype=np.int64), np.zeros((n_betas, N_STATES), dtype=np.int64)
+def _initial_tables(q0, n_betas, n_states=N_STATES):
+    Q = np.repeat(q0[:, None, None], n_states, 1).repeat(N_ACTIONS, 2)
+    return Q, np.zeros((n_betas, n_states, N_ACTIONS), dtype=np.int64), np.zeros((n_betas, n_states), dtype=np.int64)
 
 
 def _scratch(B):
@@ -453,9 +458,9 @@ def episode_bytes(n_betas: int, n_decisions: int) -> int:
     return 8 * (3 * n_betas + 2 * n_decisions)
 
 
-def run_fixed_bytes(n_betas: int, n_decisions: int) -> int:
+def run_fixed_bytes(n_betas: int, n_decisions: int, n_states: int = N_STATES) -> int:
     """Bytes of a learning run that do not grow with the episodes: the uniforms of a block and the tables."""
-    return 8 * n_betas * (2 * BLOCK * n_decisions + 4 * N_STATES * N_ACTIONS) + 2**20
+    return 8 * n_betas * (2 * BLOCK * n_decisions + 4 * n_states * N_ACTIONS) + 2**20
 
 
 def check_pass(params_list) -> list:
@@ -483,7 +488,8 @@ def learn(betas, params: ControlParams | None = None, episodes: int = 50_000, se
     (learners with equal beta then share the exploration numbers too: they
     differ only by Q0).  ``checkpoints``: episode counts (1..episodes) after
     which the greedy policies are stored in ``run.extra["checkpoints"]``
-    (episodes,) and ``run.extra["checkpoint_policies"]`` (C, B, 16).
+    (episodes,) and ``run.extra["checkpoint_policies"]`` (C, B, S).  The states are those of
+    ``params.observation`` (S = ``params.n_states``; ``conventions.OBSERVATION``).
     Returns a :class:`LearningRun`; the result for a given (beta, q0) does not
     depend on which other learners learn alongside, nor on the checkpoints,
     nor on other decision times learning on the same flows (:func:`learn_taus`).
@@ -510,11 +516,12 @@ def learn_taus(betas, params_list, episodes: int = 50_000, seed: int = 0, run: i
     models = tuple(p.model() for p in params_list)
     Js = [p.n_decisions for p in params_list]
     B, T = betas.size, len(params_list)
-    check_memory("episodes", episodes, sum(episode_bytes(B, J) for J in Js), sum(run_fixed_bytes(B, J) for J in Js),
+    check_memory("episodes", episodes, sum(episode_bytes(B, J) for J in Js),
+                 sum(run_fixed_bytes(B, J, p.n_states) for J, p in zip(Js, params_list)),
                  split="learn fewer episodes (or fewer betas or taus) per run")
     lrs = []
     for p, J in zip(params_list, Js):
-        Q, visits, state_visits = _initial_tables(q0, B)
+        Q, visits, state_visits = _initial_tables(q0, B, p.n_states)
         lrs.append(Learners(Q, visits, state_visits, betas, *schedule_tables(episodes * J, p.tau, schedule_exponent),
                             np.empty((B, BLOCK, J, 2)), *_scratch(B)))
     lrs = tuple(lrs)
@@ -579,7 +586,8 @@ def learn_reference(betas, params: ControlParams | None = None, episodes: int = 
     J = steps.size
     tau, T_max, f, c, lam, dt = params.tau, params.T_max, params.f, params.c, params.lam_norm, fp.dt
     B = betas.size
-    Q, visits, _ = _initial_tables(q0, B)
+    Q, visits, _ = _initial_tables(q0, B, params.n_states)
+    observation = params.observation
     out_lambda = np.empty((B, episodes))
     out_E = np.empty((B, episodes))
     explorers = [exploration_generator(seed, run, b) for b in betas]
@@ -596,13 +604,13 @@ def learn_reference(betas, params: ControlParams | None = None, episodes: int = 
         amps = ou_series_reference(rng, int(steps.sum()), fp.sigma, fp.decay, fp.noise)
         return (*interval_maps_reference(amps, fp.k, dt, x0, y0, steps), theta)
 
-    def state(G, j, R):
-        # sigma_par = R . G R / |R|^2, sigma_perp = R_perp . G R / |R|^2 (Eqs. long_vel, perp_vel, linear limit)
-        rx, ry = R
-        gx = G[j, 0, 0] * rx + G[j, 0, 1] * ry
-        gy = G[j, 1, 0] * rx + G[j, 1, 1] * ry
-        inv = 1.0 / (rx * rx + ry * ry)
-        return int(state_of_sigmas((rx * gx + ry * gy) * inv, (-ry * gx + rx * gy) * inv, c))
+    def state(G, j, R, prev_action=None, prev_R=None):
+        # the observation model's state (states.observation_of, plain NumPy): sigma_par = R . G R / |R|^2,
+        # sigma_perp = R_perp . G R / |R|^2 (Eqs. long_vel, perp_vel, linear limit) and, for the richer
+        # models, the vorticity, the previous action or the projections at the previous decision
+        prev_G = None if prev_R is None else G[j - 1]
+        return int(observation_of(observation, G[j], np.array(R), prev_action, prev_G,
+                                  None if prev_R is None else np.array(prev_R), c))
 
     for b_index, first, count in blocks(episodes, block=BLOCK):
         us = [explorers[b].random((count, J, 2)) for b in range(B)]
@@ -631,12 +639,12 @@ def learn_reference(betas, params: ControlParams | None = None, episodes: int = 
                     r_E = -lam * ((steps[j] * model.swimmers[a]) * dt) / T_max  # Eq. (rE)
                     R_l += r_lambda
                     R_e += r_E
-                    R = (nx, ny)
+                    R_prev, R = R, (nx, ny)
                     # Appendix A update with alpha of Eq. (alpha); no bootstrap at T_max
                     alpha = SCHEDULE_SCALE / (offset + tau * visits[b, s, a]) ** g
                     visits[b, s, a] += 1
                     target = r_lambda + betas[b] * r_E  # Eq. (rtot)
-                    s_next = state(G, j + 1, R)
+                    s_next = state(G, j + 1, R, a, R_prev)
                     if j + 1 < J:
                         target += q[s_next].max()
                     q[s, a] += alpha * (target - q[s, a])

@@ -38,10 +38,12 @@ import numpy as np
 
 from ._jit import jit, jit_inline
 from .flow import field_from_phases, ou_from_normals, velocity_gradient_reference
+from .conventions import FIRST_PREV_ACTION
 from .integrators import MAX_STAGES, n_stages, node, node_amplitude, stage_point, tangent_combine
 from .mathfn import sincos
 from .sampling import draw_normals, for_each_block
-from .states import sigmas, state_index, state_of_sigmas
+from .states import (N_FINE_LEVELS, N_LEVELS, OBS_CHANGE, OBS_FINE, OBS_PAPER, OBS_PREV_ACTION, OBS_VORTICITY,
+                     fine_level, level, observation_of_sigmas, sigmas, state_index, state_of_sigmas)
 
 __all__ = [
     "LANES",
@@ -58,6 +60,8 @@ __all__ = [
     "pass_maps",
     "interval_maps_reference",
     "observe",
+    "observe_model",
+    "first_observation",
     "advance",
     "decision",
     "rescale",
@@ -334,6 +338,41 @@ def observe(G, j, rx, ry, c):
 
 
 @jit_inline
+def observe_model(model, G, j, rx, ry, prev_action, prx, pry):
+    """The state of ``model``'s observation model at decision time t_j seen along R = (rx, ry) (``conventions.OBSERVATION``).
+
+    ``prev_action``: the action taken at t_{j-1}; (prx, pry): R at t_{j-1}.  At j = 0 they are not read
+    where the model has a defined first value ("prev_action": ``conventions.FIRST_PREV_ACTION``, passed by
+    the caller; "change": no change, both signs 0).  The one kernel of every model, dispatching on
+    ``model.observation`` ("paper" first, and it computes nothing more than :func:`observe`); its plain-NumPy
+    counterpart is ``states.observation_of``.
+    """
+    sp, sq = sigmas(G[j, 0], G[j, 1], G[j, 2], G[j, 3], rx, ry)
+    code = model.observation
+    c = model.c
+    if code == OBS_PAPER:
+        return state_index(sp, sq, c)
+    if code == OBS_FINE:
+        return N_FINE_LEVELS * fine_level(sp, c) + fine_level(sq, c)
+    if code == OBS_VORTICITY:
+        return N_LEVELS * state_index(sp, sq, c) + level(G[j, 2] - G[j, 1], 2.0 * c)
+    if code == OBS_PREV_ACTION:
+        return model.relative.shape[0] * state_index(sp, sq, c) + prev_action
+    # OBS_CHANGE: the signs of the change of the observed projections since t_{j-1}
+    if j == 0:
+        return N_LEVELS * state_index(sp, sq, c)
+    pp, pq = sigmas(G[j - 1, 0], G[j - 1, 1], G[j - 1, 2], G[j - 1, 3], prx, pry)
+    return N_LEVELS * state_index(sp, sq, c) + 2 * (sp > pp) + (sq > pq)
+
+
+@jit_inline
+def first_observation(model, G, rx, ry):
+    """The state at t_0 = 0 of ``model``'s observation model (:func:`observe_model` at j = 0: previous action
+    ``conventions.FIRST_PREV_ACTION``, no change)."""
+    return observe_model(model, G, 0, rx, ry, FIRST_PREV_ACTION, rx, ry)
+
+
+@jit_inline
 def advance(model, Phi, Psi, j, rx, ry, action):
     """R(t_{j+1}) = Phi_j R + Psi_j b, b = f (alpha R + gamma R_perp): the move of :func:`decision`."""
     alpha = model.relative[action, 0]
@@ -350,7 +389,8 @@ def decision(model, G, Phi, Psi, j, rx, ry, action):
     """Decision j of the linear model: the pair takes ``action`` from R(t_j) = (rx, ry) for interval j.
 
     R(t_{j+1}) = Phi_j R + Psi_j b with b = f (alpha R + gamma R_perp) (Eq. dynamics
-    linearized, Eq. velocity).  Returns (state at t_{j+1}, R(t_{j+1}), log growth
+    linearized, Eq. velocity).  Returns (state at t_{j+1} of ``model``'s observation model,
+    :func:`observe_model` with the previous action ``action`` and R(t_j) = (rx, ry), R(t_{j+1}), log growth
     ln(|R(t_{j+1})| / |R(t_j)|)); the rewards of the interval are
     ``rewards.separation_reward(log growth)`` and ``rewards.energy_reward(steps[j] * swimmers[action] * dt)``.
     The learners, which take the logarithms of many growths at once, use the
@@ -358,7 +398,7 @@ def decision(model, G, Phi, Psi, j, rx, ry, action):
     """
     nx, ny = advance(model, Phi, Psi, j, rx, ry, action)
     growth = 0.5 * np.log((nx * nx + ny * ny) / (rx * rx + ry * ry))
-    return observe(G, j + 1, nx, ny, model.c), nx, ny, growth
+    return observe_model(model, G, j + 1, nx, ny, action, rx, ry), nx, ny, growth
 
 
 @jit_inline
@@ -436,8 +476,11 @@ def interval_maps_reference(amps, k, dt, x0, y0, steps):
     return G_dec, Phi, Psi
 
 
-def episode_reference(G_dec, Phi, Psi, theta, policy, relative, swimmers, steps, dt, f, c, lam_norm, T_max):
+def episode_reference(G_dec, Phi, Psi, theta, policy, relative, swimmers, steps, dt, f, c, lam_norm, T_max,
+                      observation="paper"):
     """Plain-NumPy episode of a policy table on one realization's maps (G (J+1,2,2), Phi, Psi (J,2,2)).
+
+    ``policy`` is a table over the states of ``observation`` (``states.observation_of``).
 
     Unit separation n renormalized at each decision, r_lambda and r_E summed
     decision by decision (Eqs. rlambda, rE).  Returns (R_lambda, R_E, states,
@@ -452,7 +495,12 @@ def episode_reference(G_dec, Phi, Psi, theta, policy, relative, swimmers, steps,
         perp = np.array([-n[1], n[0]])
         Gn = G_dec[j] @ n
         sig_par[j], sig_perp[j] = n @ Gn, perp @ Gn
-        s = int(state_of_sigmas(sig_par[j], sig_perp[j], c))
+        if observation == "paper":
+            s = int(state_of_sigmas(sig_par[j], sig_perp[j], c))
+        else:
+            omega = G_dec[j, 1, 0] - G_dec[j, 0, 1]
+            prev = (None, None, None) if j == 0 else (actions[j - 1], sig_par[j - 1], sig_perp[j - 1])
+            s = int(observation_of_sigmas(observation, sig_par[j], sig_perp[j], omega, *prev, c=c))
         a = int(policy[s])
         b = f * (relative[a, 0] * n + relative[a, 1] * perp)
         R = Phi[j] @ n + Psi[j] @ b

@@ -38,7 +38,9 @@ class Model(NamedTuple):
     interval, tau, T_max.  Control: relative (15, 2) and directions (15, 2, 2) of the
     joint actions, swimmers (15,) their N_a, f, c, lam_norm, delta0.  Integrator:
     ``scheme``, the code of ``integrator`` (``integrators.scheme_index``).  Every array is read-only.  Maps:
-    ``unit``, the steps of the units the interval maps are composed from (``linear.map_unit``).
+    ``unit``, the steps of the units the interval maps are composed from (``linear.map_unit``).  Observation:
+    ``observation``, the code of the observation model (``conventions.observation_code``; 0 the paper's 16
+    states), ``n_states`` its number of states (``conventions.N_OBSERVATION_STATES``).
     """
 
     kappa: float
@@ -59,6 +61,8 @@ class Model(NamedTuple):
     delta0: float
     scheme: int
     unit: int
+    observation: int
+    n_states: int
 
 
 @dataclass(frozen=True)
@@ -70,7 +74,8 @@ class ControlParams:
     lam_norm : the lambda of Eq. (rE); last : what to do when tau does not divide
     T_max (``conventions.LAST_INTERVAL``); delta0 : initial separation of the
     two-particle model; integrator : the time stepper (``conventions.INTEGRATOR``,
-    one of ``integrators.SCHEMES``); flow : the :class:`~lagpair.flow.FlowParams`.
+    one of ``integrators.SCHEMES``); observation : what the agents see at a decision, one of
+    ``conventions.OBSERVATIONS`` (``conventions.OBSERVATION``: "paper", the 16 states); flow : the :class:`~lagpair.flow.FlowParams`.
     """
 
     tau: float = cv.TAU
@@ -81,6 +86,7 @@ class ControlParams:
     last: str = cv.LAST_INTERVAL
     delta0: float = cv.DELTA0
     integrator: str = cv.INTEGRATOR
+    observation: str = cv.OBSERVATION
     flow: FlowParams = field(default_factory=FlowParams)
 
     def __post_init__(self):
@@ -94,6 +100,7 @@ class ControlParams:
         object.__setattr__(self, "delta0", check_delta0(self.delta0, L))
         check_choice("last", self.last, cv.LAST_INTERVAL_CHOICES)
         check_choice("integrator", self.integrator, SCHEMES)
+        cv.observation_code(self.observation)
         # validates tau and T_max as whole multiples of dt
         self.steps  # noqa: B018
         object.__setattr__(self, "tau", float(self.tau))
@@ -112,6 +119,11 @@ class ControlParams:
     def n_decisions(self) -> int:
         return int(self.steps.size)
 
+    @property
+    def n_states(self) -> int:
+        """States of the observation model (16 for "paper")."""
+        return cv.N_OBSERVATION_STATES[self.observation]
+
     def replace(self, **changes) -> "ControlParams":
         """A copy with some fields changed (validated again)."""
         return replace(self, **changes)
@@ -123,7 +135,8 @@ class ControlParams:
                      steps=_read_only(self.steps), tau=self.tau, T_max=self.T_max, relative=RELATIVE,
                      directions=AGENT_DIRECTIONS, swimmers=SWIMMERS, f=self.f, c=self.c, lam_norm=self.lam_norm,
                      delta0=self.delta0, scheme=scheme_index(self.integrator),
-                     unit=map_unit(self.steps))
+                     unit=map_unit(self.steps), observation=cv.observation_code(self.observation),
+                     n_states=self.n_states)
 
     def model(self) -> Model:
         """The kernel bundle of these parameters (built once per ControlParams)."""

@@ -35,11 +35,14 @@ __all__ = [
 ]
 
 
-def check_policy(policy, name: str = "policy") -> np.ndarray:
-    """Return ``policy`` as an int64 array (16,) with entries in 0..14, else raise ValueError."""
+def check_policy(policy, name: str = "policy", n_states: int = N_STATES) -> np.ndarray:
+    """Return ``policy`` as an int64 array (n_states,) with entries in 0..14, else raise ValueError.
+
+    ``n_states``: the states of the observation model the table is for (16, the paper's, by default).
+    """
     arr = np.asarray(policy)
-    if arr.shape != (N_STATES,):
-        fail(name, f"must be a table of {N_STATES} actions (one per state)", f"shape {arr.shape}")
+    if arr.shape != (n_states,):
+        fail(name, f"must be a table of {n_states} actions (one per state)", f"shape {arr.shape}")
     if not np.issubdtype(arr.dtype, np.integer):
         # whole floats pass (1.0 from a JSON file); they are cast only once in range (2**63 would not cast)
         if not (np.issubdtype(arr.dtype, np.floating) and np.all(np.isfinite(arr)) and np.all(arr == np.round(arr))):
@@ -52,14 +55,14 @@ def check_policy(policy, name: str = "policy") -> np.ndarray:
     return arr.astype(np.int64)
 
 
-def check_policies(policies, name: str = "policies") -> np.ndarray:
-    """Return a stack of policies as int64 (P, 16), each checked by :func:`check_policy`."""
+def check_policies(policies, name: str = "policies", n_states: int = N_STATES) -> np.ndarray:
+    """Return a stack of policies as int64 (P, n_states), each checked by :func:`check_policy`."""
     arr = np.asarray(policies)
     if arr.ndim == 1:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[0] < 1:
-        fail(name, f"must have shape (P, {N_STATES}) with P >= 1", f"shape {np.shape(policies)}")
-    return np.stack([check_policy(p, f"{name}[{i}]") for i, p in enumerate(arr)])
+        fail(name, f"must have shape (P, {n_states}) with P >= 1", f"shape {np.shape(policies)}")
+    return np.stack([check_policy(p, f"{name}[{i}]", n_states) for i, p in enumerate(arr)])
 
 
 def naive() -> np.ndarray:

@@ -55,8 +55,8 @@ def learning_task(config: StudyConfig, params_list, run: int, curve_bin: int) ->
     """Task ``learn-<run>`` of a study: learning run ``run`` for every beta and every tau of ``params_list``, on
     one flow pass (:func:`lagpair.learning.learn_taus`).
 
-    Returns the arrays a study keeps of it, with a leading tau axis (T): greedy ``policies`` (T, B, 16),
-    ``Q`` and ``visits`` (T, B, 16, 15), and ``curves`` (T, B, bins, 4): per bin of ``curve_bin`` episodes the
+    Returns the arrays a study keeps of it, with a leading tau axis (T): greedy ``policies`` (T, B, S),
+    ``Q`` and ``visits`` (T, B, S, 15) (S the states of the observation model), and ``curves`` (T, B, bins, 4): per bin of ``curve_bin`` episodes the
     mean R_tot, R_lambda, R_E and the std of single-episode R_tot.  Slice t is the same bits as the task of
     ``params_list[t]`` alone.
     """
@@ -101,13 +101,14 @@ def check_study_memory(config: StudyConfig) -> None:
     the study keeps per run and beta its Q and visit tables and its curve bins until the end, its validated
     figures, and the validation holds the co-moments of every policy with the 81 heuristics.
     """
-    B, J = len(config.betas), config.params().n_decisions
+    params = config.params()
+    B, J, S = len(config.betas), params.n_decisions, params.n_states
     procs = n_processes(config.jobs, config.seeds)
-    check_memory("episodes", config.episodes, procs * episode_bytes(B, J), procs * run_fixed_bytes(B, J),
+    check_memory("episodes", config.episodes, procs * episode_bytes(B, J), procs * run_fixed_bytes(B, J, S),
                  split="fewer episodes per run, or fewer jobs (each process holds one run)")
     bins = config.episodes // config.bin_width
     # the validation's share of a run: its B policies, with the estimate validate_policies itself checks
-    per_run = B * (8 * 2 * 16 * 15 + 4 * 4 * bins + 8 * 16 + 8 * 8 * len(HEURISTICS)) \
+    per_run = B * (8 * 2 * S * 15 + 4 * 4 * bins + 8 * S + 8 * 8 * len(HEURISTICS)) \
         + validation_bytes(B, procs) - validation_bytes(0, procs)
     check_memory("seeds", config.seeds, per_run, validation_bytes(0, procs),
                  split="fewer runs per study (studies of other seeds are independent runs)")
@@ -118,9 +119,9 @@ def check_pass_memory(configs) -> None:
     of every tau of a pass at a time (:func:`lagpair.learning.episode_bytes` summed over the taus)."""
     B = len(configs[0].betas)
     procs = n_processes(configs[0].jobs, configs[0].seeds)
-    Js = [c.params().n_decisions for c in configs]
-    check_memory("episodes", configs[0].episodes, procs * sum(episode_bytes(B, J) for J in Js),
-                 procs * sum(run_fixed_bytes(B, J) for J in Js),
+    ps = [c.params() for c in configs]
+    check_memory("episodes", configs[0].episodes, procs * sum(episode_bytes(B, p.n_decisions) for p in ps),
+                 procs * sum(run_fixed_bytes(B, p.n_decisions, p.n_states) for p in ps),
                  split="fewer episodes per run, fewer taus per command, or fewer jobs (each process holds one run)")
 
 
@@ -267,7 +268,7 @@ def run_studies(configs, cache=None, scheduler=None, progress: bool = False, com
                 unique, inverse = np.unique(policies.reshape(K * B, -1), axis=0, return_inverse=True)
                 distinct.append((policies, unique, inverse.ravel()))
             else:
-                distinct.append((None, np.zeros((0, 16), dtype=np.int64), None))
+                distinct.append((None, np.zeros((0, params[t].n_states), dtype=np.int64), None))
         validations = {}
         for g, group in enumerate(passes):
             uniques = [distinct[t][1] for t in group]

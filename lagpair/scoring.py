@@ -10,6 +10,13 @@ mean and the standard error of <R_tot> = <R_lambda> + beta <R_E> (Eq. totreward)
 at any beta, and of any paired difference, come out of one pass without
 storing V numbers per policy.  Chunks are combined exactly and may go to
 several processes; the numbers do not depend on how.
+
+The 81 heuristics are defined on the paper's 16 states.  When the learned
+policies see a richer observation (``ControlParams.observation``), each
+heuristic is lifted to its state space (``states.lift``: the action of a richer
+state is the heuristic's at its paper state), which acts as the 16-state
+heuristic on every flow, bit for bit: the heuristics' moments do not depend on
+the observation, and the learned and heuristic policies share one flow pass.
 """
 from __future__ import annotations
 
@@ -20,15 +27,22 @@ from .params import ControlParams, check_params
 from .parallel import n_processes, parallel_map
 from .policies import all_heuristics, check_policies
 from .sampling import BLOCK, STREAMS
+from .states import lift
 from .stats import CoMoments, CrossMoments
 from .validation import MIN_FLOWS, check_choice, check_count, check_memory, check_seed
 
-__all__ = ["CHUNK", "TASK_FLOWS", "HEURISTICS", "ValidationMoments", "validate_policies", "validation_task", "validation_task_taus",
+__all__ = ["CHUNK", "TASK_FLOWS", "HEURISTICS", "heuristics_for", "ValidationMoments", "validate_policies", "validation_task", "validation_task_taus",
            "validation_ranges", "fold", "moments_arrays", "moments_from_arrays"]
 
 #: The 81 heuristic policies, rows in the order of ``policies.heuristic_codes``.
 HEURISTICS = all_heuristics()
 HEURISTICS.flags.writeable = False
+def heuristics_for(params: ControlParams) -> np.ndarray:
+    """The 81 heuristics as tables over the states of ``params.observation`` (81, S): lifted from the paper's
+    16 states (``states.lift``), the same actions on every flow as :data:`HEURISTICS`."""
+    return HEURISTICS if params.observation == "paper" else lift(HEURISTICS, params.observation)
+
+
 #: Flows per validation chunk (a multiple of sampling.BLOCK; fixed, so sums do not depend on n_jobs).
 CHUNK = 8 * BLOCK
 #: Chunks per validation task (one task of a study's sweep, :mod:`lagpair.tasks`): its chunks are folded in
@@ -104,7 +118,7 @@ class ValidationMoments(CrossMoments):
 
 
 def _chunk_moments(policies_list, params_list, first, count, seed, stream) -> list:
-    evs = evaluate_taus([np.vstack([p, HEURISTICS]) for p in policies_list], params_list, n_flows=count, seed=seed,
+    evs = evaluate_taus([np.vstack([p, heuristics_for(q)]) for p, q in zip(policies_list, params_list)], params_list, n_flows=count, seed=seed,
                         stream=stream, start=first)
     out = []
     for policies, ev in zip(policies_list, evs):
@@ -122,7 +136,7 @@ def validation_task(policies, params: ControlParams, seed: int, stream: str, fir
 
 def validation_task_taus(policies_list, params_list, seed: int, stream: str, first: int, count: int) -> list:
     """:func:`validation_task` at several decision times on one flow pass (:func:`lagpair.evaluation.evaluate_taus`):
-    the policies ``policies_list[t]`` (P_t, 16, possibly none) with the 81 heuristics at ``params_list[t]``;
+    the policies ``policies_list[t]`` (P_t, S_t, possibly none) with the 81 heuristics at ``params_list[t]``;
     one :class:`ValidationMoments` per tau, each the same bits as that tau's task alone."""
     chunks = [_chunk_moments(policies_list, params_list, s, min(CHUNK, first + count - s), seed, stream)
               for s in range(first, first + count, CHUNK)]
@@ -156,14 +170,14 @@ def moments_from_arrays(a: dict) -> ValidationMoments:
 
 def validate_policies(policies, params: ControlParams | None = None, n_flows: int = 10_000, seed: int = 0,
                       n_jobs: int | None = 1, stream: str = "validation") -> ValidationMoments:
-    """Validate ``policies`` (P, 16) with the 81 heuristics on flows 0..n_flows-1 of (seed, ``stream``).
+    """Validate ``policies`` (P, S) (S = ``params.n_states``) with the 81 heuristics on flows 0..n_flows-1 of (seed, ``stream``).
 
     The flows are cut into the tasks of :func:`validation_ranges` and folded in
     task order (:func:`fold`): the same numbers as a study's validation tasks,
     whatever ``n_jobs``.
     """
     params = check_params(params)
-    pol = check_policies(policies)
+    pol = check_policies(policies, n_states=params.n_states)
     n_flows = check_count("validate", n_flows, MIN_FLOWS)
     seed = check_seed("seed", seed)
     check_choice("stream", stream, tuple(STREAMS))

@@ -37,11 +37,12 @@ STUDY_FORMAT = 3
 FLOWS = {"selection": "validation", "test": "test"}
 
 
-#: The arrays of a study file, each (shape in K runs, B betas, H = 81 heuristics and ``bins`` curve bins,
-#: dtype kind): the fields of :class:`Study` that are arrays, in this order.
+#: The arrays of a study file, each (shape in K runs, B betas, S states of the observation model (16 for
+#: "paper", ``config.observation``; a format-3 file without the field is "paper"), H = 81 heuristics and
+#: ``bins`` curve bins, dtype kind): the fields of :class:`Study` that are arrays, in this order.
 STUDY_SCHEMA = {
-    "policies": (("K", "B", 16), "i"), "run_digest": (("K", 32), "u"), "best_run": (("B",), "i"),
-    "best_Q": (("B", 16, 15), "f"), "curves": (("B", "bins", 4), "f"), "training_tail": (("K", "B"), "f"),
+    "policies": (("K", "B", "S"), "i"), "run_digest": (("K", 32), "u"), "best_run": (("B",), "i"),
+    "best_Q": (("B", "S", 15), "f"), "curves": (("B", "bins", 4), "f"), "training_tail": (("K", "B"), "f"),
     "first_task_mean": (("K", "B", 2), "f"), "first_task_heuristic_mean": (("H", 2), "f"),
 }
 #: The arrays of each validation (:class:`Validated`), stored as ``<flows>_<name>``.
@@ -132,11 +133,12 @@ class Study:
     config: the :class:`~lagpair.config.StudyConfig` that made it (``tau``, ``betas``, ``episodes``,
     ``seeds``, ``validate``, ``seed``, ``q0`` and ``params`` read it); curve_bin: the width in episodes
     of the stored learning-curve bins.
-    policies (K, B, 16): the greedy policy learned by every run k and beta b;
+    policies (K, B, S): the greedy policy learned by every run k and beta b, over the S states of
+    ``config.observation`` (16 for "paper");
     run_digest (K, 32): the SHA-256 of each run's full result (policies, Q, visits, curves; :func:`run_digest`),
     the proof that a recomputed run is the same bit for bit;
     best_run (B,): the run whose policy has the highest <R_tot> on the **selection** flows;
-    best_Q (B, 16, 15): the Q table of each best run; curves (B, bins, 4): its learning curve (per bin the
+    best_Q (B, S, 15): the Q table of each best run; curves (B, bins, 4): its learning curve (per bin the
     mean R_tot, R_lambda, R_E and the std of single-episode R_tot); training_tail (K, B): every run's mean
     training R_tot over its last 10% of episodes (the behaviour policy, exploring, not the greedy one);
     selection, test: the two :class:`Validated` (config.validate flows each, independent);
@@ -219,7 +221,7 @@ class Study:
 
     @property
     def best_policies(self) -> np.ndarray:
-        """The best learned policy of each beta (chosen on the selection flows), (B, 16)."""
+        """The best learned policy of each beta (chosen on the selection flows), (B, S)."""
         return self.policies[self.best_run, np.arange(self.betas.size)]
 
     def best(self, b: int, flows: str = "test") -> dict:
@@ -351,16 +353,17 @@ def _read_npz(path):
     before any is decompressed; one ValueError naming the file on anything but a study's .npz of arrays."""
     def schema(meta):
         config, curve_bin, _, _ = _study_meta(meta)
-        return _expected_arrays(config.seeds, len(config.betas), config.episodes // curve_bin)
+        return _expected_arrays(config.seeds, len(config.betas), config.episodes // curve_bin,
+                                config.params().n_states)
 
     arrays = read_npz(path, schema, what="study file")
     return arrays.pop("meta"), arrays
 
 
-def _expected_arrays(K, B, bins):
-    """{name: (shape, dtype kind)} of the arrays of a study of K runs, B betas and ``bins`` curve bins, from the
-    one schema (:data:`STUDY_SCHEMA`, :data:`VALIDATED_SCHEMA`)."""
-    sizes = {"K": K, "B": B, "bins": bins, "H": len(HEURISTICS)}
+def _expected_arrays(K, B, bins, S=16):
+    """{name: (shape, dtype kind)} of the arrays of a study of K runs, B betas, ``bins`` curve bins and S states,
+    from the one schema (:data:`STUDY_SCHEMA`, :data:`VALIDATED_SCHEMA`)."""
+    sizes = {"K": K, "B": B, "bins": bins, "H": len(HEURISTICS), "S": S}
 
     def shape(spec):
         return tuple(sizes[d] if isinstance(d, str) else d for d in spec)
@@ -400,7 +403,8 @@ def _study_from(meta, arrays) -> "Study":
     """The Study of a file's meta and arrays (names, shapes and dtypes already checked by :func:`_read_npz`):
     the values checked (finite, in range); _BadFile naming what is wrong."""
     config, curve_bin, n, extra = _study_meta(meta)
-    expected = _expected_arrays(config.seeds, len(config.betas), config.episodes // curve_bin)
+    expected = _expected_arrays(config.seeds, len(config.betas), config.episodes // curve_bin,
+                                config.params().n_states)
     if set(arrays) != set(expected):
         missing, unexpected = sorted(set(expected) - set(arrays)), sorted(set(arrays) - set(expected))
         raise _BadFile(f"has the wrong arrays (missing {missing}, unexpected {unexpected})")
