@@ -173,7 +173,7 @@ def greedy_policy(Q) -> np.ndarray:
 
 
 def counter_rotation(policy) -> np.ndarray:
-    """Where a policy swims against the flow's rotation: (16,) ints, +1, -1 or 0 per state.
+    """Where a policy swims against the flow's rotation: (16,) ints, +1, -1 or 0 per state (the paper's states).
 
     +1: the action turns the pair anticlockwise (U_2 - U_1 has a +n_perp part)
     in a state where the flow turns it clockwise (sigma_perp < 0, levels 0, 1);
@@ -575,7 +575,10 @@ def learn_reference(betas, params: ControlParams | None = None, episodes: int = 
     ``maps="numpy"`` draws each realization with NumPy
     (:func:`lagpair.flow.ou_series_reference`) and reduces it with
     :func:`lagpair.linear.interval_maps_reference` (Heun): all plain NumPy, equal
-    to the kernel's maps to round-off; the benchmark times this one.
+    to the kernel's maps to round-off; the benchmark times this one.  The states are those of
+    ``params.observation``, computed by the plain-NumPy ``states.observation_of`` (from the previous action
+    and the previous decision's gradient and R for the memory models), not by the kernel's
+    :func:`lagpair.linear.observe_model`.
     """
     betas, params, episodes, seed, run, q0, schedule_exponent = _validated(
         betas, params, episodes, seed, run, q0, schedule_exponent)
