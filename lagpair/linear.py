@@ -42,7 +42,7 @@ from .conventions import FIRST_PREV_ACTION
 from .integrators import MAX_STAGES, n_stages, node, node_amplitude, stage_point, tangent_combine
 from .mathfn import sincos
 from .sampling import draw_normals, for_each_block
-from .states import (N_FINE_LEVELS, N_LEVELS, OBS_CHANGE, OBS_FINE, OBS_PAPER, OBS_PREV_ACTION, OBS_VORTICITY,
+from .states import (N_FINE_LEVELS, N_LEVELS, OBS_FINE, OBS_PAPER, OBS_PREV_ACTION, OBS_VORTICITY,
                      fine_level, level, observation_of_sigmas, sigmas, state_index, state_of_sigmas)
 
 __all__ = [
