@@ -50,12 +50,19 @@ HEURISTIC_TAUS = (0.01, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 2.0)
 #: 0.3 learned again under each other value of the choices the paper leaves open (conventions.py: the state
 #: constant c, the initial Q0, the last interval).  "lower_edge": the smallest decision times, down to tau = dt,
 #: with 20 runs per beta instead of 100 (tau = 0.01 costs 6 times tau = 0.3 per episode) and tau = 0.05 at the
-#: same 20 runs, so that the edge is judged at one protocol.
+#: same 20 runs, so that the edge is judged at one protocol.  "observations" (chapter 10): what the agents see,
+#: each observation model of conventions.OBSERVATIONS at tau = 0.3, 0.5, 1 and 2, betas 0 and 0.3, 10 runs of
+#: 400,000 episodes (800,000 for the 240 states of "prev_action": larger tables settle later, chapter 10),
+#: the paper's 16 states at the same protocol for a fair comparison.
 EXTENSIONS = {
     "replications": {f"seed{s}": [{"tau": 0.3, "seed": s}] for s in (1, 2, 3)},
     "open_choices": {"c2": [{"tau": 0.3, "c": 2.0}], "c3.6": [{"tau": 0.3, "c": 3.6}],
                      "q0_0": [{"tau": 0.3, "q0": 0.0}], "drop": [{"tau": 0.3, "last": "drop"}]},
     "lower_edge": {"runs20": [{"tau": t, "seeds": 20} for t in (0.01, 0.02, 0.05)]},
+    "observations": {obs: [{"tau": t, "observation": obs, "betas": (0.0, 0.3), "seeds": 10, "episodes": episodes}
+                           for t in (0.3, 0.5, 1.0, 2.0)]
+                     for obs, episodes in (("paper", 400_000), ("fine", 400_000), ("vorticity", 400_000),
+                                           ("change", 400_000), ("prev_action", 800_000))},
 }
 #: Version of the layout written by :meth:`StudyConfig.to_dict`.
 CONFIG_VERSION = 1
