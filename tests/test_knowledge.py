@@ -1,0 +1,133 @@
+"""lagpair.knowledge: the replay of every observation model on common test flows, and the claim's verdict."""
+import numpy as np
+import pytest
+
+from lagpair import knowledge
+from lagpair.config import StudyConfig
+from lagpair.forecast import forecast_episodes, gap_fraction
+from lagpair.params import ControlParams
+from lagpair.protocol import run_studies
+from lagpair.stats import mean_stderr
+
+TAUS = (0.3, 1.0)
+OBS = ("paper", "fine", "change")
+
+
+@pytest.fixture(scope="module")
+def studies():
+    out = {}
+    for o in OBS:
+        got = run_studies([StudyConfig.book(tau=t, observation=o, betas=(0.0, 0.3), seeds=2, episodes=600,
+                                            validate=512, jobs=1) for t in TAUS])
+        out[o] = {t: got[t] for t in TAUS}
+    return out
+
+
+@pytest.fixture(scope="module")
+def kn(studies):
+    return knowledge.compare(studies)
+
+
+def test_replay_is_the_studies_own_test_figures(studies, kn):
+    # on all the test flows, each observation's best policy and the best heuristic are, to round-off, the
+    # figures its study holds: the replay plays the same flows
+    for o in OBS:
+        for t in TAUS:
+            st = studies[o][t]
+            for b, beta in enumerate(st.betas):
+                k = st.best_run[b]
+                mean, se = kn.mean(o, t, beta)
+                # equal to round-off: the study folds its moments chunk by chunk, the replay sums the flows at once
+                assert mean == pytest.approx(st.test.R_tot[k, b], abs=1e-13)
+                assert se == pytest.approx(st.test.R_tot_stderr[k, b], rel=1e-10)
+    for t in TAUS:
+        st = studies["paper"][t]
+        for b, beta in enumerate(st.betas):
+            h = st.best_heuristic(b)
+            assert kn.heuristic_row[TAUS.index(t), b] == h
+            assert kn.mean("heuristic", t, beta)[0] == pytest.approx(st.test.heuristic_R_tot(beta)[0][h], abs=1e-13)
+
+
+def test_forecast_row_and_paired_differences(kn):
+    p = ControlParams(tau=1.0)
+    ref = forecast_episodes(p, 0.3, n_flows=kn.n_flows, seed=kn.seed, stream="test")
+    np.testing.assert_array_equal(kn.values("forecast", 1.0, 0.3), ref.R_tot(0.3)[0])
+    d = kn.values("fine", 1.0, 0.3) - kn.values("paper", 1.0, 0.3)
+    assert kn.gain("fine", "paper", 1.0, 0.3) == tuple(float(x) for x in mean_stderr(d))
+    g = kn.fraction("fine", 1.0, 0.3)
+    ref_gap = gap_fraction(kn.values("fine", 1.0, 0.3), kn.values("heuristic", 1.0, 0.3),
+                           kn.values("forecast", 1.0, 0.3))
+    assert g.fraction[0] == ref_gap.fraction[0] and g.heuristic == kn.heuristic_row[1, 1]
+    # the forecast sees the coming interval: above the best heuristic on average at these taus
+    for t in TAUS:
+        for beta in kn.betas:
+            gain, se = kn.gain("forecast", "heuristic", t, beta)
+            assert gain > 3 * se
+    assert kn.n_states == {"paper": 16, "fine": 64, "change": 64}
+    assert 0.5 < kn.lyapunov_time < 1.0  # lambda of passive about 1.4
+
+
+def test_tables_and_rule(kn):
+    text = str(knowledge.gains_table(kn, 0.0))
+    assert "fine" in text and "forecast" in text and text.count("±") == 3 * len(TAUS)
+    pays = kn.learning_pays("fine", threshold=0.01)
+    assert len(pays["answers"]) == len(TAUS)
+    result = kn.claim(threshold=0.01)
+    assert set(result["status"]) == {(o, b) for o in ("fine", "change") for b in (0.0, 0.3)}
+    assert result["large_taus"] == [1.0]
+    assert "answer" in str(knowledge.claim_table(result))
+
+
+def _synthetic(gain_small, gain_large, noise=0.01, n=4000):
+    """A Knowledge whose "fine" gains over "paper" are gain_small at tau 0.3 and gain_large at tau 1."""
+    rng = np.random.Generator(np.random.PCG64(5))
+    rows = ("paper", "fine") + knowledge.REFERENCE_ROWS
+    R = rng.normal(-1.0, 0.3, size=(2, 1, len(rows), n))
+    base = R[:, :, 0].copy()
+    R[0, 0, 1] = base[0, 0] + gain_small + noise * rng.standard_normal(n)
+    R[1, 0, 1] = base[1, 0] + gain_large + noise * rng.standard_normal(n)
+    return knowledge.Knowledge(np.array([0.3, 1.0]), np.array([0.0]), rows, R, np.zeros((2, 1), dtype=int),
+                               {"paper": 16, "fine": 64}, {"paper": 1, "fine": 1}, {"paper": 0.0, "fine": 0.0},
+                               0.7, 0, n)
+
+
+@pytest.mark.parametrize("small, large, answer", [
+    (0.0, 0.1, "holds"),                      # pays at large tau and grows
+    (0.1, 0.1, "does not hold"),              # pays, but as much at small tau
+    (-0.2, -0.05, "does not hold"),           # grows, but never pays
+    (0.0, 0.0105, "not resolved at this scale"),  # at the threshold: cannot tell
+])
+def test_claim_logic(small, large, answer):
+    kn = _synthetic(small, large)
+    assert kn.claim(threshold=0.01)["answer"] == answer
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="studies"):
+        knowledge.compare({"fine": {}})
+    with pytest.raises(ValueError, match="studies"):
+        knowledge.compare([])
+    kn = _synthetic(0.0, 0.0)
+    with pytest.raises(ValueError, match="tau"):
+        kn.mean("fine", 0.5, 0.0)
+    with pytest.raises(ValueError, match="beta"):
+        kn.mean("fine", 0.3, 0.2)
+    with pytest.raises(ValueError, match="row"):
+        kn.mean("vorticity", 0.3, 0.0)
+
+
+def test_settled_at():
+    marks = [10, 20, 30, 40]
+    assert knowledge.settled_at([0.5, 0.01, -0.01, 0.0], [0.01, 0.01, 0.01, 0.0], marks) == 20
+    assert knowledge.settled_at([0.5, 0.3, 0.2, 0.0], [0.01, 0.01, 0.01, 0.0], marks) is None
+    assert knowledge.settled_at([0.0, 0.0, 0.0, 0.0], [0.01, 0.01, 0.01, 0.0], marks) == 10
+
+
+def test_settling_runs_chapter_6s_protocol():
+    out = knowledge.settling(["paper", "fine"], ControlParams(tau=1.0), [0.0], episodes=400,
+                             checkpoints=(100, 200, 400), n_flows=256)
+    for o, S in (("paper", 16), ("fine", 64)):
+        r = out[o]
+        assert r["n_states"] == S and r["R_tot"].shape == (3, 1)
+        assert r["minus_last"][-1, 0] == 0.0 and r["changed"][-1, 0] == 0
+        np.testing.assert_allclose(r["minus_last"][:, 0], r["R_tot"][:, 0] - r["R_tot"][-1, 0], atol=1e-12)
