@@ -12,6 +12,7 @@ parts:
       - file: book/07_morl_results
       - file: book/08_policy_search
       - file: book/09_decision_time
+      - file: book/10_knowledge
   - caption: Appendix
     chapters:
       - file: book/A1_open_choices

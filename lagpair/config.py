@@ -53,13 +53,15 @@ HEURISTIC_TAUS = (0.01, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 2.0)
 #: same 20 runs, so that the edge is judged at one protocol.  "observations" (chapter 10): what the agents see,
 #: each observation model of conventions.OBSERVATIONS at tau = 0.3, 0.5, 1 and 2, betas 0 and 0.3, 10 runs of
 #: 400,000 episodes (800,000 for the 240 states of "prev_action": larger tables settle later, chapter 10),
-#: the paper's 16 states at the same protocol for a fair comparison.
+#: 50,000 selection and 50,000 test flows (half the paper's: learning, not validation, is what the larger tables need), the
+#: paper's 16 states at the same protocol for a fair comparison.
 EXTENSIONS = {
     "replications": {f"seed{s}": [{"tau": 0.3, "seed": s}] for s in (1, 2, 3)},
     "open_choices": {"c2": [{"tau": 0.3, "c": 2.0}], "c3.6": [{"tau": 0.3, "c": 3.6}],
                      "q0_0": [{"tau": 0.3, "q0": 0.0}], "drop": [{"tau": 0.3, "last": "drop"}]},
     "lower_edge": {"runs20": [{"tau": t, "seeds": 20} for t in (0.01, 0.02, 0.05)]},
-    "observations": {obs: [{"tau": t, "observation": obs, "betas": (0.0, 0.3), "seeds": 10, "episodes": episodes}
+    "observations": {obs: [{"tau": t, "observation": obs, "betas": (0.0, 0.3), "seeds": 10, "episodes": episodes,
+                            "validate": 50_000}
                            for t in (0.3, 0.5, 1.0, 2.0)]
                      for obs, episodes in (("paper", 400_000), ("fine", 400_000), ("vorticity", 400_000),
                                            ("change", 400_000), ("prev_action", 800_000))},

@@ -142,6 +142,12 @@ OBSERVATION = "paper"
 OBSERVATIONS = ("paper", "fine", "vorticity", "prev_action", "change")
 #: States of each observation model (OBSERVATION above), by name.
 N_OBSERVATION_STATES = {"paper": 16, "fine": 64, "vorticity": 64, "prev_action": 240, "change": 64}
+#: What each observation model tells the agents beyond the paper's state, in one line (tables of chapter 10).
+OBSERVATION_KNOWS = {"paper": "sigma_par, sigma_perp at 4 levels each (the paper's)",
+                     "fine": "sigma_par, sigma_perp at 8 levels each",
+                     "vorticity": "the paper's state and the vorticity at 4 levels (the whole gradient)",
+                     "prev_action": "the paper's state and the previous action (memory)",
+                     "change": "the paper's state and the signs of the change of sigma_par, sigma_perp (memory)"}
 #: The previous action of "prev_action" at the first decision: passive (nobody swam before t = 0).
 FIRST_PREV_ACTION = 0
 

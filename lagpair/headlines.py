@@ -28,7 +28,7 @@ from .validation import check_count, check_seed, fail
 from .verdicts import Z, count_verdict, verdict
 
 __all__ = ["HEADLINE_BETA", "gain_over_naive", "gain_over_best_heuristic", "dominated_count", "headlines",
-           "protocol_spread", "spread_table", "open_choice_shifts", "shifts_table", "pays_threshold", "selection_bias"]
+           "protocol_spread", "spread_table", "open_choice_shifts", "shifts_table", "reversed_verdicts", "pays_threshold", "selection_bias"]
 
 #: The beta at which chapter 7 quotes the gain over the best heuristic (the middle of the swimming range at
 #: tau = 0.3, below beta_c = 0.5).
@@ -152,6 +152,26 @@ def open_choice_shifts(baseline, variants: dict, beta: float = HEADLINE_BETA) ->
         row["dominated_shift"] = h["dominated"] - base["dominated"]
         out[name] = row
     return out
+
+
+def reversed_verdicts(baseline, variants: dict, z: float = Z) -> list:
+    """The verdicts of chapter 7 that a variant reverses: for the gain over naive at beta = 0 and the gain over
+    the best heuristic at every beta, each variant's answer against ``baseline``'s (both
+    :class:`~lagpair.verdicts.Verdict` against 0 at ``z``).  Returns [(variant, question, baseline answer,
+    variant answer)] for every answer that differs (an empty list: no choice changes a verdict)."""
+    def answers(st):
+        out = {"gain over naive at beta = 0": gain_over_naive(st, z)["verdict"].answer}
+        for b in st.betas:
+            out[f"gain over the best heuristic at beta = {float(b):g}"] = gain_over_best_heuristic(st, b, z).answer
+        return out
+
+    base = answers(baseline)
+    changed = []
+    for name, st in variants.items():
+        for q, a in answers(st).items():
+            if q in base and a != base[q]:
+                changed.append((name, q, base[q], a))
+    return changed
 
 
 def _gains(study) -> tuple:

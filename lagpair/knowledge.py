@@ -44,7 +44,7 @@ from .stats import mean_stderr
 from .validation import check_beta, check_choice, check_count, fail
 from .verdicts import NOT_RESOLVED, Z, verdict
 
-__all__ = ["BASELINE", "REFERENCE_ROWS", "Knowledge", "compare", "gains_table", "claim_table", "settling",
+__all__ = ["BASELINE", "REFERENCE_ROWS", "Knowledge", "compare", "gains_table", "fractions_table", "pays_table", "models_table", "claim_table", "settling",
            "settled_at"]
 
 #: The observation model every other is compared with: the paper's 16 states.
@@ -61,7 +61,7 @@ class Knowledge:
     :data:`REFERENCE_ROWS`; R_tot (T, B, rows, V) the per-flow R_tot at the beta of its column (Eq. totreward);
     heuristic_row (T, B): the row (0..80) of the best heuristic, chosen on the paper study's selection flows;
     n_states, episodes, learning_s: per observation model, the table size, the episodes of each run and the
-    learning wall time of its studies (summed over taus); lyapunov_time: 1 / lambda, lambda = -<R_lambda> of
+    learning wall time of its studies (every tau learns on one flow pass: one time for all); lyapunov_time: 1 / lambda, lambda = -<R_lambda> of
     passive on these flows (mean over taus); seed, n_flows: the flows (stream "test").
     """
 
@@ -256,20 +256,82 @@ def compare(studies, n_flows: int | None = None, progress: bool = False) -> Know
     return Knowledge(np.array(taus, dtype=float), betas.copy(), names, R, rows,
                      {o: N_OBSERVATION_STATES[o] for o in obs},
                      {o: int(studies[o][taus[0]].episodes) for o in obs},
-                     {o: float(sum(studies[o][t].timings.get("learning_s", np.nan) for t in taus)) for o in obs},
+                     {o: float(studies[o][taus[0]].timings.get("learning_s", np.nan)) for o in obs},
                      1.0 / lam, int(base.seed), int(n_flows))
 
 
-def gains_table(kn: Knowledge, beta: float, over: str = BASELINE, digits: int = 4):
+def gains_table(kn: Knowledge, beta: float, over: str = BASELINE, threshold: float | None = None,
+                z: float = Z, digits: int = 4):
     """Per tau (rows) and observation (columns), the paired gain over ``over`` at ``beta`` (a
-    :class:`~lagpair.plots.tables.Table`), with the forecast's in the last column."""
+    :class:`~lagpair.plots.tables.Table`), with the forecast's in the last column; with ``threshold``, each
+    observation's cell also gives the answer of the rule ("pays", "does not pay", "not resolved")."""
     from .plots.tables import Table
 
     cols = [o for o in kn.observations if o != over] + ["forecast"]
-    rows = [[f"{t:g}"] + [f"{g:+.{digits}f} ± {s:.{digits}f}" for g, s in (kn.gain(c, over, t, beta) for c in cols)]
-            for t in kn.taus]
+    rows = []
+    for t in kn.taus:
+        row = [f"{t:g}"]
+        for c in cols:
+            g, s = kn.gain(c, over, t, beta)
+            cell = f"{g:+.{digits}f} ± {s:.{digits}f}"
+            if threshold is not None and c != "forecast":
+                v = verdict("", g, s, threshold, z, labels=("pays", "does not pay"))
+                cell += f" {'not resolved' if v.answer == NOT_RESOLVED else v.answer}"
+            row.append(cell)
+        rows.append(row)
+    rule = "" if threshold is None else f"; the rule: threshold {threshold:.4f}, z = {z:g}"
     return Table(["tau"] + cols, rows, f"<R_tot> minus {over}'s at beta = {float(beta):g}, paired over "
-                                       f"{kn.n_flows:,} test flows")
+                                       f"{kn.n_flows:,} test flows{rule}")
+
+
+def fractions_table(kn: Knowledge, beta: float, digits: int = 3):
+    """Per tau, the forecast's gain over the best heuristic (the room) and the fraction of the way to it of every
+    observation model's best table, naive and passive (:meth:`Knowledge.fraction`), as a Table."""
+    from .plots.tables import Table
+
+    cols = list(kn.observations) + ["naive", "passive"]
+    rows = []
+    for t in kn.taus:
+        g, s = kn.gain("forecast", "heuristic", t, beta)
+        fr = [kn.fraction(c, t, beta) for c in cols]
+        rows.append([f"{t:g}", f"{g:+.4f} ± {s:.4f}"] + [f"{f.fraction[0]:+.{digits}f} ± {f.stderr[0]:.{digits}f}"
+                                                        for f in fr])
+    return Table(["tau", "forecast - best heuristic"] + cols, rows,
+                 f"fraction of the way from the best heuristic (0) to the forecast (1) at beta = {float(beta):g}, "
+                 f"{kn.n_flows:,} test flows (delta-method stderr)")
+
+
+def pays_table(kn: Knowledge, threshold: float, z: float = Z):
+    """Per observation model (rows) and tau (columns), the answer of the rule on learning's gain over the best
+    heuristic (:meth:`Knowledge.learning_pays`): where learning pays with that knowledge."""
+    from .plots.tables import Table
+
+    rows = [[o] + ["not resolved" if a == NOT_RESOLVED else a for a in kn.learning_pays(o, threshold, z)["answers"]]
+            for o in kn.observations]
+    return Table(["observation"] + [f"tau = {t:g}" for t in kn.taus], rows,
+                 f"learning pays at tau when it does at some beta ({', '.join(f'{b:g}' for b in kn.betas)}); "
+                 f"threshold {threshold:.4f}, z = {z:g}")
+
+
+def models_table(kn: Knowledge, settle: dict | None = None):
+    """The observation models as a Table: states, what they add, episodes and runs per (tau, beta), the learning
+    wall time of all their taus, and (with ``settle``, :func:`settling`) the episodes after which the greedy
+    table of each beta had settled ("-": not before the last checkpoint)."""
+    from .conventions import OBSERVATION_KNOWS
+    from .plots.tables import Table
+
+    head = ["observation", "states", "sees", "episodes per run", "learning (s)"]
+    if settle is not None:
+        head.append("settled after (per beta)")
+    rows = []
+    for o in kn.observations:
+        row = [o, f"{kn.n_states[o]}", OBSERVATION_KNOWS[o], f"{kn.episodes[o]:,}", f"{kn.learning_s[o]:.0f}"]
+        if settle is not None:
+            row.append(", ".join("-" if e is None else f"{e:,}" for e in settle[o]["settled"]) if o in settle
+                       else "")
+        rows.append(row)
+    return Table(head, rows, "learning time: the wall time of every tau of the model (one flow pass), on the "
+                             "machine of the data's provenance")
 
 
 def claim_table(result: dict, digits: int = 4):

@@ -1,0 +1,107 @@
+"""Figures of chapter 10 (:mod:`lagpair.knowledge`): what each observation model gains, against tau; where it sits
+between the best heuristic and the forecast reference; and how its greedy tables settle during learning."""
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ..knowledge import BASELINE
+
+__all__ = ["knowledge_gains_figure", "fraction_figure", "settling_figure"]
+
+
+def _tau_axis(ax, taus, lyapunov_time):
+    if lyapunov_time is not None:
+        ax.axvline(lyapunov_time, color="k", ls=":", lw=1)
+    ax.set_xscale("log")
+    ax.set_xticks(taus, [f"{t:g}" for t in taus], fontsize=7)
+    ax.minorticks_off()
+    ax.set_xlabel(r"$\tau$")
+
+
+def _panels(kn, figsize):
+    fig, axes = plt.subplots(1, kn.betas.size, figsize=figsize or (4.2 * kn.betas.size, 3.6), squeeze=False,
+                             sharey=True)
+    return fig, axes[0]
+
+
+def knowledge_gains_figure(kn, over: str = BASELINE, figsize=None):
+    """<R_tot> of each observation model's best table minus ``over``'s (default the paper's 16 states) against
+    tau (log axis), one panel per beta, +- 1 paired stderr on the common test flows; dotted: 1/lambda."""
+    fig, axes = _panels(kn, figsize)
+    rows = [o for o in kn.observations if o != over]
+    for ax, beta in zip(axes, kn.betas):
+        ax.axhline(0.0, color="k", lw=1, label=over)
+        for i, o in enumerate(rows):
+            g = np.array([kn.gain(o, over, t, beta) for t in kn.taus])
+            shift = 1 + 0.03 * (i - (len(rows) - 1) / 2)  # side by side on the log axis
+            ax.errorbar(kn.taus * shift, g[:, 0], g[:, 1], marker="os^vD"[i % 5], ms=4, capsize=2, color=f"C{i}",
+                        label=f"{o} ({kn.n_states[o]} states)")
+        _tau_axis(ax, kn.taus, kn.lyapunov_time)
+        ax.set_title(rf"$\beta = {beta:g}$", fontsize=9)
+    axes[0].set_ylabel(rf"$\langle R_{{tot}}\rangle - $ {over}")
+    axes[-1].legend(fontsize=7)
+    fig.suptitle(f"best learned table of each observation minus {over}'s, {kn.n_flows:,} test flows "
+                 "(paired stderr)", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def fraction_figure(kn, rows=None, figsize=None):
+    """The fraction of the way from the best heuristic (0) to the forecast reference (1) against tau, one panel
+    per beta, for ``rows`` (default every observation model, naive and passive), +- 1 stderr (delta method)."""
+    rows = list(kn.observations) + ["naive", "passive"] if rows is None else list(rows)
+    fig, axes = _panels(kn, figsize)
+    lo, hi = -0.05, 0.05
+    for ax, beta in zip(axes, kn.betas):
+        ax.axhline(0.0, color="k", lw=1, label="best heuristic")
+        for i, r in enumerate(rows):
+            gaps = [kn.fraction(r, t, beta) for t in kn.taus]
+            f = np.array([g.fraction[0] for g in gaps])
+            s = np.array([g.stderr[0] for g in gaps])
+            shift = 1 + 0.03 * (i - (len(rows) - 1) / 2)
+            style = dict(ls="--", color="0.5") if r in ("naive", "passive") else dict(color=f"C{i}")
+            ax.errorbar(kn.taus * shift, f, s, marker="os^vDPX"[i % 7], ms=4, capsize=2, label=r, **style)
+            lo, hi = min(lo, np.min(f - s)), max(hi, np.max(f + s))
+        _tau_axis(ax, kn.taus, kn.lyapunov_time)
+        ax.set_title(rf"$\beta = {beta:g}$", fontsize=9)
+    pad = 0.08 * (hi - lo)
+    for ax in axes:
+        ax.set_ylim(lo - pad, hi + pad)
+        if hi + pad >= 1.0:
+            ax.axhline(1.0, color="C3", lw=1, ls="--", label="forecast")
+    axes[0].set_ylabel("fraction of the way to the forecast (1)")
+    axes[-1].legend(fontsize=7, ncol=2)
+    fig.suptitle(f"between the best heuristic (0) and the forecast reference (1), {kn.n_flows:,} test flows",
+                 fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def settling_figure(settle: dict, betas, figsize=None):
+    """Each checkpoint's greedy table minus the last one (paired, +- 1 stderr) against the episodes learned, one
+    panel per beta, one line per observation model (:func:`lagpair.knowledge.settling`); the arrow marks
+    where the table has settled (:func:`lagpair.knowledge.settled_at`)."""
+    betas = list(betas)
+    fig, axes = plt.subplots(1, len(betas), figsize=figsize or (4.2 * len(betas), 3.6), squeeze=False,
+                             sharey=True)
+    for b, (ax, beta) in enumerate(zip(axes[0], betas)):
+        ax.axhline(0.0, color="k", lw=1)
+        for i, (o, r) in enumerate(settle.items()):
+            x = r["checkpoints"]
+            ax.errorbar(x, r["minus_last"][:, b], r["minus_last_stderr"][:, b], marker="os^vD"[i % 5], ms=4,
+                        capsize=2, color=f"C{i}", label=f"{o} ({r['n_states']} states)")
+            if r["settled"][b] is not None:
+                ax.annotate("", (r["settled"][b], 0.0), (r["settled"][b], -0.04 - 0.01 * i),
+                            arrowprops=dict(arrowstyle="->", color=f"C{i}"))
+        ax.set_xscale("log")
+        marks = next(iter(settle.values()))["checkpoints"]
+        ax.set_xticks(marks, [f"{m / 1000:g}k" for m in marks], fontsize=7)
+        ax.minorticks_off()
+        ax.set_xlabel("episodes")
+        ax.set_title(rf"$\beta = {beta:g}$", fontsize=9)
+    axes[0, 0].set_ylabel(r"$\langle R_{tot}\rangle$ - last table's")
+    axes[0, -1].legend(fontsize=7)
+    fig.suptitle("greedy table at each checkpoint minus the last one (paired, validation flows)", fontsize=9)
+    fig.tight_layout()
+    return fig
