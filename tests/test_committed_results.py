@@ -4,6 +4,7 @@ A slice of the tau = 0.3 study is recomputed and compared bit for bit: two learn
 through the SHA-256 digest stored per run, and their policies) and their policies at two betas on the flows of
 the first selection task; the heuristics file must hold the very moments the studies hold at the same tau.
 """
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -59,3 +60,39 @@ def test_heuristics_file_saw_the_same_flows(grid):
             v = st.flows(flows)
             assert np.array_equal(hm.mean[flows][i], v.heuristic_mean), (tau, flows)
             assert np.array_equal(hm.M2[flows][i], v.heuristic_M2), (tau, flows)
+
+
+# the extension sets (`reproduce --extension NAME`): chapters 7, 9, 10 and appendix A1 rest on them
+EXTENSION_SLICES = [("replications", "seed1", 0.3), ("open_choices", "c2", 0.3), ("open_choices", "drop", 0.3),
+                    ("lower_edge", "runs20", 0.05), ("observations", "fine", 1.0)]
+
+
+@pytest.fixture(scope="module")
+def extensions():
+    from lagpair.reproduce import load_extension
+    from lagpair.config import EXTENSIONS
+
+    return {name: load_extension(DATA, name) for name in EXTENSIONS}
+
+
+def test_every_extension_file_is_its_configuration_with_its_provenance(extensions):
+    from lagpair.reproduce import extension_configs
+
+    for name, sets in extensions.items():
+        for variant, configs in extension_configs(name).items():
+            for c in configs:
+                st = sets[variant][c.tau]
+                assert st.config == dataclasses.replace(c, jobs=st.config.jobs), (name, variant, c.tau)
+                p = st.provenance
+                assert p["command"].startswith(f"python -m lagpair reproduce --scale paper --extension {name}")
+                assert p["commit"] and p["wall_s"] > 0 and p["date"]
+    size = sum(f.stat().st_size for f in DATA.rglob("*.npz"))
+    assert size < 20e6, size  # compact
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, variant, tau", EXTENSION_SLICES)
+def test_a_slice_of_each_extension_recomputes_bit_for_bit(extensions, name, variant, tau):
+    st = extensions[name][variant][tau]
+    out = verify_slice(st, runs=(1,), betas=(0,))
+    assert out == {"runs": [True], "first_task": [True], "heuristics": True}
