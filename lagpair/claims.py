@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from .headlines import dominated_count, gain_over_best_heuristic, gain_over_naive
-from .mechanism import counter_rotation_table
+from .mechanism import counter_rotation_line, counter_rotation_table
 from .pareto import dominates
 from .policies import NAIVE_ROW, PASSIVE_ROW, heuristic_codes
 from .theory import beta_c as critical_beta
@@ -112,11 +112,7 @@ def claims_report(study, z: float = 3.0) -> str:
                      f"states); minus passive {r['R_tot']:+.4f} +- {r['R_tot_stderr']:.4f}  {r['verdict']}")
     lines.append("4. counter-rotation over the 16 states: the best table's states [contracting | expanding]; share of "
                  "the runs' states that counter-rotate (+- stderr over runs), contracting / expanding:")
-    for r in c["counter_rotation"]:
-        co, ex = r["contracting"], r["expanding"]
-        lines.append(f"   beta = {r['beta']:<5g} best {co['best_states']} | {ex['best_states']}; runs "
-                     f"{co['share_runs']:.3f} +- {co['share_runs_stderr']:.3f} / "
-                     f"{ex['share_runs']:.3f} +- {ex['share_runs_stderr']:.3f}")
+    lines += ["   " + counter_rotation_line(r) for r in c["counter_rotation"]]
     return "\n".join(lines)
 
 

@@ -88,6 +88,7 @@ __all__ = [
     "EXPANDING",
     "STATE_GROUPS",
     "CounterRotationTable",
+    "counter_rotation_line",
     "counter_rotation_table",
     "alignment",
     "alignment_reference",
@@ -189,12 +190,17 @@ class CounterRotationTable:
         lines = [f"counter-rotation at tau = {self.tau:g} over {self.K} runs per beta: best table's states "
                  f"[contracting | expanding]; share of runs counter-rotating (+- stderr over runs) in the "
                  f"contracting / expanding states"]
-        for r in self.summary():
-            c, e = r["contracting"], r["expanding"]
-            lines.append(f"beta = {r['beta']:<5g} best {c['best_states']} | {e['best_states']}; share "
-                         f"{c['share_runs']:.3f} +- {c['share_runs_stderr']:.3f} / "
-                         f"{e['share_runs']:.3f} +- {e['share_runs_stderr']:.3f}")
+        lines += [counter_rotation_line(r) for r in self.summary()]
         return "\n".join(lines)
+
+
+def counter_rotation_line(row: dict) -> str:
+    """One beta of :meth:`CounterRotationTable.summary` as a line: the best table's counter-rotating states,
+    contracting | expanding, and the share of the runs' states that counter-rotate in each group."""
+    c, e = row["contracting"], row["expanding"]
+    return (f"beta = {row['beta']:<5g} best {c['best_states']} | {e['best_states']}; runs "
+            f"{c['share_runs']:.3f} +- {c['share_runs_stderr']:.3f} / "
+            f"{e['share_runs']:.3f} +- {e['share_runs_stderr']:.3f}")
 
 
 def counter_rotation_table(study) -> CounterRotationTable:
