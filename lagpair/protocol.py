@@ -355,25 +355,37 @@ def _assemble(config, curve_bin, runs, policies, unique, inverse, moments, timin
 
 
 def verify_slice(study: Study, runs=(0, 1), betas=(0, -1)) -> dict:
-    """Recompute a slice of ``study`` and compare it bit for bit: learning runs ``runs`` (their full results,
-    by :func:`run_digest`, and their policies) and, for their policies at beta indices ``betas``, the means on
-    the flows of the first selection task.  Returns {"runs": [bool], "first_task": [bool], "heuristics": bool}."""
+    """Recompute a slice of ``study`` and compare it: learning runs ``runs`` (their full results, by
+    :func:`run_digest`, and their policies) and, for their policies at beta indices ``betas``, the means on
+    the flows of the first selection task.  Returns {"runs": [bool] (digest and policies equal),
+    "policies": [bool] (policies equal), "first_task": [bool], "heuristics": bool (means equal bit for bit),
+    "heuristics_diff" (the 81 heuristics' means) and "max_diff" (all means): the largest absolute differences}.
+
+    Bit for bit holds on the CPU model that made the file.  On another CPU model the flows differ in the last
+    bits (glibc and NumPy pick the sin, cos and exp implementations by the CPU's instruction set; measured:
+    2.5e-10 in a heuristic's mean between two machines here), and a learning run, whose greedy choices amplify
+    any difference, may then end in another table: across machines only the heuristics' means (fixed tables,
+    no learning) are comparable, to round-off."""
     config, params = study.config, study.params
-    out = {"runs": [], "first_task": []}
+    out = {"runs": [], "policies": [], "first_task": []}
     first, count = validation_ranges(config.validate)[0]
     pols = []
     for k in runs:
         task = _slice(learning_task(config, [params], int(k), study.curve_bin), 0)
-        out["runs"].append(bool(np.array_equal(run_digest(task), study.run_digest[k])
-                                and np.array_equal(task["policies"], study.policies[k])))
+        same = bool(np.array_equal(task["policies"], study.policies[k]))
+        out["policies"].append(same)
+        out["runs"].append(bool(np.array_equal(run_digest(task), study.run_digest[k]) and same))
         pols += [task["policies"][b] for b in betas]
     mom = validation_task(np.array(pols), params, config.seed, FLOWS["selection"], first, count)
-    i = 0
+    i, diff = 0, 0.0
     for k in runs:
         for b in betas:
             out["first_task"].append(bool(np.array_equal(mom.x.mean[i], study.first_task_mean[k, b])))
+            diff = max(diff, float(np.max(np.abs(mom.x.mean[i] - study.first_task_mean[k, b]))))
             i += 1
     out["heuristics"] = bool(np.array_equal(mom.y.mean, study.first_task_heuristic_mean))
+    out["heuristics_diff"] = float(np.max(np.abs(mom.y.mean - study.first_task_heuristic_mean)))
+    out["max_diff"] = max(diff, out["heuristics_diff"])
     return out
 
 

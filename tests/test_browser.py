@@ -132,6 +132,7 @@ def test_static_explorers_work_in_a_built_jupyter_book(browser, tmp_path):
 
     shutil.copy(ROOT / "_config.yml", tmp_path / "_config.yml")
     shutil.copytree(ROOT / "book" / "_ext", tmp_path / "book" / "_ext")
+    shutil.copy(ROOT / "book" / "references.bib", tmp_path / "book" / "references.bib")  # _config.yml names it
     (tmp_path / "_toc.yml").write_text("format: jb-book\nroot: explorers\n")
     code = ["from lagpair.config import StudyConfig\nfrom lagpair.heuristics import study_taus\n"
             "from lagpair.protocol import run_study\n"

@@ -78,7 +78,8 @@ def test_a_cached_study_recomputes_nothing(serial, tmp_path, monkeypatch):
 def test_verify_slice_recomputes_bit_for_bit(serial):
     st, _ = serial
     out = verify_slice(st, runs=(0, 2), betas=(0, 2))
-    assert out == {"runs": [True, True], "first_task": [True] * 4, "heuristics": True}
+    assert out == {"runs": [True, True], "policies": [True, True], "first_task": [True] * 4, "heuristics": True,
+                   "heuristics_diff": 0.0, "max_diff": 0.0}
     st.first_task_mean[0, 0, 0] += 1e-16 * abs(st.first_task_mean[0, 0, 0]) + 1e-300  # one bit off is found
     assert verify_slice(st, runs=(0,), betas=(0,))["first_task"] == [False]
 
