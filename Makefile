@@ -33,7 +33,7 @@ test-package: $(STAMP)
 	$(BIN)/python -m pytest tests -q -p no:cacheprovider
 
 test-notebooks: $(STAMP)
-	$(BIN)/python -m pytest --nbval-lax --nbval-cell-timeout=600 -p no:cacheprovider book/ -q
+	$(BIN)/python -m pytest --nbval-lax --nbval-cell-timeout=600 --nbval-sanitize-with book/nbval_sanitize.cfg -p no:cacheprovider book/ -q
 
 # each chapter is executed once in make test: by nbval (test-notebooks); the strict build renders the stored
 # outputs (execution off), which tests/test_notebook_text.py requires to be present in every chapter
