@@ -28,7 +28,7 @@ from .policies import PASSIVE_ROW
 from .validation import check_count, fail
 from .verdicts import NOT_RESOLVED, Z, verdict
 
-__all__ = ["REFERENCE", "load_grid", "improvement", "learning_pays", "range_verdict", "pays_table", "gains_across_taus", "front_of", "front_points", "bend", "bends",
+__all__ = ["REFERENCE", "load_grid", "improvement", "learning_pays", "tau_answer", "range_verdict", "same_best_table", "pays_table", "gains_across_taus", "front_of", "front_points", "bend", "bends",
            "hypervolumes"]
 
 #: Reference point (R_lambda, R_E) of the hypervolumes: below passive's R_lambda and naive's R_E (-2 lambda_norm).
@@ -74,6 +74,13 @@ def improvement(grid) -> dict:
     return {"taus": np.array(taus), "betas": betas, "diff": diff, "stderr": se, "z": z}
 
 
+def tau_answer(row) -> str:
+    """The rule's answer for one tau from its Verdicts over the betas: "pays" when some beta pays, "does not
+    pay" when every beta does not, else "not resolved at this scale"."""
+    got = {v.answer for v in row}
+    return "pays" if "pays" in got else ("does not pay" if got == {"does not pay"} else NOT_RESOLVED)
+
+
 def learning_pays(grid, threshold: float = 0.0, z: float = Z) -> dict:
     """Where learning pays over the grid {tau: Study}, on the test flows, by the book's one rule.
 
@@ -94,10 +101,7 @@ def learning_pays(grid, threshold: float = 0.0, z: float = Z) -> dict:
                          labels=("pays", "does not pay"), scale=f"{grid[t].test.n:,} test flows", n=grid[t].test.n)
                  for b, d, s in zip(betas, drow, srow)]
                 for t, drow, srow in zip(taus, imp["diff"], imp["stderr"])]
-    answers = []
-    for row in verdicts:
-        got = {v.answer for v in row}
-        answers.append("pays" if "pays" in got else ("does not pay" if got == {"does not pay"} else NOT_RESOLVED))
+    answers = [tau_answer(row) for row in verdicts]
     pays = [float(t) for t, a in zip(taus, answers) if a == "pays"]
     edge = None
     if pays:
@@ -146,6 +150,15 @@ def range_verdict(pays: dict, edge: dict | None = None) -> dict:
         answer = f"learning pays over the whole grid, tau = {min(taus):g} to {max(taus):g}: no edge observed"
     return {"answer": answer, "range": (paying[0], paying[-1]), "upper_edge": upper, "lower_edge": lower,
             "answers": answers}
+
+
+def same_best_table(a, b, beta: float) -> bool:
+    """Whether studies ``a`` and ``b`` (e.g. one tau at 20 and at 100 runs) chose the very same best table at
+    ``beta`` (each on its own selection flows)."""
+    ia, ib = (np.flatnonzero(np.isclose(st.betas, beta)) for st in (a, b))
+    if not ia.size or not ib.size:
+        fail("beta", "must be a beta of both studies", beta)
+    return bool(np.array_equal(a.best_policies[ia[0]], b.best_policies[ib[0]]))
 
 
 def pays_table(pays: dict, lyapunov_time: float | None = None):

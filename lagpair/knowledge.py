@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .conventions import N_OBSERVATION_STATES, OBSERVATIONS
+from .decision_time import tau_answer
 from .evaluation import evaluate, evaluate_taus
 from .forecast import forecast_taus, gap_fraction
 from .policies import NAIVE_ROW, PASSIVE_ROW, all_heuristics
@@ -131,10 +132,7 @@ class Knowledge:
                              *self.gain(observation, "heuristic", t, b), threshold, z,
                              labels=("pays", "does not pay"), scale=self._scale(), n=self.n_flows)
                      for b in self.betas] for t in self.taus]
-        answers = []
-        for row in verdicts:
-            got = {v.answer for v in row}
-            answers.append("pays" if "pays" in got else ("does not pay" if got == {"does not pay"} else NOT_RESOLVED))
+        answers = [tau_answer(row) for row in verdicts]
         return {"verdicts": verdicts, "answers": answers,
                 "pays": [float(t) for t, a in zip(self.taus, answers) if a == "pays"]}
 

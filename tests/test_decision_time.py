@@ -113,3 +113,21 @@ def test_range_verdict_finds_both_edges_or_says_which_is_missing():
     assert dtime.range_verdict(_pays((0.3, 1.0), (U, N)))["answer"] == "does not hold"
     with pytest.raises(ValueError, match="^edge: must be judged against the same threshold"):
         dtime.range_verdict(_pays((0.3,), (P,)), _pays((0.01,), (N,), threshold=0.0))
+
+
+def test_same_best_table_and_tau_answer(grid):
+    st = grid[0.3]
+    assert dtime.same_best_table(st, st, 0.3)
+    other = grid[1.0]
+    b = 1
+    assert dtime.same_best_table(st, other, 0.3) == bool(np.array_equal(st.best_policies[b], other.best_policies[b]))
+    with pytest.raises(ValueError, match="beta"):
+        dtime.same_best_table(st, other, 0.7)
+    from lagpair.verdicts import NOT_RESOLVED, verdict
+
+    def v(effect):  # stderr 1, threshold 0: beyond 3 pays, below -3 does not pay
+        return verdict("q", effect, 1.0, labels=("pays", "does not pay"))
+
+    assert dtime.tau_answer([v(-5.0), v(4.0)]) == "pays"
+    assert dtime.tau_answer([v(-5.0), v(-4.0)]) == "does not pay"
+    assert dtime.tau_answer([v(-5.0), v(1.0)]) == NOT_RESOLVED
