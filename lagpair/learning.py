@@ -79,7 +79,7 @@ from .params import ControlParams, check_params
 from .policies import check_policy
 from .rewards import energy_reward, separation_reward, swim_time, total_reward
 from .sampling import BLOCK, block_generator, blocks
-from .states import N_LEVELS, N_STATES, observation_of
+from .states import N_LEVELS, N_STATES, n_states, observation_of, paper_state
 from .validation import (MAX_Q0, SCHEDULE_EXPONENT_RANGE, check_beta, check_choice, check_count,
                          check_in_range, check_int, check_memory, check_seed,
                          fail)
@@ -172,17 +172,18 @@ def greedy_policy(Q) -> np.ndarray:
     return np.argmax(Q, axis=-1).astype(np.int64)
 
 
-def counter_rotation(policy) -> np.ndarray:
-    """Where a policy swims against the flow's rotation: (16,) ints, +1, -1 or 0 per state (the paper's states).
+def counter_rotation(policy, observation: str = "paper") -> np.ndarray:
+    """Where a policy swims against the flow's rotation: (S,) ints, +1, -1 or 0 per state of ``observation``.
 
     +1: the action turns the pair anticlockwise (U_2 - U_1 has a +n_perp part)
     in a state where the flow turns it clockwise (sigma_perp < 0, levels 0, 1);
     -1: a clockwise action where the flow turns the pair anticlockwise
     (sigma_perp >= 0, levels 2, 3); 0 otherwise.  (Paper Sec. 4.1, Fig. 6.)
+    A richer state's rotation is that of its paper state (``states.paper_state``).
     """
-    pol = check_policy(policy)
+    pol = check_policy(policy, n_states=n_states(observation))
     turn = np.sign(RELATIVE[pol, 1]).astype(np.int64)
-    flow_turn = np.where(np.arange(N_STATES) % N_LEVELS < 2, -1, 1)
+    flow_turn = np.where(paper_state(observation) % N_LEVELS < 2, -1, 1)
     return np.where(turn == -flow_turn, turn, 0)
 
 

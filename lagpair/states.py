@@ -29,7 +29,8 @@ N_LEVELS = 4
 
 __all__ = ["N_STATES", "N_LEVELS", "N_FINE_LEVELS", "OBS_PAPER", "OBS_FINE", "OBS_VORTICITY", "OBS_PREV_ACTION",
            "OBS_CHANGE", "level", "fine_level", "state_index", "state_of_sigmas", "sigmas", "state_label",
-           "n_states", "observation_of_sigmas", "observation_of", "paper_state", "lift"]
+           "n_states", "observation_of_sigmas", "observation_of", "paper_state", "lift", "table_cells",
+           "observation_label"]
 
 #: Levels of each projection in the "fine" observation (cuts ``conventions.fine_cuts``).
 N_FINE_LEVELS = 8
@@ -188,6 +189,69 @@ def state_label(state: int, short: bool = False) -> str:
     if short:
         return f"({lp},{lq})"
     return f"{_PAR[lp]}, {_PERP[lq]}"
+
+
+#: Names of the cuts of the richer observations, in units of c (conventions.fine_cuts, vorticity_cuts).
+_FINE_CUTS = ("-2c", "-c", "-c/2", "0", "c/2", "c", "2c")
+_VORTICITY_CUTS = ("-2c", "0", "2c")
+
+
+def _interval(cuts, k: int) -> str:
+    """The k-th interval of the named cuts: "< -2c", "[-2c, -c)", ..., ">= 2c" (a value on a cut goes up)."""
+    if k == 0:
+        return f"< {cuts[0]}"
+    if k == len(cuts):
+        return f">= {cuts[-1]}"
+    return f"in [{cuts[k - 1]}, {cuts[k]})"
+
+
+def table_cells(observation: str = "paper") -> np.ndarray:
+    """(S, 3) where each state of ``observation`` is drawn in a policy table: column, row, size.
+
+    In units of the paper's 4 x 4 table (rows: the level of sigma_par, strong contraction in row 0 on top;
+    columns: the level of sigma_perp), every richer state inside the cell of its paper state
+    (:func:`paper_state`): "fine" as the 8 x 8 table of its levels (each paper cell holds its 2 x 2 fine
+    levels); "vorticity" the 4 levels of omega and "change" the 4 signs of the change (rows: sigma_par
+    rose; columns: sigma_perp rose) as 2 x 2 sub-cells; "prev_action" the 15 previous actions as a 4 x 4
+    grid of sub-cells (reading order; the 16th place is empty).  Used by the matplotlib table
+    (:func:`lagpair.plots.learning.policy_table`) and the static explorer's script alike.
+    """
+    code = observation_code(observation)
+    s = np.arange(n_states(observation))
+    if code == OBS_PAPER:
+        row, col, size = s // N_LEVELS, s % N_LEVELS, 1.0
+    elif code == OBS_FINE:
+        row, col, size = 0.5 * (s // N_FINE_LEVELS), 0.5 * (s % N_FINE_LEVELS), 0.5
+    else:
+        paper = paper_state(observation)
+        sub, per_side = (s % _N_ACTIONS, 4) if code == OBS_PREV_ACTION else (s % N_LEVELS, 2)
+        size = 1.0 / per_side
+        row = paper // N_LEVELS + size * (sub // per_side)
+        col = paper % N_LEVELS + size * (sub % per_side)
+    return np.column_stack([col, row, np.broadcast_to(size, s.shape)]).astype(float)
+
+
+def observation_label(observation: str, state: int) -> str:
+    """Human label of a state of ``observation``: what the agents see there, e.g. for "vorticity"
+    'strong contraction, weak ACW, omega in [0, 2c)'; for "fine" the intervals of sigma_par and sigma_perp."""
+    code = observation_code(observation)
+    S = n_states(observation)
+    if isinstance(state, bool) or not isinstance(state, (int, np.integer)) or not 0 <= state < S:
+        raise ValueError(f"state must be an integer in [0, {S - 1}] (the states of {observation!r}), "
+                         f"got {state!r}")
+    state = int(state)
+    if code == OBS_FINE:
+        fp, fq = divmod(state, N_FINE_LEVELS)
+        return f"sigma_par {_interval(_FINE_CUTS, fp)}, sigma_perp {_interval(_FINE_CUTS, fq)}"
+    paper = state_label(int(paper_state(observation)[state]))
+    if code == OBS_PAPER:
+        return paper
+    if code == OBS_VORTICITY:
+        return f"{paper}, omega {_interval(_VORTICITY_CUTS, state % N_LEVELS)}"
+    if code == OBS_PREV_ACTION:
+        return f"{paper}, previous action {state % _N_ACTIONS}"
+    rose = ("did not rise", "rose")
+    return f"{paper}, sigma_par {rose[(state % N_LEVELS) // 2]}, sigma_perp {rose[state % 2]}"
 
 
 def check_c(c) -> float:

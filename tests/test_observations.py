@@ -266,3 +266,66 @@ def test_command_line_takes_the_observation():
     for command in (["study", "--out", "x.npz"], ["learn"]):
         args = parser.parse_args(command + ["--observation", "vorticity"])
         assert args.observation == "vorticity"
+
+
+@pytest.mark.parametrize("name", cv.OBSERVATIONS)
+def test_table_cells_tile_each_paper_cell(name):
+    """Each state drawn inside its paper state's cell, the cells of one paper state disjoint and of one size."""
+    from lagpair.states import table_cells
+
+    cells = table_cells(name)
+    paper = paper_state(name)
+    assert cells.shape == (cv.N_OBSERVATION_STATES[name], 3)
+    col, row, size = cells.T
+    np.testing.assert_array_equal(np.floor(row) * 4 + np.floor(col), paper)  # inside its paper cell
+    assert np.all(col + size <= np.floor(col) + 1 + 1e-12) and np.all(row + size <= np.floor(row) + 1 + 1e-12)
+    corners = {(c, r) for c, r, _ in cells}
+    assert len(corners) == len(cells)  # no two states drawn in one place
+    side = {"paper": 1.0, "prev_action": 0.25}.get(name, 0.5)
+    assert np.all(size == side)
+
+
+def test_state_labels_worked_by_hand():
+    from lagpair.states import observation_label, observation_of_sigmas
+
+    # sigma_par = -3 (below -c: strong contraction; fine: in [-2c, -c)), sigma_perp = 1 (weak ACW; fine [0, c/2))
+    assert observation_label("paper", int(observation_of_sigmas("paper", -3.0, 1.0))) == \
+        "strong contraction, weak ACW"
+    assert observation_label("fine", int(observation_of_sigmas("fine", -3.0, 1.0))) == \
+        "sigma_par in [-2c, -c), sigma_perp in [0, c/2)"
+    assert observation_label("fine", 0) == "sigma_par < -2c, sigma_perp < -2c"
+    assert observation_label("fine", 63) == "sigma_par >= 2c, sigma_perp >= 2c"
+    assert observation_label("vorticity", int(observation_of_sigmas("vorticity", -3.0, 1.0, omega=6.0))) == \
+        "strong contraction, weak ACW, omega >= 2c"
+    assert observation_label("prev_action", int(observation_of_sigmas("prev_action", -3.0, 1.0, prev_action=7))) \
+        == "strong contraction, weak ACW, previous action 7"
+    change = int(observation_of_sigmas("change", -3.0, 1.0, prev_par=-4.0, prev_perp=2.0))  # par rose, perp fell
+    assert observation_label("change", change) == \
+        "strong contraction, weak ACW, sigma_par rose, sigma_perp did not rise"
+    for bad in (-1, 64, 1.5, True, "3"):
+        with pytest.raises(ValueError, match=r"^state must be an integer in \[0, 63\]"):
+            observation_label("fine", bad)
+
+
+def test_policy_table_draws_every_state_of_a_rich_table():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
+
+    from lagpair.learning import counter_rotation
+    from lagpair.plots.learning import COLOR_ACW_COUNTER, COLOR_CW_COUNTER, policy_table
+
+    rng = np.random.default_rng(3)
+    for name in RICH:
+        table = rng.integers(0, 15, cv.N_OBSERVATION_STATES[name])
+        fig = policy_table(table, observation=name)
+        cells = [p for p in fig.axes[0].patches if isinstance(p, Rectangle)]
+        assert len(cells) == table.size
+        faces = [matplotlib.colors.to_hex(p.get_facecolor()) for p in cells]
+        want = {1: COLOR_ACW_COUNTER, -1: COLOR_CW_COUNTER, 0: "#ffffff"}
+        assert faces == [want[int(c)] for c in counter_rotation(table, name)]
+        plt.close(fig)
+        with pytest.raises(ValueError, match=rf"^policy: must be a table of {table.size} actions"):
+            policy_table(table[:16], observation=name)

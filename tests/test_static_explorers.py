@@ -24,6 +24,7 @@ from lagpair.learning import counter_rotation  # noqa: E402
 from lagpair.plots.learning import running_mean  # noqa: E402
 from lagpair.plots.pareto import code_label  # noqa: E402
 from lagpair.protocol import run_study  # noqa: E402
+from lagpair.states import observation_label, table_cells  # noqa: E402
 from lagpair.widgets import static  # noqa: E402
 from lagpair.widgets.heuristics import HeuristicsExplorer  # noqa: E402
 
@@ -84,8 +85,11 @@ def test_learning_frames_are_the_studies_numbers(learned):
     ex = static.static_learning_explorer(learned)
     d = ex.data
     assert _payload(ex) == json.loads(json.dumps(d))
-    assert d["taus"] == [0.3, 0.5] and d["start"] == [0, 1]
-    for tau, f in zip(d["taus"], d["frames"]):
+    assert len(d["sets"]) == 1 and d["start"] == [0, 0, 1]
+    (one_set,) = d["sets"]
+    assert one_set["label"] == one_set["observation"] == "paper" and len(one_set["cells"]) == 16
+    assert one_set["taus"] == [0.3, 0.5]
+    for tau, f in zip(one_set["taus"], one_set["frames"]):
         st = learned[tau]
         np.testing.assert_allclose(np.array(f["heuristics"])[:, ::-1], st.test.heuristic_mean, atol=TOL)
         np.testing.assert_allclose(np.array(f["learned"])[:, ::-1], st.test.mean.reshape(-1, 2), atol=TOL)
@@ -104,7 +108,7 @@ def test_learning_frames_are_the_studies_numbers(learned):
             assert len(p["curve"]["x"]) == min(static.CURVE_POINTS, full.size)
             assert f"<R_tot> = {best['R_tot']:.4f} +- {best['R_tot_stderr']:.4f}" in p["text"]
     one = static.static_learning_explorer(learned[0.5])  # one Study: a grid of one tau
-    assert one.data["taus"] == [0.5]
+    assert one.data["sets"][0]["taus"] == [0.5]
 
 
 def test_sizes_within_a_chapter_budget(learned):
@@ -121,8 +125,9 @@ def test_sizes_within_a_chapter_budget(learned):
     six = {tau: dataclasses.replace(paper, config=paper.config.replace(tau=tau))
            for tau in (0.1, 0.2, 0.3, 0.5, 0.7, 1.0)}
     lx = static.static_learning_explorer(six)
-    assert all(len(p["curve"]["x"]) == static.CURVE_POINTS for f in lx.data["frames"] for p in f["betas"])
-    assert len(lx.data["frames"][0]["learned"]) == 1200 and 200_000 < lx.nbytes < 1_000_000, lx.nbytes
+    frames = lx.data["sets"][0]["frames"]
+    assert all(len(p["curve"]["x"]) == static.CURVE_POINTS for f in frames for p in f["betas"])
+    assert len(frames[0]["learned"]) == 1200 and 200_000 < lx.nbytes < 1_000_000, lx.nbytes
     print(f"heuristics 8 x 151: {h.nbytes:,} bytes; learning 6 x 12 x 100 runs: {lx.nbytes:,} bytes")
 
 
@@ -172,7 +177,7 @@ function find(n, test, out) {
 }
 Node.prototype.querySelector = function (sel) { return find(this, c => classes(c).includes(sel.slice(1)), [])[0]; };
 const [input, script] = [process.argv[2], process.argv[3]];
-const {uid, kind, data, moves} = JSON.parse(fs.readFileSync(input, "utf8"));
+const {uid, kind, data, moves, table} = JSON.parse(fs.readFileSync(input, "utf8"));
 const root = new Node("div");
 ["lp-controls", "lp-text", "lp-figure"].forEach(c => { const n = new Node("div"); n.attrs["class"] = c;
                                                       root.appendChild(n); });
@@ -183,6 +188,12 @@ global.document = {createElementNS: (ns, tag) => new Node(tag), createElement: t
 eval(fs.readFileSync(script, "utf8"));
 window.lagpairStatic.mount(uid, kind, data);
 function snapshot() {
+  if (table) {  // the policy table's cells [x, y, width, title] and the text line
+    const cells = find(root, c => classes(c).includes("lp-state"), []);
+    return {text: root.querySelector(".lp-text").textContent,
+            cells: cells.map(c => [+c.attrs.x, +c.attrs.y, +c.attrs.width,
+                                   c.children.find(t => t.tagName === "title")._text])};
+  }
   const areas = find(root, c => c.tagName === "g" && c.attrs["clip-path"], []);
   return areas.map(g => g.children.filter(c => c.tagName !== "text").map(c => {
     const title = c.children.find(t => t.tagName === "title");
@@ -204,14 +215,15 @@ VALUES = re.compile(rf"<R_lambda> = {NUMBER} \+- {NUMBER}, <R_E> = {NUMBER} \+- 
                     rf"<R_tot>\(beta = ([\d.]+)\) = {NUMBER} \+- {NUMBER}$")
 
 
-def _hover(explorer, tmp_path, moves=()):
-    """The plotting areas' elements [tag, class, title] after mounting and after each slider move."""
+def _hover(explorer, tmp_path, moves=(), table=False):
+    """The plotting areas' elements [tag, class, title] after mounting and after each slider move (``table``:
+    instead the policy table's cells [x, y, width, title] and the text line)."""
     if NODE is None:
         pytest.skip("Node.js is not installed: the hover values are checked by running static.js under node")
     page = explorer._repr_html_()
     uid, kind = re.search(r'mount\("(lagpair-[0-9a-f]+)", "(\w+)"', page).groups()
     (tmp_path / "in.json").write_text(json.dumps({"uid": uid, "kind": kind, "data": _payload(explorer),
-                                                  "moves": [list(m) for m in moves]}))
+                                                  "moves": [list(m) for m in moves], "table": table}))
     (tmp_path / "harness.js").write_text(_HARNESS)
     script = tmp_path / "static.js"
     script.write_text(static._script())
@@ -244,7 +256,7 @@ def test_stderr_parts_give_every_heuristic_stderr_at_every_beta(heuristics, lear
             _, se = heuristics[tau].R_tot(beta)
             np.testing.assert_allclose(np.sqrt(a**2 + 2 * beta * rho * a * c + beta**2 * c**2), se, atol=5e-6)
     lx = static.static_learning_explorer(learned)
-    for tau, f in zip(lx.data["taus"], lx.data["frames"]):
+    for tau, f in zip(lx.data["sets"][0]["taus"], lx.data["sets"][0]["frames"]):
         parts = f["heuristics_stderr"]
         a, c, rho = (np.array(parts[k]) for k in ("se_lambda", "se_E", "rho"))
         for beta in (0.0, 0.6):
@@ -328,3 +340,61 @@ def test_learning_explorer_hover_values(learned, tmp_path):
         assert f"<R_lambda> = {best['R_lambda']:.4f} +- {best['R_lambda_stderr']:.4f}" in marker
         line = [title for _, cls, title in curve if cls == "lp-curve"][0]
         assert line.startswith(f"learning curve, run {best['run']}, beta = {beta:g} (tau = 0.3): running average")
+
+
+@pytest.fixture(scope="module")
+def observed(learned):
+    """Two sets: the paper's studies at tau 0.3 and 0.5, and the "fine" observation at tau 0.3 only."""
+    fine = run_study(StudyConfig(tau=0.3, betas=(0.0, 0.3), episodes=600, seeds=2, validate=32, jobs=1,
+                                 observation="fine"))
+    return {"paper": learned, "fine (8 x 8)": {0.3: fine}}
+
+
+def test_observation_sets_are_their_studies_numbers(observed):
+    ex = static.static_learning_explorer(observed)
+    d = ex.data
+    assert _payload(ex) == json.loads(json.dumps(d))
+    assert [q["label"] for q in d["sets"]] == ["paper", "fine (8 x 8)"]
+    assert [q["observation"] for q in d["sets"]] == ["paper", "fine"]
+    assert ex.first_text.startswith("paper: tau = 0.3, beta = 0.3: best learned policy")
+    fine, study = d["sets"][1], observed["fine (8 x 8)"][0.3]
+    assert fine["taus"] == [0.3] and fine["cells"] == table_cells("fine").tolist()
+    assert fine["states"] == [observation_label("fine", s) for s in range(64)]
+    for b, p in enumerate(fine["frames"][0]["betas"]):
+        best = study.best(b)
+        assert len(p["policy"]) == 64 and p["policy"] == best["policy"]
+        assert p["counter"] == counter_rotation(best["policy"], "fine").tolist()
+        assert p["text"].startswith(f"fine (8 x 8): tau = 0.3, beta = {study.betas[b]:g}: best learned")
+
+
+def test_the_observation_slider_draws_the_richer_table(observed, tmp_path):
+    # start at the paper's tau = 0.5, beta index 1; the fine set has tau = 0.3 only: the tau slider follows
+    ex = static.static_learning_explorer(observed)
+    start, paper_05, fine, back = _hover(ex, tmp_path, moves=[("tau", 1), ("observation", 1), ("observation", 0)],
+                                         table=True)
+    for shot, label, tau, study, obs in ((start, "paper", 0.3, observed["paper"][0.3], "paper"),
+                                         (paper_05, "paper", 0.5, observed["paper"][0.5], "paper"),
+                                         (fine, "fine (8 x 8)", 0.3, observed["fine (8 x 8)"][0.3], "fine"),
+                                         (back, "paper", 0.3, observed["paper"][0.3], "paper")):
+        best = study.best(1)
+        assert shot["text"].startswith(f"{label}: tau = {tau:g}, beta = 0.3: best learned policy of run {best['run']}")
+        cells = shot["cells"]
+        assert len(cells) == len(best["policy"]) == len(table_cells(obs))
+        assert [title for *_, title in cells] == [f"state {s}: {observation_label(obs, s)}; action {a}"
+                                                  for s, a in enumerate(best["policy"])]
+        # the drawn cells are table_cells scaled to the 240-pixel table at (100, 50)
+        np.testing.assert_allclose([c[:3] for c in cells],
+                                   [[100 + 60 * x, 50 + 60 * y, 60 * w] for x, y, w in table_cells(obs)])
+
+
+def test_sets_bad_input_is_one_value_error(observed):
+    mixed = {0.3: observed["paper"][0.3], 0.5: observed["fine (8 x 8)"][0.3]}
+    with pytest.raises(ValueError, match="^studies: must map each tau"):
+        static.static_learning_explorer(mixed)
+    fine = observed["fine (8 x 8)"][0.3]
+    relabelled = dataclasses.replace(fine, config=fine.config.replace(tau=0.5))
+    with pytest.raises(ValueError, match=r"^studies: must hold one observation model per set \(set 'x' mixes fine, "
+                                         r"paper\)"):
+        static.static_learning_explorer({"x": {0.3: observed["paper"][0.3], 0.5: relabelled}})
+    with pytest.raises(ValueError, match="^studies: "):
+        static.static_learning_explorer({"x": {}})

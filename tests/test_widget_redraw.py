@@ -1,5 +1,6 @@
 """The live explorers: coalesced redraws (a burst of slider events draws once) and the escaped text line."""
 import asyncio
+import dataclasses
 
 import matplotlib
 import pytest
@@ -88,4 +89,30 @@ def test_learning_explorer_new_tau_draws_once():
     tau_w, beta_w = box.children[0].children
     beta_w.value = 1
     tau_w.value = 0.5
-    assert box.redraw.count == 3 and beta_w.value == 0
+    assert box.redraw.count == 3 and beta_w.value == 1  # the same beta at the new tau
+
+
+def test_learning_explorer_offers_the_observation_model():
+    from lagpair.config import StudyConfig
+    from lagpair.protocol import run_study
+    from lagpair.widgets import learning as wl
+
+    def study(tau, observation):
+        return run_study(StudyConfig(tau=tau, betas=(0.0, 0.3), episodes=40, seeds=2, validate=16, jobs=1,
+                                     observation=observation))
+
+    sets = {"paper": {0.3: study(0.3, "paper"), 0.5: study(0.5, "paper")},
+            "prev_action": {0.3: study(0.3, "prev_action")}}
+    box = wl.learning_explorer(sets)
+    obs_w, tau_w, beta_w = box.children[0].children
+    assert obs_w.options == ("paper", "prev_action") and tau_w.options == (0.3, 0.5)
+    tau_w.value = 0.5
+    beta_w.value = 1
+    obs_w.value = "prev_action"  # one draw; the tau follows the set (0.3 only), the beta index stays
+    assert box.redraw.count == 4 and tau_w.options == (0.3,) and tau_w.disabled and beta_w.value == 1
+    panel = box.children[1].outputs[0]["data"]["text/plain"]
+    assert panel.endswith("with 3 Axes>")
+    moved = sets["prev_action"][0.3]
+    moved = dataclasses.replace(moved, config=moved.config.replace(tau=0.5))
+    with pytest.raises(ValueError, match="^studies: must hold one observation model per set"):
+        wl.learning_explorer({"x": {0.3: sets["paper"][0.3], 0.5: moved}})

@@ -9,6 +9,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import FancyArrowPatch, Rectangle
+from matplotlib.ticker import MaxNLocator, StrMethodFormatter
 
 from ..actions import AGENT_DIRECTIONS
 from ..learning import (SCHEDULE_EXPONENT, SCHEDULE_SCALE, LearningRun, counter_rotation, exploration_rate,
@@ -16,7 +17,7 @@ from ..learning import (SCHEDULE_EXPONENT, SCHEDULE_SCALE, LearningRun, counter_
 from ..pareto import nondominated
 from ..policies import NAIVE_ROW, PASSIVE_ROW, check_policy
 from ..rewards import total_reward
-from ..states import N_LEVELS
+from ..states import N_LEVELS, N_STATES, table_cells
 from ..theory import linear_law
 
 __all__ = [
@@ -104,6 +105,8 @@ def _study_curve(ax, study, b, window, inset=True):
     ax.plot(centre, mean, color=COLOR_TOT, lw=2, label=f"running average ({w * cb} episodes)")
     ax.set_xlabel("episode")
     ax.set_ylabel(r"$R_{tot}$")
+    ax.xaxis.set_major_locator(MaxNLocator(4))  # 400,000-episode runs: labels that do not collide
+    ax.xaxis.set_major_formatter(StrMethodFormatter("{x:,.0f}"))
     if inset:
         ins = ax.inset_axes([0.5, 0.12, 0.3, 0.28])
         ins.plot(centre, running_mean(curves[:, 1], w), color=COLOR_LAMBDA, lw=1.3)
@@ -246,41 +249,53 @@ def R_tot_vs_beta_figure(study, ax=None, highlight=(), figsize=(7, 5)):
     return fig
 
 
-def policy_table(policy, ax=None, title: str | None = None, highlight: bool = True):
-    """A learned policy as a 4 x 4 table: rows the level of sigma_par, columns that of sigma_perp.
+def policy_table(policy, ax=None, title: str | None = None, highlight: bool = True, observation: str = "paper"):
+    """A learned policy as a table: rows the level of sigma_par, columns that of sigma_perp (the paper's 4 x 4).
 
     Each cell draws agent 1 (left) and agent 2 (right) on the n_par axis with
     arrows for their swimming directions (n_perp up); an empty pair is passive.
     Cells are green where the action turns the pair anticlockwise against a
     clockwise flow rotation and orange for the opposite counter-move
-    (:func:`lagpair.learning.counter_rotation`).
+    (:func:`lagpair.learning.counter_rotation`).  A table of a richer
+    ``observation`` (``conventions.OBSERVATION``) draws each of its states inside
+    the cell of its paper state (:func:`lagpair.states.table_cells`: 2 x 2 sub-cells
+    for "fine", "vorticity" and "change", 4 x 4 for the 15 previous actions of
+    "prev_action"), the paper's cells outlined.
     """
-    pol = check_policy(policy)
+    cells = table_cells(observation)
+    pol = check_policy(policy, n_states=len(cells))
     own = ax is None
     if own:
-        fig, ax = plt.subplots(figsize=(4.2, 4.2))
+        side = 4.2 if len(cells) <= 64 else 6.5
+        fig, ax = plt.subplots(figsize=(side, side))
     else:
         fig = ax.figure
-    cr = counter_rotation(pol)
+    cr = counter_rotation(pol, observation)
     for s, a in enumerate(pol):
-        lp, lq = divmod(s, N_LEVELS)
-        x0, y0 = lq, N_LEVELS - 1 - lp  # strong contraction on top
+        col, row, size = cells[s]
+        x0, y0 = col, N_LEVELS - row - size  # strong contraction on top
         face = "white"
         if highlight and cr[s] > 0:
             face = COLOR_ACW_COUNTER
         elif highlight and cr[s] < 0:
             face = COLOR_CW_COUNTER
-        ax.add_patch(Rectangle((x0, y0), 1, 1, fc=face, ec="0.6", lw=0.8))
-        ax1, ax2 = x0 + 0.3, x0 + 0.7
-        yc = y0 + 0.5
-        ax.plot([ax1, ax2], [yc, yc], ls=":", color="0.5", lw=0.8)
+        ax.add_patch(Rectangle((x0, y0), size, size, fc=face, ec="0.6", lw=0.8 * size))
+        ax1, ax2 = x0 + 0.3 * size, x0 + 0.7 * size
+        yc = y0 + 0.5 * size
+        ax.plot([ax1, ax2], [yc, yc], ls=":", color="0.5", lw=0.8 * size)
         for alpha, (xa, color) in enumerate(zip((ax1, ax2), ("tab:blue", "tab:orange"))):
-            ax.plot(xa, yc, "o", ms=5, color=color, zorder=3)
+            ax.plot(xa, yc, "o", ms=5 * size, color=color, zorder=3)
             dx, dy = AGENT_DIRECTIONS[a, alpha]
             if dx or dy:
-                ax.add_patch(FancyArrowPatch((xa, yc), (xa + 0.26 * dx, yc + 0.34 * dy), arrowstyle="-|>",
-                                             mutation_scale=9, color=color, lw=1.6, zorder=4))
-        ax.text(x0 + 0.04, y0 + 0.9, str(int(a)), fontsize=6, va="top", color="0.3")
+                ax.add_patch(FancyArrowPatch((xa, yc), (xa + 0.26 * size * dx, yc + 0.34 * size * dy),
+                                             arrowstyle="-|>", mutation_scale=9 * size, color=color,
+                                             lw=1.6 * size, zorder=4))
+        if size >= 0.5:
+            ax.text(x0 + 0.04 * size, y0 + 0.9 * size, str(int(a)), fontsize=6, va="top", color="0.3")
+    if len(cells) > N_STATES:
+        for k in range(N_LEVELS + 1):
+            ax.axhline(k, color="0.2", lw=1.2)
+            ax.axvline(k, color="0.2", lw=1.2)
     ax.set_xlim(0, N_LEVELS)
     ax.set_ylim(0, N_LEVELS)
     ax.set_aspect("equal")
@@ -308,7 +323,8 @@ def policies_figure(study, betas_idx=None, figsize=None):
     for i, b in enumerate(betas_idx):
         ax = fig.add_subplot(gs[i // cols, 2 + i % cols])
         best = study.best(b)
-        policy_table(best["policy"], ax=ax, title=f"{'abcdefgh'[i]}) beta = {study.betas[b]:g}: "
+        policy_table(best["policy"], ax=ax, observation=study.config.observation,
+                     title=f"{'abcdefgh'[i]}) beta = {study.betas[b]:g}: "
                                                    f"<R_tot> = {best['R_tot']:.3f} +- {best['R_tot_stderr']:.3f}")
     fig.suptitle(f"Fig. 6: {_scale_text(study)}; green/orange: ACW/CW counter-rotation", fontsize=9)
     fig.tight_layout()
@@ -325,7 +341,8 @@ def beta_panel_figure(study, b: int, figsize=(13, 4.2)):
     """One beta of a study at a glance (the widget's view): policy table, its point on the front, learning curve."""
     fig, axes = plt.subplots(1, 3, figsize=figsize, gridspec_kw={"width_ratios": [1, 1.3, 1.5]})
     best = study.best(b)
-    policy_table(best["policy"], ax=axes[0], title=f"best learned, beta = {study.betas[b]:g} (run {best['run']})")
+    policy_table(best["policy"], ax=axes[0], observation=study.config.observation,
+                 title=f"best learned, beta = {study.betas[b]:g} (run {best['run']})")
     ax = axes[1]
     lm, hm = study.test.mean, study.test.heuristic_mean
     ax.plot(hm[:, 1], hm[:, 0], "^", color="0.5", ms=4, label="heuristics")

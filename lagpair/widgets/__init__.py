@@ -1,7 +1,8 @@
 """Explorers: ipywidgets wrappers around the functions of :mod:`lagpair.plots`, and their kernel-free versions.
 
 heuristics  tau and beta sliders over the 81 heuristics and their front (chapter 4)
-learning    beta (and tau) over learned policies, fronts and learning curves (chapter 7)
+learning    beta, tau and the observation model over learned policies, fronts and learning curves (chapter 7)
+sets        what the explorers take: studies by tau, and sets of them by observation model
 redraw      a burst of slider events draws once (used by both live explorers)
 static      the same two explorers as self-contained HTML + script, for the built book (no kernel, offline)
 """

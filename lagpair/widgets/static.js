@@ -4,7 +4,7 @@
 // Points and curves carry a <title> child (the browser's tooltip on hover) with their values.
 (function () {
   "use strict";
-  var VERSION = 2;
+  var VERSION = 3;
   if (window.lagpairStatic && window.lagpairStatic.version >= VERSION) return;
   var NS = "http://www.w3.org/2000/svg";
   var C = {naive: "#d62728", passive: "#1f77b4", best: "#ff7f0e", grey: "#595959", light: "#bfbfbf",
@@ -217,34 +217,43 @@
   }
 
   // ---- chapter 7: the best learned policy at (tau, beta) ----------------------------------------------------
+  // The table of a set's observation model: each state in its cell [column, row, size] of the paper's 4 x 4
+  // (states.table_cells), its hover text the state's label and action; a richer model's paper cells outlined.
   function policyTable(svg, d, p, box) {
-    var n = 4, s = box[2] / n;
+    var n = 4, u = box[2] / n;
     p.policy.forEach(function (a, state) {
-      var lp = Math.floor(state / n), lq = state % n, x0 = box[0] + lq * s, y0 = box[1] + lp * s;
+      var cell = d.cells[state], k = cell[2], s = k * u, x0 = box[0] + cell[0] * u, y0 = box[1] + cell[1] * u;
       var face = p.counter[state] > 0 ? C.acw : p.counter[state] < 0 ? C.cw : "white";
-      el(svg, "rect", {x: x0, y: y0, width: s, height: s, fill: face, stroke: "#999"});
+      tip(el(svg, "rect", {x: x0, y: y0, width: s, height: s, fill: face, stroke: "#999", "class": "lp-state"}),
+          "state " + state + ": " + d.states[state] + "; action " + a);
       var yc = y0 + s / 2, xs = [x0 + 0.3 * s, x0 + 0.7 * s];
       el(svg, "line", {x1: xs[0], x2: xs[1], y1: yc, y2: yc, stroke: "#888", "stroke-dasharray": "2,2"});
       xs.forEach(function (xa, agent) {
-        var dir = d.directions[a][agent], color = agent ? C.agent2 : C.agent1;
-        el(svg, "circle", {cx: xa, cy: yc, r: 3.5, fill: color});
+        var dir = d.directions[a][agent], color = agent ? C.agent2 : C.agent1, h = 7 * Math.sqrt(k);
+        el(svg, "circle", {cx: xa, cy: yc, r: 3.5 * Math.sqrt(k), fill: color});
         if (dir[0] || dir[1]) {
           var xe = xa + 0.26 * s * dir[0], ye = yc - 0.34 * s * dir[1];
-          el(svg, "line", {x1: xa, y1: yc, x2: xe, y2: ye, stroke: color, "stroke-width": 2});
+          el(svg, "line", {x1: xa, y1: yc, x2: xe, y2: ye, stroke: color, "stroke-width": 2 * Math.sqrt(k)});
           var ang = Math.atan2(ye - yc, xe - xa);
-          el(svg, "polygon", {fill: color, points: [[xe, ye], [xe - 7 * Math.cos(ang - 0.4), ye - 7 * Math.sin(ang - 0.4)],
-                                                    [xe - 7 * Math.cos(ang + 0.4), ye - 7 * Math.sin(ang + 0.4)]]
+          el(svg, "polygon", {fill: color, points: [[xe, ye], [xe - h * Math.cos(ang - 0.4), ye - h * Math.sin(ang - 0.4)],
+                                                    [xe - h * Math.cos(ang + 0.4), ye - h * Math.sin(ang + 0.4)]]
                                                    .map(function (q) { return q[0].toFixed(1) + "," + q[1].toFixed(1); })
                                                    .join(" ")});
         }
       });
-      el(svg, "text", {x: x0 + 3, y: y0 + 10, "font-size": 8, fill: "#555"}, String(a));
+      if (k >= 0.5) el(svg, "text", {x: x0 + 3, y: y0 + 10, "font-size": 8, fill: "#555"}, String(a));
     });
+    if (p.policy.length > n * n) {
+      for (var i = 0; i < n * n; i++) {
+        el(svg, "rect", {x: box[0] + (i % n) * u, y: box[1] + Math.floor(i / n) * u, width: u, height: u,
+                         fill: "none", stroke: "#333", "stroke-width": 1.5});
+      }
+    }
     d.par_levels.forEach(function (name, i) {  // rows: strong contraction on top
-      el(svg, "text", {x: box[0] - 4, y: box[1] + (i + 0.5) * s + 3, "text-anchor": "end", "font-size": 9}, name);
+      el(svg, "text", {x: box[0] - 4, y: box[1] + (i + 0.5) * u + 3, "text-anchor": "end", "font-size": 9}, name);
     });
     d.perp_levels.forEach(function (name, i) {
-      var X = box[0] + (i + 0.5) * s, Y = box[1] + box[3] + 10;
+      var X = box[0] + (i + 0.5) * u, Y = box[1] + box[3] + 10;
       el(svg, "text", {x: X, y: Y, "text-anchor": "end", "font-size": 9, transform: "rotate(-30," + X + "," + Y + ")"},
          name);
     });
@@ -262,8 +271,9 @@
                    " +- " + f4(pt[3]) + ", <R_E> = " + f4(pt[0]) + " +- " + f4(pt[2]) + "; <R_tot> = " +
                    f4(p.R_tot) + " +- " + f4(p.R_tot_stderr);
     el(svg, "text", {x: 550, y: 14, "text-anchor": "middle", "font-size": 11}, f.scale);
+    var model = d.sets.length > 1 ? " (" + d.label + ", " + d.cells.length + " states)" : "";
     el(svg, "text", {x: 210, y: 40, "text-anchor": "middle", "font-size": 11},
-       "best learned, beta = " + fmt(p.beta) + " (run " + p.run + ")");
+       "best learned" + model + ", beta = " + fmt(p.beta) + " (run " + p.run + ")");
     policyTable(svg, d, p, [100, 50, 240, 240]);
     var xs = f.heuristics.map(function (q) { return q[0]; }).concat(f.learned.map(function (q) { return q[0]; }));
     var ys = f.heuristics.map(function (q) { return q[1]; }).concat(f.learned.map(function (q) { return q[1]; }));
@@ -320,26 +330,42 @@
     for (var i = 0; i < roots.length; i++) if (!roots[i].lagpairMounted) { root = roots[i]; break; }
     if (!root) return;
     root.lagpairMounted = true;
-    var draw = KINDS[kind][0], t = d.start[0], b = d.start[1];
+    // learning: sets of one observation model each (d.sets; start [set, tau, beta]); heuristics: one set, d itself
+    var sets = d.sets || [d], multi = kind === "learning", s = multi ? d.start[0] : 0;
+    var t = d.start[multi ? 1 : 0], b = d.start[multi ? 2 : 1];
+    var view = function () { return multi ? Object.assign({}, d, sets[s]) : d; };
+    var draw = KINDS[kind][0];
     var svg = el(root.querySelector(".lp-figure"), "svg", {viewBox: KINDS[kind][1], width: "100%",
                                                            role: "img", "font-family": "sans-serif"});
     var text = root.querySelector(".lp-text"), controls = root.querySelector(".lp-controls");
-    var betaLabels = function (ti) {
+    var betaLabels = function () {
       return kind === "heuristics" ? d.betas.map(function (v) { return v.toFixed(2); })
-                                   : d.frames[ti].betas.map(function (q) { return fmt(q.beta); });
+                                   : sets[s].frames[t].betas.map(function (q) { return fmt(q.beta); });
     };
     root.lagpairDraws = 0;
     var redraw = function () {
       while (svg.firstChild) svg.removeChild(svg.firstChild);
-      text.textContent = draw(svg, uid, d, t, b);
+      text.textContent = draw(svg, uid, view(), t, b);
       root.lagpairDraws += 1;
     };
-    slider(controls, "tau", d.taus.map(fmt), t, function (v) {
+    var clampBeta = function () {
+      if (kind === "learning") { b = Math.min(b, sets[s].frames[t].betas.length - 1); betaSlider.setLabels(betaLabels(), b); }
+    };
+    if (sets.length > 1) {
+      slider(controls, "observation", sets.map(function (q) { return q.label; }), s, function (v) {
+        s = v;
+        t = Math.min(t, sets[s].taus.length - 1);
+        tauSlider.setLabels(sets[s].taus.map(fmt), t);
+        clampBeta();
+        redraw();
+      });
+    }
+    var tauSlider = slider(controls, "tau", sets[s].taus.map(fmt), t, function (v) {
       t = v;
-      if (kind === "learning") { b = Math.min(b, d.frames[t].betas.length - 1); betaSlider.setLabels(betaLabels(t), b); }
+      clampBeta();
       redraw();
     });
-    var betaSlider = slider(controls, "beta", betaLabels(t), b, function (v) { b = v; redraw(); });
+    var betaSlider = slider(controls, "beta", betaLabels(), b, function (v) { b = v; redraw(); });
     redraw();
   }
 

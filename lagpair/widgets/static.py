@@ -38,10 +38,11 @@ from ..actions import AGENT_DIRECTIONS
 from ..learning import counter_rotation
 from ..plots.learning import _PAR_LEVELS, _PERP_LEVELS, _front, _scale_text, running_mean
 from ..plots.pareto import code_label
-from ..study import Study
+from ..states import observation_label, table_cells
 from ..theory import linear_law
 from ..validation import fail
 from .heuristics import BETA_MAX, HeuristicsExplorer
+from .sets import by_tau, observation, study_sets
 
 __all__ = ["StaticExplorer", "static_heuristics_explorer", "static_learning_explorer", "BETAS", "CURVE_POINTS"]
 
@@ -123,17 +124,6 @@ def _stderr_parts(stderr, M2):
     return {"se_lambda": _r(stderr[:, 0]), "se_E": _r(stderr[:, 1]), "rho": _r(np.clip(rho, -1.0, 1.0))}
 
 
-def _check_dict(name, studies, cls):
-    if isinstance(studies, cls):
-        return {float(studies.tau): studies}
-    if not isinstance(studies, dict) or not studies or not all(isinstance(s, cls) for s in studies.values()):
-        fail(name, f"must be a {cls.__name__} or a non-empty dict {{tau: {cls.__name__}}}", studies)
-    for tau, s in studies.items():
-        if not np.isclose(float(tau), s.tau, rtol=1e-12, atol=0.0):
-            fail(name, f"must map each tau to a study at that tau (key {tau:g} holds tau = {s.tau:g})", tau)
-    return {float(t): studies[t] for t in sorted(studies)}
-
-
 # ---------------------------------------------------------------------------
 # chapter 4: the 81 heuristics
 # ---------------------------------------------------------------------------
@@ -190,7 +180,7 @@ def static_heuristics_explorer(studies: dict, betas=BETAS, beta: float = 0.3) ->
     """
     from ..heuristics import HeuristicStudy
 
-    studies = _check_dict("studies", studies, HeuristicStudy)
+    studies = by_tau("studies", studies, HeuristicStudy)
     betas = _check_betas(betas)
     explorer = HeuristicsExplorer(studies)
     taus = list(studies)
@@ -233,17 +223,18 @@ def _curve(study, b):
     return {"x": _r(centre[keep]), "mean": _r(mean[keep]), "std": _r(std[keep]), "window": w * cb}
 
 
-def _learning_frame(tau, study):
+def _learning_frame(tau, study, prefix=""):
+    obs = study.config.observation
     per_beta = []
     for b, beta in enumerate(study.betas):
         best = study.best(b)
         per_beta.append({
             "beta": float(beta), "run": best["run"], "policy": best["policy"],
-            "counter": counter_rotation(best["policy"]).tolist(),
+            "counter": counter_rotation(best["policy"], obs).tolist(),
             "point": _r([best["R_E"], best["R_lambda"], best["R_E_stderr"], best["R_lambda_stderr"]]),
             "R_tot": round(best["R_tot"], _DIGITS), "R_tot_stderr": round(best["R_tot_stderr"], _DIGITS),
             "curve": _curve(study, b),
-            "text": (f"tau = {tau:g}, beta = {beta:g}: best learned policy of run {best['run']}, "
+            "text": (f"{prefix}tau = {tau:g}, beta = {beta:g}: best learned policy of run {best['run']}, "
                      f"<R_tot> = {best['R_tot']:.4f} +- {best['R_tot_stderr']:.4f} "
                      f"(<R_lambda> = {best['R_lambda']:.3f}, <R_E> = {best['R_E']:.3f})"),
         })
@@ -260,22 +251,34 @@ def _learning_frame(tau, study):
 def static_learning_explorer(studies, beta: float = 0.3) -> StaticExplorer:
     """The kernel-free explorer of chapter 7: sliders over tau (the keys of ``studies``) and the betas of each study.
 
-    ``studies``: one :class:`~lagpair.study.Study` or {tau: Study}; the beta slider
-    starts at the beta nearest ``beta``.  For each (tau, beta): the best learned policy's
-    table (green/orange: counter-rotation), its point with error bars and its line of
-    constant <R_tot> among all learned policies, the 81 heuristics and their joint front,
-    and its learning curve (running average over 1500 episodes, +- the std of single
-    episodes), as :func:`lagpair.plots.learning.beta_panel_figure`.  Points are
-    (<R_E>, <R_lambda>), as drawn.  Size (measured in tests/test_static_explorers.py): 6 taus
+    ``studies``: one :class:`~lagpair.study.Study`, {tau: Study}, or {label: {tau: Study}}
+    (:func:`lagpair.widgets.sets.study_sets`): sets of studies of one observation model each, chosen by
+    an "observation" slider (the text line then starts with the set's label); the first set
+    and its first tau are shown first, the beta slider at the beta nearest ``beta``.  For each
+    (set, tau, beta): the best learned policy's table (green/orange: counter-rotation; a richer
+    observation's states inside their paper states' cells, :func:`lagpair.states.table_cells`,
+    each cell's hover text its state, :func:`lagpair.states.observation_label`, and action), its
+    point with error bars and its line of constant <R_tot> among all learned policies, the 81
+    heuristics and their joint front, and its learning curve (running average over 1500
+    episodes, +- the std of single episodes), as :func:`lagpair.plots.learning.beta_panel_figure`.
+    Points are (<R_E>, <R_lambda>), as drawn.  Size (measured in tests/test_static_explorers.py): 6 taus
     x 12 betas at the paper's 100 runs is 0.63 MB of HTML (about 8 kB per (tau, beta): the
     thinned curve, and 34 bytes per learned point, its two means and the stderr of its <R_tot>).
     """
-    studies = _check_dict("studies", studies, Study)
-    frames = [_learning_frame(tau, s) for tau, s in studies.items()]
-    first = frames[0]
+    sets = study_sets(studies)
+    multi = len(sets) > 1
+    data_sets = []
+    for label, group in sets.items():
+        obs = observation(group)
+        data_sets.append({
+            "label": label, "observation": obs, "taus": list(group), "cells": _r(table_cells(obs)),
+            "states": [observation_label(obs, s) for s in range(len(table_cells(obs)))],
+            "frames": [_learning_frame(tau, s, f"{label}: " if multi else "") for tau, s in group.items()]})
+    first = data_sets[0]["frames"][0]
     b0 = int(np.argmin(np.abs(np.array([f["beta"] for f in first["betas"]]) - beta)))
-    data = {"taus": list(studies), "start": [0, b0], "frames": frames,
-            "codes": [code_label(c) for c in next(iter(studies.values())).heuristic_codes],
+    first_group = next(iter(sets.values()))
+    data = {"sets": data_sets, "start": [0, 0, b0],
+            "codes": [code_label(c) for c in next(iter(first_group.values())).heuristic_codes],
             "directions": AGENT_DIRECTIONS.tolist(), "par_levels": list(_PAR_LEVELS),
             "perp_levels": list(_PERP_LEVELS)}
     return StaticExplorer("learning", data, first["betas"][b0]["text"])
