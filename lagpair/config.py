@@ -54,7 +54,9 @@ HEURISTIC_TAUS = (0.01, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 2.0)
 #: each observation model of conventions.OBSERVATIONS at tau = 0.3, 0.5, 1 and 2, betas 0 and 0.3, 10 runs of
 #: 400,000 episodes (800,000 for the 240 states of "prev_action": larger tables settle later, chapter 10),
 #: 50,000 selection and 50,000 test flows (half the paper's: learning, not validation, is what the larger tables need), the
-#: paper's 16 states at the same protocol for a fair comparison.
+#: paper's 16 states at the same protocol for a fair comparison.  "coarse" (chapter 10): the four richer
+#: observations again at the protocol of "observations", learned with coarse coding (conventions.CODING) instead
+#: of a table.
 EXTENSIONS = {
     "replications": {f"seed{s}": [{"tau": 0.3, "seed": s}] for s in (1, 2, 3)},
     "open_choices": {"c2": [{"tau": 0.3, "c": 2.0}], "c3.6": [{"tau": 0.3, "c": 3.6}],
@@ -66,6 +68,8 @@ EXTENSIONS = {
                      for obs, episodes in (("paper", 400_000), ("fine", 400_000), ("vorticity", 400_000),
                                            ("change", 400_000), ("prev_action", 800_000))},
 }
+EXTENSIONS["coarse"] = {obs: [{**c, "coding": "coarse"} for c in EXTENSIONS["observations"][obs]]
+                        for obs in ("fine", "vorticity", "change", "prev_action")}
 #: Version of the layout written by :meth:`StudyConfig.to_dict`.
 CONFIG_VERSION = 1
 
@@ -89,7 +93,7 @@ class StudyConfig:
 
     Fields, with their command-line help (``python -m lagpair study --help``):
     the learning protocol (tau, betas, episodes, seeds, validate, seed, q0,
-    schedule_exponent, curve_bin, jobs), then the physical parameters of the
+    schedule_exponent, coding, curve_bin, jobs), then the physical parameters of the
     control problem (f, c, observation, T_max, lam_norm, last, delta0) and of the flow
     (L, tau_f, u_rms, dt).  :meth:`params` turns the physical ones into the
     :class:`~lagpair.params.ControlParams` that the kernels read.
@@ -107,6 +111,9 @@ class StudyConfig:
     schedule_exponent: float = _option(cv.SCHEDULE_EXPONENT, "exponent gamma = 4/5 of the learning-rate and "
                                                           "exploration schedules, Eqs. (alpha), (eps); not a "
                                                           "discount factor (the learning is undiscounted)")
+    coding: str = _option(cv.CODING, "how the learner holds Q(s, a) (conventions.CODING): table (the paper's) "
+                                     "or coarse (a richer observation: the 16 states' tiling plus the richer "
+                                     "states' refinement)", choices=cv.CODINGS)
     curve_bin: int | None = _option(None, "width in episodes of the stored learning-curve bins "
                                           "(auto: episodes // 500, at least 1)", type=int)
     jobs: int = _option(-1, "processes sharing the runs, then the validation chunks (-1: all cores); "
@@ -147,6 +154,7 @@ class StudyConfig:
         if not isinstance(self.last, str):
             fail("last", f"must be one of {', '.join(cv.LAST_INTERVAL_CHOICES)}", self.last)
         cv.observation_code(self.observation)
+        cv.check_coding(self.coding, self.observation)
         params = self.params()  # validates the physical parameters (same messages as ControlParams, FlowParams)
         for name in ("tau", "f", "c", "T_max", "lam_norm", "delta0"):
             set_(self, name, getattr(params, name))

@@ -114,6 +114,22 @@ Q0                   the optimistic initial value of every Q(s, a), 1.  Reason:
                      achievable value, and its optimism drains out within the
                      paper's 50,000 episodes (``lagpair.learning``'s docstring
                      gives the details; chapter 6 varies it).
+CODING               how the learner holds Q(s, a) (``StudyConfig.coding``), one of CODINGS:
+                     "table" (the paper's: one value per state and action, Appendix A);
+                     "coarse" (a richer observation only): coarse coding with two
+                     tilings of different resolution (Sutton & Barto 2018, Sec. 9.5.3-9.5.4),
+                     Q(s, a) = W0(p(s), a) + W1(s, a), p(s) the paper state of s
+                     (``states.paper_state``): the 16-state tiling generalizes across the
+                     richer states that share a paper state, the fine one refines it.  The
+                     semi-gradient update of each weight takes Appendix A's step of its own
+                     visit count, divided by the two tilings (Sutton & Barto's alpha / n),
+                     W0 += alpha(n(p, a)) delta / 2 and W1 += alpha(n(s, a)) delta / 2, with
+                     delta = target - Q(s, a); W0 starts at Q0, W1 at 0, so Q(s, a) starts
+                     at Q0; exploration keeps Eq. (eps) at the richer state's visits.
+                     Reason: a table of 64 or 240 states splits the visits that the 16
+                     states share (chapter 10: three of them had not settled); the coarse
+                     tiling lets the richer learner start from what the 16-state learner
+                     learns at its own speed, and learn only the refinement per state.
 """
 from __future__ import annotations
 
@@ -148,6 +164,9 @@ OBSERVATION_KNOWS = {"paper": "sigma_par, sigma_perp at 4 levels each (the paper
                      "vorticity": "the paper's state and the vorticity at 4 levels (the whole gradient)",
                      "prev_action": "the paper's state and the previous action (memory)",
                      "change": "the paper's state and the signs of the change of sigma_par, sigma_perp (memory)"}
+CODING = "table"
+#: How the learner holds Q(s, a) (CODING above).
+CODINGS = ("table", "coarse")
 #: The previous action of "prev_action" at the first decision: passive (nobody swam before t = 0).
 FIRST_PREV_ACTION = 0
 
@@ -173,6 +192,18 @@ def vorticity_cuts(c: float = C_STATE) -> np.ndarray:
 def observation_code(observation) -> int:
     """The kernel code of an observation model (its index in OBSERVATIONS); ValueError naming ``observation``."""
     return OBSERVATIONS.index(check_choice("observation", observation, OBSERVATIONS))
+
+
+def check_coding(coding, observation=OBSERVATION) -> str:
+    """``coding`` (one of CODINGS) checked against the observation model: "coarse" needs a richer one than the
+    paper's 16 states (CODING); ValueError naming ``coding``."""
+    coding = check_choice("coding", coding, CODINGS)
+    observation_code(observation)
+    if coding == "coarse" and N_OBSERVATION_STATES[observation] == 16:
+        rich = ", ".join(o for o in OBSERVATIONS if N_OBSERVATION_STATES[o] > 16)
+        fail("coding", f"must be 'table' with observation {observation!r} ('coarse' needs a richer "
+                       f"observation: {rich})", coding)
+    return coding
 
 
 def decision_steps(tau: float, T_max: float = T_MAX, dt: float = DT, last: str = LAST_INTERVAL) -> np.ndarray:

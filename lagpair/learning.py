@@ -200,7 +200,11 @@ class Learners(NamedTuple):
     Eqs. (alpha), (eps) tabulated at n(s, a) = n and sum_a n(s, a) = m (computed by the
     same expression as :func:`learning_rate` and :func:`exploration_rate`, so the
     same bits); uniforms (B, BLOCK, J, 2): the (u_explore, u_action) of each
-    decision of the current segment; the rest is per-learner scratch.
+    decision of the current segment; the rest is per-learner scratch.  Coarse coding
+    (``conventions.CODING``, ``coarse`` = 1): Q is then the effective Q(s, a) = W0[b, p(s), a] + W1[b, s, a],
+    kept up to date for every state after each update; coarse_visits (B, 16, 15) the counts n(p, a);
+    parent (S,) p(s) (``states.paper_state``); children (16, S / 16) the states of each paper state.
+    With ``coarse`` = 0 the last five are unused (size-one placeholders).
     """
 
     Q: np.ndarray
@@ -219,6 +223,12 @@ class Learners(NamedTuple):
     ratio: np.ndarray
     growth: np.ndarray
     scratch: np.ndarray
+    W0: np.ndarray
+    W1: np.ndarray
+    coarse_visits: np.ndarray
+    parent: np.ndarray
+    children: np.ndarray
+    coarse: int
 
 
 @jit
@@ -282,6 +292,22 @@ def _argmax_row(Q, b, s):
     i0, v0 = _pick(i0, v0, i2, v2)
     i4, v4 = _pick(i4, v4, i6, v6)
     return _pick(i0, v0, i4, v4)
+
+
+@jit_inline
+def _coarse_update(lr, b, s, a, alpha, target):
+    """The semi-gradient update of coarse coding (``conventions.CODING``): delta = target - Q(s, a);
+    W0(p, a) += alpha(n(p, a)) delta / 2, W1(s, a) += alpha(n(s, a)) delta / 2 (``alpha`` = alpha(n(s, a)),
+    counted before this decision, as the table's); then Q(c, a) = W0(p, a) + W1(c, a) for every state c of p."""
+    p = lr.parent[s]
+    alpha0 = lr.alpha_table[lr.coarse_visits[b, p, a]]
+    lr.coarse_visits[b, p, a] += 1
+    delta = target - lr.Q[b, s, a]
+    lr.W0[b, p, a] += 0.5 * alpha0 * delta
+    lr.W1[b, s, a] += 0.5 * alpha * delta
+    for k in range(lr.children.shape[1]):
+        c = lr.children[p, k]
+        lr.Q[b, c, a] = lr.W0[b, p, a] + lr.W1[b, c, a]
 
 
 @jit
@@ -348,9 +374,13 @@ def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
             if j + 1 < J:
                 a_next, q_next = _argmax_row(Q, b, s_next)
                 target += q_next
-                if s_next != s:
+                # the update below changes row s (coarse coding: every row of s's paper state) only
+                if (lr.parent[s_next] != lr.parent[s]) if lr.coarse else (s_next != s):
                     lr.greedy[b] = a_next
-            Q[b, s, a] += alpha * (target - Q[b, s, a])
+            if lr.coarse:
+                _coarse_update(lr, b, s, a, alpha, target)
+            else:
+                Q[b, s, a] += alpha * (target - Q[b, s, a])
             lr.R[b, 0] = rx
             lr.R[b, 1] = ry
             lr.state[b] = s_next
@@ -385,7 +415,8 @@ class LearningRun:
     betas (B,); Q (B, S, 15) final action values; visits (B, S, 15) the
     counts n(s, a); R_lambda, R_E (B, E) per-episode cumulative rewards of the
     episodes *as played* (with exploration); q0 (B,) the initial values;
-    schedule_exponent the gamma of Eqs. (alpha), (eps).
+    schedule_exponent the gamma of Eqs. (alpha), (eps); coding how Q was held (``conventions.CODING``; Q is
+    then the effective Q(s, a)).
     """
 
     betas: np.ndarray
@@ -399,6 +430,7 @@ class LearningRun:
     q0: np.ndarray
     schedule_exponent: float = SCHEDULE_EXPONENT
     extra: dict = field(default_factory=dict)
+    coding: str = cv.CODING
 
     @property
     def episodes(self) -> int:
@@ -438,6 +470,27 @@ def _scratch(B):
     """The per-learner scratch of :class:`Learners` (R, state, greedy, totals, action, moved, ratio, growth, scratch)."""
     return (np.empty((B, 2)), np.empty(B, dtype=np.int64), np.empty(B, dtype=np.int64), np.empty((B, 2)),
             np.empty(B, dtype=np.int64), np.empty((B, 2)), np.empty(B), np.empty(B), np.empty(B, dtype=np.int64))
+
+
+#: The fields of :class:`Learners` that coarse coding adds (:func:`coding_arrays`).
+CODING_FIELDS = ("W0", "W1", "coarse_visits", "parent", "children", "coarse")
+
+
+def coding_arrays(coding: str, q0, observation: str = cv.OBSERVATION) -> tuple:
+    """The :data:`CODING_FIELDS` of :class:`Learners` for B = len(q0) learners (``conventions.CODING``).
+
+    "coarse": W0 (B, 16, 15) = Q0, W1 (B, S, 15) = 0, the counts n(p, a), p(s) and the states of each p;
+    "table": size-one placeholders and ``coarse`` = 0.
+    """
+    q0 = np.asarray(q0, dtype=float)
+    B = q0.size
+    if cv.check_coding(coding, observation) == "table":
+        return (np.zeros((B, 1, 1)), np.zeros((B, 1, 1)), np.zeros((B, 1, 1), dtype=np.int64),
+                np.zeros(n_states(observation), dtype=np.int64), np.zeros((1, 1), dtype=np.int64), 0)
+    parent = paper_state(observation).astype(np.int64)
+    children = np.stack([np.flatnonzero(parent == p) for p in range(N_STATES)]).astype(np.int64)
+    return (np.repeat(q0[:, None, None], N_STATES, 1).repeat(N_ACTIONS, 2), np.zeros((B, parent.size, N_ACTIONS)),
+            np.zeros((B, N_STATES, N_ACTIONS), dtype=np.int64), parent, children, 1)
 
 
 def _segments(episodes, marks):
@@ -480,7 +533,7 @@ def check_pass(params_list) -> list:
 
 def learn(betas, params: ControlParams | None = None, episodes: int = 50_000, seed: int = 0, run: int = 0,
           q0: float = Q0, schedule_exponent: float = SCHEDULE_EXPONENT, checkpoints=(),
-          progress: bool = False) -> LearningRun:
+          progress: bool = False, coding: str = cv.CODING) -> LearningRun:
     """Learn with the Appendix-A Q-learner, one learner per beta, all on the same flows.
 
     ``betas`` is one beta >= 0 or a list of them; ``episodes`` >= 1 episodes,
@@ -490,17 +543,19 @@ def learn(betas, params: ControlParams | None = None, episodes: int = 50_000, se
     differ only by Q0).  ``checkpoints``: episode counts (1..episodes) after
     which the greedy policies are stored in ``run.extra["checkpoints"]``
     (episodes,) and ``run.extra["checkpoint_policies"]`` (C, B, S).  The states are those of
-    ``params.observation`` (S = ``params.n_states``; ``conventions.OBSERVATION``).
+    ``params.observation`` (S = ``params.n_states``; ``conventions.OBSERVATION``); ``coding`` how Q is
+    held ("table", the paper's, or "coarse" for a richer observation, ``conventions.CODING``).
     Returns a :class:`LearningRun`; the result for a given (beta, q0) does not
     depend on which other learners learn alongside, nor on the checkpoints,
     nor on other decision times learning on the same flows (:func:`learn_taus`).
     """
     return learn_taus(betas, [check_params(params)], episodes, seed, run, q0, schedule_exponent, checkpoints,
-                      progress)[0]
+                      progress, coding)[0]
 
 
 def learn_taus(betas, params_list, episodes: int = 50_000, seed: int = 0, run: int = 0, q0: float = Q0,
-               schedule_exponent: float = SCHEDULE_EXPONENT, checkpoints=(), progress: bool = False) -> list:
+               schedule_exponent: float = SCHEDULE_EXPONENT, checkpoints=(), progress: bool = False,
+               coding: str = cv.CODING) -> list:
     """:func:`learn` at several decision times on one flow pass: one :class:`LearningRun` per ControlParams.
 
     Every episode's flow is integrated once, at the common unit of the taus
@@ -514,6 +569,8 @@ def learn_taus(betas, params_list, episodes: int = 50_000, seed: int = 0, run: i
     betas, _, episodes, seed, run, q0, schedule_exponent = _validated(
         betas, params_list[0], episodes, seed, run, q0, schedule_exponent)
     marks = sorted({check_int("checkpoints", c, 1, episodes) for c in np.atleast_1d(checkpoints)})
+    for p in params_list:
+        coding = cv.check_coding(coding, p.observation)
     models = tuple(p.model() for p in params_list)
     Js = [p.n_decisions for p in params_list]
     B, T = betas.size, len(params_list)
@@ -524,7 +581,7 @@ def learn_taus(betas, params_list, episodes: int = 50_000, seed: int = 0, run: i
     for p, J in zip(params_list, Js):
         Q, visits, state_visits = _initial_tables(q0, B, p.n_states)
         lrs.append(Learners(Q, visits, state_visits, betas, *schedule_tables(episodes * J, p.tau, schedule_exponent),
-                            np.empty((B, BLOCK, J, 2)), *_scratch(B)))
+                            np.empty((B, BLOCK, J, 2)), *_scratch(B), *coding_arrays(coding, q0, p.observation)))
     lrs = tuple(lrs)
     unit = pass_unit(models)
     re = allocate_realizations(models[0], unit=unit)
@@ -555,7 +612,7 @@ def learn_taus(betas, params_list, episodes: int = 50_000, seed: int = 0, run: i
         if marks:
             extra = {"checkpoints": np.array(marks), "checkpoint_policies": np.stack([snap[t] for snap in snapshots])}
         out.append(LearningRun(betas, lrs[t].Q, lrs[t].visits, out_lambda[t], out_E[t], p, seed, run, q0,
-                               schedule_exponent, extra))
+                               schedule_exponent, extra, coding))
     return out
 
 
@@ -565,7 +622,7 @@ def learn_taus(betas, params_list, episodes: int = 50_000, seed: int = 0, run: i
 
 def learn_reference(betas, params: ControlParams | None = None, episodes: int = 10, seed: int = 0, run: int = 0,
                     q0: float = Q0, schedule_exponent: float = SCHEDULE_EXPONENT,
-                    maps: str = "kernel") -> LearningRun:
+                    maps: str = "kernel", coding: str = cv.CODING) -> LearningRun:
     """Plain-Python reference of :func:`learn`, consuming the same random numbers (slow; for tests).
 
     The states, the epsilon-greedy choice, the rewards and the Q update are
@@ -579,11 +636,13 @@ def learn_reference(betas, params: ControlParams | None = None, episodes: int = 
     to the kernel's maps to round-off; the benchmark times this one.  The states are those of
     ``params.observation``, computed by the plain-NumPy ``states.observation_of`` (from the previous action
     and the previous decision's gradient and R for the memory models), not by the kernel's
-    :func:`lagpair.linear.observe_model`.
+    :func:`lagpair.linear.observe_model`.  ``coding`` = "coarse": Q(s, a) = W0(p(s), a) + W1(s, a), the
+    semi-gradient update of ``conventions.CODING`` written out here.
     """
     betas, params, episodes, seed, run, q0, schedule_exponent = _validated(
         betas, params, episodes, seed, run, q0, schedule_exponent)
     check_choice("maps", maps, ("kernel", "numpy"))
+    coarse = cv.check_coding(coding, params.observation) == "coarse"
     model = params.model()
     fp = params.flow
     steps = params.steps
@@ -592,6 +651,10 @@ def learn_reference(betas, params: ControlParams | None = None, episodes: int = 
     B = betas.size
     Q, visits, _ = _initial_tables(q0, B, params.n_states)
     observation = params.observation
+    parent = paper_state(observation)
+    W0 = np.repeat(q0[:, None, None], N_STATES, 1).repeat(N_ACTIONS, 2)  # coarse coding: the 16-state tiling
+    W1 = np.zeros(Q.shape)  # and the richer states' refinement
+    n0 = np.zeros(W0.shape, dtype=np.int64)
     out_lambda = np.empty((B, episodes))
     out_E = np.empty((B, episodes))
     explorers = [exploration_generator(seed, run, b) for b in betas]
@@ -651,8 +714,18 @@ def learn_reference(betas, params: ControlParams | None = None, episodes: int = 
                     s_next = state(G, j + 1, R, a, R_prev)
                     if j + 1 < J:
                         target += q[s_next].max()
-                    q[s, a] += alpha * (target - q[s, a])
+                    if coarse:  # semi-gradient update of the two tilings, each with its own count's step
+                        p = parent[s]
+                        alpha0 = SCHEDULE_SCALE / (offset + tau * n0[b, p, a]) ** g
+                        n0[b, p, a] += 1
+                        delta = target - q[s, a]
+                        W0[b, p, a] += 0.5 * alpha0 * delta
+                        W1[b, s, a] += 0.5 * alpha * delta
+                        q[parent == p, a] = W0[b, p, a] + W1[b, parent == p, a]
+                    else:
+                        q[s, a] += alpha * (target - q[s, a])
                     s = s_next
                 out_lambda[b, first + i] = R_l
                 out_E[b, first + i] = R_e
-    return LearningRun(betas, Q, visits, out_lambda, out_E, params, seed, run, q0, schedule_exponent)
+    return LearningRun(betas, Q, visits, out_lambda, out_E, params, seed, run, q0, schedule_exponent,
+                       coding="coarse" if coarse else "table")

@@ -61,7 +61,7 @@ def learning_task(config: StudyConfig, params_list, run: int, curve_bin: int) ->
     ``params_list[t]`` alone.
     """
     runs = learn_taus(np.asarray(config.betas), list(params_list), episodes=config.episodes, seed=config.seed,
-                      run=run, q0=config.q0, schedule_exponent=config.schedule_exponent)
+                      run=run, q0=config.q0, schedule_exponent=config.schedule_exponent, coding=config.coding)
     out = {"policies": [], "Q": [], "visits": [], "curves": []}
     for lr in runs:
         mean_l, _ = _bin_curve(lr.R_lambda, curve_bin)
