@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .conventions import N_OBSERVATION_STATES, OBSERVATIONS
+from .conventions import CODING, CODINGS, OBSERVATIONS, check_coding
 from .decision_time import tau_answer
 from .evaluation import evaluate, evaluate_taus
 from .forecast import forecast_taus, gap_fraction
@@ -45,13 +45,28 @@ from .stats import mean_stderr
 from .validation import check_beta, check_choice, check_count, fail
 from .verdicts import NOT_RESOLVED, Z, verdict
 
-__all__ = ["BASELINE", "REFERENCE_ROWS", "Knowledge", "compare", "gains_table", "fractions_table", "pays_table", "models_table", "claim_table", "settling",
-           "settled_at"]
+__all__ = ["BASELINE", "REFERENCE_ROWS", "Knowledge", "compare", "gains_table", "fractions_table", "pays_table",
+           "models_table", "claim_table", "coding_table", "settling", "settled_at", "learner_label", "learner_of"]
 
 #: The observation model every other is compared with: the paper's 16 states.
 BASELINE = "paper"
 #: The rows of a :class:`Knowledge` that are not learned policies.
 REFERENCE_ROWS = ("heuristic", "naive", "passive", "forecast")
+#: The suffix of a learner row whose Q was held by coarse coding (``conventions.CODING``).
+_CODED = ", coarse"
+
+
+def learner_label(observation: str, coding: str = CODING) -> str:
+    """The row name of a learner: its observation model, with ", coarse" under coarse coding ("vorticity, coarse")."""
+    return observation + (_CODED if check_coding(coding, observation) == "coarse" else "")
+
+
+def learner_of(label: str) -> tuple:
+    """(observation, coding) of a row name of :func:`learner_label`; ValueError naming ``label`` otherwise."""
+    observation, coding = (label[: -len(_CODED)], "coarse") if str(label).endswith(_CODED) else (label, "table")
+    if observation not in OBSERVATIONS:
+        fail("label", f"must be an observation model of {OBSERVATIONS}, with {_CODED!r} for coarse coding", label)
+    return observation, check_coding(coding, observation)
 
 
 @dataclass(frozen=True)
@@ -125,6 +140,22 @@ class Knowledge:
                          *self.gain(observation, BASELINE, t, b), threshold, z, labels=("pays", "does not pay"),
                          scale=self._scale(), n=self.n_flows) for b in self.betas] for t in self.taus]
 
+    def coding_pays(self, threshold: float, z: float = Z) -> dict:
+        """The rule on each coarse learner's gain over the table of its observation (``conventions.CODING``):
+        {(observation, tau, beta): Verdict} for every coarse learner whose table is a row too."""
+        out = {}
+        for row in self.observations:
+            observation, coding = learner_of(row)
+            if coding != "coarse" or observation not in self.observations:
+                continue
+            for t in self.taus:
+                for b in self.betas:
+                    out[(observation, float(t), float(b))] = verdict(
+                        f"{row} over the {observation} table at tau = {t:g}, beta = {b:g}",
+                        *self.gain(row, observation, t, b), threshold, z, labels=("pays", "does not pay"),
+                        scale=self._scale(), n=self.n_flows)
+        return out
+
     def learning_pays(self, observation: str, threshold: float, z: float = Z) -> dict:
         """The rule on ``observation``'s gain over the best heuristic: {"verdicts" (T lists of B), "answers"
         (T,) "pays" when some beta pays, "does not pay" when none can, else not resolved; "pays" (the taus)}."""
@@ -195,11 +226,14 @@ class Knowledge:
 
 def _check_studies(studies) -> tuple:
     if not isinstance(studies, dict) or BASELINE not in studies:
-        fail("studies", f"must be a dict {{observation: {{tau: Study}}}} holding {BASELINE!r}",
+        fail("studies", f"must be a dict {{learner: {{tau: Study}}}} holding {BASELINE!r}",
              type(studies).__name__ if not isinstance(studies, dict) else sorted(studies))
-    obs = [o for o in OBSERVATIONS if o in studies]
-    if set(obs) != set(studies):
-        fail("studies", f"must be keyed by observation models {OBSERVATIONS}", sorted(studies))
+    for label in studies:
+        if not isinstance(label, str) or label.removesuffix(_CODED) not in OBSERVATIONS:
+            fail("studies", f"must be keyed by learners (an observation model of {OBSERVATIONS}, with "
+                            f"{_CODED!r} for coarse coding)", label)
+    # the tables in the order of OBSERVATIONS, then the coarse learners
+    obs = sorted(studies, key=lambda k: (CODINGS.index(learner_of(k)[1]), OBSERVATIONS.index(learner_of(k)[0])))
     ref = studies[BASELINE]
     taus = sorted(ref)
     base = ref[taus[0]]
@@ -208,8 +242,9 @@ def _check_studies(studies) -> tuple:
             fail("studies", f"must hold the same taus for every observation ({taus})", f"{o}: {sorted(studies[o])}")
         for t in taus:
             st = studies[o][t]
-            if st.params.observation != o:
-                fail("studies", f"must hold under {o!r} studies of that observation", st.params.observation)
+            if learner_label(st.params.observation, st.config.coding) != o:
+                fail("studies", f"must hold under {o!r} studies of that learner",
+                     learner_label(st.params.observation, st.config.coding))
             if not np.array_equal(st.betas, base.betas) or st.seed != base.seed:
                 fail("studies", "must share the betas and the seed (the same test flows)",
                      f"{o}, tau = {t:g}: betas {st.betas.tolist()}, seed {st.seed}")
@@ -219,8 +254,10 @@ def _check_studies(studies) -> tuple:
 def compare(studies, n_flows: int | None = None, progress: bool = False) -> Knowledge:
     """Replay the studies of every observation model on common test flows: a :class:`Knowledge`.
 
-    ``studies``: {observation: {tau: Study}} (:func:`lagpair.reproduce.load_extension` of "observations"),
-    the same taus, betas and seed for every observation, "paper" among them.  ``n_flows`` (default the
+    ``studies``: {learner: {tau: Study}}, a learner an observation model (:func:`lagpair.reproduce.load_extension`
+    of "observations") or one learned with coarse coding (:func:`learner_label`, "vorticity, coarse": the set
+    "coarse"), the same taus, betas and seed for every learner, "paper" among them; the rows are the tables in
+    the order of ``conventions.OBSERVATIONS``, then the coarse learners.  ``n_flows`` (default the
     studies' number of test flows): flows 0..n_flows-1 of stream "test" of their seed.  With all of them,
     every row equals its study's own test figures to round-off.
     """
@@ -252,20 +289,26 @@ def compare(studies, n_flows: int | None = None, progress: bool = False) -> Know
             R[i, b, len(obs) + 3] = fc[i].R_tot(beta)
     lam = float(np.mean([-fc[i].policies.mean("R_lambda")[0][B + 1] for i in range(len(taus))]))
     return Knowledge(np.array(taus, dtype=float), betas.copy(), names, R, rows,
-                     {o: N_OBSERVATION_STATES[o] for o in obs},
+                     {o: int(studies[o][taus[0]].params.n_states) for o in obs},
                      {o: int(studies[o][taus[0]].episodes) for o in obs},
                      {o: float(studies[o][taus[0]].timings.get("learning_s", np.nan)) for o in obs},
                      1.0 / lam, int(base.seed), int(n_flows))
 
 
+def _learners(kn: Knowledge, coding) -> list:
+    """The learner rows of ``kn`` under ``coding`` (one of ``conventions.CODINGS``), or all (None)."""
+    return [o for o in kn.observations if coding is None or learner_of(o)[1] == check_choice("coding", coding, CODINGS)]
+
+
 def gains_table(kn: Knowledge, beta: float, over: str = BASELINE, threshold: float | None = None,
-                z: float = Z, digits: int = 4):
-    """Per tau (rows) and observation (columns), the paired gain over ``over`` at ``beta`` (a
+                z: float = Z, digits: int = 4, coding: str | None = None):
+    """Per tau (rows) and learner (columns), the paired gain over ``over`` at ``beta`` (a
     :class:`~lagpair.plots.tables.Table`), with the forecast's in the last column; with ``threshold``, each
-    observation's cell also gives the answer of the rule ("pays", "does not pay", "not resolved")."""
+    learner's cell also gives the answer of the rule ("pays", "does not pay", "not resolved"); ``coding``:
+    only the learners of that coding (default all)."""
     from .plots.tables import Table
 
-    cols = [o for o in kn.observations if o != over] + ["forecast"]
+    cols = [o for o in _learners(kn, coding) if o != over] + ["forecast"]
     rows = []
     for t in kn.taus:
         row = [f"{t:g}"]
@@ -282,12 +325,37 @@ def gains_table(kn: Knowledge, beta: float, over: str = BASELINE, threshold: flo
                                        f"{kn.n_flows:,} test flows{rule}")
 
 
-def fractions_table(kn: Knowledge, beta: float, digits: int = 3):
-    """Per tau, the forecast's gain over the best heuristic (the room) and the fraction of the way to it of every
-    observation model's best table, naive and passive (:meth:`Knowledge.fraction`), as a Table."""
+def coding_table(kn: Knowledge, beta: float, threshold: float | None = None, z: float = Z, digits: int = 4):
+    """Per tau (rows) and richer observation (columns), the coarse learner's <R_tot> minus the table's at
+    ``beta``, paired on the test flows (with ``threshold``, the rule's answer of :meth:`Knowledge.coding_pays`:
+    does coarse coding pay)."""
     from .plots.tables import Table
 
-    cols = list(kn.observations) + ["naive", "passive"]
+    found = kn.coding_pays(0.0 if threshold is None else threshold, z)
+    observations = list(dict.fromkeys(o for o, _, _ in found))
+    rows = []
+    for t in kn.taus:
+        row = [f"{t:g}"]
+        for o in observations:
+            v = found[(o, float(t), float(beta))]
+            cell = f"{v.effect:+.{digits}f} ± {v.stderr:.{digits}f}"
+            if threshold is not None:
+                cell += f" {'not resolved' if v.answer == NOT_RESOLVED else v.answer}"
+            row.append(cell)
+        rows.append(row)
+    rule = "" if threshold is None else f"; the rule: threshold {threshold:.4f}, z = {z:g}"
+    return Table(["tau"] + observations, rows,
+                 f"coarse coding minus the table of the same observation at beta = {float(beta):g}, paired over "
+                 f"{kn.n_flows:,} test flows{rule}")
+
+
+def fractions_table(kn: Knowledge, beta: float, digits: int = 3, coding: str | None = None):
+    """Per tau, the forecast's gain over the best heuristic (the room) and the fraction of the way to it of every
+    learner's best table (``coding``: only the learners of that coding), naive and passive
+    (:meth:`Knowledge.fraction`), as a Table."""
+    from .plots.tables import Table
+
+    cols = _learners(kn, coding) + ["naive", "passive"]
     rows = []
     for t in kn.taus:
         g, s = kn.gain("forecast", "heuristic", t, beta)
@@ -323,7 +391,9 @@ def models_table(kn: Knowledge, settle: dict | None = None):
         head.append("settled after (per beta)")
     rows = []
     for o in kn.observations:
-        row = [o, f"{kn.n_states[o]}", OBSERVATION_KNOWS[o], f"{kn.episodes[o]:,}", f"{kn.learning_s[o]:.0f}"]
+        observation, coding = learner_of(o)
+        sees = OBSERVATION_KNOWS[observation] + ("; coarse coding (conventions.CODING)" if coding == "coarse" else "")
+        row = [o, f"{kn.n_states[o]}", sees, f"{kn.episodes[o]:,}", f"{kn.learning_s[o]:.0f}"]
         if settle is not None:
             row.append(", ".join("-" if e is None else f"{e:,}" for e in settle[o]["settled"]) if o in settle
                        else "")
@@ -356,10 +426,11 @@ def settled_at(differences, stderrs, checkpoints, z: float = Z):
 
 
 def settling(observations, params, betas, episodes: int, checkpoints, n_flows: int = 5_000, seed: int = 0) -> dict:
-    """One learning run per observation model with greedy tables stored at ``checkpoints``, each validated on
+    """One learning run per learner with greedy tables stored at ``checkpoints``, each validated on
     flows 0..n_flows-1 of stream "validation" (chapter 6's protocol for one run).
 
-    ``params``: the ControlParams (its observation replaced by each of ``observations``).  Returns
+    ``observations``: learners (:func:`learner_label`: an observation model, or one with ", coarse");
+    ``params``: the ControlParams (its observation replaced by each learner's).  Returns
     {observation: {"checkpoints" (C,), "R_tot", "stderr" (C, B) of the greedy tables, "minus_last",
     "minus_last_stderr" (C, B) each table minus the last one (paired), "settled" (B,) of :func:`settled_at`,
     "changed" (C, B) the states whose greedy action differs from the last table's, "n_states"}}.
@@ -372,8 +443,9 @@ def settling(observations, params, betas, episodes: int, checkpoints, n_flows: i
     marks = tuple(int(c) for c in checkpoints)
     out = {}
     for o in observations:
-        p = replace(params, observation=check_choice("observations", o, OBSERVATIONS))
-        run = learn(betas, p, episodes=episodes, seed=seed, checkpoints=marks)
+        observation, coding = learner_of(o)
+        p = replace(params, observation=observation)
+        run = learn(betas, p, episodes=episodes, seed=seed, checkpoints=marks, coding=coding)
         snap = run.extra["checkpoint_policies"]  # (C, B, S)
         C, B, S = snap.shape
         ev = evaluate(snap.reshape(-1, S), p, n_flows=n_flows, seed=seed, stream="validation")

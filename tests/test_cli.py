@@ -27,6 +27,8 @@ def run(*args):
         (["learn", "--beta", "-1"], "beta"),
         (["learn", "--episodes", "0"], "episodes"),
         (["learn", "--seeds", "0"], "seeds"),
+        (["learn", "--coding", "coarse"], "coding"),
+        (["learn", "--coding", "tiles", "--observation", "fine"], "coding"),
         (["nonsense"], "command"),
     ],
 )

@@ -131,3 +131,47 @@ def test_settling_runs_chapter_6s_protocol():
         assert r["n_states"] == S and r["R_tot"].shape == (3, 1)
         assert r["minus_last"][-1, 0] == 0.0 and r["changed"][-1, 0] == 0
         np.testing.assert_allclose(r["minus_last"][:, 0], r["R_tot"][:, 0] - r["R_tot"][-1, 0], atol=1e-12)
+
+
+def test_coarse_learners_are_rows_of_their_own(studies):
+    """A coarse-coded study joins the comparison as "<observation>, coarse", after the tables; its replay is its
+    own study's test figures; the labels round-trip and a key that names another learner is refused."""
+    assert knowledge.learner_label("vorticity", "coarse") == "vorticity, coarse"
+    assert knowledge.learner_of("vorticity, coarse") == ("vorticity", "coarse")
+    assert knowledge.learner_of("fine") == ("fine", "table")
+    for bad in ("paper, coarse", "tiles", "fine, tiles"):
+        with pytest.raises(ValueError):
+            knowledge.learner_of(bad)
+    got = run_studies([StudyConfig.book(tau=t, observation="fine", coding="coarse", betas=(0.0, 0.3), seeds=2,
+                                        episodes=600, validate=512, jobs=1) for t in TAUS])
+    coarse = {t: got[t] for t in TAUS}
+    kc = knowledge.compare({"fine, coarse": coarse, **studies})
+    assert kc.observations == ("paper", "fine", "change", "fine, coarse") and kc.n_states["fine, coarse"] == 64
+    for t in TAUS:
+        st = coarse[t]
+        for b, beta in enumerate(st.betas):
+            mean, _ = kc.mean("fine, coarse", t, beta)
+            assert mean == pytest.approx(st.test.R_tot[st.best_run[b], b], abs=1e-13)
+    assert "coarse coding" in knowledge.models_table(kc).rows[3][2]
+    assert set(kc.claim(0.0083)["large"]) == {"fine", "change", "fine, coarse"}
+    with pytest.raises(ValueError, match="^studies: must hold under 'fine' studies of that learner"):
+        knowledge.compare({**studies, "fine": coarse})
+
+
+def test_tables_by_coding(kn):
+    assert knowledge.gains_table(kn, 0.3, coding="table").header == ["tau", "fine", "change", "forecast"]
+    assert knowledge.gains_table(kn, 0.3, coding="coarse").header == ["tau", "forecast"]
+    assert knowledge.fractions_table(kn, 0.0, coding="table").header[2:] == ["paper", "fine", "change", "naive",
+                                                                           "passive"]
+    with pytest.raises(ValueError, match="^coding: must be one of table, coarse"):
+        knowledge.gains_table(kn, 0.3, coding="tiles")
+
+
+def test_coding_table_is_the_paired_difference(studies):
+    got = run_studies([StudyConfig.book(tau=t, observation="change", coding="coarse", betas=(0.0, 0.3), seeds=2,
+                                        episodes=300, validate=512, jobs=1) for t in TAUS])
+    kc = knowledge.compare({**studies, "change, coarse": {t: got[t] for t in TAUS}})
+    tab = knowledge.coding_table(kc, 0.3, threshold=0.0083)
+    assert tab.header == ["tau", "change"] and len(tab.rows) == len(TAUS)
+    g, s = kc.gain("change, coarse", "change", 1.0, 0.3)
+    assert tab.rows[1][1].startswith(f"{g:+.4f} ± {s:.4f} ")

@@ -5,7 +5,8 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..knowledge import BASELINE
+from ..conventions import OBSERVATIONS
+from ..knowledge import BASELINE, learner_of
 
 __all__ = ["knowledge_gains_figure", "fraction_figure", "settling_figure"]
 
@@ -19,6 +20,21 @@ def _tau_axis(ax, taus, lyapunov_time):
     ax.set_xlabel(r"$\tau$")
 
 
+def _styles(rows) -> dict:
+    """A line style per row, the same in every figure: each observation model its colour and marker (by its
+    place in ``conventions.OBSERVATIONS``), solid as a table, dashed with open markers under coarse coding."""
+    out = {}
+    for r in rows:
+        if r in ("naive", "passive"):
+            out[r] = dict(ls="--", color="0.5", marker="PX"[r == "passive"])
+            continue
+        observation, coding = learner_of(r)
+        k = OBSERVATIONS.index(observation)
+        out[r] = dict(color=f"C{k}", marker="os^vD"[k % 5],
+                      **(dict(ls="-") if coding == "table" else dict(ls="--", mfc="white")))
+    return out
+
+
 def _panels(kn, figsize):
     fig, axes = plt.subplots(1, kn.betas.size, figsize=figsize or (4.2 * kn.betas.size, 3.6), squeeze=False,
                              sharey=True)
@@ -30,13 +46,14 @@ def knowledge_gains_figure(kn, over: str = BASELINE, figsize=None):
     tau (log axis), one panel per beta, +- 1 paired stderr on the common test flows; dotted: 1/lambda."""
     fig, axes = _panels(kn, figsize)
     rows = [o for o in kn.observations if o != over]
+    styles = _styles(kn.observations)
     for ax, beta in zip(axes, kn.betas):
         ax.axhline(0.0, color="k", lw=1, label=over)
         for i, o in enumerate(rows):
             g = np.array([kn.gain(o, over, t, beta) for t in kn.taus])
             shift = 1 + 0.03 * (i - (len(rows) - 1) / 2)  # side by side on the log axis
-            ax.errorbar(kn.taus * shift, g[:, 0], g[:, 1], marker="os^vD"[i % 5], ms=4, capsize=2, color=f"C{i}",
-                        label=f"{o} ({kn.n_states[o]} states)")
+            ax.errorbar(kn.taus * shift, g[:, 0], g[:, 1], ms=4, capsize=2, label=f"{o} ({kn.n_states[o]} states)",
+                        **styles[o])
         _tau_axis(ax, kn.taus, kn.lyapunov_time)
         ax.set_title(rf"$\beta = {beta:g}$", fontsize=9)
     axes[0].set_ylabel(rf"$\langle R_{{tot}}\rangle - $ {over}")
@@ -52,6 +69,7 @@ def fraction_figure(kn, rows=None, figsize=None):
     per beta, for ``rows`` (default every observation model, naive and passive), +- 1 stderr (delta method)."""
     rows = list(kn.observations) + ["naive", "passive"] if rows is None else list(rows)
     fig, axes = _panels(kn, figsize)
+    styles = _styles(rows)
     lo, hi = -0.05, 0.05
     for ax, beta in zip(axes, kn.betas):
         ax.axhline(0.0, color="k", lw=1, label="best heuristic")
@@ -60,8 +78,7 @@ def fraction_figure(kn, rows=None, figsize=None):
             f = np.array([g.fraction[0] for g in gaps])
             s = np.array([g.stderr[0] for g in gaps])
             shift = 1 + 0.03 * (i - (len(rows) - 1) / 2)
-            style = dict(ls="--", color="0.5") if r in ("naive", "passive") else dict(color=f"C{i}")
-            ax.errorbar(kn.taus * shift, f, s, marker="os^vDPX"[i % 7], ms=4, capsize=2, label=r, **style)
+            ax.errorbar(kn.taus * shift, f, s, ms=4, capsize=2, label=r, **styles[r])
             lo, hi = min(lo, np.min(f - s)), max(hi, np.max(f + s))
         _tau_axis(ax, kn.taus, kn.lyapunov_time)
         ax.set_title(rf"$\beta = {beta:g}$", fontsize=9)
@@ -85,15 +102,16 @@ def settling_figure(settle: dict, betas, figsize=None):
     betas = list(betas)
     fig, axes = plt.subplots(1, len(betas), figsize=figsize or (4.2 * len(betas), 3.6), squeeze=False,
                              sharey=True)
+    styles = _styles(settle)
     for b, (ax, beta) in enumerate(zip(axes[0], betas)):
         ax.axhline(0.0, color="k", lw=1)
         for i, (o, r) in enumerate(settle.items()):
             x = r["checkpoints"]
-            ax.errorbar(x, r["minus_last"][:, b], r["minus_last_stderr"][:, b], marker="os^vD"[i % 5], ms=4,
-                        capsize=2, color=f"C{i}", label=f"{o} ({r['n_states']} states)")
+            ax.errorbar(x, r["minus_last"][:, b], r["minus_last_stderr"][:, b], ms=4, capsize=2,
+                        label=f"{o} ({r['n_states']} states)", **styles[o])
             if r["settled"][b] is not None:
                 ax.annotate("", (r["settled"][b], 0.0), (r["settled"][b], -0.04 - 0.01 * i),
-                            arrowprops=dict(arrowstyle="->", color=f"C{i}"))
+                            arrowprops=dict(arrowstyle="->", color=styles[o]["color"]))
         ax.set_xscale("log")
         marks = next(iter(settle.values()))["checkpoints"]
         ax.set_xticks(marks, [f"{m / 1000:g}k" for m in marks], fontsize=7)
