@@ -29,6 +29,10 @@ observation models, against the heuristics and the forecast, and across taus.  I
 
 :func:`settling` learns one run per observation model with checkpoints and validates every checkpoint's
 greedy table, the way chapter 6 judges when a table has settled.
+
+A row is a *learner*: an observation model learned as a table, or the same model learned with coarse coding
+(``conventions.CODING``; the set "coarse"), named by :func:`learner_label` ("vorticity, coarse");
+:meth:`Knowledge.coding_pays` applies the rule to coarse coding's gain over the table of its observation.
 """
 from __future__ import annotations
 
