@@ -50,7 +50,8 @@ from .validation import check_beta, check_choice, check_count, fail
 from .verdicts import NOT_RESOLVED, Z, verdict
 
 __all__ = ["BASELINE", "REFERENCE_ROWS", "Knowledge", "compare", "gains_table", "fractions_table", "pays_table",
-           "models_table", "claim_table", "coding_table", "settling", "settled_at", "learner_label", "learner_of"]
+           "models_table", "claim_table", "coding_table", "settling", "settled_at", "learner_label", "learner_of",
+           "load_learners"]
 
 #: The observation model every other is compared with: the paper's 16 states.
 BASELINE = "paper"
@@ -63,6 +64,15 @@ _CODED = ", coarse"
 def learner_label(observation: str, coding: str = CODING) -> str:
     """The row name of a learner: its observation model, with ", coarse" under coarse coding ("vorticity, coarse")."""
     return observation + (_CODED if check_coding(coding, observation) == "coarse" else "")
+
+
+def load_learners(folder) -> dict:
+    """{learner: {tau: Study}} of chapter 10: the tables of extension set "observations" and the coarse learners
+    of set "coarse" (:func:`learner_label`), as written by ``reproduce --extension`` into ``folder``."""
+    from .reproduce import load_extension
+
+    coarse = {learner_label(o, "coarse"): by_tau for o, by_tau in load_extension(folder, "coarse").items()}
+    return {**load_extension(folder, "observations"), **coarse}
 
 
 def learner_of(label: str) -> tuple:

@@ -204,7 +204,8 @@ class Learners(NamedTuple):
     (``conventions.CODING``, ``coarse`` = 1): Q is then the effective Q(s, a) = W0[b, p(s), a] + W1[b, s, a],
     kept up to date for every state after each update; coarse_visits (B, 16, 15) the counts n(p, a);
     parent (S,) p(s) (``states.paper_state``); children (16, S / 16) the states of each paper state.
-    With ``coarse`` = 0 the last five are unused (size-one placeholders).
+    With ``coarse`` = 0, parent is the identity (an update touches its own row) and W0, W1, coarse_visits,
+    children are size-one placeholders.
     """
 
     Q: np.ndarray
@@ -374,8 +375,8 @@ def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
             if j + 1 < J:
                 a_next, q_next = _argmax_row(Q, b, s_next)
                 target += q_next
-                # the update below changes row s (coarse coding: every row of s's paper state) only
-                if (lr.parent[s_next] != lr.parent[s]) if lr.coarse else (s_next != s):
+                # the update below changes the rows of s's tile only (parent: s itself for a table)
+                if lr.parent[s_next] != lr.parent[s]:
                     lr.greedy[b] = a_next
             if lr.coarse:
                 _coarse_update(lr, b, s, a, alpha, target)
@@ -480,13 +481,13 @@ def coding_arrays(coding: str, q0, observation: str = cv.OBSERVATION) -> tuple:
     """The :data:`CODING_FIELDS` of :class:`Learners` for B = len(q0) learners (``conventions.CODING``).
 
     "coarse": W0 (B, 16, 15) = Q0, W1 (B, S, 15) = 0, the counts n(p, a), p(s) and the states of each p;
-    "table": size-one placeholders and ``coarse`` = 0.
+    "table": parent the identity (each state its own tile), size-one placeholders and ``coarse`` = 0.
     """
     q0 = np.asarray(q0, dtype=float)
     B = q0.size
     if cv.check_coding(coding, observation) == "table":
         return (np.zeros((B, 1, 1)), np.zeros((B, 1, 1)), np.zeros((B, 1, 1), dtype=np.int64),
-                np.zeros(n_states(observation), dtype=np.int64), np.zeros((1, 1), dtype=np.int64), 0)
+                np.arange(n_states(observation), dtype=np.int64), np.zeros((1, 1), dtype=np.int64), 0)
     parent = paper_state(observation).astype(np.int64)
     children = np.stack([np.flatnonzero(parent == p) for p in range(N_STATES)]).astype(np.int64)
     return (np.repeat(q0[:, None, None], N_STATES, 1).repeat(N_ACTIONS, 2), np.zeros((B, parent.size, N_ACTIONS)),

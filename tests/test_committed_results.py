@@ -110,3 +110,12 @@ def test_every_extension_file_is_its_configuration_with_its_provenance(extension
 def test_a_slice_of_each_extension_recomputes_bit_for_bit(extensions, name, variant, tau):
     st = extensions[name][variant][tau]
     _recomputes(verify_slice(st, runs=(1,), betas=(0,)))
+
+
+def test_chapter_10_learners_are_the_two_sets(extensions):
+    from lagpair.knowledge import load_learners
+
+    learners = load_learners(DATA)
+    assert list(learners) == [*extensions["observations"], *(f"{o}, coarse" for o in extensions["coarse"])]
+    assert all(st.config.coding == "coarse" for o, by_tau in learners.items() if o.endswith(", coarse")
+               for st in by_tau.values())

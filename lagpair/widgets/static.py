@@ -270,9 +270,10 @@ def static_learning_explorer(studies, beta: float = 0.3) -> StaticExplorer:
     data_sets = []
     for label, group in sets.items():
         obs = observation(group)
+        cells = table_cells(obs)
         data_sets.append({
-            "label": label, "observation": obs, "taus": list(group), "cells": _r(table_cells(obs)),
-            "states": [observation_label(obs, s) for s in range(len(table_cells(obs)))],
+            "label": label, "observation": obs, "taus": list(group), "cells": _r(cells),
+            "states": [observation_label(obs, s) for s in range(len(cells))],
             "frames": [_learning_frame(tau, s, f"{label}: " if multi else "") for tau, s in group.items()]})
     first = data_sets[0]["frames"][0]
     b0 = int(np.argmin(np.abs(np.array([f["beta"] for f in first["betas"]]) - beta)))
