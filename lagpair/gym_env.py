@@ -502,4 +502,6 @@ MO_ENV_ID = "lagpair/MOPair-v0"
 if ENV_ID not in gym.registry:
     gym.register(id=ENV_ID, entry_point="lagpair.gym_env:PairEnv")
 if MO_ENV_ID not in gym.registry:
-    gym.register(id=MO_ENV_ID, entry_point="lagpair.gym_env:MOPairEnv")
+    # without Gymnasium's passive checker, whose single-objective rules warn at every vector reward: the
+    # convention of mo_gymnasium.make (disable_env_checker=True), so gymnasium.make agrees with it
+    gym.register(id=MO_ENV_ID, entry_point="lagpair.gym_env:MOPairEnv", disable_env_checker=True)

@@ -268,6 +268,18 @@ def test_registered_for_mo_gymnasium_and_gymnasium():
     scalar.close()
 
 
+def test_gymnasium_make_of_the_mo_id_does_not_apply_single_objective_checks():
+    # registered with disable_env_checker=True, as mo_gymnasium.make makes it: a vector reward is not a
+    # float, and Gymnasium's passive checker would say so at every step
+    assert gym.spec(MO_ENV_ID).disable_env_checker and not gym.spec(ENV_ID).disable_env_checker
+    env = gym.make(MO_ENV_ID, tau=0.5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env.reset(options={"flow": 0})
+        _, r, _, _, _ = env.step(1)
+    assert r.shape == (2,)
+
+
 def test_the_environments_work_without_mo_gymnasium():
     import subprocess
     import sys
@@ -366,7 +378,6 @@ def _parse_render(text):
 
 def test_render_modes_declared_and_accepted_by_make():
     assert RENDER_MODES == ("ansi",)
-    warnings.filterwarnings("ignore", message=".*The reward returned by `step..` must be a float")  # MO env
     for env_id, kwargs in ((MO_ENV_ID, {}), (ENV_ID, {"beta": 0.3})):
         for mode in ("ansi", None):
             env = gym.make(env_id, render_mode=mode, **kwargs)
@@ -513,10 +524,8 @@ def test_mo_sync_vector_env_reproduces_the_single_env():
     assert not np.array_equal(singles[0][0], singles[1][0])  # two seeds, two flows
     envs.close()
     # seeded resets (sub-env i: seed 11 + i), with mo_gymnasium.make inside the vector env, at another tau
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the env checker's word on vector rewards
-        envs = MOSyncVectorEnv([lambda: mo_gym.make(MO_ENV_ID, tau=0.5) for _ in range(2)])
-        rewards, observations, _ = _vector_episode(envs, tables, seed=11)
+    envs = MOSyncVectorEnv([lambda: mo_gym.make(MO_ENV_ID, tau=0.5) for _ in range(2)])
+    rewards, observations, _ = _vector_episode(envs, tables, seed=11)
     assert rewards.shape == (11, 2, 2)
     for i in range(2):
         single, single_obs = _single_rewards(MOPairEnv(tau=0.5), tables[i], seed=11 + i)
