@@ -118,20 +118,13 @@ def shared_episodes(model, G, Phi, Psi, theta, policies, out_lambda, out_E, out_
     c0 = np.cos(theta)
     s0 = np.sin(theta)
     first = first_observation(model, G, c0, s0)
-    if P == 1:
-        alone[0], ax[0], ay[0], astate[0], ascale[0] = 0, c0, s0, first, 0
-        table[0] = policies[0]
-        for e in range(3):
-            acounts[e, 0] = 0
-        n_alone = 1
-        n_groups = 0
-    else:
-        R[0, 0, 0], R[0, 1, 0], state[0, 0], scale[0, 0] = c0, s0, first, 0
-        for e in range(3):
-            counts[0, e, 0] = 0
-        first_m[0, 0] = 0
-        end_m[0, 0] = P
-        n_groups = 1
+    # one group of every policy (a lone policy leaves it at the first decision)
+    R[0, 0, 0], R[0, 1, 0], state[0, 0], scale[0, 0] = c0, s0, first, 0
+    for e in range(3):
+        counts[0, e, 0] = 0
+    first_m[0, 0] = 0
+    end_m[0, 0] = P
+    n_groups = 1
     for j in range(J):
         n_j = model.steps[j]
         for q in range(n_alone):
