@@ -62,6 +62,8 @@ def check_policies(policies, name: str = "policies", n_states: int = N_STATES) -
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[0] < 1:
         fail(name, f"must have shape (P, {n_states}) with P >= 1", f"shape {np.shape(policies)}")
+    if arr.shape[1] == n_states and np.issubdtype(arr.dtype, np.integer) and arr.min() >= 0 and arr.max() < N_ACTIONS:
+        return arr.astype(np.int64)  # every row passes: what the loop below would return, without its P calls
     return np.stack([check_policy(p, f"{name}[{i}]", n_states) for i, p in enumerate(arr)])
 
 

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .sumprod import cross_products
 from .validation import check_int
 
 __all__ = [
@@ -174,9 +175,9 @@ class CrossMoments:
         if dx.ndim != 3 or dy.ndim != 3 or dx.shape[1:] != dy.shape[1:]:
             raise ValueError(f"x and y must have shapes (X, d, n) and (Y, d, n), got {dx.shape}, {dy.shape}")
         V = dx.shape[-1]
-        # einsum's own loops, not BLAS: a BLAS product's rounding depends on its thread count, which differs in
-        # worker processes (joblib caps it), and the numbers must not depend on n_jobs
-        C = np.einsum("pav,qbv->pqab", dx, dy)
+        # einsum's order of additions, not BLAS: a BLAS product's rounding depends on its thread count, which
+        # differs in worker processes (joblib caps it), and the numbers must not depend on n_jobs
+        C = cross_products(dx, dy)
         return cls(CoMoments(V, mx, np.einsum("pav,pbv->pab", dx, dx)),
                    CoMoments(V, my, np.einsum("qav,qbv->qab", dy, dy)), np.ascontiguousarray(C))
 
