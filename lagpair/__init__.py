@@ -24,6 +24,7 @@ evaluation  many policies on the same flows: rewards, standard errors, paired di
 diagnostics per-decision traces of episodes and the visitation of the 16 states
 sensitivity how much the results hinge on the open choices (c, last interval, delta0, the model)
 stats       mean and stderr, paired differences, streaming co-moments, line fits, jackknife
+sumprod     the cross co-moments' sums of products, by a tiled kernel in np.einsum's order of additions
 pareto      dominance, non-dominated fronts, hypervolume
 heuristics  the 81 heuristics at one or several decision times
 theory      the tau -> 0 analysis of Sec. 4.2
