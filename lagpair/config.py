@@ -303,8 +303,8 @@ class ReproduceOptions:
     """``lagpair reproduce``: the arguments of :func:`lagpair.reproduce.reproduce` (with :class:`TaskOptions`)."""
 
     scale: str = _option("book", "book (about a minute on two cores) or paper (the paper's protocol at every tau: "
-                                 "18 to 27 minutes on two cores, measured where lagpair bench gives 49 and 92 us "
-                                 "per learning episode)", choices=tuple(SCALE_CHANGES))
+                                 "18 to 23 minutes on two cores, measured where lagpair bench gives 49 and 88 to "
+                                 "111 us per learning episode)", choices=tuple(SCALE_CHANGES))
     out: str | None = _option(None, "folder of the files", type=str, shown="book/data/SCALE")
     jobs: int = _option(-1, "local processes (-1: all cores)")
     extension: str | None = _option(None, "instead of the tau grid, one set of studies beyond it "
