@@ -179,7 +179,7 @@ class CrossMoments:
         # differs in worker processes (joblib caps it), and the numbers must not depend on n_jobs
         C = cross_products(dx, dy)
         return cls(CoMoments(V, mx, np.einsum("pav,pbv->pab", dx, dx)),
-                   CoMoments(V, my, np.einsum("qav,qbv->qab", dy, dy)), np.ascontiguousarray(C))
+                   CoMoments(V, my, np.einsum("qav,qbv->qab", dy, dy)), C)
 
     def combine(self, other: "CrossMoments") -> "CrossMoments":
         """The moments of the union of two disjoint sets of draws (Chan et al.'s update, cross term included)."""

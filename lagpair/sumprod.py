@@ -4,7 +4,7 @@ C[p, q, a, b] = sum over draws v of dx[p, a, v] dy[q, b, v], the centred
 co-moments of every policy with every heuristic (P x 81 x 2 x 2 per
 validation chunk), is a matrix product.  ``np.einsum("pav,qbv->pqab")``
 computes it one output at a time with a single dependent chain of additions,
-which is the fifth of a validation task's time; a BLAS product would be
+which took a fifth of a paper validation task's time; a BLAS product would be
 faster still but rounds differently with its thread count (and the numbers
 must not depend on where a task runs).  This kernel gives einsum's bits, the
 order of every addition kept, several outputs at once:
