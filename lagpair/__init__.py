@@ -11,6 +11,7 @@ mathfn      sine, cosine and logarithm as short polynomials (vectorizable, the s
 flow        the random Ornstein-Uhlenbeck Fourier-mode flow (Eqs. streamfunction, Amplitudes)
 integrators the time steppers (Euler, Heun, RK4 tableaux) of the tangent map and of two tracers
 sampling    seeded generators per block of flow realizations (common random numbers), the block loop
+pcg64       NumPy's PCG64 and its ziggurat normals with the generator's step inlined in the kernels (the same bits)
 lyapunov    Lyapunov exponents: tangent dynamics, tracer pairs, finite-time exponents
 actions     the 5 single-agent actions and the 15 joint actions (Fig. 1)
 states      the 16 states from sigma_par, sigma_perp (Eqs. long_vel, perp_vel)

@@ -17,6 +17,7 @@ import numpy as np
 
 from ._jit import jit, jit_inline
 from .flow import ou_series_into
+from .pcg64 import fill_normals
 from .validation import check_choice, check_int, check_seed
 
 BLOCK = 256
@@ -104,10 +105,9 @@ def draw_normals(rng, L, out):
 
     Returns (x0, y0, theta) and fills ``out`` (n+1, 4, 2) with the standard normals
     that :func:`draw_realization` turns into the OU amplitudes
-    (``flow.ou_from_normals`` does it, for several realizations at once).
+    (``flow.ou_from_normals`` does it, for several realizations at once).  The normals are those of
+    ``rng.standard_normal()``, drawn by :func:`lagpair.pcg64.fill_normals` (the generator's step inlined).
     """
     x0, y0, theta = draw_start(rng, L)
-    flat = out.reshape(-1)
-    for i in range(flat.shape[0]):
-        flat[i] = rng.standard_normal()
+    fill_normals(rng, out.reshape(-1))
     return x0, y0, theta
