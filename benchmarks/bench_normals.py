@@ -6,9 +6,10 @@ A realization of the paper's flow takes 4,408 standard normals (551 steps of 4 c
 ``sampling.draw_normals``).  Prints the time per normal of numba's ``rng.standard_normal()`` in a loop
 (what the kernels called before :mod:`lagpair.pcg64`), of :func:`lagpair.pcg64.fill_normals` and of
 NumPy's ``Generator.standard_normal(out=)``, run in alternation on one generator (best of ``--repeat``),
-whether the three give the same bits, and, against a learning episode of the whole tau grid timed in the
-same run (``learning.learn_taus``, 12 betas x 8 taus on one flow pass), the share of it the inlined
-normals save.
+whether the three give the same bits, and, against learning episodes timed in the same run (12 betas on
+one flow pass, ``learning.learn_taus``: the whole tau grid, as a learning task of ``reproduce --scale
+paper``, and tau = 0.3 alone, as ``lagpair bench``'s ``learning_episode_us``), the share of each that the
+inlined normals save.
 
 Not a test: timings depend on the machine and its load.
 """
@@ -61,9 +62,9 @@ def per_normal_ns(repeat: int, realizations: int = 2000) -> tuple[dict, bool]:
     return best, same
 
 
-def grid_episode_us(episodes: int) -> float:
-    """Time of one learning episode of the whole paper tau grid (every tau and beta of a run, one flow pass)."""
-    configs = [StudyConfig.paper(tau=tau) for tau in TAU_GRID]
+def episode_us(episodes: int, taus=TAU_GRID) -> float:
+    """Time of one learning episode of every beta at each of ``taus`` (one flow pass), paper parameters."""
+    configs = [StudyConfig.paper(tau=tau) for tau in taus]
     params = [c.params() for c in configs]
     betas = np.asarray(configs[0].betas)
     learn_taus(betas, params, episodes=32)  # compile, or load numba's cache, untimed
@@ -78,12 +79,14 @@ def main(argv=None):
     ap.add_argument("--episodes", type=int, default=2048, help="learning episodes of the grid to time")
     args = ap.parse_args(argv)
     best, same = per_normal_ns(args.repeat)
-    episode = grid_episode_us(args.episodes)
     saved = (best["numba"] - best["pcg64"]) * PER_REALIZATION / 1e3
     print(f"ns per normal: numba {best['numba']:.2f}   lagpair.pcg64 {best['pcg64']:.2f}   "
           f"numpy {best['numpy']:.2f}   speedup over numba {best['numba'] / best['pcg64']:.2f}   same bits: {same}")
-    print(f"per realization ({PER_REALIZATION} normals): {saved:.1f} us saved; a learning episode of the grid "
-          f"takes {episode:.1f} us now, so the normals saved {saved / (episode + saved):.0%} of it")
+    print(f"per realization ({PER_REALIZATION} normals): {saved:.1f} us saved")
+    for name, taus in (("the whole tau grid", TAU_GRID), ("tau = 0.3 (lagpair bench)", (0.3,))):
+        episode = episode_us(args.episodes, taus)
+        print(f"  a learning episode of {name} takes {episode:.1f} us now: the normals saved "
+              f"{saved / (episode + saved):.0%} of it")
     if not same:
         raise SystemExit("lagpair: error: the inlined normals' bits differ from NumPy's")
 

@@ -3,8 +3,9 @@ r"""NumPy's PCG64 generator and its standard normals inside the kernels: the sam
 A flow realization takes 4,408 standard normals (the OU amplitudes of 551 steps, Eq. Amplitudes), drawn from
 the block's ``numpy.random.Generator`` (:mod:`lagpair.sampling`).  numba's ``rng.standard_normal()`` is
 NumPy's ziggurat written in numba, but it reaches the 64-bit generator through a function pointer, one
-opaque call per draw; a learning pass spends about a quarter of its time there.  :func:`fill_normals`
-runs the same algorithm with the generator's step inlined:
+opaque call per draw: a fifth of a learning episode of the whole tau grid went there, and more than half of one
+at a single tau (``benchmarks/bench_normals.py``).  :func:`fill_normals` runs the same algorithm with the
+generator's step inlined:
 
 - PCG64 (O'Neill 2014, NumPy's ``PCG64``, the XSL-RR output of a 128-bit LCG): the state s and increment
   c are read from the Generator's own memory, s <- s M + c (mod 2^128) with
