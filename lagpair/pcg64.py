@@ -16,14 +16,16 @@ generator's step inlined:
   the wedge and the tail draw further uniforms (next_double: the top 53 bits times 2^-53).
 
 The sign is applied as a product with +-1.0 (exact, -0.0 included) rather than a branch, which the
-data would mispredict half of the time.  A Generator over another bit generator (or a NumPy whose PCG64
-state is laid out otherwise, checked once at import: :data:`INLINE`) takes numba's own path, with the same
-bits.  ``tests/test_pcg64.py`` checks the bits against ``Generator.standard_normal`` on millions of draws
-(the wedge and the tail included), the generator's state after a fill, and the fallback.
+data would mispredict half of the time.  A Generator over another bit generator takes numba's own path,
+with the same bits; so does every Generator where NumPy lays PCG64's state out otherwise (checked once at
+import: :data:`INLINE`) or where the environment variable ``LAGPAIR_PCG64_INLINE`` is 0.
+``tests/test_pcg64.py`` checks the bits against ``Generator.standard_normal`` on millions of draws (the
+wedge and the tail included), the generator's state after a fill, and both fallbacks.
 """
 from __future__ import annotations
 
 import ctypes
+import os
 
 import llvmlite.binding as llvm
 import numpy as np
@@ -35,7 +37,7 @@ from numba.np.random._constants import fi_double, ki_double, wi_double, ziggurat
 
 from ._jit import jit, jit_inline
 
-__all__ = ["INLINE", "MULTIPLIER", "fill_normals", "state_words"]
+__all__ = ["ENV", "INLINE", "MULTIPLIER", "fill_normals", "state_words"]
 
 #: The multiplier M of PCG64's 128-bit LCG (NumPy's ``PCG64_DEFAULT_MULTIPLIER``).
 MULTIPLIER = (2549297995355413924 << 64) + 4865540595714422341
@@ -64,11 +66,16 @@ def _layout_is_known() -> bool:
     return _memory_words(bg) == state_words(bg)
 
 
+#: Environment variable that, set to 0, sends every Generator through numba's own path (the same bits).
+ENV = "LAGPAIR_PCG64_INLINE"
 #: Whether the kernels draw PCG64 numbers inline (else through numba's generic path; the same bits).
-INLINE = _layout_is_known()
+INLINE = _layout_is_known() and os.environ.get(ENV, "1") != "0"
+#: A byte whose address no bit generator's next_uint64 has.
+_NO_FUNCTION = ctypes.c_char()
 # The kernels tell a PCG64 Generator by its next_uint64 function, a symbol that compiled code (cached
-# code included) resolves in the running process; 0 (no Generator has it) when the layout is unknown.
-llvm.add_symbol(_SYMBOL, ctypes.cast(np.random.PCG64().ctypes.next_uint64, ctypes.c_void_p).value if INLINE else 0)
+# code included) resolves in the running process; without INLINE the symbol is a byte that is no function.
+llvm.add_symbol(_SYMBOL, ctypes.cast(np.random.PCG64().ctypes.next_uint64, ctypes.c_void_p).value if INLINE
+                else ctypes.addressof(_NO_FUNCTION))
 
 
 @intrinsic

@@ -7,7 +7,11 @@ number, so millions of draws are compared and the tail is checked to have been t
 """
 from __future__ import annotations
 
+import hashlib
+import os
 import platform
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -16,6 +20,8 @@ from hypothesis import strategies as st
 from numba.np.random._constants import ziggurat_nor_r
 
 from lagpair import pcg64
+from lagpair.learning import learn
+from lagpair.params import ControlParams
 from lagpair.pcg64 import fill_normals, state_words
 from lagpair.sampling import block_generator, draw_normals, draw_start
 
@@ -97,3 +103,28 @@ def test_state_words_split_the_128_bit_state():
     st_ = bg.state["state"]
     assert (hi << 64) | lo == st_["state"] and (c_hi << 64) | c_lo == st_["inc"]
     assert c_lo & 1  # an LCG increment is odd
+
+
+_WITHOUT_INLINE = """
+import hashlib, sys
+import numpy as np
+from lagpair import pcg64
+from lagpair.learning import learn
+from lagpair.params import ControlParams
+assert not pcg64.INLINE
+out = np.empty(100_000)
+pcg64.fill_normals(np.random.default_rng(8), out)
+assert out.tobytes() == np.random.default_rng(8).standard_normal(out.size).tobytes()
+run = learn([0.0, 0.5], ControlParams(tau=0.3), episodes=40, seed=2)
+print(hashlib.sha256(run.Q.tobytes() + run.R_lambda.tobytes()).hexdigest())
+"""
+
+
+def test_without_the_inline_path_every_kernel_gives_the_same_bits():
+    """LAGPAIR_PCG64_INLINE=0 (as where NumPy lays PCG64 out otherwise): numba's path, the same learning run."""
+    env = dict(os.environ, **{pcg64.ENV: "0"})
+    done = subprocess.run([sys.executable, "-c", _WITHOUT_INLINE], env=env, capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    run = learn([0.0, 0.5], ControlParams(tau=0.3), episodes=40, seed=2)
+    assert done.stdout.split()[-1] == hashlib.sha256(run.Q.tobytes() + run.R_lambda.tobytes()).hexdigest()
