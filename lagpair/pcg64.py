@@ -41,8 +41,6 @@ __all__ = ["ENV", "INLINE", "MULTIPLIER", "fill_normals", "state_words"]
 
 #: The multiplier M of PCG64's 128-bit LCG (NumPy's ``PCG64_DEFAULT_MULTIPLIER``).
 MULTIPLIER = (2549297995355413924 << 64) + 4865540595714422341
-_M_HI = np.uint64(MULTIPLIER >> 64)
-_M_LO = np.uint64(MULTIPLIER & 0xFFFFFFFFFFFFFFFF)
 _TO_UNIT = 1.0 / 9007199254740992.0  # 2^-53
 _SYMBOL = "lagpair_pcg64_next_uint64"
 
@@ -60,27 +58,28 @@ def _memory_words(bit_generator) -> tuple:
     return tuple(ctypes.cast(holder[0], ctypes.POINTER(ctypes.c_uint64))[:4])
 
 
-def _layout_is_known() -> bool:
+def _layout_is_known(bit_generator) -> bool:
     """Whether this NumPy keeps a PCG64 state as (s_lo, s_hi, c_lo, c_hi) in memory (128-bit integers)."""
-    bg = np.random.PCG64(12345)
-    return _memory_words(bg) == state_words(bg)
+    return _memory_words(bit_generator) == state_words(bit_generator)
 
 
 #: Environment variable that, set to 0, sends every Generator through numba's own path (the same bits).
 ENV = "LAGPAIR_PCG64_INLINE"
 #: Whether the kernels draw PCG64 numbers inline (else through numba's generic path; the same bits).
-INLINE = _layout_is_known() and os.environ.get(ENV, "1") != "0"
+_PROBE = np.random.PCG64(12345)
+INLINE = _layout_is_known(_PROBE) and os.environ.get(ENV, "1") != "0"
 #: A byte whose address no bit generator's next_uint64 has.
 _NO_FUNCTION = ctypes.c_char()
 # The kernels tell a PCG64 Generator by its next_uint64 function, a symbol that compiled code (cached
 # code included) resolves in the running process; without INLINE the symbol is a byte that is no function.
-llvm.add_symbol(_SYMBOL, ctypes.cast(np.random.PCG64().ctypes.next_uint64, ctypes.c_void_p).value if INLINE
+llvm.add_symbol(_SYMBOL, ctypes.cast(_PROBE.ctypes.next_uint64, ctypes.c_void_p).value if INLINE
                 else ctypes.addressof(_NO_FUNCTION))
 
 
 @intrinsic
 def _pcg_state_address(typingctx, rng):
-    """The address of a Generator's PCG64 state (s, c), or 0 if its bit generator is not NumPy's PCG64."""
+    """The address of a Generator's PCG64 state (s, c), or 0 if its bit generator is not NumPy's PCG64
+    (always 0 without :data:`INLINE`)."""
     sig = types.uintp(rng)
 
     def codegen(context, builder, signature, args):
