@@ -9,6 +9,15 @@ one loop body and can vectorize it.  No kernel uses fastmath: the kernels are
 tested bit for bit against plain references and must give the same bits in
 SIMD and scalar code.
 
+``error_model="numpy"``: a floating-point division is IEEE's (x / 0 is inf or
+nan), not Python's test of every divisor before dividing (the default
+"python", which raises ZeroDivisionError).  The quotients are the same bits;
+what goes is a compare and a branch per division, which kept LLVM from
+vectorizing loops that divide (``mathfn.log_array``'s, for one) and cost a
+learning task and a validation task 4 to 5% of their time (``benchmarks/bench_error_model.py``).  No divisor of
+a kernel can be zero for validated input: the parameters are checked, with a
+one-line error, before any kernel runs.
+
 Note that numba's cache does not notice the edit of an inlined helper in
 another module: after such an edit remove the ``*.nbi``/``*.nbc`` files.
 """
@@ -21,6 +30,6 @@ import numba
 __all__ = ["jit", "jit_inline"]
 
 #: The decorator of a kernel: ``numba.njit`` with the package's options.
-jit = functools.partial(numba.njit, cache=True)
+jit = functools.partial(numba.njit, cache=True, error_model="numpy")
 #: The decorator of a helper inlined into every kernel that calls it.
-jit_inline = functools.partial(numba.njit, cache=True, inline="always")
+jit_inline = functools.partial(numba.njit, cache=True, inline="always", error_model="numpy")

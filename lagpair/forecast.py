@@ -54,7 +54,7 @@ from .evaluation import Evaluation, policy_episodes
 from .linear import LANES, advance, allocate_maps, allocate_realizations, log_length, pass_maps, pass_unit, rescale
 from .params import ControlParams, check_params
 from .policies import all_heuristics, check_policies
-from .rewards import energy_reward, separation_reward, swim_time, total_reward
+from .rewards import energy_reward, separation_reward, total_reward
 from .sampling import BLOCK, STREAMS, for_each_block
 from .stats import mean_stderr
 from .validation import MIN_FLOWS, check_beta, check_choice, check_count, check_int, check_memory, check_seed, fail
@@ -85,7 +85,6 @@ def forecast_episode(model, Phi, Psi, theta, betas, out_lambda, out_E, out_count
     c0 = np.cos(theta)
     s0 = np.sin(theta)
     start = 0.5 * np.log(c0 * c0 + s0 * s0)
-    r_E_of = np.empty(N_ACTIONS)
     for b in range(B):
         beta = betas[b]
         rx = c0
@@ -94,8 +93,7 @@ def forecast_episode(model, Phi, Psi, theta, betas, out_lambda, out_E, out_count
         counts = np.zeros(3, dtype=np.int64)
         for j in range(model.steps.shape[0]):
             n_j = model.steps[j]
-            for a in range(N_ACTIONS):
-                r_E_of[a] = energy_reward(swim_time(n_j, model.swimmers[a], model.dt), model.lam_norm, T_max)
+            r_E_of = model.energy[j]
             r2 = rx * rx + ry * ry
             best = -np.inf
             best_a = 0

@@ -335,9 +335,7 @@ class MOPairEnv(gym.Env):
         f = self._flow
         s, rx, ry, growth = decision(m, f.G[0], f.Phi[0], f.Psi[0], j, self._rx, self._ry, a)
         self._rx, self._ry, _ = rescale(rx, ry)
-        reward = np.array([separation_reward(growth, m.T_max),
-                           energy_reward(swim_time(m.steps[j], m.swimmers[a], m.dt), m.lam_norm, m.T_max)],
-                          dtype=np.float64)
+        reward = np.array([separation_reward(growth, m.T_max), m.energy[j, a]], dtype=np.float64)
         self._j += 1
         self._state = int(s)
         self._last = (a, reward.copy())

@@ -77,7 +77,7 @@ from .linear import (LANES, advance, allocate_maps, allocate_realizations, first
 from .mathfn import log, log_array
 from .params import ControlParams, check_params
 from .policies import check_policy
-from .rewards import energy_reward, separation_reward, swim_time, total_reward
+from .rewards import separation_reward, total_reward
 from .sampling import BLOCK, block_generator, blocks
 from .states import N_LEVELS, N_STATES, n_states, observation_of, paper_state
 from .validation import (MAX_Q0, SCHEDULE_EXPONENT_RANGE, check_beta, check_choice, check_count,
@@ -364,7 +364,7 @@ def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
             s_next = observe_model(model, G, j + 1, moved[b, 0], moved[b, 1], a, lr.R[b, 0], lr.R[b, 1])
             rx, ry, _ = rescale(moved[b, 0], moved[b, 1])
             r_lambda = separation_reward(0.5 * growth[b], model.T_max)
-            r_E = energy_reward(swim_time(model.steps[j], model.swimmers[a], model.dt), model.lam_norm, model.T_max)
+            r_E = model.energy[j, a]
             lr.totals[b, 0] += r_lambda
             lr.totals[b, 1] += r_E
             alpha = lr.alpha_table[lr.visits[b, s, a]]

@@ -15,7 +15,7 @@ import numpy as np
 from ._jit import jit
 from .flow import velocity, velocity_gradient_reference
 from .integrators import MAX_STAGES, mid_amplitudes, pair_step
-from .rewards import energy_reward, separation_reward, swim_time
+from .rewards import separation_reward
 from .states import state_index, state_of_sigmas
 
 __all__ = ["pair_episode", "pair_episode_reference"]
@@ -59,7 +59,7 @@ def pair_episode(model, amps, x0, y0, theta, policy):
             n += 1
         d_new = np.sqrt(rx * rx + ry * ry)
         R_lambda += separation_reward(np.log(d_new / d), model.T_max)
-        R_E += energy_reward(swim_time(model.steps[j], model.swimmers[a], dt), model.lam_norm, model.T_max)
+        R_E += model.energy[j, a]
     return R_lambda, R_E, np.sqrt(rx * rx + ry * ry)
 
 

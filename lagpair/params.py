@@ -18,6 +18,7 @@ from .actions import AGENT_DIRECTIONS, RELATIVE, SWIMMERS
 from .flow import FlowParams, check_flow_params
 from .integrators import SCHEMES, scheme_index
 from .linear import map_unit
+from .rewards import interval_energy
 from .validation import MAX_RATE_DT, check_choice, check_delta0, check_nonnegative, check_scale, fail
 
 __all__ = ["ControlParams", "Model", "check_params"]
@@ -40,7 +41,8 @@ class Model(NamedTuple):
     ``scheme``, the code of ``integrator`` (``integrators.scheme_index``).  Every array is read-only.  Maps:
     ``unit``, the steps of the units the interval maps are composed from (``linear.map_unit``).  Observation:
     ``observation``, the code of the observation model (``conventions.observation_code``; 0 the paper's 16
-    states), ``n_states`` its number of states (``conventions.N_OBSERVATION_STATES``).
+    states), ``n_states`` its number of states (``conventions.N_OBSERVATION_STATES``).  Rewards: ``energy``
+    (J, 15), the r_E of Eq. (rE) of each interval and action (``rewards.interval_energy``).
     """
 
     kappa: float
@@ -63,6 +65,7 @@ class Model(NamedTuple):
     unit: int
     observation: int
     n_states: int
+    energy: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -136,7 +139,8 @@ class ControlParams:
                      directions=AGENT_DIRECTIONS, swimmers=SWIMMERS, f=self.f, c=self.c, lam_norm=self.lam_norm,
                      delta0=self.delta0, scheme=scheme_index(self.integrator),
                      unit=map_unit(self.steps), observation=cv.observation_code(self.observation),
-                     n_states=self.n_states)
+                     n_states=self.n_states,
+                     energy=_read_only(interval_energy(self.steps, SWIMMERS, fp.dt, self.lam_norm, self.T_max)))
 
     def model(self) -> Model:
         """The kernel bundle of these parameters (built once per ControlParams)."""

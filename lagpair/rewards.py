@@ -8,16 +8,19 @@ r"""The rewards of the control problem (paper Sec. 2.2), each written once.
 * Eq. (rE): :math:`r_E(t_{j+1}) = -\lambda\,\tau_j N_a/T_{max}`, with lambda the fixed
   normalization ``lam_norm``: :func:`energy_reward` of the swimmer time
   :math:`\tau_j N_a` (N_a agents swimming for tau_j), :func:`swim_time` of the
-  interval's steps.  Summed over an episode it is the same function of the total
+  interval's steps; :func:`interval_energy` tabulates it for every interval and action of an
+  episode (``params.Model.energy``).  Summed over an episode it is the same function of the total
   swimmer time, T_1 + 2 T_2 (Sec. 4.2).
 * Eq. (rtot), (totreward): :math:`r_{tot} = r_\lambda + \beta r_E`, and likewise for
   the cumulative rewards, :func:`total_reward` (NumPy arrays or numba scalars).
 """
 from __future__ import annotations
 
+import numpy as np
+
 from ._jit import jit, jit_inline
 
-__all__ = ["separation_reward", "swim_time", "energy_reward", "total_reward"]
+__all__ = ["separation_reward", "swim_time", "energy_reward", "interval_energy", "total_reward"]
 
 
 @jit_inline
@@ -39,6 +42,17 @@ def swim_time(n_steps, swimmers, dt):
 def energy_reward(swimmer_time, lam_norm, T_max):
     """r_E = -lam_norm tau_j N_a / T_max, Eq. (rE), of the swimmer time tau_j N_a (NumPy arrays too)."""
     return -lam_norm * swimmer_time / T_max
+
+
+@jit
+def interval_energy(steps, swimmers, dt, lam_norm, T_max):
+    """r_E of Eq. (rE) for decision interval j and action a, (J, A): ``energy_reward(swim_time(steps[j],
+    swimmers[a], dt))``, the same bits as computed at the decision (a kernel reads the table instead)."""
+    out = np.empty((steps.shape[0], swimmers.shape[0]))
+    for j in range(steps.shape[0]):
+        for a in range(swimmers.shape[0]):
+            out[j, a] = energy_reward(swim_time(steps[j], swimmers[a], dt), lam_norm, T_max)
+    return out
 
 
 @jit

@@ -303,6 +303,20 @@ def test_eq_rE():
     assert sorted(set(SWIMMERS.tolist())) == [0, 1, 2] and SWIMMERS[0] == 0 and SWIMMERS[2] == 2
 
 
+@pytest.mark.parametrize("tau, last, lengths", [(0.3, "truncate", 2), (0.05, "truncate", 1), (0.7, "truncate", 2),
+                                                (0.7, "drop", 1), (2.0, "truncate", 2)])
+def test_eq_rE_table(tau, last, lengths):
+    # the model's table of r_E (interval j, action a), which the kernels read, is the decision's own r_E bit for
+    # bit, a truncated last interval included
+    p = ControlParams(tau=tau, last=last, lam_norm=1.3)
+    m = p.model()
+    assert m.energy.shape == (p.n_decisions, N_ACTIONS) and not m.energy.flags.writeable
+    want = [[energy_reward(swim_time(int(n), int(SWIMMERS[a]), m.dt), m.lam_norm, m.T_max) for a in range(N_ACTIONS)]
+            for n in p.steps]
+    assert m.energy.tobytes() == np.array(want).tobytes()
+    assert len(set(p.steps.tolist())) == lengths  # the truncated last interval is in the table where there is one
+
+
 def test_eq_rtot_totreward():
     # R_tot = R_lambda + beta R_E (Eq. totreward) on evaluated policies, where the paper fixes R_E: passive
     # never swims (R_E = 0: R_tot is R_lambda at every beta, bit for bit), naive swims with both agents all the
