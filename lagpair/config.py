@@ -303,7 +303,7 @@ class ReproduceOptions:
     """``lagpair reproduce``: the arguments of :func:`lagpair.reproduce.reproduce` (with :class:`TaskOptions`)."""
 
     scale: str = _option("book", "book (about a minute on two cores) or paper (the paper's protocol at every tau: "
-                                 "18 to 26 minutes on two cores, measured where lagpair bench gives 49 and 64 to "
+                                 "17.5 to 26.6 minutes on two cores, measured where lagpair bench gives 44 to "
                                  "111 us per learning episode)", choices=tuple(SCALE_CHANGES))
     out: str | None = _option(None, "folder of the files", type=str, shown="book/data/SCALE")
     jobs: int = _option(-1, "local processes (-1: all cores)")
