@@ -14,9 +14,10 @@ nan), not Python's test of every divisor before dividing (the default
 "python", which raises ZeroDivisionError).  The quotients are the same bits;
 what goes is a compare and a branch per division, which kept LLVM from
 vectorizing loops that divide (``mathfn.log_array``'s, for one) and cost a
-learning task and a validation task 4 to 5% of their time (``benchmarks/bench_error_model.py``).  No divisor of
-a kernel can be zero for validated input: the parameters are checked, with a
-one-line error, before any kernel runs.
+learning task and a validation task 4 to 5% of their time
+(``benchmarks/bench_error_model.py``).  No divisor of a kernel can be zero for
+validated input: the parameters are checked, with a one-line error, before any
+kernel runs.
 
 Note that numba's cache does not notice the edit of an inlined helper in
 another module: after such an edit remove the ``*.nbi``/``*.nbc`` files.

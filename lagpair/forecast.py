@@ -93,7 +93,6 @@ def forecast_episode(model, Phi, Psi, theta, betas, out_lambda, out_E, out_count
         counts = np.zeros(3, dtype=np.int64)
         for j in range(model.steps.shape[0]):
             n_j = model.steps[j]
-            r_E_of = model.energy[j]
             r2 = rx * rx + ry * ry
             best = -np.inf
             best_a = 0
@@ -102,7 +101,7 @@ def forecast_episode(model, Phi, Psi, theta, betas, out_lambda, out_E, out_count
             for a in range(N_ACTIONS):
                 nx, ny = advance(model, Phi, Psi, j, rx, ry, a)
                 growth = 0.5 * np.log((nx * nx + ny * ny) / r2)
-                r = total_reward(separation_reward(growth, T_max), r_E_of[a], beta)
+                r = total_reward(separation_reward(growth, T_max), model.energy[j, a], beta)
                 if r > best:
                     best = r
                     best_a = a

@@ -392,7 +392,7 @@ def decision(model, G, Phi, Psi, j, rx, ry, action):
     linearized, Eq. velocity).  Returns (state at t_{j+1} of ``model``'s observation model,
     :func:`observe_model` with the previous action ``action`` and R(t_j) = (rx, ry), R(t_{j+1}), log growth
     ln(|R(t_{j+1})| / |R(t_j)|)); the rewards of the interval are
-    ``rewards.separation_reward(log growth)`` and ``rewards.energy_reward(steps[j] * swimmers[action] * dt)``.
+    ``rewards.separation_reward(log growth)`` and ``model.energy[j, action]`` (``rewards.interval_energy``).
     The learners, which take the logarithms of many growths at once, use the
     parts (:func:`advance`, :func:`observe`) directly.
     """
