@@ -35,7 +35,7 @@ sphinx:
     nb_merge_streams: true
     # in-text citations as (Author et al., year); Jupyter Book passes only bibtex_bibfiles through
     bibtex_reference_style: author_year
-    # results tables (lagpair.plots.tables) are text/markdown outputs: render them as MyST, so that
+    # results tables (lagpair.analyses.tables) are text/markdown outputs: render them as MyST, so that
     # pipe tables and $math$ in their cells work (commonmark, the default, has neither)
     nb_render_markdown_format: myst
     suppress_warnings: ["mystnb.unknown_mime_type"]

@@ -5,7 +5,7 @@ DO NOT EDIT (not even to tidy it up, not to follow a rename in the package).
 
 Why it exists: issue 7 asks for a learning episode and a validation flow at
 least 3 times faster than the kernels of that commit, *measured in the same
-benchmark run* against a copy of them.  ``lagpair.bench`` loads this file with
+benchmark run* against a copy of them.  ``lagpair.study.bench`` loads this file with
 importlib and times the same two workloads with it and with the package's
 current code.  So that nothing the package changes can move the baseline,
 every kernel and driver it runs is copied here verbatim (numba ``@njit(cache=True)``,
@@ -22,14 +22,14 @@ the same code, hence the same machine code and the same numbers):
 * evaluation: ``_block_linear`` and the driver of ``evaluate(model="linear")`` (lagpair/evaluation.py)
 * actions:    ``RELATIVE``, ``SWIMMERS`` as literal tables          (lagpair/actions.py)
 
-The only thing read from the package is a :class:`lagpair.params.ControlParams`
+The only thing read from the package is a :class:`lagpair.model.params.ControlParams`
 (the caller's, or ``ControlParams()`` by default), through its attributes
 ``tau, f, c, T_max, lam_norm, steps`` and ``flow.{L, sigma, decay, noise, k, dt}``.
 Input checking is left out: give it what ``learn`` / ``evaluate`` accept.
 
 At that commit, ``baseline_learn`` and ``baseline_evaluate`` reproduced
-``lagpair.learning.learn(betas, params, episodes, seed, run)`` (Q, R_lambda, R_E)
-and ``lagpair.evaluation.evaluate(policies, params, n_flows, seed)`` (R_lambda, R_E)
+``lagpair.control.learning.learn(betas, params, episodes, seed, run)`` (Q, R_lambda, R_E)
+and ``lagpair.control.evaluation.evaluate(policies, params, n_flows, seed)`` (R_lambda, R_E)
 bit for bit (``np.array_equal``); ``benchmarks/verify_baseline.py`` is that
 check (it holds only against the package of that commit: later kernels may
 differ at round-off).
@@ -45,7 +45,7 @@ __all__ = ["BASELINE_COMMIT", "BLOCK", "baseline_evaluate", "baseline_learn", "e
 BASELINE_COMMIT = "dfee89fe97d2029fdedf5d60e614a8033afec61b"
 
 # ---------------------------------------------------------------------------
-# constants (lagpair.actions, lagpair.sampling, lagpair.learning, lagpair.states at that commit)
+# constants (lagpair.model.actions, lagpair.model.sampling, lagpair.control.learning, lagpair.model.states at that commit)
 # ---------------------------------------------------------------------------
 
 #: (15, 2): U_2 - U_1 in units of f dX, (n_par, n_perp) components, per joint action.
@@ -383,7 +383,7 @@ def _learn_block(rng, count, L, sigma, decay, noise, k, dt, steps, relative, swi
 
 def _params(params):
     if params is None:
-        from lagpair.params import ControlParams
+        from lagpair.model.params import ControlParams
 
         params = ControlParams()
     return params

@@ -1,10 +1,10 @@
-"""The cross co-moments of one paper-scale validation task: ``np.einsum`` against :mod:`lagpair.sumprod`.
+"""The cross co-moments of one paper-scale validation task: ``np.einsum`` against :mod:`lagpair._runtime.sumprod`.
 
     python benchmarks/bench_cross_moments.py [--flows 2048] [--repeat 5]
 
 A validation task of ``reproduce --scale paper`` computes, for every tau of the
 grid, the co-moments C (P_tau x 81 x 2 x 2) of the distinct learned policies
-with the 81 heuristics over its chunk of flows (:class:`lagpair.stats.CrossMoments`).
+with the 81 heuristics over its chunk of flows (:class:`lagpair.control.stats.CrossMoments`).
 The policy counts P_tau are those of the committed studies.  Prints the time of
 ``np.einsum("pav,qbv->pqab")`` and of the package's kernel on the same centred
 draws, run in alternation (best of ``--repeat``), their ratio, and whether the
@@ -20,11 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
-from lagpair.config import TAU_GRID
-from lagpair.reproduce import study_path
-from lagpair.scoring import HEURISTICS
-from lagpair.study import Study
-from lagpair.sumprod import cross_products
+from lagpair.study.config import TAU_GRID
+from lagpair.study.reproduce import study_path
+from lagpair.study.validation import HEURISTICS
+from lagpair.study.result import Study
+from lagpair._runtime.sumprod import cross_products
 
 DATA = Path(__file__).resolve().parents[1] / "book" / "data" / "paper"
 
@@ -61,7 +61,7 @@ def main(argv=None):
             else:
                 same &= all(a.tobytes() == b.tobytes() for a, b in zip(reference, out))
     print(f"policies per tau {counts} (sum {sum(counts)}), {len(HEURISTICS)} heuristics, {args.flows} flows")
-    print(f"np.einsum {best['einsum']:.3f} s   lagpair.sumprod {best['kernel']:.3f} s   "
+    print(f"np.einsum {best['einsum']:.3f} s   lagpair._runtime.sumprod {best['kernel']:.3f} s   "
           f"speedup {best['einsum'] / best['kernel']:.2f}   same bytes: {same}")
     if not same:
         raise SystemExit("lagpair: error: the kernel's bytes differ from np.einsum's")

@@ -2,7 +2,7 @@
 
     python benchmarks/bench_error_model.py [--rounds 8] [--episodes 2000] [--flows 1024]
 
-``lagpair._jit`` compiles every kernel with ``error_model="numpy"``: a division is IEEE's, where the
+``lagpair._runtime.jit`` compiles every kernel with ``error_model="numpy"``: a division is IEEE's, where the
 default "python" tests every divisor first (to raise ZeroDivisionError).  This copies the package twice
 into a temporary folder, once as it is and once with "python" in ``_jit.py``, and runs each copy in its
 own processes, alternated over ``--rounds`` rounds (processes, because the code's placement in memory
@@ -33,11 +33,11 @@ import lagpair
 _CHILD = r"""
 import hashlib, json, sys, time
 import numpy as np
-from lagpair.bench import BETAS, paper_validation_policies
-from lagpair.config import TAU_GRID
-from lagpair.evaluation import evaluate
-from lagpair.learning import learn_taus
-from lagpair.params import ControlParams
+from lagpair.study.bench import BETAS, paper_validation_policies
+from lagpair.study.config import TAU_GRID
+from lagpair.control.evaluation import evaluate
+from lagpair.control.learning import learn_taus
+from lagpair.model.params import ControlParams
 
 episodes, flows = int(sys.argv[1]), int(sys.argv[2])
 grid = [ControlParams(tau=t) for t in TAU_GRID]

@@ -23,11 +23,11 @@ import time
 import numpy as np
 from numba import njit
 
-from lagpair.flow import FlowParams, ou_series, ou_series_reference, velocity_gradient, velocity_gradient_reference
-from lagpair.linear import LANES, allocate_realizations, interval_maps_reference, realize
-from lagpair.lyapunov import tangent_series, trajectory
-from lagpair.params import ControlParams
-from lagpair.sampling import block_generator, draw_realization
+from lagpair.model.flow import FlowParams, ou_series, ou_series_reference, velocity_gradient, velocity_gradient_reference
+from lagpair.model.linear import LANES, allocate_realizations, interval_maps_reference, realize
+from lagpair.chaos.lyapunov import tangent_series, trajectory
+from lagpair.model.params import ControlParams
+from lagpair.model.sampling import block_generator, draw_realization
 
 
 @njit(cache=True)

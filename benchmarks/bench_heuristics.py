@@ -24,11 +24,11 @@ import time
 
 import numpy as np
 
-from lagpair import policies as P
-from lagpair.evaluation import evaluate
-from lagpair.linear import LANES, allocate_realizations, realize
-from lagpair.params import ControlParams
-from lagpair.sampling import for_each_block
+from lagpair.control import policies as P
+from lagpair.control.evaluation import evaluate
+from lagpair.model.linear import LANES, allocate_realizations, realize
+from lagpair.model.params import ControlParams
+from lagpair.model.sampling import for_each_block
 
 
 def _timed(fn, *args, **kwargs):

@@ -2,7 +2,7 @@
 
     python benchmarks/bench_learning.py [--tau 0.3] [--min-time 0.5]
 
-The figures of ``python -m lagpair bench`` (module ``lagpair.bench``, which
+The figures of ``python -m lagpair bench`` (module ``lagpair.study.bench``, which
 holds the timing code and also compares with the frozen baseline kernels),
 printed at any decision time: the time per episode of one learner (flow +
 interval maps + learning decisions), of the 12 learners of ``protocol.BETAS``
@@ -19,9 +19,9 @@ from __future__ import annotations
 import argparse
 import os
 
-from lagpair import bench
-from lagpair.params import ControlParams
-from lagpair.config import BETAS
+from lagpair.study import bench
+from lagpair.model.params import ControlParams
+from lagpair.study.config import BETAS
 
 
 def main():

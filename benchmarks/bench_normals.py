@@ -1,10 +1,10 @@
-"""The standard normals of a flow realization: numba's ``rng.standard_normal()`` against :mod:`lagpair.pcg64`.
+"""The standard normals of a flow realization: numba's ``rng.standard_normal()`` against :mod:`lagpair._runtime.pcg64`.
 
     python benchmarks/bench_normals.py [--repeat 7] [--episodes 2048]
 
 A realization of the paper's flow takes 4,408 standard normals (551 steps of 4 complex OU amplitudes,
 ``sampling.draw_normals``).  Prints the time per normal of numba's ``rng.standard_normal()`` in a loop
-(what the kernels called before :mod:`lagpair.pcg64`), of :func:`lagpair.pcg64.fill_normals` and of
+(what the kernels called before :mod:`lagpair._runtime.pcg64`), of :func:`lagpair._runtime.pcg64.fill_normals` and of
 NumPy's ``Generator.standard_normal(out=)``, run in alternation on one generator (best of ``--repeat``),
 whether the three give the same bits, and, against learning episodes timed in the same run (12 betas on
 one flow pass, ``learning.learn_taus``: the whole tau grid, as a learning task of ``reproduce --scale
@@ -20,10 +20,10 @@ import time
 
 import numpy as np
 
-from lagpair._jit import jit
-from lagpair.config import TAU_GRID, StudyConfig
-from lagpair.learning import learn_taus
-from lagpair.pcg64 import fill_normals
+from lagpair._runtime.jit import jit
+from lagpair.study.config import TAU_GRID, StudyConfig
+from lagpair.control.learning import learn_taus
+from lagpair._runtime.pcg64 import fill_normals
 
 #: Normals per realization of the paper's flow: (T_max / dt + 1) steps x 4 modes x 2 parts.
 PER_REALIZATION = 551 * 4 * 2
@@ -31,7 +31,7 @@ PER_REALIZATION = 551 * 4 * 2
 
 @jit
 def numba_normals(rng, out):
-    """What the kernels did before :mod:`lagpair.pcg64`: numba's ziggurat, one call through a pointer per 64 bits."""
+    """What the kernels did before :mod:`lagpair._runtime.pcg64`: numba's ziggurat, one call through a pointer per 64 bits."""
     for i in range(out.shape[0]):
         out[i] = rng.standard_normal()
 
@@ -80,7 +80,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     best, same = per_normal_ns(args.repeat)
     saved = (best["numba"] - best["pcg64"]) * PER_REALIZATION / 1e3
-    print(f"ns per normal: numba {best['numba']:.2f}   lagpair.pcg64 {best['pcg64']:.2f}   "
+    print(f"ns per normal: numba {best['numba']:.2f}   lagpair._runtime.pcg64 {best['pcg64']:.2f}   "
           f"numpy {best['numpy']:.2f}   speedup over numba {best['numba'] / best['pcg64']:.2f}   same bits: {same}")
     print(f"per realization ({PER_REALIZATION} normals): {saved:.1f} us saved")
     for name, taus in (("the whole tau grid", TAU_GRID), ("tau = 0.3 (lagpair bench)", (0.3,))):

@@ -25,10 +25,10 @@ import time
 
 import numpy as np
 
-from lagpair.config import StudyConfig
-from lagpair.evaluation import evaluate
-from lagpair.policies import naive
-from lagpair.search import flow_set, neighbourhood, neighbours
+from lagpair.study.config import StudyConfig
+from lagpair.control.evaluation import evaluate
+from lagpair.control.policies import naive
+from lagpair.analyses.search import flow_set, neighbourhood, neighbours
 
 
 def _timed(fn, *args, **kwargs):

@@ -24,15 +24,15 @@ from pathlib import Path
 
 import numpy as np
 
-from lagpair._jit import jit
-from lagpair.config import TAU_GRID
-from lagpair.linear import allocate_realizations, decision, first_observation, log_length, realize, rescale
-from lagpair.policies import all_heuristics
-from lagpair.reproduce import study_path
-from lagpair.rewards import energy_reward, separation_reward
-from lagpair.sampling import block_generator
-from lagpair.search import _episodes_on_maps, flow_set
-from lagpair.study import Study
+from lagpair._runtime.jit import jit
+from lagpair.study.config import TAU_GRID
+from lagpair.model.linear import allocate_realizations, decision, first_observation, log_length, realize, rescale
+from lagpair.control.policies import all_heuristics
+from lagpair.study.reproduce import study_path
+from lagpair.model.rewards import energy_reward, separation_reward
+from lagpair.model.sampling import block_generator
+from lagpair.analyses.search import _episodes_on_maps, flow_set
+from lagpair.study.result import Study
 
 DATA = Path(__file__).resolve().parent.parent / "book" / "data" / "paper"
 
@@ -65,7 +65,7 @@ def shared_episodes(model, G, Phi, Psi, theta, policies, out_lambda, out_E, out_
     """``evaluation.policy_episodes`` with each distinct branch played once: the prefix-shared evaluation.
 
     S = ``model.n_states``: the tables are over the states of the model's observation model
-    (:func:`lagpair.linear.observe_model`, through :func:`lagpair.linear.decision`).
+    (:func:`lagpair.model.linear.observe_model`, through :func:`lagpair.model.linear.decision`).
 
     Every policy starts from the same R = (cos theta, sin theta) and state; policies
     that choose the same action in the same state follow the same trajectory
@@ -73,7 +73,7 @@ def shared_episodes(model, G, Phi, Psi, theta, policies, out_lambda, out_E, out_
     actions are kept as a group (a contiguous range of a permutation ``order``);
     at each decision a group is split by the action its members choose (a
     counting sort over the actions) and each branch takes one
-    :func:`lagpair.linear.decision`, :func:`lagpair.linear.rescale` and adds the
+    :func:`lagpair.model.linear.decision`, :func:`lagpair.model.linear.rescale` and adds the
     interval's steps to its count of ``model.swimmers[a]`` agents swimming.  A
     branch of one policy leaves the groups for the list of policies that go
     alone, each stepped in place.  The same operations on the same numbers as

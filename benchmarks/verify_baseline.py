@@ -2,8 +2,8 @@
 
     PYTHONPATH=. python benchmarks/verify_baseline.py
 
-Compares ``baseline_learn`` with ``lagpair.learning.learn`` (Q, R_lambda, R_E)
-and ``baseline_evaluate`` with ``lagpair.evaluation.evaluate`` (R_lambda, R_E)
+Compares ``baseline_learn`` with ``lagpair.control.learning.learn`` (Q, R_lambda, R_E)
+and ``baseline_evaluate`` with ``lagpair.control.evaluation.evaluate`` (R_lambda, R_E)
 with ``np.array_equal`` on small sizes, several seeds, runs and decision times.
 It passed on the package of ``baseline_kernels.BASELINE_COMMIT`` (the record is
 in the commit that added both files).  Once the package's kernels are rewritten
@@ -18,18 +18,18 @@ from pathlib import Path
 
 import numpy as np
 
-from lagpair.evaluation import evaluate
-from lagpair.learning import learn
-from lagpair.params import ControlParams
-from lagpair.policies import all_heuristics, naive, passive
-from lagpair.config import BETAS
+from lagpair.control.evaluation import evaluate
+from lagpair.control.learning import learn
+from lagpair.model.params import ControlParams
+from lagpair.control.policies import all_heuristics, naive, passive
+from lagpair.study.config import BETAS
 
 
 def load_baseline():
     path = Path(__file__).resolve().parent / "baseline_kernels.py"
     spec = importlib.util.spec_from_file_location("lagpair_baseline_kernels", path)
     module = importlib.util.module_from_spec(spec)
-    # registered under the name lagpair.bench uses: numba's cache records the module's name
+    # registered under the name lagpair.study.bench uses: numba's cache records the module's name
     sys.modules[spec.name] = module
     spec.loader.exec_module(module)
     return module

@@ -1,4 +1,418 @@
-"""``python -m lagpair``: the command line (see :mod:`lagpair.cli`)."""
-from .cli import main
+"""The command line: ``python -m lagpair {lyapunov,heuristics,evaluate,learn,study,reproduce,bench} ...``.
 
-raise SystemExit(main())
+Each subcommand calls one function of the package and prints either one JSON
+object (``--json``) or a readable summary.  Every option is a field of a
+dataclass of :mod:`lagpair.study.config`, with its help: those of ``learn`` and
+``study`` are :class:`lagpair.study.config.StudyConfig`'s, so the command line, the
+defaults and the saved record of a run are one object; the other subcommands
+have theirs (:class:`~lagpair.study.config.EvaluateOptions`, ...).  Bad input -- from argparse or from the package's validation
+layer (a ValueError) -- prints one line
+``lagpair: error: <parameter>: <what is allowed>, got <value>`` on stderr and
+exits with status 2; the parameter is named by its option where it has one.
+Ctrl-C (SIGINT) and SIGTERM end with one line and status 130 or 143; a results
+file is written atomically at the end, so an interrupted run leaves any earlier
+file at ``--out`` as it was.  Wall times go under one key, "timings", which
+``--no-timings`` leaves out: then the same command prints the same bytes.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import io
+import json
+import math
+import os
+import re
+import signal
+import sys
+import time
+
+from lagpair.study.config import (SCALE_CHANGES, SCALES, BenchOptions, EvaluateOptions, HeuristicsOptions, LearnOptions,
+                     LyapunovOptions, OutputOptions, ReproduceOptions, StudyConfig, StudyOptions, TaskOptions)
+from lagpair._runtime.checks import MIN_FLOWS, DomainError, check_beta, check_count, fail
+
+EXIT_USAGE = 2
+#: Exit statuses of an interrupted run: 128 + the signal number, as a shell reports it.
+EXIT_SIGNAL = {signal.SIGINT: 130, signal.SIGTERM: 143}
+# The subcommands import the package lazily: ``--help`` and bad input answer at once, without loading numba
+# (lagpair.study.config and lagpair._runtime.checks import no kernel; tests/test_imports.py checks it).
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error message in the package's format and exit status 2."""
+
+    def error(self, message):  # noqa: D401 - argparse API
+        raise _UsageError(_usage_message(message))
+
+
+class _UsageError(Exception):
+    pass
+
+
+class _Signalled(Exception):
+    def __init__(self, signum):
+        self.signum = signum
+
+
+_ARGPARSE_FORMS = [
+    (re.compile(r"argument (?P<p>[^:]+): invalid choice: (?P<v>'.*?') \(choose from (?P<c>.*)\)"),
+     lambda m: f"{m['p']}: must be one of {m['c'].replace(chr(39), '')}, got {m['v']}"),
+    (re.compile(r"argument (?P<p>[^:]+): expected (?P<n>.*) arguments?"),
+     lambda m: f"{m['p']}: must be followed by {m['n']} value(s), got none"),
+    (re.compile(r"argument (?P<p>[^:]+): (?P<rest>.*)"), lambda m: f"{m['p']}: {m['rest']}"),
+    (re.compile(r"the following arguments are required: (?P<p>.*)"),
+     lambda m: f"{m['p']}: required, got nothing"),
+    (re.compile(r"unrecognized arguments: (?P<v>.*)"),
+     lambda m: f"arguments: must be options of this subcommand (see --help), got {m['v']!r}"),
+]
+
+
+def _usage_message(message: str) -> str:
+    """argparse's message in the one format ``<parameter>: <what is allowed>, got <value>``."""
+    for pattern, form in _ARGPARSE_FORMS:
+        m = pattern.fullmatch(message)
+        if m:
+            return form(m)
+    return f"arguments: {message}"
+
+
+def _number(text: str) -> float:
+    """The type of the real options: any float syntax (the validation layer judges the value)."""
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+
+
+def _integer(text: str) -> int:
+    """The type of the integer options: digits only (no 1e3, no 2.0)."""
+    try:
+        return int(text)
+    except ValueError:
+        if text.strip().lstrip("+-").isdigit():  # Python reads at most 4300 digits
+            raise argparse.ArgumentTypeError(f"must be an integer of at most 4300 digits, got {text[:20]}...") from None
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+
+
+def _finite_json(value):
+    """``value`` with every float finite, else DomainError (a guard: sizes and bounds keep results finite)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        raise DomainError("result", "must be finite (a size or a parameter at the edge of its domain)", value)
+    if isinstance(value, dict):
+        for v in value.values():
+            _finite_json(v)
+    elif isinstance(value, (list, tuple)):
+        for v in value:
+            _finite_json(v)
+    return value
+
+
+def _timings(out: dict, args) -> dict:
+    if getattr(args, "no_timings", None):
+        out.pop("timings", None)
+    return out
+
+
+def _lyapunov(args):
+    from lagpair.chaos.lyapunov import lyapunov_estimate
+
+    o = _options(args, LyapunovOptions)
+    out = lyapunov_estimate(method=o.method, time=o.time, samples=o.samples, seed=o.seed)
+    text = (f"lambda = {out['lambda']:.4f} +- {out['stderr']:.4f} "
+            f"({out['method']} method, {out['samples']} samples of time {out['time']:g}, dt = {out['dt']:g}, seed {out['seed']})")
+    return out, text
+
+
+def _heuristics(args):
+    from lagpair.control.heuristics import heuristics_summary
+
+    o = _options(args, HeuristicsOptions)
+    out = heuristics_summary(tau=o.tau, episodes=o.episodes, seed=o.seed, model=o.model)
+    lines = [f"81 heuristics at tau = {o.tau:g} on {o.episodes} flows ({o.model} model, seed {o.seed})",
+             "policy        <R_lambda>            <R_E>"]
+    for name in ("naive", "passive"):
+        d = out[name]
+        lines.append(f"{name:<12}  {d['R_lambda']:+.4f} +- {d['R_lambda_stderr']:.4f}   {d['R_E']:+.4f}")
+    lines.append("Pareto front:")
+    for i in out["pareto"]:
+        d = out["policies"][i]
+        lines.append(f"{str(tuple(d['policy'])):<12}  {d['R_lambda']:+.4f} +- {d['R_lambda_stderr']:.4f}   {d['R_E']:+.4f}")
+    return out, "\n".join(lines)
+
+
+def _evaluate(args):
+    import numpy as np
+
+    from lagpair.control import policies
+    from lagpair.control.evaluation import evaluate
+    from lagpair.model.params import ControlParams
+
+    o = _options(args, EvaluateOptions)
+    if o.policy == "naive":
+        table = policies.naive()
+    elif o.policy == "passive":
+        table = policies.passive()
+    else:
+        try:
+            table = policies.load_policy(o.policy)
+        except ValueError as err:
+            raise DomainError("--policy", f"must be naive, passive or a JSON file of 16 actions ({err})",
+                              o.policy) from None
+    check_count("--episodes", o.episodes, MIN_FLOWS)
+    check_beta("--beta", o.beta)
+    params = ControlParams(tau=o.tau)
+    start = time.perf_counter()
+    ev = evaluate(np.vstack([table, policies.naive(), policies.passive()]), params, n_flows=o.episodes,
+                  seed=o.seed, model=o.model)
+    out = {"tau": params.tau, "episodes": o.episodes, "seed": o.seed, "model": o.model,
+           "beta": o.beta, "policy": table.tolist(), **ev.summary(0, beta=o.beta)}
+    for j, name in ((1, "naive"), (2, "passive")):
+        diff, se = ev.paired_difference(0, j, beta=o.beta)
+        out[f"minus_{name}"] = {"R_tot": diff, "R_tot_stderr": se}
+    out = _timings({**out, "timings": {"elapsed_s": time.perf_counter() - start}}, args)
+    text = (f"<R_lambda> = {out['R_lambda']:+.4f} +- {out['R_lambda_stderr']:.4f}, <R_E> = {out['R_E']:+.4f} +- "
+            f"{out['R_E_stderr']:.4f}, <R_tot>(beta={o.beta:g}) = {out['R_tot']:+.4f} +- {out['R_tot_stderr']:.4f} "
+            f"(tau = {params.tau:g}, {o.episodes} flows, {o.model} model, seed {o.seed})")
+    return out, text
+
+
+def _changes(args, cls, skip=()) -> dict:
+    """The fields of the dataclass ``cls`` given on the command line (options left out are None)."""
+    return {f.name: getattr(args, f.name) for f in dataclasses.fields(cls)
+            if f.name not in skip and getattr(args, f.name, None) is not None}
+
+
+def _options(args, cls):
+    """The options of dataclass ``cls``: the fields given on the command line, the defaults for the others."""
+    return cls(**_changes(args, cls))
+
+
+def _shown(value) -> str:
+    if value is None:
+        return "auto"
+    return " ".join(f"{v:g}" for v in value) if isinstance(value, tuple) else str(value)
+
+
+_OPTION_TYPES = {float: _number, int: _integer}
+
+
+def _add_options(parser, cls, skip=(), shown=None, scales: bool = False):
+    """One option per field of the dataclass ``cls`` (``--T-max`` for T_max), with the field's help and default.
+
+    Every option defaults to None, so that :func:`_options` knows what was given; a bool field is a switch.
+    The field's metadata (``config._option``) gives the help, and where needed the type, the choices, the
+    metavar, "required" and the default as shown; ``shown`` overrides the last per field.  With ``scales``
+    (StudyConfig), the defaults are those of the book scale, and the paper's where it differs.
+    """
+    shown = shown or {}
+    for f in dataclasses.fields(cls):
+        if f.name in skip:
+            continue
+        meta, option = f.metadata, "--" + f.name.replace("_", "-")
+        default = SCALE_CHANGES["book"].get(f.name, f.default) if scales else f.default
+        kind = meta.get("type", type(default))
+        if kind is bool:
+            parser.add_argument(option, dest=f.name, action="store_true", default=None,
+                                help=meta["help"].replace("%", "%%"))
+            continue
+        extra = {"nargs": "+", "type": _number} if kind is tuple else {"type": _OPTION_TYPES.get(kind, kind)}
+        if "choices" in meta:
+            extra["choices"] = meta["choices"]
+        else:
+            extra["metavar"] = meta.get("metavar", f.name.upper())
+        if meta.get("required"):
+            extra["required"] = True
+            text = meta["help"]
+        else:
+            text = shown.get(f.name, meta.get("shown", _shown(default)))
+            paper = SCALE_CHANGES["paper"].get(f.name, default)
+            if scales and paper != default:
+                text = f"{text}; --scale paper: {_shown(paper)}"
+            text = f"{meta['help']} (default: {text})"
+        parser.add_argument(option, dest=f.name, default=None, help=text.replace("%", "%%"), **extra)
+
+
+def _learn(args):
+    from lagpair.study.protocol import learn_study
+
+    beta = _options(args, LearnOptions).beta
+    out = _timings(learn_study(StudyConfig(**_changes(args, StudyConfig), betas=(beta,))), args)
+    b, n = out["best"], out["naive"]
+    text = (f"best learned policy at tau = {out['tau']:g}, beta = {out['beta']:g} ({out['seeds']} runs of "
+            f"{out['episodes']} episodes, validated on {out['validate']} flows): <R_tot> = {b['R_tot']:+.4f} +- "
+            f"{b['R_tot_stderr']:.4f}; naive {n['R_tot']:+.4f} +- {n['R_tot_stderr']:.4f}; policy {b['policy']}")
+    return out, text
+
+
+def _command(argv=None) -> str:
+    return "python -m lagpair " + " ".join(sys.argv[1:] if argv is None else argv)
+
+
+def _study(args):
+    from pathlib import Path
+
+    from lagpair._runtime.fileio import check_output_path
+
+    o, tasks = _options(args, StudyOptions), _options(args, TaskOptions)
+    config = SCALES[o.scale](**_changes(args, StudyConfig))
+    path = check_output_path("--out", o.out, ".npz")  # before any computation
+    from lagpair.study.protocol import check_study_memory, run_study
+
+    check_study_memory(config)
+    cache = Path(tasks.cache) if tasks.cache else path.with_suffix(".tasks")
+    if cache.resolve() == path.resolve() or path.resolve().is_relative_to(cache.resolve()):
+        fail("--cache", "must be a folder apart from the --out file (the study's tasks are kept there)", str(cache))
+    st = run_study(config, cache=cache, scheduler=tasks.scheduler, progress=tasks.progress, command=_command())
+    st.save(path, timings=not _options(args, OutputOptions).no_timings)
+    out = _timings({"out": str(path), "timings": st.timings}, args)
+    return out, json.dumps(out, allow_nan=False)
+
+
+def _reproduce(args):
+    from lagpair.study.reproduce import reproduce, reproduce_extension
+
+    o, tasks = _options(args, ReproduceOptions), _options(args, TaskOptions)
+    if o.extension is not None:
+        out = reproduce_extension(o.extension, o.scale, out=o.out, cache=tasks.cache, jobs=o.jobs,
+                                  scheduler=tasks.scheduler, progress=tasks.progress, command=_command(),
+                                  measure_speed=True)
+    else:
+        out = reproduce(o.scale, out=o.out, cache=tasks.cache, jobs=o.jobs, scheduler=tasks.scheduler,
+                        progress=tasks.progress, command=_command(), measure_speed=True)
+    out = _timings(out, args)
+    return out, "\n".join(["wrote " + f for f in out["files"]] + [json.dumps(out.get("timings", {}))])
+
+
+def _bench(args):
+    try:
+        from lagpair.study import bench
+    except ModuleNotFoundError as err:
+        if err.name != f"{__package__}.bench":
+            raise
+        raise ValueError("bench: lagpair.study.bench is not available in this installation") from None
+    out = bench.run_benchmarks(quick=_options(args, BenchOptions).quick)
+    return out, "\n".join(f"{key}: {value}" for key, value in out.items())
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="python -m lagpair", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("lyapunov", help="Lyapunov exponent of the uncontrolled flow")
+    _add_options(p, LyapunovOptions)
+    p.set_defaults(run=_lyapunov)
+
+    p = sub.add_parser("heuristics", help="the 81 reduced heuristics, naive and passive, and their Pareto front")
+    _add_options(p, HeuristicsOptions)
+    p.set_defaults(run=_heuristics, aliases={"n_flows": "--episodes"})
+
+    p = sub.add_parser("evaluate", help="evaluate one policy table (with naive and passive on the same flows)")
+    _add_options(p, EvaluateOptions)
+    p.set_defaults(run=_evaluate, aliases={"n_flows": "--episodes"})
+
+    p = sub.add_parser("learn", help="Q-learning runs at one beta, validated against naive and passive")
+    _add_options(p, LearnOptions)
+    _add_options(p, StudyConfig, skip=("betas",))
+    p.set_defaults(run=_learn)
+
+    p = sub.add_parser("study", help="Sec. 3's protocol over a beta grid; writes the study file the book loads",
+                       description="Run the learning protocol (runs x betas, validation with the 81 heuristics) "
+                                   "and save the Study (.npz with its configuration); prints one JSON line "
+                                   "with the output path and the timings.")
+    _add_options(p, StudyOptions)
+    _add_options(p, TaskOptions, shown={"cache": "OUT with .tasks for .npz"})
+    _add_options(p, StudyConfig, scales=True)
+    p.set_defaults(run=_study, aliases={"beta": "--betas", "path": "--out"})
+
+    p = sub.add_parser("reproduce", help="every study the chapters load (MORL over the tau grid, the heuristics)",
+                       description="Run the MORL protocol at every tau of lagpair.study.reproduce.TAU_GRID and the 81 "
+                                   "heuristics at every tau of chapter 4, and write the files the chapters read. "
+                                   "Resumable: run the same command again after an interruption.")
+    _add_options(p, ReproduceOptions)
+    _add_options(p, TaskOptions, shown={"cache": "results/cache/SCALE"})
+    p.set_defaults(run=_reproduce)
+
+    p = sub.add_parser("bench", help="speed of the kernels against the frozen baseline and the NumPy reference")
+    _add_options(p, BenchOptions)
+    p.set_defaults(run=_bench)
+
+    for name, p in sub.choices.items():
+        # --no-timings where the output holds wall times
+        _add_options(p, OutputOptions, skip=() if name in ("evaluate", "learn", "study", "reproduce") else ("no_timings",))
+    return parser
+
+
+def _option_name(parser, args, err: DomainError) -> str:
+    """The message of ``err`` with its parameter named as the option the user typed, where there is one."""
+    message = " ".join(str(err).split())
+    sub = parser._subparsers._group_actions[0].choices.get(getattr(args, "command", None)) if args else None
+    if sub is None:
+        return message
+    options = {a.dest: a.option_strings[0] for a in sub._actions if a.option_strings}
+    options.update(getattr(args, "aliases", {}))
+    option = options.get(err.parameter)
+    if option and message.startswith(err.parameter + ":"):
+        return option + message[len(err.parameter):]
+    return message
+
+
+def _on_signal(signum, frame):
+    raise _Signalled(signum)
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = None
+    previous = signal.signal(signal.SIGTERM, _on_signal)
+    if hasattr(signal, "SIGXFSZ"):  # a file-size limit: the write fails (EFBIG, one line) instead of a core dump
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    try:
+        args = parser.parse_args(argv)
+        out, text = args.run(args)
+        printed = json.dumps(_finite_json(out), allow_nan=False) if args.json else text
+    except _UsageError as err:
+        return _error(str(err))
+    except DomainError as err:
+        return _error(_option_name(parser, args, err))
+    except ValueError as err:
+        return _error(" ".join(str(err).split()))
+    except KeyboardInterrupt:
+        return _interrupted(signal.SIGINT)
+    except _Signalled as sig:
+        return _interrupted(sig.signum)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    try:
+        print(printed)
+        sys.stdout.flush()
+    except BrokenPipeError:  # e.g. piped into `head`: not an error of ours
+        sys.stderr.close()
+    except OSError as err:  # e.g. > /dev/full: one line, and nothing more at exit
+        _discard_stdout()
+        return _error(f"output: must be writable (standard output refused it: {err.strerror or err}), got "
+                      f"{len(printed) + 1} bytes")
+    return 0
+
+
+def _discard_stdout() -> None:
+    """Point standard output at /dev/null, so that the interpreter's flush at exit does not fail a second time."""
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError, io.UnsupportedOperation):
+        pass
+
+
+def _error(message: str) -> int:
+    print(f"lagpair: error: {message}", file=sys.stderr)
+    return EXIT_USAGE
+
+
+def _interrupted(signum) -> int:
+    name = signal.Signals(signum).name
+    print(f"lagpair: interrupted by {name}: stopped, nothing half-written (an earlier --out file is untouched)",
+          file=sys.stderr)
+    return EXIT_SIGNAL.get(signum, 128 + int(signum))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -72,7 +72,7 @@ INTEGRATOR           Heun's method (explicit trapezoid), the field taken at the
                      sampled on the dt grid; chapter 2 compares Euler and RK4.
                      Every model reads it (``ControlParams.integrator``,
                      ``lyapunov``'s ``integrator``); the schemes are written once,
-                     as tableaux, in ``lagpair.integrators``.
+                     as tableaux, in ``lagpair.model.integrators``.
 DELTA0               initial separation of the two-particle model, 1e-11 L.
                      Reason: the finite-time Lyapunov exponents over T_max are
                      broad (std ~0.56 around 1.39), so the fastest pairs grow by
@@ -112,7 +112,7 @@ INITIAL_STATE        each episode starts from stationary OU amplitudes, a pair
 Q0                   the optimistic initial value of every Q(s, a), 1.  Reason:
                      every return is <= 0 on average, so 1 is above every
                      achievable value, and its optimism drains out within the
-                     paper's 50,000 episodes (``lagpair.learning``'s docstring
+                     paper's 50,000 episodes (``lagpair.control.learning``'s docstring
                      gives the details; chapter 6 varies it).
 CODING               how the learner holds Q(s, a) (``StudyConfig.coding``), one of CODINGS:
                      "table" (the paper's: one value per state and action, Appendix A);
@@ -135,7 +135,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .validation import check_choice, check_multiple, check_positive, fail
+from lagpair._runtime.checks import check_choice, check_multiple, check_positive, fail
 
 DT = 0.01
 L_FLOW = 1.0

@@ -4,7 +4,7 @@ import itertools
 import numpy as np
 import pytest
 
-from lagpair import actions as A
+from lagpair.model import actions as A
 from lagpair.plots.control import action_kind
 
 

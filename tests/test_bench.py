@@ -5,12 +5,12 @@ import math
 import numpy as np
 import pytest
 
-from lagpair import bench
-from lagpair.params import ControlParams
-from lagpair.policies import all_heuristics, naive, passive
-from lagpair.config import BETAS
-from lagpair.config import TAU_GRID
-from lagpair.scoring import TASK_FLOWS
+from lagpair.study import bench
+from lagpair.model.params import ControlParams
+from lagpair.control.policies import all_heuristics, naive, passive
+from lagpair.study.config import BETAS
+from lagpair.study.config import TAU_GRID
+from lagpair.study.validation import TASK_FLOWS
 
 BASELINE_KEYS = ("speedup_vs_baseline_learning", "speedup_vs_baseline_validation")
 

@@ -6,7 +6,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from lagpair.pareto import hypervolume_2d  # noqa: E402
+from lagpair.control.pareto import hypervolume_2d  # noqa: E402
+from lagpair.control.pareto import hypervolume_stderr  # noqa: E402
+from lagpair.control.stats import ratio_stderr  # noqa: E402
 from lagpair.plots import errorbars  # noqa: E402
 
 
@@ -16,22 +18,22 @@ def test_ratio_stderr_matches_the_spread_of_the_ratio_over_repeated_samples():
     x = 0.6 + 0.5 * rng.standard_normal((reps, n))
     y = 2.0 + 0.3 * rng.standard_normal((reps, n)) + 0.4 * (x - 0.6)   # correlated with x
     ratios = x.mean(1) / y.mean(1)
-    r, se = errorbars.ratio_stderr(x[0], y[0])
+    r, se = ratio_stderr(x[0], y[0])
     assert r == pytest.approx(ratios[0])
     assert se == pytest.approx(ratios.std(ddof=1), rel=0.15)
 
 
 def test_ratio_stderr_rejects_bad_input():
     with pytest.raises(ValueError, match="denominator"):
-        errorbars.ratio_stderr([1.0, 2.0], [1.0, -1.0])
+        ratio_stderr([1.0, 2.0], [1.0, -1.0])
     with pytest.raises(ValueError, match="same"):
-        errorbars.ratio_stderr([1.0, 2.0, 3.0], [1.0, 2.0])
+        ratio_stderr([1.0, 2.0, 3.0], [1.0, 2.0])
 
 
 def test_hypervolume_stderr_is_zero_without_noise_and_the_full_value_is_the_hypervolume_of_the_means():
     R_l = np.repeat([[-0.5], [-1.0], [-1.4]], 64, axis=1)
     R_e = np.repeat([[-2.8], [-1.0], [0.0]], 64, axis=1)
-    hv, se, batches = errorbars.hypervolume_stderr(R_l, R_e, (-1.5, -3.0), n_batches=8)
+    hv, se, batches = hypervolume_stderr(R_l, R_e, (-1.5, -3.0), n_batches=8)
     assert hv == pytest.approx(hypervolume_2d(np.column_stack([R_l[:, 0], R_e[:, 0]]), (-1.5, -3.0)))
     assert se == 0.0 and batches.shape == (8,) and np.allclose(batches, hv)
 
@@ -42,14 +44,14 @@ def test_hypervolume_stderr_matches_the_exact_error_of_a_single_point():
     n, sd, width = 20_000, 0.5, 2.0
     R_l = -1.0 + sd * rng.standard_normal((1, n))
     R_e = np.full((1, n), -1.0)
-    hv, se, _ = errorbars.hypervolume_stderr(R_l, R_e, (-2.0, -1.0 - width), n_batches=50)
+    hv, se, _ = hypervolume_stderr(R_l, R_e, (-2.0, -1.0 - width), n_batches=50)
     assert hv == pytest.approx((R_l.mean() + 2.0) * width)
     assert se == pytest.approx(width * sd / np.sqrt(n), rel=0.35)
 
 
 def test_hypervolume_stderr_needs_enough_flows():
     with pytest.raises(ValueError, match="n_batches"):
-        errorbars.hypervolume_stderr(np.zeros((2, 5)), np.zeros((2, 5)), (-1.0, -1.0), n_batches=4)
+        hypervolume_stderr(np.zeros((2, 5)), np.zeros((2, 5)), (-1.0, -1.0), n_batches=4)
 
 
 def test_label_goes_into_the_legend_or_under_the_title():
@@ -65,7 +67,7 @@ def test_label_goes_into_the_legend_or_under_the_title():
 
 
 def test_figures_with_error_bars_state_the_convention():
-    from lagpair import heuristics
+    from lagpair.control import heuristics
     from lagpair.plots import pareto
 
     studies = heuristics.study_taus((0.1, 0.3), n_flows=64, seed=0)

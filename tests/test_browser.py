@@ -61,9 +61,9 @@ def static_pages(tmp_path_factory):
     import matplotlib
 
     matplotlib.use("Agg")
-    from lagpair.config import StudyConfig
-    from lagpair.heuristics import study_taus
-    from lagpair.protocol import run_study
+    from lagpair.study.config import StudyConfig
+    from lagpair.control.heuristics import study_taus
+    from lagpair.study.protocol import run_study
     from lagpair.widgets.static import static_heuristics_explorer, static_learning_explorer
 
     out = tmp_path_factory.mktemp("static")
@@ -134,8 +134,8 @@ def test_static_explorers_work_in_a_built_jupyter_book(browser, tmp_path):
     shutil.copytree(ROOT / "book" / "_ext", tmp_path / "book" / "_ext")
     shutil.copy(ROOT / "book" / "references.bib", tmp_path / "book" / "references.bib")  # _config.yml names it
     (tmp_path / "_toc.yml").write_text("format: jb-book\nroot: explorers\n")
-    code = ["from lagpair.config import StudyConfig\nfrom lagpair.heuristics import study_taus\n"
-            "from lagpair.protocol import run_study\n"
+    code = ["from lagpair.study.config import StudyConfig\nfrom lagpair.control.heuristics import study_taus\n"
+            "from lagpair.study.protocol import run_study\n"
             "from lagpair.widgets.static import static_heuristics_explorer, static_learning_explorer\n"
             "static_heuristics_explorer(study_taus((0.3, 1.0), 8, 0))",
             "static_learning_explorer({t: run_study(StudyConfig(tau=t, betas=(0.0, 0.3), episodes=1000, seeds=2, "
@@ -161,7 +161,7 @@ def test_static_explorers_work_in_a_built_jupyter_book(browser, tmp_path):
 # ---------------------------------------------------------------------------
 
 def _notebook(escape: bool) -> dict:
-    first = ["import matplotlib\n", "from lagpair.heuristics import study_taus\n",
+    first = ["import matplotlib\n", "from lagpair.control.heuristics import study_taus\n",
              "import lagpair.widgets.heuristics as wh\n"]
     if not escape:
         first.append("wh._as_html = lambda text: text  # the defect: the text line unescaped\n")

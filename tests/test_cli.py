@@ -121,7 +121,7 @@ def test_study_and_config_options_bad_input(args, name):
 
 
 def test_study_writes_a_loadable_study(tmp_path):
-    from lagpair.study import Study
+    from lagpair.study.result import Study
 
     path = tmp_path / "s.npz"
     code, out, err = run("study", "--betas", "0", "0.5", "--episodes", "40", "--seeds", "1", "--validate", "64",
@@ -154,12 +154,12 @@ def test_help_of_study_and_bench():
 
 
 def test_every_option_is_a_field_of_a_config_dataclass():
-    # every subcommand builds its options from dataclasses of lagpair.config (the field's help in its metadata):
+    # every subcommand builds its options from dataclasses of lagpair.study.config (the field's help in its metadata):
     # no option is written by hand, and each one's dest is the field it fills
     import dataclasses
 
-    from lagpair import config
-    from lagpair.cli import build_parser
+    from lagpair.study import config
+    from lagpair.__main__ import build_parser
 
     records = [config.StudyConfig, config.LyapunovOptions, config.HeuristicsOptions, config.EvaluateOptions,
                config.LearnOptions, config.StudyOptions, config.ReproduceOptions, config.TaskOptions,
@@ -181,11 +181,11 @@ def test_every_option_is_a_field_of_a_config_dataclass():
 def test_options_defaults_and_choices_are_the_packages():
     # the options left out take the dataclass's defaults, which are the package's (e.g. ControlParams().tau),
     # and the choices are those the package's functions accept
-    from lagpair import config
-    from lagpair.cli import _options, build_parser
-    from lagpair.evaluation import MODELS
-    from lagpair.lyapunov import METHODS
-    from lagpair.params import ControlParams
+    from lagpair.study import config
+    from lagpair.__main__ import _options, build_parser
+    from lagpair.control.evaluation import MODELS
+    from lagpair.chaos.lyapunov import METHODS
+    from lagpair.model.params import ControlParams
 
     parser = build_parser()
     assert _options(parser.parse_args(["evaluate"]), config.EvaluateOptions) == config.EvaluateOptions()

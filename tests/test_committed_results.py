@@ -11,11 +11,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lagpair.config import StudyConfig
-from lagpair.study import Study
-from lagpair.protocol import verify_slice
-from lagpair.config import HEURISTIC_TAUS, TAU_GRID
-from lagpair.reproduce import HeuristicMoments, study_path
+from lagpair.study.config import StudyConfig
+from lagpair.study.result import Study
+from lagpair.study.protocol import verify_slice
+from lagpair.study.config import HEURISTIC_TAUS, TAU_GRID
+from lagpair.study.reproduce import HeuristicMoments, study_path
 
 DATA = Path(__file__).resolve().parent.parent / "book" / "data" / "paper"
 
@@ -84,14 +84,14 @@ EXTENSION_SLICES = [("replications", "seed1", 0.3), ("open_choices", "c2", 0.3),
 
 @pytest.fixture(scope="module")
 def extensions():
-    from lagpair.reproduce import load_extension
-    from lagpair.config import EXTENSIONS
+    from lagpair.study.reproduce import load_extension
+    from lagpair.study.config import EXTENSIONS
 
     return {name: load_extension(DATA, name) for name in EXTENSIONS}
 
 
 def test_every_extension_file_is_its_configuration_with_its_provenance(extensions):
-    from lagpair.reproduce import extension_configs
+    from lagpair.study.reproduce import extension_configs
 
     for name, sets in extensions.items():
         for variant, configs in extension_configs(name).items():
@@ -113,7 +113,7 @@ def test_a_slice_of_each_extension_recomputes_bit_for_bit(extensions, name, vari
 
 
 def test_chapter_10_learners_are_the_two_sets(extensions):
-    from lagpair.knowledge import load_learners
+    from lagpair.analyses.knowledge import load_learners
 
     learners = load_learners(DATA)
     assert list(learners) == [*extensions["observations"], *(f"{o}, coarse" for o in extensions["coarse"])]

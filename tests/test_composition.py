@@ -3,11 +3,11 @@ learners of several taus on one pass equal each tau learning alone, bit for bit.
 import numpy as np
 import pytest
 
-from lagpair.config import StudyConfig
-from lagpair.learning import learn, learn_taus
-from lagpair.linear import LANES, UNIT_STEPS, allocate_realizations, map_unit, pass_unit, realize
-from lagpair.params import ControlParams
-from lagpair.sampling import block_generator
+from lagpair.study.config import StudyConfig
+from lagpair.control.learning import learn, learn_taus
+from lagpair.model.linear import LANES, UNIT_STEPS, allocate_realizations, map_unit, pass_unit, realize
+from lagpair.model.params import ControlParams
+from lagpair.model.sampling import block_generator
 
 GRID = (0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 2.0)
 
@@ -60,7 +60,7 @@ def test_taus_that_cannot_share_a_pass_are_refused():
 
 @pytest.mark.slow
 def test_studies_of_several_taus_equal_each_study_alone():
-    from lagpair.protocol import run_studies, run_study
+    from lagpair.study.protocol import run_studies, run_study
 
     configs = [StudyConfig(tau=t, betas=(0.0, 0.5), episodes=60, seeds=2, validate=64, jobs=1) for t in (0.3, 1.0)]
     together = run_studies(configs, heuristic_taus=(0.02,))  # a pass at single steps: tau = 0.02 needs them
@@ -75,7 +75,7 @@ def test_studies_of_several_taus_equal_each_study_alone():
 
 
 def test_studies_must_differ_in_tau_alone():
-    from lagpair.protocol import run_studies
+    from lagpair.study.protocol import run_studies
 
     a = StudyConfig(tau=0.3, episodes=2, seeds=1)
     with pytest.raises(ValueError, match="^configs must differ in tau alone"):
@@ -88,7 +88,7 @@ def test_studies_must_differ_in_tau_alone():
 def test_the_whole_reproduction_gives_the_same_arrays_serially_on_two_processes_and_on_dask(tmp_path):
     from distributed import LocalCluster
 
-    from lagpair.reproduce import reproduce
+    from lagpair.study.reproduce import reproduce
 
     small = {"episodes": 40, "seeds": 2, "validate": 32, "betas": (0.0, 0.5)}
     outs = {}
@@ -112,10 +112,10 @@ def test_the_whole_reproduction_gives_the_same_arrays_serially_on_two_processes_
 
 def test_the_study_holds_the_co_moments_the_claims_need():
     """Heights above the tau -> 0 line from the stored co-moments equal a new simulation of the same test flows."""
-    from lagpair.claims import critical_beta, heights_above_tau0_line
-    from lagpair.evaluation import evaluate
-    from lagpair.policies import passive
-    from lagpair.protocol import run_study
+    from lagpair.analyses.claims import critical_beta, heights_above_tau0_line
+    from lagpair.control.evaluation import evaluate
+    from lagpair.control.policies import passive
+    from lagpair.study.protocol import run_study
 
     st = run_study(StudyConfig(betas=(0.0, 0.5), episodes=60, seeds=2, validate=300, jobs=1))
     heights = heights_above_tau0_line(st)

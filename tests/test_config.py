@@ -1,13 +1,13 @@
-"""lagpair.config.StudyConfig: defaults from one place, validation naming the field, a JSON-safe record."""
+"""lagpair.study.config.StudyConfig: defaults from one place, validation naming the field, a JSON-safe record."""
 import dataclasses
 import json
 import math
 
 import pytest
 
-from lagpair import learning
-from lagpair.config import BETAS, CONFIG_VERSION, SCALES, StudyConfig
-from lagpair.params import ControlParams
+from lagpair.control import learning
+from lagpair.study.config import BETAS, CONFIG_VERSION, SCALES, StudyConfig
+from lagpair.model.params import ControlParams
 
 
 def test_defaults_are_the_book_scale_and_the_paper_values():

@@ -1,12 +1,12 @@
-"""lagpair.decision_time: the improvement map, the range where learning pays, hypervolumes and the bend."""
+"""lagpair.analyses.decision_time: the improvement map, the range where learning pays, hypervolumes and the bend."""
 
 import numpy as np
 import pytest
 
-from lagpair import decision_time as dtime
-from lagpair.config import StudyConfig
-from lagpair.pareto import hypervolume_2d
-from lagpair.protocol import run_study
+from lagpair.analyses import decision_time as dtime
+from lagpair.study.config import StudyConfig
+from lagpair.control.pareto import hypervolume_2d
+from lagpair.study.protocol import run_study
 
 
 @pytest.fixture(scope="module")
@@ -123,7 +123,7 @@ def test_same_best_table_and_tau_answer(grid):
     assert dtime.same_best_table(st, other, 0.3) == bool(np.array_equal(st.best_policies[b], other.best_policies[b]))
     with pytest.raises(ValueError, match="beta"):
         dtime.same_best_table(st, other, 0.7)
-    from lagpair.verdicts import NOT_RESOLVED, verdict
+    from lagpair.analyses.verdicts import NOT_RESOLVED, verdict
 
     def v(effect):  # stderr 1, threshold 0: beyond 3 pays, below -3 does not pay
         return verdict("q", effect, 1.0, labels=("pays", "does not pay"))

@@ -9,23 +9,23 @@ in test_flow.py, test_models.py, test_learning.py and test_states.py.
 import numpy as np
 import pytest
 
-from lagpair import theory
-from lagpair.actions import AGENT_DIRECTIONS, N_ACTIONS, RELATIVE, SWIMMERS
-from lagpair.diagnostics import linear_trace
-from lagpair.evaluation import evaluate
-from lagpair.flow import (FlowParams, ou_advance, ou_series, ou_series_reference, ou_stationary, velocity,
+from lagpair.chaos import theory
+from lagpair.model.actions import AGENT_DIRECTIONS, N_ACTIONS, RELATIVE, SWIMMERS
+from lagpair.analyses.diagnostics import linear_trace
+from lagpair.control.evaluation import evaluate
+from lagpair.model.flow import (FlowParams, ou_advance, ou_series, ou_series_reference, ou_stationary, velocity,
                           velocity_gradient, velocity_gradient_reference)
-from lagpair.learning import (exploration_rate, learn, learn_reference, learning_rate, schedule_table,
+from lagpair.control.learning import (exploration_rate, learn, learn_reference, learning_rate, schedule_table,
                               schedule_tables)
-from lagpair.linear import (advance, allocate_realizations, decision, episode_reference, flow_maps,
+from lagpair.model.linear import (advance, allocate_realizations, decision, episode_reference, flow_maps,
                             interval_maps_reference, observe, realize)
-from lagpair.lyapunov import _step_reference
-from lagpair.pair import pair_episode, pair_episode_reference
-from lagpair.params import ControlParams
-from lagpair.policies import all_heuristics, naive, passive
-from lagpair.rewards import energy_reward, separation_reward, swim_time, total_reward
-from lagpair.sampling import block_generator, draw_realization
-from lagpair.states import sigmas, state_of_sigmas
+from lagpair.chaos.lyapunov import _step_reference
+from lagpair.model.pair import pair_episode, pair_episode_reference
+from lagpair.model.params import ControlParams
+from lagpair.control.policies import all_heuristics, naive, passive
+from lagpair.model.rewards import energy_reward, separation_reward, swim_time, total_reward
+from lagpair.model.sampling import block_generator, draw_realization
+from lagpair.model.states import sigmas, state_of_sigmas
 
 FLOWS = [FlowParams(), FlowParams(L=2.5, tau_f=0.5, u_rms=1.7, dt=0.02)]
 SCHEMES = ["euler", "heun", "rk4"]
@@ -141,7 +141,7 @@ def test_eq_dynamics_linearized_heun(tau, seed):
 
 @pytest.mark.parametrize("integrator", SCHEMES)
 def test_eq_dynamics_linearized(integrator):
-    # every scheme of lagpair.integrators (tangent_combine's M, N) against the scheme stepped directly on the
+    # every scheme of lagpair.model.integrators (tangent_combine's M, N) against the scheme stepped directly on the
     # basis vectors in NumPy (lyapunov._step_reference): round-off apart, as in the Heun test
     p = ControlParams(tau=0.5, integrator=integrator, flow=FlowParams(dt=0.02))
     _, re = _realization(p, seed=4)
@@ -184,7 +184,7 @@ def _pair_reference(amps, k, dt, x0, y0, theta, delta0, policy, steps, f, c, lam
 
 @pytest.mark.parametrize("integrator", SCHEMES)
 def test_eq_dynamics_two_particles(integrator):
-    # pair_episode (lagpair.integrators.pair_step) against NumPy.  At delta0 = 1e-6 the velocity difference
+    # pair_episode (lagpair.model.integrators.pair_step) against NumPy.  At delta0 = 1e-6 the velocity difference
     # u(X_2) - u(X_1) loses ~6 of 16 digits to cancellation in both, so R_lambda agrees to ~1e-9 (tolerance
     # 1e-7, as test_models.py's comparison with pair_episode_reference); R_E is a count, exact to round-off.
     p = ControlParams(integrator=integrator)

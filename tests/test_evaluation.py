@@ -1,12 +1,12 @@
-"""Evaluation of many policies on common random numbers (lagpair.evaluation)."""
+"""Evaluation of many policies on common random numbers (lagpair.control.evaluation)."""
 import numpy as np
 import pytest
 
 from lagpair import conventions as cv
-from lagpair import policies as P
-from lagpair.evaluation import evaluate
-from lagpair.params import ControlParams
-from lagpair.sampling import BLOCK, block_generator
+from lagpair.control import policies as P
+from lagpair.control.evaluation import evaluate
+from lagpair.model.params import ControlParams
+from lagpair.model.sampling import BLOCK, block_generator
 
 POLICIES = np.stack([P.naive(), P.passive(), P.heuristic((2, 2, 0, 0)), P.heuristic((0, 1, 2, 2))])
 

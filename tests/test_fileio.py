@@ -1,4 +1,4 @@
-"""The one reader of every file (lagpair.fileio, issue 18): .npz members checked from their headers before any data
+"""The one reader of every file (lagpair._runtime.fileio, issue 18): .npz members checked from their headers before any data
 is decompressed, JSON bounded in size and depth, values checked; every failure one ValueError naming the file.
 
 Fuzz strategies: ``NPY_HEADERS`` (dtype, shape, order of a hand-made .npy header over a payload that may or may
@@ -17,10 +17,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from lagpair import fileio
-from lagpair.config import StudyConfig
-from lagpair.reproduce import HeuristicMoments
-from lagpair.scoring import HEURISTICS
+from lagpair._runtime import fileio
+from lagpair.study.config import StudyConfig
+from lagpair.study.reproduce import HeuristicMoments
+from lagpair.study.validation import HEURISTICS
 
 REPO = Path(__file__).resolve().parents[1]
 FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])

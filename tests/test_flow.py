@@ -1,11 +1,11 @@
-"""The random flow of Eqs. (streamfunction) and (Amplitudes): lagpair.flow.
+"""The random flow of Eqs. (streamfunction) and (Amplitudes): lagpair.model.flow.
 
 Statistical checks use tolerances of 4 standard errors of the estimate.
 """
 import numpy as np
 import pytest
 
-from lagpair.flow import (
+from lagpair.model.flow import (
     FlowParams,
     amplitude_std,
     ou_series,
@@ -226,7 +226,7 @@ def test_animation_player_needs_no_network():
     """The animation of chapter 1 plays in the static HTML page offline: no CDN stylesheet, no icon font."""
     import numpy as np
 
-    from lagpair.flow import FlowParams, ou_series
+    from lagpair.model.flow import FlowParams, ou_series
     from lagpair.plots import flow as pf
 
     params = FlowParams()

@@ -1,13 +1,13 @@
-"""The forecast reference (lagpair.forecast): kernel against its plain-NumPy oracle, and never below the heuristics."""
+"""The forecast reference (lagpair.analyses.forecast): kernel against its plain-NumPy oracle, and never below the heuristics."""
 import numpy as np
 import pytest
 
-from lagpair import policies as P
-from lagpair.actions import N_ACTIONS, RELATIVE, SWIMMERS
-from lagpair.evaluation import evaluate
-from lagpair.forecast import forecast_episodes, forecast_gap, forecast_reference, forecast_taus, gains, gap_fraction
-from lagpair.linear import flow_maps
-from lagpair.params import ControlParams
+from lagpair.control import policies as P
+from lagpair.model.actions import N_ACTIONS, RELATIVE, SWIMMERS
+from lagpair.control.evaluation import evaluate
+from lagpair.analyses.forecast import forecast_episodes, forecast_gap, forecast_reference, forecast_taus, gains, gap_fraction
+from lagpair.model.linear import flow_maps
+from lagpair.model.params import ControlParams
 
 
 @pytest.mark.parametrize("tau, beta", [(0.3, 0.0), (0.3, 0.4), (1.0, 0.2), (0.7, 0.0)])

@@ -6,12 +6,12 @@ gym = pytest.importorskip("gymnasium")
 
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
-from lagpair.actions import SWIMMERS  # noqa: E402
-from lagpair.diagnostics import linear_trace  # noqa: E402
-from lagpair.gym_env import ENV_ID, PairEnv  # noqa: E402
-from lagpair.linear import allocate_realizations, realize  # noqa: E402
-from lagpair.params import ControlParams  # noqa: E402
-from lagpair.policies import all_heuristics  # noqa: E402
+from lagpair.model.actions import SWIMMERS  # noqa: E402
+from lagpair.analyses.diagnostics import linear_trace  # noqa: E402
+from lagpair.envs.pair import ENV_ID, PairEnv  # noqa: E402
+from lagpair.model.linear import allocate_realizations, realize  # noqa: E402
+from lagpair.model.params import ControlParams  # noqa: E402
+from lagpair.control.policies import all_heuristics  # noqa: E402
 
 
 def test_check_env_passes():
@@ -96,11 +96,11 @@ def test_registered_with_gymnasium():
 # the multi-objective environment (issue 9, item 3)
 # ---------------------------------------------------------------------------
 
-from lagpair.evaluation import evaluate  # noqa: E402
-from lagpair.gym_env import FLOW_LIMIT, MO_ENV_ID, MOPairEnv, linear_q_learning, scalarize  # noqa: E402
-from lagpair.linear import flow_maps  # noqa: E402
-from lagpair.policies import naive, passive  # noqa: E402
-from lagpair.rewards import total_reward  # noqa: E402
+from lagpair.control.evaluation import evaluate  # noqa: E402
+from lagpair.envs.pair import FLOW_LIMIT, MO_ENV_ID, MOPairEnv, linear_q_learning, scalarize  # noqa: E402
+from lagpair.model.linear import flow_maps  # noqa: E402
+from lagpair.control.policies import naive, passive  # noqa: E402
+from lagpair.model.rewards import total_reward  # noqa: E402
 
 # the one warning check_env gives a multi-objective environment: its reward is a vector, not a float
 VECTOR_REWARD_WARNING = "The reward returned by `step()` must be a float"
@@ -286,7 +286,7 @@ def test_the_environments_work_without_mo_gymnasium():
 
     # a None entry in sys.modules makes `import mo_gymnasium` fail, as if it were not installed
     code = ("import sys; sys.modules['mo_gymnasium'] = None\n"
-            "import gymnasium, lagpair.gym_env\n"
+            "import gymnasium, lagpair.envs.pair\n"
             "env = gymnasium.make('lagpair/Pair-v0', beta=0.3)\n"
             "env.reset(options={'flow': 0})\n"
             "_, r, _, _, info = env.step(1)\n"
@@ -355,12 +355,13 @@ import re  # noqa: E402
 import shutil  # noqa: E402
 import warnings  # noqa: E402
 
-from lagpair.actions import action_label  # noqa: E402
-from lagpair.gym_env import PAPER_DATA, RENDER_MODES, approximate_front  # noqa: E402
-from lagpair.policies import PASSIVE_ROW  # noqa: E402
-from lagpair.study import Study  # noqa: E402
-from lagpair.reproduce import HeuristicMoments, study_path  # noqa: E402
-from lagpair.states import state_label  # noqa: E402
+from lagpair.model.actions import action_label  # noqa: E402
+from lagpair.envs.pair import RENDER_MODES, approximate_front  # noqa: E402
+from lagpair.study.reproduce import PAPER_DATA  # noqa: E402
+from lagpair.control.policies import PASSIVE_ROW  # noqa: E402
+from lagpair.study.result import Study  # noqa: E402
+from lagpair.study.reproduce import HeuristicMoments, study_path  # noqa: E402
+from lagpair.model.states import state_label  # noqa: E402
 
 RENDER_LINE = re.compile(
     r"^tau = (?P<tau>[\d.]+), t = (?P<t>[\d.]+) of 5\.5 \(decision (?P<j>\d+) of (?P<n>\d+)\): "
@@ -598,7 +599,7 @@ def test_pareto_front_refusals_are_one_line(tmp_path, monkeypatch):
     assert "differing: c)" in message(lambda: MOPairEnv(params=ControlParams(c=2.0)).pareto_front())
     assert "differing: f)" in message(lambda: MOPairEnv(params=ControlParams(f=0.5)).pareto_front())
     # the files absent, as in an installed package: the one line says where they are
-    monkeypatch.setattr("lagpair.gym_env.PAPER_DATA", tmp_path / "absent")
+    monkeypatch.setattr("lagpair.study.reproduce.PAPER_DATA", tmp_path / "absent")
     text = message(lambda: env.pareto_front())
     assert text.startswith("folder: must hold the paper-scale results") and "installed" in text
     # a file of other content: the package's loader names it

@@ -1,14 +1,14 @@
-"""lagpair.headlines: the three named measures, the protocol's spread, the open-choice shifts, the rule for
+"""lagpair.analyses.headlines: the three named measures, the protocol's spread, the open-choice shifts, the rule for
 "learning pays" and the selection bias with its null expectation."""
 import dataclasses
 
 import numpy as np
 import pytest
 
-from lagpair import headlines as hl
-from lagpair.config import StudyConfig
-from lagpair.policies import NAIVE_ROW
-from lagpair.protocol import run_study
+from lagpair.analyses import headlines as hl
+from lagpair.study.config import StudyConfig
+from lagpair.control.policies import NAIVE_ROW
+from lagpair.study.protocol import run_study
 
 
 def _config(**changes):

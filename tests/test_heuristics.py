@@ -1,24 +1,24 @@
-"""The study of the 81 heuristics (lagpair.heuristics) and the tau = 0.01 line of Sec. 4.2."""
+"""The study of the 81 heuristics (lagpair.control.heuristics) and the tau = 0.01 line of Sec. 4.2."""
 import json
 
 import numpy as np
 import pytest
 
-from lagpair import policies
+from lagpair.control import policies
 from lagpair.conventions import F_SWIM, LAMBDA_NORM
-from lagpair.evaluation import evaluate
-from lagpair.heuristics import heuristics_study, study, study_taus
-from lagpair.params import ControlParams
-from lagpair.pareto import dominates
-from lagpair.policies import NAIVE_CODE, PASSIVE_CODE
-from lagpair.stats import fit_line_flows
+from lagpair.control.evaluation import evaluate
+from lagpair.control.heuristics import heuristic_study, heuristics_summary, study_taus
+from lagpair.model.params import ControlParams
+from lagpair.control.pareto import dominates
+from lagpair.control.policies import NAIVE_CODE, PASSIVE_CODE
+from lagpair.control.stats import fit_line_flows
 
 FIELDS = {"policy", "R_lambda", "R_E", "R_lambda_stderr", "R_E_stderr"}
 
 
 @pytest.fixture(scope="module")
 def small():
-    return heuristics_study(0.3, 300, 11)
+    return heuristics_summary(0.3, 300, 11)
 
 
 def test_json_shape_and_fields(small):
@@ -55,13 +55,13 @@ def test_baselines_are_the_heuristic_rows_and_match_evaluate(small):
 
 
 def test_reproducible_for_a_seed(small):
-    assert heuristics_study(0.3, 300, 11) == small
-    other = heuristics_study(0.3, 300, 12)
+    assert heuristics_summary(0.3, 300, 11) == small
+    other = heuristics_summary(0.3, 300, 12)
     assert other["naive"]["R_lambda"] != small["naive"]["R_lambda"]
 
 
 def test_study_object():
-    st = study(0.3, 256, 0)
+    st = heuristic_study(0.3, 256, 0)
     assert st.points.shape == (81, 2) and st.codes.shape == (81, 4)
     betas = np.linspace(0, 2, 41)
     lines = st.lines(betas)
@@ -84,7 +84,7 @@ def test_study_object():
 def test_bad_arguments(kwargs, name):
     args = {"tau": 0.3, "episodes": 10, "seed": 0, **kwargs}
     with pytest.raises(ValueError, match=name):
-        heuristics_study(**args)
+        heuristics_summary(**args)
 
 
 @pytest.mark.slow
@@ -101,7 +101,7 @@ def test_tau_dt_line_slope_and_intercept():
     16384 flows (the first 2048 included), error ~0.005.
     """
     n_flows, n_passive = 2048, 16384
-    st = study(0.01, n_flows, 0)
+    st = heuristic_study(0.01, n_flows, 0)
     R_E, R_l = st.evaluation.R_E, st.evaluation.R_lambda
     fit = fit_line_flows(R_E, R_l, n_groups=32)
     slope_ideal = -F_SWIM / LAMBDA_NORM
@@ -130,7 +130,7 @@ def test_figures_and_explorer_smoke():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from lagpair import theory
+    from lagpair.chaos import theory
     from lagpair.plots import pareto as plots
     from lagpair.widgets.heuristics import HeuristicsExplorer
 

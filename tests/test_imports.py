@@ -45,7 +45,7 @@ def import_graph(package: Path = PACKAGE) -> dict:
                 base = _resolve(module, is_package, node.level, node.module)
                 names = [f"{base}.{alias.name}" if f"{base}.{alias.name}" in files else base for alias in node.names]
             for name in names:
-                while name and name not in files:  # `import lagpair.flow.x` -> lagpair.flow
+                while name and name not in files:  # `import lagpair.model.flow.x` -> lagpair.model.flow
                     name = name.rpartition(".")[0]
                 if name and name != "lagpair" and name != module:
                     targets.add(name)
@@ -83,8 +83,8 @@ def find_cycle(graph: dict):
 def test_the_graph_sees_imports_at_every_depth():
     # the test's own parser: a function-level relative import is an edge, and a circle is found and printed
     graph = import_graph()
-    assert "lagpair.flow" in graph["lagpair.linear"]
-    assert "lagpair.lyapunov" in graph["lagpair.cli"]  # imported inside the subcommand's function
+    assert "lagpair.model.flow" in graph["lagpair.model.linear"]
+    assert "lagpair.chaos.lyapunov" in graph["lagpair.__main__"]  # imported inside the subcommand's function
     assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
     assert find_cycle({"a": {"b"}, "b": set()}) is None
 
@@ -98,12 +98,12 @@ def test_validation_is_at_the_ground():
     # the validation layer takes plain values and imports no module of the package but the machine's resources
     # (its memory guard), which import none either
     graph = import_graph()
-    assert graph["lagpair.validation"] <= {"lagpair.resources"}
-    assert graph["lagpair.resources"] == set()
+    assert graph["lagpair._runtime.checks"] <= {"lagpair._runtime.resources"}
+    assert graph["lagpair._runtime.resources"] == set()
 
 
 def test_the_package_init_imports_only_the_numba_cache_fallback():
-    assert import_graph()["lagpair"] <= {"lagpair._numba_cache"}
+    assert import_graph()["lagpair"] <= {"lagpair._runtime.numba_cache"}
 
 
 @pytest.mark.parametrize("argv", [["--help"], ["study", "--help"], ["learn", "--help"], ["evaluate", "--help"],
@@ -116,7 +116,7 @@ def test_help_does_not_import_numba(argv):
             "    runpy.run_module('lagpair', run_name='__main__')\n"
             "except SystemExit as e:\n"
             "    assert e.code in (0, None), e.code\n"
-            "print('numba' in sys.modules, 'lagpair.flow' in sys.modules)\n")
+            "print('numba' in sys.modules, 'lagpair.model.flow' in sys.modules)\n")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert "usage:" in proc.stdout

@@ -1,13 +1,13 @@
-"""lagpair.knowledge: the replay of every observation model on common test flows, and the claim's verdict."""
+"""lagpair.analyses.knowledge: the replay of every observation model on common test flows, and the claim's verdict."""
 import numpy as np
 import pytest
 
-from lagpair import knowledge
-from lagpair.config import StudyConfig
-from lagpair.forecast import forecast_episodes, gap_fraction
-from lagpair.params import ControlParams
-from lagpair.protocol import run_studies
-from lagpair.stats import mean_stderr
+from lagpair.analyses import knowledge
+from lagpair.study.config import StudyConfig
+from lagpair.analyses.forecast import forecast_episodes, gap_fraction
+from lagpair.model.params import ControlParams
+from lagpair.study.protocol import run_studies
+from lagpair.control.stats import mean_stderr
 
 TAUS = (0.3, 1.0)
 OBS = ("paper", "fine", "change")

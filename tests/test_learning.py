@@ -2,16 +2,16 @@
 import numpy as np
 import pytest
 
-from lagpair import learning
-from lagpair.evaluation import evaluate
-from lagpair.actions import SWIMMERS
-from lagpair.learning import (CODING_FIELDS, Q0, SCHEDULE_EXPONENT, Learners, coding_arrays, exploration_rate,
+from lagpair.control import learning
+from lagpair.control.evaluation import evaluate
+from lagpair.model.actions import SWIMMERS
+from lagpair.control.learning import (CODING_FIELDS, Q0, SCHEDULE_EXPONENT, Learners, coding_arrays, exploration_rate,
                               greedy_policy, learn, learn_flow, learn_reference, learning_rate, run_seed,
                               schedule_tables)
-from lagpair.linear import allocate_realizations, realize
-from lagpair.params import ControlParams
-from lagpair.policies import naive, passive
-from lagpair.sampling import block_generator
+from lagpair.model.linear import allocate_realizations, realize
+from lagpair.model.params import ControlParams
+from lagpair.control.policies import naive, passive
+from lagpair.model.sampling import block_generator
 
 
 def test_kernel_equals_reference_bit_for_bit():
@@ -76,7 +76,7 @@ def _one_decision(growth=2.0):
     """A one-decision Model (one interval of 30 steps, T_max = 5.5) and its hand-made maps.
 
     Zero gradient (state 4 * 2 + 2 = 10 at both ends), Phi = growth * I, Psi = 0: the pair grows by
-    ``growth`` whatever the action.  Layouts of lagpair.linear: G (J + 1, 4), Phi, Psi (J, 4).
+    ``growth`` whatever the action.  Layouts of lagpair.model.linear: G (J + 1, 4), Phi, Psi (J, 4).
     """
     model = ControlParams().model()._replace(steps=np.array([30]))
     G = np.zeros((2, 4))
@@ -292,7 +292,7 @@ def test_coding_bad_input_one_line():
         learn(0.0, ControlParams(), episodes=2, coding="coarse")
     with pytest.raises(ValueError, match=r"^coding: must be one of table, coarse, got 'tiles'$"):
         learn(0.0, ControlParams(observation="fine"), episodes=2, coding="tiles")
-    from lagpair.config import StudyConfig
+    from lagpair.study.config import StudyConfig
 
     with pytest.raises(ValueError, match=r"^coding: must be 'table' with observation 'paper'"):
         StudyConfig(coding="coarse")

@@ -1,16 +1,16 @@
-"""Lagrangian chaos: lagpair.lyapunov (tangent and pair methods, FTLE, linear regime)."""
+"""Lagrangian chaos: lagpair.chaos.lyapunov (tangent and pair methods, FTLE, linear regime)."""
 import json
 
 import numpy as np
 import pytest
 
 from lagpair import conventions as cv
-from lagpair import lyapunov as ly
-from lagpair import sensitivity as S
-from lagpair.evaluation import evaluate
-from lagpair.flow import FlowParams
-from lagpair.policies import passive
-from lagpair.sampling import BLOCK
+from lagpair.chaos import lyapunov as ly
+from lagpair.analyses import sensitivity as S
+from lagpair.control.evaluation import evaluate
+from lagpair.model.flow import FlowParams
+from lagpair.control.policies import passive
+from lagpair.model.sampling import BLOCK
 
 
 @pytest.mark.parametrize("integrator", ly.INTEGRATORS)
@@ -28,7 +28,7 @@ def test_kernels_equal_numpy_reference(method, integrator):
 @pytest.mark.parametrize("integrator", ly.INTEGRATORS)
 def test_tangent_series_history_and_reference(integrator):
     fp = FlowParams()
-    from lagpair.flow import ou_series
+    from lagpair.model.flow import ou_series
 
     amps = ou_series(np.random.default_rng(1), 80, fp.sigma, fp.decay, fp.noise)
     hist = np.empty(80)
@@ -187,7 +187,7 @@ def test_separation_histories_start_at_delta0_and_match_tangent_when_small():
 
 
 def test_tracer_paths_follow_the_kernel_tracer():
-    from lagpair.flow import ou_series
+    from lagpair.model.flow import ou_series
 
     fp = FlowParams()
     amps = ou_series(np.random.default_rng(4), 120, fp.sigma, fp.decay, fp.noise)

@@ -1,4 +1,4 @@
-"""The polynomial sine, cosine and logarithm of lagpair.mathfn against NumPy and the C library.
+"""The polynomial sine, cosine and logarithm of lagpair._runtime.mathfn against NumPy and the C library.
 
 ``hypothesis`` is not installed in the project's environment, so the samples are seeded NumPy draws:
 dense uniform phases, special points and bit-level neighbours of the places where the methods switch
@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from lagpair.mathfn import ACCURATE_BELOW, log, log_array, sincos, sincos_array
+from lagpair._runtime.mathfn import ACCURATE_BELOW, log, log_array, sincos, sincos_array
 
 TINY = np.finfo(float).tiny  # smallest positive normal
 #: Absolute error of the two-part (Cody-Waite) reduction r = t - q pi/2 per unit of |t|: pi/2 is carried to

@@ -1,4 +1,4 @@
-"""lagpair.mechanism: counter-rotation over all 16 states and the alignment of R with the compressing direction.
+"""lagpair.analyses.mechanism: counter-rotation over all 16 states and the alignment of R with the compressing direction.
 
 Hand-worked cases (a pure strain, a pure rotation cancelled by a counter-rotating swim, tables that
 counter-rotate in known states), consistency with the evaluation engine, bounds, and bad input.
@@ -10,13 +10,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from lagpair import mechanism as mech
-from lagpair.actions import BOTH_TOWARD, PASSIVE
-from lagpair.evaluation import evaluate
-from lagpair.params import ControlParams
-from lagpair.policies import naive, passive
-from lagpair.stats import mean_stderr
-from lagpair.study import Study
+from lagpair.analyses import mechanism as mech
+from lagpair.model.actions import BOTH_TOWARD, PASSIVE
+from lagpair.control.evaluation import evaluate
+from lagpair.model.params import ControlParams
+from lagpair.control.policies import naive, passive
+from lagpair.control.stats import mean_stderr
+from lagpair.study.result import Study
 
 DATA = Path(__file__).resolve().parent.parent / "book" / "data" / "paper" / "morl_tau0.3.npz"
 ACW2, CW2 = 12, 11  # both agents perpendicular: U_2 - U_1 = +-2 f dX n_perp

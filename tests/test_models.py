@@ -3,19 +3,19 @@ import numpy as np
 import pytest
 
 from lagpair import conventions as cv
-from lagpair import diagnostics as D
-from lagpair import sensitivity as S
-from lagpair import policies as P
-from lagpair.actions import AGENT_DIRECTIONS, RELATIVE, SWIMMERS
+from lagpair.analyses import diagnostics as D
+from lagpair.analyses import sensitivity as S
+from lagpair.control import policies as P
+from lagpair.model.actions import AGENT_DIRECTIONS, RELATIVE, SWIMMERS
 from lagpair.conventions import decision_steps
-from lagpair.evaluation import evaluate
-from lagpair.flow import FlowParams, ou_series_reference, velocity_gradient, velocity_gradient_reference
-from lagpair.integrators import scheme_index, tangent_step
-from lagpair.linear import LANES, allocate_realizations, episode_reference, interval_maps_reference, realize
-from lagpair.pair import pair_episode, pair_episode_reference
-from lagpair.params import ControlParams
-from lagpair.sampling import BLOCK, block_generator, draw_realization
-from lagpair.states import state_of_sigmas
+from lagpair.control.evaluation import evaluate
+from lagpair.model.flow import FlowParams, ou_series_reference, velocity_gradient, velocity_gradient_reference
+from lagpair.model.integrators import scheme_index, tangent_step
+from lagpair.model.linear import LANES, allocate_realizations, episode_reference, interval_maps_reference, realize
+from lagpair.model.pair import pair_episode, pair_episode_reference
+from lagpair.model.params import ControlParams
+from lagpair.model.sampling import BLOCK, block_generator, draw_realization
+from lagpair.model.states import state_of_sigmas
 
 FP = FlowParams()
 HEURISTIC_CODES = [(2, 2, 0, 0), (0, 0, 2, 2), (2, 1, 1, 0), (1, 2, 2, 0)]
@@ -86,7 +86,7 @@ def test_draw_realization_equals_numpy_order():
 
 
 def _kernel_maps(seed=0, block=0, tau=0.3, last="truncate", integrator="heun"):
-    """Realization 0 of (seed, "validation", block) reduced by the kernel (lagpair.linear.realize, one lane).
+    """Realization 0 of (seed, "validation", block) reduced by the kernel (lagpair.model.linear.realize, one lane).
 
     Returns (amps, x0, y0, theta, steps, G (J+1, 2, 2), Phi, Psi (J, 2, 2)); the realization is checked
     to be the NumPy-drawn one of :func:`_realization` (same generator, same order).
@@ -145,7 +145,7 @@ def test_realization_maps_do_not_depend_on_lane_or_companions(integrator):
 
 @pytest.mark.parametrize("integrator", ["euler", "heun", "rk4"])
 def test_realization_maps_chain_the_scalar_tangent_step(integrator):
-    # the batched maps are the scalar stepper of lagpair.integrators chained, bit for bit: over each unit of
+    # the batched maps are the scalar stepper of lagpair.model.integrators chained, bit for bit: over each unit of
     # model.unit steps Phi_u <- M Phi_u, Psi_u <- M Psi_u + N from the identity, then over each interval
     # Phi <- Phi_u Phi, Psi <- Phi_u Psi + Psi_u (linear.compose); G the gradient at the start of the interval
     p = ControlParams(tau=1.0, integrator=integrator)
@@ -413,8 +413,8 @@ def test_diagnostics_input_errors():
 
 
 def test_the_arrays_a_kernel_reads_cannot_be_changed_through_a_model():
-    from lagpair.actions import AGENT_DIRECTIONS, RELATIVE, SWIMMERS
-    from lagpair.scoring import HEURISTICS
+    from lagpair.model.actions import AGENT_DIRECTIONS, RELATIVE, SWIMMERS
+    from lagpair.study.validation import HEURISTICS
 
     model = ControlParams(tau=0.5).model()
     for name in ("sigma", "steps", "relative", "directions", "swimmers"):
@@ -424,6 +424,6 @@ def test_the_arrays_a_kernel_reads_cannot_be_changed_through_a_model():
         with pytest.raises(ValueError, match="read-only"):
             table[0] = 0
     # a later evaluation is unaffected (it would have R_E = 0 had the swimmers been zeroed)
-    from lagpair import policies
+    from lagpair.control import policies
 
     assert evaluate(policies.naive()[None], ControlParams(tau=0.5), n_flows=2).R_E[0, 0] < 0

@@ -5,14 +5,14 @@ import numpy as np
 import pytest
 
 from lagpair import conventions as cv
-from lagpair.config import StudyConfig
-from lagpair.evaluation import evaluate
-from lagpair.learning import learn, learn_reference
-from lagpair.linear import first_observation, flow_maps, observe, observe_model
-from lagpair.params import ControlParams
-from lagpair.policies import all_heuristics
-from lagpair.scoring import validate_policies
-from lagpair.states import lift, observation_of, paper_state
+from lagpair.study.config import StudyConfig
+from lagpair.control.evaluation import evaluate
+from lagpair.control.learning import learn, learn_reference
+from lagpair.model.linear import first_observation, flow_maps, observe, observe_model
+from lagpair.model.params import ControlParams
+from lagpair.control.policies import all_heuristics
+from lagpair.study.validation import validate_policies
+from lagpair.model.states import lift, observation_of, paper_state
 
 RICH = ("fine", "vorticity", "prev_action", "change")
 C = cv.C_STATE  # 2.8
@@ -23,7 +23,7 @@ def _model(observation):
 
 
 def _G(*rows):
-    """Rows (G_00, G_01, G_10, G_11) of consecutive decisions, the layout of lagpair.linear."""
+    """Rows (G_00, G_01, G_10, G_11) of consecutive decisions, the layout of lagpair.model.linear."""
     return np.array(rows, dtype=float)
 
 
@@ -176,8 +176,8 @@ def test_validation_reports_the_same_heuristics_whatever_the_observation():
 
 
 def test_evaluation_of_a_rich_table_against_the_numpy_episode():
-    from lagpair.actions import RELATIVE, SWIMMERS
-    from lagpair.linear import episode_reference
+    from lagpair.model.actions import RELATIVE, SWIMMERS
+    from lagpair.model.linear import episode_reference
 
     rng = np.random.default_rng(5)
     for name in RICH:
@@ -217,7 +217,7 @@ def test_gym_env_observation_option():
     gym = pytest.importorskip("gymnasium")
     from gymnasium.utils.env_checker import check_env
 
-    from lagpair.gym_env import ENV_ID, MO_ENV_ID, MOPairEnv
+    from lagpair.envs.pair import ENV_ID, MO_ENV_ID, MOPairEnv
 
     rng = np.random.default_rng(9)
     for name in RICH:
@@ -245,8 +245,8 @@ def test_gym_env_observation_option():
 
 
 def test_study_with_a_rich_observation_saves_and_loads(tmp_path):
-    from lagpair.protocol import run_study
-    from lagpair.study import Study
+    from lagpair.study.protocol import run_study
+    from lagpair.study.result import Study
 
     cfg = StudyConfig(observation="change", betas=(0.0, 0.5), episodes=40, seeds=2, validate=300, jobs=1)
     st = run_study(cfg)
@@ -260,7 +260,7 @@ def test_study_with_a_rich_observation_saves_and_loads(tmp_path):
 
 
 def test_command_line_takes_the_observation():
-    from lagpair.cli import build_parser
+    from lagpair.__main__ import build_parser
 
     parser = build_parser()
     for command in (["study", "--out", "x.npz"], ["learn"]):
@@ -271,7 +271,7 @@ def test_command_line_takes_the_observation():
 @pytest.mark.parametrize("name", cv.OBSERVATIONS)
 def test_table_cells_tile_each_paper_cell(name):
     """Each state drawn inside its paper state's cell, the cells of one paper state disjoint and of one size."""
-    from lagpair.states import table_cells
+    from lagpair.model.states import table_cells
 
     cells = table_cells(name)
     paper = paper_state(name)
@@ -286,7 +286,7 @@ def test_table_cells_tile_each_paper_cell(name):
 
 
 def test_state_labels_worked_by_hand():
-    from lagpair.states import observation_label, observation_of_sigmas
+    from lagpair.model.states import observation_label, observation_of_sigmas
 
     # sigma_par = -3 (below -c: strong contraction; fine: in [-2c, -c)), sigma_perp = 1 (weak ACW; fine [0, c/2))
     assert observation_label("paper", int(observation_of_sigmas("paper", -3.0, 1.0))) == \
@@ -314,7 +314,7 @@ def test_policy_table_draws_every_state_of_a_rich_table():
     import matplotlib.pyplot as plt
     from matplotlib.patches import Rectangle
 
-    from lagpair.learning import counter_rotation
+    from lagpair.control.learning import counter_rotation
     from lagpair.plots.learning import COLOR_ACW_COUNTER, COLOR_CW_COUNTER, policy_table
 
     rng = np.random.default_rng(3)

@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-from lagpair.parallel import cpu_count, n_processes
+from lagpair._runtime.parallel import cpu_count, n_processes
 
 
 def test_n_processes_at_most_one_per_task():
@@ -17,7 +17,7 @@ def test_n_processes_at_most_one_per_task():
 def test_all_cores_means_the_cores_this_process_may_use():
     # pinned to one core, "-1: all cores" is one process, whatever os.cpu_count() says of the machine
     code = ("import os; os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})\n"
-            "from lagpair.parallel import cpu_count, n_processes\n"
+            "from lagpair._runtime.parallel import cpu_count, n_processes\n"
             "print(cpu_count(), n_processes(-1, 100))\n")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr

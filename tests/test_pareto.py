@@ -1,11 +1,11 @@
-"""Pareto tools of lagpair.pareto against moocore (which minimizes: we negate) and the definition."""
+"""Pareto tools of lagpair.control.pareto against moocore (which minimizes: we negate) and the definition."""
 import itertools
 
 import moocore
 import numpy as np
 import pytest
 
-from lagpair.pareto import dominates, hypervolume_2d, nondominated, supported
+from lagpair.control.pareto import dominates, hypervolume_2d, nondominated, supported
 
 
 def _point_sets():

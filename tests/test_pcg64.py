@@ -1,6 +1,6 @@
 """The inlined PCG64 normals against their oracle, ``Generator.standard_normal``: the same bits, the same state.
 
-:func:`lagpair.pcg64.fill_normals` reads and advances the Generator's own PCG64 state; NumPy's
+:func:`lagpair._runtime.pcg64.fill_normals` reads and advances the Generator's own PCG64 state; NumPy's
 ziggurat has three paths (the rectangle, 99.3% of draws; the wedge, one more uniform; the tail beyond
 r = 3.654, two or more), and a draw that lands on the wedge or tail consumes more than one 64-bit
 number, so millions of draws are compared and the tail is checked to have been taken.
@@ -19,11 +19,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numba.np.random._constants import ziggurat_nor_r
 
-from lagpair import pcg64
-from lagpair.learning import learn
-from lagpair.params import ControlParams
-from lagpair.pcg64 import fill_normals, state_words
-from lagpair.sampling import block_generator, draw_normals, draw_start
+from lagpair._runtime import pcg64
+from lagpair.control.learning import learn
+from lagpair.model.params import ControlParams
+from lagpair._runtime.pcg64 import fill_normals, state_words
+from lagpair.model.sampling import block_generator, draw_normals, draw_start
 
 
 def _pair(seed, bit_generator=np.random.PCG64):
@@ -108,9 +108,9 @@ def test_state_words_split_the_128_bit_state():
 _WITHOUT_INLINE = """
 import hashlib, sys
 import numpy as np
-from lagpair import pcg64
-from lagpair.learning import learn
-from lagpair.params import ControlParams
+from lagpair._runtime import pcg64
+from lagpair.control.learning import learn
+from lagpair.model.params import ControlParams
 assert not pcg64.INLINE
 out = np.empty(100_000)
 pcg64.fill_normals(np.random.default_rng(8), out)

@@ -6,10 +6,10 @@ import pytest
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from lagpair.config import StudyConfig  # noqa: E402
+from lagpair.study.config import StudyConfig  # noqa: E402
 from lagpair.plots import flow as pf  # noqa: E402
 from lagpair.plots import learning as pl  # noqa: E402
-from lagpair.protocol import run_study  # noqa: E402
+from lagpair.study.protocol import run_study  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +50,7 @@ def test_learning_explorer(small_study, monkeypatch):
 
 
 def test_flow_figures_with_stderr():
-    from lagpair import lyapunov
+    from lagpair.chaos import lyapunov
 
     stats = pf.flow_statistics(samples=20, seed=0, points=2, max_lag=0.3)
     assert all(r["stderr"] > 0 for r in stats["rows"][:4]) and stats["corr_stderr"].shape == stats["corr"].shape

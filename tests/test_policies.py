@@ -4,8 +4,8 @@ import json
 import numpy as np
 import pytest
 
-from lagpair import policies as P
-from lagpair.actions import BOTH_TOWARD, PASSIVE
+from lagpair.control import policies as P
+from lagpair.model.actions import BOTH_TOWARD, PASSIVE
 
 
 def test_baselines():

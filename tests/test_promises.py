@@ -5,8 +5,9 @@ import json
 import numpy as np
 import pytest
 
-from lagpair import cli, policies
-from lagpair.evaluation import evaluate
+from lagpair import __main__ as cli
+from lagpair.control import policies
+from lagpair.control.evaluation import evaluate
 
 
 def _run(capsys, argv) -> str:

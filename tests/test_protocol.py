@@ -4,12 +4,12 @@ import json
 import numpy as np
 import pytest
 
-from lagpair.config import StudyConfig
-from lagpair.evaluation import evaluate
-from lagpair.policies import NAIVE_ROW, PASSIVE_ROW, all_heuristics, naive, passive
-from lagpair.study import Study
-from lagpair.protocol import learn_study, morl_study, run_study
-from lagpair.scoring import validate_policies
+from lagpair.study.config import StudyConfig
+from lagpair.control.evaluation import evaluate
+from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW, all_heuristics, naive, passive
+from lagpair.study.result import Study
+from lagpair.study.protocol import learn_study, morl_study, run_study
+from lagpair.study.validation import validate_policies
 
 SMALL = dict(tau=0.3, episodes=600, seeds=3, validate=700, seed=4)
 
@@ -146,7 +146,7 @@ def test_bad_input(kwargs, name):
 
 
 def test_chunked_moments_combine_exactly(monkeypatch):
-    from lagpair import scoring
+    from lagpair.study import validation as scoring
 
     pols = np.stack([all_heuristics()[5], all_heuristics()[70]])
     whole = validate_policies(pols, n_flows=600, seed=3)
@@ -165,7 +165,7 @@ def test_chunked_moments_combine_exactly(monkeypatch):
 
 
 def test_claims_consistent_with_the_study(study):
-    from lagpair.claims import _verdict, claims, claims_report
+    from lagpair.analyses.claims import _verdict, claims, claims_report
 
     c = claims(study)
     assert c["config"] == study.config.to_dict()
@@ -197,7 +197,7 @@ def test_study_reads_its_physics_from_its_config():
     assert st.params.f == 0.35 and st.config.f == 0.35
     # naive swims with both agents all the time: R_E = -2 lam_norm, whatever f
     assert st.test.heuristic_mean[NAIVE_ROW, 1] == pytest.approx(-2 * st.config.lam_norm)
-    from lagpair.claims import claims
+    from lagpair.analyses.claims import claims
 
     assert claims(st)["beta_c"] == pytest.approx(0.35 / st.config.lam_norm)
 
@@ -213,7 +213,7 @@ def test_selection_bias_is_the_margin_over_passive_on_the_two_sets(study):
 
 
 def test_top_tables_counts_the_distinct_tables_and_the_runner_up_difference(study):
-    from lagpair.claims import top_tables
+    from lagpair.analyses.claims import top_tables
 
     top = top_tables(study)
     for b in range(study.betas.size):

@@ -1,6 +1,6 @@
 """Reliability (issue 11): every bad input answered in one line with status 2, nothing lost, nothing silently wrong.
 
-The command line runs in process (``lagpair.cli.main(argv)`` with stderr
+The command line runs in process (``lagpair.__main__.main(argv)`` with stderr
 captured) for speed, and a few cases through a subprocess; the files are
 truncated, corrupted and hand-edited; a write fails over a good file; a long
 run is interrupted.
@@ -22,19 +22,20 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from lagpair import cli, fileio
-from lagpair.resources import physical_memory
-from lagpair.config import StudyConfig
-from lagpair.params import ControlParams
-from lagpair.study import Study
-from lagpair.protocol import run_study
+from lagpair import __main__ as cli
+from lagpair._runtime import fileio
+from lagpair._runtime.resources import physical_memory
+from lagpair.study.config import StudyConfig
+from lagpair.model.params import ControlParams
+from lagpair.study.result import Study
+from lagpair.study.protocol import run_study
 
 REPO = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "PYTHONPATH": str(REPO)}
 
 
 def run_cli(argv, capsys):
-    """(status, stdout, stderr) of ``lagpair.cli.main(argv)`` in this process."""
+    """(status, stdout, stderr) of ``lagpair.__main__.main(argv)`` in this process."""
     code = cli.main([str(a) for a in argv])
     out, err = capsys.readouterr()
     return code, out, err
@@ -224,7 +225,7 @@ API_CASES = [
 
 @pytest.mark.parametrize("make,name", API_CASES)
 def test_api_domain(make, name):
-    from lagpair.validation import DomainError
+    from lagpair._runtime.checks import DomainError
 
     with pytest.raises(DomainError) as info:
         make()
@@ -232,11 +233,11 @@ def test_api_domain(make, name):
 
 
 def test_api_learn_and_evaluate_bounds():
-    from lagpair import policies
-    from lagpair.evaluation import evaluate
-    from lagpair.learning import learn
-    from lagpair.lyapunov import lyapunov_estimate
-    from lagpair.scoring import validate_policies
+    from lagpair.control import policies
+    from lagpair.control.evaluation import evaluate
+    from lagpair.control.learning import learn
+    from lagpair.chaos.lyapunov import lyapunov_estimate
+    from lagpair.study.validation import validate_policies
 
     for call, name in [(lambda: learn("0.3", episodes=2), "beta"), (lambda: learn(True, episodes=2), "beta"),
                        (lambda: learn(0.3, episodes=10**12), "episodes"),
@@ -252,7 +253,7 @@ def test_api_learn_and_evaluate_bounds():
 
 
 def test_memory_limit_from_the_environment(monkeypatch):
-    from lagpair import validation as v
+    from lagpair._runtime import checks as v
 
     monkeypatch.setenv("LAGPAIR_MEMORY_LIMIT", "1000")
     assert v.memory_limit() == 1000
@@ -372,7 +373,7 @@ def test_failed_write_leaves_the_old_file(good_file, small_study, monkeypatch):
         f.write(b"PK\x03\x04 half a zip")
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr("lagpair.study.write_npz", half_then_fail)
+    monkeypatch.setattr("lagpair.study.result.write_npz", half_then_fail)
     with pytest.raises(OSError):
         small_study.save(good_file)
     assert good_file.read_bytes() == before
@@ -385,7 +386,7 @@ def test_failed_write_under_a_file_size_limit(good_file):
     code = f"""
 import resource, signal
 signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
-from lagpair.study import Study
+from lagpair.study.result import Study
 st = Study.load({str(good_file)!r})
 st.curves = st.curves.repeat(50, axis=1)  # a bigger file than the limit
 st.curve_bin = 1
@@ -402,7 +403,7 @@ except OSError as err:
 
 
 def test_policy_files(tmp_path):
-    from lagpair import policies
+    from lagpair.control import policies
 
     path = tmp_path / "p.json"
     policies.save_policy(policies.naive(), path)
@@ -503,7 +504,7 @@ def test_read_only_installation_falls_back_to_no_caching(tmp_path):
     shutil.copytree(REPO / "lagpair", root / "lagpair", ignore=shutil.ignore_patterns("__pycache__"))
     env = {k: v for k, v in ENV.items() if k not in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME")}
     env.update(PYTHONPATH=str(root), HOME=str(root / "home"))
-    code = "import lagpair, lagpair.mathfn as m; assert lagpair.__file__.startswith('" + str(root) + "'); " \
+    code = "import lagpair, lagpair._runtime.mathfn as m; assert lagpair.__file__.startswith('" + str(root) + "'); " \
            "print(m.sincos(0.5)[0])"
     if os.geteuid() == 0:  # root writes through permission bits: a read-only bind mount in a mount namespace
         if not shutil.which("unshare"):
@@ -527,9 +528,9 @@ def test_the_paper_scale_fits_and_its_validation_passes_the_same_memory_check():
     # the paper's protocol (100 runs x 12 betas: at most 1200 learned policies) must pass the check made before
     # learning, and validate_policies' own check (made after learning) must accept every policy count that the
     # first check let through: a study is never refused after its learning has been paid for
-    from lagpair.config import StudyConfig
-    from lagpair.protocol import check_study_memory
-    from lagpair.scoring import validate_policies
+    from lagpair.study.config import StudyConfig
+    from lagpair.study.protocol import check_study_memory
+    from lagpair.study.validation import validate_policies
 
     config = StudyConfig.paper()
     check_study_memory(config)
@@ -560,8 +561,8 @@ def _value_error_naming(err: ValueError, name: str) -> None:
 @given(field=st.sampled_from(API_FIELDS + FLOW_FIELDS), value=API_VALUES)
 def test_fuzz_the_physical_parameters(field, value):
     """ControlParams / FlowParams: a valid object whose kernel bundle is finite, or one ValueError naming the field."""
-    from lagpair.flow import FlowParams
-    from lagpair.params import ControlParams
+    from lagpair.model.flow import FlowParams
+    from lagpair.model.params import ControlParams
 
     try:
         if field in FLOW_FIELDS:
@@ -580,7 +581,7 @@ def test_fuzz_the_physical_parameters(field, value):
 @given(field=st.sampled_from(STUDY_FIELDS), value=API_VALUES)
 def test_fuzz_the_run_configuration(field, value):
     """StudyConfig: constructed, or refused with one ValueError naming the field, before any computation."""
-    from lagpair.config import StudyConfig
+    from lagpair.study.config import StudyConfig
 
     try:
         StudyConfig(**{field: value})
@@ -595,9 +596,9 @@ def test_fuzz_evaluate_and_learn_arguments(n, beta):
 
     A valid but large count is replaced by a small one (its cost is what the sizes' bounds allow, not a bug).
     """
-    from lagpair.evaluation import evaluate
-    from lagpair.learning import learn
-    from lagpair.policies import naive
+    from lagpair.control.evaluation import evaluate
+    from lagpair.control.learning import learn
+    from lagpair.control.policies import naive
 
     if isinstance(n, int) and not isinstance(n, bool) and 64 < n <= 10**9:
         n = 64
@@ -639,7 +640,7 @@ def _positive_number(text):
 def test_fuzz_memory_limit_from_the_environment(text):
     old = os.environ.get("LAGPAIR_MEMORY_LIMIT")
     os.environ["LAGPAIR_MEMORY_LIMIT"] = text
-    from lagpair import validation as v
+    from lagpair._runtime import checks as v
 
     try:
         with pytest.raises(ValueError, match=r"^LAGPAIR_MEMORY_LIMIT: must be a positive number of bytes"):
@@ -687,7 +688,7 @@ def test_a_file_size_limit_during_a_study_is_one_line(tmp_path):
 
 
 def test_a_name_too_long_is_refused_before_computing(tmp_path, capsys, monkeypatch):
-    from lagpair import protocol
+    from lagpair.study import protocol
 
     monkeypatch.setattr(protocol, "run_study", lambda *a, **k: pytest.fail("computed before the check"))
     code, _, err = run_cli(["study", "--out", tmp_path / ("x" * 300 + ".npz"), "--episodes", "20"], capsys)

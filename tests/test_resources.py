@@ -1,4 +1,4 @@
-"""CPU and memory counts that respect the affinity mask and the cgroup limits (lagpair.resources).
+"""CPU and memory counts that respect the affinity mask and the cgroup limits (lagpair._runtime.resources).
 
 The cgroup files are written under ``tmp_path`` and the module pointed at them, so every layout (v2, v1,
 hybrid, nested cgroups, a container's namespace whose /proc path does not exist) is tested on any machine.
@@ -7,7 +7,7 @@ import os
 
 import pytest
 
-from lagpair import parallel, resources, validation
+from lagpair._runtime import parallel, resources, checks as validation
 
 
 @pytest.fixture

@@ -1,4 +1,4 @@
-"""lagpair.schedule: the list-scheduling simulation against hand-worked graphs and its bounds, the
+"""lagpair.study.cluster: the list-scheduling simulation against hand-worked graphs and its bounds, the
 reproduction's graph, the measured Dask overhead, and the scaling figure."""
 import math
 import socket
@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lagpair import schedule
-from lagpair.schedule import reproduction_graph, simulate
+from lagpair.study import cluster as schedule
+from lagpair.study.cluster import reproduction_graph, simulate
 
 matplotlib.use("Agg")
 

@@ -1,15 +1,15 @@
-"""Local search over policy tables on common random numbers (lagpair.search)."""
+"""Local search over policy tables on common random numbers (lagpair.analyses.search)."""
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from lagpair import search as S
-from lagpair.actions import N_ACTIONS
-from lagpair.evaluation import evaluate
-from lagpair.params import ControlParams
-from lagpair.policies import all_heuristics, heuristic, naive, passive
+from lagpair.analyses import search as S
+from lagpair.model.actions import N_ACTIONS
+from lagpair.control.evaluation import evaluate
+from lagpair.model.params import ControlParams
+from lagpair.control.policies import all_heuristics, heuristic, naive, passive
 from lagpair.plots import search as plots
-from lagpair.sampling import BLOCK
+from lagpair.model.sampling import BLOCK
 
 PARAMS = ControlParams(tau=0.3)
 #: both agents swim apart (action 8) where the flow expands strongly: a waste of a frequent state at beta = 0

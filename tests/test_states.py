@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 
 from lagpair import conventions as cv
-from lagpair import states as S
-from lagpair.flow import FlowParams, velocity_gradient, velocity_gradient_reference
+from lagpair.model import states as S
+from lagpair.model.flow import FlowParams, velocity_gradient, velocity_gradient_reference
 
 
 def _random_flow(seed):

@@ -17,14 +17,14 @@ import pytest
 
 matplotlib.use("Agg")
 
-from lagpair.config import BETAS as STUDY_BETAS  # noqa: E402
-from lagpair.config import StudyConfig  # noqa: E402
-from lagpair.heuristics import study_taus  # noqa: E402
-from lagpair.learning import counter_rotation  # noqa: E402
+from lagpair.study.config import BETAS as STUDY_BETAS  # noqa: E402
+from lagpair.study.config import StudyConfig  # noqa: E402
+from lagpair.control.heuristics import study_taus  # noqa: E402
+from lagpair.control.learning import counter_rotation  # noqa: E402
 from lagpair.plots.learning import running_mean  # noqa: E402
 from lagpair.plots.pareto import code_label  # noqa: E402
-from lagpair.protocol import run_study  # noqa: E402
-from lagpair.states import observation_label, table_cells  # noqa: E402
+from lagpair.study.protocol import run_study  # noqa: E402
+from lagpair.model.states import observation_label, table_cells  # noqa: E402
 from lagpair.widgets import static  # noqa: E402
 from lagpair.widgets.heuristics import HeuristicsExplorer  # noqa: E402
 

@@ -1,8 +1,8 @@
-"""lagpair.stats: mean and stderr, paired differences, streaming co-moments, line fits (against numpy/scipy)."""
+"""lagpair.control.stats: mean and stderr, paired differences, streaming co-moments, line fits (against numpy/scipy)."""
 import numpy as np
 import pytest
 
-from lagpair.stats import (CoMoments, CrossMoments, LineFit, fit_line, fit_line_flows, jackknife_stderr,
+from lagpair.control.stats import (CoMoments, CrossMoments, LineFit, fit_line, fit_line_flows, jackknife_stderr,
                            mean_stderr, paired_difference)
 
 

@@ -1,7 +1,7 @@
 """The study's file schema is declared once: the array fields of Study and Validated are exactly its entries."""
 import dataclasses
 
-from lagpair.study import STUDY_SCHEMA, VALIDATED_SCHEMA, Study, Validated, _expected_arrays
+from lagpair.study.result import STUDY_SCHEMA, VALIDATED_SCHEMA, Study, Validated, _expected_arrays
 
 
 def test_the_array_fields_are_the_schema():

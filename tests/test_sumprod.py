@@ -1,6 +1,6 @@
 """The cross co-moment kernel against its oracle, ``np.einsum("pav,qbv->pqab")``: the same bytes.
 
-The kernel copies the order of einsum's additions (:mod:`lagpair.sumprod`); the
+The kernel copies the order of einsum's additions (:mod:`lagpair._runtime.sumprod`); the
 shapes below sit on each of that order's boundaries (a group of eight draws, a
 vector of two, a buffer of 8,192), and the values include exact zeros of both
 signs (a passive policy's R_E is 0 on every flow).  Should NumPy change its
@@ -13,8 +13,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lagpair.stats import CrossMoments
-from lagpair.sumprod import BUFFER, lane_orders, cross_products
+from lagpair.control.stats import CrossMoments
+from lagpair._runtime.sumprod import BUFFER, lane_orders, cross_products
 
 
 def _einsum(dx, dy):

@@ -1,7 +1,7 @@
-"""lagpair.plots.tables: the book's results tables, Markdown for the page and aligned text for nbval."""
+"""lagpair.analyses.tables: the book's results tables, Markdown for the page and aligned text for nbval."""
 import pytest
 
-from lagpair.plots.tables import Table
+from lagpair.analyses.tables import Table
 
 
 def test_markdown_has_header_separator_and_rows():

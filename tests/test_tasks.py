@@ -1,4 +1,4 @@
-"""Studies as tasks (lagpair.tasks): the same bits serially, on processes and on a Dask cluster; resumable after
+"""Studies as tasks (lagpair._runtime.tasks): the same bits serially, on processes and on a Dask cluster; resumable after
 SIGKILL; bad folders, caches and schedulers refused with one line before any computation."""
 import json
 import os
@@ -14,11 +14,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lagpair.config import StudyConfig
-from lagpair.scoring import validation_ranges
-from lagpair.study import Study
-from lagpair.protocol import run_study, verify_slice
-from lagpair.tasks import TaskStore
+from lagpair.study.config import StudyConfig
+from lagpair.study.validation import validation_ranges
+from lagpair.study.result import Study
+from lagpair.study.protocol import run_study, verify_slice
+from lagpair._runtime.tasks import TaskStore
 
 SMALL = StudyConfig(betas=(0.0, 0.3, 1.0), episodes=300, seeds=3, validate=3000, seed=5, jobs=1)
 
@@ -64,7 +64,7 @@ def test_serial_processes_and_dask_cluster_give_the_same_bits(serial, tmp_path):
 def test_a_cached_study_recomputes_nothing(serial, tmp_path, monkeypatch):
     st, serial_file = serial
     run_study(SMALL, cache=tmp_path / "c")
-    from lagpair import protocol
+    from lagpair.study import protocol
 
     def boom(*args):
         raise AssertionError("a finished task was recomputed")
@@ -117,7 +117,7 @@ def test_killed_study_resumes_and_ends_with_the_same_file(tmp_path):
 
 def test_cache_of_another_configuration_is_refused_before_computing(tmp_path, monkeypatch):
     run_study(SMALL.replace(episodes=20, validate=256), cache=tmp_path / "c")
-    from lagpair import protocol
+    from lagpair.study import protocol
 
     monkeypatch.setattr(protocol, "learning_task", lambda *a: pytest.fail("computed before the check"))
     with pytest.raises(ValueError, match=r"^cache: holds the tasks of another configuration \(it differs in "
@@ -180,7 +180,7 @@ def test_command_line_bad_input(tmp_path, args, name):
 
 
 def test_reproduce_writes_what_the_chapters_read(tmp_path):
-    from lagpair.reproduce import HeuristicMoments, reproduce, study_path
+    from lagpair.study.reproduce import HeuristicMoments, reproduce, study_path
 
     out = reproduce("book", out=tmp_path / "data", cache=tmp_path / "cache", jobs=1, taus=(0.3, 1.0),
                     episodes=40, seeds=2, validate=256)
@@ -195,7 +195,7 @@ def test_reproduce_writes_what_the_chapters_read(tmp_path):
 
 
 def test_an_opened_store_of_another_configuration_is_refused(tmp_path):
-    from lagpair.tasks import open_store
+    from lagpair._runtime.tasks import open_store
 
     config = SMALL.replace(episodes=20, validate=256)
     store = open_store(tmp_path / "c", config.to_dict())
@@ -226,7 +226,7 @@ def test_a_task_file_of_another_study_is_refused_by_name(tmp_path):
 
 
 def test_a_cache_of_other_code_is_refused_naming_both_digests(tmp_path):
-    from lagpair.codeid import code_digest
+    from lagpair._runtime.codeid import code_digest
 
     _store(tmp_path / "c")
     meta = tmp_path / "c" / "config.json"
@@ -244,7 +244,7 @@ def test_a_cache_of_other_code_is_refused_naming_both_digests(tmp_path):
 
 
 def test_code_digest_reads_every_source_file(tmp_path):
-    from lagpair import codeid
+    from lagpair._runtime import codeid
 
     root = tmp_path / "pkg"
     shutil.copytree(codeid.PACKAGE, root, ignore=shutil.ignore_patterns("__pycache__"))
@@ -325,7 +325,7 @@ def test_a_tasks_entry_that_is_a_file_and_deep_config_json(tmp_path):
 
 
 def test_a_read_only_cache_with_missing_tasks_is_refused_before_computing(tmp_path, monkeypatch):
-    from lagpair import tasks
+    from lagpair._runtime import tasks
 
     store = _store(tmp_path / "c")
     store.save("a", {"x": np.zeros(1)})
@@ -340,7 +340,7 @@ def _writer_code(folder, hold):
     return f"""
 import sys, time
 from pathlib import Path
-from lagpair.fileio import atomic_write
+from lagpair._runtime.fileio import atomic_write
 def slow(f):
     f.write(b"partial")
     print("writing", flush=True)
@@ -354,7 +354,7 @@ print("done", flush=True)
 def test_opening_a_cache_keeps_the_temporaries_of_live_processes(tmp_path):
     """Two processes on one folder: while one is writing, the other opens the cache; the first's temporary is
     kept and its write completes; a temporary of a process that is gone is removed, one of another host kept."""
-    from lagpair.fileio import _temporary_prefix
+    from lagpair._runtime.fileio import _temporary_prefix
 
     store = _store(tmp_path / "c")
     hold = tmp_path / "hold"
@@ -401,7 +401,7 @@ def test_two_studies_on_one_cache_share_it(tmp_path):
 @pytest.mark.parametrize("address", ["tcp://", "inproc://x", "http://127.0.0.1:8786", "tcp://127.0.0.1",
                                      "tcp://127.0.0.1:99999", "127.0.0.1:8786:1", "", " tcp://a:1", 8786])
 def test_malformed_scheduler_addresses_are_refused_at_once(address):
-    from lagpair.tasks import connect
+    from lagpair._runtime.tasks import connect
 
     start = time.monotonic()
     with pytest.raises(ValueError, match=r"^scheduler: must be the address of a Dask scheduler, tcp://HOST:PORT"):
@@ -442,7 +442,7 @@ class _Listener:
     ((24).to_bytes(8, "little") + b"x" * 24, r"the listener there answered something else"),
 ])
 def test_a_listener_that_is_not_dask_is_refused_within_the_timeout(reply, message):
-    from lagpair.tasks import connect
+    from lagpair._runtime.tasks import connect
 
     listener = _Listener(reply)
     try:
@@ -458,7 +458,7 @@ def test_a_listener_that_is_not_dask_is_refused_within_the_timeout(reply, messag
 def test_a_scheduler_without_workers_and_a_worker_of_other_code(monkeypatch):
     from distributed import Client, LocalCluster
 
-    from lagpair import tasks
+    from lagpair._runtime import tasks
 
     with LocalCluster(n_workers=0, processes=True, dashboard_address=":0") as cluster:
         start = time.monotonic()
@@ -484,7 +484,7 @@ def test_a_scheduler_without_workers_and_a_worker_of_other_code(monkeypatch):
 
 @pytest.mark.parametrize("text", ["[", '{"runs_s": [-1]}', '{"runs_s": "x"}', '{"other": 1}', "[" * 200 + "]" * 200])
 def test_a_damaged_wall_time_file_is_one_line(tmp_path, text):
-    from lagpair.reproduce import WallClock
+    from lagpair.study.reproduce import WallClock
 
     (tmp_path / "wall.json").write_text(text)
     with pytest.raises(ValueError, match=r"^cache: must hold a readable wall.json \("):
@@ -492,7 +492,7 @@ def test_a_damaged_wall_time_file_is_one_line(tmp_path, text):
 
 
 def test_the_wall_time_adds_over_the_runs_of_a_command(tmp_path):
-    from lagpair.reproduce import WallClock
+    from lagpair.study.reproduce import WallClock
 
     with WallClock(tmp_path) as first:
         pass
@@ -503,8 +503,8 @@ def test_the_wall_time_adds_over_the_runs_of_a_command(tmp_path):
 
 
 def test_reproduce_extension_writes_each_variant_and_reads_back(tmp_path):
-    from lagpair.config import EXTENSIONS
-    from lagpair.reproduce import extension_path, load_extension, reproduce_extension
+    from lagpair.study.config import EXTENSIONS
+    from lagpair.study.reproduce import extension_path, load_extension, reproduce_extension
 
     out = reproduce_extension("open_choices", "book", out=tmp_path / "data", cache=tmp_path / "cache", jobs=1,
                               episodes=20, seeds=2, validate=600, betas=(0.0, 0.3))

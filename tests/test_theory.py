@@ -1,12 +1,12 @@
-"""The tau -> 0 analysis of lagpair.theory: time budget kernel, Sec. 4.2 identities (line fits: test_stats.py)."""
+"""The tau -> 0 analysis of lagpair.chaos.theory: time budget kernel, Sec. 4.2 identities (line fits: test_stats.py)."""
 import numpy as np
 import pytest
 
-from lagpair import policies
+from lagpair.control import policies
 from lagpair.conventions import F_SWIM, LAMBDA_NORM, T_MAX
-from lagpair.evaluation import evaluate
-from lagpair.params import ControlParams
-from lagpair.theory import (
+from lagpair.control.evaluation import evaluate
+from lagpair.model.params import ControlParams
+from lagpair.chaos.theory import (
     R_E_from_times,
     R_tot_linear,
     beta_c,

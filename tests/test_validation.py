@@ -4,10 +4,10 @@ import math
 import numpy as np
 import pytest
 
-from lagpair import validation as v
+from lagpair._runtime import checks as v
 from lagpair.conventions import decision_steps
-from lagpair.flow import FlowParams
-from lagpair.params import ControlParams
+from lagpair.model.flow import FlowParams
+from lagpair.model.params import ControlParams
 
 
 @pytest.mark.parametrize("bad", [0.0, -1.0, math.nan, math.inf, "1", None, True])

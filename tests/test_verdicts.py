@@ -1,10 +1,10 @@
-"""lagpair.verdicts: the one form of every verdict (issue 16: "not resolved" below what the test can detect)."""
+"""lagpair.analyses.verdicts: the one form of every verdict (issue 16: "not resolved" below what the test can detect)."""
 import math
 
 import numpy as np
 import pytest
 
-from lagpair.verdicts import NOT_RESOLVED, POWER_Z, Z, count_verdict, verdict
+from lagpair.analyses.verdicts import NOT_RESOLVED, POWER_Z, Z, count_verdict, verdict
 
 
 def test_an_effect_below_the_detectable_size_is_not_resolved():

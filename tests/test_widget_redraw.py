@@ -7,7 +7,7 @@ import pytest
 
 matplotlib.use("Agg")
 
-from lagpair.heuristics import study_taus  # noqa: E402
+from lagpair.control.heuristics import study_taus  # noqa: E402
 from lagpair.widgets.redraw import Redraw  # noqa: E402
 
 
@@ -79,8 +79,8 @@ def test_heuristics_burst_in_a_kernel_like_loop_draws_once(studies):
 
 
 def test_learning_explorer_new_tau_draws_once():
-    from lagpair.config import StudyConfig
-    from lagpair.protocol import run_study
+    from lagpair.study.config import StudyConfig
+    from lagpair.study.protocol import run_study
     from lagpair.widgets.learning import learning_explorer
 
     st = {tau: run_study(StudyConfig(tau=tau, betas=(0.0, 0.3), episodes=40, seeds=2, validate=16, jobs=1))
@@ -93,8 +93,8 @@ def test_learning_explorer_new_tau_draws_once():
 
 
 def test_learning_explorer_offers_the_observation_model():
-    from lagpair.config import StudyConfig
-    from lagpair.protocol import run_study
+    from lagpair.study.config import StudyConfig
+    from lagpair.study.protocol import run_study
     from lagpair.widgets import learning as wl
 
     def study(tau, observation):

@@ -8,5 +8,15 @@ forecast  the one-interval clairvoyant reference against the learned policies (c
 mechanism counter-rotation over the 16 states and the alignment it buys (chapter 7)
 search    local search from the learned policies and what it changes (chapter 8)
 scaling   the reproduction's task graph simulated on a cluster (appendix A2)
-tables    results as Markdown tables that fit the page, aligned text elsewhere (every chapter)
 """
+
+import lazy_loader as _lazy  # noqa: E402
+
+# the modules load on first use (``lagpair.plots.<module>``), so that importing the layer costs nothing
+__getattr__, __dir__, _modules = _lazy.attach(
+    __name__,
+    submodules=[
+        "control", "decision_time", "errorbars", "flow", "forecast", "knowledge", "learning", "mechanism",
+        "pareto", "scaling", "search",
+    ],
+)

@@ -1,7 +1,7 @@
 """Figures of chapter 3: the 15 joint actions (Fig. 1), the 16 states (Fig. 2), visitation, model and convention checks.
 
 Every function takes results (or nothing, for the action pictures, which are
-computed from :mod:`lagpair.actions`) and returns a matplotlib Figure.
+computed from :mod:`lagpair.model.actions`) and returns a matplotlib Figure.
 """
 from __future__ import annotations
 
@@ -10,11 +10,11 @@ import numpy as np
 from matplotlib.colors import LogNorm
 from matplotlib.patches import FancyArrowPatch
 
-from ..actions import AGENT_DIRECTIONS, JOINT_ACTIONS, N_ACTIONS, RELATIVE, SINGLE_ACTIONS, SWIMMERS
-from ..sensitivity import final_separation
-from ..states import N_LEVELS, N_STATES
-from ..validation import check_positive
-from . import errorbars
+from lagpair.model.actions import AGENT_DIRECTIONS, JOINT_ACTIONS, N_ACTIONS, RELATIVE, SINGLE_ACTIONS, SWIMMERS
+from lagpair.analyses.sensitivity import final_separation
+from lagpair.model.states import N_LEVELS, N_STATES
+from lagpair._runtime.checks import check_positive
+from lagpair.plots import errorbars
 
 __all__ = [
     "action_kind",
@@ -74,8 +74,8 @@ def _draw_pair(ax, directions=None, arrow_len=0.55, names=True):
 def actions_figure(figsize=(13, 5.2)):
     """Fig. 1 rebuilt: the 5 single-agent actions (left) and the 15 joint actions (right).
 
-    Computed from :data:`lagpair.actions.SINGLE_ACTIONS` and
-    :data:`lagpair.actions.AGENT_DIRECTIONS`: each small panel draws both agents'
+    Computed from :data:`lagpair.model.actions.SINGLE_ACTIONS` and
+    :data:`lagpair.model.actions.AGENT_DIRECTIONS`: each small panel draws both agents'
     swimming directions in the (n_par, n_perp) frame (n_par from agent 1 to
     agent 2, n_perp turned +90 degrees), with the action index, N_a of Eq. (rE)
     and the relative motion it produces (closer, apart, CW, ACW).
@@ -206,7 +206,7 @@ def visitation_vs_c_figure(cs, freqs, labels, c_ref: float, title: str = "", fig
 def sensitivity_figure(sens, title: str | None = None, figsize=(11, 3.8)):
     """Paired differences variant - reference of <R_lambda> (left) and <R_E> (right), per policy, +-1 stderr bars.
 
-    ``sens`` is a :class:`lagpair.sensitivity.Sensitivity`.
+    ``sens`` is a :class:`lagpair.analyses.sensitivity.Sensitivity`.
     """
     fig, axes = plt.subplots(1, 2, figsize=figsize, sharex=True)
     P = len(sens.labels)
@@ -231,7 +231,7 @@ def sensitivity_figure(sens, title: str | None = None, figsize=(11, 3.8)):
 def model_comparison_figure(sens, title: str | None = None, figsize=(11, 3.8)):
     """Linear versus two-particle model: <R_lambda> of both (left) and the paired difference (right), +-1 stderr bars.
 
-    ``sens`` is :func:`lagpair.sensitivity.compare_models` output (variants linear, pair).
+    ``sens`` is :func:`lagpair.analyses.sensitivity.compare_models` output (variants linear, pair).
     """
     ml, sl = sens.mean("R_lambda")
     d, se = sens.difference("R_lambda")
@@ -261,7 +261,7 @@ def delta0_figure(sens, L: float = 1.0, T_max: float = 5.5, title: str | None = 
     """The two-particle model versus delta0: paired bias pair - linear of <R_lambda> (left) and, right,
     the fraction of episodes whose final separation delta0 exp(-T_max R_lambda) exceeds the flow scale L/(2 pi).
 
-    ``sens`` is :func:`lagpair.sensitivity.sensitivity_delta0` output (variant 0 linear).
+    ``sens`` is :func:`lagpair.analyses.sensitivity.sensitivity_delta0` output (variant 0 linear).
     Optionally marks the ``default`` separation (``conventions.DELTA0``, dashed) and a
     ``rejected`` one (dotted).
     """

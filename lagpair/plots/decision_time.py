@@ -1,6 +1,6 @@
 """Figures of the decision-time chapter: where in tau the learned policies beat the heuristics.
 
-Every function takes a grid {tau: Study} (or the outputs of :mod:`lagpair.decision_time`) and returns a
+Every function takes a grid {tau: Study} (or the outputs of :mod:`lagpair.analyses.decision_time`) and returns a
 matplotlib Figure; all values are on the test flows, error bars +- 1 standard error.
 """
 from __future__ import annotations
@@ -9,7 +9,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import TwoSlopeNorm
 
-from ..decision_time import bend, bends, front_points, hypervolumes, improvement
+from lagpair.analyses.decision_time import bend, bends, front_points, hypervolumes, improvement
 
 __all__ = ["improvement_map_figure", "improvement_curves_figure", "hypervolume_figure", "fronts_figure",
            "bend_figure"]
@@ -81,7 +81,7 @@ def improvement_curves_figure(grid, betas=(0.0, 0.2, 0.3, 0.4, 0.5), lyapunov_ti
 
 def hypervolume_figure(grid, hv=None, lyapunov_time=None, figsize=(8, 4.2)):
     """Left: hypervolume of the heuristic front and of the heuristics with the best learned policies vs tau;
-    right: their difference (+- 1 stderr, :func:`lagpair.decision_time.hypervolumes`)."""
+    right: their difference (+- 1 stderr, :func:`lagpair.analyses.decision_time.hypervolumes`)."""
     hv = hypervolumes(grid) if hv is None else hv
     fig, (a, b) = plt.subplots(1, 2, figsize=figsize)
     a.errorbar(hv["taus"], hv["heuristics"], yerr=hv["heuristics_stderr"], fmt="^-", ms=4, capsize=2, color="k",
@@ -104,7 +104,7 @@ def hypervolume_figure(grid, hv=None, lyapunov_time=None, figsize=(8, 4.2)):
 
 def fronts_figure(grid, figsize=(12, 5)):
     """The fronts at every tau: heuristics alone (left) and with the best learned policies (right), each
-    labelled with its bend (:func:`lagpair.decision_time.bend`)."""
+    labelled with its bend (:func:`lagpair.analyses.decision_time.bend`)."""
     fig, axes = plt.subplots(1, 2, figsize=figsize, sharey=True)
     colors = plt.cm.viridis(np.linspace(0, 0.9, len(grid)))
     for ax, learned in zip(axes, (False, True)):
@@ -124,7 +124,7 @@ def fronts_figure(grid, figsize=(12, 5)):
 
 def bend_figure(grid, heuristics=None, lyapunov_time=None, figsize=(7, 4)):
     """The bend (concavity) of the heuristic front and of the front with the best learned policies vs tau
-    (:func:`lagpair.decision_time.bends`): 0 for a straight front, > 0 for one bulging toward better values."""
+    (:func:`lagpair.analyses.decision_time.bends`): 0 for a straight front, > 0 for one bulging toward better values."""
     b = bends(grid, heuristics)
     fig, ax = plt.subplots(figsize=figsize)
     ax.plot(b["heuristic_taus"], b["heuristic"], "^-", color="k", label="81 heuristics")

@@ -20,13 +20,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib import animation
 
-from .. import conventions as cv
-from ..flow import FlowParams, ou_series, velocity_gradient_reference, velocity_grid, vorticity_grid
-from ..lyapunov import tracer_paths
-from ..sampling import block_generator
-from ..stats import mean_stderr
-from ..validation import check_int, check_positive, check_seed
-from . import errorbars
+from lagpair import conventions as cv
+from lagpair.model.flow import FlowParams, ou_series, velocity_gradient_reference, velocity_grid, vorticity_grid
+from lagpair.chaos.lyapunov import tracer_paths
+from lagpair.model.sampling import block_generator
+from lagpair.control.stats import mean_stderr
+from lagpair._runtime.checks import check_int, check_positive, check_seed
+from lagpair.plots import errorbars
 
 __all__ = [
     "sample_amplitudes",

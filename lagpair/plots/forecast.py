@@ -1,10 +1,10 @@
 """Figures of the forecast reference (issue 17, item 4): the gains over the best heuristic, against tau, of a pair
-that knows the coming interval's flow and of given policies (:mod:`lagpair.forecast`)."""
+that knows the coming interval's flow and of given policies (:mod:`lagpair.analyses.forecast`)."""
 from __future__ import annotations
 
 import matplotlib.pyplot as plt
 
-from ..forecast import gains
+from lagpair.analyses.forecast import gains
 
 __all__ = ["forecast_gains_figure"]
 
@@ -12,8 +12,8 @@ __all__ = ["forecast_gains_figure"]
 def forecast_gains_figure(forecasts, betas=(0.0, 0.3), labels=(), n_heuristics: int = 81, matched: bool = False,
                           lyapunov_time=None, figsize=None):
     """<R_tot> minus the best heuristic's against tau (log axis), one panel per beta: the forecast reference and
-    each policy beyond the first ``n_heuristics`` of the :class:`~lagpair.forecast.Forecast` objects
-    ``forecasts`` (one per tau, from :func:`lagpair.forecast.forecast_taus`), named by ``labels``.
+    each policy beyond the first ``n_heuristics`` of the :class:`~lagpair.analyses.forecast.Forecast` objects
+    ``forecasts`` (one per tau, from :func:`lagpair.analyses.forecast.forecast_taus`), named by ``labels``.
 
     Error bars +- 1 paired standard error; the best heuristic (the zero line) is chosen on the same flows at
     each (tau, beta).  The forecast's beta is each panel's (``forecasts`` must hold every beta of ``betas``).

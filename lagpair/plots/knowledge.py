@@ -1,12 +1,12 @@
-"""Figures of chapter 10 (:mod:`lagpair.knowledge`): what each observation model gains, against tau; where it sits
+"""Figures of chapter 10 (:mod:`lagpair.analyses.knowledge`): what each observation model gains, against tau; where it sits
 between the best heuristic and the forecast reference; and how its greedy tables settle during learning."""
 from __future__ import annotations
 
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..conventions import OBSERVATIONS
-from ..knowledge import BASELINE, learner_of
+from lagpair.conventions import OBSERVATIONS
+from lagpair.analyses.knowledge import BASELINE, learner_of
 
 __all__ = ["knowledge_gains_figure", "fraction_figure", "settling_figure"]
 
@@ -97,8 +97,8 @@ def fraction_figure(kn, rows=None, figsize=None):
 
 def settling_figure(settle: dict, betas, figsize=None):
     """Each checkpoint's greedy table minus the last one (paired, +- 1 stderr) against the episodes learned, one
-    panel per beta, one line per observation model (:func:`lagpair.knowledge.settling`); the arrow marks
-    where the table has settled (:func:`lagpair.knowledge.settled_at`)."""
+    panel per beta, one line per observation model (:func:`lagpair.analyses.knowledge.settling`); the arrow marks
+    where the table has settled (:func:`lagpair.analyses.knowledge.settled_at`)."""
     betas = list(betas)
     fig, axes = plt.subplots(1, len(betas), figsize=figsize or (4.2 * len(betas), 3.6), squeeze=False,
                              sharey=True)

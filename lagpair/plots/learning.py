@@ -1,7 +1,7 @@
 """Figures of chapters 6-7: learning curves (Fig. 4), the learned front (Fig. 5), <R_tot> vs beta and policy tables (Fig. 6).
 
-Every function takes results -- a :class:`lagpair.learning.LearningRun` or a
-:class:`lagpair.study.Study` -- and returns a matplotlib Figure; the
+Every function takes results -- a :class:`lagpair.control.learning.LearningRun` or a
+:class:`lagpair.study.result.Study` -- and returns a matplotlib Figure; the
 caption-like title says which scale (runs, episodes, validation flows) made it.
 """
 from __future__ import annotations
@@ -11,14 +11,14 @@ import numpy as np
 from matplotlib.patches import FancyArrowPatch, Rectangle
 from matplotlib.ticker import MaxNLocator, StrMethodFormatter
 
-from ..actions import AGENT_DIRECTIONS
-from ..learning import (SCHEDULE_EXPONENT, SCHEDULE_SCALE, LearningRun, counter_rotation, exploration_rate,
+from lagpair.model.actions import AGENT_DIRECTIONS
+from lagpair.control.learning import (SCHEDULE_EXPONENT, SCHEDULE_SCALE, LearningRun, counter_rotation, exploration_rate,
                         learning_rate)
-from ..pareto import nondominated
-from ..policies import NAIVE_ROW, PASSIVE_ROW, check_policy
-from ..rewards import total_reward
-from ..states import N_LEVELS, N_STATES, table_cells
-from ..theory import linear_law
+from lagpair.control.pareto import nondominated
+from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW, check_policy
+from lagpair.model.rewards import total_reward
+from lagpair.model.states import N_LEVELS, N_STATES, table_cells
+from lagpair.chaos.theory import linear_law
 
 __all__ = [
     "running_mean",
@@ -256,9 +256,9 @@ def policy_table(policy, ax=None, title: str | None = None, highlight: bool = Tr
     arrows for their swimming directions (n_perp up); an empty pair is passive.
     Cells are green where the action turns the pair anticlockwise against a
     clockwise flow rotation and orange for the opposite counter-move
-    (:func:`lagpair.learning.counter_rotation`).  A table of a richer
+    (:func:`lagpair.control.learning.counter_rotation`).  A table of a richer
     ``observation`` (``conventions.OBSERVATION``) draws each of its states inside
-    the cell of its paper state (:func:`lagpair.states.table_cells`: 2 x 2 sub-cells
+    the cell of its paper state (:func:`lagpair.model.states.table_cells`: 2 x 2 sub-cells
     for "fine", "vorticity" and "change", 4 x 4 for the 15 previous actions of
     "prev_action"), the paper's cells outlined.
     """
@@ -366,7 +366,7 @@ def beta_panel_figure(study, b: int, figsize=(13, 4.2)):
 
 
 def selection_bias_figure(*studies, figsize=(8, 4)):
-    """The selection bias of each study vs beta, +- 1 stderr (:meth:`lagpair.study.Study.selection_bias`):
+    """The selection bias of each study vs beta, +- 1 stderr (:meth:`lagpair.study.result.Study.selection_bias`):
     the best learned policy's margin over passive (paired, common flows) on the selection flows that chose it
     minus the same on the independent test flows; the dashed line of each colour is the offset of the two
     sets of flows (passive's <R_tot> on the selection minus on the test flows), common to every policy."""

@@ -1,7 +1,7 @@
 """Figures of the counter-rotation mechanism (chapter 7): where the learned tables counter-rotate, in all 16
 states, and how much closer their action holds the separation to the compressing direction than naive's.
 
-Every function takes results -- a :class:`lagpair.mechanism.Mechanism` (or its parts) -- and returns a
+Every function takes results -- a :class:`lagpair.analyses.mechanism.Mechanism` (or its parts) -- and returns a
 matplotlib Figure whose title says which scale (runs, flows) made it.
 """
 from __future__ import annotations
@@ -9,10 +9,10 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..mechanism import Alignment, CounterRotationTable, Mechanism
-from ..states import N_LEVELS, N_STATES
-from ..validation import check_choice, fail
-from .learning import COLOR_ACW_COUNTER, COLOR_CW_COUNTER
+from lagpair.analyses.mechanism import Alignment, CounterRotationTable, Mechanism
+from lagpair.model.states import N_LEVELS, N_STATES
+from lagpair._runtime.checks import check_choice, fail
+from lagpair.plots.learning import COLOR_ACW_COUNTER, COLOR_CW_COUNTER
 
 __all__ = ["counter_rotation_figure", "mechanism_figure"]
 

@@ -1,7 +1,7 @@
 """Figures of chapters 4-5: Pareto dominance (Fig. 3), the 81 heuristics and their fronts (Figs. 6 left, 7), tau -> 0.
 
-Every function takes results -- a :class:`lagpair.heuristics.HeuristicStudy`,
-a dict {tau: HeuristicStudy}, a :class:`lagpair.theory.TimeBudget`, ... -- and
+Every function takes results -- a :class:`lagpair.control.heuristics.HeuristicStudy`,
+a dict {tau: HeuristicStudy}, a :class:`lagpair.chaos.theory.TimeBudget`, ... -- and
 returns a matplotlib Figure whose title says which budget (flows, seed) made it.
 Points are objective vectors, rows (<R_lambda>, <R_E>) as everywhere in the
 package; they are drawn in the plane x = <R_E>, y = <R_lambda>.  Both are
@@ -12,10 +12,12 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..pareto import nondominated
-from ..theory import beta_c, lambda_c_estimate, linear_law
-from ..validation import check_finite, check_int, check_seed
-from . import errorbars
+from lagpair.control.pareto import nondominated
+from lagpair.chaos.theory import beta_c, lambda_c_estimate, linear_law
+from lagpair._runtime.checks import check_finite, check_int, check_seed
+from lagpair.control.pareto import hypervolume_stderr
+from lagpair.control.stats import ratio_stderr
+from lagpair.plots import errorbars
 
 __all__ = [
     "illustrative_points",
@@ -66,7 +68,7 @@ def _front_line(points, front, ax, **kw):
 
 
 def _uncontrolled_exponent(study):
-    """lambda = -<R_lambda>_passive on the study's flows (see lagpair.theory for the two lambdas)."""
+    """lambda = -<R_lambda>_passive on the study's flows (see lagpair.chaos.theory for the two lambdas)."""
     return -float(study.R_lambda[study.passive_index])
 
 
@@ -298,7 +300,7 @@ def explorer_figure(study, beta: float, betas=None):
 def tau_dt_fit_figure(study, fit, paired=None):
     """The 81 points at small tau with the fitted line (left) and the residuals from it (right).
 
-    ``fit``: a :class:`lagpair.theory.LineFit` of <R_lambda> vs <R_E>.  Residual error
+    ``fit``: a :class:`lagpair.chaos.theory.LineFit` of <R_lambda> vs <R_E>.  Residual error
     bars are the stderrs of the paired differences R_lambda - R_lambda(passive) on the
     same flows (the common part of the noise moves all points together and only
     shifts the intercept).
@@ -332,7 +334,7 @@ def tau_dt_fit_figure(study, fit, paired=None):
 def time_budget_figure(budget, codes, lam: float, order=None):
     """Left: T_0, T_1, T_2 of each policy (stacked, sorted by <R_E>); right: lambda_c estimate vs measured.
 
-    ``budget``: a :class:`lagpair.theory.TimeBudget` of the policies whose codes are
+    ``budget``: a :class:`lagpair.chaos.theory.TimeBudget` of the policies whose codes are
     ``codes``; ``lam``: the uncontrolled exponent used in the estimate.
     """
     p = budget.params
@@ -368,8 +370,8 @@ def efficiency_figure(taus, efficiencies: dict, lam: float, memory=None, n_flows
     """How much of the tau -> 0 gain a push frozen for a time tau delivers, vs lambda * tau.
 
     ``efficiencies`` = {label: (eta array, stderr array)} over ``taus`` (from
-    :func:`lagpair.theory.swimming_efficiency`); ``memory``: an optional
-    :class:`lagpair.theory.DirectionMemory` whose first-order prediction is drawn,
+    :func:`lagpair.chaos.theory.swimming_efficiency`); ``memory``: an optional
+    :class:`lagpair.chaos.theory.DirectionMemory` whose first-order prediction is drawn,
     with its alignment and push curves in a second panel.
     """
     taus = np.asarray(taus, dtype=float)
@@ -416,9 +418,9 @@ def _beta_stars(st):
     swims = np.flatnonzero(st.R_E < 0)
     ratios = (st.R_lambda[swims] - st.R_lambda[st.passive_index]) / -st.R_E[swims]
     i = swims[int(np.argmax(ratios))]
-    b_star, se_star = errorbars.ratio_stderr(gain[i], -ev.R_E[i])
+    b_star, se_star = ratio_stderr(gain[i], -ev.R_E[i])
     n = st.naive_index
-    b_naive, se_naive = errorbars.ratio_stderr(gain[n], -ev.R_E[n])
+    b_naive, se_naive = ratio_stderr(gain[n], -ev.R_E[n])
     return b_star, se_star, b_naive, se_naive
 
 
@@ -431,7 +433,7 @@ def bending_figure(studies: dict):
     stderr of x and of the paired gain.  Right: beta* = max_i gain_i / (-<R_E>_i),
     the largest beta at which some swimming heuristic beats the passive one, and
     the beta at which naive and passive tie, each with the delta-method stderr of
-    its ratio of means (:func:`lagpair.plots.errorbars.ratio_stderr`; for beta*,
+    its ratio of means (:func:`lagpair.control.stats.ratio_stderr`; for beta*,
     that of the maximizing heuristic); both equal beta_c = f / lam_norm on the line.
     """
     if not studies:
@@ -485,12 +487,12 @@ def hypervolume_table(studies: dict, reference, n_batches: int = 8) -> dict:
     """{tau: (hypervolume, stderr)} of the 81 heuristics of each study above ``reference`` = (R_lambda, R_E).
 
     The stderr is the spread over ``n_batches`` independent batches of the
-    study's flows (:func:`lagpair.plots.errorbars.hypervolume_stderr`).
+    study's flows (:func:`lagpair.control.pareto.hypervolume_stderr`).
     """
     out = {}
     for tau in sorted(studies):
         ev = studies[tau].evaluation
-        hv, se, _ = errorbars.hypervolume_stderr(ev.R_lambda, ev.R_E, reference, n_batches)
+        hv, se, _ = hypervolume_stderr(ev.R_lambda, ev.R_E, reference, n_batches)
         out[tau] = (hv, se)
     return out
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import matplotlib.pyplot as plt
 
-from ..validation import fail
+from lagpair._runtime.checks import fail
 
 __all__ = ["scaling_rows", "scaling_figure"]
 
@@ -15,11 +15,11 @@ def scaling_rows(schedule: dict) -> list[tuple[int, int, float, float, float, fl
     """(chunk flows, workers, makespan s, critical path s, ideal s, efficiency), one row per simulation.
 
     ``schedule``: the ``"cluster_schedule"`` of ``lagpair bench --json``
-    (:func:`lagpair.bench.cluster_schedule`): the package's validation chunk
+    (:func:`lagpair.study.bench.cluster_schedule`): the package's validation chunk
     and the chunk that reaches 0.8 on 100 workers (once if they are the same).
     """
     if not isinstance(schedule, dict) or "workers" not in schedule or "chunk_for_0.8" not in schedule:
-        fail("schedule", "must be the 'cluster_schedule' dict of lagpair.bench.cluster_schedule", schedule)
+        fail("schedule", "must be the 'cluster_schedule' dict of lagpair.study.bench.cluster_schedule", schedule)
     rows = []
     runs = [(schedule["chunk_flows"], schedule["workers"])]
     if schedule["chunk_for_0.8"]["chunk_flows"] != schedule["chunk_flows"]:

@@ -1,7 +1,7 @@
-"""Figures of chapter 8: local search around the learned policies (:mod:`lagpair.search`).
+"""Figures of chapter 8: local search around the learned policies (:mod:`lagpair.analyses.search`).
 
-Every function takes results -- a :class:`lagpair.search.HeldOut` (tables
-evaluated on held-out flows) and :class:`lagpair.search.SearchResult` s -- and
+Every function takes results -- a :class:`lagpair.analyses.search.HeldOut` (tables
+evaluated on held-out flows) and :class:`lagpair.analyses.search.SearchResult` s -- and
 returns a matplotlib Figure whose title says which flows and which scale made it.
 """
 from __future__ import annotations
@@ -10,10 +10,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Rectangle
 
-from ..policies import check_policies, passive
-from ..states import N_LEVELS
-from ..theory import linear_law
-from .learning import COLOR_LEARNED, policy_table
+from lagpair.control.policies import check_policies, passive
+from lagpair.model.states import N_LEVELS
+from lagpair.chaos.theory import linear_law
+from lagpair.plots.learning import COLOR_LEARNED, policy_table
 
 __all__ = ["search_front_figure", "gain_check_figure", "moves_figure", "LABEL_STYLE"]
 
@@ -37,7 +37,7 @@ def search_front_figure(held, learned, searched, heuristics, params, scale: str 
     standard error of each mean on the held-out flows (often smaller than the markers).
 
     ``learned`` (B, 16) the best learned policy per beta; ``searched``: the
-    :class:`~lagpair.search.SearchResult` s, drawn by the label of their start
+    :class:`~lagpair.analyses.search.SearchResult` s, drawn by the label of their start
     (:data:`LABEL_STYLE`), those from the learned tables joined as the searched
     front; ``heuristics`` (81, 16).  lambda of the line is minus the passive
     policy's held-out <R_lambda> (passive must be among the evaluated tables).

@@ -6,3 +6,8 @@ sets        what the explorers take: studies by tau, and sets of them by observa
 redraw      a burst of slider events draws once (used by both live explorers)
 static      the same two explorers as self-contained HTML + script, for the built book (no kernel, offline)
 """
+
+import lazy_loader as _lazy  # noqa: E402
+
+# the modules load on first use (``lagpair.widgets.<module>``), so that importing the layer costs nothing
+__getattr__, __dir__, _modules = _lazy.attach(__name__, submodules=["heuristics", "learning", "redraw", "sets", "static"])

@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import html
 
-from ..heuristics import FIG7_TAUS, study
-from ..plots.pareto import code_label, explorer_figure
-from ..validation import check_finite, check_in_range, check_int, check_seed
-from .redraw import Redraw
+from lagpair.control.heuristics import FIG7_TAUS, heuristic_study
+from lagpair.plots.pareto import code_label, explorer_figure
+from lagpair._runtime.checks import check_finite, check_in_range, check_int, check_seed
+from lagpair.widgets.redraw import Redraw
 
 __all__ = ["HeuristicsExplorer", "heuristics_explorer"]
 
@@ -43,7 +43,7 @@ class HeuristicsExplorer:
         """The study at ``tau``, computed (and cached) if needed."""
         tau = float(tau)
         if tau not in self.cache:
-            self.cache[tau] = study(tau, self.n_flows, self.seed)
+            self.cache[tau] = heuristic_study(tau, self.n_flows, self.seed)
         return self.cache[tau]
 
     def figure(self, tau: float, beta: float):

@@ -1,7 +1,7 @@
 """What the explorers are given: studies by tau, and for the learning explorers sets of them by observation model.
 
 :func:`by_tau` checks a {tau: study} mapping (one study is a grid of one tau);
-:func:`study_sets` the learning explorers' argument: one :class:`~lagpair.study.Study`,
+:func:`study_sets` the learning explorers' argument: one :class:`~lagpair.study.result.Study`,
 {tau: Study}, or {label: {tau: Study}} -- sets that the explorer's "observation" control
 chooses between, each of studies of one observation model (``conventions.OBSERVATION``;
 chapter 7 offers the paper's grid beside chapter 10's richer observations).
@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..study import Study
-from ..validation import fail
+from lagpair.study.result import Study
+from lagpair._runtime.checks import fail
 
 __all__ = ["by_tau", "study_sets", "observation"]
 

@@ -34,15 +34,15 @@ from importlib.resources import files
 
 import numpy as np
 
-from ..actions import AGENT_DIRECTIONS
-from ..learning import counter_rotation
-from ..plots.learning import _PAR_LEVELS, _PERP_LEVELS, _front, _scale_text, running_mean
-from ..plots.pareto import code_label
-from ..states import observation_label, table_cells
-from ..theory import linear_law
-from ..validation import fail
-from .heuristics import BETA_MAX, HeuristicsExplorer
-from .sets import by_tau, observation, study_sets
+from lagpair.model.actions import AGENT_DIRECTIONS
+from lagpair.control.learning import counter_rotation
+from lagpair.plots.learning import _PAR_LEVELS, _PERP_LEVELS, _front, _scale_text, running_mean
+from lagpair.plots.pareto import code_label
+from lagpair.model.states import observation_label, table_cells
+from lagpair.chaos.theory import linear_law
+from lagpair._runtime.checks import fail
+from lagpair.widgets.heuristics import BETA_MAX, HeuristicsExplorer
+from lagpair.widgets.sets import by_tau, observation, study_sets
 
 __all__ = ["StaticExplorer", "static_heuristics_explorer", "static_learning_explorer", "BETAS", "CURVE_POINTS"]
 
@@ -178,7 +178,7 @@ def static_heuristics_explorer(studies: dict, betas=BETAS, beta: float = 0.3) ->
     betas is 237 kB of HTML (about 0.2 kB per position, the script included), whatever
     the number of flows.
     """
-    from ..heuristics import HeuristicStudy
+    from lagpair.control.heuristics import HeuristicStudy
 
     studies = by_tau("studies", studies, HeuristicStudy)
     betas = _check_betas(betas)
@@ -251,13 +251,13 @@ def _learning_frame(tau, study, prefix=""):
 def static_learning_explorer(studies, beta: float = 0.3) -> StaticExplorer:
     """The kernel-free explorer of chapter 7: sliders over tau (the keys of ``studies``) and the betas of each study.
 
-    ``studies``: one :class:`~lagpair.study.Study`, {tau: Study}, or {label: {tau: Study}}
+    ``studies``: one :class:`~lagpair.study.result.Study`, {tau: Study}, or {label: {tau: Study}}
     (:func:`lagpair.widgets.sets.study_sets`): sets of studies of one observation model each, chosen by
     an "observation" slider (the text line then starts with the set's label); the first set
     and its first tau are shown first, the beta slider at the beta nearest ``beta``.  For each
     (set, tau, beta): the best learned policy's table (green/orange: counter-rotation; a richer
-    observation's states inside their paper states' cells, :func:`lagpair.states.table_cells`,
-    each cell's hover text its state, :func:`lagpair.states.observation_label`, and action), its
+    observation's states inside their paper states' cells, :func:`lagpair.model.states.table_cells`,
+    each cell's hover text its state, :func:`lagpair.model.states.observation_label`, and action), its
     point with error bars and its line of constant <R_tot> among all learned policies, the 81
     heuristics and their joint front, and its learning curve (running average over 1500
     episodes, +- the std of single episodes), as :func:`lagpair.plots.learning.beta_panel_figure`.

@@ -1,0 +1,434 @@
+"""Writing results so that they cannot be lost: the output path checked first, atomic writes, stable bytes.
+
+* :func:`check_output_path` answers, before any computation, whether a file
+  can be written at a path: one suffix rule (the path must end with the
+  suffix: nothing is appended, so the printed path is the written one), the
+  path not a folder, its nearest existing parent a folder where a file can be
+  created (tried, not guessed from permission bits).
+* :func:`atomic_write` writes into a temporary file of the same folder,
+  flushes it to disk and renames it over the target (``os.replace``): a write
+  that fails halfway -- a full disk, a file-size limit, Ctrl-C -- leaves the old
+  file byte for byte, and never a truncated one.
+* :func:`write_npz` writes an ``.npz`` archive with fixed member dates, so that
+  the same arrays give the same bytes (numpy's own writer stamps the time).
+"""
+from __future__ import annotations
+
+import errno
+import io
+import json
+import math
+import os
+import re
+import socket
+import stat
+import tempfile
+import zipfile
+import zlib
+from pathlib import Path
+
+import numpy as np
+
+from lagpair._runtime.checks import fail, memory_limit
+
+__all__ = ["check_output_path", "atomic_write", "write_npz", "WriteError", "BadFile", "FileError", "read_npz", "read_json",
+           "parse_json", "check_values", "open_regular", "temporary_owner", "MAX_JSON_BYTES", "MAX_JSON_DEPTH", "MAX_MEMBERS"]
+
+#: Largest JSON text read (config.json, a policy file, a results file's metadata): they hold kilobytes.
+MAX_JSON_BYTES = 1 << 20
+#: Deepest nesting of a JSON text read: the package writes at most 4 levels; Python's parser recurses.
+MAX_JSON_DEPTH = 32
+#: Most members of an .npz read (a study file has about 30).
+MAX_MEMBERS = 256
+#: Largest .npy header read (numpy's own bound).
+MAX_HEADER_BYTES = 10_000
+
+_EPOCH = (1980, 1, 1, 0, 0, 0)  # the earliest date a zip member can carry: the same bytes on every run
+
+
+def check_output_path(name: str, path, suffix: str) -> Path:
+    """``path`` as a Path if a ``suffix`` file can be written there (nothing is created); else DomainError."""
+    if not isinstance(path, (str, os.PathLike)) or not str(path):
+        fail(name, f"must be a file path ending in {suffix}", path)
+    path = Path(path)
+    if path.suffix != suffix:
+        fail(name, f"must be a file path ending in {suffix} (nothing is appended)", str(path))
+    _check_name_lengths(name, path)
+    if path.is_dir():
+        fail(name, f"must be a file path ending in {suffix}, not a folder", str(path))
+    if path.exists() and not path.is_file():
+        fail(name, "must be a regular file (or a new one)", str(path))
+    parent = path.absolute().parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        fail(name, f"must be in a folder, but {str(parent)!r} is a file", str(path))
+    try:
+        with tempfile.TemporaryFile(dir=parent):
+            pass
+    except OSError as err:
+        fail(name, f"must be in a folder where files can be written ({parent}: {err.strerror})", str(path))
+    return path
+
+
+def atomic_write(path, write) -> Path:
+    """Call ``write(f)`` on a temporary binary file next to ``path``, then rename it over ``path``.
+
+    On any failure (an exception, or an interruption) the temporary file is
+    removed and ``path`` is left as it was; a failure of the system (a full
+    disk, a file-size limit, a read-only folder) is one :class:`WriteError`.
+    The temporary's name carries this process's id and host
+    (:func:`temporary_owner`), so that another process sharing the folder
+    removes it only once this process is gone.
+    """
+    path = Path(path)
+    if os.path.lexists(path) and not path.is_file():  # never rename over a device, a FIFO or a folder
+        raise WriteError(errno.EEXIST, f"file {str(path)!r}: cannot be written (it is not a regular file): "
+                                       "write to another path")
+    tmp = None
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=_temporary_prefix(path.name), suffix=".tmp")
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it private; a results file is as readable as any other
+        os.replace(tmp, path)
+    except BaseException as err:
+        if tmp is not None:
+            try:
+                os.unlink(tmp)
+            except FileNotFoundError:
+                pass
+        if isinstance(err, OSError) and not isinstance(err, WriteError):
+            raise WriteError(err.errno, _write_message(path, err)) from None
+        raise
+    return path
+
+
+class WriteError(OSError, ValueError):
+    """A write the system refused (a full disk, a file-size limit, a read-only folder): one line naming the file.
+
+    An OSError (its ``errno`` is the system's) and a ValueError (the command line prints it as one line)."""
+
+    def __str__(self) -> str:
+        return str(self.strerror)
+
+
+def _write_message(path: Path, err: OSError) -> str:
+    reason = err.strerror or type(err).__name__
+    hint = {errno.ENOSPC: "free some disk space", errno.EFBIG: "raise the file-size limit (ulimit -f)",
+            errno.EDQUOT: "free some of your disk quota", errno.EROFS: "write to another folder",
+            errno.EACCES: "write to a folder you may write in"}.get(err.errno, "write to another path")
+    return f"file {str(path)!r}: cannot be written ({reason}): {hint}; an earlier file there is left as it was"
+
+
+def _host() -> str:
+    return re.sub(r"[^A-Za-z0-9-]", "-", socket.gethostname())[:32]
+
+
+def _temporary_prefix(name: str) -> str:
+    """``.<name>~<pid>~<host>~``: a temporary of this process (the name cut so that any name fits)."""
+    return f".{name[:64]}~{os.getpid()}~{_host()}~"
+
+
+_TEMPORARY = re.compile(r"\..*~(?P<pid>[0-9]+)~(?P<host>[A-Za-z0-9-]*)~[A-Za-z0-9_]+\.tmp")
+
+
+def temporary_owner(name: str):
+    """(pid, host) of the process writing the temporary file ``name`` of :func:`atomic_write`, else None."""
+    m = _TEMPORARY.fullmatch(name)
+    return (int(m["pid"]), m["host"]) if m else None
+
+
+def is_stale_temporary(name: str) -> bool:
+    """Whether ``name`` is a temporary of :func:`atomic_write` whose writer is gone: a process of this host that
+    is not alive (a temporary of another host, or of a live process, is never stale)."""
+    owner = temporary_owner(name)
+    if owner is None or owner[1] != _host():
+        return False
+    pid = owner[0]
+    if pid == os.getpid():
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    except (OSError, OverflowError):  # alive, of another user (or not a pid at all): left alone
+        return False
+    return False
+
+
+def _name_limits(path: Path) -> tuple:
+    """(NAME_MAX, PATH_MAX) of the file system of the nearest existing folder above ``path``."""
+    for folder in path.parents:
+        try:
+            return int(os.pathconf(folder, "PC_NAME_MAX")), int(os.pathconf(folder, "PC_PATH_MAX"))
+        except (OSError, ValueError):
+            continue
+    return 255, 4096
+
+
+def _check_name_lengths(name: str, path: Path) -> None:
+    """Refuse a path the system would refuse for its length (before any computation, not at the write)."""
+    path = path.absolute()
+    name_max, path_max = _name_limits(path)
+    for part in path.parts:
+        if len(os.fsencode(part)) > name_max:
+            fail(name, f"must have file and folder names of at most {name_max} bytes (one has "
+                       f"{len(os.fsencode(part))})", str(path))
+    if len(os.fsencode(str(path))) >= path_max:
+        fail(name, f"must be a path of fewer than {path_max} bytes", str(path))
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def write_npz(f, arrays: dict, compress: bool = True) -> None:
+    """Write ``arrays`` ({name: ndarray}) as an .npz archive into the binary file ``f``, with fixed dates."""
+    method = zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED
+    with zipfile.ZipFile(f, mode="w", compression=method) as zf:
+        for name, arr in arrays.items():
+            buf = io.BytesIO()
+            np.lib.format.write_array(buf, np.asanyarray(arr), allow_pickle=False)
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=_EPOCH)
+            info.compress_type = method
+            info.external_attr = 0o644 << 16
+            zf.writestr(info, buf.getvalue())
+
+
+# -- reading ----------------------------------------------------------------------------------------------------
+class BadFile(Exception):
+    """What is wrong with a file, without its name (the readers below add it)."""
+
+
+def _short(err: BaseException) -> str:
+    return f"{type(err).__name__}: {' '.join(str(err).split())[:120]}"
+
+
+class FileError(ValueError):
+    """A file that cannot be read as what it should be: ``<what> '<path>': <reason>`` (one line)."""
+
+    def __init__(self, what: str, path, reason: str):
+        self.path, self.reason = str(path), reason
+        super().__init__(f"{what} {str(path)!r}: {reason}")
+
+
+def _bad(what: str, path, reason: str) -> FileError:
+    return FileError(what, path, reason)
+
+
+def open_regular(path, what: str = "file"):
+    """``path`` opened for binary reading if it is a regular file; else one ValueError naming it.
+
+    A FIFO, a socket, a device or a folder is refused without blocking (the
+    file is opened non-blocking, then checked), a symlink loop by its error."""
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except OSError as err:
+        raise _bad(what, path, f"cannot be opened ({err.strerror or type(err).__name__})") from None
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise _bad(what, path, "is not a regular file (a folder, FIFO, socket or device)")
+        os.set_blocking(fd, True)
+    except BaseException:
+        os.close(fd)
+        raise
+    return os.fdopen(fd, "rb")
+
+
+def _json_depth(text: str) -> int:
+    """The deepest nesting of brackets in the JSON ``text`` outside its strings (without parsing it)."""
+    code = re.sub(r'"(?:[^"\\]|\\.)*"', '""', text).encode("utf-8", "replace")
+    chars = np.frombuffer(code, dtype=np.uint8)
+    step = np.isin(chars, (ord("["), ord("{"))).astype(np.int64) - np.isin(chars, (ord("]"), ord("}")))
+    return int(np.cumsum(step).max(initial=0))
+
+
+def _finite_float(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise BadFile(f"holds the number {text[:20]}, beyond the floats (only finite numbers are read)")
+    return value
+
+
+def _no_constant(name: str):
+    raise BadFile(f"holds {name} (only finite numbers are read)")
+
+
+def parse_json(text: str, max_bytes: int = MAX_JSON_BYTES, max_depth: int = MAX_JSON_DEPTH):
+    """The value of the JSON ``text``, bounded: at most ``max_bytes`` characters, ``max_depth`` levels of
+    nesting (checked before parsing: Python's parser recurses), finite numbers only; else :class:`BadFile`."""
+    if len(text) > max_bytes:
+        raise BadFile(f"holds {len(text)} characters of JSON, more than the {max_bytes} read")
+    depth = _json_depth(text)
+    if depth > max_depth:
+        raise BadFile(f"nests JSON {depth} levels deep, more than the {max_depth} read")
+    try:
+        return json.loads(text, parse_float=_finite_float, parse_constant=_no_constant)
+    except json.JSONDecodeError as err:
+        raise BadFile(f"is not valid JSON ({err.msg} at line {err.lineno} column {err.colno})") from None
+    except (ValueError, RecursionError) as err:  # an integer of more than 4300 digits
+        raise BadFile(f"is not valid JSON ({_short(err)})") from None
+
+
+def read_json(path, what: str = "JSON file", max_bytes: int = MAX_JSON_BYTES, max_depth: int = MAX_JSON_DEPTH):
+    """The value of the JSON file ``path`` (:func:`parse_json`'s bounds); one ValueError naming the file."""
+    with open_regular(path, what) as f:
+        try:
+            data = f.read(max_bytes + 1)
+        except OSError as err:
+            raise _bad(what, path, f"cannot be read ({err.strerror or type(err).__name__})") from None
+    if len(data) > max_bytes:
+        raise _bad(what, path, f"is larger than the {max_bytes} bytes read (not a file written by lagpair)")
+    try:
+        return parse_json(data.decode("utf-8"), max_bytes, max_depth)
+    except UnicodeDecodeError:
+        raise _bad(what, path, "is not UTF-8 text") from None
+    except BadFile as err:
+        raise _bad(what, path, str(err)) from None
+
+
+def read_npz(path, schema, what: str = "file", max_bytes: int | None = None) -> dict:
+    """The arrays of the ``.npz`` archive ``path``, checked against ``schema`` before any is decompressed.
+
+    ``schema``: {member: (shape, kinds)}, ``shape`` a tuple (None for any
+    length of that axis) or None (any shape), ``kinds`` the allowed dtype
+    kinds ("f", "iu", ...); the member "*" stands for any other name.  Or a
+    callable ``schema(meta)`` returning such a dict from the archive's "meta"
+    member (a JSON object, read first, bounded as :func:`parse_json`); the
+    result then holds "meta" too, as a dict; the callable raises
+    :class:`BadFile` for a meta it refuses.
+
+    Every member's ``.npy`` header is read (a few hundred bytes) and checked
+    -- its name, dtype (never an object or pickle), shape, and its size
+    against the archive's record of it -- and the sizes summed against
+    ``max_bytes`` (default :func:`lagpair._runtime.checks.memory_limit`) before
+    any data is decompressed.  Every failure is one ValueError naming the file.
+    """
+    with open_regular(path, what) as f:
+        try:
+            return _read_archive(f, schema, max_bytes)
+        except BadFile as err:
+            raise _bad(what, path, str(err)) from None
+        except (zipfile.BadZipFile, zlib.error, OSError, EOFError, ValueError, KeyError, TypeError, RuntimeError,
+                NotImplementedError, OverflowError, SyntaxError, UnicodeError) as err:
+            raise _bad(what, path, f"cannot be read as a .npz archive (truncated, corrupt or another format: "
+                                   f"{_short(err)})") from None
+
+
+def _members(zf: zipfile.ZipFile) -> dict:
+    infos = zf.infolist()
+    if len(infos) > MAX_MEMBERS:
+        raise BadFile(f"has {len(infos)} members, more than the {MAX_MEMBERS} read")
+    members = {}
+    for info in infos:
+        if info.is_dir() or not info.filename.endswith(".npy"):
+            raise BadFile(f"holds {info.filename[:60]!r}, not a .npy array")
+        if info.compress_type not in (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED):
+            raise BadFile(f"member {info.filename[:60]!r} is compressed with method {info.compress_type}, "
+                          "not stored or deflated")
+        name = info.filename[:-4]
+        if name in members:
+            raise BadFile(f"holds the member {info.filename[:60]!r} twice")
+        members[name] = info
+    return members
+
+
+def _read_archive(f, schema, max_bytes) -> dict:
+    zf = zipfile.ZipFile(f)  # reads the central directory only
+    members = _members(zf)
+    meta = None
+    if callable(schema):
+        if "meta" not in members:
+            raise BadFile("has no 'meta' entry: not a file written by lagpair")
+        info = members.pop("meta")
+        header = _header(zf, info, "meta", ((), "U"))
+        if header[3] > 4 * MAX_JSON_BYTES:
+            raise BadFile(f"its 'meta' entry holds {header[3]} bytes, more than the {4 * MAX_JSON_BYTES} read")
+        try:
+            meta = parse_json(str(_data(zf, info, "meta", header)[()]))
+        except BadFile as err:
+            raise BadFile(f"its 'meta' entry {err}") from None
+        if not isinstance(meta, dict):
+            raise BadFile("its 'meta' entry is not a JSON object")
+        schema = schema(meta)
+    wanted = {k: v for k, v in schema.items() if k != "*"}
+    missing = sorted(set(wanted) - set(members))
+    unexpected = [] if "*" in schema else sorted(set(members) - set(wanted))
+    if missing or unexpected:
+        raise BadFile(f"has the wrong arrays (missing {missing}, unexpected {unexpected[:8]})")
+    headers = {name: _header(zf, info, name, schema.get(name, schema.get("*"))) for name, info in members.items()}
+    total = sum(h[3] for h in headers.values())
+    limit = memory_limit() if max_bytes is None else max_bytes
+    if total > limit:
+        raise BadFile(f"its arrays hold {total} bytes, more than the {limit} this read may hold "
+                      "(LAGPAIR_MEMORY_LIMIT sets the limit)")
+    out = {name: _data(zf, members[name], name, h) for name, h in headers.items()}
+    if meta is not None:
+        out["meta"] = meta
+    return out
+
+
+def _shown_shape(shape) -> str:
+    return "any" if shape is None else "(" + ", ".join("n" if n is None else str(n) for n in shape) + \
+        ("," if len(shape) == 1 else "") + ")"
+
+
+def _header(zf: zipfile.ZipFile, info: zipfile.ZipInfo, name: str, spec):
+    """(offset, shape, fortran, nbytes, dtype) of member ``name`` from its .npy header, checked against ``spec``
+    (shape, kinds) and the archive's record of the member's size; nothing beyond the header is decompressed."""
+    with zf.open(info) as stream:
+        version = np.lib.format.read_magic(stream)
+        if version == (1, 0):
+            shape, fortran, dtype = np.lib.format.read_array_header_1_0(stream, max_header_size=MAX_HEADER_BYTES)
+        elif version == (2, 0):
+            shape, fortran, dtype = np.lib.format.read_array_header_2_0(stream, max_header_size=MAX_HEADER_BYTES)
+        else:
+            raise BadFile(f"array {name!r} has .npy format {version}, not 1.0 or 2.0")
+        offset = stream.tell()
+    want_shape, kinds = spec
+    if dtype.hasobject or dtype.kind not in kinds or dtype.itemsize == 0 or dtype.fields is not None:
+        raise BadFile(f"array {name!r} must have dtype kind {kinds!r} (never Python objects), got dtype {dtype}")
+    if want_shape is not None and (len(shape) != len(want_shape)
+                                   or any(w is not None and w != n for w, n in zip(want_shape, shape))):
+        raise BadFile(f"array {name!r} must have shape {_shown_shape(want_shape)} and dtype kind {kinds!r}, "
+                      f"got shape {shape}, dtype {dtype}")
+    nbytes = math.prod(shape) * dtype.itemsize
+    if info.file_size != offset + nbytes:
+        raise BadFile(f"array {name!r}: its header says {nbytes} bytes of data, the archive "
+                      f"{info.file_size - offset} (hand-made or corrupt)")
+    return offset, shape, fortran, nbytes, dtype
+
+
+def _data(zf: zipfile.ZipFile, info: zipfile.ZipInfo, name: str, header) -> np.ndarray:
+    """The array of member ``name`` (its ``header`` checked): exactly its size read, the CRC checked."""
+    offset, shape, fortran, nbytes, dtype = header
+    buf = np.empty(nbytes, dtype=np.uint8)
+    view = memoryview(buf)
+    with zf.open(info) as stream:
+        stream.read(offset)
+        got = 0
+        while got < nbytes:
+            n = stream.readinto(view[got:])
+            if not n:
+                raise BadFile(f"array {name!r} is truncated")
+            got += n
+        stream.read(1)  # at the end: the CRC is checked (BadZipFile if the data is corrupt)
+    arr = buf.view(dtype)
+    return arr.reshape(shape[::-1]).T if fortran else arr.reshape(shape)
+
+
+def check_values(arrays: dict, sums_of_squares=()) -> None:
+    """Refuse (:class:`BadFile`) non-finite values in the float arrays of ``arrays``, and a negative diagonal
+    (a sum of squares) in the co-moment arrays named in ``sums_of_squares`` (shape (..., d, d))."""
+    for name, arr in arrays.items():
+        if arr.dtype.kind in "fc" and not np.isfinite(arr).all():
+            raise BadFile(f"array {name!r} holds {int(arr.size - np.isfinite(arr).sum())} non-finite values")
+    for name in sums_of_squares:
+        if (np.diagonal(arrays[name], axis1=-2, axis2=-1) < 0).any():
+            raise BadFile(f"array {name!r} holds negative sums of squares (its diagonal)")

@@ -1,0 +1,207 @@
+"""The paper's claims about the learned policies (Sec. 4.1), measured on a :class:`~lagpair.study.result.Study`.
+
+Four claims, each with a verdict that counts a difference only beyond ``z``
+paired standard errors (common random numbers, :mod:`lagpair.study.validation`), all
+judged on the study's **test** flows, which did not choose the best learned
+policy nor the best heuristic (chosen on the selection flows):
+
+1. at beta = 0 the best learned policy beats naive (paper: by about 12%);
+2. learned policies match or beat every one of the 81 heuristics, at every beta;
+3. for beta >= beta_c = f / lam_norm (Sec. 4.2, :func:`lagpair.chaos.theory.beta_c`,
+   with f and lam_norm of the study's configuration) the best policy is passive;
+4. the policies counter-rotate where the flow contracts and rotates strongly (checked over all 16 states:
+   :func:`lagpair.analyses.mechanism.counter_rotation_table`; the mechanism in :func:`lagpair.analyses.mechanism.mechanism_summary`).
+
+Chapter 7 prints :func:`claims_report`.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from lagpair.analyses.headlines import dominated_count, gain_over_best_heuristic, gain_over_naive
+from lagpair.analyses.mechanism import counter_rotation_line, counter_rotation_table
+from lagpair.control.pareto import dominates
+from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW, heuristic_codes
+from lagpair.chaos.theory import beta_c as critical_beta
+from lagpair.analyses.verdicts import NOT_RESOLVED, verdict
+
+__all__ = ["CONTRACTING_ROTATING", "claims", "claims_report", "results_table", "heights_above_tau0_line", "tau0_line_verdicts", "summary_values",
+           "verdict_lists", "top_tables"]
+
+
+#: States with strong contraction or weak contraction and a strong rotation: (level_par, level_perp) =
+#: (0, 0), (0, 3), (1, 0), (1, 3), where the paper reports counter-rotation.
+CONTRACTING_ROTATING = (0, 3, 4, 7)
+
+
+def _verdict(diff, se, z):
+    """"better", "worse" or "not resolved at this scale" (:mod:`lagpair.analyses.verdicts`), "identical" for one table."""
+    if se == 0.0 and diff == 0.0:
+        return "identical"
+    return verdict("difference", diff, se, z=z, labels=("better", "worse")).answer
+
+
+def claims(study, z: float = 3.0) -> dict:
+    """The paper's claims about the learned policies (Sec. 4.1), measured on ``study``, with verdicts.
+
+    A difference counts when it exceeds ``z`` paired standard errors.
+    Keys: "config" (the study's configuration), "beta0_vs_naive" (paper: about 12% better),
+    "vs_best_heuristic" (one row per beta; paper: learned policies match or beat every
+    heuristic), "dominance" (point estimates of the objective vectors (<R_lambda>, <R_E>)),
+    "large_beta" (rows for beta >= beta_c = f/lam_norm; paper: passive), "counter_rotation"
+    (rows per beta; paper: counter-rotation where the flow contracts and rotates strongly).
+    """
+    config = study.config
+    out = {"z": z, "config": config.to_dict(), "flows": "test",
+           "scale": {"tau": study.tau, "seeds": study.seeds, "episodes": study.episodes, "validate": study.validate,
+                     "test": study.test.n}}
+    betas = study.betas
+    zero = np.flatnonzero(betas == 0.0)
+    if zero.size:
+        d = study.best_minus(int(zero[0]), NAIVE_ROW)
+        out["beta0_vs_naive"] = {**d, "z_score": d["R_tot"] / d["R_tot_stderr"],
+                                 "verdict": _verdict(d["R_tot"], d["R_tot_stderr"], z), "paper_relative": 0.12}
+    rows = []
+    for b, beta in enumerate(betas):
+        h = study.best_heuristic(b)
+        d = study.best_minus(b, h)
+        rows.append({"beta": float(beta), "best_heuristic": heuristic_codes()[h].tolist(), **d,
+                     "verdict": _verdict(d["R_tot"], d["R_tot_stderr"], z)})
+    out["vs_best_heuristic"] = rows
+    best = study.test.mean[study.best_run, np.arange(betas.size)]  # objective vectors (R_lambda, R_E)
+    heur = study.test.heuristic_mean
+    dominated_l = [b for b in range(best.shape[0]) if any(dominates(hq, best[b]) for hq in heur)]
+    out["dominance"] = {"heuristics_dominated_by_best_learned": dominated_count(study),
+                        "best_learned_dominated_by_a_heuristic": [float(betas[b]) for b in dominated_l]}
+    beta_c = critical_beta(config.f, config.lam_norm)
+    out["beta_c"] = beta_c
+    large = []
+    for b in np.flatnonzero(betas >= beta_c):
+        pol = study.best_policies[b]
+        d = study.best_minus(int(b), PASSIVE_ROW)
+        large.append({"beta": float(betas[b]), "is_passive": bool(np.all(pol == 0)),
+                      "swimming_states": int(np.count_nonzero(pol)), **d,
+                      "verdict": _verdict(d["R_tot"], d["R_tot_stderr"], z)})
+    out["large_beta"] = large
+    cr_rows = counter_rotation_table(study).summary()  # all 16 states, contracting and expanding
+    out["counter_rotation"] = cr_rows
+    return out
+
+
+def claims_report(study, z: float = 3.0) -> str:
+    """:func:`claims` as a short text table (the numbers printed by chapter 7)."""
+    c = claims(study, z)
+    s = c["scale"]
+    lines = [f"scale: tau = {s['tau']:g}, {s['seeds']} runs x {s['episodes']:,} episodes per beta, "
+             f"best chosen on {s['validate']:,} selection flows, judged on {s['test']:,} test flows; "
+             f"a difference counts beyond {z:g} paired stderr"]
+    if "beta0_vs_naive" in c:
+        d = c["beta0_vs_naive"]
+        lines.append(f"1. beta = 0, best learned - naive: {d['R_tot']:+.4f} +- {d['R_tot_stderr']:.4f} "
+                     f"({100 * d['relative']:+.1f}% of |naive|, {d['z_score']:.1f} stderr; paper ~ +12%): {d['verdict']}")
+    lines.append("2. best learned - best heuristic, per beta:")
+    for r in c["vs_best_heuristic"]:
+        lines.append(f"   beta = {r['beta']:<5g} {r['R_tot']:+.4f} +- {r['R_tot_stderr']:.4f}  "
+                     f"(heuristic {tuple(r['best_heuristic'])})  {r['verdict']}")
+    dm = c["dominance"]
+    lines.append(f"   heuristics dominated by a best learned policy: {dm['heuristics_dominated_by_best_learned']} of 81; "
+                 f"best learned policies dominated by a heuristic: {dm['best_learned_dominated_by_a_heuristic'] or 'none'}")
+    lines.append(f"3. beta >= beta_c = f/lambda_norm = {c['beta_c']:.3g}: is the best learned policy passive?")
+    for r in c["large_beta"]:
+        lines.append(f"   beta = {r['beta']:<5g} passive: {str(r['is_passive']):5s} (swims in {r['swimming_states']:2d} "
+                     f"states); minus passive {r['R_tot']:+.4f} +- {r['R_tot_stderr']:.4f}  {r['verdict']}")
+    lines.append("4. counter-rotation over the 16 states: the best table's states [contracting | expanding]; share of "
+                 "the runs' states that counter-rotate (+- stderr over runs), contracting / expanding:")
+    lines += ["   " + counter_rotation_line(r) for r in c["counter_rotation"]]
+    return "\n".join(lines)
+
+
+def results_table(study) -> str:
+    """Per beta, on the test flows: the best learned <R_tot> (+- stderr), naive, passive, the best heuristic (chosen
+    on the selection flows) and the relative improvements best - naive and best - passive (chapter 7's table)."""
+    lines = [f"{study.scale} scale: {study.seeds} runs x {study.episodes:,} episodes per beta; chosen on "
+             f"{study.validate:,} selection flows, shown on {study.test.n:,} test flows, seed {study.seed}",
+             " beta  best learned <R_tot>   naive    passive  best heuristic        best - naive  best - passive"]
+    for b, beta in enumerate(study.betas):
+        best, nv, ps = study.best(b), study.baseline("naive", b), study.baseline("passive", b)
+        h = study.best_heuristic(b)
+        dn, dp = study.best_minus(b, NAIVE_ROW), study.best_minus(b, PASSIVE_ROW)
+        code = "".join(str(a) for a in heuristic_codes()[h])
+        lines.append(f"{beta:5.2f}  {best['R_tot']:+.3f} +- {best['R_tot_stderr']:.3f}    {nv['R_tot']:+.3f}   "
+                     f"{ps['R_tot']:+.3f}  {study.heuristic_R_tot(beta)[0][h]:+.3f} ({code})      "
+                     f"{100 * dn['relative']:+6.1f}%        {100 * dp['relative']:+6.1f}%")
+    return "\n".join(lines)
+
+
+def heights_above_tau0_line(study, flows: str = "test"):
+    """Height of each best learned policy above the tau -> 0 line of Eq. (linearity_Rlambda_Re), with its paired
+    stderr, on the study's ``flows``: (B, 2) rows (height, stderr).
+
+    The height <R_lambda> + lambda + (f/lambda_norm) <R_E>, with the intercept -lambda taken as the passive
+    <R_lambda> on the same flows, is exactly <R_tot>(beta_c) of the policy minus that of passive (R_E = 0),
+    so it is a paired difference on common flows, read off the study's co-moments
+    (:meth:`lagpair.study.result.Validated.best_minus_heuristics`).
+    """
+    bc = critical_beta(study.config.f, study.config.lam_norm)
+    v = study.flows(flows)
+    rows = []
+    for b in range(len(study.betas)):
+        mean, se = v.best_minus_heuristics(b, bc)
+        rows.append((mean[PASSIVE_ROW], se[PASSIVE_ROW]))
+    return np.array(rows)
+
+
+def tau0_line_verdicts(study, flows: str = "test", z: float = 3.0) -> list:
+    """Per beta, "is the best learned policy above the tau -> 0 line?" as a
+    :class:`~lagpair.analyses.verdicts.Verdict` of its height (:func:`heights_above_tau0_line`) against 0, labels
+    "above" / "below"; a passive best policy is on the line exactly (stderr 0, "not resolved")."""
+    h = heights_above_tau0_line(study, flows)
+    return [verdict(f"height above the tau -> 0 line at beta = {b:g}", hb, se, z=z, labels=("above", "below"),
+                    scale=f"{study.flows(flows).n:,} {flows} flows", n=study.flows(flows).n)
+            for b, (hb, se) in zip(study.betas, h)]
+
+
+def summary_values(study, z: float = 3.0) -> dict:
+    """The numbers chapter 7 quotes from the claims of one study (test flows): the gain over naive at beta = 0
+    in percent ("beta0_pct", "beta0_pct_se", "beta0_vs12_z": its distance from the paper's 12% in stderr), the
+    gain over the best heuristic at beta = 0.3 ("b03", "b03_se"), the dominated heuristics ("dominated"),
+    and the betas of each verdict against the best heuristic and against passive (lists)."""
+    g0 = gain_over_naive(study, z)
+    rel, rel_se = 100 * g0["relative"], 100 * g0["relative_stderr"]
+    b03 = gain_over_best_heuristic(study, 0.3, z)
+    out = {"beta0_pct": rel, "beta0_pct_se": rel_se, "beta0_vs12_z": (rel - 12) / rel_se, "b03": b03.effect,
+           "b03_se": b03.stderr, "dominated": dominated_count(study)}
+    out.update({k.replace(" ", "_"): v for k, v in verdict_lists(study, z).items()})
+    return out
+
+
+def verdict_lists(study, z: float = 3.0) -> dict:
+    """The betas where the best learned policy is "better", "worse", "not resolved at this scale" or "identical" compared
+    with the best heuristic (chosen on the selection flows), and where it is worse than passive, on the test flows
+    (a difference counts beyond ``z`` paired stderr)."""
+    c = claims(study, z)
+    out = {v: [r["beta"] for r in c["vs_best_heuristic"] if r["verdict"] == v]
+           for v in ("better", "worse", NOT_RESOLVED, "identical")}
+    out["worse_than_passive"] = []
+    for b, beta in enumerate(study.betas):
+        d = study.best_minus(b, PASSIVE_ROW)
+        if _verdict(d["R_tot"], d["R_tot_stderr"], z) == "worse":
+            out["worse_than_passive"].append(float(beta))
+    return out
+
+
+def top_tables(study) -> dict:
+    """What the selection of the best run chooses among, per beta: the number of distinct tables the K runs
+    ended in, and the number of states in which the chosen table and the runner-up (the best other distinct
+    table on the selection flows) differ.  Returns {"betas", "distinct", "states_differing"} (lists; None
+    where all runs ended in one table)."""
+    out = {"betas": [float(b) for b in study.betas], "distinct": [], "states_differing": []}
+    for b in range(study.betas.size):
+        tables, inverse = np.unique(study.policies[:, b], axis=0, return_inverse=True)
+        inverse = inverse.ravel()
+        value = np.array([study.selection.R_tot[inverse == t, b].max() for t in range(len(tables))])
+        order = np.argsort(value)[::-1]
+        out["distinct"].append(len(tables))
+        out["states_differing"].append(int(np.count_nonzero(tables[order[0]] != tables[order[1]]))
+                                       if len(tables) > 1 else None)
+    return out

@@ -1,0 +1,411 @@
+r"""The forecast reference: what a pair that knows the coming interval's flow would gain (issue 17, item 4).
+
+At each decision t_j the pair is told the true maps of the coming interval,
+R(t_{j+1}) = Phi_j R(t_j) + Psi_j b_j (:mod:`lagpair.model.linear`), and takes, among
+the 15 joint actions, the one that maximizes that interval's reward
+
+.. math::  r_{tot}(t_{j+1}) = r_\lambda(t_{j+1}) + \beta\, r_E(t_{j+1})
+           = -\frac{1}{T_{max}}\ln\frac{|R(t_{j+1})|}{|R(t_j)|} - \beta\,\frac{\lambda\,\tau_j N_a}{T_{max}},
+
+Eqs. (rlambda), (rE), (rtot), each computed by its one function of
+:mod:`lagpair.model.rewards`.  Ties go to the lowest action index (at beta = 0 the
+passive action 0 ties exactly with actions 6 and 7, whose two agents swim
+the same way and leave R unchanged, and 0 is taken).  Its episode's
+R_lambda and R_E are read off exactly as those of a policy
+(:func:`lagpair.control.evaluation.policy_episodes`: the final length of R, never
+renormalized, and the steps spent with 1 and 2 agents swimming).
+
+This is a **one-interval (myopic) clairvoyant reference, not an optimum**.
+It sees more than any observation model (the whole flow of the coming
+interval, not a projection of the gradient at its start) but only one
+interval ahead, and it maximizes each interval's reward, not the episode's:
+a table policy can in principle beat it on some flows, and the tests check
+only that it is never below the best of the 81 heuristics on average.  A
+full-episode clairvoyant optimum is not a usable ceiling in this model: a
+dynamic program over the separation's angle, tried at tau = 0.3 and
+beta = 0, keeps growing as the angle grid is refined (by about 0.07-0.12 in
+<R_tot> per doubling, past +2.9), because with the whole future known the
+pair can steer R onto the near-null direction of a later map.  Nor is the
+one-interval reference a ceiling at small tau: there the coming interval
+differs little from what the gradient at its start tells, the reference
+comes close to the best heuristic (at tau = 0.05, +0.0025 +- 0.0003 over
+naive at beta = 0 on 20,000 test flows) and a learned table can match it
+(the committed 16-state learner: +0.0030 +- 0.0017).
+
+Everything is on common random numbers: flows ``start .. start + n_flows - 1``
+of ``(seed, stream)`` are the very flows of :func:`lagpair.control.evaluation.evaluate`
+with the same arguments, so that the forecast and any policy are compared flow
+by flow (paired).  :func:`forecast_taus` computes the forecast at several betas
+and taus and evaluates given policies, all on one flow pass;
+:func:`forecast_gap` places a policy between the best heuristic (0) and the
+forecast (1).  :func:`forecast_reference` is the plain-NumPy reference of the
+kernel.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from lagpair._runtime.jit import jit
+from lagpair.model.actions import N_ACTIONS
+from lagpair.control.evaluation import Evaluation, policy_episodes
+from lagpair.model.linear import LANES, advance, allocate_maps, allocate_realizations, log_length, pass_maps, pass_unit, rescale
+from lagpair.model.params import ControlParams, check_params
+from lagpair.control.policies import all_heuristics, check_policies
+from lagpair.model.rewards import energy_reward, separation_reward, total_reward
+from lagpair.model.sampling import BLOCK, STREAMS, for_each_block
+from lagpair.control.stats import mean_stderr
+from lagpair._runtime.checks import MIN_FLOWS, check_beta, check_choice, check_count, check_int, check_memory, check_seed, fail
+
+__all__ = ["forecast_episode", "forecast_episodes", "forecast_taus", "forecast_gap", "gap_fraction", "gains",
+           "forecast_reference", "Forecast", "Gap"]
+
+
+# ---------------------------------------------------------------------------
+# the kernel
+# ---------------------------------------------------------------------------
+
+@jit
+def forecast_episode(model, Phi, Psi, theta, betas, out_lambda, out_E, out_counts, out_actions, v):
+    """The forecast reference's episode on one realization's maps, for every beta of ``betas`` (B,).
+
+    At decision j each of the 15 actions is tried on the true maps of interval
+    j (:func:`lagpair.model.linear.advance`); its reward r_lambda + beta r_E (Eqs.
+    rlambda, rE, rtot) is computed and the largest taken, the lowest action
+    index on ties (strict ``>``).  R starts at (cos theta, sin theta) and is
+    rescaled only by powers of two (:func:`lagpair.model.linear.rescale`).  Writes
+    out_lambda[b, v], out_E[b, v] (the episode's R_lambda, R_E), the steps with
+    0, 1, 2 swimmers into out_counts[b, v] and the decisions taking each action
+    into out_actions[b, v] (these two only if not empty).
+    """
+    B = betas.shape[0]
+    T_max = model.T_max
+    c0 = np.cos(theta)
+    s0 = np.sin(theta)
+    start = 0.5 * np.log(c0 * c0 + s0 * s0)
+    for b in range(B):
+        beta = betas[b]
+        rx = c0
+        ry = s0
+        scale = 0
+        counts = np.zeros(3, dtype=np.int64)
+        for j in range(model.steps.shape[0]):
+            n_j = model.steps[j]
+            r2 = rx * rx + ry * ry
+            best = -np.inf
+            best_a = 0
+            bx = rx
+            by = ry
+            for a in range(N_ACTIONS):
+                nx, ny = advance(model, Phi, Psi, j, rx, ry, a)
+                growth = 0.5 * np.log((nx * nx + ny * ny) / r2)
+                r = total_reward(separation_reward(growth, T_max), model.energy[j, a], beta)
+                if r > best:
+                    best = r
+                    best_a = a
+                    bx = nx
+                    by = ny
+            rx, ry, k = rescale(bx, by)
+            scale += k
+            counts[model.swimmers[best_a]] += n_j
+            if out_actions.shape[0] > 0:
+                out_actions[b, v, best_a] += 1
+        out_lambda[b, v] = separation_reward(log_length(rx, ry, scale) - start, T_max)
+        out_E[b, v] = energy_reward((counts[1] + 2 * counts[2]) * model.dt, model.lam_norm, T_max)
+        if out_counts.shape[0] > 0:
+            for k in range(3):
+                out_counts[b, v, k] = counts[k]
+
+
+@jit
+def _block(rng, models, unit, count, betas, policies, re, maps, f_lambda, f_E, f_counts, f_actions,
+           p_lambda, p_E, p_counts, offset):
+    """``count`` realizations of a block on one flow pass: for every t, the forecast at each beta and every
+    policy of ``policies[t]`` at the decision time of ``models[t]`` (as ``evaluation._block_linear``)."""
+    for g in range(0, count, LANES):
+        lanes = min(LANES, count - g)
+        pass_maps(rng, models, unit, re, maps, lanes)
+        for t in range(len(models)):
+            G, Phi, Psi = maps[t]
+            for w in range(lanes):
+                v = offset + g + w
+                forecast_episode(models[t], Phi[w], Psi[w], re.theta[w], betas, f_lambda[t], f_E[t], f_counts[t],
+                                 f_actions[t], v)
+                if policies[t].shape[0] > 0:
+                    policy_episodes(models[t], G[w], Phi[w], Psi[w], re.theta[w], policies[t], p_lambda[t],
+                                    p_E[t], p_counts[t], v)
+
+
+# ---------------------------------------------------------------------------
+# results
+# ---------------------------------------------------------------------------
+
+class Gap(NamedTuple):
+    """Where policies sit between the best heuristic (0) and the forecast reference (1), see :func:`gap_fraction`.
+
+    fraction, stderr (P,): the fraction of the way and its delta-method standard error; gain, gain_stderr (P,):
+    policy - best heuristic <R_tot> (paired); reach, reach_stderr: forecast - best heuristic (paired);
+    heuristic: the row (0..80, ``policies.all_heuristics``) of the best heuristic used (-1: not given).
+    """
+
+    fraction: np.ndarray
+    stderr: np.ndarray
+    gain: np.ndarray
+    gain_stderr: np.ndarray
+    reach: float
+    reach_stderr: float
+    heuristic: int
+
+
+def gap_fraction(policy_R_tot, heuristic_R_tot, forecast_R_tot, heuristic: int = -1) -> Gap:
+    r"""The fraction of the way from the best heuristic to the forecast, g = <L - H> / <F - H>, per policy.
+
+    ``policy_R_tot`` (P, V) or (V,), ``heuristic_R_tot`` (V,) and ``forecast_R_tot`` (V,) are per-flow R_tot on
+    the same V flows.  Its standard error is the delta method's for a ratio of two means of paired draws,
+    x = L - H and y = F - H: se(g) = sd(x - g y) / (sqrt(V) |<y>|) (sample sd, ddof = 1), i.e.
+    var g = [var<x> - 2 g cov(<x>, <y>) + g^2 var<y>] / <y>^2; valid while <y> is many of its stderrs above
+    0 (``reach`` / ``reach_stderr``).  The heuristic is treated as fixed (chosen on these flows, the best of
+    81 is biased upward by a little, at most of the order of the heuristics' paired stderrs).
+    """
+    L = np.atleast_2d(np.asarray(policy_R_tot, dtype=float))
+    H = np.asarray(heuristic_R_tot, dtype=float)
+    F = np.asarray(forecast_R_tot, dtype=float)
+    if H.ndim != 1 or F.shape != H.shape or L.shape[1:] != H.shape:
+        fail("policy_R_tot", "must be per-flow values on the same flows as heuristic_R_tot and forecast_R_tot",
+             f"shapes {L.shape}, {H.shape}, {F.shape}")
+    V = check_count("n_flows", H.size, MIN_FLOWS)
+    x = L - H
+    y = F - H
+    reach, reach_se = mean_stderr(y)
+    gain, gain_se = mean_stderr(x, axis=-1)
+    gain, gain_se = np.atleast_1d(gain), np.atleast_1d(gain_se)
+    g = gain / reach
+    se = np.std(x - g[:, None] * y, axis=-1, ddof=1) / (np.sqrt(V) * abs(reach))
+    return Gap(g, se, gain, gain_se, reach, reach_se, int(heuristic))
+
+
+@dataclass(frozen=True)
+class Forecast:
+    """The forecast reference at several betas and, optionally, policies, on the same flows (one tau).
+
+    betas (B,); reference: an :class:`~lagpair.control.evaluation.Evaluation` with one row per beta (row b is the
+    forecast that maximizes r_lambda + betas[b] r_E), its ``counts`` the steps with 0, 1, 2 swimmers;
+    actions (B, V, 15): the decisions of each flow's episode that took each action; policies: the
+    Evaluation of the given policies on the same flows (bit for bit ``evaluate(policies, params, n_flows,
+    seed, stream=stream, start=start)``), or None.
+    """
+
+    betas: np.ndarray
+    reference: Evaluation
+    actions: np.ndarray
+    policies: Evaluation | None = None
+    stream: str | int = "test"
+    start: int = 0
+
+    @property
+    def params(self) -> ControlParams:
+        return self.reference.params
+
+    @property
+    def n_flows(self) -> int:
+        return self.reference.n_flows
+
+    def _row(self, beta) -> int:
+        beta = check_beta("beta", beta)
+        hit = np.flatnonzero(np.isclose(self.betas, beta, rtol=0, atol=1e-12))
+        if hit.size == 0:
+            fail("beta", f"must be one of the forecast's betas {self.betas.tolist()}", beta)
+        return int(hit[0])
+
+    def R_tot(self, beta: float) -> np.ndarray:
+        """Per-flow R_tot (V,) of the forecast made for ``beta``, scored at ``beta`` (Eq. totreward)."""
+        return self.reference.R_tot(beta)[self._row(beta)]
+
+    def mean(self, beta: float):
+        """(mean, stderr) of the forecast's <R_tot> at ``beta``."""
+        return mean_stderr(self.R_tot(beta))
+
+    def _policies(self) -> Evaluation:
+        if self.policies is None:
+            raise ValueError("policies: this forecast was computed without policies; pass policies= to forecast_taus")
+        return self.policies
+
+    def best_policy(self, beta: float) -> int:
+        """The row of the policy with the largest <R_tot> at ``beta`` on these flows (lowest row on ties)."""
+        return int(np.argmax(self._policies().R_tot(check_beta("beta", beta)).mean(axis=1)))
+
+    def difference(self, beta: float, row: int | None = None):
+        """(mean, stderr) of forecast - policy ``row`` (default: the best policy at beta), paired per flow."""
+        row = self.best_policy(beta) if row is None else check_int("row", row, 0, self._policies().n_policies - 1)
+        return mean_stderr(self.R_tot(beta) - self._policies().R_tot(beta)[row])
+
+    def action_fractions(self, beta: float) -> np.ndarray:
+        """(15,) the fraction of all decisions of all flows that took each action, at ``beta``."""
+        a = self.actions[self._row(beta)].sum(axis=0)
+        return a / a.sum()
+
+
+def _check_stream(stream):
+    if isinstance(stream, str):
+        return check_choice("stream", stream, tuple(STREAMS))
+    return check_int("stream", stream, 0)
+
+
+def forecast_taus(params_list, betas, n_flows: int = 20_000, seed: int = 0, stream: str = "test", start: int = 0,
+                  policies_list=None, progress: bool = False) -> list:
+    """The forecast reference at every beta of ``betas`` for each ControlParams of ``params_list``, on one flow pass.
+
+    Flows ``start .. start + n_flows - 1`` of ``(seed, stream)`` (``start`` a multiple of
+    ``sampling.BLOCK``), the same flows as :func:`lagpair.control.evaluation.evaluate_taus` with these arguments;
+    the ControlParams must share the flow, the integrator and the episode length (as there).
+    ``policies_list``: None, or one array of policies (P_t, 16) per ControlParams, evaluated on the same
+    pass (bit for bit :func:`lagpair.control.evaluation.evaluate`).  Returns one :class:`Forecast` per ControlParams.
+    Raises a one-line ValueError naming the parameter for beta < 0 (or beyond ``validation.MAX_BETA``),
+    n_flows < 2, an unknown stream, or a start off a block boundary.
+    """
+    from lagpair.control.learning import check_pass
+
+    if isinstance(params_list, ControlParams):
+        params_list = [params_list]
+    params_list = check_pass(params_list)
+    betas = np.atleast_1d(np.asarray(betas, dtype=object))
+    if betas.ndim != 1 or betas.size < 1:
+        fail("beta", "must be one beta >= 0 or a list of them", betas.tolist())
+    betas = np.array([check_beta("beta", b) for b in betas], dtype=float)
+    n_flows = check_count("n_flows", n_flows, MIN_FLOWS)
+    seed = check_seed("seed", seed)
+    stream = _check_stream(stream)
+    start = check_int("start", start, 0)
+    if start % BLOCK:
+        fail("start", f"must be a multiple of the block size {BLOCK}", start)
+    T = len(params_list)
+    if policies_list is None:
+        pols = tuple(np.zeros((0, 16), dtype=np.int64) for _ in range(T))
+    else:
+        if len(policies_list) != T:
+            fail("policies", f"must hold one array of policies per ControlParams ({T})", len(policies_list))
+        pols = tuple(np.ascontiguousarray(check_policies(p)) for p in policies_list)
+    B = betas.size
+    P = sum(p.shape[0] for p in pols)
+    check_memory("n_flows", n_flows, 8 * (T * B * (4 + 3 + N_ACTIONS) + 4 * P),
+                 split=f"split the flows into calls with start = multiples of {BLOCK} and combine them")
+    models = tuple(p.model() for p in params_list)
+    unit = pass_unit(models)
+    f_lambda = tuple(np.empty((B, n_flows)) for _ in models)
+    f_E = tuple(np.empty((B, n_flows)) for _ in models)
+    f_counts = tuple(np.zeros((B, n_flows, 3), dtype=np.int64) for _ in models)
+    f_actions = tuple(np.zeros((B, n_flows, N_ACTIONS), dtype=np.int64) for _ in models)
+    p_lambda = tuple(np.empty((p.shape[0], n_flows)) for p in pols)
+    p_E = tuple(np.empty((p.shape[0], n_flows)) for p in pols)
+    p_counts = tuple(np.zeros((0, 0, 3), dtype=np.int64) for _ in pols)
+    re = allocate_realizations(models[0], unit=unit)
+    maps = tuple(allocate_maps(m) for m in models)
+
+    def run(rng, offset, count):
+        _block(rng, models, unit, count, betas, pols, re, maps, f_lambda, f_E, f_counts, f_actions,
+               p_lambda, p_E, p_counts, offset)
+
+    for_each_block(n_flows, seed, stream, start, run, progress="forecast (linear)" if progress else None)
+    out = []
+    for t, params in enumerate(params_list):
+        for arr in (f_lambda[t], f_E[t], p_lambda[t], p_E[t]):
+            if not np.isfinite(arr).all():
+                fail("params", "must give finite rewards (the model overflows for these parameters)", params)
+        ref = Evaluation(f_lambda[t], f_E[t], params, seed, "linear", f_counts[t])
+        ev = Evaluation(p_lambda[t], p_E[t], params, seed, "linear", None) if policies_list is not None else None
+        out.append(Forecast(betas.copy(), ref, f_actions[t], ev, stream, start))
+    return out
+
+
+def forecast_episodes(params: ControlParams | None, beta: float, n_flows: int = 20_000, seed: int = 0,
+                      stream: str = "test", start: int = 0) -> Evaluation:
+    """The forecast reference for one beta on flows ``start .. start + n_flows - 1`` of ``(seed, stream)``.
+
+    Returns an :class:`~lagpair.control.evaluation.Evaluation` with one row (R_lambda, R_E per flow, ``counts`` the
+    steps with 0, 1, 2 swimmers), aligned flow by flow with ``evaluate(policies, params, n_flows, seed,
+    stream=stream, start=start)``: ``forecast.R_tot(beta)[0] - ev.R_tot(beta)[p]`` is the paired difference.
+    See :func:`forecast_taus` for several betas, taus and policies on one pass.
+    """
+    return forecast_taus([check_params(params)], [beta], n_flows, seed, stream, start)[0].reference
+
+
+def forecast_gap(policies, params: ControlParams | None, beta: float, n_flows: int = 20_000, seed: int = 0,
+                 stream: str = "test", start: int = 0, heuristic: int | None = None) -> Gap:
+    """Where each policy of ``policies`` (P, 16) sits between the best heuristic (0) and the forecast (1) at beta.
+
+    The 81 heuristics, the policies and the forecast for ``beta`` on the same flows (one pass, paired);
+    ``heuristic``: the row of the heuristic to measure from, default the best of the 81 on these flows at beta.
+    The fraction and its standard error are :func:`gap_fraction`'s (delta method, paired over flows).
+    """
+    params = check_params(params)
+    beta = check_beta("beta", beta)
+    pol = check_policies(policies)
+    H = all_heuristics()
+    fc = forecast_taus([params], [beta], n_flows, seed, stream, start, policies_list=[np.vstack([H, pol])])[0]
+    R = fc.policies.R_tot(beta)
+    row = int(np.argmax(R[:H.shape[0]].mean(axis=1))) if heuristic is None else \
+        check_int("heuristic", heuristic, 0, H.shape[0] - 1)
+    return gap_fraction(R[H.shape[0]:], R[row], fc.R_tot(beta), row)
+
+
+def gains(forecasts, beta: float, n_heuristics: int = 81) -> dict:
+    """Gains over the best heuristic at ``beta`` of the forecast and of every further policy, one row per tau.
+
+    ``forecasts``: :class:`Forecast` objects (one per tau) whose policies' first ``n_heuristics`` rows are the
+    heuristics (``policies.all_heuristics()``, as :func:`forecast_gap` stacks them) and the rest the policies
+    to place.  Returns taus (T,), heuristic (T,) the row of the best heuristic on these flows,
+    forecast, forecast_stderr (T,), policies, policies_stderr (T, P) (paired <R_tot> differences with the best
+    heuristic), and fraction, fraction_stderr (T, P) (:func:`gap_fraction`).
+    """
+    beta = check_beta("beta", beta)
+    out = {k: [] for k in ("taus", "heuristic", "forecast", "forecast_stderr", "policies", "policies_stderr",
+                           "fraction", "fraction_stderr")}
+    for fc in forecasts:
+        R = fc._policies().R_tot(beta)
+        if R.shape[0] < n_heuristics:
+            fail("forecasts", f"must hold the {n_heuristics} heuristics as their first policies", R.shape[0])
+        row = int(np.argmax(R[:n_heuristics].mean(axis=1)))
+        g = gap_fraction(R[n_heuristics:] if R.shape[0] > n_heuristics else R[row], R[row], fc.R_tot(beta), row)
+        extra = R.shape[0] - n_heuristics
+        out["taus"].append(fc.params.tau)
+        out["heuristic"].append(row)
+        out["forecast"].append(g.reach)
+        out["forecast_stderr"].append(g.reach_stderr)
+        out["policies"].append(g.gain[:extra])
+        out["policies_stderr"].append(g.gain_stderr[:extra])
+        out["fraction"].append(g.fraction[:extra])
+        out["fraction_stderr"].append(g.stderr[:extra])
+    return {k: np.array(v) for k, v in out.items()}
+
+
+# ---------------------------------------------------------------------------
+# plain-NumPy reference
+# ---------------------------------------------------------------------------
+
+def forecast_reference(Phi, Psi, theta, beta, relative, swimmers, steps, dt, f, lam_norm, T_max):
+    """Plain-NumPy forecast episode on one realization's maps (Phi, Psi (J, 2, 2)): the oracle of the kernel.
+
+    A plain loop over the 15 actions per decision with matrices, the unit separation n renormalized at each
+    decision: b = f (alpha n + gamma n_perp), R' = Phi_j n + Psi_j b, r = -ln|R'| / T_max (Eq. rlambda)
+    + beta (-lam_norm steps_j dt N_a / T_max) (Eqs. rE, rtot); the first action of largest r is taken.
+    Returns (R_lambda, R_E, actions (J,)).
+    """
+    n = np.array([np.cos(theta), np.sin(theta)])
+    R_lambda = R_E = 0.0
+    actions = np.empty(len(steps), dtype=np.int64)
+    for j in range(len(steps)):
+        perp = np.array([-n[1], n[0]])
+        best, best_a, best_R = -np.inf, 0, None
+        for a in range(len(swimmers)):
+            b = f * (relative[a, 0] * n + relative[a, 1] * perp)
+            R = Phi[j] @ n + Psi[j] @ b
+            r = -np.log(np.linalg.norm(R)) / T_max - beta * lam_norm * steps[j] * dt * swimmers[a] / T_max
+            if r > best:
+                best, best_a, best_R = r, a, R
+        actions[j] = best_a
+        R_lambda -= np.log(np.linalg.norm(best_R)) / T_max
+        R_E -= lam_norm * steps[j] * dt * swimmers[best_a] / T_max
+        n = best_R / np.linalg.norm(best_R)
+    return R_lambda, R_E, actions

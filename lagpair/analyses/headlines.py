@@ -1,0 +1,248 @@
+"""The headline measures of chapters 7-9, each with one name, and their uncertainty: of the flows and of the
+whole protocol.
+
+Three measures of "how much learning gains", used the same way in the introduction and chapters 7 and 9:
+
+* **the gain over naive at beta = 0** (:func:`gain_over_naive`): <R_tot> of the best learned policy minus
+  naive's at beta = 0, relative to |naive| (the paper's "about 12%", Sec. 4.1);
+* **the gain over the best heuristic at beta** (:func:`gain_over_best_heuristic`): the best learned policy
+  minus the best of the 81 heuristics at that beta, in units of <R_tot> (the best of each chosen on the
+  selection flows, both reported on the test flows);
+* **the hypervolume gain** (:func:`lagpair.analyses.decision_time.hypervolumes`): the area that the best learned
+  policies add to the heuristics' front.
+
+Each is a paired difference on the study's test flows, whose standard error is the flow-sampling error of the
+*chosen* policies.  The protocol's own spread -- how much the chosen policy changes when the whole protocol is
+run again with other learning, selection and test flows -- is measured from replications with other study
+seeds (:func:`protocol_spread`, data of ``lagpair reproduce --extension replications``); the shifts under the
+choices the paper leaves open from ``--extension open_choices`` (:func:`open_choice_shifts`), which also set the
+book's rule for "learning pays" (:func:`pays_threshold`).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from lagpair.control.pareto import dominates
+from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW
+from lagpair._runtime.checks import check_count, check_seed, fail
+from lagpair.analyses.verdicts import Z, count_verdict, verdict
+
+__all__ = ["HEADLINE_BETA", "gain_over_naive", "gain_over_best_heuristic", "dominated_count", "headlines",
+           "protocol_spread", "spread_table", "open_choice_shifts", "shifts_table", "reversed_verdicts", "pays_threshold", "selection_bias"]
+
+#: The beta at which chapter 7 quotes the gain over the best heuristic (the middle of the swimming range at
+#: tau = 0.3, below beta_c = 0.5).
+HEADLINE_BETA = 0.3
+
+
+def _beta_index(study, beta: float) -> int:
+    hits = np.flatnonzero(np.isclose(study.betas, beta))
+    if not hits.size:
+        fail("beta", f"must be one of the study's betas {study.betas.tolist()}", beta)
+    return int(hits[0])
+
+
+def gain_over_naive(study, z: float = Z) -> dict:
+    """The gain over naive at beta = 0 on the test flows: {"verdict" (absolute, a Verdict against 0),
+    "relative" and "relative_stderr" (to |<R_tot>| of naive)}."""
+    b = _beta_index(study, 0.0)
+    d = study.best_minus(b, NAIVE_ROW)
+    base = abs(d["R_tot"] / d["relative"]) if d["relative"] else abs(study.baseline("naive", b)["R_tot"])
+    v = verdict("gain over naive at beta = 0", d["R_tot"], d["R_tot_stderr"], z=z,
+                labels=("better", "worse"), scale=f"{study.test.n:,} test flows", n=study.test.n)
+    return {"verdict": v, "relative": d["R_tot"] / base, "relative_stderr": d["R_tot_stderr"] / base}
+
+
+def gain_over_best_heuristic(study, beta: float, z: float = Z, threshold: float = 0.0):
+    """The gain over the best heuristic at ``beta`` on the test flows, as a Verdict against ``threshold``."""
+    b = _beta_index(study, beta)
+    d = study.best_minus(b, study.best_heuristic(b))
+    return verdict(f"gain over the best heuristic at beta = {float(beta):g}", d["R_tot"], d["R_tot_stderr"],
+                   threshold, z, labels=("better", "worse"), scale=f"{study.test.n:,} test flows", n=study.test.n)
+
+
+def dominated_count(study) -> int:
+    """How many of the 81 heuristics a best learned policy dominates (point estimates on the test flows)."""
+    best = study.test.mean[study.best_run, np.arange(study.betas.size)]
+    return int(sum(any(dominates(p, h) for p in best) for h in study.test.heuristic_mean))
+
+
+def headlines(study, beta: float = HEADLINE_BETA) -> dict:
+    """The headline numbers of one study: "gain_over_naive" (relative) with "gain_over_naive_stderr", "gain"
+    (over the best heuristic at ``beta``) with "gain_stderr", and "dominated" (of 81)."""
+    g0 = gain_over_naive(study)
+    gb = gain_over_best_heuristic(study, beta)
+    return {"gain_over_naive": g0["relative"], "gain_over_naive_stderr": g0["relative_stderr"],
+            "gain": gb.effect, "gain_stderr": gb.stderr, "dominated": dominated_count(study), "beta": float(beta)}
+
+
+def protocol_spread(studies, beta: float = HEADLINE_BETA) -> dict:
+    """The headlines across independent replications of the whole protocol (studies with other seeds, at
+    least 2): per headline the values, their mean, the sample standard deviation (the protocol's spread,
+    to set beside one study's flow stderr) and the mean's stderr; "flow_stderr" the typical flow stderr."""
+    studies = list(studies)
+    if len(studies) < 2:
+        fail("studies", "must be at least 2 replications (studies with other seeds)", len(studies))
+    if len({s.seed for s in studies}) != len(studies):
+        fail("studies", "must have distinct seeds (independent replications)", [s.seed for s in studies])
+    rows = [headlines(s, beta) for s in studies]
+    out = {"seeds": [s.seed for s in studies], "beta": float(beta)}
+    for key in ("gain_over_naive", "gain", "dominated"):
+        vals = np.array([r[key] for r in rows], dtype=float)
+        v = count_verdict(key, vals, 0.0)
+        out[key] = {"values": vals.tolist(), "mean": v.effect, "sd": float(vals.std(ddof=1)),
+                    "mean_stderr": v.stderr,
+                    "flow_stderr": (float(np.mean([r[key + "_stderr"] for r in rows]))
+                                    if key + "_stderr" in rows[0] else None)}
+    return out
+
+
+_NAMES = {"gain_over_naive": "gain over naive at beta = 0", "gain": "gain over the best heuristic at beta = {beta:g}",
+          "dominated": "heuristics dominated (of 81)"}
+
+
+def _fmt(key, x):
+    return f"{100 * x:.2f}%" if key == "gain_over_naive" else (f"{x:.0f}" if key == "dominated" else f"{x:+.4f}")
+
+
+def spread_table(spread: dict):
+    """:func:`protocol_spread` as a :class:`~lagpair.analyses.tables.Table`: one row per headline, one column per
+    replication (seed), then the mean, the protocol's standard deviation and one study's flow stderr."""
+    from lagpair.analyses.tables import Table
+
+    rows = []
+    for key in ("gain_over_naive", "gain", "dominated"):
+        r = spread[key]
+        flow = "-" if r["flow_stderr"] is None else _fmt(key, r["flow_stderr"]).lstrip("+")
+        rows.append([_NAMES[key].format(beta=spread["beta"])] + [_fmt(key, v) for v in r["values"]]
+                    + [_fmt(key, r["mean"]), _fmt(key, r["sd"]).lstrip("+"), flow])
+    header = ["headline"] + [f"seed {s}" for s in spread["seeds"]] + ["mean", "protocol sd", "flow stderr"]
+    return Table(header, rows, "test flows of each replication; protocol sd: the standard deviation over the "
+                               "replications")
+
+
+def shifts_table(shifts: dict, beta: float = HEADLINE_BETA):
+    """:func:`open_choice_shifts` as a :class:`~lagpair.analyses.tables.Table`: per variant each headline and its
+    shift (+- stderr)."""
+    from lagpair.analyses.tables import Table
+
+    rows = [[name, f"{100 * r['gain_over_naive']:.2f}%",
+             f"{100 * r['gain_over_naive_shift']:+.2f}% ± {100 * r['gain_over_naive_shift_stderr']:.2f}%",
+             f"{r['gain']:+.4f}", f"{r['gain_shift']:+.4f} ± {r['gain_shift_stderr']:.4f}", str(r["dominated"]),
+             f"{r['dominated_shift']:+d}"] for name, r in shifts.items()]
+    return Table(["learned with", "gain over naive at beta = 0", "shift", f"gain over the best heuristic at "
+                  f"beta = {beta:g}", "shift", "dominated", "shift"], rows,
+                 "tau = 0.3, paper scale, test flows; a shift's stderr combines the two studies' flow stderrs")
+
+
+def open_choice_shifts(baseline, variants: dict, beta: float = HEADLINE_BETA) -> dict:
+    """How the headlines move when tau = 0.3 is learned again under another value of a choice the paper
+    leaves open: {variant: {"gain_over_naive", "gain", "dominated", and each shift from ``baseline`` with its
+    stderr (the two studies' flow stderrs combined: the variants' flows are the baseline's, but their
+    co-moments across studies are not stored, so the combination is an upper bound)}}, plus
+    "gain_shifts" (variant, beta) -> shift of the gain over the best heuristic at every beta."""
+    base = headlines(baseline, beta)
+    out = {}
+    for name, st in variants.items():
+        h = headlines(st, beta)
+        row = dict(h)
+        for key in ("gain_over_naive", "gain"):
+            row[key + "_shift"] = h[key] - base[key]
+            row[key + "_shift_stderr"] = float(np.hypot(h[key + "_stderr"], base[key + "_stderr"]))
+        row["dominated_shift"] = h["dominated"] - base["dominated"]
+        out[name] = row
+    return out
+
+
+def reversed_verdicts(baseline, variants: dict, z: float = Z) -> list:
+    """The verdicts of chapter 7 that a variant reverses: for the gain over naive at beta = 0 and the gain over
+    the best heuristic at every beta, each variant's answer against ``baseline``'s (both
+    :class:`~lagpair.analyses.verdicts.Verdict` against 0 at ``z``).  Returns [(variant, question, baseline answer,
+    variant answer)] for every answer that differs (an empty list: no choice changes a verdict)."""
+    def answers(st):
+        out = {"gain over naive at beta = 0": gain_over_naive(st, z)["verdict"].answer}
+        for b in st.betas:
+            out[f"gain over the best heuristic at beta = {float(b):g}"] = gain_over_best_heuristic(st, b, z).answer
+        return out
+
+    base = answers(baseline)
+    changed = []
+    for name, st in variants.items():
+        for q, a in answers(st).items():
+            if q in base and a != base[q]:
+                changed.append((name, q, base[q], a))
+    return changed
+
+
+def _gains(study) -> tuple:
+    d = [study.best_minus(b, study.best_heuristic(b)) for b in range(study.betas.size)]
+    return np.array([x["R_tot"] for x in d]), np.array([x["R_tot_stderr"] for x in d])
+
+
+def pays_threshold(baseline, variants: dict, replications=()) -> dict:
+    """The book's one rule for "learning pays", computed: the smallest gain over the best heuristic that
+    counts is the **systematic uncertainty of that gain**, measured at tau = 0.3.
+
+    Rule: learning pays at (tau, beta) when the gain over the best heuristic exceeds this threshold by
+    z paired stderr (a :class:`~lagpair.analyses.verdicts.Verdict` against it).  Reason: a gain smaller than the
+    amount by which the gain itself moves when a choice the paper leaves open is made otherwise (c, Q0, the
+    last interval), or when the whole protocol is run again, is not a property of the problem but of our
+    conventions and our luck.  The threshold is the root mean square over the swimming betas (where the best
+    policy of ``baseline`` swims) and over the studies of ``variants`` and ``replications`` of the shift of
+    the gain from ``baseline``'s, with the flow noise of the two gains removed (their stderrs subtracted in
+    quadrature, at least 0): {"threshold", "raw_rms", "flow_rms", "n_shifts", "betas"}.
+    """
+    others = list(variants.values()) + list(replications)
+    if not others:
+        fail("variants", "must hold at least one study learned under another choice", 0)
+    g0, s0 = _gains(baseline)
+    swimming = [b for b in range(baseline.betas.size) if np.any(baseline.best_policies[b] != 0)]
+    shifts, noise = [], []
+    for st in others:
+        if not np.array_equal(st.betas, baseline.betas):
+            fail("variants", "must hold studies of the baseline's betas", st.betas.tolist())
+        g, s = _gains(st)
+        shifts += list(g[swimming] - g0[swimming])
+        noise += list(s[swimming] ** 2 + s0[swimming] ** 2)
+    raw = float(np.sqrt(np.mean(np.square(shifts))))
+    flow = float(np.sqrt(np.mean(noise)))
+    return {"threshold": float(np.sqrt(max(raw ** 2 - flow ** 2, 0.0))), "raw_rms": raw, "flow_rms": flow,
+            "n_shifts": len(shifts), "betas": [float(baseline.betas[b]) for b in swimming]}
+
+
+def selection_bias(study, draws: int = 4000, seed: int = 0, z: float = Z) -> dict:
+    """The selection bias of the best-of-K choice, one definition: how much larger the chosen policy's margin
+    over passive is on the selection flows that chose it than on the independent test flows (the margin, a
+    paired difference, removes what the two sets of flows differ by for every policy), averaged over the
+    betas where the best policy swims.
+
+    Its expected size if the runs' tables differ as measured (the null of a best-of-K choice among noisy
+    estimates): each distinct table of a beta is given its test-flow margin as its true value and an
+    independent normal selection error with the stderr of the chosen policy's paired margin; the expected bias
+    is the mean error of the table that wins, over ``draws`` draws (independent errors are an upper estimate:
+    tables that share flows share part of their errors).  Returns {"bias", "stderr", "expected", "betas",
+    "verdict" (bias against 0), "can_see_expected" (whether the expected bias exceeds the detectable size)}.
+    """
+    draws = check_count("draws", draws, 2)
+    rng = np.random.Generator(np.random.PCG64(check_seed("seed", seed)))
+    swimming = [b for b in range(study.betas.size) if np.any(study.best_policies[b] != 0)]
+    if not swimming:
+        fail("study", "must have a beta whose best policy swims (passive everywhere has no selection)", 0)
+    bias, var, expected = [], [], []
+    for b in swimming:
+        p = study.selection_bias(b)["paired"]
+        bias.append(p["bias"])
+        var.append(p["bias_stderr"] ** 2)
+        tables, first = np.unique(study.policies[:, b], axis=0, return_index=True)
+        true = study.test.R_tot[first, b]  # each distinct table's <R_tot> on the test flows
+        se = study.selection.minus_heuristics_stderr[b, PASSIVE_ROW]
+        err = se * rng.standard_normal((draws, true.size))
+        win = np.argmax(true + err, axis=1)
+        expected.append(float(np.mean(err[np.arange(draws), win])))
+    mean = float(np.mean(bias))
+    stderr = float(np.sqrt(np.sum(var)) / len(bias))
+    v = verdict("selection bias (margin over passive, selection - test)", mean, stderr, z=z,
+                scale=f"{study.seeds} runs, {study.validate:,} selection and {study.test.n:,} test flows")
+    exp = float(np.mean(expected))
+    return {"bias": mean, "stderr": stderr, "expected": exp, "betas": [float(study.betas[b]) for b in swimming],
+            "verdict": v, "can_see_expected": bool(exp > v.detectable)}

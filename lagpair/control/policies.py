@@ -1,0 +1,130 @@
+"""Policies: tables from the 16 states to the 15 joint actions (paper Sec. 2.3).
+
+A policy is an integer array of shape (16,) with entries in 0..14 (see
+``lagpair.model.actions`` for the action order).  Baselines: the naive policy (both
+agents always swim toward each other) and the passive one (never swim).  The
+81 reduced heuristics look only at the longitudinal level of sigma_par (0..3)
+and map each level to one of the three longitudinal actions 0 passive,
+1 one toward, 2 both toward: 3^4 = 81 policies.
+"""
+from __future__ import annotations
+
+import itertools
+import json
+from pathlib import Path
+
+import numpy as np
+
+from lagpair.model.actions import BOTH_TOWARD, N_ACTIONS, PASSIVE
+from lagpair.model.states import N_LEVELS, N_STATES
+from lagpair._runtime.checks import fail
+
+__all__ = [
+    "naive",
+    "passive",
+    "heuristic",
+    "heuristic_codes",
+    "all_heuristics",
+    "NAIVE_CODE",
+    "PASSIVE_CODE",
+    "NAIVE_ROW",
+    "PASSIVE_ROW",
+    "check_policy",
+    "load_policy",
+    "save_policy",
+]
+
+
+def check_policy(policy, name: str = "policy", n_states: int = N_STATES) -> np.ndarray:
+    """Return ``policy`` as an int64 array (n_states,) with entries in 0..14, else raise ValueError.
+
+    ``n_states``: the states of the observation model the table is for (16, the paper's, by default).
+    """
+    arr = np.asarray(policy)
+    if arr.shape != (n_states,):
+        fail(name, f"must be a table of {n_states} actions (one per state)", f"shape {arr.shape}")
+    if not np.issubdtype(arr.dtype, np.integer):
+        # whole floats pass (1.0 from a JSON file); they are cast only once in range (2**63 would not cast)
+        if not (np.issubdtype(arr.dtype, np.floating) and np.all(np.isfinite(arr)) and np.all(arr == np.round(arr))):
+            fail(name, f"must hold integer action indices in [0, {N_ACTIONS - 1}]", f"dtype {arr.dtype}")
+    bad = (arr < 0) | (arr >= N_ACTIONS)
+    if bad.any():
+        state = int(np.flatnonzero(bad)[0])
+        fail(name, f"must hold actions in [0, {N_ACTIONS - 1}] (unknown action {int(arr[state])} in state {state})",
+             arr.tolist())
+    return arr.astype(np.int64)
+
+
+def check_policies(policies, name: str = "policies", n_states: int = N_STATES) -> np.ndarray:
+    """Return a stack of policies as int64 (P, n_states), each checked by :func:`check_policy`."""
+    arr = np.asarray(policies)
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[0] < 1:
+        fail(name, f"must have shape (P, {n_states}) with P >= 1", f"shape {np.shape(policies)}")
+    if arr.shape[1] == n_states and np.issubdtype(arr.dtype, np.integer) and arr.min() >= 0 and arr.max() < N_ACTIONS:
+        return arr.astype(np.int64)  # every row passes: what the loop below would return, without its P calls
+    return np.stack([check_policy(p, f"{name}[{i}]", n_states) for i, p in enumerate(arr)])
+
+
+def naive() -> np.ndarray:
+    """Both agents always swim toward each other (p_1 = n_par, p_2 = -n_par)."""
+    return np.full(N_STATES, BOTH_TOWARD, dtype=np.int64)
+
+
+def passive() -> np.ndarray:
+    """Both agents never swim (F_1 = F_2 = 0)."""
+    return np.full(N_STATES, PASSIVE, dtype=np.int64)
+
+
+def heuristic(code) -> np.ndarray:
+    """The reduced policy for ``code`` = 4 ints in {0, 1, 2}, one per level of sigma_par.
+
+    Level l of sigma_par (0 strong contraction ... 3 strong expansion) gets action
+    code[l] whatever sigma_perp is.  (2, 2, 2, 2) is naive, (0, 0, 0, 0) passive.
+    """
+    code = np.asarray(code)
+    if code.shape != (N_LEVELS,) or not np.all(np.isin(code, (0, 1, 2))):
+        fail("heuristic code", "must be 4 integers in {0, 1, 2}", code.tolist())
+    return np.repeat(code.astype(np.int64), N_LEVELS)
+
+
+def heuristic_codes() -> np.ndarray:
+    """All 81 codes, shape (81, 4), in lexicographic order ((0,0,0,0) first, (2,2,2,2) last)."""
+    return np.array(list(itertools.product((0, 1, 2), repeat=N_LEVELS)), dtype=np.int64)
+
+
+def all_heuristics() -> np.ndarray:
+    """The 81 reduced heuristic policies, shape (81, 16), in the order of :func:`heuristic_codes`."""
+    return np.stack([heuristic(c) for c in heuristic_codes()])
+
+
+#: The heuristic codes of the two baselines (Sec. 2.3).
+NAIVE_CODE = (2, 2, 2, 2)
+PASSIVE_CODE = (0, 0, 0, 0)
+#: Their rows among the 81 heuristics (order of :func:`heuristic_codes`): naive and passive ARE two of the 81.
+NAIVE_ROW = int(np.flatnonzero(np.all(heuristic_codes() == np.asarray(NAIVE_CODE), axis=1))[0])
+PASSIVE_ROW = int(np.flatnonzero(np.all(heuristic_codes() == np.asarray(PASSIVE_CODE), axis=1))[0])
+
+
+def load_policy(path) -> np.ndarray:
+    """Read a policy from a JSON file: a list of 16 ints, or an object with a "policy" list."""
+    from lagpair._runtime.fileio import read_json
+
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"policy file {str(path)!r} does not exist")
+    data = read_json(path, "policy file")  # bounded: size, nesting, finite numbers
+    if isinstance(data, dict):
+        if "policy" not in data:
+            raise ValueError(f"policy file {str(path)!r} must hold a list of 16 ints or an object with key 'policy'")
+        data = data["policy"]
+    return check_policy(data)
+
+
+def save_policy(policy, path) -> None:
+    """Write a policy as a JSON object {"policy": [16 ints]} (atomically: a failed write leaves an old file)."""
+    from lagpair._runtime.fileio import atomic_write, check_output_path
+
+    text = (json.dumps({"policy": check_policy(policy).tolist()}) + "\n").encode()
+    atomic_write(check_output_path("path", path, ".json"), lambda f: f.write(text))
