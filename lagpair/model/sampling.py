@@ -17,7 +17,6 @@ import numpy as np
 
 from lagpair._runtime.jit import jit, jit_inline
 from lagpair.model.flow import ou_series_into
-from lagpair._runtime.pcg64 import fill_normals
 from lagpair._runtime.checks import check_choice, check_int, check_seed
 
 BLOCK = 256
@@ -106,8 +105,11 @@ def draw_normals(rng, L, out):
     Returns (x0, y0, theta) and fills ``out`` (n+1, 4, 2) with the standard normals
     that :func:`draw_realization` turns into the OU amplitudes
     (``flow.ou_from_normals`` does it, for several realizations at once).  The normals are those of
-    ``rng.standard_normal()``, drawn by :func:`lagpair._runtime.pcg64.fill_normals` (the generator's step inlined).
+    ``rng.standard_normal()``: numba's port of NumPy's ziggurat, the same bits as
+    ``Generator.standard_normal`` and the generator's state advanced as by it.
     """
     x0, y0, theta = draw_start(rng, L)
-    fill_normals(rng, out.reshape(-1))
+    flat = out.reshape(-1)
+    for i in range(flat.size):
+        flat[i] = rng.standard_normal()
     return x0, y0, theta

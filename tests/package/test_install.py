@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 # what pip needs to build the project: what pyproject.toml names (the readme) and the package
 SOURCES = ("pyproject.toml", "README.md", "lagpair")
 # pip's words when the registry is out of reach (connection refused, no DNS, no route, proxy or timeout; the last:

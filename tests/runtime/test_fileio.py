@@ -22,7 +22,7 @@ from lagpair.study.config import StudyConfig
 from lagpair.study.reproduce import HeuristicMoments
 from lagpair.study.validation import HEURISTICS
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 

@@ -1,4 +1,4 @@
-"""The package's imports: no circle between its modules, and a command line that answers --help without numba."""
+"""The package's imports: the layers, no circle between modules, a light facade, --help without numba."""
 import ast
 import subprocess
 import sys
@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-PACKAGE = Path(__file__).resolve().parents[1] / "lagpair"
+PACKAGE = Path(__file__).resolve().parents[2] / "lagpair"
 
 
 def _module_name(path: Path) -> str:
@@ -78,6 +78,81 @@ def find_cycle(graph: dict):
             if found:
                 return found
     return None
+
+
+#: The layers, from the ground up.  A module may import modules of its own layer and of the layers listed for
+#: it; so no layer imports one above it, and nothing below the presentation (plots, widgets) imports it.
+LAYERS = {
+    "lagpair._runtime": set(),
+    "lagpair.conventions": {"lagpair._runtime"},
+    "lagpair.model": {"lagpair._runtime", "lagpair.conventions"},
+    "lagpair.control": {"lagpair._runtime", "lagpair.conventions", "lagpair.model"},
+    "lagpair.chaos": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control"},
+    "lagpair.study": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control", "lagpair.chaos"},
+    "lagpair.analyses": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control",
+                         "lagpair.chaos", "lagpair.study"},
+    "lagpair.envs": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control", "lagpair.study"},
+    "lagpair.__main__": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control",
+                         "lagpair.chaos", "lagpair.study", "lagpair.analyses", "lagpair.envs"},
+    "lagpair.plots": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control",
+                      "lagpair.chaos", "lagpair.study", "lagpair.analyses"},
+    "lagpair.widgets": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control",
+                        "lagpair.chaos", "lagpair.study", "lagpair.analyses", "lagpair.plots"},
+}
+
+
+def layer_of(module: str) -> str | None:
+    """The layer of ``module`` (a key of :data:`LAYERS`), or None for the facade ``lagpair`` itself."""
+    for name in LAYERS:
+        if module == name or module.startswith(name + "."):
+            return name
+    return None
+
+
+def layer_violations(graph: dict) -> list:
+    """Every import (module, target) of ``graph`` that :data:`LAYERS` does not allow."""
+    bad = []
+    for module, targets in graph.items():
+        here = layer_of(module)
+        for target in targets:
+            there = layer_of(target)
+            if here is not None and there is not None and there != here and there not in LAYERS[here]:
+                bad.append((module, target))
+    return sorted(bad)
+
+
+def test_every_module_is_in_a_layer():
+    assert [m for m in import_graph() if m != "lagpair" and layer_of(m) is None] == []
+
+
+def test_no_layer_imports_one_it_may_not():
+    assert layer_violations(import_graph()) == []
+    # the rule itself: an analysis importing a figure module is caught
+    assert layer_violations({"lagpair.analyses.claims": {"lagpair.plots.pareto"}}) == [
+        ("lagpair.analyses.claims", "lagpair.plots.pareto")]
+
+
+def test_the_package_has_at_most_twelve_entries_and_five_layers():
+    entries = [p for p in PACKAGE.iterdir() if p.name != "__pycache__" and (p.suffix == ".py" or p.is_dir())]
+    assert len(entries) <= 12, sorted(p.name for p in entries)
+    assert sum(p.is_dir() for p in entries) >= 5
+
+
+def test_the_facade_loads_no_heavy_dependency_and_little_code():
+    # import lagpair and the core layers (model, control, chaos) without dask, Gymnasium, matplotlib or
+    # ipywidgets; the facade itself loads almost nothing until a name is used
+    code = ("import sys, lagpair\n"
+            "light = sum(len(open(m.__file__).read().splitlines()) for n, m in list(sys.modules.items())\n"
+            "            if n.startswith('lagpair') and getattr(m, '__file__', None))\n"
+            "import lagpair.model.pair, lagpair.control.learning, lagpair.control.heuristics, lagpair.chaos.theory\n"
+            "import lagpair.chaos.lyapunov\n"
+            "heavy = [m for m in ('dask', 'distributed', 'gymnasium', 'matplotlib', 'ipywidgets') if m in sys.modules]\n"
+            "print(light, heavy, lagpair.ControlParams.__name__, lagpair.policies.naive().shape)\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    light, rest = proc.stdout.split(" ", 1)
+    assert int(light) <= 5000
+    assert rest.strip() == "[] ControlParams (16,)"
 
 
 def test_the_graph_sees_imports_at_every_depth():

@@ -30,7 +30,7 @@ from lagpair.model.params import ControlParams
 from lagpair.study.result import Study
 from lagpair.study.protocol import run_study
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 ENV = {**os.environ, "PYTHONPATH": str(REPO)}
 
 

@@ -2,7 +2,7 @@
 import importlib.util
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 spec = importlib.util.spec_from_file_location("check_offline_html", ROOT / "tools" / "check_offline_html.py")
 check = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(check)

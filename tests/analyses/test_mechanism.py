@@ -18,7 +18,7 @@ from lagpair.control.policies import naive, passive
 from lagpair.control.stats import mean_stderr
 from lagpair.study.result import Study
 
-DATA = Path(__file__).resolve().parent.parent / "book" / "data" / "paper" / "morl_tau0.3.npz"
+DATA = Path(__file__).resolve().parents[2] / "book" / "data" / "paper" / "morl_tau0.3.npz"
 ACW2, CW2 = 12, 11  # both agents perpendicular: U_2 - U_1 = +-2 f dX n_perp
 
 

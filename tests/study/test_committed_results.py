@@ -17,7 +17,7 @@ from lagpair.study.protocol import verify_slice
 from lagpair.study.config import HEURISTIC_TAUS, TAU_GRID
 from lagpair.study.reproduce import HeuristicMoments, study_path
 
-DATA = Path(__file__).resolve().parent.parent / "book" / "data" / "paper"
+DATA = Path(__file__).resolve().parents[2] / "book" / "data" / "paper"
 
 
 def _recomputes(out):

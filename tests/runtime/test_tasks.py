@@ -358,7 +358,7 @@ def test_opening_a_cache_keeps_the_temporaries_of_live_processes(tmp_path):
 
     store = _store(tmp_path / "c")
     hold = tmp_path / "hold"
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
     proc = subprocess.Popen([sys.executable, "-c", _writer_code(store.tasks, hold)], stdout=subprocess.PIPE,
                             text=True, env=env)
     try:
