@@ -5,8 +5,13 @@ network request aborted; each slider moves the text and the figure; two
 screenshots per explorer go to _build/screenshots/.  Live: JupyterLab on
 localhost runs a generated notebook holding the heuristics explorer; moving
 each slider by keyboard changes the text (which keeps "<R_tot>") and the
-figure, and a burst of 20 key presses draws once or twice (the kernel receives
-several value changes of it: each drew before the coalescing).  The same
+figure, and a burst of 20 key presses draws fewer times than the kernel
+receives value changes of it (each drew before the coalescing), at least once
+after them, with the final value: the text, the slider's readout and the
+kernel's slider agree.  How many changes the front end merges, and so how many
+draws the burst takes, depends on the timing of the browser and the kernel:
+the test does not bound it (the coalescing itself is tested on a fake clock in
+test_widget_redraw.py).  The same
 test with the text escape removed (the notebook replaces
 ``lagpair.widgets.heuristics._as_html`` by the identity) must fail: it is an
 expected failure, strict.
@@ -171,7 +176,8 @@ def _notebook(escape: bool) -> dict:
             "metadata": {"kernelspec": {"name": "python3", "display_name": "Python 3", "language": "python"}},
             "cells": [{**cell, "id": "explorer", "source": first},
                       {**cell, "id": "count", "source": ['print(f"DRAWS {box.redraw.count} EVENTS '
-                                                         '{box.redraw.events}")']}]}
+                                                         '{box.redraw.events} BETA '
+                                                         '{box.children[0].children[1].value:.2f}")']}]}
 
 
 def _free_port() -> int:
@@ -262,17 +268,20 @@ def _wait_change(page, out, old, timeout=20.0):
 
 
 def _counts(page):
+    """The kernel's draws and events so far, and its beta slider's value (as the text line writes it)."""
     _run_cell(page, 1)
     line = page.locator(".jp-Cell").nth(1).locator(".jp-OutputArea-output", has_text="DRAWS")
     line.wait_for(timeout=20_000)
-    _, draws, _, events = line.inner_text().split()
-    return int(draws), int(events)
+    _, draws, _, events, _, beta = line.inner_text().split()
+    return int(draws), int(events), beta
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("escape", [True, pytest.param(False, marks=pytest.mark.xfail(
     strict=True, raises=AssertionError, reason="without the escape the HTML widget reads <R_tot> as a tag and drops it"))])
 def test_live_explorer_in_jupyterlab(browser, lab, escape):
+    from playwright.sync_api import expect
+
     (SHOTS / f"live_failed_{'escaped' if escape else 'raw'}.png").unlink(missing_ok=True)
     context = browser.new_context(viewport={"width": 1400, "height": 1000})
     context.route("**/*", lambda r: r.continue_() if r.request.url.startswith(lab) else r.abort())
@@ -300,20 +309,27 @@ def test_live_explorer_in_jupyterlab(browser, lab, escape):
             state = _wait_change(page, out, state)
             assert "(<R_tot> = " in state[0], state[0]
         assert "tau = 1, beta = 0.31" in state[0]
-        draws, events = _counts(page)
-        # a burst of 20 presses on beta: far fewer draws than events
+        draws, events, beta = _counts(page)
+        assert beta == "0.31"
+        # a burst of 20 presses on beta: fewer draws than the kernel's events, the last with the final value
         sliders.nth(1).focus()
         for _ in range(20):
             sliders.nth(1).press("ArrowRight")
+        readout = out.locator(".widget-readout").nth(1)
+        expect(readout).to_have_text("0.51", timeout=20_000)  # the browser's slider took every press
         state = _wait_change(page, out, state)
         page.wait_for_function("() => document.querySelector('.widget-html-content')?.innerText"
                                ".includes('beta = 0.51')", timeout=20_000)
         page.wait_for_timeout(800)
-        burst_draws, burst_events = (a - b for a, b in zip(_counts(page), (draws, events)))
-        # ipywidgets' front end already merges the changes made while a message is pending (the kernel sees
-        # about 6 of the 20 presses); without the coalescing each of those would draw
-        assert burst_events >= 3 and burst_draws <= 2, (burst_draws, burst_events)
-        assert "(<R_tot> = " in _state(out)[0]
+        now_draws, now_events, beta = _counts(page)
+        burst_draws, burst_events = now_draws - draws, now_events - events
+        print(f"burst of 20 presses: the kernel saw {burst_events} events and drew {burst_draws} times")
+        # ipywidgets' front end merges the changes made while a message is pending, so the kernel sees some
+        # of the 20 presses (how many depends on the timing); without the coalescing each of those would draw
+        assert 1 <= burst_draws < burst_events <= 20, (burst_draws, burst_events)
+        text = _state(out)[0]
+        assert beta == "0.51" and readout.inner_text().strip() == beta, (beta, readout.inner_text())  # the kernel too
+        assert text.startswith(f"tau = 1, beta = {beta}:") and "(<R_tot> = " in text, text
         SHOTS.mkdir(parents=True, exist_ok=True)
         out.screenshot(path=str(SHOTS / f"live_heuristics_{'escaped' if escape else 'raw'}.png"))
     except Exception:

@@ -10,6 +10,11 @@ messages on it).  Where no loop is running in the calling thread -- a plain
 Python session, pytest, the first draw of a cell executed by nbclient for the
 book -- the draw happens at once, so a page built without a browser still
 gets its figure.
+
+The loop is looked up at each event by ``get_loop`` (default: the running
+asyncio loop, or None); a test passes a fake loop whose clock it advances by
+hand.  All the loop must offer is ``call_later(delay, callback)`` returning a
+handle with ``cancel()``.
 """
 from __future__ import annotations
 
@@ -22,16 +27,27 @@ __all__ = ["DELAY", "Redraw"]
 DELAY = 0.15
 
 
+def running_loop():
+    """The asyncio loop running in this thread, or None."""
+    try:
+        return asyncio.get_running_loop()
+    except RuntimeError:  # no event loop in this thread: nothing would run a timer
+        return None
+
+
 class Redraw:
     """Call ``draw()`` once per burst of events; ``count`` is the number of draws done so far.
 
     Use an instance as the ``observe`` callback of every slider; :meth:`now`
-    draws at once (and cancels a pending draw).
+    draws at once (and cancels a pending draw).  ``get_loop()`` gives the loop
+    that runs the timer at each event, or None to draw at once (default:
+    :func:`running_loop`).
     """
 
-    def __init__(self, draw, delay: float = DELAY):
+    def __init__(self, draw, delay: float = DELAY, get_loop=running_loop):
         self.draw = draw
         self.delay = float(delay)
+        self.get_loop = get_loop
         self.count = 0
         self.events = 0
         self._pending = None
@@ -48,9 +64,8 @@ class Redraw:
 
     def __call__(self, *_):
         self.events += 1
-        try:
-            loop = asyncio.get_running_loop()
-        except RuntimeError:  # no event loop in this thread: nothing would run a timer
+        loop = self.get_loop()
+        if loop is None:
             self.now()
             return
         self.cancel()
