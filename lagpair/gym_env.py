@@ -20,6 +20,10 @@ adds MO-Gymnasium, which nothing here needs but its users do.  One environment:
 
 Both environments follow the ecosystem's conventions: ``render_mode`` None or
 "ansi" (one text line of the state, the last action and the last rewards);
+``observation_form`` "discrete" (default, the state index) or "box" (the same
+state as two integers in a ``Box``, the form of MO-Gymnasium's own tabular
+environments that morl-baselines' tabular learners read: :data:`BOX_SHAPES`);
+``env.spec.make(...)`` remakes an environment that ``gymnasium.make`` made;
 ``gymnasium.make_vec(..., vectorization_mode="sync")`` and MO-Gymnasium's
 ``MOSyncVectorEnv`` run them side by side (``tests/test_gym.py``); and
 ``MOPairEnv.pareto_front(gamma=1.0)``, as MO-Gymnasium's environments offer it,
@@ -49,7 +53,7 @@ from .states import N_LEVELS, paper_state, state_label
 from .validation import check_beta, check_choice, check_in_range, check_int, check_seed, fail
 
 __all__ = ["MOPairEnv", "PairEnv", "linear_q_learning", "scalarize", "approximate_front", "MO_ENV_ID", "ENV_ID",
-           "FLOW_LIMIT", "REWARD_DIM", "RENDER_MODES", "PAPER_DATA"]
+           "FLOW_LIMIT", "REWARD_DIM", "RENDER_MODES", "OBSERVATION_FORMS", "BOX_SHAPES", "PAPER_DATA"]
 
 #: The objectives, in the order of the reward vector and of the whole package: (r_lambda, r_E).
 REWARD_DIM = 2
@@ -65,6 +69,20 @@ RESET_OPTIONS = ("flow", "stream", "seed")
 #: ``render_mode`` None (no rendering) or "ansi": :meth:`MOPairEnv.render` returns one line of text.
 RENDER_MODES = ("ansi",)
 
+#: ``observation_form``: "discrete", the state index s in ``Discrete(S)`` (the package's own form), or "box", the
+#: same state as the int32 vector (i, k) with s = i * n_k + k, in ``Box(0, (n_i - 1, n_k - 1), (2,), int32)``:
+#: the form of MO-Gymnasium's tabular environments (deep-sea-treasure gives its position so), which
+#: morl-baselines' tabular learners read with ``tuple(obs)`` (a dictionary key) or
+#: ``np.ravel_multi_index(obs, high - low + 1)`` (which gives s back).
+OBSERVATION_FORMS = ("discrete", "box")
+
+#: (n_i, n_k) of the "box" form for each observation model (``conventions.OBSERVATIONS``), the two factors of its
+#: state index in ``conventions.OBSERVATION``: "paper" (sigma_par level, sigma_perp level), "fine" the same at 8
+#: levels, "vorticity" (paper state, level of omega), "prev_action" (paper state, previous action), "change"
+#: (paper state, 2 [sigma_par rose] + [sigma_perp rose]).  Two coordinates for every model, as Pareto
+#: Q-learning of morl-baselines takes the shape of the first two only.
+BOX_SHAPES = {"paper": (4, 4), "fine": (8, 8), "vorticity": (16, 4), "prev_action": (16, N_ACTIONS), "change": (16, 4)}
+
 #: The committed paper-scale results that :func:`approximate_front` reads: ``book/data/paper/`` of the source
 #: tree (``python -m lagpair reproduce --scale paper``).  An installed package holds ``lagpair/`` only, not
 #: these 2 MB of results: there, pass ``folder=`` a copy of that folder or the output of the command.
@@ -77,6 +95,14 @@ def _check_render_mode(render_mode):
         fail("render_mode", "must be None or 'ansi' (a text line of the state, the last action and rewards)",
              render_mode)
     return render_mode
+
+
+def _check_observation_form(observation_form) -> str:
+    """``observation_form`` if it is one of :data:`OBSERVATION_FORMS`, else the one-line ValueError naming it."""
+    if not isinstance(observation_form, str) or observation_form not in OBSERVATION_FORMS:
+        fail("observation_form", "must be 'discrete' (the state index, Discrete(S)) or 'box' (the state as two "
+                                 "integers, Box of shape (2,), int32)", observation_form)
+    return observation_form
 
 
 def _check_gamma(gamma) -> float:
@@ -183,6 +209,13 @@ class MOPairEnv(gym.Env):
     "vorticity" 64, "prev_action" 240, "change" 64), the state the package's
     learner and evaluation see (:func:`lagpair.linear.observe_model`).
 
+    With ``observation_form="box"`` the same state s as two integers (i, k),
+    s = i n_k + k, an int32 vector in ``Box(0, (n_i - 1, n_k - 1), (2,))``,
+    (n_i, n_k) = :data:`BOX_SHAPES` [observation]: for "paper" the levels of
+    sigma_par and sigma_perp, ``Box`` of high (3, 3).  This is the form of
+    MO-Gymnasium's tabular environments: ``tuple(obs)`` is a dictionary key and
+    ``np.ravel_multi_index(obs, space.high - space.low + 1)`` is s again.
+
     ## Rewards
 
     The reward of a step is the ``float64`` vector (r_lambda, r_E) of the
@@ -220,7 +253,8 @@ class MOPairEnv(gym.Env):
     ``reset(options={"flow": i})`` replays (default 0, the seed of
     ``evaluate``'s default); ``render_mode`` None (default) or "ansi";
     ``observation`` the observation model (it replaces ``params.observation``
-    unless None): ``gymnasium.make("lagpair/MOPair-v0", observation="fine")``.
+    unless None): ``gymnasium.make("lagpair/MOPair-v0", observation="fine")``;
+    ``observation_form`` "discrete" (default) or "box" (Observation Space above).
 
     ## Rendering
 
@@ -255,14 +289,22 @@ class MOPairEnv(gym.Env):
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 4}
 
     def __init__(self, tau: float | None = 0.3, params: ControlParams | None = None, flow_seed: int = 0,
-                 render_mode: str | None = None, observation: str | None = None):
+                 render_mode: str | None = None, observation: str | None = None,
+                 observation_form: str = "discrete"):
         super().__init__()
         self.render_mode = _check_render_mode(render_mode)
+        self.observation_form = _check_observation_form(observation_form)
         params = check_params(params)
         params = params if tau is None else params.replace(tau=tau)
         self.params = params if observation is None else params.replace(observation=observation)
         self.flow_seed = check_seed("flow_seed", flow_seed)
-        self.observation_space = spaces.Discrete(self.params.n_states)
+        if observation_form == "box":
+            self._box_shape = BOX_SHAPES[self.params.observation]
+            high = np.array(self._box_shape, dtype=np.int32) - 1
+            self.observation_space = spaces.Box(low=np.zeros(2, dtype=np.int32), high=high, dtype=np.int32)
+        else:
+            self._box_shape = None
+            self.observation_space = spaces.Discrete(self.params.n_states)
         self._paper_state = paper_state(self.params.observation)
         self.action_space = spaces.Discrete(N_ACTIONS)
         self._model = m = self.params.model()
@@ -281,6 +323,12 @@ class MOPairEnv(gym.Env):
     def n_decisions(self) -> int:
         """Decisions per episode (19 at tau = 0.3, T_max = 5.5)."""
         return int(self._model.steps.size)
+
+    def _observation(self):
+        """The state in this environment's form: its index, or the int32 vector (i, k) of its index i n_k + k."""
+        if self._box_shape is None:
+            return self._state
+        return np.array(divmod(self._state, self._box_shape[1]), dtype=np.int32)
 
     def _replay_options(self, options: dict):
         """(seed, stream, flow) of ``options``, each checked; a ValueError names the bad one."""
@@ -315,7 +363,7 @@ class MOPairEnv(gym.Env):
         self._state = int(first_observation(m, self._flow.G[0], self._rx, self._ry))
         self._j = 0
         self._last = None
-        return self._state, self._info()
+        return self._observation(), self._info()
 
     def _info(self) -> dict:
         m = self._model
@@ -339,7 +387,7 @@ class MOPairEnv(gym.Env):
         self._j += 1
         self._state = int(s)
         self._last = (a, reward.copy())
-        return self._state, reward, self._j == self.n_decisions, False, self._info()
+        return self._observation(), reward, self._j == self.n_decisions, False, self._info()
 
     def render(self) -> str | None:
         """One line of text with ``render_mode="ansi"`` (see Rendering above), None without a render mode."""
@@ -402,30 +450,48 @@ def scalarize(vector_reward, weights: np.ndarray) -> float:
     return float(np.dot(vector_reward, weights))
 
 
-class PairEnv(gym.Wrapper, gym.utils.RecordConstructorArgs):
+class PairEnv(gym.Wrapper):
     """The scalar pair environment of r_tot = r_lambda + beta r_E (Eq. rtot): :class:`MOPairEnv`, weighted (1, beta).
 
-    ``beta`` >= 0; ``tau``, ``params``, ``flow_seed``, ``observation`` as for :class:`MOPairEnv`
-    (which see for the spaces, episode, seeding and the ``reset`` options).  The
+    ``beta`` >= 0; ``tau``, ``params``, ``flow_seed``, ``observation``, ``observation_form`` as for
+    :class:`MOPairEnv` (which see for the spaces, episode, seeding and the ``reset`` options).  The
     reward is ``np.dot(vector, (1, beta))``, what
     ``mo_gymnasium.wrappers.LinearReward`` returns for the same weights, and
     ``info["vector_reward"]`` the vector (r_lambda, r_E), ``info["reward_weights"]``
     the weights, as that wrapper's.  MO-Gymnasium need not be installed.
     ``render_mode`` None or "ansi": the line of :meth:`MOPairEnv.render`, with the
     last r_tot and beta.
+
+    A wrapper in code, not in the spec: it makes its own :class:`MOPairEnv` (it
+    wraps no given environment), so it is the entry point of ``"lagpair/Pair-v0"``
+    and :attr:`spec` is the one ``gymnasium.make`` gave that inner environment
+    (entry point ``PairEnv`` and its arguments), with no additional wrapper, and
+    None for an environment not made by ``gymnasium.make``.
     """
 
     metadata = MOPairEnv.metadata  # at class level too, where gymnasium.make reads the render modes
 
     def __init__(self, beta: float = 0.0, tau: float | None = 0.3, params: ControlParams | None = None,
-                 flow_seed: int = 0, render_mode: str | None = None, observation: str | None = None):
-        gym.utils.RecordConstructorArgs.__init__(self, beta=beta, tau=tau, params=params, flow_seed=flow_seed,
-                                                 render_mode=render_mode, observation=observation)
-        gym.Wrapper.__init__(self, MOPairEnv(tau=tau, params=params, flow_seed=flow_seed, render_mode=render_mode,
-                                             observation=observation))
+                 flow_seed: int = 0, render_mode: str | None = None, observation: str | None = None,
+                 observation_form: str = "discrete"):
+        super().__init__(MOPairEnv(tau=tau, params=params, flow_seed=flow_seed, render_mode=render_mode,
+                                   observation=observation, observation_form=observation_form))
         self.beta = check_beta("beta", beta)
         self.weights = np.array([1.0, self.beta])
         self._last_reward = None
+
+    @property
+    def spec(self):
+        """The inner environment's spec, which ``gymnasium.make`` sets to this entry point and its arguments.
+
+        Not Gymnasium's wrapper spec (the inner spec plus this class as an
+        additional wrapper): the entry point and the wrapper would both be
+        PairEnv, ``spec.make`` would make PairEnv and then compare its
+        arguments with the recorded wrapper's (a ``render_mode`` remade with
+        another mode no longer matched: ValueError), and a wrapper spec is
+        re-applied to an existing environment, which PairEnv does not take.
+        """
+        return self.env.spec
 
     @property
     def params(self) -> ControlParams:
@@ -459,7 +525,8 @@ def linear_q_learning(env: gym.Env, weights, episodes: int, seed: int = 0, alpha
     """The greedy table (S,) (S = ``env.observation_space.n``) of tabular Q-learning on the scalarized rewards of a multi-objective ``env``.
 
     Uses only the MO-Gymnasium interface: ``env.reset(seed=...)``, ``env.step``
-    returning the vector reward, ``env.unwrapped.reward_dim``, Discrete spaces.
+    returning the vector reward, ``env.unwrapped.reward_dim``, Discrete spaces
+    (``observation_form="discrete"``; any other space is refused, naming ``env``).
     Each step's target is weights . r (:func:`scalarize`, Eq. rtot for weights (1, beta)) plus, before
     the end, max_a Q(s', a) (undiscounted, as Appendix A); constant ``alpha`` and
     ``epsilon`` (not the paper's schedules: this is a reference learner for
@@ -471,6 +538,9 @@ def linear_q_learning(env: gym.Env, weights, episodes: int, seed: int = 0, alpha
     learns faster than an optimistic start in short runs (3000 episodes at
     beta = 0: R_tot = -0.67 against -1.17 from Q0 = 0, on 2000 validation flows).
     """
+    if not (isinstance(env.observation_space, spaces.Discrete) and isinstance(env.action_space, spaces.Discrete)):
+        fail("env", "must have Discrete observation and action spaces (observation_form='discrete')",
+             env.observation_space)
     w = _check_weights(weights, env.unwrapped.reward_dim)
     episodes = check_int("episodes", episodes, 1)
     seed = check_seed("seed", seed)

@@ -93,7 +93,7 @@ def test_registered_with_gymnasium():
 
 
 # ---------------------------------------------------------------------------
-# the multi-objective environment (issue 9, item 3)
+# the multi-objective environment
 # ---------------------------------------------------------------------------
 
 from lagpair.evaluation import evaluate  # noqa: E402
@@ -348,7 +348,7 @@ def test_linear_q_learning_through_the_mo_interface_validated_by_the_package():
 
 
 # ---------------------------------------------------------------------------
-# the ecosystem's conventions (issue 18, item 10): render_mode, vectorized environments, pareto_front
+# the ecosystem's conventions: render_mode, vectorized environments, pareto_front
 # ---------------------------------------------------------------------------
 
 import re  # noqa: E402
@@ -611,3 +611,290 @@ def test_pareto_front_of_a_truncated_file_is_one_line(tmp_path):
     (tmp_path / "heuristics.npz").write_bytes((PAPER_DATA / "heuristics.npz").read_bytes()[:1000])
     with pytest.raises(ValueError, match="^heuristics file "):
         MOPairEnv().pareto_front(folder=tmp_path)
+
+
+# ---------------------------------------------------------------------------
+# specs that remake the environment, every observation model, MO-Gymnasium's checks, the "box" observation form
+# ---------------------------------------------------------------------------
+
+import pickle  # noqa: E402
+
+from gymnasium.envs.registration import EnvSpec  # noqa: E402
+from gymnasium.utils.env_checker import data_equivalence  # noqa: E402
+
+from lagpair.conventions import N_OBSERVATION_STATES, OBSERVATIONS  # noqa: E402
+from lagpair.gym_env import BOX_SHAPES, OBSERVATION_FORMS  # noqa: E402
+from lagpair.states import paper_state  # noqa: E402
+
+# check_env's warning when it is given a wrapped environment (gymnasium.make always wraps)
+WRAPPER_WARNING = "is different from the unwrapped version"
+EVERY_MODEL = pytest.mark.parametrize("observation", OBSERVATIONS)
+EVERY_FORM = pytest.mark.parametrize("form", OBSERVATION_FORMS)
+
+
+def _check_env_warnings(env, **kwargs):
+    """The messages of the warnings that check_env gives ``env`` (it must not raise)."""
+    with warnings.catch_warnings(record=True) as record:
+        warnings.simplefilter("always")
+        check_env(env, **kwargs)
+    return [str(w.message) for w in record]
+
+
+def _only(messages, *allowed):
+    return all(any(a in m for a in allowed) for m in messages)
+
+
+def _replay(env, actions_of, flow):
+    """(observations, rewards) of replayed ``flow``, the action of each step ``actions_of(observation)``."""
+    obs, _ = env.reset(options={"flow": flow})
+    observations, rewards, done = [obs], [], False
+    while not done:
+        obs, r, done, truncated, _ = env.step(actions_of(obs))
+        assert not truncated
+        observations.append(obs)
+        rewards.append(r)
+    return observations, np.array(rewards)
+
+
+def _in_turn(actions):
+    """The actions one after the other, whatever is observed."""
+    actions = iter(actions)
+    return lambda obs: int(next(actions))
+
+
+@EVERY_MODEL
+@EVERY_FORM
+def test_made_scalar_env_passes_check_env_with_its_render_checks(observation, form):
+    # the render checks remake the environment with env.spec.make(render_mode="ansi"): this raised a ValueError
+    # (the recorded PairEnv wrapper had render_mode None, the remade one "ansi") before PairEnv.spec was its own
+    env = gym.make(ENV_ID, beta=0.3, observation=observation, observation_form=form)
+    assert _only(_check_env_warnings(env), WRAPPER_WARNING)
+    assert _only(_check_env_warnings(env.unwrapped), VECTOR_REWARD_WARNING)
+    env.close()
+
+
+@EVERY_MODEL
+@EVERY_FORM
+def test_spec_make_remakes_either_environment(observation, form):
+    kwargs = {"observation": observation, "observation_form": form, "flow_seed": 2}
+    for env_id, more in ((ENV_ID, {"beta": 0.3}), (MO_ENV_ID, {})):
+        env = gym.make(env_id, **more, **kwargs)
+        spec = env.spec
+        # the entry point and its arguments, and no additional wrapper to re-apply
+        assert spec.id == env_id and spec.kwargs == {**more, **kwargs} and spec.additional_wrappers == ()
+        for remade in (spec.make(render_mode="ansi"), gym.make(EnvSpec.from_json(spec.to_json()), render_mode="ansi")):
+            assert remade.render_mode == "ansi" and remade.spec.kwargs == {**more, **kwargs, "render_mode": "ansi"}
+            assert remade.unwrapped.params == env.unwrapped.params
+            assert remade.observation_space == env.observation_space and remade.action_space == env.action_space
+            play = np.random.default_rng(0).integers(0, 15, 64)
+            first = _replay(env, _in_turn(play), flow=3)[1]
+            again = _replay(remade, _in_turn(play), flow=3)[1]
+            assert np.array_equal(first, again)
+            assert isinstance(remade.render(), str)
+            remade.close()
+        env.close()
+
+
+def test_pair_spec_is_the_entry_point_not_a_wrapper():
+    assert PairEnv(beta=0.3).spec is None  # not made by gymnasium.make: no spec, as for any environment
+    env = gym.make(ENV_ID, beta=0.3)
+    assert env.spec.entry_point == "lagpair.gym_env:PairEnv" and env.spec.additional_wrappers == ()
+    # a wrapper the user adds is the spec's one additional wrapper, and spec.make re-applies it
+    stats = gym.wrappers.RecordEpisodeStatistics(env)
+    assert [w.name for w in stats.spec.additional_wrappers] == ["RecordEpisodeStatistics"]
+    remade = stats.spec.make()
+    # the same stack of wrappers (make's own, PairEnv once), e.g. RecordEpisodeStatistics<OrderEnforcing<...<PairEnv<
+    assert str(remade) == str(stats) and str(remade).startswith("<RecordEpisodeStatistics<")
+    assert str(remade).count("<PairEnv<") == 1 and remade.spec == stats.spec
+    remade.close()
+
+
+class _FreshWeights(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """LinearReward with its weights copied into each step's info.
+
+    MO-Gymnasium 1.3.2's LinearReward puts its one weights array into every
+    step's info, which Gymnasium 1.4's check_env refuses (infos must not share
+    objects) for every environment, deep-sea-treasure included
+    (``test_linear_reward_fails_check_env_alike_on_deep_sea_treasure``).
+    Records its (no) arguments, so that check_env's ``env.spec.make()`` re-applies it.
+    """
+
+    def __init__(self, env):
+        gym.utils.RecordConstructorArgs.__init__(self)
+        gym.Wrapper.__init__(self, env)
+
+    def step(self, action):
+        observation, reward, terminated, truncated, info = self.env.step(action)
+        info["reward_weights"] = info["reward_weights"].copy()
+        return observation, reward, terminated, truncated, info
+
+
+@EVERY_MODEL
+@EVERY_FORM
+def test_mo_env_passes_mo_gymnasiums_checks(observation, form):
+    # the checks MO-Gymnasium's test suite applies to each of its environments (tests/test_envs.py: check_env of
+    # the LinearReward-scalarized env, rewards in reward_space, pickling, seeded rollouts of two copies alike),
+    # written here: the installed package ships no checker (mo_gymnasium.make only turns Gymnasium's off)
+    mo_gym = pytest.importorskip("mo_gymnasium")
+    kwargs = {"observation": observation, "observation_form": form}
+    env = mo_gym.make(MO_ENV_ID, **kwargs)
+    assert _only(_check_env_warnings(env), VECTOR_REWARD_WARNING, WRAPPER_WARNING)
+    assert _only(_check_env_warnings(env.unwrapped), VECTOR_REWARD_WARNING)
+    scalar = mo_gym.wrappers.LinearReward(mo_gym.make(MO_ENV_ID, **kwargs))
+    assert _only(_check_env_warnings(_FreshWeights(scalar), skip_render_check=True), WRAPPER_WARNING)
+    # rewards within reward_space, over 50 random steps across episodes
+    unwrapped = scalar.unwrapped
+    assert unwrapped.reward_dim == 2 and unwrapped.reward_space.shape == (2,)
+    scalar.reset(seed=0)
+    scalar.action_space.seed(0)
+    for _ in range(50):
+        obs, _, terminated, truncated, info = scalar.step(scalar.action_space.sample())
+        assert unwrapped.reward_space.contains(info["vector_reward"]) and scalar.observation_space.contains(obs)
+        if terminated or truncated:
+            scalar.reset()
+    # a pickled copy continues exactly as the original
+    copy = pickle.loads(pickle.dumps(scalar))
+    assert data_equivalence(scalar.reset(), copy.reset(), exact=True)
+    action = scalar.action_space.sample()
+    assert data_equivalence(scalar.step(action), copy.step(action), exact=True)
+    # two environments made alike, reset with one seed and stepped with the same actions, agree exactly
+    one, two = (mo_gym.wrappers.LinearReward(mo_gym.make(MO_ENV_ID, **kwargs)) for _ in range(2))
+    assert data_equivalence(one.reset(seed=0), two.reset(seed=0), exact=True)
+    one.action_space.seed(0)
+    for _ in range(50):
+        action = one.action_space.sample()
+        step = one.step(action)
+        assert data_equivalence(step, two.step(action), exact=True)
+        if step[2] or step[3]:
+            assert data_equivalence(one.reset(seed=0), two.reset(seed=0), exact=True)
+    for e in (env, scalar, copy, one, two):
+        e.close()
+
+
+@pytest.mark.filterwarnings("ignore:.*precision lowered by casting:UserWarning")  # deep-sea-treasure's own Box
+def test_linear_reward_fails_check_env_alike_on_deep_sea_treasure():
+    # whatever check_env says of LinearReward around MO-Gymnasium's own tabular environment it says of ours:
+    # with MO-Gymnasium 1.3.2 and Gymnasium 1.4.0, that the infos share an object (the weights array)
+    mo_gym = pytest.importorskip("mo_gymnasium")
+
+    def verdict(env_id):
+        try:
+            _check_env_warnings(mo_gym.wrappers.LinearReward(mo_gym.make(env_id)), skip_render_check=True)
+        except AssertionError as err:
+            return str(err)
+        return "passes"
+
+    assert verdict("deep-sea-treasure-v0") == verdict(MO_ENV_ID)
+
+
+def test_box_shapes_factor_every_observation_model():
+    assert set(BOX_SHAPES) == set(OBSERVATIONS) and OBSERVATION_FORMS == ("discrete", "box")
+    for observation, shape in BOX_SHAPES.items():
+        assert len(shape) == 2 and shape[0] * shape[1] == N_OBSERVATION_STATES[observation]
+
+
+@EVERY_MODEL
+def test_box_form_is_the_discrete_state_in_two_coordinates(observation):
+    discrete = MOPairEnv(observation=observation)
+    box = MOPairEnv(observation=observation, observation_form="box")
+    n = discrete.observation_space.n
+    space = box.observation_space
+    # MO-Gymnasium's tabular form (deep-sea-treasure: Box(0, 11, (2,), int32))
+    assert isinstance(space, gym.spaces.Box) and space.shape == (2,) and space.dtype == np.int32
+    assert np.array_equal(space.low, [0, 0]) and np.array_equal(space.high, np.array(BOX_SHAPES[observation]) - 1)
+    # the shape Pareto Q-learning of morl-baselines reads from the bounds
+    shape = (space.high[0] - space.low[0] + 1, space.high[1] - space.low[1] + 1)
+    assert shape == BOX_SHAPES[observation] and int(np.prod(shape)) == n
+    to_paper = paper_state(observation)
+    keys = set()
+    for table in np.random.default_rng(3).integers(0, 15, (3, n)):
+        for flow in (0, 257):
+            seen, rewards = _replay(discrete, lambda s, t=table: int(t[s]), flow)
+            boxes, box_rewards = _replay(box, lambda obs, t=table: int(t[int(np.ravel_multi_index(obs, shape))]), flow)
+            assert np.array_equal(box_rewards, rewards)  # the same episode, bit for bit
+            for s, obs in zip(seen, boxes):
+                assert space.contains(obs) and obs.dtype == np.int32
+                key = tuple(obs)  # morl-baselines' MOQLearning keys its table so
+                assert len(key) == 2 and int(np.ravel_multi_index(obs, shape)) == s
+                keys.add(key)
+                # the coordinates are what BOX_SHAPES says: the paper's levels, or the paper state first
+                if observation == "paper":
+                    assert key == divmod(s, 4)
+                elif observation == "fine":
+                    assert (key[0] // 2, key[1] // 2) == divmod(int(to_paper[s]), 4)
+                else:
+                    assert key[0] == to_paper[s]
+    assert 1 < len(keys) <= n
+
+
+@pytest.mark.parametrize("observation", ["paper", "prev_action"])
+def test_box_form_of_the_scalar_env_and_vector_envs(observation):
+    kwargs = {"beta": 0.3, "observation": observation}
+    n = N_OBSERVATION_STATES[observation]
+    table = np.random.default_rng(4).integers(0, 15, n)
+    shape = BOX_SHAPES[observation]
+    discrete = gym.make(ENV_ID, **kwargs)
+    box = gym.make(ENV_ID, observation_form="box", **kwargs)
+    seen, rewards = _replay(discrete, lambda s: int(table[s]), flow=5)
+    boxes, box_rewards = _replay(box, lambda obs: int(table[np.ravel_multi_index(obs, shape)]), flow=5)
+    assert np.array_equal(box_rewards, rewards) and [int(np.ravel_multi_index(b, shape)) for b in boxes] == seen
+    envs = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="sync", observation_form="box", **kwargs)
+    obs, _ = envs.reset(options={"flow": 5})
+    assert obs.shape == (2, 2) and obs.dtype == np.int32 and (obs == boxes[0]).all()
+    envs.close()
+
+
+def _tuple_keyed_learning(env, episodes, seed):
+    """The interface a tabular learner of morl-baselines uses: Q keyed by tuple(obs), action_space.sample().
+
+    Not a faithful learner (one vector update per step, no scalarization), only
+    what it calls: one seeded reset before it starts (then unseeded resets, as
+    those learners make), a seeded action space, and the table it builds
+    depends on these two seeds alone.
+    """
+    env.reset(seed=seed)
+    env.action_space.seed(seed)
+    q, episode_returns = {}, []
+    for _ in range(episodes):
+        obs, _ = env.reset()
+        done, total = False, np.zeros(2)
+        while not done:
+            action = int(env.action_space.sample())
+            next_obs, reward, terminated, truncated, _ = env.step(action)
+            row = q.setdefault(tuple(obs), np.zeros((env.action_space.n, 2)))
+            later = 0.0 if terminated else q.get(tuple(next_obs), np.zeros((1, 2))).max(axis=0)
+            row[action] += 0.1 * (reward + 1.0 * later - row[action])  # gamma = 1: the paper's undiscounted returns
+            obs, done, total = next_obs, terminated or truncated, total + reward
+        episode_returns.append(total)
+    return q, np.array(episode_returns)
+
+
+def test_a_tuple_keyed_learner_is_reproducible_when_env_and_action_space_are_seeded():
+    mo_gym = pytest.importorskip("mo_gymnasium")
+    runs = [_tuple_keyed_learning(mo_gym.make(MO_ENV_ID, observation_form="box"), episodes=5, seed=7)
+            for _ in range(2)]
+    (q1, r1), (q2, r2) = runs
+    assert q1.keys() == q2.keys() and all(np.array_equal(q1[k], q2[k]) for k in q1)
+    assert np.array_equal(r1, r2) and r1.shape == (5, 2)
+    assert all(isinstance(k, tuple) and len(k) == 2 for k in q1)
+    # the episodes differ (the unseeded resets continue the seeded generator), and another seed learns otherwise
+    assert len({tuple(r) for r in r1}) == 5
+    q3, r3 = _tuple_keyed_learning(mo_gym.make(MO_ENV_ID, observation_form="box"), episodes=5, seed=8)
+    assert not np.array_equal(r3, r1)
+
+
+@pytest.mark.parametrize("form", ["Box", "", "discrete ", "multi_discrete", None, 2, ["box"]])
+def test_unknown_observation_form_refused_in_one_line(form):
+    want = "observation_form: must be 'discrete' (the state index, Discrete(S)) or 'box' (the state as two integers"
+    makers = [lambda: MOPairEnv(observation_form=form), lambda: PairEnv(beta=0.1, observation_form=form),
+              lambda: gym.make(ENV_ID, observation_form=form), lambda: gym.make(MO_ENV_ID, observation_form=form)]
+    for make in makers:
+        with pytest.raises(ValueError) as err:
+            make()
+        assert str(err.value).startswith(want) and "\n" not in str(err.value)
+
+
+def test_linear_q_learning_refuses_the_box_form_naming_env():
+    with pytest.raises(ValueError, match=r"^env: must have Discrete observation and action spaces") as err:
+        linear_q_learning(MOPairEnv(observation_form="box"), [1.0, 0.0], episodes=1)
+    assert "\n" not in str(err.value)
