@@ -3,7 +3,7 @@ dfee89fe97d2029fdedf5d60e614a8033afec61b ("README: how to make the Gymnasium env
 
 DO NOT EDIT (not even to tidy it up, not to follow a rename in the package).
 
-Why it exists: issue 7 asks for a learning episode and a validation flow at
+Why it exists: the package's speed targets ask for a learning episode and a validation flow at
 least 3 times faster than the kernels of that commit, *measured in the same
 benchmark run* against a copy of them.  ``lagpair.study.bench`` loads this file with
 importlib and times the same two workloads with it and with the package's

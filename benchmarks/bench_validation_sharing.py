@@ -11,7 +11,7 @@ ratio over the whole grid weighted by each tau's work; (2) with ``--time``, time
 ``evaluation.policy_episodes`` on the same stored flows, in alternation, and prints the ratio of the best
 times, after checking that both give the same bits.
 
-Measured (issue 15's closing notes): the decisions fall 1.4x to 11x, yet the shared kernel is no faster, since
+Measured: the decisions fall 1.4x to 11x, yet the shared kernel is no faster, since
 grouping a policy (reading its action and sorting it by action) costs about what its decision costs.  That is
 why the package evaluates the policies side by side.  Usage:
 ``python benchmarks/bench_validation_sharing.py [--flows N] [--time] [--repeat R]``.

@@ -1,4 +1,4 @@
-r"""The forecast reference: what a pair that knows the coming interval's flow would gain (issue 17, item 4).
+r"""The forecast reference: what a pair that knows the coming interval's flow would gain.
 
 At each decision t_j the pair is told the true maps of the coming interval,
 R(t_{j+1}) = Phi_j R(t_j) + Psi_j b_j (:mod:`lagpair.model.linear`), and takes, among

@@ -1,4 +1,4 @@
-r"""Local search in the space of deterministic policy tables, on common random numbers (issue 9).
+r"""Local search in the space of deterministic policy tables, on common random numbers.
 
 The paper compares Q-learning's best policies with 81 heuristics; the space
 holds 15^16 tables.  This module asks how far a given table is from the best

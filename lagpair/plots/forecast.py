@@ -1,4 +1,4 @@
-"""Figures of the forecast reference (issue 17, item 4): the gains over the best heuristic, against tau, of a pair
+"""Figures of the forecast reference: the gains over the best heuristic, against tau, of a pair
 that knows the coming interval's flow and of given policies (:mod:`lagpair.analyses.forecast`)."""
 from __future__ import annotations
 

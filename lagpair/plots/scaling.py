@@ -7,7 +7,7 @@ from lagpair._runtime.checks import fail
 
 __all__ = ["scaling_rows", "scaling_figure"]
 
-#: The efficiency issue 15 asks of 100 workers.
+#: The parallel efficiency asked of 100 workers: the target the simulated schedule is held to.
 TARGET = 0.8
 
 

@@ -1,4 +1,4 @@
-r"""The speed benchmark behind ``python -m lagpair bench --json`` (issue 7, item 5 "Speed").
+r"""The speed benchmark behind ``python -m lagpair bench --json``.
 
     python -m lagpair.study.bench [--json] [--quick]
 

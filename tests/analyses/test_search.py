@@ -206,7 +206,7 @@ def test_chapter_tables(flows, bad_search):
 
 
 # ---------------------------------------------------------------------------
-# the two-stage test, pair moves and the verdicts (issue 16)
+# the two-stage test, pair moves and the verdicts
 # ---------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")

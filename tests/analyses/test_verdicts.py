@@ -1,4 +1,4 @@
-"""lagpair.analyses.verdicts: the one form of every verdict (issue 16: "not resolved" below what the test can detect)."""
+"""lagpair.analyses.verdicts: the one form of every verdict ("not resolved" below what the test can detect)."""
 import math
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""Promises of the command line and the API (issue 18, item 8): --no-timings gives the same bytes for the same
+"""Promises of the command line and the API: --no-timings gives the same bytes for the same
 command, and the Python API refuses what the command line refuses (a standard error from one flow)."""
 import json
 

@@ -1,4 +1,4 @@
-"""The one reader of every file (lagpair._runtime.fileio, issue 18): .npz members checked from their headers before any data
+"""The one reader of every file (lagpair._runtime.fileio): .npz members checked from their headers before any data
 is decompressed, JSON bounded in size and depth, values checked; every failure one ValueError naming the file.
 
 Fuzz strategies: ``NPY_HEADERS`` (dtype, shape, order of a hand-made .npy header over a payload that may or may

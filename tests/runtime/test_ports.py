@@ -1,4 +1,4 @@
-"""The book and the tests do not depend on the machine's free ports (issue 18, item 9).
+"""The book and the tests do not depend on the machine's free ports.
 
 ``LocalCluster(dashboard_address=None)`` disables the dashboard but the scheduler still starts its HTTP server
 on its default port 8787: with another cluster there, it warns on stderr, and the strict book build fails on

@@ -205,7 +205,7 @@ def test_an_opened_store_of_another_configuration_is_refused(tmp_path):
         run_study(config.replace(episodes=30), cache=store)
 
 
-# -- issue 18: task files know their study, the cache knows its code, nothing hangs, two processes share ---------
+# -- task files know their study, the cache knows its code, nothing hangs, two processes share ---------
 def _store(folder, seed=1):
     return TaskStore(folder, {"seed": seed, "episodes": 5}).open()
 

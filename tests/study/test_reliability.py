@@ -1,4 +1,4 @@
-"""Reliability (issue 11): every bad input answered in one line with status 2, nothing lost, nothing silently wrong.
+"""Reliability: every bad input answered in one line with status 2, nothing lost, nothing silently wrong.
 
 The command line runs in process (``lagpair.__main__.main(argv)`` with stderr
 captured) for speed, and a few cases through a subprocess; the files are
@@ -617,7 +617,7 @@ def test_fuzz_evaluate_and_learn_arguments(n, beta):
 
 
 # ---------------------------------------------------------------------------
-# issue 18: one line instead of a traceback, before computing where it can be known
+# one line instead of a traceback, before computing where it can be known
 # ---------------------------------------------------------------------------
 
 MEMORY_LIMIT_TEXTS = st.one_of(
