@@ -1,124 +1,14 @@
-"""The package's imports: the layers, no circle between modules, a light facade, --help without numba."""
-import ast
+"""The package's imports: the layers, no circle between modules, a light facade, --help without numba.
+
+The table of the layers and the parser of the import graph live in :mod:`lagpair._runtime.layers`
+(the book's drawing of the layers reads the same table); this file asserts what they must show.
+"""
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
-PACKAGE = Path(__file__).resolve().parents[2] / "lagpair"
-
-
-def _module_name(path: Path) -> str:
-    parts = ("lagpair",) + path.relative_to(PACKAGE).with_suffix("").parts
-    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
-
-
-def _resolve(module: str, is_package: bool, level: int, name: str | None) -> str:
-    """The absolute name of ``from <level dots><name> import ...`` written in ``module``."""
-    if level == 0:
-        return name or ""
-    base = module.split(".")
-    base = base if is_package else base[:-1]  # a package's own dot is the package; a module's is its parent
-    if level > 1:
-        base = base[:-(level - 1)]
-    return ".".join(base + ([name] if name else []))
-
-
-def import_graph(package: Path = PACKAGE) -> dict:
-    """Module -> the package's modules it imports, at any depth of the file (function-level imports too).
-
-    ``from . import x`` counts as an import of the submodule ``x`` where there is one, else of the package.
-    Importing a submodule imports its parents too, but the parents' ``__init__`` is left out as a target:
-    lagpair/__init__.py imports no module of the package (checked below), so it closes no circle.
-    """
-    files = {_module_name(p): p for p in package.rglob("*.py")}
-    graph = {}
-    for module, path in files.items():
-        is_package = path.name == "__init__.py"
-        targets = set()
-        for node in ast.walk(ast.parse(path.read_text(), str(path))):
-            names = []
-            if isinstance(node, ast.Import):
-                names = [alias.name for alias in node.names]
-            elif isinstance(node, ast.ImportFrom):
-                base = _resolve(module, is_package, node.level, node.module)
-                names = [f"{base}.{alias.name}" if f"{base}.{alias.name}" in files else base for alias in node.names]
-            for name in names:
-                while name and name not in files:  # `import lagpair.model.flow.x` -> lagpair.model.flow
-                    name = name.rpartition(".")[0]
-                if name and name != "lagpair" and name != module:
-                    targets.add(name)
-        graph[module] = targets
-    return graph
-
-
-def find_cycle(graph: dict):
-    """One circle of ``graph`` as a list of modules (first = last), or None."""
-    state = {}  # module -> 1 on the current path, 2 done
-    path = []
-
-    def visit(module):
-        state[module] = 1
-        path.append(module)
-        for target in sorted(graph.get(module, ())):
-            if state.get(target) == 1:
-                return path[path.index(target):] + [target]
-            if target not in state:
-                found = visit(target)
-                if found:
-                    return found
-        path.pop()
-        state[module] = 2
-        return None
-
-    for module in sorted(graph):
-        if module not in state:
-            found = visit(module)
-            if found:
-                return found
-    return None
-
-
-#: The layers, from the ground up.  A module may import modules of its own layer and of the layers listed for
-#: it; so no layer imports one above it, and nothing below the presentation (plots, widgets) imports it.
-LAYERS = {
-    "lagpair._runtime": set(),
-    "lagpair.conventions": {"lagpair._runtime"},
-    "lagpair.model": {"lagpair._runtime", "lagpair.conventions"},
-    "lagpair.control": {"lagpair._runtime", "lagpair.conventions", "lagpair.model"},
-    "lagpair.chaos": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control"},
-    "lagpair.study": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control", "lagpair.chaos"},
-    "lagpair.analyses": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control",
-                         "lagpair.chaos", "lagpair.study"},
-    "lagpair.envs": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control", "lagpair.study"},
-    "lagpair.__main__": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control",
-                         "lagpair.chaos", "lagpair.study", "lagpair.analyses", "lagpair.envs"},
-    "lagpair.plots": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control",
-                      "lagpair.chaos", "lagpair.study", "lagpair.analyses"},
-    "lagpair.widgets": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control",
-                        "lagpair.chaos", "lagpair.study", "lagpair.analyses", "lagpair.plots"},
-}
-
-
-def layer_of(module: str) -> str | None:
-    """The layer of ``module`` (a key of :data:`LAYERS`), or None for the facade ``lagpair`` itself."""
-    for name in LAYERS:
-        if module == name or module.startswith(name + "."):
-            return name
-    return None
-
-
-def layer_violations(graph: dict) -> list:
-    """Every import (module, target) of ``graph`` that :data:`LAYERS` does not allow."""
-    bad = []
-    for module, targets in graph.items():
-        here = layer_of(module)
-        for target in targets:
-            there = layer_of(target)
-            if here is not None and there is not None and there != here and there not in LAYERS[here]:
-                bad.append((module, target))
-    return sorted(bad)
+from lagpair._runtime.layers import PACKAGE, find_cycle, import_graph, layer_of, layer_violations
 
 
 def test_every_module_is_in_a_layer():
@@ -156,7 +46,7 @@ def test_the_facade_loads_no_heavy_dependency_and_little_code():
 
 
 def test_the_graph_sees_imports_at_every_depth():
-    # the test's own parser: a function-level relative import is an edge, and a circle is found and printed
+    # the parser: a function-level relative import is an edge, and a circle is found and printed
     graph = import_graph()
     assert "lagpair.model.flow" in graph["lagpair.model.linear"]
     assert "lagpair.chaos.lyapunov" in graph["lagpair.__main__"]  # imported inside the subcommand's function
@@ -175,6 +65,11 @@ def test_validation_is_at_the_ground():
     graph = import_graph()
     assert graph["lagpair._runtime.checks"] <= {"lagpair._runtime.resources"}
     assert graph["lagpair._runtime.resources"] == set()
+
+
+def test_the_layer_table_imports_nothing_of_the_package():
+    # the table and the parser are read by the tests and by the book's figure alike: plain stdlib
+    assert import_graph()["lagpair._runtime.layers"] == set()
 
 
 def test_the_package_init_imports_only_the_numba_cache_fallback():
