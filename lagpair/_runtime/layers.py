@@ -138,17 +138,18 @@ def layer_violations(graph: dict) -> list:
     return sorted(bad)
 
 
-def layer_imports(graph: dict) -> dict:
+def layer_imports(graph: dict, within: bool = False) -> dict:
     """(importing layer, imported layer) -> how many imports (module, target) of ``graph`` cross between them.
 
-    Imports inside one layer and those of the facade ``lagpair`` are not counted.
+    Imports inside one layer are counted (as (layer, layer)) only with ``within=True``; those of the facade
+    ``lagpair`` never.
     """
     counts = {}
     for module, targets in graph.items():
         here = layer_of(module)
         for target in targets:
             there = layer_of(target)
-            if here is not None and there is not None and there != here:
+            if here is not None and there is not None and (there != here or within):
                 counts[here, there] = counts.get((here, there), 0) + 1
     return dict(sorted(counts.items()))
 
