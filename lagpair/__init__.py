@@ -23,7 +23,8 @@ Lagrangian Chaos with Multi-Objective Reinforcement Learning*, Eur. Phys. J. E
 =====================  ===========================================================
 
 The package is in layers, each a subpackage; a layer imports only those below
-it (``tests/test_imports.py`` holds the table):
+it (:mod:`lagpair._runtime.layers` holds the table, ``tests/package/test_imports.py`` enforces it, and the
+book's appendix "The package's architecture" draws it):
 
 * ``model`` -- the flow, the swimmers' actions, states and rewards, the linear and two-particle dynamics;
 * ``control`` -- policies, evaluation on common flows, Pareto tools, the learner;

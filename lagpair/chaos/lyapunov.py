@@ -454,6 +454,49 @@ def lyapunov_estimate(method: str = "tangent", time: float | None = None, sample
     ``time`` time units (defaults ``DEFAULT_SAMPLES``, ``DEFAULT_TIME``); the
     standard error is the sample std / sqrt(samples).  Entry point of
     ``python -m lagpair lyapunov``.
+
+    Parameters
+    ----------
+    method : {"tangent", "pair"}
+        The tangent estimate (Benettin: a tangent vector R with dR/dt = G R along a tracer) or two tracers
+        at separation ``delta0``, renormalized every ``renorm_time``.
+    time : float, optional
+        Length of each trajectory after the transient (default ``DEFAULT_TIME`` = 400).
+    samples : int, optional
+        Independent trajectories, >= 2 (default ``DEFAULT_SAMPLES`` = 100).
+    seed : int, default 0
+        Seed of the trajectories (stream "lyapunov").
+    dt : float, default 0.01
+        Time step (ignored when ``flow`` is given).
+    integrator : str, default "heun"
+        The time stepper, one of ``integrators.SCHEMES``.
+    transient : float, default 5.0
+        Time discarded at the start of each trajectory.
+    delta0 : float, default 1e-6
+        Separation of the two tracers (``method="pair"``).
+    renorm_time : float, default 1.0
+        Time between renormalizations (``method="pair"``).
+    flow : FlowParams, optional
+        The flow (default: the paper's, with ``dt``).
+
+    Returns
+    -------
+    dict
+        ``"lambda"`` and its ``"stderr"``, with every input that made them (JSON-ready).
+
+    Raises
+    ------
+    ValueError
+        If the method, a time, the samples, the seed or the integrator is invalid (the message names it).
+
+    Examples
+    --------
+    >>> import lagpair as lp
+    >>> est = lp.lyapunov_estimate(time=20.0, samples=16, seed=1)
+    >>> sorted(est)[:4]
+    ['L', 'dt', 'integrator', 'lambda']
+    >>> bool(abs(est["lambda"] - 1.4) < 4 * est["stderr"])  # the paper's value
+    True
     """
     check_choice("method", method, METHODS)
     time = DEFAULT_TIME if time is None else time

@@ -198,6 +198,52 @@ def evaluate(policies, params: ControlParams | None = None, n_flows: int = 10_00
     arguments, or one call split in block-aligned pieces, give identical numbers.
     ``times=True`` (linear model) also records the swimming time budget
     (:meth:`Evaluation.times`).
+
+    Parameters
+    ----------
+    policies : array_like of int, shape (P, S) or (S,)
+        The policy tables, entries in 0..14 (:mod:`lagpair.control.policies`).
+    params : ControlParams, optional
+        The control problem (default: the paper's values, ``ControlParams()``).
+    n_flows : int, default 10,000
+        Flow realizations, >= 1; every policy plays on the same ones (common random numbers).
+    seed : int, default 0
+        Seed of the realizations.
+    model : {"linear", "pair"}
+        The exact tangent model (:mod:`lagpair.model.linear`) or the two-particle model at separation
+        ``params.delta0`` (:mod:`lagpair.model.pair`).
+    stream : str, default "validation"
+        The stream of random numbers (``sampling.STREAMS``: "validation", "test", ...).
+    start : int, default 0
+        The first realization, a multiple of ``sampling.BLOCK``.
+    progress : bool, default False
+        Show a progress bar.
+    times : bool, default False
+        Also record the time with 0, 1, 2 agents swimming (linear model only).
+
+    Returns
+    -------
+    Evaluation
+        The per-flow cumulative rewards ``R_lambda``, ``R_E`` (P, V), with ``summary(i, beta)``,
+        ``mean(what, beta)`` and ``paired_difference(i, j, beta)`` (means with their standard errors).
+
+    Raises
+    ------
+    ValueError
+        If a policy, a count, the seed, the stream or the model is invalid, or the flows would not fit in
+        memory (the message names the parameter).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import lagpair as lp
+    >>> both = np.stack([lp.policies.naive(), lp.policies.passive()])
+    >>> ev = lp.evaluate(both, lp.ControlParams(tau=0.3), n_flows=256, seed=1)
+    >>> ev.R_lambda.shape
+    (2, 256)
+    >>> d, se = ev.paired_difference(0, 1, beta=0.0)  # naive - passive on the same flows
+    >>> bool(d > 5 * se)
+    True
     """
     params = check_params(params)
     check_choice("model", model, MODELS)

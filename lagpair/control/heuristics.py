@@ -175,6 +175,41 @@ def heuristic_study(tau: float = 0.3, n_flows: int = 4096, seed: int = 0, model:
     """Evaluate the 81 heuristics at decision time ``tau`` on ``n_flows`` common flows of ``seed``.
 
     ``params`` (a ControlParams) sets everything but tau (default: paper values).
+
+    Parameters
+    ----------
+    tau : float, default 0.3
+        The decision time, a whole multiple of ``params.flow.dt``.
+    n_flows : int, default 4,096
+        Flow realizations (stream "validation"), >= 2; every heuristic plays on the same ones.
+    seed : int, default 0
+        Seed of the realizations.
+    model : {"linear", "pair"}
+        The tangent model or the two-particle model (:func:`lagpair.control.evaluation.evaluate`).
+    params : ControlParams, optional
+        Everything but tau (default: the paper's values).
+    progress : bool, default False
+        Show a progress bar.
+
+    Returns
+    -------
+    HeuristicStudy
+        The 81 codes and their evaluation: ``points`` (81, 2) of (<R_lambda>, <R_E>) with standard errors,
+        the Pareto ``front``, ``best(beta)``, ``hypervolume()`` (paper Figs. 5-7).
+
+    Raises
+    ------
+    ValueError
+        If tau, ``n_flows``, the seed, the model or ``params`` is invalid (the message names it).
+
+    Examples
+    --------
+    >>> import lagpair as lp
+    >>> study = lp.heuristic_study(tau=0.3, n_flows=256, seed=1)
+    >>> study.points.shape
+    (81, 2)
+    >>> study.codes[study.best(0.0)].tolist()  # at beta = 0 the best heuristic always swims: naive
+    [2, 2, 2, 2]
     """
     p = _params_for(tau, params)
     n_flows = check_count("n_flows", n_flows, MIN_FLOWS)

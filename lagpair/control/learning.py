@@ -549,6 +549,46 @@ def learn(betas, params: ControlParams | None = None, episodes: int = 50_000, se
     Returns a :class:`LearningRun`; the result for a given (beta, q0) does not
     depend on which other learners learn alongside, nor on the checkpoints,
     nor on other decision times learning on the same flows (:func:`learn_taus`).
+
+    Parameters
+    ----------
+    betas : float or sequence of float
+        The weights beta >= 0 of Eq. (totreward), one learner each.
+    params : ControlParams, optional
+        The control problem (default: the paper's values).
+    episodes : int, default 50,000
+        Learning episodes, >= 1 (the schedules of Eqs. (alpha), (eps) run over them).
+    seed, run : int, default 0
+        The study's seed and the run's index: the flows are those of ``run_seed(seed, run)``.
+    q0 : float or sequence of float, default 1.0
+        The optimistic initial value of every Q(s, a), one for all learners or one each.
+    schedule_exponent : float, default 0.8
+        The exponent gamma of Eqs. (alpha), (eps).
+    checkpoints : sequence of int, default ()
+        Episode counts after which the greedy policies are stored.
+    progress : bool, default False
+        Show a progress bar.
+    coding : {"table", "coarse"}
+        How Q is held (``conventions.CODING``).
+
+    Returns
+    -------
+    LearningRun
+        ``betas`` (B,), ``Q`` and ``visits`` (B, S, 15), the per-episode rewards as played ``R_lambda``,
+        ``R_E`` (B, episodes), and ``policies`` (B, S), the greedy tables.
+
+    Raises
+    ------
+    ValueError
+        If a beta, a count, q0, the schedule exponent, a checkpoint or the coding is invalid, or the run would
+        not fit in memory (the message names the parameter).
+
+    Examples
+    --------
+    >>> import lagpair as lp
+    >>> run = lp.learn([0.0, 0.5], lp.ControlParams(tau=0.3), episodes=200, seed=1)
+    >>> run.Q.shape, run.R_lambda.shape, run.policies.shape
+    ((2, 16, 15), (2, 200), (2, 16))
     """
     return learn_taus(betas, [check_params(params)], episodes, seed, run, q0, schedule_exponent, checkpoints,
                       progress, coding)[0]

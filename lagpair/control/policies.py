@@ -6,6 +6,29 @@ agents always swim toward each other) and the passive one (never swim).  The
 81 reduced heuristics look only at the longitudinal level of sigma_par (0..3)
 and map each level to one of the three longitudinal actions 0 passive,
 1 one toward, 2 both toward: 3^4 = 81 policies.
+
+Routine listings
+----------------
+naive, passive
+    The two baselines, arrays (16,).
+heuristic(code)
+    The heuristic of a code of four actions in 0..2, one per level of sigma_par.
+heuristic_codes, all_heuristics
+    The 81 codes (81, 4) and their tables (81, 16).
+check_policy, check_policies
+    A table (or a stack of them) as int64, else a ValueError naming the parameter.
+load_policy, save_policy
+    A table as a small JSON file.
+
+Examples
+--------
+>>> from lagpair import policies
+>>> policies.naive()
+array([2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2])
+>>> policies.heuristic((2, 2, 0, 0))  # both swim toward while sigma_par < 0
+array([2, 2, 2, 2, 2, 2, 2, 2, 0, 0, 0, 0, 0, 0, 0, 0])
+>>> policies.all_heuristics().shape
+(81, 16)
 """
 from __future__ import annotations
 

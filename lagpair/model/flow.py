@@ -68,9 +68,41 @@ WAVE_NUMBERS = np.array([[1.0, 0.0], [1.0, 1.0], [-1.0, 1.0], [0.0, 1.0]])
 class FlowParams:
     """Parameters of the flow (paper values by default) and the time step.
 
-    L : periodicity of the flow; tau_f : amplitude correlation time;
-    u_rms : rms of each velocity component (our convention, see module docstring);
-    dt : time step of the OU sampling and of the particle integrator (paper: 0.01).
+    Parameters
+    ----------
+    L : float, default 1.0
+        Periodicity of the flow, > 0.
+    tau_f : float, default 1.0
+        Correlation time of the Ornstein-Uhlenbeck amplitudes, Eq. (Amplitudes), > 0.
+    u_rms : float, default 1.0
+        Rms of each velocity component (our convention, see the module docstring), > 0.
+    dt : float, default 0.01
+        Time step of the OU sampling and of the particle integrator (paper: 0.01), > 0.
+
+    Returns
+    -------
+    FlowParams
+        A frozen, validated set of parameters; ``kappa``, ``k``, ``sigma``, ``decay`` and ``noise`` are
+        derived from it.
+
+    Raises
+    ------
+    ValueError
+        If a parameter is not a finite number > 0 (the message names it).
+
+    Examples
+    --------
+    >>> from lagpair import FlowParams
+    >>> flow = FlowParams()
+    >>> flow.L, flow.tau_f, flow.u_rms, flow.dt
+    (1.0, 1.0, 1.0, 0.01)
+    >>> round(flow.decay, 6)  # exp(-dt / tau_f), the OU factor of one step
+    0.99005
+    >>> try:
+    ...     FlowParams(dt=0)
+    ... except ValueError as error:
+    ...     print(error)
+    dt: must be > 0, got 0.0
     """
 
     L: float = cv.L_FLOW

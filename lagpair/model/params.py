@@ -72,13 +72,54 @@ class Model(NamedTuple):
 class ControlParams:
     """Everything an episode needs besides the policy and the random numbers.
 
-    tau : decision time (a whole multiple of ``flow.dt``); f : swimming rate of
-    Eq. (velocity); c : state discretization constant; T_max : episode horizon;
-    lam_norm : the lambda of Eq. (rE); last : what to do when tau does not divide
-    T_max (``conventions.LAST_INTERVAL``); delta0 : initial separation of the
-    two-particle model; integrator : the time stepper (``conventions.INTEGRATOR``,
-    one of ``integrators.SCHEMES``); observation : what the agents see at a decision, one of
-    ``conventions.OBSERVATIONS`` (``conventions.OBSERVATION``: "paper", the 16 states); flow : the :class:`~lagpair.model.flow.FlowParams`.
+    Parameters
+    ----------
+    tau : float, default 0.3
+        Decision time, a whole multiple of ``flow.dt``.
+    f : float, default 0.7
+        Swimming rate of Eq. (velocity), >= 0 (with ``f * dt`` bounded).
+    c : float, default 2.8
+        State discretization constant (Sec. 2.2).
+    T_max : float, default 5.5
+        Episode horizon, a whole multiple of ``flow.dt``.
+    lam_norm : float, default 1.4
+        The lambda of Eq. (rE).
+    last : {"truncate", "drop"}
+        What to do when tau does not divide T_max (``conventions.LAST_INTERVAL``).
+    delta0 : float, default 1e-11
+        Initial separation of the two-particle model (``conventions.DELTA0``).
+    integrator : str, default "heun"
+        The time stepper (``conventions.INTEGRATOR``), one of ``integrators.SCHEMES``.
+    observation : str, default "paper"
+        What the agents see at a decision, one of ``conventions.OBSERVATIONS``
+        (``conventions.OBSERVATION``: "paper", the 16 states).
+    flow : FlowParams
+        The flow's parameters (:class:`~lagpair.model.flow.FlowParams`; default: the paper's).
+
+    Returns
+    -------
+    ControlParams
+        A frozen, validated set of parameters; ``steps``, ``n_steps``, ``n_decisions`` and ``n_states``
+        are derived from it, ``replace(**changes)`` makes a validated copy.
+
+    Raises
+    ------
+    ValueError
+        If a field is outside its range or not one of its choices (the message names it).
+
+    Examples
+    --------
+    >>> from lagpair import ControlParams
+    >>> params = ControlParams(tau=0.3)
+    >>> params.n_decisions, params.n_steps, params.n_states  # 18 whole intervals and a truncated one
+    (19, 550, 16)
+    >>> params.replace(tau=1.0).n_decisions
+    6
+    >>> try:
+    ...     ControlParams(tau=0.305)
+    ... except ValueError as error:
+    ...     print(error)
+    tau: must be a positive whole multiple of dt = 0.01 (at most 1e+08 dt), got 0.305
     """
 
     tau: float = cv.TAU

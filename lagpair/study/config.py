@@ -97,6 +97,61 @@ class StudyConfig:
     control problem (f, c, observation, T_max, lam_norm, last, delta0) and of the flow
     (L, tau_f, u_rms, dt).  :meth:`params` turns the physical ones into the
     :class:`~lagpair.model.params.ControlParams` that the kernels read.
+
+    Parameters
+    ----------
+    tau : float, default 0.3
+        Decision time: a new action every tau (a whole multiple of dt).
+    betas : tuple of float, default :data:`BETAS`
+        Weights beta >= 0 of Eq. (totreward), R_tot = R_lambda + beta R_E, one learner each.
+    episodes : int, default 50,000
+        Learning episodes per run (E; paper: 50,000).
+    seeds : int, default 2
+        Independent learning runs per beta (K; paper: 100).
+    validate : int, default 10,000
+        Validation flows shared by every learned policy and the 81 heuristics (V; paper: 100,000), as many
+        selection flows and test flows.
+    seed : int, default 0
+        Seed of the study: run k learns on the flows of ``learning.run_seed(seed, k)``.
+    q0 : float, default 1.0
+        Optimistic initial value Q0 of every Q(s, a) (Appendix A).
+    schedule_exponent : float, default 0.8
+        Exponent gamma of the schedules, Eqs. (alpha), (eps) (not a discount factor).
+    coding : {"table", "coarse"}
+        How the learner holds Q(s, a) (``conventions.CODING``).
+    curve_bin : int, optional
+        Width in episodes of the stored learning-curve bins (default episodes // 500, at least 1).
+    jobs : int, default -1
+        Processes sharing the work (-1: all cores); the numbers do not depend on it.
+    f, c, observation, T_max, lam_norm, last, delta0
+        The control problem, as in :class:`~lagpair.model.params.ControlParams`.
+    L, tau_f, u_rms, dt
+        The flow, as in :class:`~lagpair.model.flow.FlowParams`.
+
+    Returns
+    -------
+    StudyConfig
+        A frozen, validated configuration; :meth:`book` and :meth:`paper` are the two named scales,
+        :meth:`replace` a validated copy, :meth:`to_dict` the record every result file carries.
+
+    Raises
+    ------
+    ValueError
+        If a field is outside its range or not one of its choices (the message names it).
+
+    Examples
+    --------
+    >>> import lagpair as lp
+    >>> config = lp.StudyConfig(tau=0.3, betas=(0.0, 0.5), episodes=200, seeds=2, validate=256)
+    >>> config.params().n_decisions, config.bin_width
+    (19, 1)
+    >>> lp.StudyConfig.paper().seeds, lp.StudyConfig.paper().validate
+    (100, 100000)
+    >>> try:
+    ...     lp.StudyConfig(episodes=0)
+    ... except ValueError as error:
+    ...     print(error)
+    episodes: must be an integer in [1, 1000000000], got 0
     """
 
     tau: float = _option(cv.TAU, "decision time tau: a new action every tau (a whole multiple of dt)")

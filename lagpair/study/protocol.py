@@ -191,6 +191,43 @@ def run_study(config: StudyConfig | None = None, cache=None, scheduler=None, pro
     every beta, then the validation of every learned policy with the 81 heuristics on ``config.validate``
     selection flows, which choose the best run of each beta, and on as many independent test flows, which
     report it.  :func:`run_studies` with one configuration (the arguments are those of :func:`run_studies`).
+
+    Parameters
+    ----------
+    config : StudyConfig, optional
+        The study (default: ``StudyConfig()``, the book's scale).
+    cache : path-like or TaskStore, optional
+        A folder where every finished task is kept, so that a stopped study started again recomputes only
+        what is missing (a cache of other code or another configuration is refused).
+    scheduler : str or distributed.Client, optional
+        A Dask scheduler (``"tcp://host:8786"``) to run the tasks on, instead of ``config.jobs`` local
+        processes; the numbers are the same.
+    progress : bool, default False
+        One progress bar over the tasks.
+    command : str, optional
+        The command recorded in the study's provenance.
+    record : dict, optional
+        The provenance itself (default: taken now).
+
+    Returns
+    -------
+    Study
+        The study's result, held as moments (:class:`~lagpair.study.result.Study`).
+
+    Raises
+    ------
+    ValueError
+        If the configuration, the cache or the scheduler is refused, or the study would not fit in memory.
+
+    Examples
+    --------
+    >>> import lagpair as lp
+    >>> config = lp.StudyConfig(tau=0.3, betas=(0.0, 0.5), episodes=200, seeds=2, validate=256, jobs=1)
+    >>> study = lp.run_study(config)
+    >>> study.policies.shape  # (runs, betas, states)
+    (2, 2, 16)
+    >>> sorted(study.best(0))[:3]
+    ['R_E', 'R_E_stderr', 'R_lambda']
     """
     config = StudyConfig() if config is None else config
     return run_studies([config], cache=cache, scheduler=scheduler, progress=progress, command=command,

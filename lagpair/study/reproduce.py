@@ -62,6 +62,18 @@ def load_study(tau: float, folder=None) -> Study:
     -------
     Study
         The study, every array checked as it is read (:meth:`Study.load`).
+
+    Raises
+    ------
+    ValueError
+        If there is no such file in ``folder``, or it is not a valid study file (naming the file).
+
+    Examples
+    --------
+    >>> import lagpair as lp
+    >>> study = lp.load_study(0.3)
+    >>> study.tau, study.seeds, study.episodes
+    (0.3, 100, 50000)
     """
     return Study.load(study_path(PAPER_DATA if folder is None else folder, tau))
 

@@ -146,6 +146,39 @@ class Study:
     task (``scoring.validation_ranges``), for checking a slice of the study bit for bit (:func:`verify_slice`);
     timings: wall times (not part of the results); provenance: command, package version, commit, machine, date.
     Objective vectors are (R_lambda, R_E) everywhere, as the Gymnasium vector reward.
+
+    A study is made by :func:`lagpair.study.protocol.run_study` or read by :meth:`load`, not built by hand.
+
+    Parameters
+    ----------
+    config : StudyConfig
+        The configuration that made it.
+    curve_bin : int
+        Width in episodes of the learning-curve bins.
+    policies, run_digest, best_run, best_Q, curves, training_tail : ndarray
+        The learned tables and what the runs produced, with the shapes above.
+    selection, test : Validated
+        The moments of every learned policy and the 81 heuristics on the selection and the test flows.
+    first_task_mean, first_task_heuristic_mean : ndarray
+        Means on the first selection task's flows (:func:`verify_slice`).
+    timings, provenance : dict
+        Wall times, and what computed the study where and when.
+
+    Returns
+    -------
+    Study
+        Its answers are methods computed from the moments: :meth:`best`, :meth:`baseline`,
+        :meth:`best_minus`, :meth:`best_heuristic`, :meth:`selection_bias`, :meth:`summary`; :meth:`save`
+        writes it.
+
+    Examples
+    --------
+    >>> import lagpair as lp
+    >>> study = lp.load_study(0.3)  # the committed paper-scale study
+    >>> study.seeds, study.episodes, study.validate, study.betas.size
+    (100, 50000, 100000, 12)
+    >>> study.best_policies.shape  # the best run's table for each beta
+    (12, 16)
     """
 
     config: StudyConfig
@@ -333,7 +366,35 @@ class Study:
         """Read a study written by :meth:`save`, checked: one ValueError naming the file and what is wrong
         (not a study file, truncated, corrupt, hand-edited, non-finite), never unpickling; every array's
         name, dtype and shape is checked from its header before any is decompressed
-        (:func:`lagpair._runtime.fileio.read_npz`)."""
+        (:func:`lagpair._runtime.fileio.read_npz`).
+
+        Parameters
+        ----------
+        path : path-like
+            The ``.npz`` file.
+
+        Returns
+        -------
+        Study
+            The study as it was saved.
+
+        Raises
+        ------
+        ValueError
+            If the file is missing, not a study file, truncated, corrupt or hand-edited (naming the file).
+
+        Examples
+        --------
+        >>> import lagpair as lp
+        >>> from lagpair.study.reproduce import PAPER_DATA
+        >>> lp.Study.load(PAPER_DATA / "morl_tau0.3.npz").tau
+        0.3
+        >>> try:
+        ...     lp.Study.load("no_such_study.npz")
+        ... except ValueError as error:
+        ...     print(error)
+        study file 'no_such_study.npz': does not exist (or is not a file)
+        """
         path = Path(path)
         if not path.is_file():
             raise ValueError(f"study file {str(path)!r}: does not exist (or is not a file)")
