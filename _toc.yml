@@ -17,4 +17,5 @@ parts:
     chapters:
       - file: book/A1_open_choices
       - file: book/A2_paper_scale
+      - file: book/A3_architecture
       - file: book/references

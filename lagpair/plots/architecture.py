@@ -6,6 +6,7 @@ drawing and the tables of the book's appendix on the architecture follow the cod
 """
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -15,7 +16,7 @@ from lagpair._runtime import layers as _layers
 from lagpair._runtime.checks import check_in_range, check_int, fail
 from lagpair.analyses.tables import Table
 
-__all__ = ["short_name", "layer_modules", "module_table", "layers_figure"]
+__all__ = ["short_name", "plain", "layer_modules", "module_table", "layer_tables", "layers_figure"]
 
 FACADE = "lagpair"
 
@@ -50,6 +51,18 @@ def _box_name(module, layer: str) -> str:
     return module.name[len(layer) + 1:]
 
 
+def plain(summary: str) -> str:
+    """A docstring's line as Markdown: ``:class:`~a.b.C``` -> ```a.b.C```, double backquotes -> single ones."""
+    return re.sub(r":\w+:`~?([^`]+)`", r"`\1`", summary).replace("``", "`")
+
+
+def _table(mods) -> Table:
+    rows = [[f"`{m.name}`", f"{m.lines:,}", plain(m.summary)] for m in mods]
+    total = sum(m.lines for m in mods)
+    files = f"{len(rows)} file{'s' * (len(rows) != 1)}"
+    return Table(["module", "lines", "what it holds"], rows, caption=f"{files}, {total:,} lines, read from the source.")
+
+
 def module_table(layer: str, package=None) -> Table:
     """The modules of ``layer`` (``"model"`` or ``"lagpair.model"``) as a :class:`Table`: name, lines and what
     each holds (the first line of its docstring), the subpackage's ``__init__`` first."""
@@ -57,10 +70,13 @@ def module_table(layer: str, package=None) -> Table:
     by_layer = layer_modules(package)
     if layer not in by_layer:
         fail("layer", f"must be one of {[short_name(n) for n in by_layer]}", layer)
-    rows = [[f"`{m.name}`", f"{m.lines:,}", m.summary] for m in by_layer[layer]]
-    total = sum(m.lines for m in by_layer[layer])
-    return Table(["module", "lines", "what it holds"], rows,
-                 caption=f"{len(rows)} files, {total:,} lines, read from the source.")
+    return _table(by_layer[layer])
+
+
+def layer_tables(package=None) -> dict:
+    """:func:`module_table` of every layer, keyed by its short name (``"model"``; the facade is ``"lagpair"``),
+    the source read once."""
+    return {short_name(layer): _table(mods) for layer, mods in layer_modules(package).items()}
 
 
 def layers_figure(package=None, columns: int = 4, width: float = 7.0):
