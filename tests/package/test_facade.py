@@ -12,7 +12,10 @@ import re
 import pytest
 
 import lagpair
+from lagpair.study.reproduce import PAPER_DATA
 
+#: the examples that read the committed paper-scale studies (in the source tree, not in an installed package)
+COMMITTED = {"Study", "Study.load", "load_study"}
 FAST = ["FlowParams", "ControlParams", "policies", "StudyConfig", "Study", "Study.load", "load_study",
         "register_envs"]
 KERNELS = ["evaluate", "heuristic_study", "learn", "lyapunov_estimate", "run_study"]
@@ -97,6 +100,8 @@ def _run_examples(name):
 def test_the_examples_run(name):
     if name == "register_envs":
         pytest.importorskip("gymnasium")
+    if name in COMMITTED and not (PAPER_DATA / "morl_tau0.3.npz").is_file():
+        pytest.skip("the committed studies are not here (an installed package holds lagpair/ only)")
     _run_examples(name)
 
 
