@@ -8,6 +8,7 @@ forecast  the one-interval clairvoyant reference against the learned policies (c
 mechanism counter-rotation over the 16 states and the alignment it buys (chapter 7)
 search    local search from the learned policies and what it changes (chapter 8)
 scaling   the reproduction's task graph simulated on a cluster (appendix A2)
+architecture  the package's layers, drawn from its own source (appendix A3)
 """
 
 import lazy_loader as _lazy  # noqa: E402
@@ -16,7 +17,7 @@ import lazy_loader as _lazy  # noqa: E402
 __getattr__, __dir__, _modules = _lazy.attach(
     __name__,
     submodules=[
-        "control", "decision_time", "errorbars", "flow", "forecast", "knowledge", "learning", "mechanism",
+        "architecture", "control", "decision_time", "errorbars", "flow", "forecast", "knowledge", "learning", "mechanism",
         "pareto", "scaling", "search",
     ],
 )
