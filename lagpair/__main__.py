@@ -8,7 +8,10 @@ defaults and the saved record of a run are one object; the other subcommands
 have theirs (:class:`~lagpair.study.config.EvaluateOptions`, ...).  Bad input -- from argparse or from the package's validation
 layer (a ValueError) -- prints one line
 ``lagpair: error: <parameter>: <what is allowed>, got <value>`` on stderr and
-exits with status 2; the parameter is named by its option where it has one.
+exits with status 2; the parameter is named by its option where it has one, and an option that makes
+another one left at its default wrong is the one named (``--dt 4.9e-324`` breaks tau = 0.3: ``--dt``).
+Every option is checked before anything is computed (``main(argv, compute=False)`` stops there); a token
+that is a number (``-1e9``, ``-1e-320``, ``-inf``) is always a value, never an option.
 Ctrl-C (SIGINT) and SIGTERM end with one line and status 130 or 143; a results
 file is written atomically at the end, so an interrupted run leaves any earlier
 file at ``--out`` as it was.  Wall times go under one key, "timings", which
@@ -38,11 +41,30 @@ EXIT_SIGNAL = {signal.SIGINT: 130, signal.SIGTERM: 143}
 # (lagpair.study.config and lagpair._runtime.checks import no kernel; tests/test_imports.py checks it).
 
 
+def _is_number(text: str) -> bool:
+    """Whether ``text`` is a number in any syntax the numeric options read (-1e9, -4.9e-324, -inf, nan, -1_000)."""
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line error message in the package's format and exit status 2."""
+    """argparse with a one-line error message in the package's format and exit status 2.
+
+    A token that is a number is a value, never an option: argparse alone takes ``-1e9``, ``-1e-320`` or
+    ``-inf`` for an unknown option (its negative-number pattern knows only ``-1`` and ``-.5``), so that
+    ``--q0 -1e9`` would lack its value.  No option of lagpair looks like a number.
+    """
 
     def error(self, message):  # noqa: D401 - argparse API
         raise _UsageError(_usage_message(message))
+
+    def _parse_optional(self, arg_string):
+        if arg_string.startswith("-") and _is_number(arg_string):
+            return None
+        return super()._parse_optional(arg_string)
 
 
 class _UsageError(Exception):
@@ -113,6 +135,20 @@ def _timings(out: dict, args) -> dict:
     return out
 
 
+def _check_lyapunov(args) -> None:
+    """The options of ``lyapunov`` checked as :func:`lagpair.chaos.lyapunov.lyapunov_samples` checks them."""
+    from lagpair import conventions as cv
+    from lagpair._runtime.checks import check_memory, check_multiple, check_seed
+
+    o = _options(args, LyapunovOptions)
+    if o.time is not None:
+        check_multiple("time", o.time, cv.DT)
+    if o.samples is not None:
+        check_count("samples", o.samples, MIN_FLOWS)
+        check_memory("samples", o.samples, 16, split="fewer samples")
+    check_seed("seed", o.seed)
+
+
 def _lyapunov(args):
     from lagpair.chaos.lyapunov import lyapunov_estimate
 
@@ -121,6 +157,17 @@ def _lyapunov(args):
     text = (f"lambda = {out['lambda']:.4f} +- {out['stderr']:.4f} "
             f"({out['method']} method, {out['samples']} samples of time {out['time']:g}, dt = {out['dt']:g}, seed {out['seed']})")
     return out, text
+
+
+def _check_heuristics(args) -> None:
+    """The options of ``heuristics`` checked as :func:`lagpair.control.heuristics.heuristics_summary` checks them."""
+    from lagpair._runtime.checks import check_seed
+    from lagpair.model.params import ControlParams
+
+    o = _options(args, HeuristicsOptions)
+    ControlParams(tau=o.tau)
+    check_count("episodes", o.episodes, MIN_FLOWS)
+    check_seed("seed", o.seed)
 
 
 def _heuristics(args):
@@ -140,39 +187,60 @@ def _heuristics(args):
     return out, "\n".join(lines)
 
 
+def _evaluate_inputs(args):
+    """The options of ``evaluate``, checked: (options, the policy table, its ControlParams).
+
+    The table has one action per state of ``--observation`` (16 for the paper's, 64 or 240 for a richer one,
+    as ``learn --observation`` prints it); naive and passive are the 16-state tables.  ``--coding`` is the way
+    the table's learner held Q(s, a), checked against the observation as ``learn`` checks it.
+    """
+    from lagpair import conventions as cv
+    from lagpair._runtime.checks import check_seed
+    from lagpair.control import policies
+    from lagpair.model.params import ControlParams
+    from lagpair.model.states import lift
+
+    o = _options(args, EvaluateOptions)
+    cv.check_coding(o.coding, o.observation)
+    params = ControlParams(tau=o.tau, observation=o.observation)
+    check_count("--episodes", o.episodes, MIN_FLOWS)
+    check_seed("seed", o.seed)
+    check_beta("--beta", o.beta)
+    if o.model == "pair" and o.observation != "paper":
+        fail("observation", "must be paper with --model pair (the two-particle model sees the paper's 16 states)",
+             o.observation)
+    if o.policy in ("naive", "passive"):
+        return o, lift(getattr(policies, o.policy)(), o.observation), params
+    try:
+        table = policies.load_policy(o.policy, n_states=params.n_states)
+    except ValueError as err:
+        raise DomainError("--policy", f"must be naive, passive or a JSON file of {params.n_states} actions, one "
+                                      f"per state of --observation {o.observation} ({err})", o.policy) from None
+    return o, table, params
+
+
 def _evaluate(args):
     import numpy as np
 
     from lagpair.control import policies
     from lagpair.control.evaluation import evaluate
-    from lagpair.model.params import ControlParams
+    from lagpair.model.states import lift
 
-    o = _options(args, EvaluateOptions)
-    if o.policy == "naive":
-        table = policies.naive()
-    elif o.policy == "passive":
-        table = policies.passive()
-    else:
-        try:
-            table = policies.load_policy(o.policy)
-        except ValueError as err:
-            raise DomainError("--policy", f"must be naive, passive or a JSON file of 16 actions ({err})",
-                              o.policy) from None
-    check_count("--episodes", o.episodes, MIN_FLOWS)
-    check_beta("--beta", o.beta)
-    params = ControlParams(tau=o.tau)
+    o, table, params = _evaluate_inputs(args)
     start = time.perf_counter()
-    ev = evaluate(np.vstack([table, policies.naive(), policies.passive()]), params, n_flows=o.episodes,
-                  seed=o.seed, model=o.model)
+    baselines = lift(np.vstack([policies.naive(), policies.passive()]), o.observation)
+    ev = evaluate(np.vstack([table, baselines]), params, n_flows=o.episodes, seed=o.seed, model=o.model)
     out = {"tau": params.tau, "episodes": o.episodes, "seed": o.seed, "model": o.model,
-           "beta": o.beta, "policy": table.tolist(), **ev.summary(0, beta=o.beta)}
+           "observation": o.observation, "coding": o.coding, "beta": o.beta, "policy": table.tolist(),
+           **ev.summary(0, beta=o.beta)}
     for j, name in ((1, "naive"), (2, "passive")):
         diff, se = ev.paired_difference(0, j, beta=o.beta)
         out[f"minus_{name}"] = {"R_tot": diff, "R_tot_stderr": se}
     out = _timings({**out, "timings": {"elapsed_s": time.perf_counter() - start}}, args)
     text = (f"<R_lambda> = {out['R_lambda']:+.4f} +- {out['R_lambda_stderr']:.4f}, <R_E> = {out['R_E']:+.4f} +- "
             f"{out['R_E_stderr']:.4f}, <R_tot>(beta={o.beta:g}) = {out['R_tot']:+.4f} +- {out['R_tot_stderr']:.4f} "
-            f"(tau = {params.tau:g}, {o.episodes} flows, {o.model} model, seed {o.seed})")
+            f"(tau = {params.tau:g}, {o.episodes} flows, {o.model} model, {o.observation} observation, "
+            f"seed {o.seed})")
     return out, text
 
 
@@ -232,6 +300,14 @@ def _add_options(parser, cls, skip=(), shown=None, scales: bool = False):
         parser.add_argument(option, dest=f.name, default=None, help=text.replace("%", "%%"), **extra)
 
 
+def _check_learn(args) -> None:
+    """The options of ``learn``: its StudyConfig (one beta), and its arrays within memory."""
+    from lagpair.study.protocol import check_study_memory
+
+    beta = _options(args, LearnOptions).beta
+    check_study_memory(StudyConfig(**_changes(args, StudyConfig), betas=(beta,)))
+
+
 def _learn(args):
     from lagpair.study.protocol import learn_study
 
@@ -248,20 +324,51 @@ def _command(argv=None) -> str:
     return "python -m lagpair " + " ".join(sys.argv[1:] if argv is None else argv)
 
 
-def _study(args):
+def _study_inputs(args):
+    """The options of ``study``, checked before any computation: (its StudyConfig, the --out path, the cache)."""
     from pathlib import Path
 
     from lagpair._runtime.fileio import check_output_path
+    from lagpair.study.protocol import check_study_memory
 
     o, tasks = _options(args, StudyOptions), _options(args, TaskOptions)
     config = SCALES[o.scale](**_changes(args, StudyConfig))
-    path = check_output_path("--out", o.out, ".npz")  # before any computation
-    from lagpair.study.protocol import check_study_memory, run_study
-
+    path = check_output_path("--out", o.out, ".npz")
     check_study_memory(config)
     cache = Path(tasks.cache) if tasks.cache else path.with_suffix(".tasks")
+    _check_folder_names(cache, "--cache" if tasks.cache else "--out", path)
     if cache.resolve() == path.resolve() or path.resolve().is_relative_to(cache.resolve()):
         fail("--cache", "must be a folder apart from the --out file (the study's tasks are kept there)", str(cache))
+    return config, path, cache
+
+
+def _check_folder_names(cache, option: str, out) -> None:
+    """Refuse a task folder whose name the file system would refuse for its length, naming ``option``: --cache,
+    or --out when the folder is named after the --out file (OUT with .tasks for .npz)."""
+    name_max = 255
+    for folder in cache.absolute().parents:
+        try:
+            name_max = int(os.pathconf(folder, "PC_NAME_MAX"))
+            break
+        except (OSError, ValueError):
+            continue
+    for part in cache.absolute().parts:
+        size = len(os.fsencode(part))
+        if size <= name_max:
+            continue
+        if option == "--out":
+            fail("--out", f"must have a file name of at most {name_max - 2} bytes: the study keeps its tasks in a "
+                          f"folder named after it (.tasks for .npz), whose {size}-byte name is too long for this "
+                          f"file system ({name_max} bytes at most; or give --cache)", str(out))
+        fail("--cache", f"must have folder names of at most {name_max} bytes (this file system's limit; one "
+                        f"has {size})", str(cache))
+
+
+def _study(args):
+    tasks = _options(args, TaskOptions)
+    config, path, cache = _study_inputs(args)  # before any computation
+    from lagpair.study.protocol import run_study
+
     st = run_study(config, cache=cache, scheduler=tasks.scheduler, progress=tasks.progress, command=_command())
     st.save(path, timings=not _options(args, OutputOptions).no_timings)
     out = _timings({"out": str(path), "timings": st.timings}, args)
@@ -300,20 +407,20 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("lyapunov", help="Lyapunov exponent of the uncontrolled flow")
     _add_options(p, LyapunovOptions)
-    p.set_defaults(run=_lyapunov)
+    p.set_defaults(run=_lyapunov, check=_check_lyapunov)
 
     p = sub.add_parser("heuristics", help="the 81 reduced heuristics, naive and passive, and their Pareto front")
     _add_options(p, HeuristicsOptions)
-    p.set_defaults(run=_heuristics, aliases={"n_flows": "--episodes"})
+    p.set_defaults(run=_heuristics, check=_check_heuristics, aliases={"n_flows": "--episodes"})
 
     p = sub.add_parser("evaluate", help="evaluate one policy table (with naive and passive on the same flows)")
     _add_options(p, EvaluateOptions)
-    p.set_defaults(run=_evaluate, aliases={"n_flows": "--episodes"})
+    p.set_defaults(run=_evaluate, check=_evaluate_inputs, aliases={"n_flows": "--episodes"})
 
     p = sub.add_parser("learn", help="Q-learning runs at one beta, validated against naive and passive")
     _add_options(p, LearnOptions)
     _add_options(p, StudyConfig, skip=("betas",))
-    p.set_defaults(run=_learn)
+    p.set_defaults(run=_learn, check=_check_learn)
 
     p = sub.add_parser("study", help="Sec. 3's protocol over a beta grid; writes the study file the book loads",
                        description="Run the learning protocol (runs x betas, validation with the 81 heuristics) "
@@ -322,7 +429,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_options(p, StudyOptions)
     _add_options(p, TaskOptions, shown={"cache": "OUT with .tasks for .npz"})
     _add_options(p, StudyConfig, scales=True)
-    p.set_defaults(run=_study, aliases={"beta": "--betas", "path": "--out"})
+    p.set_defaults(run=_study, check=_study_inputs, aliases={"beta": "--betas", "path": "--out"})
 
     p = sub.add_parser("reproduce", help="every study the chapters load (MORL over the tau grid, the heuristics)",
                        description="Run the MORL protocol at every tau of lagpair.study.reproduce.TAU_GRID and the 81 "
@@ -342,25 +449,105 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _subparser(parser, args):
+    return parser._subparsers._group_actions[0].choices.get(getattr(args, "command", None)) if args else None
+
+
+def _option_of(parser, args, parameter: str):
+    """The option (``--tau``) and the dest (``tau``) of a parameter of the package, or (None, None)."""
+    sub = _subparser(parser, args)
+    if sub is None:
+        return None, None
+    options = {a.dest: a.option_strings[0] for a in sub._actions if a.option_strings}
+    options.update(getattr(args, "aliases", {}))
+    option = options.get(parameter)
+    dest = next((a.dest for a in sub._actions if option in a.option_strings), None)
+    return option, dest
+
+
 def _option_name(parser, args, err: DomainError) -> str:
     """The message of ``err`` with its parameter named as the option the user typed, where there is one."""
     message = " ".join(str(err).split())
-    sub = parser._subparsers._group_actions[0].choices.get(getattr(args, "command", None)) if args else None
-    if sub is None:
-        return message
-    options = {a.dest: a.option_strings[0] for a in sub._actions if a.option_strings}
-    options.update(getattr(args, "aliases", {}))
-    option = options.get(err.parameter)
+    option, _ = _option_of(parser, args, err.parameter)
     if option and message.startswith(err.parameter + ":"):
         return option + message[len(err.parameter):]
     return message
+
+
+def _culprit(parser, args, err: DomainError):
+    """The option given on the command line that made an option left at its default wrong, or None.
+
+    Some bounds tie options together: tau and T_max are whole multiples of dt (at most 10^8 of them), the
+    strain rate 2 pi u_rms dt / L and f dt are bounded, delta0 is a fraction of L.  When the parameter that
+    fails was not given (``--dt 4.9e-324`` fails tau = 0.3), the culprit is the first given option without
+    which the options pass.
+    """
+    option, dest = _option_of(parser, args, err.parameter)
+    if option is None or getattr(args, dest, None) is not None:
+        return None
+    sub = _subparser(parser, args)
+    for action in sub._actions:
+        if not action.option_strings or getattr(args, action.dest, None) is None or action.dest == dest:
+            continue
+        without = argparse.Namespace(**{**vars(args), action.dest: None})
+        try:
+            args.check(without)
+        except DomainError as other:
+            if other.parameter == err.parameter:
+                continue
+        except ValueError:
+            continue
+        value = getattr(args, action.dest)
+        return DomainError(action.option_strings[0], f"must agree with {option} at its default ("
+                                                     f"{_option_name(parser, args, err)})",
+                           list(value) if isinstance(value, tuple) else value)
+    return None
 
 
 def _on_signal(signum, frame):
     raise _Signalled(signum)
 
 
-def main(argv=None) -> int:
+def main(argv=None, *, compute: bool = True) -> int:
+    """Run ``python -m lagpair`` with the arguments ``argv`` (default: the command line's); the exit status.
+
+    With ``compute=False``, only parse and check the options (every check the subcommand makes before it
+    computes anything), print nothing on success and return 0: bad input answers as it would otherwise.
+    Standard error closed (``2>&-``) or refusing writes (``2>/dev/full``) drops the progress bars and
+    messages, never the run or its result.
+    """
+    _open_standard_error()
+    stderr = sys.stderr
+    sys.stderr = _Refusing(stderr)
+    try:
+        return _main(argv, compute)
+    finally:
+        sys.stderr = stderr
+
+
+class _Refusing:
+    """A stream (standard error) whose writes the system may refuse: what it refuses is dropped."""
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def write(self, text):
+        try:
+            return self._stream.write(text)
+        except OSError:
+            return len(text)
+
+    def flush(self):
+        try:
+            self._stream.flush()
+        except OSError:
+            pass
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
+def _main(argv, compute: bool) -> int:
     parser = build_parser()
     args = None
     previous = signal.signal(signal.SIGTERM, _on_signal)
@@ -368,6 +555,13 @@ def main(argv=None) -> int:
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     try:
         args = parser.parse_args(argv)
+        try:
+            if getattr(args, "check", None) is not None:
+                args.check(args)
+        except DomainError as err:
+            raise _culprit(parser, args, err) or err from None
+        if not compute:
+            return 0
         out, text = args.run(args)
         printed = json.dumps(_finite_json(out), allow_nan=False) if args.json else text
     except _UsageError as err:
@@ -392,6 +586,24 @@ def main(argv=None) -> int:
         return _error(f"output: must be writable (standard output refused it: {err.strerror or err}), got "
                       f"{len(printed) + 1} bytes")
     return 0
+
+
+def _open_standard_error() -> None:
+    """With standard error closed (``2>&-``), point it at /dev/null: progress bars and messages are then dropped
+    instead of failing the run, and no file the run opens takes its descriptor 2."""
+    if sys.stderr is not None:
+        return
+    try:
+        os.fstat(2)
+    except OSError:
+        try:
+            fd = os.open(os.devnull, os.O_WRONLY)
+        except OSError:
+            return
+        if fd != 2:
+            os.dup2(fd, 2)
+            os.close(fd)
+    sys.stderr = open(2, "w", closefd=False)  # noqa: SIM115 - the process's standard error, never closed
 
 
 def _discard_stdout() -> None:

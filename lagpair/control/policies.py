@@ -107,8 +107,9 @@ NAIVE_ROW = int(np.flatnonzero(np.all(heuristic_codes() == np.asarray(NAIVE_CODE
 PASSIVE_ROW = int(np.flatnonzero(np.all(heuristic_codes() == np.asarray(PASSIVE_CODE), axis=1))[0])
 
 
-def load_policy(path) -> np.ndarray:
-    """Read a policy from a JSON file: a list of 16 ints, or an object with a "policy" list."""
+def load_policy(path, n_states: int = N_STATES) -> np.ndarray:
+    """Read a policy from a JSON file: a list of ``n_states`` ints (16, the paper's states, by default), or an
+    object with a "policy" list."""
     from lagpair._runtime.fileio import read_json
 
     path = Path(path)
@@ -117,9 +118,10 @@ def load_policy(path) -> np.ndarray:
     data = read_json(path, "policy file")  # bounded: size, nesting, finite numbers
     if isinstance(data, dict):
         if "policy" not in data:
-            raise ValueError(f"policy file {str(path)!r} must hold a list of 16 ints or an object with key 'policy'")
+            raise ValueError(f"policy file {str(path)!r} must hold a list of {n_states} ints or an object with key "
+                             "'policy'")
         data = data["policy"]
-    return check_policy(data)
+    return check_policy(data, n_states=n_states)
 
 
 def save_policy(policy, path) -> None:

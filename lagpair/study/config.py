@@ -281,6 +281,12 @@ class EvaluateOptions:
     seed: int = _option(0, "seed of the validation flows")
     beta: float = _option(0.0, "scalarization weight for R_tot (0 to 1e6)")
     model: str = _option("linear", "the linear model or the two-particle model", choices=("linear", "pair"))
+    observation: str = _option(cv.OBSERVATION, "what the agents see, as in learn --observation: the policy file "
+                                               "holds one action per state of it (16, 64 or 240)",
+                               choices=cv.OBSERVATIONS)
+    coding: str = _option(cv.CODING, "how the learner of the policy held Q(s, a), as in learn --coding (coarse "
+                                     "needs a richer observation); the greedy table acts the same either way",
+                          choices=cv.CODINGS)
 
 
 @dataclass(frozen=True)

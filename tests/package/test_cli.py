@@ -1,9 +1,16 @@
 """The command line: JSON outputs with the promised fields; one-line errors with exit status 2."""
+import contextlib
+import io
 import json
+import os
 import subprocess
 import sys
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from lagpair.conventions import N_OBSERVATION_STATES, OBSERVATIONS
 
 
 def run(*args):
@@ -215,3 +222,195 @@ def test_a_refused_scheduler_leaves_no_cache_folder(tmp_path):
                        str(tmp_path / "x.npz"), "--scheduler", "tcp://127.0.0.1:9")  # nothing listens
     assert code == 2 and err.startswith("lagpair: error:") and "scheduler" in err, err
     assert list(tmp_path.iterdir()) == []
+
+
+# -- numbers as values: negative, subnormal, with exponents -------------------------------------------------------
+
+def test_negative_numbers_with_exponents_are_values():
+    # -1e9 is the lower bound of q0: argparse alone would take it for an unknown option
+    code, out, err = run("learn", "--q0", "-1e9", "--episodes", "20", "--seeds", "1", "--validate", "16", "--jobs", "1",
+                         "--no-timings", "--json")
+    assert code == 0, err
+    assert json.loads(out)["config"]["q0"] == -1e9
+
+
+@pytest.mark.parametrize(
+    "args,line",
+    [
+        (["evaluate", "--tau", "-1e-320"], "lagpair: error: --tau: must be > 0, got -1e-320"),
+        (["evaluate", "--beta", "-inf"], "lagpair: error: --beta:"),
+        (["heuristics", "--tau", "-4.9e-324"], "lagpair: error: --tau: must be > 0, got -5e-324"),
+        (["lyapunov", "--time", "-1E+2"], "lagpair: error: --time:"),
+        (["study", "--out", "x.npz", "--betas", "0", "-1e-9", "0.5"], "lagpair: error: --betas: must be in [0, "),
+    ],
+)
+def test_a_negative_number_reaches_its_option(args, line):
+    code, out, err = run(*args)
+    assert code == 2 and out == ""
+    assert len(err.strip().splitlines()) == 1 and err.startswith(line), err
+
+
+def test_an_option_that_breaks_a_default_is_the_one_named():
+    # dt = 4.9e-324 makes the default tau = 0.3 far more than 10^8 steps: the wrong option is --dt, not --tau
+    code, out, err = run("learn", "--dt", "4.9e-324")
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert err.startswith("lagpair: error: --dt: must agree with --tau at its default"), err
+    code, _, err = run("learn", "--u-rms", "1e5")  # the strain rate 2 pi u_rms dt / L bounds dt
+    assert code == 2 and err.startswith("lagpair: error: --u-rms: must agree with --dt at its default"), err
+    code, _, err = run("learn", "--dt", "1e-9", "--tau", "1")  # both given: the option whose check fails
+    assert code == 2 and err.startswith("lagpair: error: --tau: must be a positive whole multiple of dt"), err
+
+
+# -- file names too long for the file system ---------------------------------------------------------------------
+
+def test_an_out_name_too_long_for_its_task_folder_names_out(tmp_path):
+    name_max = os.pathconf(tmp_path, "PC_NAME_MAX")
+    out = tmp_path / ("a" * (name_max - 4) + ".npz")  # a valid name; OUT.tasks is 2 bytes too long
+    code, stdout, err = run("study", "--episodes", "5", "--seeds", "1", "--validate", "16", "--out", str(out))
+    assert code == 2 and stdout == "" and len(err.strip().splitlines()) == 1
+    assert err.startswith(f"lagpair: error: --out: must have a file name of at most {name_max - 2} bytes"), err
+    assert "too long for this file system" in err
+    code, _, err = run("study", "--episodes", "5", "--seeds", "1", "--validate", "16", "--out", str(tmp_path / "x.npz"),
+                       "--cache", str(tmp_path / ("c" * (name_max + 1))))
+    assert code == 2 and err.startswith(f"lagpair: error: --cache: must have folder names of at most {name_max}"), err
+    assert list(tmp_path.iterdir()) == []
+
+
+# -- evaluate: the tables of every observation model -------------------------------------------------------------
+
+@pytest.mark.parametrize("observation,coding", [(o, "table") for o in OBSERVATIONS] + [("fine", "coarse")])
+def test_learn_then_evaluate_round_trip(tmp_path, observation, coding):
+    # evaluate on the selection flows of learn (flows 0..V-1 of the study's seed, stream "validation") gives the
+    # learned run's selection figure: the same table on the same flows
+    code, out, err = run("learn", "--observation", observation, "--coding", coding, "--beta", "0.3",
+                         "--episodes", "40", "--seeds", "1", "--validate", "64", "--seed", "5", "--jobs", "1",
+                         "--no-timings", "--json")
+    assert code == 0, err
+    learned = json.loads(out)["runs"][0]
+    assert len(learned["policy"]) == N_OBSERVATION_STATES[observation]
+    path = tmp_path / "policy.json"
+    path.write_text(json.dumps({"policy": learned["policy"]}))
+    code, out, err = run("evaluate", "--observation", observation, "--coding", coding, "--policy", str(path),
+                         "--beta", "0.3", "--episodes", "64", "--seed", "5", "--no-timings", "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert (d["observation"], d["coding"], d["policy"]) == (observation, coding, learned["policy"])
+    assert d["R_tot"] == pytest.approx(learned["selection_R_tot"], rel=1e-12, abs=1e-12)
+    assert d["R_tot_stderr"] == pytest.approx(learned["selection_R_tot_stderr"], rel=1e-9)
+
+
+@pytest.mark.slow
+def test_evaluate_naive_is_the_same_on_every_observation():
+    # the 16-state naive table lifted to a richer observation acts as itself on every flow
+    outs = []
+    for observation in OBSERVATIONS:
+        code, out, err = run("evaluate", "--observation", observation, "--episodes", "32", "--no-timings", "--json")
+        assert code == 0, err
+        outs.append(json.loads(out))
+    assert all(d["R_lambda"] == outs[0]["R_lambda"] and d["R_E"] == outs[0]["R_E"] for d in outs)
+    assert all(d["minus_naive"]["R_tot"] == 0.0 for d in outs)
+
+
+@pytest.mark.parametrize(
+    "args,start",
+    [
+        (["--coding", "coarse"], "lagpair: error: --coding: must be 'table' with observation 'paper'"),
+        (["--observation", "coarse"], "lagpair: error: --observation: must be one of"),
+        (["--observation", "fine", "--model", "pair"], "lagpair: error: --observation: must be paper with --model"),
+        (["--observation", "fine", "--policy", "SIXTEEN"], "lagpair: error: --policy: must be naive, passive or a "
+                                                           "JSON file of 64 actions"),
+    ],
+)
+def test_evaluate_observation_and_coding_bad_input(tmp_path, args, start):
+    sixteen = tmp_path / "p.json"
+    sixteen.write_text(json.dumps([2] * 16))
+    code, out, err = run("evaluate", *[str(sixteen) if a == "SIXTEEN" else a for a in args])
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert err.startswith(start), err
+
+
+# -- standard error closed or refusing ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("redirect", ["2>&-", "2>/dev/full"])
+def test_progress_with_standard_error_closed_still_writes_the_study(tmp_path, redirect):
+    from lagpair.study.result import Study
+
+    if redirect.endswith("full") and not os.path.exists("/dev/full"):
+        pytest.skip("no /dev/full")
+    path = tmp_path / "s.npz"
+    proc = subprocess.run(["sh", "-c", f'"$0" "$@" {redirect}', sys.executable, "-m", "lagpair", "study",
+                           "--progress", "--episodes", "20", "--seeds", "1", "--validate", "16", "--jobs", "1",
+                           "--no-timings", "--out", str(path)], capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0
+    assert json.loads(proc.stdout) == {"out": str(path)}
+    assert Study.load(path).config.episodes == 20
+
+
+# -- every numeric option, fuzzed: a value, or one line naming the option ----------------------------------------
+
+def _numeric_options():
+    from lagpair.__main__ import _OPTION_TYPES, build_parser
+
+    sub = build_parser()._subparsers._group_actions[0].choices
+    return [(name, action.option_strings[0]) for name in ("learn", "evaluate", "heuristics", "lyapunov")
+            for action in sub[name]._actions if action.type in _OPTION_TYPES.values()]
+
+
+def _is_number(token: str) -> bool:
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return True
+
+
+NUMERIC_OPTIONS = _numeric_options()
+EDGE_TOKENS = ["-1e9", "-1e-320", "4.9e-324", "-4.9e-324", "2.2250738585072014e-308", "1e400", "-1e400", "1e308",
+               "-0", "-0.0", "+5", "1_000", "-1_0", "1e3", "-1E-5", "inf", "-inf", "Infinity", "-Infinity", "nan",
+               "-nan", "NaN", "9" * 5000, "-" + "9" * 5000, "1" * 400, "2" * 20, "-" + "3" * 20, "0x10", "1e", "--1"]
+TOKENS = st.one_of(
+    st.sampled_from(EDGE_TOKENS),
+    st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=True).map(repr),
+    st.floats(allow_nan=False, allow_subnormal=True).map(lambda x: f"{x:.3e}"),
+    st.floats(min_value=-1e-300, max_value=1e-300, allow_subnormal=True).map(repr),
+    st.integers(min_value=-10**40, max_value=10**40).map(str),
+    st.integers(min_value=-3, max_value=70_000).map(str),
+)
+
+
+def test_the_fuzzed_options_cover_every_numeric_option():
+    options = dict.fromkeys(o for _, o in NUMERIC_OPTIONS)
+    assert {"--q0", "--tau", "--dt", "--beta", "--T-max", "--time", "--samples", "--episodes"} <= options.keys()
+    assert {name for name, _ in NUMERIC_OPTIONS} == {"learn", "evaluate", "heuristics", "lyapunov"}
+
+
+def _takes_a_value_or_names_itself(command, option, token):
+    # parse and check only (no computation): exit status 0, or 2 with one line naming the option, never a traceback;
+    # a token that is a number (even -1e-320 or -inf) is the option's value, never taken for another option
+    from lagpair.__main__ import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main([command, option, token], compute=False)
+    assert out.getvalue() == ""
+    if code == 0:
+        assert err.getvalue() == ""
+    else:
+        assert code == 2
+        lines = err.getvalue().splitlines()
+        assert len(lines) == 1 and lines[0].startswith(f"lagpair: error: {option}: "), (token, err.getvalue())
+        if _is_number(token):  # read as the option's value ("--1" is not a number: an option without its value)
+            assert "must be followed by" not in lines[0], (token, lines[0])
+
+
+@pytest.mark.parametrize("command,option", NUMERIC_OPTIONS)
+def test_every_numeric_option_takes_the_edge_tokens(command, option):
+    for token in EDGE_TOKENS:
+        _takes_a_value_or_names_itself(command, option, token)
+
+
+@pytest.mark.parametrize("command,option", NUMERIC_OPTIONS)
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(token=TOKENS)
+def test_every_numeric_option_takes_a_value_or_names_itself(command, option, token):
+    _takes_a_value_or_names_itself(command, option, token)
