@@ -492,9 +492,6 @@ def _culprit(parser, args, err: DomainError):
         without = argparse.Namespace(**{**vars(args), action.dest: None})
         try:
             args.check(without)
-        except DomainError as other:
-            if other.parameter == err.parameter:
-                continue
         except ValueError:
             continue
         value = getattr(args, action.dest)

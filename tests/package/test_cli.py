@@ -250,13 +250,16 @@ def test_a_negative_number_reaches_its_option(args, line):
     assert len(err.strip().splitlines()) == 1 and err.startswith(line), err
 
 
-def test_an_option_that_breaks_a_default_is_the_one_named():
+def test_an_option_that_breaks_a_default_is_the_one_named(tmp_path):
     # dt = 4.9e-324 makes the default tau = 0.3 far more than 10^8 steps: the wrong option is --dt, not --tau
     code, out, err = run("learn", "--dt", "4.9e-324")
     assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
     assert err.startswith("lagpair: error: --dt: must agree with --tau at its default"), err
     code, _, err = run("learn", "--u-rms", "1e5")  # the strain rate 2 pi u_rms dt / L bounds dt
     assert code == 2 and err.startswith("lagpair: error: --u-rms: must agree with --dt at its default"), err
+    code, _, err = run("study", "--out", str(tmp_path / "x.npz"), "--dt", "4.9e-324")  # --out alone does not fix it
+    assert code == 2 and err.startswith("lagpair: error: --dt: must agree with --tau at its default"), err
+    assert list(tmp_path.iterdir()) == []
     code, _, err = run("learn", "--dt", "1e-9", "--tau", "1")  # both given: the option whose check fails
     assert code == 2 and err.startswith("lagpair: error: --tau: must be a positive whole multiple of dt"), err
 
