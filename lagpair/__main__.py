@@ -272,13 +272,15 @@ def _reproduce(args):
     from lagpair.study.reproduce import reproduce, reproduce_extension
 
     o, tasks = _options(args, ReproduceOptions), _options(args, TaskOptions)
+    # --no-timings: files of the same bytes on every run (the wall times, the date and the machine's speed are
+    # in the cache's run log only, and the speed is not measured)
+    timed = not _options(args, OutputOptions).no_timings
+    common = dict(out=o.out, cache=tasks.cache, jobs=o.jobs, scheduler=tasks.scheduler, progress=tasks.progress,
+                  command=_command(), measure_speed=timed, timings=timed)
     if o.extension is not None:
-        out = reproduce_extension(o.extension, o.scale, out=o.out, cache=tasks.cache, jobs=o.jobs,
-                                  scheduler=tasks.scheduler, progress=tasks.progress, command=_command(),
-                                  measure_speed=True)
+        out = reproduce_extension(o.extension, o.scale, **common)
     else:
-        out = reproduce(o.scale, out=o.out, cache=tasks.cache, jobs=o.jobs, scheduler=tasks.scheduler,
-                        progress=tasks.progress, command=_command(), measure_speed=True)
+        out = reproduce(o.scale, **common)
     out = _timings(out, args)
     return out, "\n".join(["wrote " + f for f in out["files"]] + [json.dumps(out.get("timings", {}))])
 

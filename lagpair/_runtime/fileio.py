@@ -9,8 +9,14 @@
   flushes it to disk and renames it over the target (``os.replace``): a write
   that fails halfway -- a full disk, a file-size limit, Ctrl-C -- leaves the old
   file byte for byte, and never a truncated one.
-* :func:`write_npz` writes an ``.npz`` archive with fixed member dates, so that
-  the same arrays give the same bytes (numpy's own writer stamps the time).
+* :func:`remove_stale_temporaries` removes the temporaries of writers that are
+  gone (a SIGKILL between the temporary's creation and its rename).
+* :func:`append_line` appends one line to a log in one ``write`` of an
+  ``O_APPEND`` file: a kill leaves every earlier line whole (at most the last
+  one cut, which the reader skips).
+* :func:`write_npz` writes an ``.npz`` archive with fixed member dates,
+  permissions and order, so that the same arrays give the same bytes (numpy's
+  own writer stamps the time).
 """
 from __future__ import annotations
 
@@ -31,7 +37,7 @@ import numpy as np
 
 from lagpair._runtime.checks import fail, memory_limit
 
-__all__ = ["check_output_path", "atomic_write", "write_npz", "WriteError", "BadFile", "FileError", "read_npz", "read_json",
+__all__ = ["check_output_path", "atomic_write", "remove_stale_temporaries", "append_line", "write_npz", "WriteError", "BadFile", "FileError", "read_npz", "read_json",
            "parse_json", "check_values", "open_regular", "temporary_owner", "MAX_JSON_BYTES", "MAX_JSON_DEPTH", "MAX_MEMBERS"]
 
 #: Largest JSON text read (config.json, a policy file, a results file's metadata): they hold kilobytes.
@@ -79,7 +85,9 @@ def atomic_write(path, write) -> Path:
     disk, a file-size limit, a read-only folder) is one :class:`WriteError`.
     The temporary's name carries this process's id and host
     (:func:`temporary_owner`), so that another process sharing the folder
-    removes it only once this process is gone.
+    removes it only once this process is gone; a write that succeeds removes
+    the temporaries of ``path`` that such gone writers left (a SIGKILL between
+    the temporary's creation and its rename).
     """
     path = Path(path)
     if os.path.lexists(path) and not path.is_file():  # never rename over a device, a FIFO or a folder
@@ -95,6 +103,8 @@ def atomic_write(path, write) -> Path:
             os.fsync(f.fileno())
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it private; a results file is as readable as any other
         os.replace(tmp, path)
+        tmp = None
+        remove_stale_temporaries(path.parent, path.name)  # those a kill left of earlier writes of this file
     except BaseException as err:
         if tmp is not None:
             try:
@@ -160,6 +170,54 @@ def is_stale_temporary(name: str) -> bool:
     return False
 
 
+def remove_stale_temporaries(folder, name: str | None = None) -> list:
+    """Remove from ``folder`` the temporaries of :func:`atomic_write` (those of the file ``name`` only, if given)
+    whose writer is gone (:func:`is_stale_temporary`); returns their names.  A missing or read-only folder is
+    left as it is."""
+    removed = []
+    prefix = "." if name is None else f".{name[:64]}~"
+    try:
+        entries = sorted(os.scandir(folder), key=lambda e: e.name)
+    except OSError:
+        return removed
+    for entry in entries:
+        try:
+            if entry.name.startswith(prefix) and entry.is_file(follow_symlinks=False) \
+                    and is_stale_temporary(entry.name):
+                os.unlink(entry.path)
+                removed.append(entry.name)
+        except OSError:  # another process removed it first, or the folder is read-only
+            continue
+    return removed
+
+
+def append_line(path, text: str) -> None:
+    """Append ``text`` and a newline to the log ``path`` (created if absent) in one ``write`` of an ``O_APPEND``
+    file, then flush it to disk: concurrent and killed writers never interleave or cut earlier lines.
+
+    A path that is not a regular file (a folder, a FIFO: opened non-blocking, refused) or a write the system
+    refuses is one :class:`WriteError` naming the file."""
+    path = Path(path)
+    data = (text.replace("\n", " ") + "\n").encode()
+    flags = os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0)
+    try:
+        fd = os.open(path, flags, 0o666)
+        try:
+            if not stat.S_ISREG(os.fstat(fd).st_mode):
+                raise OSError(errno.EEXIST, "it is not a regular file")
+            written = os.write(fd, data)
+            if written != len(data):
+                raise OSError(errno.EIO, f"only {written} of {len(data)} bytes were appended")
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+    except OSError as err:
+        if isinstance(err, WriteError):
+            raise
+        reason = err.strerror or type(err).__name__
+        raise WriteError(err.errno, f"file {str(path)!r}: cannot be appended to ({reason})") from None
+
+
 def _name_limits(path: Path) -> tuple:
     """(NAME_MAX, PATH_MAX) of the file system of the nearest existing folder above ``path``."""
     for folder in path.parents:
@@ -189,7 +247,9 @@ def _umask() -> int:
 
 
 def write_npz(f, arrays: dict, compress: bool = True) -> None:
-    """Write ``arrays`` ({name: ndarray}) as an .npz archive into the binary file ``f``, with fixed dates."""
+    """Write ``arrays`` ({name: ndarray}) as an .npz archive into the binary file ``f``, in their order, with
+    fixed member dates (:data:`_EPOCH`), permissions and system: the same arrays give the same bytes on every
+    run and every machine of one zlib version (numpy's own writer stamps the time)."""
     method = zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED
     with zipfile.ZipFile(f, mode="w", compression=method) as zf:
         for name, arr in arrays.items():
@@ -198,6 +258,7 @@ def write_npz(f, arrays: dict, compress: bool = True) -> None:
             info = zipfile.ZipInfo(f"{name}.npy", date_time=_EPOCH)
             info.compress_type = method
             info.external_attr = 0o644 << 16
+            info.create_system = 3  # Unix, whatever system writes it
             zf.writestr(info, buf.getvalue())
 
 

@@ -14,11 +14,21 @@ finishes: a run killed at any point and started again with the same command
 recomputes only what was not finished, and ends with the same files.  The
 tasks run serially, on local processes (``jobs``) or on a Dask cluster
 (``scheduler``); the numbers do not depend on where.
+
+Every check comes before the first task (the output paths, the memory of every
+set of tasks, the scheduler, every cache's configuration and code), and the
+machine-speed benchmark after every check.  Each run appends its start, each
+finished task and its end to the cache's run log (:class:`RunLog`,
+``CACHE/runs.jsonl``), so that a killed run is still counted with the time it
+ran; with ``--no-timings`` the files hold no date, wall time, run count, speed
+or path, and are the same bytes on every run, interrupted and resumed or not.
 """
 from __future__ import annotations
 
 import json
-import threading
+import os
+import re
+import secrets
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,16 +37,19 @@ import numpy as np
 
 from lagpair import __version__
 from lagpair.study.config import EXTENSIONS, HEURISTIC_TAUS, SCALES, TAU_GRID, StudyConfig
-from lagpair._runtime.fileio import BadFile, atomic_write, check_output_path, check_values, read_json, read_npz, write_npz
+from lagpair._runtime.fileio import BadFile, FileError, WriteError, append_line, atomic_write, check_output_path, \
+    check_values, open_regular, parse_json, read_npz, remove_stale_temporaries, write_npz
 from lagpair.study.result import FLOWS, Study
-from lagpair.study.protocol import provenance, run_studies
+from lagpair.study.protocol import check_pass_memory, check_study_memory, provenance, run_studies, study_record
 from lagpair.study.validation import HEURISTICS
 from lagpair.control.stats import CoMoments
-from lagpair._runtime.checks import check_choice, fail
+from lagpair._runtime.checks import DomainError, check_choice, fail
+from lagpair._runtime.parallel import n_processes
+from lagpair._runtime.tasks import TaskStore, connect
 from lagpair._runtime.codeid import SOURCE_ROOT
 
 __all__ = ["TAU_GRID", "HEURISTIC_TAUS", "EXTENSIONS", "PAPER_DATA", "HeuristicMoments", "load_study", "study_path", "extension_path",
-           "extension_configs", "load_extension", "reproduce", "reproduce_extension"]
+           "extension_configs", "load_extension", "reproduce", "reproduce_extension", "RunLog", "RUN_LOG"]
 
 #: Layout version of heuristics.npz.
 HEURISTICS_FORMAT = 1
@@ -94,10 +107,12 @@ class HeuristicMoments:
             fail("tau", f"must be one of {self.taus.tolist()}", tau)
         return CoMoments(self.n, self.mean[flows][i], self.M2[flows][i])
 
-    def save(self, path) -> Path:
+    def save(self, path, timings: bool = True) -> Path:
+        """Write the moments to ``path`` (.npz), atomically; with ``timings=False`` without the provenance (the
+        date, the machine, the wall time): the same moments then give the same bytes."""
         path = check_output_path("path", path, ".npz")
         meta = {"format": HEURISTICS_FORMAT, "lagpair": __version__, "config": self.config.to_dict(), "n": self.n,
-                "provenance": self.provenance}
+                "provenance": self.provenance if timings else {}}
         arrays = {"taus": self.taus}
         for flows in FLOWS:
             arrays[f"{flows}_mean"], arrays[f"{flows}_M2"] = self.mean[flows], self.M2[flows]
@@ -157,58 +172,174 @@ def _heuristic_file(config, taus, studies: dict, record) -> HeuristicMoments:
     return HeuristicMoments(config, np.asarray(taus, dtype=float), config.validate, mean, M2, record)
 
 
-class WallClock:
-    """The wall time of a command summed over every run of it on one cache folder (a resumed command adds to
-    what the earlier runs took): this run's elapsed time is written to ``<cache>/wall.json`` every
-    ``period`` seconds, beside the earlier runs' times, so a run that is killed loses at most that much."""
+#: The account of the runs of a command on one cache folder (:class:`RunLog`), beside its tasks.
+RUN_LOG = "runs.jsonl"
+#: Largest run log read: a line per finished task, about a hundred kilobytes for a paper-scale command.
+MAX_RUN_LOG_BYTES = 64 << 20
+_EVENTS = ("start", "task", "end")
 
-    def __init__(self, cache, period: float = 10.0):
-        self.path = None if cache is None else Path(cache) / "wall.json"
-        self.period = period
-        self.earlier = self._read()
-        self.t0 = time.perf_counter()
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._beat, daemon=True)
+
+class RunLog:
+    """The account of every run of a command on one cache folder: ``<cache>/runs.jsonl``, one JSON line per
+    event, each appended in one write as it happens (:func:`lagpair._runtime.fileio.append_line`).
+
+    A run appends its start (its provenance: the command, the code, the machine, the date and, if measured,
+    its speed) before it computes anything, then one line per task it finished (its key and the seconds since
+    its start), then its end.  A run killed at any point, by SIGKILL too, is counted with the time up to its
+    last line; a line a kill cut short (the last, without its newline) is skipped.  The result files need not
+    hold any of this: with ``--no-timings`` they are the same bytes on every run and every resume.
+
+    Of each run, :meth:`account` takes the seconds it ran (its end, or its last line), split into learning
+    (the learning time run_studies measured, or for a killed run up to its last finished learning task) and
+    validation (the rest).
+    """
+
+    def __init__(self, folder):
+        self.folder = Path(folder)
+        self.path = self.folder / RUN_LOG
+        self.earlier = self._read()  # [{"s", "learning_s", "validation_s", "tasks"}] of every earlier run
+        self.id = None
+        self.t0 = None
+        self.ended = None
+        self._this = {"s": 0.0, "learning_s": None, "validation_s": None, "last_learning": 0.0, "validated": False,
+                      "tasks": 0}
+
+    # -- reading --------------------------------------------------------------
+    def _refuse(self, reason: str):
+        fail("cache", f"must hold a readable run log {RUN_LOG} ({' '.join(reason.split())[:160]}; delete that file "
+                      "to restart the count of runs)", str(self.folder))
 
     def _read(self) -> list:
-        if self.path is None or not self.path.exists():
+        if not os.path.lexists(self.path):
             return []
         try:
-            runs = read_json(self.path, "wall-time file")["runs_s"]
-            if not isinstance(runs, list) or not all(
-                    isinstance(x, (int, float)) and not isinstance(x, bool) and 0 <= x < 1e9 for x in runs):
-                raise ValueError("runs_s must be a list of seconds")
-            return [float(x) for x in runs]
-        except (ValueError, KeyError, TypeError) as err:
-            fail("cache", f"must hold a readable wall.json ({' '.join(str(err).split())[:100]}; delete that file to "
-                          "restart the count)", str(self.path.parent))
+            with open_regular(self.path, "run log") as f:
+                data = f.read(MAX_RUN_LOG_BYTES + 1)
+        except FileError as err:
+            self._refuse(err.reason)
+        except OSError as err:
+            self._refuse(f"cannot be read: {err.strerror or type(err).__name__}")
+        if len(data) > MAX_RUN_LOG_BYTES:
+            self._refuse(f"it is larger than the {MAX_RUN_LOG_BYTES} bytes read")
+        lines = data.split(b"\n")[:-1]  # what follows the last newline is empty, or a line a kill cut short
+        runs: dict = {}
+        for number, raw in enumerate(lines, 1):
+            try:
+                entry = _log_entry(parse_json(raw.decode("utf-8")))
+            except UnicodeDecodeError:
+                self._refuse(f"line {number} is not UTF-8 text")
+            except BadFile as err:
+                self._refuse(f"line {number} {err}")
+            run = runs.setdefault(entry["run"], {"s": 0.0, "learning_s": None, "validation_s": None,
+                                                 "last_learning": 0.0, "validated": False, "tasks": 0})
+            _add(run, entry)
+        return [_seconds(run) for run in runs.values()]
+
+    # -- appending ------------------------------------------------------------
+    def _append(self, entry: dict) -> None:
+        try:
+            append_line(self.path, json.dumps(entry, sort_keys=True, allow_nan=False))
+        except WriteError as err:
+            fail("cache", f"must let its run log {RUN_LOG} be appended to ({err.strerror}): make it writable, or "
+                          "pass another --cache", str(self.folder))
+
+    @property
+    def started(self) -> bool:
+        return self.id is not None
 
     @property
     def elapsed(self) -> float:
-        return time.perf_counter() - self.t0
+        """Seconds since this run's start (0 before it), or up to its end once it ended (as logged)."""
+        if self.ended is not None:
+            return self.ended
+        return 0.0 if self.t0 is None else time.perf_counter() - self.t0
 
-    @property
-    def total(self) -> float:
-        """Seconds over every run so far, this one included."""
-        return sum(self.earlier) + self.elapsed
+    def start(self, record: dict) -> None:
+        """Append this run's start, with ``record`` (its provenance): before any task is computed."""
+        self.id = f"{os.getpid()}-{secrets.token_hex(6)}"
+        self.t0 = time.perf_counter()
+        self._append({"run": self.id, "event": "start", "t": 0.0, "provenance": record})
 
-    def _write(self) -> None:
-        if self.path is not None and self.path.parent.is_dir():
-            record = {"runs_s": [round(x, 1) for x in self.earlier + [self.elapsed]]}
-            atomic_write(self.path, lambda f: f.write(json.dumps(record).encode()))
+    def task(self, key: str) -> None:
+        """Append that task ``key`` finished (a no-op before :meth:`start`)."""
+        if self.started:
+            entry = {"run": self.id, "event": "task", "key": key, "t": round(self.elapsed, 3)}
+            self._append(entry)
+            _add(self._this, entry)
 
-    def _beat(self) -> None:
-        while not self._stop.wait(self.period):
-            self._write()
+    def end(self, status: str, learning_s: float | None = None, validation_s: float | None = None) -> None:
+        """Append this run's end: ``status`` ("done" or "interrupted") and, when done, the learning and the
+        validation times measured by run_studies."""
+        if self.started:
+            entry = {"run": self.id, "event": "end", "status": status, "t": round(self.elapsed, 3)}
+            if learning_s is not None:
+                entry.update(learning_s=round(learning_s, 3), validation_s=round(validation_s, 3))
+            self._append(entry)
+            _add(self._this, entry)
+            self.ended = entry["t"]
 
-    def __enter__(self) -> "WallClock":
-        self._thread.start()
-        return self
+    def account(self) -> dict:
+        """The seconds of every run so far (this one included, up to now): {"runs": count, "wall_s": their
+        sum, "learning_s", "validation_s": its split, "runs_s": [seconds of each run, in their order]}."""
+        runs = self.earlier
+        if self.started:
+            runs = runs + [_seconds({**self._this, "s": max(self._this["s"], self.elapsed)})]
+        return {"runs": len(runs), "wall_s": round(sum(r["s"] for r in runs), 1),
+                "learning_s": round(sum(r["learning_s"] for r in runs), 1),
+                "validation_s": round(sum(r["validation_s"] for r in runs), 1),
+                "runs_s": [round(r["s"], 1) for r in runs]}
 
-    def __exit__(self, *exc) -> None:
-        self._stop.set()
-        self._thread.join()
-        self._write()
+
+def _log_entry(entry) -> dict:
+    """One line of a run log, checked (:class:`BadFile` naming what is wrong)."""
+    if not isinstance(entry, dict):
+        raise BadFile("is not a JSON object")
+    if not isinstance(entry.get("run"), str) or not 0 < len(entry["run"]) <= 64:
+        raise BadFile("must name its run (a string of at most 64 characters)")
+    if entry.get("event") not in _EVENTS:
+        raise BadFile(f"must have an event among {', '.join(_EVENTS)}, got {str(entry.get('event'))[:20]!r}")
+    for name in ("t", "learning_s", "validation_s"):
+        value = entry.get(name, 0.0)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < 1e9:
+            raise BadFile(f"must have {name} in seconds, in [0, 1e9), got {str(value)[:20]}")
+    if entry["event"] == "task" and not isinstance(entry.get("key"), str):
+        raise BadFile("must name its task (a key)")
+    return entry
+
+
+def _add(run: dict, entry: dict) -> None:
+    """Account ``entry`` (a checked line) to ``run``'s running figures."""
+    run["s"] = max(run["s"], float(entry["t"]))
+    if entry["event"] == "task":
+        run["tasks"] += 1
+        if entry["key"].startswith("learn"):
+            run["last_learning"] = max(run["last_learning"], float(entry["t"]))
+        else:
+            run["validated"] = True
+    elif entry["event"] == "end" and "learning_s" in entry:
+        run["learning_s"], run["validation_s"] = float(entry["learning_s"]), float(entry["validation_s"])
+
+
+def _seconds(run: dict) -> dict:
+    """{"s", "learning_s", "validation_s", "tasks"} of a run's figures: the measured split of a run that ended,
+    else learning up to its last learning task once it validated (all its time until then)."""
+    if run["learning_s"] is not None:
+        learning, validation = run["learning_s"], run["validation_s"]
+    else:
+        learning = run["last_learning"] if run["validated"] else run["s"]
+        validation = run["s"] - learning
+    return {"s": run["s"], "learning_s": learning, "validation_s": validation, "tasks": run["tasks"]}
+
+
+class _LoggedStore(TaskStore):
+    """A task store that appends to its run log each task it stores (:class:`RunLog`)."""
+
+    log: RunLog | None = None
+
+    def save(self, key: str, arrays: dict) -> None:
+        super().save(key, arrays)
+        if self.log is not None:
+            self.log.task(key)
 
 
 def extension_path(folder, name: str, variant: str, tau: float) -> Path:
@@ -249,77 +380,180 @@ def machine_speed() -> float:
     return learning_episodes({"min_time": 0.2, "repeat": 3}, ControlParams(tau=0.3))["learning"][0] * 1e6
 
 
-def reproduce(scale: str = "book", out=None, cache=None, jobs: int = -1, scheduler=None, taus=TAU_GRID,
+@dataclass
+class _Run:
+    """One set of tasks of a command (:func:`lagpair.study.protocol.run_studies`): its studies' configurations,
+    its cache folder, the heuristic taus that join its validation pass, and what it is called in a refusal."""
+
+    label: str
+    configs: list
+    folder: Path
+    heuristic_taus: tuple = ()
+    store: TaskStore | None = None
+    log: RunLog | None = None
+
+    def store_config(self) -> dict:
+        """The record of its task store: that of :func:`lagpair.study.protocol.run_studies` (which checks it)."""
+        taus = {c.tau for c in self.configs}
+        extra = [float(t) for t in self.heuristic_taus if float(t) not in taus]
+        return {**study_record(self.configs), **({"heuristic_taus": extra} if extra else {})}
+
+
+def _check_memory(run: _Run, parameter: str, value) -> None:
+    """Refuse ``run`` if its studies would not fit in memory, in the words of ``reproduce``'s own options."""
+    try:
+        for c in run.configs:
+            check_study_memory(c)
+        check_pass_memory(run.configs)
+    except DomainError as err:
+        found = re.search(r"memory limit of (?P<limit>[^(]+?) \(this needs (?P<need>[^;]+);", str(err))
+        need = (f"{found['need']}, more than the memory limit of {found['limit']}" if found
+                else " ".join(str(err).split()))
+        c = run.configs[0]
+        procs = n_processes(c.jobs, c.seeds)
+        hint = ("pass fewer --jobs (each process holds one learning run), or use a machine with more memory"
+                if procs > 1 else "use a machine with more memory")
+        fail(parameter, f"{run.label} ({c.seeds} runs of {c.episodes} episodes, {len(c.betas)} betas, "
+                        f"{len(run.configs)} taus) does not fit: it needs {need} (LAGPAIR_MEMORY_LIMIT sets the "
+                        f"limit): {hint}", value)
+
+
+def _prepare(runs: list, parameter: str, value, scheduler, out_folders, record: dict, measure_speed: bool):
+    """Every check of a command before its first task, in this order: the memory of every set of tasks, the
+    scheduler, every cache (existing folders first: configuration, code, task files) and its run log; then
+    the stale temporaries of the output and cache folders removed and, last, the machine's speed measured
+    into ``record``.  Returns the Dask client (None for local processes)."""
+    for run in runs:
+        _check_memory(run, parameter, value)
+    client = connect(scheduler) if isinstance(scheduler, str) else scheduler  # unreachable: refused now
+    try:
+        for run in sorted(runs, key=lambda r: not (r.folder / "config.json").exists()):
+            run.store = _LoggedStore(run.folder, run.store_config()).open()
+            run.log = RunLog(run.folder)
+    except BaseException:
+        if client is not None and client is not scheduler:
+            client.close()
+        raise
+    for folder in out_folders:
+        remove_stale_temporaries(folder)
+    for run in runs:
+        if run.store.writable:
+            remove_stale_temporaries(run.folder)
+    if measure_speed:
+        record["learning_episode_us"] = round(machine_speed(), 2)
+    return client
+
+
+def _compute(run: _Run, client, progress: bool, record: dict) -> dict:
+    """Run the tasks of ``run`` (:func:`lagpair.study.protocol.run_studies`), its run log told of each: its
+    start (unless the cache is read-only: then nothing can be computed, nor is anything written there), each
+    finished task, its end."""
+    if run.store.writable:
+        run.log.start(record)
+        run.store.log = run.log
+    try:
+        studies = run_studies(run.configs, cache=run.store, scheduler=client, progress=progress, record=record,
+                              heuristic_taus=run.heuristic_taus)
+    except BaseException:
+        try:
+            run.log.end("interrupted")
+        except ValueError:  # the log itself refused: the error that stopped the run is the one to report
+            pass
+        raise
+    measured = studies[run.configs[0].tau].timings
+    run.log.end("done", measured["learning_s"], measured["validation_s"])
+    return studies
+
+
+def _account(run: _Run, record: dict, studies: dict) -> dict:
+    """The provenance and timings of the files of ``run``: the wall time summed over every run of it on its cache
+    (:meth:`RunLog.account`), not this run's alone."""
+    account = run.log.account()
+    rec = {**record, "wall_s": account["wall_s"], "runs": account["runs"], "this_run_s": round(run.log.elapsed, 1)}
+    for c in run.configs:
+        st = studies[c.tau]
+        st.provenance = dict(rec)
+        st.timings = {**st.timings, "learning_s": account["learning_s"], "validation_s": account["validation_s"],
+                      "total_s": account["wall_s"], "runs": account["runs"], "runs_s": account["runs_s"],
+                      "this_run_s": rec["this_run_s"]}
+    return rec
+
+
+def reproduce(scale: str = "book", out=None, cache=None, jobs: int = -1, scheduler=None, taus=None,
               progress: bool = False, command: str | None = None, measure_speed: bool = False,
-              **changes) -> dict:
+              timings: bool = True, **changes) -> dict:
     """Run every study the chapters load at ``scale`` ("book" or "paper") and write them to ``out``.
 
     One set of tasks for the whole reproduction (:func:`lagpair.study.protocol.run_studies`): every learning run
-    learns every tau of ``taus`` on one flow pass, and one validation pass per task serves every tau and the
-    heuristics at the taus of chapter 4's grid without a study (:data:`HEURISTIC_TAUS`); the heuristics at the
-    studies' taus are the studies' own (the same flows).  ``out`` (default ``book/data/<scale>``): the folder of the files;
-    ``cache`` (default ``results/cache/<scale>``): the folder of finished tasks; ``changes``: StudyConfig
-    fields to change (tests use few episodes).  Everything is checked before any computation (the folders
-    writable, the cache of this configuration and code, the memory, the scheduler reachable).  Every file's
-    provenance records the command's wall time summed over every run of it on this cache (:class:`WallClock`)
-    and, with ``measure_speed``, the machine's speed measured when it started (:func:`machine_speed`).  Returns
-    {"files": [...], "timings": {...}}.
+    learns every tau of ``taus`` (default :data:`TAU_GRID`) on one flow pass, and one validation pass per task
+    serves every tau and the heuristics at the taus of chapter 4's grid without a study (:data:`HEURISTIC_TAUS`);
+    the heuristics at the studies' taus are the studies' own (the same flows).  ``out`` (default
+    ``book/data/<scale>``): the folder of the files; ``cache`` (default ``results/cache/<scale>``): the folder
+    of finished tasks; ``changes``: StudyConfig fields to change (tests use few episodes).
+
+    Everything is checked before any computation (the output paths, the memory, the scheduler reachable, the
+    cache of this configuration and code, its run log), and only then, with ``measure_speed``, is the machine's
+    speed measured (:func:`machine_speed`).  Every run on the cache is counted in its run log (:class:`RunLog`),
+    killed runs too.  With ``timings`` every file's provenance and timings hold the date, the machine, its speed
+    and the wall time summed over every run of the command on this cache; without, the files hold none of
+    that (nor the command, which may name absolute paths) and are the same bytes on every run, interrupted and
+    resumed or not.  Returns {"files": [...], "timings": {...}}.
     """
     check_choice("scale", scale, tuple(SCALES))
     out = Path(f"book/data/{scale}" if out is None else out)
     cache = Path(f"results/cache/{scale}" if cache is None else cache)
-    taus = tuple(sorted({float(t) for t in taus}))
+    taus = tuple(sorted({float(t) for t in (TAU_GRID if taus is None else taus)}))
     configs = [SCALES[scale](tau=tau, jobs=jobs, **changes) for tau in taus]
     paths = {c.tau: check_output_path("out", study_path(out, c.tau), ".npz") for c in configs}
     heur_path = check_output_path("out", out / "heuristics.npz", ".npz")
     heur_config = SCALES[scale](jobs=jobs, **changes)
+    run = _Run(f"scale {scale}", configs, cache, HEURISTIC_TAUS)
     record = provenance(command)  # once, when the command starts: the code every file of it comes from
-    if measure_speed:
-        record["learning_episode_us"] = round(machine_speed(), 2)
-    with WallClock(cache) as clock:
-        studies = run_studies(configs, cache=cache, scheduler=scheduler, progress=progress, record=record,
-                              heuristic_taus=HEURISTIC_TAUS)
-    record.update(wall_s=round(clock.total, 1), runs=len(clock.earlier) + 1, this_run_s=round(clock.elapsed, 1))
-    files = []
-    for c in configs:
-        study: Study = studies[c.tau]
-        study.provenance = dict(record)
-        files.append(str(study.save(paths[c.tau])))
-    files.append(str(_heuristic_file(heur_config, HEURISTIC_TAUS, studies, dict(record)).save(heur_path)))
-    first = studies[configs[0].tau].timings
-    timings = {"learning_s": round(first["learning_s"], 1), "validation_s": round(first["validation_s"], 1),
-               "total_s": round(clock.elapsed, 1), "all_runs_s": round(clock.total, 1)}
-    return {"scale": scale, "files": files, "cache": str(cache), "timings": timings}
+    client = _prepare([run], "scale", scale, scheduler, [out], record, measure_speed)
+    try:
+        studies = _compute(run, client, progress, record)
+    finally:
+        if client is not None and client is not scheduler:
+            client.close()
+    rec = _account(run, record, studies)
+    files = [str(studies[c.tau].save(paths[c.tau], timings=timings)) for c in configs]
+    files.append(str(_heuristic_file(heur_config, HEURISTIC_TAUS, studies, rec).save(heur_path, timings=timings)))
+    account = run.log.account()
+    return {"scale": scale, "files": files, "cache": str(cache),
+            "timings": {"learning_s": account["learning_s"], "validation_s": account["validation_s"],
+                        "total_s": rec["this_run_s"], "all_runs_s": account["wall_s"], "runs": account["runs"]}}
 
 
 def reproduce_extension(name: str, scale: str = "paper", out=None, cache=None, jobs: int = -1, scheduler=None,
                         progress: bool = False, command: str | None = None, measure_speed: bool = False,
-                        **changes) -> dict:
+                        timings: bool = True, **changes) -> dict:
     """Run extension set ``name`` (:data:`EXTENSIONS`) at ``scale`` and write its studies under ``out/<name>/``.
 
     Each variant runs as one set of tasks (:func:`lagpair.study.protocol.run_studies`) with its own cache folder
-    ``cache/<name>/<variant>`` (default ``cache``: ``results/cache/<scale>``), resumable like :func:`reproduce`;
-    every file records the provenance, the wall time of its variant summed over runs and, with
-    ``measure_speed``, the machine's speed.  Returns {"files": [...], "timings": {variant: seconds}}.
+    ``cache/<name>/<variant>`` (default ``cache``: ``results/cache/<scale>``), resumable like :func:`reproduce`
+    and with its own run log (:class:`RunLog`).  Every variant is checked -- its memory, its cache (configuration,
+    code), its output paths -- before the first task of any, and the machine's speed (``measure_speed``) is
+    measured after every check.  ``timings`` as for :func:`reproduce`: with it, every file records the
+    provenance and the wall time of its variant summed over runs; without, the files are the same bytes on
+    every run.  Returns {"files": [...], "timings": {variant: seconds of this run}}.
     """
     variants = extension_configs(name, scale, jobs, **changes)
     out = Path(f"book/data/{scale}" if out is None else out)
     cache = Path(f"results/cache/{scale}" if cache is None else cache)
     paths = {v: [check_output_path("out", extension_path(out, name, v, c.tau), ".npz") for c in configs]
              for v, configs in variants.items()}
+    runs = [_Run(f"variant {variant!r} of {name} at scale {scale}", configs, cache / name / variant)
+            for variant, configs in variants.items()]
     record = provenance(command)
-    if measure_speed:
-        record["learning_episode_us"] = round(machine_speed(), 2)
-    files, timings = [], {}
-    for variant, configs in variants.items():
-        folder = cache / name / variant
-        with WallClock(folder) as clock:
-            studies = run_studies(configs, cache=folder, scheduler=scheduler, progress=progress, record=record)
-        rec = {**record, "wall_s": round(clock.total, 1), "runs": len(clock.earlier) + 1,
-               "this_run_s": round(clock.elapsed, 1)}
-        for c, path in zip(configs, paths[variant]):
-            study = studies[c.tau]
-            study.provenance = dict(rec)
-            files.append(str(study.save(path)))
-        timings[variant] = round(clock.elapsed, 1)
-    return {"scale": scale, "extension": name, "files": files, "cache": str(cache), "timings": timings}
+    client = _prepare(runs, "extension", name, scheduler, [out / name], record, measure_speed)
+    files, seconds = [], {}
+    try:
+        for variant, run in zip(variants, runs):
+            studies = _compute(run, client, progress, record)
+            _account(run, record, studies)
+            files += [str(studies[c.tau].save(path, timings=timings)) for c, path in zip(run.configs, paths[variant])]
+            seconds[variant] = round(run.log.elapsed, 1)
+    finally:
+        if client is not None and client is not scheduler:
+            client.close()
+    return {"scale": scale, "extension": name, "files": files, "cache": str(cache), "timings": seconds}

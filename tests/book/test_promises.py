@@ -1,5 +1,6 @@
-"""Promises of the command line and the API: --no-timings gives the same bytes for the same
-command, and the Python API refuses what the command line refuses (a standard error from one flow)."""
+"""Promises of the command line and the API: --no-timings gives the same bytes for the same command,
+printed and written (``reproduce``'s files: tests/study/test_reproducible.py), and the Python API refuses
+what the command line refuses (a standard error from one flow)."""
 import json
 
 import numpy as np
@@ -31,8 +32,15 @@ def test_study_no_timings_same_bytes(capsys, tmp_path):
     argv = ["study", "--episodes", "40", "--seeds", "2", "--validate", "20", "--betas", "0", "--jobs", "1",
             "--out", str(tmp_path / "s.npz"), "--json", "--no-timings"]
     first = _run(capsys, argv)
+    written = (tmp_path / "s.npz").read_bytes()
     (tmp_path / "s.npz").unlink()
     assert _run(capsys, argv) == first and json.loads(first) == {"out": str(tmp_path / "s.npz")}
+    # the file too: the second run read its tasks from the first's cache, the bytes are the same
+    assert (tmp_path / "s.npz").read_bytes() == written
+    # and a fresh run elsewhere (another cache, another path) writes the same bytes
+    other = [*argv[:argv.index("--out")], "--out", str(tmp_path / "t.npz"), *argv[argv.index("--out") + 2:]]
+    _run(capsys, other)
+    assert (tmp_path / "t.npz").read_bytes() == written
 
 
 def test_timings_printed_without_the_flag(capsys):

@@ -482,26 +482,6 @@ def test_a_scheduler_without_workers_and_a_worker_of_other_code(monkeypatch):
         tasks.check_workers(client)  # the same code passes (a whole study on a cluster: the first test above)
 
 
-@pytest.mark.parametrize("text", ["[", '{"runs_s": [-1]}', '{"runs_s": "x"}', '{"other": 1}', "[" * 200 + "]" * 200])
-def test_a_damaged_wall_time_file_is_one_line(tmp_path, text):
-    from lagpair.study.reproduce import WallClock
-
-    (tmp_path / "wall.json").write_text(text)
-    with pytest.raises(ValueError, match=r"^cache: must hold a readable wall.json \("):
-        WallClock(tmp_path)
-
-
-def test_the_wall_time_adds_over_the_runs_of_a_command(tmp_path):
-    from lagpair.study.reproduce import WallClock
-
-    with WallClock(tmp_path) as first:
-        pass
-    (tmp_path / "wall.json").write_text('{"runs_s": [12.5]}')  # as a killed run leaves it
-    with WallClock(tmp_path) as second:
-        pass
-    assert second.earlier == [12.5] and second.total >= 12.5 and first.total < 12.5
-
-
 def test_reproduce_extension_writes_each_variant_and_reads_back(tmp_path):
     from lagpair.study.config import EXTENSIONS
     from lagpair.study.reproduce import extension_path, load_extension, reproduce_extension
