@@ -199,6 +199,7 @@ def test_an_extension_whose_last_cache_is_refused_computes_nothing(tmp_path):
     assert proc.stderr.startswith("lagpair: error: --cache: holds the tasks of another configuration")
     assert len(proc.stderr.splitlines()) == 1, proc.stderr  # and no benchmark ran
     assert not list(cache.rglob("*.npz")) and not list(cache.rglob(RUN_LOG)) and not out.exists()
+    assert [p.name for p in (cache / "open_choices").iterdir()] == [last]  # no other variant's folder made
 
 
 def _limit_fits(configs, limit, monkeypatch) -> bool:
