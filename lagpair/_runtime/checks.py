@@ -37,6 +37,8 @@ __all__ = [
     "DomainError",
     "fail",
     "check_finite",
+    "check_finite_array",
+    "check_text",
     "check_positive",
     "check_nonnegative",
     "check_int",
@@ -153,6 +155,33 @@ def _as_float(name: str, value) -> float:
 def check_finite(name: str, value) -> float:
     """Return ``value`` as a float; it must be a finite real number."""
     return _as_float(name, value)
+
+
+def check_finite_array(name: str, value, ndim=None) -> np.ndarray:
+    """Return ``value`` as a float64 array of finite real numbers (ints and floats, not bools, complex numbers,
+    strings or objects); ``ndim``: the number of dimensions it must have (an int, or a tuple of the allowed)."""
+    try:
+        arr = np.asarray(value)
+    except (ValueError, TypeError, OverflowError):  # ragged nesting, or objects numpy cannot hold
+        fail(name, "must be an array of finite real numbers", value)
+    if arr.dtype.kind not in "iuf":
+        fail(name, "must be an array of finite real numbers", f"dtype {arr.dtype}")
+    if ndim is not None:
+        allowed = (ndim,) if isinstance(ndim, int) else tuple(ndim)
+        if arr.ndim not in allowed:
+            dims = " or ".join(str(d) for d in allowed)
+            fail(name, f"must be an array of {dims} dimension{'s' if allowed != (1,) else ''}", f"shape {arr.shape}")
+    arr = arr.astype(np.float64)
+    if not np.isfinite(arr).all():
+        fail(name, "must hold finite numbers (no NaN or inf)", arr.tolist() if arr.size <= 8 else f"shape {arr.shape}")
+    return arr
+
+
+def check_text(name: str, value) -> str:
+    """Return ``value`` if it is a string (a question, a label, a caption)."""
+    if not isinstance(value, str):
+        fail(name, "must be a string", value)
+    return value
 
 
 def check_positive(name: str, value) -> float:

@@ -23,7 +23,7 @@ from lagpair.analyses.mechanism import counter_rotation_line, counter_rotation_t
 from lagpair.control.pareto import dominates
 from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW, heuristic_codes
 from lagpair.chaos.theory import beta_c as critical_beta
-from lagpair.analyses.verdicts import NOT_RESOLVED, verdict
+from lagpair.analyses.verdicts import NOT_RESOLVED, check_study, check_z, verdict
 
 __all__ = ["CONTRACTING_ROTATING", "claims", "claims_report", "results_table", "heights_above_tau0_line", "tau0_line_verdicts", "summary_values",
            "verdict_lists", "top_tables"]
@@ -51,6 +51,7 @@ def claims(study, z: float = 3.0) -> dict:
     "large_beta" (rows for beta >= beta_c = f/lam_norm; paper: passive), "counter_rotation"
     (rows per beta; paper: counter-rotation where the flow contracts and rotates strongly).
     """
+    study, z = check_study(study), check_z(z)
     config = study.config
     out = {"z": z, "config": config.to_dict(), "flows": "test",
            "scale": {"tau": study.tau, "seeds": study.seeds, "episodes": study.episodes, "validate": study.validate,
@@ -119,6 +120,7 @@ def claims_report(study, z: float = 3.0) -> str:
 def results_table(study) -> str:
     """Per beta, on the test flows: the best learned <R_tot> (+- stderr), naive, passive, the best heuristic (chosen
     on the selection flows) and the relative improvements best - naive and best - passive (chapter 7's table)."""
+    study = check_study(study)
     lines = [f"{study.scale} scale: {study.seeds} runs x {study.episodes:,} episodes per beta; chosen on "
              f"{study.validate:,} selection flows, shown on {study.test.n:,} test flows, seed {study.seed}",
              " beta  best learned <R_tot>   naive    passive  best heuristic        best - naive  best - passive"]
@@ -142,6 +144,7 @@ def heights_above_tau0_line(study, flows: str = "test"):
     so it is a paired difference on common flows, read off the study's co-moments
     (:meth:`lagpair.study.result.Validated.best_minus_heuristics`).
     """
+    study = check_study(study)
     bc = critical_beta(study.config.f, study.config.lam_norm)
     v = study.flows(flows)
     rows = []
@@ -155,6 +158,7 @@ def tau0_line_verdicts(study, flows: str = "test", z: float = 3.0) -> list:
     """Per beta, "is the best learned policy above the tau -> 0 line?" as a
     :class:`~lagpair.analyses.verdicts.Verdict` of its height (:func:`heights_above_tau0_line`) against 0, labels
     "above" / "below"; a passive best policy is on the line exactly (stderr 0, "not resolved")."""
+    z = check_z(z)
     h = heights_above_tau0_line(study, flows)
     return [verdict(f"height above the tau -> 0 line at beta = {b:g}", hb, se, z=z, labels=("above", "below"),
                     scale=f"{study.flows(flows).n:,} {flows} flows", n=study.flows(flows).n)
@@ -166,6 +170,7 @@ def summary_values(study, z: float = 3.0) -> dict:
     in percent ("beta0_pct", "beta0_pct_se", "beta0_vs12_z": its distance from the paper's 12% in stderr), the
     gain over the best heuristic at beta = 0.3 ("b03", "b03_se"), the dominated heuristics ("dominated"),
     and the betas of each verdict against the best heuristic and against passive (lists)."""
+    study, z = check_study(study), check_z(z)
     g0 = gain_over_naive(study, z)
     rel, rel_se = 100 * g0["relative"], 100 * g0["relative_stderr"]
     b03 = gain_over_best_heuristic(study, 0.3, z)
@@ -195,6 +200,7 @@ def top_tables(study) -> dict:
     ended in, and the number of states in which the chosen table and the runner-up (the best other distinct
     table on the selection flows) differ.  Returns {"betas", "distinct", "states_differing"} (lists; None
     where all runs ended in one table)."""
+    study = check_study(study)
     out = {"betas": [float(b) for b in study.betas], "distinct": [], "states_differing": []}
     for b in range(study.betas.size):
         tables, inverse = np.unique(study.policies[:, b], axis=0, return_inverse=True)

@@ -25,8 +25,9 @@ import numpy as np
 
 from lagpair.control.pareto import nondominated
 from lagpair.control.policies import PASSIVE_ROW
-from lagpair._runtime.checks import check_count, fail
-from lagpair.analyses.verdicts import NOT_RESOLVED, Z, verdict
+from lagpair._runtime.checks import (check_beta, check_count, check_finite, check_finite_array, check_int,
+                                     check_positive, fail)
+from lagpair.analyses.verdicts import NOT_RESOLVED, Z, check_study, check_study_dict, check_z, verdict
 
 __all__ = ["REFERENCE", "load_grid", "improvement", "learning_pays", "tau_answer", "range_verdict", "same_best_table", "pays_table", "gains_across_taus", "front_of", "front_points", "bend", "bends",
            "hypervolumes"]
@@ -52,7 +53,25 @@ def load_grid(folder, taus) -> dict:
 def _taus(grid):
     if not isinstance(grid, dict) or not grid:
         fail("grid", "must be a non-empty dict {tau: Study}", type(grid).__name__)
+    check_study_dict(grid, "grid", "tau")
+    for tau in grid:
+        check_positive("grid", tau)  # a key is a decision time: a number, not a string
     return sorted(grid)
+
+
+def _check_pays(pays, name: str = "pays") -> dict:
+    keys = ("threshold", "z", "taus", "answers", "max_gain", "max_stderr", "best_beta", "losses", "lyapunov_time")
+    if not isinstance(pays, dict) or any(k not in pays for k in keys):
+        fail(name, "must be a result of learning_pays", type(pays).__name__)
+    return pays
+
+
+def _heuristics_for(params):
+    """The 81 heuristics as tables of ``params``' observation model (``states.lift``)."""
+    from lagpair.model.states import lift
+    from lagpair.study.validation import HEURISTICS
+
+    return lift(HEURISTICS, params.observation)
 
 
 def improvement(grid) -> dict:
@@ -95,6 +114,7 @@ def learning_pays(grid, threshold: float = 0.0, z: float = Z) -> dict:
     where), "losses" (betas where learning loses to the best heuristic beyond ``z`` stderr), "lambda" (-<R_lambda>
     of passive), "lyapunov_time" 1/lambda}.
     """
+    threshold, z = check_finite("threshold", threshold), check_z(z)
     imp = improvement(grid)
     taus, betas = imp["taus"], imp["betas"]
     verdicts = [[verdict(f"gain over the best heuristic at tau = {t:g}, beta = {b:g}", d, s, threshold, z,
@@ -127,6 +147,9 @@ def range_verdict(pays: dict, edge: dict | None = None) -> dict:
     edge (the smallest tau above the range that does not pay) and its lower edge (the largest tau below it
     that does not pay, looked for in ``edge`` too).  "answer": "holds" when both edges are observed; otherwise
     which edge is missing ("no lower edge down to tau = ..."); "does not hold" when no tau pays."""
+    pays = _check_pays(pays)
+    if edge is not None:
+        _check_pays(edge, "edge")
     if edge is not None and edge["threshold"] != pays["threshold"]:
         fail("edge", "must be judged against the same threshold as the grid", edge["threshold"])
     taus = list(pays["taus"]) + ([] if edge is None else [t for t in edge["taus"] if t < min(pays["taus"])])
@@ -155,6 +178,7 @@ def range_verdict(pays: dict, edge: dict | None = None) -> dict:
 def same_best_table(a, b, beta: float) -> bool:
     """Whether studies ``a`` and ``b`` (e.g. one tau at 20 and at 100 runs) chose the very same best table at
     ``beta`` (each on its own selection flows)."""
+    a, b, beta = check_study(a, "a"), check_study(b, "b"), check_beta("beta", beta)
     ia, ib = (np.flatnonzero(np.isclose(st.betas, beta)) for st in (a, b))
     if not ia.size or not ib.size:
         fail("beta", "must be a beta of both studies", beta)
@@ -167,7 +191,8 @@ def pays_table(pays: dict, lyapunov_time: float | None = None):
     learning loses beyond z stderr."""
     from lagpair.analyses.tables import Table
 
-    T = pays["lyapunov_time"] if lyapunov_time is None else lyapunov_time
+    pays = _check_pays(pays)
+    T = pays["lyapunov_time"] if lyapunov_time is None else check_positive("lyapunov_time", lyapunov_time)
     rows = [[f"{t:g}", f"{t / T:.2f}", f"{g:+.4f} ± {se:.4f}", f"{b:g}", a, ", ".join(f"{x:g}" for x in lost) or "-"]
             for t, g, se, b, a, lost in zip(pays["taus"], pays["max_gain"], pays["max_stderr"], pays["best_beta"],
                                             pays["answers"], pays["losses"])]
@@ -189,16 +214,14 @@ def gains_across_taus(grid, beta_index: int, n_flows: int | None = None) -> dict
     those flows; "diff", "diff_stderr" (T, T): gain at row tau minus gain at column tau, paired}.
     """
     from lagpair.control.evaluation import evaluate_taus
-    from lagpair.study.validation import HEURISTICS
 
     taus = _taus(grid)
     first = grid[taus[0]]
-    b = int(beta_index)
-    if not 0 <= b < first.betas.size:
-        fail("beta_index", f"must be an integer in [0, {first.betas.size - 1}]", beta_index)
+    b = check_int("beta_index", beta_index, 0, first.betas.size - 1)
     n = first.test.n if n_flows is None else check_count("n_flows", n_flows, 2)
     beta = float(first.betas[b])
-    pols = [np.vstack([grid[t].best_policies[b], HEURISTICS[grid[t].best_heuristic(b)]]) for t in taus]
+    pols = [np.vstack([grid[t].best_policies[b], _heuristics_for(grid[t].params)[grid[t].best_heuristic(b)]])
+            for t in taus]
     evs = evaluate_taus(pols, [grid[t].params for t in taus], n_flows=n, seed=first.seed, stream="test")
     g = np.stack([ev.R_tot(beta)[0] - ev.R_tot(beta)[1] for ev in evs])  # (T, n) per-flow gains
     gain, se = g.mean(axis=1), g.std(axis=1, ddof=1) / np.sqrt(n)
@@ -210,7 +233,9 @@ def gains_across_taus(grid, beta_index: int, n_flows: int | None = None) -> dict
 
 def front_of(points) -> np.ndarray:
     """The non-dominated rows of ``points`` (N, 2) = (R_lambda, R_E), sorted by R_E."""
-    pts = np.asarray(points, dtype=float)
+    pts = check_finite_array("points", points, ndim=2)
+    if pts.shape[0] < 1 or pts.shape[1] != 2:
+        fail("points", "must be an array (N, 2) of points (R_lambda, R_E), N >= 1", f"shape {pts.shape}")
     front = pts[nondominated(pts)]
     return front[np.argsort(front[:, 1])]
 
@@ -218,7 +243,7 @@ def front_of(points) -> np.ndarray:
 def front_points(study, learned: bool = True) -> np.ndarray:
     """The Pareto front (R_lambda, R_E), sorted by R_E, of the 81 heuristics and, if ``learned``, the best
     learned policy of each beta, on the test flows of ``study``."""
-    pts = study.test.heuristic_mean
+    pts = check_study(study).test.heuristic_mean
     if learned:
         pts = np.vstack([pts, study.test.mean[study.best_run, np.arange(study.betas.size)]])
     return front_of(pts)
@@ -241,8 +266,8 @@ def bends(grid, heuristics=None) -> dict:
 def bend(front) -> float:
     """Concavity of a front (rows (R_lambda, R_E), at least 2): the mean height of its points above the chord
     joining its two ends, in units of the chord's R_lambda extent (0: straight; > 0 bulging toward better)."""
-    f = np.asarray(front, dtype=float)
-    if f.ndim != 2 or f.shape[1] != 2 or f.shape[0] < 2:
+    f = check_finite_array("front", front, ndim=2)
+    if f.shape[1] != 2 or f.shape[0] < 2:
         fail("front", "must be an array of at least 2 points (R_lambda, R_E)", np.shape(front))
     f = f[np.argsort(f[:, 1])]
     (y0, x0), (y1, x1) = f[0], f[-1]
@@ -268,7 +293,10 @@ def hypervolumes(grid, reference=REFERENCE, n_batches: int = 8) -> dict:
     taus = _taus(grid)
     first = grid[taus[0]]
     n_batches = check_count("n_batches", n_batches, 2)
-    pols = [np.vstack([HEURISTICS, grid[t].best_policies]) for t in taus]
+    reference = check_finite_array("reference", reference, ndim=1)
+    if reference.shape != (2,):
+        fail("reference", "must be one point (R_lambda, R_E)", f"shape {reference.shape}")
+    pols = [np.vstack([_heuristics_for(grid[t].params), grid[t].best_policies]) for t in taus]
     evs = evaluate_taus(pols, [grid[t].params for t in taus], n_flows=first.test.n, seed=first.seed, stream="test")
     out = {k: np.empty(len(taus)) for k in ("heuristics", "with_learned", "gain", "heuristics_stderr",
                                             "with_learned_stderr", "gain_stderr")}

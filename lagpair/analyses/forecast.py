@@ -50,14 +50,16 @@ import numpy as np
 
 from lagpair._runtime.jit import jit
 from lagpair.model.actions import N_ACTIONS
-from lagpair.control.evaluation import Evaluation, policy_episodes
+from lagpair.control.evaluation import Evaluation, check_policies_list, policy_episodes
 from lagpair.model.linear import LANES, advance, allocate_maps, allocate_realizations, log_length, pass_maps, pass_unit, rescale
 from lagpair.model.params import ControlParams, check_params
 from lagpair.control.policies import all_heuristics, check_policies
+from lagpair.model.states import lift
 from lagpair.model.rewards import energy_reward, separation_reward, total_reward
 from lagpair.model.sampling import BLOCK, STREAMS, for_each_block
 from lagpair.control.stats import mean_stderr
-from lagpair._runtime.checks import MIN_FLOWS, check_beta, check_choice, check_count, check_int, check_memory, check_seed, fail
+from lagpair._runtime.checks import (MIN_FLOWS, check_beta, check_choice, check_count, check_finite_array, check_int,
+                                     check_memory, check_seed, fail)
 
 __all__ = ["forecast_episode", "forecast_episodes", "forecast_taus", "forecast_gap", "gap_fraction", "gains",
            "forecast_reference", "Forecast", "Gap"]
@@ -169,20 +171,31 @@ def gap_fraction(policy_R_tot, heuristic_R_tot, forecast_R_tot, heuristic: int =
     0 (``reach`` / ``reach_stderr``).  The heuristic is treated as fixed (chosen on these flows, the best of
     81 is biased upward by a little, at most of the order of the heuristics' paired stderrs).
     """
-    L = np.atleast_2d(np.asarray(policy_R_tot, dtype=float))
-    H = np.asarray(heuristic_R_tot, dtype=float)
-    F = np.asarray(forecast_R_tot, dtype=float)
-    if H.ndim != 1 or F.shape != H.shape or L.shape[1:] != H.shape:
+    H = check_finite_array("heuristic_R_tot", heuristic_R_tot, ndim=1)
+    F = check_finite_array("forecast_R_tot", forecast_R_tot, ndim=1)
+    L = np.atleast_2d(check_finite_array("policy_R_tot", policy_R_tot, ndim=(1, 2)))
+    if F.shape != H.shape or L.shape[1:] != H.shape:
         fail("policy_R_tot", "must be per-flow values on the same flows as heuristic_R_tot and forecast_R_tot",
              f"shapes {L.shape}, {H.shape}, {F.shape}")
-    V = check_count("n_flows", H.size, MIN_FLOWS)
-    x = L - H
-    y = F - H
-    reach, reach_se = mean_stderr(y)
-    gain, gain_se = mean_stderr(x, axis=-1)
+    V = H.size
+    if V < MIN_FLOWS:
+        fail("heuristic_R_tot", f"must hold at least {MIN_FLOWS} flows (a standard error)", f"shape {H.shape}")
+    heuristic = check_int("heuristic", heuristic, -1)
+    with np.errstate(over="ignore", invalid="ignore"):  # beyond float64: refused below, never returned
+        x = L - H
+        y = F - H
+        reach, reach_se = mean_stderr(y)
+        gain, gain_se = mean_stderr(x, axis=-1)
+    if not reach > 0:  # the fraction of a way of length <= 0 is no fraction (an infinite or negative ratio)
+        fail("forecast_R_tot", "must be above heuristic_R_tot on average (the way from the heuristic to the "
+                               "forecast has a positive length)", f"mean difference {float(reach):.3g}")
     gain, gain_se = np.atleast_1d(gain), np.atleast_1d(gain_se)
-    g = gain / reach
-    se = np.std(x - g[:, None] * y, axis=-1, ddof=1) / (np.sqrt(V) * abs(reach))
+    with np.errstate(over="ignore", invalid="ignore"):
+        g = gain / reach
+        se = np.std(x - g[:, None] * y, axis=-1, ddof=1) / (np.sqrt(V) * abs(reach))
+    if not (np.isfinite(g).all() and np.isfinite(se).all() and np.isfinite(gain_se).all() and np.isfinite(reach_se)):
+        fail("forecast_R_tot", "must be far enough above heuristic_R_tot for a finite fraction",
+             f"mean difference {float(reach):.3g}")
     return Gap(g, se, gain, gain_se, reach, reach_se, int(heuristic))
 
 
@@ -260,15 +273,19 @@ def forecast_taus(params_list, betas, n_flows: int = 20_000, seed: int = 0, stre
     Flows ``start .. start + n_flows - 1`` of ``(seed, stream)`` (``start`` a multiple of
     ``sampling.BLOCK``), the same flows as :func:`lagpair.control.evaluation.evaluate_taus` with these arguments;
     the ControlParams must share the flow, the integrator and the episode length (as there).
-    ``policies_list``: None, or one array of policies (P_t, 16) per ControlParams, evaluated on the same
+    ``policies_list``: None, or one array of policies (P_t, S_t) per ControlParams (S_t the states of its
+    observation model, ``conventions.N_OBSERVATION_STATES``), evaluated on the same
     pass (bit for bit :func:`lagpair.control.evaluation.evaluate`).  Returns one :class:`Forecast` per ControlParams.
-    Raises a one-line ValueError naming the parameter for beta < 0 (or beyond ``validation.MAX_BETA``),
-    n_flows < 2, an unknown stream, or a start off a block boundary.
+    Raises a one-line ValueError naming the parameter for beta < 0 (or beyond ``checks.MAX_BETA``),
+    n_flows < 2, an unknown stream, a start off a block boundary, or tables of the wrong shape for their
+    observation model.
     """
     from lagpair.control.learning import check_pass
 
     if isinstance(params_list, ControlParams):
         params_list = [params_list]
+    if not isinstance(params_list, (list, tuple)):
+        fail("params_list", "must be a ControlParams or a list of them", type(params_list).__name__)
     params_list = check_pass(params_list)
     betas = np.atleast_1d(np.asarray(betas, dtype=object))
     if betas.ndim != 1 or betas.size < 1:
@@ -282,11 +299,9 @@ def forecast_taus(params_list, betas, n_flows: int = 20_000, seed: int = 0, stre
         fail("start", f"must be a multiple of the block size {BLOCK}", start)
     T = len(params_list)
     if policies_list is None:
-        pols = tuple(np.zeros((0, 16), dtype=np.int64) for _ in range(T))
-    else:
-        if len(policies_list) != T:
-            fail("policies", f"must hold one array of policies per ControlParams ({T})", len(policies_list))
-        pols = tuple(np.ascontiguousarray(check_policies(p)) for p in policies_list)
+        pols = tuple(np.zeros((0, p.n_states), dtype=np.int64) for p in params_list)
+    else:  # each stack over the states of its observation model: what policy_episodes reads
+        pols = check_policies_list(policies_list, params_list, "policies_list")
     B = betas.size
     P = sum(p.shape[0] for p in pols)
     check_memory("n_flows", n_flows, 8 * (T * B * (4 + 3 + N_ACTIONS) + 4 * P),
@@ -333,16 +348,17 @@ def forecast_episodes(params: ControlParams | None, beta: float, n_flows: int = 
 
 def forecast_gap(policies, params: ControlParams | None, beta: float, n_flows: int = 20_000, seed: int = 0,
                  stream: str = "test", start: int = 0, heuristic: int | None = None) -> Gap:
-    """Where each policy of ``policies`` (P, 16) sits between the best heuristic (0) and the forecast (1) at beta.
+    """Where each policy of ``policies`` (P, S) sits between the best heuristic (0) and the forecast (1) at beta.
 
-    The 81 heuristics, the policies and the forecast for ``beta`` on the same flows (one pass, paired);
+    S: the states of ``params.observation`` (``conventions.N_OBSERVATION_STATES``); the 81 heuristics are
+    lifted to that observation model (``states.lift``: each acts as its 16-state table, bit for bit).  The 81 heuristics, the policies and the forecast for ``beta`` on the same flows (one pass, paired);
     ``heuristic``: the row of the heuristic to measure from, default the best of the 81 on these flows at beta.
     The fraction and its standard error are :func:`gap_fraction`'s (delta method, paired over flows).
     """
     params = check_params(params)
     beta = check_beta("beta", beta)
-    pol = check_policies(policies)
-    H = all_heuristics()
+    pol = check_policies(policies, observation=params.observation)
+    H = lift(all_heuristics(), params.observation)  # the 81 heuristics as tables of params' observation model
     fc = forecast_taus([params], [beta], n_flows, seed, stream, start, policies_list=[np.vstack([H, pol])])[0]
     R = fc.policies.R_tot(beta)
     row = int(np.argmax(R[:H.shape[0]].mean(axis=1))) if heuristic is None else \
@@ -360,6 +376,11 @@ def gains(forecasts, beta: float, n_heuristics: int = 81) -> dict:
     heuristic), and fraction, fraction_stderr (T, P) (:func:`gap_fraction`).
     """
     beta = check_beta("beta", beta)
+    n_heuristics = check_int("n_heuristics", n_heuristics, 1, len(all_heuristics()))
+    if isinstance(forecasts, Forecast) or not isinstance(forecasts, (list, tuple)) or not forecasts or \
+            not all(isinstance(fc, Forecast) for fc in forecasts):
+        fail("forecasts", "must be a non-empty list of Forecast objects (forecast_taus, one per tau)",
+             type(forecasts).__name__)
     out = {k: [] for k in ("taus", "heuristic", "forecast", "forecast_stderr", "policies", "policies_stderr",
                            "fraction", "fraction_stderr")}
     for fc in forecasts:

@@ -24,8 +24,8 @@ import numpy as np
 
 from lagpair.control.pareto import dominates
 from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW
-from lagpair._runtime.checks import check_count, check_seed, fail
-from lagpair.analyses.verdicts import Z, count_verdict, verdict
+from lagpair._runtime.checks import check_beta, check_count, check_finite, check_seed, fail
+from lagpair.analyses.verdicts import Z, check_studies, check_study, check_study_dict, check_z, count_verdict, verdict
 
 __all__ = ["HEADLINE_BETA", "gain_over_naive", "gain_over_best_heuristic", "dominated_count", "headlines",
            "protocol_spread", "spread_table", "open_choice_shifts", "shifts_table", "reversed_verdicts", "pays_threshold", "selection_bias"]
@@ -36,6 +36,7 @@ HEADLINE_BETA = 0.3
 
 
 def _beta_index(study, beta: float) -> int:
+    beta = check_beta("beta", beta)
     hits = np.flatnonzero(np.isclose(study.betas, beta))
     if not hits.size:
         fail("beta", f"must be one of the study's betas {study.betas.tolist()}", beta)
@@ -45,6 +46,7 @@ def _beta_index(study, beta: float) -> int:
 def gain_over_naive(study, z: float = Z) -> dict:
     """The gain over naive at beta = 0 on the test flows: {"verdict" (absolute, a Verdict against 0),
     "relative" and "relative_stderr" (to |<R_tot>| of naive)}."""
+    study, z = check_study(study), check_z(z)
     b = _beta_index(study, 0.0)
     d = study.best_minus(b, NAIVE_ROW)
     base = abs(d["R_tot"] / d["relative"]) if d["relative"] else abs(study.baseline("naive", b)["R_tot"])
@@ -55,6 +57,7 @@ def gain_over_naive(study, z: float = Z) -> dict:
 
 def gain_over_best_heuristic(study, beta: float, z: float = Z, threshold: float = 0.0):
     """The gain over the best heuristic at ``beta`` on the test flows, as a Verdict against ``threshold``."""
+    study, z, threshold = check_study(study), check_z(z), check_finite("threshold", threshold)
     b = _beta_index(study, beta)
     d = study.best_minus(b, study.best_heuristic(b))
     return verdict(f"gain over the best heuristic at beta = {float(beta):g}", d["R_tot"], d["R_tot_stderr"],
@@ -63,6 +66,7 @@ def gain_over_best_heuristic(study, beta: float, z: float = Z, threshold: float 
 
 def dominated_count(study) -> int:
     """How many of the 81 heuristics a best learned policy dominates (point estimates on the test flows)."""
+    study = check_study(study)
     best = study.test.mean[study.best_run, np.arange(study.betas.size)]
     return int(sum(any(dominates(p, h) for p in best) for h in study.test.heuristic_mean))
 
@@ -80,9 +84,7 @@ def protocol_spread(studies, beta: float = HEADLINE_BETA) -> dict:
     """The headlines across independent replications of the whole protocol (studies with other seeds, at
     least 2): per headline the values, their mean, the sample standard deviation (the protocol's spread,
     to set beside one study's flow stderr) and the mean's stderr; "flow_stderr" the typical flow stderr."""
-    studies = list(studies)
-    if len(studies) < 2:
-        fail("studies", "must be at least 2 replications (studies with other seeds)", len(studies))
+    studies = check_studies(studies, minimum=2)
     if len({s.seed for s in studies}) != len(studies):
         fail("studies", "must have distinct seeds (independent replications)", [s.seed for s in studies])
     rows = [headlines(s, beta) for s in studies]
@@ -141,9 +143,9 @@ def open_choice_shifts(baseline, variants: dict, beta: float = HEADLINE_BETA) ->
     stderr (the two studies' flow stderrs combined: the variants' flows are the baseline's, but their
     co-moments across studies are not stored, so the combination is an upper bound)}}, plus
     "gain_shifts" (variant, beta) -> shift of the gain over the best heuristic at every beta."""
-    base = headlines(baseline, beta)
+    base = headlines(check_study(baseline, "baseline"), beta)
     out = {}
-    for name, st in variants.items():
+    for name, st in check_study_dict(variants, "variants", "variant").items():
         h = headlines(st, beta)
         row = dict(h)
         for key in ("gain_over_naive", "gain"):
@@ -165,9 +167,10 @@ def reversed_verdicts(baseline, variants: dict, z: float = Z) -> list:
             out[f"gain over the best heuristic at beta = {float(b):g}"] = gain_over_best_heuristic(st, b, z).answer
         return out
 
-    base = answers(baseline)
+    z = check_z(z)
+    base = answers(check_study(baseline, "baseline"))
     changed = []
-    for name, st in variants.items():
+    for name, st in check_study_dict(variants, "variants", "variant").items():
         for q, a in answers(st).items():
             if q in base and a != base[q]:
                 changed.append((name, q, base[q], a))
@@ -192,7 +195,9 @@ def pays_threshold(baseline, variants: dict, replications=()) -> dict:
     the gain from ``baseline``'s, with the flow noise of the two gains removed (their stderrs subtracted in
     quadrature, at least 0): {"threshold", "raw_rms", "flow_rms", "n_shifts", "betas"}.
     """
-    others = list(variants.values()) + list(replications)
+    check_study(baseline, "baseline")
+    others = list(check_study_dict(variants, "variants", "variant").values()) + \
+        check_studies(replications, "replications", minimum=0)
     if not others:
         fail("variants", "must hold at least one study learned under another choice", 0)
     g0, s0 = _gains(baseline)
@@ -223,6 +228,7 @@ def selection_bias(study, draws: int = 4000, seed: int = 0, z: float = Z) -> dic
     tables that share flows share part of their errors).  Returns {"bias", "stderr", "expected", "betas",
     "verdict" (bias against 0), "can_see_expected" (whether the expected bias exceeds the detectable size)}.
     """
+    study, z = check_study(study), check_z(z)
     draws = check_count("draws", draws, 2)
     rng = np.random.Generator(np.random.PCG64(check_seed("seed", seed)))
     swimming = [b for b in range(study.betas.size) if np.any(study.best_policies[b] != 0)]

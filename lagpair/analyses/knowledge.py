@@ -46,8 +46,9 @@ from lagpair.control.evaluation import evaluate, evaluate_taus
 from lagpair.analyses.forecast import forecast_taus, gap_fraction
 from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW, all_heuristics
 from lagpair.control.stats import mean_stderr
-from lagpair._runtime.checks import check_beta, check_choice, check_count, fail
-from lagpair.analyses.verdicts import NOT_RESOLVED, Z, verdict
+from lagpair._runtime.checks import (check_beta, check_choice, check_count, check_finite, check_finite_array,
+                                     check_int, check_positive, fail)
+from lagpair.analyses.verdicts import MAX_DIGITS, NOT_RESOLVED, Z, check_study_dict, check_z, verdict
 
 __all__ = ["BASELINE", "REFERENCE_ROWS", "Knowledge", "compare", "gains_table", "fractions_table", "pays_table",
            "models_table", "claim_table", "coding_table", "settling", "settled_at", "learner_label", "learner_of",
@@ -77,7 +78,9 @@ def load_learners(folder) -> dict:
 
 def learner_of(label: str) -> tuple:
     """(observation, coding) of a row name of :func:`learner_label`; ValueError naming ``label`` otherwise."""
-    observation, coding = (label[: -len(_CODED)], "coarse") if str(label).endswith(_CODED) else (label, "table")
+    if not isinstance(label, str):
+        fail("label", f"must be an observation model of {OBSERVATIONS}, with {_CODED!r} for coarse coding", label)
+    observation, coding = (label[: -len(_CODED)], "coarse") if label.endswith(_CODED) else (label, "table")
     if observation not in OBSERVATIONS:
         fail("label", f"must be an observation model of {OBSERVATIONS}, with {_CODED!r} for coarse coding", label)
     return observation, check_coding(coding, observation)
@@ -112,7 +115,7 @@ class Knowledge:
         return tuple(r for r in self.rows if r not in REFERENCE_ROWS)
 
     def _t(self, tau) -> int:
-        hits = np.flatnonzero(np.isclose(self.taus, float(tau)))
+        hits = np.flatnonzero(np.isclose(self.taus, check_positive("tau", tau)))
         if not hits.size:
             fail("tau", f"must be one of {self.taus.tolist()}", tau)
         return int(hits[0])
@@ -150,6 +153,8 @@ class Knowledge:
 
     def knowledge_pays(self, observation: str, threshold: float, z: float = Z) -> list:
         """The rule on ``observation``'s gain over the paper's 16 states: T lists of B Verdicts."""
+        self._r(observation)
+        threshold, z = check_finite("threshold", threshold), check_z(z)
         return [[verdict(f"{observation} over the 16 states at tau = {t:g}, beta = {b:g}",
                          *self.gain(observation, BASELINE, t, b), threshold, z, labels=("pays", "does not pay"),
                          scale=self._scale(), n=self.n_flows) for b in self.betas] for t in self.taus]
@@ -157,6 +162,7 @@ class Knowledge:
     def coding_pays(self, threshold: float, z: float = Z) -> dict:
         """The rule on each coarse learner's gain over the table of its observation (``conventions.CODING``):
         {(observation, tau, beta): Verdict} for every coarse learner whose table is a row too."""
+        threshold, z = check_finite("threshold", threshold), check_z(z)
         out = {}
         for row in self.observations:
             observation, coding = learner_of(row)
@@ -173,6 +179,8 @@ class Knowledge:
     def learning_pays(self, observation: str, threshold: float, z: float = Z) -> dict:
         """The rule on ``observation``'s gain over the best heuristic: {"verdicts" (T lists of B), "answers"
         (T,) "pays" when some beta pays, "does not pay" when none can, else not resolved; "pays" (the taus)}."""
+        self._r(observation)
+        threshold, z = check_finite("threshold", threshold), check_z(z)
         verdicts = [[verdict(f"{observation} over the best heuristic at tau = {t:g}, beta = {b:g}",
                              *self.gain(observation, "heuristic", t, b), threshold, z,
                              labels=("pays", "does not pay"), scale=self._scale(), n=self.n_flows)
@@ -195,6 +203,8 @@ class Knowledge:
     def knowledge_growth(self, observation: str, beta: float) -> tuple:
         """(effect, stderr): ``observation``'s gain over the 16 states averaged over :meth:`large_taus` minus
         its gain at the smallest tau, paired flow by flow (the taus share their flows)."""
+        self._r(observation)
+        self._b(beta)
         large = self._large()
 
         def d(t):
@@ -213,6 +223,7 @@ class Knowledge:
         claim "holds" when some (observation, beta) supports it, "does not hold" when every one contradicts it,
         else "not resolved at this scale".  Returns {"answer", "large" and "growth" ({observation: B
         Verdicts}), "supporting", "large_taus", "threshold", "z"}."""
+        threshold, z = check_finite("threshold", threshold), check_z(z)
         rich = [o for o in self.observations if o != BASELINE]
         large = self._large()
         at_large, growth, status = {}, {}, {}
@@ -246,6 +257,11 @@ def _check_studies(studies) -> tuple:
         if not isinstance(label, str) or label.removesuffix(_CODED) not in OBSERVATIONS:
             fail("studies", f"must be keyed by learners (an observation model of {OBSERVATIONS}, with "
                             f"{_CODED!r} for coarse coding)", label)
+        by_tau = check_study_dict(studies[label], f"studies[{label!r}]", "tau")
+        if not by_tau:
+            fail(f"studies[{label!r}]", "must hold at least one tau", by_tau)
+        for tau in by_tau:
+            check_positive(f"studies[{label!r}]", tau)  # a key is a decision time: a number
     # the tables in the order of OBSERVATIONS, then the coarse learners
     obs = sorted(studies, key=lambda k: (CODINGS.index(learner_of(k)[1]), OBSERVATIONS.index(learner_of(k)[0])))
     ref = studies[BASELINE]
@@ -309,8 +325,15 @@ def compare(studies, n_flows: int | None = None, progress: bool = False) -> Know
                      1.0 / lam, int(base.seed), int(n_flows))
 
 
+def _check_knowledge(kn) -> Knowledge:
+    if not isinstance(kn, Knowledge):
+        fail("kn", "must be a Knowledge (knowledge.compare)", type(kn).__name__)
+    return kn
+
+
 def _learners(kn: Knowledge, coding) -> list:
     """The learner rows of ``kn`` under ``coding`` (one of ``conventions.CODINGS``), or all (None)."""
+    _check_knowledge(kn)
     return [o for o in kn.observations if coding is None or learner_of(o)[1] == check_choice("coding", coding, CODINGS)]
 
 
@@ -322,6 +345,10 @@ def gains_table(kn: Knowledge, beta: float, over: str = BASELINE, threshold: flo
     only the learners of that coding (default all)."""
     from lagpair.analyses.tables import Table
 
+    kn._r(over)
+    kn._b(beta)
+    digits, z = check_int("digits", digits, 0, MAX_DIGITS), check_z(z)
+    threshold = None if threshold is None else check_finite("threshold", threshold)
     cols = [o for o in _learners(kn, coding) if o != over] + ["forecast"]
     rows = []
     for t in kn.taus:
@@ -345,6 +372,8 @@ def coding_table(kn: Knowledge, beta: float, threshold: float | None = None, z: 
     does coarse coding pay)."""
     from lagpair.analyses.tables import Table
 
+    _check_knowledge(kn)._b(beta)
+    digits = check_int("digits", digits, 0, MAX_DIGITS)
     found = kn.coding_pays(0.0 if threshold is None else threshold, z)
     observations = list(dict.fromkeys(o for o, _, _ in found))
     rows = []
@@ -369,6 +398,8 @@ def fractions_table(kn: Knowledge, beta: float, digits: int = 3, coding: str | N
     (:meth:`Knowledge.fraction`), as a Table."""
     from lagpair.analyses.tables import Table
 
+    _check_knowledge(kn)._b(beta)
+    digits = check_int("digits", digits, 0, MAX_DIGITS)
     cols = _learners(kn, coding) + ["naive", "passive"]
     rows = []
     for t in kn.taus:
@@ -386,6 +417,7 @@ def pays_table(kn: Knowledge, threshold: float, z: float = Z):
     heuristic (:meth:`Knowledge.learning_pays`): where learning pays with that knowledge."""
     from lagpair.analyses.tables import Table
 
+    _check_knowledge(kn)
     rows = [[o] + ["not resolved" if a == NOT_RESOLVED else a for a in kn.learning_pays(o, threshold, z)["answers"]]
             for o in kn.observations]
     return Table(["observation"] + [f"tau = {t:g}" for t in kn.taus], rows,
@@ -400,6 +432,9 @@ def models_table(kn: Knowledge, settle: dict | None = None):
     from lagpair.conventions import OBSERVATION_KNOWS
     from lagpair.analyses.tables import Table
 
+    _check_knowledge(kn)
+    if settle is not None and not isinstance(settle, dict):
+        fail("settle", "must be a result of settling (a dict) or None", type(settle).__name__)
     head = ["observation", "states", "sees", "episodes per run", "learning (s)"]
     if settle is not None:
         head.append("settled after (per beta)")
@@ -430,8 +465,16 @@ def settled_at(differences, stderrs, checkpoints, z: float = Z):
     """The first checkpoint from which every later greedy table is within ``z`` paired stderr of the last one
     (``differences``, ``stderrs``: each checkpoint's <R_tot> minus the last's, paired on the same flows;
     chapter 6's reading of a learning run), or None if no earlier checkpoint is."""
-    d = np.asarray(differences, dtype=float)
-    s = np.asarray(stderrs, dtype=float)
+    d = check_finite_array("differences", differences, ndim=1)
+    s = check_finite_array("stderrs", stderrs, ndim=1)
+    marks = check_finite_array("checkpoints", checkpoints, ndim=1)
+    if s.shape != d.shape or marks.shape != d.shape:
+        fail("stderrs", "must hold one value per checkpoint, as differences and checkpoints do",
+             f"shapes {d.shape}, {s.shape}, {marks.shape}")
+    if (s < 0).any():
+        fail("stderrs", "must be >= 0", s.tolist())
+    z = check_z(z)
+    checkpoints = [check_int("checkpoints", c, 0) for c in np.asarray(checkpoints).tolist()]
     close = np.abs(d) <= z * s
     for i in range(d.size - 1):
         if close[i:-1].all():

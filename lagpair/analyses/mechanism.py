@@ -511,12 +511,17 @@ def measure_alignment(policies, params: ControlParams | None = None, n_flows: in
     import time
 
     params = check_params(params)
-    pols = np.ascontiguousarray(check_policies(policies))
+    if params.observation != "paper":  # the kernel's per-state sums and its first state are the 16 paper states
+        fail("observation", "must be 'paper' (the alignment is measured over the paper's 16 states)",
+             params.observation)
+    pols = check_policies(policies, observation=params.observation)
     P = pols.shape[0]
     n_flows = check_count("n_flows", n_flows, 2)
     seed = check_seed("seed", seed)
     if isinstance(stream, str):
         check_choice("stream", stream, tuple(STREAMS))
+    else:
+        stream = check_int("stream", stream, 0)
     start = check_int("start", start, 0)
     if start % BLOCK:
         fail("start", f"must be a multiple of the block size {BLOCK}", start)

@@ -72,7 +72,9 @@ from lagpair.control.policies import check_policies, check_policy
 from lagpair.model.sampling import BLOCK, STREAMS
 from lagpair.model.states import N_STATES
 from lagpair.control.stats import mean_stderr
-from lagpair._runtime.checks import check_choice, check_int, check_nonnegative, check_positive, check_seed
+from lagpair._runtime.checks import (check_choice, check_finite, check_int, check_nonnegative, check_positive,
+                                     check_seed, fail)
+from lagpair.conventions import N_OBSERVATION_STATES
 from lagpair.analyses.verdicts import Verdict, verdict
 
 __all__ = [
@@ -158,7 +160,7 @@ def flow_set(params: ControlParams | None = None, n_flows: int = 5_000, seed: in
     check_choice("stream", stream, tuple(STREAMS))
     start = check_int("start", start, 0)
     if start % BLOCK:
-        raise ValueError(f"start must be a multiple of the block size {BLOCK}, got {start}")
+        fail("start", f"must be a multiple of the block size {BLOCK}", start)
     G, Phi, Psi, theta = flow_maps(params, n_flows, seed, stream, start)
     as_rows = lambda a: np.ascontiguousarray(a.reshape(a.shape[0], a.shape[1], 4))  # noqa: E731 - (2, 2) -> 4
     return FlowSet(params, seed, stream, start, as_rows(G), as_rows(Phi), as_rows(Psi), np.ascontiguousarray(theta))
@@ -172,21 +174,41 @@ def _episodes_on_maps(model, G, Phi, Psi, theta, policies, out_lambda, out_E):
         policy_episodes(model, G[v], Phi[v], Psi[v], theta[v], policies, out_lambda, out_E, no_counts, v)
 
 
-def _check_flows(flows) -> FlowSet:
+def _check_flows(flows, name: str = "flows") -> FlowSet:
+    """``flows`` a FlowSet whose maps have the shapes the kernel reads for its params: G (V, J+1, 4), Phi and
+    Psi (V, J, 4), theta (V,), float64 and C-contiguous, V >= 1, J the params' decisions."""
     if not isinstance(flows, FlowSet):
-        raise ValueError(f"flows must be a FlowSet (lagpair.analyses.search.flow_set), got {type(flows).__name__}")
+        fail(name, "must be a FlowSet (lagpair.analyses.search.flow_set)", type(flows).__name__)
+    if not isinstance(flows.params, ControlParams):
+        fail(name, "must hold the ControlParams of its maps", type(flows.params).__name__)
+    J = flows.params.n_decisions
+    theta = flows.theta
+    V = theta.shape[0] if isinstance(theta, np.ndarray) and theta.ndim == 1 else -1
+    want = {"G": (V, J + 1, 4), "Phi": (V, J, 4), "Psi": (V, J, 4), "theta": (V,)}
+    for field, shape in want.items():
+        arr = getattr(flows, field)
+        if not (isinstance(arr, np.ndarray) and V >= 1 and arr.shape == shape and arr.dtype == np.float64
+                and arr.flags.c_contiguous):
+            fail(name, f"must hold the maps of flow_set: {field} a C-contiguous float64 array of shape "
+                       f"{shape if V >= 1 else '(V >= 1, ...)'}",
+                 f"{type(arr).__name__} {getattr(arr, 'shape', '')} {getattr(arr, 'dtype', '')}".strip())
     return flows
 
 
+def _observation(flows: FlowSet) -> str:
+    return flows.params.observation
+
+
 def evaluate_on(flows: FlowSet, policies) -> Evaluation:
-    """R_lambda (Eq. totalRlambda) and R_E (Eq. rE summed) of each of ``policies`` (P, 16) on the stored ``flows``.
+    """R_lambda (Eq. totalRlambda) and R_E (Eq. rE summed) of each of ``policies`` (P, S) on the stored ``flows``
+    (S the states of ``flows.params.observation``).
 
     The same numbers, bit for bit, as ``evaluation.evaluate(policies, flows.params,
     flows.n_flows, flows.seed, stream=flows.stream, start=flows.start)``, without
     computing the flows again.
     """
     flows = _check_flows(flows)
-    pol = check_policies(policies)
+    pol = check_policies(policies, observation=_observation(flows))
     P, V = pol.shape[0], flows.n_flows
     out_lambda = np.empty((P, V))
     out_E = np.empty((P, V))
@@ -198,24 +220,27 @@ def evaluate_on(flows: FlowSet, policies) -> Evaluation:
 # the neighbourhood of a table
 # ---------------------------------------------------------------------------
 
-def neighbours(policy):
+def neighbours(policy, observation: str = "paper"):
     """The 224 single-state changes of ``policy``: (tables (224, 16), states (224,), actions (224,)).
 
     Row k sets state ``states[k]`` to action ``actions[k]``; rows run over the
-    states in order and, within a state, over the other 14 actions in order.
+    states in order and, within a state, over the other 14 actions in order.  Under a richer
+    ``observation`` (``conventions.OBSERVATIONS``) the table has S states and S x 14 neighbours.
     """
-    pol = check_policy(policy)
-    states = np.repeat(np.arange(N_STATES), N_ACTIONS - 1)
-    actions = np.array([a for s in range(N_STATES) for a in range(N_ACTIONS) if a != pol[s]], dtype=np.int64)
-    tables = np.tile(pol, (N_NEIGHBOURS, 1))
-    tables[np.arange(N_NEIGHBOURS), states] = actions
+    pol = check_policy(policy, observation=observation)
+    S = pol.size
+    states = np.repeat(np.arange(S), N_ACTIONS - 1)
+    actions = np.array([a for s in range(S) for a in range(N_ACTIONS) if a != pol[s]], dtype=np.int64)
+    tables = np.tile(pol, (states.size, 1))
+    tables[np.arange(states.size), states] = actions
     return tables, states, actions
 
 
 def neighbourhood(policy, flows: FlowSet) -> Evaluation:
     """``policy`` (row 0) and its 224 neighbours (rows 1.., order of :func:`neighbours`) on ``flows``, batched."""
-    tables, _, _ = neighbours(policy)
-    return evaluate_on(flows, np.vstack([check_policy(policy)[None], tables]))
+    flows = _check_flows(flows)
+    tables, _, _ = neighbours(policy, _observation(flows))
+    return evaluate_on(flows, np.vstack([check_policy(policy, observation=_observation(flows))[None], tables]))
 
 
 def neighbourhood_reference(policy, params: ControlParams | None = None, n_flows: int = 5_000, seed: int = 0,
@@ -225,8 +250,9 @@ def neighbourhood_reference(policy, params: ControlParams | None = None, n_flows
     Each call recomputes the flows (225 flow passes instead of one); the numbers
     are the batched ones, bit for bit.
     """
-    tables, _, _ = neighbours(policy)
-    tables = np.vstack([check_policy(policy)[None], tables])
+    observation = check_params(params).observation
+    tables, _, _ = neighbours(policy, observation)
+    tables = np.vstack([check_policy(policy, observation=observation)[None], tables])
     evs = [evaluate(t, params, n_flows=n_flows, seed=seed, stream=stream, start=start) for t in tables]
     return Evaluation(np.vstack([e.R_lambda for e in evs]), np.vstack([e.R_E for e in evs]), evs[0].params,
                       evs[0].seed, "linear")
@@ -310,10 +336,10 @@ def two_stage(base, candidates, beta: float, flows: FlowSet, confirm: FlowSet | 
     ``max_confirm`` of them with the largest d_k, are evaluated again with the base on ``confirm``, and the
     decision uses only those flows: a candidate passes when its paired gain there exceeds ``z`` stderr.
     """
-    base = check_policy(base, "base")
-    cand = check_policies(candidates, "candidates")
-    beta = check_nonnegative("beta", beta)
     flows = _check_flows(flows)
+    base = check_policy(base, "base", observation=_observation(flows))
+    cand = check_policies(candidates, "candidates", observation=_observation(flows))
+    beta = check_nonnegative("beta", beta)
     z = check_positive("z", z)
     R = evaluate_on(flows, np.vstack([base[None], cand])).R_tot(beta)
     d, se = mean_stderr(R[1:] - R[0], axis=-1)
@@ -322,12 +348,14 @@ def two_stage(base, candidates, beta: float, flows: FlowSet, confirm: FlowSet | 
         m0, s0 = mean_stderr(R[0])
         return Decision(beta, z, None, base, cand, d, se, np.arange(len(cand)), d, se, float(m0), float(s0),
                         _describe(flows))
-    confirm = _check_flows(confirm)
+    confirm = _check_flows(confirm, "confirm")
+    if _observation(confirm) != _observation(flows):
+        fail("confirm", f"must be flows of the selection flows' observation model {_observation(flows)!r}",
+             _observation(confirm))
     if (confirm.seed, confirm.stream) == (flows.seed, flows.stream) and (
             confirm.start < flows.start + flows.n_flows and flows.start < confirm.start + confirm.n_flows):
         raise ValueError("confirm: the confirmation flows overlap the selection flows; take another range")
-    if not np.isfinite(screen_z):
-        raise ValueError(f"screen_z must be a finite number, got {screen_z!r}")
+    screen_z = check_finite("screen_z", screen_z)
     max_confirm = check_int("max_confirm", max_confirm, 1)
     promising = np.flatnonzero(d > screen_z * se)
     keep = promising[np.argsort(-d[promising], kind="stable")[:max_confirm]]
@@ -345,7 +373,7 @@ def two_stage(base, candidates, beta: float, flows: FlowSet, confirm: FlowSet | 
 def screen_neighbourhood(table, beta: float, flows: FlowSet, confirm: FlowSet | None = None, z: float = Z_DEFAULT,
                          screen_z: float = SCREEN_Z, max_confirm: int = MAX_CONFIRM) -> Decision:
     """:func:`two_stage` on the 224 neighbours of ``table`` (order of :func:`neighbours`)."""
-    cand, _, _ = neighbours(table)
+    cand, _, _ = neighbours(table, _observation(_check_flows(flows)))
     return two_stage(table, cand, beta, flows, confirm, z, screen_z, max_confirm)
 
 
@@ -356,12 +384,18 @@ def pair_moves(decision: Decision, n_states: int = 4):
     gain of their single changes, and every pair of the ``n_states`` best, with every pair of other actions
     (14 x 14 per pair of states), is returned: C(n_states, 2) x 196 tables.
     """
-    base = check_policy(decision.base, "base")
+    if not isinstance(decision, Decision):
+        fail("decision", "must be a Decision (screen_neighbourhood)", type(decision).__name__)
+    S = np.shape(decision.base)[0] if np.ndim(decision.base) == 1 else 0
+    if S not in N_OBSERVATION_STATES.values():
+        fail("decision", "must be a screen_neighbourhood of a table", f"base of shape {np.shape(decision.base)}")
+    base = check_policy(decision.base, "base", n_states=S)
     n_states = check_int("n_states", n_states, 2)
-    if decision.candidates.shape[0] != N_NEIGHBOURS:
-        raise ValueError("decision must be a screen_neighbourhood (224 single changes)")
-    best_per_state = decision.screen_gain.reshape(N_STATES, N_ACTIONS - 1).max(axis=1)
-    top = np.sort(np.argsort(-best_per_state, kind="stable")[:min(n_states, N_STATES)])
+    if decision.candidates.shape[0] != S * (N_ACTIONS - 1) or decision.screen_gain.shape != (S * (N_ACTIONS - 1),):
+        fail("decision", f"must be a screen_neighbourhood ({S * (N_ACTIONS - 1)} single changes)",
+             decision.candidates.shape[0])
+    best_per_state = decision.screen_gain.reshape(S, N_ACTIONS - 1).max(axis=1)
+    top = np.sort(np.argsort(-best_per_state, kind="stable")[:min(n_states, S)])
     tables, states = [], []
     for i, s in enumerate(top):
         for t in top[i + 1:]:
@@ -467,9 +501,10 @@ def local_search(start, beta: float, flows: FlowSet, z: float = Z_DEFAULT, max_m
     <R_tot> = <R_lambda> + beta <R_E> (Eq. totreward) among those whose gain exceeds ``z`` paired standard
     errors, and stops when none does (or after ``max_moves`` moves).
     """
-    table = check_policy(start, "start").copy()
-    beta = check_nonnegative("beta", beta)
     flows = _check_flows(flows)
+    observation = _observation(flows)
+    table = check_policy(start, "start", observation=observation).copy()
+    beta = check_nonnegative("beta", beta)
     z = check_positive("z", z)
     max_moves = check_int("max_moves", max_moves, 0)
     tables, moves, value, value_se, decisions = [table.copy()], [], [], [], []
@@ -492,7 +527,7 @@ def local_search(start, beta: float, flows: FlowSet, z: float = Z_DEFAULT, max_m
         new = table.copy()
         new[s] = a
         moves.append(Move(s, int(table[s]), a, float(dec.gain[j]), float(dec.stderr[j]),
-                          int(counter_rotation(new)[s]), float(dec.screen_gain[k]), float(dec.screen_stderr[k])))
+                          int(counter_rotation(new, observation)[s]), float(dec.screen_gain[k]), float(dec.screen_stderr[k])))
         table = new
         tables.append(table.copy())
     return SearchResult(beta=beta, z=z, tables=np.stack(tables), moves=tuple(moves), value=np.array(value),
@@ -560,7 +595,7 @@ class HeldOut:
 
     def row(self, table) -> int:
         """Row of ``table`` in :attr:`tables` (ValueError if it was not evaluated)."""
-        t = check_policy(table, "table")
+        t = check_policy(table, "table", n_states=self.tables.shape[1])
         hit = np.flatnonzero(np.all(self.tables == t, axis=1))
         if hit.size == 0:
             raise ValueError(f"table {t.tolist()} was not evaluated on these held-out flows")
@@ -582,12 +617,12 @@ class HeldOut:
 
     def objectives(self, tables) -> np.ndarray:
         """(<R_lambda>, <R_E>) of each of ``tables`` (P, 16), (P, 2): the points of the front."""
-        rows = [self.row(t) for t in check_policies(tables, "tables")]
+        rows = [self.row(t) for t in check_policies(tables, "tables", n_states=self.tables.shape[1])]
         return np.stack([self.evaluation.R_lambda[rows].mean(-1), self.evaluation.R_E[rows].mean(-1)], axis=-1)
 
     def objectives_stderr(self, tables) -> np.ndarray:
         """The standard errors of :meth:`objectives`, (P, 2)."""
-        rows = [self.row(t) for t in check_policies(tables, "tables")]
+        rows = [self.row(t) for t in check_policies(tables, "tables", n_states=self.tables.shape[1])]
         return np.stack([mean_stderr(self.evaluation.R_lambda[rows], axis=-1)[1],
                          mean_stderr(self.evaluation.R_E[rows], axis=-1)[1]], axis=-1)
 
@@ -609,7 +644,7 @@ def _overlaps(a: tuple, b: tuple) -> bool:
     return (a[0], a[1]) == (b[0], b[1]) and a[2] < b[2] + b[3] and b[2] < a[2] + a[3]
 
 
-def _held_out_tables(items, held: tuple) -> np.ndarray:
+def _held_out_tables(items, held: tuple, observation: str = "paper") -> np.ndarray:
     """The distinct tables of ``items`` (SearchResults: their path and the best candidate of each of their
     decisions; Decisions: their base and best candidate; tables or stacks), refusing any search or decision
     whose selection or confirmation flows overlap the ``held`` range."""
@@ -629,7 +664,7 @@ def _held_out_tables(items, held: tuple) -> np.ndarray:
             else:
                 stacks += [item.base[None], item.best_table[None]]
         else:
-            stacks.append(check_policies(item, f"items[{i}]"))
+            stacks.append(check_policies(item, f"items[{i}]", observation=observation))
     if not stacks:
         raise ValueError("items must hold at least one table or SearchResult")
     return np.unique(np.vstack(stacks), axis=0)
@@ -649,7 +684,7 @@ def evaluate_held_out(items, params: ControlParams | None = None, n_flows: int =
     n_flows = check_int("n_flows", n_flows, 2)
     seed = check_seed("seed", seed)
     start = check_int("start", start, 0)
-    tables = _held_out_tables(items, (seed, stream, start, n_flows))
+    tables = _held_out_tables(items, (seed, stream, start, n_flows), params.observation)
     ev = evaluate(tables, params, n_flows=n_flows, seed=seed, stream=stream, start=start)
     return HeldOut(tables, ev, stream, start)
 
@@ -658,7 +693,7 @@ def held_out_on(items, flows: FlowSet) -> HeldOut:
     """:func:`evaluate_held_out` on flows already reduced to maps (:func:`flow_set`), the same numbers bit for
     bit (:func:`evaluate_on`): cheaper when many tables are judged on many held-out flows."""
     flows = _check_flows(flows)
-    tables = _held_out_tables(items, _describe(flows))
+    tables = _held_out_tables(items, _describe(flows), _observation(flows))
     return HeldOut(tables, evaluate_on(flows, tables), flows.stream, flows.start)
 
 

@@ -23,9 +23,12 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from lagpair._runtime.checks import check_in_range, fail
 
-__all__ = ["Z", "POWER_Z", "NOT_RESOLVED", "Verdict", "verdict", "count_verdict", "table"]
+from lagpair._runtime.checks import (check_count, check_finite, check_finite_array, check_in_range, check_int,
+                                     check_nonnegative, check_text, fail)
+
+__all__ = ["Z", "POWER_Z", "NOT_RESOLVED", "MAX_Z", "Verdict", "verdict", "count_verdict", "table", "check_z",
+           "check_study", "check_studies", "check_study_dict"]
 
 #: A difference counts beyond Z standard errors (the one rule of evidence of the book).
 Z = 3.0
@@ -33,6 +36,48 @@ Z = 3.0
 POWER_Z = 0.8416212335729143
 #: The answer when the effect is within ``detectable`` of its threshold.
 NOT_RESOLVED = "not resolved at this scale"
+#: Largest z a verdict accepts: beyond 100 stderr every answer is "not resolved" on any feasible scale.
+MAX_Z = 100.0
+#: Most digits a verdict prints after the point (float64 holds about 17 significant digits).
+MAX_DIGITS = 17
+
+
+def _check_digits(digits) -> int:
+    return check_int("digits", digits, 0, MAX_DIGITS)
+
+
+def check_z(z, name: str = "z") -> float:
+    """A threshold in standard errors: a real number in [0, :data:`MAX_Z`]."""
+    return check_in_range(name, z, 0.0, MAX_Z)
+
+
+def check_study(study, name: str = "study"):
+    """``study`` a :class:`lagpair.study.result.Study` (what the analyses read of it exists)."""
+    from lagpair.study.result import Study
+
+    if not isinstance(study, Study):
+        fail(name, "must be a Study (lagpair.study.result.Study, e.g. Study.load of a study file)",
+             type(study).__name__)
+    return study
+
+
+def check_studies(studies, name: str = "studies", minimum: int = 1) -> list:
+    """A list (or other iterable, not a string) of at least ``minimum`` Studies."""
+    if isinstance(studies, (str, bytes, dict)) or not hasattr(studies, "__iter__"):
+        fail(name, "must be a list of Studies", type(studies).__name__)
+    studies = list(studies)
+    if len(studies) < minimum:
+        fail(name, f"must hold at least {minimum} Studies", len(studies))
+    return [check_study(s, f"{name}[{i}]") for i, s in enumerate(studies)]
+
+
+def check_study_dict(studies, name: str, key: str = "name") -> dict:
+    """A dict {``key``: Study}."""
+    if not isinstance(studies, dict):
+        fail(name, f"must be a dict {{{key}: Study}}", type(studies).__name__)
+    for k, st in studies.items():
+        check_study(st, f"{name}[{k!r}]")
+    return studies
 
 
 @dataclass(frozen=True)
@@ -54,17 +99,21 @@ class Verdict:
     n: int | None = None
 
     def __post_init__(self):
-        for name in ("effect", "stderr", "threshold"):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
-                fail(name, "must be a finite number", value)
-            object.__setattr__(self, name, float(value))
-        if self.stderr < 0:
-            fail("stderr", "must be >= 0", self.stderr)
-        object.__setattr__(self, "z", check_in_range("z", self.z, 0.0, 100.0))
-        if len(self.labels) != 2 or not all(isinstance(w, str) for w in self.labels):
+        # numbers of any real type (Python or NumPy, not bools or strings) are held as floats
+        object.__setattr__(self, "question", check_text("question", self.question))
+        object.__setattr__(self, "effect", check_finite("effect", self.effect))
+        object.__setattr__(self, "stderr", check_nonnegative("stderr", self.stderr))
+        object.__setattr__(self, "threshold", check_finite("threshold", self.threshold))
+        object.__setattr__(self, "z", check_z(self.z))
+        if isinstance(self.labels, str) or not isinstance(self.labels, (tuple, list)) or len(self.labels) != 2 \
+                or not all(isinstance(w, str) for w in self.labels):
             fail("labels", "must be two words, for yes and for no", self.labels)
         object.__setattr__(self, "labels", tuple(self.labels))
+        object.__setattr__(self, "scale", check_text("scale", self.scale))
+        if self.n is not None:
+            object.__setattr__(self, "n", check_count("n", self.n, 1))
+        if not math.isfinite(self.mde80):  # z stderr beyond float64
+            fail("stderr", f"must keep (z + {POWER_Z:.2f}) stderr finite", self.stderr)
 
     @property
     def margin(self) -> float:
@@ -97,14 +146,22 @@ class Verdict:
 
     def flows_to_detect(self, distance: float | None = None) -> int | None:
         """How many samples (``n`` scaled as 1/stderr^2) would make ``distance`` (default: the measured
-        |effect - threshold|) detectable at 80% power; None without ``n`` or for a zero distance."""
-        d = abs(self.margin) if distance is None else abs(float(distance))
+        |effect - threshold|) detectable at 80% power, at least 1; None without ``n``, for a zero distance or
+        a measured one below 1e-150 (z + 0.84) stderr; a ValueError naming ``distance`` for a given one."""
+        d = abs(self.margin) if distance is None else abs(check_finite("distance", distance))
         if self.n is None or d == 0.0 or self.stderr == 0.0:
             return None
-        return int(math.ceil(self.n * (self.mde80 / d) ** 2))
+        ratio = self.mde80 / d
+        if not ratio < 1e150:  # n ratio^2 beyond float64: no number of samples is a useful answer
+            if distance is None:  # a measured margin that small is as good as none
+                return None
+            fail("distance", f"must be at least 1e-150 (z + {POWER_Z:.2f}) stderr to be detectable with a finite "
+                             f"number of samples", distance)
+        return max(1, int(math.ceil(self.n * ratio * ratio)))
 
     def text(self, digits: int = 4) -> str:
         """One line: the question, the effect +- stderr against the threshold, what is detectable, the answer."""
+        digits = _check_digits(digits)
         f = f"{{:+.{digits}f}}"
         thr = "" if self.threshold == 0.0 else f" against {f.format(self.threshold)}"
         scale = f" ({self.scale})" if self.scale else ""
@@ -119,20 +176,21 @@ class Verdict:
 
 def verdict(question: str, effect: float, stderr: float, threshold: float = 0.0, z: float = Z,
             labels=("yes", "no"), scale: str = "", n: int | None = None) -> Verdict:
-    """:class:`Verdict` from plain numbers (numpy scalars accepted)."""
-    return Verdict(question, float(effect), float(stderr), float(threshold), float(z), tuple(labels), scale,
-                   None if n is None else int(n))
+    """:class:`Verdict` from plain numbers (numpy scalars accepted); a ValueError naming the argument otherwise."""
+    return Verdict(question, effect, stderr, threshold, z, labels, scale, n)
 
 
 def count_verdict(question: str, values, threshold: float, z: float = Z, scale: str = "") -> Verdict:
     """A verdict on a quantity measured once per independent replication of a whole protocol (a count such as
     the number of dominated heuristics, a gain): the effect is the mean of ``values``, its stderr the sample
     standard deviation over sqrt(len); at least 2 values."""
-    vals = [float(v) for v in values]
-    if len(vals) < 2 or not all(math.isfinite(v) for v in vals):
+    vals = check_finite_array("values", values, ndim=1).tolist()
+    if len(vals) < 2:
         fail("values", "must be at least 2 finite numbers (one per replication)", values)
-    mean = sum(vals) / len(vals)
-    sd = math.sqrt(sum((v - mean) ** 2 for v in vals) / (len(vals) - 1))
+    mean = sum(vals) / len(vals)  # Python floats: an overflow gives inf (caught below), never an exception
+    sd = math.sqrt(sum((v - mean) * (v - mean) for v in vals) / (len(vals) - 1)) if math.isfinite(mean) else math.inf
+    if not (math.isfinite(mean) and math.isfinite(sd)):
+        fail("values", "must have a mean and a spread within float64", values)
     return verdict(question, mean, sd / math.sqrt(len(vals)), threshold, z, scale=scale, n=len(vals))
 
 
@@ -141,6 +199,21 @@ def table(verdicts, digits: int = 4, caption: str | None = None):
     answer (Markdown in the page, aligned text elsewhere)."""
     from lagpair.analyses.tables import Table
 
+    digits = _check_digits(digits)
+    verdicts = list(_check_verdicts(verdicts))
+    if caption is not None:
+        check_text("caption", caption)
     rows = [[v.question, f"{v.effect:+.{digits}f} ± {v.stderr:.{digits}f}", f"{v.threshold:+.{digits}f}",
              f"{v.detectable:.{digits}f}", v.answer] for v in verdicts]
     return Table(["question", "effect ± stderr", "threshold", "detectable", "answer"], rows, caption)
+
+
+def _check_verdicts(verdicts, name: str = "verdicts"):
+    """``verdicts`` an iterable of :class:`Verdict` (not a string, not one Verdict alone)."""
+    if isinstance(verdicts, (str, bytes, Verdict)) or not hasattr(verdicts, "__iter__"):
+        fail(name, "must be a list of Verdicts", type(verdicts).__name__)
+    verdicts = list(verdicts)
+    for i, v in enumerate(verdicts):
+        if not isinstance(v, Verdict):
+            fail(f"{name}[{i}]", "must be a Verdict", type(v).__name__)
+    return verdicts

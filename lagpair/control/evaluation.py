@@ -177,6 +177,20 @@ def flow_bytes(n_policies: int, times: bool = False) -> int:
     return 8 * n_policies * (4 + (3 if times else 0))
 
 
+def check_policies_list(policies_list, params_list, name: str = "policies") -> tuple:
+    """One stack of tables per ControlParams, each checked against its observation model (``check_policies``:
+    shape (P_t, params_list[t].n_states), actions in 0..14, cast to C-contiguous int64): what the kernels
+    read, ``policies[p, state]`` for every state of the model, stays in bounds."""
+    if isinstance(policies_list, (str, bytes)) or not hasattr(policies_list, "__len__"):
+        fail(name, f"must be a list holding one array of policies per ControlParams ({len(params_list)})",
+             type(policies_list).__name__)
+    if len(policies_list) != len(params_list):
+        fail(name, f"must hold one array of policies per ControlParams ({len(params_list)})", len(policies_list))
+    many = len(params_list) > 1
+    return tuple(check_policies(p, f"{name}[{t}]" if many else name, observation=q.observation)
+                 for t, (p, q) in enumerate(zip(policies_list, params_list)))
+
+
 def _check_outputs_finite(params, *arrays):
     """The guard behind the bounds of the validation layer: refuse, with the parameters, non-finite rewards."""
     for arr in arrays:
@@ -208,7 +222,7 @@ def evaluate(policies, params: ControlParams | None = None, n_flows: int = 10_00
              params.observation)
     if model == "linear":
         return evaluate_taus([policies], [params], n_flows, seed, stream, start, progress, times)[0]
-    pol = check_policies(policies)
+    pol = check_policies(policies, observation=params.observation)
     n_flows = check_count("n_flows", n_flows)
     seed = check_seed("seed", seed)
     start = check_int("start", start, 0)
@@ -241,10 +255,7 @@ def evaluate_taus(policies_list, params_list, n_flows: int = 10_000, seed: int =
     from lagpair.control.learning import check_pass
 
     params_list = check_pass(params_list)
-    if len(policies_list) != len(params_list):
-        fail("policies", f"must hold one array of policies per ControlParams ({len(params_list)})", len(policies_list))
-    pols = tuple(np.ascontiguousarray(check_policies(p, n_states=q.n_states))
-                 for p, q in zip(policies_list, params_list))
+    pols = check_policies_list(policies_list, params_list)
     n_flows = check_count("n_flows", n_flows)
     seed = check_seed("seed", seed)
     start = check_int("start", start, 0)

@@ -1,7 +1,9 @@
 """Policies: tables from the 16 states to the 15 joint actions (paper Sec. 2.3).
 
 A policy is an integer array of shape (16,) with entries in 0..14 (see
-``lagpair.model.actions`` for the action order).  Baselines: the naive policy (both
+``lagpair.model.actions`` for the action order); under a richer observation model
+(``conventions.OBSERVATIONS``) a table has one entry per state of that model
+(``conventions.N_OBSERVATION_STATES``), and :func:`check_policies` checks it against it.  Baselines: the naive policy (both
 agents always swim toward each other) and the passive one (never swim).  The
 81 reduced heuristics look only at the longitudinal level of sigma_par (0..3)
 and map each level to one of the three longitudinal actions 0 passive,
@@ -15,9 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
+from lagpair.conventions import N_OBSERVATION_STATES, OBSERVATIONS
 from lagpair.model.actions import BOTH_TOWARD, N_ACTIONS, PASSIVE
 from lagpair.model.states import N_LEVELS, N_STATES
-from lagpair._runtime.checks import fail
+from lagpair._runtime.checks import check_choice, check_int, fail
 
 __all__ = [
     "naive",
@@ -35,14 +38,36 @@ __all__ = [
 ]
 
 
-def check_policy(policy, name: str = "policy", n_states: int = N_STATES) -> np.ndarray:
-    """Return ``policy`` as an int64 array (n_states,) with entries in 0..14, else raise ValueError.
+def _table_size(n_states, observation) -> tuple:
+    """(S, what a table is for): the states of ``observation`` (``conventions.N_OBSERVATION_STATES``) if given,
+    else ``n_states``."""
+    if observation is not None:
+        S = N_OBSERVATION_STATES[check_choice("observation", observation, OBSERVATIONS)]
+        lift = "; states.lift makes one of a 16-state table" if S != N_STATES else ""
+        return S, f"over the {S} states of observation {observation!r}{lift}"
+    return check_int("n_states", n_states, 1), f"over {n_states} states"
 
-    ``n_states``: the states of the observation model the table is for (16, the paper's, by default).
+
+def _as_array(policy, name: str) -> np.ndarray:
+    try:
+        return np.asarray(policy)
+    except (ValueError, TypeError, OverflowError):  # ragged nesting, or objects numpy cannot hold
+        fail(name, "must be an array of integer action indices", policy)
+
+
+def check_policy(policy, name: str = "policy", n_states: int = N_STATES, observation: str | None = None) -> np.ndarray:
+    """Return ``policy`` as an int64 array (S,) with entries in 0..14, else raise ValueError naming ``name``.
+
+    S: the states of ``observation`` (one of ``conventions.OBSERVATIONS``) if given, else ``n_states`` (16, the
+    paper's, by default).  What a kernel reads of a table is ``table[state]`` for the states of its model's
+    observation and ``actions[table[state]]``: the shape and the range checked here keep both in bounds, and
+    the cast to int64 gives the kernels one type.  Whole floats pass (1.0 from a JSON file); bools, complex
+    numbers, strings, NaN and fractions do not.
     """
-    arr = np.asarray(policy)
-    if arr.shape != (n_states,):
-        fail(name, f"must be a table of {n_states} actions (one per state)", f"shape {arr.shape}")
+    S, over = _table_size(n_states, observation)
+    arr = _as_array(policy, name)
+    if arr.shape != (S,):
+        fail(name, f"must be a table of {S} actions, one per state ({over})", f"shape {arr.shape}")
     if not np.issubdtype(arr.dtype, np.integer):
         # whole floats pass (1.0 from a JSON file); they are cast only once in range (2**63 would not cast)
         if not (np.issubdtype(arr.dtype, np.floating) and np.all(np.isfinite(arr)) and np.all(arr == np.round(arr))):
@@ -55,16 +80,21 @@ def check_policy(policy, name: str = "policy", n_states: int = N_STATES) -> np.n
     return arr.astype(np.int64)
 
 
-def check_policies(policies, name: str = "policies", n_states: int = N_STATES) -> np.ndarray:
-    """Return a stack of policies as int64 (P, n_states), each checked by :func:`check_policy`."""
-    arr = np.asarray(policies)
+def check_policies(policies, name: str = "policies", n_states: int = N_STATES,
+                   observation: str | None = None) -> np.ndarray:
+    """Return a stack of policies as a C-contiguous int64 array (P, S), P >= 1, each row checked by
+    :func:`check_policy` (S from ``observation`` if given, else ``n_states``); one table (S,) is a stack of one."""
+    S, over = _table_size(n_states, observation)
+    arr = _as_array(policies, name)
     if arr.ndim == 1:
         arr = arr[None, :]
-    if arr.ndim != 2 or arr.shape[0] < 1:
-        fail(name, f"must have shape (P, {n_states}) with P >= 1", f"shape {np.shape(policies)}")
-    if arr.shape[1] == n_states and np.issubdtype(arr.dtype, np.integer) and arr.min() >= 0 and arr.max() < N_ACTIONS:
-        return arr.astype(np.int64)  # every row passes: what the loop below would return, without its P calls
-    return np.stack([check_policy(p, f"{name}[{i}]", n_states) for i, p in enumerate(arr)])
+    if arr.ndim != 2 or arr.shape[0] < 1 or arr.shape[1] != S:
+        fail(name, f"must have shape (P, {S}) with P >= 1, each a table of {S} actions, one per state ({over})",
+             f"shape {arr.shape}")
+    if np.issubdtype(arr.dtype, np.integer) and arr.min() >= 0 and arr.max() < N_ACTIONS:
+        # every row passes: what the loop below would return, without its P calls
+        return np.array(arr, dtype=np.int64, order="C")
+    return np.stack([check_policy(p, f"{name}[{i}]", S) for i, p in enumerate(arr)])
 
 
 def naive() -> np.ndarray:
