@@ -8,6 +8,8 @@ from lagpair.control.evaluation import evaluate
 from lagpair.analyses.forecast import forecast_episodes, forecast_gap, forecast_reference, forecast_taus, gains, gap_fraction
 from lagpair.model.linear import flow_maps
 from lagpair.model.params import ControlParams
+from lagpair.model.states import lift
+from lagpair.conventions import N_OBSERVATION_STATES, OBSERVATIONS
 
 
 @pytest.mark.parametrize("tau, beta", [(0.3, 0.0), (0.3, 0.4), (1.0, 0.2), (0.7, 0.0)])
@@ -137,3 +139,59 @@ def test_gains_and_figure():
     fig = forecast_gains_figure(fcs, betas=(0.0, 0.3), labels=("learned",), matched=True)
     assert len(fig.axes[0].containers) == 2  # the forecast and one policy per panel
     plt.close(fig)
+
+
+# ---------------------------------------------------------------------------
+# every observation model
+# ---------------------------------------------------------------------------
+
+#: The paper model's forecast_gap(all_heuristics()[[3, 50]], ControlParams(), 0.2, n_flows=256) as computed before
+#: the tables were checked against the observation model (fraction, its stderr, the reach, the best heuristic's row).
+PAPER_GAP = ([-0.3069940290985573, -0.10707573822164854], [0.0467235879445009, 0.02537776089147179],
+             0.8086266786614755, 80)
+
+
+@pytest.fixture(scope="module")
+def paper_gap():
+    gap = forecast_gap(P.all_heuristics()[[3, 50]], ControlParams(), 0.2, n_flows=256)
+    np.testing.assert_array_equal(gap.fraction, PAPER_GAP[0])  # bit for bit (the shortest repr of a float64)
+    np.testing.assert_array_equal(gap.stderr, PAPER_GAP[1])
+    assert gap.reach == PAPER_GAP[2] and gap.heuristic == PAPER_GAP[3]
+    return gap
+
+
+def paper_gap_forecast(beta):
+    """The paper model's forecast R_tot per flow on the flows of :data:`PAPER_GAP`."""
+    return forecast_episodes(ControlParams(), beta, n_flows=256).R_tot(beta)[0]
+
+
+@pytest.mark.parametrize("observation", OBSERVATIONS)
+def test_forecast_gap_for_every_observation_model(observation, paper_gap):
+    """A 16-state table lifted to a richer model acts as it does on every flow, and the forecast sees no
+    observation: the gap of lifted tables is the paper's, bit for bit; a table that uses the richer states is
+    placed on the same flows as evaluate sees them."""
+    params = ControlParams(observation=observation)
+    S = N_OBSERVATION_STATES[observation]
+    gap = forecast_gap(lift(P.all_heuristics()[[3, 50]], observation), params, 0.2, n_flows=256)
+    for field in ("fraction", "stderr", "gain", "gain_stderr"):
+        np.testing.assert_array_equal(getattr(gap, field), getattr(paper_gap, field))
+    assert (gap.reach, gap.reach_stderr, gap.heuristic) == (paper_gap.reach, paper_gap.reach_stderr,
+                                                             paper_gap.heuristic)
+    rich = np.random.default_rng(S).integers(0, N_ACTIONS, size=(2, S))
+    fc = forecast_taus([params], [0.2], n_flows=256, policies_list=[rich])[0]
+    ev = evaluate(rich, params, n_flows=256, stream="test")
+    np.testing.assert_array_equal(fc.policies.R_lambda, ev.R_lambda)
+    np.testing.assert_array_equal(fc.policies.R_E, ev.R_E)
+    np.testing.assert_array_equal(fc.R_tot(0.2), paper_gap_forecast(0.2))
+
+
+@pytest.mark.parametrize("observation", OBSERVATIONS)
+def test_tables_of_another_model_are_refused(observation):
+    params = ControlParams(observation=observation)
+    S = N_OBSERVATION_STATES[observation]
+    for other in sorted(set(N_OBSERVATION_STATES.values()) - {S}):
+        table = np.zeros((1, other), dtype=np.int64)
+        with pytest.raises(ValueError, match=rf"^policies: must have shape \(P, {S}\)"):
+            forecast_gap(table, params, 0.0, n_flows=8)
+        with pytest.raises(ValueError, match=rf"^policies_list: must have shape \(P, {S}\)"):
+            forecast_taus([params], [0.0], n_flows=8, policies_list=[table])

@@ -1,4 +1,6 @@
 """Evaluation of many policies on common random numbers (lagpair.control.evaluation)."""
+import re
+
 import numpy as np
 import pytest
 
@@ -137,3 +139,80 @@ def test_beta_must_be_finite(ev):
         ev.R_tot(np.nan)
     with pytest.raises(ValueError, match="what"):
         ev.mean("R_x")
+
+
+# ---------------------------------------------------------------------------
+# tables checked against the observation model the kernel reads
+# ---------------------------------------------------------------------------
+
+#: Every bad table of every observation model through evaluate and evaluate_taus; one JSON line per case.
+BAD_TABLES = r'''
+import json
+import numpy as np
+from lagpair.conventions import N_OBSERVATION_STATES, OBSERVATIONS
+from lagpair.control.evaluation import evaluate, evaluate_taus
+from lagpair.model.params import ControlParams
+
+for o in OBSERVATIONS:
+    params = ControlParams(tau=1.0, observation=o)
+    S = params.n_states
+    cases = {f"size {n}": np.zeros((1, n), dtype=np.int64) for n in set(N_OBSERVATION_STATES.values()) if n != S}
+    cases.update({"action 15": np.full((2, S), 15), "action -1": np.full((1, S), -1), "fraction": np.full(S, 0.5),
+                  "nan": np.full(S, np.nan), "bool": np.ones(S, dtype=bool), "3-d": np.zeros((1, 1, S), int),
+                  "ragged": [[0] * S, [0] * (S + 1)], "strings": ["0"] * S})
+    calls = {"evaluate": lambda t: evaluate(t, params, n_flows=8),
+             "evaluate_taus": lambda t: evaluate_taus([t, np.zeros((1, 16), int)], [params, params.replace(
+                 observation="paper")], n_flows=8)}
+    for name, call in calls.items():
+        for case, table in cases.items():
+            try:
+                call(table)
+                got = None
+            except Exception as err:  # noqa: BLE001 - the type is what is reported
+                got = ["ValueError" if isinstance(err, ValueError) else type(err).__name__, str(err)]
+            print(json.dumps([o, name, case, got]), flush=True)
+'''
+
+
+def test_tables_that_do_not_fit_the_observation_model_are_refused():
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")])}
+    proc = subprocess.run([sys.executable, "-c", BAD_TABLES], capture_output=True, text=True, env=env, cwd=root)
+    assert proc.returncode == 0, f"status {proc.returncode}: {proc.stderr[-2000:]}"  # a segfault is -11
+    rows = [json.loads(line) for line in proc.stdout.splitlines()]
+    assert {r[0] for r in rows} == set(cv.OBSERVATIONS) and len(rows) >= 5 * 2 * 10
+    for observation, call, case, got in rows:
+        assert got is not None and got[0] == "ValueError", (observation, call, case, got)
+        # the stack of tables, or the row of it at fault (evaluate_taus: of the first stack)
+        prefix = r"^policies\[0\](\[\d+\])?: " if call == "evaluate_taus" else r"^policies(\[\d+\])?: "
+        assert re.match(prefix, got[1]), got
+        assert "\n" not in got[1]
+
+
+@pytest.mark.parametrize("observation", cv.OBSERVATIONS)
+def test_lifted_tables_and_whole_floats_for_every_observation_model(observation):
+    from lagpair.model.states import lift
+
+    params = ControlParams(tau=1.0, observation=observation)
+    paper = evaluate(POLICIES, params.replace(observation="paper"), n_flows=64, seed=3)
+    lifted = lift(POLICIES, observation)
+    for tables in (lifted, lifted.astype(float), np.asfortranarray(lifted), lifted.astype(np.uint8)):
+        ev = evaluate(tables, params, n_flows=64, seed=3)
+        np.testing.assert_array_equal(ev.R_lambda, paper.R_lambda)
+        np.testing.assert_array_equal(ev.R_E, paper.R_E)
+
+
+def test_policies_list_must_be_one_stack_per_params():
+    from lagpair.control.evaluation import evaluate_taus
+
+    for bad in (3, "naive", None):
+        with pytest.raises(ValueError, match="^policies: must be a list"):
+            evaluate_taus(bad, [ControlParams()], n_flows=8)
+    with pytest.raises(ValueError, match="^policies: must hold one array of policies per ControlParams"):
+        evaluate_taus([P.naive(), P.naive()], [ControlParams()], n_flows=8)

@@ -106,3 +106,40 @@ def test_save_rejects_bad_policy(tmp_path):
     with pytest.raises(ValueError, match="unknown action"):
         P.save_policy(np.full(16, 99), tmp_path / "x.json")
     assert not (tmp_path / "x.json").exists()
+
+
+@pytest.mark.parametrize("observation", ["paper", "fine", "vorticity", "prev_action", "change"])
+def test_check_policies_for_every_observation_model(observation):
+    from lagpair.conventions import N_OBSERVATION_STATES
+
+    S = N_OBSERVATION_STATES[observation]
+    table = np.arange(S) % 15
+    out = P.check_policies(np.asfortranarray(np.stack([table, table[::-1]]).astype(np.int32)),
+                           observation=observation)
+    assert out.dtype == np.int64 and out.flags.c_contiguous and out.shape == (2, S)
+    np.testing.assert_array_equal(P.check_policy(table.astype(float), observation=observation), table)
+    for other in set(N_OBSERVATION_STATES.values()) - {S}:
+        with pytest.raises(ValueError, match=rf"^policies: must have shape \(P, {S}\)"):
+            P.check_policies(np.zeros((1, other), dtype=int), observation=observation)
+        with pytest.raises(ValueError, match=rf"^policy: must be a table of {S} actions"):
+            P.check_policy(np.zeros(other, dtype=int), observation=observation)
+    for bad, match in ((np.ones(S, dtype=bool), "integer action indices"), (np.full(S, 0.5), "integer action"),
+                       (np.full(S, np.nan), "integer action"), (np.full(S, 15), "unknown action 15"),
+                       (np.full(S, 2**62), "unknown action"), ([[0] * S, [0]], "must be an array"),
+                       (np.full(S, "1"), "integer action"), (np.full(S, 1 + 0j), "integer action")):
+        with pytest.raises(ValueError, match=f"^policies(\\[0\\])?: (must )?.*{match}"):
+            P.check_policies(bad, observation=observation)
+
+
+def test_check_policies_copies():
+    table = P.naive()[None]
+    out = P.check_policies(table)
+    out[0, 0] = 0
+    assert table[0, 0] == P.naive()[0]  # the caller's table is never the kernel's buffer
+
+
+def test_check_policy_observation_and_size_arguments():
+    with pytest.raises(ValueError, match="^observation: must be one of"):
+        P.check_policies(P.naive(), observation="nonsense")
+    with pytest.raises(ValueError, match="^n_states: must be an integer"):
+        P.check_policies(P.naive(), n_states=0)
