@@ -27,7 +27,7 @@ from lagpair.control.pareto import nondominated
 from lagpair.control.policies import PASSIVE_ROW
 from lagpair._runtime.checks import (check_beta, check_count, check_finite, check_finite_array, check_int,
                                      check_positive, fail)
-from lagpair.analyses.verdicts import NOT_RESOLVED, Z, check_study, check_study_dict, check_z, verdict
+from lagpair.analyses.verdicts import NOT_RESOLVED, Z, check_verdicts, check_study, check_study_dict, check_z, verdict
 
 __all__ = ["REFERENCE", "load_grid", "improvement", "learning_pays", "tau_answer", "range_verdict", "same_best_table", "pays_table", "gains_across_taus", "front_of", "front_points", "bend", "bends",
            "hypervolumes"]
@@ -41,6 +41,11 @@ def load_grid(folder, taus) -> dict:
     from lagpair.study.result import Study
     from lagpair.study.reproduce import study_path
 
+    if not isinstance(folder, (str, Path)):
+        fail("folder", "must be a path (a string or a pathlib.Path)", type(folder).__name__)
+    if isinstance(taus, (str, bytes)) or not hasattr(taus, "__iter__"):
+        fail("taus", "must be a list of decision times", taus)
+    taus = [check_positive("taus", t) for t in taus]
     grid = {}
     for tau in taus:
         path = study_path(folder, tau)
@@ -96,7 +101,7 @@ def improvement(grid) -> dict:
 def tau_answer(row) -> str:
     """The rule's answer for one tau from its Verdicts over the betas: "pays" when some beta pays, "does not
     pay" when every beta does not, else "not resolved at this scale"."""
-    got = {v.answer for v in row}
+    got = {v.answer for v in check_verdicts(row, "row")}
     return "pays" if "pays" in got else ("does not pay" if got == {"does not pay"} else NOT_RESOLVED)
 
 

@@ -103,6 +103,17 @@ _NAMES = {"gain_over_naive": "gain over naive at beta = 0", "gain": "gain over t
           "dominated": "heuristics dominated (of 81)"}
 
 
+def _check_result(value, name: str, keys, of: str) -> dict:
+    """``value`` a dict holding ``keys`` (the result of the function ``of``)."""
+    if not isinstance(value, dict) or any(k not in value for k in keys):
+        fail(name, f"must be a result of {of}", type(value).__name__)
+    return value
+
+
+_SHIFT_KEYS = ("gain_over_naive", "gain_over_naive_shift", "gain_over_naive_shift_stderr", "gain", "gain_shift",
+               "gain_shift_stderr", "dominated", "dominated_shift")
+
+
 def _fmt(key, x):
     return f"{100 * x:.2f}%" if key == "gain_over_naive" else (f"{x:.0f}" if key == "dominated" else f"{x:+.4f}")
 
@@ -112,9 +123,10 @@ def spread_table(spread: dict):
     replication (seed), then the mean, the protocol's standard deviation and one study's flow stderr."""
     from lagpair.analyses.tables import Table
 
+    _check_result(spread, "spread", ("seeds", "beta", "gain_over_naive", "gain", "dominated"), "protocol_spread")
     rows = []
     for key in ("gain_over_naive", "gain", "dominated"):
-        r = spread[key]
+        r = _check_result(spread[key], "spread", ("values", "mean", "sd", "flow_stderr"), "protocol_spread")
         flow = "-" if r["flow_stderr"] is None else _fmt(key, r["flow_stderr"]).lstrip("+")
         rows.append([_NAMES[key].format(beta=spread["beta"])] + [_fmt(key, v) for v in r["values"]]
                     + [_fmt(key, r["mean"]), _fmt(key, r["sd"]).lstrip("+"), flow])
@@ -128,6 +140,11 @@ def shifts_table(shifts: dict, beta: float = HEADLINE_BETA):
     shift (+- stderr)."""
     from lagpair.analyses.tables import Table
 
+    beta = check_beta("beta", beta)
+    if not isinstance(shifts, dict):
+        fail("shifts", "must be a result of open_choice_shifts", type(shifts).__name__)
+    for r in shifts.values():
+        _check_result(r, "shifts", _SHIFT_KEYS, "open_choice_shifts")
     rows = [[name, f"{100 * r['gain_over_naive']:.2f}%",
              f"{100 * r['gain_over_naive_shift']:+.2f}% ± {100 * r['gain_over_naive_shift_stderr']:.2f}%",
              f"{r['gain']:+.4f}", f"{r['gain_shift']:+.4f} ± {r['gain_shift_stderr']:.4f}", str(r["dominated"]),

@@ -455,6 +455,8 @@ def claim_table(result: dict, digits: int = 4):
     """:meth:`Knowledge.claim`'s verdicts (one row per observation and beta) as a Table."""
     from lagpair.analyses.verdicts import table
 
+    if not isinstance(result, dict) or any(k not in result for k in ("growth", "large", "threshold", "z", "answer")):
+        fail("result", "must be a result of Knowledge.claim", type(result).__name__)
     rows = [v for o in result["growth"] for pair in zip(result["large"][o], result["growth"][o]) for v in pair]
     return table(rows, digits,
                  caption=f"the rule: threshold {result['threshold']:.4f}, z = {result['z']:g}; "
@@ -495,9 +497,22 @@ def settling(observations, params, betas, episodes: int, checkpoints, n_flows: i
     from dataclasses import replace
 
     from lagpair.control.learning import learn
+    from lagpair.model.params import check_params
 
-    betas = [check_beta("beta", b) for b in np.atleast_1d(betas)]
-    marks = tuple(int(c) for c in checkpoints)
+    if isinstance(observations, (str, bytes, dict)) or not hasattr(observations, "__iter__"):
+        fail("observations", "must be a list of learners (learner_label)", observations)
+    observations = list(observations)
+    for o in observations:
+        learner_of(o)
+    params = check_params(params)
+    betas = [check_beta("beta", b) for b in np.atleast_1d(np.asarray(betas, dtype=object))]
+    episodes = check_count("episodes", episodes)
+    if isinstance(checkpoints, (str, bytes)) or not hasattr(checkpoints, "__iter__"):
+        fail("checkpoints", "must be a list of episode counts", checkpoints)
+    marks = tuple(check_int("checkpoints", c, 1, episodes) for c in checkpoints)
+    if not marks:
+        fail("checkpoints", "must hold at least one episode count", list(marks))
+    n_flows = check_count("n_flows", n_flows, 2)
     out = {}
     for o in observations:
         observation, coding = learner_of(o)

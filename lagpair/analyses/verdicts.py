@@ -28,7 +28,7 @@ from lagpair._runtime.checks import (check_count, check_finite, check_finite_arr
                                      check_nonnegative, check_text, fail)
 
 __all__ = ["Z", "POWER_Z", "NOT_RESOLVED", "MAX_Z", "Verdict", "verdict", "count_verdict", "table", "check_z",
-           "check_study", "check_studies", "check_study_dict"]
+           "check_study", "check_studies", "check_study_dict", "check_verdicts"]
 
 #: A difference counts beyond Z standard errors (the one rule of evidence of the book).
 Z = 3.0
@@ -200,7 +200,7 @@ def table(verdicts, digits: int = 4, caption: str | None = None):
     from lagpair.analyses.tables import Table
 
     digits = _check_digits(digits)
-    verdicts = list(_check_verdicts(verdicts))
+    verdicts = list(check_verdicts(verdicts))
     if caption is not None:
         check_text("caption", caption)
     rows = [[v.question, f"{v.effect:+.{digits}f} ± {v.stderr:.{digits}f}", f"{v.threshold:+.{digits}f}",
@@ -208,7 +208,7 @@ def table(verdicts, digits: int = 4, caption: str | None = None):
     return Table(["question", "effect ± stderr", "threshold", "detectable", "answer"], rows, caption)
 
 
-def _check_verdicts(verdicts, name: str = "verdicts"):
+def check_verdicts(verdicts, name: str = "verdicts"):
     """``verdicts`` an iterable of :class:`Verdict` (not a string, not one Verdict alone)."""
     if isinstance(verdicts, (str, bytes, Verdict)) or not hasattr(verdicts, "__iter__"):
         fail(name, "must be a list of Verdicts", type(verdicts).__name__)

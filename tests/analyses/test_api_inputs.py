@@ -421,3 +421,40 @@ def test_valid_answers_hold_their_estimates(study):
     g = hl.gain_over_naive(study)
     assert np.isfinite(g["relative"]) and g["relative_stderr"] >= 0
     assert 0 <= hl.dominated_count(study) <= 81
+
+
+@FUZZ
+@given(value=st.one_of(st.integers(), st.none(), st.just({}), st.just({"gain": {}}), st.just([1])))
+def test_tables_of_results(value):
+    refused("spread", hl.spread_table, value)
+    refused("result", kn.claim_table, value)
+    if value != {}:  # no variants: an empty table
+        refused("shifts", hl.shifts_table, value)
+
+
+@FUZZ
+@given(which=st.sampled_from(["observations", "episodes", "checkpoints"]),
+       value=st.one_of(st.none(), st.integers(max_value=0), st.just("fine"), st.just({}), st.just([]),
+                       st.just(["nonsense"]), st.just([0]), st.just([10**9]), non_finite))
+def test_settling_arguments(which, value):
+    args = {"observations": ["paper"], "params": None, "betas": [0.0], "episodes": 10, "checkpoints": [5],
+            which: value}
+    if which == "observations" and isinstance(value, list) and not value:  # no learner: nothing to learn, an empty answer
+        assert kn.settling(**args) == {}
+        return
+    msg = refused(which if which != "observations" or not isinstance(value, list) else "label", kn.settling, **args)
+    assert msg
+
+
+@FUZZ
+@given(row=st.one_of(st.none(), st.integers(), st.just("pays"), st.just([1])))
+def test_tau_answer_takes_verdicts(row):
+    refused("row", dt.tau_answer, row)
+
+
+@FUZZ
+@given(folder=st.one_of(st.none(), st.integers(), st.just([1])), taus=st.one_of(st.none(), st.just("0.3"),
+                                                                                st.just([-1.0]), st.just(["a"])))
+def test_load_grid_arguments(folder, taus):
+    refused("folder", dt.load_grid, folder, [0.3])
+    refused("taus", dt.load_grid, STUDY_FILE.parent, taus)
