@@ -23,7 +23,7 @@ from lagpair.analyses.mechanism import counter_rotation_line, counter_rotation_t
 from lagpair.control.pareto import dominates
 from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW, heuristic_codes
 from lagpair.chaos.theory import beta_c as critical_beta
-from lagpair.analyses.verdicts import NOT_RESOLVED, check_study, check_z, verdict
+from lagpair.analyses.verdicts import MAX_Z, NOT_RESOLVED, check_study, check_z, verdict
 
 __all__ = ["CONTRACTING_ROTATING", "claims", "claims_report", "results_table", "heights_above_tau0_line", "tau0_line_verdicts", "summary_values",
            "verdict_lists", "top_tables"]
@@ -39,6 +39,14 @@ def _verdict(diff, se, z):
     if se == 0.0 and diff == 0.0:
         return "identical"
     return verdict("difference", diff, se, z=z, labels=("better", "worse")).answer
+
+
+def _z_score(diff, se) -> float:
+    """diff / se; 0 for one table against itself (0 / 0); an exact nonzero difference (se = 0) has no finite
+    z, and is given as +-MAX_Z stderr (the largest z a verdict takes)."""
+    if se > 0:
+        return float(diff / se)
+    return 0.0 if diff == 0 else float(np.sign(diff) * MAX_Z)
 
 
 def claims(study, z: float = 3.0) -> dict:
@@ -60,7 +68,7 @@ def claims(study, z: float = 3.0) -> dict:
     zero = np.flatnonzero(betas == 0.0)
     if zero.size:
         d = study.best_minus(int(zero[0]), NAIVE_ROW)
-        out["beta0_vs_naive"] = {**d, "z_score": d["R_tot"] / d["R_tot_stderr"],
+        out["beta0_vs_naive"] = {**d, "z_score": _z_score(d["R_tot"], d["R_tot_stderr"]),
                                  "verdict": _verdict(d["R_tot"], d["R_tot_stderr"], z), "paper_relative": 0.12}
     rows = []
     for b, beta in enumerate(betas):

@@ -64,8 +64,12 @@ def _taus(grid):
     return sorted(grid)
 
 
-def _check_pays(pays, name: str = "pays") -> dict:
-    keys = ("threshold", "z", "taus", "answers", "max_gain", "max_stderr", "best_beta", "losses", "lyapunov_time")
+#: What :func:`range_verdict` reads of a result of :func:`learning_pays`, and what :func:`pays_table` reads.
+_RANGE_KEYS = ("threshold", "taus", "answers")
+_TABLE_KEYS = _RANGE_KEYS + ("z", "max_gain", "max_stderr", "best_beta", "losses", "lyapunov_time")
+
+
+def _check_pays(pays, name: str = "pays", keys=_RANGE_KEYS) -> dict:
     if not isinstance(pays, dict) or any(k not in pays for k in keys):
         fail(name, "must be a result of learning_pays", type(pays).__name__)
     return pays
@@ -196,7 +200,7 @@ def pays_table(pays: dict, lyapunov_time: float | None = None):
     learning loses beyond z stderr."""
     from lagpair.analyses.tables import Table
 
-    pays = _check_pays(pays)
+    pays = _check_pays(pays, keys=_TABLE_KEYS)
     T = pays["lyapunov_time"] if lyapunov_time is None else check_positive("lyapunov_time", lyapunov_time)
     rows = [[f"{t:g}", f"{t / T:.2f}", f"{g:+.4f} ± {se:.4f}", f"{b:g}", a, ", ".join(f"{x:g}" for x in lost) or "-"]
             for t, g, se, b, a, lost in zip(pays["taus"], pays["max_gain"], pays["max_stderr"], pays["best_beta"],

@@ -84,7 +84,9 @@ def protocol_spread(studies, beta: float = HEADLINE_BETA) -> dict:
     """The headlines across independent replications of the whole protocol (studies with other seeds, at
     least 2): per headline the values, their mean, the sample standard deviation (the protocol's spread,
     to set beside one study's flow stderr) and the mean's stderr; "flow_stderr" the typical flow stderr."""
-    studies = check_studies(studies, minimum=2)
+    studies = check_studies(studies)
+    if len(studies) < 2:
+        fail("studies", "must be at least 2 replications (studies with other seeds)", len(studies))
     if len({s.seed for s in studies}) != len(studies):
         fail("studies", "must have distinct seeds (independent replications)", [s.seed for s in studies])
     rows = [headlines(s, beta) for s in studies]

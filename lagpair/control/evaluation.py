@@ -204,8 +204,10 @@ def evaluate(policies, params: ControlParams | None = None, n_flows: int = 10_00
              times: bool = False) -> Evaluation:
     """Evaluate each policy of ``policies`` (P, S) on the same ``n_flows`` flow realizations.
 
-    S = ``params.n_states``, the states of ``params.observation`` (16 for "paper"; a 16-state table acts on
-    a richer observation as ``states.lift`` of it).  The two-particle model ("pair") sees the paper's states only.
+    S = ``params.n_states``, the states of ``params.observation`` (16 for "paper"; ``states.lift`` makes a
+    richer observation's table of a 16-state one, acting as it does); a table of another size, an action
+    outside 0..14 or a non-integer is refused with a ValueError naming ``policies``.  The two-particle
+    model ("pair") sees the paper's states only.
 
     Realizations ``start .. start + n_flows - 1`` of ``(seed, stream)`` are used
     (``start`` a multiple of ``sampling.BLOCK``), so two calls with the same

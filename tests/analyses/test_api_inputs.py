@@ -458,3 +458,9 @@ def test_tau_answer_takes_verdicts(row):
 def test_load_grid_arguments(folder, taus):
     refused("folder", dt.load_grid, folder, [0.3])
     refused("taus", dt.load_grid, STUDY_FILE.parent, taus)
+
+
+def test_z_score_of_exact_differences_is_finite():
+    assert cl._z_score(0.0, 0.0) == 0.0  # one table against itself
+    assert cl._z_score(0.2, 0.0) == vd.MAX_Z and cl._z_score(-0.2, 0.0) == -vd.MAX_Z
+    assert cl._z_score(0.2, 0.1) == pytest.approx(2.0)
