@@ -177,6 +177,20 @@ def flow_bytes(n_policies: int, times: bool = False) -> int:
     return 8 * n_policies * (4 + (3 if times else 0))
 
 
+def check_policies_list(policies_list, params_list, name: str = "policies") -> tuple:
+    """One stack of tables per ControlParams, each checked against its observation model (``check_policies``:
+    shape (P_t, params_list[t].n_states), actions in 0..14, cast to C-contiguous int64): what the kernels
+    read, ``policies[p, state]`` for every state of the model, stays in bounds."""
+    if isinstance(policies_list, (str, bytes)) or not hasattr(policies_list, "__len__"):
+        fail(name, f"must be a list holding one array of policies per ControlParams ({len(params_list)})",
+             type(policies_list).__name__)
+    if len(policies_list) != len(params_list):
+        fail(name, f"must hold one array of policies per ControlParams ({len(params_list)})", len(policies_list))
+    many = len(params_list) > 1
+    return tuple(check_policies(p, f"{name}[{t}]" if many else name, observation=q.observation)
+                 for t, (p, q) in enumerate(zip(policies_list, params_list)))
+
+
 def _check_outputs_finite(params, *arrays):
     """The guard behind the bounds of the validation layer: refuse, with the parameters, non-finite rewards."""
     for arr in arrays:
@@ -190,8 +204,10 @@ def evaluate(policies, params: ControlParams | None = None, n_flows: int = 10_00
              times: bool = False) -> Evaluation:
     """Evaluate each policy of ``policies`` (P, S) on the same ``n_flows`` flow realizations.
 
-    S = ``params.n_states``, the states of ``params.observation`` (16 for "paper"; a 16-state table acts on
-    a richer observation as ``states.lift`` of it).  The two-particle model ("pair") sees the paper's states only.
+    S = ``params.n_states``, the states of ``params.observation`` (16 for "paper"; ``states.lift`` makes a
+    richer observation's table of a 16-state one, acting as it does); a table of another size, an action
+    outside 0..14 or a non-integer is refused with a ValueError naming ``policies``.  The two-particle
+    model ("pair") sees the paper's states only.
 
     Realizations ``start .. start + n_flows - 1`` of ``(seed, stream)`` are used
     (``start`` a multiple of ``sampling.BLOCK``), so two calls with the same
@@ -254,7 +270,7 @@ def evaluate(policies, params: ControlParams | None = None, n_flows: int = 10_00
              params.observation)
     if model == "linear":
         return evaluate_taus([policies], [params], n_flows, seed, stream, start, progress, times)[0]
-    pol = check_policies(policies)
+    pol = check_policies(policies, observation=params.observation)
     n_flows = check_count("n_flows", n_flows)
     seed = check_seed("seed", seed)
     start = check_int("start", start, 0)
@@ -287,10 +303,7 @@ def evaluate_taus(policies_list, params_list, n_flows: int = 10_000, seed: int =
     from lagpair.control.learning import check_pass
 
     params_list = check_pass(params_list)
-    if len(policies_list) != len(params_list):
-        fail("policies", f"must hold one array of policies per ControlParams ({len(params_list)})", len(policies_list))
-    pols = tuple(np.ascontiguousarray(check_policies(p, n_states=q.n_states))
-                 for p, q in zip(policies_list, params_list))
+    pols = check_policies_list(policies_list, params_list)
     n_flows = check_count("n_flows", n_flows)
     seed = check_seed("seed", seed)
     start = check_int("start", start, 0)
