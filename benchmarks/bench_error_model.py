@@ -4,7 +4,7 @@
 
 ``lagpair._runtime.jit`` compiles every kernel with ``error_model="numpy"``: a division is IEEE's, where the
 default "python" tests every divisor first (to raise ZeroDivisionError).  This copies the package twice
-into a temporary folder, once as it is and once with "python" in ``_jit.py``, and runs each copy in its
+into a temporary folder, once as it is and once with "python" in ``_runtime/jit.py``, and runs each copy in its
 own processes, alternated over ``--rounds`` rounds (processes, because the code's placement in memory
 moves a kernel's speed by several per cent between two copies in one process): a learning task's
 episodes (the whole tau grid on one flow pass, 12 betas, ``learning.learn_taus``) and a validation
@@ -59,21 +59,23 @@ print(json.dumps({"learn_us": (t1 - t0) / episodes * 1e6, "validate_us": (t2 - t
                   "digest": digest.hexdigest()}))
 """
 
-#: The decorators' option as ``_jit.py`` writes it (the docstring's mention ends otherwise).
+#: The module, inside the package, that sets the numba options of every kernel.
+JIT = Path("_runtime") / "jit.py"
+#: The decorators' option as ``_runtime/jit.py`` writes it (the docstring's mention ends otherwise).
 _SETTING = ', error_model="numpy")'
 
 
 def copies(root: Path) -> dict:
     """{model: folder holding a copy of the package compiled with that error model}."""
     source = Path(lagpair.__file__).parent
-    jit_text = (source / "_jit.py").read_text()
+    jit_text = (source / JIT).read_text()
     if jit_text.count(_SETTING) != 2:
-        raise SystemExit(f"lagpair: error: {source / '_jit.py'} does not set {_SETTING} on both decorators")
+        raise SystemExit(f"lagpair: error: {source / JIT} does not set {_SETTING} on both decorators")
     out = {}
     for model in ("numpy", "python"):
         folder = root / model
         shutil.copytree(source, folder / "lagpair", ignore=shutil.ignore_patterns("__pycache__"))
-        (folder / "lagpair" / "_jit.py").write_text(jit_text.replace(_SETTING, f', error_model="{model}")'))
+        (folder / "lagpair" / JIT).write_text(jit_text.replace(_SETTING, f', error_model="{model}")'))
         out[model] = folder
     return out
 

@@ -1,4 +1,4 @@
-"""Check that benchmarks/baseline_kernels.py reproduces the package bit for bit -- AT ITS COMMIT ONLY.
+"""Check that lagpair.study.baseline_kernels reproduces the package bit for bit -- AT ITS COMMIT ONLY.
 
     PYTHONPATH=. python benchmarks/verify_baseline.py
 
@@ -12,9 +12,7 @@ Exit status 0 if everything is equal, 1 otherwise.
 """
 from __future__ import annotations
 
-import importlib.util
 import sys
-from pathlib import Path
 
 import numpy as np
 
@@ -22,21 +20,11 @@ from lagpair.control.evaluation import evaluate
 from lagpair.control.learning import learn
 from lagpair.model.params import ControlParams
 from lagpair.control.policies import all_heuristics, naive, passive
+from lagpair.study import baseline_kernels as base
 from lagpair.study.config import BETAS
 
 
-def load_baseline():
-    path = Path(__file__).resolve().parent / "baseline_kernels.py"
-    spec = importlib.util.spec_from_file_location("lagpair_baseline_kernels", path)
-    module = importlib.util.module_from_spec(spec)
-    # registered under the name lagpair.study.bench uses: numba's cache records the module's name
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
 def main() -> int:
-    base = load_baseline()
     ok = True
     policies = np.vstack([all_heuristics(), naive(), passive()])
     rng = np.random.default_rng(1)

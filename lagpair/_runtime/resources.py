@@ -1,4 +1,4 @@
-"""What this process may use of the machine: CPUs (affinity, cgroup quota) and memory (cgroup limit).
+"""What this process may use of the machine: CPUs (joblib's count) and memory (the cgroup limit).
 
 ``os.cpu_count()`` and the physical memory count the machine, not the share a
 container, a batch scheduler or ``taskset`` gives the process.  Starting one
@@ -7,26 +7,25 @@ for each other, and planning half the physical memory under a cgroup limit of
 a few GiB ends in the kernel's OOM killer instead of the package's one-line
 refusal (:func:`lagpair._runtime.checks.check_memory`).  So:
 
-* :func:`cpu_count`: the CPUs of the process's affinity mask
-  (``os.sched_getaffinity``), at most the cgroup's CPU quota rounded up
-  (v2 ``cpu.max``, v1 ``cpu.cfs_quota_us`` / ``cpu.cfs_period_us``), at least 1;
-  what ``joblib.cpu_count()`` counts too;
+* :func:`cpu_count`: ``joblib.cpu_count()``, which counts the CPUs of the
+  process's affinity mask, at most the cgroup's CPU quota rounded up and
+  ``LOKY_MAX_CPU_COUNT``; the same count joblib plans its processes with;
 * :func:`memory_total`: the physical memory (``os.sysconf``), at most the
-  cgroup's memory limit (v2 ``memory.max``, v1 ``memory.limit_in_bytes``).
+  cgroup's memory limit (v2 ``memory.max``, v1 ``memory.limit_in_bytes``),
+  which joblib does not read.
 
-A limit binds from the process's own cgroup and from each of its ancestors, so
-every one of them is read (the paths of ``/proc/self/cgroup`` under
-:data:`CGROUP_ROOT`, and the root itself: inside a container's cgroup namespace
-the path that ``/proc/self/cgroup`` names may not exist there); the lowest
-limit wins.  A file that is missing or unreadable sets no limit.
+A memory limit binds from the process's own cgroup and from each of its
+ancestors, so every one of them is read (the paths of ``/proc/self/cgroup``
+under :data:`CGROUP_ROOT`, and the root itself: inside a container's cgroup
+namespace the path that ``/proc/self/cgroup`` names may not exist there); the
+lowest limit wins.  A file that is missing or unreadable sets no limit.
 """
 from __future__ import annotations
 
-import math
 import os
 from pathlib import Path, PurePosixPath
 
-__all__ = ["cpu_count", "memory_total", "cgroup_cpu_quota", "cgroup_memory_limit", "physical_memory"]
+__all__ = ["cpu_count", "memory_total", "cgroup_memory_limit", "physical_memory"]
 
 #: Where the cgroup file systems are mounted (v2: the unified hierarchy itself; v1: one folder per controller).
 CGROUP_ROOT = Path("/sys/fs/cgroup")
@@ -87,31 +86,12 @@ def _number(text: str | None) -> int | None:
     return value if value > 0 else None
 
 
-def cgroup_cpu_quota() -> float | None:
-    """The lowest CPU quota (CPUs' worth of time per period) of the process's cgroups, None without one."""
-    quotas = []
-    for folder in _limit_dirs("cpu"):
-        v2 = _read(folder / "cpu.max")  # "max 100000" (no quota) or "<quota> <period>" in microseconds
-        if v2 is not None:
-            fields = v2.split()
-            quota, period = (_number(fields[0]), _number(fields[1])) if len(fields) == 2 else (None, None)
-        else:
-            quota, period = _number(_read(folder / "cpu.cfs_quota_us")), _number(_read(folder / "cpu.cfs_period_us"))
-        if quota and period:
-            quotas.append(quota / period)
-    return min(quotas) if quotas else None
-
-
 def cpu_count() -> int:
-    """CPUs this process may use: its affinity mask, at most the cgroup quota rounded up, at least 1."""
-    try:
-        n = len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):  # not on Linux
-        n = os.cpu_count() or 1
-    quota = cgroup_cpu_quota()
-    if quota is not None:
-        n = min(n, math.ceil(quota))
-    return max(1, n)
+    """CPUs this process may use: ``joblib.cpu_count()`` (the affinity mask, the cgroup's CPU quota rounded up,
+    ``LOKY_MAX_CPU_COUNT``; at least 1), the count joblib's own processes are planned with."""
+    from joblib import cpu_count as joblib_cpu_count  # here: the memory guard imports this module, not joblib
+
+    return joblib_cpu_count()
 
 
 def cgroup_memory_limit() -> int | None:

@@ -41,10 +41,8 @@ import hashlib
 import json
 import os
 import re
-import socket
 import stat
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -268,12 +266,13 @@ def open_store(cache, config: dict) -> "TaskStore | dict":
 
 
 # -- where tasks run ------------------------------------------------------------
-#: Seconds a scheduler may take to accept a connection and greet (also the bound of every handshake).
+#: Seconds a scheduler may take to answer: Dask retries the connection for half of it (a scheduler that is
+#: still starting), its answer must come within the whole; then as long for the client's own connection.
 CONNECT_TIMEOUT = 10.0
 #: Seconds to wait for a scheduler without workers to get one before it is refused.
 WORKER_WAIT = 30.0
-#: Largest greeting of a Dask scheduler read by the probe (it is about a hundred bytes).
-_MAX_GREETING = 1 << 16
+#: The one line that names what a --scheduler needs when the cluster extra is not installed.
+CLUSTER_EXTRA = "needs the cluster extra, the packages dask and distributed (pip install 'lagpair[cluster]')"
 _ADDRESS = re.compile(r"(?:(?P<protocol>tcp|tls)://)?(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(?P<port>[0-9]{1,5})")
 _ADDRESS_FORM = "must be the address of a Dask scheduler, tcp://HOST:PORT (or tls://HOST:PORT)"
 
@@ -286,51 +285,81 @@ def check_address(scheduler) -> tuple:
     return m["protocol"] or "tcp", m["host"].strip("[]"), int(m["port"])
 
 
-def _receive(sock, n: int, deadline: float) -> bytes:
-    data = b""
-    while len(data) < n:
-        sock.settimeout(max(0.01, deadline - time.monotonic()))
-        chunk = sock.recv(n - len(data))
-        if not chunk:
-            raise ConnectionResetError("the listener closed the connection")
-        data += chunk
-    return data
+def _identity(scheduler: str, timeout: float):
+    """What the Dask server at ``scheduler`` says it is: the answer to ``identity``, the call every Dask server
+    (scheduler, worker, nanny) answers, asked with Dask's own :class:`distributed.core.rpc` and the security
+    settings a :class:`distributed.Client` uses.  Dask retries the connection for ``timeout / 2``; the whole
+    exchange is bounded by ``timeout`` (Dask's handshake alone waits for a silent listener without a bound)."""
+    import asyncio
+    from concurrent.futures import ThreadPoolExecutor
+
+    from distributed.core import rpc
+    from distributed.security import Security
+
+    async def ask():
+        server = rpc(scheduler, timeout=timeout / 2, connection_args=Security().get_connection_args("client"))
+        try:
+            return await server.identity()
+        finally:
+            await server.close_rpc()
+
+    async def bounded():
+        return await asyncio.wait_for(ask(), timeout)
+
+    # an event loop of its own, in a thread of its own: the caller may be running one (a notebook's kernel)
+    with ThreadPoolExecutor(1, thread_name_prefix="lagpair-connect") as pool:
+        return pool.submit(asyncio.run, bounded()).result()
 
 
-def _probe(scheduler: str, host: str, port: int, timeout: float) -> None:
-    """Refuse, within ``timeout``, a listener at ``host:port`` that does not greet as a Dask scheduler does
-    (it writes its handshake first: an 8-byte length, then that many bytes naming its pickle protocol).  Dask's
-    own client waits for that greeting without a bound."""
-    deadline = time.monotonic() + timeout
-    try:
-        with socket.create_connection((host, port), timeout=timeout) as sock:
-            size = int.from_bytes(_receive(sock, 8, deadline), "little")
-            greeting = _receive(sock, size, deadline) if 0 < size <= _MAX_GREETING else b""
-    except (socket.timeout, TimeoutError):
-        fail("scheduler", f"must be a Dask scheduler (the listener there said nothing Dask-like within "
-                          f"{timeout:g} s)", scheduler)
-    except OSError as err:
-        fail("scheduler", f"must be a reachable Dask scheduler ({err.strerror or type(err).__name__})", scheduler)
-    if b"pickle-protocol" not in greeting:
-        fail("scheduler", "must be a Dask scheduler (the listener there answered something else)", scheduler)
+def _one_line(err: BaseException) -> str:
+    """``Type: message`` of an exception on one line (at most 160 characters), with the system's reason
+    (``strerror``: "Connection refused", ...) of the first exception in its chain that has one."""
+    text, seen, cause = f"{type(err).__name__}: {err}", set(), err
+    while cause is not None and id(cause) not in seen:
+        seen.add(id(cause))
+        if getattr(cause, "strerror", None):
+            if cause is not err:
+                text += f" ({cause.strerror})"
+            break
+        cause = cause.__cause__ or cause.__context__
+    return " ".join(text.split())[:160]
 
 
 def connect(scheduler: str, timeout: float = CONNECT_TIMEOUT, wait: float = WORKER_WAIT):
     """A :class:`distributed.Client` of the Dask scheduler at ``scheduler`` with at least one worker, every
-    worker running this code (:func:`check_workers`); one ValueError, within ``timeout`` (``wait`` for the
-    first worker), for a malformed address, a listener that is not a scheduler, no worker, other code."""
-    protocol, host, port = check_address(scheduler)
+    worker running this code (:func:`check_workers`); one ValueError naming ``scheduler`` for a malformed
+    address, no cluster extra, nothing listening, a listener that is not Dask (within ``timeout``), a Dask
+    worker or nanny given for its scheduler, no worker (within ``wait``), other code.  A refused scheduler
+    leaves no client behind."""
+    check_address(scheduler)
     try:
         from distributed import Client
-    except ImportError:  # pragma: no cover - distributed is a pinned requirement
-        fail("scheduler", "needs the package distributed (pip install distributed)", scheduler)
-    if protocol == "tcp":
-        _probe(scheduler, host, port, timeout)
+        from distributed.comm import CommClosedError
+    except ImportError:
+        fail("scheduler", CLUSTER_EXTRA, scheduler)
     try:
+        found = _identity(scheduler, timeout)
+    except TimeoutError:  # asyncio's bound (Dask's own connection timeout is an OSError, below)
+        fail("scheduler", f"must be a Dask scheduler (the listener there said nothing Dask-like within "
+                          f"{timeout:g} s)", scheduler)
+    except CommClosedError:
+        fail("scheduler", "must be a Dask scheduler (the listener there closed the connection)", scheduler)
+    except OSError as err:
+        fail("scheduler", f"must be a reachable Dask scheduler ({_one_line(err)})", scheduler)
+    except Exception:  # bytes that are not Dask's: any error of its decoders
+        fail("scheduler", "must be a Dask scheduler (the listener there answered something else)", scheduler)
+    kind = found.get("type") if isinstance(found, dict) else None
+    if not isinstance(kind, str) or not kind:
+        fail("scheduler", "must be a Dask scheduler (the listener there answered something else)", scheduler)
+    if kind != "Scheduler":  # a Worker (which knows its scheduler), a Nanny, ...
+        of = found.get("scheduler")
+        hint = f": pass its scheduler, {of}" if isinstance(of, str) and of else ""
+        fail("scheduler", f"must be a Dask scheduler, not a Dask {kind.lower()[:40]}{hint}", scheduler)
+    try:
+        # Dask closes a client whose connection fails (OSError, or ImportError for a refused version)
         client = Client(scheduler, timeout=timeout, set_as_default=False)
-    except (OSError, TimeoutError, ValueError) as err:
-        fail("scheduler", f"must be a reachable Dask scheduler ({type(err).__name__}: "
-                          f"{' '.join(str(err).split())[:100]})", scheduler)
+    except Exception as err:
+        fail("scheduler", f"must be a reachable Dask scheduler ({_one_line(err)})", scheduler)
     try:
         try:
             client.wait_for_workers(1, timeout=wait)

@@ -8,9 +8,8 @@ One run times, on the same machine and in the same process:
   ``config.BETAS`` sharing each flow (``learning.learn``, tau = 0.3), and a
   validation flow of the 81 heuristics + naive + passive (``evaluation.evaluate``);
 * **the frozen baseline**: the same two workloads run by
-  ``benchmarks/baseline_kernels.py``, a verbatim copy of the kernels of the
-  commit before the rewrite (found next to the package; absent from an
-  installed package, then the baseline keys are ``null``);
+  :mod:`lagpair.study.baseline_kernels`, a verbatim copy of the kernels of the
+  commit before the rewrite;
 * **the plain-NumPy reference** learner ``learning.learn_reference`` on a few episodes;
 * **parallel scaling**: the same learning sweep (4 runs of 12 betas, via
   ``joblib.Parallel`` over ``learn(..., run=k)`` as the study does) on 1 and on 2 processes;
@@ -47,14 +46,13 @@ and the moment reductions of ``protocol.validate_policies`` (a few seconds).
 from __future__ import annotations
 
 import argparse
-import importlib.util
+import importlib
 import json
 import math
 import os
 import platform
 import sys
 import time
-from pathlib import Path
 
 import numba
 import numpy as np
@@ -68,15 +66,16 @@ from lagpair.control.policies import all_heuristics, naive, passive
 from lagpair.study.config import BETAS, TAU_GRID
 from lagpair._runtime.resources import cpu_count
 from lagpair.model.sampling import BLOCK
-from lagpair.study.cluster import WORKERS, measure_task_overhead, project, validation_chunks
+from lagpair.study import baseline_kernels
+from lagpair.study.cluster import WORKERS, dask_available, measure_task_overhead, project, validation_chunks
 
-__all__ = ["KEYS", "PAPER_PROTOCOL", "baseline_path", "load_baseline", "main", "run_benchmarks"]
+__all__ = ["KEYS", "PAPER_PROTOCOL", "main", "run_benchmarks"]
 
 #: Decision time of every workload (the paper's main tau).
 TAU = 0.3
 #: The paper's protocol at one tau (Sec. 3): runs per beta, episodes per run, validation flows.
 PAPER_PROTOCOL = {"runs": 100, "episodes": 50_000, "validate": 100_000}
-#: Keys of the result that are always present (the baseline ones may be null).
+#: Keys of the result that are always present (the Dask overhead is null without the cluster extra).
 KEYS = ("learning_episode_us", "validation_flow_us", "speedup_vs_baseline_learning",
         "speedup_vs_baseline_validation", "speedup_vs_numpy_learning", "parallel_scaling", "paper_protocol_min",
         "all_tau_learning_speedup", "task_overhead_ms", "cluster_efficiency_100")
@@ -145,34 +144,6 @@ def paper_validation_policies() -> np.ndarray:
     n_learned = len(BETAS) * PAPER_PROTOCOL["runs"]
     tables = np.random.default_rng(20230101).integers(0, 15, size=(n_learned, 16)).astype(np.int64)
     return np.vstack([tables, all_heuristics()])
-
-
-# ---------------------------------------------------------------------------
-# the frozen baseline
-# ---------------------------------------------------------------------------
-
-def baseline_path() -> Path:
-    """Where the frozen baseline kernels live: <repository>/benchmarks/baseline_kernels.py."""
-    return Path(lagpair.__file__).resolve().parents[1] / "benchmarks" / "baseline_kernels.py"
-
-
-def load_baseline():
-    """The module ``benchmarks/baseline_kernels.py`` (loaded once), or None when the file is absent."""
-    name = "lagpair_baseline_kernels"
-    if name in sys.modules:
-        return sys.modules[name]
-    path = baseline_path()
-    if not path.is_file():
-        return None
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    try:
-        spec.loader.exec_module(module)
-    except BaseException:
-        del sys.modules[name]
-        raise
-    return module
 
 
 # ---------------------------------------------------------------------------
@@ -295,7 +266,8 @@ def cluster_schedule(lt: dict, vt: dict, n_tasks: int = 200, workers=WORKERS) ->
     r"""The simulated schedule of ``reproduce --scale paper`` as one task graph on 10, 100, 1000 workers.
 
     ``lt``, ``vt``: the timings of :func:`learning_episodes` and :func:`validation_flows` (tau = 0.3);
-    ``n_tasks``: trivial tasks of :func:`lagpair.study.cluster.measure_task_overhead`.  The graph
+    ``n_tasks``: trivial tasks of :func:`lagpair.study.cluster.measure_task_overhead` (without the cluster
+    extra the overhead is ``None`` and the schedule is simulated without it).  The graph
     (:func:`lagpair.study.cluster.reproduction_graph`): K learning tasks, each every (tau, beta) of its run on
     one flow pass of E episodes, then 2 ceil(V/F) validation tasks of F = ``scoring.TASK_FLOWS`` flows (the
     last of the selection and of the test flows shorter), each every tau's P = 1281 policies (upper
@@ -325,12 +297,12 @@ def cluster_schedule(lt: dict, vt: dict, n_tasks: int = 200, workers=WORKERS) ->
     learn_s = E * (t_flow + (t_ep - t_flow) * r)
     flow_s = t_vflow + (t_val - t_vflow) * r
 
-    overhead_ms = measure_task_overhead(n_tasks)
+    overhead_ms = measure_task_overhead(n_tasks) if dask_available() else None
 
     def run(chunk, on):
         flows = validation_chunks(V, chunk)
         return {str(W): s for W, s in project(learn_s, K, [f * flow_s for f in flows], len(flows),
-                                              overhead_ms / 1e3, on).items()}
+                                              (overhead_ms or 0.0) / 1e3, on).items()}
 
     chunks = range(TASK_FLOWS, 0, -CHUNK)
     fits = next((c for c in chunks if run(c, (100,))["100"]["efficiency"] >= 0.8), CHUNK)
@@ -376,22 +348,17 @@ def run_benchmarks(quick: bool = False, progress: bool = False) -> dict:
         if progress:
             print(f"bench: {what} ({time.perf_counter() - t_start:.0f} s)", file=sys.stderr, flush=True)
 
-    base = load_baseline()
-    if base is None:
-        notes.append(f"baseline speedups are null: {baseline_path()} not found (an installed package has no "
-                     "benchmarks/ folder; run from a clone of the repository)")
-    say("learning episodes: 12 betas, 1 beta" + (", baseline" if base else ""))
+    base = baseline_kernels
+    say("learning episodes: 12 betas, 1 beta, baseline")
     lt = learning_episodes(cfg, params, base)
-    say("validation flows: 83 policies, naive alone, 1281 policies" + (", baseline" if base else ""))
+    say("validation flows: 83 policies, naive alone, 1281 policies, baseline")
     vt = validation_flows(cfg, params, base)
     times = {**lt, **vt}
     for name, (_, n) in times.items():
         sizes[f"{name}_{'episodes' if name in lt else 'flows'}"] = n
     t_learn, t_learn1 = lt["learning"][0], lt["learning_1beta"][0]
     t_val, t_val1, t_paper_flow = vt["validation"][0], vt["validation_1policy"][0], vt["paper_validation"][0]
-    t_base_learn = lt["baseline_learning"][0] if base else None
-    t_base_val = vt["baseline_validation"][0] if base else None
-    baseline_commit = base.BASELINE_COMMIT if base else None
+    t_base_learn, t_base_val = lt["baseline_learning"][0], vt["baseline_validation"][0]
     policies = validation_policies()
 
     say("the tau grid's learning: one flow pass against one per tau")
@@ -405,6 +372,9 @@ def run_benchmarks(quick: bool = False, progress: bool = False) -> dict:
     paper = paper_protocol(t_learn, t_paper_flow, scaling, n_cpu)
     say("Dask task overhead (LocalCluster), simulated cluster schedule")
     cluster = cluster_schedule(lt, vt, n_tasks=20 if quick else 200)
+    if cluster["task_overhead_ms"] is None:
+        notes.append("task_overhead_ms is null and the cluster schedule has no scheduler overhead: measuring it "
+                     "needs the cluster extra (pip install 'lagpair[cluster]')")
     if quick:
         notes.append("quick run: tiny sizes, single timings; the figures are not meaningful")
 
@@ -413,8 +383,8 @@ def run_benchmarks(quick: bool = False, progress: bool = False) -> dict:
     result = {
         "learning_episode_us": t_learn * us,
         "validation_flow_us": t_val * us,
-        "speedup_vs_baseline_learning": None if t_base_learn is None else t_base_learn / t_learn,
-        "speedup_vs_baseline_validation": None if t_base_val is None else t_base_val / t_val,
+        "speedup_vs_baseline_learning": t_base_learn / t_learn,
+        "speedup_vs_baseline_validation": t_base_val / t_val,
         "speedup_vs_numpy_learning": t_ref / t_learn,
         "parallel_scaling": scaling,
         "paper_protocol_min": paper["total_min"],
@@ -422,8 +392,8 @@ def run_benchmarks(quick: bool = False, progress: bool = False) -> dict:
         # more figures
         "grid_one_pass_episode_us": grid["grid_one_pass"][0] * us,
         "grid_per_tau_episode_us": grid["grid_per_tau"][0] * us,
-        "baseline_learning_episode_us": None if t_base_learn is None else t_base_learn * us,
-        "baseline_validation_flow_us": None if t_base_val is None else t_base_val * us,
+        "baseline_learning_episode_us": t_base_learn * us,
+        "baseline_validation_flow_us": t_base_val * us,
         "numpy_learning_episode_us": t_ref * us,
         "learning_episode_1beta_us": t_learn1 * us,
         "learner_episode_us": (t_learn - t_learn1) / (len(BETAS) - 1) * us,
@@ -445,7 +415,7 @@ def run_benchmarks(quick: bool = False, progress: bool = False) -> dict:
         "min_time_s": cfg["min_time"],
         "repeat": cfg["repeat"],
         "quick": bool(quick),
-        "baseline_commit": baseline_commit,
+        "baseline_commit": base.BASELINE_COMMIT,
         "lagpair_version": lagpair.__version__,
         "numba_version": numba.__version__,
         "numpy_version": np.__version__,

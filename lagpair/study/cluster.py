@@ -25,7 +25,9 @@ simulation.  The Dask scheduler is one process, so its overhead is partly a
 serial cost that the simulation, which charges it to each task's worker,
 spreads over the workers: for tasks of seconds and an overhead of a few
 milliseconds the difference is below a second per thousand tasks
-(:attr:`Schedule.scheduler_serial_s` gives that bound).
+(:attr:`Schedule.scheduler_serial_s` gives that bound).  Only that measurement
+needs Dask (the cluster extra, ``pip install 'lagpair[cluster]'``), imported
+inside it; :func:`dask_available` says whether it can run.
 """
 from __future__ import annotations
 
@@ -34,9 +36,10 @@ import time
 from typing import NamedTuple, Sequence
 
 from lagpair._runtime.checks import check_count, check_int, check_nonnegative, fail
+from lagpair._runtime.tasks import CLUSTER_EXTRA
 
 __all__ = ["Schedule", "simulate", "reproduction_graph", "project", "validation_chunks",
-           "measure_task_overhead"]
+           "dask_available", "measure_task_overhead"]
 
 #: Worker counts of the projection shown by ``lagpair bench`` and appendix A2.
 WORKERS = (10, 100, 1000)
@@ -186,6 +189,15 @@ def _noop(_):
     return time.perf_counter() - t0
 
 
+def dask_available() -> bool:
+    """Whether the cluster extra (dask and distributed) can be imported."""
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
 def measure_task_overhead(n_tasks: int = 200) -> float:
     """Per-task overhead (ms) of the Dask scheduler: (wall - work) / n for ``n_tasks`` trivial tasks.
 
@@ -194,13 +206,15 @@ def measure_task_overhead(n_tasks: int = 200) -> float:
     results taken with ``as_completed`` and gathered; wall is that whole round,
     work the summed durations of the no-ops.  The cluster is closed before
     returning; its logs below ERROR are silenced and its HTTP server takes a
-    free port, so that nothing reaches stderr.
+    free port, so that nothing reaches stderr.  Without the cluster extra: one ValueError naming it.
     """
     import logging
 
-    from distributed import Client, LocalCluster, as_completed
-
     n = check_count("n_tasks", n_tasks)
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise ValueError("measure_task_overhead: " + CLUSTER_EXTRA) from None
     # the scheduler's HTTP server (metrics, health) on a free port: on its default 8787, taken by any
     # other cluster of the machine, it warns that it moved
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",

@@ -5,15 +5,12 @@ import math
 import numpy as np
 import pytest
 
-from lagpair.study import bench
+from lagpair.study import baseline_kernels, bench
 from lagpair.model.params import ControlParams
 from lagpair.control.policies import all_heuristics, naive, passive
 from lagpair.study.config import BETAS
 from lagpair.study.config import TAU_GRID
 from lagpair.study.validation import TASK_FLOWS
-
-BASELINE_KEYS = ("speedup_vs_baseline_learning", "speedup_vs_baseline_validation")
-
 
 @pytest.fixture(scope="module")
 def quick():
@@ -27,10 +24,7 @@ def _positive(value):
 def test_quick_run_has_every_key(quick):
     for key in bench.KEYS:
         assert key in quick, key
-        if key in BASELINE_KEYS and bench.load_baseline() is None:
-            assert quick[key] is None
-        else:
-            assert _positive(quick[key]), (key, quick[key])
+        assert _positive(quick[key]), (key, quick[key])
     for key in ("cpu_count", "tau", "betas", "sizes", "numba_version", "numpy_version", "baseline_commit", "notes"):
         assert key in quick, key
     assert quick["tau"] == 0.3
@@ -55,17 +49,16 @@ def test_quick_run_simulates_the_cluster(quick):
     assert "t_learn" in cluster["formula"] and "simulate" in cluster["formula"]
 
 
-def test_baseline_found_in_the_repository(quick):
-    base = bench.load_baseline()
-    assert base is not None, f"benchmarks/baseline_kernels.py should be at {bench.baseline_path()}"
-    assert quick["baseline_commit"] == base.BASELINE_COMMIT
-    assert len(base.BASELINE_COMMIT) == 40
+def test_the_baseline_is_a_module_of_the_package(quick):
+    assert bench.baseline_kernels is baseline_kernels
+    assert baseline_kernels.__name__ == "lagpair.study.baseline_kernels"
+    assert quick["baseline_commit"] == baseline_kernels.BASELINE_COMMIT
+    assert len(baseline_kernels.BASELINE_COMMIT) == 40 and int(baseline_kernels.BASELINE_COMMIT, 16) >= 0
+    assert _positive(quick["baseline_learning_episode_us"]) and _positive(quick["baseline_validation_flow_us"])
 
 
 def test_baseline_functions_run():
-    base = bench.load_baseline()
-    if base is None:
-        pytest.skip("no benchmarks/ folder next to the package")
+    base = baseline_kernels
     params = ControlParams(tau=0.3)
     Q, R_lambda, R_E = base.baseline_learn(list(BETAS), params, 3, seed=1, run=2)
     assert Q.shape == (len(BETAS), 16, 15) and R_lambda.shape == R_E.shape == (len(BETAS), 3)
@@ -76,22 +69,30 @@ def test_baseline_functions_run():
     assert np.isfinite(R_lambda).all() and (R_E[-1] == 0).all() and (R_E[-2] < 0).all()
 
 
-def test_missing_baseline_gives_null_and_a_note(monkeypatch):
-    # the assembly of the result without the baseline file, with the timings faked (fast)
-    monkeypatch.setattr(bench, "load_baseline", lambda: None)
-    monkeypatch.setattr(bench, "learning_episodes",
-                        lambda cfg, params, base=None: {"learning": (1e-4, 256), "learning_1beta": (8e-5, 256)})
+@pytest.mark.parametrize("dask", [True, False])
+def test_the_result_from_faked_timings(monkeypatch, dask):
+    # the assembly of the result, with the timings faked (fast); without the cluster extra the Dask overhead is
+    # null (a note says why) and the schedule is simulated without it
+    monkeypatch.setattr(bench, "learning_episodes", lambda cfg, params, base=None: {
+        "learning": (1e-4, 256), "learning_1beta": (8e-5, 256), "baseline_learning": (5e-4, 256)})
     monkeypatch.setattr(bench, "validation_flows", lambda cfg, params, base=None: {
-        "validation": (2e-4, 256), "validation_1policy": (1e-4, 256), "paper_validation": (1e-3, 256)})
+        "validation": (2e-4, 256), "validation_1policy": (1e-4, 256), "paper_validation": (1e-3, 256),
+        "baseline_validation": (8e-4, 256)})
+    monkeypatch.setattr(bench, "all_tau_learning", lambda cfg: {"grid_one_pass": (3e-4, 256),
+                                                                "grid_per_tau": (6e-4, 256)})
     monkeypatch.setattr(bench, "reference_learning_episode", lambda cfg, params: (4e-3, 5))
     monkeypatch.setattr(bench, "parallel_scaling", lambda cfg, params, episode_s: (1.9, 512, 1.9, 1.0))
     monkeypatch.setattr(bench, "measure_task_overhead", lambda n_tasks=200: 2.0)
+    monkeypatch.setattr(bench, "dask_available", lambda: dask)
     result = bench.run_benchmarks(quick=True)
-    assert result["speedup_vs_baseline_learning"] is None
-    assert result["speedup_vs_baseline_validation"] is None
-    assert result["baseline_commit"] is None
-    assert any("baseline" in note for note in result["notes"])
+    assert result["speedup_vs_baseline_learning"] == pytest.approx(5.0)
+    assert result["speedup_vs_baseline_validation"] == pytest.approx(4.0)
+    assert result["all_tau_learning_speedup"] == pytest.approx(2.0)
+    assert result["baseline_commit"] == baseline_kernels.BASELINE_COMMIT
     assert result["speedup_vs_numpy_learning"] == pytest.approx(40.0)
+    overhead_s = 2e-3 if dask else 0.0
+    assert result["task_overhead_ms"] == (2.0 if dask else None)
+    assert any("cluster extra" in note for note in result["notes"]) is not dask
     # the formula of the docstring, here on cpu_count processes at efficiency 0.95
     n = result["cpu_count"]
     eta = 0.95 if n >= 2 else 1.0
@@ -106,9 +107,10 @@ def test_missing_baseline_gives_null_and_a_note(monkeypatch):
     learn_s, validate_s = 50_000 * (t_f + (1e-4 - t_f) * r), TASK_FLOWS * (t_g + (1e-3 - t_g) * r)
     cluster = result["cluster_schedule"]
     assert cluster["learn_task_s"] == pytest.approx(learn_s) and cluster["validate_task_s"] == pytest.approx(validate_s)
-    assert result["task_overhead_ms"] == 2.0 and cluster["validate_tasks"] == 2 * math.ceil(100_000 / TASK_FLOWS)
+    assert cluster["task_overhead_ms"] == result["task_overhead_ms"]
+    assert cluster["validate_tasks"] == 2 * math.ceil(100_000 / TASK_FLOWS)
     ideal = (100 * learn_s + 200_000 / TASK_FLOWS * validate_s) / 100
-    assert result["cluster_efficiency_100"] == pytest.approx(ideal / (learn_s + validate_s + 2 * 2e-3))
+    assert result["cluster_efficiency_100"] == pytest.approx(ideal / (learn_s + validate_s + 2 * overhead_s))
     json.dumps(result, allow_nan=False)
 
 

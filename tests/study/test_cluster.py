@@ -1,8 +1,13 @@
 """lagpair.study.cluster: the list-scheduling simulation against hand-worked graphs and its bounds, the
-reproduction's graph, the measured Dask overhead, and the scaling figure."""
+reproduction's graph, the measured Dask overhead, the scaling figure, and the package without the cluster extra."""
+import json
 import math
+import os
 import socket
+import subprocess
+import sys
 import warnings
+from pathlib import Path
 
 import matplotlib
 import pytest
@@ -209,3 +214,65 @@ def test_scaling_rows_and_figure():
     assert len(scaling_rows(_cluster(16_384))) == 3  # one chunk: shown once
     with pytest.raises(ValueError, match="^schedule: "):
         scaling_rows({"workers": {}})
+
+
+# ---------------------------------------------------------------------------
+# without the cluster extra
+# ---------------------------------------------------------------------------
+
+ROOT = Path(__file__).resolve().parents[2]
+#: Put on PYTHONPATH as sitecustomize: every process of the run (the loky workers too) finds no dask.
+NO_DASK = """
+import sys
+
+
+class NoDask:
+    def find_spec(self, name, path=None, target=None):
+        if name.partition(".")[0] in ("dask", "distributed"):
+            raise ModuleNotFoundError(f"No module named {name!r} (the test hides the cluster extra)", name=name)
+        return None
+
+
+sys.meta_path.insert(0, NoDask())
+"""
+
+
+def _without_dask(tmp_path, *args):
+    hook = tmp_path / "hook"
+    hook.mkdir(exist_ok=True)
+    (hook / "sitecustomize.py").write_text(NO_DASK)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(hook), str(ROOT)])}
+    return subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=900, env=env,
+                          cwd=tmp_path)
+
+
+@pytest.mark.slow
+def test_a_local_study_runs_without_dask(tmp_path):
+    hidden = _without_dask(tmp_path, "-c", "import distributed")
+    assert hidden.returncode == 1 and "the test hides the cluster extra" in hidden.stderr
+    # two runs on two local processes, then the validation: the whole protocol, with joblib's workers
+    done = _without_dask(tmp_path, "-m", "lagpair", "study", "--out", str(tmp_path / "s.npz"), "--episodes", "20",
+                         "--seeds", "2", "--validate", "64", "--betas", "0", "1", "--jobs", "2")
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["out"] == str(tmp_path / "s.npz") and (tmp_path / "s.npz").is_file()
+    refused = _without_dask(tmp_path, "-m", "lagpair", "study", "--out", str(tmp_path / "t.npz"), "--scheduler",
+                            "tcp://127.0.0.1:8786", "--episodes", "20", "--seeds", "1", "--validate", "64")
+    assert refused.returncode == 2
+    assert refused.stderr == ("lagpair: error: --scheduler: needs the cluster extra, the packages dask and "
+                              "distributed (pip install 'lagpair[cluster]'), got 'tcp://127.0.0.1:8786'\n")
+    assert not (tmp_path / "t.tasks").exists()
+
+
+def test_the_overhead_measurement_names_the_extra_without_dask(tmp_path):
+    code = ("from lagpair.study import cluster\n"
+            "print(cluster.dask_available())\n"
+            "try:\n"
+            "    cluster.measure_task_overhead(10)\n"
+            "except ValueError as err:\n"
+            "    print(err)\n")
+    done = _without_dask(tmp_path, "-c", code)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines() == [
+        "False", "measure_task_overhead: needs the cluster extra, the packages dask and distributed "
+                 "(pip install 'lagpair[cluster]')"]
+    assert schedule.dask_available()  # this test run has it

@@ -5,11 +5,13 @@ DO NOT EDIT (not even to tidy it up, not to follow a rename in the package).
 
 Why it exists: the package's speed targets ask for a learning episode and a validation flow at
 least 3 times faster than the kernels of that commit, *measured in the same
-benchmark run* against a copy of them.  ``lagpair.study.bench`` loads this file with
-importlib and times the same two workloads with it and with the package's
-current code.  So that nothing the package changes can move the baseline,
+benchmark run* against a copy of them.  ``lagpair.study.bench`` imports this module
+and times the same two workloads with it and with the package's current code.
+It was ``benchmarks/baseline_kernels.py`` (loaded by file path) until it moved
+into the package, kernels unchanged.  So that nothing the package changes can move the baseline,
 every kernel and driver it runs is copied here verbatim (numba ``@njit(cache=True)``,
-the same code, hence the same machine code and the same numbers):
+the same code, hence the same machine code and the same numbers), named as at that commit
+(the package was flat then):
 
 * flow:       ``velocity_gradient``, ``ou_series_into``            (lagpair/flow.py)
 * sampling:   ``block_generator``, ``blocks``, ``BLOCK``, ``STREAMS``,
@@ -28,9 +30,10 @@ The only thing read from the package is a :class:`lagpair.model.params.ControlPa
 Input checking is left out: give it what ``learn`` / ``evaluate`` accept.
 
 At that commit, ``baseline_learn`` and ``baseline_evaluate`` reproduced
-``lagpair.control.learning.learn(betas, params, episodes, seed, run)`` (Q, R_lambda, R_E)
-and ``lagpair.control.evaluation.evaluate(policies, params, n_flows, seed)`` (R_lambda, R_E)
-bit for bit (``np.array_equal``); ``benchmarks/verify_baseline.py`` is that
+``lagpair.learning.learn(betas, params, episodes, seed, run)`` (Q, R_lambda, R_E)
+and ``lagpair.evaluation.evaluate(policies, params, n_flows, seed)`` (R_lambda, R_E)
+bit for bit (``np.array_equal``), today ``lagpair.control.learning.learn`` and
+``lagpair.control.evaluation.evaluate``; ``benchmarks/verify_baseline.py`` is that
 check (it holds only against the package of that commit: later kernels may
 differ at round-off).
 """
@@ -45,7 +48,7 @@ __all__ = ["BASELINE_COMMIT", "BLOCK", "baseline_evaluate", "baseline_learn", "e
 BASELINE_COMMIT = "dfee89fe97d2029fdedf5d60e614a8033afec61b"
 
 # ---------------------------------------------------------------------------
-# constants (lagpair.model.actions, lagpair.model.sampling, lagpair.control.learning, lagpair.model.states at that commit)
+# constants (lagpair.actions, lagpair.sampling, lagpair.learning, lagpair.states at that commit)
 # ---------------------------------------------------------------------------
 
 #: (15, 2): U_2 - U_1 in units of f dX, (n_par, n_perp) components, per joint action.
