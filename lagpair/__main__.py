@@ -236,12 +236,38 @@ def _learn(args):
     from lagpair.study.protocol import learn_study
 
     beta = _options(args, LearnOptions).beta
-    out = _timings(learn_study(StudyConfig(**_changes(args, StudyConfig), betas=(beta,))), args)
+    start = time.perf_counter()
+    st = learn_study(StudyConfig(**_changes(args, StudyConfig), betas=(beta,)))
+    out = _timings(_learn_output(st, elapsed=time.perf_counter() - start), args)
     b, n = out["best"], out["naive"]
     text = (f"best learned policy at tau = {out['tau']:g}, beta = {out['beta']:g} ({out['seeds']} runs of "
             f"{out['episodes']} episodes, validated on {out['validate']} flows): <R_tot> = {b['R_tot']:+.4f} +- "
             f"{b['R_tot_stderr']:.4f}; naive {n['R_tot']:+.4f} +- {n['R_tot_stderr']:.4f}; policy {b['policy']}")
     return out, text
+
+
+def _learn_output(st, elapsed: float) -> dict:
+    """The JSON of ``learn`` from its one-beta Study: the configuration, "best" (the best learned policy:
+    "policy", "R_lambda", "R_E", "R_tot" with stderrs, "run", "run_seed"), "runs" (every run's figures on
+    the test flows, and its "selection_R_tot" with stderr on the selection flows that chose the best), "naive",
+    "passive" (on the same test flows), "best_heuristic" (chosen on the selection flows), the paired
+    differences "best_minus_naive", "best_minus_passive", "best_minus_best_heuristic", "selection_bias", and
+    under "timings" the wall times "learning_s", "validation_s", "elapsed_s"."""
+    from lagpair.control.learning import run_seed
+
+    summary = st.summary()["betas"][0]
+    runs = [{"run": k, "run_seed": run_seed(st.seed, k), "policy": st.policies[k, 0].tolist(), **st.run_figures(k, 0),
+             "selection_R_tot": float(st.selection.R_tot[k, 0]),
+             "selection_R_tot_stderr": float(st.selection.R_tot_stderr[k, 0]),
+             "training_R_tot_last10pct": float(st.training_tail[k, 0])}  # the run while learning (exploring)
+            for k in range(st.seeds)]
+    return {"config": st.config.to_dict(), "tau": st.tau, "beta": st.config.betas[0], "episodes": st.episodes,
+            "seeds": st.seeds, "validate": st.validate, "seed": st.seed, "q0": st.q0,
+            "gamma": st.config.schedule_exponent, "best": summary["best"], "runs": runs,
+            **{key: summary[key] for key in ("naive", "passive", "best_heuristic", "best_minus_naive",
+                                             "best_minus_passive", "best_minus_best_heuristic", "selection_bias")},
+            "timings": {"learning_s": st.timings["learning_s"], "validation_s": st.timings["validation_s"],
+                        "elapsed_s": elapsed}}
 
 
 def _command(argv=None) -> str:

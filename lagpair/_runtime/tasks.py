@@ -1,7 +1,7 @@
 """A study as a set of tasks: their on-disk store and where they run (serially, local processes, a Dask cluster).
 
-A task is one call ``func(*args)`` whose result is a dict of NumPy arrays,
-named by a key that says what it computes (``learn-0007``: learning run 7;
+A task is one call ``func(*args)`` whose result is an object with ``to_arrays()`` (a dataclass whose
+arrays are its task file; a plain dict of arrays also serves), named by a key that says what it computes (``learn-0007``: learning run 7;
 ``selection-3fa2c1d0-002``: validation task 2 on the selection flows of the
 policies whose digest starts 3fa2c1d0).  Every task draws its own seeded random
 numbers from its key's configuration (:mod:`lagpair.model.sampling`), so a task's
@@ -19,11 +19,20 @@ computation starts (a folder of another configuration, a truncated file), and
 read without unpickling; one atomic ``.npz`` per task does all three with
 nothing but NumPy.
 
-Each task file records its key and the digest of its folder's
+Each task file records its key, the digest of its folder's
 ``config.json`` (:func:`store_digest`), so that a file copied from another
-study's cache is refused by name; ``config.json`` records the code that
-computed the tasks (:func:`lagpair._runtime.codeid.identity`), so that a cache is
-resumed only by the same code.  Every entry of the folder is checked to be a
+study's cache is refused by name, and the code digest of the process that
+computed it; ``config.json`` records the code that computed the tasks
+(:func:`lagpair._runtime.codeid.identity`), so that a cache is resumed only by
+the same code.  Every task returns, with its result, the code digest
+(:func:`lagpair._runtime.codeid.code_digest`) of the process that ran it, and a
+result of other code -- a Dask worker that joined after the check of
+:func:`connect`, a local process started after the sources changed -- is refused
+by the worker's name before it is stored.  A task file is read through
+:func:`lagpair._runtime.fileio.read_npz` with the schema of its task
+(:class:`TaskFile`: every array's name, dtype and shape checked from its header
+before anything is decompressed, then its values), every failure one line naming
+the file.  Every entry of the folder is checked to be a
 regular file (or the ``tasks`` folder) before it is opened.  Two processes may
 share a folder: each writes its own temporaries (named by process and host,
 :func:`lagpair._runtime.fileio.atomic_write`) and removes only those of processes that
@@ -50,32 +59,60 @@ from pathlib import Path
 import numpy as np
 
 from lagpair._runtime.codeid import code_digest, identity, worker_identity
-from lagpair._runtime.fileio import FileError, atomic_write, is_stale_temporary, read_json, read_npz, write_npz
+from dataclasses import dataclass
+from typing import Any, Callable
+
+from lagpair._runtime.fileio import BadFile, FileError, atomic_write, is_stale_temporary, read_json, read_npz, \
+    write_npz
 from lagpair._runtime.parallel import n_processes
 from lagpair._runtime.checks import fail
 
-__all__ = ["STORE_FORMAT", "TaskStore", "open_store", "store_digest", "check_address", "connect", "check_workers",
+__all__ = ["STORE_FORMAT", "TaskFile", "TaskStore", "open_store", "store_digest", "check_address", "connect", "check_workers",
            "run_tasks"]
 
-#: Version of the layout of a task folder (config.json with the code's identity; tasks/*.npz with their key).
-STORE_FORMAT = 2
+#: Version of the layout of a task folder (config.json with the code's identity; tasks/*.npz with their key and
+#: the code digest of the process that computed them).
+STORE_FORMAT = 3
 #: The kinds of the arrays a task file may hold (numbers only: never objects).
 TASK_KINDS = "biuf"
 #: Configuration fields that do not change any number (how the work is spread): ignored when a folder is reused.
 NEUTRAL_FIELDS = ("jobs",)
 
 
+@dataclass(frozen=True)
+class TaskFile:
+    """How the file of one task is read back: ``schema`` the arrays it holds (the schema of
+    :func:`lagpair._runtime.fileio.read_npz`: {name: (shape, dtype kinds)}, checked from the headers before
+    anything is decompressed), ``build`` the function that checks their values (raising
+    :class:`~lagpair._runtime.fileio.BadFile` naming the array) and returns the task's result, ``max_bytes``
+    a bound on the arrays' total size (None: the memory limit)."""
+
+    schema: dict
+    build: Callable[[dict], Any]
+    max_bytes: int | None = None
+
+
+#: The file of a task of a store that knows nothing of its tasks: any arrays of numbers, read as a dict.
+ANY_TASK = TaskFile({"*": (None, TASK_KINDS)}, dict)
+
+
+class _Foreign(Exception):
+    """A task file whose record names another key, study or code (raised inside the read, reported by name)."""
+
+
 class TaskStore:
     """The finished tasks of one study: ``folder/config.json`` and ``folder/tasks/<key>.npz``.
 
-    ``config``: a JSON-ready dict describing everything the numbers depend on.
-    :meth:`open` creates the folder or checks that an existing one holds this
+    ``config``: a JSON-ready dict describing everything the numbers depend on; ``files``: the
+    :class:`TaskFile` of a key (None for a key that is no task of this study, whose file is then refused by
+    name), or None for :data:`ANY_TASK`.  :meth:`open` creates the folder or checks that an existing one holds this
     configuration, computed by this code, and only readable task files of it;
     it raises one ValueError naming the problem before anything is computed.
     """
 
-    def __init__(self, folder, config: dict):
+    def __init__(self, folder, config: dict, files: Callable[[str], TaskFile | None] | None = None):
         self.folder = Path(folder)
+        self.files = files
         self.config = _without_neutral(config)
         self.tasks = self.folder / "tasks"
         self.record = {"format": STORE_FORMAT, "config": self.config, "code": identity()}
@@ -160,33 +197,60 @@ class TaskStore:
     def __contains__(self, key: str) -> bool:
         return key in self._keys
 
-    def save(self, key: str, arrays: dict) -> None:
-        """Store the result of task ``key`` (a dict of arrays) with its key and the store's digest, atomically."""
+    def save(self, key: str, result) -> None:
+        """Store the result of task ``key`` (an object with ``to_arrays()``, or a dict of arrays), computed by
+        this code, with its key, the store's digest and the code digest, atomically."""
+        arrays = _arrays_of(result)
         if "meta" in arrays:
             fail("task result", "must not hold an array named 'meta' (the task file's record)", key)
-        meta = np.array(json.dumps({"key": key, "store": self.digest}))
+        meta = np.array(json.dumps({"key": key, "store": self.digest, "code": code_digest()}))
         atomic_write(self.path(key), lambda f: write_npz(f, {"meta": meta, **arrays}))
         self._keys.add(key)
 
-    def load(self, key: str) -> dict:
-        """The arrays of task ``key`` (also ``store[key]``, as for a dict store)."""
+    def load(self, key: str):
+        """The result of task ``key`` (also ``store[key]``, as for a dict store): its file read and checked,
+        built by its :class:`TaskFile`."""
         return self._read(self.path(key))
 
     __getitem__ = load
 
-    def _read(self, path: Path) -> dict:
+    def _read(self, path: Path):
+        """The result in the task file ``path``, every array checked (names, dtypes and shapes from the headers,
+        then the values); one ValueError naming the file for anything else."""
+        task = ANY_TASK if self.files is None else self.files(path.stem)
+        if task is None:
+            fail("cache", f"holds {path.name}, the file of no task of this study (a task of another version or "
+                          "configuration?): delete that file", str(self.folder))
+
+        def schema(meta):
+            if meta.get("key") != path.stem or meta.get("store") != self.digest:
+                raise _Foreign(f"a task file of another study: {path.name} records the key "
+                               f"{str(meta.get('key'))[:40]!r} and the configuration digest "
+                               f"{str(meta.get('store'))[:16]}, this folder's is {self.digest[:16]} (copied from "
+                               "another cache?)")
+            if meta.get("code") != code_digest():
+                raise _Foreign(f"a task file computed by other code: {path.name} records the code digest "
+                               f"{str(meta.get('code'))[:16]}, this is {code_digest()[:16]}")
+            return task.schema
+
         try:
-            arrays = read_npz(path, lambda meta: {"*": (None, TASK_KINDS)}, what="task file")
+            arrays = read_npz(path, schema, what="task file", max_bytes=task.max_bytes)
+        except _Foreign as err:
+            fail("cache", f"holds {err}; delete that file and run again to recompute that task", str(self.folder))
         except FileError as err:
-            fail("cache", f"holds an unreadable task file {path.name} (truncated or corrupt: {err.reason}); delete "
-                          "that file and run again to recompute that task", str(self.folder))
-        meta = arrays.pop("meta")
-        if meta.get("key") != path.stem or meta.get("store") != self.digest:
-            fail("cache", f"holds a task file of another study: {path.name} records the key "
-                          f"{str(meta.get('key'))[:40]!r} and the configuration digest {str(meta.get('store'))[:16]}, "
-                          f"this folder's is {self.digest[:16]} (copied from another cache?); delete that file and "
+            fail("cache", f"holds an unreadable task file {path.name} (truncated or corrupt, or not the arrays of "
+                          f"this task: {err.reason}); delete that file and run again to recompute that task", str(self.folder))
+        arrays.pop("meta")
+        try:
+            return task.build(arrays)
+        except BadFile as err:
+            fail("cache", f"holds a task file {path.name} whose values are wrong ({err}); delete that file and "
                           "run again to recompute that task", str(self.folder))
-        return arrays
+
+
+def _arrays_of(result) -> dict:
+    """The arrays of a task's result: ``result.to_arrays()``, or the dict itself."""
+    return result.to_arrays() if hasattr(result, "to_arrays") else dict(result)
 
 
 def store_digest(record: dict) -> str:
@@ -251,10 +315,11 @@ def _differences(found, expected) -> str:
     return ", ".join(f"{k}: {a.get(k)!r} instead of {b.get(k)!r}" for k in names[:4]) or "its layout"
 
 
-def open_store(cache, config: dict) -> "TaskStore | dict":
+def open_store(cache, config: dict, files: Callable[[str], TaskFile | None] | None = None) -> "TaskStore | dict":
     """The store of a computation of configuration ``config``: a dict (in memory) if ``cache`` is None, else the
-    folder ``cache`` opened and checked (:meth:`TaskStore.open`); an already opened TaskStore must be of
-    ``config`` (so a caller may check every folder before computing anything and pass the stores on)."""
+    folder ``cache`` opened and checked (:meth:`TaskStore.open`, every task file read with its :class:`TaskFile`,
+    ``files``); an already opened TaskStore must be of ``config`` (so a caller may check every folder before
+    computing anything and pass the stores on), and is checked again with ``files`` if it was opened without."""
     if cache is None:
         return {}
     if isinstance(cache, TaskStore):
@@ -263,8 +328,11 @@ def open_store(cache, config: dict) -> "TaskStore | dict":
             found, wanted = ({"format": STORE_FORMAT, "config": c} for c in (cache.config, expected))
             fail("cache", f"holds the tasks of another configuration (it differs in {_differences(found, wanted)})",
                  str(cache.folder))
+        if files is not None and cache.files is not files:
+            cache.files = files
+            cache.open()
         return cache
-    return TaskStore(cache, config).open()
+    return TaskStore(cache, config, files).open()
 
 
 # -- where tasks run ------------------------------------------------------------
@@ -362,15 +430,49 @@ def check_workers(client) -> None:
                  address)
 
 
+def _worker_address() -> str | None:
+    """The address of the Dask worker running this task (None outside a Dask worker)."""
+    import sys
+
+    distributed = sys.modules.get("distributed")  # a Dask worker has imported it; a local process need not
+    if distributed is None:
+        return None
+    try:
+        return str(distributed.get_worker().address)
+    except ValueError:  # not in a worker
+        return None
+
+
 def _call(key, func, args):
-    return key, func(*args)
+    """Task ``key`` run where it is sent: (key, the code digest of *this* process, the address of the Dask worker
+    it runs on or None, the result), so that the client can refuse a result of other code before storing it."""
+    result = func(*args)
+    return key, code_digest(), _worker_address(), result
+
+
+def _check_result(key: str, digest: str, where: str | None, scheduler) -> None:
+    """Refuse the result of task ``key`` if the process that computed it (``where``: a Dask worker's address,
+    None for a local process) runs other code than this one (its code digest ``digest``)."""
+    mine = code_digest()
+    if digest == mine:
+        return
+    if where is None:
+        fail("jobs", f"must run this code, but a local process computed task {key} with code digest "
+                     f"{str(digest)[:16]} instead of {mine[:16]} (the package's files changed while the study ran?); "
+                     "nothing it computed was stored", key)
+    fail("scheduler", f"must have workers running this code, but worker {where} computed task {key} with code "
+                      f"digest {str(digest)[:16]} instead of {mine[:16]} (it joined after the check; install the same "
+                      "lagpair there, or start another cluster); nothing it computed was stored",
+         str(getattr(getattr(scheduler, "scheduler", None), "address", scheduler)))
 
 
 def run_tasks(func, tasks: dict, store: TaskStore | dict, jobs: int | None = 1, scheduler=None,
               progress: str | None = None) -> None:
     """Run ``func(*tasks[key])`` for every key not yet in ``store``, storing each result as it completes.
 
-    ``store``: a :class:`TaskStore` (results on disk) or a dict (in memory).
+    ``store``: a :class:`TaskStore` (results on disk) or a dict (in memory).  Every result comes back with the
+    code digest of the process that computed it, and one of other code is refused (one ValueError naming the
+    worker) before it is stored.
     ``scheduler``: a Dask scheduler address or :class:`distributed.Client`
     (then ``jobs`` is ignored); otherwise ``jobs`` local processes.  With
     ``progress`` (a description) a tqdm bar counts the finished tasks; ``progress`` may also be a bar
@@ -391,7 +493,8 @@ def run_tasks(func, tasks: dict, store: TaskStore | dict, jobs: int | None = 1, 
 
         bar, own_bar = tqdm(total=len(tasks), initial=len(tasks) - len(todo), desc=progress, unit="task"), True
 
-    def put(key, result):
+    def put(key, digest, where, result):
+        _check_result(key, digest, where, scheduler)
         if isinstance(store, TaskStore):
             store.save(key, result)
         else:
@@ -404,13 +507,13 @@ def run_tasks(func, tasks: dict, store: TaskStore | dict, jobs: int | None = 1, 
             _run_dask(func, tasks, todo, scheduler, put)
         elif n_processes(jobs, len(todo)) == 1:
             for key in todo:
-                put(key, func(*tasks[key]))
+                put(*_call(key, func, tasks[key]))
         else:
             from joblib import Parallel, delayed
 
             par = Parallel(n_jobs=n_processes(jobs, len(todo)), return_as="generator_unordered")
-            for key, result in par(delayed(_call)(key, func, tasks[key]) for key in todo):
-                put(key, result)
+            for outcome in par(delayed(_call)(key, func, tasks[key]) for key in todo):
+                put(*outcome)
     finally:
         if own_bar:
             bar.close()
@@ -425,10 +528,13 @@ def _run_dask(func, tasks, todo, scheduler, put):
             check_workers(client)  # before any task is sent
         futures = [client.submit(_call, key, func, tasks[key], key=f"lagpair-{key}-{os.getpid()}", pure=False)
                    for key in todo]
-        for future in as_completed(futures, loop=client.loop):
-            key, result = future.result()
-            put(key, result)
-            future.release()
+        try:
+            for future in as_completed(futures, loop=client.loop):
+                put(*future.result())  # refused before it is stored if its worker runs other code
+                future.release()
+        except BaseException:
+            client.cancel(futures)  # a refused worker computes nothing more of this study
+            raise
     finally:
         if client is not scheduler:
             client.close()

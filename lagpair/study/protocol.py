@@ -27,22 +27,27 @@ scale comes from ``python -m lagpair reproduce --scale paper``.
 from __future__ import annotations
 
 import hashlib
+import re
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
 from lagpair import __version__
 from lagpair.study.config import StudyConfig
-from lagpair.control.learning import episode_bytes, learn_taus, run_fixed_bytes, run_seed
-from lagpair._runtime.parallel import n_processes
-from lagpair.study.validation import HEURISTICS, fold, moments_arrays, moments_from_arrays, validation_bytes, validation_ranges, \
+from lagpair.control.learning import episode_bytes, learn_taus, run_fixed_bytes
+from lagpair.control.stats import CoMoments
+from lagpair.model.actions import N_ACTIONS
+from lagpair._runtime.fileio import BadFile, check_values
+from lagpair._runtime.parallel import n_processes, parallel_map
+from lagpair.study.validation import HEURISTICS, ValidationMoments, fold, validation_bytes, validation_ranges, \
     validation_task, validation_task_taus
-from lagpair.study.result import FLOWS, Study, _validated
-from lagpair._runtime.tasks import connect, open_store, run_tasks
-from lagpair._runtime.checks import check_beta, check_memory
+from lagpair.study.result import FLOWS, Study, Validated
+from lagpair._runtime.tasks import TaskFile, connect, open_store, run_tasks
+from lagpair._runtime.checks import check_beta, check_memory, fail
 
 __all__ = ["run_study", "run_studies", "morl_study", "learn_study", "learning_task", "run_digest", "verify_slice",
-           "provenance"]
+           "provenance", "LearnedRun", "LearningTaskResult", "ValidationTaskResult"]
 
 def _bin_curve(x, width):
     n = x.shape[-1] // width
@@ -50,44 +55,159 @@ def _bin_curve(x, width):
     return xb.mean(-1), xb.std(-1)
 
 
-def learning_task(config: StudyConfig, params_list, run: int, curve_bin: int) -> dict:
+@dataclass(frozen=True)
+class LearnedRun:
+    """One learning run at one tau, for every beta of the study (B betas, S states of the observation model).
+
+    policies (B, S) int64: the greedy policies of the final Q tables; Q (B, S, 15) float64 and visits (B, S, 15)
+    int64: the tables; curves (B, bins, 4) float32: per bin of the study's ``curve_bin`` episodes the mean
+    R_tot, R_lambda, R_E and the std of single-episode R_tot.
+    """
+
+    policies: np.ndarray
+    Q: np.ndarray
+    visits: np.ndarray
+    curves: np.ndarray
+
+    #: The arrays of a run, in the order of :func:`run_digest`, with their dtypes.
+    ARRAYS = {"policies": np.dtype(np.int64), "Q": np.dtype(np.float64), "visits": np.dtype(np.int64),
+              "curves": np.dtype(np.float32)}
+
+    def digest(self) -> np.ndarray:
+        """SHA-256 (32 bytes) of the run's arrays (:func:`run_digest`)."""
+        return run_digest(self)
+
+    def training_tail(self) -> np.ndarray:
+        """Mean training R_tot over the last 10% of the curve bins, per beta (B,)."""
+        return self.curves[:, -max(1, self.curves.shape[1] // 10):, 0].astype(float).mean(axis=1)
+
+
+@dataclass(frozen=True)
+class LearningTaskResult:
+    """Task ``learn-<k>`` of a study: learning run k at every tau of one flow pass, one :class:`LearnedRun` per
+    tau; its task file holds each array of the runs stacked on a leading tau axis (T, ...)."""
+
+    runs: tuple
+
+    def to_arrays(self) -> dict:
+        """The task file's arrays: {name: (T, ...) stacked over the taus} for every name of LearnedRun.ARRAYS."""
+        return {name: np.stack([getattr(r, name) for r in self.runs]) for name in LearnedRun.ARRAYS}
+
+    @classmethod
+    def from_arrays(cls, arrays: dict) -> "LearningTaskResult":
+        """The inverse of :meth:`to_arrays`, checked: each array of its dtype, of shapes (T, B, S), (T, B, S, 15),
+        (T, B, S, 15), (T, B, bins, 4) that agree, actions in 0..14, finite Q and curves, visits >= 0
+        (:class:`~lagpair._runtime.fileio.BadFile` naming the array otherwise)."""
+        if set(arrays) != set(LearnedRun.ARRAYS):
+            raise BadFile(f"has the arrays {sorted(arrays)}, expected {sorted(LearnedRun.ARRAYS)}")
+        for name, dtype in LearnedRun.ARRAYS.items():
+            if arrays[name].dtype != dtype:
+                raise BadFile(f"array {name!r} must have dtype {dtype}, got {arrays[name].dtype}")
+        pol, Q, visits, curves = (arrays[name] for name in LearnedRun.ARRAYS)
+        if pol.ndim != 3 or Q.shape != pol.shape + (N_ACTIONS,) or visits.shape != Q.shape \
+                or curves.ndim != 4 or curves.shape[:2] != pol.shape[:2] or curves.shape[3] != 4:
+            raise BadFile(f"arrays of shapes policies {pol.shape}, Q {Q.shape}, visits {visits.shape}, curves "
+                          f"{curves.shape} do not agree (T, B, S), (T, B, S, {N_ACTIONS}), (T, B, bins, 4)")
+        if pol.size and (pol.min() < 0 or pol.max() >= N_ACTIONS):
+            raise BadFile(f"array 'policies' holds actions outside 0..{N_ACTIONS - 1}")
+        if visits.size and visits.min() < 0:
+            raise BadFile("array 'visits' holds negative counts")
+        check_values({"Q": Q, "curves": curves})
+        return cls(tuple(LearnedRun(pol[t], Q[t], visits[t], curves[t]) for t in range(pol.shape[0])))
+
+    @staticmethod
+    def file(T: int, B: int, S: int, bins: int) -> TaskFile:
+        """The :class:`~lagpair._runtime.tasks.TaskFile` of a learning task of T taus, B betas, S states and
+        ``bins`` curve bins: every shape exact, so that nothing else is decompressed."""
+        shapes = {"policies": (T, B, S), "Q": (T, B, S, N_ACTIONS), "visits": (T, B, S, N_ACTIONS),
+                  "curves": (T, B, bins, 4)}
+        return TaskFile({name: (shape, LearnedRun.ARRAYS[name].kind) for name, shape in shapes.items()},
+                        LearningTaskResult.from_arrays)
+
+
+@dataclass(frozen=True)
+class ValidationTaskResult:
+    """A validation task of a study: for every tau of one flow pass the :class:`ValidationMoments` of its
+    distinct learned policies (possibly none) with the 81 heuristics, on the task's flows.
+
+    Its task file: ``n`` the number of flows, ``sizes`` (T,) the policies of each tau, the policies' ``mean``
+    (P, 2), ``M2`` (P, 2, 2) and cross co-moments ``C`` (P, 81, 2, 2) of all taus one after the other
+    (P = sizes.sum()), and the heuristics' ``h_mean`` (T, 81, 2), ``h_M2`` (T, 81, 2, 2).
+    """
+
+    moments: tuple
+
+    def to_arrays(self) -> dict:
+        m = self.moments
+        return {"n": np.array(m[0].n, dtype=np.int64), "sizes": np.array([len(x.x.mean) for x in m], dtype=np.int64),
+                "mean": np.concatenate([x.x.mean for x in m]), "M2": np.concatenate([x.x.M2 for x in m]),
+                "C": np.concatenate([x.C for x in m]), "h_mean": np.stack([x.y.mean for x in m]),
+                "h_M2": np.stack([x.y.M2 for x in m])}
+
+    @classmethod
+    def from_arrays(cls, arrays: dict, count: int | None = None) -> "ValidationTaskResult":
+        """The inverse of :meth:`to_arrays`, checked: shapes that agree with ``sizes``, n >= 1 (``count`` if
+        given), finite moments with non-negative sums of squares (BadFile naming the array otherwise)."""
+        names = ("n", "sizes", "mean", "M2", "C", "h_mean", "h_M2")
+        if set(arrays) != set(names):
+            raise BadFile(f"has the arrays {sorted(arrays)}, expected {sorted(names)}")
+        n, sizes, mean, M2, C, h_mean, h_M2 = (arrays[k] for k in names)
+        H = len(HEURISTICS)
+        if n.shape != () or n.dtype.kind not in "iu" or int(n) < 1 or (count is not None and int(n) != count):
+            raise BadFile(f"array 'n' must be the number of flows of the task{'' if count is None else f', {count}'}"
+                          f", got {n!r}")
+        T = sizes.shape[0] if sizes.ndim == 1 else -1
+        if sizes.dtype.kind not in "iu" or T < 1 or (sizes < 0).any():
+            raise BadFile(f"array 'sizes' must hold the number of policies of each tau, got {sizes!r:.80}")
+        P = int(sizes.sum())
+        shapes = {"mean": (P, 2), "M2": (P, 2, 2), "C": (P, H, 2, 2), "h_mean": (T, H, 2), "h_M2": (T, H, 2, 2)}
+        for name, shape in shapes.items():
+            if arrays[name].shape != shape or arrays[name].dtype != np.float64:
+                raise BadFile(f"array {name!r} must have shape {shape} and dtype float64 (sizes {sizes.tolist()}), "
+                              f"got shape {arrays[name].shape}, dtype {arrays[name].dtype}")
+        check_values({k: arrays[k] for k in shapes}, sums_of_squares=("M2", "h_M2"))
+        ends = np.cumsum(sizes)
+        return cls(tuple(ValidationMoments(CoMoments(int(n), mean[e - s:e], M2[e - s:e]),
+                                           CoMoments(int(n), h_mean[t], h_M2[t]), C[e - s:e])
+                         for t, (s, e) in enumerate(zip(sizes.tolist(), ends.tolist()))))
+
+    @staticmethod
+    def file(T: int, count: int, max_policies: int) -> TaskFile:
+        """The TaskFile of a validation task of T taus on ``count`` flows, of at most ``max_policies`` policies
+        in all (its arrays' bytes bounded by theirs)."""
+        H = len(HEURISTICS)
+        schema = {"n": ((), "iu"), "sizes": ((T,), "iu"), "mean": ((None, 2), "f"), "M2": ((None, 2, 2), "f"),
+                  "C": ((None, H, 2, 2), "f"), "h_mean": ((T, H, 2), "f"), "h_M2": ((T, H, 2, 2), "f")}
+        most = 8 * (2 + T + max_policies * (2 + 4 + 4 * H) + T * H * 6)
+        return TaskFile(schema, lambda arrays: ValidationTaskResult.from_arrays(arrays, count), max_bytes=most)
+
+
+def learning_task(config: StudyConfig, params_list, run: int, curve_bin: int) -> LearningTaskResult:
     """Task ``learn-<run>`` of a study: learning run ``run`` for every beta and every tau of ``params_list``, on
     one flow pass (:func:`lagpair.control.learning.learn_taus`).
 
-    Returns the arrays a study keeps of it, with a leading tau axis (T): greedy ``policies`` (T, B, S),
-    ``Q`` and ``visits`` (T, B, S, 15) (S the states of the observation model), and ``curves`` (T, B, bins, 4): per bin of ``curve_bin`` episodes the
-    mean R_tot, R_lambda, R_E and the std of single-episode R_tot.  Slice t is the same bits as the task of
+    Returns one :class:`LearnedRun` per tau: greedy ``policies`` (B, S), ``Q`` and ``visits`` (B, S, 15)
+    (S the states of the observation model), and ``curves`` (B, bins, 4): per bin of ``curve_bin`` episodes
+    the mean R_tot, R_lambda, R_E and the std of single-episode R_tot.  Run t is the same bits as the task of
     ``params_list[t]`` alone.
     """
-    runs = learn_taus(np.asarray(config.betas), list(params_list), episodes=config.episodes, seed=config.seed,
-                      run=run, q0=config.q0, schedule_exponent=config.schedule_exponent, coding=config.coding)
-    out = {"policies": [], "Q": [], "visits": [], "curves": []}
-    for lr in runs:
+    results = learn_taus(np.asarray(config.betas), list(params_list), episodes=config.episodes, seed=config.seed,
+                         run=run, q0=config.q0, schedule_exponent=config.schedule_exponent, coding=config.coding)
+    runs = []
+    for lr in results:
         mean_l, _ = _bin_curve(lr.R_lambda, curve_bin)
         mean_e, _ = _bin_curve(lr.R_E, curve_bin)
         mean_t, std_t = _bin_curve(lr.R_tot, curve_bin)
-        out["policies"].append(lr.policies)
-        out["Q"].append(lr.Q)
-        out["visits"].append(lr.visits)
-        out["curves"].append(np.stack([mean_t, mean_l, mean_e, std_t], axis=-1).astype(np.float32))  # (B, bins, 4)
-    return {name: np.stack(arrays) for name, arrays in out.items()}
+        curves = np.stack([mean_t, mean_l, mean_e, std_t], axis=-1).astype(np.float32)  # (B, bins, 4)
+        runs.append(LearnedRun(lr.policies, lr.Q, lr.visits, curves))
+    return LearningTaskResult(tuple(runs))
 
 
-def _slice(task: dict, t: int) -> dict:
-    """Tau ``t`` of a learning task's arrays."""
-    return {name: task[name][t] for name in ("policies", "Q", "visits", "curves")}
-
-
-def _tail(curves) -> np.ndarray:
-    """Mean training R_tot over the last 10% of the bins of a run's curves (B, bins, 4): (B,)."""
-    return curves[:, -max(1, curves.shape[1] // 10):, 0].astype(float).mean(axis=1)
-
-
-def run_digest(task: dict) -> np.ndarray:
-    """SHA-256 (32 bytes) of a learning task's arrays (policies, Q, visits, curves, in that order)."""
+def run_digest(run: LearnedRun) -> np.ndarray:
+    """SHA-256 (32 bytes) of a learning run's arrays (policies, Q, visits, curves, in that order)."""
     h = hashlib.sha256()
-    for name in ("policies", "Q", "visits", "curves"):
-        arr = np.ascontiguousarray(task[name])
+    for name in LearnedRun.ARRAYS:
+        arr = np.ascontiguousarray(getattr(run, name))
         h.update(f"{name}{arr.dtype.str}{arr.shape}".encode())
         h.update(arr.tobytes())
     return np.frombuffer(h.digest(), dtype=np.uint8).copy()
@@ -223,11 +343,15 @@ def run_studies(configs, cache=None, scheduler=None, progress: bool = False, com
     for c in configs:
         check_study_memory(c)
     check_pass_memory(configs)
+    learning = study_tasks(configs, curve_bin)
+    ranges = validation_ranges(base.validate)
+    passes = _passes_of(params)
     # the scheduler first: a refused one leaves no cache folder behind
     client = connect(scheduler) if isinstance(scheduler, str) else scheduler  # unreachable: refused now
     try:
         store = open_store(cache, {**study_record(configs),
-                                   **({"heuristic_taus": heuristic_taus} if heuristic_taus else {})})
+                                   **({"heuristic_taus": heuristic_taus} if heuristic_taus else {})},
+                           _task_files(configs, params, learning, passes, ranges, curve_bin))
     except ValueError:
         if client is not None and client is not scheduler:
             client.close()
@@ -235,9 +359,6 @@ def run_studies(configs, cache=None, scheduler=None, progress: bool = False, com
     record = dict(provenance(command) if record is None else record)  # at the start: what runs is what was loaded
     where = None if client is None else str(client.scheduler.address)
     jobs = base.jobs
-    learning = study_tasks(configs, curve_bin)
-    ranges = validation_ranges(base.validate)
-    passes = _passes_of(params)
     bar = None
     if progress:
         from tqdm.auto import tqdm
@@ -251,14 +372,11 @@ def run_studies(configs, cache=None, scheduler=None, progress: bool = False, com
         for key in sorted(learning):
             task, group = store[key], learning[key][1]
             for i, t in enumerate(group):
-                runs[t].append(_slice(task, i))
+                runs[t].append(task.runs[i])
         distinct = []
         for t in range(len(params)):
             if t < len(configs):
-                policies = np.stack([r["policies"] for r in runs[t]])
-                K, B = policies.shape[:2]
-                unique, inverse = np.unique(policies.reshape(K * B, -1), axis=0, return_inverse=True)
-                distinct.append((policies, unique, inverse.ravel()))
+                distinct.append(_distinct(runs[t]))
             else:
                 distinct.append((None, np.zeros((0, params[t].n_states), dtype=np.int64), None))
         validations = {}
@@ -283,11 +401,15 @@ def run_studies(configs, cache=None, scheduler=None, progress: bool = False, com
             client.close()
     moments = {t: {flows: [] for flows in FLOWS} for t in range(len(params))}
     for key in sorted(validations):
-        g, flows, _ = validations[key]
-        arrays = store[key]
+        g, flows, args = validations[key]
+        task = store[key]
+        sizes = [len(m.x.mean) for m in task.moments]
+        if sizes != [len(u) for u in args[0]]:  # the key's digest names these policies: never, short of a forgery
+            fail("cache", f"holds {key}.npz with the moments of {sizes} policies where the study validates "
+                          f"{[len(u) for u in args[0]]}; delete that file and run again to recompute that task",
+                 str(getattr(store, "folder", "")))
         for i, t in enumerate(passes[g]):
-            moments[t][flows].append(moments_from_arrays({k[len(f"t{i}_"):]: v for k, v in arrays.items()
-                                                          if k.startswith(f"t{i}_")}))
+            moments[t][flows].append(task.moments[i])
     out = {}
     for t, c in enumerate(configs):
         policies, unique, inverse = distinct[t]
@@ -308,15 +430,48 @@ def _passes_of(params) -> list:
     return list(groups.values())
 
 
-def _validation_task(policies_list, params_list, seed, stream, first, count) -> dict:
-    """A validation task of :func:`run_studies`: the moments of every tau of a pass, keyed ``t<i>_<name>``."""
-    out = {}
-    for i, m in enumerate(validation_task_taus(policies_list, params_list, seed, stream, first, count)):
-        out.update({f"t{i}_{k}": v for k, v in moments_arrays(m).items()})
-    return out
+_VALIDATION_KEY = re.compile(r"(?:selection|test)-[0-9a-f]{8}(?:-p(?P<g>[0-9]+))?-(?P<first>[0-9]{7,})\+"
+                             r"(?P<count>[0-9]+)")
 
 
-def _any_task(kind: str, args) -> dict:
+def _task_files(configs, params, learning, passes, ranges, curve_bin):
+    """The :class:`~lagpair._runtime.tasks.TaskFile` of each task key of the studies of ``configs`` (None for a
+    key that is no task of theirs): exact shapes for the learning tasks; for a validation task its taus and
+    flows exact, its policies at most every run and beta of each tau."""
+    base = configs[0]
+    K, B, S, bins = base.seeds, len(base.betas), params[0].n_states, base.episodes // curve_bin
+    learn = {key: LearningTaskResult.file(len(group), B, S, bins) for key, (_, group) in learning.items()}
+    known = set(ranges)
+
+    def files(key: str):
+        if key in learn:
+            return learn[key]
+        m = _VALIDATION_KEY.fullmatch(key)
+        if m is None or (int(m["first"]), int(m["count"])) not in known or (m["g"] is None) != (len(passes) == 1):
+            return None
+        g = int(m["g"] or 0)
+        if g >= len(passes):
+            return None
+        return ValidationTaskResult.file(len(passes[g]), int(m["count"]), K * B * len(passes[g]))
+
+    return files
+
+
+def _distinct(runs):
+    """(policies (K, B, S), the distinct policies (P, S), ``inverse``: the row of each run and beta, K * B) of a
+    tau's learning runs."""
+    policies = np.stack([r.policies for r in runs])
+    K, B = policies.shape[:2]
+    unique, inverse = np.unique(policies.reshape(K * B, -1), axis=0, return_inverse=True)
+    return policies, unique, inverse.ravel()
+
+
+def _validation_task(policies_list, params_list, seed, stream, first, count) -> ValidationTaskResult:
+    """A validation task of :func:`run_studies`: the moments of every tau of a pass."""
+    return ValidationTaskResult(tuple(validation_task_taus(policies_list, params_list, seed, stream, first, count)))
+
+
+def _any_task(kind: str, args):
     """The one task function of :func:`run_studies`: a learning task or a validation task."""
     if kind == "learn":
         return learning_task(*args)
@@ -337,11 +492,11 @@ def _assemble(config, curve_bin, runs, policies, unique, inverse, moments, timin
     first = moments["selection"][0]
     return Study(
         config=config, curve_bin=curve_bin, policies=policies, run_digest=np.stack([run_digest(r) for r in runs]),
-        best_run=best_run, best_Q=np.stack([runs[best_run[b]]["Q"][b] for b in range(B)]),
-        curves=np.stack([runs[best_run[b]]["curves"][b] for b in range(B)]),
-        training_tail=np.stack([_tail(r["curves"]) for r in runs]),
-        selection=_validated("selection", selection, inverse, betas, K, best_run),
-        test=_validated("test", fold(moments["test"]), inverse, betas, K, best_run),
+        best_run=best_run, best_Q=np.stack([runs[best_run[b]].Q[b] for b in range(B)]),
+        curves=np.stack([runs[best_run[b]].curves[b] for b in range(B)]),
+        training_tail=np.stack([r.training_tail() for r in runs]),
+        selection=Validated.from_moments("selection", selection, inverse, betas, K, best_run),
+        test=Validated.from_moments("test", fold(moments["test"]), inverse, betas, K, best_run),
         first_task_mean=first.x.mean[inverse].reshape(K, B, 2), first_task_heuristic_mean=first.y.mean,
         timings=timings, provenance=record)
 
@@ -363,11 +518,11 @@ def verify_slice(study: Study, runs=(0, 1), betas=(0, -1)) -> dict:
     first, count = validation_ranges(config.validate)[0]
     pols = []
     for k in runs:
-        task = _slice(learning_task(config, [params], int(k), study.curve_bin), 0)
-        same = bool(np.array_equal(task["policies"], study.policies[k]))
+        run = learning_task(config, [params], int(k), study.curve_bin).runs[0]
+        same = bool(np.array_equal(run.policies, study.policies[k]))
         out["policies"].append(same)
-        out["runs"].append(bool(np.array_equal(run_digest(task), study.run_digest[k]) and same))
-        pols += [task["policies"][b] for b in betas]
+        out["runs"].append(bool(np.array_equal(run.digest(), study.run_digest[k]) and same))
+        pols += [run.policies[b] for b in betas]
     mom = validation_task(np.array(pols), params, config.seed, FLOWS["selection"], first, count)
     i, diff = 0, 0.0
     for k in runs:
@@ -387,19 +542,16 @@ def morl_study(**fields) -> Study:
     return run_study(StudyConfig(**fields))
 
 
-def learn_study(config: StudyConfig | None = None, *, beta: float | None = None, **changes) -> dict:
-    """The ``learn`` command: Sec. 3's protocol at one beta, as one JSON-ready dict.
+def learn_study(config: StudyConfig | None = None, *, beta: float | None = None, **changes) -> Study:
+    """The ``learn`` command: Sec. 3's protocol at one beta, computed directly (no task store, nothing to resume).
 
-    The study is ``config`` (default: ``StudyConfig()``) with the fields
-    ``changes`` replaced and, if given, ``betas = (beta,)``; it must hold one beta.
-    Keys: "config" (:meth:`StudyConfig.to_dict`), "best" (the best learned policy:
-    "policy" 16 ints, "R_lambda", "R_E", "R_tot" with stderrs, "run", "run_seed"),
-    "runs" (one object per run with its figures on the test flows, and "selection_R_tot" with its stderr,
-    on the selection flows that chose the best), "naive", "passive" (same fields, on the same test flows),
-    "best_minus_naive", "best_minus_passive", "best_minus_best_heuristic" (paired differences with
-    stderr and relative size, test flows), "best_heuristic" (chosen on the selection flows),
-    "selection_bias" (:meth:`Study.selection_bias`), the scale, and under "timings" the wall times
-    "learning_s", "validation_s", "elapsed_s" (the only entries that differ between two equal calls).
+    The study is ``config`` (default: ``StudyConfig()``) with the fields ``changes`` replaced and, if given,
+    ``betas = (beta,)``; it must hold one beta.  Its ``config.seeds`` learning runs
+    (:func:`learning_task`) and the validation of their distinct policies with the 81 heuristics on the
+    selection and on the test flows (:func:`lagpair.study.validation.validation_task` over
+    :func:`~lagpair.study.validation.validation_ranges`, folded in order) run on ``config.jobs`` processes:
+    the same numbers as :func:`run_study` of that configuration, bit for bit.  Returns the :class:`Study`
+    (its ``timings``: "learning_s", "validation_s", "total_s"; no provenance).
     """
     config = StudyConfig() if config is None else config
     if not isinstance(config, StudyConfig):
@@ -409,22 +561,19 @@ def learn_study(config: StudyConfig | None = None, *, beta: float | None = None,
     config = config.replace(**changes) if changes else config
     if len(config.betas) != 1:
         raise ValueError(f"betas must hold exactly one beta for learn_study, got {list(config.betas)}")
+    check_study_memory(config)
+    params, curve_bin = config.params(), config.bin_width
     t0 = time.perf_counter()
-    st = run_study(config)
-    summary = st.summary()["betas"][0]
-    runs = []
-    for k in range(st.seeds):
-        tail = st.training_tail[k, 0]  # how the run was doing while learning (exploring)
-        runs.append({"run": k, "run_seed": run_seed(st.seed, k), "policy": st.policies[k, 0].tolist(),
-                     **st._learned(k, 0), "selection_R_tot": float(st.selection.R_tot[k, 0]),
-                     "selection_R_tot_stderr": float(st.selection.R_tot_stderr[k, 0]),
-                     "training_R_tot_last10pct": float(tail)})
-    return {"config": config.to_dict(), "tau": st.tau, "beta": config.betas[0], "episodes": st.episodes,
-            "seeds": st.seeds, "validate": st.validate, "seed": st.seed, "q0": st.q0,
-            "gamma": config.schedule_exponent, "best": summary["best"], "runs": runs,
-            "naive": summary["naive"], "passive": summary["passive"],
-            "best_heuristic": summary["best_heuristic"], "best_minus_naive": summary["best_minus_naive"],
-            "best_minus_passive": summary["best_minus_passive"],
-            "best_minus_best_heuristic": summary["best_minus_best_heuristic"],
-            "selection_bias": summary["selection_bias"], "timings": {"learning_s": st.timings["learning_s"], "validation_s": st.timings["validation_s"],
-                        "elapsed_s": time.perf_counter() - t0}}
+    runs = [task.runs[0] for task in parallel_map(learning_task, [(config, [params], k, curve_bin)
+                                                                  for k in range(config.seeds)], config.jobs)]
+    t1 = time.perf_counter()
+    policies, unique, inverse = _distinct(runs)
+    moments = {flows: parallel_map(validation_task, [(unique, params, config.seed, stream, first, count)
+                                                     for first, count in validation_ranges(config.validate)],
+                                   config.jobs)
+               for flows, stream in FLOWS.items()}
+    t2 = time.perf_counter()
+    return _assemble(config, curve_bin, runs, policies, unique, inverse, moments,
+                     {"learning_s": t1 - t0, "validation_s": t2 - t1, "total_s": t2 - t0,
+                      "n_jobs": n_processes(config.jobs, config.seeds), "distinct_policies": int(unique.shape[0])},
+                     {})

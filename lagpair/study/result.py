@@ -101,29 +101,31 @@ class Validated:
         beta = check_beta("beta", beta)
         return CoMoments(self.n, self.heuristic_mean, self.heuristic_M2).weighted(np.array([1.0, beta]))
 
-
-def _validated(flows, mom, inverse, betas, K, best_run) -> Validated:
-    """The :class:`Validated` of one validation's moments (of the distinct policies, ``inverse`` maps runs)."""
-    B = betas.size
-    mean, stderr = mom.means()
-    R_tot = np.empty(K * B)
-    R_tot_se = np.empty(K * B)
-    for b, beta in enumerate(betas):
-        m, se = mom.R_tot(beta)
-        rows = np.arange(b, K * B, B)
-        R_tot[rows], R_tot_se[rows] = m[inverse[rows]], se[inverse[rows]]
-    best_rows = inverse[best_run * B + np.arange(B)]
-    diff = np.empty((B, len(HEURISTICS)))
-    diff_se = np.empty_like(diff)
-    for b, beta in enumerate(betas):
-        db, sb = mom.minus_heuristics(beta)
-        diff[b], diff_se[b] = db[best_rows[b]], sb[best_rows[b]]
-    hm, hs = mom.heuristic_means()
-    return Validated(flows=flows, n=int(mom.n), mean=mean[inverse].reshape(K, B, 2),
-                     stderr=stderr[inverse].reshape(K, B, 2), R_tot=R_tot.reshape(K, B),
-                     R_tot_stderr=R_tot_se.reshape(K, B), heuristic_mean=hm, heuristic_stderr=hs,
-                     heuristic_M2=mom.h_M2, minus_heuristics=diff, minus_heuristics_stderr=diff_se,
-                     best_mean=mom.x.mean[best_rows], best_M2=mom.x.M2[best_rows], best_cross=mom.C[best_rows])
+    @classmethod
+    def from_moments(cls, flows: str, mom, inverse, betas, K: int, best_run) -> "Validated":
+        """The validation on ``flows`` of a study of K runs at ``betas`` from the moments ``mom``
+        (:class:`~lagpair.study.validation.ValidationMoments`) of its distinct policies: ``inverse`` (K * B,) maps
+        run k and beta index b to its row k * B + b, ``best_run`` (B,) the best run of each beta."""
+        B = betas.size
+        mean, stderr = mom.means()
+        R_tot = np.empty(K * B)
+        R_tot_se = np.empty(K * B)
+        for b, beta in enumerate(betas):
+            m, se = mom.R_tot(beta)
+            rows = np.arange(b, K * B, B)
+            R_tot[rows], R_tot_se[rows] = m[inverse[rows]], se[inverse[rows]]
+        best_rows = inverse[best_run * B + np.arange(B)]
+        diff = np.empty((B, len(HEURISTICS)))
+        diff_se = np.empty_like(diff)
+        for b, beta in enumerate(betas):
+            db, sb = mom.minus_heuristics(beta)
+            diff[b], diff_se[b] = db[best_rows[b]], sb[best_rows[b]]
+        hm, hs = mom.heuristic_means()
+        return cls(flows=flows, n=int(mom.n), mean=mean[inverse].reshape(K, B, 2),
+                   stderr=stderr[inverse].reshape(K, B, 2), R_tot=R_tot.reshape(K, B),
+                   R_tot_stderr=R_tot_se.reshape(K, B), heuristic_mean=hm, heuristic_stderr=hs,
+                   heuristic_M2=mom.h_M2, minus_heuristics=diff, minus_heuristics_stderr=diff_se,
+                   best_mean=mom.x.mean[best_rows], best_M2=mom.x.M2[best_rows], best_cross=mom.C[best_rows])
 
 
 @dataclass
@@ -228,9 +230,11 @@ class Study:
         """JSON-ready figures of the best learned policy at beta index ``b``, on ``flows``."""
         k = int(self.best_run[b])
         return {"policy": self.policies[k, b].tolist(), "run": k, "run_seed": run_seed(self.seed, k),
-                **self._learned(k, b, flows)}
+                **self.run_figures(k, b, flows)}
 
-    def _learned(self, k, b, flows="test"):
+    def run_figures(self, k: int, b: int, flows: str = "test") -> dict:
+        """JSON-ready figures of the policy of run ``k`` at beta index ``b`` on ``flows``: <R_lambda>, <R_E> and
+        <R_tot> at that beta (Eq. totreward), each with its standard error."""
         v = self.flows(flows)
         return {"R_lambda": float(v.mean[k, b, 0]), "R_lambda_stderr": float(v.stderr[k, b, 0]),
                 "R_E": float(v.mean[k, b, 1]), "R_E_stderr": float(v.stderr[k, b, 1]),
