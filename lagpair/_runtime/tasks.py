@@ -1,7 +1,8 @@
 """A study as a set of tasks: their on-disk store and where they run (serially, local processes, a Dask cluster).
 
 A task is one call ``func(*args)`` whose result is an object with ``to_arrays()`` (a dataclass whose
-arrays are its task file; a plain dict of arrays also serves), named by a key that says what it computes (``learn-0007``: learning run 7;
+arrays are its task file; a plain dict of arrays also serves), named by a key that says what it computes
+(``learn-0007``: learning run 7;
 ``selection-3fa2c1d0-002``: validation task 2 on the selection flows of the
 policies whose digest starts 3fa2c1d0).  Every task draws its own seeded random
 numbers from its key's configuration (:mod:`lagpair.model.sampling`), so a task's
@@ -19,7 +20,8 @@ computation starts (a folder of another configuration, a truncated file), and
 read without unpickling; one atomic ``.npz`` per task does all three with
 nothing but NumPy.
 
-Each task file records its key, the digest of its folder's
+Each task file records the digest of its arrays (:func:`arrays_digest`: an edited
+value is refused), its key, the digest of its folder's
 ``config.json`` (:func:`store_digest`), so that a file copied from another
 study's cache is refused by name, and the code digest of the process that
 computed it; ``config.json`` records the code that computed the tasks
@@ -67,8 +69,8 @@ from lagpair._runtime.fileio import BadFile, FileError, atomic_write, is_stale_t
 from lagpair._runtime.parallel import n_processes
 from lagpair._runtime.checks import fail
 
-__all__ = ["STORE_FORMAT", "TaskFile", "TaskStore", "open_store", "store_digest", "check_address", "connect", "check_workers",
-           "run_tasks"]
+__all__ = ["STORE_FORMAT", "TaskFile", "TaskStore", "open_store", "store_digest", "arrays_digest", "check_address",
+           "connect", "check_workers", "run_tasks"]
 
 #: Version of the layout of a task folder (config.json with the code's identity; tasks/*.npz with their key and
 #: the code digest of the process that computed them).
@@ -203,7 +205,8 @@ class TaskStore:
         arrays = _arrays_of(result)
         if "meta" in arrays:
             fail("task result", "must not hold an array named 'meta' (the task file's record)", key)
-        meta = np.array(json.dumps({"key": key, "store": self.digest, "code": code_digest()}))
+        meta = np.array(json.dumps({"key": key, "store": self.digest, "code": code_digest(),
+                                    "arrays": arrays_digest(arrays)}))
         atomic_write(self.path(key), lambda f: write_npz(f, {"meta": meta, **arrays}))
         self._keys.add(key)
 
@@ -239,18 +242,33 @@ class TaskStore:
             fail("cache", f"holds {err}; delete that file and run again to recompute that task", str(self.folder))
         except FileError as err:
             fail("cache", f"holds an unreadable task file {path.name} (truncated or corrupt, or not the arrays of "
-                          f"this task: {err.reason}); delete that file and run again to recompute that task", str(self.folder))
-        arrays.pop("meta")
+                          f"this task: {err.reason}); delete that file and run again to recompute that task",
+                 str(self.folder))
+        meta = arrays.pop("meta")
         try:
-            return task.build(arrays)
+            result = task.build(arrays)
+            if meta.get("arrays") != arrays_digest(arrays):
+                raise BadFile(f"its arrays are not those it was written with (digest {arrays_digest(arrays)[:16]}, "
+                              f"it records {str(meta.get('arrays'))[:16]}: edited?)")
         except BadFile as err:
             fail("cache", f"holds a task file {path.name} whose values are wrong ({err}); delete that file and "
                           "run again to recompute that task", str(self.folder))
+        return result
 
 
 def _arrays_of(result) -> dict:
     """The arrays of a task's result: ``result.to_arrays()``, or the dict itself."""
     return result.to_arrays() if hasattr(result, "to_arrays") else dict(result)
+
+
+def arrays_digest(arrays: dict) -> str:
+    """SHA-256 (hex) of a task's arrays: each name, dtype, shape and bytes, in the order of the names."""
+    h = hashlib.sha256()
+    for name in sorted(arrays):
+        arr = np.ascontiguousarray(arrays[name])
+        h.update(f"{name}\0{arr.dtype.str}\0{arr.shape}\0".encode())
+        h.update(arr.tobytes())
+    return h.hexdigest()
 
 
 def store_digest(record: dict) -> str:

@@ -227,11 +227,12 @@ def test_a_task_file_of_another_study_is_refused_by_name(tmp_path):
 
 def test_a_cache_of_other_code_is_refused_naming_both_digests(tmp_path):
     from lagpair._runtime.codeid import code_digest
+    from lagpair._runtime import tasks
 
     _store(tmp_path / "c")
     meta = tmp_path / "c" / "config.json"
     record = json.loads(meta.read_text())
-    assert record["code"]["digest"] == code_digest() and record["format"] == 2
+    assert record["code"]["digest"] == code_digest() and record["format"] == tasks.STORE_FORMAT
     record["code"]["digest"] = "f" * 64
     meta.write_text(json.dumps(record))
     with pytest.raises(ValueError, match=rf"^cache: holds tasks computed by other code \(lagpair '.*', code digest "
@@ -516,3 +517,93 @@ def test_reproduce_extension_writes_each_variant_and_reads_back(tmp_path):
         load_extension(tmp_path / "data", "nothing")
     with pytest.raises(ValueError, match="^folder: must hold replications/"):
         load_extension(tmp_path / "data", "replications")
+
+
+# -- a worker of other code that joins after the check ---------------------------------------------------------
+def _start_other_code_worker(address: str, folder: Path) -> subprocess.Popen:
+    """A Dask worker process on 127.0.0.1 that imports a copy of lagpair with one byte more (a newline at the end
+    of conventions.py): the same numbers, another code digest."""
+    import lagpair
+
+    copy = folder / "other-code"
+    shutil.copytree(Path(lagpair.__file__).parent, copy / "lagpair")
+    target = copy / "lagpair" / "conventions.py"
+    target.write_bytes(target.read_bytes() + b"\n")
+    env = {**os.environ, "PYTHONPATH": str(copy)}
+    log = open(folder / "other-code.log", "wb")
+    return subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
+                             "--no-nanny", "--host", "127.0.0.1", "--name", "other-code", "--no-dashboard"],
+                            env=env, stdout=log, stderr=subprocess.STDOUT, cwd=folder)
+
+
+def _address_of(client, name: str) -> str:
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        for address, info in client.scheduler_info()["workers"].items():
+            if info.get("name") == name:
+                return address
+        time.sleep(0.1)
+    pytest.fail(f"worker {name} did not join")
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    proc.terminate()
+    try:
+        proc.wait(timeout=20)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+
+
+@pytest.mark.slow
+def test_a_worker_of_other_code_that_joins_after_the_check_is_refused_and_nothing_it_computed_is_stored(
+        tmp_path, monkeypatch):
+    from distributed import Client, LocalCluster
+
+    from lagpair._runtime import tasks
+    from lagpair._runtime.codeid import code_digest
+
+    gate, mine = tmp_path / "gate", code_digest()
+
+    def task(i, mine, gate):
+        # the worker of this code computes the first task, then holds its one thread until released: every task
+        # left is the other worker's
+        from lagpair._runtime.codeid import code_digest
+
+        if i > 0 and code_digest() == mine:
+            deadline = time.monotonic() + 120
+            while not os.path.exists(gate) and time.monotonic() < deadline:
+                time.sleep(0.05)
+        return {"x": np.full(3, float(i))}
+
+    store = _store(tmp_path / "c")
+    saved, procs = [], []
+    save = tasks.TaskStore.save
+
+    def save_then_start_a_worker(self, key, result):
+        save(self, key, result)
+        saved.append(key)
+        if len(saved) == 1:  # the first task is stored: a worker of other code joins now, after the check
+            procs.append(_start_other_code_worker(cluster.scheduler_address, tmp_path))
+
+    monkeypatch.setattr(tasks.TaskStore, "save", save_then_start_a_worker)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
+                      dashboard_address=":0") as cluster, Client(cluster) as client:
+        try:
+            with pytest.raises(ValueError) as err:
+                tasks.run_tasks(task, {f"t{i:02d}": (i, mine, str(gate)) for i in range(8)}, store,
+                                scheduler=client)
+            other = _address_of(client, "other-code")
+        finally:
+            gate.touch()
+            for proc in procs:
+                _stop(proc)
+    message = str(err.value)
+    assert "\n" not in message and message.startswith(
+        f"scheduler: must have workers running this code, but worker {other} computed task t")
+    assert f"with code digest {code_digest(tmp_path / 'other-code' / 'lagpair')[:16]} instead of {mine[:16]}" \
+        in message
+    refused = message.split("computed task ")[1].split()[0]
+    assert saved == ["t00"] and refused != "t00"
+    files = sorted(p.stem for p in store.tasks.glob("*.npz"))
+    assert files == ["t00"] and np.array_equal(_store(tmp_path / "c")["t00"]["x"], np.zeros(3))

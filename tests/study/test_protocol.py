@@ -1,4 +1,6 @@
 """Sec. 3's protocol: JSON fields, reproducibility, best = argmax validated R_tot, baselines on the same flows."""
+import contextlib
+import io
 import json
 
 import numpy as np
@@ -19,9 +21,20 @@ def study():
     return run_study(StudyConfig(betas=(0.0, 0.3, 1.0), jobs=1, **SMALL))
 
 
+def _learn_json(**fields) -> dict:
+    """The JSON line of ``python -m lagpair learn`` with ``fields`` as options."""
+    from lagpair.__main__ import main
+
+    argv = ["learn", "--json"] + [x for k, v in fields.items() for x in (f"--{k.replace('_', '-')}", str(v))]
+    buffer = io.StringIO()
+    with contextlib.redirect_stdout(buffer):
+        assert main(argv) == 0
+    return json.loads(buffer.getvalue())
+
+
 @pytest.fixture(scope="module")
 def one_beta():
-    return learn_study(beta=0.3, jobs=1, **SMALL)
+    return _learn_json(beta=0.3, jobs=1, **SMALL)
 
 
 def test_learn_study_json_fields(one_beta):
@@ -185,6 +198,35 @@ def test_learn_study_carries_its_config(one_beta):
     cfg = StudyConfig.from_dict(one_beta["config"])
     assert cfg.betas == (0.3,) and cfg.episodes == SMALL["episodes"] and cfg.jobs == 1
     assert one_beta["beta"] == 0.3 and one_beta["seeds"] == SMALL["seeds"]
+
+
+def test_learn_is_the_study_of_one_beta_bit_for_bit_without_a_task_store_or_git(monkeypatch):
+    from lagpair._runtime import codeid
+    from lagpair.study import protocol
+
+    config = StudyConfig(betas=(0.3,), jobs=1, **{**SMALL, "episodes": 200, "validate": 600})
+    whole = run_study(config)
+    for name, where in (("run_tasks", protocol), ("open_store", protocol), ("provenance", protocol),
+                        ("git_state", codeid)):
+        monkeypatch.setattr(where, name, lambda *a, _name=name, **k: pytest.fail(f"learn called {_name}"))
+    direct = learn_study(config)
+    assert isinstance(direct, Study) and direct.provenance == {}
+    for name in Study.ARRAYS:
+        a, b = getattr(whole, name), getattr(direct, name)
+        assert a.dtype == b.dtype and a.tobytes() == b.tobytes(), name
+    for flows in ("selection", "test"):
+        for name in direct.selection.ARRAYS:
+            a, b = getattr(whole.flows(flows), name), getattr(direct.flows(flows), name)
+            assert a.dtype == b.dtype and a.tobytes() == b.tobytes(), (flows, name)
+    assert direct.summary()["betas"] == whole.summary()["betas"]
+
+
+def test_learn_runs_on_processes_with_the_same_bits():
+    config = StudyConfig(betas=(1.0,), **{**SMALL, "episodes": 100, "validate": 300})
+    one, two = learn_study(config.replace(jobs=1)), learn_study(config.replace(jobs=2))
+    for name in Study.ARRAYS:
+        assert getattr(one, name).tobytes() == getattr(two, name).tobytes(), name
+    assert one.test.minus_heuristics.tobytes() == two.test.minus_heuristics.tobytes()
 
 
 def test_learn_study_needs_one_beta():
