@@ -330,7 +330,10 @@ def run_studies(configs, cache=None, scheduler=None, progress: bool = False, com
     ``<flows>-<digest>-<first>+<count>`` over every tau's distinct policies and a range of flows) run on ``config.jobs`` local processes or,
     with ``scheduler`` (an address or a ``distributed.Client``), on a Dask cluster; with ``cache`` (a folder,
     or an opened :class:`~lagpair._runtime.tasks.TaskStore`) each finished task is stored there as it completes and a
-    computation started again with the same folder recomputes only the missing ones.  The numbers do not
+    computation started again with the same folder recomputes only the missing ones.  The task results are
+    :class:`LearningTaskResult` and :class:`ValidationTaskResult` (a task file is their ``to_arrays()``, read
+    back checked by their ``from_arrays``); each comes back with the code digest of the process that computed
+    it, and one of other code is refused, naming its worker, before it is stored.  The numbers do not
     depend on any of this.  ``progress``: one tqdm bar over all the tasks; ``command``: recorded in the
     provenance, which is taken now (or is ``record``).  Returns {tau: Study} and, under "heuristics",
     {tau: {flows: CoMoments}} of the heuristic taus.

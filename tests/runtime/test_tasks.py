@@ -607,3 +607,59 @@ def test_a_worker_of_other_code_that_joins_after_the_check_is_refused_and_nothin
     assert saved == ["t00"] and refused != "t00"
     files = sorted(p.stem for p in store.tasks.glob("*.npz"))
     assert files == ["t00"] and np.array_equal(_store(tmp_path / "c")["t00"]["x"], np.zeros(3))
+
+
+@pytest.mark.slow
+def test_the_study_command_fails_naming_a_worker_of_other_code_that_joins_late_and_stores_nothing_of_it(
+        tmp_path, monkeypatch, capsys):
+    from distributed import Client, LocalCluster
+
+    from lagpair.__main__ import main
+    from lagpair._runtime import tasks
+    from lagpair._runtime.codeid import code_digest
+
+    gate, saved, procs = tmp_path / "gate", [], []
+    save = tasks.TaskStore.save
+
+    def hold(gate):  # the worker of this code, held once the first task is stored: the tasks left go elsewhere
+        deadline = time.monotonic() + 120
+        while not os.path.exists(gate) and time.monotonic() < deadline:
+            time.sleep(0.05)
+
+    def save_then_start_a_worker(self, key, result):
+        save(self, key, result)
+        saved.append(key)
+        if len(saved) == 1:
+            good = list(client.scheduler_info()["workers"])
+            held.append(client.submit(hold, str(gate), workers=good, priority=10**9, pure=False))
+            procs.append(_start_other_code_worker(cluster.scheduler_address, tmp_path))
+
+    held = []
+    monkeypatch.setattr(tasks.TaskStore, "save", save_then_start_a_worker)
+    out, cache = tmp_path / "s.npz", tmp_path / "c"
+    argv = ["study", "--out", str(out), "--cache", str(cache), "--episodes", "600", "--seeds", "6", "--validate",
+            "256", "--betas", "0", "0.3", "--jobs", "1", "--no-timings"]
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
+                      dashboard_address=":0") as cluster, Client(cluster) as client:
+        try:
+            capsys.readouterr()
+            status = main(argv + ["--scheduler", cluster.scheduler_address])
+            other = _address_of(client, "other-code")
+        finally:
+            gate.touch()
+            for proc in procs:
+                _stop(proc)
+    lines = capsys.readouterr().err.splitlines()
+    assert status == 2 and len(lines) == 1, lines
+    assert lines[0].startswith("lagpair: error: --scheduler: must have workers running this code, but worker "
+                               f"{other} ") and code_digest()[:16] in lines[0]
+    assert not out.exists()
+    stored = sorted(p.stem for p in (cache / "tasks").glob("*.npz"))
+    assert stored == sorted(saved) and stored  # every stored task passed the check of its code
+    if "computed task " in lines[0]:  # refused with its result (else by the check of the next stage)
+        assert lines[0].split("computed task ")[1].split()[0] not in stored
+    monkeypatch.setattr(tasks.TaskStore, "save", save)
+    assert main(argv) == 0  # the same command without the cluster: the tasks left, computed here
+    reference = tmp_path / "ref.npz"
+    assert main([*argv[:2], str(reference), "--cache", str(tmp_path / "ref"), *argv[5:]]) == 0
+    _assert_same_file(out, reference)

@@ -219,10 +219,10 @@ def test_task_results_are_their_arrays_and_back():
     for a, b in zip(task.runs, back.runs):
         assert all(getattr(a, n).tobytes() == getattr(b, n).tobytes() for n in a.ARRAYS)
         assert a.digest().tobytes() == b.digest().tobytes()
-    from lagpair.study.protocol import _validation_task  # the task function of run_studies
+    from lagpair.study.validation import validation_task_taus
 
     policies = [task.runs[0].policies, np.zeros((0, params[1].n_states), dtype=np.int64)]
-    moments = _validation_task(policies, params, CONFIG.seed, "test", 0, 128)
+    moments = ValidationTaskResult(tuple(validation_task_taus(policies, params, CONFIG.seed, "test", 0, 128)))
     arrays = moments.to_arrays()
     assert not any(k.startswith("t0_") for k in arrays) and arrays["sizes"].tolist() == [len(policies[0]), 0]
     again = ValidationTaskResult.from_arrays(arrays, 128)
