@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from lagpair._runtime.fileio import write_npz
@@ -207,7 +207,9 @@ def test_a_mutated_task_file_gives_the_same_study_or_one_line(cache, tmp_path_fa
     except ValueError as err:
         message = str(err)
         assert "\n" not in message and message.startswith("cache: ") and path.name in message, message
+        event("refused")
         return
+    event("read, the same numbers")
     assert all(got[k].dtype == v.dtype and got[k].tobytes() == v.tobytes() for k, v in cache[1].items()), how
 
 
