@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import errno
+import functools
 import io
 import json
 import math
@@ -25,14 +26,17 @@ import stat
 import tempfile
 import zipfile
 import zlib
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from lagpair._runtime.checks import fail, memory_limit
 
-__all__ = ["check_output_path", "atomic_write", "write_npz", "WriteError", "BadFile", "FileError", "read_npz", "read_json",
-           "parse_json", "check_values", "open_regular", "temporary_owner", "MAX_JSON_BYTES", "MAX_JSON_DEPTH", "MAX_MEMBERS"]
+__all__ = ["check_output_path", "atomic_write", "write_npz", "WriteError", "BadFile", "FileError", "Dim", "read_npz",
+           "read_json", "parse_json", "check_values", "check_finite", "check_range", "check_increasing",
+           "check_comoments", "check_joint_comoments", "check_derived", "open_regular", "temporary_owner",
+           "MAX_JSON_BYTES", "MAX_JSON_DEPTH", "MAX_MEMBERS", "ROUNDOFF"]
 
 #: Largest JSON text read (config.json, a policy file, a results file's metadata): they hold kilobytes.
 MAX_JSON_BYTES = 1 << 20
@@ -42,6 +46,11 @@ MAX_JSON_DEPTH = 32
 MAX_MEMBERS = 256
 #: Largest .npy header read (numpy's own bound).
 MAX_HEADER_BYTES = 10_000
+
+#: Relative tolerance of a value derived from others (a stderr from its sums of squares, <R_tot> from its means, a
+#: matrix positive semi-definite): far above the round-off of sums over up to 10^6 flows in float64 (about 1e-13
+#: relative, measured at 3e-16 on the committed files), far below any hand edit that changes a figure.
+ROUNDOFF = 1e-9
 
 _EPOCH = (1980, 1, 1, 0, 0, 0)  # the earliest date a zip member can carry: the same bytes on every run
 
@@ -203,7 +212,12 @@ def write_npz(f, arrays: dict, compress: bool = True) -> None:
 
 # -- reading ----------------------------------------------------------------------------------------------------
 class BadFile(Exception):
-    """What is wrong with a file, without its name (the readers below add it)."""
+    """What is wrong with a file, without its name (the readers below add it): ``<member>: <reason>``, ``member``
+    the array (or "meta") it is in, None for the archive as a whole."""
+
+    def __init__(self, reason: str, member: str | None = None):
+        self.reason, self.member = str(reason), member
+        super().__init__(self.reason if member is None else f"{member}: {self.reason}")
 
 
 def _short(err: BaseException) -> str:
@@ -293,22 +307,38 @@ def read_json(path, what: str = "JSON file", max_bytes: int = MAX_JSON_BYTES, ma
         raise _bad(what, path, str(err)) from None
 
 
+@dataclass(frozen=True)
+class Dim:
+    """A named axis of the shapes of a :func:`read_npz` schema: the same length in every member that has it, and
+    within [low, high] (the most the format can need), checked from the headers before any data is read."""
+
+    name: str
+    low: int = 0
+    high: int = 1 << 40
+
+    def __str__(self) -> str:
+        return self.name
+
+
 def read_npz(path, schema, what: str = "file", max_bytes: int | None = None) -> dict:
     """The arrays of the ``.npz`` archive ``path``, checked against ``schema`` before any is decompressed.
 
-    ``schema``: {member: (shape, kinds)}, ``shape`` a tuple (None for any
-    length of that axis) or None (any shape), ``kinds`` the allowed dtype
-    kinds ("f", "iu", ...); the member "*" stands for any other name.  Or a
-    callable ``schema(meta)`` returning such a dict from the archive's "meta"
-    member (a JSON object, read first, bounded as :func:`parse_json`); the
-    result then holds "meta" too, as a dict; the callable raises
-    :class:`BadFile` for a meta it refuses.
+    ``schema``: {member: (shape, dtype)}, ``shape`` a tuple of axis lengths
+    (an int, None for any length, or a :class:`Dim`) or None (any shape),
+    ``dtype`` a numpy dtype that the member must have exactly (either byte
+    order; the array returned is native) or a string of allowed dtype kinds
+    ("f", "iu", ...); the member "*" stands for any other name.  Or a callable
+    ``schema(meta)`` returning such a dict from the archive's "meta" member (a
+    JSON object, read first, bounded as :func:`parse_json`); the result then
+    holds "meta" too, as a dict; the callable raises :class:`BadFile` for a
+    meta it refuses.
 
     Every member's ``.npy`` header is read (a few hundred bytes) and checked
     -- its name, dtype (never an object or pickle), shape, and its size
     against the archive's record of it -- and the sizes summed against
     ``max_bytes`` (default :func:`lagpair._runtime.checks.memory_limit`) before
-    any data is decompressed.  Every failure is one ValueError naming the file.
+    any data is decompressed.  Every failure is one ValueError naming the file
+    and the member: ``<what> '<path>': <member>: <reason>``.
     """
     with open_regular(path, what) as f:
         try:
@@ -329,12 +359,11 @@ def _members(zf: zipfile.ZipFile) -> dict:
     for info in infos:
         if info.is_dir() or not info.filename.endswith(".npy"):
             raise BadFile(f"holds {info.filename[:60]!r}, not a .npy array")
-        if info.compress_type not in (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED):
-            raise BadFile(f"member {info.filename[:60]!r} is compressed with method {info.compress_type}, "
-                          "not stored or deflated")
         name = info.filename[:-4]
+        if info.compress_type not in (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED):
+            raise BadFile(f"is compressed with method {info.compress_type}, not stored or deflated", name[:60])
         if name in members:
-            raise BadFile(f"holds the member {info.filename[:60]!r} twice")
+            raise BadFile("is in the archive twice", name[:60])
         members[name] = info
     return members
 
@@ -345,30 +374,39 @@ def _read_archive(f, schema, max_bytes) -> dict:
     meta = None
     if callable(schema):
         if "meta" not in members:
-            raise BadFile("has no 'meta' entry: not a file written by lagpair")
+            raise BadFile("is missing: not a file written by lagpair", "meta")
         info = members.pop("meta")
-        header = _header(zf, info, "meta", ((), "U"))
+        header = _header(zf, info, "meta", ((), "U"), {})
         if header[3] > 4 * MAX_JSON_BYTES:
-            raise BadFile(f"its 'meta' entry holds {header[3]} bytes, more than the {4 * MAX_JSON_BYTES} read")
+            raise BadFile(f"holds {header[3]} bytes, more than the {4 * MAX_JSON_BYTES} read", "meta")
         try:
             meta = parse_json(str(_data(zf, info, "meta", header)[()]))
         except BadFile as err:
-            raise BadFile(f"its 'meta' entry {err}") from None
+            raise BadFile(str(err), "meta") from None
         if not isinstance(meta, dict):
-            raise BadFile("its 'meta' entry is not a JSON object")
-        schema = schema(meta)
+            raise BadFile("is not a JSON object", "meta")
+        try:
+            schema = schema(meta)
+        except BadFile as err:
+            raise err if err.member is not None else BadFile(err.reason, "meta") from None
     wanted = {k: v for k, v in schema.items() if k != "*"}
     missing = sorted(set(wanted) - set(members))
     unexpected = [] if "*" in schema else sorted(set(members) - set(wanted))
     if missing or unexpected:
-        raise BadFile(f"has the wrong arrays (missing {missing}, unexpected {unexpected[:8]})")
-    headers = {name: _header(zf, info, name, schema.get(name, schema.get("*"))) for name, info in members.items()}
+        raise BadFile(f"wrong arrays (missing {missing[:8]}, unexpected {unexpected[:8]})",
+                      (missing + unexpected)[0][:60])
+    dims: dict = {}
+    headers = {name: _header(zf, info, name, schema.get(name, schema.get("*")), dims)
+               for name, info in members.items()}
     total = sum(h[3] for h in headers.values())
     limit = memory_limit() if max_bytes is None else max_bytes
     if total > limit:
         raise BadFile(f"its arrays hold {total} bytes, more than the {limit} this read may hold "
                       "(LAGPAIR_MEMORY_LIMIT sets the limit)")
     out = {name: _data(zf, members[name], name, h) for name, h in headers.items()}
+    for name, arr in out.items():  # a member of an exact dtype in the machine's byte order (the same values)
+        if isinstance(schema.get(name, schema.get("*"))[1], np.dtype) and not arr.dtype.isnative:
+            out[name] = arr.astype(arr.dtype.newbyteorder("="))
     if meta is not None:
         out["meta"] = meta
     return out
@@ -379,30 +417,67 @@ def _shown_shape(shape) -> str:
         ("," if len(shape) == 1 else "") + ")"
 
 
-def _header(zf: zipfile.ZipFile, info: zipfile.ZipInfo, name: str, spec):
+def _shown_dtype(want) -> str:
+    return f"dtype {want}" if isinstance(want, np.dtype) else f"dtype kind {want!r}"
+
+
+def _dtype_ok(dtype: np.dtype, want) -> bool:
+    if dtype.hasobject or dtype.itemsize == 0 or dtype.fields is not None or dtype.subdtype is not None:
+        return False
+    if isinstance(want, np.dtype):  # exact: kind and size, either byte order
+        return dtype.kind == want.kind and dtype.itemsize == want.itemsize
+    return dtype.kind in want
+
+
+def _header(zf: zipfile.ZipFile, info: zipfile.ZipInfo, name: str, spec, dims: dict):
     """(offset, shape, fortran, nbytes, dtype) of member ``name`` from its .npy header, checked against ``spec``
-    (shape, kinds) and the archive's record of the member's size; nothing beyond the header is decompressed."""
+    (shape, dtype), the lengths ``dims`` of the named axes seen so far ({name: (length, member)}, updated) and
+    the archive's record of the member's size; nothing beyond the header is decompressed."""
     with zf.open(info) as stream:
         version = np.lib.format.read_magic(stream)
-        if version == (1, 0):
-            shape, fortran, dtype = np.lib.format.read_array_header_1_0(stream, max_header_size=MAX_HEADER_BYTES)
-        elif version == (2, 0):
-            shape, fortran, dtype = np.lib.format.read_array_header_2_0(stream, max_header_size=MAX_HEADER_BYTES)
-        else:
-            raise BadFile(f"array {name!r} has .npy format {version}, not 1.0 or 2.0")
+        if version not in ((1, 0), (2, 0)):
+            raise BadFile(f"has .npy format {version}, not 1.0 or 2.0", name)
+        size_bytes = 2 if version == (1, 0) else 4
+        size = stream.read(size_bytes)
+        length = int.from_bytes(size, "little") if len(size) == size_bytes else -1
+        if not 0 <= length <= MAX_HEADER_BYTES:
+            raise BadFile(f"has a .npy header of {length} bytes, not 0 to {MAX_HEADER_BYTES}", name)
+        text = stream.read(length)
+        if len(text) != length:
+            raise BadFile("is truncated in its .npy header", name)
+        shape, fortran, dtype = _parse_header(version, size + text)
         offset = stream.tell()
-    want_shape, kinds = spec
-    if dtype.hasobject or dtype.kind not in kinds or dtype.itemsize == 0 or dtype.fields is not None:
-        raise BadFile(f"array {name!r} must have dtype kind {kinds!r} (never Python objects), got dtype {dtype}")
+    want_shape, want = spec
+    if not _dtype_ok(dtype, want):
+        raise BadFile(f"must have {_shown_dtype(want)} (never Python objects), got dtype {dtype}", name)
     if want_shape is not None and (len(shape) != len(want_shape)
-                                   or any(w is not None and w != n for w, n in zip(want_shape, shape))):
-        raise BadFile(f"array {name!r} must have shape {_shown_shape(want_shape)} and dtype kind {kinds!r}, "
-                      f"got shape {shape}, dtype {dtype}")
+                                   or any(isinstance(w, int) and w != n for w, n in zip(want_shape, shape))):
+        raise BadFile(f"must have shape {_shown_shape(want_shape)} and {_shown_dtype(want)}, got shape {shape}, "
+                      f"dtype {dtype}", name)
+    for w, n in zip(want_shape or (), shape):
+        if isinstance(w, Dim):
+            if not w.low <= n <= w.high:
+                raise BadFile(f"must have shape {_shown_shape(want_shape)} with {w.name} in [{w.low}, {w.high}], "
+                              f"got shape {shape}", name)
+            seen = dims.setdefault(w.name, (n, name))
+            if seen[0] != n:
+                raise BadFile(f"must have shape {_shown_shape(want_shape)} with the {w.name} = {seen[0]} of "
+                              f"{seen[1]!r}, got shape {shape}", name)
     nbytes = math.prod(shape) * dtype.itemsize
     if info.file_size != offset + nbytes:
-        raise BadFile(f"array {name!r}: its header says {nbytes} bytes of data, the archive "
-                      f"{info.file_size - offset} (hand-made or corrupt)")
+        raise BadFile(f"its header says {nbytes} bytes of data, the archive {info.file_size - offset} "
+                      "(hand-made or corrupt)", name)
     return offset, shape, fortran, nbytes, dtype
+
+
+@functools.lru_cache(maxsize=1024)
+def _parse_header(version: tuple, header: bytes):
+    """(shape, fortran, dtype) of a .npy header (its length field and text), numpy's own parser; cached, since the
+    members of files of one format carry the same few headers (the parse is most of the cost of a header)."""
+    stream = io.BytesIO(header)
+    if version == (1, 0):
+        return np.lib.format.read_array_header_1_0(stream, max_header_size=MAX_HEADER_BYTES)
+    return np.lib.format.read_array_header_2_0(stream, max_header_size=MAX_HEADER_BYTES)
 
 
 def _data(zf: zipfile.ZipFile, info: zipfile.ZipInfo, name: str, header) -> np.ndarray:
@@ -416,19 +491,143 @@ def _data(zf: zipfile.ZipFile, info: zipfile.ZipInfo, name: str, header) -> np.n
         while got < nbytes:
             n = stream.readinto(view[got:])
             if not n:
-                raise BadFile(f"array {name!r} is truncated")
+                raise BadFile("is truncated", name)
             got += n
         stream.read(1)  # at the end: the CRC is checked (BadZipFile if the data is corrupt)
     arr = buf.view(dtype)
     return arr.reshape(shape[::-1]).T if fortran else arr.reshape(shape)
 
 
+# -- the generic checks of values -------------------------------------------------------------------------------
+def _where(bad: np.ndarray) -> str:
+    """``at [i, j]`` of the first True of ``bad`` (and how many there are)."""
+    index = np.unravel_index(int(np.argmax(bad)), bad.shape) if bad.ndim else ()
+    count = int(np.count_nonzero(bad))
+    return f"at {list(map(int, index))}" + (f" (and {count - 1} more)" if count > 1 else "")
+
+
+def check_finite(name: str, arr: np.ndarray) -> None:
+    """Refuse (:class:`BadFile`) a NaN or an infinity in the float array ``arr`` (member ``name``)."""
+    if arr.dtype.kind in "fc":
+        finite = np.isfinite(arr)
+        if not finite.all():
+            raise BadFile(f"holds {int(arr.size - finite.sum())} non-finite values, {_where(~finite)}", name)
+
+
+def check_range(name: str, arr: np.ndarray, low=None, high=None, what: str = "values") -> None:
+    """Refuse (:class:`BadFile`) values of ``arr`` (member ``name``) outside [low, high] (either bound None: open);
+    ``low``, ``high`` may be arrays broadcasting against ``arr``; ``what`` says what the values are."""
+    bad = np.zeros(arr.shape, dtype=bool)
+    if low is not None:
+        bad |= arr < low
+    if high is not None:
+        bad |= arr > high
+    if bad.any():
+        index = np.unravel_index(int(np.argmax(bad)), bad.shape)
+        lo = "-inf" if low is None else f"{np.broadcast_to(low, arr.shape)[index]:.6g}"
+        hi = "inf" if high is None else f"{np.broadcast_to(high, arr.shape)[index]:.6g}"
+        raise BadFile(f"holds {what} outside [{lo}, {hi}]: {arr[index].item()!r} {_where(bad)}", name)
+
+
+def check_increasing(name: str, arr: np.ndarray) -> None:
+    """Refuse (:class:`BadFile`) a 1-d ``arr`` (member ``name``) that is not strictly increasing (sorted, no value
+    twice)."""
+    bad = arr[1:] <= arr[:-1]
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise BadFile(f"must be strictly increasing (sorted, each value once): {arr[i].item()!r} at [{i}] is "
+                      f"followed by {arr[i + 1].item()!r}", name)
+
+
+def _psd_violations(M: np.ndarray) -> np.ndarray:
+    """Where the symmetric matrices M (..., d, d), whose off-diagonal entries are within Cauchy-Schwarz
+    (|M_ab| <= sqrt(M_aa M_bb), so zero beside a zero diagonal entry), are not positive semi-definite beyond
+    round-off.
+
+    Scale-free: the test is on the correlation matrix R = M_ab / sqrt(M_aa M_bb) (1 on the diagonal of a
+    component of zero variance), whose eigenvalues must be >= -ROUNDOFF d, however different the components'
+    variances.  For d = 2 in closed form (Cauchy-Schwarz is then all of it); else one Cholesky factorization of
+    the batch shifted by that tolerance (a fraction of the cost of the eigenvalues), the eigenvalues only to find
+    a failure."""
+    d = M.shape[-1]
+    if M.size == 0 or d < 2:
+        return np.zeros(M.shape[:-2], dtype=bool)
+    diagonal = np.einsum("...aa->...a", M)
+    scale = 1.0 / np.sqrt(np.where(diagonal > 0, diagonal, 1.0))
+    R = M * scale[..., :, None] * scale[..., None, :]
+    R = R + np.eye(d) * (diagonal <= 0)[..., None, :]
+    tol = ROUNDOFF * d
+    if d == 2:
+        return 1.0 - np.abs(R[..., 0, 1]) < -tol
+    try:
+        np.linalg.cholesky(R + (tol + np.finfo(float).tiny) * np.eye(d))
+        return np.zeros(M.shape[:-2], dtype=bool)
+    except np.linalg.LinAlgError:
+        return np.linalg.eigvalsh(R).min(axis=-1) < -tol
+
+
+def _cauchy_schwarz(M: np.ndarray, var_x: np.ndarray, var_y: np.ndarray) -> np.ndarray:
+    """Where an entry M_ab of co-moments exceeds sqrt(var_x_a var_y_b) beyond round-off (M (..., d, d), var_x and
+    var_y (..., d) the sums of squares of the two sides)."""
+    return np.abs(M) > (1 + ROUNDOFF) * np.sqrt(var_x[..., :, None] * var_y[..., None, :])
+
+
+def check_comoments(name: str, M2: np.ndarray) -> None:
+    """Refuse (:class:`BadFile`) centred sums of products M2 (..., d, d) = sum over draws of (x - mean)(x - mean)^T
+    (member ``name``) that no draws give: a negative diagonal (a sum of squares), an asymmetric matrix, an entry
+    beyond Cauchy-Schwarz (M2_ab^2 <= M2_aa M2_bb), or a matrix not positive semi-definite, beyond round-off."""
+    diagonal = np.einsum("...aa->...a", M2)
+    if (diagonal < 0).any():
+        raise BadFile(f"holds a negative sum of squares (its diagonal) {_where(diagonal < 0)}", name)
+    scale = np.sqrt(diagonal[..., :, None] * diagonal[..., None, :])
+    asymmetric = np.abs(M2 - np.swapaxes(M2, -1, -2)) > ROUNDOFF * scale
+    if asymmetric.any():
+        raise BadFile(f"is not symmetric {_where(asymmetric)}", name)
+    bad = _cauchy_schwarz(M2, diagonal, diagonal)
+    if bad.any():
+        raise BadFile(f"is not positive semi-definite (a covariance beyond Cauchy-Schwarz) {_where(bad)}", name)
+    bad = _psd_violations(M2)
+    if bad.any():
+        raise BadFile(f"is not positive semi-definite {_where(bad)}", name)
+
+
+def check_joint_comoments(name: str, Mx: np.ndarray, My: np.ndarray, C: np.ndarray) -> None:
+    """Refuse (:class:`BadFile`) co-moments C (X, Y, d, d) = sum over draws of (x_p - mean)(y_q - mean)^T (member
+    ``name``) that no draws give with the sums of products Mx (X, d, d) and My (Y, d, d) (already checked): an
+    entry beyond Cauchy-Schwarz (C_ab^2 <= Mx_aa My_bb), or a joint matrix [[Mx_p, C_pq], [C_pq^T, My_q]] that is
+    not positive semi-definite beyond round-off (so that every paired difference has a variance >= 0)."""
+    X, Y, d = C.shape[0], C.shape[1], C.shape[-1]
+    var_x, var_y = np.einsum("...aa->...a", Mx), np.einsum("...aa->...a", My)
+    bad = _cauchy_schwarz(C, var_x[:, None], var_y[None])
+    if bad.any():
+        raise BadFile(f"is not a co-moment of its two streams (a covariance beyond Cauchy-Schwarz) {_where(bad)}",
+                      name)
+    joint = np.empty((X, Y, 2 * d, 2 * d))
+    joint[..., :d, :d] = Mx[:, None]
+    joint[..., d:, d:] = My[None]
+    joint[..., :d, d:] = C
+    joint[..., d:, :d] = np.swapaxes(C, -1, -2)
+    bad = _psd_violations(joint)
+    if bad.any():
+        raise BadFile(f"is not a co-moment of its two streams (their joint matrix is not positive semi-definite) "
+                      f"{_where(bad)}", name)
+
+
+def check_derived(name: str, stored: np.ndarray, derived: np.ndarray, what: str, scale=None) -> None:
+    """Refuse (:class:`BadFile`) a stored array (member ``name``) that differs from ``derived``, what ``what``
+    gives, by more than ROUNDOFF times ``scale`` (default |derived|; an array broadcasting against both)."""
+    scale = np.abs(derived) if scale is None else scale
+    bad = ~(np.abs(stored - derived) <= ROUNDOFF * scale)
+    if bad.any():
+        index = np.unravel_index(int(np.argmax(bad)), bad.shape)
+        raise BadFile(f"must equal {what} (to round-off): {stored[index].item()!r} {_where(bad)}, where it gives "
+                      f"{derived[index].item()!r}", name)
+
+
 def check_values(arrays: dict, sums_of_squares=()) -> None:
-    """Refuse (:class:`BadFile`) non-finite values in the float arrays of ``arrays``, and a negative diagonal
-    (a sum of squares) in the co-moment arrays named in ``sums_of_squares`` (shape (..., d, d))."""
+    """Refuse (:class:`BadFile`) non-finite values in the float arrays of ``arrays``, and co-moment arrays named
+    in ``sums_of_squares`` (shape (..., d, d)) that no draws give (:func:`check_comoments`)."""
     for name, arr in arrays.items():
-        if arr.dtype.kind in "fc" and not np.isfinite(arr).all():
-            raise BadFile(f"array {name!r} holds {int(arr.size - np.isfinite(arr).sum())} non-finite values")
+        check_finite(name, arr)
     for name in sums_of_squares:
-        if (np.diagonal(arrays[name], axis1=-2, axis2=-1) < 0).any():
-            raise BadFile(f"array {name!r} holds negative sums of squares (its diagonal)")
+        check_comoments(name, arrays[name])

@@ -27,7 +27,9 @@ import numpy as np
 
 from lagpair import __version__
 from lagpair.study.config import EXTENSIONS, HEURISTIC_TAUS, SCALES, TAU_GRID, StudyConfig
-from lagpair._runtime.fileio import BadFile, atomic_write, check_output_path, check_values, read_json, read_npz, write_npz
+from lagpair._runtime.fileio import (ROUNDOFF, BadFile, Dim, FileError, atomic_write, check_comoments, check_finite,
+                                    check_increasing, check_output_path, check_range, read_json, read_npz,
+                                    write_npz)
 from lagpair.study.result import FLOWS, Study
 from lagpair.study.protocol import provenance, run_studies
 from lagpair.study.validation import HEURISTICS
@@ -105,9 +107,10 @@ class HeuristicMoments:
 
     @classmethod
     def load(cls, path) -> "HeuristicMoments":
-        """Read a heuristics file written by :meth:`save`, checked: the arrays' names, dtypes and shapes from
-        their headers before any is decompressed (:func:`lagpair._runtime.fileio.read_npz`), then the values (finite,
-        M2 >= 0 on its diagonal, the count n that of the configuration); one ValueError naming the file."""
+        """Read a heuristics file written by :meth:`save`, checked: the arrays' names, exact dtypes (float64) and
+        shapes (T taus, at most the T_max / dt decision times of the configuration) from their headers before
+        any is decompressed (:func:`lagpair._runtime.fileio.read_npz`), then the values
+        (:func:`_check_heuristics`); one ValueError ``heuristics file '<path>': <member>: <what is wrong>``."""
         path = Path(path)
         H, found = len(HEURISTICS), {}
 
@@ -115,29 +118,64 @@ class HeuristicMoments:
             if meta.get("format") != HEURISTICS_FORMAT:
                 raise BadFile(f"has format {meta.get('format')!r}, expected {HEURISTICS_FORMAT}")
             try:
-                found["config"] = StudyConfig.from_dict(meta.get("config"))
+                found["config"] = config = StudyConfig.from_dict(meta.get("config"))
             except (ValueError, TypeError) as err:
                 raise BadFile(f"its configuration is invalid ({' '.join(str(err).split())[:160]})") from None
             n = meta.get("n")
-            if isinstance(n, bool) or not isinstance(n, int) or n < 1 or n != found["config"].validate:
-                raise BadFile(f"its count n must equal validate = {found['config'].validate}, got {n!r}")
+            if isinstance(n, bool) or not isinstance(n, int) or n < 1 or n != config.validate:
+                raise BadFile(f"its count n must equal validate = {config.validate}, got {n!r}")
             if not isinstance(meta.get("provenance", {}), dict):
                 raise BadFile("its provenance must be a JSON object")
-            return {"taus": ((None,), "f"), **{f"{f}_mean": ((None, H, 2), "f") for f in FLOWS},
-                    **{f"{f}_M2": ((None, H, 2, 2), "f") for f in FLOWS}}
+            T = Dim("T", 1, _decision_times(config))
+            return {"taus": ((T,), _FLOAT), **{f"{f}_mean": ((T, H, 2), _FLOAT) for f in FLOWS},
+                    **{f"{f}_M2": ((T, H, 2, 2), _FLOAT) for f in FLOWS}}
 
         arrays = read_npz(path, schema, what="heuristics file")
         meta = arrays.pop("meta")
         try:
-            T = arrays["taus"].size
-            if T < 1 or (arrays["taus"] <= 0).any() or any(a.shape[0] != T for a in arrays.values()):
-                raise BadFile(f"must hold positive taus and one row per tau in every array, got shapes "
-                              f"{ {k: a.shape for k, a in arrays.items()} }")
-            check_values(arrays, sums_of_squares=[f"{f}_M2" for f in FLOWS])
+            _check_heuristics(arrays, found["config"], meta["n"])
         except BadFile as err:
-            raise ValueError(f"heuristics file {str(path)!r}: {err}") from None
+            raise FileError("heuristics file", path, str(err)) from None
         return cls(found["config"], arrays["taus"], meta["n"], {f: arrays[f"{f}_mean"] for f in FLOWS},
                    {f: arrays[f"{f}_M2"] for f in FLOWS}, meta.get("provenance", {}))
+
+
+_FLOAT = np.dtype("<f8")
+
+
+def _decision_times(config: StudyConfig) -> int:
+    """How many decision times a configuration allows: tau a whole multiple of dt, at most T_max (the most taus a
+    heuristics file can hold)."""
+    return max(1, int(round(config.T_max / config.dt)))
+
+
+def _check_heuristics(arrays: dict, config: StudyConfig, n: int) -> None:
+    """Refuse (BadFile naming the member) the arrays of a heuristics file of ``config`` over ``n`` flows that no
+    validation gives: a NaN or an infinity; taus not strictly increasing (each once, sorted) or not decision
+    times of the configuration (a whole multiple of dt, within T_max: the rule of
+    :func:`lagpair._runtime.checks.check_multiple`); means of R_E outside [-2 lam_norm, 0] (Eq. (rE): two agents
+    swimming at most T_max); sums of products that are not a covariance times n - 1 (a negative diagonal,
+    asymmetric, beyond Cauchy-Schwarz) or whose R_E variance exceeds n lam_norm^2 (Popoviciu's bound)."""
+    for name, arr in arrays.items():
+        check_finite(name, arr)
+    taus = arrays["taus"]
+    check_increasing("taus", taus)
+    ratio = taus / config.dt
+    steps = np.round(ratio)
+    valid = (steps >= 1) & (np.abs(ratio - steps) <= 1e-9 * np.maximum(1.0, ratio)) \
+        & (steps <= _decision_times(config))
+    if not valid.all():
+        i = int(np.argmin(valid))
+        raise BadFile(f"holds {taus[i]!r} at [{i}], not a decision time of its configuration (a positive whole "
+                      f"multiple of dt = {config.dt:g}, at most T_max = {config.T_max:g})", "taus")
+    lam_norm = config.lam_norm
+    for flows in FLOWS:
+        check_range(f"{flows}_mean", arrays[f"{flows}_mean"][..., 1], -2 * lam_norm * (1 + ROUNDOFF), 0.0,
+                    "energy rewards <R_E> (its second component)")
+        M2 = arrays[f"{flows}_M2"]
+        check_comoments(f"{flows}_M2", M2)
+        check_range(f"{flows}_M2", M2[..., 1, 1], None, n * lam_norm ** 2 * (1 + ROUNDOFF),
+                    "sums of squares of R_E (beyond n lam_norm^2: Popoviciu's bound for R_E in [-2 lam_norm, 0])")
 
 
 def _heuristic_file(config, taus, studies: dict, record) -> HeuristicMoments:
@@ -226,7 +264,11 @@ def extension_configs(name: str, scale: str = "paper", jobs: int = -1, **changes
 
 
 def load_extension(folder, name: str) -> dict:
-    """{variant: {tau: Study}} of extension set ``name`` written by :func:`reproduce_extension` into ``folder``."""
+    """{variant: {tau: Study}} of extension set ``name`` written by :func:`reproduce_extension` into ``folder``.
+
+    Each file is read by :meth:`Study.load` (every array checked) and must hold the configuration its variant
+    sets (:data:`EXTENSIONS`: a file copied into another variant's name is refused); one ValueError ``study file
+    '<path>': <member>: <what is wrong>``."""
     check_choice("extension", name, tuple(EXTENSIONS))
     out = {}
     for variant, group in EXTENSIONS[name].items():
@@ -236,8 +278,19 @@ def load_extension(folder, name: str) -> dict:
             if not path.is_file():
                 fail("folder", f"must hold {name}/{path.name} (run `python -m lagpair reproduce --extension "
                                f"{name}`)", str(folder))
-            out[variant][float(c["tau"])] = Study.load(path)
+            study = Study.load(path)
+            _check_variant(path, study.config, name, variant, c)
+            out[variant][float(c["tau"])] = study
     return out
+
+
+def _check_variant(path, config: StudyConfig, name: str, variant: str, changes: dict) -> None:
+    """Refuse a study whose configuration lacks a field the extension variant sets (``changes``)."""
+    for key, value in changes.items():
+        found = getattr(config, key)
+        if found != (tuple(value) if isinstance(value, (list, tuple)) else value):
+            raise FileError("study file", path, f"meta: its configuration has {key} = {found!r}, the extension "
+                                                f"{name}/{variant} sets {value!r} (a file of another variant?)")
 
 
 def machine_speed() -> float:

@@ -7,7 +7,9 @@ selection and on the independent test flows, the moments of every learned policy
 figure and claim (<R_tot> at any beta, any paired difference, the selection bias, heights above the
 tau -> 0 line, hypervolume inputs) is a method on it, with no new simulation.  Its file format (an .npz of
 compact arrays and a JSON record, read through :func:`lagpair._runtime.fileio.read_npz`, which checks every member
-from its header before anything is decompressed) is declared once, in :func:`_expected_arrays`.
+from its header before anything is decompressed) is declared once, in :data:`STUDY_SCHEMA` and
+:data:`VALIDATED_SCHEMA`; what its values must satisfy -- ranges, and every stored value that derives from
+others equal to what they give -- once, in :func:`_check_values`.
 """
 from __future__ import annotations
 
@@ -19,8 +21,10 @@ import numpy as np
 
 from lagpair import __version__
 from lagpair.study.config import SCALES, StudyConfig
-from lagpair._runtime.fileio import BadFile, atomic_write, check_output_path, read_npz, write_npz
-from lagpair.control.learning import run_seed
+from lagpair._runtime.fileio import (ROUNDOFF, BadFile, FileError, atomic_write, check_comoments, check_derived, check_finite,
+                                    check_joint_comoments, check_output_path, check_range, read_npz, write_npz)
+from lagpair.control.learning import greedy_policy, run_seed
+from lagpair.model.actions import N_ACTIONS
 from lagpair.model.params import ControlParams
 from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW, heuristic_codes
 from lagpair.study.validation import HEURISTICS
@@ -37,21 +41,23 @@ STUDY_FORMAT = 3
 FLOWS = {"selection": "validation", "test": "test"}
 
 
+_INT, _BYTE, _FLOAT, _FLOAT32 = np.dtype("<i8"), np.dtype("u1"), np.dtype("<f8"), np.dtype("<f4")
 #: The arrays of a study file, each (shape in K runs, B betas, S states of the observation model (16 for
 #: "paper", ``config.observation``; a format-3 file without the field is "paper"), H = 81 heuristics and
-#: ``bins`` curve bins, dtype kind): the fields of :class:`Study` that are arrays, in this order.
+#: ``bins`` curve bins, exact dtype): the fields of :class:`Study` that are arrays, in this order.
 STUDY_SCHEMA = {
-    "policies": (("K", "B", "S"), "i"), "run_digest": (("K", 32), "u"), "best_run": (("B",), "i"),
-    "best_Q": (("B", "S", 15), "f"), "curves": (("B", "bins", 4), "f"), "training_tail": (("K", "B"), "f"),
-    "first_task_mean": (("K", "B", 2), "f"), "first_task_heuristic_mean": (("H", 2), "f"),
+    "policies": (("K", "B", "S"), _INT), "run_digest": (("K", 32), _BYTE), "best_run": (("B",), _INT),
+    "best_Q": (("B", "S", N_ACTIONS), _FLOAT), "curves": (("B", "bins", 4), _FLOAT32),
+    "training_tail": (("K", "B"), _FLOAT), "first_task_mean": (("K", "B", 2), _FLOAT),
+    "first_task_heuristic_mean": (("H", 2), _FLOAT),
 }
 #: The arrays of each validation (:class:`Validated`), stored as ``<flows>_<name>``.
 VALIDATED_SCHEMA = {
-    "mean": (("K", "B", 2), "f"), "stderr": (("K", "B", 2), "f"), "R_tot": (("K", "B"), "f"),
-    "R_tot_stderr": (("K", "B"), "f"), "heuristic_mean": (("H", 2), "f"), "heuristic_stderr": (("H", 2), "f"),
-    "heuristic_M2": (("H", 2, 2), "f"), "minus_heuristics": (("B", "H"), "f"),
-    "minus_heuristics_stderr": (("B", "H"), "f"), "best_mean": (("B", 2), "f"), "best_M2": (("B", 2, 2), "f"),
-    "best_cross": (("B", "H", 2, 2), "f"),
+    "mean": (("K", "B", 2), _FLOAT), "stderr": (("K", "B", 2), _FLOAT), "R_tot": (("K", "B"), _FLOAT),
+    "R_tot_stderr": (("K", "B"), _FLOAT), "heuristic_mean": (("H", 2), _FLOAT),
+    "heuristic_stderr": (("H", 2), _FLOAT), "heuristic_M2": (("H", 2, 2), _FLOAT),
+    "minus_heuristics": (("B", "H"), _FLOAT), "minus_heuristics_stderr": (("B", "H"), _FLOAT),
+    "best_mean": (("B", 2), _FLOAT), "best_M2": (("B", 2, 2), _FLOAT), "best_cross": (("B", "H", 2, 2), _FLOAT),
 }
 
 
@@ -330,18 +336,19 @@ class Study:
 
     @classmethod
     def load(cls, path) -> "Study":
-        """Read a study written by :meth:`save`, checked: one ValueError naming the file and what is wrong
-        (not a study file, truncated, corrupt, hand-edited, non-finite), never unpickling; every array's
-        name, dtype and shape is checked from its header before any is decompressed
-        (:func:`lagpair._runtime.fileio.read_npz`)."""
+        """Read a study written by :meth:`save`, checked: one ValueError ``study file '<path>': <member>: <what is
+        wrong>`` (not a study file, truncated, corrupt, hand-edited), never unpickling; every array's name,
+        exact dtype and shape is checked from its header before any is decompressed
+        (:func:`lagpair._runtime.fileio.read_npz`), then its values (:func:`_check_values`): finite, in range,
+        and every value that derives from others equal to what they give."""
         path = Path(path)
         if not path.is_file():
             raise ValueError(f"study file {str(path)!r}: does not exist (or is not a file)")
         meta, arrays = _read_npz(path)
         try:
             return _study_from(meta, arrays)
-        except _BadFile as err:
-            raise ValueError(f"study file {str(path)!r}: {err}") from None
+        except BadFile as err:
+            raise FileError("study file", path, str(err)) from None
 
 
 class _BadFile(BadFile):
@@ -361,7 +368,7 @@ def _read_npz(path):
 
 
 def _expected_arrays(K, B, bins, S=16):
-    """{name: (shape, dtype kind)} of the arrays of a study of K runs, B betas, ``bins`` curve bins and S states,
+    """{name: (shape, dtype)} of the arrays of a study of K runs, B betas, ``bins`` curve bins and S states,
     from the one schema (:data:`STUDY_SCHEMA`, :data:`VALIDATED_SCHEMA`)."""
     sizes = {"K": K, "B": B, "bins": bins, "H": len(HEURISTICS), "S": S}
 
@@ -407,30 +414,133 @@ def _study_from(meta, arrays) -> "Study":
                                 config.params().n_states)
     if set(arrays) != set(expected):
         missing, unexpected = sorted(set(expected) - set(arrays)), sorted(set(arrays) - set(expected))
-        raise _BadFile(f"has the wrong arrays (missing {missing}, unexpected {unexpected})")
-    for name, (shape, kind) in expected.items():
+        raise _BadFile(f"wrong arrays (missing {missing}, unexpected {unexpected})", (missing + unexpected)[0])
+    for name, (shape, dtype) in expected.items():
         arr = arrays[name]
-        if arr.shape != shape or arr.dtype.kind != kind:
-            raise _BadFile(f"array {name!r} must have shape {shape} and dtype kind {kind!r}, got shape "
-                           f"{arr.shape}, dtype {arr.dtype}")
-        if kind == "f" and not np.isfinite(arr).all():
-            raise _BadFile(f"array {name!r} holds {int(np.size(arr) - np.isfinite(arr).sum())} non-finite values")
-    _check_ranges(arrays, config.seeds)
+        if arr.shape != shape or arr.dtype != dtype:
+            raise _BadFile(f"must have shape {shape} and dtype {dtype}, got shape {arr.shape}, dtype {arr.dtype}",
+                           name)
+    _check_values(arrays, config, n)
     validated = {flows: Validated(flows=flows, n=n[flows], **{k: arrays.pop(f"{flows}_{k}") for k in Validated.ARRAYS})
                  for flows in FLOWS}
     return Study(config=config, curve_bin=curve_bin, **validated, **arrays, **extra)
 
 
-def _check_ranges(arrays, K):
-    """Refuse (_BadFile) actions outside 0..14, best runs outside 0..K-1, negative standard errors or
-    co-moments with a negative variance."""
-    if ((arrays["policies"] < 0) | (arrays["policies"] > 14)).any():
-        raise _BadFile("array 'policies' holds actions outside 0..14")
-    if ((arrays["best_run"] < 0) | (arrays["best_run"] >= K)).any():
-        raise _BadFile(f"array 'best_run' holds runs outside 0..{K - 1}")
+def _check_values(arrays, config, n) -> None:
+    """Refuse (_BadFile naming the member) values no study gives: a NaN or an infinity; actions outside
+    0..N_ACTIONS-1; R_tot not <R_lambda> + beta <R_E> (Eq. totreward) of the means; best runs outside 0..K-1 or
+    not the run of highest <R_tot> on the selection flows; a best Q table whose greedy policy (first maximum) is
+    not its run's; energy rewards R_E outside [-2 lam_norm, 0] (Eq. (rE): two agents swimming at most T_max);
+    learning curves whose <R_tot> is not <R_lambda> + beta <R_E> (to float32 rounding) or with a negative spread;
+    a training tail of a best run not the mean of its curve's last tenth; and for each validation the checks of
+    :func:`_check_validated`."""
+    K, B = config.seeds, len(config.betas)
+    betas = np.asarray(config.betas, dtype=float)
+    lam_norm = config.lam_norm
+    for name, arr in arrays.items():
+        check_finite(name, arr)
+    check_range("policies", arrays["policies"], 0, N_ACTIONS - 1, "actions")
+    best_run = arrays["best_run"]
+    check_range("best_run", best_run, 0, K - 1, "runs")
+    for name in ("first_task_mean", "first_task_heuristic_mean", *(f"{flows}_{member}" for flows in FLOWS
+                                                                   for member in ("mean", "heuristic_mean", "best_mean"))):
+        _check_energy(name, arrays[name][..., 1], lam_norm)
     for flows in FLOWS:
-        for name in ("stderr", "R_tot_stderr", "heuristic_stderr", "minus_heuristics_stderr"):
-            if (arrays[f"{flows}_{name}"] < 0).any():
-                raise _BadFile(f"array {flows + '_' + name!r} holds negative standard errors")
-        if (np.diagonal(arrays[f"{flows}_heuristic_M2"], axis1=-2, axis2=-1) < 0).any():
-            raise _BadFile(f"array {flows + '_heuristic_M2'!r} holds negative sums of squares (its diagonal)")
+        mean = arrays[f"{flows}_mean"]
+        check_derived(f"{flows}_R_tot", arrays[f"{flows}_R_tot"], mean[..., 0] + betas * mean[..., 1],
+                      "<R_lambda> + beta <R_E> of the means (Eq. totreward)",
+                      scale=np.abs(mean[..., 0]) + betas * np.abs(mean[..., 1]))
+    selection_best = np.argmax(arrays["selection_R_tot"], axis=0)
+    if (selection_best != best_run).any():
+        b = int(np.argmax(selection_best != best_run))
+        raise _BadFile(f"must hold the run of highest <R_tot> on the selection flows of each beta: at beta index {b} "
+                       f"it holds run {best_run[b]}, selection_R_tot's highest is run {selection_best[b]}", "best_run")
+    greedy = greedy_policy(arrays["best_Q"])
+    differs = greedy != arrays["policies"][best_run, np.arange(B)]
+    if differs.any():
+        b, state = np.argwhere(differs)[0]
+        raise _BadFile(f"its greedy policy (argmax_a Q, first maximum) must be the policy of its run: at beta index "
+                       f"{b}, state {state} it chooses action {greedy[b, state]}, policies[{best_run[b]}, {b}] "
+                       f"action {arrays['policies'][best_run[b], b, state]}", "best_Q")
+    curves = arrays["curves"].astype(float)
+    eps32 = 4 * float(np.finfo(np.float32).eps)
+    check_range("curves", curves[..., 3], 0.0, None, "spreads of single-episode R_tot (its last column)")
+    check_range("curves", curves[..., 2], -2 * lam_norm * (1 + eps32), 0.0, "energy rewards R_E (its third column)")
+    relation = curves[..., 1] + betas[:, None] * curves[..., 2]
+    bad = ~(np.abs(curves[..., 0] - relation) <= eps32 * (np.abs(curves[..., 0]) + np.abs(relation)))
+    if bad.any():
+        b, i = np.argwhere(bad)[0]
+        raise _BadFile(f"its mean R_tot must be R_lambda + beta R_E (Eq. totreward; to float32 rounding): at beta "
+                       f"index {b}, bin {i} it is {float(curves[b, i, 0])!r}, R_lambda + beta R_E {float(relation[b, i])!r}",
+                       "curves")
+    tail = curves[:, -max(1, curves.shape[1] // 10):, 0].mean(axis=1)
+    check_derived("training_tail", arrays["training_tail"][best_run, np.arange(B)], tail,
+                  "the mean R_tot over the last tenth of the bins of the best runs' curves")
+    for flows in FLOWS:
+        _check_validated(flows, {k: arrays[f"{flows}_{k}"] for k in VALIDATED_SCHEMA}, betas, n[flows], best_run,
+                         lam_norm)
+
+
+def _check_energy(name, R_E, lam_norm) -> None:
+    """Refuse energy rewards (means) outside [-2 lam_norm, 0]: Eq. (rE) summed over an episode is -lam_norm times
+    the swimmer time over T_max, and two agents swim at most T_max each."""
+    check_range(name, R_E, -2 * lam_norm * (1 + ROUNDOFF), 0.0, "energy rewards <R_E> (its second component)")
+
+
+def _check_validated(flows, v, betas, n, best_run, lam_norm) -> None:
+    """Refuse (_BadFile naming ``<flows>_<member>``) the arrays ``v`` of one validation over ``n`` flows if no
+    flows give them:
+
+    * negative standard errors;
+    * sums of products (heuristic_M2, best_M2) that are not a covariance times n - 1 (a negative diagonal,
+      asymmetric, beyond Cauchy-Schwarz), or whose R_E variance exceeds n lam_norm^2 (Popoviciu's bound for a
+      variable in an interval of width 2 lam_norm);
+    * a stderr that is not sqrt(M2_aa / (n (n - 1))) of its sums of squares and count (the heuristics', the best
+      runs'); best_mean not the mean of the best run;
+    * R_tot_stderr outside the Cauchy-Schwarz bounds |se_lambda - beta se_E| .. se_lambda + beta se_E of the two components' stderrs, or, for a best run,
+      not the stderr its best_M2 gives;
+    * best_cross not a co-moment of the best policy and each heuristic (their joint matrix positive
+      semi-definite); minus_heuristics and its stderr not the paired <R_tot> difference its means and co-moments
+      give (:meth:`lagpair.control.stats.CrossMoments.difference`).
+
+    Every comparison is to round-off (:data:`lagpair._runtime.fileio.ROUNDOFF`)."""
+    def name(member):
+        return f"{flows}_{member}"
+
+    B = betas.size
+    cols = np.arange(B)
+    w = np.stack([np.ones(B), betas], axis=-1)  # (B, 2): R_tot = w . (R_lambda, R_E), Eq. (totreward)
+    for member in ("stderr", "R_tot_stderr", "heuristic_stderr", "minus_heuristics_stderr"):
+        check_range(name(member), v[member], 0.0, None, "standard errors")
+    for member in ("heuristic_M2", "best_M2"):
+        check_comoments(name(member), v[member])
+        check_range(name(member), v[member][..., 1, 1], None, n * lam_norm ** 2 * (1 + ROUNDOFF),
+                    "sums of squares of R_E (beyond n lam_norm^2: Popoviciu's bound for R_E in [-2 lam_norm, 0])")
+
+    def stderr_of(M2):
+        return np.sqrt(np.einsum("...aa->...a", M2) / ((n - 1) * n))
+
+    check_derived(name("heuristic_stderr"), v["heuristic_stderr"], stderr_of(v["heuristic_M2"]),
+                  "sqrt(diag(heuristic_M2) / (n (n - 1))), the stderr of its sums of squares and count")
+    check_derived(name("best_mean"), v["best_mean"], v["mean"][best_run, cols], "the mean of the best run")
+    check_derived(name("best_M2"), stderr_of(v["best_M2"]), v["stderr"][best_run, cols],
+                  "the best run's stderr as sqrt(diag / (n (n - 1))), the stderr of these sums of squares")
+    se = v["stderr"]
+    low, high = np.abs(se[..., 0] - betas * se[..., 1]), se[..., 0] + betas * se[..., 1]
+    check_range(name("R_tot_stderr"), v["R_tot_stderr"], low - ROUNDOFF * high, high * (1 + ROUNDOFF),
+                "standard errors beyond Cauchy-Schwarz for the stderrs of their two components")
+    best_var = np.einsum("bxy,bx,by->b", v["best_M2"], w, w)
+    check_derived(name("R_tot_stderr"), v["R_tot_stderr"][best_run, cols] ** 2, best_var / ((n - 1) * n),
+                  "the squared stderr of <R_tot> that best_M2 gives for the best runs",
+                  scale=np.einsum("bxx,bx->b", v["best_M2"], w * w) / ((n - 1) * n))
+    check_joint_comoments(name("best_cross"), v["best_M2"], v["heuristic_M2"], v["best_cross"])
+    x = CoMoments(n, v["best_mean"], v["best_M2"])
+    y = CoMoments(n, v["heuristic_mean"], v["heuristic_M2"])
+    diff, diff_se = CrossMoments(x, y, v["best_cross"]).difference(w)
+    check_derived(name("minus_heuristics"), v["minus_heuristics"], diff,
+                  "the paired <R_tot> difference of best_mean and heuristic_mean",
+                  scale=np.einsum("pa,pa->p", np.abs(x.mean), w)[:, None] + np.einsum("qa,pa->pq", np.abs(y.mean), w))
+    scale = (np.einsum("pxx,px->p", x.M2, w * w)[:, None] + np.einsum("qxx,px->pq", y.M2, w * w)) / ((n - 1) * n)
+    check_derived(name("minus_heuristics_stderr"), v["minus_heuristics_stderr"] ** 2, diff_se ** 2,
+                  "the squared stderr of the paired <R_tot> difference that best_M2, heuristic_M2 and best_cross "
+                  "give", scale=scale)

@@ -57,11 +57,16 @@ def test_good_archive_reads_back_exactly(tmp_path):
 
 
 @pytest.mark.parametrize("schema, message", [
-    ({"a": ((3, 4), "f")}, r"wrong arrays \(missing \[\], unexpected \['b'\]\)"),
-    ({"a": ((3, 4), "f"), "b": ((2,), "i"), "z": ((1,), "f")}, r"missing \['z'\]"),
-    ({"a": ((4, 3), "f"), "b": ((2,), "i")}, r"array 'a' must have shape \(4, 3\)"),
-    ({"a": ((3, None, 1), "f"), "b": ((2,), "i")}, r"array 'a' must have shape \(3, n, 1\)"),
-    ({"a": ((3, 4), "i"), "b": ((2,), "i")}, r"array 'a' must have dtype kind 'i'"),
+    ({"a": ((3, 4), "f")}, r"b: wrong arrays \(missing \[\], unexpected \['b'\]\)"),
+    ({"a": ((3, 4), "f"), "b": ((2,), "i"), "z": ((1,), "f")}, r"z: wrong arrays \(missing \['z'\]"),
+    ({"a": ((4, 3), "f"), "b": ((2,), "i")}, r"a: must have shape \(4, 3\)"),
+    ({"a": ((3, None, 1), "f"), "b": ((2,), "i")}, r"a: must have shape \(3, n, 1\)"),
+    ({"a": ((3, 4), "i"), "b": ((2,), "i")}, r"a: must have dtype kind 'i'"),
+    ({"a": ((3, 4), np.dtype("f4")), "b": ((2,), "i")}, r"a: must have dtype float32 \(never Python objects\), got dtype "
+                                                        "float64"),
+    ({"a": ((fileio.Dim("n", 4), 4), "f"), "b": ((2,), "i")}, r"a: must have shape \(n, 4\) with n in \[4, "),
+    ({"a": ((fileio.Dim("n"), 4), "f"), "b": ((fileio.Dim("n"),), "i")}, r"b: must have shape \(n,\) with the n = 3 "
+                                                                         "of 'a'"),
 ])
 def test_schema_refusals_name_the_file_and_the_array(tmp_path, schema, message):
     path = _npz(tmp_path / "x.npz", {"a": np.zeros((3, 4)), "b": np.arange(2)})
@@ -72,7 +77,7 @@ def test_schema_refusals_name_the_file_and_the_array(tmp_path, schema, message):
 def test_object_arrays_are_refused_without_unpickling(tmp_path):
     path = tmp_path / "o.npz"
     np.savez(path, a=np.array([None, {"x": 1}], dtype=object))
-    with pytest.raises(ValueError, match=r"array 'a' must have dtype kind 'f' \(never Python objects\)"):
+    with pytest.raises(ValueError, match=r"a: must have dtype kind 'f' \(never Python objects\)"):
         fileio.read_npz(path, {"a": (None, "f")})
     with pytest.raises(ValueError, match="never Python objects"):
         fileio.read_npz(path, {"*": (None, "biufcUSOV")})  # not even when the schema would allow any kind
@@ -228,13 +233,81 @@ def test_json_refusals(tmp_path, text, message):
         fileio.read_json(path)
 
 
+# -- the generic checks of values ------------------------------------------------------------------------------
+def _message(check, *args) -> str:
+    with pytest.raises(fileio.BadFile) as info:
+        check(*args)
+    return str(info.value)
+
+
+def test_comoments_of_any_dimension_must_be_a_covariance():
+    rng = np.random.default_rng(3)
+    A = rng.normal(size=(50, 3, 5))
+    M2 = A @ np.swapaxes(A, -1, -2)
+    fileio.check_comoments("M2", M2)  # sums of products of real draws
+    fileio.check_comoments("M2", A[..., :1] @ np.swapaxes(A[..., :1], -1, -2))  # of rank 1: singular, still good
+    fileio.check_comoments("M2", np.zeros((4, 3, 3)))  # no spread at all
+    within = np.array([[1.0, 0.9, 0.9], [0.9, 1.0, -0.9], [0.9, -0.9, 1.0]])  # each pair within Cauchy-Schwarz
+    assert _message(fileio.check_comoments, "M2", np.stack([M2[0], within])) == "M2: is not positive semi-definite at [1]"
+    bad = M2.copy()
+    bad[7, 2, 2] = -1e-300
+    assert _message(fileio.check_comoments, "M2", bad) == "M2: holds a negative sum of squares (its diagonal) at [7, 2]"
+    bad = M2.copy()
+    bad[7, 0, 1] = bad[7, 1, 0] = 1.0001 * np.sqrt(bad[7, 0, 0] * bad[7, 1, 1])
+    assert "beyond Cauchy-Schwarz) at [7, 0, 1] (and 1 more)" in _message(fileio.check_comoments, "M2", bad)
+    zero_variance = np.array([[2.0, 1e-12], [1e-12, 0.0]])  # a co-moment beside a constant: no draws give it
+    assert "beyond Cauchy-Schwarz" in _message(fileio.check_comoments, "M2", zero_variance)
+
+
+def test_joint_comoments_must_leave_every_paired_difference_a_variance():
+    rng = np.random.default_rng(4)
+    x, y = rng.normal(size=(3, 2, 40)), rng.normal(size=(5, 2, 40))
+    x[1] = y[2]  # a stream equal to another: its joint matrix is singular, to round-off
+    dx, dy = x - x.mean(-1, keepdims=True), y - y.mean(-1, keepdims=True)
+    Mx, My, C = np.einsum("pav,pbv->pab", dx, dx), np.einsum("qav,qbv->qab", dy, dy), np.einsum(
+        "pav,qbv->pqab", dx, dy)
+    fileio.check_joint_comoments("C", Mx, My, C)
+    eye = np.broadcast_to(np.eye(2), (1, 2, 2))
+    C = 0.8 * np.array([[[[1.0, 1.0], [1.0, -1.0]]]])  # every entry within Cauchy-Schwarz, the whole not
+    assert "joint matrix is not positive semi-definite) at [0, 0]" in _message(fileio.check_joint_comoments, "C",
+                                                                                 eye, eye, C)
+
+
+def test_ranges_order_and_derived_values_name_the_member_and_entry():
+    assert _message(fileio.check_range, "a", np.array([[0, 3], [15, 2]]), 0, 14, "actions") == \
+        "a: holds actions outside [0, 14]: 15 at [1, 0]"
+    assert _message(fileio.check_increasing, "taus", np.array([0.1, 0.3, 0.3])) == \
+        "taus: must be strictly increasing (sorted, each value once): 0.3 at [1] is followed by 0.3"
+    assert _message(fileio.check_derived, "s", np.array([1.0, 2.0]), np.array([1.0, 2.0 + 1e-6]), "twice x") == \
+        "s: must equal twice x (to round-off): 2.0 at [1], where it gives 2.000001"
+    fileio.check_derived("s", np.array([1.0, 0.0]), np.array([1.0 + 1e-12, 0.0]), "twice x")
+    assert _message(fileio.check_finite, "m", np.array([1.0, np.nan, np.inf])) == \
+        "m: holds 2 non-finite values, at [1] (and 1 more)"
+
+
+def test_named_axes_are_one_length_within_their_bounds_before_any_data_is_read(tmp_path):
+    T = fileio.Dim("T", 1, 5)
+    path = _npz(tmp_path / "x.npz", {"taus": np.arange(3.0), "m": np.zeros((3, 2))})
+    back = fileio.read_npz(path, {"taus": ((T,), np.dtype("f8")), "m": ((T, 2), np.dtype("f8"))})
+    assert back["m"].shape == (3, 2)
+    with zipfile.ZipFile(path, "w") as zf:  # a header claiming 10^9 taus over 8 bytes: refused from the header
+        _member(zf, "taus", {"descr": "<f8", "fortran_order": False, "shape": (10**9,)}, b"\0" * 8)
+        _member(zf, "m", {"descr": "<f8", "fortran_order": False, "shape": (3, 2)}, b"\0" * 48)
+    tracemalloc.start()
+    with pytest.raises(ValueError, match=r"taus: must have shape \(T,\) with T in \[1, 5\], got shape \(1000000000,\)"):
+        fileio.read_npz(path, {"taus": ((T,), np.dtype("f8")), "m": ((T, 2), np.dtype("f8"))})
+    assert tracemalloc.get_traced_memory()[1] < 10**7
+    tracemalloc.stop()
+
+
 # -- the heuristics file ----------------------------------------------------------------------------------------
 def _heuristics(n=16, T=2):
     H = len(HEURISTICS)
     rng = np.random.default_rng(0)
     M2 = {f: np.einsum("thij,thkj->thik", *(2 * [rng.normal(size=(T, H, 2, 2))])) for f in ("selection", "test")}
-    return HeuristicMoments(StudyConfig(validate=n), np.linspace(0.1, 1, T), n,
-                            {f: rng.normal(size=(T, H, 2)) for f in ("selection", "test")}, M2, {})
+    mean = {f: np.stack([rng.normal(size=(T, H)), -rng.uniform(0, 2.8, size=(T, H))], axis=-1)  # R_E in [-2 lam, 0]
+            for f in ("selection", "test")}
+    return HeuristicMoments(StudyConfig(validate=n), np.linspace(0.1, 1, T), n, mean, M2, {})
 
 
 def _edit(path, change):

@@ -1,6 +1,8 @@
 """The study's file schema is declared once: the array fields of Study and Validated are exactly its entries."""
 import dataclasses
 
+import numpy as np
+
 from lagpair.study.result import STUDY_SCHEMA, VALIDATED_SCHEMA, Study, Validated, _expected_arrays
 
 
@@ -14,6 +16,7 @@ def test_the_array_fields_are_the_schema():
 
 def test_expected_arrays_fill_the_sizes():
     out = _expected_arrays(K=3, B=2, bins=5)
-    assert out["policies"] == ((3, 2, 16), "i") and out["curves"] == ((2, 5, 4), "f")
-    assert out["test_best_cross"] == ((2, 81, 2, 2), "f") and out["selection_minus_heuristics"] == ((2, 81), "f")
+    assert out["policies"] == ((3, 2, 16), np.dtype("int64")) and out["curves"] == ((2, 5, 4), np.dtype("float32"))
+    assert out["test_best_cross"] == ((2, 81, 2, 2), np.dtype("float64"))
+    assert out["selection_minus_heuristics"] == ((2, 81), np.dtype("float64"))
     assert len(out) == len(STUDY_SCHEMA) + 2 * len(VALIDATED_SCHEMA)
