@@ -27,6 +27,9 @@ from lagpair.study.result import FLOWS, STUDY_SCHEMA, VALIDATED_SCHEMA, Study
 FUZZ = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 STUDY = PAPER_DATA / "morl_tau0.3.npz"  # the paper's tau, 100 runs x 12 betas
 SMALL = PAPER_DATA / "observations" / "morl_tau0.3_paper.npz"  # 10 runs x 2 betas: quick to rewrite
+#: The study files the fuzz edits: the paper's 16 states, 240 states of "prev_action", coarse coding, 20 runs at dt.
+FUZZED = [SMALL, PAPER_DATA / "observations" / "morl_tau2_prev_action.npz",
+          PAPER_DATA / "coarse" / "morl_tau1_vorticity.npz", PAPER_DATA / "lower_edge" / "morl_tau0.01_runs20.npz"]
 HEURISTICS = PAPER_DATA / "heuristics.npz"
 STUDY_FILES = sorted(PAPER_DATA.glob("**/morl_*.npz"))
 
@@ -255,8 +258,7 @@ def _study_members():
     return sorted(k for k in _arrays(SMALL) if k != "meta")
 
 
-ORIGINAL = {"study": _arrays(SMALL) if SMALL.is_file() else {}, "heuristics": _arrays(HEURISTICS)
-            if HEURISTICS.is_file() else {}}
+ORIGINAL = {path: _arrays(path) for path in FUZZED + [HEURISTICS] if path.is_file()}
 #: Members whose every entry follows from other members (a change of any entry breaks a relation).
 TIED = ("R_tot", "best_mean", "heuristic_stderr", "minus_heuristics", "minus_heuristics_stderr")
 #: Members (or their last-axis components) that cannot be negative, and the R_E components, in [-2 lam_norm, 0].
@@ -353,20 +355,21 @@ def _loads_exactly_or_one_line(load, path, original, arrays):
 
 
 @FUZZ
-@given(member=st.sampled_from(_study_members() if SMALL.is_file() else ["x"]), kind=_edit_kinds(), data=st.data())
-def test_fuzz_hostile_edits_of_a_study_file(tmp_path, member, kind, data):
-    arrays = dict(ORIGINAL["study"])
+@given(source=st.sampled_from(FUZZED), member=st.sampled_from(_study_members() if SMALL.is_file() else ["x"]),
+       kind=_edit_kinds(), data=st.data())
+def test_fuzz_hostile_edits_of_a_study_file(tmp_path, source, member, kind, data):
+    arrays = dict(ORIGINAL[source])
     if not _apply(arrays, member, kind, data):
         return
-    path = _write(tmp_path / SMALL.name, arrays)
-    _loads_exactly_or_one_line(Study.load, path, ORIGINAL["study"], arrays)
+    path = _write(tmp_path / source.name, arrays)
+    _loads_exactly_or_one_line(Study.load, path, ORIGINAL[source], arrays)
 
 
 @FUZZ
 @given(member=st.sampled_from(["taus"] + [f"{f}_{k}" for f in FLOWS for k in ("mean", "M2")]), kind=_edit_kinds(),
        data=st.data())
 def test_fuzz_hostile_edits_of_the_heuristics_file(tmp_path, member, kind, data):
-    arrays = dict(ORIGINAL["heuristics"])
+    arrays = dict(ORIGINAL[HEURISTICS])
     if member == "taus" and kind in ("negative", "out of range", "perturbed"):
         taus = arrays["taus"].copy()
         i = data.draw(st.integers(0, taus.size - 2))
@@ -383,7 +386,7 @@ def test_fuzz_hostile_edits_of_the_heuristics_file(tmp_path, member, kind, data)
     elif not _apply(arrays, member, kind, data):
         return
     path = _write(tmp_path / HEURISTICS.name, arrays)
-    _loads_exactly_or_one_line(HeuristicMoments.load, path, ORIGINAL["heuristics"], arrays)
+    _loads_exactly_or_one_line(HeuristicMoments.load, path, ORIGINAL[HEURISTICS], arrays)
 
 
 #: Edits of values that no other value determines, to other values a study can hold: they load as written.
@@ -397,16 +400,16 @@ FREE_EDITS = st.sampled_from([
 
 
 @FUZZ
-@given(edit=FREE_EDITS, i=st.integers(0, 10**6))
-def test_fuzz_free_values_load_exactly_as_written(tmp_path, edit, i):
+@given(source=st.sampled_from(FUZZED), edit=FREE_EDITS, i=st.integers(0, 10**6))
+def test_fuzz_free_values_load_exactly_as_written(tmp_path, source, edit, i):
     member, where, change = edit
-    arrays = {k: v.copy() for k, v in ORIGINAL["study"].items()}
+    arrays = {k: v.copy() for k, v in ORIGINAL[source].items()}
     best = set(zip(arrays["best_run"].tolist(), range(arrays["best_run"].size)))
     index = where(arrays[member], i)
     if member in ("policies", "training_tail") and index[:2] in best:  # a best run's: tied to best_Q, curves
         return
     arrays[member][index] = change(arrays[member][index])
-    study = Study.load(_write(tmp_path / SMALL.name, arrays))
+    study = Study.load(_write(tmp_path / source.name, arrays))
     loaded = getattr(study, member)
     assert loaded.dtype == arrays[member].dtype and np.array_equal(loaded, arrays[member])
 
