@@ -87,7 +87,7 @@ def test_bad_arguments(kwargs, name):
         heuristics_summary(**args)
 
 
-@pytest.mark.slow
+@pytest.mark.budget
 def test_tau_dt_line_slope_and_intercept():
     """At tau = dt the 81 points lie on <R_lambda> = -lambda - (f/lam_norm) <R_E> (Sec. 4.2).
 

@@ -55,7 +55,7 @@ def test_bad_policy_file(tmp_path):
     assert code == 2 and "unknown action 99" in err
 
 
-@pytest.mark.slow
+@pytest.mark.subprocess
 def test_evaluate_json_naive_vs_file(tmp_path):
     path = tmp_path / "naive.json"
     path.write_text(json.dumps([2] * 16))
@@ -77,7 +77,7 @@ def test_evaluate_readable_line():
     assert code == 0 and out.startswith("<R_lambda> =") and len(out.strip().splitlines()) == 1
 
 
-@pytest.mark.slow
+@pytest.mark.subprocess
 def test_lyapunov_json_small_budget():
     code, out, err = run("lyapunov", "--method", "tangent", "--time", "20", "--samples", "40", "--seed", "1", "--json")
     assert code == 0, err
@@ -97,7 +97,7 @@ def test_heuristics_json_fields():
     assert d["pareto"] and all(0 <= i < 81 for i in d["pareto"])
 
 
-@pytest.mark.slow
+@pytest.mark.subprocess
 def test_learn_json_fields():
     code, out, err = run("learn", "--tau", "0.3", "--beta", "0.3", "--episodes", "300", "--seeds", "2",
                          "--validate", "300", "--seed", "4", "--json")
@@ -302,7 +302,7 @@ def test_learn_then_evaluate_round_trip(tmp_path, observation, coding):
     assert d["R_tot_stderr"] == pytest.approx(learned["selection_R_tot_stderr"], rel=1e-9)
 
 
-@pytest.mark.slow
+@pytest.mark.subprocess
 def test_evaluate_naive_is_the_same_on_every_observation():
     # the 16-state naive table lifted to a richer observation acts as itself on every flow
     outs = []

@@ -105,7 +105,7 @@ def test_the_examples_run(name):
     _run_examples(name)
 
 
-@pytest.mark.slow
+@pytest.mark.budget
 @pytest.mark.parametrize("name", KERNELS)
 def test_the_examples_that_run_the_kernels_run(name, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # anything an example writes stays in the test's folder

@@ -40,7 +40,7 @@ def _clean_env(**extra):
     return env
 
 
-@pytest.mark.slow
+@pytest.mark.install
 def test_pip_install_alone_then_learn(tmp_path):
     src = tmp_path / "src"
     src.mkdir()

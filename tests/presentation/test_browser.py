@@ -129,7 +129,7 @@ def test_the_book_check_moves_every_static_explorer(browser, static_pages, tmp_p
                                                       "07_page_learning1_1.png", "07_page_learning1_2.png"]
 
 
-@pytest.mark.slow
+@pytest.mark.browser
 def test_static_explorers_work_in_a_built_jupyter_book(browser, tmp_path):
     """A one-page Jupyter Book with the book's configuration (theme, offline extension) and a notebook showing
     both explorers: its inline scripts run in the built HTML and the sliders move, offline."""
@@ -276,7 +276,7 @@ def _counts(page):
     return int(draws), int(events), beta
 
 
-@pytest.mark.slow
+@pytest.mark.browser
 @pytest.mark.parametrize("escape", [True, pytest.param(False, marks=pytest.mark.xfail(
     strict=True, raises=AssertionError, reason="without the escape the HTML widget reads <R_tot> as a tag and drops it"))])
 def test_live_explorer_in_jupyterlab(browser, lab, escape):

@@ -76,7 +76,7 @@ def test_a_closed_port_is_refused_in_one_line():
     assert not [c for c in _open_clients() if str(getattr(c.scheduler, "address", "")) == address]
 
 
-@pytest.mark.slow
+@pytest.mark.cluster
 def test_the_command_line_refuses_a_worker_with_one_line_and_status_2(cluster, tmp_path):
     # the whole process: one line on stderr, exit status 2, no traceback, no client timing out at exit
     worker = _worker(cluster)

@@ -35,7 +35,7 @@ def test_every_local_cluster_asks_for_a_free_dashboard_port():
         assert 'dashboard_address=":0"' in args, f"{name}: LocalCluster({args}) may bind port 8787"
 
 
-@pytest.mark.slow
+@pytest.mark.cluster
 def test_local_cluster_with_port_8787_taken_warns_nothing():
     distributed = pytest.importorskip("distributed")
     holder = socket.socket()

@@ -41,7 +41,7 @@ def serial(tmp_path_factory):
     return st, st.save(tmp_path_factory.mktemp("serial") / "s.npz", timings=False)
 
 
-@pytest.mark.slow
+@pytest.mark.cluster
 def test_serial_processes_and_dask_cluster_give_the_same_bits(serial, tmp_path):
     from distributed import LocalCluster
 
@@ -90,7 +90,7 @@ def _study_cmd(out, cache):
             "--no-timings", "--json"]
 
 
-@pytest.mark.slow
+@pytest.mark.subprocess
 def test_killed_study_resumes_and_ends_with_the_same_file(tmp_path):
     # the uninterrupted run
     ref = tmp_path / "ref.npz"
@@ -162,7 +162,7 @@ def test_unreachable_scheduler_is_one_error(tmp_path):
     assert not list((tmp_path / "c" / "tasks").glob("*.npz"))
 
 
-@pytest.mark.slow
+@pytest.mark.subprocess
 @pytest.mark.parametrize("args, name", [
     (["study", "--out", "x.txt"], "--out"),
     (["study", "--out", "/proc/x.npz"], "--out"),
@@ -383,7 +383,7 @@ def test_opening_a_cache_keeps_the_temporaries_of_live_processes(tmp_path):
     assert (store.tasks / "x.bin").read_bytes() == b"partial"
 
 
-@pytest.mark.slow
+@pytest.mark.subprocess
 def test_two_studies_on_one_cache_share_it(tmp_path):
     """Two `lagpair study` processes started together on one cache: both end, with the file of a lone run."""
     ref = tmp_path / "ref.npz"
@@ -462,7 +462,7 @@ def test_a_listener_that_is_not_dask_is_refused_within_the_timeout(reply, messag
         listener.close()
 
 
-@pytest.mark.slow
+@pytest.mark.cluster
 def test_a_scheduler_without_workers_and_a_worker_of_other_code(monkeypatch):
     from distributed import Client, LocalCluster
 
@@ -542,7 +542,7 @@ def _stop(proc: subprocess.Popen) -> None:
         proc.wait()
 
 
-@pytest.mark.slow
+@pytest.mark.cluster
 def test_a_worker_of_other_code_that_joins_after_the_check_is_refused_and_nothing_it_computed_is_stored(
         tmp_path, monkeypatch):
     from distributed import Client, LocalCluster
@@ -596,7 +596,7 @@ def test_a_worker_of_other_code_that_joins_after_the_check_is_refused_and_nothin
     assert files == ["t00"] and np.array_equal(_store(tmp_path / "c")["t00"]["x"], np.zeros(3))
 
 
-@pytest.mark.slow
+@pytest.mark.cluster
 def test_the_study_command_fails_naming_a_worker_of_other_code_that_joins_late_and_stores_nothing_of_it(
         tmp_path, monkeypatch, capsys):
     from distributed import Client, LocalCluster

@@ -246,7 +246,7 @@ def _without_dask(tmp_path, *args):
                           cwd=tmp_path)
 
 
-@pytest.mark.slow
+@pytest.mark.subprocess
 def test_a_local_study_runs_without_dask(tmp_path):
     hidden = _without_dask(tmp_path, "-c", "import distributed")
     assert hidden.returncode == 1 and "the test hides the cluster extra" in hidden.stderr

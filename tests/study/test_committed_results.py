@@ -51,7 +51,7 @@ def test_every_file_is_a_paper_scale_study_with_its_provenance(grid):
     assert size < 5e6, size  # compact: megabytes at most
 
 
-@pytest.mark.slow
+@pytest.mark.paper
 def test_a_slice_of_the_paper_study_recomputes_bit_for_bit(grid):
     st = grid[0.3]
     b03 = int(np.flatnonzero(st.betas == 0.3)[0])
@@ -59,7 +59,7 @@ def test_a_slice_of_the_paper_study_recomputes_bit_for_bit(grid):
     _recomputes(out)
 
 
-@pytest.mark.slow
+@pytest.mark.paper
 @pytest.mark.parametrize("tau", [0.05, 2.0])
 def test_every_tau_of_the_one_pass_recomputes_alone_bit_for_bit(grid, tau):
     # the files' runs learned every tau on one flow pass; tau alone gives the same bits
@@ -105,7 +105,7 @@ def test_every_extension_file_is_its_configuration_with_its_provenance(extension
     assert size < 20e6, size  # compact
 
 
-@pytest.mark.slow
+@pytest.mark.paper
 @pytest.mark.parametrize("name, variant, tau", EXTENSION_SLICES)
 def test_a_slice_of_each_extension_recomputes_bit_for_bit(extensions, name, variant, tau):
     st = extensions[name][variant][tau]

@@ -421,7 +421,7 @@ def test_policy_files(tmp_path):
 # reproducibility
 # ---------------------------------------------------------------------------
 
-@pytest.mark.slow
+@pytest.mark.subprocess
 def test_jobs_do_not_change_any_array():
     """jobs = 1 and jobs = 2 give equal arrays, bit for bit (stderrs included), over several chunks."""
     from dataclasses import fields
@@ -434,7 +434,7 @@ def test_jobs_do_not_change_any_array():
             assert np.array_equal(x, getattr(b, f.name)), f.name
 
 
-@pytest.mark.slow
+@pytest.mark.subprocess
 def test_same_command_same_bytes(tmp_path):
     argv = ["learn", "--beta", "0.3", "--episodes", "30", "--seeds", "1", "--validate", "32", "--jobs", "1",
             "--json", "--no-timings"]
@@ -455,7 +455,7 @@ def test_same_command_same_bytes(tmp_path):
 # signals and the read-only installation (subprocesses)
 # ---------------------------------------------------------------------------
 
-@pytest.mark.slow
+@pytest.mark.subprocess
 @pytest.mark.parametrize("signum,status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_signal_during_a_long_run(signum, status, tmp_path, good_file):
     """Interrupt a long study: one line, status 130/143, the earlier --out file byte-identical."""
@@ -474,7 +474,7 @@ def test_signal_during_a_long_run(signum, status, tmp_path, good_file):
     assert good_file.read_bytes() == before
 
 
-@pytest.mark.slow
+@pytest.mark.subprocess
 def test_sigkill_during_a_long_run_leaves_the_earlier_file_intact(tmp_path, good_file):
     """SIGKILL cannot be caught: the --out file is written only when the study is done, so the earlier file is
     exactly as it was and no partial or temporary file is left; what was finished is in the task folder
@@ -496,7 +496,7 @@ def test_sigkill_during_a_long_run_leaves_the_earlier_file_intact(tmp_path, good
     assert all(p.suffix == ".npz" for p in (cache / "tasks").iterdir() if not p.name.endswith(".tmp"))
 
 
-@pytest.mark.slow
+@pytest.mark.subprocess
 def test_read_only_installation_falls_back_to_no_caching(tmp_path):
     """A read-only copy of the package, no NUMBA_CACHE_DIR, a read-only home: one warning, and it runs."""
     root = tmp_path / "ro"
@@ -730,7 +730,7 @@ def test_hostile_study_files_are_one_line(good_file, how):
     assert str(info.value).startswith(f"study file {str(good_file)!r}: ") and "\n" not in str(info.value)
 
 
-@pytest.mark.slow
+@pytest.mark.subprocess
 @pytest.mark.parametrize("address", ["tcp://", "inproc://x", "http://127.0.0.1:8786"])
 def test_malformed_scheduler_on_the_command_line_is_one_line_at_once(tmp_path, address):
     start = time.monotonic()

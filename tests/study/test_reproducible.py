@@ -106,7 +106,7 @@ def reference(tmp_path_factory):
     return root / "out", root / "cache"
 
 
-@pytest.mark.slow
+@pytest.mark.subprocess
 def test_the_same_command_gives_the_same_bytes(reference, tmp_path):
     out, cache = reference
     want = files(out)
@@ -127,7 +127,7 @@ def test_the_same_command_gives_the_same_bytes(reference, tmp_path):
     assert account["runs"] == 1 and account["runs_s"][0] > 0
 
 
-@pytest.mark.slow
+@pytest.mark.subprocess
 @pytest.mark.parametrize("signum, timed", [(signal.SIGKILL, False), (signal.SIGTERM, False),
                                            (signal.SIGKILL, True)])
 def test_a_run_killed_and_resumed_gives_the_same_bytes_and_counts_both_runs(reference, tmp_path, signum, timed):
@@ -162,7 +162,7 @@ def test_a_run_killed_and_resumed_gives_the_same_bytes_and_counts_both_runs(refe
             assert all(np.array_equal(got[k], want[k]) for k in got.files if k != "meta")
 
 
-@pytest.mark.slow
+@pytest.mark.subprocess
 def test_a_temporary_left_by_a_kill_inside_a_write_is_removed_by_the_next_run(reference, tmp_path):
     out, cache = tmp_path / "out", tmp_path / "cache"
     proc = run_until_paused(_argv(out, cache), "write")
@@ -175,7 +175,7 @@ def test_a_temporary_left_by_a_kill_inside_a_write_is_removed_by_the_next_run(re
     assert files(out) == files(reference[0])  # the temporary is gone, the files are those of one run
 
 
-@pytest.mark.slow
+@pytest.mark.subprocess
 def test_a_temporary_left_by_a_kill_inside_the_write_of_a_study_is_removed_by_the_next_write(tmp_path):
     argv = ["study", "--episodes", "40", "--seeds", "2", "--validate", "256", "--betas", "0", "--jobs", "1",
             "--out", str(tmp_path / "s.npz"), "--no-timings"]
@@ -188,7 +188,7 @@ def test_a_temporary_left_by_a_kill_inside_the_write_of_a_study_is_removed_by_th
     assert not list(tmp_path.glob("*.tmp")) and (tmp_path / "s.npz").is_file()
 
 
-@pytest.mark.slow
+@pytest.mark.subprocess
 def test_an_extension_whose_last_cache_is_refused_computes_nothing(tmp_path):
     out, cache = tmp_path / "out", tmp_path / "cache"
     last = list(extension_configs("open_choices", "book"))[-1]
@@ -244,7 +244,7 @@ def test_an_extension_whose_last_variant_does_not_fit_is_refused_before_any_chec
                             measure_speed=True)
 
 
-@pytest.mark.slow
+@pytest.mark.subprocess
 def test_a_read_only_complete_cache_is_read_without_writing(reference, tmp_path):
     out, cache = reference
     before = files(cache)
@@ -265,7 +265,7 @@ def test_a_read_only_complete_cache_is_read_without_writing(reference, tmp_path)
     assert files(tmp_path / "out") == files(out) and files(cache) == before
 
 
-@pytest.mark.slow
+@pytest.mark.subprocess
 def test_an_unusable_run_log_is_one_line_before_any_task(tmp_path):
     cache = tmp_path / "cache"
     (cache / RUN_LOG).mkdir(parents=True)  # a folder where the log belongs: even root cannot append to it
