@@ -1,6 +1,6 @@
 # The two commands of the README:  make book  (set up + build the HTML book)  and  make test  (every test).
 # Both create the virtual environment .venv from requirements.txt on first use.
-# make check is a contributor's quick loop: the linter and the package tests not marked slow (about two minutes).
+# make check is a contributor's quick loop: the linter and the package tests not marked slow, spread over the cores.
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
@@ -24,7 +24,7 @@ book: $(STAMP)
 test: lint test-package test-notebooks test-book
 
 check: lint
-	$(BIN)/python -m pytest tests -q -p no:cacheprovider -m "not slow"
+	$(BIN)/python -m pytest tests -q -p no:cacheprovider -m "not slow" -n auto
 
 lint: $(STAMP)
 	$(BIN)/ruff check $(LINT_PATHS)

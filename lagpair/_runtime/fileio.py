@@ -630,7 +630,8 @@ def _psd_violations(M: np.ndarray) -> np.ndarray:
 def _cauchy_schwarz(M: np.ndarray, var_x: np.ndarray, var_y: np.ndarray) -> np.ndarray:
     """Where an entry M_ab of co-moments exceeds sqrt(var_x_a var_y_b) beyond round-off (M (..., d, d), var_x and
     var_y (..., d) the sums of squares of the two sides)."""
-    return np.abs(M) > (1 + ROUNDOFF) * np.sqrt(var_x[..., :, None] * var_y[..., None, :])
+    with np.errstate(over="ignore"):  # a product beyond float64 is inf: then no entry exceeds it
+        return np.abs(M) > (1 + ROUNDOFF) * np.sqrt(var_x[..., :, None] * var_y[..., None, :])
 
 
 def check_comoments(name: str, M2: np.ndarray) -> None:
@@ -640,7 +641,8 @@ def check_comoments(name: str, M2: np.ndarray) -> None:
     diagonal = np.einsum("...aa->...a", M2)
     if (diagonal < 0).any():
         raise BadFile(f"holds a negative sum of squares (its diagonal) {_where(diagonal < 0)}", name)
-    scale = np.sqrt(diagonal[..., :, None] * diagonal[..., None, :])
+    with np.errstate(over="ignore"):  # sums of squares beyond sqrt(float64's largest): the scale is inf
+        scale = np.sqrt(diagonal[..., :, None] * diagonal[..., None, :])
     asymmetric = np.abs(M2 - np.swapaxes(M2, -1, -2)) > ROUNDOFF * scale
     if asymmetric.any():
         raise BadFile(f"is not symmetric {_where(asymmetric)}", name)

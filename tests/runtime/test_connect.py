@@ -69,9 +69,10 @@ def test_a_worker_is_refused_in_one_line_naming_its_scheduler(cluster):
 
 def test_a_closed_port_is_refused_in_one_line():
     address = f"tcp://127.0.0.1:{_closed_port()}"
+    # Dask names the refusal where its last attempt got one; under load the timeout can come first
     with pytest.raises(ValueError, match=r"^scheduler: must be a reachable Dask scheduler \(OSError: Timed out "
-                                         r"trying to connect to tcp://127\.0\.0\.1:\d+ after [\d.]+ s \(Connection "
-                                         r"refused\)\), got 'tcp://127\.0\.0\.1:\d+'$"):
+                                         r"trying to connect to tcp://127\.0\.0\.1:\d+ after [\d.]+ s"
+                                         r"( \(Connection refused\))?\), got 'tcp://127\.0\.0\.1:\d+'$"):
         tasks.connect(address, timeout=2)
     assert not [c for c in _open_clients() if str(getattr(c.scheduler, "address", "")) == address]
 

@@ -90,7 +90,7 @@ def test_a_forged_record_is_refused_by_name(cache, tmp_path, forge):
     ("learn-", "visits", lambda a: -a - 1, "negative"),
     ("learn-", "curves", lambda a: a[:, :, :-1], "shape"),
     ("selection-", "mean", lambda a: np.full_like(a, np.inf), "non-finite"),
-    ("selection-", "h_M2", lambda a: -a, "negative sums of squares"),
+    ("selection-", "h_M2", lambda a: -a, "negative sum of squares"),
     ("test-", "sizes", lambda a: a + 1, "(sizes ["),
     ("test-", "n", lambda a: a + 1, "number of flows"),
     ("test-", "C", lambda a: a[:-1], "shape"),
@@ -101,7 +101,7 @@ def test_a_wrong_array_is_refused_naming_the_file_and_the_array(cache, tmp_path,
     meta, arrays = _read(path)
     _write(path, meta, {**arrays, name: change(arrays[name])})
     message = _refused(folder, path)
-    assert words in message and ("'" + name + "'" in message or name == "sizes"), message
+    assert words in message and (f"'{name}'" in message or f"{name}:" in message or name == "sizes"), message
 
 
 def test_an_edited_value_in_range_is_refused_by_the_digest_of_the_arrays(cache, tmp_path):
