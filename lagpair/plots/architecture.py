@@ -12,7 +12,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 from matplotlib.patches import FancyBboxPatch, Rectangle
 
-from lagpair._runtime import layers as _layers
+from lagpair._runtime import layers  # the layer table and the import graph, also for the appendix
 from lagpair._runtime.checks import check_in_range, check_int, fail
 from lagpair.analyses.tables import Table
 
@@ -38,9 +38,9 @@ def short_name(name: str) -> str:
 def layer_modules(package=None) -> dict:
     """Layer (a key of :data:`lagpair._runtime.layers.LAYERS`, ground first, then the facade ``lagpair``) ->
     its modules (:class:`lagpair._runtime.layers.Module`), a subpackage's ``__init__`` first."""
-    package = _layers.PACKAGE if package is None else Path(package)
-    by_layer = {name: [] for name in [*_layers.LAYERS, FACADE]}
-    for module in _layers.modules(package):
+    package = layers.PACKAGE if package is None else Path(package)
+    by_layer = {name: [] for name in [*layers.LAYERS, FACADE]}
+    for module in layers.modules(package):
         by_layer[module.layer or FACADE].append(module)
     return by_layer
 
@@ -92,11 +92,11 @@ def layers_figure(package=None, columns: int = 4, width: float = 7.0):
     """
     columns = check_int("columns", columns, 1, 12)
     width = check_in_range("width", width, 4.0, 20.0)
-    package = _layers.PACKAGE if package is None else Path(package)
+    package = layers.PACKAGE if package is None else Path(package)
     by_layer = layer_modules(package)
-    graph = _layers.import_graph(package)
-    counts = _layers.layer_imports(graph, within=True)
-    targets = [name for name in _layers.LAYERS if any(name in allowed for allowed in _layers.LAYERS.values())]
+    graph = layers.import_graph(package)
+    counts = layers.layer_imports(graph, within=True)
+    targets = [name for name in layers.LAYERS if any(name in allowed for allowed in layers.LAYERS.values())]
 
     label_w, cell_w, row_h, pad, gap = 1.05, 0.2, 0.37, 0.1, 0.05
     grid_x = width - cell_w * len(targets) - 0.02
@@ -138,7 +138,7 @@ def layers_figure(package=None, columns: int = 4, width: float = 7.0):
             for j, there in enumerate(targets):
                 n = counts.get((layer, there), 0)
                 cx, cy = grid_x + j * cell_w, y + band_h / 2 - cell_w / 2
-                allowed = there in _layers.LAYERS[layer]
+                allowed = there in layers.LAYERS[layer]
                 if there == layer:
                     fc, ec, colour = "white", "0.2", "0.2"
                 elif allowed:
