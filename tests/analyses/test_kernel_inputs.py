@@ -26,6 +26,9 @@ from lagpair.model.params import ControlParams
 from lagpair.model.states import lift
 from lagpair.control import policies as P
 
+#: each case runs in a fresh interpreter, so that a read out of bounds fails the test, not pytest
+pytestmark = pytest.mark.subprocess
+
 entry = sys.argv[1]
 
 

@@ -217,6 +217,7 @@ def test_study_refuses_a_cache_that_is_its_output_before_computing(tmp_path):
     assert len(err.strip().splitlines()) == 1 and not out.exists()
 
 
+@pytest.mark.subprocess
 def test_a_refused_scheduler_leaves_no_cache_folder(tmp_path):
     code, _, err = run("study", "--episodes", "5", "--seeds", "1", "--validate", "16", "--out",
                        str(tmp_path / "x.npz"), "--scheduler", "tcp://127.0.0.1:9")  # nothing listens
@@ -281,6 +282,7 @@ def test_an_out_name_too_long_for_its_task_folder_names_out(tmp_path):
 
 # -- evaluate: the tables of every observation model -------------------------------------------------------------
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize("observation,coding", [(o, "table") for o in OBSERVATIONS] + [("fine", "coarse")])
 def test_learn_then_evaluate_round_trip(tmp_path, observation, coding):
     # evaluate on the selection flows of learn (flows 0..V-1 of the study's seed, stream "validation") gives the

@@ -21,6 +21,7 @@ def _positive(value):
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value > 0
 
 
+@pytest.mark.budget
 def test_quick_run_has_every_key(quick):
     for key in bench.KEYS:
         assert key in quick, key
