@@ -497,7 +497,7 @@ def test_sigkill_during_a_long_run_leaves_the_earlier_file_intact(tmp_path, good
 
 
 @pytest.mark.subprocess
-def test_read_only_installation_falls_back_to_no_caching(tmp_path):
+def test_read_only_installation_falls_back_to_no_caching(tmp_path, read_only):
     """A read-only copy of the package, no NUMBA_CACHE_DIR, a read-only home: one warning, and it runs."""
     root = tmp_path / "ro"
     (root / "home").mkdir(parents=True)
@@ -506,15 +506,7 @@ def test_read_only_installation_falls_back_to_no_caching(tmp_path):
     env.update(PYTHONPATH=str(root), HOME=str(root / "home"))
     code = "import lagpair, lagpair._runtime.mathfn as m; assert lagpair.__file__.startswith('" + str(root) + "'); " \
            "print(m.sincos(0.5)[0])"
-    if os.geteuid() == 0:  # root writes through permission bits: a read-only bind mount in a mount namespace
-        if not shutil.which("unshare"):
-            pytest.skip("needs unshare to make a read-only folder as root")
-        argv = ["unshare", "-m", "sh", "-c", f'mount --bind "{root}" "{root}" && mount -o remount,bind,ro "{root}" '
-                f'&& exec "{sys.executable}" -c "{code}"']
-    else:
-        for p in [root, *root.rglob("*")]:
-            p.chmod(0o555 if p.is_dir() else 0o444)
-        argv = [sys.executable, "-c", code]
+    argv = [*read_only(root), sys.executable, "-c", code]
     proc = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=300, cwd=root / "home")
     if os.geteuid() == 0 and "mount" in proc.stderr and proc.returncode != 0:
         pytest.skip(f"no mount namespace here: {proc.stderr.strip()}")

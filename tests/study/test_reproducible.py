@@ -10,7 +10,6 @@ machine-speed benchmark by a stub that says on stderr that it ran.
 import json
 import os
 import select
-import shutil
 import signal
 import subprocess
 import sys
@@ -245,19 +244,11 @@ def test_an_extension_whose_last_variant_does_not_fit_is_refused_before_any_chec
 
 
 @pytest.mark.subprocess
-def test_a_read_only_complete_cache_is_read_without_writing(reference, tmp_path):
+def test_a_read_only_complete_cache_is_read_without_writing(reference, tmp_path, read_only):
     out, cache = reference
     before = files(cache)
     argv = _argv(tmp_path / "out", cache)
-    if os.geteuid() == 0:  # root writes through permission bits: a read-only bind mount in a mount namespace
-        if not shutil.which("unshare"):
-            pytest.skip("needs unshare to make a read-only folder as root")
-        prefix = ["unshare", "-m", "sh", "-c", f'mount --bind "{cache}" "{cache}" && mount -o remount,bind,ro '
-                  f'"{cache}" && exec "$0" "$@"']
-    else:
-        prefix = []
-        for p in [cache, *cache.rglob("*")]:
-            p.chmod(0o555 if p.is_dir() else 0o444)
+    prefix = read_only(cache)
     proc = run(argv, prefix=prefix)
     if os.geteuid() == 0 and "mount" in proc.stderr and proc.returncode != 0:
         pytest.skip(f"no mount namespace here: {proc.stderr.strip()}")
