@@ -15,6 +15,9 @@ import pytest
 
 from lagpair.conventions import OBSERVATIONS
 
+#: each case runs in a fresh interpreter, so that a read out of bounds fails the test, not pytest
+pytestmark = pytest.mark.subprocess
+
 ROOT = Path(__file__).resolve().parents[2]
 
 #: Runs the cases of one entry point for every observation model; prints one JSON line per case.
@@ -26,8 +29,6 @@ from lagpair.model.params import ControlParams
 from lagpair.model.states import lift
 from lagpair.control import policies as P
 
-#: each case runs in a fresh interpreter, so that a read out of bounds fails the test, not pytest
-pytestmark = pytest.mark.subprocess
 
 entry = sys.argv[1]
 
