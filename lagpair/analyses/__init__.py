@@ -5,9 +5,7 @@ paper's claims checked), ``mechanism`` (counter-rotation), ``search`` (local
 search over policy tables), ``decision_time`` (where in tau learning pays),
 ``forecast`` (the one-interval clairvoyant reference), ``knowledge`` (what
 richer observations add), ``sensitivity`` (the open choices),
-``diagnostics`` (per-decision traces), ``chaos_studies`` (chapter 2's finite-time exponents, separation
-histories, convergence in dt), ``direction_memory`` (chapter 5's memory of the separation direction) and
-``tables`` (text tables).
+``diagnostics`` (per-decision traces) and ``tables`` (text tables).
 """
 
 import lazy_loader as _lazy  # noqa: E402
@@ -16,7 +14,7 @@ import lazy_loader as _lazy  # noqa: E402
 __getattr__, __dir__, _modules = _lazy.attach(
     __name__,
     submodules=[
-        "chaos_studies", "claims", "decision_time", "diagnostics", "direction_memory", "forecast", "headlines", "knowledge", "mechanism", "search",
+        "claims", "decision_time", "diagnostics", "forecast", "headlines", "knowledge", "mechanism", "search",
         "sensitivity", "tables", "verdicts",
     ],
 )

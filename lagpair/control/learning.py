@@ -65,18 +65,15 @@ import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
-import numba
 import numpy as np
-from numba import types
-from numba.extending import overload
 
 from lagpair import conventions as cv
 from lagpair._runtime.jit import jit, jit_inline
 from lagpair.model.actions import N_ACTIONS, RELATIVE
 from lagpair.model.flow import ou_series_reference
-from lagpair.conventions import FIRST_PREV_ACTION, N_OBSERVATION_STATES
-from lagpair.model.linear import (LANES, advance, allocate_maps, allocate_realizations, interval_maps_reference,
-                                  observe_as, pass_maps, pass_unit, realize, rescale)
+from lagpair.conventions import N_OBSERVATION_STATES
+from lagpair.model.linear import (LANES, advance, allocate_maps, allocate_realizations, first_observation, pass_maps,
+                     interval_maps_reference, observe_model, pass_unit, realize, rescale)
 from lagpair._runtime.mathfn import log, log_array
 from lagpair.model.params import ControlParams, check_params
 from lagpair.control.policies import check_policy
@@ -93,16 +90,12 @@ __all__ = [
     "SCHEDULE_START",
     "Q0",
     "Learners",
-    "Tiling",
-    "coarse_tiling",
-    "coarse_update",
     "LearningRun",
     "check_betas",
     "schedule",
     "schedule_table",
     "schedule_tables",
     "learn_flow",
-    "learn_flow_coarse",
     "learn",
     "learn_taus",
     "check_pass",
@@ -207,8 +200,12 @@ class Learners(NamedTuple):
     Eqs. (alpha), (eps) tabulated at n(s, a) = n and sum_a n(s, a) = m (computed by the
     same expression as :func:`learning_rate` and :func:`exploration_rate`, so the
     same bits); uniforms (B, BLOCK, J, 2): the (u_explore, u_action) of each
-    decision of the current segment; the rest is per-learner scratch.  Coarse coding keeps its
-    second tiling apart (:class:`Tiling`).
+    decision of the current segment; the rest is per-learner scratch.  Coarse coding
+    (``conventions.CODING``, ``coarse`` = 1): Q is then the effective Q(s, a) = W0[b, p(s), a] + W1[b, s, a],
+    kept up to date for every state after each update; coarse_visits (B, 16, 15) the counts n(p, a);
+    parent (S,) p(s) (``states.paper_state``); children (16, S / 16) the states of each paper state.
+    With ``coarse`` = 0, parent is the identity (an update touches its own row) and W0, W1, coarse_visits,
+    children are size-one placeholders.
     """
 
     Q: np.ndarray
@@ -227,22 +224,12 @@ class Learners(NamedTuple):
     ratio: np.ndarray
     growth: np.ndarray
     scratch: np.ndarray
-
-
-class Tiling(NamedTuple):
-    """The tilings of coarse coding (``conventions.CODING``) for the B learners of a :class:`Learners`.
-
-    The learners' Q is then the effective Q(s, a) = W0[b, p(s), a] + W1[b, s, a], kept up to date for
-    every state after each update (:func:`coarse_update`); W0 (B, 16, 15), W1 (B, S, 15); coarse_visits
-    (B, 16, 15) the counts n(p, a); parent (S,) p(s) (``states.paper_state``); children (16, S / 16) the
-    states of each paper state.
-    """
-
     W0: np.ndarray
     W1: np.ndarray
     coarse_visits: np.ndarray
     parent: np.ndarray
     children: np.ndarray
+    coarse: int
 
 
 @jit
@@ -309,69 +296,43 @@ def _argmax_row(Q, b, s):
 
 
 @jit_inline
-def coarse_update(lr, tiling, b, s, a, alpha, target):
+def _coarse_update(lr, b, s, a, alpha, target):
     """The semi-gradient update of coarse coding (``conventions.CODING``): delta = target - Q(s, a);
     W0(p, a) += alpha(n(p, a)) delta / 2, W1(s, a) += alpha(n(s, a)) delta / 2 (``alpha`` = alpha(n(s, a)),
     counted before this decision, as the table's); then Q(c, a) = W0(p, a) + W1(c, a) for every state c of p."""
-    p = tiling.parent[s]
-    alpha0 = lr.alpha_table[tiling.coarse_visits[b, p, a]]
-    tiling.coarse_visits[b, p, a] += 1
+    p = lr.parent[s]
+    alpha0 = lr.alpha_table[lr.coarse_visits[b, p, a]]
+    lr.coarse_visits[b, p, a] += 1
     delta = target - lr.Q[b, s, a]
-    tiling.W0[b, p, a] += 0.5 * alpha0 * delta
-    tiling.W1[b, s, a] += 0.5 * alpha * delta
-    for k in range(tiling.children.shape[1]):
-        c = tiling.children[p, k]
-        lr.Q[b, c, a] = tiling.W0[b, p, a] + tiling.W1[b, c, a]
+    lr.W0[b, p, a] += 0.5 * alpha0 * delta
+    lr.W1[b, s, a] += 0.5 * alpha * delta
+    for k in range(lr.children.shape[1]):
+        c = lr.children[p, k]
+        lr.Q[b, c, a] = lr.W0[b, p, a] + lr.W1[b, c, a]
 
 
-def _update(lr, tiling, b, s, a, alpha, target):
-    """The update of Q(s, a) towards ``target`` with step ``alpha``: Appendix A's with ``tiling`` None (a table),
-    else :func:`coarse_update`; chosen when numba compiles the learner."""
+@jit
+def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
+    """One episode of every learner of ``lr`` on one realization's maps (Appendix A), the learners side by side.
 
-
-@overload(_update)
-def _update_of(lr, tiling, b, s, a, alpha, target):
-    if isinstance(tiling, types.NoneType):
-        def table_update(lr, tiling, b, s, a, alpha, target):
-            lr.Q[b, s, a] += alpha * (target - lr.Q[b, s, a])
-        return table_update
-    return lambda lr, tiling, b, s, a, alpha, target: coarse_update(lr, tiling, b, s, a, alpha, target)
-
-
-def _same_rows(tiling, s, s_next):
-    """Whether an update of state s changes the row of s_next: s_next = s for a table, the same paper state p
-    for coarse coding (the update sets the rows of every state of p)."""
-
-
-@overload(_same_rows)
-def _same_rows_of(tiling, s, s_next):
-    if isinstance(tiling, types.NoneType):
-        return lambda tiling, s, s_next: s_next == s
-    return lambda tiling, s, s_next: tiling.parent[s_next] == tiling.parent[s]
-
-
-def _tiling_of(tilings, t):
-    """``tilings[t]``, or None when the learners hold tables (``tilings`` None)."""
-
-
-@overload(_tiling_of)
-def _tiling_of_impl(tilings, t):
-    if isinstance(tilings, types.NoneType):
-        return lambda tilings, t: None
-    return lambda tilings, t: tilings[t]
-
-
-@jit_inline
-def _episode(observation, model, G, Phi, Psi, theta, lr, tiling, i, out_lambda, out_E, column):
-    """:func:`learn_flow` for the observation model ``observation`` (:func:`lagpair.model.linear.observe_as`) and
-    the tables of ``lr`` or, with a ``tiling``, coarse coding."""
+    Decision j of learner b: epsilon-greedy choice with epsilon of Eq. (eps) at the
+    counts before the decision and the uniforms lr.uniforms[b, i, j]; the pair
+    moves (:func:`lagpair.model.linear.advance`, as in :func:`lagpair.model.linear.decision`);
+    rewards of Eqs. (rlambda), (rE), (rtot), the logarithms of the growths of all
+    learners at once (:func:`lagpair._runtime.mathfn.log_array`); the undiscounted update
+    Q(s, a) += alpha [r_tot + max_a' Q(s', a') - Q(s, a)] with alpha of Eq. (alpha),
+    no bootstrap at T_max.  The greedy action of the next state, found for the
+    bootstrap, is reused at the next decision unless the update changed that
+    row.  Writes the played (R_lambda, R_E) of learner b to out_lambda[b, column],
+    out_E[b, column].
+    """
     B = lr.betas.shape[0]
     J = model.steps.shape[0]
     Q = lr.Q
     n_actions = Q.shape[2]
     c0 = np.cos(theta)
     s0 = np.sin(theta)
-    first = observe_as(observation, model, G, 0, c0, s0, FIRST_PREV_ACTION, c0, s0)
+    first = first_observation(model, G, c0, s0)
     action, moved, ratio, growth = lr.action, lr.moved, lr.ratio, lr.growth
     for b in range(B):
         lr.R[b, 0] = c0
@@ -400,7 +361,7 @@ def _episode(observation, model, G, Phi, Psi, theta, lr, tiling, i, out_lambda, 
             s = lr.state[b]
             a = action[b]
             # the state at t_{j+1}: lr.R[b] still holds R(t_j), a the action just taken (the memory models')
-            s_next = observe_as(observation, model, G, j + 1, moved[b, 0], moved[b, 1], a, lr.R[b, 0], lr.R[b, 1])
+            s_next = observe_model(model, G, j + 1, moved[b, 0], moved[b, 1], a, lr.R[b, 0], lr.R[b, 1])
             rx, ry, _ = rescale(moved[b, 0], moved[b, 1])
             r_lambda = separation_reward(0.5 * growth[b], model.T_max)
             r_E = model.energy[j, a]
@@ -414,9 +375,13 @@ def _episode(observation, model, G, Phi, Psi, theta, lr, tiling, i, out_lambda, 
             if j + 1 < J:
                 a_next, q_next = _argmax_row(Q, b, s_next)
                 target += q_next
-                if not _same_rows(tiling, s, s_next):
+                # the update below changes the rows of s's tile only (parent: s itself for a table)
+                if lr.parent[s_next] != lr.parent[s]:
                     lr.greedy[b] = a_next
-            _update(lr, tiling, b, s, a, alpha, target)
+            if lr.coarse:
+                _coarse_update(lr, b, s, a, alpha, target)
+            else:
+                Q[b, s, a] += alpha * (target - Q[b, s, a])
             lr.R[b, 0] = rx
             lr.R[b, 1] = ry
             lr.state[b] = s_next
@@ -426,47 +391,18 @@ def _episode(observation, model, G, Phi, Psi, theta, lr, tiling, i, out_lambda, 
 
 
 @jit
-def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
-    """One episode of every learner of ``lr`` on one realization's maps (Appendix A), the learners side by side.
-
-    Decision j of learner b: epsilon-greedy choice with epsilon of Eq. (eps) at the
-    counts before the decision and the uniforms lr.uniforms[b, i, j]; the pair
-    moves (:func:`lagpair.model.linear.advance`, as in :func:`lagpair.model.linear.decision`);
-    rewards of Eqs. (rlambda), (rE), (rtot), the logarithms of the growths of all
-    learners at once (:func:`lagpair._runtime.mathfn.log_array`); the undiscounted update
-    Q(s, a) += alpha [r_tot + max_a' Q(s', a') - Q(s, a)] with alpha of Eq. (alpha),
-    no bootstrap at T_max.  The greedy action of the next state, found for the
-    bootstrap, is reused at the next decision unless the update changed that
-    row.  Writes the played (R_lambda, R_E) of learner b to out_lambda[b, column],
-    out_E[b, column].  The states are those of ``model``'s observation model
-    (:func:`lagpair.model.linear.observe_model`); the learners' runs select theirs before the loop.
-    """
-    _episode(model.observation, model, G, Phi, Psi, theta, lr, None, i, out_lambda, out_E, column)
-
-
-@jit
-def learn_flow_coarse(model, G, Phi, Psi, theta, lr, tiling, i, out_lambda, out_E, column):
-    """:func:`learn_flow` with coarse coding (``conventions.CODING``): the update of each decision is
-    :func:`coarse_update` of the learners' ``tiling`` (a :class:`Tiling`), which keeps lr.Q the effective Q."""
-    _episode(model.observation, model, G, Phi, Psi, theta, lr, tiling, i, out_lambda, out_E, column)
-
-
-@jit
-def _learn_block(rng, models, unit, count, lrs, tilings, re, maps, out_lambda, out_E, first, observation):
+def _learn_block(rng, models, unit, count, lrs, re, maps, out_lambda, out_E, first):
     """``count`` episodes of every learner of ``lrs[t]`` at the decision time of ``models[t]``, for every t,
     on the next realizations of ``rng``: one flow pass at ``unit`` steps (:func:`lagpair.model.linear.draw_lanes`),
-    the interval maps of each tau composed from it (:func:`lagpair.model.linear.compose`).  ``observation``
-    (the models' common code) and ``tilings`` (None for tables, else one :class:`Tiling` per t) are fixed
-    when numba compiles this kernel: each observation model and coding has a learner of its own."""
-    numba.literally(observation)
+    the interval maps of each tau composed from it (:func:`lagpair.model.linear.compose`)."""
     for g in range(0, count, LANES):
         lanes = min(LANES, count - g)
         pass_maps(rng, models, unit, re, maps, lanes)
         for t in range(len(models)):
             G, Phi, Psi = maps[t]
             for w in range(lanes):
-                _episode(observation, models[t], G[w], Phi[w], Psi[w], re.theta[w], lrs[t], _tiling_of(tilings, t),
-                         g + w, out_lambda[t], out_E[t], first + g + w)
+                learn_flow(models[t], G[w], Phi[w], Psi[w], re.theta[w], lrs[t], g + w, out_lambda[t], out_E[t],
+                           first + g + w)
 
 
 # ---------------------------------------------------------------------------
@@ -537,16 +473,25 @@ def _scratch(B):
             np.empty(B, dtype=np.int64), np.empty((B, 2)), np.empty(B), np.empty(B), np.empty(B, dtype=np.int64))
 
 
-def coarse_tiling(q0, observation: str) -> Tiling:
-    """The :class:`Tiling` of coarse coding at its start for B = len(q0) learners of ``observation`` (a richer
-    one than the paper's): W0 (B, 16, 15) = Q0, W1 (B, S, 15) = 0, no visits, p(s) and the states of each p."""
+#: The fields of :class:`Learners` that coarse coding adds (:func:`coding_arrays`).
+CODING_FIELDS = ("W0", "W1", "coarse_visits", "parent", "children", "coarse")
+
+
+def coding_arrays(coding: str, q0, observation: str = cv.OBSERVATION) -> tuple:
+    """The :data:`CODING_FIELDS` of :class:`Learners` for B = len(q0) learners (``conventions.CODING``).
+
+    "coarse": W0 (B, 16, 15) = Q0, W1 (B, S, 15) = 0, the counts n(p, a), p(s) and the states of each p;
+    "table": parent the identity (each state its own tile), size-one placeholders and ``coarse`` = 0.
+    """
     q0 = np.asarray(q0, dtype=float)
-    cv.check_coding("coarse", observation)
+    B = q0.size
+    if cv.check_coding(coding, observation) == "table":
+        return (np.zeros((B, 1, 1)), np.zeros((B, 1, 1)), np.zeros((B, 1, 1), dtype=np.int64),
+                np.arange(n_states(observation), dtype=np.int64), np.zeros((1, 1), dtype=np.int64), 0)
     parent = paper_state(observation).astype(np.int64)
     children = np.stack([np.flatnonzero(parent == p) for p in range(N_STATES)]).astype(np.int64)
-    return Tiling(np.repeat(q0[:, None, None], N_STATES, 1).repeat(N_ACTIONS, 2),
-                  np.zeros((q0.size, parent.size, N_ACTIONS)), np.zeros((q0.size, N_STATES, N_ACTIONS), dtype=np.int64),
-                  parent, children)
+    return (np.repeat(q0[:, None, None], N_STATES, 1).repeat(N_ACTIONS, 2), np.zeros((B, parent.size, N_ACTIONS)),
+            np.zeros((B, N_STATES, N_ACTIONS), dtype=np.int64), parent, children, 1)
 
 
 def _segments(episodes, marks):
@@ -662,14 +607,6 @@ def learn_taus(betas, params_list, episodes: int = 50_000, seed: int = 0, run: i
     flow integration of all but one tau.
     """
     params_list = check_pass(params_list)
-    kinds = [p.observation for p in params_list]
-    if len(set(kinds)) > 1:  # a learner per observation model: one pass each (a run does not depend on its pass)
-        runs = {}
-        for kind in dict.fromkeys(kinds):
-            idx = [t for t, k in enumerate(kinds) if k == kind]
-            runs.update(zip(idx, learn_taus(betas, [params_list[t] for t in idx], episodes, seed, run, q0,
-                                            schedule_exponent, checkpoints, progress, coding)))
-        return [runs[t] for t in range(len(params_list))]
     betas, _, episodes, seed, run, q0, schedule_exponent = _validated(
         betas, params_list[0], episodes, seed, run, q0, schedule_exponent)
     marks = sorted({check_int("checkpoints", c, 1, episodes) for c in np.atleast_1d(checkpoints)})
@@ -685,10 +622,8 @@ def learn_taus(betas, params_list, episodes: int = 50_000, seed: int = 0, run: i
     for p, J in zip(params_list, Js):
         Q, visits, state_visits = _initial_tables(q0, B, p.n_states)
         lrs.append(Learners(Q, visits, state_visits, betas, *schedule_tables(episodes * J, p.tau, schedule_exponent),
-                            np.empty((B, BLOCK, J, 2)), *_scratch(B)))
+                            np.empty((B, BLOCK, J, 2)), *_scratch(B), *coding_arrays(coding, q0, p.observation)))
     lrs = tuple(lrs)
-    tilings = tuple(coarse_tiling(q0, p.observation) for p in params_list) if coding == "coarse" else None
-    observation = cv.observation_code(params_list[0].observation)
     unit = pass_unit(models)
     re = allocate_realizations(models[0], unit=unit)
     maps = tuple(allocate_maps(m) for m in models)
@@ -709,7 +644,7 @@ def learn_taus(betas, params_list, episodes: int = 50_000, seed: int = 0, run: i
                 explorers[t][b].random(out=lrs[t].uniforms[b, :count])
         if new_block:
             rng = block_generator(rs, "learning", b_index)
-        _learn_block(rng, models, unit, count, lrs, tilings, re, maps, out_lambda, out_E, first, observation)
+        _learn_block(rng, models, unit, count, lrs, re, maps, out_lambda, out_E, first)
         if first + count in marks:
             snapshots.append([greedy_policy(lr.Q) for lr in lrs])
     out = []

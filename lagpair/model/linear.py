@@ -35,8 +35,6 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import types
-from numba.extending import overload
 
 from lagpair._runtime.jit import jit, jit_inline
 from lagpair.model.flow import field_from_phases, ou_from_normals, velocity_gradient_reference
@@ -62,14 +60,7 @@ __all__ = [
     "pass_maps",
     "interval_maps_reference",
     "observe",
-    "observe_paper",
-    "observe_fine",
-    "observe_vorticity",
-    "observe_prev_action",
-    "observe_change",
-    "OBSERVERS",
     "observe_model",
-    "observe_as",
     "first_observation",
     "advance",
     "decision",
@@ -346,86 +337,32 @@ def observe(G, j, rx, ry, c):
     return state_index(sp, sq, c)
 
 
-# The observation models (``conventions.OBSERVATIONS``), one function each, all with the arguments of
-# :func:`observe_model`: ``prev_action`` the action taken at t_{j-1}, (prx, pry) R at t_{j-1}.  Their plain-NumPy
-# counterpart is ``states.observation_of``.
-
-@jit_inline
-def observe_paper(model, G, j, rx, ry, prev_action, prx, pry):
-    """The paper's 16 states: Eqs. (long_vel), (perp_vel), each cut at (-c, 0, c) (:func:`observe`)."""
-    sp, sq = sigmas(G[j, 0], G[j, 1], G[j, 2], G[j, 3], rx, ry)
-    return state_index(sp, sq, model.c)
-
-
-@jit_inline
-def observe_fine(model, G, j, rx, ry, prev_action, prx, pry):
-    """"fine" (64): 8 levels of each of sigma_par, sigma_perp (``states.fine_level``)."""
-    sp, sq = sigmas(G[j, 0], G[j, 1], G[j, 2], G[j, 3], rx, ry)
-    return N_FINE_LEVELS * fine_level(sp, model.c) + fine_level(sq, model.c)
-
-
-@jit_inline
-def observe_vorticity(model, G, j, rx, ry, prev_action, prx, pry):
-    """"vorticity" (64): the paper's state and 4 levels of omega = G_10 - G_01, cut at (-2c, 0, 2c)."""
-    sp, sq = sigmas(G[j, 0], G[j, 1], G[j, 2], G[j, 3], rx, ry)
-    return N_LEVELS * state_index(sp, sq, model.c) + level(G[j, 2] - G[j, 1], 2.0 * model.c)
-
-
-@jit_inline
-def observe_prev_action(model, G, j, rx, ry, prev_action, prx, pry):
-    """"prev_action" (240): the paper's state and the action taken at t_{j-1}."""
-    sp, sq = sigmas(G[j, 0], G[j, 1], G[j, 2], G[j, 3], rx, ry)
-    return model.relative.shape[0] * state_index(sp, sq, model.c) + prev_action
-
-
-@jit_inline
-def observe_change(model, G, j, rx, ry, prev_action, prx, pry):
-    """"change" (64): the paper's state and the signs of the change of sigma_par, sigma_perp since t_{j-1}
-    (no change, both signs 0, at j = 0)."""
-    sp, sq = sigmas(G[j, 0], G[j, 1], G[j, 2], G[j, 3], rx, ry)
-    if j == 0:
-        return N_LEVELS * state_index(sp, sq, model.c)
-    pp, pq = sigmas(G[j - 1, 0], G[j - 1, 1], G[j - 1, 2], G[j - 1, 3], prx, pry)
-    return N_LEVELS * state_index(sp, sq, model.c) + 2 * (sp > pp) + (sq > pq)
-
-
-#: The observation functions, in the order of ``conventions.OBSERVATIONS`` (index: ``Model.observation``).
-OBSERVERS = (observe_paper, observe_fine, observe_vorticity, observe_prev_action, observe_change)
-
-
 @jit_inline
 def observe_model(model, G, j, rx, ry, prev_action, prx, pry):
     """The state of ``model``'s observation model at decision time t_j seen along R = (rx, ry) (``conventions.OBSERVATION``).
 
     ``prev_action``: the action taken at t_{j-1}; (prx, pry): R at t_{j-1}.  At j = 0 they are not read
     where the model has a defined first value ("prev_action": ``conventions.FIRST_PREV_ACTION``, passed by
-    the caller; "change": no change, both signs 0).  Chooses among :data:`OBSERVERS` at run time by
-    ``model.observation``; a kernel that knows the model before its loop calls :func:`observe_as` instead.
+    the caller; "change": no change, both signs 0).  The one kernel of every model, dispatching on
+    ``model.observation`` ("paper" first, and it computes nothing more than :func:`observe`); its plain-NumPy
+    counterpart is ``states.observation_of``.
     """
+    sp, sq = sigmas(G[j, 0], G[j, 1], G[j, 2], G[j, 3], rx, ry)
     code = model.observation
+    c = model.c
     if code == OBS_PAPER:
-        return observe_paper(model, G, j, rx, ry, prev_action, prx, pry)
+        return state_index(sp, sq, c)
     if code == OBS_FINE:
-        return observe_fine(model, G, j, rx, ry, prev_action, prx, pry)
+        return N_FINE_LEVELS * fine_level(sp, c) + fine_level(sq, c)
     if code == OBS_VORTICITY:
-        return observe_vorticity(model, G, j, rx, ry, prev_action, prx, pry)
+        return N_LEVELS * state_index(sp, sq, c) + level(G[j, 2] - G[j, 1], 2.0 * c)
     if code == OBS_PREV_ACTION:
-        return observe_prev_action(model, G, j, rx, ry, prev_action, prx, pry)
-    return observe_change(model, G, j, rx, ry, prev_action, prx, pry)
-
-
-def observe_as(observation, model, G, j, rx, ry, prev_action, prx, pry):
-    """:func:`observe_model` with the observation model ``observation`` (its code) chosen when numba compiles the
-    caller: a compile-time constant (``numba.literally``) selects its function of :data:`OBSERVERS`, so the
-    caller's loop holds that model alone; a run-time code falls back to :func:`observe_model`."""
-    return observe_model(model, G, j, rx, ry, prev_action, prx, pry)
-
-
-@overload(observe_as)
-def _observe_as(observation, model, G, j, rx, ry, prev_action, prx, pry):
-    chosen = OBSERVERS[observation.literal_value] if isinstance(observation, types.IntegerLiteral) else observe_model
-    return lambda observation, model, G, j, rx, ry, prev_action, prx, pry: chosen(model, G, j, rx, ry, prev_action,
-                                                                                 prx, pry)
+        return model.relative.shape[0] * state_index(sp, sq, c) + prev_action
+    # OBS_CHANGE: the signs of the change of the observed projections since t_{j-1}
+    if j == 0:
+        return N_LEVELS * state_index(sp, sq, c)
+    pp, pq = sigmas(G[j - 1, 0], G[j - 1, 1], G[j - 1, 2], G[j - 1, 3], prx, pry)
+    return N_LEVELS * state_index(sp, sq, c) + 2 * (sp > pp) + (sq > pq)
 
 
 @jit_inline

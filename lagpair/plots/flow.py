@@ -22,7 +22,7 @@ from matplotlib import animation
 
 from lagpair import conventions as cv
 from lagpair.model.flow import FlowParams, ou_series, velocity_gradient_reference, velocity_grid, vorticity_grid
-from lagpair.analyses.chaos_studies import tracer_paths
+from lagpair.chaos.lyapunov import tracer_paths
 from lagpair.model.sampling import block_generator
 from lagpair.control.stats import mean_stderr
 from lagpair._runtime.checks import check_int, check_positive, check_seed
@@ -305,7 +305,7 @@ def tracers_figure(paths, params: FlowParams = FlowParams(), amps_final=None) ->
 # ---------------------------------------------------------------------------
 
 def separation_figure(hist: dict, lam: float | None = None, n_show: int = 12) -> plt.Figure:
-    """ln delta(t) of tracer pairs (``analyses.chaos_studies.separation_histories``): a few pairs, the mean, and ln delta0 + lambda t."""
+    """ln delta(t) of tracer pairs (``lyapunov.separation_histories``): a few pairs, the mean, and ln delta0 + lambda t."""
     t = hist["t"]
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
     ax = axes[0]
@@ -387,7 +387,7 @@ def ftle_figure(gamma, lam: float | None = None, T_max: float = cv.T_MAX, horizo
 
 
 def convergence_figure(conv: dict, lam: float | None = None, lam_se: float | None = None) -> plt.Figure:
-    """lambda against dt for each integrator (``analyses.chaos_studies.convergence_study``), with +-1 stderr bars and band."""
+    """lambda against dt for each integrator (``lyapunov.convergence_study``), with +-1 stderr bars and band."""
     fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
     dts = conv["dts"]
     for b, name in enumerate(conv["integrators"]):

@@ -371,7 +371,7 @@ def efficiency_figure(taus, efficiencies: dict, lam: float, memory=None, n_flows
 
     ``efficiencies`` = {label: (eta array, stderr array)} over ``taus`` (from
     :func:`lagpair.chaos.theory.swimming_efficiency`); ``memory``: an optional
-    :class:`lagpair.analyses.direction_memory.DirectionMemory` whose first-order prediction is drawn,
+    :class:`lagpair.chaos.theory.DirectionMemory` whose first-order prediction is drawn,
     with its alignment and push curves in a second panel.
     """
     taus = np.asarray(taus, dtype=float)

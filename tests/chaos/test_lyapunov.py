@@ -1,4 +1,4 @@
-"""Lagrangian chaos: lagpair.chaos.lyapunov (tangent and pair methods, the linear regime)."""
+"""Lagrangian chaos: lagpair.chaos.lyapunov (tangent and pair methods, FTLE, linear regime)."""
 import json
 
 import numpy as np
@@ -7,7 +7,9 @@ import pytest
 from lagpair import conventions as cv
 from lagpair.chaos import lyapunov as ly
 from lagpair.analyses import sensitivity as S
+from lagpair.control.evaluation import evaluate
 from lagpair.model.flow import FlowParams
+from lagpair.control.policies import passive
 from lagpair.model.sampling import BLOCK
 
 
@@ -60,6 +62,16 @@ def test_integrator_order_in_a_frozen_flow(integrator, order):
     assert np.log2(e1 / e2) == pytest.approx(order, abs=0.35)
 
 
+def test_ftle_equals_passive_R_lambda_of_the_linear_model():
+    """The FTLE over T_max is -R_lambda of the passive policy on the same flows (Eqs. Rtot, totalRlambda)."""
+    n = 40
+    gamma = ly.ftle_samples(n, seed=5)
+    ev = evaluate(passive(), n_flows=n, seed=5, stream="lyapunov", model="linear")
+    np.testing.assert_allclose(gamma, -ev.R_lambda[0], rtol=0, atol=1e-11)
+    at = ly.ftle_samples(n, seed=5, horizons=[1.0, 2.75, cv.T_MAX])
+    np.testing.assert_allclose(at[:, -1], gamma, rtol=0, atol=1e-12)
+
+
 def test_tangent_lambda_in_the_papers_range():
     """Sec. 2.4: lambda ~ 1.4 for tau_f = L = u_rms = 1; small budget, tolerance 4 stderr."""
     est = ly.lyapunov_estimate("tangent", time=100.0, samples=24, seed=11)
@@ -101,6 +113,9 @@ def test_reproducible_and_invariant_under_splitting():
     np.testing.assert_array_equal(np.concatenate([head, tail]), whole)
     other = ly.lyapunov_samples("tangent", samples=20, **{**kw, "seed": 8})
     assert not np.allclose(other, whole[:20])
+    f_whole = ly.ftle_samples(BLOCK + 10, seed=7, T_max=0.5)
+    f_tail = ly.ftle_samples(10, seed=7, T_max=0.5, start=BLOCK)
+    np.testing.assert_array_equal(f_tail, f_whole[BLOCK:])
 
 
 def test_estimate_is_json_ready():
@@ -138,6 +153,15 @@ def test_validation_errors(kwargs, name):
         ly.lyapunov_estimate(**{**base, **kwargs})
 
 
+def test_ftle_validation():
+    with pytest.raises(ValueError, match="samples"):
+        ly.ftle_samples(0)
+    with pytest.raises(ValueError, match="horizons"):
+        ly.ftle_samples(2, horizons=[6.0])
+    with pytest.raises(ValueError, match="start"):
+        ly.ftle_samples(2, start=5)
+
+
 def test_linear_regime_small_separations_follow_the_tangent():
     # the default conventions.DELTA0 passes the criterion; the first default 1e-6 and 1e-3 do not
     res = S.linear_regime(delta0s=(cv.DELTA0, 1e-6, 1e-3), samples=60, seed=2)
@@ -152,6 +176,29 @@ def test_linear_regime_small_separations_follow_the_tangent():
     np.testing.assert_array_equal(S.linear_window(res), [cv.DELTA0])
     with pytest.raises(ValueError, match="delta0"):
         S.linear_regime_verdict(res, 1e-8)
+
+
+def test_separation_histories_start_at_delta0_and_match_tangent_when_small():
+    h = ly.separation_histories([cv.DELTA0, 1e-2], samples=5, time=2.0, seed=3)
+    np.testing.assert_allclose(h["log_sep"][:, :, 0], np.log([[cv.DELTA0] * 5, [1e-2] * 5]))
+    np.testing.assert_allclose(h["log_sep"][0] - np.log(cv.DELTA0), h["log_tangent"], atol=1e-3)
+    assert np.abs(h["log_sep"][1, :, -1] - np.log(1e-2) - h["log_tangent"][:, -1]).max() > 1e-2
+    assert h["t"][-1] == pytest.approx(2.0)
+
+
+def test_tracer_paths_follow_the_kernel_tracer():
+    from lagpair.model.flow import ou_series
+
+    fp = FlowParams()
+    amps = ou_series(np.random.default_rng(4), 120, fp.sigma, fp.decay, fp.noise)
+    starts = np.array([[0.2, 0.7], [0.9, 0.1]])
+    paths = ly.tracer_paths(amps, starts, fp)
+    assert paths.shape == (121, 2, 2)
+    np.testing.assert_array_equal(paths[0], starts)
+    for j, (x0, y0) in enumerate(starts):
+        state = np.array([x0, y0, 1.0, 0.0])
+        ly.tangent_series(amps, ly.trajectory(fp, "heun", len(amps) - 1), state, 0, np.empty(0))
+        np.testing.assert_allclose(paths[-1, j], state[:2], atol=1e-11)
 
 
 def test_linear_regime_figure_marks_the_default_the_rejected_separation_and_the_window():

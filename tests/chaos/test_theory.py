@@ -10,6 +10,7 @@ from lagpair.chaos.theory import (
     R_E_from_times,
     R_tot_linear,
     beta_c,
+    direction_memory,
     lambda_c_estimate,
     linear_law,
     swimming_efficiency,
@@ -88,6 +89,20 @@ def test_swimming_efficiency_is_one_on_the_line():
         assert se < 0.02
     with pytest.raises(ValueError, match="never swims"):
         swimming_efficiency(ev, 0, passive_index=0)
+
+
+def test_direction_memory():
+    mem = direction_memory(n_flows=32, s_max=0.5, seed=0)
+    assert mem.lags.shape == mem.alignment.shape == mem.push.shape == (51,)
+    assert mem.alignment[0] == pytest.approx(1.0) and mem.push[0] == pytest.approx(1.0)
+    assert np.all(np.abs(mem.alignment) <= 1 + 1e-12)
+    # the separation turns away: the memory at s = 0.5 is well below 1 (many stderrs)
+    assert mem.push[-1] + 4 * mem.push_err[-1] < 0.9
+    assert mem.predicted_efficiency(0.01) == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="tau"):
+        mem.predicted_efficiency(0.6)
+    with pytest.raises(ValueError, match="s_max"):
+        direction_memory(n_flows=4, s_max=6.0)
 
 
 def test_bad_input():

@@ -130,7 +130,6 @@ def test_figures_and_explorer_smoke():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from lagpair.analyses import direction_memory
     from lagpair.chaos import theory
     from lagpair.plots import pareto as plots
     from lagpair.widgets.heuristics import HeuristicsExplorer
@@ -138,7 +137,7 @@ def test_figures_and_explorer_smoke():
     studies = study_taus((0.3, 1.0), 64, 0)
     st = studies[0.3]
     budget = theory.time_budget(policies.all_heuristics()[::8], ControlParams(tau=0.3), 16, 0)
-    memory = direction_memory.direction_memory(n_flows=8, s_max=0.5)
+    memory = theory.direction_memory(n_flows=8, s_max=0.5)
     fit = fit_line_flows(st.evaluation.R_E, st.evaluation.R_lambda, n_groups=8)
     eff = {"naive": (np.array([0.6, 0.1]), np.array([0.01, 0.01]))}
     figs = [

@@ -5,7 +5,7 @@ import pytest
 from lagpair.control import learning
 from lagpair.control.evaluation import evaluate
 from lagpair.model.actions import SWIMMERS
-from lagpair.control.learning import (Q0, SCHEDULE_EXPONENT, Learners, coarse_tiling, exploration_rate, learn_flow_coarse,
+from lagpair.control.learning import (CODING_FIELDS, Q0, SCHEDULE_EXPONENT, Learners, coding_arrays, exploration_rate,
                               greedy_policy, learn, learn_flow, learn_reference, learning_rate, run_seed,
                               schedule_tables)
 from lagpair.model.linear import allocate_realizations, realize
@@ -54,12 +54,14 @@ _SCRATCH = {"R": ((2,), float), "state": ((), np.int64), "greedy": ((), np.int64
             "scratch": ((), np.int64)}
 
 
-def _learners(Q, visits, state_visits, betas, uniforms, tau=0.3, n_max=1000):
+def _learners(Q, visits, state_visits, betas, uniforms, tau=0.3, n_max=1000, coding="table",
+              observation="paper"):
     """A :class:`Learners` bundle around the given tables (B learners), built as ``learn()`` builds it."""
     B = Q.shape[0]
     alpha_table, eps_table = schedule_tables(n_max, tau, SCHEDULE_EXPONENT)
     given = dict(Q=Q, visits=visits, state_visits=state_visits, betas=np.asarray(betas, dtype=float),
                  alpha_table=alpha_table, eps_table=eps_table, uniforms=uniforms)
+    given.update(zip(CODING_FIELDS, coding_arrays(coding, Q[:, 0, 0], observation)))
     fields = {}
     for name in Learners._fields:
         if name in given:
@@ -83,15 +85,12 @@ def _one_decision(growth=2.0):
     return model, G, Phi, Psi
 
 
-def _episode(lr, uniforms, maps, tiling=None):
+def _episode(lr, uniforms, maps):
     """One episode of the (single) learner of ``lr`` on the one-decision maps; returns (R_lambda, R_E)."""
     model, G, Phi, Psi = maps
     lr.uniforms[0, 0] = uniforms
     out_lambda, out_E = np.empty((1, 1)), np.empty((1, 1))
-    if tiling is None:
-        learn_flow(model, G, Phi, Psi, 0.0, lr, 0, out_lambda, out_E, 0)
-    else:
-        learn_flow_coarse(model, G, Phi, Psi, 0.0, lr, tiling, 0, out_lambda, out_E, 0)
+    learn_flow(model, G, Phi, Psi, 0.0, lr, 0, out_lambda, out_E, 0)
     return out_lambda[0, 0], out_E[0, 0]
 
 
@@ -244,36 +243,35 @@ def test_coarse_coding_update_worked_by_hand():
     state of the paper state p sees the new W0 at action a, no other value moving."""
     S = 64
     lr = _learners(np.full((1, S, 15), 1.0), np.zeros((1, S, 15), dtype=np.int64), np.zeros((1, S), dtype=np.int64),
-                   [0.0], np.empty((1, 1, 1, 2)))
-    tl = coarse_tiling(lr.Q[:, 0, 0], "vorticity")
+                   [0.0], np.empty((1, 1, 1, 2)), coding="coarse", observation="vorticity")
     model, G, Phi, Psi = _one_decision()
     model = model._replace(observation=2, n_states=S)  # "vorticity": zero gradient, omega = 0 -> level 2
     s, p = 4 * 10 + 2, 10
     r = -np.log(2.0) / 5.5
     a0 = float(learning_rate(0, 0.3))
-    _episode(lr, np.array([[0.9, 0.0]]), (model, G, Phi, Psi), tl)  # greedy: action 0
+    _episode(lr, np.array([[0.9, 0.0]]), (model, G, Phi, Psi))  # greedy: action 0
     delta = r - 1.0
-    assert tl.W0[0, p, 0] == 1.0 + 0.5 * a0 * delta and tl.W1[0, s, 0] == 0.5 * a0 * delta
-    assert tl.coarse_visits[0, p, 0] == 1 and lr.visits[0, s, 0] == 1
-    siblings = np.flatnonzero(tl.parent == p)
+    assert lr.W0[0, p, 0] == 1.0 + 0.5 * a0 * delta and lr.W1[0, s, 0] == 0.5 * a0 * delta
+    assert lr.coarse_visits[0, p, 0] == 1 and lr.visits[0, s, 0] == 1
+    siblings = np.flatnonzero(lr.parent == p)
     assert siblings.tolist() == [40, 41, 42, 43]
     for c in siblings:  # Q(c, 0) = W0(p, 0) + W1(c, 0): the sibling states learned from the visit of s
-        assert lr.Q[0, c, 0] == tl.W0[0, p, 0] + tl.W1[0, c, 0]
+        assert lr.Q[0, c, 0] == lr.W0[0, p, 0] + lr.W1[0, c, 0]
     assert lr.Q[0, s, 0] == pytest.approx(1.0 + a0 * delta, rel=1e-14)  # the table's step, in two halves
     changed = np.argwhere(lr.Q[0] != 1.0)
     assert changed.tolist() == [[c, 0] for c in siblings]
     # a sibling's visit: its own W1 count is 0 (alpha(0)), the shared W0's is 1 (alpha(1))
     q_before = lr.Q[0, 41, 0]
     lr.Q[0, 41, 1:] = -5.0
-    tl.W1[0, 41, 1:] = -6.0  # keep Q = W0 + W1 (W0 = 1) and action 0 greedy
+    lr.W1[0, 41, 1:] = -6.0  # keep Q = W0 + W1 (W0 = 1) and action 0 greedy
     G41 = np.zeros((2, 4))  # R = (1, 0): sigma_par = G_00 = 0, sigma_perp = G_10 = 0 (paper state 10)
     G41[:, 1] = 0.5 * model.c  # G_01 = c/2: omega = G_10 - G_01 = -c/2, in [-2c, 0) (level 1): state 41
-    _episode(lr, np.array([[0.9, 0.0]]), (model, G41, Phi, Psi), tl)
-    assert lr.visits[0, 41, 0] == 1 and tl.coarse_visits[0, p, 0] == 2
+    _episode(lr, np.array([[0.9, 0.0]]), (model, G41, Phi, Psi))
+    assert lr.visits[0, 41, 0] == 1 and lr.coarse_visits[0, p, 0] == 2
     delta = r - q_before
     w0 = 1.0 + 0.5 * a0 * (r - 1.0)
-    assert tl.W0[0, p, 0] == w0 + 0.5 * float(learning_rate(1, 0.3)) * delta
-    assert tl.W1[0, 41, 0] == 0.5 * a0 * delta
+    assert lr.W0[0, p, 0] == w0 + 0.5 * float(learning_rate(1, 0.3)) * delta
+    assert lr.W1[0, 41, 0] == 0.5 * a0 * delta
 
 
 @pytest.mark.parametrize("observation", ["fine", "vorticity", "prev_action", "change"])

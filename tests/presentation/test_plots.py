@@ -50,7 +50,7 @@ def test_learning_explorer(small_study, monkeypatch):
 
 
 def test_flow_figures_with_stderr():
-    from lagpair.analyses import chaos_studies as lyapunov
+    from lagpair.chaos import lyapunov
 
     stats = pf.flow_statistics(samples=20, seed=0, points=2, max_lag=0.3)
     assert all(r["stderr"] > 0 for r in stats["rows"][:4]) and stats["corr_stderr"].shape == stats["corr"].shape
