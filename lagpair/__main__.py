@@ -410,8 +410,11 @@ def _reproduce(args):
     timed = not _options(args, OutputOptions).no_timings
     common = dict(out=o.out, cache=tasks.cache, jobs=o.jobs, scheduler=tasks.scheduler, progress=tasks.progress,
                   command=_command(), measure_speed=timed, timings=timed)
+    if o.variant is not None and o.extension is None:
+        raise ValueError("--variant: needs --extension (a set of studies whose variants it names)")
     if o.extension is not None:
-        out = reproduce_extension(o.extension, o.scale, **common)
+        chosen = None if o.variant is None else [v.strip() for v in o.variant.split(",")]
+        out = reproduce_extension(o.extension, o.scale, variants=chosen, **common)
     else:
         out = reproduce(o.scale, **common)
     out = _timings(out, args)

@@ -45,8 +45,8 @@ TAU_GRID = (0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 2.0)
 HEURISTIC_TAUS = (0.01, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 2.0)
 #: The studies beyond the tau grid that the verdicts of chapters 7-9 and appendix A1 rest on, as named sets of
 #: changes to the scale's StudyConfig; each variant of a set is a list of changes that differ in tau alone (one
-#: set of tasks, one flow pass).  "replications": the whole protocol at tau = 0.3 again with other study seeds
-#: (other learning, selection and test flows), for the spread of the protocol itself.  "open_choices": tau =
+#: set of tasks, one flow pass).  "replications": the whole protocol at tau = 0.3 again with study seeds 1 to 9
+#: (other learning, selection and test flows; with the grid's seed 0, ten), for the spread of the protocol itself.  "open_choices": tau =
 #: 0.3 learned again under each other value of the choices the paper leaves open (conventions.py: the state
 #: constant c, the initial Q0, the last interval).  "lower_edge": the smallest decision times, down to tau = dt,
 #: with 20 runs per beta instead of 100 (tau = 0.01 costs 6 times tau = 0.3 per episode) and tau = 0.05 at the
@@ -58,7 +58,7 @@ HEURISTIC_TAUS = (0.01, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 2.0)
 #: observations again at the protocol of "observations", learned with coarse coding (conventions.CODING) instead
 #: of a table.
 EXTENSIONS = {
-    "replications": {f"seed{s}": [{"tau": 0.3, "seed": s}] for s in (1, 2, 3)},
+    "replications": {f"seed{s}": [{"tau": 0.3, "seed": s}] for s in range(1, 10)},
     "open_choices": {"c2": [{"tau": 0.3, "c": 2.0}], "c3.6": [{"tau": 0.3, "c": 3.6}],
                      "q0_0": [{"tau": 0.3, "q0": 0.0}], "drop": [{"tau": 0.3, "last": "drop"}]},
     "lower_edge": {"runs20": [{"tau": t, "seeds": 20} for t in (0.01, 0.02, 0.05)]},
@@ -371,6 +371,8 @@ class ReproduceOptions:
     extension: str | None = _option(None, "instead of the tau grid, one set of studies beyond it "
                                           "(config.EXTENSIONS), written to OUT/EXTENSION/", type=str,
                                     choices=tuple(EXTENSIONS))
+    variant: str | None = _option(None, "with --extension: only these variants of the set, comma-separated "
+                                        "(default: all)", type=str)
 
 
 @dataclass(frozen=True)

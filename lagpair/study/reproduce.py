@@ -591,9 +591,11 @@ def reproduce(scale: str = "book", out=None, cache=None, jobs: int = -1, schedul
 
 def reproduce_extension(name: str, scale: str = "paper", out=None, cache=None, jobs: int = -1, scheduler=None,
                         progress: bool = False, command: str | None = None, measure_speed: bool = False,
-                        timings: bool = True, **changes) -> dict:
+                        timings: bool = True, variants=None, **changes) -> dict:
     """Run extension set ``name`` (:data:`EXTENSIONS`) at ``scale`` and write its studies under ``out/<name>/``.
 
+    ``variants``: the names of the set's variants to run (default: all of them); ValueError naming
+    ``variant`` for a name the set does not hold.
     Each variant runs as one set of tasks (:func:`lagpair.study.protocol.run_studies`) with its own cache folder
     ``cache/<name>/<variant>`` (default ``cache``: ``results/cache/<scale>``), resumable like :func:`reproduce`
     and with its own run log (:class:`RunLog`).  Every variant is checked -- its memory, its cache (configuration,
@@ -602,7 +604,11 @@ def reproduce_extension(name: str, scale: str = "paper", out=None, cache=None, j
     provenance and the wall time of its variant summed over runs; without, the files are the same bytes on
     every run.  Returns {"files": [...], "timings": {variant: seconds of this run}}.
     """
-    variants = extension_configs(name, scale, jobs, **changes)
+    every_variant = extension_configs(name, scale, jobs, **changes)
+    chosen = list(every_variant) if variants is None else [variants] if isinstance(variants, str) else list(variants)
+    if not chosen:
+        fail("variant", "must name at least one variant of the set", variants)
+    variants = {check_choice("variant", v, tuple(every_variant)): every_variant[v] for v in chosen}
     out = Path(f"book/data/{scale}" if out is None else out)
     cache = Path(f"results/cache/{scale}" if cache is None else cache)
     paths = {v: [check_output_path("out", extension_path(out, name, v, c.tau), ".npz") for c in configs]
