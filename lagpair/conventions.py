@@ -226,3 +226,65 @@ def decision_steps(tau: float, T_max: float = T_MAX, dt: float = DT, last: str =
     if rest and last == "truncate":
         steps.append(rest)
     return np.array(steps, dtype=np.int64)
+
+
+# ---------------------------------------------------------------------------
+# The rough flow (lagpair.extensions.rough): choices of a flow the paper does not define
+# ---------------------------------------------------------------------------
+#
+# The paper's Conclusions ask for the pair "within scales where velocity field is no more differentiable"; it
+# gives no flow for it.  lagpair.extensions.rough builds a synthetic Kolmogorov flow, and every choice is here:
+#
+# ROUGH_SHELLS = 12    shells n = 0..11, wave numbers k_n = k_0 2^n: 3.3 decades of scales.  Reason: the two
+#                      ends of the range bend the laws; with 12 shells the fitted S2 exponent over the central
+#                      1.5 decades is near 0.72, with 8 shells near 0.83 (for the ideal 2/3).
+# ROUGH_K0             k_0 = 2 pi / L, and shell n's four wave vectors are the smooth flow's set K
+#                      (flow.WAVE_NUMBERS) times 2^n, rotated by n ROUGH_ROTATION.  Reason: shell 0 is then
+#                      exactly the smooth flow (its one-shell limit is the paper's flow, same random numbers), and
+#                      the modes at |k| = k_n and sqrt(2) k_n fill each octave at two points.
+# ROUGH_ROTATION       pi/4 (sqrt(5) - 1)/2 per shell (the golden fraction of the 45 degrees between K's four
+#                      directions).  Reason: K's directions repeat every 45 degrees; unrotated shells would put
+#                      every shell's modes on the same four axes (a strongly anisotropic sum); the golden
+#                      fraction spreads the shells' directions evenly over the 45 degrees for any number of
+#                      shells.  Each mode Re[A e^{ik.x}] with independent Gaussian A_r, A_i is statistically
+#                      homogeneous for any k, so the rotated (no longer periodic) flow stays homogeneous.
+# ROUGH_RMS_EXPONENT = -1/3, ROUGH_TAU_EXPONENT = -2/3
+#                      shell n's velocity-component rms u_n = u_rms (k_n/k_0)^(-1/3) and the correlation time
+#                      of its OU amplitudes tau_n = tau_f (k_n/k_0)^(-2/3): Kolmogorov's delta u(l) ~ l^(1/3)
+#                      and the eddy time l / delta u(l) ~ l^(2/3).  Reason: the constants are shell 0's, the
+#                      smooth flow's u_rms and tau_f, so that tau_n is the smooth flow's ratio of correlation
+#                      time to eddy time (tau_f k_0 u_rms = 2 pi) at every shell, and one shell is the paper's flow.
+# ROUGH_DT_FRACTION = DT / TAU_F = 0.01
+#                      the time step is dt = ROUGH_DT_FRACTION tau_{N-1}, the smooth flow's dt / tau_f at the
+#                      smallest shell (the one-shell limit: dt = 0.01).  Reason: the exact OU update needs no
+#                      bound, but the pair must follow the smallest shell as the smooth pair follows its flow.
+#                      It does not resolve the sweep of the smallest eddies past a tracer that moves at the
+#                      flow's full rms speed (the "lab" frame below): pass a smaller dt for that.
+# ROUGH_FRAME = "pair" the frame in which the pair is integrated (ROUGH_FRAMES): "pair", the quasi-Lagrangian
+#                      frame of the pair's midpoint c, frozen at its start: the tracers sit at c -+ R/2 and
+#                      dR/dt = u(c + R/2, t) - u(c - R/2, t); "lab", both tracers advected by the Eulerian
+#                      field.  Reason: a kinematic flow has no sweeping of small eddies by large ones; in the
+#                      lab frame the large shells carry the pair through frozen small eddies, which decorrelate
+#                      at the sweep time r / U instead of their eddy time (Thomson and Devenish, JFM 526, 2005,
+#                      predict the loss of Richardson's t^3 law).  In the frame of the pair the shells of scale
+#                      ~r decorrelate at their own eddy time, the quasi-Lagrangian idea of Boffetta, Celani,
+#                      Crisanti and Vulpiani (PRE 60, 6734, 1999).
+# ROUGH_STREAM = 8, ROUGH_FIELD_STREAM = 9
+#                      the random streams (sampling.block_generator) of the rough pairs and of the Eulerian field
+#                      samples (spectrum, structure function, shell statistics).  Reason: ids outside
+#                      sampling.STREAMS, so that no rough-flow number is ever a smooth flow's by accident.
+ROUGH_SHELLS = 12
+ROUGH_ROTATION = float(np.pi / 4.0 * (np.sqrt(5.0) - 1.0) / 2.0)
+ROUGH_RMS_EXPONENT = -1.0 / 3.0
+ROUGH_TAU_EXPONENT = -2.0 / 3.0
+ROUGH_DT_FRACTION = DT / TAU_F
+ROUGH_FRAME = "pair"
+#: The frames of the rough pair (ROUGH_FRAME above), in the order of their kernel codes.
+ROUGH_FRAMES = ("pair", "lab")
+ROUGH_STREAM = 8
+ROUGH_FIELD_STREAM = 9
+
+
+def rough_k0(L: float = L_FLOW) -> float:
+    """k_0 = 2 pi / L, the wave number of the rough flow's largest shell (ROUGH_K0 above)."""
+    return float(2.0 * np.pi / check_positive("L", L))
