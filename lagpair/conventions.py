@@ -268,7 +268,11 @@ def decision_steps(tau: float, T_max: float = T_MAX, dt: float = DT, last: str =
 #                      at the sweep time r / U instead of their eddy time (Thomson and Devenish, JFM 526, 2005,
 #                      predict the loss of Richardson's t^3 law).  In the frame of the pair the shells of scale
 #                      ~r decorrelate at their own eddy time, the quasi-Lagrangian idea of Boffetta, Celani,
-#                      Crisanti and Vulpiani (PRE 60, 6734, 1999).
+#                      Crisanti and Vulpiani (PRE 60, 6734, 1999), here in the frame of the pair's midpoint.
+#                      Measured with 12 shells (rough.fsle, central 1.35 decades of thresholds): the FSLE slope is
+#                      -0.68 +- 0.03 in the frame of the pair (Kolmogorov: -2/3) against -0.40 +- 0.04 in the lab
+#                      frame (-0.33 +- 0.06 at dt / 4, so not a time-step effect), and the smooth-scale Lyapunov
+#                      exponent 360 +- 20 against 40 +- 2: the sweep decorrelates the small eddies.
 # ROUGH_STREAM = 8, ROUGH_FIELD_STREAM = 9
 #                      the random streams (sampling.block_generator) of the rough pairs and of the Eulerian field
 #                      samples (spectrum, structure function, shell statistics).  Reason: ids outside

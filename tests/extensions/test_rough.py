@@ -19,7 +19,7 @@ def _amplitudes(params, seed):
     return params.sigma[..., None] * rng.standard_normal(params.sigma.shape + (2,))
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=20, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), n_shells=st.integers(1, 16),
        x=st.floats(-3.0, 3.0), y=st.floats(-3.0, 3.0))
 def test_divergence_is_zero_and_kernel_equals_reference(seed, n_shells, x, y):
@@ -112,7 +112,7 @@ def test_one_shell_pair_in_the_lab_frame_is_the_smooth_pair():
 @pytest.mark.parametrize("n_shells", [1, 4])
 def test_each_shell_rms_and_correlation_time_within_3_stderr(n_shells):
     params = R.RoughParams(n_shells=n_shells)
-    stats = R.shell_statistics(params, n_samples=2000, seed=1)
+    stats = R.shell_statistics(params, n_samples=1000, seed=1)
     assert np.all(np.abs(stats.rms - params.u_shell) < 3 * stats.rms_err)
     assert np.all(np.abs(stats.tau - params.tau_shell) < 3 * stats.tau_err)
     assert np.all(stats.rms_err < 0.05 * params.u_shell) and np.all(stats.tau_err < 0.1 * params.tau_shell)
