@@ -1,15 +1,16 @@
 """Cost of a rough-flow pair episode against a smooth-flow pair episode, measured in the same run.
 
-    python benchmarks/bench_rough.py [--shells 12] [--episodes 20] [--repeat 3]
+    python benchmarks/bench_rough.py [--shells 12] [--episodes 20] [--repeat 3] [--window 3]
 
 The smooth episode is the paper's: ``lagpair.model.pair.pair_episode`` of the passive policy over
 T_max = 5.5 at dt = 0.01 (550 Heun steps of the four-mode flow), its OU amplitudes drawn by
 ``sampling.draw_realization``.  The rough episode is the naive one (``lagpair.extensions.rough``): a pair
 integrated through every shell at the smallest shell's time step, over T_max correlation times of the
 shell at the pair's scale (:func:`lagpair.extensions.rough.episode_steps`), released at that scale, for
-the pair at the smallest, the middle and the largest shell.  Each workload is timed ``--repeat`` times
-over ``--episodes`` episodes after an untimed call that compiles; the best time is printed, per episode
-and per step, with the ratio rough / smooth.
+the pair at the smallest, the middle and the largest shell; then the same episodes in the window of
+``--window`` shells below the pair's (:func:`lagpair.extensions.rough.window_pair_kernel`).  Each workload
+is timed ``--repeat`` times over ``--episodes`` episodes after an untimed call that compiles; the best
+time is printed, per episode and per step, with the ratio rough / smooth.
 
 Not a test: timings depend on the machine and its load (ratios are what is worth quoting on a shared
 machine).  Prints the cost of the paper's protocol (60 million pair-episodes) on 2 cores at each ratio.
@@ -46,11 +47,11 @@ def smooth_episodes(n: int) -> float:
     return time.perf_counter() - start
 
 
-def rough_episodes(params: RoughParams, shell: int, n: int) -> float:
-    """Seconds for n rough pair-episodes at the scale 1 / k_shell (draw of the flow included)."""
+def rough_episodes(params: RoughParams, shell: int, n: int, window=None) -> float:
+    """Seconds for n rough pair-episodes at the scale 1 / k_shell (draw of the flow included), in a window."""
     steps = episode_steps(params, shell)
     start = time.perf_counter()
-    pair_samples(params, n, 0, delta0=1.0 / params.k_shell[shell], t_max=steps * params.dt)
+    pair_samples(params, n, 0, delta0=1.0 / params.k_shell[shell], t_max=steps * params.dt, window=window)
     return time.perf_counter() - start
 
 
@@ -59,6 +60,7 @@ def main(argv=None):
     parser.add_argument("--shells", type=int, default=cv.ROUGH_SHELLS)
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--window", type=int, default=cv.ROUGH_WINDOW)
     args = parser.parse_args(argv)
     params = RoughParams(n_shells=args.shells)
     smooth_steps = int(ControlParams().model().steps.sum())
@@ -76,6 +78,11 @@ def main(argv=None):
               f"({steps} steps of dt = {params.dt:.3g}, {best / steps * 1e9:.0f} ns per step, "
               f"{4 * params.n_shells} modes); ratio rough / smooth {ratio:8.0f}; the paper's protocol on 2 cores "
               f"{PAPER_EPISODES * best / 2 / 86400:.1f} days")
+        rough_episodes(params, shell, 1, args.window)
+        windowed = min(rough_episodes(params, shell, n, args.window) for _ in range(args.repeat)) / n
+        print(f"    in the window of {args.window} shells below the pair's: {windowed * 1e3:9.2f} ms; ratio rough / "
+              f"smooth {windowed / smooth:8.0f}; the paper's protocol on 2 cores "
+              f"{PAPER_EPISODES * windowed / 2 / 86400:.1f} days")
 
 
 if __name__ == "__main__":

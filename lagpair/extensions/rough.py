@@ -31,6 +31,15 @@ midpoint frozen, :math:`\dot{\mathbf R} = \mathbf u(\mathbf c + \mathbf R/2) - \
 :math:`\dot{\mathbf X}_1 = \mathbf u(\mathbf X_1)`, :math:`\dot{\mathbf R} = \mathbf u(\mathbf X_1 + \mathbf R)
 - \mathbf u(\mathbf X_1)`, the naive kinematic simulation (``conventions.ROUGH_FRAME`` gives the reason).
 
+**The window** (:func:`window_pair_kernel`, ``conventions.ROUGH_WINDOW``).  The shells much finer than the
+separation r act on the pair as small fast kicks; the pair is carried by the shells
+
+.. math::  n \le n_r + w, \qquad n_r = \mathrm{round}\,\log_2\frac{1}{k_0 r},      \qquad\qquad (\text{rough-window})
+
+at the time step of the finest of them, each shell's amplitudes advanced by the exact OU update over the
+time since the window last held it (the OU process sampled at the times used, so nothing is approximated
+but the left-out shells).  The cost of a step then grows with the shells above the pair, not below it.
+
 **The laws** (each an estimate with its error; fits by :func:`lagpair.control.stats.fit_line`):
 
 * :func:`energy_spectrum`: :math:`E(k_n)` per octave from the sampled amplitudes, its slope (-5/3);
@@ -74,7 +83,8 @@ __all__ = [
     "rough_velocity_gradient_reference", "rough_stationary", "rough_ou_step", "rough_ou_series",
     "rough_ou_series_reference", "pair_kernel", "pair_kernel_reference", "pair_samples", "PairSamples",
     "ShellStatistics", "shell_statistics", "LawFit", "energy_spectrum", "structure_function", "FSLE", "fsle",
-    "Dispersion", "pair_dispersion", "episode_steps", "MAX_SHELLS",
+    "Dispersion", "pair_dispersion", "episode_steps", "MAX_SHELLS", "pair_shell", "window_pair_kernel",
+    "window_pair_kernel_reference",
 ]
 
 #: At most this many shells: k_{N-1} / k_0 = 2^23 is beyond any range a double-precision pair can resolve.
@@ -431,15 +441,16 @@ def pair_kernel_reference(rng, params: RoughParams, frame: str, delta0: float, n
 
 
 class PairSamples(NamedTuple):
-    """Pairs of :func:`pair_samples`: exit_steps (P, J) (-1 where a threshold was not reached), r2 (P, T),
-    steps (P,) taken, the thresholds (J,), the record times (T,) and dt."""
+    """Pairs of :func:`pair_samples`: exit_times (P, J) (NaN where a threshold was not reached), r2 (P, T),
+    steps (P,) taken, the thresholds (J,), the record times (T,), the finest time step dt and the window."""
 
-    exit_steps: np.ndarray
+    exit_times: np.ndarray
     r2: np.ndarray
     steps: np.ndarray
     thresholds: np.ndarray
     times: np.ndarray
     dt: float
+    window: int | None
 
 
 def _check_frame(frame) -> int:
@@ -454,13 +465,16 @@ def _check_increasing(name, values, dtype=float, minimum=0.0):
 
 
 def pair_samples(params: RoughParams, n_pairs: int, seed: int, *, delta0: float, t_max: float,
-                 thresholds=(), record_times=(), frame: str = cv.ROUGH_FRAME, start: int = 0) -> PairSamples:
+                 thresholds=(), record_times=(), frame: str = cv.ROUGH_FRAME, window: int | None = None,
+                 start: int = 0) -> PairSamples:
     """Pairs start, ..., start + n_pairs - 1 of stream ``ROUGH_STREAM`` (Eq. rough-pair), each for t_max at most.
 
     ``thresholds`` (increasing, > delta0): the separations whose first passage is recorded (then a pair
-    stops after the last unless ``record_times`` asks for more); ``record_times`` (increasing, multiples of
-    dt): when |R|^2 is recorded.  Identical bits however the pairs are split into blocks (``start`` a
-    multiple of ``sampling.BLOCK``).
+    stops after the last unless ``record_times`` asks for more); ``record_times`` (increasing; multiples of
+    dt without a window): when |R|^2 is recorded.  ``window``: None, every shell at the finest shell's step
+    (:func:`pair_kernel`); an integer w >= 0, the shells up to w below the separation's shell, at the step
+    of the finest of them (:func:`window_pair_kernel`).  Identical bits however the pairs are split into
+    blocks (``start`` a multiple of ``sampling.BLOCK``).
     """
     if not isinstance(params, RoughParams):
         fail("params", "must be a RoughParams", type(params).__name__)
@@ -472,29 +486,45 @@ def pair_samples(params: RoughParams, n_pairs: int, seed: int, *, delta0: float,
     n_steps = int(round(t_max / params.dt))
     if n_steps < 1 or n_steps > 10**9:
         fail("t_max", f"must be 1 to 1e9 time steps dt = {params.dt:.3g}", t_max)
+    if window is not None:
+        window = check_int("window", window, 0, MAX_SHELLS)
     thresholds = _check_increasing("thresholds", thresholds, minimum=delta0) if len(thresholds) else np.empty(0)
     times = _check_increasing("record_times", record_times) if len(record_times) else np.empty(0)
     record_steps = np.round(times / params.dt).astype(np.int64)
-    if times.size and (np.any(np.abs(record_steps * params.dt - times) > 1e-9 * np.maximum(times, params.dt))
-                       or record_steps[-1] > n_steps):
+    if window is None and times.size and (
+            np.any(np.abs(record_steps * params.dt - times) > 1e-9 * np.maximum(times, params.dt))
+            or record_steps[-1] > n_steps):
         fail("record_times", f"must be whole multiples of dt = {params.dt:.6g} within t_max", record_times)
+    if times.size and times[-1] > n_steps * params.dt * (1 + 1e-12):
+        fail("record_times", f"must be within t_max = {t_max:g} (rounded to {n_steps} steps dt)", record_times)
     start = check_int("start", start, 0)
     if start % BLOCK:
         fail("start", f"must be a multiple of the block size {BLOCK}", start)
     L, k, sigma, decay, noise, dt = params.kernel_args()
-    exits = np.empty((n_pairs, thresholds.size), dtype=np.int64)
+    tau = params.tau_shell
+    dt_shell = dt * tau / tau[-1]
+    exit_steps = np.empty((n_pairs, thresholds.size), dtype=np.int64)
+    exit_times = np.empty((n_pairs, thresholds.size))
     r2 = np.empty((n_pairs, times.size))
     steps = np.empty(n_pairs, dtype=np.int64)
     A0 = np.empty(sigma.shape + (2,))
     A1 = np.empty_like(A0)
+    last = np.empty(params.n_shells)
 
     def run(rng, offset, count):
         for i in range(offset, offset + count):
-            steps[i] = pair_kernel(rng, L, k, sigma, decay, noise, dt, code, delta0, n_steps, thresholds,
-                                   record_steps, exits[i], r2[i], A0, A1)
+            if window is None:
+                steps[i] = pair_kernel(rng, L, k, sigma, decay, noise, dt, code, delta0, n_steps, thresholds,
+                                       record_steps, exit_steps[i], r2[i], A0, A1)
+            else:
+                steps[i] = window_pair_kernel(rng, L, params.k0, k, sigma, tau, dt_shell, window, code, delta0,
+                                              n_steps * dt, thresholds, times, exit_times[i], r2[i], A0, A1, last)
 
     for_each_block(n_pairs, seed, cv.ROUGH_STREAM, start, run)
-    return PairSamples(exits, r2, steps, thresholds, record_steps * params.dt, params.dt)
+    if window is None:
+        exit_times = np.where(exit_steps >= 0, exit_steps * dt, np.nan)
+        times = record_steps * dt
+    return PairSamples(exit_times, r2, steps, thresholds, times, params.dt, window)
 
 
 def episode_steps(params: RoughParams, shell: int, T_max: float = cv.T_MAX) -> int:
@@ -713,7 +743,7 @@ class FSLE:
 
 def fsle(params: RoughParams, n_pairs: int = 400, seed: int = 0, *, rho: float = math.sqrt(2.0),
          delta0=None, delta_max=None, fit_range=None, smooth_max=None, t_max=None, frame: str = cv.ROUGH_FRAME,
-         n_groups: int = 20) -> FSLE:
+         window: int | None = None, n_groups: int = 20) -> FSLE:
     """The FSLE of the rough pair at thresholds delta0 rho^j spanning the range (Eq. fsle).
 
     Defaults: delta0 = 0.01 / k_{N-1} (deep in the smooth range), delta_max = 1 / k_0, the exponential
@@ -732,12 +762,13 @@ def fsle(params: RoughParams, n_pairs: int = 400, seed: int = 0, *, rho: float =
         fail("delta_max", f"must be at least rho^3 delta0 = {delta0 * rho**3:.3g}", delta_max)
     thresholds = delta0 * rho ** np.arange(1, n_thr + 1)
     t_max = 20.0 * params.tau_f if t_max is None else t_max
-    pairs = pair_samples(params, n_pairs, seed, delta0=delta0, t_max=t_max, thresholds=thresholds, frame=frame)
-    good = np.all(pairs.exit_steps >= 0, axis=1)
+    pairs = pair_samples(params, n_pairs, seed, delta0=delta0, t_max=t_max, thresholds=thresholds, frame=frame,
+                         window=window)
+    good = np.all(np.isfinite(pairs.exit_times), axis=1)
     unreached = int((~good).sum())
     if good.sum() < max(4, n_groups):
         fail("t_max", "must let most pairs reach delta_max", t_max)
-    times = pairs.exit_steps[good].astype(float) * pairs.dt
+    times = pairs.exit_times[good]
     growth = np.diff(times, axis=1)  # (P, J - 1): T_j from threshold j to j + 1
     mean, err = mean_stderr(growth, axis=0)
     lam = math.log(rho) / mean
@@ -777,7 +808,8 @@ class Dispersion:
 
 
 def pair_dispersion(params: RoughParams, n_pairs: int = 200, seed: int = 0, *, delta0=None, t_max=None,
-                    fit_range=None, frame: str = cv.ROUGH_FRAME, n_groups: int = 20) -> Dispersion:
+                    fit_range=None, frame: str = cv.ROUGH_FRAME, window: int | None = None,
+                    n_groups: int = 20) -> Dispersion:
     """<r^2(t)> of pairs released at delta0 (default 1 / k_{N-1}, the bottom of the inertial range).
 
     Times: 8 per decade from dt to t_max (default 2 tau_f); the exponent fitted over ``fit_range`` (default
@@ -791,7 +823,8 @@ def pair_dispersion(params: RoughParams, n_pairs: int = 200, seed: int = 0, *, d
     n_total = int(round(check_positive("t_max", t_max) / params.dt))
     steps = np.unique(np.round(np.logspace(0, np.log10(max(n_total, 2)), 8 * int(np.log10(max(n_total, 10))) + 1)))
     times = steps.astype(np.int64) * params.dt
-    pairs = pair_samples(params, n_pairs, seed, delta0=delta0, t_max=t_max, record_times=times, frame=frame)
+    pairs = pair_samples(params, n_pairs, seed, delta0=delta0, t_max=t_max, record_times=times, frame=frame,
+                         window=window)
     mean, err = mean_stderr(pairs.r2, axis=0)
     x_min, x_max = (10.0 * params.eddy_time[-1], params.eddy_time[0]) if fit_range is None else fit_range
     law = _law("pair dispersion <r^2(t)>", pairs.times, mean, err, x_min, x_max, 3.0)
@@ -803,3 +836,187 @@ def pair_dispersion(params: RoughParams, n_pairs: int = 200, seed: int = 0, *, d
     law = LawFit(law.name, law.exponent, float(jackknife_stderr(np.array(jack))), law.expected, law.x_min,
                  law.x_max, law.fit, law.x, law.y, law.y_err)
     return Dispersion(pairs.times, mean, err, law, float(delta0))
+
+
+# ---------------------------------------------------------------------------
+# the window of shells around the separation
+# ---------------------------------------------------------------------------
+
+@jit_inline
+def pair_shell(k0, n_shells, r):
+    """The shell n of the separation r: the nearest to log2(1 / (k_0 r)), within 0..n_shells - 1."""
+    n = np.floor(np.log2(1.0 / (k0 * r)) + 0.5)
+    return int(min(max(n, 0.0), n_shells - 1.0))
+
+
+@jit_inline
+def _ou_advance_shell(rng, sigma, tau, n, elapsed, A):
+    """Shell n's amplitudes A[n] advanced by ``elapsed`` with the exact OU update (Eq. Amplitudes), in place."""
+    decay = np.exp(-elapsed / tau[n])
+    noise = np.sqrt(-np.expm1(-2.0 * elapsed / tau[n]))
+    for m in range(sigma.shape[1]):
+        noise_sigma = noise * sigma[n, m]
+        for r in range(2):
+            A[n, m, r] = ou_update(A[n, m, r], rng.standard_normal(), decay, noise_sigma)
+
+
+@jit_inline
+def _window_velocity(A, k, n_hi, x, y):
+    """The velocity of shells 0..n_hi at one point (:func:`rough_velocity` over the window)."""
+    ux = uy = 0.0
+    for n in range(n_hi + 1):
+        for m in range(k.shape[1]):
+            kx, ky = k[n, m, 0], k[n, m, 1]
+            s, c = _sincos(kx * x + ky * y)
+            w = A[n, m, 0] * s + A[n, m, 1] * c
+            ux -= ky * w
+            uy += kx * w
+    return ux, uy
+
+
+@jit
+def window_pair_kernel(rng, L, k0, k, sigma, tau, dt_shell, below, frame, delta0, t_end, thresholds, record_times,
+                       exit_times, r2, A, A1, last):
+    """numba kernel: one pair of Eq. (rough-pair) in the window of shells 0..n_r + ``below`` (Eq. rough-window).
+
+    n_r = :func:`pair_shell` of the current separation.  The shells finer than the window act on the pair as
+    small fast kicks and are left out; the step is the window's finest shell's (``dt_shell[n]`` =
+    ROUGH_DT_FRACTION tau_n), shortened to land on the record times and on ``t_end``.  Each shell's
+    amplitudes are advanced only when the window holds it, by the exact OU update over the time since its
+    last update (``last``, (N,)): the amplitudes remain the stationary OU process sampled at the times used,
+    so a window that holds every shell is the full flow of :func:`pair_kernel` (the same draws, in the same
+    order, to round-off in the step).  ``exit_times`` (J,) receives the first time |R| >= each threshold
+    (NaN if never), ``r2`` (T,) |R|^2 at ``record_times``.  Returns the number of steps taken.
+    """
+    n_shells = sigma.shape[0]
+    x0, y0, theta = draw_start(rng, L)
+    rough_stationary(rng, sigma, A)
+    for n in range(n_shells):
+        last[n] = 0.0
+    rx, ry = delta0 * np.cos(theta), delta0 * np.sin(theta)
+    x1, y1 = x0, y0
+    n_thr, n_rec = thresholds.shape[0], record_times.shape[0]
+    for j in range(n_thr):
+        exit_times[j] = np.nan
+    j = 0
+    i_rec = 0
+    tol = 1e-9 * dt_shell[n_shells - 1]
+    while i_rec < n_rec and record_times[i_rec] <= tol:
+        r2[i_rec] = rx * rx + ry * ry
+        i_rec += 1
+    t = 0.0
+    steps = 0
+    while t < t_end - tol:
+        n_hi = min(n_shells - 1, pair_shell(k0, n_shells, math.sqrt(rx * rx + ry * ry)) + below)
+        h = dt_shell[n_hi]
+        target = t_end if i_rec >= n_rec else min(t_end, record_times[i_rec])
+        if target - t < h + tol:
+            h = target - t
+        for n in range(n_hi + 1):
+            if last[n] < t:
+                _ou_advance_shell(rng, sigma, tau, n, t - last[n], A)
+                last[n] = t
+        for n in range(n_hi + 1):
+            for m in range(sigma.shape[1]):
+                A1[n, m, 0] = A[n, m, 0]
+                A1[n, m, 1] = A[n, m, 1]
+            _ou_advance_shell(rng, sigma, tau, n, h, A1)
+        ax, ay, bx, by = _tracers(frame, x0, y0, x1, y1, rx, ry)
+        u1x, u1y = _window_velocity(A, k, n_hi, ax, ay)
+        u2x, u2y = _window_velocity(A, k, n_hi, bx, by)
+        v1x, v1y = u2x - u1x, u2y - u1y
+        ax, ay, bx, by = _tracers(frame, x0, y0, x1 + h * u1x, y1 + h * u1y, rx + h * v1x, ry + h * v1y)
+        w1x, w1y = _window_velocity(A1, k, n_hi, ax, ay)
+        w2x, w2y = _window_velocity(A1, k, n_hi, bx, by)
+        x1 += 0.5 * h * (u1x + w1x)
+        y1 += 0.5 * h * (u1y + w1y)
+        rx += 0.5 * h * (v1x + (w2x - w1x))
+        ry += 0.5 * h * (v1y + (w2y - w1y))
+        t += h
+        steps += 1
+        for n in range(n_hi + 1):
+            for m in range(sigma.shape[1]):
+                A[n, m, 0] = A1[n, m, 0]
+                A[n, m, 1] = A1[n, m, 1]
+            last[n] = t
+        rr = rx * rx + ry * ry
+        while j < n_thr and rr >= thresholds[j] * thresholds[j]:
+            exit_times[j] = t
+            j += 1
+        while i_rec < n_rec and record_times[i_rec] <= t + tol:
+            r2[i_rec] = rr
+            i_rec += 1
+        if n_thr > 0 and n_rec == 0 and j == n_thr:
+            break
+    return steps
+
+
+def window_pair_kernel_reference(rng, params: RoughParams, below: int, frame: str, delta0: float, t_end: float,
+                                 thresholds, record_times):
+    """Plain-NumPy reference of :func:`window_pair_kernel`: (exit_times (J,), r2 (T,), steps taken)."""
+    L, k, sigma, _, _, dt = params.kernel_args()
+    N, tau, k0 = params.n_shells, params.tau_shell, params.k0
+    dt_shell = dt * tau / tau[-1]
+    thresholds, record_times = np.asarray(thresholds, dtype=float), np.asarray(record_times, dtype=float)
+    x0, y0, theta = L * rng.random(), L * rng.random(), 2.0 * np.pi * rng.random()
+    A = np.empty(sigma.shape + (2,))
+    for n in range(N):
+        for m in range(4):
+            for r in range(2):
+                A[n, m, r] = sigma[n, m] * rng.standard_normal()
+    last = np.zeros(N)
+    c = np.array([x0, y0])
+    R, X1 = delta0 * np.array([np.cos(theta), np.sin(theta)]), c.copy()
+
+    def tracers(X1, R):
+        return (c - 0.5 * R, c + 0.5 * R) if frame == "pair" else (X1, X1 + R)
+
+    def advance(A, n, elapsed):
+        decay, noise = np.exp(-elapsed / tau[n]), np.sqrt(-np.expm1(-2.0 * elapsed / tau[n]))
+        for m in range(4):
+            for r in range(2):
+                A[n, m, r] = decay * A[n, m, r] + noise * sigma[n, m] * rng.standard_normal()
+
+    def velocity(A, n_hi, points):
+        return rough_velocity_reference(A[:n_hi + 1], points, k[:n_hi + 1])
+
+    exit_times, r2 = np.full(thresholds.size, np.nan), np.empty(record_times.size)
+    tol = 1e-9 * dt_shell[-1]
+    i_rec = int(np.sum(record_times <= tol))
+    r2[:i_rec] = R @ R
+    t, steps, j = 0.0, 0, 0
+    while t < t_end - tol:
+        n_r = int(min(max(np.floor(np.log2(1.0 / (k0 * np.sqrt(R @ R))) + 0.5), 0.0), N - 1.0))
+        n_hi = min(N - 1, n_r + below)
+        h = dt_shell[n_hi]
+        target = t_end if i_rec >= record_times.size else min(t_end, record_times[i_rec])
+        if target - t < h + tol:
+            h = target - t
+        for n in range(n_hi + 1):
+            if last[n] < t:
+                advance(A, n, t - last[n])
+                last[n] = t
+        A1 = A.copy()
+        for n in range(n_hi + 1):
+            advance(A1, n, h)
+        a, b = tracers(X1, R)
+        u1, u2 = velocity(A, n_hi, np.stack([a, b]))
+        v1 = u2 - u1
+        a, b = tracers(X1 + h * u1, R + h * v1)
+        w1, w2 = velocity(A1, n_hi, np.stack([a, b]))
+        X1 = X1 + 0.5 * h * (u1 + w1)
+        R = R + 0.5 * h * (v1 + (w2 - w1))
+        t += h
+        steps += 1
+        A[:n_hi + 1] = A1[:n_hi + 1]
+        last[:n_hi + 1] = t
+        rr = R @ R
+        while j < thresholds.size and rr >= thresholds[j] ** 2:
+            exit_times[j] = t
+            j += 1
+        while i_rec < record_times.size and record_times[i_rec] <= t + tol:
+            r2[i_rec] = rr
+            i_rec += 1
+        if thresholds.size and record_times.size == 0 and j == thresholds.size:
+            break
+    return exit_times, r2, steps

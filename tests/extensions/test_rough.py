@@ -124,8 +124,9 @@ def test_pairs_do_not_depend_on_the_split_into_blocks():
     whole = R.pair_samples(params, BLOCK + 7, 5, **kw)
     first = R.pair_samples(params, BLOCK, 5, **kw)
     rest = R.pair_samples(params, 7, 5, start=BLOCK, **kw)
-    for name in ("exit_steps", "r2", "steps"):
-        assert np.array_equal(getattr(whole, name), np.concatenate([getattr(first, name), getattr(rest, name)]))
+    for name in ("exit_times", "r2", "steps"):
+        assert np.array_equal(getattr(whole, name), np.concatenate([getattr(first, name), getattr(rest, name)]),
+                              equal_nan=True)
     assert not np.array_equal(whole.r2[0], whole.r2[1])
 
 
@@ -164,6 +165,8 @@ def test_episode_steps():
     (lambda: R.pair_samples(R.RoughParams(n_shells=2), 4, 0, delta0=0.1, t_max=0.1, record_times=[1e-5]),
      "record_times", "multiples of dt"),
     (lambda: R.fsle(R.RoughParams(n_shells=2), 8, 0, rho=1.0), "rho", r"\(1"),
+    (lambda: R.pair_samples(R.RoughParams(n_shells=2), 4, 0, delta0=0.1, t_max=1.0, window=-1), "window",
+     r"\[0, 24\]"),
     (lambda: R.shell_wave_vectors(-1), "n_shells", r"\[1, 24\]"),
     (lambda: R.episode_steps(R.RoughParams(n_shells=2), 2), "shell", r"\[0, 1\]"),
 ])
@@ -177,10 +180,55 @@ def test_bad_input_names_the_parameter_and_its_range(call, parameter, allowed):
 @pytest.mark.slow
 def test_twelve_shell_laws():
     """12 shells, the frame of the pair: S2's exponent and the FSLE's slope within 0.1 of Kolmogorov's
-    (over the central 1.5 decades), and Richardson-like dispersion within 3 stderr of t^3."""
+    (over the central 1.5 decades), and the window's FSLE within the errors of the full flow's."""
     params = R.RoughParams()
     s2 = R.structure_function(params, n_samples=4000, seed=0)
     assert abs(s2.exponent - 2 / 3) < 0.1 and np.log10(s2.x_max / s2.x_min) >= 1.5 - 1e-9
     fs = R.fsle(params, n_pairs=200, seed=0)
     assert abs(fs.inertial.exponent + 2 / 3) < 0.1 + 2 * fs.inertial.exponent_err
     assert fs.unreached == 0 and fs.lyapunov > 10 * fs.lam[-1]  # the exponential regime is far faster
+    # the window of shells around the separation keeps both laws within their errors
+    window = R.fsle(params, n_pairs=200, seed=0, window=cv.ROUGH_WINDOW)
+    assert abs(window.inertial.exponent - fs.inertial.exponent) < 3 * math.hypot(window.inertial.exponent_err,
+                                                                                 fs.inertial.exponent_err)
+    assert abs(window.lyapunov - fs.lyapunov) < 3 * math.hypot(window.lyapunov_err, fs.lyapunov_err)
+
+
+@pytest.mark.parametrize("frame", cv.ROUGH_FRAMES)
+@pytest.mark.parametrize("below", [0, 2])
+def test_window_kernel_equals_reference(frame, below):
+    params = R.RoughParams(n_shells=5)
+    kw = dict(delta0=0.002, t_end=150 * params.dt, thresholds=np.array([0.003, 0.01, 0.5]),
+              record_times=np.array([0.0, 3 * params.dt, 0.37 * 150 * params.dt, 150 * params.dt]))
+    ref_exit, ref_r2, ref_steps = R.window_pair_kernel_reference(np.random.default_rng(3), params, below, frame, **kw)
+    L, k, sigma, _, _, dt = params.kernel_args()
+    tau = params.tau_shell
+    exits, r2 = np.empty(3), np.empty(4)
+    A0, A1, last = np.empty(sigma.shape + (2,)), np.empty(sigma.shape + (2,)), np.empty(5)
+    steps = R.window_pair_kernel(np.random.default_rng(3), L, params.k0, k, sigma, tau, dt * tau / tau[-1], below,
+                                 cv.ROUGH_FRAMES.index(frame), kw["delta0"], kw["t_end"], kw["thresholds"],
+                                 kw["record_times"], exits, r2, A0, A1, last)
+    assert steps == ref_steps
+    np.testing.assert_array_equal(exits, ref_exit)  # the same steps: the same first-passage times
+    assert np.isfinite(exits[0]) and np.isnan(exits[-1])
+    np.testing.assert_allclose(r2, ref_r2, rtol=1e-9, atol=0)
+
+
+def test_a_window_of_every_shell_is_the_full_flow():
+    """Every shell in the window: the full kernel's pairs (same draws, same steps) to round-off."""
+    params = R.RoughParams(n_shells=5)
+    kw = dict(delta0=1e-3, t_max=300 * params.dt, thresholds=[2e-3, 4e-3, 1e-2],
+              record_times=params.dt * np.array([1, 10, 100, 300]))
+    full = R.pair_samples(params, 12, 1, **kw)
+    window = R.pair_samples(params, 12, 1, window=params.n_shells, **kw)
+    assert np.array_equal(full.steps, window.steps)
+    np.testing.assert_allclose(window.exit_times, full.exit_times, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(window.r2, full.r2, rtol=1e-9, atol=0)
+    narrow = R.pair_samples(params, 12, 1, window=0, **kw)
+    # coarser steps once a pair outgrows the finest shells, never finer ones
+    assert np.all(narrow.steps <= full.steps) and np.any(narrow.steps < full.steps)
+
+
+def test_pair_shell():
+    k0 = cv.rough_k0()
+    assert [R.pair_shell(k0, 12, r / k0) for r in (10.0, 1.0, 0.5, 0.3, 2.0**-11, 1e-9)] == [0, 0, 1, 2, 11, 11]
