@@ -302,3 +302,70 @@ ROUGH_FIELD_STREAM = 9
 def rough_k0(L: float = L_FLOW) -> float:
     """k_0 = 2 pi / L, the wave number of the rough flow's largest shell (ROUGH_K0 above)."""
     return float(2.0 * np.pi / check_positive("L", L))
+
+
+# ---------------------------------------------------------------------------
+# The controlled rough pair (lagpair.extensions.rough_pair): the paper's problem in the inertial range
+# ---------------------------------------------------------------------------
+#
+# The paper's control problem is posed below the flow's smallest scale, in units of its flow (tau_f, u_rms).
+# In the inertial range the only clock and speed at the pair's scale r are its own, so every constant is
+# measured in them:
+#
+# ROUGH_PAIR_DV        delta v(r) = u_rms (k_0 r)^(1/3) for 1/k_{N-1} <= r <= 1/k_0 (Eq. rough-dv), from the
+#                      construction (shell n's rms u_rms (k_n / k_0)^(-1/3) at k_n = 1/r), not from a measured
+#                      S2: a formula has no error bar and no seed, and S2's fitted prefactor would move with the
+#                      sample.  Outside the range it continues linearly, the eddy time t_r = r / delta v(r)
+#                      constant: below 1/k_{N-1} the smooth scales, where a velocity difference is r times the
+#                      finest shell's strain; above 1/k_0 no eddy is slower than the largest, t_r = 1/(k_0 u_rms).
+#                      Reason for the upper end: with delta v = u_rms there, t_r would grow as r and a pair that
+#                      left the range would separate by O(1) e-folds per "eddy time" (measured: the proportional
+#                      protocol's passive pairs ran away, 200 ms an episode); with one shell delta v(r) = k_0
+#                      u_rms r at every r, the paper's scale-free smooth problem.
+# ROUGH_PAIR_EDDY_UNIT the paper's constants converted to eddy times with the smooth flow's own eddy time
+#                      t_0 = 1 / (k_0 u_rms) = 1 / (2 pi): f = F_SWIM t_0 (ROUGH_PAIR_F = 0.111), c = C_STATE t_0
+#                      (ROUGH_PAIR_C = 0.446, the cut c delta v(r) / r of sigma_par and sigma_perp), lambda =
+#                      LAMBDA_NORM t_0 (ROUGH_PAIR_LAMBDA = 0.223, per eddy time), tau = TAU / t_0
+#                      (ROUGH_PAIR_TAU = 1.885 eddy times).  Reason: with one shell delta v(r) / r = k_0 u_rms = 1 / t_0,
+#                      so the cuts, the swimming speed f delta v(r) = F_SWIM r, the cost and the decision time are then
+#                      exactly the paper's; the paper's c = 2.8 taken as a number of delta v(r) / r instead would
+#                      put the cuts at several standard deviations of the rough pair's sigmas, and leave the
+#                      strong levels empty.  Measured with 12 shells (64 episodes): the window's velocity
+#                      difference is about 1.5 delta v(r) (the three finer shells add their whole rms), so
+#                      |sigma_par| > c_r at 60-75% of the decisions (the smooth flow's 46%).
+# ROUGH_PAIR_T_MAX = 16 eddy times, not the paper's T_MAX / t_0 = 34.6.  Reason: the passive pair grows by
+#                      0.28 +- 0.01 e-folds per eddy time of its separation (measured, 12 shells, 256 episodes,
+#                      proportional protocol), so from the range's centre it leaves the range (3.8 e-folds up)
+#                      after about 14 eddy times; with 34.6 most of an episode would be spent above 1/k_0, where
+#                      the flow is the smooth-like large-scale one and the problem no longer the inertial range's.
+# ROUGH_PAIR_PROTOCOL  "proportional": decision j lasts tau eddy times of the separation r_j at its start, and
+#                      the episode T_max / tau decisions (ROUGH_PAIR_PROTOCOLS: also "fixed", a decision every
+#                      tau t_r(delta0) of physical time for T_max t_r(delta0)).  Reason: only the proportional
+#                      protocol is the same problem at every scale of the range; the fixed one is the paper's
+#                      protocol at the scale delta0, and a pair that shrinks under it decides ever more rarely in
+#                      its own eddy times.  In both r_E counts each decision's duration in eddy times of r_j, and
+#                      the last interval is shortened to end the horizon (LAST_INTERVAL "truncate").
+# ROUGH_PAIR_DELTA0    the initial separation, the geometric centre of the inertial range,
+#                      (1/k_{N-1} 1/k_0)^(1/2) = 2^(-(N-1)/2) / k_0 (rough_pair_delta0).  Reason: the farthest from
+#                      both of the range's ends, where the laws are bent.
+# ROUGH_PAIR_WINDOW = ROUGH_WINDOW
+#                      the pair is stepped by rough.window_pair_kernel's window of shells in the frame of the pair
+#                      (ROUGH_FRAME), and the agents read the velocity difference of the shells the window holds.
+#                      Reason: what carries the pair is what it senses; the finer shells, left out of the
+#                      dynamics, would only add noise to the states below the resolution of the window.
+ROUGH_PAIR_EDDY_UNIT = 1.0 / (2.0 * np.pi * U_RMS / L_FLOW)
+ROUGH_PAIR_F = F_SWIM * ROUGH_PAIR_EDDY_UNIT
+ROUGH_PAIR_C = C_STATE * ROUGH_PAIR_EDDY_UNIT
+ROUGH_PAIR_LAMBDA = LAMBDA_NORM * ROUGH_PAIR_EDDY_UNIT
+ROUGH_PAIR_TAU = TAU / ROUGH_PAIR_EDDY_UNIT
+ROUGH_PAIR_T_MAX = 16.0
+#: The decision protocols of the rough pair (ROUGH_PAIR_PROTOCOL above), in the order of their kernel codes.
+ROUGH_PAIR_PROTOCOLS = ("fixed", "proportional")
+ROUGH_PAIR_PROTOCOL = "proportional"
+ROUGH_PAIR_WINDOW = ROUGH_WINDOW
+
+
+def rough_pair_delta0(n_shells: int = ROUGH_SHELLS, L: float = L_FLOW) -> float:
+    """The rough pair's initial separation 2^(-(N-1)/2) / k_0, the inertial range's geometric centre
+    (ROUGH_PAIR_DELTA0 above)."""
+    return float(2.0 ** (-(n_shells - 1) / 2.0) / rough_k0(L))
