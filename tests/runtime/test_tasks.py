@@ -506,6 +506,25 @@ def test_reproduce_extension_writes_each_variant_and_reads_back(tmp_path):
         load_extension(tmp_path / "data", "replications")
 
 
+def test_reproduce_extension_runs_only_the_variants_named(tmp_path, capsys):
+    from lagpair.__main__ import main
+    from lagpair.study.reproduce import extension_path, reproduce_extension
+
+    out = reproduce_extension("open_choices", "book", out=tmp_path / "data", cache=tmp_path / "cache", jobs=1,
+                              variants=["drop"], episodes=20, seeds=2, validate=600, betas=(0.0, 0.3))
+    assert out["files"] == [str(extension_path(tmp_path / "data", "open_choices", "drop", 0.3))]
+    assert sorted(p.name for p in (tmp_path / "data" / "open_choices").iterdir()) == ["morl_tau0.3_drop.npz"]
+    for bad, message in ((["c9"], "^variant: must be one of c2, c3.6, q0_0, drop, got 'c9'$"),
+                         ([], "^variant: must name at least one variant of the set")):
+        with pytest.raises(ValueError, match=message):
+            reproduce_extension("open_choices", "book", out=tmp_path / "other", cache=tmp_path / "cache2",
+                                variants=bad)
+    assert not (tmp_path / "other").exists() and not (tmp_path / "cache2").exists()
+    assert main(["reproduce", "--variant", "c2", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert err == "lagpair: error: --variant: needs --extension (a set of studies whose variants it names)\n"
+
+
 # -- a worker of other code that joins after the check ---------------------------------------------------------
 def _start_other_code_worker(address: str, folder: Path) -> subprocess.Popen:
     """A Dask worker process on 127.0.0.1 that imports a copy of lagpair with one byte more (a newline at the end
