@@ -49,14 +49,13 @@ _ensure_cache()
 
 __getattr__, __dir__, __all__ = _lazy.attach(
     __name__,
-    submodules=["model", "control", "chaos", "study", "analyses", "envs", "plots", "widgets", "conventions"],
+    submodules=["model", "control", "chaos", "study", "analyses", "envs", "plots", "extensions", "conventions"],
     submod_attrs={
         "model.flow": ["FlowParams"],
         "model.params": ["ControlParams"],
         "control": ["policies"],
-        "control.evaluation": ["evaluate"],
         "control.heuristics": ["heuristic_study"],
-        "control.learning": ["learn"],
+        "extensions": ["learn", "evaluate"],
         "chaos.lyapunov": ["lyapunov_estimate"],
         "study.config": ["StudyConfig"],
         "study.protocol": ["run_study"],

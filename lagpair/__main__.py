@@ -198,7 +198,7 @@ def _evaluate_inputs(args):
     from lagpair._runtime.checks import check_seed
     from lagpair.control import policies
     from lagpair.model.params import ControlParams
-    from lagpair.model.states import lift
+    from lagpair.extensions.observations import lift
 
     o = _options(args, EvaluateOptions)
     cv.check_coding(o.coding, o.observation)
@@ -223,8 +223,8 @@ def _evaluate(args):
     import numpy as np
 
     from lagpair.control import policies
-    from lagpair.control.evaluation import evaluate
-    from lagpair.model.states import lift
+    from lagpair.extensions import evaluate
+    from lagpair.extensions.observations import lift
 
     o, table, params = _evaluate_inputs(args)
     start = time.perf_counter()

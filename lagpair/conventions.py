@@ -36,7 +36,7 @@ OBSERVATION          what the agents see at a decision (``ControlParams.observat
                      FINE_CUTS = (-2c, -c, -c/2, 0, c/2, c, 2c).  Reason: these cuts
                      contain the paper's (-c, 0, c), so the fine partition refines the
                      paper's and every 16-state table (the 81 heuristics, a learned
-                     paper table) is exactly a 64-state table (``states.paper_state``);
+                     paper table) is exactly a 64-state table (``extensions.observations.paper_state``);
                      quantiles of the stationary distribution would not nest.  With
                      c = 2.8 they also spread the mass: at a random direction of the
                      stationary flow (std of sigma_par 3.9, of sigma_perp 6.7), the
@@ -62,7 +62,7 @@ OBSERVATION          what the agents see at a decision (``ControlParams.observat
                      + [sigma_perp(t_j) > sigma_perp(t_{j-1})], both 0 at the first
                      decision (no change yet: the previous values are the current ones).
                      Every richer state determines its paper state (the paper part,
-                     ``states.paper_state``): a 16-state table lifted to it acts the same.
+                     ``extensions.observations.paper_state``): a 16-state table lifted to it acts the same.
 N_PERP_ROTATION      n_perp is n_par rotated by +90 degrees (anticlockwise), so
                      sigma_perp > 0 means the flow turns the pair anticlockwise.
 INTEGRATOR           Heun's method (explicit trapezoid), the field taken at the
@@ -119,7 +119,7 @@ CODING               how the learner holds Q(s, a) (``StudyConfig.coding``), one
                      "coarse" (a richer observation only): coarse coding with two
                      tilings of different resolution (Sutton & Barto 2018, Sec. 9.5.3-9.5.4),
                      Q(s, a) = W0(p(s), a) + W1(s, a), p(s) the paper state of s
-                     (``states.paper_state``): the 16-state tiling generalizes across the
+                     (``extensions.observations.paper_state``): the 16-state tiling generalizes across the
                      richer states that share a paper state, the fine one refines it.  The
                      semi-gradient update of each weight takes Appendix A's step of its own
                      visit count, divided by the two tilings (Sutton & Barto's alpha / n),

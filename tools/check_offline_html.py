@@ -6,7 +6,7 @@
 2. In headless Chromium (Debian's ``chromium`` package, started with the
    network features off), a chapter with equations renders them with the local
    MathJax (``mjx-container`` elements appear) and shows its figures.
-3. On every page holding a kernel-free explorer (:mod:`lagpair.widgets.static`),
+3. On every page holding a kernel-free explorer (:mod:`lagpair.plots.widgets.static`),
    opened in Chromium through Playwright with every network request aborted,
    each slider is moved by keyboard and the explorer's text and figure must
    change; two screenshots per explorer (before, after) go to ``--screenshots``

@@ -20,23 +20,27 @@ __all__ = ["PACKAGE", "LAYERS", "import_graph", "find_cycle", "layer_of", "layer
 PACKAGE = Path(__file__).resolve().parents[1]
 
 #: The layers, from the ground up.  A module may import modules of its own layer and of the layers listed for
-#: it; so no layer imports one above it, and nothing below the presentation (plots, widgets) imports it.
+#: it; so no layer imports one above it, and nothing below the presentation (plots, its widgets inside) imports
+#: it.  The extensions (what the book adds to the paper's model) sit above the core (model, control, chaos),
+#: which never sees them.
 LAYERS = {
     "lagpair._runtime": set(),
     "lagpair.conventions": {"lagpair._runtime"},
     "lagpair.model": {"lagpair._runtime", "lagpair.conventions"},
     "lagpair.control": {"lagpair._runtime", "lagpair.conventions", "lagpair.model"},
     "lagpair.chaos": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control"},
-    "lagpair.study": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control", "lagpair.chaos"},
+    "lagpair.extensions": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control",
+                           "lagpair.chaos"},
+    "lagpair.study": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control", "lagpair.chaos",
+                      "lagpair.extensions"},
     "lagpair.analyses": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control",
-                         "lagpair.chaos", "lagpair.study"},
-    "lagpair.envs": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control", "lagpair.study"},
+                         "lagpair.chaos", "lagpair.extensions", "lagpair.study"},
+    "lagpair.envs": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control",
+                     "lagpair.extensions", "lagpair.study"},
     "lagpair.__main__": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control",
-                         "lagpair.chaos", "lagpair.study", "lagpair.analyses", "lagpair.envs"},
+                         "lagpair.chaos", "lagpair.extensions", "lagpair.study", "lagpair.analyses", "lagpair.envs"},
     "lagpair.plots": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control",
-                      "lagpair.chaos", "lagpair.study", "lagpair.analyses"},
-    "lagpair.widgets": {"lagpair._runtime", "lagpair.conventions", "lagpair.model", "lagpair.control",
-                        "lagpair.chaos", "lagpair.study", "lagpair.analyses", "lagpair.plots"},
+                      "lagpair.chaos", "lagpair.extensions", "lagpair.study", "lagpair.analyses"},
 }
 
 

@@ -76,8 +76,8 @@ def _check_pays(pays, name: str = "pays", keys=_RANGE_KEYS) -> dict:
 
 
 def _heuristics_for(params):
-    """The 81 heuristics as tables of ``params``' observation model (``states.lift``)."""
-    from lagpair.model.states import lift
+    """The 81 heuristics as tables of ``params``' observation model (``extensions.observations.lift``)."""
+    from lagpair.extensions.observations import lift
     from lagpair.study.validation import HEURISTICS
 
     return lift(HEURISTICS, params.observation)
@@ -222,7 +222,7 @@ def gains_across_taus(grid, beta_index: int, n_flows: int | None = None) -> dict
     ``n_flows`` test flows (default: all of them).  Returns {"taus" (T,), "gain", "stderr" (T,): the gain on
     those flows; "diff", "diff_stderr" (T, T): gain at row tau minus gain at column tau, paired}.
     """
-    from lagpair.control.evaluation import evaluate_taus
+    from lagpair.extensions import evaluate_taus
 
     taus = _taus(grid)
     first = grid[taus[0]]
@@ -295,7 +295,7 @@ def hypervolumes(grid, reference=REFERENCE, n_batches: int = 8) -> dict:
     for every tau, :func:`lagpair.control.evaluation.evaluate_taus`: the same flows, so the means are the studies'); the
     gain's batches are paired (each batch's gain).  Returns {"taus", "heuristics", "with_learned", "gain", and
     the same with "_stderr"} as arrays (T,), and "n_flows"."""
-    from lagpair.control.evaluation import evaluate_taus
+    from lagpair.extensions import evaluate_taus
     from lagpair.control.pareto import hypervolume_stderr
     from lagpair.study.validation import HEURISTICS
 

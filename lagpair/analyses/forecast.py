@@ -48,13 +48,14 @@ from typing import NamedTuple
 
 import numpy as np
 
-from lagpair._runtime.jit import jit
+from lagpair._runtime.jit import jit, jit_inline
 from lagpair.model.actions import N_ACTIONS
-from lagpair.control.evaluation import Evaluation, check_policies_list, policy_episodes
+from lagpair.control.evaluation import Evaluation, check_policies_list, policy_episodes_with
+from lagpair.extensions import observations as obs
 from lagpair.model.linear import LANES, advance, allocate_maps, allocate_realizations, log_length, pass_maps, pass_unit, rescale
 from lagpair.model.params import ControlParams, check_params
 from lagpair.control.policies import all_heuristics, check_policies
-from lagpair.model.states import lift
+from lagpair.extensions.observations import lift
 from lagpair.model.rewards import energy_reward, separation_reward, total_reward
 from lagpair.model.sampling import BLOCK, STREAMS, for_each_block
 from lagpair.control.stats import mean_stderr
@@ -121,11 +122,12 @@ def forecast_episode(model, Phi, Psi, theta, betas, out_lambda, out_E, out_count
                 out_counts[b, v, k] = counts[k]
 
 
-@jit
-def _block(rng, models, unit, count, betas, policies, re, maps, f_lambda, f_E, f_counts, f_actions,
-           p_lambda, p_E, p_counts, offset):
+@jit_inline
+def _block_with(observe, rng, models, unit, count, betas, policies, re, maps, f_lambda, f_E, f_counts, f_actions,
+                p_lambda, p_E, p_counts, offset):
     """``count`` realizations of a block on one flow pass: for every t, the forecast at each beta and every
-    policy of ``policies[t]`` at the decision time of ``models[t]`` (as ``evaluation._block_linear``)."""
+    policy of ``policies[t]`` at the decision time of ``models[t]`` (as ``evaluation.block_linear_with``, the
+    states those of the observation kernel ``observe``)."""
     for g in range(0, count, LANES):
         lanes = min(LANES, count - g)
         pass_maps(rng, models, unit, re, maps, lanes)
@@ -136,8 +138,48 @@ def _block(rng, models, unit, count, betas, policies, re, maps, f_lambda, f_E, f
                 forecast_episode(models[t], Phi[w], Psi[w], re.theta[w], betas, f_lambda[t], f_E[t], f_counts[t],
                                  f_actions[t], v)
                 if policies[t].shape[0] > 0:
-                    policy_episodes(models[t], G[w], Phi[w], Psi[w], re.theta[w], policies[t], p_lambda[t],
-                                    p_E[t], p_counts[t], v)
+                    policy_episodes_with(observe, models[t], G[w], Phi[w], Psi[w], re.theta[w], policies[t],
+                                         p_lambda[t], p_E[t], p_counts[t], v)
+
+
+# one wrapper of _block_with per observation model, so that numba keeps each on disk
+@jit
+def _block_paper(rng, models, unit, count, betas, policies, re, maps, f_lambda, f_E, f_counts, f_actions, p_lambda,
+                 p_E, p_counts, offset):
+    _block_with(obs.observe_paper, rng, models, unit, count, betas, policies, re, maps, f_lambda, f_E, f_counts,
+                f_actions, p_lambda, p_E, p_counts, offset)
+
+
+@jit
+def _block_fine(rng, models, unit, count, betas, policies, re, maps, f_lambda, f_E, f_counts, f_actions, p_lambda,
+                p_E, p_counts, offset):
+    _block_with(obs.observe_fine, rng, models, unit, count, betas, policies, re, maps, f_lambda, f_E, f_counts,
+                f_actions, p_lambda, p_E, p_counts, offset)
+
+
+@jit
+def _block_vorticity(rng, models, unit, count, betas, policies, re, maps, f_lambda, f_E, f_counts, f_actions,
+                     p_lambda, p_E, p_counts, offset):
+    _block_with(obs.observe_vorticity, rng, models, unit, count, betas, policies, re, maps, f_lambda, f_E, f_counts,
+                f_actions, p_lambda, p_E, p_counts, offset)
+
+
+@jit
+def _block_prev_action(rng, models, unit, count, betas, policies, re, maps, f_lambda, f_E, f_counts, f_actions,
+                       p_lambda, p_E, p_counts, offset):
+    _block_with(obs.observe_prev_action, rng, models, unit, count, betas, policies, re, maps, f_lambda, f_E,
+                f_counts, f_actions, p_lambda, p_E, p_counts, offset)
+
+
+@jit
+def _block_change(rng, models, unit, count, betas, policies, re, maps, f_lambda, f_E, f_counts, f_actions,
+                  p_lambda, p_E, p_counts, offset):
+    _block_with(obs.observe_change, rng, models, unit, count, betas, policies, re, maps, f_lambda, f_E, f_counts,
+                f_actions, p_lambda, p_E, p_counts, offset)
+
+
+_BLOCKS = {"paper": _block_paper, "fine": _block_fine, "vorticity": _block_vorticity,
+           "prev_action": _block_prev_action, "change": _block_change}
 
 
 # ---------------------------------------------------------------------------
@@ -306,6 +348,11 @@ def forecast_taus(params_list, betas, n_flows: int = 20_000, seed: int = 0, stre
     P = sum(p.shape[0] for p in pols)
     check_memory("n_flows", n_flows, 8 * (T * B * (4 + 3 + N_ACTIONS) + 4 * P),
                  split=f"split the flows into calls with start = multiples of {BLOCK} and combine them")
+    observations = {p.observation for p in params_list}
+    if policies_list is not None and len(observations) > 1:
+        fail("params_list", "must share one observation model when policies are given (forecast each separately)",
+             sorted(observations))
+    kernel = _BLOCKS[params_list[0].observation]  # without policies the observation model is not read
     models = tuple(p.model() for p in params_list)
     unit = pass_unit(models)
     f_lambda = tuple(np.empty((B, n_flows)) for _ in models)
@@ -319,7 +366,7 @@ def forecast_taus(params_list, betas, n_flows: int = 20_000, seed: int = 0, stre
     maps = tuple(allocate_maps(m) for m in models)
 
     def run(rng, offset, count):
-        _block(rng, models, unit, count, betas, pols, re, maps, f_lambda, f_E, f_counts, f_actions,
+        kernel(rng, models, unit, count, betas, pols, re, maps, f_lambda, f_E, f_counts, f_actions,
                p_lambda, p_E, p_counts, offset)
 
     for_each_block(n_flows, seed, stream, start, run, progress="forecast (linear)" if progress else None)
@@ -351,7 +398,7 @@ def forecast_gap(policies, params: ControlParams | None, beta: float, n_flows: i
     """Where each policy of ``policies`` (P, S) sits between the best heuristic (0) and the forecast (1) at beta.
 
     S: the states of ``params.observation`` (``conventions.N_OBSERVATION_STATES``); the 81 heuristics are
-    lifted to that observation model (``states.lift``: each acts as its 16-state table, bit for bit).  The 81 heuristics, the policies and the forecast for ``beta`` on the same flows (one pass, paired);
+    lifted to that observation model (``extensions.observations.lift``: each acts as its 16-state table, bit for bit).  The 81 heuristics, the policies and the forecast for ``beta`` on the same flows (one pass, paired);
     ``heuristic``: the row of the heuristic to measure from, default the best of the 81 on these flows at beta.
     The fraction and its standard error are :func:`gap_fraction`'s (delta method, paired over flows).
     """

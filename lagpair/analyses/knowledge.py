@@ -42,7 +42,7 @@ import numpy as np
 
 from lagpair.conventions import CODING, CODINGS, OBSERVATIONS, check_coding
 from lagpair.analyses.decision_time import tau_answer
-from lagpair.control.evaluation import evaluate, evaluate_taus
+from lagpair.extensions import evaluate, evaluate_taus
 from lagpair.analyses.forecast import forecast_taus, gap_fraction
 from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW, all_heuristics
 from lagpair.control.stats import mean_stderr
@@ -496,7 +496,7 @@ def settling(observations, params, betas, episodes: int, checkpoints, n_flows: i
     """
     from dataclasses import replace
 
-    from lagpair.control.learning import learn
+    from lagpair.extensions import learn
     from lagpair.model.params import check_params
 
     if isinstance(observations, (str, bytes, dict)) or not hasattr(observations, "__iter__"):

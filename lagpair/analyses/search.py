@@ -62,10 +62,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lagpair._runtime.jit import jit
+from lagpair._runtime.jit import jit, jit_inline
 from lagpair.model.actions import N_ACTIONS
-from lagpair.control.evaluation import Evaluation, evaluate, policy_episodes
-from lagpair.control.learning import counter_rotation
+from lagpair.control.evaluation import Evaluation, policy_episodes_with
+from lagpair.extensions import evaluate
+from lagpair.extensions import observations as obs
+from lagpair.extensions.observations import counter_rotation
 from lagpair.model.linear import flow_maps
 from lagpair.model.params import ControlParams, check_params
 from lagpair.control.policies import check_policies, check_policy
@@ -166,12 +168,43 @@ def flow_set(params: ControlParams | None = None, n_flows: int = 5_000, seed: in
     return FlowSet(params, seed, stream, start, as_rows(G), as_rows(Phi), as_rows(Psi), np.ascontiguousarray(theta))
 
 
-@jit
-def _episodes_on_maps(model, G, Phi, Psi, theta, policies, out_lambda, out_E):
-    """Every policy through every stored flow: out_*[p, v] (:func:`lagpair.control.evaluation.policy_episodes`)."""
+@jit_inline
+def _episodes_on_maps_with(observe, model, G, Phi, Psi, theta, policies, out_lambda, out_E):
+    """Every policy through every stored flow: out_*[p, v] (:func:`lagpair.control.evaluation.policy_episodes_with`
+    with the observation kernel ``observe``)."""
     no_counts = np.zeros((0, 0, 3), dtype=np.int64)
     for v in range(theta.shape[0]):
-        policy_episodes(model, G[v], Phi[v], Psi[v], theta[v], policies, out_lambda, out_E, no_counts, v)
+        policy_episodes_with(observe, model, G[v], Phi[v], Psi[v], theta[v], policies, out_lambda, out_E, no_counts, v)
+
+
+# one wrapper of _episodes_on_maps_with per observation model, so that numba keeps each on disk
+@jit
+def _on_maps_paper(model, G, Phi, Psi, theta, policies, out_lambda, out_E):
+    _episodes_on_maps_with(obs.observe_paper, model, G, Phi, Psi, theta, policies, out_lambda, out_E)
+
+
+@jit
+def _on_maps_fine(model, G, Phi, Psi, theta, policies, out_lambda, out_E):
+    _episodes_on_maps_with(obs.observe_fine, model, G, Phi, Psi, theta, policies, out_lambda, out_E)
+
+
+@jit
+def _on_maps_vorticity(model, G, Phi, Psi, theta, policies, out_lambda, out_E):
+    _episodes_on_maps_with(obs.observe_vorticity, model, G, Phi, Psi, theta, policies, out_lambda, out_E)
+
+
+@jit
+def _on_maps_prev_action(model, G, Phi, Psi, theta, policies, out_lambda, out_E):
+    _episodes_on_maps_with(obs.observe_prev_action, model, G, Phi, Psi, theta, policies, out_lambda, out_E)
+
+
+@jit
+def _on_maps_change(model, G, Phi, Psi, theta, policies, out_lambda, out_E):
+    _episodes_on_maps_with(obs.observe_change, model, G, Phi, Psi, theta, policies, out_lambda, out_E)
+
+
+_ON_MAPS = {"paper": _on_maps_paper, "fine": _on_maps_fine, "vorticity": _on_maps_vorticity,
+            "prev_action": _on_maps_prev_action, "change": _on_maps_change}
 
 
 def _check_flows(flows, name: str = "flows") -> FlowSet:
@@ -212,7 +245,7 @@ def evaluate_on(flows: FlowSet, policies) -> Evaluation:
     P, V = pol.shape[0], flows.n_flows
     out_lambda = np.empty((P, V))
     out_E = np.empty((P, V))
-    _episodes_on_maps(flows.params.model(), flows.G, flows.Phi, flows.Psi, flows.theta, pol, out_lambda, out_E)
+    _ON_MAPS[flows.params.observation](flows.params.model(), flows.G, flows.Phi, flows.Psi, flows.theta, pol, out_lambda, out_E)
     return Evaluation(out_lambda, out_E, flows.params, flows.seed, "linear")
 
 
@@ -420,7 +453,7 @@ class Move:
     gain, stderr: the paired <R_tot> difference new table - old table at the
     search's beta (Eq. totreward) on the decision flows (the confirmation flows of a two-stage search, the
     selection flows otherwise), and its standard error; screen_gain, screen_stderr: the same on the
-    selection flows; counter: ``learning.counter_rotation`` of the new action in that state (+1 an
+    selection flows; counter: ``extensions.observations.counter_rotation`` of the new action in that state (+1 an
     anticlockwise turn against a clockwise flow, -1 the opposite, 0 neither).
     """
 

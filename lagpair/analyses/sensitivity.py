@@ -30,7 +30,7 @@ import numpy as np
 
 from lagpair import conventions as cv
 from lagpair.analyses.diagnostics import trace_episodes
-from lagpair.control.evaluation import evaluate
+from lagpair.extensions import evaluate
 from lagpair.model.flow import FlowParams
 from lagpair.chaos.lyapunov import _flow, _realizations, pair_series, tangent_series, trajectory
 from lagpair.model.params import ControlParams, check_params

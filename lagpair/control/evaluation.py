@@ -21,9 +21,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lagpair._runtime.jit import jit
-from lagpair.model.linear import (LANES, allocate_maps, allocate_realizations, decision, first_observation, log_length,
-                     pass_maps, pass_unit, rescale)
+from lagpair._runtime.jit import jit, jit_inline
+from lagpair import conventions as cv
+from lagpair.model.linear import (LANES, advance, allocate_maps, allocate_realizations, log_length, observe_paper,
+                                  pass_maps, pass_unit, rescale)
 from lagpair.model.pair import pair_episode
 from lagpair.model.params import ControlParams, check_params
 from lagpair.control.policies import check_policies
@@ -32,19 +33,21 @@ from lagpair.model.sampling import BLOCK, draw_realization, for_each_block
 from lagpair.control.stats import mean_stderr
 from lagpair._runtime.checks import MIN_FLOWS, check_beta, check_choice, check_count, check_int, check_memory, check_seed, fail
 
-__all__ = ["Evaluation", "evaluate", "evaluate_taus", "MODELS", "policy_episodes"]
+__all__ = ["Evaluation", "evaluate", "evaluate_taus", "MODELS", "policy_episodes", "policy_episodes_with",
+           "block_linear", "block_linear_with", "EVALUATION_KERNELS", "evaluation_kernel"]
 
 MODELS = ("linear", "pair")
 
 
-@jit
-def policy_episodes(model, G, Phi, Psi, theta, policies, out_lambda, out_E, out_counts, v):
+@jit_inline
+def policy_episodes_with(observe, model, G, Phi, Psi, theta, policies, out_lambda, out_E, out_counts, v):
     """Every policy of ``policies`` (P, S) through one realization's maps, side by side (linear model).
 
-    S = ``model.n_states``: the tables are over the states of the model's observation model
-    (:func:`lagpair.model.linear.observe_model`, through :func:`lagpair.model.linear.decision`).
+    S = ``model.n_states``: the tables are over the states of the observation model whose kernel is
+    ``observe`` (the paper's: :func:`lagpair.model.linear.observe_paper`; the others:
+    :mod:`lagpair.extensions.observations`).
 
-    Each decision is :func:`lagpair.model.linear.decision`; the policies' separation
+    Each decision is :func:`lagpair.model.linear.decision` with that observation; the policies' separation
     vectors start at (cos theta, sin theta) and are never renormalized, so
     R_lambda is read off their final lengths (Eq. totalRlambda) and R_E off the
     time steps spent with 1 and 2 agents swimming (Eq. rE summed).  Writes
@@ -60,7 +63,7 @@ def policy_episodes(model, G, Phi, Psi, theta, policies, out_lambda, out_E, out_
     counts = np.zeros((3, P), dtype=np.int64)
     c0 = np.cos(theta)
     s0 = np.sin(theta)
-    first = first_observation(model, G, c0, s0)
+    first = observe(model, G, 0, c0, s0, cv.FIRST_PREV_ACTION, c0, s0)
     for p in range(P):
         rx[p] = c0
         ry[p] = s0
@@ -69,7 +72,8 @@ def policy_episodes(model, G, Phi, Psi, theta, policies, out_lambda, out_E, out_
         n_j = model.steps[j]
         for p in range(P):
             a = policies[p, state[p]]
-            s, x, y, _ = decision(model, G, Phi, Psi, j, rx[p], ry[p], a)
+            x, y = advance(model, Phi, Psi, j, rx[p], ry[p], a)
+            s = observe(model, G, j + 1, x, y, a, rx[p], ry[p])
             x, y, k = rescale(x, y)
             rx[p] = x
             ry[p] = y
@@ -87,18 +91,47 @@ def policy_episodes(model, G, Phi, Psi, theta, policies, out_lambda, out_E, out_
 
 
 @jit
-def _block_linear(rng, models, unit, count, policies, re, maps, out_lambda, out_E, out_counts, offset):
+def policy_episodes(model, G, Phi, Psi, theta, policies, out_lambda, out_E, out_counts, v):
+    """:func:`policy_episodes_with` the paper's 16 states (:func:`lagpair.model.linear.observe_paper`)."""
+    policy_episodes_with(observe_paper, model, G, Phi, Psi, theta, policies, out_lambda, out_E, out_counts, v)
+
+
+@jit_inline
+def block_linear_with(observe, rng, models, unit, count, policies, re, maps, out_lambda, out_E, out_counts, offset):
     """``count`` realizations of a block on one flow pass at ``unit`` steps: for every t, the rewards of every
     policy of ``policies[t]`` at the decision time of ``models[t]`` into out_*[t][:, offset + i] (the interval
-    maps of each tau composed from the pass, :func:`lagpair.model.linear.compose`)."""
+    maps of each tau composed from the pass, :func:`lagpair.model.linear.compose`), the states those of the
+    observation kernel ``observe`` (:func:`policy_episodes_with`)."""
     for g in range(0, count, LANES):
         lanes = min(LANES, count - g)
         pass_maps(rng, models, unit, re, maps, lanes)
         for t in range(len(models)):
             G, Phi, Psi = maps[t]
             for w in range(lanes):
-                policy_episodes(models[t], G[w], Phi[w], Psi[w], re.theta[w], policies[t], out_lambda[t], out_E[t],
-                                out_counts[t], offset + g + w)
+                policy_episodes_with(observe, models[t], G[w], Phi[w], Psi[w], re.theta[w], policies[t],
+                                     out_lambda[t], out_E[t], out_counts[t], offset + g + w)
+
+
+@jit
+def block_linear(rng, models, unit, count, policies, re, maps, out_lambda, out_E, out_counts, offset):
+    """:func:`block_linear_with` the paper's 16 states: compiled once, kept on disk."""
+    block_linear_with(observe_paper, rng, models, unit, count, policies, re, maps, out_lambda, out_E, out_counts,
+                      offset)
+
+
+#: The evaluation kernel of each observation model: a module-level wrapper of :func:`block_linear_with` (so
+#: that numba keeps it on disk), the paper's here; :mod:`lagpair.extensions.kernels` adds the others.
+EVALUATION_KERNELS = {"paper": block_linear}
+
+
+def evaluation_kernel(observation: str):
+    """The kernel of :data:`EVALUATION_KERNELS` for ``observation``, chosen once per call of :func:`evaluate_taus`;
+    a model the core does not hold is added by :mod:`lagpair.extensions` (else a ValueError names it)."""
+    kernel = EVALUATION_KERNELS.get(observation)
+    if kernel is None:
+        fail("observation", "is an extension of the paper's model: evaluate it with lagpair.extensions.evaluate "
+                            "(importing lagpair.extensions adds its kernels)", observation)
+    return kernel
 
 
 @jit
@@ -204,7 +237,7 @@ def evaluate(policies, params: ControlParams | None = None, n_flows: int = 10_00
              times: bool = False) -> Evaluation:
     """Evaluate each policy of ``policies`` (P, S) on the same ``n_flows`` flow realizations.
 
-    S = ``params.n_states``, the states of ``params.observation`` (16 for "paper"; ``states.lift`` makes a
+    S = ``params.n_states``, the states of ``params.observation`` (16 for "paper"; ``extensions.observations.lift`` makes a
     richer observation's table of a 16-state one, acting as it does); a table of another size, an action
     outside 0..14 or a non-integer is refused with a ValueError naming ``policies``.  The two-particle
     model ("pair") sees the paper's states only.
@@ -302,7 +335,8 @@ def evaluate_taus(policies_list, params_list, n_flows: int = 10_000, seed: int =
     """
     from lagpair.control.learning import check_pass
 
-    params_list = check_pass(params_list)
+    params_list = check_pass(params_list, same_observation=True)
+    kernel = evaluation_kernel(params_list[0].observation)
     pols = check_policies_list(policies_list, params_list)
     n_flows = check_count("n_flows", n_flows)
     seed = check_seed("seed", seed)
@@ -319,7 +353,7 @@ def evaluate_taus(policies_list, params_list, n_flows: int = 10_000, seed: int =
     maps = tuple(allocate_maps(m) for m in models)
 
     def run(rng, offset, count):
-        _block_linear(rng, models, unit, count, pols, re, maps, out_lambda, out_E, out_counts, offset)
+        kernel(rng, models, unit, count, pols, re, maps, out_lambda, out_E, out_counts, offset)
 
     for_each_block(n_flows, seed, stream, start, run, progress="evaluate (linear)" if progress else None)
     out = []

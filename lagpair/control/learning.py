@@ -72,14 +72,14 @@ from lagpair._runtime.jit import jit, jit_inline
 from lagpair.model.actions import N_ACTIONS, RELATIVE
 from lagpair.model.flow import ou_series_reference
 from lagpair.conventions import N_OBSERVATION_STATES
-from lagpair.model.linear import (LANES, advance, allocate_maps, allocate_realizations, first_observation, pass_maps,
-                     interval_maps_reference, observe_model, pass_unit, realize, rescale)
+from lagpair.model.linear import (LANES, advance, allocate_maps, allocate_realizations, interval_maps_reference,
+                                  observe_paper, pass_maps, pass_unit, realize, rescale)
 from lagpair._runtime.mathfn import log, log_array
 from lagpair.model.params import ControlParams, check_params
 from lagpair.control.policies import check_policy
 from lagpair.model.rewards import separation_reward, total_reward
 from lagpair.model.sampling import BLOCK, block_generator, blocks
-from lagpair.model.states import N_LEVELS, N_STATES, n_states, observation_of, paper_state
+from lagpair.model.states import N_LEVELS, N_STATES, state_of_sigmas
 from lagpair._runtime.checks import (MAX_Q0, SCHEDULE_EXPONENT_RANGE, check_beta, check_choice, check_count,
                          check_in_range, check_int, check_memory, check_seed,
                          fail)
@@ -96,6 +96,14 @@ __all__ = [
     "schedule_table",
     "schedule_tables",
     "learn_flow",
+    "learn_flow_with",
+    "learn_block",
+    "learn_block_with",
+    "table_tile",
+    "table_update",
+    "LEARNING_KERNELS",
+    "CODING_STATES",
+    "learning_kernel",
     "learn",
     "learn_taus",
     "check_pass",
@@ -172,18 +180,20 @@ def greedy_policy(Q) -> np.ndarray:
     return np.argmax(Q, axis=-1).astype(np.int64)
 
 
-def counter_rotation(policy, observation: str = "paper") -> np.ndarray:
-    """Where a policy swims against the flow's rotation: (S,) ints, +1, -1 or 0 per state of ``observation``.
+def counter_rotation(policy, paper=None) -> np.ndarray:
+    """Where a policy swims against the flow's rotation: (S,) ints, +1, -1 or 0 per state.
 
     +1: the action turns the pair anticlockwise (U_2 - U_1 has a +n_perp part)
     in a state where the flow turns it clockwise (sigma_perp < 0, levels 0, 1);
     -1: a clockwise action where the flow turns the pair anticlockwise
     (sigma_perp >= 0, levels 2, 3); 0 otherwise.  (Paper Sec. 4.1, Fig. 6.)
-    A richer state's rotation is that of its paper state (``states.paper_state``).
+    ``paper`` (S,): the paper state of each state of the policy's observation model
+    (``extensions.observations.paper_state``); default: the paper's 16 states themselves.
     """
-    pol = check_policy(policy, n_states=n_states(observation))
+    paper = np.arange(N_STATES) if paper is None else np.asarray(paper)
+    pol = check_policy(policy, n_states=paper.size)
     turn = np.sign(RELATIVE[pol, 1]).astype(np.int64)
-    flow_turn = np.where(paper_state(observation) % N_LEVELS < 2, -1, 1)
+    flow_turn = np.where(paper % N_LEVELS < 2, -1, 1)
     return np.where(turn == -flow_turn, turn, 0)
 
 
@@ -195,17 +205,11 @@ class Learners(NamedTuple):
     """The state of B learners that learn side by side on the same flows (one per beta).
 
     Q, visits (B, S, 15): action values and the counts n(s, a) over the S states of the model's observation
-    model (16 for "paper"); state_visits (B, S)
-    = sum_a n(s, a); betas (B,); alpha_table[n], eps_table[m]: the schedules of
-    Eqs. (alpha), (eps) tabulated at n(s, a) = n and sum_a n(s, a) = m (computed by the
-    same expression as :func:`learning_rate` and :func:`exploration_rate`, so the
-    same bits); uniforms (B, BLOCK, J, 2): the (u_explore, u_action) of each
-    decision of the current segment; the rest is per-learner scratch.  Coarse coding
-    (``conventions.CODING``, ``coarse`` = 1): Q is then the effective Q(s, a) = W0[b, p(s), a] + W1[b, s, a],
-    kept up to date for every state after each update; coarse_visits (B, 16, 15) the counts n(p, a);
-    parent (S,) p(s) (``states.paper_state``); children (16, S / 16) the states of each paper state.
-    With ``coarse`` = 0, parent is the identity (an update touches its own row) and W0, W1, coarse_visits,
-    children are size-one placeholders.
+    model (16 for "paper"); state_visits (B, S) = sum_a n(s, a); betas (B,); alpha_table[n], eps_table[m]:
+    the schedules of Eqs. (alpha), (eps) tabulated at n(s, a) = n and sum_a n(s, a) = m (computed by the
+    same expression as :func:`learning_rate` and :func:`exploration_rate`, so the same bits); uniforms
+    (B, BLOCK, J, 2): the (u_explore, u_action) of each decision of the current segment; the rest is
+    per-learner scratch.
     """
 
     Q: np.ndarray
@@ -224,12 +228,6 @@ class Learners(NamedTuple):
     ratio: np.ndarray
     growth: np.ndarray
     scratch: np.ndarray
-    W0: np.ndarray
-    W1: np.ndarray
-    coarse_visits: np.ndarray
-    parent: np.ndarray
-    children: np.ndarray
-    coarse: int
 
 
 @jit
@@ -296,24 +294,25 @@ def _argmax_row(Q, b, s):
 
 
 @jit_inline
-def _coarse_update(lr, b, s, a, alpha, target):
-    """The semi-gradient update of coarse coding (``conventions.CODING``): delta = target - Q(s, a);
-    W0(p, a) += alpha(n(p, a)) delta / 2, W1(s, a) += alpha(n(s, a)) delta / 2 (``alpha`` = alpha(n(s, a)),
-    counted before this decision, as the table's); then Q(c, a) = W0(p, a) + W1(c, a) for every state c of p."""
-    p = lr.parent[s]
-    alpha0 = lr.alpha_table[lr.coarse_visits[b, p, a]]
-    lr.coarse_visits[b, p, a] += 1
-    delta = target - lr.Q[b, s, a]
-    lr.W0[b, p, a] += 0.5 * alpha0 * delta
-    lr.W1[b, s, a] += 0.5 * alpha * delta
-    for k in range(lr.children.shape[1]):
-        c = lr.children[p, k]
-        lr.Q[b, c, a] = lr.W0[b, p, a] + lr.W1[b, c, a]
+def table_tile(coding, s):
+    """The rows of Q that an update in state s changes, named by one state: the table's, s itself."""
+    return s
 
 
-@jit
-def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
+@jit_inline
+def table_update(lr, coding, b, s, a, alpha, target):
+    """The update of Appendix A in the table: Q(s, a) += alpha [target - Q(s, a)]."""
+    lr.Q[b, s, a] += alpha * (target - lr.Q[b, s, a])
+
+
+@jit_inline
+def learn_flow_with(observe, tile, update, model, G, Phi, Psi, theta, lr, coding, i, out_lambda, out_E, column):
     """One episode of every learner of ``lr`` on one realization's maps (Appendix A), the learners side by side.
+
+    ``observe`` the kernel of the observation model (the paper's: :func:`lagpair.model.linear.observe_paper`),
+    ``tile``, ``update`` and ``coding`` how Q is held (the paper's table: :func:`table_tile`,
+    :func:`table_update` and an empty array); the one generic body that every wrapper of
+    :data:`LEARNING_KERNELS` compiles with its own functions.
 
     Decision j of learner b: epsilon-greedy choice with epsilon of Eq. (eps) at the
     counts before the decision and the uniforms lr.uniforms[b, i, j]; the pair
@@ -323,7 +322,7 @@ def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
     Q(s, a) += alpha [r_tot + max_a' Q(s', a') - Q(s, a)] with alpha of Eq. (alpha),
     no bootstrap at T_max.  The greedy action of the next state, found for the
     bootstrap, is reused at the next decision unless the update changed that
-    row.  Writes the played (R_lambda, R_E) of learner b to out_lambda[b, column],
+    row (its tile).  Writes the played (R_lambda, R_E) of learner b to out_lambda[b, column],
     out_E[b, column].
     """
     B = lr.betas.shape[0]
@@ -332,7 +331,7 @@ def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
     n_actions = Q.shape[2]
     c0 = np.cos(theta)
     s0 = np.sin(theta)
-    first = first_observation(model, G, c0, s0)
+    first = observe(model, G, 0, c0, s0, cv.FIRST_PREV_ACTION, c0, s0)
     action, moved, ratio, growth = lr.action, lr.moved, lr.ratio, lr.growth
     for b in range(B):
         lr.R[b, 0] = c0
@@ -361,7 +360,7 @@ def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
             s = lr.state[b]
             a = action[b]
             # the state at t_{j+1}: lr.R[b] still holds R(t_j), a the action just taken (the memory models')
-            s_next = observe_model(model, G, j + 1, moved[b, 0], moved[b, 1], a, lr.R[b, 0], lr.R[b, 1])
+            s_next = observe(model, G, j + 1, moved[b, 0], moved[b, 1], a, lr.R[b, 0], lr.R[b, 1])
             rx, ry, _ = rescale(moved[b, 0], moved[b, 1])
             r_lambda = separation_reward(0.5 * growth[b], model.T_max)
             r_E = model.energy[j, a]
@@ -375,13 +374,10 @@ def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
             if j + 1 < J:
                 a_next, q_next = _argmax_row(Q, b, s_next)
                 target += q_next
-                # the update below changes the rows of s's tile only (parent: s itself for a table)
-                if lr.parent[s_next] != lr.parent[s]:
+                # the update below changes the rows of s's tile only (s itself for a table)
+                if tile(coding, s_next) != tile(coding, s):
                     lr.greedy[b] = a_next
-            if lr.coarse:
-                _coarse_update(lr, b, s, a, alpha, target)
-            else:
-                Q[b, s, a] += alpha * (target - Q[b, s, a])
+            update(lr, coding, b, s, a, alpha, target)
             lr.R[b, 0] = rx
             lr.R[b, 1] = ry
             lr.state[b] = s_next
@@ -391,18 +387,63 @@ def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
 
 
 @jit
-def _learn_block(rng, models, unit, count, lrs, re, maps, out_lambda, out_E, first):
+def learn_flow(model, G, Phi, Psi, theta, lr, i, out_lambda, out_E, column):
+    """:func:`learn_flow_with` for the paper's learner: its 16 states in a table."""
+    learn_flow_with(observe_paper, table_tile, table_update, model, G, Phi, Psi, theta, lr, _TABLE, i, out_lambda,
+                    out_E, column)
+
+
+@jit_inline
+def learn_block_with(observe, tile, update, rng, models, unit, count, lrs, codings, re, maps, out_lambda, out_E,
+                     first):
     """``count`` episodes of every learner of ``lrs[t]`` at the decision time of ``models[t]``, for every t,
     on the next realizations of ``rng``: one flow pass at ``unit`` steps (:func:`lagpair.model.linear.draw_lanes`),
-    the interval maps of each tau composed from it (:func:`lagpair.model.linear.compose`)."""
+    the interval maps of each tau composed from it (:func:`lagpair.model.linear.compose`), each episode
+    :func:`learn_flow_with` with the functions of the observation model and the coding."""
     for g in range(0, count, LANES):
         lanes = min(LANES, count - g)
         pass_maps(rng, models, unit, re, maps, lanes)
         for t in range(len(models)):
             G, Phi, Psi = maps[t]
             for w in range(lanes):
-                learn_flow(models[t], G[w], Phi[w], Psi[w], re.theta[w], lrs[t], g + w, out_lambda[t], out_E[t],
-                           first + g + w)
+                learn_flow_with(observe, tile, update, models[t], G[w], Phi[w], Psi[w], re.theta[w], lrs[t],
+                                codings[t], g + w, out_lambda[t], out_E[t], first + g + w)
+
+
+@jit
+def learn_block(rng, models, unit, count, lrs, codings, re, maps, out_lambda, out_E, first):
+    """:func:`learn_block_with` for the paper's learner (its 16 states in a table): compiled once, kept on disk."""
+    learn_block_with(observe_paper, table_tile, table_update, rng, models, unit, count, lrs, codings, re, maps,
+                     out_lambda, out_E, first)
+
+
+#: The ``coding`` argument of the table's kernels: the table keeps nothing beyond :class:`Learners`.
+_TABLE = np.zeros(0, dtype=np.int64)
+#: The learning kernel of each (observation model, coding): a module-level wrapper of :func:`learn_block_with`
+#: (so that numba keeps it on disk), the paper's here; :mod:`lagpair.extensions.kernels` adds the others.
+LEARNING_KERNELS = {("paper", "table"): learn_block}
+
+
+def table_state(q0, observation: str):
+    """The ``coding`` argument of the table's kernels for the learners of ``q0`` (B,): nothing to keep."""
+    return _TABLE
+
+
+#: coding -> the function (q0 (B,), observation) -> the ``coding`` argument of its kernels.
+CODING_STATES = {"table": table_state}
+
+
+def learning_kernel(observation: str, coding: str):
+    """The kernel of :data:`LEARNING_KERNELS` for (observation, coding), chosen once per call of :func:`learn_taus`.
+
+    A model the core does not hold (every one but the paper's table) is added by :mod:`lagpair.extensions`;
+    without it a ValueError names ``observation``.
+    """
+    kernel = LEARNING_KERNELS.get((observation, coding))
+    if kernel is None:
+        fail("observation", f"with coding {coding!r} is an extension of the paper's model: learn it with "
+                            "lagpair.extensions.learn (importing lagpair.extensions adds its kernels)", observation)
+    return kernel, CODING_STATES[coding]
 
 
 # ---------------------------------------------------------------------------
@@ -473,27 +514,6 @@ def _scratch(B):
             np.empty(B, dtype=np.int64), np.empty((B, 2)), np.empty(B), np.empty(B), np.empty(B, dtype=np.int64))
 
 
-#: The fields of :class:`Learners` that coarse coding adds (:func:`coding_arrays`).
-CODING_FIELDS = ("W0", "W1", "coarse_visits", "parent", "children", "coarse")
-
-
-def coding_arrays(coding: str, q0, observation: str = cv.OBSERVATION) -> tuple:
-    """The :data:`CODING_FIELDS` of :class:`Learners` for B = len(q0) learners (``conventions.CODING``).
-
-    "coarse": W0 (B, 16, 15) = Q0, W1 (B, S, 15) = 0, the counts n(p, a), p(s) and the states of each p;
-    "table": parent the identity (each state its own tile), size-one placeholders and ``coarse`` = 0.
-    """
-    q0 = np.asarray(q0, dtype=float)
-    B = q0.size
-    if cv.check_coding(coding, observation) == "table":
-        return (np.zeros((B, 1, 1)), np.zeros((B, 1, 1)), np.zeros((B, 1, 1), dtype=np.int64),
-                np.arange(n_states(observation), dtype=np.int64), np.zeros((1, 1), dtype=np.int64), 0)
-    parent = paper_state(observation).astype(np.int64)
-    children = np.stack([np.flatnonzero(parent == p) for p in range(N_STATES)]).astype(np.int64)
-    return (np.repeat(q0[:, None, None], N_STATES, 1).repeat(N_ACTIONS, 2), np.zeros((B, parent.size, N_ACTIONS)),
-            np.zeros((B, N_STATES, N_ACTIONS), dtype=np.int64), parent, children, 1)
-
-
 def _segments(episodes, marks):
     """(block, first, count, new_block): blocks of BLOCK realizations, cut further at the checkpoints.
 
@@ -518,9 +538,10 @@ def run_fixed_bytes(n_betas: int, n_decisions: int, n_states: int = N_STATES) ->
     return 8 * n_betas * (2 * BLOCK * n_decisions + 4 * n_states * N_ACTIONS) + 2**20
 
 
-def check_pass(params_list) -> list:
+def check_pass(params_list, same_observation: bool = False) -> list:
     """``params_list`` (ControlParams, one per tau) checked to share one flow pass: the same flow, integrator and
-    episode length in steps (they may differ in tau and, under "truncate", in nothing else that the flow sees)."""
+    episode length in steps (they may differ in tau and, under "truncate", in nothing else that the flow sees);
+    with ``same_observation`` also the observation model (one kernel serves the pass)."""
     params_list = [check_params(p) for p in params_list]
     if not params_list:
         fail("params", "must hold at least one ControlParams", params_list)
@@ -529,6 +550,9 @@ def check_pass(params_list) -> list:
         if (p.flow, p.integrator, p.n_steps) != (first.flow, first.integrator, first.n_steps):
             fail("params", "must share the flow, the integrator and the episode length in steps to learn on one "
                            "flow pass (learn separately otherwise)", p)
+        if same_observation and p.observation != first.observation:
+            fail("params", "must share the observation model on one flow pass (lagpair.extensions.learn_taus "
+                           "and evaluate_taus split the others)", p.observation)
     return params_list
 
 
@@ -606,12 +630,12 @@ def learn_taus(betas, params_list, episodes: int = 50_000, seed: int = 0, run: i
     bit for bit ``learn(betas, params_list[i], ...)``: the pass only saves the
     flow integration of all but one tau.
     """
-    params_list = check_pass(params_list)
+    params_list = check_pass(params_list, same_observation=True)
     betas, _, episodes, seed, run, q0, schedule_exponent = _validated(
         betas, params_list[0], episodes, seed, run, q0, schedule_exponent)
     marks = sorted({check_int("checkpoints", c, 1, episodes) for c in np.atleast_1d(checkpoints)})
-    for p in params_list:
-        coding = cv.check_coding(coding, p.observation)
+    coding = cv.check_coding(coding, params_list[0].observation)
+    kernel, coding_state = learning_kernel(params_list[0].observation, coding)
     models = tuple(p.model() for p in params_list)
     Js = [p.n_decisions for p in params_list]
     B, T = betas.size, len(params_list)
@@ -622,8 +646,9 @@ def learn_taus(betas, params_list, episodes: int = 50_000, seed: int = 0, run: i
     for p, J in zip(params_list, Js):
         Q, visits, state_visits = _initial_tables(q0, B, p.n_states)
         lrs.append(Learners(Q, visits, state_visits, betas, *schedule_tables(episodes * J, p.tau, schedule_exponent),
-                            np.empty((B, BLOCK, J, 2)), *_scratch(B), *coding_arrays(coding, q0, p.observation)))
+                            np.empty((B, BLOCK, J, 2)), *_scratch(B)))
     lrs = tuple(lrs)
+    codings = tuple(coding_state(q0, p.observation) for p in params_list)
     unit = pass_unit(models)
     re = allocate_realizations(models[0], unit=unit)
     maps = tuple(allocate_maps(m) for m in models)
@@ -644,7 +669,7 @@ def learn_taus(betas, params_list, episodes: int = 50_000, seed: int = 0, run: i
                 explorers[t][b].random(out=lrs[t].uniforms[b, :count])
         if new_block:
             rng = block_generator(rs, "learning", b_index)
-        _learn_block(rng, models, unit, count, lrs, re, maps, out_lambda, out_E, first)
+        kernel(rng, models, unit, count, lrs, codings, re, maps, out_lambda, out_E, first)
         if first + count in marks:
             snapshots.append([greedy_policy(lr.Q) for lr in lrs])
     out = []
@@ -663,7 +688,7 @@ def learn_taus(betas, params_list, episodes: int = 50_000, seed: int = 0, run: i
 
 def learn_reference(betas, params: ControlParams | None = None, episodes: int = 10, seed: int = 0, run: int = 0,
                     q0: float = Q0, schedule_exponent: float = SCHEDULE_EXPONENT,
-                    maps: str = "kernel", coding: str = cv.CODING) -> LearningRun:
+                    maps: str = "kernel", state_of=None, update=None) -> LearningRun:
     """Plain-Python reference of :func:`learn`, consuming the same random numbers (slow; for tests).
 
     The states, the epsilon-greedy choice, the rewards and the Q update are
@@ -674,16 +699,20 @@ def learn_reference(betas, params: ControlParams | None = None, episodes: int = 
     ``maps="numpy"`` draws each realization with NumPy
     (:func:`lagpair.model.flow.ou_series_reference`) and reduces it with
     :func:`lagpair.model.linear.interval_maps_reference` (Heun): all plain NumPy, equal
-    to the kernel's maps to round-off; the benchmark times this one.  The states are those of
-    ``params.observation``, computed by the plain-NumPy ``states.observation_of`` (from the previous action
-    and the previous decision's gradient and R for the memory models), not by the kernel's
-    :func:`lagpair.model.linear.observe_model`.  ``coding`` = "coarse": Q(s, a) = W0(p(s), a) + W1(s, a), the
-    semi-gradient update of ``conventions.CODING`` written out here.
+    to the kernel's maps to round-off; the benchmark times this one.  The states are the paper's, from
+    ``states.state_of_sigmas``, not from the kernel's :func:`lagpair.model.linear.observe_paper`.
+
+    Another observation model or coding (``lagpair.extensions.kernels.learn_reference``): ``state_of(G, j, R,
+    prev_action, prev_R)`` the state at decision j (prev_* None at j = 0), and ``update(q0, shape, rate)`` a
+    function ``(b, q, s, a, alpha, target)`` that updates q = Q[b] in place, ``rate(n)`` the step of Eq.
+    (alpha) at count n.
     """
     betas, params, episodes, seed, run, q0, schedule_exponent = _validated(
         betas, params, episodes, seed, run, q0, schedule_exponent)
     check_choice("maps", maps, ("kernel", "numpy"))
-    coarse = cv.check_coding(coding, params.observation) == "coarse"
+    if state_of is None and params.observation != "paper":
+        fail("observation", "is an extension of the paper's model: its reference is "
+                            "lagpair.extensions.kernels.learn_reference", params.observation)
     model = params.model()
     fp = params.flow
     steps = params.steps
@@ -691,11 +720,6 @@ def learn_reference(betas, params: ControlParams | None = None, episodes: int = 
     tau, T_max, f, c, lam, dt = params.tau, params.T_max, params.f, params.c, params.lam_norm, fp.dt
     B = betas.size
     Q, visits, _ = _initial_tables(q0, B, params.n_states)
-    observation = params.observation
-    parent = paper_state(observation)
-    W0 = np.repeat(q0[:, None, None], N_STATES, 1).repeat(N_ACTIONS, 2)  # coarse coding: the 16-state tiling
-    W1 = np.zeros(Q.shape)  # and the richer states' refinement
-    n0 = np.zeros(W0.shape, dtype=np.int64)
     out_lambda = np.empty((B, episodes))
     out_E = np.empty((B, episodes))
     explorers = [exploration_generator(seed, run, b) for b in betas]
@@ -703,6 +727,8 @@ def learn_reference(betas, params: ControlParams | None = None, episodes: int = 
     g = schedule_exponent
     offset = SCHEDULE_START ** (1.0 / g)
     re = allocate_realizations(model, lanes=1)
+    if update is not None:
+        update = update(q0, Q.shape, lambda n: SCHEDULE_SCALE / (offset + tau * n) ** g)
 
     def next_maps(rng):
         if maps == "kernel":
@@ -713,12 +739,13 @@ def learn_reference(betas, params: ControlParams | None = None, episodes: int = 
         return (*interval_maps_reference(amps, fp.k, dt, x0, y0, steps), theta)
 
     def state(G, j, R, prev_action=None, prev_R=None):
-        # the observation model's state (states.observation_of, plain NumPy): sigma_par = R . G R / |R|^2,
-        # sigma_perp = R_perp . G R / |R|^2 (Eqs. long_vel, perp_vel, linear limit) and, for the richer
-        # models, the vorticity, the previous action or the projections at the previous decision
-        prev_G = None if prev_R is None else G[j - 1]
-        return int(observation_of(observation, G[j], np.array(R), prev_action, prev_G,
-                                  None if prev_R is None else np.array(prev_R), c))
+        if state_of is not None:
+            return state_of(G, j, R, prev_action, prev_R)
+        # sigma_par = R . G R / |R|^2, sigma_perp = R_perp . G R / |R|^2 (Eqs. long_vel, perp_vel, linear limit)
+        (rx, ry), g_j = R, G[j]
+        gx, gy = g_j[0, 0] * rx + g_j[0, 1] * ry, g_j[1, 0] * rx + g_j[1, 1] * ry
+        inv = 1.0 / (rx * rx + ry * ry)
+        return int(state_of_sigmas((rx * gx + ry * gy) * inv, (-ry * gx + rx * gy) * inv, c))
 
     for b_index, first, count in blocks(episodes, block=BLOCK):
         us = [explorers[b].random((count, J, 2)) for b in range(B)]
@@ -755,18 +782,11 @@ def learn_reference(betas, params: ControlParams | None = None, episodes: int = 
                     s_next = state(G, j + 1, R, a, R_prev)
                     if j + 1 < J:
                         target += q[s_next].max()
-                    if coarse:  # semi-gradient update of the two tilings, each with its own count's step
-                        p = parent[s]
-                        alpha0 = SCHEDULE_SCALE / (offset + tau * n0[b, p, a]) ** g
-                        n0[b, p, a] += 1
-                        delta = target - q[s, a]
-                        W0[b, p, a] += 0.5 * alpha0 * delta
-                        W1[b, s, a] += 0.5 * alpha * delta
-                        q[parent == p, a] = W0[b, p, a] + W1[b, parent == p, a]
-                    else:
+                    if update is None:
                         q[s, a] += alpha * (target - q[s, a])
+                    else:
+                        update(b, q, s, a, alpha, target)
                     s = s_next
                 out_lambda[b, first + i] = R_l
                 out_E[b, first + i] = R_e
-    return LearningRun(betas, Q, visits, out_lambda, out_E, params, seed, run, q0, schedule_exponent,
-                       coding="coarse" if coarse else "table")
+    return LearningRun(betas, Q, visits, out_lambda, out_E, params, seed, run, q0, schedule_exponent)

@@ -66,7 +66,7 @@ def _table_size(n_states, observation) -> tuple:
     else ``n_states``."""
     if observation is not None:
         S = N_OBSERVATION_STATES[check_choice("observation", observation, OBSERVATIONS)]
-        lift = "; states.lift makes one of a 16-state table" if S != N_STATES else ""
+        lift = "; lagpair.extensions.observations.lift makes one of a 16-state table" if S != N_STATES else ""
         return S, f"over the {S} states of observation {observation!r}{lift}"
     return check_int("n_states", n_states, 1), f"over {n_states} states"
 

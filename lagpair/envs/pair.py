@@ -43,13 +43,15 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from lagpair.conventions import FIRST_PREV_ACTION
 from lagpair.model.actions import N_ACTIONS, action_label
-from lagpair.model.linear import allocate_realizations, decision, first_observation, realize, rescale
+from lagpair.model.linear import allocate_realizations, decision, realize, rescale
 from lagpair.model.params import ControlParams, check_params
 from lagpair.model.rewards import energy_reward, separation_reward, swim_time
 from lagpair.model.sampling import BLOCK, STREAMS, block_generator, draw_normals
 from lagpair.control.pareto import nondominated
-from lagpair.model.states import N_LEVELS, paper_state, state_label
+from lagpair.extensions.observations import OBSERVERS, paper_state
+from lagpair.model.states import N_LEVELS, state_label
 from lagpair._runtime.checks import check_beta, check_choice, check_in_range, check_int, check_seed, fail
 
 __all__ = ["MOPairEnv", "PairEnv", "linear_q_learning", "scalarize", "approximate_front", "MO_ENV_ID", "ENV_ID",
@@ -203,7 +205,7 @@ class MOPairEnv(gym.Env):
     ``observation`` (or ``params.observation``) another observation model of
     ``conventions.OBSERVATION``: ``Discrete(S)``, S its states ("fine" 64,
     "vorticity" 64, "prev_action" 240, "change" 64), the state the package's
-    learner and evaluation see (:func:`lagpair.model.linear.observe_model`).
+    learner and evaluation see (``extensions.observations.OBSERVERS``).
 
     With ``observation_form="box"`` the same state s as two integers (i, k),
     s = i n_k + k, an int32 vector in ``Box(0, (n_i - 1, n_k - 1), (2,))``,
@@ -302,6 +304,7 @@ class MOPairEnv(gym.Env):
             self._box_shape = None
             self.observation_space = spaces.Discrete(self.params.n_states)
         self._paper_state = paper_state(self.params.observation)
+        self._observe = OBSERVERS[self.params.observation]  # the kernel of the observation model
         self.action_space = spaces.Discrete(N_ACTIONS)
         self._model = m = self.params.model()
         # r_E is least with both agents swimming through the longest interval (the same formula as in step)
@@ -356,7 +359,7 @@ class MOPairEnv(gym.Env):
             self._replay = None
         theta = self._flow.theta[0]
         self._rx, self._ry = float(np.cos(theta)), float(np.sin(theta))
-        self._state = int(first_observation(m, self._flow.G[0], self._rx, self._ry))
+        self._state = int(self._observe(m, self._flow.G[0], 0, self._rx, self._ry, FIRST_PREV_ACTION, self._rx, self._ry))
         self._j = 0
         self._last = None
         return self._observation(), self._info()
@@ -377,7 +380,8 @@ class MOPairEnv(gym.Env):
         j = self._j
         m = self._model
         f = self._flow
-        s, rx, ry, growth = decision(m, f.G[0], f.Phi[0], f.Psi[0], j, self._rx, self._ry, a)
+        _, rx, ry, growth = decision(m, f.G[0], f.Phi[0], f.Psi[0], j, self._rx, self._ry, a)
+        s = self._observe(m, f.G[0], j + 1, rx, ry, a, self._rx, self._ry)
         self._rx, self._ry, _ = rescale(rx, ry)
         reward = np.array([separation_reward(growth, m.T_max), m.energy[j, a]], dtype=np.float64)
         self._j += 1

@@ -38,12 +38,10 @@ import numpy as np
 
 from lagpair._runtime.jit import jit, jit_inline
 from lagpair.model.flow import field_from_phases, ou_from_normals, velocity_gradient_reference
-from lagpair.conventions import FIRST_PREV_ACTION
 from lagpair.model.integrators import MAX_STAGES, n_stages, node, node_amplitude, stage_point, tangent_combine
 from lagpair._runtime.mathfn import sincos
 from lagpair.model.sampling import draw_normals, for_each_block
-from lagpair.model.states import (N_FINE_LEVELS, N_LEVELS, OBS_FINE, OBS_PAPER, OBS_PREV_ACTION, OBS_VORTICITY,
-                     fine_level, level, observation_of_sigmas, sigmas, state_index, state_of_sigmas)
+from lagpair.model.states import sigmas, state_index, state_of_sigmas
 
 __all__ = [
     "LANES",
@@ -60,8 +58,7 @@ __all__ = [
     "pass_maps",
     "interval_maps_reference",
     "observe",
-    "observe_model",
-    "first_observation",
+    "observe_paper",
     "advance",
     "decision",
     "rescale",
@@ -338,38 +335,12 @@ def observe(G, j, rx, ry, c):
 
 
 @jit_inline
-def observe_model(model, G, j, rx, ry, prev_action, prx, pry):
-    """The state of ``model``'s observation model at decision time t_j seen along R = (rx, ry) (``conventions.OBSERVATION``).
-
-    ``prev_action``: the action taken at t_{j-1}; (prx, pry): R at t_{j-1}.  At j = 0 they are not read
-    where the model has a defined first value ("prev_action": ``conventions.FIRST_PREV_ACTION``, passed by
-    the caller; "change": no change, both signs 0).  The one kernel of every model, dispatching on
-    ``model.observation`` ("paper" first, and it computes nothing more than :func:`observe`); its plain-NumPy
-    counterpart is ``states.observation_of``.
-    """
+def observe_paper(model, G, j, rx, ry, prev_action, prx, pry):
+    """The paper's state at t_j seen along R = (rx, ry) (:func:`observe`), in the form every observation model's
+    kernel takes: ``prev_action`` (the action taken at t_{j-1}) and (prx, pry) (R at t_{j-1}) are what the
+    richer models of :mod:`lagpair.extensions.observations` read; the paper's reads neither."""
     sp, sq = sigmas(G[j, 0], G[j, 1], G[j, 2], G[j, 3], rx, ry)
-    code = model.observation
-    c = model.c
-    if code == OBS_PAPER:
-        return state_index(sp, sq, c)
-    if code == OBS_FINE:
-        return N_FINE_LEVELS * fine_level(sp, c) + fine_level(sq, c)
-    if code == OBS_VORTICITY:
-        return N_LEVELS * state_index(sp, sq, c) + level(G[j, 2] - G[j, 1], 2.0 * c)
-    if code == OBS_PREV_ACTION:
-        return model.relative.shape[0] * state_index(sp, sq, c) + prev_action
-    # OBS_CHANGE: the signs of the change of the observed projections since t_{j-1}
-    if j == 0:
-        return N_LEVELS * state_index(sp, sq, c)
-    pp, pq = sigmas(G[j - 1, 0], G[j - 1, 1], G[j - 1, 2], G[j - 1, 3], prx, pry)
-    return N_LEVELS * state_index(sp, sq, c) + 2 * (sp > pp) + (sq > pq)
-
-
-@jit_inline
-def first_observation(model, G, rx, ry):
-    """The state at t_0 = 0 of ``model``'s observation model (:func:`observe_model` at j = 0: previous action
-    ``conventions.FIRST_PREV_ACTION``, no change)."""
-    return observe_model(model, G, 0, rx, ry, FIRST_PREV_ACTION, rx, ry)
+    return state_index(sp, sq, model.c)
 
 
 @jit_inline
@@ -389,8 +360,7 @@ def decision(model, G, Phi, Psi, j, rx, ry, action):
     """Decision j of the linear model: the pair takes ``action`` from R(t_j) = (rx, ry) for interval j.
 
     R(t_{j+1}) = Phi_j R + Psi_j b with b = f (alpha R + gamma R_perp) (Eq. dynamics
-    linearized, Eq. velocity).  Returns (state at t_{j+1} of ``model``'s observation model,
-    :func:`observe_model` with the previous action ``action`` and R(t_j) = (rx, ry), R(t_{j+1}), log growth
+    linearized, Eq. velocity).  Returns (the paper's state at t_{j+1}, :func:`observe`, R(t_{j+1}), log growth
     ln(|R(t_{j+1})| / |R(t_j)|)); the rewards of the interval are
     ``rewards.separation_reward(log growth)`` and ``model.energy[j, action]`` (``rewards.interval_energy``).
     The learners, which take the logarithms of many growths at once, use the
@@ -398,7 +368,7 @@ def decision(model, G, Phi, Psi, j, rx, ry, action):
     """
     nx, ny = advance(model, Phi, Psi, j, rx, ry, action)
     growth = 0.5 * np.log((nx * nx + ny * ny) / (rx * rx + ry * ry))
-    return observe_model(model, G, j + 1, nx, ny, action, rx, ry), nx, ny, growth
+    return observe(G, j + 1, nx, ny, model.c), nx, ny, growth
 
 
 @jit_inline
@@ -477,10 +447,13 @@ def interval_maps_reference(amps, k, dt, x0, y0, steps):
 
 
 def episode_reference(G_dec, Phi, Psi, theta, policy, relative, swimmers, steps, dt, f, c, lam_norm, T_max,
-                      observation="paper"):
+                      state_of=None):
     """Plain-NumPy episode of a policy table on one realization's maps (G (J+1,2,2), Phi, Psi (J,2,2)).
 
-    ``policy`` is a table over the states of ``observation`` (``states.observation_of``).
+    ``policy`` is a table over the paper's 16 states (``states.state_of_sigmas``) or, with ``state_of``, over
+    the states ``state_of(sigma_par, sigma_perp, omega, prev_action, prev_par, prev_perp)`` of another
+    observation model (``extensions.observations.observation_of_sigmas``; None for the previous decision's
+    values at the first).
 
     Unit separation n renormalized at each decision, r_lambda and r_E summed
     decision by decision (Eqs. rlambda, rE).  Returns (R_lambda, R_E, states,
@@ -495,12 +468,11 @@ def episode_reference(G_dec, Phi, Psi, theta, policy, relative, swimmers, steps,
         perp = np.array([-n[1], n[0]])
         Gn = G_dec[j] @ n
         sig_par[j], sig_perp[j] = n @ Gn, perp @ Gn
-        if observation == "paper":
+        if state_of is None:
             s = int(state_of_sigmas(sig_par[j], sig_perp[j], c))
         else:
-            omega = G_dec[j, 1, 0] - G_dec[j, 0, 1]
             prev = (None, None, None) if j == 0 else (actions[j - 1], sig_par[j - 1], sig_perp[j - 1])
-            s = int(observation_of_sigmas(observation, sig_par[j], sig_perp[j], omega, *prev, c=c))
+            s = int(state_of(sig_par[j], sig_perp[j], G_dec[j, 1, 0] - G_dec[j, 0, 1], *prev))
         a = int(policy[s])
         b = f * (relative[a, 0] * n + relative[a, 1] * perp)
         R = Phi[j] @ n + Psi[j] @ b

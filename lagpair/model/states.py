@@ -7,38 +7,21 @@ In the linear (tangent) limit u(X_2) - u(X_1) = G dX n_par, so
 sigma_par = n_par . G n_par and sigma_perp = n_perp . G n_par.
 Each is cut at (-c, 0, c) into levels 0..3 (see ``lagpair.conventions``,
 STATE_THRESHOLDS, for why); the state is 4 * level_par + level_perp.
-
-The richer observation models of ``conventions.OBSERVATION`` ("fine",
-"vorticity", "prev_action", "change") are written once as a numba kernel,
-:func:`lagpair.model.linear.observe_model`, from the levels here, and once in plain
-NumPy, :func:`observation_of_sigmas` / :func:`observation_of` (the tests' oracle).
-Each richer state determines its paper state (:func:`paper_state`), so a
-16-state table acts identically as the richer table :func:`lift`.
+The richer observation models the book adds are :mod:`lagpair.extensions.observations`.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from lagpair._runtime.jit import jit_inline
-from lagpair.conventions import (C_STATE, FIRST_PREV_ACTION, N_OBSERVATION_STATES, OBSERVATIONS, fine_cuts,
-                          observation_code, state_thresholds, vorticity_cuts)
+from lagpair.conventions import C_STATE, N_OBSERVATION_STATES, observation_code, state_thresholds
 from lagpair._runtime.checks import check_positive
 
 N_STATES = 16
 N_LEVELS = 4
 
-__all__ = ["N_STATES", "N_LEVELS", "N_FINE_LEVELS", "OBS_PAPER", "OBS_FINE", "OBS_VORTICITY", "OBS_PREV_ACTION",
-           "OBS_CHANGE", "level", "fine_level", "state_index", "state_of_sigmas", "sigmas", "state_label",
-           "n_states", "observation_of_sigmas", "observation_of", "paper_state", "lift", "table_cells",
-           "observation_label"]
-
-#: Levels of each projection in the "fine" observation (cuts ``conventions.fine_cuts``).
-N_FINE_LEVELS = 8
-#: The kernel codes of the observation models (``Model.observation``): their order in ``conventions.OBSERVATIONS``.
-OBS_PAPER, OBS_FINE, OBS_VORTICITY, OBS_PREV_ACTION, OBS_CHANGE = (OBSERVATIONS.index(name) for name in (
-    "paper", "fine", "vorticity", "prev_action", "change"))
-#: Joint actions (the factor of "prev_action"; ``actions.N_ACTIONS``, not imported here to keep states at the base).
-_N_ACTIONS = 15
+__all__ = ["N_STATES", "N_LEVELS", "level", "state_index", "state_of_sigmas", "sigmas", "state_label", "n_states",
+           "check_c"]
 
 
 @jit_inline
@@ -50,19 +33,6 @@ def level(sigma, c):
     sigma as the chain of ``if``s, NaN included (level 3).
     """
     return 3 - (sigma < -c) - (sigma < 0.0) - (sigma < c)
-
-
-@jit_inline
-def fine_level(sigma, c):
-    """Level 0..7 for the cuts (-2c, -c, -c/2, 0, c/2, c, 2c) of the "fine" observation (``conventions.fine_cuts``).
-
-    7 minus the cuts that sigma lies below, as :func:`level`: sigma on a cut goes up; every cut of
-    :func:`level` is one of these, so ``fine_level(sigma, c) // 2 == level(sigma, c)``.
-    """
-    h = 0.5 * c
-    d = 2.0 * c
-    return (7 - (sigma < -d) - (sigma < -c) - (sigma < -h) - (sigma < 0.0) - (sigma < h) - (sigma < c)
-            - (sigma < d))
 
 
 @jit_inline
@@ -99,84 +69,6 @@ def n_states(observation: str = "paper") -> int:
     return N_OBSERVATION_STATES[observation]
 
 
-def observation_of_sigmas(observation, sigma_par, sigma_perp, omega=None, prev_action=None, prev_par=None,
-                          prev_perp=None, c: float = C_STATE):
-    """Plain-NumPy reference of the observation models (``conventions.OBSERVATION``), arrays of any shape.
-
-    ``sigma_par``, ``sigma_perp``: the projections at the decision; ``omega`` = G_10 - G_01 the vorticity
-    ("vorticity"); ``prev_action`` the action of the previous decision ("prev_action"; None: the first
-    decision, ``conventions.FIRST_PREV_ACTION``); ``prev_par``, ``prev_perp`` the projections observed at
-    the previous decision ("change"; None: the first decision, no change).  Written from the cuts of
-    ``conventions`` with ``np.searchsorted`` (a value on a cut goes up), independently of the kernel.
-    """
-    code = observation_code(observation)
-    paper = state_of_sigmas(sigma_par, sigma_perp, c)
-    if code == OBS_PAPER:
-        return paper
-    if code == OBS_FINE:
-        cuts = fine_cuts(c)
-        return (N_FINE_LEVELS * np.searchsorted(cuts, np.asarray(sigma_par), side="right")
-                + np.searchsorted(cuts, np.asarray(sigma_perp), side="right"))
-    if code == OBS_VORTICITY:
-        return N_LEVELS * paper + np.searchsorted(vorticity_cuts(c), np.asarray(omega), side="right")
-    if code == OBS_PREV_ACTION:
-        a = FIRST_PREV_ACTION if prev_action is None else np.asarray(prev_action)
-        return _N_ACTIONS * paper + a
-    if prev_par is None:
-        return N_LEVELS * paper
-    return (N_LEVELS * paper + 2 * (np.asarray(sigma_par) > np.asarray(prev_par))
-            + (np.asarray(sigma_perp) > np.asarray(prev_perp)))
-
-
-def _sigmas_reference(G, R):
-    """(sigma_par, sigma_perp) of G (..., 2, 2) along R (..., 2), in the arithmetic of :func:`sigmas`."""
-    G, R = np.asarray(G, dtype=float), np.asarray(R, dtype=float)
-    rx, ry = R[..., 0], R[..., 1]
-    gx = G[..., 0, 0] * rx + G[..., 0, 1] * ry
-    gy = G[..., 1, 0] * rx + G[..., 1, 1] * ry
-    inv = 1.0 / (rx * rx + ry * ry)
-    return (rx * gx + ry * gy) * inv, (-ry * gx + rx * gy) * inv
-
-
-def observation_of(observation, G, R, prev_action=None, prev_G=None, prev_R=None, c: float = C_STATE):
-    """The state of ``observation`` for the gradient G (..., 2, 2) seen along R (..., 2) (plain NumPy).
-
-    ``prev_action``: the action of the previous decision; ``prev_G``, ``prev_R``: the gradient and R at the
-    previous decision (None for the first decision).  :func:`observation_of_sigmas` of the projections.
-    """
-    sp, sq = _sigmas_reference(G, R)
-    G = np.asarray(G, dtype=float)
-    omega = G[..., 1, 0] - G[..., 0, 1]
-    pp = pq = None
-    if prev_G is not None:
-        pp, pq = _sigmas_reference(prev_G, prev_R)
-    return observation_of_sigmas(observation, sp, sq, omega, prev_action, pp, pq, c)
-
-
-def paper_state(observation: str = "paper") -> np.ndarray:
-    """(S,) the paper state (0..15) of each state of ``observation``: what the richer state says of sigma_par
-    and sigma_perp at the paper's cuts (every model of ``conventions.OBSERVATION`` determines it)."""
-    code = observation_code(observation)
-    s = np.arange(n_states(observation))
-    if code == OBS_PAPER:
-        return s
-    if code == OBS_FINE:  # fine level // 2 is the paper level (the fine cuts contain the paper's)
-        return N_LEVELS * ((s // N_FINE_LEVELS) // 2) + (s % N_FINE_LEVELS) // 2
-    if code == OBS_PREV_ACTION:
-        return s // _N_ACTIONS
-    return s // N_LEVELS  # vorticity, change: 4 paper + the extra level
-
-
-def lift(policies, observation: str = "paper") -> np.ndarray:
-    """16-state tables (..., 16) as tables of ``observation``'s states (..., S): the action of each richer state
-    is the table's at its paper state (:func:`paper_state`), so the lifted table acts as the 16-state one
-    on every flow, bit for bit."""
-    policies = np.asarray(policies)
-    if policies.shape[-1] != N_STATES:
-        raise ValueError(f"policies must be 16-state tables (..., 16) to lift, got shape {policies.shape}")
-    return policies[..., paper_state(observation)]
-
-
 _PAR = ("strong contraction", "weak contraction", "weak expansion", "strong expansion")
 _PERP = ("strong CW", "weak CW", "weak ACW", "strong ACW")
 
@@ -189,69 +81,6 @@ def state_label(state: int, short: bool = False) -> str:
     if short:
         return f"({lp},{lq})"
     return f"{_PAR[lp]}, {_PERP[lq]}"
-
-
-#: Names of the cuts of the richer observations, in units of c (conventions.fine_cuts, vorticity_cuts).
-_FINE_CUTS = ("-2c", "-c", "-c/2", "0", "c/2", "c", "2c")
-_VORTICITY_CUTS = ("-2c", "0", "2c")
-
-
-def _interval(cuts, k: int) -> str:
-    """The k-th interval of the named cuts: "< -2c", "[-2c, -c)", ..., ">= 2c" (a value on a cut goes up)."""
-    if k == 0:
-        return f"< {cuts[0]}"
-    if k == len(cuts):
-        return f">= {cuts[-1]}"
-    return f"in [{cuts[k - 1]}, {cuts[k]})"
-
-
-def table_cells(observation: str = "paper") -> np.ndarray:
-    """(S, 3) where each state of ``observation`` is drawn in a policy table: column, row, size.
-
-    In units of the paper's 4 x 4 table (rows: the level of sigma_par, strong contraction in row 0 on top;
-    columns: the level of sigma_perp), every richer state inside the cell of its paper state
-    (:func:`paper_state`): "fine" as the 8 x 8 table of its levels (each paper cell holds its 2 x 2 fine
-    levels); "vorticity" the 4 levels of omega and "change" the 4 signs of the change (rows: sigma_par
-    rose; columns: sigma_perp rose) as 2 x 2 sub-cells; "prev_action" the 15 previous actions as a 4 x 4
-    grid of sub-cells (reading order; the 16th place is empty).  Used by the matplotlib table
-    (:func:`lagpair.plots.learning.policy_table`) and the static explorer's script alike.
-    """
-    code = observation_code(observation)
-    s = np.arange(n_states(observation))
-    if code == OBS_PAPER:
-        row, col, size = s // N_LEVELS, s % N_LEVELS, 1.0
-    elif code == OBS_FINE:
-        row, col, size = 0.5 * (s // N_FINE_LEVELS), 0.5 * (s % N_FINE_LEVELS), 0.5
-    else:
-        paper = paper_state(observation)
-        sub, per_side = (s % _N_ACTIONS, 4) if code == OBS_PREV_ACTION else (s % N_LEVELS, 2)
-        size = 1.0 / per_side
-        row = paper // N_LEVELS + size * (sub // per_side)
-        col = paper % N_LEVELS + size * (sub % per_side)
-    return np.column_stack([col, row, np.broadcast_to(size, s.shape)]).astype(float)
-
-
-def observation_label(observation: str, state: int) -> str:
-    """Human label of a state of ``observation``: what the agents see there, e.g. for "vorticity"
-    'strong contraction, weak ACW, omega in [0, 2c)'; for "fine" the intervals of sigma_par and sigma_perp."""
-    code = observation_code(observation)
-    S = n_states(observation)
-    if isinstance(state, bool) or not isinstance(state, (int, np.integer)) or not 0 <= state < S:
-        raise ValueError(f"state must be an integer in [0, {S - 1}] (the states of {observation!r}), "
-                         f"got {state!r}")
-    state = int(state)
-    if code == OBS_FINE:
-        fp, fq = divmod(state, N_FINE_LEVELS)
-        return f"sigma_par {_interval(_FINE_CUTS, fp)}, sigma_perp {_interval(_FINE_CUTS, fq)}"
-    paper = state_label(int(paper_state(observation)[state]))
-    if code == OBS_PAPER:
-        return paper
-    if code == OBS_VORTICITY:
-        return f"{paper}, omega {_interval(_VORTICITY_CUTS, state % N_LEVELS)}"
-    if code == OBS_PREV_ACTION:
-        return f"{paper}, previous action {state % _N_ACTIONS}"
-    rose = ("did not rise", "rose")
-    return f"{paper}, sigma_par {rose[(state % N_LEVELS) // 2]}, sigma_perp {rose[state % 2]}"
 
 
 def check_c(c) -> float:

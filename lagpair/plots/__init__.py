@@ -9,6 +9,7 @@ mechanism counter-rotation over the 16 states and the alignment it buys (chapter
 search    local search from the learned policies and what it changes (chapter 8)
 scaling   the reproduction's task graph simulated on a cluster (appendix A2)
 architecture  the package's layers, drawn from its own source (appendix A3)
+widgets   the explorers: ipywidgets wrappers around these functions, and their kernel-free versions
 """
 
 import lazy_loader as _lazy  # noqa: E402
@@ -18,6 +19,6 @@ __getattr__, __dir__, _modules = _lazy.attach(
     __name__,
     submodules=[
         "architecture", "control", "decision_time", "errorbars", "flow", "forecast", "knowledge", "learning", "mechanism",
-        "pareto", "scaling", "search",
+        "pareto", "scaling", "search", "widgets",
     ],
 )

@@ -24,9 +24,9 @@ FACADE = "lagpair"
 _GROUND, _CORE, _PROTOCOL, _FRONT = "#e6e6e6", "#dbe8f6", "#dff0d8", "#fbe5cf"
 _COLOURS = {
     "lagpair._runtime": _GROUND, "lagpair.conventions": _GROUND,
-    "lagpair.model": _CORE, "lagpair.control": _CORE, "lagpair.chaos": _CORE,
+    "lagpair.model": _CORE, "lagpair.control": _CORE, "lagpair.chaos": _CORE, "lagpair.extensions": "#e8e0f4",
     "lagpair.study": _PROTOCOL, "lagpair.analyses": _PROTOCOL, "lagpair.envs": _PROTOCOL,
-    "lagpair.__main__": _FRONT, "lagpair.plots": _FRONT, "lagpair.widgets": _FRONT, FACADE: "#f3e3f3",
+    "lagpair.__main__": _FRONT, "lagpair.plots": _FRONT, FACADE: "#f3e3f3",
 }
 
 

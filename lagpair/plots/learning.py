@@ -12,12 +12,13 @@ from matplotlib.patches import FancyArrowPatch, Rectangle
 from matplotlib.ticker import MaxNLocator, StrMethodFormatter
 
 from lagpair.model.actions import AGENT_DIRECTIONS
-from lagpair.control.learning import (SCHEDULE_EXPONENT, SCHEDULE_SCALE, LearningRun, counter_rotation, exploration_rate,
+from lagpair.control.learning import (SCHEDULE_EXPONENT, SCHEDULE_SCALE, LearningRun, exploration_rate,
                         learning_rate)
 from lagpair.control.pareto import nondominated
 from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW, check_policy
 from lagpair.model.rewards import total_reward
-from lagpair.model.states import N_LEVELS, N_STATES, table_cells
+from lagpair.extensions.observations import counter_rotation, table_cells
+from lagpair.model.states import N_LEVELS, N_STATES
 from lagpair.chaos.theory import linear_law
 
 __all__ = [
@@ -256,9 +257,9 @@ def policy_table(policy, ax=None, title: str | None = None, highlight: bool = Tr
     arrows for their swimming directions (n_perp up); an empty pair is passive.
     Cells are green where the action turns the pair anticlockwise against a
     clockwise flow rotation and orange for the opposite counter-move
-    (:func:`lagpair.control.learning.counter_rotation`).  A table of a richer
+    (:func:`lagpair.extensions.observations.counter_rotation`).  A table of a richer
     ``observation`` (``conventions.OBSERVATION``) draws each of its states inside
-    the cell of its paper state (:func:`lagpair.model.states.table_cells`: 2 x 2 sub-cells
+    the cell of its paper state (:func:`lagpair.extensions.observations.table_cells`: 2 x 2 sub-cells
     for "fine", "vorticity" and "change", 4 x 4 for the 15 previous actions of
     "prev_action"), the paper's cells outlined.
     """

@@ -269,7 +269,7 @@ def fronts_by_tau_figure(studies: dict, ax=None, tau0_line: bool = True):
 def explorer_figure(study, beta: float, betas=None):
     """Two panels for one (tau, beta): the plane with the best heuristic and its iso-<R_tot> line; the 81 lines.
 
-    Used by the static figure of chapter 4 and by :mod:`lagpair.widgets.heuristics`.
+    Used by the static figure of chapter 4 and by :mod:`lagpair.plots.widgets.heuristics`.
     On the left the best heuristic maximizes <R_lambda> + beta <R_E>: it is where a
     line of slope -beta first touches the cloud from the upper right.
     """

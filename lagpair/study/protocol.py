@@ -35,7 +35,8 @@ import numpy as np
 
 from lagpair import __version__
 from lagpair.study.config import StudyConfig
-from lagpair.control.learning import episode_bytes, learn_taus, run_fixed_bytes
+from lagpair.control.learning import episode_bytes, run_fixed_bytes
+from lagpair.extensions import learn_taus
 from lagpair.control.stats import CoMoments
 from lagpair.model.actions import N_ACTIONS
 from lagpair._runtime.fileio import BadFile, check_values

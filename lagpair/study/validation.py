@@ -13,7 +13,7 @@ several processes; the numbers do not depend on how.
 
 The 81 heuristics are defined on the paper's 16 states.  When the learned
 policies see a richer observation (``ControlParams.observation``), each
-heuristic is lifted to its state space (``states.lift``: the action of a richer
+heuristic is lifted to its state space (``extensions.observations.lift``: the action of a richer
 state is the heuristic's at its paper state), which acts as the 16-state
 heuristic on every flow, bit for bit: the heuristics' moments do not depend on
 the observation, and the learned and heuristic policies share one flow pass.
@@ -22,12 +22,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from lagpair.control.evaluation import evaluate_taus
+from lagpair.extensions import evaluate_taus
 from lagpair.model.params import ControlParams, check_params
 from lagpair._runtime.parallel import n_processes, parallel_map
 from lagpair.control.policies import all_heuristics, check_policies
 from lagpair.model.sampling import BLOCK, STREAMS
-from lagpair.model.states import lift
+from lagpair.extensions.observations import lift
 from lagpair.control.stats import CoMoments, CrossMoments
 from lagpair._runtime.checks import MIN_FLOWS, check_choice, check_count, check_memory, check_seed
 
@@ -39,7 +39,7 @@ HEURISTICS = all_heuristics()
 HEURISTICS.flags.writeable = False
 def heuristics_for(params: ControlParams) -> np.ndarray:
     """The 81 heuristics as tables over the states of ``params.observation`` (81, S): lifted from the paper's
-    16 states (``states.lift``), the same actions on every flow as :data:`HEURISTICS`."""
+    16 states (``extensions.observations.lift``), the same actions on every flow as :data:`HEURISTICS`."""
     return HEURISTICS if params.observation == "paper" else lift(HEURISTICS, params.observation)
 
 

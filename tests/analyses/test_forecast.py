@@ -4,11 +4,11 @@ import pytest
 
 from lagpair.control import policies as P
 from lagpair.model.actions import N_ACTIONS, RELATIVE, SWIMMERS
-from lagpair.control.evaluation import evaluate
+from lagpair.extensions import evaluate
 from lagpair.analyses.forecast import forecast_episodes, forecast_gap, forecast_reference, forecast_taus, gains, gap_fraction
 from lagpair.model.linear import flow_maps
 from lagpair.model.params import ControlParams
-from lagpair.model.states import lift
+from lagpair.extensions.observations import lift
 from lagpair.conventions import N_OBSERVATION_STATES, OBSERVATIONS
 
 

@@ -26,7 +26,7 @@ import json, sys, dataclasses
 import numpy as np
 from lagpair.conventions import N_OBSERVATION_STATES, OBSERVATIONS
 from lagpair.model.params import ControlParams
-from lagpair.model.states import lift
+from lagpair.extensions.observations import lift
 from lagpair.control import policies as P
 
 

@@ -157,17 +157,19 @@ def test_nbval_markers_are_tags_not_visible_comments(path):
         assert "NBVAL_" not in "".join(cell["source"]), f"{path.name}: an nbval marker in a cell's code (use a tag)"
 
 
-#: What a chapter may import of the package: the facade and the presentation layers.
-CHAPTER_IMPORTS = re.compile(r"^\s*(from|import)\s+lagpair(\.(plots|widgets)(\.\w+)*)?(\s|$|,)")
+#: What a chapter may import of the package: the facade and the presentation layer (its widgets inside).
+CHAPTER_IMPORTS = re.compile(r"^\s*(from|import)\s+lagpair(\.plots(\.\w+)*)?(\s|$|,)")
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=_ids(NOTEBOOKS))
-def test_chapters_import_only_the_facade_plots_and_widgets(path):
-    # the chapters read the package through `lagpair` (its facade and layers as attributes), lagpair.plots and
-    # lagpair.widgets; a direct import of an inner module would tie a chapter to the layout
+def test_chapters_import_only_the_facade_and_plots(path):
+    # the chapters read the package through `lagpair` (its facade and layers as attributes) and lagpair.plots
+    # (lagpair.plots.widgets too); a direct import of an inner module would tie a chapter to the layout
     bad = [(k, line.strip()) for k, cell in enumerate(_cells(path)) if cell["cell_type"] == "code"
            for line in _text(cell["source"]).split("\n")
            if re.match(r"^\s*(from|import)\s+lagpair\b", line) and not CHAPTER_IMPORTS.match(line)]
     assert not bad, f"imports of inner modules (cell, line): {bad}"
     assert CHAPTER_IMPORTS.match("from lagpair.plots import learning as plots")
+    assert CHAPTER_IMPORTS.match("from lagpair.plots.widgets.static import static_learning_explorer")
+    assert not CHAPTER_IMPORTS.match("from lagpair.widgets.static import static_learning_explorer")
     assert not CHAPTER_IMPORTS.match("from lagpair.control.learning import learn")

@@ -197,7 +197,8 @@ def test_tables_that_do_not_fit_the_observation_model_are_refused():
 
 @pytest.mark.parametrize("observation", cv.OBSERVATIONS)
 def test_lifted_tables_and_whole_floats_for_every_observation_model(observation):
-    from lagpair.model.states import lift
+    from lagpair.extensions import evaluate  # the richer observation models' kernels are the extensions'
+    from lagpair.extensions.observations import lift
 
     params = ControlParams(tau=1.0, observation=observation)
     paper = evaluate(POLICIES, params.replace(observation="paper"), n_flows=64, seed=3)

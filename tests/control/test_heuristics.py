@@ -132,7 +132,7 @@ def test_figures_and_explorer_smoke():
 
     from lagpair.chaos import theory
     from lagpair.plots import pareto as plots
-    from lagpair.widgets.heuristics import HeuristicsExplorer
+    from lagpair.plots.widgets.heuristics import HeuristicsExplorer
 
     studies = study_taus((0.3, 1.0), 64, 0)
     st = studies[0.3]

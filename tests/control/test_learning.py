@@ -5,9 +5,8 @@ import pytest
 from lagpair.control import learning
 from lagpair.control.evaluation import evaluate
 from lagpair.model.actions import SWIMMERS
-from lagpair.control.learning import (CODING_FIELDS, Q0, SCHEDULE_EXPONENT, Learners, coding_arrays, exploration_rate,
-                              greedy_policy, learn, learn_flow, learn_reference, learning_rate, run_seed,
-                              schedule_tables)
+from lagpair.control.learning import (Q0, SCHEDULE_EXPONENT, Learners, exploration_rate, greedy_policy, learn,
+                                      learn_flow, learn_reference, learning_rate, run_seed, schedule_tables)
 from lagpair.model.linear import allocate_realizations, realize
 from lagpair.model.params import ControlParams
 from lagpair.control.policies import naive, passive
@@ -54,14 +53,12 @@ _SCRATCH = {"R": ((2,), float), "state": ((), np.int64), "greedy": ((), np.int64
             "scratch": ((), np.int64)}
 
 
-def _learners(Q, visits, state_visits, betas, uniforms, tau=0.3, n_max=1000, coding="table",
-              observation="paper"):
+def _learners(Q, visits, state_visits, betas, uniforms, tau=0.3, n_max=1000):
     """A :class:`Learners` bundle around the given tables (B learners), built as ``learn()`` builds it."""
     B = Q.shape[0]
     alpha_table, eps_table = schedule_tables(n_max, tau, SCHEDULE_EXPONENT)
     given = dict(Q=Q, visits=visits, state_visits=state_visits, betas=np.asarray(betas, dtype=float),
                  alpha_table=alpha_table, eps_table=eps_table, uniforms=uniforms)
-    given.update(zip(CODING_FIELDS, coding_arrays(coding, Q[:, 0, 0], observation)))
     fields = {}
     for name in Learners._fields:
         if name in given:
@@ -237,55 +234,6 @@ def test_module_constants_documented():
     assert not hasattr(learning, "GAMMA")  # renamed: the schedule exponent is not a discount factor
 
 
-def test_coarse_coding_update_worked_by_hand():
-    """One decision of a "vorticity" learner with coarse coding (conventions.CODING): delta = r - Q(s, a),
-    W0(p, a) += alpha delta / 2, W1(s, a) += alpha delta / 2 with alpha of each weight's own count, and every
-    state of the paper state p sees the new W0 at action a, no other value moving."""
-    S = 64
-    lr = _learners(np.full((1, S, 15), 1.0), np.zeros((1, S, 15), dtype=np.int64), np.zeros((1, S), dtype=np.int64),
-                   [0.0], np.empty((1, 1, 1, 2)), coding="coarse", observation="vorticity")
-    model, G, Phi, Psi = _one_decision()
-    model = model._replace(observation=2, n_states=S)  # "vorticity": zero gradient, omega = 0 -> level 2
-    s, p = 4 * 10 + 2, 10
-    r = -np.log(2.0) / 5.5
-    a0 = float(learning_rate(0, 0.3))
-    _episode(lr, np.array([[0.9, 0.0]]), (model, G, Phi, Psi))  # greedy: action 0
-    delta = r - 1.0
-    assert lr.W0[0, p, 0] == 1.0 + 0.5 * a0 * delta and lr.W1[0, s, 0] == 0.5 * a0 * delta
-    assert lr.coarse_visits[0, p, 0] == 1 and lr.visits[0, s, 0] == 1
-    siblings = np.flatnonzero(lr.parent == p)
-    assert siblings.tolist() == [40, 41, 42, 43]
-    for c in siblings:  # Q(c, 0) = W0(p, 0) + W1(c, 0): the sibling states learned from the visit of s
-        assert lr.Q[0, c, 0] == lr.W0[0, p, 0] + lr.W1[0, c, 0]
-    assert lr.Q[0, s, 0] == pytest.approx(1.0 + a0 * delta, rel=1e-14)  # the table's step, in two halves
-    changed = np.argwhere(lr.Q[0] != 1.0)
-    assert changed.tolist() == [[c, 0] for c in siblings]
-    # a sibling's visit: its own W1 count is 0 (alpha(0)), the shared W0's is 1 (alpha(1))
-    q_before = lr.Q[0, 41, 0]
-    lr.Q[0, 41, 1:] = -5.0
-    lr.W1[0, 41, 1:] = -6.0  # keep Q = W0 + W1 (W0 = 1) and action 0 greedy
-    G41 = np.zeros((2, 4))  # R = (1, 0): sigma_par = G_00 = 0, sigma_perp = G_10 = 0 (paper state 10)
-    G41[:, 1] = 0.5 * model.c  # G_01 = c/2: omega = G_10 - G_01 = -c/2, in [-2c, 0) (level 1): state 41
-    _episode(lr, np.array([[0.9, 0.0]]), (model, G41, Phi, Psi))
-    assert lr.visits[0, 41, 0] == 1 and lr.coarse_visits[0, p, 0] == 2
-    delta = r - q_before
-    w0 = 1.0 + 0.5 * a0 * (r - 1.0)
-    assert lr.W0[0, p, 0] == w0 + 0.5 * float(learning_rate(1, 0.3)) * delta
-    assert lr.W1[0, 41, 0] == 0.5 * a0 * delta
-
-
-@pytest.mark.parametrize("observation", ["fine", "vorticity", "prev_action", "change"])
-def test_coarse_coding_kernel_equals_reference(observation):
-    p = ControlParams(tau=0.7, observation=observation)  # 0.7 does not divide 5.5: a truncated last interval
-    kernel = learn((0.0, 0.45), p, episodes=40, seed=3, run=1, coding="coarse")
-    ref = learn_reference((0.0, 0.45), p, episodes=40, seed=3, run=1, coding="coarse")
-    assert kernel.coding == ref.coding == "coarse"
-    for name in ("Q", "visits", "R_lambda", "R_E"):
-        np.testing.assert_array_equal(getattr(kernel, name), getattr(ref, name), err_msg=name)
-    table = learn((0.0, 0.45), p, episodes=40, seed=3, run=1)
-    assert table.coding == "table" and not np.array_equal(table.Q, kernel.Q)  # the coding does change the learning
-
-
 def test_coding_bad_input_one_line():
     with pytest.raises(ValueError, match=r"^coding: must be 'table' with observation 'paper' \('coarse' needs a "
                                          r"richer observation: fine, vorticity, prev_action, change\), got 'coarse'$"):
@@ -297,3 +245,26 @@ def test_coding_bad_input_one_line():
     with pytest.raises(ValueError, match=r"^coding: must be 'table' with observation 'paper'"):
         StudyConfig(coding="coarse")
     assert StudyConfig(coding="coarse", observation="change").coding == "coarse"
+
+
+def test_the_core_learns_the_paper_table_only_and_names_the_layer_of_the_others():
+    # the core's table of kernels holds the paper's learner; the others are added by lagpair.extensions, which
+    # the core never imports (run where it is not loaded: a fresh interpreter)
+    import subprocess
+    import sys
+
+    code = ("import sys\n"
+            "from lagpair.control.learning import LEARNING_KERNELS, learn\n"
+            "from lagpair.model.params import ControlParams\n"
+            "print(sorted(LEARNING_KERNELS), 'lagpair.extensions' in sys.modules)\n"
+            "try:\n"
+            "    learn(0.0, ControlParams(observation='fine'), episodes=2)\n"
+            "except ValueError as e:\n"
+            "    print(e)\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    kernels, message = proc.stdout.strip().splitlines()
+    assert kernels == "[('paper', 'table')] False"
+    assert message.startswith("observation: with coding 'table' is an extension of the paper's model: learn it "
+                              "with lagpair.extensions.learn")
+    assert message.endswith("got 'fine'")

@@ -625,7 +625,7 @@ from gymnasium.utils.env_checker import data_equivalence  # noqa: E402
 
 from lagpair.conventions import N_OBSERVATION_STATES, OBSERVATIONS  # noqa: E402
 from lagpair.envs.pair import BOX_SHAPES, OBSERVATION_FORMS  # noqa: E402
-from lagpair.model.states import paper_state  # noqa: E402
+from lagpair.extensions.observations import paper_state  # noqa: E402
 
 # check_env's warning when it is given a wrapped environment (gymnasium.make always wraps)
 WRAPPER_WARNING = "is different from the unwrapped version"

@@ -46,7 +46,7 @@ def _takes_parameters(obj) -> bool:
 
 def test_the_facade_exports_exactly_these_names():
     # every name of the facade but the layers themselves and the version is checked below
-    layers = {"model", "control", "chaos", "study", "analyses", "envs", "plots", "widgets", "conventions"}
+    layers = {"model", "control", "chaos", "study", "analyses", "envs", "plots", "extensions", "conventions"}
     assert set(lagpair.__all__) - layers - {"__version__"} == {n.split(".")[0] for n in NAMES}
 
 

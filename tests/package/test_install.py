@@ -27,7 +27,7 @@ UNREACHABLE = ("NewConnectionError", "Failed to establish a new connection", "Te
 IMPORT_ALL = """
 import importlib, pkgutil, lagpair
 for m in pkgutil.walk_packages(lagpair.__path__, "lagpair."):
-    if not m.name.startswith(("lagpair.__main__", "lagpair.envs.pair", "lagpair.widgets")):
+    if not m.name.startswith(("lagpair.__main__", "lagpair.envs.pair", "lagpair.plots.widgets")):
         importlib.import_module(m.name)
 print(lagpair.__file__)
 """

@@ -13,7 +13,7 @@ draws the burst takes, depends on the timing of the browser and the kernel:
 the test does not bound it (the coalescing itself is tested on a fake clock in
 test_widget_redraw.py).  The same
 test with the text escape removed (the notebook replaces
-``lagpair.widgets.heuristics._as_html`` by the identity) must fail: it is an
+``lagpair.plots.widgets.heuristics._as_html`` by the identity) must fail: it is an
 expected failure, strict.
 
 Without /usr/bin/chromium the tests are skipped, unless the environment
@@ -69,7 +69,7 @@ def static_pages(tmp_path_factory):
     from lagpair.study.config import StudyConfig
     from lagpair.control.heuristics import study_taus
     from lagpair.study.protocol import run_study
-    from lagpair.widgets.static import static_heuristics_explorer, static_learning_explorer
+    from lagpair.plots.widgets.static import static_heuristics_explorer, static_learning_explorer
 
     out = tmp_path_factory.mktemp("static")
     learned = {tau: run_study(StudyConfig(tau=tau, betas=(0.0, 0.3, 0.6), episodes=2000, seeds=2, validate=32,
@@ -141,7 +141,7 @@ def test_static_explorers_work_in_a_built_jupyter_book(browser, tmp_path):
     (tmp_path / "_toc.yml").write_text("format: jb-book\nroot: explorers\n")
     code = ["from lagpair.study.config import StudyConfig\nfrom lagpair.control.heuristics import study_taus\n"
             "from lagpair.study.protocol import run_study\n"
-            "from lagpair.widgets.static import static_heuristics_explorer, static_learning_explorer\n"
+            "from lagpair.plots.widgets.static import static_heuristics_explorer, static_learning_explorer\n"
             "static_heuristics_explorer(study_taus((0.3, 1.0), 8, 0))",
             "static_learning_explorer({t: run_study(StudyConfig(tau=t, betas=(0.0, 0.3), episodes=1000, seeds=2, "
             "validate=16, jobs=1)) for t in (0.3, 0.5)})"]
@@ -167,7 +167,7 @@ def test_static_explorers_work_in_a_built_jupyter_book(browser, tmp_path):
 
 def _notebook(escape: bool) -> dict:
     first = ["import matplotlib\n", "from lagpair.control.heuristics import study_taus\n",
-             "import lagpair.widgets.heuristics as wh\n"]
+             "import lagpair.plots.widgets.heuristics as wh\n"]
     if not escape:
         first.append("wh._as_html = lambda text: text  # the defect: the text line unescaped\n")
     first += ["box = wh.HeuristicsExplorer(study_taus((0.3, 1.0), 16, 0), beta=0.3).widget()\n", "box"]

@@ -30,7 +30,7 @@ def test_study_figures(small_study):
 
 
 def test_learning_explorer(small_study, monkeypatch):
-    from lagpair.widgets import learning as wl
+    from lagpair.plots.widgets import learning as wl
 
     drawn = []  # (study, beta index) of every panel the explorer draws
     monkeypatch.setattr(wl, "beta_panel_figure", lambda st, i: drawn.append((st, i)) or pl.beta_panel_figure(st, i))

@@ -1,4 +1,4 @@
-"""The kernel-free explorers (lagpair.widgets.static): their data are the studies' numbers, their text is escaped,
+"""The kernel-free explorers (lagpair.plots.widgets.static): their data are the studies' numbers, their text is escaped,
 their size stays within a chapter's budget, and bad input is one ValueError naming the parameter.
 
 Measured sizes (HTML of one explorer, script included), asserted below:
@@ -20,13 +20,12 @@ matplotlib.use("Agg")
 from lagpair.study.config import BETAS as STUDY_BETAS  # noqa: E402
 from lagpair.study.config import StudyConfig  # noqa: E402
 from lagpair.control.heuristics import study_taus  # noqa: E402
-from lagpair.control.learning import counter_rotation  # noqa: E402
 from lagpair.plots.learning import running_mean  # noqa: E402
 from lagpair.plots.pareto import code_label  # noqa: E402
 from lagpair.study.protocol import run_study  # noqa: E402
-from lagpair.model.states import observation_label, table_cells  # noqa: E402
-from lagpair.widgets import static  # noqa: E402
-from lagpair.widgets.heuristics import HeuristicsExplorer  # noqa: E402
+from lagpair.extensions.observations import counter_rotation, observation_label, table_cells  # noqa: E402
+from lagpair.plots.widgets import static  # noqa: E402
+from lagpair.plots.widgets.heuristics import HeuristicsExplorer  # noqa: E402
 
 CHAPTER4_TAUS = (0.01, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0)
 TOL = 10.0 ** -static._DIGITS

@@ -17,7 +17,7 @@ from hypothesis import strategies as hs
 matplotlib.use("Agg")
 
 from lagpair.control.heuristics import study_taus  # noqa: E402
-from lagpair.widgets.redraw import DELAY, Redraw  # noqa: E402
+from lagpair.plots.widgets.redraw import DELAY, Redraw  # noqa: E402
 
 
 class FakeLoop:
@@ -184,7 +184,7 @@ def test_now_cancels_a_pending_draw():
 
 
 def test_heuristics_text_keeps_R_tot(studies):
-    from lagpair.widgets.heuristics import HeuristicsExplorer
+    from lagpair.plots.widgets.heuristics import HeuristicsExplorer
 
     box = HeuristicsExplorer(studies, beta=0.2).widget()
     text = box.children[1]
@@ -193,7 +193,7 @@ def test_heuristics_text_keeps_R_tot(studies):
 
 
 def test_heuristics_burst_in_a_kernel_like_loop_draws_once(studies):
-    from lagpair.widgets.heuristics import HeuristicsExplorer
+    from lagpair.plots.widgets.heuristics import HeuristicsExplorer
 
     box = HeuristicsExplorer(studies, beta=0.2).widget()
     beta_slider = box.children[0].children[1]
@@ -212,7 +212,7 @@ def test_heuristics_burst_in_a_kernel_like_loop_draws_once(studies):
 def test_learning_explorer_new_tau_draws_once():
     from lagpair.study.config import StudyConfig
     from lagpair.study.protocol import run_study
-    from lagpair.widgets.learning import learning_explorer
+    from lagpair.plots.widgets.learning import learning_explorer
 
     st = {tau: run_study(StudyConfig(tau=tau, betas=(0.0, 0.3), episodes=40, seeds=2, validate=16, jobs=1))
           for tau in (0.3, 0.5)}
@@ -226,7 +226,7 @@ def test_learning_explorer_new_tau_draws_once():
 def test_learning_explorer_offers_the_observation_model():
     from lagpair.study.config import StudyConfig
     from lagpair.study.protocol import run_study
-    from lagpair.widgets import learning as wl
+    from lagpair.plots.widgets import learning as wl
 
     def study(tau, observation):
         return run_study(StudyConfig(tau=tau, betas=(0.0, 0.3), episodes=40, seeds=2, validate=16, jobs=1,

@@ -251,7 +251,7 @@ def test_code_digest_reads_every_source_file(tmp_path):
     shutil.copytree(codeid.PACKAGE, root, ignore=shutil.ignore_patterns("__pycache__"))
     before = codeid.code_digest(root)
     assert before == codeid.code_digest(codeid.PACKAGE)
-    for name in ("tasks.py", "widgets/static.js"):
+    for name in ("tasks.py", "plots/widgets/static.js"):
         edited = tmp_path / f"edit-{name.replace('/', '-')}"
         shutil.copytree(root, edited)
         with open(edited / name, "ab") as f:

@@ -1,18 +1,18 @@
-"""The observation models (conventions.OBSERVATION): states of known gradients worked by hand, the kernel against
-its NumPy reference, the paper model unchanged, learning against the plain reference learner, lifted heuristics
+"""The observation models of the extensions (conventions.OBSERVATION): states of known gradients worked by hand,
+each kernel against its NumPy reference, the paper model unchanged, learning against the plain reference learner, lifted heuristics
 identical to the 16-state ones, the configuration's one error line, the Gymnasium option and the study file."""
 import numpy as np
 import pytest
 
 from lagpair import conventions as cv
 from lagpair.study.config import StudyConfig
-from lagpair.control.evaluation import evaluate
-from lagpair.control.learning import learn, learn_reference
-from lagpair.model.linear import first_observation, flow_maps, observe, observe_model
+from lagpair.extensions import evaluate, learn
+from lagpair.extensions.kernels import learn_reference
+from lagpair.extensions.observations import OBSERVERS, lift, observation_of, paper_state
+from lagpair.model.linear import flow_maps, observe
 from lagpair.model.params import ControlParams
 from lagpair.control.policies import all_heuristics
 from lagpair.study.validation import validate_policies
-from lagpair.model.states import lift, observation_of, paper_state
 
 RICH = ("fine", "vorticity", "prev_action", "change")
 C = cv.C_STATE  # 2.8
@@ -20,6 +20,16 @@ C = cv.C_STATE  # 2.8
 
 def _model(observation):
     return ControlParams(observation=observation).model()
+
+
+def observe_model(model, G, j, rx, ry, prev_action, prx, pry):
+    """The state of ``model``'s observation model at t_j: its kernel (``extensions.observations.OBSERVERS``)."""
+    return OBSERVERS[cv.OBSERVATIONS[model.observation]](model, G, j, rx, ry, prev_action, prx, pry)
+
+
+def first_observation(model, G, rx, ry):
+    """The state at t_0: no previous action but ``conventions.FIRST_PREV_ACTION``, no change."""
+    return observe_model(model, G, 0, rx, ry, cv.FIRST_PREV_ACTION, rx, ry)
 
 
 def _G(*rows):
@@ -177,18 +187,23 @@ def test_validation_reports_the_same_heuristics_whatever_the_observation():
 
 def test_evaluation_of_a_rich_table_against_the_numpy_episode():
     from lagpair.model.actions import RELATIVE, SWIMMERS
+    from lagpair.extensions.observations import observation_of_sigmas
     from lagpair.model.linear import episode_reference
 
     rng = np.random.default_rng(5)
     for name in RICH:
         p = ControlParams(observation=name)
+
+        def state_of(*seen, name=name, c=p.c):
+            return observation_of_sigmas(name, *seen, c=c)
+
         tables = rng.integers(0, 15, (3, p.n_states))
         ev = evaluate(tables, p, n_flows=20, seed=2)
         G, Phi, Psi, theta = flow_maps(p, 20, 2, "validation")
         for v in range(20):
             for k in range(3):
                 rl, re, *_ = episode_reference(G[v], Phi[v], Psi[v], theta[v], tables[k], RELATIVE, SWIMMERS,
-                                               p.steps, p.flow.dt, p.f, p.c, p.lam_norm, p.T_max, observation=name)
+                                               p.steps, p.flow.dt, p.f, p.c, p.lam_norm, p.T_max, state_of=state_of)
                 assert ev.R_E[k, v] == pytest.approx(re, rel=1e-12, abs=1e-15)
                 assert ev.R_lambda[k, v] == pytest.approx(rl, rel=1e-9, abs=1e-12)
 
@@ -271,7 +286,7 @@ def test_command_line_takes_the_observation():
 @pytest.mark.parametrize("name", cv.OBSERVATIONS)
 def test_table_cells_tile_each_paper_cell(name):
     """Each state drawn inside its paper state's cell, the cells of one paper state disjoint and of one size."""
-    from lagpair.model.states import table_cells
+    from lagpair.extensions.observations import table_cells
 
     cells = table_cells(name)
     paper = paper_state(name)
@@ -286,7 +301,7 @@ def test_table_cells_tile_each_paper_cell(name):
 
 
 def test_state_labels_worked_by_hand():
-    from lagpair.model.states import observation_label, observation_of_sigmas
+    from lagpair.extensions.observations import observation_label, observation_of_sigmas
 
     # sigma_par = -3 (below -c: strong contraction; fine: in [-2c, -c)), sigma_perp = 1 (weak ACW; fine [0, c/2))
     assert observation_label("paper", int(observation_of_sigmas("paper", -3.0, 1.0))) == \
@@ -314,7 +329,7 @@ def test_policy_table_draws_every_state_of_a_rich_table():
     import matplotlib.pyplot as plt
     from matplotlib.patches import Rectangle
 
-    from lagpair.control.learning import counter_rotation
+    from lagpair.extensions.observations import counter_rotation
     from lagpair.plots.learning import COLOR_ACW_COUNTER, COLOR_CW_COUNTER, policy_table
 
     rng = np.random.default_rng(3)

@@ -1,17 +1,17 @@
 """ipywidgets explorer of MORL studies (chapter 7): a thin wrapper around :func:`lagpair.plots.learning.beta_panel_figure`.
 
 Choose beta (and tau, when studies at several tau are given, and the observation
-model, when sets of studies of several are given, :func:`lagpair.widgets.sets.study_sets`):
+model, when sets of studies of several are given, :func:`lagpair.plots.widgets.sets.study_sets`):
 the best learned policy's table, its point among all learned policies and heuristics,
 and its learning curve are redrawn from the precomputed :class:`~lagpair.study.result.Study`
 objects -- no simulation happens in the widget.  A burst of slider events draws
-once (:class:`lagpair.widgets.redraw.Redraw`; the box's ``redraw.count``).
+once (:class:`lagpair.plots.widgets.redraw.Redraw`; the box's ``redraw.count``).
 """
 from __future__ import annotations
 
 from lagpair.plots.learning import beta_panel_figure
-from lagpair.widgets.redraw import Redraw
-from lagpair.widgets.sets import study_sets
+from lagpair.plots.widgets.redraw import Redraw
+from lagpair.plots.widgets.sets import study_sets
 
 __all__ = ["learning_explorer"]
 

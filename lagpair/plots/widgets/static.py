@@ -1,9 +1,9 @@
 """Kernel-free explorers for the HTML book: sliders over data computed at build time, drawn in SVG by a small script.
 
-:func:`static_heuristics_explorer` shows what :mod:`lagpair.widgets.heuristics`
+:func:`static_heuristics_explorer` shows what :mod:`lagpair.plots.widgets.heuristics`
 shows (the 81 heuristics, their front, the best heuristic at (tau, beta) with
 its line of constant <R_tot>, the 81 lines <R_tot>(beta), the text line) and
-:func:`static_learning_explorer` what :mod:`lagpair.widgets.learning` shows
+:func:`static_learning_explorer` what :mod:`lagpair.plots.widgets.learning` shows
 (the best learned policy's table, its point among learned policies and
 heuristics, its learning curve).  Each returns a :class:`StaticExplorer`, which
 a notebook displays as one self-contained ``text/html`` output: a ``<div>``,
@@ -35,14 +35,13 @@ from importlib.resources import files
 import numpy as np
 
 from lagpair.model.actions import AGENT_DIRECTIONS
-from lagpair.control.learning import counter_rotation
 from lagpair.plots.learning import _PAR_LEVELS, _PERP_LEVELS, _front, _scale_text, running_mean
 from lagpair.plots.pareto import code_label
-from lagpair.model.states import observation_label, table_cells
+from lagpair.extensions.observations import counter_rotation, observation_label, table_cells
 from lagpair.chaos.theory import linear_law
 from lagpair._runtime.checks import fail
-from lagpair.widgets.heuristics import BETA_MAX, HeuristicsExplorer
-from lagpair.widgets.sets import by_tau, observation, study_sets
+from lagpair.plots.widgets.heuristics import BETA_MAX, HeuristicsExplorer
+from lagpair.plots.widgets.sets import by_tau, observation, study_sets
 
 __all__ = ["StaticExplorer", "static_heuristics_explorer", "static_learning_explorer", "BETAS", "CURVE_POINTS"]
 
@@ -252,12 +251,12 @@ def static_learning_explorer(studies, beta: float = 0.3) -> StaticExplorer:
     """The kernel-free explorer of chapter 7: sliders over tau (the keys of ``studies``) and the betas of each study.
 
     ``studies``: one :class:`~lagpair.study.result.Study`, {tau: Study}, or {label: {tau: Study}}
-    (:func:`lagpair.widgets.sets.study_sets`): sets of studies of one observation model each, chosen by
+    (:func:`lagpair.plots.widgets.sets.study_sets`): sets of studies of one observation model each, chosen by
     an "observation" slider (the text line then starts with the set's label); the first set
     and its first tau are shown first, the beta slider at the beta nearest ``beta``.  For each
     (set, tau, beta): the best learned policy's table (green/orange: counter-rotation; a richer
-    observation's states inside their paper states' cells, :func:`lagpair.model.states.table_cells`,
-    each cell's hover text its state, :func:`lagpair.model.states.observation_label`, and action), its
+    observation's states inside their paper states' cells, :func:`lagpair.extensions.observations.table_cells`,
+    each cell's hover text its state, :func:`lagpair.extensions.observations.observation_label`, and action), its
     point with error bars and its line of constant <R_tot> among all learned policies, the 81
     heuristics and their joint front, and its learning curve (running average over 1500
     episodes, +- the std of single episodes), as :func:`lagpair.plots.learning.beta_panel_figure`.

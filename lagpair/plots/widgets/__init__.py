@@ -9,5 +9,5 @@ static      the same two explorers as self-contained HTML + script, for the buil
 
 import lazy_loader as _lazy  # noqa: E402
 
-# the modules load on first use (``lagpair.widgets.<module>``), so that importing the layer costs nothing
+# the modules load on first use (``lagpair.plots.widgets.<module>``), so that importing the layer costs nothing
 __getattr__, __dir__, _modules = _lazy.attach(__name__, submodules=["heuristics", "learning", "redraw", "sets", "static"])

@@ -3,7 +3,7 @@
 The tau slider takes the values of a grid.  Each tau is evaluated once (81
 heuristics on the same flows) and cached, so moving the beta slider only
 redraws, and returning to a tau already seen is immediate.  A burst of slider
-events (keys held down) draws once (:class:`lagpair.widgets.redraw.Redraw`);
+events (keys held down) draws once (:class:`lagpair.plots.widgets.redraw.Redraw`);
 the returned box's ``redraw.count`` says how many draws were made.  Pass the studies
 already computed in the notebook (``studies={tau: HeuristicStudy}``) to start
 with a full cache.
@@ -15,7 +15,7 @@ import html
 from lagpair.control.heuristics import FIG7_TAUS, heuristic_study
 from lagpair.plots.pareto import code_label, explorer_figure
 from lagpair._runtime.checks import check_finite, check_in_range, check_int, check_seed
-from lagpair.widgets.redraw import Redraw
+from lagpair.plots.widgets.redraw import Redraw
 
 __all__ = ["HeuristicsExplorer", "heuristics_explorer"]
 
@@ -61,7 +61,7 @@ class HeuristicsExplorer:
     def widget(self):
         """An ipywidgets VBox: tau slider (grid values), beta slider, a text line and the figure.
 
-        The box's attribute ``redraw`` is the :class:`~lagpair.widgets.redraw.Redraw` of its sliders.
+        The box's attribute ``redraw`` is the :class:`~lagpair.plots.widgets.redraw.Redraw` of its sliders.
         """
         import ipywidgets as widgets
         import matplotlib.pyplot as plt
