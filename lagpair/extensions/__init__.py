@@ -3,6 +3,8 @@
 observations  "fine", "vorticity", "prev_action", "change": what each shows the agents (kernels and NumPy)
 coding        coarse coding of Q(s, a) over two tilings for the richer observations
 kernels       one compiled learner and evaluation per extension, added to the core's tables on import
+rough         the rough flow: a synthetic Kolmogorov flow of many shells, the pair in its inertial range and
+              the scaling laws measured on it (the step the paper's Conclusions name)
 
 The core (``lagpair.model``, ``lagpair.control``, ``lagpair.chaos``) holds the paper's 16 states and its
 table learner and never imports this layer.  :func:`learn` and :func:`evaluate` here are the core's drivers,
