@@ -15,7 +15,8 @@ continued linearly outside the range, t_r constant: below 1/k_{N-1} (the smooth 
 velocity difference is r times the finest shell's strain) and above 1/k_0 (no eddy is slower than the
 largest, t_r = 1/(k_0 u_rms)).  With one shell delta v(r) = k_0 u_rms r at every r.
 
-**Dynamics** (Eq. rough-control).  The pair in the frame of its midpoint (``conventions.ROUGH_FRAME``,
+**Dynamics** (Eq. rough-control).  The pair in the frame of its midpoint (``conventions.ROUGH_FRAME``;
+``PairControl.frame = "lab"`` for the smooth problem's frame, agent 1 advected and swimming,
 :func:`lagpair.extensions.rough.window_pair_kernel`, the window of shells ``ROUGH_PAIR_WINDOW``), each
 agent swimming with :math:`\mathbf U_\alpha = f\,\delta v(r_j)\,\mathbf p_\alpha(t_j)` along or across
 the separation (the paper's 15 joint actions, :mod:`lagpair.model.actions`), frozen between decisions:
@@ -69,9 +70,9 @@ from lagpair._runtime.checks import check_choice, check_finite, check_in_range, 
 from lagpair._runtime.jit import jit, jit_inline
 from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW, all_heuristics, check_policies, heuristic_codes
 from lagpair.control.stats import mean_stderr
-from lagpair.extensions.rough import (PAIR_FRAME, RoughParams, _ou_advance_shell, _tracers, _window_velocity,
+from lagpair.extensions.rough import (RoughParams, _ou_advance_shell, _tracers, _window_velocity,
                                       pair_shell, rough_stationary, rough_velocity_reference)
-from lagpair.model.actions import RELATIVE, SWIMMERS
+from lagpair.model.actions import AGENT_DIRECTIONS, RELATIVE, SWIMMERS
 from lagpair.model.sampling import BLOCK, draw_start, for_each_block
 from lagpair.model.states import N_STATES, state_index, state_of_sigmas
 
@@ -109,6 +110,10 @@ class PairControl:
         Shells below the separation's shell that carry the pair (Eq. rough-window), in [0, 24].
     max_steps : int, default 200,000
         Time steps after which an episode is cut short (counted in ``PairEvaluation.cut``), >= 1.
+    frame : {"pair", "lab"}, default ``conventions.ROUGH_FRAME``
+        The frame of :mod:`lagpair.extensions.rough` in which the pair is integrated: "pair", the tracers at
+        c -+ R/2 about the frozen midpoint; "lab", agent 1 advected (and swimming) with agent 2 at X_1 + R, the
+        smooth problem's frame (the one-shell comparison with :mod:`lagpair.model.pair`).
 
     Raises
     ------
@@ -126,6 +131,7 @@ class PairControl:
     delta0: float | None = None
     window: int = cv.ROUGH_PAIR_WINDOW
     max_steps: int = 200_000
+    frame: str = cv.ROUGH_FRAME
 
     def __post_init__(self):
         if not isinstance(self.flow, RoughParams):
@@ -143,6 +149,7 @@ class PairControl:
                                                           high_open=True))
         object.__setattr__(self, "window", check_int("window", self.window, 0, 24))
         object.__setattr__(self, "max_steps", check_int("max_steps", self.max_steps, 1, 10**9))
+        check_choice("frame", self.frame, cv.ROUGH_FRAMES)
 
     def replace(self, **changes) -> PairControl:
         """A copy with some fields changed (checked again)."""
@@ -204,14 +211,15 @@ def decision_durations(tau: float, T_max: float) -> np.ndarray:
 
 @jit
 def episodes_kernel(rng, count, L, k0, u_rms, r_min, r_max, k, sigma, tau_shell, dt_shell, below, delta0,
-                    policy, relative, swimmers, f, c, lam, T_max, durations, times, protocol, max_steps,
+                    frame, policy, relative, agent1, swimmers, f, c, lam, T_max, durations, times, protocol, max_steps,
                     R_lambda, R_E, r_final, first_state, steps_out, cut, visits, A, A1, last):
     """numba kernel: ``count`` episodes of one policy (16 states -> joint action), Eqs. (rough-control,
     rough-states, rough-rlambda, rough-rE), each from its draws of ``rng`` in turn.
 
-    The pair steps as in :func:`lagpair.extensions.rough.window_pair_kernel` (the frame of the pair, the
-    window of ``below`` shells, Heun's scheme, each step shortened to land on the next decision), with the
-    control velocity f delta v(r_j) (p_2 - p_1) frozen from decision j to j + 1.  At a decision the state is
+    The pair steps as in :func:`lagpair.extensions.rough.window_pair_kernel` (``frame`` the kernel code of
+    the frame, the window of ``below`` shells, Heun's scheme, each step shortened to land on the next
+    decision), with the control velocity f delta v(r_j) (p_2 - p_1) of the separation (``relative``) frozen
+    from decision j to j + 1; in the lab frame agent 1 also swims, f delta v(r_j) p_1 (``agent1``).  At a decision the state is
     read from the velocity difference of the step's first stage (the window's shells at time t_j).
     ``durations`` (J,): theta_j in eddy times; ``times`` (J + 1,): the decision times of the "fixed"
     protocol (physical; unused by "proportional").  Fills, per episode i: R_lambda[i], R_E[i], r_final[i],
@@ -237,6 +245,7 @@ def episodes_kernel(rng, count, L, k0, u_rms, r_min, r_max, k, sigma, tau_shell,
         rl = 0.0
         re = 0.0
         cx = cy = 0.0
+        sx = sy = 0.0
         cut[i] = 0
         while t < t_end - tol:
             deciding = False
@@ -271,7 +280,7 @@ def episodes_kernel(rng, count, L, k0, u_rms, r_min, r_max, k, sigma, tau_shell,
                     A1[n, m, 0] = A[n, m, 0]
                     A1[n, m, 1] = A[n, m, 1]
                 _ou_advance_shell(rng, sigma, tau_shell, n, h, A1)
-            ax, ay, bx, by = _tracers(PAIR_FRAME, x0, y0, x1, y1, rx, ry)
+            ax, ay, bx, by = _tracers(frame, x0, y0, x1, y1, rx, ry)
             u1x, u1y = _window_velocity(A, k, n_hi, ax, ay)
             u2x, u2y = _window_velocity(A, k, n_hi, bx, by)
             v1x, v1y = u2x - u1x, u2y - u1y
@@ -286,14 +295,16 @@ def episodes_kernel(rng, count, L, k0, u_rms, r_min, r_max, k, sigma, tau_shell,
                 speed = f * velocity_scale(r_j, k0, u_rms, r_min, r_max)
                 cx = speed * (relative[a, 0] * nx - relative[a, 1] * ny)
                 cy = speed * (relative[a, 0] * ny + relative[a, 1] * nx)
+                sx = speed * (agent1[a, 0] * nx - agent1[a, 1] * ny)
+                sy = speed * (agent1[a, 0] * ny + agent1[a, 1] * nx)
                 re -= lam * theta_j * swimmers[a] / T_max
                 j += 1
-            ax, ay, bx, by = _tracers(PAIR_FRAME, x0, y0, x1 + h * u1x, y1 + h * u1y, rx + h * (v1x + cx),
-                                      ry + h * (v1y + cy))
+            ax, ay, bx, by = _tracers(frame, x0, y0, x1 + h * (u1x + sx), y1 + h * (u1y + sy),
+                                      rx + h * (v1x + cx), ry + h * (v1y + cy))
             w1x, w1y = _window_velocity(A1, k, n_hi, ax, ay)
             w2x, w2y = _window_velocity(A1, k, n_hi, bx, by)
-            x1 += 0.5 * h * (u1x + w1x)
-            y1 += 0.5 * h * (u1y + w1y)
+            x1 += 0.5 * h * ((u1x + sx) + (w1x + sx))
+            y1 += 0.5 * h * ((u1y + sy) + (w1y + sy))
             rx += 0.5 * h * ((v1x + cx) + ((w2x - w1x) + cx))
             ry += 0.5 * h * ((v1y + cy) + ((w2y - w1y) + cy))
             t += h
@@ -320,7 +331,7 @@ def _kernel_args(control: PairControl):
     t_r0 = float(control.eddy_time(control.delta0))
     times = np.concatenate([[0.0], t_r0 * np.cumsum(durations)])
     return (L, flow.k0, flow.u_rms, control.r_min, control.r_max, k, sigma, tau_shell, dt_shell, control.window,
-            control.delta0), durations, times
+            control.delta0, cv.ROUGH_FRAMES.index(control.frame)), durations, times
 
 
 def episode_reference(rng, control: PairControl, policy):
@@ -328,7 +339,8 @@ def episode_reference(rng, control: PairControl, policy):
     state, steps, visits (16,)).  The same draws in the same order, the velocity from
     :func:`lagpair.extensions.rough.rough_velocity_reference`, the states from
     :func:`lagpair.model.states.state_of_sigmas` (no ``max_steps``)."""
-    (L, k0, u_rms, r_min, r_max, k, sigma, tau, dt_shell, below, delta0), durations, times = _kernel_args(control)
+    (L, k0, u_rms, r_min, r_max, k, sigma, tau, dt_shell, below, delta0, _), durations, times = _kernel_args(control)
+    lab = control.frame == "lab"
     policy = np.asarray(policy)
     N = sigma.shape[0]
     fixed = control.protocol == "fixed"
@@ -345,6 +357,7 @@ def episode_reference(rng, control: PairControl, policy):
                 A[n, m, r] = sigma[n, m] * rng.standard_normal()
     last = np.zeros(N)
     c = np.array([x0, y0])
+    X1 = c.copy()
     R = delta0 * np.array([np.cos(theta), np.sin(theta)])
 
     def advance(A, n, elapsed):
@@ -360,6 +373,7 @@ def episode_reference(rng, control: PairControl, policy):
     r_j = delta0
     R_lambda = R_E = 0.0
     U = np.zeros(2)
+    U1 = np.zeros(2)
     visits = np.zeros(N_STATES, dtype=np.int64)
     first = -1
     while t < t_end - tol:
@@ -388,7 +402,10 @@ def episode_reference(rng, control: PairControl, policy):
         A1 = A.copy()
         for n in range(n_hi + 1):
             advance(A1, n, h)
-        u1, u2 = rough_velocity_reference(A[:n_hi + 1], np.stack([c - 0.5 * R, c + 0.5 * R]), k[:n_hi + 1])
+        def tracers(X1, R):
+            return np.stack([X1, X1 + R]) if lab else np.stack([c - 0.5 * R, c + 0.5 * R])
+
+        u1, u2 = rough_velocity_reference(A[:n_hi + 1], tracers(X1, R), k[:n_hi + 1])
         v1 = u2 - u1
         if deciding:
             e = R / r_j
@@ -398,10 +415,13 @@ def episode_reference(rng, control: PairControl, policy):
             visits[s] += 1
             a = int(policy[s])
             U = control.f * float(dv(r_j)) * (RELATIVE[a, 0] * e + RELATIVE[a, 1] * np.array([-e[1], e[0]]))
+            p1 = AGENT_DIRECTIONS[a, 0]
+            U1 = control.f * float(dv(r_j)) * (p1[0] * e + p1[1] * np.array([-e[1], e[0]]))
             R_E -= control.lam * theta_j * SWIMMERS[a] / control.T_max
             j += 1
         P = R + h * (v1 + U)
-        w1, w2 = rough_velocity_reference(A1[:n_hi + 1], np.stack([c - 0.5 * P, c + 0.5 * P]), k[:n_hi + 1])
+        w1, w2 = rough_velocity_reference(A1[:n_hi + 1], tracers(X1 + h * (u1 + U1), P), k[:n_hi + 1])
+        X1 = X1 + 0.5 * h * ((u1 + U1) + (w1 + U1))
         R = R + 0.5 * h * ((v1 + U) + ((w2 - w1) + U))
         t += h
         steps += 1
@@ -470,12 +490,13 @@ def evaluate(policies, control: PairControl | None = None, n_episodes: int = 102
     sigma = args[6]
     A, A1, last = np.empty(sigma.shape + (2,)), np.empty(sigma.shape + (2,)), np.empty(sigma.shape[0])
     relative = np.ascontiguousarray(RELATIVE, dtype=float)
+    agent1 = np.ascontiguousarray(AGENT_DIRECTIONS[:, 0], dtype=float)
     swimmers = np.ascontiguousarray(SWIMMERS, dtype=np.int64)
     code = PROTOCOL_CODES[control.protocol]
     for p in range(P):
         def run(rng, offset, count, p=p):
             sl = slice(offset, offset + count)
-            episodes_kernel(rng, count, *args, policies[p], relative, swimmers, control.f, control.c, control.lam,
+            episodes_kernel(rng, count, *args, policies[p], relative, agent1, swimmers, control.f, control.c, control.lam,
                             control.T_max, durations, times, code, control.max_steps, out["R_lambda"][p, sl],
                             out["R_E"][p, sl], out["r_final"][p, sl], out["first_state"][p, sl],
                             out["steps"][p, sl], out["cut"][p, sl], out["visits"][p], A, A1, last)

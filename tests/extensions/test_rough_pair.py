@@ -31,16 +31,17 @@ def _kernel(control, policy, seed, count):
     sigma = args[6]
     scratch = (np.empty(sigma.shape + (2,)), np.empty(sigma.shape + (2,)), np.empty(sigma.shape[0]))
     RP.episodes_kernel(np.random.default_rng(seed), count, *args, np.asarray(policy, dtype=np.int64),
-                       np.ascontiguousarray(RP.RELATIVE, dtype=float), np.asarray(RP.SWIMMERS, dtype=np.int64),
+                       np.ascontiguousarray(RP.RELATIVE, dtype=float),
+                       np.ascontiguousarray(RP.AGENT_DIRECTIONS[:, 0], dtype=float), np.asarray(RP.SWIMMERS, dtype=np.int64),
                        control.f, control.c, control.lam, control.T_max, durations, times,
                        RP.PROTOCOL_CODES[control.protocol], control.max_steps, *out, *scratch)
     return out
 
 
-@pytest.mark.parametrize("protocol", cv.ROUGH_PAIR_PROTOCOLS)
-def test_kernel_equals_reference(protocol):
+@pytest.mark.parametrize("protocol, frame", [(p, "pair") for p in cv.ROUGH_PAIR_PROTOCOLS] + [("fixed", "lab")])
+def test_kernel_equals_reference(protocol, frame):
     """The same draws, states, actions and steps; returns and separations to round-off."""
-    control = SMALL.replace(protocol=protocol, f=0.4)
+    control = SMALL.replace(protocol=protocol, f=0.4, frame=frame)
     policy = _random_policy(3)
     R_lambda, R_E, r_final, first, steps, cut, visits = _kernel(control, policy, 5, 3)
     rng = np.random.default_rng(5)
@@ -74,12 +75,12 @@ def test_without_swimming_the_pair_is_the_uncontrolled_rough_pair():
     control = SMALL.replace(f=0.0, protocol="fixed")
     n = 6
     ev = RP.evaluate(_random_policy(2), control, n, seed=4)
-    (L, k0, _, _, _, k, sigma, tau, dt_shell, below, delta0), _, times = RP._kernel_args(control)
+    (L, k0, _, _, _, k, sigma, tau, dt_shell, below, delta0, frame), _, times = RP._kernel_args(control)
     rng = block_generator(4, cv.ROUGH_STREAM, 0)
     A, A1, last = np.empty(sigma.shape + (2,)), np.empty(sigma.shape + (2,)), np.empty(sigma.shape[0])
     for i in range(n):
         r2 = np.empty(times.size - 1)
-        steps = R.window_pair_kernel(rng, L, k0, k, sigma, tau, dt_shell, below, R.PAIR_FRAME, delta0, times[-1],
+        steps = R.window_pair_kernel(rng, L, k0, k, sigma, tau, dt_shell, below, frame, delta0, times[-1],
                                      np.empty(0), times[1:], np.empty(0), r2, A, A1, last)
         r = np.concatenate([[delta0], np.sqrt(r2)])
         assert ev.steps[0, i] == steps
@@ -166,6 +167,7 @@ def test_the_rewards_are_the_papers_sums():
     ("f", -0.1, "f"), ("c", 0.0, "c"), ("lam", -1.0, "lam"), ("tau", 0.0, "tau"), ("T_max", math.nan, "T_max"),
     ("tau", 3.0, "tau"), ("protocol", "adaptive", "protocol"), ("delta0", 0.0, "delta0"),
     ("delta0", 2.0, "delta0"), ("window", -1, "window"), ("max_steps", 0, "max_steps"), ("flow", 12, "flow"),
+    ("frame", "midpoint", "frame"),
 ])
 def test_bad_parameters_are_refused_by_name(field, value, name):
     with pytest.raises(ValueError, match=name):
@@ -194,3 +196,46 @@ def test_naive_keeps_the_pair_closer_than_passive():
     ev = RP.evaluate(all_heuristics()[[PASSIVE_ROW, NAIVE_ROW]], RP.PairControl(), 1024, seed=1)
     (mp, mn), (sp, sn) = ev.mean("R_lambda")
     assert mn - mp > 4.0 * math.hypot(sp, sn)
+
+
+@pytest.mark.slow
+def test_one_shell_in_the_lab_frame_is_the_smooth_problem():
+    """One shell, the lab frame, the "fixed" protocol, the paper's delta0, tau and T_max: <R_lambda> and <R_E>
+    of naive, passive and a policy that reads the states are the two-particle model's
+    (:mod:`lagpair.model.pair`) times t_0 (the rewards are per eddy time), within 3 stderr of the difference
+    (independent samples: other streams)."""
+    from lagpair.control.evaluation import evaluate
+    from lagpair.model.params import ControlParams
+
+    t0 = cv.ROUGH_PAIR_EDDY_UNIT
+    policies = np.stack([naive(), passive(), _random_policy(11)])
+    params = ControlParams()
+    smooth = evaluate(policies, params, 512, seed=1, model="pair")
+    control = RP.PairControl(flow=R.RoughParams(n_shells=1), frame="lab", protocol="fixed", delta0=params.delta0,
+                             T_max=cv.T_MAX / t0)
+    rough = RP.evaluate(policies, control, 512, seed=1)
+    for name in ("R_lambda", "R_E"):
+        (m, s), (mr, sr) = smooth.mean(name), rough.mean(name)
+        se = np.hypot(s, sr / t0) + 1e-12 * np.abs(m)  # naive's and passive's R_E are exact
+        assert np.all(np.abs(mr / t0 - m) <= 3.0 * se), (name, m, mr / t0, se)
+
+
+@pytest.mark.slow
+def test_passive_pairs_follow_the_rough_flows_separation():
+    """f = 0: <ln(r / delta0)> and <r^2> at the horizon of the "fixed" protocol equal those of
+    rough.pair_samples (the window kernel the rough flow's laws were measured with) on another seed, within 3
+    stderr of the difference; and the proportional protocol's passive pair grows by the measured 0.28 +- 0.01
+    e-folds per eddy time of its separation (``conventions.ROUGH_PAIR_T_MAX``), within 3 stderr."""
+    from lagpair.control.stats import mean_stderr
+
+    control = RP.PairControl(f=0.0, protocol="fixed")
+    T = float(control.T_max * control.eddy_time(control.delta0))
+    ev = RP.evaluate(passive(), control, 256, seed=1)
+    pairs = R.pair_samples(control.flow, 256, 2, delta0=control.delta0, t_max=T, record_times=[T],
+                           window=control.window)
+    log_a, log_b = np.log(ev.r_final[0] / control.delta0), 0.5 * np.log(pairs.r2[:, 0] / control.delta0**2)
+    for a, b in ((log_a, log_b), (np.exp(2 * log_a), np.exp(2 * log_b))):
+        (ma, sa), (mb, sb) = mean_stderr(a), mean_stderr(b)
+        assert abs(ma - mb) < 3.0 * math.hypot(sa, sb), (ma, mb)
+    m, s = RP.evaluate(passive(), RP.PairControl(), 256, seed=3).mean("R_lambda")
+    assert abs(-m[0] - 0.28) < 3.0 * math.hypot(s[0], 0.01), m
