@@ -13,6 +13,7 @@ parts:
       - file: book/08_policy_search
       - file: book/09_decision_time
       - file: book/10_knowledge
+      - file: book/11_rough_flow
   - caption: Appendix
     chapters:
       - file: book/A1_open_choices

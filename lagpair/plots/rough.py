@@ -101,7 +101,8 @@ def pipeline_numbers(data: dict, protocol: str) -> dict:
     at beta = 0 minus naive, with the stderr of each difference (independent samples: the episodes of two
     policies share no flow but the first of each block); naive's rank among the 81 at beta = 0 (1 = best);
     the front's and the supported points' sizes, whether naive and passive are on the front; the share of
-    passive's decisions at a strong level of sigma_par (|sigma_par| > c_r)."""
+    passive's decisions at a strong level of sigma_par (|sigma_par| > c_r); naive's <R_E>; the share of passive's
+    episodes that end above the inertial range (r(T) > 1/k_0)."""
     ml, sl = data[f"{protocol}_R_lambda"], data[f"{protocol}_R_lambda_err"]
     best = int(data[f"{protocol}_rows"][2])
     front = set(int(i) for i in data[f"{protocol}_front"])
@@ -116,4 +117,7 @@ def pipeline_numbers(data: dict, protocol: str) -> dict:
             "naive_on_front": NAIVE_ROW in front, "passive_on_front": PASSIVE_ROW in front,
             "strong_share": float((visits[0].sum() + visits[3].sum()) / visits.sum()),
             "growth_per_eddy_time": float(-ml[PASSIVE_ROW]) if protocol == "proportional" else None,
+            "naive_R_E": float(data[f"{protocol}_R_E"][NAIVE_ROW]),
+            "above_range_share": float(np.mean(data[f"{protocol}_log_growth"][0] > math.log(
+                data["constants"]["r_max"] / data[f"{protocol}_delta0"]))),
             "episodes": int(data[f"{protocol}_episodes"]), "cut": int(data[f"{protocol}_cut"])}
