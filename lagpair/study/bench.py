@@ -11,6 +11,10 @@ One run times, on the same machine and in the same process:
   :mod:`lagpair.study.baseline_kernels`, a verbatim copy of the kernels of the
   commit before the rewrite;
 * **the plain-NumPy reference** learner ``learning.learn_reference`` on a few episodes;
+* **the pair episodes**: an episode of naive in the rough flow's controlled pair
+  (:mod:`lagpair.extensions.rough_pair`, ``PairControl()``: 12 shells, the proportional protocol,
+  T_max = 16 eddy times) and one in the smooth flow's two-particle model (``evaluate(..., model="pair")``,
+  the paper's tau = 0.3 and T_max), timed as one group;
 * **parallel scaling**: the same learning sweep (4 runs of 12 betas, via
   ``joblib.Parallel`` over ``learn(..., run=k)`` as the study does) on 1 and on 2 processes;
 
@@ -25,7 +29,7 @@ blocks of ``sampling.BLOCK`` realizations) until one call lasts at least
 machine slows both and their ratio holds.  Timings are wall-clock: on a shared
 machine they are noisy (the 1-minute load average is recorded at start and
 end); quote figures from a quiet machine.  Speed is measured here, not tested.
-A full run takes about 40 s on 2 cores, ``quick=True`` a few seconds.
+A full run takes about 50 s on 2 cores (the pair episodes about 8 s of it), ``quick=True`` a few seconds.
 
 The paper's protocol (``"paper_protocol_min"``): K = 100 runs x E = 50,000
 episodes of the 12 betas sharing each flow, then V = 100,000 validation flows
@@ -78,7 +82,8 @@ PAPER_PROTOCOL = {"runs": 100, "episodes": 50_000, "validate": 100_000}
 #: Keys of the result that are always present (the Dask overhead is null without the cluster extra).
 KEYS = ("learning_episode_us", "validation_flow_us", "speedup_vs_baseline_learning",
         "speedup_vs_baseline_validation", "speedup_vs_numpy_learning", "parallel_scaling", "paper_protocol_min",
-        "all_tau_learning_speedup", "task_overhead_ms", "cluster_efficiency_100")
+        "all_tau_learning_speedup", "task_overhead_ms", "cluster_efficiency_100", "rough_pair_episode_us",
+        "smooth_pair_episode_us", "rough_vs_smooth_pair_episode")
 #: Runs of the parallel-scaling sweep.
 SWEEP_RUNS = 4
 
@@ -197,6 +202,25 @@ def validation_flows(cfg, params, base=None) -> dict:
     for fn in fns.values():
         fn(2)
     return _time_group(fns, cfg["min_time"], cfg["repeat"])
+
+
+def pair_episodes(cfg) -> dict:
+    """Seconds per episode of naive, timed as one group: {name: (s, episodes timed)}.
+
+    "rough_pair": :func:`lagpair.extensions.rough_pair.evaluate` with ``PairControl()`` (12 shells, the
+    proportional protocol, its window of shells); "smooth_pair": ``evaluation.evaluate(..., model="pair")``,
+    the smooth flow's two-particle model at the paper's tau = 0.3.  Sizes grow in steps of 8 episodes.
+    """
+    from lagpair.extensions import rough_pair
+
+    one = naive()[None, :]
+    control = rough_pair.PairControl()
+    smooth = ControlParams(tau=TAU)
+    fns = {"rough_pair": lambda n: rough_pair.evaluate(one, control, n_episodes=n),
+           "smooth_pair": lambda n: evaluate(one, smooth, n_flows=n, model="pair")}
+    for fn in fns.values():
+        fn(2)
+    return _time_group(fns, cfg["min_time"], cfg["repeat"], step=8, n0=8)
 
 
 def reference_learning_episode(cfg, params) -> tuple[float, int]:
@@ -361,6 +385,9 @@ def run_benchmarks(quick: bool = False, progress: bool = False) -> dict:
     t_base_learn, t_base_val = lt["baseline_learning"][0], vt["baseline_validation"][0]
     policies = validation_policies()
 
+    say("pair episodes: the rough flow's controlled pair and the smooth flow's two-particle model")
+    pt = pair_episodes(cfg)
+    sizes.update({f"{name}_episodes": n for name, (_, n) in pt.items()})
     say("the tau grid's learning: one flow pass against one per tau")
     grid = all_tau_learning(cfg)
     sizes.update({f"{name}_episodes": n for name, (_, n) in grid.items()})
@@ -406,6 +433,9 @@ def run_benchmarks(quick: bool = False, progress: bool = False) -> dict:
         "task_overhead_ms": cluster["task_overhead_ms"],
         "cluster_efficiency_100": cluster["workers"]["100"]["efficiency"],
         "cluster_schedule": cluster,
+        "rough_pair_episode_us": pt["rough_pair"][0] * us,
+        "smooth_pair_episode_us": pt["smooth_pair"][0] * us,
+        "rough_vs_smooth_pair_episode": pt["rough_pair"][0] / pt["smooth_pair"][0],
         # context
         "cpu_count": n_cpu,
         "tau": params.tau,
@@ -447,6 +477,9 @@ def _report(r: dict) -> str:
          f"baseline {f('baseline_validation_flow_us', ' us')}: x{f('speedup_vs_baseline_validation', '', '{:.2f}')}"),
         ("validation flow, naive alone", f("validation_flow_1policy_us", " us"),
          f"each further policy {f('validation_policy_flow_us', ' us', '{:.3f}')}"),
+        ("pair episode, rough flow (12 shells)", f("rough_pair_episode_us", " us", "{:.0f}"),
+         (f"smooth flow's two-particle model {f('smooth_pair_episode_us', ' us', '{:.0f}')}: "
+          f"x{f('rough_vs_smooth_pair_episode', '', '{:.1f}')}")),
         ("parallel scaling, 2 processes vs 1", f("parallel_scaling", "", "x{:.2f}"),
          f"{sz['sweep_runs']} runs x {sz['sweep_episodes_per_run']} episodes x 12 betas"),
         (f"paper protocol on {p['processes']} processes", f"{p['total_min']:.1f} min",
