@@ -353,6 +353,10 @@ def rough_k0(L: float = L_FLOW) -> float:
 #                      (ROUGH_FRAME), and the agents read the velocity difference of the shells the window holds.
 #                      Reason: what carries the pair is what it senses; the finer shells, left out of the
 #                      dynamics, would only add noise to the states below the resolution of the window.
+#                      PairControl(frame="lab") integrates agent 1 advected (and swimming) instead, the smooth
+#                      problem's frame: with one shell it is lagpair.model.pair's problem (tested: naive,
+#                      passive and a random policy within 3 stderr), which the frame of the pair is not (its
+#                      tracers see the Eulerian, not the Lagrangian, time correlation of the shell).
 ROUGH_PAIR_EDDY_UNIT = 1.0 / (2.0 * np.pi * U_RMS / L_FLOW)
 ROUGH_PAIR_F = F_SWIM * ROUGH_PAIR_EDDY_UNIT
 ROUGH_PAIR_C = C_STATE * ROUGH_PAIR_EDDY_UNIT

@@ -518,7 +518,7 @@ class HeuristicResults:
 
     def summary(self, betas=(0.0, 0.5, 1.0)) -> dict:
         """JSON-ready: passive, naive and the best heuristic at each beta, each <R_tot>, <R_lambda>, <R_E> with
-        stderrs; ``naive_best_order``: is naive the best at beta = 0 (the smooth case's ordering)."""
+        stderrs, and the episodes, seed, protocol, tau, episodes cut short and mean time steps."""
         ev = self.evaluation
 
         def row(i, beta):
