@@ -14,8 +14,34 @@ from lagpair.conventions import N_OBSERVATION_STATES, OBSERVATIONS
 
 
 def run(*args):
+    """``python -m lagpair ARGS`` in this process: (exit status, standard output, standard error)."""
+    from lagpair.__main__ import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(list(args))
+        except SystemExit as stop:  # --help
+            code = stop.code
+    return code, out.getvalue(), err.getvalue()
+
+
+def run_process(*args):
+    """``python -m lagpair ARGS`` in a process of its own: (exit status, standard output, standard error)."""
     proc = subprocess.run([sys.executable, "-m", "lagpair", *args], capture_output=True, text=True, timeout=600)
     return proc.returncode, proc.stdout, proc.stderr
+
+
+@pytest.mark.subprocess
+@pytest.mark.parametrize("args,name", [(["evaluate", "--tau", "-1"], "tau"), (["nonsense"], "command")])
+def test_the_process_exits_2_with_one_line(args, name):
+    # what run() reads in this process is what the shell sees: the exit status and one line on standard error
+    code, out, err = run_process(*args)
+    assert code == 2 and out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("lagpair: error:") and name in lines[0]
+    assert (code, out, err) == run(*args)
 
 
 @pytest.mark.parametrize(
@@ -61,7 +87,8 @@ def test_evaluate_json_naive_vs_file(tmp_path):
     path.write_text(json.dumps([2] * 16))
     outs = []
     for policy in ("naive", str(path)):
-        code, out, err = run("evaluate", "--tau", "0.3", "--policy", policy, "--episodes", "300", "--seed", "3", "--json")
+        code, out, err = run_process("evaluate", "--tau", "0.3", "--policy", policy, "--episodes", "300", "--seed", "3",
+                                     "--json")
         assert code == 0, err
         outs.append(json.loads(out))
     a, b = outs
@@ -79,7 +106,8 @@ def test_evaluate_readable_line():
 
 @pytest.mark.subprocess
 def test_lyapunov_json_small_budget():
-    code, out, err = run("lyapunov", "--method", "tangent", "--time", "20", "--samples", "40", "--seed", "1", "--json")
+    code, out, err = run_process("lyapunov", "--method", "tangent", "--time", "20", "--samples", "40", "--seed", "1",
+                                 "--json")
     assert code == 0, err
     d = json.loads(out)
     assert {"lambda", "stderr"} <= d.keys()
@@ -99,8 +127,8 @@ def test_heuristics_json_fields():
 
 @pytest.mark.subprocess
 def test_learn_json_fields():
-    code, out, err = run("learn", "--tau", "0.3", "--beta", "0.3", "--episodes", "300", "--seeds", "2",
-                         "--validate", "300", "--seed", "4", "--json")
+    code, out, err = run_process("learn", "--tau", "0.3", "--beta", "0.3", "--episodes", "300", "--seeds", "2",
+                                 "--validate", "300", "--seed", "4", "--json")
     assert code == 0, err
     d = json.loads(out)
     assert {"policy", "R_lambda", "R_E", "R_tot", "R_tot_stderr"} <= d["best"].keys()
@@ -219,8 +247,8 @@ def test_study_refuses_a_cache_that_is_its_output_before_computing(tmp_path):
 
 @pytest.mark.subprocess
 def test_a_refused_scheduler_leaves_no_cache_folder(tmp_path):
-    code, _, err = run("study", "--episodes", "5", "--seeds", "1", "--validate", "16", "--out",
-                       str(tmp_path / "x.npz"), "--scheduler", "tcp://127.0.0.1:9")  # nothing listens
+    code, _, err = run_process("study", "--episodes", "5", "--seeds", "1", "--validate", "16", "--out",
+                               str(tmp_path / "x.npz"), "--scheduler", "tcp://127.0.0.1:9")  # nothing listens
     assert code == 2 and err.startswith("lagpair: error:") and "scheduler" in err, err
     assert list(tmp_path.iterdir()) == []
 
@@ -287,16 +315,16 @@ def test_an_out_name_too_long_for_its_task_folder_names_out(tmp_path):
 def test_learn_then_evaluate_round_trip(tmp_path, observation, coding):
     # evaluate on the selection flows of learn (flows 0..V-1 of the study's seed, stream "validation") gives the
     # learned run's selection figure: the same table on the same flows
-    code, out, err = run("learn", "--observation", observation, "--coding", coding, "--beta", "0.3",
-                         "--episodes", "40", "--seeds", "1", "--validate", "64", "--seed", "5", "--jobs", "1",
+    code, out, err = run_process("learn", "--observation", observation, "--coding", coding, "--beta", "0.3",
+                                 "--episodes", "40", "--seeds", "1", "--validate", "64", "--seed", "5", "--jobs", "1",
                          "--no-timings", "--json")
     assert code == 0, err
     learned = json.loads(out)["runs"][0]
     assert len(learned["policy"]) == N_OBSERVATION_STATES[observation]
     path = tmp_path / "policy.json"
     path.write_text(json.dumps({"policy": learned["policy"]}))
-    code, out, err = run("evaluate", "--observation", observation, "--coding", coding, "--policy", str(path),
-                         "--beta", "0.3", "--episodes", "64", "--seed", "5", "--no-timings", "--json")
+    code, out, err = run_process("evaluate", "--observation", observation, "--coding", coding, "--policy", str(path),
+                                 "--beta", "0.3", "--episodes", "64", "--seed", "5", "--no-timings", "--json")
     assert code == 0, err
     d = json.loads(out)
     assert (d["observation"], d["coding"], d["policy"]) == (observation, coding, learned["policy"])
@@ -309,7 +337,8 @@ def test_evaluate_naive_is_the_same_on_every_observation():
     # the 16-state naive table lifted to a richer observation acts as itself on every flow
     outs = []
     for observation in OBSERVATIONS:
-        code, out, err = run("evaluate", "--observation", observation, "--episodes", "32", "--no-timings", "--json")
+        code, out, err = run_process("evaluate", "--observation", observation, "--episodes", "32", "--no-timings",
+                                     "--json")
         assert code == 0, err
         outs.append(json.loads(out))
     assert all(d["R_lambda"] == outs[0]["R_lambda"] and d["R_E"] == outs[0]["R_E"] for d in outs)
@@ -336,6 +365,7 @@ def test_evaluate_observation_and_coding_bad_input(tmp_path, args, start):
 
 # -- standard error closed or refusing ---------------------------------------------------------------------------
 
+@pytest.mark.subprocess  # the shell closes the process's standard error
 @pytest.mark.parametrize("redirect", ["2>&-", "2>/dev/full"])
 def test_progress_with_standard_error_closed_still_writes_the_study(tmp_path, redirect):
     from lagpair.study.result import Study
@@ -414,8 +444,9 @@ def test_every_numeric_option_takes_the_edge_tokens(command, option):
         _takes_a_value_or_names_itself(command, option, token)
 
 
-@pytest.mark.parametrize("command,option", NUMERIC_OPTIONS)
-@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(token=TOKENS)
-def test_every_numeric_option_takes_a_value_or_names_itself(command, option, token):
-    _takes_a_value_or_names_itself(command, option, token)
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(command_option=st.sampled_from(NUMERIC_OPTIONS), token=TOKENS)
+def test_every_numeric_option_takes_a_value_or_names_itself(command_option, token):
+    # the options and the tokens drawn together: each parse builds the whole parser (most of its time), so the
+    # examples go where hypothesis finds them most useful rather than 30 to every option
+    _takes_a_value_or_names_itself(*command_option, token)
