@@ -110,14 +110,13 @@ def test_the_whole_reproduction_gives_the_same_arrays_serially_on_two_processes_
                             assert np.array_equal(a[k], b[k]), (names[i], other, k)
 
 
-def test_the_study_holds_the_co_moments_the_claims_need():
+def test_the_study_holds_the_co_moments_the_claims_need(tiny_study):
     """Heights above the tau -> 0 line from the stored co-moments equal a new simulation of the same test flows."""
     from lagpair.analyses.claims import critical_beta, heights_above_tau0_line
     from lagpair.control.evaluation import evaluate
     from lagpair.control.policies import passive
-    from lagpair.study.protocol import run_study
 
-    st = run_study(StudyConfig(betas=(0.0, 0.5), episodes=60, seeds=2, validate=300, jobs=1))
+    st = tiny_study(StudyConfig(betas=(0.0, 0.5), episodes=40, seeds=2, validate=300, jobs=1))
     heights = heights_above_tau0_line(st)
     ev = evaluate(np.vstack([st.best_policies, passive()]), st.params, n_flows=300, seed=st.seed, stream="test")
     bc = critical_beta(st.config.f, st.config.lam_norm)

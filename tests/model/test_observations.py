@@ -244,17 +244,16 @@ def test_gym_env_observation_option():
         MOPairEnv(observation="bogus")
 
 
-def test_study_with_a_rich_observation_saves_and_loads(tmp_path):
-    from lagpair.study.protocol import run_study
+def test_study_with_a_rich_observation_saves_and_loads(tmp_path, tiny_study):
     from lagpair.study.result import Study
 
     cfg = StudyConfig(observation="change", betas=(0.0, 0.5), episodes=40, seeds=2, validate=300, jobs=1)
-    st = run_study(cfg)
+    st = tiny_study(cfg)
     assert st.policies.shape == (2, 2, 64) and st.best_Q.shape == (2, 64, 15)
     back = Study.load(st.save(tmp_path / "s.npz", timings=False))
     assert back.config.observation == "change" and np.array_equal(back.policies, st.policies)
     # the heuristics' moments are those of the paper's observation on the same flows
-    paper = run_study(cfg.replace(observation="paper"))
+    paper = tiny_study(cfg.replace(observation="paper"))
     assert np.array_equal(st.test.heuristic_mean, paper.test.heuristic_mean)
     assert np.array_equal(st.selection.heuristic_M2, paper.selection.heuristic_M2)
 

@@ -16,9 +16,9 @@ from lagpair.study.validation import validate_policies
 SMALL = dict(tau=0.3, episodes=600, seeds=3, validate=700, seed=4)
 
 
-@pytest.fixture(scope="module")
-def study():
-    return run_study(StudyConfig(betas=(0.0, 0.3, 1.0), jobs=1, **SMALL))
+@pytest.fixture
+def study(tiny_study):
+    return tiny_study(StudyConfig(betas=(0.0, 0.3, 1.0), jobs=1, **SMALL))
 
 
 def _learn_json(**fields) -> dict:

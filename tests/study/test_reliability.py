@@ -180,6 +180,7 @@ def test_hostile_cli_case(argv, name, capsys):
     assert time.perf_counter() - start < 60  # refused, not computed (generous: CI may be loaded)
 
 
+@pytest.mark.subprocess
 def test_absurd_sizes_in_a_subprocess_under_a_memory_cap():
     """--validate and --seeds 10^12: one line, status 2, under a second, in 1 GB of address space."""
     def cap():
@@ -267,9 +268,9 @@ def test_memory_limit_from_the_environment(monkeypatch):
 # files: the study file, checked on load, written atomically
 # ---------------------------------------------------------------------------
 
-@pytest.fixture(scope="module")
-def small_study():
-    return run_study(StudyConfig(betas=(0.0, 0.5), episodes=20, seeds=1, validate=16, seed=2, jobs=1))
+@pytest.fixture
+def small_study(tiny_study):
+    return tiny_study(StudyConfig(betas=(0.0, 0.5), episodes=20, seeds=1, validate=16, seed=2, jobs=1))
 
 
 @pytest.fixture
@@ -380,6 +381,7 @@ def test_failed_write_leaves_the_old_file(good_file, small_study, monkeypatch):
     assert [p.name for p in good_file.parent.iterdir()] == [good_file.name]  # no temporary left behind
 
 
+@pytest.mark.subprocess
 def test_failed_write_under_a_file_size_limit(good_file):
     """``setrlimit(RLIMIT_FSIZE)`` in a subprocess: the save fails (EFBIG), the old file is byte-identical."""
     before = good_file.read_bytes()
@@ -652,6 +654,7 @@ def test_memory_limit_on_the_command_line_names_the_variable(text, capsys, monke
         and err.count("\n") == 1, err
 
 
+@pytest.mark.subprocess
 def test_output_to_dev_full_is_one_line(tmp_path):
     if not Path("/dev/full").exists():
         pytest.skip("no /dev/full")
@@ -663,6 +666,7 @@ def test_output_to_dev_full_is_one_line(tmp_path):
     assert proc.stderr.count("\n") == 1, proc.stderr
 
 
+@pytest.mark.subprocess
 def test_a_file_size_limit_during_a_study_is_one_line(tmp_path):
     """``setrlimit(RLIMIT_FSIZE)`` under the command line: the first write beyond it (a task file, or the study
     file) fails with EFBIG, answered in one line with status 2 and no temporary left."""
