@@ -174,6 +174,7 @@ for o in OBSERVATIONS:
 '''
 
 
+@pytest.mark.subprocess
 def test_tables_that_do_not_fit_the_observation_model_are_refused():
     import json
     import os

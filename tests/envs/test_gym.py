@@ -280,6 +280,7 @@ def test_gymnasium_make_of_the_mo_id_does_not_apply_single_objective_checks():
     assert r.shape == (2,)
 
 
+@pytest.mark.subprocess
 def test_the_environments_work_without_mo_gymnasium():
     import subprocess
     import sys

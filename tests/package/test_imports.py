@@ -28,6 +28,7 @@ def test_the_package_has_at_most_twelve_entries_and_five_layers():
     assert sum(p.is_dir() for p in entries) >= 5
 
 
+@pytest.mark.subprocess
 def test_the_facade_loads_no_heavy_dependency_and_little_code():
     # import lagpair and the core layers (model, control, chaos) without dask, Gymnasium, matplotlib or
     # ipywidgets; the facade itself loads almost nothing until a name is used
@@ -76,6 +77,7 @@ def test_the_package_init_imports_only_the_numba_cache_fallback():
     assert import_graph()["lagpair"] <= {"lagpair._runtime.numba_cache"}
 
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize("argv", [["--help"], ["study", "--help"], ["learn", "--help"], ["evaluate", "--help"],
                                   ["heuristics", "--help"], ["lyapunov", "--help"], ["reproduce", "--help"]])
 def test_help_does_not_import_numba(argv):

@@ -13,6 +13,7 @@ def test_n_processes_at_most_one_per_task():
     assert n_processes(-1, 10**6) == n_processes(None, 10**6) == cpu_count() >= 1
 
 
+@pytest.mark.subprocess
 @pytest.mark.skipif(not hasattr(os, "sched_setaffinity"), reason="no CPU affinity on this platform")
 def test_all_cores_means_the_cores_this_process_may_use():
     # pinned to one core, "-1: all cores" is one process, whatever os.cpu_count() says of the machine

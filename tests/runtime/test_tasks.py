@@ -352,6 +352,7 @@ print("done", flush=True)
 """
 
 
+@pytest.mark.subprocess
 def test_opening_a_cache_keeps_the_temporaries_of_live_processes(tmp_path):
     """Two processes on one folder: while one is writing, the other opens the cache; the first's temporary is
     kept and its write completes; a temporary of a process that is gone is removed, one of another host kept."""

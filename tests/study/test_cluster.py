@@ -263,6 +263,7 @@ def test_a_local_study_runs_without_dask(tmp_path):
     assert not (tmp_path / "t.tasks").exists()
 
 
+@pytest.mark.subprocess
 def test_the_overhead_measurement_names_the_extra_without_dask(tmp_path):
     code = ("from lagpair.study import cluster\n"
             "print(cluster.dask_available())\n"
