@@ -293,7 +293,9 @@ def test_knowledge_tables_take_a_knowledge(value):
 def test_learner_labels(label):
     with pytest.raises(ValueError) as err:
         kn.learner_of(label)
-    assert str(err.value).split(":")[0] in ("label", "coding") and "\n" not in str(err.value)
+    # "paper, coarse" is a well-formed label of a learner that cannot be: the paper's 16 states are not coarse-coded
+    named = "coding" if label == "paper, coarse" else "label"
+    assert str(err.value).split(":")[0] == named and "\n" not in str(err.value)
 
 
 @FUZZ

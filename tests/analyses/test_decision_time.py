@@ -30,8 +30,8 @@ def test_improvement_is_the_studies_paired_difference(grid):
         for b, v in enumerate(row):
             margin = imp["diff"][t, b] - 0.05
             se = imp["stderr"][t, b]
-            assert v.answer == ("pays" if margin > 3 * se else "does not pay" if margin < -3 * se
-                                else "not resolved at this scale")
+            # 300 episodes do not beat the best heuristic by 0.05 at any (tau, beta): beyond 3 stderr below it
+            assert margin < -3 * se and v.answer == "does not pay"
     assert set(strict["pays"]) <= set(pays["pays"])
     for row, lost in zip(imp["z"], pays["losses"]):
         assert lost == [float(b) for b, zz in zip(imp["betas"], row) if zz < -3]

@@ -225,8 +225,8 @@ def test_coarser_sampling_agrees(measured):
 
 def test_verdict_form(measured):
     v = measured.verdict("table")
-    assert v.n == 256 and v.answer == ("not resolved at this scale" if abs(v.margin) <= 3 * v.stderr else
-                                      (v.labels[0] if v.margin > 0 else v.labels[1]))
+    # counter-rotating in the four strong-rotation states keeps the pair closer than naive, beyond 3 stderr at 256 flows
+    assert v.n == 256 and v.margin > 3 * v.stderr and v.answer == v.labels[0] == "yes"
     assert v.effect == pytest.approx(measured.counterfactual("table", (0, 3, 4, 7))[0])
     assert "256 flows" in v.scale and v.detectable == pytest.approx(3 * v.stderr)
     assert measured.verdict("table", what="sigma_par").effect == pytest.approx(
