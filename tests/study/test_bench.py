@@ -36,6 +36,7 @@ def test_quick_run_has_every_key(quick):
     json.dumps(quick, allow_nan=False)  # JSON-ready
 
 
+@pytest.mark.budget  # the quick benchmark run: every kernel timed once, with the cluster schedule
 def test_quick_run_simulates_the_cluster(quick):
     assert _positive(quick["task_overhead_ms"]) and 0 < quick["cluster_efficiency_100"] <= 1
     cluster = quick["cluster_schedule"]
@@ -50,6 +51,7 @@ def test_quick_run_simulates_the_cluster(quick):
     assert "t_learn" in cluster["formula"] and "simulate" in cluster["formula"]
 
 
+@pytest.mark.budget  # the quick benchmark run: every kernel timed once, with the cluster schedule
 def test_the_baseline_is_a_module_of_the_package(quick):
     assert bench.baseline_kernels is baseline_kernels
     assert baseline_kernels.__name__ == "lagpair.study.baseline_kernels"
@@ -115,6 +117,7 @@ def test_the_result_from_faked_timings(monkeypatch, dask):
     json.dumps(result, allow_nan=False)
 
 
+@pytest.mark.budget  # the quick benchmark run: every kernel timed once, with the cluster schedule
 def test_main_prints_one_json_object(monkeypatch, capsys, quick):
     result = dict(quick)
     monkeypatch.setattr(bench, "run_benchmarks", lambda quick=False, progress=False: result)
