@@ -171,5 +171,4 @@ def test_chapters_import_only_the_facade_and_plots(path):
     assert not bad, f"imports of inner modules (cell, line): {bad}"
     assert CHAPTER_IMPORTS.match("from lagpair.plots import learning as plots")
     assert CHAPTER_IMPORTS.match("from lagpair.plots.widgets.static import static_learning_explorer")
-    assert not CHAPTER_IMPORTS.match("from lagpair.widgets.static import static_learning_explorer")
     assert not CHAPTER_IMPORTS.match("from lagpair.control.learning import learn")

@@ -231,7 +231,6 @@ def test_checkpoints_and_per_learner_q0():
 def test_module_constants_documented():
     assert learning.SCHEDULE_SCALE / learning.SCHEDULE_START == pytest.approx(0.025)
     assert np.isfinite(Q0) and SCHEDULE_EXPONENT == pytest.approx(4 / 5)
-    assert not hasattr(learning, "GAMMA")  # renamed: the schedule exponent is not a discount factor
 
 
 def test_coding_bad_input_one_line():

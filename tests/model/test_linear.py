@@ -3,11 +3,12 @@ tracer flow, its decisions, its exact rescaling."""
 import numpy as np
 import pytest
 
+from lagpair.conventions import FIRST_PREV_ACTION
 from lagpair.control.policies import all_heuristics
 from lagpair.model.actions import RELATIVE, SWIMMERS
 from lagpair.model.integrators import MAX_STAGES, mid_amplitudes, scheme_index, tangent_step
-from lagpair.model.linear import (advance, allocate_realizations, decision, episode_reference, first_observation,
-                                  flow_maps, interval_maps_reference, log_length, observe, observe_model, realize,
+from lagpair.model.linear import (advance, allocate_realizations, decision, episode_reference, flow_maps,
+                                  interval_maps_reference, log_length, observe, observe_paper, realize,
                                   rescale)
 from lagpair.model.params import ControlParams
 from lagpair.model.rewards import separation_reward
@@ -65,12 +66,14 @@ def test_decision_is_advance_and_observe():
     model, re = _realized(p, seed=2)
     G, Phi, Psi = re.G[0], re.Phi[0], re.Psi[0]
     rx, ry = np.cos(re.theta[0]), np.sin(re.theta[0])
-    assert first_observation(model, G, rx, ry) == observe(G, 0, rx, ry, p.c)
+    # the paper's state in the observers' form reads neither the previous action nor the previous R
+    assert observe_paper(model, G, 0, rx, ry, FIRST_PREV_ACTION, rx, ry) == observe(G, 0, rx, ry, p.c)
+    assert observe_paper(model, G, 0, rx, ry, 7, -ry, rx) == observe(G, 0, rx, ry, p.c)
     for a in (0, 2, 7, 14):
         s, nx, ny, growth = decision(model, G, Phi, Psi, 0, rx, ry, a)
         assert (nx, ny) == advance(model, Phi, Psi, 0, rx, ry, a)
         assert growth == pytest.approx(np.log(np.hypot(nx, ny) / np.hypot(rx, ry)), rel=1e-13)
-        assert s == observe_model(model, G, 1, nx, ny, a, rx, ry) == observe(G, 1, nx, ny, p.c)
+        assert s == observe_paper(model, G, 1, nx, ny, a, rx, ry) == observe(G, 1, nx, ny, p.c)
     # the passive action leaves R to the flow: R' = Phi R
     np.testing.assert_allclose(advance(model, Phi, Psi, 0, rx, ry, 0), Phi[0].reshape(2, 2) @ [rx, ry], rtol=1e-14)
     # advance is linear in R: twice R moves twice as far
@@ -85,7 +88,7 @@ def test_a_chain_of_decisions_is_the_reference_episode():
     G, Phi, Psi = re.G[0], re.Phi[0], re.Psi[0]
     for policy in all_heuristics()[::10]:
         rx, ry = np.cos(re.theta[0]), np.sin(re.theta[0])
-        s = first_observation(model, G, rx, ry)
+        s = observe(G, 0, rx, ry, p.c)
         R_lambda = R_E = 0.0
         for j in range(p.n_decisions):
             a = policy[s]
