@@ -11,6 +11,13 @@
    each slider is moved by keyboard and the explorer's text and figure must
    change; two screenshots per explorer (before, after) go to ``--screenshots``
    (default ``_build/screenshots``).
+4. The book stays readable (:func:`readability_problems`): (a) no internal link
+   (``a.reference.internal``, the cross-references and the tables of contents)
+   shows a ``$`` or a backslash, i.e. LaTeX source, in its text; (b) every figure
+   image of a page sits inside a captioned figure (``figure`` with a
+   ``figcaption``); (c) in Chromium at the page width :data:`PAGE_WIDTH`, no
+   ``pre`` or cell-output block scrolls horizontally. The pages of
+   :data:`PENDING` are reported without failing.
 
 Usage: python tools/check_offline_html.py _build/html [--require-browser] [--screenshots DIR]
 Exit status 1 on any failure, with one line per problem.
@@ -25,6 +32,33 @@ import sys
 import tempfile
 from html.parser import HTMLParser
 from pathlib import Path
+
+#: Pages that fail a readability check (point 4) today, with the checks they fail: they are being rewritten
+#: (plain-text section titles, captioned figures, tables instead of wide text). The tool prints what it finds on
+#: them without failing, and fails when one of them passes a check it is listed for, so that this list can only
+#: shrink. Keys are pages relative to the HTML folder; a links entry names the page whose titles the links show.
+PENDING = {
+    "book/01_flow.html": {"links", "figures"},
+    "book/02_lagrangian_chaos.html": {"links", "figures"},
+    "book/03_control_problem.html": {"links", "figures"},
+    "book/04_heuristics_pareto.html": {"links", "figures"},
+    "book/05_tau_to_zero.html": {"links", "figures"},
+    "book/06_q_learning.html": {"figures"},
+    "book/07_morl_results.html": {"links", "figures", "overflow"},
+    "book/08_policy_search.html": {"links", "figures"},
+    "book/09_decision_time.html": {"links", "figures"},
+    "book/10_knowledge.html": {"figures"},
+    "book/A1_open_choices.html": {"links", "figures"},
+    "book/A2_paper_scale.html": {"figures"},
+}
+#: The readability checks of point 4, by the names PENDING uses.
+READABILITY_CHECKS = ("links", "figures", "overflow")
+#: The viewport width (CSS px) at which no block may scroll sideways: the most common laptop screen. The book's
+#: column is then 753 px wide and holds 85 characters of code (at 1,200 px the contents sidebar takes its share
+#: and 69 fit), so code lines of at most 80 characters fit.
+PAGE_WIDTH = 1366
+#: The blocks that must not scroll sideways: preformatted text (code, printed output) and a cell's outputs.
+OVERFLOW_BLOCKS = "pre, div.cell_output, div.cell_output > div.output, div.cell_output .pst-scrollable-table-container"
 
 RESOURCE_TAGS = {"script": "src", "link": "href", "img": "src", "source": "src", "iframe": "src", "embed": "src"}
 #: loaded only when a reader presses a "launch" button, which needs the network anyway
@@ -80,6 +114,138 @@ def browser_check(html_dir: Path, chromium: str) -> list[str]:
         problems.append(f"{page.name}: no figure shown")
     print(f"{page.relative_to(html_dir)}: {n_math} equations rendered by local MathJax, {n_img} figures")
     return problems
+
+
+def _soup(path: Path):
+    from bs4 import BeautifulSoup
+
+    return BeautifulSoup(path.read_text(errors="replace"), "html.parser")
+
+
+def _pages(html_dir: Path) -> list[Path]:
+    """The book's pages: every HTML file but the index of terms, the search page and redirects (the root
+    ``index.html`` of a Jupyter Book only forwards to the first page)."""
+    return [p for p in sorted(html_dir.rglob("*.html")) if p.name not in ("genindex.html", "search.html")
+            and 'http-equiv="Refresh"' not in p.read_text(errors="replace")[:2000]]
+
+
+def _key(html_dir: Path, path: Path) -> str:
+    return path.resolve().relative_to(html_dir.resolve()).as_posix()
+
+
+def _snippet(text: str, n: int = 60) -> str:
+    text = " ".join(text.split())
+    return text if len(text) <= n else text[: n - 3] + "..."
+
+
+def link_text_problems(html_dir: Path) -> dict[str, list[str]]:
+    """Internal links (``a.reference.internal``) whose text holds a ``$`` or a backslash: LaTeX source shown as
+    text, from a section title with math or a cross-reference to one.  Keyed by the page linked to (the page whose
+    title the text is: the place to fix it), each finding once with the pages that show it."""
+    html_dir = Path(html_dir).resolve()
+    shown: dict[tuple[str, str], list[str]] = {}
+    for path in _pages(html_dir):
+        for a in _soup(path).select("a.reference.internal"):
+            text = " ".join(a.get_text().split())
+            if "$" not in text and "\\" not in text:
+                continue
+            href = a.get("href", "").split("#")[0]
+            target = (path.parent / href).resolve() if href else path
+            try:
+                target_key = _key(html_dir, target)
+            except ValueError:  # a link out of the book's folder
+                target_key = href
+            shown.setdefault((target_key, text), []).append(_key(html_dir, path))
+    out: dict[str, list[str]] = {}
+    for (target, text), pages in sorted(shown.items()):
+        where = sorted(set(pages))
+        on = where[0] if len(where) == 1 else f"{len(where)} pages"
+        out.setdefault(target, []).append(f"a link shows LaTeX source {text!r} (on {on})")
+    return out
+
+
+def uncaptioned_figures(html_dir: Path) -> dict[str, list[str]]:
+    """Figure images not inside a captioned figure: every ``img`` of a page's article (cell outputs and prose)
+    must sit in a ``figure`` that has a ``figcaption``; the frames of a JavaScript animation are not figures."""
+    html_dir = Path(html_dir).resolve()
+    out: dict[str, list[str]] = {}
+    for path in _pages(html_dir):
+        soup = _soup(path)
+        article = soup.select_one("article") or soup
+        bare = []
+        for img in article.find_all("img"):
+            if img.find_parent("div", class_="animation") is not None:
+                continue
+            figure = img.find_parent("figure")
+            if figure is None or figure.find("figcaption") is None:
+                bare.append(img.get("alt") or _snippet(img.get("src", ""), 40))
+        if bare:
+            out[_key(html_dir, path)] = [f"{len(bare)} of {len(article.find_all('img'))} images without a "
+                                         f"captioned figure (first: {bare[0]!r})"]
+    return out
+
+
+#: Runs in the page: waits until MathJax (when the page loads it) has typeset the equations, which widens lines.
+_TYPESET_JS = """async () => {
+  if (window.MathJax && MathJax.startup && MathJax.startup.promise) { await MathJax.startup.promise; }
+  return true;
+}"""
+#: Runs in the page: open every dropdown, then list the blocks of OVERFLOW_BLOCKS wider than their box.
+_OVERFLOW_JS = """(selector) => {
+  document.querySelectorAll('details').forEach(d => { d.open = true; });
+  const out = [];
+  for (const el of document.querySelectorAll(selector)) {
+    if (el.scrollWidth > el.clientWidth + 1) {
+      out.push([el.tagName.toLowerCase(), el.scrollWidth, el.clientWidth, (el.innerText || '').slice(0, 200)]);
+    }
+  }
+  return [out, document.querySelectorAll(selector).length];
+}"""
+
+
+def overflowing_blocks(html_dir: Path, browser, width: int = PAGE_WIDTH, pages=None) -> dict[str, list[str]]:
+    """Blocks (:data:`OVERFLOW_BLOCKS`) that scroll horizontally, ``el.scrollWidth > el.clientWidth + 1``, on each
+    page opened offline in ``browser`` (Playwright) at a viewport ``width`` px wide, after MathJax has typeset.
+    ``pages``: the paths to open (default every page of the book)."""
+    html_dir = Path(html_dir).resolve()
+    out: dict[str, list[str]] = {}
+    for path in (_pages(html_dir) if pages is None else pages):
+        context = browser.new_context(offline=True, viewport={"width": int(width), "height": 900})
+        try:
+            page = context.new_page()
+            page.goto(Path(path).resolve().as_uri(), wait_until="load")
+            page.evaluate(_TYPESET_JS)
+            wide, n = page.evaluate(_OVERFLOW_JS, OVERFLOW_BLOCKS)
+        finally:
+            context.close()
+        if wide:
+            tag, scroll, client, text = max(wide, key=lambda w: w[1] - w[2])
+            out[_key(html_dir, Path(path))] = [
+                f"{len(wide)} of {n} code and output blocks scroll sideways at {width} px (widest: <{tag}> "
+                f"{scroll} px in {client} px, {_snippet(text)!r})"]
+    return out
+
+
+def readability_problems(found: dict[str, dict[str, list[str]]], pending=None) -> tuple[list[str], list[str]]:
+    """Split the findings of the readability checks into problems and notes.
+
+    ``found``: {check: {page: findings}} for the checks that ran (names of :data:`READABILITY_CHECKS`);
+    ``pending``: {page: checks} (default :data:`PENDING`).  A finding on a page not pending for that check is a
+    problem; one on a pending page a note; a pending (page, check) with no finding is a problem too (remove it
+    from the list)."""
+    pending = PENDING if pending is None else pending
+    problems, notes = [], []
+    for check, by_page in found.items():
+        if check not in READABILITY_CHECKS:
+            raise ValueError(f"check: must be one of {READABILITY_CHECKS}, got {check!r}")
+        for page, findings in sorted(by_page.items()):
+            into = notes if check in pending.get(page, ()) else problems
+            into += [f"{page}: {check}: {f}" for f in findings]
+        for page, checks in sorted(pending.items()):
+            if check in checks and not by_page.get(page):
+                problems.append(f"{page}: passes the {check} check now: remove it from PENDING in "
+                                f"tools/check_offline_html.py")
+    return problems, notes
 
 
 def offline_page(browser, blocked: list):
@@ -197,6 +363,18 @@ def static_explorers_check(html_dir: Path, chromium: str, shots: Path, browser=N
     return problems
 
 
+def overflow_check(html_dir: Path, chromium: str) -> dict[str, list[str]]:
+    """:func:`overflowing_blocks` of every page, in a Chromium started for it."""
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=chromium)
+        try:
+            return overflowing_blocks(html_dir, browser)
+        finally:
+            browser.close()
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("html_dir", type=Path)
@@ -209,14 +387,20 @@ def main(argv=None) -> int:
         print(f"check_offline_html: {args.html_dir} has no index.html (build the book first)", file=sys.stderr)
         return 1
     problems = external_resources(args.html_dir)
+    found = {"links": link_text_problems(args.html_dir), "figures": uncaptioned_figures(args.html_dir)}
     chromium = shutil.which("chromium") or shutil.which("chromium-browser")
     if chromium:
         problems += browser_check(args.html_dir, chromium)
         problems += static_explorers_check(args.html_dir, chromium, args.screenshots.resolve())
+        found["overflow"] = overflow_check(args.html_dir, chromium)
     elif args.require_browser:
         problems.append("chromium is not installed (Debian package 'chromium')")
     else:
         print("check_offline_html: chromium not installed, browser check skipped")
+    found_problems, notes = readability_problems(found)
+    problems += found_problems
+    for note in notes:
+        print(f"check_offline_html: pending (being rewritten): {note}")
     for p in problems:
         print(f"check_offline_html: {p}", file=sys.stderr)
     n_pages = len(list(args.html_dir.rglob("*.html")))

@@ -1,6 +1,9 @@
 """The offline check of the built book flags network resources and accepts local ones."""
 import importlib.util
+import os
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 spec = importlib.util.spec_from_file_location("check_offline_html", ROOT / "tools" / "check_offline_html.py")
@@ -30,3 +33,103 @@ def test_accepts_local_and_data_resources_and_plain_links(tmp_path):
 
 def test_missing_build_is_an_error(tmp_path):
     assert check.main([str(tmp_path)]) == 1
+
+
+# ---------------------------------------------------------------------------
+# readability: link texts, captioned figures, blocks that scroll sideways
+# ---------------------------------------------------------------------------
+
+def _pages(tmp_path, pages: dict):
+    """A small site: index.html (a redirect, as Jupyter Book writes it) and the given pages under book/."""
+    (tmp_path / "index.html").write_text('<meta http-equiv="Refresh" content="0; url=book/a.html" />')
+    (tmp_path / "book").mkdir()
+    for name, body in pages.items():
+        (tmp_path / "book" / name).write_text(f"<html><head></head><body><article>{body}</article></body></html>")
+    return tmp_path
+
+
+def test_link_texts_with_latex_source_are_flagged_under_the_page_they_name(tmp_path):
+    site = _pages(tmp_path, {
+        "a.html": '<a class="reference internal" href="b.html">Where in \\tau learning pays</a>'
+                  '<a class="reference internal" href="#x">Fig. 5: <span>$x$</span></a>'
+                  '<a class="reference internal" href="b.html#s">Where learning pays</a>'
+                  '<a class="reference external" href="https://x.org">\\tau outside</a>',
+        "b.html": '<a class="reference internal nav-link" href="#top">Where in \\(\\tau\\) learning pays</a>'
+                  '<a class="reference internal" href="b.html">Where in \\tau learning pays</a>'})
+    found = check.link_text_problems(site)
+    assert sorted(found) == ["book/a.html", "book/b.html"]
+    assert len(found["book/a.html"]) == 1 and "'Fig. 5: $x$'" in found["book/a.html"][0]
+    texts = found["book/b.html"]
+    assert len(texts) == 2 and "(on 2 pages)" in texts[1] and "(on book/b.html)" in texts[0]
+
+
+def test_plain_link_texts_pass(tmp_path):
+    site = _pages(tmp_path, {"a.html": '<a class="reference internal" href="a.html">The limit tau to 0</a>'})
+    assert check.link_text_problems(site) == {}
+
+
+def test_figures_must_sit_in_a_captioned_figure(tmp_path):
+    img = '<img src="../_images/x.png" alt="fig">'
+    site = _pages(tmp_path, {
+        "bare.html": f'<div class="cell_output">{img}</div>',
+        "no_caption.html": f"<figure>{img}</figure>",
+        "captioned.html": f"<figure>{img}<figcaption><p>Fig. 1: what to see</p></figcaption></figure>",
+        "animation.html": f'<div class="animation">{img}</div>',
+        "mixed.html": f"<figure>{img}<figcaption>ok</figcaption></figure><p>{img}</p>"})
+    found = check.uncaptioned_figures(site)
+    assert sorted(found) == ["book/bare.html", "book/mixed.html", "book/no_caption.html"]
+    assert found["book/mixed.html"] == ["1 of 2 images without a captioned figure (first: 'fig')"]
+
+
+def test_pending_pages_are_notes_and_the_list_can_only_shrink():
+    found = {"figures": {"book/a.html": ["1 of 1 images"], "book/b.html": ["2 of 2 images"]},
+             "links": {"book/a.html": ["a link"]}}
+    pending = {"book/a.html": {"figures"}, "book/c.html": {"figures", "overflow"}}
+    problems, notes = check.readability_problems(found, pending)
+    assert notes == ["book/a.html: figures: 1 of 1 images"]
+    # b is not pending; a is pending for figures only; c passes a check it is listed for; overflow did not run
+    assert problems == ["book/b.html: figures: 2 of 2 images",
+                        "book/c.html: passes the figures check now: remove it from PENDING in "
+                        "tools/check_offline_html.py",
+                        "book/a.html: links: a link"]
+    with pytest.raises(ValueError, match="check: must be one of"):
+        check.readability_problems({"colour": {}}, pending)
+
+
+def test_every_pending_entry_names_a_check_and_a_chapter_of_the_book():
+    toc = (ROOT / "_toc.yml").read_text()
+    for page, checks in check.PENDING.items():
+        assert checks and checks <= set(check.READABILITY_CHECKS), page
+        assert f"file: {page.removesuffix('.html')}" in toc, page
+
+
+@pytest.mark.browser
+def test_blocks_that_scroll_sideways_are_found_in_the_browser(tmp_path):
+    chromium = Path("/usr/bin/chromium")
+    if not chromium.exists():
+        if os.environ.get("CI"):
+            pytest.fail(f"{chromium} is missing (Debian package 'chromium'); CI must run the browser tests")
+        pytest.skip(f"{chromium} is missing (Debian package 'chromium')")
+    from playwright.sync_api import sync_playwright
+
+    column = '<div style="width: 400px">{}</div>'
+    wide_pre = "<pre style='overflow: auto'>" + "x" * 200 + "</pre>"
+    short_pre = "<pre style='overflow: auto'>short</pre>"
+    wide_output = ('<div class="cell_output"><div class="output" style="overflow-x: auto">'
+                   '<table style="width: 900px"><tr><td>wide</td></tr></table></div></div>')
+    hidden = "<details><summary>solution</summary>" + wide_pre + "</details>"
+    site = _pages(tmp_path, {"wide.html": column.format(wide_pre + short_pre),
+                             "output.html": column.format(wide_output),
+                             "dropdown.html": column.format(hidden),
+                             "fits.html": column.format(short_pre)})
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=str(chromium))
+        try:
+            found = check.overflowing_blocks(site, browser, width=800)
+            narrow = check.overflowing_blocks(site, browser, width=800, pages=[site / "book" / "fits.html"])
+        finally:
+            browser.close()
+    assert sorted(found) == ["book/dropdown.html", "book/output.html", "book/wide.html"]
+    assert found["book/wide.html"][0].startswith("1 of 2 code and output blocks scroll sideways at 800 px")
+    assert "<div>" in found["book/output.html"][0]
+    assert narrow == {}
