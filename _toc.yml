@@ -13,9 +13,11 @@ parts:
       - file: book/08_policy_search
       - file: book/09_decision_time
       - file: book/10_knowledge
+      - file: book/results
   - caption: Appendix
     chapters:
       - file: book/A1_open_choices
       - file: book/A2_paper_scale
       - file: book/A3_architecture
+      - file: book/glossary
       - file: book/references

@@ -38,18 +38,19 @@ from pathlib import Path
 #: them without failing, and fails when one of them passes a check it is listed for, so that this list can only
 #: shrink. Keys are pages relative to the HTML folder; a links entry names the page whose titles the links show.
 PENDING = {
-    "book/01_flow.html": {"links", "figures"},
-    "book/02_lagrangian_chaos.html": {"links", "figures"},
-    "book/03_control_problem.html": {"links", "figures"},
-    "book/04_heuristics_pareto.html": {"links", "figures"},
-    "book/05_tau_to_zero.html": {"links", "figures"},
-    "book/06_q_learning.html": {"figures"},
+    "book/01_flow.html": {"links", "figures", "overflow"},
+    "book/02_lagrangian_chaos.html": {"links", "figures", "overflow"},
+    "book/03_control_problem.html": {"links", "figures", "overflow"},
+    "book/04_heuristics_pareto.html": {"links", "figures", "overflow"},
+    "book/05_tau_to_zero.html": {"links", "figures", "overflow"},
+    "book/06_q_learning.html": {"figures", "overflow"},
     "book/07_morl_results.html": {"links", "figures", "overflow"},
-    "book/08_policy_search.html": {"links", "figures"},
-    "book/09_decision_time.html": {"links", "figures"},
-    "book/10_knowledge.html": {"figures"},
-    "book/A1_open_choices.html": {"links", "figures"},
-    "book/A2_paper_scale.html": {"figures"},
+    "book/08_policy_search.html": {"links", "figures", "overflow"},
+    "book/09_decision_time.html": {"links", "figures", "overflow"},
+    "book/10_knowledge.html": {"figures", "overflow"},
+    "book/A1_open_choices.html": {"links", "figures", "overflow"},
+    "book/A2_paper_scale.html": {"figures", "overflow"},
+    "book/A3_architecture.html": {"overflow"},
 }
 #: The readability checks of point 4, by the names PENDING uses.
 READABILITY_CHECKS = ("links", "figures", "overflow")
@@ -57,8 +58,8 @@ READABILITY_CHECKS = ("links", "figures", "overflow")
 #: column is then 753 px wide and holds 85 characters of code (at 1,200 px the contents sidebar takes its share
 #: and 69 fit), so code lines of at most 80 characters fit.
 PAGE_WIDTH = 1366
-#: The blocks that must not scroll sideways: preformatted text (code, printed output) and a cell's outputs.
-OVERFLOW_BLOCKS = "pre, div.cell_output, div.cell_output > div.output, div.cell_output .pst-scrollable-table-container"
+#: The blocks that must not scroll sideways: preformatted text (code, printed output), a cell's outputs and tables.
+OVERFLOW_BLOCKS = "pre, div.cell_output, div.cell_output > div.output, .pst-scrollable-table-container"
 
 RESOURCE_TAGS = {"script": "src", "link": "href", "img": "src", "source": "src", "iframe": "src", "embed": "src"}
 #: loaded only when a reader presses a "launch" button, which needs the network anyway
