@@ -45,7 +45,6 @@ PENDING = {
     "book/05_tau_to_zero.html": {"links", "figures", "overflow"},
     "book/06_q_learning.html": {"figures", "overflow"},
     "book/07_morl_results.html": {"links", "figures", "overflow"},
-    "book/08_policy_search.html": {"links", "figures", "overflow"},
     "book/09_decision_time.html": {"links", "figures", "overflow"},
     "book/10_knowledge.html": {"figures", "overflow"},
     "book/A1_open_choices.html": {"links", "figures", "overflow"},
