@@ -17,7 +17,9 @@
    image of a page sits inside a captioned figure (``figure`` with a
    ``figcaption``); (c) in Chromium at the page width :data:`PAGE_WIDTH`, no
    ``pre`` or cell-output block scrolls horizontally. The pages of
-   :data:`PENDING` are reported without failing.
+   :data:`PENDING` are reported without failing. With ``--require-browser`` the browser checks, (c) among
+   them, run in :data:`CHROMIUM` and its absence is a failure; without it they run in a ``chromium`` found on
+   the PATH, or are skipped.
 
 Usage: python tools/check_offline_html.py _build/html [--require-browser] [--screenshots DIR]
 Exit status 1 on any failure, with one line per problem.
@@ -59,6 +61,12 @@ READABILITY_CHECKS = ("links", "figures", "overflow")
 PAGE_WIDTH = 1366
 #: The blocks that must not scroll sideways: preformatted text (code, printed output), a cell's outputs and tables.
 OVERFLOW_BLOCKS = "pre, div.cell_output, div.cell_output > div.output, .pst-scrollable-table-container"
+
+#: Debian's chromium, the browser the checks need with ``--require-browser`` (CI installs the package).
+CHROMIUM = "/usr/bin/chromium"
+#: Chromium started without the features that reach the network on their own (updates, sync, field trials).
+LAUNCH_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+               "--disable-sync", "--no-first-run"]
 
 RESOURCE_TAGS = {"script": "src", "link": "href", "img": "src", "source": "src", "iframe": "src", "embed": "src"}
 #: loaded only when a reader presses a "launch" button, which needs the network anyway
@@ -331,7 +339,7 @@ def static_explorers_check(html_dir: Path, chromium: str, shots: Path, browser=N
         from playwright.sync_api import sync_playwright
 
         with sync_playwright() as pw:
-            own = pw.chromium.launch(executable_path=chromium)
+            own = launch(pw, chromium)
             try:
                 return static_explorers_check(html_dir, chromium, shots, own)
             finally:
@@ -363,12 +371,25 @@ def static_explorers_check(html_dir: Path, chromium: str, shots: Path, browser=N
     return problems
 
 
+def launch(pw, chromium: str = CHROMIUM):
+    """Headless ``chromium`` (a path) through Playwright ``pw``, with :data:`LAUNCH_ARGS`."""
+    return pw.chromium.launch(executable_path=str(chromium), args=LAUNCH_ARGS)
+
+
+def find_chromium(require: bool) -> str | None:
+    """The browser to check with: :data:`CHROMIUM` when ``require`` (None if it is missing), else the first
+    ``chromium`` or ``chromium-browser`` on the PATH."""
+    if require:
+        return CHROMIUM if Path(CHROMIUM).is_file() else None
+    return shutil.which("chromium") or shutil.which("chromium-browser")
+
+
 def overflow_check(html_dir: Path, chromium: str) -> dict[str, list[str]]:
     """:func:`overflowing_blocks` of every page, in a Chromium started for it."""
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=chromium)
+        browser = launch(pw, chromium)
         try:
             return overflowing_blocks(html_dir, browser)
         finally:
@@ -378,7 +399,8 @@ def overflow_check(html_dir: Path, chromium: str) -> dict[str, list[str]]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("html_dir", type=Path)
-    ap.add_argument("--require-browser", action="store_true", help="fail if chromium is not installed")
+    ap.add_argument("--require-browser", action="store_true",
+                    help=f"run the browser checks (overflow included) in {CHROMIUM}; fail if it is not installed")
     ap.add_argument("--screenshots", type=Path, default=Path("_build/screenshots"),
                     help="where the screenshots of the static explorers go (default: _build/screenshots)")
     args = ap.parse_args(argv)
@@ -388,13 +410,14 @@ def main(argv=None) -> int:
         return 1
     problems = external_resources(args.html_dir)
     found = {"links": link_text_problems(args.html_dir), "figures": uncaptioned_figures(args.html_dir)}
-    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
+    chromium = find_chromium(args.require_browser)
     if chromium:
         problems += browser_check(args.html_dir, chromium)
         problems += static_explorers_check(args.html_dir, chromium, args.screenshots.resolve())
         found["overflow"] = overflow_check(args.html_dir, chromium)
     elif args.require_browser:
-        problems.append("chromium is not installed (Debian package 'chromium')")
+        problems.append(f"chromium is not installed at {CHROMIUM} (Debian package 'chromium'): the overflow "
+                        "check cannot run")
     else:
         print("check_offline_html: chromium not installed, browser check skipped")
     found_problems, notes = readability_problems(found)

@@ -123,7 +123,7 @@ def test_blocks_that_scroll_sideways_are_found_in_the_browser(tmp_path):
                              "dropdown.html": column.format(hidden),
                              "fits.html": column.format(short_pre)})
     with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=str(chromium))
+        browser = check.launch(pw, chromium)
         try:
             found = check.overflowing_blocks(site, browser, width=800)
             narrow = check.overflowing_blocks(site, browser, width=800, pages=[site / "book" / "fits.html"])
@@ -133,3 +133,52 @@ def test_blocks_that_scroll_sideways_are_found_in_the_browser(tmp_path):
     assert found["book/wide.html"][0].startswith("1 of 2 code and output blocks scroll sideways at 800 px")
     assert "<div>" in found["book/output.html"][0]
     assert narrow == {}
+
+
+# ---------------------------------------------------------------------------
+# the whole checker on a planted fault: it cannot pass silently
+# ---------------------------------------------------------------------------
+
+PLANTED = ('<a class="reference internal" href="planted.html">Where $\\tau$ pays</a>'
+           '<div class="cell_output"><img src="../_images/bare.png" alt="bare figure"></div>'
+           '<div style="width: 400px"><pre style="overflow: auto">' + "x" * 400 + "</pre></div>")
+
+
+def _planted_site(tmp_path):
+    return _pages(tmp_path, {"planted.html": PLANTED})
+
+
+def _planted_findings(capsys, argv) -> tuple[int, list[str]]:
+    status = check.main(argv)
+    err = capsys.readouterr().err.splitlines()
+    return status, [line for line in err if "book/planted.html" in line]
+
+
+def test_the_checker_fails_on_a_planted_link_and_figure(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(check, "find_chromium", lambda require: None)
+    status, found = _planted_findings(capsys, [str(_planted_site(tmp_path))])
+    assert status == 1
+    assert any(": links: a link shows LaTeX source 'Where $" in line for line in found), found
+    assert any(": figures: 1 of 1 images without a captioned figure (first: 'bare figure')" in line
+               for line in found), found
+
+
+def test_require_browser_fails_without_chromium(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(check, "CHROMIUM", str(tmp_path / "no-chromium"))
+    assert check.main([str(_planted_site(tmp_path)), "--require-browser"]) == 1
+    assert "chromium is not installed at" in capsys.readouterr().err
+
+
+@pytest.mark.browser
+def test_the_checker_finds_a_planted_wide_block_in_chromium(tmp_path, capsys):
+    if not Path(check.CHROMIUM).exists():
+        if os.environ.get("CI"):
+            pytest.fail(f"{check.CHROMIUM} is missing (Debian package 'chromium'); CI must run the browser tests")
+        pytest.skip(f"{check.CHROMIUM} is missing (Debian package 'chromium')")
+    site = _planted_site(tmp_path)
+    status, found = _planted_findings(capsys, [str(site), "--require-browser",
+                                               "--screenshots", str(tmp_path / "shots")])
+    assert status == 1
+    overflow = [line for line in found if ": overflow: " in line]
+    assert len(overflow) == 1 and "1 of 2 code and output blocks scroll sideways at 1366 px" in overflow[0], found
+    assert sum(": links: " in line or ": figures: " in line for line in found) == 2, found
