@@ -2,7 +2,8 @@
 
 ``verdicts`` and ``headlines`` (answers with their errors), ``claims`` (the
 paper's claims checked), ``mechanism`` (counter-rotation), ``search`` (local
-search over policy tables), ``decision_time`` (where in tau learning pays),
+search over policy tables; ``search_record``, its paper-scale run, stored),
+``decision_time`` (where in tau learning pays),
 ``forecast`` (the one-interval clairvoyant reference), ``knowledge`` (what
 richer observations add), ``sensitivity`` (the open choices),
 ``diagnostics`` (per-decision traces) and ``tables`` (text tables).
@@ -15,6 +16,6 @@ __getattr__, __dir__, _modules = _lazy.attach(
     __name__,
     submodules=[
         "claims", "decision_time", "diagnostics", "forecast", "headlines", "knowledge", "mechanism", "search",
-        "sensitivity", "tables", "verdicts",
+        "search_record", "sensitivity", "tables", "verdicts",
     ],
 )

@@ -15,7 +15,7 @@ from lagpair.model.states import N_LEVELS
 from lagpair.chaos.theory import linear_law
 from lagpair.plots.learning import COLOR_LEARNED, policy_table
 
-__all__ = ["search_front_figure", "gain_check_figure", "moves_figure", "LABEL_STYLE"]
+__all__ = ["search_front_figure", "gain_check_figure", "moves_figure", "verdicts_figure", "LABEL_STYLE"]
 
 #: Marker and colour of each kind of starting table.
 LABEL_STYLE = {"learned": ("*", "tab:red"), "heuristic": ("D", "tab:green"), "random": ("X", "tab:purple")}
@@ -135,5 +135,33 @@ def moves_figure(results, scale: str = "", per_row: int = 2, figsize=None):
             for ax in pair:
                 ax.add_patch(Rectangle((lq, N_LEVELS - 1 - lp), 1, 1, fill=False, ec="tab:red", lw=2.2, zorder=5))
     fig.suptitle(f"what the search changes (red boxes; green/orange: ACW/CW counter-rotation); {scale}", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+#: Colour of each answer of a local-optimum verdict (the best single change minus the table).
+ANSWER_COLOR = {"no": "tab:red", "yes": "tab:blue"}
+
+
+def verdicts_figure(verdicts, scale: str = "", figsize=(7.5, 4.2)):
+    """The best single change minus the learned table, per beta, on the held-out flows: each point the paired
+    <R_tot> difference (Eq. totreward) of a :class:`~lagpair.analyses.verdicts.Verdict`, its bar +- z stderr
+    (the detectable size); red where a change is detectably better (not a local optimum), blue where it is
+    detectably worse, grey where the difference is within the detectable size.  ``verdicts``: beta -> Verdict."""
+    betas = np.array(sorted(verdicts), dtype=float)
+    fig, ax = plt.subplots(figsize=figsize)
+    ax.axhline(0.0, color="0.3", lw=0.8)
+    for b in betas:
+        v = verdicts[b]
+        color = ANSWER_COLOR.get(v.answer, "0.5")
+        ax.errorbar([b], [v.effect], yerr=[v.detectable], fmt="o", color=color, ms=6, capsize=3)
+    for answer, color in (("no: a single change is better", "tab:red"), ("yes: every change is worse", "tab:blue"),
+                          ("not resolved", "0.5")):
+        ax.plot([], [], "o", color=color, label=answer)
+    ax.set_xlabel(r"weight $\beta$ of the energy objective", fontsize=11)
+    ax.set_ylabel(r"best single change $-$ learned," "\n" r"held-out $\langle R_{tot}\rangle$", fontsize=11)
+    ax.tick_params(labelsize=10)
+    ax.legend(fontsize=9, loc="lower left", title="a local optimum?", title_fontsize=9)
+    ax.set_title(f"is the learned table a local optimum? bars: $\\pm z$ stderr\n{scale}", fontsize=10)
     fig.tight_layout()
     return fig
