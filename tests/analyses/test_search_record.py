@@ -12,6 +12,7 @@ pytestmark = pytest.mark.paper
 
 ROOT = Path(__file__).resolve().parents[2]
 STUDY = ROOT / "book" / "data" / "paper" / "morl_tau0.3.npz"
+RECORD = ROOT / "book" / "data" / "paper" / "search" / "search_tau0.3.npz"
 
 
 @pytest.fixture(scope="module")
@@ -64,3 +65,14 @@ def test_a_record_survives_its_file(small, tmp_path):
     with pytest.raises(ValueError, match="record must be a SearchRecord"):
         sr.save({"not": "a record"}, tmp_path / "x.npz")
 
+
+def test_the_committed_record_is_the_search_of_the_committed_study():
+    record = sr.load(RECORD)
+    study = Study.load(STUDY)
+    assert record.config["study"] == STUDY.name and record.config["n_held"] == 100_000
+    assert np.array_equal(record.learned, study.best_policies)
+    assert np.array_equal(record.betas, np.asarray(study.betas, dtype=float))
+    for r in record.from_learned:
+        # every search starts at the learned table of its beta and every move raises the decided mean
+        assert np.array_equal(r.start, record.learned_at()[r.beta])
+        assert np.all(np.diff(r.value) > 0) and r.converged
