@@ -34,7 +34,7 @@ import numpy as np
 
 from lagpair.analyses import search
 from lagpair.control.policies import check_policies, check_policy
-from lagpair._runtime.checks import check_nonnegative
+from lagpair._runtime.checks import check_int, check_nonnegative, check_positive
 
 #: The format of a record file, raised when what it stores changes.
 FORMAT = 1
@@ -164,6 +164,10 @@ def compute(study, z: float = search.Z_DEFAULT, n_select: int = 2_000, confirm_s
     from lagpair.control import policies
     from lagpair.study.protocol import provenance
 
+    for name, value, low in (("n_select", n_select, 2), ("n_confirm", n_confirm, 2), ("n_held", n_held, 2),
+                             ("confirm_start", confirm_start, n_select), ("n_random", n_random, 1)):
+        check_int(name, value, low)
+    z = check_positive("z", z)
     prov = provenance("lagpair.analyses.search_record.compute")
     t0 = time.perf_counter()
     params = study.params
@@ -242,7 +246,7 @@ def _unpack(obj, arrays):
 def save(record: SearchRecord, path) -> Path:
     """Write ``record`` to ``path`` (.npz), creating its folder."""
     if not isinstance(record, SearchRecord):
-        raise ValueError(f"record must be a SearchRecord, got {type(record).__name__}")
+        raise ValueError(f"record: must be a SearchRecord, got {type(record).__name__}")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     arrays: dict = {}

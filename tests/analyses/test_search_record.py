@@ -62,8 +62,18 @@ def test_a_record_survives_its_file(small, tmp_path):
         assert np.array_equal(a.tables, b.tables) and len(a.decisions) == len(b.decisions)
         assert np.array_equal(a.decisions[0].gain, b.decisions[0].gain)
     assert back.pairs_at()[0.3].confirmation == record.pairs[0].confirmation
-    with pytest.raises(ValueError, match="record must be a SearchRecord"):
+    with pytest.raises(ValueError, match="^record: must be a SearchRecord"):
         sr.save({"not": "a record"}, tmp_path / "x.npz")
+
+
+def test_bad_settings_are_refused_by_name():
+    study = Study.load(STUDY)
+    with pytest.raises(ValueError, match="^n_held: "):
+        sr.compute(study, n_held=1)
+    with pytest.raises(ValueError, match="^confirm_start: "):
+        sr.compute(study, n_select=4_096, confirm_start=2_048)
+    with pytest.raises(ValueError, match="^z: "):
+        sr.compute(study, z=0.0)
 
 
 def test_the_committed_record_is_the_search_of_the_committed_study():
