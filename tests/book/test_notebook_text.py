@@ -130,7 +130,8 @@ def test_the_introduction_lists_every_chapter():
     toc = (ROOT / "_toc.yml").read_text(encoding="utf-8")
     files = re.findall(r"file:\s*book/(\S+)", toc)
     intro = (ROOT / "book" / "intro.md").read_text(encoding="utf-8")
-    missing = [f for f in files if f"{{doc}}`{f}`" not in intro]
+    # a link is {doc}`file` or, with explicit link text, {doc}`text <file>`
+    missing = [f for f in files if not re.search(r"\{doc\}`(?:[^`<]*<)?" + re.escape(f) + r">?`", intro)]
     assert files and not missing, f"chapters of _toc.yml missing from the introduction's table: {missing}"
 
 
