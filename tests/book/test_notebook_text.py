@@ -7,8 +7,9 @@
 * code lines no longer than 88 characters, so that no code cell scrolls
   sideways in the HTML book;
 * every ``{glue:text}`` (and ``{glue}``) key used in prose is glued by a code
-  cell of the same notebook, so that each number in prose comes from the
-  computation;
+  cell of the same notebook, or, written ``other.ipynb::key``, of that
+  notebook (the introduction's too), so that each number in prose comes from
+  the computation;
 * a cell whose output is only pass/fail checks (every line ends in True or
   False) is a test for nbval, not reading matter: it is tagged ``remove-cell``
   (executed, and compared by nbval, but not shown);
@@ -25,11 +26,16 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 NOTEBOOKS = sorted((ROOT / "book").glob("*.ipynb"))
 MAX_CODE_LINE = 88
+# the chapters that are the book's model of a lesson hold their code lines to 80 characters
+LESSON_PAGES = {"01_flow.ipynb", "02_lagrangian_chaos.ipynb", "03_control_problem.ipynb",
+                "04_heuristics_pareto.ipynb", "05_tau_to_zero.ipynb", "06_q_learning.ipynb",
+                "A2_paper_scale.ipynb", "A3_architecture.ipynb"}
+MAX_LESSON_LINE = 80
 # chapters whose code cells still have longer lines (edited on another branch); remove once they comply
 LONG_LINES_PENDING = set()
 
 CONTROL = re.compile(r"[\x00-\x08\x0b-\x1f\x7f]")   # C0 controls and DEL, except \t (0x09) and \n (0x0a)
-GLUE_ROLE = re.compile(r"\{glue(?::text|:any|:md)?\}`([A-Za-z0-9_]+)")
+GLUE_ROLE = re.compile(r"\{glue(?::text|:any|:md)?\}`(?:([A-Za-z0-9_.-]+\.ipynb)::)?([A-Za-z0-9_]+)")
 GLUE_CALL = re.compile(r"""glue\(\s*(?:f?["']([^"']+)["']|(\w+))""")
 CHECK_LINE = re.compile(r"\b(True|False)\s*$")
 
@@ -92,10 +98,18 @@ def test_code_lines_fit_the_page(path):
     assert not long, f"code lines longer than {MAX_CODE_LINE} characters (cell, length, start): {long}"
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=_ids(NOTEBOOKS))
-def test_every_glued_key_in_prose_is_glued(path):
-    cells = _cells(path)
-    used = {key for c in cells if c["cell_type"] == "markdown" for key in GLUE_ROLE.findall(_text(c["source"]))}
+LESSONS = [p for p in NOTEBOOKS if p.name in LESSON_PAGES]
+
+
+@pytest.mark.parametrize("path", LESSONS, ids=_ids(LESSONS))
+def test_lesson_code_lines_are_at_most_80_characters(path):
+    long = [(k, len(line)) for k, cell in enumerate(_cells(path)) if cell["cell_type"] == "code"
+            for line in _text(cell["source"]).split("\n") if len(line) > MAX_LESSON_LINE]
+    assert not long, f"code lines longer than {MAX_LESSON_LINE} characters (cell, length): {long}"
+
+
+def _glued(cells):
+    """The keys glued by the code cells, and the patterns of the keys glued from f-strings."""
     glued, patterns = set(), []
     for c in cells:
         if c["cell_type"] != "code":
@@ -108,8 +122,36 @@ def test_every_glued_key_in_prose_is_glued(path):
                 glued.add(literal)
             else:                                  # glue(key, ...) with a variable: the cell's string literals
                 glued.update(re.findall(r"""["']([A-Za-z0-9_]+)["']""", _text(c["source"])))
-    missing = sorted(k for k in used - glued if not any(p.match(k) for p in patterns))
+    return glued, patterns
+
+
+def _missing_glue(texts, cells):
+    """The keys of glue roles in ``texts`` glued neither by ``cells`` nor by the notebook they name."""
+    missing = []
+    for doc, key in (m for text in texts for m in GLUE_ROLE.findall(text)):
+        other = ROOT / "book" / doc if doc else None
+        if other is not None and not other.exists():
+            missing.append(f"{doc}::{key} (no such notebook)")
+            continue
+        glued, patterns = _glued(_cells(other) if other is not None else cells)
+        if key not in glued and not any(p.match(key) for p in patterns):
+            missing.append(f"{doc}::{key}" if doc else key)
+    return sorted(missing)
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=_ids(NOTEBOOKS))
+def test_every_glued_key_in_prose_is_glued(path):
+    cells = _cells(path)
+    texts = [_text(c["source"]) for c in cells if c["cell_type"] == "markdown"]
+    texts += [str(c.get("metadata", {}).get("mystnb", {}).get("figure", {}).get("caption", "")) for c in cells]
+    missing = _missing_glue(texts, cells)
     assert not missing, f"keys used in prose but never glued: {missing}"
+
+
+def test_every_glued_key_of_the_markdown_pages_is_glued():
+    for page in sorted((ROOT / "book").glob("*.md")):
+        missing = _missing_glue([page.read_text(encoding="utf-8")], [])
+        assert not missing, f"{page.name}: keys used but never glued: {missing}"
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=_ids(NOTEBOOKS))
