@@ -14,7 +14,7 @@ import lazy_loader as _lazy  # noqa: E402
 __getattr__, __dir__, _modules = _lazy.attach(
     __name__,
     submodules=[
-        "claims", "decision_time", "diagnostics", "forecast", "headlines", "knowledge", "mechanism", "search",
+        "claims", "decision_time", "diagnostics", "estimates", "forecast", "headlines", "knowledge", "mechanism", "search",
         "sensitivity", "tables", "verdicts",
     ],
 )

@@ -7,9 +7,10 @@ on each study's **test** flows:
 
 * :func:`improvement`: the paired <R_tot> difference best learned - best heuristic (the best of each chosen
   on the selection flows) at every (tau, beta), with its standard error;
-* :func:`learning_pays`: the verdict of the book's one rule (:func:`lagpair.analyses.headlines.pays_threshold`) at
-  every (tau, beta), the range of taus where learning pays, its lower edge, and the Lyapunov time 1/lambda of
-  the uncontrolled flow (lambda = -<R_lambda> of passive);
+* :func:`gains`: the gain over the best heuristic at every tau as an estimate with an interval simultaneous
+  over the taus (:mod:`lagpair.analyses.estimates`), tau in units of the Lyapunov time 1/lambda of the
+  uncontrolled flow (lambda = -<R_lambda> of passive), and the abstract's interval, from the continuous
+  limit to tau lambda = 1, tested as stated;
 * :func:`hypervolumes`: the hypervolume of the heuristic front and of the front of the heuristics together
   with the best learned policies, and their difference, with the book's one error convention for a
   hypervolume, the spread over independent batches of the flows;
@@ -24,13 +25,13 @@ from pathlib import Path
 import numpy as np
 
 from lagpair.control.pareto import nondominated
-from lagpair.control.policies import PASSIVE_ROW
-from lagpair._runtime.checks import (check_beta, check_count, check_finite, check_finite_array, check_int,
+from lagpair._runtime.checks import (check_beta, check_count, check_finite_array, check_int,
                                      check_positive, fail)
-from lagpair.analyses.verdicts import NOT_RESOLVED, Z, check_verdicts, check_study, check_study_dict, check_z, verdict
+from lagpair.analyses.estimates import DRAWS, LEVEL, gain_family, lyapunov_range, number_pair, tau_gains
+from lagpair.analyses.verdicts import check_study, check_study_dict
 
-__all__ = ["REFERENCE", "load_grid", "improvement", "learning_pays", "tau_answer", "range_verdict", "same_best_table", "pays_table", "gains_across_taus", "front_of", "front_points", "bend", "bends",
-           "hypervolumes"]
+__all__ = ["REFERENCE", "load_grid", "improvement", "gains", "gains_table", "same_best_table", "gains_across_taus",
+           "front_of", "front_points", "bend", "bends", "hypervolumes"]
 
 #: Reference point (R_lambda, R_E) of the hypervolumes: below passive's R_lambda and naive's R_E (-2 lambda_norm).
 REFERENCE = np.array([-1.6, -3.0])
@@ -64,17 +65,6 @@ def _taus(grid):
     return sorted(grid)
 
 
-#: What :func:`range_verdict` reads of a result of :func:`learning_pays`, and what :func:`pays_table` reads.
-_RANGE_KEYS = ("threshold", "taus", "answers")
-_TABLE_KEYS = _RANGE_KEYS + ("z", "max_gain", "max_stderr", "best_beta", "losses", "lyapunov_time")
-
-
-def _check_pays(pays, name: str = "pays", keys=_RANGE_KEYS) -> dict:
-    if not isinstance(pays, dict) or any(k not in pays for k in keys):
-        fail(name, "must be a result of learning_pays", type(pays).__name__)
-    return pays
-
-
 def _heuristics_for(params):
     """The 81 heuristics as tables of ``params``' observation model (``states.lift``)."""
     from lagpair.model.states import lift
@@ -102,86 +92,29 @@ def improvement(grid) -> dict:
     return {"taus": np.array(taus), "betas": betas, "diff": diff, "stderr": se, "z": z}
 
 
-def tau_answer(row) -> str:
-    """The rule's answer for one tau from its Verdicts over the betas: "pays" when some beta pays, "does not
-    pay" when every beta does not, else "not resolved at this scale"."""
-    got = {v.answer for v in check_verdicts(row, "row")}
-    return "pays" if "pays" in got else ("does not pay" if got == {"does not pay"} else NOT_RESOLVED)
+def gains(grid, lyapunov_exponent: float | None = None, draws: int = DRAWS, seed: int = 0,
+          level: float = LEVEL) -> dict:
+    """Where learning gains over the best heuristic, over the grid {tau: Study}, as estimates.
 
-
-def learning_pays(grid, threshold: float = 0.0, z: float = Z) -> dict:
-    """Where learning pays over the grid {tau: Study}, on the test flows, by the book's one rule.
-
-    The rule (:func:`lagpair.analyses.headlines.pays_threshold`, which measures ``threshold`` from the open choices and
-    the replications): learning pays at (tau, beta) when the gain over the best heuristic exceeds
-    ``threshold`` by ``z`` paired stderr, a :class:`~lagpair.analyses.verdicts.Verdict` against it.  Per tau: "pays"
-    when it does at some beta, "does not pay" when the gain is below the threshold beyond ``z`` stderr at every
-    beta, else "not resolved at this scale".  Returns {"threshold", "z", "taus", "betas", "verdicts" (T lists
-    of B Verdicts), "answers" (T,), "pays" (the taus that pay), "range" (smallest and largest of them, or
-    None), "lower_edge" (the largest tau below the range that does not pay, None when the grid's smallest tau
-    pays: no edge within the grid), "best_beta", "max_gain", "max_stderr" (the largest gain of each tau and
-    where), "losses" (betas where learning loses to the best heuristic beyond ``z`` stderr), "lambda" (-<R_lambda>
-    of passive), "lyapunov_time" 1/lambda}.
-    """
-    threshold, z = check_finite("threshold", threshold), check_z(z)
-    imp = improvement(grid)
-    taus, betas = imp["taus"], imp["betas"]
-    verdicts = [[verdict(f"gain over the best heuristic at tau = {t:g}, beta = {b:g}", d, s, threshold, z,
-                         labels=("pays", "does not pay"), scale=f"{grid[t].test.n:,} test flows", n=grid[t].test.n)
-                 for b, d, s in zip(betas, drow, srow)]
-                for t, drow, srow in zip(taus, imp["diff"], imp["stderr"])]
-    answers = [tau_answer(row) for row in verdicts]
-    pays = [float(t) for t, a in zip(taus, answers) if a == "pays"]
-    edge = None
-    if pays:
-        below = [float(t) for t, a in zip(taus, answers) if t < min(pays) and a == "does not pay"]
-        edge = max(below) if below else None
-    best = imp["diff"].argmax(axis=1)
-    rows = np.arange(taus.size)
-    lam = np.array([-grid[t].test.heuristic_mean[PASSIVE_ROW, 0] for t in taus])
-    return {"threshold": float(threshold), "z": z, "taus": taus.tolist(), "betas": betas.tolist(),
-            "verdicts": verdicts, "answers": answers, "pays": pays,
-            "range": (min(pays), max(pays)) if pays else None, "lower_edge": edge,
-            "best_beta": betas[best].tolist(), "max_gain": imp["diff"][rows, best].tolist(),
-            "max_stderr": imp["stderr"][rows, best].tolist(),
-            "losses": [[float(b) for b, zz in zip(betas, row) if zz < -z] for row in imp["z"]],
-            "lambda": float(lam.mean()), "lyapunov_time": float(1 / lam.mean())}
-
-
-def range_verdict(pays: dict, edge: dict | None = None) -> dict:
-    """The abstract's claim, computed: "there is a range of decision times, in between the Lyapunov time and
-    the continuous updating limit, where Reinforcement Learning finds strategies that significantly improve
-    over heuristics".  From :func:`learning_pays` of the grid (``pays``) and, optionally, of a grid of
-    smaller taus (``edge``, judged by the same rule and threshold): the range of taus that pay, its upper
-    edge (the smallest tau above the range that does not pay) and its lower edge (the largest tau below it
-    that does not pay, looked for in ``edge`` too).  "answer": "holds" when both edges are observed; otherwise
-    which edge is missing ("no lower edge down to tau = ..."); "does not hold" when no tau pays."""
-    pays = _check_pays(pays)
-    if edge is not None:
-        _check_pays(edge, "edge")
-    if edge is not None and edge["threshold"] != pays["threshold"]:
-        fail("edge", "must be judged against the same threshold as the grid", edge["threshold"])
-    taus = list(pays["taus"]) + ([] if edge is None else [t for t in edge["taus"] if t < min(pays["taus"])])
-    answers = dict(zip(pays["taus"], pays["answers"]))
-    if edge is not None:
-        answers.update({t: a for t, a in zip(edge["taus"], edge["answers"]) if t < min(pays["taus"])})
-    paying = sorted(t for t in taus if answers[t] == "pays")
-    if not paying:
-        return {"answer": "does not hold", "range": None, "upper_edge": None, "lower_edge": None,
-                "answers": answers}
-    above = sorted(t for t in taus if t > paying[-1] and answers[t] == "does not pay")
-    below = sorted(t for t in taus if t < paying[0] and answers[t] == "does not pay")
-    upper, lower = (above[0] if above else None), (below[-1] if below else None)
-    if upper is not None and lower is not None:
-        answer = "holds"
-    elif upper is not None:
-        answer = f"holds above; no lower edge down to tau = {min(taus):g}"
-    elif lower is not None:
-        answer = f"holds below; no upper edge up to tau = {max(taus):g}"
-    else:
-        answer = f"learning pays over the whole grid, tau = {min(taus):g} to {max(taus):g}: no edge observed"
-    return {"answer": answer, "range": (paying[0], paying[-1]), "upper_edge": upper, "lower_edge": lower,
-            "answers": answers}
+    Per tau, the gain with its beta chosen on the selection flows and read on the test flows
+    (:func:`lagpair.analyses.estimates.tau_gains`: flow noise and the bootstrap over the learning runs,
+    intervals simultaneous over the taus), tau in units of the Lyapunov time (tau lambda), and the abstract's
+    interval tested as stated (:func:`lagpair.analyses.estimates.lyapunov_range`).  Per tau and beta, the
+    gain at every beta with intervals simultaneous over the betas (:func:`lagpair.analyses.estimates.gain_family`):
+    the betas where learning gains or loses.  Returns {"taus", "tau_lambda", "lambda", "lyapunov_time",
+    "betas" (the chosen beta of each tau), "estimates" (T,), "families" (T lists of B), "gaining", "losing"
+    (T lists of betas), "peak" (the index of the largest gain), "range" (of lyapunov_range), "runs"
+    (learning runs per beta of each tau)}."""
+    taus = _taus(grid)
+    out = tau_gains(grid, lyapunov_exponent, draws, seed, level)
+    fam = [gain_family(grid[t], draws, seed, level) for t in taus]
+    bs = [grid[t].betas.tolist() for t in taus]
+    out.update({"lyapunov_time": 1.0 / out["lambda"], "families": fam,
+                "gaining": [[b for b, e in zip(bb, f) if e.sign > 0] for bb, f in zip(bs, fam)],
+                "losing": [[b for b, e in zip(bb, f) if e.sign < 0] for bb, f in zip(bs, fam)],
+                "peak": int(np.argmax([e.value for e in out["estimates"]])), "range": lyapunov_range(out),
+                "runs": [int(grid[t].seeds) for t in taus]})
+    return out
 
 
 def same_best_table(a, b, beta: float) -> bool:
@@ -194,20 +127,29 @@ def same_best_table(a, b, beta: float) -> bool:
     return bool(np.array_equal(a.best_policies[ia[0]], b.best_policies[ib[0]]))
 
 
-def pays_table(pays: dict, lyapunov_time: float | None = None):
-    """:func:`learning_pays` as a :class:`~lagpair.analyses.tables.Table`: per tau, tau lambda, the largest gain
-    over the best heuristic with its paired stderr and beta, the answer of the rule, and the betas where
-    learning loses beyond z stderr."""
+def gains_table(result: dict, caption: str | None = None):
+    """:func:`gains` as a :class:`~lagpair.analyses.tables.Table`: per tau, tau lambda, the beta chosen on
+    the selection flows, the gain over the best heuristic there with its interval (simultaneous over the
+    taus), its minimum detectable effect at 80% power, and the betas where the interval of the gain
+    (simultaneous over the betas) is above or below zero."""
     from lagpair.analyses.tables import Table
 
-    pays = _check_pays(pays, keys=_TABLE_KEYS)
-    T = pays["lyapunov_time"] if lyapunov_time is None else check_positive("lyapunov_time", lyapunov_time)
-    rows = [[f"{t:g}", f"{t / T:.2f}", f"{g:+.4f} ± {se:.4f}", f"{b:g}", a, ", ".join(f"{x:g}" for x in lost) or "-"]
-            for t, g, se, b, a, lost in zip(pays["taus"], pays["max_gain"], pays["max_stderr"], pays["best_beta"],
-                                            pays["answers"], pays["losses"])]
-    return Table(["tau", "tau lambda", "largest gain over the best heuristic", "at beta", "learning pays",
-                  "loses at beta"], rows, f"test flows, paired stderr; the rule's threshold {pays['threshold']:.4f},"
-                                         f" z = {pays['z']:g}")
+    if not isinstance(result, dict) or any(k not in result for k in ("taus", "tau_lambda", "betas", "estimates",
+                                                                     "gaining", "losing")):
+        fail("result", "must be a result of gains", type(result).__name__)
+
+    def listed(xs):
+        return ", ".join(f"{x:g}" for x in xs) or "-"
+
+    rows = [[f"{t:g}", f"{tl:.2f}", f"{b:g}", e.cell(), number_pair(e.mde80, e.mde80)[0], listed(g), listed(lo)]
+            for t, tl, b, e, g, lo in zip(result["taus"], result["tau_lambda"], result["betas"],
+                                          result["estimates"], result["gaining"], result["losing"])]
+    T, level = len(rows), 100 * (result["estimates"][0].level if rows else LEVEL)
+    default = (f"test flows; {level:g}% intervals holding the flow noise and the bootstrap spread over the "
+               f"learning runs, simultaneous over the {T} taus (Bonferroni) for the gain at the chosen beta "
+               f"and over the betas of each tau for the last two columns")
+    return Table(["tau", "tau lambda", "beta (chosen)", "gain over the best heuristic", "mde80", "gains at beta",
+                  "loses at beta"], rows, default if caption is None else caption)
 
 
 def gains_across_taus(grid, beta_index: int, n_flows: int | None = None) -> dict:

@@ -21,12 +21,12 @@ interval, not a projection of the gradient at its start) but only one
 interval ahead, and it maximizes each interval's reward, not the episode's:
 a table policy can in principle beat it on some flows, and the tests check
 only that it is never below the best of the 81 heuristics on average.  A
-full-episode clairvoyant optimum is not a usable ceiling in this model: a
+full-episode clairvoyant optimum is not a usable upper bound in this model: a
 dynamic program over the separation's angle, tried at tau = 0.3 and
 beta = 0, keeps growing as the angle grid is refined (by about 0.07-0.12 in
 <R_tot> per doubling, past +2.9), because with the whole future known the
 pair can steer R onto the near-null direction of a later map.  Nor is the
-one-interval reference a ceiling at small tau: there the coming interval
+one-interval reference an upper bound at small tau: there the coming interval
 differs little from what the gradient at its start tells, the reference
 comes close to the best heuristic (at tau = 0.05, +0.0025 +- 0.0003 over
 naive at beta = 0 on 20,000 test flows) and a learned table can match it

@@ -15,8 +15,8 @@ Each is a paired difference on the study's test flows, whose standard error is t
 *chosen* policies.  The protocol's own spread -- how much the chosen policy changes when the whole protocol is
 run again with other learning, selection and test flows -- is measured from replications with other study
 seeds (:func:`protocol_spread`, data of ``lagpair reproduce --extension replications``); the shifts under the
-choices the paper leaves open from ``--extension open_choices`` (:func:`open_choice_shifts`), which also set the
-book's rule for "learning pays" (:func:`pays_threshold`).
+choices the paper leaves open from ``--extension open_choices`` (:func:`open_choice_shifts`), reported beside an
+answer's interval as a band and never pooled into a threshold (:mod:`lagpair.analyses.estimates`).
 """
 from __future__ import annotations
 
@@ -25,10 +25,11 @@ import numpy as np
 from lagpair.control.pareto import dominates
 from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW
 from lagpair._runtime.checks import check_beta, check_count, check_finite, check_seed, fail
-from lagpair.analyses.verdicts import Z, check_studies, check_study, check_study_dict, check_z, count_verdict, verdict
+from lagpair.analyses.verdicts import Z, check_studies, check_study, check_study_dict, check_z, verdict
 
 __all__ = ["HEADLINE_BETA", "gain_over_naive", "gain_over_best_heuristic", "dominated_count", "headlines",
-           "protocol_spread", "spread_table", "open_choice_shifts", "shifts_table", "reversed_verdicts", "pays_threshold", "selection_bias"]
+           "protocol_spread", "spread_table", "open_choice_shifts", "shifts_table",
+           "reversed_verdicts", "selection_bias"]
 
 #: The beta at which chapter 7 quotes the gain over the best heuristic (the middle of the swimming range at
 #: tau = 0.3, below beta_c = 0.5).
@@ -80,10 +81,14 @@ def headlines(study, beta: float = HEADLINE_BETA) -> dict:
             "gain": gb.effect, "gain_stderr": gb.stderr, "dominated": dominated_count(study), "beta": float(beta)}
 
 
-def protocol_spread(studies, beta: float = HEADLINE_BETA) -> dict:
+def protocol_spread(studies, beta: float = HEADLINE_BETA, level: float = 0.95) -> dict:
     """The headlines across independent replications of the whole protocol (studies with other seeds, at
-    least 2): per headline the values, their mean, the sample standard deviation (the protocol's spread,
-    to set beside one study's flow stderr) and the mean's stderr; "flow_stderr" the typical flow stderr."""
+    least 2, however many): per headline the values, their mean, the sample standard deviation (the protocol's
+    spread, to set beside one study's flow stderr), the mean's stderr s / sqrt(n) and its t interval on n - 1
+    degrees of freedom ("low", "high", "estimate": :func:`lagpair.analyses.estimates.replication_estimate`),
+    and "flow_stderr" the typical flow stderr."""
+    from lagpair.analyses.estimates import replication_estimate
+
     studies = check_studies(studies)
     if len(studies) < 2:
         fail("studies", "must be at least 2 replications (studies with other seeds)", len(studies))
@@ -93,9 +98,9 @@ def protocol_spread(studies, beta: float = HEADLINE_BETA) -> dict:
     out = {"seeds": [s.seed for s in studies], "beta": float(beta)}
     for key in ("gain_over_naive", "gain", "dominated"):
         vals = np.array([r[key] for r in rows], dtype=float)
-        v = count_verdict(key, vals, 0.0)
-        out[key] = {"values": vals.tolist(), "mean": v.effect, "sd": float(vals.std(ddof=1)),
-                    "mean_stderr": v.stderr,
+        e = replication_estimate(vals, level)
+        out[key] = {"values": vals.tolist(), "mean": e.value, "sd": float(vals.std(ddof=1)),
+                    "mean_stderr": e.stderr, "low": e.low, "high": e.high, "estimate": e,
                     "flow_stderr": (float(np.mean([r[key + "_stderr"] for r in rows]))
                                     if key + "_stderr" in rows[0] else None)}
     return out
@@ -128,13 +133,17 @@ def spread_table(spread: dict):
     _check_result(spread, "spread", ("seeds", "beta", "gain_over_naive", "gain", "dominated"), "protocol_spread")
     rows = []
     for key in ("gain_over_naive", "gain", "dominated"):
-        r = _check_result(spread[key], "spread", ("values", "mean", "sd", "flow_stderr"), "protocol_spread")
+        r = _check_result(spread[key], "spread", ("values", "mean", "sd", "low", "high", "flow_stderr"),
+                          "protocol_spread")
         flow = "-" if r["flow_stderr"] is None else _fmt(key, r["flow_stderr"]).lstrip("+")
         rows.append([_NAMES[key].format(beta=spread["beta"])] + [_fmt(key, v) for v in r["values"]]
-                    + [_fmt(key, r["mean"]), _fmt(key, r["sd"]).lstrip("+"), flow])
-    header = ["headline"] + [f"seed {s}" for s in spread["seeds"]] + ["mean", "protocol sd", "flow stderr"]
-    return Table(header, rows, "test flows of each replication; protocol sd: the standard deviation over the "
-                               "replications")
+                    + [_fmt(key, r["mean"]), f"{_fmt(key, r['low'])} to {_fmt(key, r['high'])}",
+                       _fmt(key, r["sd"]).lstrip("+"), flow])
+    n = len(spread["seeds"])
+    header = ["headline"] + [f"seed {s}" for s in spread["seeds"]] + ["mean", "95% interval", "protocol sd",
+                                                                      "flow stderr"]
+    return Table(header, rows, f"test flows of each replication; the mean's t interval on {n - 1} degrees of "
+                               f"freedom; protocol sd: the standard deviation over the replications")
 
 
 def shifts_table(shifts: dict, beta: float = HEADLINE_BETA):
@@ -194,44 +203,6 @@ def reversed_verdicts(baseline, variants: dict, z: float = Z) -> list:
             if q in base and a != base[q]:
                 changed.append((name, q, base[q], a))
     return changed
-
-
-def _gains(study) -> tuple:
-    d = [study.best_minus(b, study.best_heuristic(b)) for b in range(study.betas.size)]
-    return np.array([x["R_tot"] for x in d]), np.array([x["R_tot_stderr"] for x in d])
-
-
-def pays_threshold(baseline, variants: dict, replications=()) -> dict:
-    """The book's one rule for "learning pays", computed: the smallest gain over the best heuristic that
-    counts is the **systematic uncertainty of that gain**, measured at tau = 0.3.
-
-    Rule: learning pays at (tau, beta) when the gain over the best heuristic exceeds this threshold by
-    z paired stderr (a :class:`~lagpair.analyses.verdicts.Verdict` against it).  Reason: a gain smaller than the
-    amount by which the gain itself moves when a choice the paper leaves open is made otherwise (c, Q0, the
-    last interval), or when the whole protocol is run again, is not a property of the problem but of our
-    conventions and our luck.  The threshold is the root mean square over the swimming betas (where the best
-    policy of ``baseline`` swims) and over the studies of ``variants`` and ``replications`` of the shift of
-    the gain from ``baseline``'s, with the flow noise of the two gains removed (their stderrs subtracted in
-    quadrature, at least 0): {"threshold", "raw_rms", "flow_rms", "n_shifts", "betas"}.
-    """
-    check_study(baseline, "baseline")
-    others = list(check_study_dict(variants, "variants", "variant").values()) + \
-        check_studies(replications, "replications", minimum=0)
-    if not others:
-        fail("variants", "must hold at least one study learned under another choice", 0)
-    g0, s0 = _gains(baseline)
-    swimming = [b for b in range(baseline.betas.size) if np.any(baseline.best_policies[b] != 0)]
-    shifts, noise = [], []
-    for st in others:
-        if not np.array_equal(st.betas, baseline.betas):
-            fail("variants", "must hold studies of the baseline's betas", st.betas.tolist())
-        g, s = _gains(st)
-        shifts += list(g[swimming] - g0[swimming])
-        noise += list(s[swimming] ** 2 + s0[swimming] ** 2)
-    raw = float(np.sqrt(np.mean(np.square(shifts))))
-    flow = float(np.sqrt(np.mean(noise)))
-    return {"threshold": float(np.sqrt(max(raw ** 2 - flow ** 2, 0.0))), "raw_rms": raw, "flow_rms": flow,
-            "n_shifts": len(shifts), "betas": [float(baseline.betas[b]) for b in swimming]}
 
 
 def selection_bias(study, draws: int = 4000, seed: int = 0, z: float = Z) -> dict:

@@ -19,20 +19,21 @@ observation models, against the heuristics and the forecast, and across taus.  I
   "heuristic", "naive", "passive", "forecast") at (tau, beta);
 * :meth:`Knowledge.fraction` -- the fraction of the way from the best heuristic (0) to the forecast (1)
   (:func:`lagpair.analyses.forecast.gap_fraction`, delta method);
-* :meth:`Knowledge.knowledge_pays` -- the book's one rule (:func:`lagpair.analyses.headlines.pays_threshold`) applied to
-  an observation's gain over the paper's 16 states: a :class:`~lagpair.analyses.verdicts.Verdict` per (tau, beta);
-* :meth:`Knowledge.learning_pays` -- the same rule for an observation's gain over the best heuristic: the taus
-  at which learning pays with that knowledge (how the range moves with what the agents see);
-* :meth:`Knowledge.claim` -- the verdict on the abstract's claim: does a richer observation gain more over the
-  16 states at the decision times beyond the Lyapunov time than at the smallest tau compared?  The effect is
-  a difference of paired differences across taus, itself paired flow by flow.
+* :meth:`Knowledge.knowledge_gains` -- an observation's gain over the paper's 16 states, an
+  :class:`~lagpair.analyses.estimates.Estimate` per (tau, beta), intervals simultaneous over the cells;
+* :meth:`Knowledge.learning_gains` -- an observation's gain over the best heuristic: the taus at which learning
+  gains with that knowledge (how the range moves with what the agents see);
+* :meth:`Knowledge.claim` -- the abstract's claim: does a richer observation, where it has settled, gain more
+  over the 16 states at the decision times beyond the Lyapunov time than at the smallest tau compared?  The
+  effect is a difference of paired differences across taus, itself paired flow by flow; a learner that has
+  not settled gives a lower bound and no conclusion.
 
 :func:`settling` learns one run per observation model with checkpoints and validates every checkpoint's
 greedy table, the way chapter 6 judges when a table has settled.
 
 A row is a *learner*: an observation model learned as a table, or the same model learned with coarse coding
 (``conventions.CODING``; the set "coarse"), named by :func:`learner_label` ("vorticity, coarse");
-:meth:`Knowledge.coding_pays` applies the rule to coarse coding's gain over the table of its observation.
+:meth:`Knowledge.coding_gains` gives coarse coding's gain over the table of its observation.
 """
 from __future__ import annotations
 
@@ -41,16 +42,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from lagpair.conventions import CODING, CODINGS, OBSERVATIONS, check_coding
-from lagpair.analyses.decision_time import tau_answer
+from lagpair.analyses.estimates import LEVEL, Estimate, critical_value, estimate
 from lagpair.control.evaluation import evaluate, evaluate_taus
 from lagpair.analyses.forecast import forecast_taus, gap_fraction
 from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW, all_heuristics
 from lagpair.control.stats import mean_stderr
-from lagpair._runtime.checks import (check_beta, check_choice, check_count, check_finite, check_finite_array,
+from lagpair._runtime.checks import (check_beta, check_choice, check_count, check_finite_array,
                                      check_int, check_positive, fail)
-from lagpair.analyses.verdicts import MAX_DIGITS, NOT_RESOLVED, Z, check_study_dict, check_z, verdict
+from lagpair.analyses.verdicts import MAX_DIGITS, check_study_dict
 
-__all__ = ["BASELINE", "REFERENCE_ROWS", "Knowledge", "compare", "gains_table", "fractions_table", "pays_table",
+__all__ = ["BASELINE", "REFERENCE_ROWS", "Knowledge", "compare", "gains_table", "fractions_table", "learning_table",
            "models_table", "claim_table", "coding_table", "settling", "settled_at", "learner_label", "learner_of",
            "load_learners"]
 
@@ -151,43 +152,48 @@ class Knowledge:
     def _scale(self) -> str:
         return f"{self.n_flows:,} test flows"
 
-    def knowledge_pays(self, observation: str, threshold: float, z: float = Z) -> list:
-        """The rule on ``observation``'s gain over the paper's 16 states: T lists of B Verdicts."""
-        self._r(observation)
-        threshold, z = check_finite("threshold", threshold), check_z(z)
-        return [[verdict(f"{observation} over the 16 states at tau = {t:g}, beta = {b:g}",
-                         *self.gain(observation, BASELINE, t, b), threshold, z, labels=("pays", "does not pay"),
-                         scale=self._scale(), n=self.n_flows) for b in self.betas] for t in self.taus]
+    def estimate(self, row: str, over: str, tau: float, beta: float, family: int = 1, level: float = LEVEL,
+                 words: dict | None = None) -> Estimate:
+        """The paired gain ``row`` - ``over`` at (tau, beta) as an :class:`~lagpair.analyses.estimates.Estimate`
+        of the flow noise of these common flows (the learners' run-to-run spread is not in the files of their
+        replay), simultaneous over ``family``; ``words``: its sentence's parts (default: ``row`` gains ... over
+        ``over``)."""
+        g, s = self.gain(row, over, tau, beta)
+        return estimate(g, s, 0.0, level, family, **(self._words(row, over) if words is None else words))
 
-    def coding_pays(self, threshold: float, z: float = Z) -> dict:
-        """The rule on each coarse learner's gain over the table of its observation (``conventions.CODING``):
-        {(observation, tau, beta): Verdict} for every coarse learner whose table is a row too."""
-        threshold, z = check_finite("threshold", threshold), check_z(z)
-        out = {}
-        for row in self.observations:
-            observation, coding = learner_of(row)
-            if coding != "coarse" or observation not in self.observations:
-                continue
-            for t in self.taus:
-                for b in self.betas:
-                    out[(observation, float(t), float(b))] = verdict(
-                        f"{row} over the {observation} table at tau = {t:g}, beta = {b:g}",
-                        *self.gain(row, observation, t, b), threshold, z, labels=("pays", "does not pay"),
-                        scale=self._scale(), n=self.n_flows)
-        return out
+    def _words(self, row: str, over: str) -> dict:
+        name = {"paper": "the 16 states", "heuristic": "the best heuristic"}.get(over, over)
+        return {"subject": row, "over": f"over {name}", "against": f"to {name}"}
 
-    def learning_pays(self, observation: str, threshold: float, z: float = Z) -> dict:
-        """The rule on ``observation``'s gain over the best heuristic: {"verdicts" (T lists of B), "answers"
-        (T,) "pays" when some beta pays, "does not pay" when none can, else not resolved; "pays" (the taus)}."""
+    def knowledge_gains(self, observation: str, level: float = LEVEL) -> list:
+        """``observation``'s gain over the paper's 16 states at every (tau, beta): T lists of B Estimates,
+        simultaneous over the T x B cells (Bonferroni)."""
         self._r(observation)
-        threshold, z = check_finite("threshold", threshold), check_z(z)
-        verdicts = [[verdict(f"{observation} over the best heuristic at tau = {t:g}, beta = {b:g}",
-                             *self.gain(observation, "heuristic", t, b), threshold, z,
-                             labels=("pays", "does not pay"), scale=self._scale(), n=self.n_flows)
-                     for b in self.betas] for t in self.taus]
-        answers = [tau_answer(row) for row in verdicts]
-        return {"verdicts": verdicts, "answers": answers,
-                "pays": [float(t) for t, a in zip(self.taus, answers) if a == "pays"]}
+        m = self.taus.size * self.betas.size
+        return [[self.estimate(observation, BASELINE, t, b, m, level) for b in self.betas] for t in self.taus]
+
+    def coding_gains(self, level: float = LEVEL) -> dict:
+        """Each coarse learner's gain over the table of its observation (``conventions.CODING``):
+        {(observation, tau, beta): Estimate} for every coarse learner whose table is a row too, simultaneous
+        over all of them."""
+        pairs = [(row, learner_of(row)[0]) for row in self.observations
+                 if learner_of(row)[1] == "coarse" and learner_of(row)[0] in self.observations]
+        m = max(1, len(pairs) * self.taus.size * self.betas.size)
+        return {(o, float(t), float(b)): self.estimate(row, o, t, b, m, level, {
+            "subject": row, "over": f"over the {o} table", "against": f"to the {o} table"})
+            for row, o in pairs for t in self.taus for b in self.betas}
+
+    def learning_gains(self, observation: str, level: float = LEVEL) -> dict:
+        """``observation``'s gain over the best heuristic at every (tau, beta), simultaneous over the T x B
+        cells: {"estimates" (T lists of B), "answers" (T,): "gains" when the interval of some beta is above
+        zero, "loses" when every one is below, else "not resolved"; "gains_at" (the taus that gain)}."""
+        self._r(observation)
+        m = self.taus.size * self.betas.size
+        ests = [[self.estimate(observation, "heuristic", t, b, m, level) for b in self.betas] for t in self.taus]
+        answers = ["gains" if any(e.sign > 0 for e in row) else "loses" if all(e.sign < 0 for e in row)
+                   else "not resolved" for row in ests]
+        return {"estimates": ests, "answers": answers,
+                "gains_at": [float(t) for t, a in zip(self.taus, answers) if a == "gains"]}
 
     def large_taus(self) -> np.ndarray:
         """The taus at or beyond the Lyapunov time 1/lambda (the decisions held long enough to need a forecast)."""
@@ -213,40 +219,50 @@ class Knowledge:
         per_flow = np.mean([d(t) for t in large], axis=0) - d(self.taus.min())
         return tuple(float(x) for x in mean_stderr(per_flow))
 
-    def claim(self, threshold: float, z: float = Z) -> dict:
-        """The verdict on "large decision times require enhanced knowledge of the flow", computed.
+    def claim(self, settled=None, level: float = LEVEL) -> dict:
+        """The abstract's "large decision times require enhanced knowledge of the flow", on these learners.
 
-        Per richer observation and beta, two verdicts by the rule (threshold, z): "pays at large tau" (its
-        gain over the 16 states at the mean of the taus >= 1/lambda, :meth:`knowledge_pays` of that mean)
-        and "grows" (:meth:`knowledge_growth`: that gain minus the gain at the smallest tau).  An
-        (observation, beta) supports the claim when both say yes, contradicts it when either says no.  The
-        claim "holds" when some (observation, beta) supports it, "does not hold" when every one contradicts it,
-        else "not resolved at this scale".  Returns {"answer", "large" and "growth" ({observation: B
-        Verdicts}), "supporting", "large_taus", "threshold", "z"}."""
-        threshold, z = check_finite("threshold", threshold), check_z(z)
+        Per richer learner and beta two estimates, simultaneous over all of them (Bonferroni): "large", its gain
+        over the 16 states averaged over the large taus (tau >= 1/lambda) where it has settled, and "growth",
+        that gain minus its gain at the smallest tau (:meth:`knowledge_growth`, paired flow by flow).  A learner
+        that has not settled at any large tau (``settled``: {learner: the taus at which it has settled at
+        every beta}; None: every learner at every tau) gives a lower bound only, and no conclusion: status
+        "lower bound".  Otherwise an (observation, beta) "supports" the claim when both intervals are above
+        zero, "contradicts" it when either is below, else "not resolved".  The claim "holds" when some
+        (observation, beta) supports it, "does not hold" when every settled one contradicts it, else "not
+        resolved"; with no settled learner, "no conclusion (no richer learner has settled)".  Returns
+        {"answer", "large", "growth" ({observation: B Estimates}), "status", "supporting", "large_taus",
+        "used_taus" ({observation: the large taus used})}."""
+        critical_value(level)  # the level is checked before the data
         rich = [o for o in self.observations if o != BASELINE]
         large = self._large()
+        if settled is not None and not isinstance(settled, dict):
+            fail("settled", "must be a dict {learner: taus where it has settled} or None", type(settled).__name__)
+        used = {o: [float(t) for t in large if settled is None or any(np.isclose(t, u) for u in
+                                                                          settled.get(o, ()))] for o in rich}
+        m = max(1, 2 * sum(1 for o in rich if used[o]) * self.betas.size)
         at_large, growth, status = {}, {}, {}
         for o in rich:
             at_large[o], growth[o] = [], []
+            taus = used[o] or large.tolist()
             for b in self.betas:
-                d = np.mean([self.values(o, t, b) - self.values(BASELINE, t, b) for t in large], axis=0)
-                at_large[o].append(verdict(f"{o} over the 16 states at tau >= {self.lyapunov_time:.2f}, "
-                                           f"beta = {b:g}", *mean_stderr(d), threshold, z,
-                                           labels=("pays", "does not pay"), scale=self._scale(), n=self.n_flows))
-                growth[o].append(verdict(f"{o}: that gain minus its gain at tau = {self.taus.min():g}, "
-                                         f"beta = {b:g}", *self.knowledge_growth(o, b), threshold, z,
-                                         labels=("grows", "does not grow"), scale=self._scale(), n=self.n_flows))
-                pair = (at_large[o][-1].answer, growth[o][-1].answer)
-                status[(o, float(b))] = ("supports" if pair == ("pays", "grows") else
-                                         "contradicts" if "does not pay" in pair or "does not grow" in pair
-                                         else NOT_RESOLVED)
-        values = set(status.values())
-        answer = ("holds" if "supports" in values else "does not hold" if values == {"contradicts"}
-                  else NOT_RESOLVED)
+                d = np.mean([self.values(o, t, b) - self.values(BASELINE, t, b) for t in taus], axis=0)
+                g0 = self.values(o, self.taus.min(), b) - self.values(BASELINE, self.taus.min(), b)
+                w = self._words(o, BASELINE)
+                at_large[o].append(estimate(*mean_stderr(d), 0.0, level, m, **w))
+                growth[o].append(estimate(*mean_stderr(d - g0), 0.0, level, m, subject=f"{o}'s gain",
+                                          gain="grows by", loss="shrinks by", over="at the large taus",
+                                          against="at the large taus", noun="growth"))
+                pair = (at_large[o][-1].sign, growth[o][-1].sign)
+                status[(o, float(b))] = ("lower bound" if not used[o] else "supports" if pair == (1, 1)
+                                         else "contradicts" if -1 in pair else "not resolved")
+        judged = {v for v in status.values() if v != "lower bound"}
+        answer = ("no conclusion (no richer learner has settled)" if not judged else
+                  "holds" if "supports" in judged else "does not hold" if judged == {"contradicts"}
+                  else "not resolved")
         return {"answer": answer, "large": at_large, "growth": growth, "status": status,
                 "supporting": [k for k, v in status.items() if v == "supports"],
-                "large_taus": large.tolist(), "threshold": float(threshold), "z": z}
+                "large_taus": large.tolist(), "used_taus": used}
 
 
 def _check_studies(studies) -> tuple:
@@ -337,63 +353,54 @@ def _learners(kn: Knowledge, coding) -> list:
     return [o for o in kn.observations if coding is None or learner_of(o)[1] == check_choice("coding", coding, CODINGS)]
 
 
-def gains_table(kn: Knowledge, beta: float, over: str = BASELINE, threshold: float | None = None,
-                z: float = Z, digits: int = 4, coding: str | None = None):
+def gains_table(kn: Knowledge, beta: float, over: str = BASELINE, intervals: bool = False,
+                digits: int = 4, coding: str | None = None, lower_bounds=None):
     """Per tau (rows) and learner (columns), the paired gain over ``over`` at ``beta`` (a
-    :class:`~lagpair.analyses.tables.Table`), with the forecast's in the last column; with ``threshold``, each
-    learner's cell also gives the answer of the rule ("pays", "does not pay", "not resolved"); ``coding``:
-    only the learners of that coding (default all)."""
+    :class:`~lagpair.analyses.tables.Table`), with the forecast reference's in the last column; with
+    ``intervals``, each learner's cell is the gain with its 95% interval (flow noise, simultaneous over the
+    table's learner cells); ``lower_bounds``: {learner: taus} where the learner has not settled, its cell marked
+    "(lower bound)"; ``coding``: only the learners of that coding (default all)."""
     from lagpair.analyses.tables import Table
 
     kn._r(over)
     kn._b(beta)
-    digits, z = check_int("digits", digits, 0, MAX_DIGITS), check_z(z)
-    threshold = None if threshold is None else check_finite("threshold", threshold)
+    digits = check_int("digits", digits, 0, MAX_DIGITS)
     cols = [o for o in _learners(kn, coding) if o != over] + ["forecast"]
+    m = max(1, (len(cols) - 1) * kn.taus.size)
+    lower = {} if lower_bounds is None else lower_bounds
     rows = []
     for t in kn.taus:
         row = [f"{t:g}"]
         for c in cols:
             g, s = kn.gain(c, over, t, beta)
-            cell = f"{g:+.{digits}f} ± {s:.{digits}f}"
-            if threshold is not None and c != "forecast":
-                v = verdict("", g, s, threshold, z, labels=("pays", "does not pay"))
-                cell += f" {'not resolved' if v.answer == NOT_RESOLVED else v.answer}"
+            cell = (kn.estimate(c, over, t, beta, m).cell() if intervals and c != "forecast"
+                    else f"{g:+.{digits}f} ± {s:.{digits}f}")
+            if any(np.isclose(t, u) for u in lower.get(c, ())):
+                cell += " (lower bound)"
             row.append(cell)
         rows.append(row)
-    rule = "" if threshold is None else f"; the rule: threshold {threshold:.4f}, z = {z:g}"
+    how = (f"; learners: 95% intervals of the flow noise, simultaneous over the {m} learner cells" if intervals
+           else "; plus or minus one paired stderr")
     return Table(["tau"] + cols, rows, f"<R_tot> minus {over}'s at beta = {float(beta):g}, paired over "
-                                       f"{kn.n_flows:,} test flows{rule}")
+                                       f"{kn.n_flows:,} test flows{how}")
 
 
-def coding_table(kn: Knowledge, beta: float, threshold: float | None = None, z: float = Z, digits: int = 4):
+def coding_table(kn: Knowledge, beta: float):
     """Per tau (rows) and richer observation (columns), the coarse learner's <R_tot> minus the table's at
-    ``beta``, paired on the test flows (with ``threshold``, the rule's answer of :meth:`Knowledge.coding_pays`:
-    does coarse coding pay)."""
+    ``beta``, paired on the test flows, with its interval (:meth:`Knowledge.coding_gains`)."""
     from lagpair.analyses.tables import Table
 
     _check_knowledge(kn)._b(beta)
-    digits = check_int("digits", digits, 0, MAX_DIGITS)
-    found = kn.coding_pays(0.0 if threshold is None else threshold, z)
+    found = kn.coding_gains()
     observations = list(dict.fromkeys(o for o, _, _ in found))
-    rows = []
-    for t in kn.taus:
-        row = [f"{t:g}"]
-        for o in observations:
-            v = found[(o, float(t), float(beta))]
-            cell = f"{v.effect:+.{digits}f} ± {v.stderr:.{digits}f}"
-            if threshold is not None:
-                cell += f" {'not resolved' if v.answer == NOT_RESOLVED else v.answer}"
-            row.append(cell)
-        rows.append(row)
-    rule = "" if threshold is None else f"; the rule: threshold {threshold:.4f}, z = {z:g}"
+    rows = [[f"{t:g}"] + [found[(o, float(t), float(beta))].cell() for o in observations] for t in kn.taus]
     return Table(["tau"] + observations, rows,
                  f"coarse coding minus the table of the same observation at beta = {float(beta):g}, paired over "
-                 f"{kn.n_flows:,} test flows{rule}")
+                 f"{kn.n_flows:,} test flows; 95% intervals simultaneous over every (learner, tau, beta)")
 
 
 def fractions_table(kn: Knowledge, beta: float, digits: int = 3, coding: str | None = None):
-    """Per tau, the forecast's gain over the best heuristic (the room) and the fraction of the way to it of every
+    """Per tau, the forecast reference's gain over the best heuristic and the fraction of the way to it of every
     learner's best table (``coding``: only the learners of that coding), naive and passive
     (:meth:`Knowledge.fraction`), as a Table."""
     from lagpair.analyses.tables import Table
@@ -412,17 +419,16 @@ def fractions_table(kn: Knowledge, beta: float, digits: int = 3, coding: str | N
                  f"{kn.n_flows:,} test flows (delta-method stderr)")
 
 
-def pays_table(kn: Knowledge, threshold: float, z: float = Z):
-    """Per observation model (rows) and tau (columns), the answer of the rule on learning's gain over the best
-    heuristic (:meth:`Knowledge.learning_pays`): where learning pays with that knowledge."""
+def learning_table(kn: Knowledge):
+    """Per learner (rows) and tau (columns), whether learning gains over the best heuristic with that
+    knowledge (:meth:`Knowledge.learning_gains`: "gains" when the interval of some beta is above zero)."""
     from lagpair.analyses.tables import Table
 
     _check_knowledge(kn)
-    rows = [[o] + ["not resolved" if a == NOT_RESOLVED else a for a in kn.learning_pays(o, threshold, z)["answers"]]
-            for o in kn.observations]
-    return Table(["observation"] + [f"tau = {t:g}" for t in kn.taus], rows,
-                 f"learning pays at tau when it does at some beta ({', '.join(f'{b:g}' for b in kn.betas)}); "
-                 f"threshold {threshold:.4f}, z = {z:g}")
+    rows = [[o] + kn.learning_gains(o)["answers"] for o in kn.observations]
+    return Table(["learner"] + [f"tau = {t:g}" for t in kn.taus], rows,
+                 f"learning gains at tau when the 95% interval (flow noise, simultaneous over the taus and the "
+                 f"betas {', '.join(f'{b:g}' for b in kn.betas)}) of some beta is above zero")
 
 
 def models_table(kn: Knowledge, settle: dict | None = None):
@@ -451,22 +457,30 @@ def models_table(kn: Knowledge, settle: dict | None = None):
                              "machine of the data's provenance")
 
 
-def claim_table(result: dict, digits: int = 4):
-    """:meth:`Knowledge.claim`'s verdicts (one row per observation and beta) as a Table."""
-    from lagpair.analyses.verdicts import table
+def claim_table(result: dict):
+    """:meth:`Knowledge.claim`'s estimates (one row per observation and beta: the gain at the large taus and
+    its growth from the smallest tau) as a Table."""
+    from lagpair.analyses.estimates import estimates_table
 
-    if not isinstance(result, dict) or any(k not in result for k in ("growth", "large", "threshold", "z", "answer")):
+    if not isinstance(result, dict) or any(k not in result for k in ("growth", "large", "status", "answer")):
         fail("result", "must be a result of Knowledge.claim", type(result).__name__)
-    rows = [v for o in result["growth"] for pair in zip(result["large"][o], result["growth"][o]) for v in pair]
-    return table(rows, digits,
-                 caption=f"the rule: threshold {result['threshold']:.4f}, z = {result['z']:g}; "
-                         f"answer: {result['answer']}")
+    rows, labels = [], []
+    for o in result["growth"]:
+        for (key, status), big, grow in zip([(k, v) for k, v in result["status"].items() if k[0] == o],
+                                           result["large"][o], result["growth"][o]):
+            tag = " (lower bound)" if status == "lower bound" else ""
+            rows += [big, grow]
+            labels += [f"{o}, beta = {key[1]:g}: gain at the large taus{tag}", f"{o}, beta = {key[1]:g}: growth"]
+    return estimates_table(rows, labels, caption=f"the claim: {result['answer']}", label="learner")
 
 
-def settled_at(differences, stderrs, checkpoints, z: float = Z):
-    """The first checkpoint from which every later greedy table is within ``z`` paired stderr of the last one
-    (``differences``, ``stderrs``: each checkpoint's <R_tot> minus the last's, paired on the same flows;
-    chapter 6's reading of a learning run), or None if no earlier checkpoint is."""
+def settled_at(differences, stderrs, checkpoints, level: float = LEVEL):
+    """The first checkpoint from which every later greedy table is within its interval of the last one: each
+    difference's 95% interval holds zero, simultaneous over the checkpoints compared (Bonferroni;
+    ``differences``, ``stderrs``: each checkpoint's <R_tot> minus the last's, paired on the same flows; chapter
+    6's reading of a learning run), or None if no earlier checkpoint is.  A difference smaller than the
+    minimum detectable effect (critical + 0.84) stderr can pass unseen: the criterion is as sharp as the flows
+    that judge it."""
     d = check_finite_array("differences", differences, ndim=1)
     s = check_finite_array("stderrs", stderrs, ndim=1)
     marks = check_finite_array("checkpoints", checkpoints, ndim=1)
@@ -475,9 +489,9 @@ def settled_at(differences, stderrs, checkpoints, z: float = Z):
              f"shapes {d.shape}, {s.shape}, {marks.shape}")
     if (s < 0).any():
         fail("stderrs", "must be >= 0", s.tolist())
-    z = check_z(z)
+    c = critical_value(level, max(1, d.size - 1))
     checkpoints = [check_int("checkpoints", c, 0) for c in np.asarray(checkpoints).tolist()]
-    close = np.abs(d) <= z * s
+    close = np.abs(d) <= c * s
     for i in range(d.size - 1):
         if close[i:-1].all():
             return int(checkpoints[i])

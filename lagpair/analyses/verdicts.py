@@ -24,10 +24,10 @@ import math
 from dataclasses import asdict, dataclass
 
 
-from lagpair._runtime.checks import (check_count, check_finite, check_finite_array, check_in_range, check_int,
+from lagpair._runtime.checks import (check_count, check_finite, check_in_range, check_int,
                                      check_nonnegative, check_text, fail)
 
-__all__ = ["Z", "POWER_Z", "NOT_RESOLVED", "MAX_Z", "Verdict", "verdict", "count_verdict", "table", "check_z",
+__all__ = ["Z", "POWER_Z", "NOT_RESOLVED", "MAX_Z", "Verdict", "verdict", "table", "check_z",
            "check_study", "check_studies", "check_study_dict", "check_verdicts"]
 
 #: A difference counts beyond Z standard errors (the one rule of evidence of the book).
@@ -178,20 +178,6 @@ def verdict(question: str, effect: float, stderr: float, threshold: float = 0.0,
             labels=("yes", "no"), scale: str = "", n: int | None = None) -> Verdict:
     """:class:`Verdict` from plain numbers (numpy scalars accepted); a ValueError naming the argument otherwise."""
     return Verdict(question, effect, stderr, threshold, z, labels, scale, n)
-
-
-def count_verdict(question: str, values, threshold: float, z: float = Z, scale: str = "") -> Verdict:
-    """A verdict on a quantity measured once per independent replication of a whole protocol (a count such as
-    the number of dominated heuristics, a gain): the effect is the mean of ``values``, its stderr the sample
-    standard deviation over sqrt(len); at least 2 values."""
-    vals = check_finite_array("values", values, ndim=1).tolist()
-    if len(vals) < 2:
-        fail("values", "must be at least 2 finite numbers (one per replication)", values)
-    mean = sum(vals) / len(vals)  # Python floats: an overflow gives inf (caught below), never an exception
-    sd = math.sqrt(sum((v - mean) * (v - mean) for v in vals) / (len(vals) - 1)) if math.isfinite(mean) else math.inf
-    if not (math.isfinite(mean) and math.isfinite(sd)):
-        fail("values", "must have a mean and a spread within float64", values)
-    return verdict(question, mean, sd / math.sqrt(len(vals)), threshold, z, scale=scale, n=len(vals))
 
 
 def table(verdicts, digits: int = 4, caption: str | None = None):

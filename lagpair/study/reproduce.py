@@ -406,24 +406,32 @@ def extension_configs(name: str, scale: str = "paper", jobs: int = -1, **changes
             for variant, group in EXTENSIONS[name].items()}
 
 
-def load_extension(folder, name: str) -> dict:
+def load_extension(folder, name: str, missing: str = "refuse") -> dict:
     """{variant: {tau: Study}} of extension set ``name`` written by :func:`reproduce_extension` into ``folder``.
 
     Each file is read by :meth:`Study.load` (every array checked) and must hold the configuration its variant
     sets (:data:`EXTENSIONS`: a file copied into another variant's name is refused); one ValueError ``study file
-    '<path>': <member>: <what is wrong>``."""
+    '<path>': <member>: <what is wrong>``.  ``missing``: what a variant's absent file does: "refuse" (a
+    ValueError naming ``folder``) or "skip" (the variant is left out, or its tau; variants with no file at all
+    are not in the result, so the result holds exactly the variants the folder holds, e.g. the replication
+    seeds computed so far)."""
     check_choice("extension", name, tuple(EXTENSIONS))
+    check_choice("missing", missing, ("refuse", "skip"))
     out = {}
     for variant, group in EXTENSIONS[name].items():
-        out[variant] = {}
+        found = {}
         for c in group:
             path = extension_path(folder, name, variant, c["tau"])
             if not path.is_file():
+                if missing == "skip":
+                    continue
                 fail("folder", f"must hold {name}/{path.name} (run `python -m lagpair reproduce --extension "
                                f"{name}`)", str(folder))
             study = Study.load(path)
             _check_variant(path, study.config, name, variant, c)
-            out[variant][float(c["tau"])] = study
+            found[float(c["tau"])] = study
+        if found or missing == "refuse":
+            out[variant] = found
     return out
 
 

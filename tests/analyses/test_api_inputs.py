@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from lagpair.analyses import claims as cl
 from lagpair.analyses import decision_time as dt
+from lagpair.analyses import estimates as es
 from lagpair.analyses import forecast as fc
 from lagpair.analyses import headlines as hl
 from lagpair.analyses import knowledge as kn
@@ -126,12 +127,6 @@ def test_digits(digits):
 
 
 @FUZZ
-@given(values=st.one_of(bad_arrays, st.just([1.0]), st.just([]), st.just([1e308, -1e308, 1e308])))
-def test_count_verdict_values(values):
-    refused("values", vd.count_verdict, "q", values, 0.0)
-
-
-@FUZZ
 @given(verdicts=st.one_of(st.just("abc"), st.integers(), st.just([1, 2]), st.just(vd.Verdict("q", 1, 1))))
 def test_table_takes_verdicts(verdicts):
     refused("verdicts", vd.table, verdicts)
@@ -150,14 +145,6 @@ def test_a_verdict_answers_from_its_margin(effect, stderr, threshold, z, n):
     m = v.flows_to_detect()
     assert m is None or (isinstance(m, int) and m >= 1)
     assert "\n" not in v.text()
-
-
-@FUZZ
-@given(values=st.lists(finite, min_size=2, max_size=20))
-def test_count_verdict_estimate_is_the_mean_of_its_values(values):
-    v = vd.count_verdict("q", values, 0.0)
-    assert min(values) - 1e-9 <= v.effect <= max(values) + 1e-9
-    assert v.stderr >= 0 and v.n == len(values)
 
 
 # ---------------------------------------------------------------------------
@@ -263,15 +250,16 @@ def test_knowledge_beta(knowledge, beta):
 @given(row=st.one_of(st.just("coarse"), st.integers(), st.none(), st.just(["paper"])))
 def test_knowledge_row(knowledge, row):
     refused("row", knowledge.values, row, 0.3, 0.0)
-    refused("row", knowledge.knowledge_pays, row, 0.0)
+    refused("row", knowledge.knowledge_gains, row)
+    refused("row", knowledge.learning_gains, row)
 
 
 @FUZZ
-@given(threshold=bad_reals, z=bad_z)
-def test_knowledge_rule(knowledge, threshold, z):
-    refused("threshold", knowledge.knowledge_pays, "fine", threshold)
-    refused("z", knowledge.learning_pays, "fine", 0.0, z)
-    refused("threshold", knowledge.claim, threshold)
+@given(level=st.one_of(bad_reals, st.just(1.0), st.just(0.2)))
+def test_knowledge_levels(knowledge, level):
+    refused("level", knowledge.knowledge_gains, "fine", level)
+    refused("level", knowledge.learning_gains, "fine", level)
+    refused("level", knowledge.claim, None, level)
 
 
 @FUZZ
@@ -284,7 +272,7 @@ def test_knowledge_tables_digits(knowledge, digits):
 @FUZZ
 @given(value=st.one_of(st.integers(), st.none(), st.just({}), st.just("Knowledge")))
 def test_knowledge_tables_take_a_knowledge(value):
-    refused("kn", kn.pays_table, value, 0.0)
+    refused("kn", kn.learning_table, value)
     refused("kn", kn.models_table, value)
 
 
@@ -306,7 +294,7 @@ def test_settled_at_arrays(which, value):
 def test_settled_at_shapes_and_signs():
     refused("stderrs", kn.settled_at, [0.1, 0.0], [0.1, 0.1, 0.1], [1, 2, 3])
     refused("stderrs", kn.settled_at, [0.1, 0.0, 0.0], [0.1, -0.1, 0.1], [1, 2, 3])
-    refused("z", kn.settled_at, [0.1, 0.0, 0.0], [0.1, 0.1, 0.1], [1, 2, 3], z=-1)
+    refused("level", kn.settled_at, [0.1, 0.0, 0.0], [0.1, 0.1, 0.1], [1, 2, 3], level=-1)
 
 
 def test_knowledge_fraction_interval_holds_its_estimate(knowledge):
@@ -351,7 +339,6 @@ def test_study_functions_z(study, z):
     for call in (cl.claims, cl.summary_values, cl.tau0_line_verdicts, hl.gain_over_naive):
         refused("z", call, study, z=z)
     refused("z", hl.gain_over_best_heuristic, study, 0.3, z)
-    refused("z", dt.learning_pays, {0.3: study}, 0.0, z)
 
 
 @FUZZ
@@ -366,14 +353,13 @@ def test_study_functions_beta(study, beta):
 @given(threshold=bad_reals)
 def test_thresholds(study, threshold):
     refused("threshold", hl.gain_over_best_heuristic, study, 0.3, threshold=threshold)
-    refused("threshold", dt.learning_pays, {0.3: study}, threshold)
 
 
 @FUZZ
 @given(grid=st.one_of(st.just({}), st.integers(), st.just({"0.3": None}), st.just([1])))
 def test_grids(study, grid):
     refused("grid", dt.improvement, grid)
-    refused("grid", dt.learning_pays, grid)
+    refused("grid", dt.gains, grid)
 
 
 def test_grid_keys_are_decision_times(study):
@@ -401,18 +387,11 @@ def test_fronts(points):
     refused("front", dt.bend, points)
 
 
-@FUZZ
-@given(pays=st.one_of(st.just({}), st.integers(), st.none(), st.just({"threshold": 0.0})))
-def test_pays_results(pays):
-    refused("pays", dt.range_verdict, pays)
-    refused("pays", dt.pays_table, pays)
-
-
 def test_replications_and_variants(study):
     refused("studies", hl.protocol_spread, [study])
     refused("variants", hl.open_choice_shifts, study, [study])
-    refused("variants", hl.pays_threshold, study, {"c": 3})
-    refused("replications", hl.pays_threshold, study, {}, "abc")
+    refused("variants", es.choice_band, study, {"c": 3}, 0.3)
+    refused("studies", es.replications, [study], 0.3)
 
 
 def test_valid_answers_hold_their_estimates(study):
@@ -428,6 +407,7 @@ def test_valid_answers_hold_their_estimates(study):
 def test_tables_of_results(value):
     refused("spread", hl.spread_table, value)
     refused("result", kn.claim_table, value)
+    refused("result", dt.gains_table, value)
     if value != {}:  # no variants: an empty table
         refused("shifts", hl.shifts_table, value)
 
@@ -444,12 +424,6 @@ def test_settling_arguments(which, value):
         return
     msg = refused(which if which != "observations" or not isinstance(value, list) else "label", kn.settling, **args)
     assert msg
-
-
-@FUZZ
-@given(row=st.one_of(st.none(), st.integers(), st.just("pays"), st.just([1])))
-def test_tau_answer_takes_verdicts(row):
-    refused("row", dt.tau_answer, row)
 
 
 @FUZZ

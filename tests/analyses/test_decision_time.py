@@ -1,4 +1,4 @@
-"""lagpair.analyses.decision_time: the improvement map, the range where learning pays, hypervolumes and the bend."""
+"""lagpair.analyses.decision_time: the improvement map, the gains over tau as estimates, hypervolumes and the bend."""
 
 import numpy as np
 import pytest
@@ -23,19 +23,20 @@ def test_improvement_is_the_studies_paired_difference(grid):
         for b in range(3):
             d = st.best_minus(b, st.best_heuristic(b))
             assert imp["diff"][i, b] == d["R_tot"] and imp["stderr"][i, b] == d["R_tot_stderr"]
-    pays = dtime.learning_pays(grid, z=3.0)
-    assert set(pays["pays"]) == {float(t) for t, row in zip(imp["taus"], imp["z"]) if (row > 3).any()}
-    strict = dtime.learning_pays(grid, threshold=0.05, z=3.0)
-    for t, row in enumerate(strict["verdicts"]):
-        for b, v in enumerate(row):
-            margin = imp["diff"][t, b] - 0.05
-            se = imp["stderr"][t, b]
-            assert v.answer == ("pays" if margin > 3 * se else "does not pay" if margin < -3 * se
-                                else "not resolved at this scale")
-    assert set(strict["pays"]) <= set(pays["pays"])
-    for row, lost in zip(imp["z"], pays["losses"]):
-        assert lost == [float(b) for b, zz in zip(imp["betas"], row) if zz < -3]
-    assert pays["lyapunov_time"] == pytest.approx(1 / pays["lambda"]) and 1.0 < pays["lambda"] < 2.0
+    g = dtime.gains(grid, draws=200)
+    assert g["lyapunov_time"] == pytest.approx(1 / g["lambda"]) and 1.0 < g["lambda"] < 2.0
+    assert g["tau_lambda"] == pytest.approx([t * g["lambda"] for t in g["taus"]])
+    for i, tau in enumerate(g["taus"]):
+        st, e = grid[tau], g["estimates"][i]
+        b = int(np.flatnonzero(st.betas == g["betas"][i])[0])
+        # the beta is the one that gains most on the selection flows, the answer read on the test flows
+        sel = [st.selection.minus_heuristics[j, st.best_heuristic(j)] for j in range(3)]
+        assert b == int(np.argmax(sel)) and e.value == imp["diff"][i, b] and e.flow_stderr == imp["stderr"][i, b]
+        assert e.family == 2 and e.stderr >= e.flow_stderr
+        fam = g["families"][i]
+        assert g["losing"][i] == [float(x) for x, f in zip(st.betas, fam) if f.high < 0]
+        assert all(f.family == 3 for f in fam)
+    assert "tau lambda" in str(dtime.gains_table(g))
 
 
 def test_bend_of_straight_concave_and_convex_fronts():
@@ -96,26 +97,7 @@ def test_gains_across_taus_are_the_studies_gains_paired_across_tau(grid):
         dtime.gains_across_taus(grid, 9)
 
 
-def _pays(taus, answers, threshold=0.01):
-    return {"taus": list(taus), "answers": list(answers), "threshold": threshold}
-
-
-def test_range_verdict_finds_both_edges_or_says_which_is_missing():
-    P, N, U = "pays", "does not pay", "not resolved at this scale"
-    both = dtime.range_verdict(_pays((0.05, 0.1, 0.3, 1.0, 2.0), (N, P, P, U, N)))
-    assert both["answer"] == "holds" and both["range"] == (0.1, 0.3)
-    assert both["lower_edge"] == 0.05 and both["upper_edge"] == 2.0
-    no_lower = dtime.range_verdict(_pays((0.05, 0.3, 2.0), (P, P, N)))
-    assert no_lower["lower_edge"] is None and no_lower["answer"].startswith("holds above; no lower edge")
-    edge = _pays((0.01, 0.02, 0.05), (N, U, U))
-    with_edge = dtime.range_verdict(_pays((0.05, 0.3, 2.0), (P, P, N)), edge)
-    assert with_edge["answer"] == "holds" and with_edge["lower_edge"] == 0.01
-    assert dtime.range_verdict(_pays((0.3, 1.0), (U, N)))["answer"] == "does not hold"
-    with pytest.raises(ValueError, match="^edge: must be judged against the same threshold"):
-        dtime.range_verdict(_pays((0.3,), (P,)), _pays((0.01,), (N,), threshold=0.0))
-
-
-def test_same_best_table_and_tau_answer(grid):
+def test_same_best_table(grid):
     st = grid[0.3]
     assert dtime.same_best_table(st, st, 0.3)
     other = grid[1.0]
@@ -123,11 +105,3 @@ def test_same_best_table_and_tau_answer(grid):
     assert dtime.same_best_table(st, other, 0.3) == bool(np.array_equal(st.best_policies[b], other.best_policies[b]))
     with pytest.raises(ValueError, match="beta"):
         dtime.same_best_table(st, other, 0.7)
-    from lagpair.analyses.verdicts import NOT_RESOLVED, verdict
-
-    def v(effect):  # stderr 1, threshold 0: beyond 3 pays, below -3 does not pay
-        return verdict("q", effect, 1.0, labels=("pays", "does not pay"))
-
-    assert dtime.tau_answer([v(-5.0), v(4.0)]) == "pays"
-    assert dtime.tau_answer([v(-5.0), v(-4.0)]) == "does not pay"
-    assert dtime.tau_answer([v(-5.0), v(1.0)]) == NOT_RESOLVED

@@ -1,5 +1,4 @@
-"""lagpair.analyses.headlines: the three named measures, the protocol's spread, the open-choice shifts, the rule for
-"learning pays" and the selection bias with its null expectation."""
+"""lagpair.analyses.headlines: the three named measures, the protocol's spread, the open-choice shifts, and the selection bias with its null expectation."""
 import dataclasses
 
 import numpy as np
@@ -38,6 +37,9 @@ def test_protocol_spread_is_the_spread_of_the_replications(studies):
     assert sp["gain"]["values"] == gains
     assert sp["gain"]["sd"] == pytest.approx(np.std(gains, ddof=1))
     assert sp["gain"]["mean_stderr"] == pytest.approx(np.std(gains, ddof=1) / np.sqrt(2))
+    # the mean's interval is the t interval on n - 1 = 1 degree of freedom
+    half = 12.706204736174705 * np.std(gains, ddof=1) / np.sqrt(2)
+    assert (sp["gain"]["low"], sp["gain"]["high"]) == pytest.approx((np.mean(gains) - half, np.mean(gains) + half))
     with pytest.raises(ValueError, match="^studies: must be at least 2"):
         hl.protocol_spread(studies[:1])
     with pytest.raises(ValueError, match="distinct seeds"):
@@ -49,18 +51,13 @@ def _shifted(study, shift):
                                                                minus_heuristics=study.test.minus_heuristics + shift))
 
 
-def test_open_choice_shifts_and_the_rule(studies):
+def test_open_choice_shifts(studies):
     base = studies[0]
     same = hl.open_choice_shifts(base, {"same": base})["same"]
     assert same["gain_shift"] == 0.0 and same["dominated_shift"] == 0
-    rule = hl.pays_threshold(base, {"same": base})
-    assert rule["raw_rms"] == 0.0 and rule["threshold"] == 0.0
-    shift = 0.05  # far above the flow noise of these studies
-    rule = hl.pays_threshold(base, {"up": _shifted(base, shift), "down": _shifted(base, -shift)})
-    assert rule["raw_rms"] == pytest.approx(shift)
-    assert rule["threshold"] == pytest.approx(np.sqrt(shift ** 2 - rule["flow_rms"] ** 2))
-    with pytest.raises(ValueError, match="^variants: must hold at least one"):
-        hl.pays_threshold(base, {})
+    shift = 0.05
+    moved = hl.open_choice_shifts(base, {"up": _shifted(base, shift)})["up"]
+    assert moved["gain_shift"] == pytest.approx(shift)
 
 
 def test_selection_bias_null_of_one_table_is_zero(studies):

@@ -67,15 +67,23 @@ def test_forecast_row_and_paired_differences(kn):
     assert 0.5 < kn.lyapunov_time < 1.0  # lambda of passive about 1.4
 
 
-def test_tables_and_rule(kn):
+def test_tables_and_estimates(kn):
     text = str(knowledge.gains_table(kn, 0.0))
     assert "fine" in text and "forecast" in text and text.count("±") == 3 * len(TAUS)
-    pays = kn.learning_pays("fine", threshold=0.01)
-    assert len(pays["answers"]) == len(TAUS)
-    result = kn.claim(threshold=0.01)
+    marked = str(knowledge.gains_table(kn, 0.0, intervals=True, lower_bounds={"fine": [1.0]}))
+    assert marked.count("(lower bound)") == 1 and " to " in marked
+    pays = kn.learning_gains("fine")
+    assert len(pays["answers"]) == len(TAUS) and set(pays["answers"]) <= {"gains", "loses", "not resolved"}
+    cells = kn.knowledge_gains("fine")
+    g, s = kn.gain("fine", "paper", TAUS[0], 0.0)
+    assert cells[0][0].value == g and cells[0][0].flow_stderr == s and cells[0][0].family == len(TAUS) * 2
+    result = kn.claim()
     assert set(result["status"]) == {(o, b) for o in ("fine", "change") for b in (0.0, 0.3)}
     assert result["large_taus"] == [1.0]
-    assert "answer" in str(knowledge.claim_table(result))
+    assert "the claim" in str(knowledge.claim_table(result))
+    # a learner that has not settled at the large taus gives a lower bound and no conclusion
+    none = kn.claim(settled={"fine": [0.3], "change": []})
+    assert set(none["status"].values()) == {"lower bound"} and none["answer"].startswith("no conclusion")
 
 
 def _synthetic(gain_small, gain_large, noise=0.01, n=4000):
@@ -92,14 +100,16 @@ def _synthetic(gain_small, gain_large, noise=0.01, n=4000):
 
 
 @pytest.mark.parametrize("small, large, answer", [
-    (0.0, 0.1, "holds"),                      # pays at large tau and grows
-    (0.1, 0.1, "does not hold"),              # pays, but as much at small tau
-    (-0.2, -0.05, "does not hold"),           # grows, but never pays
-    (0.0, 0.0105, "not resolved at this scale"),  # at the threshold: cannot tell
+    (0.0, 0.1, "holds"),             # gains at large tau and grows
+    (0.1, 0.1, "not resolved"),      # gains, but its growth from small tau is within its interval
+    (0.1, 0.05, "does not hold"),    # gains, but less than at small tau
+    (-0.2, -0.05, "does not hold"),  # grows, but loses at large tau
+    (0.0, 0.0001, "not resolved"),   # within the flows' resolution: cannot tell
 ])
 def test_claim_logic(small, large, answer):
     kn = _synthetic(small, large)
-    assert kn.claim(threshold=0.01)["answer"] == answer
+    assert kn.claim()["answer"] == answer
+    assert kn.claim(settled={"fine": [0.3]})["answer"].startswith("no conclusion")
 
 
 def test_bad_input():
@@ -121,6 +131,10 @@ def test_settled_at():
     assert knowledge.settled_at([0.5, 0.01, -0.01, 0.0], [0.01, 0.01, 0.01, 0.0], marks) == 20
     assert knowledge.settled_at([0.5, 0.3, 0.2, 0.0], [0.01, 0.01, 0.01, 0.0], marks) is None
     assert knowledge.settled_at([0.0, 0.0, 0.0, 0.0], [0.01, 0.01, 0.01, 0.0], marks) == 10
+    # 95% intervals simultaneous over the 3 checkpoints compared: 2.39 stderr, not 3
+    assert knowledge.settled_at([0.025, 0.0, 0.0, 0.0], [0.01, 0.01, 0.01, 0.0], marks) == 20
+    assert knowledge.settled_at([0.023, 0.0, 0.0, 0.0], [0.01, 0.01, 0.01, 0.0], marks) == 10
+    assert knowledge.settled_at([0.025, 0.0, 0.0, 0.0], [0.01, 0.01, 0.01, 0.0], marks, level=0.999) == 10
 
 
 def test_settling_runs_chapter_6s_protocol():
@@ -153,7 +167,7 @@ def test_coarse_learners_are_rows_of_their_own(studies):
             mean, _ = kc.mean("fine, coarse", t, beta)
             assert mean == pytest.approx(st.test.R_tot[st.best_run[b], b], abs=1e-13)
     assert "coarse coding" in knowledge.models_table(kc).rows[3][2]
-    assert set(kc.claim(0.0083)["large"]) == {"fine", "change", "fine, coarse"}
+    assert set(kc.claim()["large"]) == {"fine", "change", "fine, coarse"}
     with pytest.raises(ValueError, match="^studies: must hold under 'fine' studies of that learner"):
         knowledge.compare({**studies, "fine": coarse})
 
@@ -171,7 +185,8 @@ def test_coding_table_is_the_paired_difference(studies):
     got = run_studies([StudyConfig.book(tau=t, observation="change", coding="coarse", betas=(0.0, 0.3), seeds=2,
                                         episodes=300, validate=512, jobs=1) for t in TAUS])
     kc = knowledge.compare({**studies, "change, coarse": {t: got[t] for t in TAUS}})
-    tab = knowledge.coding_table(kc, 0.3, threshold=0.0083)
+    tab = knowledge.coding_table(kc, 0.3)
     assert tab.header == ["tau", "change"] and len(tab.rows) == len(TAUS)
     g, s = kc.gain("change, coarse", "change", 1.0, 0.3)
-    assert tab.rows[1][1].startswith(f"{g:+.4f} ± {s:.4f} ")
+    e = kc.coding_gains()[("change", 1.0, 0.3)]
+    assert e.value == g and e.flow_stderr == s and tab.rows[1][1] == e.cell()

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from lagpair.analyses.verdicts import NOT_RESOLVED, POWER_Z, Z, count_verdict, verdict
+from lagpair.analyses.verdicts import NOT_RESOLVED, POWER_Z, Z, verdict
 
 
 def test_an_effect_below_the_detectable_size_is_not_resolved():
@@ -45,14 +45,6 @@ def test_flows_to_detect_scales_as_one_over_stderr_squared():
 def test_zero_stderr_is_an_exact_comparison():
     assert verdict("same table", 0.0, 0.0).answer == NOT_RESOLVED
     assert verdict("other table", 1e-9, 0.0).answer == "yes"
-
-
-def test_count_verdict_uses_the_spread_of_the_replications():
-    v = count_verdict("dominated heuristics", [73, 70, 76, 71], threshold=0.0)
-    assert v.effect == pytest.approx(72.5)
-    assert v.stderr == pytest.approx(np.std([73, 70, 76, 71], ddof=1) / 2)
-    with pytest.raises(ValueError, match="values"):
-        count_verdict("x", [1.0], 0.0)
 
 
 @pytest.mark.parametrize("kwargs, name", [({"effect": float("nan")}, "effect"), ({"stderr": -1.0}, "stderr"),
