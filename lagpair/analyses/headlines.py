@@ -24,7 +24,7 @@ import numpy as np
 
 from lagpair.control.pareto import dominates
 from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW
-from lagpair._runtime.checks import check_beta, check_count, check_finite, check_seed, fail
+from lagpair._runtime.checks import check_beta, check_count, check_finite, check_in_range, check_seed, fail
 from lagpair.analyses.verdicts import Z, check_studies, check_study, check_study_dict, check_z, verdict
 
 __all__ = ["HEADLINE_BETA", "gain_over_naive", "gain_over_best_heuristic", "dominated_count", "headlines",
@@ -85,10 +85,11 @@ def protocol_spread(studies, beta: float = HEADLINE_BETA, level: float = 0.95) -
     """The headlines across independent replications of the whole protocol (studies with other seeds, at
     least 2, however many): per headline the values, their mean, the sample standard deviation (the protocol's
     spread, to set beside one study's flow stderr), the mean's stderr s / sqrt(n) and its t interval on n - 1
-    degrees of freedom ("low", "high", "estimate": :func:`lagpair.analyses.estimates.replication_estimate`),
-    and "flow_stderr" the typical flow stderr."""
-    from lagpair.analyses.estimates import replication_estimate
+    degrees of freedom ("low", "high": mean -+ t_{1 - a/2, n - 1} s / sqrt(n), the interval of
+    :func:`lagpair.analyses.estimates.replication_estimate`), and "flow_stderr" the typical flow stderr."""
+    from scipy import stats
 
+    level = check_in_range("level", level, 0.5, 1.0, high_open=True)
     studies = check_studies(studies)
     if len(studies) < 2:
         fail("studies", "must be at least 2 replications (studies with other seeds)", len(studies))
@@ -98,9 +99,11 @@ def protocol_spread(studies, beta: float = HEADLINE_BETA, level: float = 0.95) -
     out = {"seeds": [s.seed for s in studies], "beta": float(beta)}
     for key in ("gain_over_naive", "gain", "dominated"):
         vals = np.array([r[key] for r in rows], dtype=float)
-        e = replication_estimate(vals, level)
-        out[key] = {"values": vals.tolist(), "mean": e.value, "sd": float(vals.std(ddof=1)),
-                    "mean_stderr": e.stderr, "low": e.low, "high": e.high, "estimate": e,
+        mean, sd = float(vals.mean()), float(vals.std(ddof=1))
+        se = sd / np.sqrt(vals.size)
+        half = float(stats.t.ppf(1 - (1 - level) / 2, vals.size - 1)) * se
+        out[key] = {"values": vals.tolist(), "mean": mean, "sd": sd,
+                    "mean_stderr": se, "low": mean - half, "high": mean + half,
                     "flow_stderr": (float(np.mean([r[key + "_stderr"] for r in rows]))
                                     if key + "_stderr" in rows[0] else None)}
     return out
