@@ -29,9 +29,15 @@ The power of the test "is the effect non-zero?" is the **minimum detectable effe
 (t_{0.8, n - 1} in place of z_{0.8} for a t interval): a true effect of that size gives an interval that
 excludes zero four times in five (:attr:`Estimate.mde80`).
 
-:meth:`Estimate.words` says what the interval says, as a sentence for every value: "learning gains 0.090 to
-0.100 over the best heuristic"; "learning gains between -0.0010 and 0.0060 over the best heuristic: no gain
-this protocol can resolve".
+:meth:`Estimate.words` says what the interval says, as a sentence for every value, its two ends printed to
+two significant digits of their distance (:func:`number_pair`): "learning gains 0.0900 to 0.1000 over the
+best heuristic"; "learning gains between -0.0010 and 0.0060 over the best heuristic: no gain this protocol
+can resolve".
+
+The bootstrap over the runs is Efron's nonparametric bootstrap of a best-of-K choice; it is known to
+understate the spread of a maximum when the runs differ far more than the selection flows can tell them
+apart (in synthetic protocols of 100 runs whose spread is ten times the selection noise, 95% intervals cover
+about 85% of the time).  Chapter 7 therefore checks it against the replications of the whole protocol.
 """
 from __future__ import annotations
 
@@ -341,7 +347,7 @@ def tau_gains(grid, lyapunov_exponent: float | None = None, draws: int = DRAWS, 
     family = T), with tau in units of the Lyapunov time: tau lambda.
 
     ``lyapunov_exponent``: lambda (default: -<R_lambda> of passive on the test flows, averaged over the taus:
-    the exponent of the uncontrolled pair, Eq. (rlambda)).  Returns {"taus", "tau_lambda", "lambda",
+    the exponent of the uncontrolled pair, Eq. (totalRlambda)).  Returns {"taus", "tau_lambda", "lambda",
     "betas" (the chosen beta of each tau), "estimates"}."""
     from lagpair.control.policies import PASSIVE_ROW
 
