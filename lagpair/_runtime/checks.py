@@ -109,7 +109,7 @@ MIN_DELTA0_OVER_L = 1e-150
 #: Range of the exponent gamma of Eqs. (alpha), (eps) (paper: 4/5): 200^(1/gamma) is finite for gamma > 1/134
 #: (an OverflowError below); at gamma = 10 a state-action pair's second visit still has alpha ~ 0.03.
 SCHEDULE_EXPONENT_RANGE = (0.01, 10.0)
-#: Fraction of the machine's physical memory one call may plan to hold: half leaves room for the system,
+#: Fraction of the machine's physical memory one call may plan to hold: the other half is left to the system,
 #: the notebook or shell around it, and the other processes.  ``LAGPAIR_MEMORY_LIMIT`` (bytes) overrides it.
 MEMORY_FRACTION = 0.5
 

@@ -29,7 +29,9 @@ observation models, against the heuristics and the forecast, and across taus.  I
   not settled gives a lower bound and no conclusion.
 
 :func:`settling` learns one run per observation model with checkpoints and validates every checkpoint's
-greedy table, the way chapter 6 judges when a table has settled.
+greedy table, the way chapter 6 judges when a table has settled; :func:`settle_learners` does it for every
+learner of the studies at their own budgets, :func:`save_settling` and :func:`load_settling` store and read the
+result (chapter 10 reads the committed one: one run per learner takes minutes).
 
 A row is a *learner*: an observation model learned as a table, or the same model learned with coarse coding
 (``conventions.CODING``; the set "coarse"), named by :func:`learner_label` ("vorticity, coarse");
@@ -42,7 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lagpair.conventions import CODING, CODINGS, OBSERVATIONS, check_coding
-from lagpair.analyses.estimates import LEVEL, Estimate, critical_value, estimate
+from lagpair.analyses.estimates import DRAWS, LEVEL, Estimate, best_run_draws, critical_value, estimate
 from lagpair.extensions import evaluate, evaluate_taus
 from lagpair.analyses.forecast import forecast_taus, gap_fraction
 from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW, all_heuristics
@@ -51,14 +53,18 @@ from lagpair._runtime.checks import (check_beta, check_choice, check_count, chec
                                      check_int, check_positive, fail)
 from lagpair.analyses.verdicts import MAX_DIGITS, check_study_dict
 
-__all__ = ["BASELINE", "REFERENCE_ROWS", "Knowledge", "compare", "gains_table", "fractions_table", "learning_table",
-           "models_table", "claim_table", "coding_table", "settling", "settled_at", "learner_label", "learner_of",
+__all__ = ["BASELINE", "REFERENCE_ROWS", "SETTLING_FRACTIONS", "Knowledge", "compare", "gains_table",
+           "fractions_table", "learning_table", "models_table", "claim_table", "coding_table", "settling",
+           "settle_learners", "save_settling", "load_settling", "settled_at", "learner_label", "learner_of",
            "load_learners"]
 
 #: The observation model every other is compared with: the paper's 16 states.
 BASELINE = "paper"
 #: The rows of a :class:`Knowledge` that are not learned policies.
 REFERENCE_ROWS = ("heuristic", "naive", "passive", "forecast")
+#: The checkpoints of a settling run, as fractions of its learner's episodes (:func:`settle_learners`): from
+#: 1/16 of the budget, doubling, then 3/4 and the last table, which every other is compared with.
+SETTLING_FRACTIONS = (1 / 16, 1 / 8, 1 / 4, 1 / 2, 3 / 4, 1.0)
 #: The suffix of a learner row whose Q was held by coarse coding (``conventions.CODING``).
 _CODED = ", coarse"
 
@@ -96,7 +102,12 @@ class Knowledge:
     heuristic_row (T, B): the row (0..80) of the best heuristic, chosen on the paper study's selection flows;
     n_states, episodes, learning_s: per observation model, the table size, the episodes of each run and the
     learning wall time of its studies (every tau learns on one flow pass: one time for all); lyapunov_time: 1 / lambda, lambda = -<R_lambda> of
-    passive on these flows (mean over taus); seed, n_flows: the flows (stream "test").
+    passive on these flows (mean over taus); seed, n_flows: the flows (stream "test"); run_draws (T, B, rows,
+    D) or None: for every learner row, D bootstrap draws over its learning runs of its best-of-K test <R_tot>
+    (:func:`lagpair.analyses.estimates.best_run_draws` on its study's per-run selection and test figures; one
+    resample of the runs for all taus of a learner, since one learning run learns every tau on one flow pass,
+    and independent resamples for different learners, whose runs are independent), 0 for the reference rows:
+    the run-to-run and selection spread that every :meth:`estimate` adds to the flow noise.
     """
 
     taus: np.ndarray
@@ -110,6 +121,7 @@ class Knowledge:
     lyapunov_time: float
     seed: int
     n_flows: int
+    run_draws: np.ndarray | None = None
 
     @property
     def observations(self) -> tuple:
@@ -152,14 +164,28 @@ class Knowledge:
     def _scale(self) -> str:
         return f"{self.n_flows:,} test flows"
 
+    def draws(self, row: str, tau: float, beta: float) -> np.ndarray:
+        """(D,) the bootstrap draws over the learning runs of ``row``'s best-of-K test <R_tot> at (tau, beta),
+        zeros for a reference row or without :attr:`run_draws` (one draw)."""
+        r, t, b = self._r(row), self._t(tau), self._b(beta)
+        return np.zeros(1) if self.run_draws is None else self.run_draws[t, b, r]
+
+    def run_sd(self, combination) -> float:
+        """The run-to-run and selection spread of a linear combination of rows: ``combination`` a list of
+        (weight, row, tau, beta), its bootstrap draws combined draw by draw, their standard deviation."""
+        total = sum(w * self.draws(row, t, b) for w, row, t, b in combination)
+        total = np.atleast_1d(total)
+        return float(total.std(ddof=1)) if total.size > 1 else 0.0
+
     def estimate(self, row: str, over: str, tau: float, beta: float, family: int = 1, level: float = LEVEL,
                  words: dict | None = None) -> Estimate:
-        """The paired gain ``row`` - ``over`` at (tau, beta) as an :class:`~lagpair.analyses.estimates.Estimate`
-        of the flow noise of these common flows (the learners' run-to-run spread is not in the files of their
-        replay), simultaneous over ``family``; ``words``: its sentence's parts (default: ``row`` gains ... over
-        ``over``)."""
+        """The paired gain ``row`` - ``over`` at (tau, beta) as an :class:`~lagpair.analyses.estimates.Estimate`:
+        the paired flow noise of these common flows and, in quadrature, the spread over the learning runs of
+        both rows (:meth:`run_sd`; the two learners' runs are independent), simultaneous over ``family``;
+        ``words``: its sentence's parts (default: ``row`` gains ... over ``over``)."""
         g, s = self.gain(row, over, tau, beta)
-        return estimate(g, s, 0.0, level, family, **(self._words(row, over) if words is None else words))
+        sd = self.run_sd([(1.0, row, tau, beta), (-1.0, over, tau, beta)])
+        return estimate(g, s, sd, level, family, **(self._words(row, over) if words is None else words))
 
     def _words(self, row: str, over: str) -> dict:
         name = {"paper": "the 16 states", "heuristic": "the best heuristic"}.get(over, over)
@@ -245,12 +271,15 @@ class Knowledge:
         for o in rich:
             at_large[o], growth[o] = [], []
             taus = used[o] or large.tolist()
+            t0 = float(self.taus.min())
             for b in self.betas:
                 d = np.mean([self.values(o, t, b) - self.values(BASELINE, t, b) for t in taus], axis=0)
-                g0 = self.values(o, self.taus.min(), b) - self.values(BASELINE, self.taus.min(), b)
+                g0 = self.values(o, t0, b) - self.values(BASELINE, t0, b)
+                big = [(w / len(taus), r, t, b) for t in taus for w, r in ((1.0, o), (-1.0, BASELINE))]
+                grow = big + [(-1.0, o, t0, b), (1.0, BASELINE, t0, b)]
                 w = self._words(o, BASELINE)
-                at_large[o].append(estimate(*mean_stderr(d), 0.0, level, m, **w))
-                growth[o].append(estimate(*mean_stderr(d - g0), 0.0, level, m, subject=f"{o}'s gain",
+                at_large[o].append(estimate(*mean_stderr(d), self.run_sd(big), level, m, **w))
+                growth[o].append(estimate(*mean_stderr(d - g0), self.run_sd(grow), level, m, subject=f"{o}'s gain",
                                           gain="grows by", loss="shrinks by", over="at the large taus",
                                           against="at the large taus", noun="growth"))
                 pair = (at_large[o][-1].sign, growth[o][-1].sign)
@@ -334,11 +363,19 @@ def compare(studies, n_flows: int | None = None, progress: bool = False) -> Know
             R[i, b, len(obs) + 2] = h[B + 1]
             R[i, b, len(obs) + 3] = fc[i].R_tot(beta)
     lam = float(np.mean([-fc[i].policies.mean("R_lambda")[0][B + 1] for i in range(len(taus))]))
+    # the spread over the learning runs: one resample of a learner's runs for all its taus (one run learns
+    # every tau), an independent one for each learner (seed j)
+    draws = np.zeros((len(taus), B, len(names), DRAWS))
+    for j, o in enumerate(obs):
+        for i, t in enumerate(taus):
+            st = studies[o][t]
+            if st.selection.R_tot.shape[0] >= 2:
+                draws[i, :, j] = best_run_draws(st.selection.R_tot, st.test.R_tot, DRAWS, seed=j).T
     return Knowledge(np.array(taus, dtype=float), betas.copy(), names, R, rows,
                      {o: int(studies[o][taus[0]].params.n_states) for o in obs},
                      {o: int(studies[o][taus[0]].episodes) for o in obs},
                      {o: float(studies[o][taus[0]].timings.get("learning_s", np.nan)) for o in obs},
-                     1.0 / lam, int(base.seed), int(n_flows))
+                     1.0 / lam, int(base.seed), int(n_flows), draws)
 
 
 def _check_knowledge(kn) -> Knowledge:
@@ -357,7 +394,7 @@ def gains_table(kn: Knowledge, beta: float, over: str = BASELINE, intervals: boo
                 digits: int = 4, coding: str | None = None, lower_bounds=None):
     """Per tau (rows) and learner (columns), the paired gain over ``over`` at ``beta`` (a
     :class:`~lagpair.analyses.tables.Table`), with the forecast reference's in the last column; with
-    ``intervals``, each learner's cell is the gain with its 95% interval (flow noise, simultaneous over the
+    ``intervals``, each learner's cell is the gain with its 95% interval (flow noise and the spread over the learning runs, simultaneous over the
     table's learner cells); ``lower_bounds``: {learner: taus} where the learner has not settled, its cell marked
     "(lower bound)"; ``coding``: only the learners of that coding (default all)."""
     from lagpair.analyses.tables import Table
@@ -379,7 +416,7 @@ def gains_table(kn: Knowledge, beta: float, over: str = BASELINE, intervals: boo
                 cell += " (lower bound)"
             row.append(cell)
         rows.append(row)
-    how = (f"; learners: 95% intervals of the flow noise, simultaneous over the {m} learner cells" if intervals
+    how = (f"; learners: 95% intervals of the flow noise and the runs, simultaneous over the {m} learner cells" if intervals
            else "; plus or minus one paired stderr")
     return Table(["tau"] + cols, rows, f"<R_tot> minus {over}'s at beta = {float(beta):g}, paired over "
                                        f"{kn.n_flows:,} test flows{how}")
@@ -427,14 +464,15 @@ def learning_table(kn: Knowledge):
     _check_knowledge(kn)
     rows = [[o] + kn.learning_gains(o)["answers"] for o in kn.observations]
     return Table(["learner"] + [f"tau = {t:g}" for t in kn.taus], rows,
-                 f"learning gains at tau when the 95% interval (flow noise, simultaneous over the taus and the "
+                 f"learning gains at tau when the 95% interval (flow noise and runs, simultaneous over the taus and the "
                  f"betas {', '.join(f'{b:g}' for b in kn.betas)}) of some beta is above zero")
 
 
 def models_table(kn: Knowledge, settle: dict | None = None):
     """The observation models as a Table: states, what they add, episodes and runs per (tau, beta), the learning
     wall time of all their taus, and (with ``settle``, :func:`settling`) the episodes after which the greedy
-    table of each beta had settled ("-": not before the last checkpoint)."""
+    table of each beta had settled ("not settled": not before the last checkpoint; "not checked": a learner
+    ``settle`` lacks)."""
     from lagpair.conventions import OBSERVATION_KNOWS
     from lagpair.analyses.tables import Table
 
@@ -450,8 +488,8 @@ def models_table(kn: Knowledge, settle: dict | None = None):
         sees = OBSERVATION_KNOWS[observation] + ("; coarse coding (conventions.CODING)" if coding == "coarse" else "")
         row = [o, f"{kn.n_states[o]}", sees, f"{kn.episodes[o]:,}", f"{kn.learning_s[o]:.0f}"]
         if settle is not None:
-            row.append(", ".join("-" if e is None else f"{e:,}" for e in settle[o]["settled"]) if o in settle
-                       else "")
+            row.append(", ".join("not settled" if e is None else f"{e:,}" for e in settle[o]["settled"])
+                       if o in settle else "not checked")
         rows.append(row)
     return Table(head, rows, "learning time: the wall time of every tau of the model (one flow pass), on the "
                              "machine of the data's provenance")
@@ -546,3 +584,75 @@ def settling(observations, params, betas, episodes: int, checkpoints, n_flows: i
                   "settled": [settled_at(d[:, b], sd[:, b], marks_done) for b in range(B)],
                   "changed": (snap != snap[-1]).sum(axis=2), "n_states": S}
     return out
+
+
+def settle_learners(learners, tau: float = 1.0, fractions=SETTLING_FRACTIONS, n_flows: int = 5_000,
+                    seed: int = 0) -> dict:
+    """:func:`settling` for every learner of ``learners`` ({learner: {tau: Study}}, :func:`load_learners`) at
+    decision time ``tau``, each at its own studies' budget (the episodes of its first study) with checkpoints at
+    ``fractions`` of it (each in (0, 1], the last 1), at the betas of the studies.  Returns the dict of
+    :func:`settling`, one entry per learner."""
+    from lagpair.model.params import ControlParams
+
+    if not isinstance(learners, dict) or not learners:
+        fail("learners", "must be a non-empty dict {learner: {tau: Study}} (load_learners)", type(learners).__name__)
+    tau = check_positive("tau", tau)
+    if isinstance(fractions, (str, bytes)) or not hasattr(fractions, "__iter__"):
+        fail("fractions", "must be a list of fractions of the budget in (0, 1], the last 1", fractions)
+    fractions = [float(f) for f in fractions]
+    if not fractions or not all(0.0 < f <= 1.0 for f in fractions) or fractions[-1] != 1.0:
+        fail("fractions", "must be a list of fractions of the budget in (0, 1], the last 1", fractions)
+    first = next(iter(next(iter(learners.values())).values()))
+    out = {}
+    for label, by_tau in learners.items():
+        n = int(next(iter(by_tau.values())).episodes)
+        marks = sorted({max(1, int(n * f)) for f in fractions})
+        out.update(settling([label], ControlParams(tau=tau), first.betas, n, marks, n_flows=n_flows, seed=seed))
+    return out
+
+
+_SETTLING_ARRAYS = ("checkpoints", "R_tot", "stderr", "minus_last", "minus_last_stderr", "changed")
+
+
+def save_settling(path, settle: dict, betas, tau: float, n_flows: int, seed: int, seconds: float | None = None,
+                  command: str | None = None) -> None:
+    """Write ``settle`` (:func:`settling`, :func:`settle_learners`) to ``path`` (.npz): every learner's arrays,
+    the ``betas``, ``tau``, ``n_flows``, ``seed`` it was run with, its wall time ``seconds`` and the provenance
+    (:func:`lagpair.study.protocol.provenance` of ``command``).  :func:`load_settling` reads it back."""
+    import json
+
+    from lagpair.study.protocol import provenance
+
+    if not isinstance(settle, dict) or not settle:
+        fail("settle", "must be a non-empty dict of settling results (settling)", type(settle).__name__)
+    arrays = {}
+    for label, r in settle.items():
+        learner_of(label)
+        for k in _SETTLING_ARRAYS:
+            if k not in r:
+                fail("settle", f"each learner's result must hold {_SETTLING_ARRAYS} and n_states", sorted(r))
+            arrays[f"{label}/{k}"] = np.asarray(r[k])
+    meta = {"learners": list(settle), "n_states": {o: int(r["n_states"]) for o, r in settle.items()},
+            "betas": [check_beta("betas", b) for b in np.atleast_1d(betas).tolist()],
+            "tau": check_positive("tau", tau), "n_flows": check_count("n_flows", n_flows, 2),
+            "seed": check_int("seed", seed, 0), "seconds": None if seconds is None else float(seconds),
+            "provenance": provenance(command)}
+    np.savez_compressed(path, meta=np.array(json.dumps(meta)), **arrays)
+
+
+def load_settling(path) -> tuple:
+    """(settle, meta) written by :func:`save_settling`: ``settle`` as :func:`settling` returns it, its "settled"
+    recomputed by :func:`settled_at` from the stored differences; ``meta`` the betas, tau, n_flows, seed,
+    seconds and provenance it was run with."""
+    import json
+
+    with np.load(path, allow_pickle=False) as z:
+        meta = json.loads(str(z["meta"]))
+        settle = {}
+        for o in meta["learners"]:
+            r = {k: z[f"{o}/{k}"] for k in _SETTLING_ARRAYS}
+            r["n_states"] = meta["n_states"][o]
+            r["settled"] = [settled_at(r["minus_last"][:, b], r["minus_last_stderr"][:, b], r["checkpoints"])
+                            for b in range(r["minus_last"].shape[1])]
+            settle[o] = r
+    return settle, meta

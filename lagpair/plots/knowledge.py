@@ -41,16 +41,24 @@ def _panels(kn, figsize):
     return fig, axes[0]
 
 
-def knowledge_gains_figure(kn, over: str = BASELINE, figsize=None):
+def knowledge_gains_figure(kn, over: str = BASELINE, figsize=None, intervals: bool = False, rows=None):
     """<R_tot> of each observation model's best table minus ``over``'s (default the paper's 16 states) against
-    tau (log axis), one panel per beta, +- 1 paired stderr on the common test flows; dotted: 1/lambda."""
+    tau (log axis), one panel per beta, +- 1 paired stderr on the common test flows; with ``intervals``, the
+    bars are each learner's 95% intervals (:meth:`lagpair.analyses.knowledge.Knowledge.estimate`: the flow
+    noise and the spread over its learning runs, simultaneous over its tau x beta cells); ``rows``: the
+    learners drawn (default every one but ``over``); dotted: 1/lambda."""
     fig, axes = _panels(kn, figsize)
-    rows = [o for o in kn.observations if o != over]
+    rows = [o for o in kn.observations if o != over] if rows is None else list(rows)
+    m = kn.taus.size * kn.betas.size
     styles = _styles(kn.observations)
     for ax, beta in zip(axes, kn.betas):
         ax.axhline(0.0, color="k", lw=1, label=over)
         for i, o in enumerate(rows):
-            g = np.array([kn.gain(o, over, t, beta) for t in kn.taus])
+            if intervals:
+                es = [kn.estimate(o, over, t, beta, m) for t in kn.taus]
+                g = np.array([[e.value, e.critical * e.stderr] for e in es])
+            else:
+                g = np.array([kn.gain(o, over, t, beta) for t in kn.taus])
             shift = 1 + 0.03 * (i - (len(rows) - 1) / 2)  # side by side on the log axis
             ax.errorbar(kn.taus * shift, g[:, 0], g[:, 1], ms=4, capsize=2, label=f"{o} ({kn.n_states[o]} states)",
                         **styles[o])
@@ -58,8 +66,9 @@ def knowledge_gains_figure(kn, over: str = BASELINE, figsize=None):
         ax.set_title(rf"$\beta = {beta:g}$", fontsize=9)
     axes[0].set_ylabel(rf"$\langle R_{{tot}}\rangle - $ {over}")
     axes[-1].legend(fontsize=7)
+    bars = "95% intervals, flows and runs" if intervals else "paired stderr"
     fig.suptitle(f"best learned table of each observation minus {over}'s, {kn.n_flows:,} test flows "
-                 "(paired stderr)", fontsize=9)
+                 f"({bars})", fontsize=9)
     fig.tight_layout()
     return fig
 

@@ -190,3 +190,68 @@ def test_coding_table_is_the_paired_difference(studies):
     g, s = kc.gain("change, coarse", "change", 1.0, 0.3)
     e = kc.coding_gains()[("change", 1.0, 0.3)]
     assert e.value == g and e.flow_stderr == s and tab.rows[1][1] == e.cell()
+
+
+def test_every_estimate_holds_the_spread_over_the_learning_runs(studies, kn):
+    from lagpair.analyses.estimates import DRAWS, best_run_draws
+
+    st = studies["fine"][1.0]
+    j = kn.observations.index("fine")
+    want = best_run_draws(st.selection.R_tot, st.test.R_tot, DRAWS, seed=j)
+    assert np.array_equal(kn.draws("fine", 1.0, 0.3), want[:, 1])
+    assert not kn.draws("heuristic", 1.0, 0.3).any()
+    e = kn.estimate("fine", "paper", 1.0, 0.3)
+    g, s = kn.gain("fine", "paper", 1.0, 0.3)
+    sd = np.std(kn.draws("fine", 1.0, 0.3) - kn.draws("paper", 1.0, 0.3), ddof=1)
+    assert e.flow_stderr == pytest.approx(s) and e.protocol_sd == pytest.approx(sd)
+    assert e.stderr == pytest.approx(np.hypot(s, sd))
+    # the heuristic is fixed: a learner against it carries its own runs' spread alone
+    h = kn.estimate("fine", "heuristic", 1.0, 0.3)
+    assert h.protocol_sd == pytest.approx(np.std(kn.draws("fine", 1.0, 0.3), ddof=1))
+
+
+def test_the_spread_over_runs_widens_the_claims_intervals():
+    kn = _synthetic(0.0, 0.1)
+    T, B, R = 2, 1, len(kn.rows)
+    rng = np.random.Generator(np.random.PCG64(2))
+    draws = np.zeros((T, B, R, 4000))
+    draws[:, :, 1] = 0.05 * rng.standard_normal((4000,))  # one resample for both taus of "fine"
+    wide = knowledge.Knowledge(*[getattr(kn, f) for f in (
+        "taus", "betas", "rows", "R_tot", "heuristic_row", "n_states", "episodes", "learning_s",
+        "lyapunov_time", "seed", "n_flows")], draws)
+    narrow, broad = kn.claim(), wide.claim()
+    assert narrow["large"]["fine"][0].protocol_sd == 0.0
+    assert broad["large"]["fine"][0].protocol_sd == pytest.approx(0.05, rel=0.05)
+    # the growth differences the same draws at both taus: their spread cancels
+    assert broad["growth"]["fine"][0].protocol_sd == pytest.approx(0.0, abs=1e-12)
+
+
+def test_settling_is_stored_and_read_back(tmp_path):
+    marks = np.array([10, 20, 40])
+    d = np.array([[-0.5, -0.01], [-0.001, 0.0], [0.0, 0.0]])
+    sd = np.full((3, 2), 0.01)
+    settle = {"fine": {"checkpoints": marks, "R_tot": d - 1.0, "stderr": sd, "minus_last": d,
+                       "minus_last_stderr": sd, "changed": np.zeros((3, 2), dtype=int), "n_states": 64,
+                       "settled": [20, 10]}}
+    path = tmp_path / "settling.npz"
+    knowledge.save_settling(path, settle, betas=[0.0, 0.3], tau=1.0, n_flows=5_000, seed=0, seconds=12.5)
+    got, meta = knowledge.load_settling(path)
+    assert list(got) == ["fine"] and got["fine"]["n_states"] == 64
+    for k in ("checkpoints", "R_tot", "stderr", "minus_last", "minus_last_stderr", "changed"):
+        assert np.array_equal(got["fine"][k], settle["fine"][k])
+    assert got["fine"]["settled"] == [20, 10]  # recomputed by settled_at from the stored differences
+    assert meta["betas"] == [0.0, 0.3] and meta["tau"] == 1.0 and meta["seconds"] == 12.5
+    assert "commit" in meta["provenance"]
+    with pytest.raises(ValueError, match="settle"):
+        knowledge.save_settling(path, {}, betas=[0.0], tau=1.0, n_flows=5_000, seed=0)
+    with pytest.raises(ValueError, match="label"):
+        knowledge.save_settling(path, {"nothing": settle["fine"]}, betas=[0.0], tau=1.0, n_flows=5_000, seed=0)
+
+
+def test_settle_learners_checks_its_input(studies):
+    with pytest.raises(ValueError, match="learners"):
+        knowledge.settle_learners({})
+    with pytest.raises(ValueError, match="fractions"):
+        knowledge.settle_learners(studies, fractions=(0.5, 0.75))
+    with pytest.raises(ValueError, match="tau"):
+        knowledge.settle_learners(studies, tau=-1.0)
