@@ -255,3 +255,20 @@ def test_settle_learners_checks_its_input(studies):
         knowledge.settle_learners(studies, fractions=(0.5, 0.75))
     with pytest.raises(ValueError, match="tau"):
         knowledge.settle_learners(studies, tau=-1.0)
+
+
+def test_the_committed_settling_runs_cover_every_learner():
+    from lagpair.study.reproduce import PAPER_DATA
+
+    path = PAPER_DATA / "settling" / "settling_tau1.npz"
+    settle, meta = knowledge.load_settling(path)
+    learners = knowledge.load_learners(PAPER_DATA)
+    assert list(settle) == list(learners)
+    assert meta["tau"] == 1.0 and meta["betas"] == learners["paper"][0.3].betas.tolist()
+    assert meta["seconds"] > 0 and meta["provenance"]["commit"]
+    for o, r in settle.items():
+        n = int(learners[o][1.0].episodes)
+        want = sorted({max(1, int(n * f)) for f in knowledge.SETTLING_FRACTIONS})
+        assert r["checkpoints"].tolist() == want, o
+        assert r["n_states"] == learners[o][1.0].params.n_states
+        assert np.all(r["minus_last"][-1] == 0.0)  # the last table minus itself
