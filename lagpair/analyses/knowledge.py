@@ -19,20 +19,23 @@ observation models, against the heuristics and the forecast, and across taus.  I
   "heuristic", "naive", "passive", "forecast") at (tau, beta);
 * :meth:`Knowledge.fraction` -- the fraction of the way from the best heuristic (0) to the forecast (1)
   (:func:`lagpair.analyses.forecast.gap_fraction`, delta method);
-* :meth:`Knowledge.knowledge_pays` -- the book's one rule (:func:`lagpair.analyses.headlines.pays_threshold`) applied to
-  an observation's gain over the paper's 16 states: a :class:`~lagpair.analyses.verdicts.Verdict` per (tau, beta);
-* :meth:`Knowledge.learning_pays` -- the same rule for an observation's gain over the best heuristic: the taus
-  at which learning pays with that knowledge (how the range moves with what the agents see);
-* :meth:`Knowledge.claim` -- the verdict on the abstract's claim: does a richer observation gain more over the
-  16 states at the decision times beyond the Lyapunov time than at the smallest tau compared?  The effect is
-  a difference of paired differences across taus, itself paired flow by flow.
+* :meth:`Knowledge.knowledge_gains` -- an observation's gain over the paper's 16 states, an
+  :class:`~lagpair.analyses.estimates.Estimate` per (tau, beta), intervals simultaneous over the cells;
+* :meth:`Knowledge.learning_gains` -- an observation's gain over the best heuristic: the taus at which learning
+  gains with that knowledge (how the range moves with what the agents see);
+* :meth:`Knowledge.claim` -- the abstract's claim: does a richer observation, where it has settled, gain more
+  over the 16 states at the decision times beyond the Lyapunov time than at the smallest tau compared?  The
+  effect is a difference of paired differences across taus, itself paired flow by flow; a learner that has
+  not settled gives a lower bound and no conclusion.
 
 :func:`settling` learns one run per observation model with checkpoints and validates every checkpoint's
-greedy table, the way chapter 6 judges when a table has settled.
+greedy table, the way chapter 6 judges when a table has settled; :func:`settle_learners` does it for every
+learner of the studies at their own budgets, :func:`save_settling` and :func:`load_settling` store and read the
+result (chapter 10 reads the committed one: one run per learner takes minutes).
 
 A row is a *learner*: an observation model learned as a table, or the same model learned with coarse coding
 (``conventions.CODING``; the set "coarse"), named by :func:`learner_label` ("vorticity, coarse");
-:meth:`Knowledge.coding_pays` applies the rule to coarse coding's gain over the table of its observation.
+:meth:`Knowledge.coding_gains` gives coarse coding's gain over the table of its observation.
 """
 from __future__ import annotations
 
@@ -41,23 +44,27 @@ from dataclasses import dataclass
 import numpy as np
 
 from lagpair.conventions import CODING, CODINGS, OBSERVATIONS, check_coding
-from lagpair.analyses.decision_time import tau_answer
+from lagpair.analyses.estimates import DRAWS, LEVEL, Estimate, best_run_draws, critical_value, estimate
 from lagpair.extensions import evaluate, evaluate_taus
 from lagpair.analyses.forecast import forecast_taus, gap_fraction
 from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW, all_heuristics
 from lagpair.control.stats import mean_stderr
-from lagpair._runtime.checks import (check_beta, check_choice, check_count, check_finite, check_finite_array,
+from lagpair._runtime.checks import (check_beta, check_choice, check_count, check_finite_array,
                                      check_int, check_positive, fail)
-from lagpair.analyses.verdicts import MAX_DIGITS, NOT_RESOLVED, Z, check_study_dict, check_z, verdict
+from lagpair.analyses.verdicts import MAX_DIGITS, check_study_dict
 
-__all__ = ["BASELINE", "REFERENCE_ROWS", "Knowledge", "compare", "gains_table", "fractions_table", "pays_table",
-           "models_table", "claim_table", "coding_table", "settling", "settled_at", "learner_label", "learner_of",
+__all__ = ["BASELINE", "REFERENCE_ROWS", "SETTLING_FRACTIONS", "Knowledge", "compare", "gains_table",
+           "fractions_table", "learning_table", "models_table", "claim_table", "coding_table", "settling",
+           "settle_learners", "save_settling", "load_settling", "settled_at", "learner_label", "learner_of",
            "load_learners"]
 
 #: The observation model every other is compared with: the paper's 16 states.
 BASELINE = "paper"
 #: The rows of a :class:`Knowledge` that are not learned policies.
 REFERENCE_ROWS = ("heuristic", "naive", "passive", "forecast")
+#: The checkpoints of a settling run, as fractions of its learner's episodes (:func:`settle_learners`): from
+#: 1/16 of the budget, doubling, then 3/4 and the last table, which every other is compared with.
+SETTLING_FRACTIONS = (1 / 16, 1 / 8, 1 / 4, 1 / 2, 3 / 4, 1.0)
 #: The suffix of a learner row whose Q was held by coarse coding (``conventions.CODING``).
 _CODED = ", coarse"
 
@@ -95,7 +102,12 @@ class Knowledge:
     heuristic_row (T, B): the row (0..80) of the best heuristic, chosen on the paper study's selection flows;
     n_states, episodes, learning_s: per observation model, the table size, the episodes of each run and the
     learning wall time of its studies (every tau learns on one flow pass: one time for all); lyapunov_time: 1 / lambda, lambda = -<R_lambda> of
-    passive on these flows (mean over taus); seed, n_flows: the flows (stream "test").
+    passive on these flows (mean over taus); seed, n_flows: the flows (stream "test"); run_draws (T, B, rows,
+    D) or None: for every learner row, D bootstrap draws over its learning runs of its best-of-K test <R_tot>
+    (:func:`lagpair.analyses.estimates.best_run_draws` on its study's per-run selection and test figures; one
+    resample of the runs for all taus of a learner, since one learning run learns every tau on one flow pass,
+    and independent resamples for different learners, whose runs are independent), 0 for the reference rows:
+    the run-to-run and selection spread that every :meth:`estimate` adds to the flow noise.
     """
 
     taus: np.ndarray
@@ -109,6 +121,7 @@ class Knowledge:
     lyapunov_time: float
     seed: int
     n_flows: int
+    run_draws: np.ndarray | None = None
 
     @property
     def observations(self) -> tuple:
@@ -151,43 +164,62 @@ class Knowledge:
     def _scale(self) -> str:
         return f"{self.n_flows:,} test flows"
 
-    def knowledge_pays(self, observation: str, threshold: float, z: float = Z) -> list:
-        """The rule on ``observation``'s gain over the paper's 16 states: T lists of B Verdicts."""
-        self._r(observation)
-        threshold, z = check_finite("threshold", threshold), check_z(z)
-        return [[verdict(f"{observation} over the 16 states at tau = {t:g}, beta = {b:g}",
-                         *self.gain(observation, BASELINE, t, b), threshold, z, labels=("pays", "does not pay"),
-                         scale=self._scale(), n=self.n_flows) for b in self.betas] for t in self.taus]
+    def draws(self, row: str, tau: float, beta: float) -> np.ndarray:
+        """(D,) the bootstrap draws over the learning runs of ``row``'s best-of-K test <R_tot> at (tau, beta),
+        zeros for a reference row or without :attr:`run_draws` (one draw)."""
+        r, t, b = self._r(row), self._t(tau), self._b(beta)
+        return np.zeros(1) if self.run_draws is None else self.run_draws[t, b, r]
 
-    def coding_pays(self, threshold: float, z: float = Z) -> dict:
-        """The rule on each coarse learner's gain over the table of its observation (``conventions.CODING``):
-        {(observation, tau, beta): Verdict} for every coarse learner whose table is a row too."""
-        threshold, z = check_finite("threshold", threshold), check_z(z)
-        out = {}
-        for row in self.observations:
-            observation, coding = learner_of(row)
-            if coding != "coarse" or observation not in self.observations:
-                continue
-            for t in self.taus:
-                for b in self.betas:
-                    out[(observation, float(t), float(b))] = verdict(
-                        f"{row} over the {observation} table at tau = {t:g}, beta = {b:g}",
-                        *self.gain(row, observation, t, b), threshold, z, labels=("pays", "does not pay"),
-                        scale=self._scale(), n=self.n_flows)
-        return out
+    def run_sd(self, combination) -> float:
+        """The run-to-run and selection spread of a linear combination of rows: ``combination`` a list of
+        (weight, row, tau, beta), its bootstrap draws combined draw by draw, their standard deviation."""
+        total = sum(w * self.draws(row, t, b) for w, row, t, b in combination)
+        total = np.atleast_1d(total)
+        return float(total.std(ddof=1)) if total.size > 1 else 0.0
 
-    def learning_pays(self, observation: str, threshold: float, z: float = Z) -> dict:
-        """The rule on ``observation``'s gain over the best heuristic: {"verdicts" (T lists of B), "answers"
-        (T,) "pays" when some beta pays, "does not pay" when none can, else not resolved; "pays" (the taus)}."""
+    def estimate(self, row: str, over: str, tau: float, beta: float, family: int = 1, level: float = LEVEL,
+                 words: dict | None = None) -> Estimate:
+        """The paired gain ``row`` - ``over`` at (tau, beta) as an :class:`~lagpair.analyses.estimates.Estimate`:
+        the paired flow noise of these common flows and, in quadrature, the spread over the learning runs of
+        both rows (:meth:`run_sd`; the two learners' runs are independent), simultaneous over ``family``;
+        ``words``: its sentence's parts (default: ``row`` gains ... over ``over``)."""
+        g, s = self.gain(row, over, tau, beta)
+        sd = self.run_sd([(1.0, row, tau, beta), (-1.0, over, tau, beta)])
+        return estimate(g, s, sd, level, family, **(self._words(row, over) if words is None else words))
+
+    def _words(self, row: str, over: str) -> dict:
+        name = {"paper": "the 16 states", "heuristic": "the best heuristic"}.get(over, over)
+        return {"subject": row, "over": f"over {name}", "against": f"to {name}"}
+
+    def knowledge_gains(self, observation: str, level: float = LEVEL) -> list:
+        """``observation``'s gain over the paper's 16 states at every (tau, beta): T lists of B Estimates,
+        simultaneous over the T x B cells (Bonferroni)."""
         self._r(observation)
-        threshold, z = check_finite("threshold", threshold), check_z(z)
-        verdicts = [[verdict(f"{observation} over the best heuristic at tau = {t:g}, beta = {b:g}",
-                             *self.gain(observation, "heuristic", t, b), threshold, z,
-                             labels=("pays", "does not pay"), scale=self._scale(), n=self.n_flows)
-                     for b in self.betas] for t in self.taus]
-        answers = [tau_answer(row) for row in verdicts]
-        return {"verdicts": verdicts, "answers": answers,
-                "pays": [float(t) for t, a in zip(self.taus, answers) if a == "pays"]}
+        m = self.taus.size * self.betas.size
+        return [[self.estimate(observation, BASELINE, t, b, m, level) for b in self.betas] for t in self.taus]
+
+    def coding_gains(self, level: float = LEVEL) -> dict:
+        """Each coarse learner's gain over the table of its observation (``conventions.CODING``):
+        {(observation, tau, beta): Estimate} for every coarse learner whose table is a row too, simultaneous
+        over all of them."""
+        pairs = [(row, learner_of(row)[0]) for row in self.observations
+                 if learner_of(row)[1] == "coarse" and learner_of(row)[0] in self.observations]
+        m = max(1, len(pairs) * self.taus.size * self.betas.size)
+        return {(o, float(t), float(b)): self.estimate(row, o, t, b, m, level, {
+            "subject": row, "over": f"over the {o} table", "against": f"to the {o} table"})
+            for row, o in pairs for t in self.taus for b in self.betas}
+
+    def learning_gains(self, observation: str, level: float = LEVEL) -> dict:
+        """``observation``'s gain over the best heuristic at every (tau, beta), simultaneous over the T x B
+        cells: {"estimates" (T lists of B), "answers" (T,): "gains" when the interval of some beta is above
+        zero, "loses" when every one is below, else "not resolved"; "gains_at" (the taus that gain)}."""
+        self._r(observation)
+        m = self.taus.size * self.betas.size
+        ests = [[self.estimate(observation, "heuristic", t, b, m, level) for b in self.betas] for t in self.taus]
+        answers = ["gains" if any(e.sign > 0 for e in row) else "loses" if all(e.sign < 0 for e in row)
+                   else "not resolved" for row in ests]
+        return {"estimates": ests, "answers": answers,
+                "gains_at": [float(t) for t, a in zip(self.taus, answers) if a == "gains"]}
 
     def large_taus(self) -> np.ndarray:
         """The taus at or beyond the Lyapunov time 1/lambda (the decisions held long enough to need a forecast)."""
@@ -213,40 +245,53 @@ class Knowledge:
         per_flow = np.mean([d(t) for t in large], axis=0) - d(self.taus.min())
         return tuple(float(x) for x in mean_stderr(per_flow))
 
-    def claim(self, threshold: float, z: float = Z) -> dict:
-        """The verdict on "large decision times require enhanced knowledge of the flow", computed.
+    def claim(self, settled=None, level: float = LEVEL) -> dict:
+        """The abstract's "large decision times require enhanced knowledge of the flow", on these learners.
 
-        Per richer observation and beta, two verdicts by the rule (threshold, z): "pays at large tau" (its
-        gain over the 16 states at the mean of the taus >= 1/lambda, :meth:`knowledge_pays` of that mean)
-        and "grows" (:meth:`knowledge_growth`: that gain minus the gain at the smallest tau).  An
-        (observation, beta) supports the claim when both say yes, contradicts it when either says no.  The
-        claim "holds" when some (observation, beta) supports it, "does not hold" when every one contradicts it,
-        else "not resolved at this scale".  Returns {"answer", "large" and "growth" ({observation: B
-        Verdicts}), "supporting", "large_taus", "threshold", "z"}."""
-        threshold, z = check_finite("threshold", threshold), check_z(z)
+        Per richer learner and beta two estimates, simultaneous over all of them (Bonferroni): "large", its gain
+        over the 16 states averaged over the large taus (tau >= 1/lambda) where it has settled, and "growth",
+        that gain minus its gain at the smallest tau (:meth:`knowledge_growth`, paired flow by flow).  A learner
+        that has not settled at any large tau (``settled``: {learner: the taus at which it has settled at
+        every beta}; None: every learner at every tau) gives a lower bound only, and no conclusion: status
+        "lower bound".  Otherwise an (observation, beta) "supports" the claim when both intervals are above
+        zero, "contradicts" it when either is below, else "not resolved".  The claim "holds" when some
+        (observation, beta) supports it, "does not hold" when every settled one contradicts it, else "not
+        resolved"; with no settled learner, "no conclusion (no richer learner has settled)".  Returns
+        {"answer", "large", "growth" ({observation: B Estimates}), "status", "supporting", "large_taus",
+        "used_taus" ({observation: the large taus used})}."""
+        critical_value(level)  # the level is checked before the data
         rich = [o for o in self.observations if o != BASELINE]
         large = self._large()
+        if settled is not None and not isinstance(settled, dict):
+            fail("settled", "must be a dict {learner: taus where it has settled} or None", type(settled).__name__)
+        used = {o: [float(t) for t in large if settled is None or any(np.isclose(t, u) for u in
+                                                                          settled.get(o, ()))] for o in rich}
+        m = max(1, 2 * sum(1 for o in rich if used[o]) * self.betas.size)
         at_large, growth, status = {}, {}, {}
         for o in rich:
             at_large[o], growth[o] = [], []
+            taus = used[o] or large.tolist()
+            t0 = float(self.taus.min())
             for b in self.betas:
-                d = np.mean([self.values(o, t, b) - self.values(BASELINE, t, b) for t in large], axis=0)
-                at_large[o].append(verdict(f"{o} over the 16 states at tau >= {self.lyapunov_time:.2f}, "
-                                           f"beta = {b:g}", *mean_stderr(d), threshold, z,
-                                           labels=("pays", "does not pay"), scale=self._scale(), n=self.n_flows))
-                growth[o].append(verdict(f"{o}: that gain minus its gain at tau = {self.taus.min():g}, "
-                                         f"beta = {b:g}", *self.knowledge_growth(o, b), threshold, z,
-                                         labels=("grows", "does not grow"), scale=self._scale(), n=self.n_flows))
-                pair = (at_large[o][-1].answer, growth[o][-1].answer)
-                status[(o, float(b))] = ("supports" if pair == ("pays", "grows") else
-                                         "contradicts" if "does not pay" in pair or "does not grow" in pair
-                                         else NOT_RESOLVED)
-        values = set(status.values())
-        answer = ("holds" if "supports" in values else "does not hold" if values == {"contradicts"}
-                  else NOT_RESOLVED)
+                d = np.mean([self.values(o, t, b) - self.values(BASELINE, t, b) for t in taus], axis=0)
+                g0 = self.values(o, t0, b) - self.values(BASELINE, t0, b)
+                big = [(w / len(taus), r, t, b) for t in taus for w, r in ((1.0, o), (-1.0, BASELINE))]
+                grow = big + [(-1.0, o, t0, b), (1.0, BASELINE, t0, b)]
+                w = self._words(o, BASELINE)
+                at_large[o].append(estimate(*mean_stderr(d), self.run_sd(big), level, m, **w))
+                growth[o].append(estimate(*mean_stderr(d - g0), self.run_sd(grow), level, m, subject=f"{o}'s gain",
+                                          gain="grows by", loss="shrinks by", over="at the large taus",
+                                          against="at the large taus", noun="growth"))
+                pair = (at_large[o][-1].sign, growth[o][-1].sign)
+                status[(o, float(b))] = ("lower bound" if not used[o] else "supports" if pair == (1, 1)
+                                         else "contradicts" if -1 in pair else "not resolved")
+        judged = {v for v in status.values() if v != "lower bound"}
+        answer = ("no conclusion (no richer learner has settled)" if not judged else
+                  "holds" if "supports" in judged else "does not hold" if judged == {"contradicts"}
+                  else "not resolved")
         return {"answer": answer, "large": at_large, "growth": growth, "status": status,
                 "supporting": [k for k, v in status.items() if v == "supports"],
-                "large_taus": large.tolist(), "threshold": float(threshold), "z": z}
+                "large_taus": large.tolist(), "used_taus": used}
 
 
 def _check_studies(studies) -> tuple:
@@ -318,11 +363,19 @@ def compare(studies, n_flows: int | None = None, progress: bool = False) -> Know
             R[i, b, len(obs) + 2] = h[B + 1]
             R[i, b, len(obs) + 3] = fc[i].R_tot(beta)
     lam = float(np.mean([-fc[i].policies.mean("R_lambda")[0][B + 1] for i in range(len(taus))]))
+    # the spread over the learning runs: one resample of a learner's runs for all its taus (one run learns
+    # every tau), an independent one for each learner (seed j)
+    draws = np.zeros((len(taus), B, len(names), DRAWS))
+    for j, o in enumerate(obs):
+        for i, t in enumerate(taus):
+            st = studies[o][t]
+            if st.selection.R_tot.shape[0] >= 2:
+                draws[i, :, j] = best_run_draws(st.selection.R_tot, st.test.R_tot, DRAWS, seed=j).T
     return Knowledge(np.array(taus, dtype=float), betas.copy(), names, R, rows,
                      {o: int(studies[o][taus[0]].params.n_states) for o in obs},
                      {o: int(studies[o][taus[0]].episodes) for o in obs},
                      {o: float(studies[o][taus[0]].timings.get("learning_s", np.nan)) for o in obs},
-                     1.0 / lam, int(base.seed), int(n_flows))
+                     1.0 / lam, int(base.seed), int(n_flows), draws)
 
 
 def _check_knowledge(kn) -> Knowledge:
@@ -337,63 +390,54 @@ def _learners(kn: Knowledge, coding) -> list:
     return [o for o in kn.observations if coding is None or learner_of(o)[1] == check_choice("coding", coding, CODINGS)]
 
 
-def gains_table(kn: Knowledge, beta: float, over: str = BASELINE, threshold: float | None = None,
-                z: float = Z, digits: int = 4, coding: str | None = None):
+def gains_table(kn: Knowledge, beta: float, over: str = BASELINE, intervals: bool = False,
+                digits: int = 4, coding: str | None = None, lower_bounds=None):
     """Per tau (rows) and learner (columns), the paired gain over ``over`` at ``beta`` (a
-    :class:`~lagpair.analyses.tables.Table`), with the forecast's in the last column; with ``threshold``, each
-    learner's cell also gives the answer of the rule ("pays", "does not pay", "not resolved"); ``coding``:
-    only the learners of that coding (default all)."""
+    :class:`~lagpair.analyses.tables.Table`), with the forecast reference's in the last column; with
+    ``intervals``, each learner's cell is the gain with its 95% interval (flow noise and the spread over the learning runs, simultaneous over the
+    table's learner cells); ``lower_bounds``: {learner: taus} where the learner has not settled, its cell marked
+    "(lower bound)"; ``coding``: only the learners of that coding (default all)."""
     from lagpair.analyses.tables import Table
 
     kn._r(over)
     kn._b(beta)
-    digits, z = check_int("digits", digits, 0, MAX_DIGITS), check_z(z)
-    threshold = None if threshold is None else check_finite("threshold", threshold)
+    digits = check_int("digits", digits, 0, MAX_DIGITS)
     cols = [o for o in _learners(kn, coding) if o != over] + ["forecast"]
+    m = max(1, (len(cols) - 1) * kn.taus.size)
+    lower = {} if lower_bounds is None else lower_bounds
     rows = []
     for t in kn.taus:
         row = [f"{t:g}"]
         for c in cols:
             g, s = kn.gain(c, over, t, beta)
-            cell = f"{g:+.{digits}f} ± {s:.{digits}f}"
-            if threshold is not None and c != "forecast":
-                v = verdict("", g, s, threshold, z, labels=("pays", "does not pay"))
-                cell += f" {'not resolved' if v.answer == NOT_RESOLVED else v.answer}"
+            cell = (kn.estimate(c, over, t, beta, m).cell() if intervals and c != "forecast"
+                    else f"{g:+.{digits}f} ± {s:.{digits}f}")
+            if any(np.isclose(t, u) for u in lower.get(c, ())):
+                cell += " (lower bound)"
             row.append(cell)
         rows.append(row)
-    rule = "" if threshold is None else f"; the rule: threshold {threshold:.4f}, z = {z:g}"
+    how = (f"; learners: 95% intervals of the flow noise and the runs, simultaneous over the {m} learner cells" if intervals
+           else "; plus or minus one paired stderr")
     return Table(["tau"] + cols, rows, f"<R_tot> minus {over}'s at beta = {float(beta):g}, paired over "
-                                       f"{kn.n_flows:,} test flows{rule}")
+                                       f"{kn.n_flows:,} test flows{how}")
 
 
-def coding_table(kn: Knowledge, beta: float, threshold: float | None = None, z: float = Z, digits: int = 4):
+def coding_table(kn: Knowledge, beta: float):
     """Per tau (rows) and richer observation (columns), the coarse learner's <R_tot> minus the table's at
-    ``beta``, paired on the test flows (with ``threshold``, the rule's answer of :meth:`Knowledge.coding_pays`:
-    does coarse coding pay)."""
+    ``beta``, paired on the test flows, with its interval (:meth:`Knowledge.coding_gains`)."""
     from lagpair.analyses.tables import Table
 
     _check_knowledge(kn)._b(beta)
-    digits = check_int("digits", digits, 0, MAX_DIGITS)
-    found = kn.coding_pays(0.0 if threshold is None else threshold, z)
+    found = kn.coding_gains()
     observations = list(dict.fromkeys(o for o, _, _ in found))
-    rows = []
-    for t in kn.taus:
-        row = [f"{t:g}"]
-        for o in observations:
-            v = found[(o, float(t), float(beta))]
-            cell = f"{v.effect:+.{digits}f} ± {v.stderr:.{digits}f}"
-            if threshold is not None:
-                cell += f" {'not resolved' if v.answer == NOT_RESOLVED else v.answer}"
-            row.append(cell)
-        rows.append(row)
-    rule = "" if threshold is None else f"; the rule: threshold {threshold:.4f}, z = {z:g}"
+    rows = [[f"{t:g}"] + [found[(o, float(t), float(beta))].cell() for o in observations] for t in kn.taus]
     return Table(["tau"] + observations, rows,
                  f"coarse coding minus the table of the same observation at beta = {float(beta):g}, paired over "
-                 f"{kn.n_flows:,} test flows{rule}")
+                 f"{kn.n_flows:,} test flows; 95% intervals simultaneous over every (learner, tau, beta)")
 
 
 def fractions_table(kn: Knowledge, beta: float, digits: int = 3, coding: str | None = None):
-    """Per tau, the forecast's gain over the best heuristic (the room) and the fraction of the way to it of every
+    """Per tau, the forecast reference's gain over the best heuristic and the fraction of the way to it of every
     learner's best table (``coding``: only the learners of that coding), naive and passive
     (:meth:`Knowledge.fraction`), as a Table."""
     from lagpair.analyses.tables import Table
@@ -412,23 +456,23 @@ def fractions_table(kn: Knowledge, beta: float, digits: int = 3, coding: str | N
                  f"{kn.n_flows:,} test flows (delta-method stderr)")
 
 
-def pays_table(kn: Knowledge, threshold: float, z: float = Z):
-    """Per observation model (rows) and tau (columns), the answer of the rule on learning's gain over the best
-    heuristic (:meth:`Knowledge.learning_pays`): where learning pays with that knowledge."""
+def learning_table(kn: Knowledge):
+    """Per learner (rows) and tau (columns), whether learning gains over the best heuristic with that
+    knowledge (:meth:`Knowledge.learning_gains`: "gains" when the interval of some beta is above zero)."""
     from lagpair.analyses.tables import Table
 
     _check_knowledge(kn)
-    rows = [[o] + ["not resolved" if a == NOT_RESOLVED else a for a in kn.learning_pays(o, threshold, z)["answers"]]
-            for o in kn.observations]
-    return Table(["observation"] + [f"tau = {t:g}" for t in kn.taus], rows,
-                 f"learning pays at tau when it does at some beta ({', '.join(f'{b:g}' for b in kn.betas)}); "
-                 f"threshold {threshold:.4f}, z = {z:g}")
+    rows = [[o] + kn.learning_gains(o)["answers"] for o in kn.observations]
+    return Table(["learner"] + [f"tau = {t:g}" for t in kn.taus], rows,
+                 f"learning gains at tau when the 95% interval (flow noise and runs, simultaneous over the taus and the "
+                 f"betas {', '.join(f'{b:g}' for b in kn.betas)}) of some beta is above zero")
 
 
 def models_table(kn: Knowledge, settle: dict | None = None):
     """The observation models as a Table: states, what they add, episodes and runs per (tau, beta), the learning
     wall time of all their taus, and (with ``settle``, :func:`settling`) the episodes after which the greedy
-    table of each beta had settled ("-": not before the last checkpoint)."""
+    table of each beta had settled ("not settled": not before the last checkpoint; "not checked": a learner
+    ``settle`` lacks)."""
     from lagpair.conventions import OBSERVATION_KNOWS
     from lagpair.analyses.tables import Table
 
@@ -444,29 +488,37 @@ def models_table(kn: Knowledge, settle: dict | None = None):
         sees = OBSERVATION_KNOWS[observation] + ("; coarse coding (conventions.CODING)" if coding == "coarse" else "")
         row = [o, f"{kn.n_states[o]}", sees, f"{kn.episodes[o]:,}", f"{kn.learning_s[o]:.0f}"]
         if settle is not None:
-            row.append(", ".join("-" if e is None else f"{e:,}" for e in settle[o]["settled"]) if o in settle
-                       else "")
+            row.append(", ".join("not settled" if e is None else f"{e:,}" for e in settle[o]["settled"])
+                       if o in settle else "not checked")
         rows.append(row)
     return Table(head, rows, "learning time: the wall time of every tau of the model (one flow pass), on the "
                              "machine of the data's provenance")
 
 
-def claim_table(result: dict, digits: int = 4):
-    """:meth:`Knowledge.claim`'s verdicts (one row per observation and beta) as a Table."""
-    from lagpair.analyses.verdicts import table
+def claim_table(result: dict):
+    """:meth:`Knowledge.claim`'s estimates (one row per observation and beta: the gain at the large taus and
+    its growth from the smallest tau) as a Table."""
+    from lagpair.analyses.estimates import estimates_table
 
-    if not isinstance(result, dict) or any(k not in result for k in ("growth", "large", "threshold", "z", "answer")):
+    if not isinstance(result, dict) or any(k not in result for k in ("growth", "large", "status", "answer")):
         fail("result", "must be a result of Knowledge.claim", type(result).__name__)
-    rows = [v for o in result["growth"] for pair in zip(result["large"][o], result["growth"][o]) for v in pair]
-    return table(rows, digits,
-                 caption=f"the rule: threshold {result['threshold']:.4f}, z = {result['z']:g}; "
-                         f"answer: {result['answer']}")
+    rows, labels = [], []
+    for o in result["growth"]:
+        for (key, status), big, grow in zip([(k, v) for k, v in result["status"].items() if k[0] == o],
+                                           result["large"][o], result["growth"][o]):
+            tag = " (lower bound)" if status == "lower bound" else ""
+            rows += [big, grow]
+            labels += [f"{o}, beta = {key[1]:g}: gain at the large taus{tag}", f"{o}, beta = {key[1]:g}: growth"]
+    return estimates_table(rows, labels, caption=f"the claim: {result['answer']}", label="learner")
 
 
-def settled_at(differences, stderrs, checkpoints, z: float = Z):
-    """The first checkpoint from which every later greedy table is within ``z`` paired stderr of the last one
-    (``differences``, ``stderrs``: each checkpoint's <R_tot> minus the last's, paired on the same flows;
-    chapter 6's reading of a learning run), or None if no earlier checkpoint is."""
+def settled_at(differences, stderrs, checkpoints, level: float = LEVEL):
+    """The first checkpoint from which every later greedy table is within its interval of the last one: each
+    difference's 95% interval holds zero, simultaneous over the checkpoints compared (Bonferroni;
+    ``differences``, ``stderrs``: each checkpoint's <R_tot> minus the last's, paired on the same flows; chapter
+    6's reading of a learning run), or None if no earlier checkpoint is.  A difference smaller than the
+    minimum detectable effect (critical + 0.84) stderr can pass unseen: the criterion is as sharp as the flows
+    that judge it."""
     d = check_finite_array("differences", differences, ndim=1)
     s = check_finite_array("stderrs", stderrs, ndim=1)
     marks = check_finite_array("checkpoints", checkpoints, ndim=1)
@@ -475,9 +527,9 @@ def settled_at(differences, stderrs, checkpoints, z: float = Z):
              f"shapes {d.shape}, {s.shape}, {marks.shape}")
     if (s < 0).any():
         fail("stderrs", "must be >= 0", s.tolist())
-    z = check_z(z)
+    c = critical_value(level, max(1, d.size - 1))
     checkpoints = [check_int("checkpoints", c, 0) for c in np.asarray(checkpoints).tolist()]
-    close = np.abs(d) <= z * s
+    close = np.abs(d) <= c * s
     for i in range(d.size - 1):
         if close[i:-1].all():
             return int(checkpoints[i])
@@ -532,3 +584,75 @@ def settling(observations, params, betas, episodes: int, checkpoints, n_flows: i
                   "settled": [settled_at(d[:, b], sd[:, b], marks_done) for b in range(B)],
                   "changed": (snap != snap[-1]).sum(axis=2), "n_states": S}
     return out
+
+
+def settle_learners(learners, tau: float = 1.0, fractions=SETTLING_FRACTIONS, n_flows: int = 5_000,
+                    seed: int = 0) -> dict:
+    """:func:`settling` for every learner of ``learners`` ({learner: {tau: Study}}, :func:`load_learners`) at
+    decision time ``tau``, each at its own studies' budget (the episodes of its first study) with checkpoints at
+    ``fractions`` of it (each in (0, 1], the last 1), at the betas of the studies.  Returns the dict of
+    :func:`settling`, one entry per learner."""
+    from lagpair.model.params import ControlParams
+
+    if not isinstance(learners, dict) or not learners:
+        fail("learners", "must be a non-empty dict {learner: {tau: Study}} (load_learners)", type(learners).__name__)
+    tau = check_positive("tau", tau)
+    if isinstance(fractions, (str, bytes)) or not hasattr(fractions, "__iter__"):
+        fail("fractions", "must be a list of fractions of the budget in (0, 1], the last 1", fractions)
+    fractions = [float(f) for f in fractions]
+    if not fractions or not all(0.0 < f <= 1.0 for f in fractions) or fractions[-1] != 1.0:
+        fail("fractions", "must be a list of fractions of the budget in (0, 1], the last 1", fractions)
+    first = next(iter(next(iter(learners.values())).values()))
+    out = {}
+    for label, by_tau in learners.items():
+        n = int(next(iter(by_tau.values())).episodes)
+        marks = sorted({max(1, int(n * f)) for f in fractions})
+        out.update(settling([label], ControlParams(tau=tau), first.betas, n, marks, n_flows=n_flows, seed=seed))
+    return out
+
+
+_SETTLING_ARRAYS = ("checkpoints", "R_tot", "stderr", "minus_last", "minus_last_stderr", "changed")
+
+
+def save_settling(path, settle: dict, betas, tau: float, n_flows: int, seed: int, seconds: float | None = None,
+                  command: str | None = None) -> None:
+    """Write ``settle`` (:func:`settling`, :func:`settle_learners`) to ``path`` (.npz): every learner's arrays,
+    the ``betas``, ``tau``, ``n_flows``, ``seed`` it was run with, its wall time ``seconds`` and the provenance
+    (:func:`lagpair.study.protocol.provenance` of ``command``).  :func:`load_settling` reads it back."""
+    import json
+
+    from lagpair.study.protocol import provenance
+
+    if not isinstance(settle, dict) or not settle:
+        fail("settle", "must be a non-empty dict of settling results (settling)", type(settle).__name__)
+    arrays = {}
+    for label, r in settle.items():
+        learner_of(label)
+        for k in _SETTLING_ARRAYS:
+            if k not in r:
+                fail("settle", f"each learner's result must hold {_SETTLING_ARRAYS} and n_states", sorted(r))
+            arrays[f"{label}/{k}"] = np.asarray(r[k])
+    meta = {"learners": list(settle), "n_states": {o: int(r["n_states"]) for o, r in settle.items()},
+            "betas": [check_beta("betas", b) for b in np.atleast_1d(betas).tolist()],
+            "tau": check_positive("tau", tau), "n_flows": check_count("n_flows", n_flows, 2),
+            "seed": check_int("seed", seed, 0), "seconds": None if seconds is None else float(seconds),
+            "provenance": provenance(command)}
+    np.savez_compressed(path, meta=np.array(json.dumps(meta)), **arrays)
+
+
+def load_settling(path) -> tuple:
+    """(settle, meta) written by :func:`save_settling`: ``settle`` as :func:`settling` returns it, its "settled"
+    recomputed by :func:`settled_at` from the stored differences; ``meta`` the betas, tau, n_flows, seed,
+    seconds and provenance it was run with."""
+    import json
+
+    with np.load(path, allow_pickle=False) as z:
+        meta = json.loads(str(z["meta"]))
+        settle = {}
+        for o in meta["learners"]:
+            r = {k: z[f"{o}/{k}"] for k in _SETTLING_ARRAYS}
+            r["n_states"] = meta["n_states"][o]
+            r["settled"] = [settled_at(r["minus_last"][:, b], r["minus_last_stderr"][:, b], r["checkpoints"])
+                            for b in range(r["minus_last"].shape[1])]
+            settle[o] = r
+    return settle, meta

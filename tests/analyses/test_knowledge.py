@@ -67,15 +67,23 @@ def test_forecast_row_and_paired_differences(kn):
     assert 0.5 < kn.lyapunov_time < 1.0  # lambda of passive about 1.4
 
 
-def test_tables_and_rule(kn):
+def test_tables_and_estimates(kn):
     text = str(knowledge.gains_table(kn, 0.0))
     assert "fine" in text and "forecast" in text and text.count("±") == 3 * len(TAUS)
-    pays = kn.learning_pays("fine", threshold=0.01)
-    assert len(pays["answers"]) == len(TAUS)
-    result = kn.claim(threshold=0.01)
+    marked = str(knowledge.gains_table(kn, 0.0, intervals=True, lower_bounds={"fine": [1.0]}))
+    assert marked.count("(lower bound)") == 1 and " to " in marked
+    pays = kn.learning_gains("fine")
+    assert len(pays["answers"]) == len(TAUS) and set(pays["answers"]) <= {"gains", "loses", "not resolved"}
+    cells = kn.knowledge_gains("fine")
+    g, s = kn.gain("fine", "paper", TAUS[0], 0.0)
+    assert cells[0][0].value == g and cells[0][0].flow_stderr == s and cells[0][0].family == len(TAUS) * 2
+    result = kn.claim()
     assert set(result["status"]) == {(o, b) for o in ("fine", "change") for b in (0.0, 0.3)}
     assert result["large_taus"] == [1.0]
-    assert "answer" in str(knowledge.claim_table(result))
+    assert "the claim" in str(knowledge.claim_table(result))
+    # a learner that has not settled at the large taus gives a lower bound and no conclusion
+    none = kn.claim(settled={"fine": [0.3], "change": []})
+    assert set(none["status"].values()) == {"lower bound"} and none["answer"].startswith("no conclusion")
 
 
 def _synthetic(gain_small, gain_large, noise=0.01, n=4000):
@@ -92,14 +100,16 @@ def _synthetic(gain_small, gain_large, noise=0.01, n=4000):
 
 
 @pytest.mark.parametrize("small, large, answer", [
-    (0.0, 0.1, "holds"),                      # pays at large tau and grows
-    (0.1, 0.1, "does not hold"),              # pays, but as much at small tau
-    (-0.2, -0.05, "does not hold"),           # grows, but never pays
-    (0.0, 0.0105, "not resolved at this scale"),  # at the threshold: cannot tell
+    (0.0, 0.1, "holds"),             # gains at large tau and grows
+    (0.1, 0.1, "not resolved"),      # gains, but its growth from small tau is within its interval
+    (0.1, 0.05, "does not hold"),    # gains, but less than at small tau
+    (-0.2, -0.05, "does not hold"),  # grows, but loses at large tau
+    (0.0, 0.0001, "not resolved"),   # within the flows' resolution: cannot tell
 ])
 def test_claim_logic(small, large, answer):
     kn = _synthetic(small, large)
-    assert kn.claim(threshold=0.01)["answer"] == answer
+    assert kn.claim()["answer"] == answer
+    assert kn.claim(settled={"fine": [0.3]})["answer"].startswith("no conclusion")
 
 
 def test_bad_input():
@@ -121,6 +131,10 @@ def test_settled_at():
     assert knowledge.settled_at([0.5, 0.01, -0.01, 0.0], [0.01, 0.01, 0.01, 0.0], marks) == 20
     assert knowledge.settled_at([0.5, 0.3, 0.2, 0.0], [0.01, 0.01, 0.01, 0.0], marks) is None
     assert knowledge.settled_at([0.0, 0.0, 0.0, 0.0], [0.01, 0.01, 0.01, 0.0], marks) == 10
+    # 95% intervals simultaneous over the 3 checkpoints compared: 2.39 stderr, not 3
+    assert knowledge.settled_at([0.025, 0.0, 0.0, 0.0], [0.01, 0.01, 0.01, 0.0], marks) == 20
+    assert knowledge.settled_at([0.023, 0.0, 0.0, 0.0], [0.01, 0.01, 0.01, 0.0], marks) == 10
+    assert knowledge.settled_at([0.025, 0.0, 0.0, 0.0], [0.01, 0.01, 0.01, 0.0], marks, level=0.999) == 10
 
 
 def test_settling_runs_chapter_6s_protocol():
@@ -153,7 +167,7 @@ def test_coarse_learners_are_rows_of_their_own(studies):
             mean, _ = kc.mean("fine, coarse", t, beta)
             assert mean == pytest.approx(st.test.R_tot[st.best_run[b], b], abs=1e-13)
     assert "coarse coding" in knowledge.models_table(kc).rows[3][2]
-    assert set(kc.claim(0.0083)["large"]) == {"fine", "change", "fine, coarse"}
+    assert set(kc.claim()["large"]) == {"fine", "change", "fine, coarse"}
     with pytest.raises(ValueError, match="^studies: must hold under 'fine' studies of that learner"):
         knowledge.compare({**studies, "fine": coarse})
 
@@ -171,7 +185,90 @@ def test_coding_table_is_the_paired_difference(studies):
     got = run_studies([StudyConfig.book(tau=t, observation="change", coding="coarse", betas=(0.0, 0.3), seeds=2,
                                         episodes=300, validate=512, jobs=1) for t in TAUS])
     kc = knowledge.compare({**studies, "change, coarse": {t: got[t] for t in TAUS}})
-    tab = knowledge.coding_table(kc, 0.3, threshold=0.0083)
+    tab = knowledge.coding_table(kc, 0.3)
     assert tab.header == ["tau", "change"] and len(tab.rows) == len(TAUS)
     g, s = kc.gain("change, coarse", "change", 1.0, 0.3)
-    assert tab.rows[1][1].startswith(f"{g:+.4f} ± {s:.4f} ")
+    e = kc.coding_gains()[("change", 1.0, 0.3)]
+    assert e.value == g and e.flow_stderr == s and tab.rows[1][1] == e.cell()
+
+
+def test_every_estimate_holds_the_spread_over_the_learning_runs(studies, kn):
+    from lagpair.analyses.estimates import DRAWS, best_run_draws
+
+    st = studies["fine"][1.0]
+    j = kn.observations.index("fine")
+    want = best_run_draws(st.selection.R_tot, st.test.R_tot, DRAWS, seed=j)
+    assert np.array_equal(kn.draws("fine", 1.0, 0.3), want[:, 1])
+    assert not kn.draws("heuristic", 1.0, 0.3).any()
+    e = kn.estimate("fine", "paper", 1.0, 0.3)
+    g, s = kn.gain("fine", "paper", 1.0, 0.3)
+    sd = np.std(kn.draws("fine", 1.0, 0.3) - kn.draws("paper", 1.0, 0.3), ddof=1)
+    assert e.flow_stderr == pytest.approx(s) and e.protocol_sd == pytest.approx(sd)
+    assert e.stderr == pytest.approx(np.hypot(s, sd))
+    # the heuristic is fixed: a learner against it carries its own runs' spread alone
+    h = kn.estimate("fine", "heuristic", 1.0, 0.3)
+    assert h.protocol_sd == pytest.approx(np.std(kn.draws("fine", 1.0, 0.3), ddof=1))
+
+
+def test_the_spread_over_runs_widens_the_claims_intervals():
+    kn = _synthetic(0.0, 0.1)
+    T, B, R = 2, 1, len(kn.rows)
+    rng = np.random.Generator(np.random.PCG64(2))
+    draws = np.zeros((T, B, R, 4000))
+    draws[:, :, 1] = 0.05 * rng.standard_normal((4000,))  # one resample for both taus of "fine"
+    wide = knowledge.Knowledge(*[getattr(kn, f) for f in (
+        "taus", "betas", "rows", "R_tot", "heuristic_row", "n_states", "episodes", "learning_s",
+        "lyapunov_time", "seed", "n_flows")], draws)
+    narrow, broad = kn.claim(), wide.claim()
+    assert narrow["large"]["fine"][0].protocol_sd == 0.0
+    assert broad["large"]["fine"][0].protocol_sd == pytest.approx(0.05, rel=0.05)
+    # the growth differences the same draws at both taus: their spread cancels
+    assert broad["growth"]["fine"][0].protocol_sd == pytest.approx(0.0, abs=1e-12)
+
+
+def test_settling_is_stored_and_read_back(tmp_path):
+    marks = np.array([10, 20, 40])
+    d = np.array([[-0.5, -0.01], [-0.001, 0.0], [0.0, 0.0]])
+    sd = np.full((3, 2), 0.01)
+    settle = {"fine": {"checkpoints": marks, "R_tot": d - 1.0, "stderr": sd, "minus_last": d,
+                       "minus_last_stderr": sd, "changed": np.zeros((3, 2), dtype=int), "n_states": 64,
+                       "settled": [20, 10]}}
+    path = tmp_path / "settling.npz"
+    knowledge.save_settling(path, settle, betas=[0.0, 0.3], tau=1.0, n_flows=5_000, seed=0, seconds=12.5)
+    got, meta = knowledge.load_settling(path)
+    assert list(got) == ["fine"] and got["fine"]["n_states"] == 64
+    for k in ("checkpoints", "R_tot", "stderr", "minus_last", "minus_last_stderr", "changed"):
+        assert np.array_equal(got["fine"][k], settle["fine"][k])
+    assert got["fine"]["settled"] == [20, 10]  # recomputed by settled_at from the stored differences
+    assert meta["betas"] == [0.0, 0.3] and meta["tau"] == 1.0 and meta["seconds"] == 12.5
+    assert "commit" in meta["provenance"]
+    with pytest.raises(ValueError, match="settle"):
+        knowledge.save_settling(path, {}, betas=[0.0], tau=1.0, n_flows=5_000, seed=0)
+    with pytest.raises(ValueError, match="label"):
+        knowledge.save_settling(path, {"nothing": settle["fine"]}, betas=[0.0], tau=1.0, n_flows=5_000, seed=0)
+
+
+def test_settle_learners_checks_its_input(studies):
+    with pytest.raises(ValueError, match="learners"):
+        knowledge.settle_learners({})
+    with pytest.raises(ValueError, match="fractions"):
+        knowledge.settle_learners(studies, fractions=(0.5, 0.75))
+    with pytest.raises(ValueError, match="tau"):
+        knowledge.settle_learners(studies, tau=-1.0)
+
+
+def test_the_committed_settling_runs_cover_every_learner():
+    from lagpair.study.reproduce import PAPER_DATA
+
+    path = PAPER_DATA / "settling" / "settling_tau1.npz"
+    settle, meta = knowledge.load_settling(path)
+    learners = knowledge.load_learners(PAPER_DATA)
+    assert list(settle) == list(learners)
+    assert meta["tau"] == 1.0 and meta["betas"] == learners["paper"][0.3].betas.tolist()
+    assert meta["seconds"] > 0 and meta["provenance"]["commit"]
+    for o, r in settle.items():
+        n = int(learners[o][1.0].episodes)
+        want = sorted({max(1, int(n * f)) for f in knowledge.SETTLING_FRACTIONS})
+        assert r["checkpoints"].tolist() == want, o
+        assert r["n_states"] == learners[o][1.0].params.n_states
+        assert np.all(r["minus_last"][-1] == 0.0)  # the last table minus itself
