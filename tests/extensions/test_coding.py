@@ -3,6 +3,7 @@ the coding's one error line."""
 import numpy as np
 import pytest
 
+from lagpair._runtime.jit import jit
 from lagpair.control.learning import SCHEDULE_EXPONENT, Learners, learn_flow_with, learning_rate, schedule_tables
 from lagpair.extensions import learn
 from lagpair.extensions.coding import coarse_state, coarse_tile, coarse_update
@@ -27,12 +28,20 @@ def _learners(S, tau=0.3, n_max=1000):
     return Learners(**fields), coarse_state(np.ones(1), "vorticity")
 
 
+@jit
+def _learn_flow_vorticity_coarse(model, G, Phi, Psi, theta, lr, tiling, i, out_lambda, out_E, column):
+    """``learning.learn_flow_with`` with the coarse-coded "vorticity" learner's functions, as the package's
+    wrappers compile it: a module-level kernel, so numba keeps it on disk (the generic body called from Python
+    with functions as arguments is compiled again in every process)."""
+    learn_flow_with(observe_vorticity, coarse_tile, coarse_update, model, G, Phi, Psi, theta, lr, tiling, i,
+                    out_lambda, out_E, column)
+
+
 def _episode(lr, tiling, uniforms, model, G, Phi, Psi):
     """One episode of the (single) coarse-coded "vorticity" learner on one-decision maps."""
     lr.uniforms[0, 0] = uniforms
     out_lambda, out_E = np.empty((1, 1)), np.empty((1, 1))
-    learn_flow_with(observe_vorticity, coarse_tile, coarse_update, model, G, Phi, Psi, 0.0, lr, tiling, 0,
-                    out_lambda, out_E, 0)
+    _learn_flow_vorticity_coarse(model, G, Phi, Psi, 0.0, lr, tiling, 0, out_lambda, out_E, 0)
 
 
 def test_coarse_coding_update_worked_by_hand():

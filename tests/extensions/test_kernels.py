@@ -4,6 +4,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from lagpair import conventions as cv
 from lagpair.control import evaluation, learning
@@ -21,6 +22,7 @@ def test_every_observation_and_coding_has_its_kernels():
     assert len({id(k) for k in kernels}) == len(kernels)  # one compiled wrapper each
 
 
+@pytest.mark.subprocess  # two fresh interpreters, each loading every kernel of every model
 def test_a_fresh_process_finds_every_kernel_compiled_on_disk():
     # run tiny learning and evaluation of every model twice, each time in a new interpreter: the second finds
     # every wrapper in numba's cache (hits, no misses), so no kernel is compiled again
