@@ -1,6 +1,9 @@
 # The two commands of the README:  make book  (set up + build the HTML book)  and  make test  (every test).
 # Both create the virtual environment .venv from requirements.txt on first use.
-# make check is a contributor's quick loop: the linter and the package tests not marked slow, spread over the cores.
+# make check is a contributor's quick loop: the linter and the package tests not marked slow, spread over the cores;
+# a test marked with why it is slow (pyproject.toml's markers: install, cluster, paper, subprocess, budget, browser)
+# is left to make test.  The ten slowest of the quick tests are listed at the end.
+QUICK := not (slow or install or cluster or paper or subprocess or budget or browser)
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
@@ -24,7 +27,7 @@ book: $(STAMP)
 test: lint test-package test-notebooks test-book
 
 check: lint
-	$(BIN)/python -m pytest tests -q -p no:cacheprovider -m "not slow" -n auto
+	$(BIN)/python -m pytest tests -q -p no:cacheprovider -m "$(QUICK)" -n auto --durations=10
 
 lint: $(STAMP)
 	$(BIN)/ruff check $(LINT_PATHS)

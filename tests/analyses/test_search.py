@@ -46,12 +46,13 @@ def test_neighbours_are_the_224_single_state_changes():
 
 
 def test_batched_neighbourhood_equals_one_by_one_reference_bit_for_bit():
-    # 300 flows from the second block: a partial block and a partial group of lanes
+    # 100 flows from the second block: a partial block and a partial group of lanes (100 = 6 x 16 + 4)
     pol = heuristic((2, 2, 1, 0))
-    fl = S.flow_set(PARAMS, n_flows=300, seed=5, start=BLOCK)
+    start = BLOCK
+    fl = S.flow_set(PARAMS, n_flows=100, seed=5, start=start)
     batched = S.neighbourhood(pol, fl)
-    ref = S.neighbourhood_reference(pol, PARAMS, n_flows=300, seed=5, start=BLOCK)
-    assert batched.R_lambda.shape == (225, 300)
+    ref = S.neighbourhood_reference(pol, PARAMS, n_flows=100, seed=5, start=start)
+    assert batched.R_lambda.shape == (225, 100)
     np.testing.assert_array_equal(batched.R_lambda, ref.R_lambda)
     np.testing.assert_array_equal(batched.R_E, ref.R_E)
 
