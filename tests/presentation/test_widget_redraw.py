@@ -209,12 +209,11 @@ def test_heuristics_burst_in_a_kernel_like_loop_draws_once(studies):
     assert "beta = 0.40" in box.children[1].value
 
 
-def test_learning_explorer_new_tau_draws_once():
+def test_learning_explorer_new_tau_draws_once(tiny_study):
     from lagpair.study.config import StudyConfig
-    from lagpair.study.protocol import run_study
     from lagpair.plots.widgets.learning import learning_explorer
 
-    st = {tau: run_study(StudyConfig(tau=tau, betas=(0.0, 0.3), episodes=40, seeds=2, validate=16, jobs=1))
+    st = {tau: tiny_study(StudyConfig(tau=tau, betas=(0.0, 0.3), episodes=40, seeds=2, validate=16, jobs=1))
           for tau in (0.3, 0.5)}
     box = learning_explorer(st)
     tau_w, beta_w = box.children[0].children
@@ -223,14 +222,13 @@ def test_learning_explorer_new_tau_draws_once():
     assert box.redraw.count == 3 and beta_w.value == 1  # the same beta at the new tau
 
 
-def test_learning_explorer_offers_the_observation_model():
+def test_learning_explorer_offers_the_observation_model(tiny_study):
     from lagpair.study.config import StudyConfig
-    from lagpair.study.protocol import run_study
     from lagpair.plots.widgets import learning as wl
 
     def study(tau, observation):
-        return run_study(StudyConfig(tau=tau, betas=(0.0, 0.3), episodes=40, seeds=2, validate=16, jobs=1,
-                                     observation=observation))
+        return tiny_study(StudyConfig(tau=tau, betas=(0.0, 0.3), episodes=40, seeds=2, validate=16, jobs=1,
+                                      observation=observation))
 
     sets = {"paper": {0.3: study(0.3, "paper"), 0.5: study(0.5, "paper")},
             "prev_action": {0.3: study(0.3, "prev_action")}}
