@@ -70,6 +70,8 @@ EXTENSIONS = {
 }
 EXTENSIONS["coarse"] = {obs: [{**c, "coding": "coarse"} for c in EXTENSIONS["observations"][obs]]
                         for obs in ("fine", "vorticity", "change", "prev_action")}
+#: How a reader names each open choice of "open_choices" (the value that replaces the paper's default).
+OPEN_CHOICE_NAMES = {"c2": "c = 2", "c3.6": "c = 3.6", "q0_0": "Q0 = 0", "drop": "the last interval dropped"}
 #: Version of the layout written by :meth:`StudyConfig.to_dict`.
 CONFIG_VERSION = 1
 
