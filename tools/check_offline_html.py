@@ -40,17 +40,14 @@ from pathlib import Path
 #: them without failing, and fails when one of them passes a check it is listed for, so that this list can only
 #: shrink. Keys are pages relative to the HTML folder; a links entry names the page whose titles the links show.
 PENDING = {
-    "book/01_flow.html": {"links", "figures", "overflow"},
-    "book/02_lagrangian_chaos.html": {"links", "figures", "overflow"},
-    "book/03_control_problem.html": {"links", "figures", "overflow"},
-    "book/04_heuristics_pareto.html": {"links", "figures", "overflow"},
-    "book/05_tau_to_zero.html": {"links", "figures", "overflow"},
-    "book/06_q_learning.html": {"figures", "overflow"},
-    "book/07_morl_results.html": {"links", "figures", "overflow"},
-    "book/09_decision_time.html": {"links", "figures", "overflow"},
-    "book/10_knowledge.html": {"figures", "overflow"},
-    "book/A1_open_choices.html": {"links", "figures", "overflow"},
-    "book/A2_paper_scale.html": {"figures", "overflow"},
+    "book/03_control_problem.html": {"overflow"},
+    "book/04_heuristics_pareto.html": {"overflow"},
+    "book/05_tau_to_zero.html": {"overflow"},
+    "book/06_q_learning.html": {"overflow"},
+    "book/07_morl_results.html": {"overflow"},
+    "book/09_decision_time.html": {"overflow"},
+    "book/A1_open_choices.html": {"overflow"},
+    "book/A2_paper_scale.html": {"overflow"},
     "book/A3_architecture.html": {"overflow"},
 }
 #: The readability checks of point 4, by the names PENDING uses.

@@ -100,7 +100,7 @@ def protocol_spread(studies, beta: float = HEADLINE_BETA, level: float = 0.95) -
     for key in ("gain_over_naive", "gain", "dominated"):
         vals = np.array([r[key] for r in rows], dtype=float)
         mean, sd = float(vals.mean()), float(vals.std(ddof=1))
-        se = sd / np.sqrt(vals.size)
+        se = float(sd / np.sqrt(vals.size))
         half = float(stats.t.ppf(1 - (1 - level) / 2, vals.size - 1)) * se
         out[key] = {"values": vals.tolist(), "mean": mean, "sd": sd,
                     "mean_stderr": se, "low": mean - half, "high": mean + half,
