@@ -278,7 +278,7 @@ def gain_draws(study, draws: int = DRAWS, seed: int = 0) -> np.ndarray:
 
 
 def _beta_index(study, beta) -> int:
-    from lagpair.analyses.headlines import _beta_index as index
+    from lagpair.analyses.headlines import study_beta_index as index
     return index(study, beta)
 
 

@@ -29,14 +29,15 @@ from lagpair.analyses.verdicts import Z, check_studies, check_study, check_study
 
 __all__ = ["HEADLINE_BETA", "gain_over_naive", "gain_over_best_heuristic", "dominated_count", "headlines",
            "protocol_spread", "spread_table", "open_choice_shifts", "shifts_table",
-           "reversed_verdicts", "selection_bias"]
+           "reversed_verdicts", "selection_bias", "study_beta_index"]
 
 #: The beta at which chapter 7 quotes the gain over the best heuristic (the middle of the swimming range at
 #: tau = 0.3, below beta_c = 0.5).
 HEADLINE_BETA = 0.3
 
 
-def _beta_index(study, beta: float) -> int:
+def study_beta_index(study, beta: float) -> int:
+    """The index of ``beta`` among the study's betas (ValueError naming ``beta`` if it is not one of them)."""
     beta = check_beta("beta", beta)
     hits = np.flatnonzero(np.isclose(study.betas, beta))
     if not hits.size:
@@ -48,7 +49,7 @@ def gain_over_naive(study, z: float = Z) -> dict:
     """The gain over naive at beta = 0 on the test flows: {"verdict" (absolute, a Verdict against 0),
     "relative" and "relative_stderr" (to |<R_tot>| of naive)}."""
     study, z = check_study(study), check_z(z)
-    b = _beta_index(study, 0.0)
+    b = study_beta_index(study, 0.0)
     d = study.best_minus(b, NAIVE_ROW)
     base = abs(d["R_tot"] / d["relative"]) if d["relative"] else abs(study.baseline("naive", b)["R_tot"])
     v = verdict("gain over naive at beta = 0", d["R_tot"], d["R_tot_stderr"], z=z,
@@ -59,7 +60,7 @@ def gain_over_naive(study, z: float = Z) -> dict:
 def gain_over_best_heuristic(study, beta: float, z: float = Z, threshold: float = 0.0):
     """The gain over the best heuristic at ``beta`` on the test flows, as a Verdict against ``threshold``."""
     study, z, threshold = check_study(study), check_z(z), check_finite("threshold", threshold)
-    b = _beta_index(study, beta)
+    b = study_beta_index(study, beta)
     d = study.best_minus(b, study.best_heuristic(b))
     return verdict(f"gain over the best heuristic at beta = {float(beta):g}", d["R_tot"], d["R_tot_stderr"],
                    threshold, z, labels=("better", "worse"), scale=f"{study.test.n:,} test flows", n=study.test.n)

@@ -81,6 +81,7 @@ from lagpair.analyses.verdicts import Verdict, verdict
 
 __all__ = [
     "Z_DEFAULT",
+    "table_row",
     "N_NEIGHBOURS",
     "FlowSet",
     "flow_set",
@@ -151,6 +152,16 @@ class FlowSet:
 
     def describe(self) -> str:
         return f"{self.n_flows:,} flows from {self.start} of stream {self.stream!r}, seed {self.seed}"
+
+
+def table_row(tables, table) -> int:
+    """The row of ``table`` in ``tables`` (P, S), the tables evaluated on a set of held-out flows (ValueError
+    if it is not among them)."""
+    t = check_policy(table, "table", n_states=tables.shape[1])
+    hit = np.flatnonzero(np.all(tables == t, axis=1))
+    if hit.size == 0:
+        raise ValueError(f"table {t.tolist()} was not evaluated on these held-out flows")
+    return int(hit[0])
 
 
 def flow_set(params: ControlParams | None = None, n_flows: int = 5_000, seed: int = 0, stream: str = "validation",
@@ -628,11 +639,7 @@ class HeldOut:
 
     def row(self, table) -> int:
         """Row of ``table`` in :attr:`tables` (ValueError if it was not evaluated)."""
-        t = check_policy(table, "table", n_states=self.tables.shape[1])
-        hit = np.flatnonzero(np.all(self.tables == t, axis=1))
-        if hit.size == 0:
-            raise ValueError(f"table {t.tolist()} was not evaluated on these held-out flows")
-        return int(hit[0])
+        return table_row(self.tables, table)
 
     def R_tot(self, table, beta: float) -> np.ndarray:
         """Per-flow R_tot = R_lambda + beta R_E (Eq. totreward) of ``table``."""

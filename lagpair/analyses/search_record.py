@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from lagpair.analyses import search
-from lagpair.control.policies import check_policies, check_policy
+from lagpair.control.policies import check_policies
 from lagpair._runtime.checks import check_int, check_nonnegative, check_positive
 
 #: The format of a record file, raised when what it stores changes.
@@ -68,11 +68,7 @@ class HeldOutMoments:
 
     def row(self, table) -> int:
         """Row of ``table`` in :attr:`tables` (ValueError if it was not evaluated)."""
-        t = check_policy(table, "table", n_states=self.tables.shape[1])
-        hit = np.flatnonzero(np.all(self.tables == t, axis=1))
-        if hit.size == 0:
-            raise ValueError(f"table {t.tolist()} was not evaluated on these held-out flows")
-        return int(hit[0])
+        return search.table_row(self.tables, table)
 
     def _coef(self, table, beta: float) -> np.ndarray:
         """The coefficients of R_tot = R_lambda + beta R_E (Eq. totreward) of ``table``."""

@@ -32,7 +32,7 @@ from lagpair import conventions as cv
 from lagpair.analyses.diagnostics import trace_episodes
 from lagpair.extensions import evaluate
 from lagpair.model.flow import FlowParams
-from lagpair.chaos.lyapunov import _flow, _realizations, pair_series, tangent_series, trajectory
+from lagpair.chaos.lyapunov import flow_realizations, flow_with_dt, pair_series, tangent_series, trajectory
 from lagpair.model.params import ControlParams, check_params
 from lagpair.control.policies import check_policies
 from lagpair.control.stats import mean_stderr
@@ -215,7 +215,7 @@ def linear_regime(delta0s=tuple(10.0**-e for e in range(14, 2, -1)), samples: in
     (curvature of the flow) at large delta0 and like eps/delta0 (round-off in
     u(X_2) - u(X_1)) at small delta0.
     """
-    fp = _flow(flow, dt)
+    fp = flow_with_dt(flow, dt)
     n_steps = check_multiple("T_max", T_max, fp.dt)
     samples = check_int("samples", samples, 1)
     traj = trajectory(fp, integrator, n_steps)
@@ -224,7 +224,7 @@ def linear_regime(delta0s=tuple(10.0**-e for e in range(14, 2, -1)), samples: in
     max_sep = np.empty((d0.size, samples))
     log_tan = np.empty(samples)
     empty = np.empty(0)
-    for i, (x0, y0, theta, amps) in enumerate(_realizations(samples, check_seed("seed", seed), n_steps, fp)):
+    for i, (x0, y0, theta, amps) in enumerate(flow_realizations(samples, check_seed("seed", seed), n_steps, fp)):
         log_tan[i] = tangent_series(amps, traj, np.array([x0, y0, np.cos(theta), np.sin(theta)]), 0, empty)
         for j, d in enumerate(d0):
             state = np.array([x0, y0, d * np.cos(theta), d * np.sin(theta), d])

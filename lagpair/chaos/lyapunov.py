@@ -96,6 +96,8 @@ __all__ = [
     "tracer_paths",
     "convergence_study",
     "mean_stderr",
+    "flow_with_dt",
+    "flow_realizations",
 ]
 
 INTEGRATORS = SCHEMES
@@ -370,7 +372,8 @@ def _block_samples(rng, count, method, traj, out, offset):
         out[offset + i] = total / ((n_steps - n_count_from) * dt)
 
 
-def _flow(flow, dt) -> FlowParams:
+def flow_with_dt(flow, dt) -> FlowParams:
+    """``flow`` (default: the paper's FlowParams) with its time step set to ``dt``, validated."""
     if flow is None:
         flow = FlowParams()
     if not isinstance(flow, FlowParams):
@@ -401,7 +404,7 @@ def lyapunov_samples(method: str = "tangent", time: float = DEFAULT_TIME, sample
     The mean over samples estimates lambda (Sec. 2.1).
     """
     check_choice("method", method, METHODS)
-    fp = _flow(flow, dt)
+    fp = flow_with_dt(flow, dt)
     n_time = check_multiple("time", time, fp.dt)
     transient = check_nonnegative("transient", transient)
     n_transient = 0 if transient == 0 else check_multiple("transient", transient, fp.dt)
@@ -426,7 +429,7 @@ def lyapunov_samples(method: str = "tangent", time: float = DEFAULT_TIME, sample
 def lyapunov_samples_reference(method="tangent", time=1.0, samples=2, seed=0, dt=cv.DT, integrator=cv.INTEGRATOR,
                                *, transient=0.0, delta0=DEFAULT_PAIR_DELTA0, renorm_time=DEFAULT_RENORM_TIME, flow=None):
     """Plain-NumPy reference of :func:`lyapunov_samples` (first block only; slow, for tests)."""
-    fp = _flow(flow, dt)
+    fp = flow_with_dt(flow, dt)
     n_time = int(round(time / fp.dt))
     n_transient = int(round(transient / fp.dt))
     n_renorm = int(round(renorm_time / fp.dt))
@@ -504,7 +507,7 @@ def lyapunov_estimate(method: str = "tangent", time: float | None = None, sample
     rates = lyapunov_samples(method, time, samples, seed, dt, integrator, transient=transient, delta0=delta0,
                              renorm_time=renorm_time, flow=flow)
     lam, se = mean_stderr(rates)
-    fp = _flow(flow, dt)
+    fp = flow_with_dt(flow, dt)
     out = {"lambda": lam, "stderr": se, "method": method, "time": float(time), "samples": int(samples),
            "seed": int(seed), "dt": float(fp.dt), "integrator": integrator, "transient": float(transient),
            "L": fp.L, "tau_f": fp.tau_f, "u_rms": fp.u_rms}
@@ -551,7 +554,7 @@ def ftle_samples(samples: int = 10_000, seed: int = 0, T_max: float = cv.T_MAX, 
     passive policy (Eqs. Rtot, totalRlambda).  With ``horizons`` (times <= T_max,
     multiples of dt) returns (samples, H): gamma_T at each T along the same trajectories.
     """
-    fp = _flow(flow, dt)
+    fp = flow_with_dt(flow, dt)
     n_steps = check_multiple("T_max", T_max, fp.dt)
     samples = check_count("samples", samples)
     seed = check_seed("seed", seed)
@@ -611,7 +614,7 @@ def tracer_paths(amps, starts, flow: FlowParams | None = None, integrator: str =
 # pair separation histories and the linear regime
 # ---------------------------------------------------------------------------
 
-def _realizations(samples, seed, n_steps, fp):
+def flow_realizations(samples, seed, n_steps, fp):
     """Yield (x0, y0, theta, amps) of realizations 0.. of stream "lyapunov" (draw_realization order)."""
     amps = np.empty((n_steps + 1, fp.sigma.size, 2))
     for b, _first, count in blocks(samples):
@@ -631,7 +634,7 @@ def separation_histories(delta0s, samples: int = 200, time: float = 15.0, seed: 
     ``t`` (n+1,), ``log_sep`` (D, samples, n+1) = ln delta(t), ``log_tangent``
     (samples, n+1) = ln|R(t)| (|R(0)| = 1), ``delta0s``.
     """
-    fp = _flow(flow, dt)
+    fp = flow_with_dt(flow, dt)
     n_steps = check_multiple("time", time, fp.dt)
     samples = check_int("samples", samples, 1)
     traj = trajectory(fp, integrator, n_steps)
@@ -639,7 +642,7 @@ def separation_histories(delta0s, samples: int = 200, time: float = 15.0, seed: 
     log_sep = np.zeros((d0.size, samples, n_steps + 1))
     log_tan = np.zeros((samples, n_steps + 1))
     hist = np.empty(n_steps)
-    for i, (x0, y0, theta, amps) in enumerate(_realizations(samples, check_seed("seed", seed), n_steps, fp)):
+    for i, (x0, y0, theta, amps) in enumerate(flow_realizations(samples, check_seed("seed", seed), n_steps, fp)):
         tangent_series(amps, traj, np.array([x0, y0, np.cos(theta), np.sin(theta)]), 0, hist)
         log_tan[i, 1:] = np.cumsum(hist)
         for j, d in enumerate(d0):

@@ -84,7 +84,7 @@ __all__ = [
     "rough_ou_series_reference", "pair_kernel", "pair_kernel_reference", "pair_samples", "PairSamples",
     "ShellStatistics", "shell_statistics", "LawFit", "energy_spectrum", "structure_function", "FSLE", "fsle",
     "Dispersion", "pair_dispersion", "episode_steps", "MAX_SHELLS", "pair_shell", "window_pair_kernel",
-    "window_pair_kernel_reference",
+    "window_pair_kernel_reference", "window_ahead", "window_accept", "window_velocities",
 ]
 
 #: At most this many shells: k_{N-1} / k_0 = 2^23 is beyond any range a double-precision pair can resolve.
@@ -252,17 +252,9 @@ def rough_velocity_gradient(A, k, x, y):
 
 @jit_inline
 def rough_velocity(A, k, x, y):
-    """numba kernel: the velocity (u_x, u_y) of Eq. (rough-psi) at one point (no gradient computed)."""
-    ux = uy = 0.0
-    for n in range(k.shape[0]):
-        for m in range(k.shape[1]):
-            kx, ky = k[n, m, 0], k[n, m, 1]
-            theta = kx * x + ky * y
-            s, c = _sincos(theta)
-            w = A[n, m, 0] * s + A[n, m, 1] * c
-            ux -= ky * w
-            uy += kx * w
-    return ux, uy
+    """numba kernel: the velocity (u_x, u_y) of Eq. (rough-psi) at one point (no gradient computed): the
+    window of every shell."""
+    return _window_velocity(A, k, k.shape[0] - 1, x, y)
 
 
 # ---------------------------------------------------------------------------
@@ -874,6 +866,41 @@ def _window_velocity(A, k, n_hi, x, y):
     return ux, uy
 
 
+@jit_inline
+def window_ahead(rng, sigma, tau, n_hi, t, h, last, A, A1):
+    """The window's shells 0..n_hi at the two ends of a Heun step from t to t + h: in ``A`` at t (the shells
+    last advanced before t jump to it by the exact OU update, Eq. Amplitudes), in ``A1`` at t + h."""
+    for n in range(n_hi + 1):
+        if last[n] < t:
+            _ou_advance_shell(rng, sigma, tau, n, t - last[n], A)
+            last[n] = t
+    for n in range(n_hi + 1):
+        for m in range(sigma.shape[1]):
+            A1[n, m, 0] = A[n, m, 0]
+            A1[n, m, 1] = A[n, m, 1]
+        _ou_advance_shell(rng, sigma, tau, n, h, A1)
+
+
+@jit_inline
+def window_accept(sigma, n_hi, t, last, A, A1):
+    """The step's end accepted: the window's shells 0..n_hi take their amplitudes at t from ``A1``."""
+    for n in range(n_hi + 1):
+        for m in range(sigma.shape[1]):
+            A[n, m, 0] = A1[n, m, 0]
+            A[n, m, 1] = A1[n, m, 1]
+        last[n] = t
+
+
+@jit_inline
+def window_velocities(frame, A, k, n_hi, cx, cy, x1, y1, rx, ry):
+    """The velocities (u1x, u1y, u2x, u2y) of the window's shells 0..n_hi at the pair's two tracers, placed
+    by ``frame`` from the midpoint (cx, cy), the first tracer (x1, y1) and the separation (rx, ry)."""
+    ax, ay, bx, by = _tracers(frame, cx, cy, x1, y1, rx, ry)
+    u1x, u1y = _window_velocity(A, k, n_hi, ax, ay)
+    u2x, u2y = _window_velocity(A, k, n_hi, bx, by)
+    return u1x, u1y, u2x, u2y
+
+
 @jit
 def window_pair_kernel(rng, L, k0, k, sigma, tau, dt_shell, below, frame, delta0, t_end, thresholds, record_times,
                        exit_times, r2, A, A1, last):
@@ -912,33 +939,18 @@ def window_pair_kernel(rng, L, k0, k, sigma, tau, dt_shell, below, frame, delta0
         target = t_end if i_rec >= n_rec else min(t_end, record_times[i_rec])
         if target - t < h + tol:
             h = target - t
-        for n in range(n_hi + 1):
-            if last[n] < t:
-                _ou_advance_shell(rng, sigma, tau, n, t - last[n], A)
-                last[n] = t
-        for n in range(n_hi + 1):
-            for m in range(sigma.shape[1]):
-                A1[n, m, 0] = A[n, m, 0]
-                A1[n, m, 1] = A[n, m, 1]
-            _ou_advance_shell(rng, sigma, tau, n, h, A1)
-        ax, ay, bx, by = _tracers(frame, x0, y0, x1, y1, rx, ry)
-        u1x, u1y = _window_velocity(A, k, n_hi, ax, ay)
-        u2x, u2y = _window_velocity(A, k, n_hi, bx, by)
+        window_ahead(rng, sigma, tau, n_hi, t, h, last, A, A1)
+        u1x, u1y, u2x, u2y = window_velocities(frame, A, k, n_hi, x0, y0, x1, y1, rx, ry)
         v1x, v1y = u2x - u1x, u2y - u1y
-        ax, ay, bx, by = _tracers(frame, x0, y0, x1 + h * u1x, y1 + h * u1y, rx + h * v1x, ry + h * v1y)
-        w1x, w1y = _window_velocity(A1, k, n_hi, ax, ay)
-        w2x, w2y = _window_velocity(A1, k, n_hi, bx, by)
+        w1x, w1y, w2x, w2y = window_velocities(frame, A1, k, n_hi, x0, y0, x1 + h * u1x, y1 + h * u1y,
+                                               rx + h * v1x, ry + h * v1y)
         x1 += 0.5 * h * (u1x + w1x)
         y1 += 0.5 * h * (u1y + w1y)
         rx += 0.5 * h * (v1x + (w2x - w1x))
         ry += 0.5 * h * (v1y + (w2y - w1y))
         t += h
         steps += 1
-        for n in range(n_hi + 1):
-            for m in range(sigma.shape[1]):
-                A[n, m, 0] = A1[n, m, 0]
-                A[n, m, 1] = A1[n, m, 1]
-            last[n] = t
+        window_accept(sigma, n_hi, t, last, A, A1)
         rr = rx * rx + ry * ry
         while j < n_thr and rr >= thresholds[j] * thresholds[j]:
             exit_times[j] = t

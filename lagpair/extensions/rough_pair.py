@@ -70,8 +70,8 @@ from lagpair._runtime.checks import check_choice, check_finite, check_in_range, 
 from lagpair._runtime.jit import jit, jit_inline
 from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW, all_heuristics, check_policies, heuristic_codes
 from lagpair.control.stats import mean_stderr
-from lagpair.extensions.rough import (RoughParams, _ou_advance_shell, _tracers, _window_velocity,
-                                      pair_shell, rough_stationary, rough_velocity_reference)
+from lagpair.extensions.rough import (RoughParams, pair_shell, rough_stationary, rough_velocity_reference,
+                                      window_accept, window_ahead, window_velocities)
 from lagpair.model.actions import AGENT_DIRECTIONS, RELATIVE, SWIMMERS
 from lagpair.model.sampling import BLOCK, draw_start, for_each_block
 from lagpair.model.states import N_STATES, state_index, state_of_sigmas
@@ -271,18 +271,8 @@ def episodes_kernel(rng, count, L, k0, u_rms, r_min, r_max, k, sigma, tau_shell,
             h = dt_shell[n_hi]
             if t_next - t < h + tol:
                 h = t_next - t
-            for n in range(n_hi + 1):
-                if last[n] < t:
-                    _ou_advance_shell(rng, sigma, tau_shell, n, t - last[n], A)
-                    last[n] = t
-            for n in range(n_hi + 1):
-                for m in range(sigma.shape[1]):
-                    A1[n, m, 0] = A[n, m, 0]
-                    A1[n, m, 1] = A[n, m, 1]
-                _ou_advance_shell(rng, sigma, tau_shell, n, h, A1)
-            ax, ay, bx, by = _tracers(frame, x0, y0, x1, y1, rx, ry)
-            u1x, u1y = _window_velocity(A, k, n_hi, ax, ay)
-            u2x, u2y = _window_velocity(A, k, n_hi, bx, by)
+            window_ahead(rng, sigma, tau_shell, n_hi, t, h, last, A, A1)
+            u1x, u1y, u2x, u2y = window_velocities(frame, A, k, n_hi, x0, y0, x1, y1, rx, ry)
             v1x, v1y = u2x - u1x, u2y - u1y
             if deciding:
                 nx, ny = rx / r_j, ry / r_j
@@ -299,21 +289,15 @@ def episodes_kernel(rng, count, L, k0, u_rms, r_min, r_max, k, sigma, tau_shell,
                 sy = speed * (agent1[a, 0] * ny + agent1[a, 1] * nx)
                 re -= lam * theta_j * swimmers[a] / T_max
                 j += 1
-            ax, ay, bx, by = _tracers(frame, x0, y0, x1 + h * (u1x + sx), y1 + h * (u1y + sy),
-                                      rx + h * (v1x + cx), ry + h * (v1y + cy))
-            w1x, w1y = _window_velocity(A1, k, n_hi, ax, ay)
-            w2x, w2y = _window_velocity(A1, k, n_hi, bx, by)
+            w1x, w1y, w2x, w2y = window_velocities(frame, A1, k, n_hi, x0, y0, x1 + h * (u1x + sx),
+                                                   y1 + h * (u1y + sy), rx + h * (v1x + cx), ry + h * (v1y + cy))
             x1 += 0.5 * h * ((u1x + sx) + (w1x + sx))
             y1 += 0.5 * h * ((u1y + sy) + (w1y + sy))
             rx += 0.5 * h * ((v1x + cx) + ((w2x - w1x) + cx))
             ry += 0.5 * h * ((v1y + cy) + ((w2y - w1y) + cy))
             t += h
             steps += 1
-            for n in range(n_hi + 1):
-                for m in range(sigma.shape[1]):
-                    A[n, m, 0] = A1[n, m, 0]
-                    A[n, m, 1] = A1[n, m, 1]
-                last[n] = t
+            window_accept(sigma, n_hi, t, last, A, A1)
         if protocol == FIXED and cut[i] == 0:  # the loop ended at t_end: the last interval's growth
             rl -= math.log(math.sqrt(rx * rx + ry * ry) / r_j) / T_max
         R_lambda[i] = rl

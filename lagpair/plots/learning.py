@@ -33,13 +33,17 @@ __all__ = [
     "schedules_figure",
     "selection_bias_figure",
     "q0_figure",
+    "PAR_LEVELS",
+    "PERP_LEVELS",
+    "learned_front",
+    "scale_text",
 ]
 
 COLOR_TOT, COLOR_LAMBDA, COLOR_E = "tab:blue", "tab:red", "tab:blue"
 COLOR_LEARNED = "#56b4e9"
 COLOR_ACW_COUNTER, COLOR_CW_COUNTER = "#b7e4b0", "#fdd0a2"  # green, orange (paper Fig. 6)
-_PAR_LEVELS = ("strong contr.", "weak contr.", "weak exp.", "strong exp.")
-_PERP_LEVELS = ("strong CW", "weak CW", "weak ACW", "strong ACW")
+PAR_LEVELS = ("strong contr.", "weak contr.", "weak exp.", "strong exp.")
+PERP_LEVELS = ("strong CW", "weak CW", "weak ACW", "strong ACW")
 
 
 def running_mean(x, window: int) -> np.ndarray:
@@ -50,7 +54,8 @@ def running_mean(x, window: int) -> np.ndarray:
     return (c[..., window:] - c[..., :-window]) / window
 
 
-def _scale_text(study) -> str:
+def scale_text(study) -> str:
+    """One line naming the study's scale and protocol, for a figure's title."""
     return (f"{study.scale} scale, tau = {study.tau:g}: {study.seeds} runs x {study.episodes:,} episodes per beta; best run chosen on "
             f"{study.validate:,} flows, shown on {study.test.n:,} others")
 
@@ -122,12 +127,12 @@ def study_curve_figure(study, b: int, window: int = 1500, figsize=(8, 4.4)):
     fig, ax = plt.subplots(figsize=figsize)
     _study_curve(ax, study, b, window)
     ax.legend(loc="lower right", fontsize=8)
-    ax.set_title(f"learning curve, beta = {study.betas[b]:g}, run {k}\n{_scale_text(study)}", fontsize=9)
+    ax.set_title(f"learning curve, beta = {study.betas[b]:g}, run {k}\n{scale_text(study)}", fontsize=9)
     fig.tight_layout()
     return fig
 
 
-def _front(study):
+def learned_front(study):
     """The Pareto front of all learned policies and the heuristics: objective vectors (R_lambda, R_E), by R_E."""
     pts = np.vstack([study.test.mean.reshape(-1, 2), study.test.heuristic_mean])
     front = pts[nondominated(pts)]
@@ -185,13 +190,13 @@ def front_figure(study, lam: float | None = None, figsize=(8.5, 6)):
     x = np.linspace(-2 * config.lam_norm, 0, 50)
     ax.plot(x, linear_law(x, lam, config.f, config.lam_norm), "k--", lw=1,
             label=r"$\tau\to 0$: $-\lambda-(f/\lambda_{norm})R_E$")
-    front = _front(study)
+    front = learned_front(study)
     ax.plot(front[:, 1], front[:, 0], "--", color="tab:blue", lw=1.2, label="Pareto front")
     ax.set_xlabel(r"$\langle R_E\rangle$")
     ax.set_ylabel(r"$\langle R_\lambda\rangle$")
     ax.legend(loc="lower left", fontsize=8)
     se = study.test.stderr[study.best_run, np.arange(study.betas.size)]
-    ax.set_title(f"Fig. 5: {_scale_text(study)}\n(+- 1 stderr of the best points: at most "
+    ax.set_title(f"Fig. 5: {scale_text(study)}\n(+- 1 stderr of the best points: at most "
                  f"{se[:, 1].max():.1g} in R_E, {se[:, 0].max():.1g} in R_lambda, smaller than the markers)",
                  fontsize=9)
     ins = ax.inset_axes([0.66, 0.6, 0.32, 0.33])
@@ -245,7 +250,7 @@ def R_tot_vs_beta_figure(study, ax=None, highlight=(), figsize=(7, 5)):
     ax.set_ylim(lo, max(best.max(), (hm[:, 0]).max()) + 0.1)
     ax.legend(fontsize=8, loc="lower left")
     if own:
-        ax.set_title(f"Fig. 6 (left): {_scale_text(study)}", fontsize=9)
+        ax.set_title(f"Fig. 6 (left): {scale_text(study)}", fontsize=9)
         fig.tight_layout()
     return fig
 
@@ -300,8 +305,8 @@ def policy_table(policy, ax=None, title: str | None = None, highlight: bool = Tr
     ax.set_xlim(0, N_LEVELS)
     ax.set_ylim(0, N_LEVELS)
     ax.set_aspect("equal")
-    ax.set_xticks(np.arange(N_LEVELS) + 0.5, _PERP_LEVELS, fontsize=6, rotation=30)
-    ax.set_yticks(np.arange(N_LEVELS) + 0.5, _PAR_LEVELS[::-1], fontsize=6)
+    ax.set_xticks(np.arange(N_LEVELS) + 0.5, PERP_LEVELS, fontsize=6, rotation=30)
+    ax.set_yticks(np.arange(N_LEVELS) + 0.5, PAR_LEVELS[::-1], fontsize=6)
     ax.tick_params(length=0)
     if title:
         ax.set_title(title, fontsize=8)
@@ -327,7 +332,7 @@ def policies_figure(study, betas_idx=None, figsize=None):
         policy_table(best["policy"], ax=ax, observation=study.config.observation,
                      title=f"{'abcdefgh'[i]}) beta = {study.betas[b]:g}: "
                                                    f"<R_tot> = {best['R_tot']:.3f} +- {best['R_tot_stderr']:.3f}")
-    fig.suptitle(f"Fig. 6: {_scale_text(study)}; green/orange: ACW/CW counter-rotation", fontsize=9)
+    fig.suptitle(f"Fig. 6: {scale_text(study)}; green/orange: ACW/CW counter-rotation", fontsize=9)
     fig.tight_layout()
     return fig
 
@@ -349,7 +354,7 @@ def beta_panel_figure(study, b: int, figsize=(13, 4.2)):
     ax.plot(hm[:, 1], hm[:, 0], "^", color="0.5", ms=4, label="heuristics")
     ax.plot(lm[..., 1].ravel(), lm[..., 0].ravel(), "o", ms=4, mfc="none", mec=COLOR_LEARNED, alpha=0.5,
             label="learned")
-    front = _front(study)
+    front = learned_front(study)
     ax.plot(front[:, 1], front[:, 0], "--", color="tab:blue", lw=1)
     ax.errorbar(best["R_E"], best["R_lambda"], xerr=best["R_E_stderr"], yerr=best["R_lambda_stderr"], fmt="o",
                 ms=10, color="tab:red", mec="k", label=f"best at beta = {study.betas[b]:g}")
@@ -361,7 +366,7 @@ def beta_panel_figure(study, b: int, figsize=(13, 4.2)):
     ax.set_title(f"<R_tot> = {best['R_tot']:.4f} +- {best['R_tot_stderr']:.4f}", fontsize=8)
     _study_curve(axes[2], study, b, 1500, inset=False)
     axes[2].set_title(f"its learning curve ({study.episodes:,} episodes)", fontsize=8)
-    fig.suptitle(_scale_text(study), fontsize=9)
+    fig.suptitle(scale_text(study), fontsize=9)
     fig.tight_layout()
     return fig
 

@@ -35,7 +35,7 @@ from importlib.resources import files
 import numpy as np
 
 from lagpair.model.actions import AGENT_DIRECTIONS
-from lagpair.plots.learning import _PAR_LEVELS, _PERP_LEVELS, _front, _scale_text, running_mean
+from lagpair.plots.learning import PAR_LEVELS, PERP_LEVELS, learned_front, running_mean, scale_text
 from lagpair.plots.pareto import code_label
 from lagpair.extensions.observations import counter_rotation, observation_label, table_cells
 from lagpair.chaos.theory import linear_law
@@ -237,14 +237,14 @@ def _learning_frame(tau, study, prefix=""):
                      f"<R_tot> = {best['R_tot']:.4f} +- {best['R_tot_stderr']:.4f} "
                      f"(<R_lambda> = {best['R_lambda']:.3f}, <R_E> = {best['R_E']:.3f})"),
         })
-    front = _front(study)
+    front = learned_front(study)
     test = study.test
     return {"tau": tau, "heuristics": _r(test.heuristic_mean[:, ::-1]),
             "heuristics_stderr": _stderr_parts(test.heuristic_stderr, test.heuristic_M2),
             "learned": _r(test.mean.reshape(-1, 2)[:, ::-1]),
             # <R_tot> stderr of learned point k * B + b at its own beta b (for the hover values)
             "learned_stderr": _r(test.R_tot_stderr.reshape(-1)), "front": _r(front[:, ::-1]),
-            "episodes": study.episodes, "scale": _scale_text(study), "betas": per_beta}
+            "episodes": study.episodes, "scale": scale_text(study), "betas": per_beta}
 
 
 def static_learning_explorer(studies, beta: float = 0.3) -> StaticExplorer:
@@ -279,6 +279,6 @@ def static_learning_explorer(studies, beta: float = 0.3) -> StaticExplorer:
     first_group = next(iter(sets.values()))
     data = {"sets": data_sets, "start": [0, 0, b0],
             "codes": [code_label(c) for c in next(iter(first_group.values())).heuristic_codes],
-            "directions": AGENT_DIRECTIONS.tolist(), "par_levels": list(_PAR_LEVELS),
-            "perp_levels": list(_PERP_LEVELS)}
+            "directions": AGENT_DIRECTIONS.tolist(), "par_levels": list(PAR_LEVELS),
+            "perp_levels": list(PERP_LEVELS)}
     return StaticExplorer("learning", data, first["betas"][b0]["text"])
