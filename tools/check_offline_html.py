@@ -16,7 +16,9 @@
    shows a ``$`` or a backslash, i.e. LaTeX source, in its text; (b) every figure
    image of a page sits inside a captioned figure (``figure`` with a
    ``figcaption``); (c) in Chromium at the page width :data:`PAGE_WIDTH`, no
-   ``pre`` or cell-output block scrolls horizontally. The pages of
+   ``pre`` or cell-output block scrolls horizontally; (d) no prose shows LaTeX source (a ``$`` before a
+   TeX command, or a TeX command such as ``\\tau`` outside the typeset math, code and scripts): glued
+   Markdown with math must be pasted as MyST (``{glue:md}`key:myst```). The pages of
    :data:`PENDING` are reported without failing. With ``--require-browser`` the browser checks, (c) among
    them, run in :data:`CHROMIUM` and its absence is a failure; without it they run in a ``chromium`` found on
    the PATH, or are skipped.
@@ -51,7 +53,7 @@ PENDING = {
     "book/A3_architecture.html": {"overflow"},
 }
 #: The readability checks of point 4, by the names PENDING uses.
-READABILITY_CHECKS = ("links", "figures", "overflow")
+READABILITY_CHECKS = ("links", "figures", "overflow", "latex")
 #: The viewport width (CSS px) at which no block may scroll sideways: the most common laptop screen. The book's
 #: column is then 753 px wide and holds 85 characters of code (at 1,200 px the contents sidebar takes its share
 #: and 69 fit), so code lines of at most 80 characters fit.
@@ -187,6 +189,35 @@ def uncaptioned_figures(html_dir: Path) -> dict[str, list[str]]:
         if bare:
             out[_key(html_dir, path)] = [f"{len(bare)} of {len(article.find_all('img'))} images without a "
                                          f"captioned figure (first: {bare[0]!r})"]
+    return out
+
+
+#: TeX source shown as text: a ``$`` followed by a TeX command, or a command of the book's symbols.
+_RAW_TEX = re.compile(r"\$[^$\n]{0,40}\\[A-Za-z]+|\\(tau|beta|lambda|langle|rangle|sigma|mathrm|frac|parallel"
+                      r"|perp|delta|infty|approx|le|ge|times|pm)\b")
+#: Elements whose text may hold TeX or backslashes: the math MathJax typesets, code, scripts and styles.
+_TEX_OK = ("script", "style", "pre", "code", "math")
+
+
+def raw_latex_in_prose(html_dir: Path) -> dict[str, list[str]]:
+    """Prose whose text shows LaTeX source (:data:`_RAW_TEX`) outside the math MathJax typesets
+    (``span.math``/``div.math``), code and scripts: Markdown pasted without its math, e.g. a glued Markdown
+    value pasted as CommonMark.  Keyed by page, one finding per page with the count and the first snippet."""
+    html_dir = Path(html_dir).resolve()
+    out: dict[str, list[str]] = {}
+    for path in _pages(html_dir):
+        soup = _soup(path)
+        article = soup.select_one("article") or soup
+        hits = []
+        for text in article.find_all(string=True):
+            if any(p.name in _TEX_OK or "math" in (p.get("class") or []) for p in text.parents):
+                continue
+            m = _RAW_TEX.search(text)
+            if m:
+                hits.append(text[max(0, m.start() - 20): m.end() + 20])
+        if hits:
+            out[_key(html_dir, path)] = [f"{len(hits)} passages of prose show LaTeX source (first: "
+                                         f"{_snippet(hits[0])!r})"]
     return out
 
 
@@ -406,7 +437,8 @@ def main(argv=None) -> int:
         print(f"check_offline_html: {args.html_dir} has no index.html (build the book first)", file=sys.stderr)
         return 1
     problems = external_resources(args.html_dir)
-    found = {"links": link_text_problems(args.html_dir), "figures": uncaptioned_figures(args.html_dir)}
+    found = {"links": link_text_problems(args.html_dir), "figures": uncaptioned_figures(args.html_dir),
+             "latex": raw_latex_in_prose(args.html_dir)}
     chromium = find_chromium(args.require_browser)
     if chromium:
         problems += browser_check(args.html_dir, chromium)

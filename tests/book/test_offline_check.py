@@ -81,6 +81,20 @@ def test_figures_must_sit_in_a_captioned_figure(tmp_path):
     assert found["book/mixed.html"] == ["1 of 2 images without a captioned figure (first: 'fig')"]
 
 
+def test_prose_showing_latex_source_is_flagged_and_typeset_math_and_code_pass(tmp_path):
+    site = _pages(tmp_path, {
+        "glued.html": '<p>gains 0.05 in $\\langle R_{tot}\\rangle$ over the table, at $\\tau$ = 0.3</p>'
+                      '<p>and again at \\beta = 0</p>',
+        "typeset.html": '<p>gains <span class="math notranslate nohighlight">\\(\\langle R\\rangle\\)</span> at '
+                        '\\(\\tau\\)</p>'.replace("at \\(\\tau\\)", "at tau")
+                        + '<pre>label = r"$\\beta$"</pre><code>"\\tau"</code><script>x = "$\\tau$"</script>'
+                        '<div class="math">\\[\\frac{1}{2}\\]</div><p>costs $5 and 10 $ in all</p>'})
+    found = check.raw_latex_in_prose(site)
+    assert sorted(found) == ["book/glued.html"]
+    assert found["book/glued.html"][0].startswith("2 passages of prose show LaTeX source"), found
+    assert "langle" in found["book/glued.html"][0]
+
+
 def test_pending_pages_are_notes_and_the_list_can_only_shrink():
     found = {"figures": {"book/a.html": ["1 of 1 images"], "book/b.html": ["2 of 2 images"]},
              "links": {"book/a.html": ["a link"]}}
