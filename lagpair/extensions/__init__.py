@@ -18,6 +18,7 @@ from lagpair.control import learning as _learning
 from lagpair.control.evaluation import evaluate
 from lagpair.control.learning import learn
 from lagpair.extensions import kernels as _kernels  # noqa: F401 - adds the extensions' kernels to the core's tables
+from lagpair.model.params import ControlParams
 
 __all__ = ["learn", "learn_taus", "evaluate", "evaluate_taus"]
 
@@ -46,6 +47,11 @@ def learn_taus(betas, params_list, *args, **kwargs) -> list:
 
 def evaluate_taus(policies_list, params_list, *args, **kwargs) -> list:
     """``control.evaluation.evaluate_taus`` for decision times of any observation models: one flow pass per
-    model, result ``t`` bit for bit ``evaluate(policies_list[t], params_list[t], ...)``."""
+    model, result ``t`` bit for bit ``evaluate(policies_list[t], params_list[t], ...)``.  With several models
+    every table is checked first, so that a bad one is named by its place in ``policies_list``, not in its
+    model's group."""
+    if isinstance(params_list, (list, tuple)) and all(isinstance(p, ControlParams) for p in params_list) \
+            and len({p.observation for p in params_list}) > 1:
+        _evaluation.check_policies_list(policies_list, params_list)
     return _by_observation(params_list, lambda ps, pols: _evaluation.evaluate_taus(pols, ps, *args, **kwargs),
                            policies_list)

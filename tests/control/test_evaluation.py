@@ -145,12 +145,13 @@ def test_beta_must_be_finite(ev):
 # tables checked against the observation model the kernel reads
 # ---------------------------------------------------------------------------
 
-#: Every bad table of every observation model through evaluate and evaluate_taus; one JSON line per case.
+#: Every bad table of every observation model through evaluate and evaluate_taus (the extensions layer's, which
+#: take the richer models); one JSON line per case.
 BAD_TABLES = r'''
 import json
 import numpy as np
 from lagpair.conventions import N_OBSERVATION_STATES, OBSERVATIONS
-from lagpair.control.evaluation import evaluate, evaluate_taus
+from lagpair.extensions import evaluate, evaluate_taus  # the core's drivers with every observation model's kernels
 from lagpair.model.params import ControlParams
 
 for o in OBSERVATIONS:
