@@ -62,8 +62,8 @@ from lagpair.control.stats import mean_stderr
 from lagpair._runtime.checks import (MIN_FLOWS, check_beta, check_choice, check_count, check_finite_array, check_int,
                                      check_memory, check_seed, fail)
 
-__all__ = ["forecast_episode", "forecast_episodes", "forecast_taus", "forecast_gap", "gap_fraction", "gains",
-           "forecast_reference", "Forecast", "Gap"]
+__all__ = ["forecast_episode", "forecast_episodes", "forecast_taus", "forecast_gap", "gap_fraction", "gap_of_moments",
+           "gains", "forecast_reference", "Forecast", "Gap"]
 
 
 # ---------------------------------------------------------------------------
@@ -203,15 +203,43 @@ class Gap(NamedTuple):
     heuristic: int
 
 
+def gap_of_moments(gain, reach, variance, n_flows: int, heuristic: int = -1, name: str = "reach") -> Gap:
+    r"""The fraction of the way from the best heuristic to the forecast, g = <x> / <y>, from the flows' moments.
+
+    x_p = L_p - H (policy p minus the best heuristic) and y = F - H (the forecast minus it), per flow, on the
+    same V = ``n_flows`` flows: ``gain`` (P,) the means <x_p>, ``reach`` the mean <y>, and ``variance`` a
+    function (a, b) -> (P,) giving the sample variance (ddof = 1) over the flows of a_p x_p + b_p y for
+    weights a, b (P,).  The standard error is the delta method's for a ratio of two means of paired draws:
+    se(g) = sd(x - g y) / (sqrt(V) |<y>|), i.e. var g = [var<x> - 2 g cov(<x>, <y>) + g^2 var<y>] / <y>^2;
+    valid while <y> is many of its stderrs above 0 (``reach`` / ``reach_stderr``).  ``name``: the parameter
+    named when the way has no positive length or the fraction is not finite.
+    """
+    gain = np.atleast_1d(check_finite_array("gain", gain, ndim=(0, 1)))
+    n_flows = check_count("n_flows", n_flows, MIN_FLOWS)
+    heuristic = check_int("heuristic", heuristic, -1)
+    if not reach > 0:  # the fraction of a way of length <= 0 is no fraction (an infinite or negative ratio)
+        fail(name, "must be above the heuristic on average (the way from the heuristic to the forecast has a "
+                   "positive length)", f"mean difference {float(reach):.3g}")
+    ones, zeros = np.ones(gain.shape), np.zeros(gain.shape)
+    with np.errstate(over="ignore", invalid="ignore"):  # beyond float64: refused below, never returned
+        g = gain / reach
+        gain_se = np.sqrt(np.asarray(variance(ones, zeros), dtype=float) / n_flows)
+        reach_se = float(np.sqrt(np.asarray(variance(zeros, ones), dtype=float)[0] / n_flows))
+        se = np.sqrt(np.maximum(np.asarray(variance(ones, -g), dtype=float), 0.0) / n_flows) / abs(reach)
+    if not (np.isfinite(g).all() and np.isfinite(se).all() and np.isfinite(gain_se).all() and np.isfinite(reach_se)):
+        fail(name, "must be far enough above the heuristic for a finite fraction",
+             f"mean difference {float(reach):.3g}")
+    return Gap(g, se, gain, gain_se, float(reach), reach_se, int(heuristic))
+
+
 def gap_fraction(policy_R_tot, heuristic_R_tot, forecast_R_tot, heuristic: int = -1) -> Gap:
     r"""The fraction of the way from the best heuristic to the forecast, g = <L - H> / <F - H>, per policy.
 
     ``policy_R_tot`` (P, V) or (V,), ``heuristic_R_tot`` (V,) and ``forecast_R_tot`` (V,) are per-flow R_tot on
-    the same V flows.  Its standard error is the delta method's for a ratio of two means of paired draws,
-    x = L - H and y = F - H: se(g) = sd(x - g y) / (sqrt(V) |<y>|) (sample sd, ddof = 1), i.e.
-    var g = [var<x> - 2 g cov(<x>, <y>) + g^2 var<y>] / <y>^2; valid while <y> is many of its stderrs above
-    0 (``reach`` / ``reach_stderr``).  The heuristic is treated as fixed (chosen on these flows, the best of
-    81 is biased upward by a little, at most of the order of the heuristics' paired stderrs).
+    the same V flows; x = L - H and y = F - H per flow, their means and the variances of their combinations
+    taken on the flows themselves, and :func:`gap_of_moments` gives the fraction and its delta-method standard
+    error.  The heuristic is treated as fixed (chosen on these flows, the best of 81 is biased upward by a
+    little, at most of the order of the heuristics' paired stderrs).
     """
     H = check_finite_array("heuristic_R_tot", heuristic_R_tot, ndim=1)
     F = check_finite_array("forecast_R_tot", forecast_R_tot, ndim=1)
@@ -223,22 +251,20 @@ def gap_fraction(policy_R_tot, heuristic_R_tot, forecast_R_tot, heuristic: int =
     if V < MIN_FLOWS:
         fail("heuristic_R_tot", f"must hold at least {MIN_FLOWS} flows (a standard error)", f"shape {H.shape}")
     heuristic = check_int("heuristic", heuristic, -1)
-    with np.errstate(over="ignore", invalid="ignore"):  # beyond float64: refused below, never returned
+    with np.errstate(over="ignore", invalid="ignore"):  # beyond float64: refused by gap_of_moments
         x = L - H
         y = F - H
-        reach, reach_se = mean_stderr(y)
-        gain, gain_se = mean_stderr(x, axis=-1)
-    if not reach > 0:  # the fraction of a way of length <= 0 is no fraction (an infinite or negative ratio)
-        fail("forecast_R_tot", "must be above heuristic_R_tot on average (the way from the heuristic to the "
-                               "forecast has a positive length)", f"mean difference {float(reach):.3g}")
-    gain, gain_se = np.atleast_1d(gain), np.atleast_1d(gain_se)
-    with np.errstate(over="ignore", invalid="ignore"):
-        g = gain / reach
-        se = np.std(x - g[:, None] * y, axis=-1, ddof=1) / (np.sqrt(V) * abs(reach))
-    if not (np.isfinite(g).all() and np.isfinite(se).all() and np.isfinite(gain_se).all() and np.isfinite(reach_se)):
+        gain = x.mean(axis=-1)
+        reach = float(y.mean())
+
+    def variance(a, b):
+        with np.errstate(over="ignore", invalid="ignore"):
+            return np.var(a[:, None] * x + b[:, None] * y, axis=-1, ddof=1)
+
+    if not np.isfinite(gain).all() or not np.isfinite(reach):
         fail("forecast_R_tot", "must be far enough above heuristic_R_tot for a finite fraction",
-             f"mean difference {float(reach):.3g}")
-    return Gap(g, se, gain, gain_se, reach, reach_se, int(heuristic))
+             f"mean difference {reach:.3g}")
+    return gap_of_moments(gain, reach, variance, V, heuristic, name="forecast_R_tot")
 
 
 @dataclass(frozen=True)

@@ -7,18 +7,22 @@ seeing more pays, with the observation models of :data:`lagpair.conventions.OBSE
 same protocol, ``lagpair reproduce --extension observations``) and the forecast reference of
 :mod:`lagpair.analyses.forecast` (the pair that knows the coming interval's maps) as the reference above them.
 
-:func:`compare` replays, on common test flows (stream "test" of the studies' seed, flows that chose nothing),
-the best learned policy of every (observation, tau, beta) -- chosen on the selection flows by its own study --
-the best heuristic of each (tau, beta) (chosen on the selection flows of the paper-state study), naive,
-passive and the forecast, all on **one** set of flows for every tau (one flow pass for the learned tables, one
-for the heuristics and the forecast, the same realizations).  Every difference is therefore paired, between
-observation models, against the heuristics and the forecast, and across taus.  It returns a
-:class:`Knowledge`, whose methods give
+:func:`compare` replays (:func:`replay`), on common test flows (stream "test" of the studies' seed, flows that
+chose nothing), the best learned policy of every (observation, tau, beta) -- chosen on the selection flows by
+its own study -- the best heuristic of each (tau, beta) (chosen on the selection flows of the paper-state
+study), naive, passive and the forecast, all on **one** set of flows for every tau (one flow pass for the
+learned tables, one for the heuristics and the forecast, the same realizations).  Every difference is
+therefore paired, between observation models, against the heuristics and the forecast, and across taus.  It
+returns a :class:`Knowledge`, which keeps of the per-flow R_tot only what every figure of it needs: at each
+beta, the means of the rows at every tau and their covariance over the flows (every figure is a linear
+combination of rows at one beta, or a ratio of two such, :meth:`Knowledge.combine`).  :meth:`Knowledge.save`
+and :meth:`Knowledge.load` store and read it (chapter 10 reads the committed one: the replay takes minutes).
+Its methods give
 
 * :meth:`Knowledge.gain` -- the paired <R_tot> difference of two rows (an observation's best policy, "paper",
   "heuristic", "naive", "passive", "forecast") at (tau, beta);
 * :meth:`Knowledge.fraction` -- the fraction of the way from the best heuristic (0) to the forecast (1)
-  (:func:`lagpair.analyses.forecast.gap_fraction`, delta method);
+  (:func:`lagpair.analyses.forecast.gap_of_moments`, delta method);
 * :meth:`Knowledge.knowledge_gains` -- an observation's gain over the paper's 16 states, an
   :class:`~lagpair.analyses.estimates.Estimate` per (tau, beta), intervals simultaneous over the cells;
 * :meth:`Knowledge.learning_gains` -- an observation's gain over the best heuristic: the taus at which learning
@@ -46,17 +50,17 @@ import numpy as np
 from lagpair.conventions import CODING, CODINGS, OBSERVATIONS, check_coding
 from lagpair.analyses.estimates import DRAWS, LEVEL, Estimate, best_run_draws, critical_value, estimate
 from lagpair.extensions import evaluate, evaluate_taus
-from lagpair.analyses.forecast import forecast_taus, gap_fraction
+from lagpair.analyses.forecast import forecast_taus, gap_of_moments
 from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW, all_heuristics
-from lagpair.control.stats import mean_stderr
-from lagpair._runtime.checks import (check_beta, check_choice, check_count, check_finite_array,
+from lagpair.control.stats import CoMoments
+from lagpair._runtime.checks import (check_beta, check_choice, check_count, check_finite, check_finite_array,
                                      check_int, check_positive, fail)
 from lagpair.analyses.verdicts import MAX_DIGITS, check_study_dict
 
-__all__ = ["BASELINE", "REFERENCE_ROWS", "SETTLING_FRACTIONS", "Knowledge", "compare", "gains_table",
-           "fractions_table", "learning_table", "models_table", "claim_table", "coding_table", "settling",
-           "settle_learners", "save_settling", "load_settling", "settled_at", "learner_label", "learner_of",
-           "load_learners"]
+__all__ = ["BASELINE", "REFERENCE_ROWS", "KNOWLEDGE_FORMAT", "SETTLING_FRACTIONS", "Knowledge", "replay", "compare",
+           "gains_table", "fractions_table", "learning_table", "models_table", "claim_table", "coding_table",
+           "settling", "settle_learners", "save_settling", "load_settling", "settled_at", "learner_label",
+           "learner_of", "load_learners"]
 
 #: The observation model every other is compared with: the paper's 16 states.
 BASELINE = "paper"
@@ -93,12 +97,21 @@ def learner_of(label: str) -> tuple:
     return observation, check_coding(coding, observation)
 
 
+#: The version of the file :meth:`Knowledge.save` writes.
+KNOWLEDGE_FORMAT = 1
+
+
 @dataclass(frozen=True)
 class Knowledge:
-    """Per-flow R_tot of every row at every (tau, beta), on common test flows (:func:`compare`).
+    """Every row at every (tau, beta) on common test flows (:func:`compare`), as the flows' moments.
 
     taus (T,), betas (B,); rows: the observation models (their best learned policies) then
-    :data:`REFERENCE_ROWS`; R_tot (T, B, rows, V) the per-flow R_tot at the beta of its column (Eq. totreward);
+    :data:`REFERENCE_ROWS`; means (T, B, rows): <R_tot> of each row over the flows at the beta of its column
+    (Eq. totreward); covariance (B, T * rows, T * rows): at each beta, the sample covariance (ddof = 1) over the
+    flows of the per-flow R_tot of the (tau, row) pairs, pair (t, r) at index t * rows + r, so that a linear
+    combination sum_i w_i R_i of rows at one beta has the mean sum_i w_i <R_i> and the standard error
+    sqrt(w' S w / V) (:meth:`combine`): every paired difference, across rows and across taus, without the
+    flows themselves (:meth:`from_flows` computes both from per-flow values);
     heuristic_row (T, B): the row (0..80) of the best heuristic, chosen on the paper study's selection flows;
     n_states, episodes, learning_s: per observation model, the table size, the episodes of each run and the
     learning wall time of its studies (every tau learns on one flow pass: one time for all); lyapunov_time: 1 / lambda, lambda = -<R_lambda> of
@@ -107,13 +120,15 @@ class Knowledge:
     (:func:`lagpair.analyses.estimates.best_run_draws` on its study's per-run selection and test figures; one
     resample of the runs for all taus of a learner, since one learning run learns every tau on one flow pass,
     and independent resamples for different learners, whose runs are independent), 0 for the reference rows:
-    the run-to-run and selection spread that every :meth:`estimate` adds to the flow noise.
+    the run-to-run and selection spread that every :meth:`estimate` adds to the flow noise; provenance: how it
+    was made (:func:`lagpair.study.protocol.provenance`, with the replay's wall time "seconds"), or None.
     """
 
     taus: np.ndarray
     betas: np.ndarray
     rows: tuple
-    R_tot: np.ndarray
+    means: np.ndarray
+    covariance: np.ndarray
     heuristic_row: np.ndarray
     n_states: dict
     episodes: dict
@@ -122,6 +137,35 @@ class Knowledge:
     seed: int
     n_flows: int
     run_draws: np.ndarray | None = None
+    provenance: dict | None = None
+
+    def __post_init__(self):
+        T, B, R = np.size(self.taus), np.size(self.betas), len(self.rows)
+        shapes = {"means": (T, B, R), "covariance": (B, T * R, T * R), "heuristic_row": (T, B)}
+        for name, shape in shapes.items():
+            if np.shape(getattr(self, name)) != shape:
+                fail(name, f"must have shape {shape} (taus, betas, rows)", f"shape {np.shape(getattr(self, name))}")
+        check_finite_array("means", self.means)
+        check_finite_array("covariance", self.covariance)
+        check_count("n_flows", self.n_flows, 2)
+        if self.run_draws is not None and np.shape(self.run_draws)[:3] != (T, B, R):
+            fail("run_draws", f"must have shape ({T}, {B}, {R}, D) or be None", f"shape {np.shape(self.run_draws)}")
+
+    @classmethod
+    def from_flows(cls, taus, betas, rows, R_tot, heuristic_row, n_states, episodes, learning_s,
+                   lyapunov_time, seed, run_draws=None, provenance=None) -> "Knowledge":
+        """The Knowledge of per-flow values ``R_tot`` (T, B, rows, V): the means over the V flows and, at each
+        beta, the covariance of the T x rows per-flow series (:class:`lagpair.control.stats.CoMoments`); the
+        other arguments as the fields of :class:`Knowledge`."""
+        R = check_finite_array("R_tot", R_tot, ndim=4)
+        T, B, n_rows, V = R.shape
+        if V < 2:
+            fail("R_tot", "must hold at least 2 flows (a covariance)", f"shape {R.shape}")
+        moments = CoMoments.from_data(R.transpose(1, 0, 2, 3).reshape(B, T * n_rows, V))
+        means = moments.mean.reshape(B, T, n_rows).transpose(1, 0, 2)
+        return cls(np.asarray(taus, dtype=float), np.asarray(betas, dtype=float), tuple(rows),
+                   np.ascontiguousarray(means), moments.covariance(), np.asarray(heuristic_row), n_states,
+                   episodes, learning_s, float(lyapunov_time), int(seed), int(V), run_draws, provenance)
 
     @property
     def observations(self) -> tuple:
@@ -142,24 +186,117 @@ class Knowledge:
     def _r(self, row) -> int:
         return self.rows.index(check_choice("row", row, self.rows))
 
-    def values(self, row: str, tau: float, beta: float) -> np.ndarray:
-        """Per-flow R_tot (V,) of ``row`` at (tau, beta)."""
-        return self.R_tot[self._t(tau), self._b(beta), self._r(row)]
+    def _weights(self, combination) -> tuple:
+        """(b, w): the beta index and the weights (T * rows,) of ``combination``, a list of (weight, row, tau,
+        beta) at one beta."""
+        if isinstance(combination, (str, bytes)) or not hasattr(combination, "__iter__"):
+            fail("combination", "must be a list of (weight, row, tau, beta)", combination)
+        w = np.zeros(self.taus.size * len(self.rows))
+        b = None
+        for term in combination:
+            if not isinstance(term, (tuple, list)) or len(term) != 4:
+                fail("combination", "must be a list of (weight, row, tau, beta)", term)
+            weight, row, tau, beta = term
+            if b is not None and self._b(beta) != b:
+                fail("combination", "must hold rows at one beta (the covariance is over the flows of one beta)",
+                     f"betas {self.betas[b]:g} and {float(beta):g}")
+            b = self._b(beta)
+            w[self._t(tau) * len(self.rows) + self._r(row)] += check_finite("combination", weight)
+        if b is None:
+            fail("combination", "must hold at least one (weight, row, tau, beta)", combination)
+        return b, w
+
+    def _moments(self, b: int) -> CoMoments:
+        """The moments over the flows of the T * rows per-flow series at beta index ``b``."""
+        return CoMoments(self.n_flows, self.means[:, b].reshape(-1), self.covariance[b] * (self.n_flows - 1))
+
+    def combine(self, combination) -> tuple:
+        """(mean, stderr) over the flows of the per-flow linear combination of rows ``combination``, a list of
+        (weight, row, tau, beta) at one beta: sum_i w_i <R_i> and sqrt(w' S w / V), S the covariance of the
+        rows over the flows at that beta (paired flow by flow, across rows and across taus)."""
+        b, w = self._weights(combination)
+        mean, stderr = self._moments(b).weighted(w)
+        return float(mean), float(stderr)
 
     def mean(self, row: str, tau: float, beta: float) -> tuple:
         """(<R_tot>, stderr) of ``row`` at (tau, beta)."""
-        return tuple(float(x) for x in mean_stderr(self.values(row, tau, beta)))
+        return self.combine([(1.0, row, tau, beta)])
 
     def gain(self, row: str, over: str, tau: float, beta: float) -> tuple:
         """(paired <R_tot> difference ``row`` - ``over``, its stderr) at (tau, beta)."""
-        return tuple(float(x) for x in mean_stderr(self.values(row, tau, beta) - self.values(over, tau, beta)))
+        return self.combine([(1.0, row, tau, beta), (-1.0, over, tau, beta)])
 
     def fraction(self, row: str, tau: float, beta: float):
         """Where ``row`` sits between the best heuristic (0) and the forecast (1): a
-        :class:`~lagpair.analyses.forecast.Gap` (fraction, stderr, gain, reach ...) of one policy."""
+        :class:`~lagpair.analyses.forecast.Gap` (fraction, stderr, gain, reach ...) of one policy
+        (:func:`lagpair.analyses.forecast.gap_of_moments` on x = row - heuristic and y = forecast - heuristic,
+        whose variances are quadratic forms of the covariance)."""
         t, b = self._t(tau), self._b(beta)
-        return gap_fraction(self.values(row, tau, beta), self.values("heuristic", tau, beta),
-                            self.values("forecast", tau, beta), int(self.heuristic_row[t, b]))
+        _, wx = self._weights([(1.0, row, tau, beta), (-1.0, "heuristic", tau, beta)])
+        _, wy = self._weights([(1.0, "forecast", tau, beta), (-1.0, "heuristic", tau, beta)])
+        moments = self._moments(b)
+        reach = float(moments.mean @ wy)
+        if not reach > 0:
+            fail("tau", f"must be one where the forecast is above the best heuristic on average (beta = {beta:g})",
+                 tau)
+
+        def variance(a, c):
+            return np.array([self.n_flows * moments.weighted(ai * wx + ci * wy)[1] ** 2 for ai, ci in zip(a, c)])
+
+        return gap_of_moments([float(moments.mean @ wx)], reach, variance, self.n_flows,
+                              int(self.heuristic_row[t, b]), name="tau")
+
+    def save(self, path, command: str | None = None) -> None:
+        """Write this Knowledge to ``path`` (.npz, compressed): its arrays and, as JSON, the rest with the
+        provenance (:attr:`provenance`, or :func:`lagpair.study.protocol.provenance` taken now; ``command``: the
+        command that recomputes it).  :meth:`load` reads it back, bit for bit.  The run draws are best-of-K
+        picks, each series (tau, beta, row) a few distinct values: they are stored as those values and the
+        index of each draw among them."""
+        import json
+
+        from lagpair.study.protocol import provenance
+
+        prov = dict(self.provenance) if self.provenance is not None else provenance(command)
+        if command is not None:
+            prov["command"] = str(command)
+        nan_none = {o: None if not np.isfinite(v) else float(v) for o, v in self.learning_s.items()}
+        meta = {"format": KNOWLEDGE_FORMAT, "rows": list(self.rows), "n_states": dict(self.n_states),
+                "episodes": dict(self.episodes), "learning_s": nan_none, "lyapunov_time": float(self.lyapunov_time),
+                "seed": int(self.seed), "n_flows": int(self.n_flows), "provenance": prov}
+        arrays = {"taus": self.taus, "betas": self.betas, "means": self.means, "covariance": self.covariance,
+                  "heuristic_row": self.heuristic_row}
+        if self.run_draws is not None:
+            arrays["draw_values"], arrays["draw_index"] = _draw_table(np.asarray(self.run_draws, dtype=float))
+        np.savez_compressed(path, meta=np.array(json.dumps(meta)), **arrays)
+
+    @classmethod
+    def load(cls, path) -> "Knowledge":
+        """The Knowledge written by :meth:`save` to ``path``; ValueError naming ``path`` if it is not one."""
+        import json
+
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                meta = json.loads(str(z["meta"]))
+                arrays = {k: z[k] for k in z.files if k != "meta"}
+        except (OSError, KeyError, ValueError) as err:
+            fail("path", "must be a file written by Knowledge.save", f"{path} ({err})")
+        if not isinstance(meta, dict) or meta.get("format") != KNOWLEDGE_FORMAT:
+            fail("path", f"must be a file of format {KNOWLEDGE_FORMAT} (Knowledge.save)",
+                 meta.get("format") if isinstance(meta, dict) else type(meta).__name__)
+        try:
+            learning_s = {o: np.nan if v is None else float(v) for o, v in meta["learning_s"].items()}
+            fields = (arrays["taus"], arrays["betas"], tuple(meta["rows"]), arrays["means"], arrays["covariance"],
+                      arrays["heuristic_row"], meta["n_states"], meta["episodes"], learning_s,
+                      meta["lyapunov_time"], meta["seed"], meta["n_flows"])
+        except KeyError as err:
+            fail("path", "must be a file written by Knowledge.save", f"{path} lacks {err}")
+        draws = None
+        if "draw_values" in arrays:
+            values, index = arrays["draw_values"], arrays["draw_index"]
+            series = values.reshape(-1, values.shape[-1])
+            draws = series[np.arange(series.shape[0])[:, None], index.reshape(series.shape[0], -1)]
+            draws = draws.reshape(index.shape)
+        return cls(*fields, draws, meta.get("provenance"))
 
     def _scale(self) -> str:
         return f"{self.n_flows:,} test flows"
@@ -232,18 +369,19 @@ class Knowledge:
                  f"{self.taus.tolist()}, 1/lambda = {self.lyapunov_time:.3f}")
         return large
 
+    def _growth(self, observation: str, taus, beta: float) -> tuple:
+        """(big, grow): ``observation``'s gain over the 16 states averaged over ``taus``, and that minus its gain
+        at the smallest tau, as combinations (weight, row, tau, beta) of :meth:`combine`."""
+        t0 = float(self.taus.min())
+        big = [(w / len(taus), r, t, beta) for t in taus for w, r in ((1.0, observation), (-1.0, BASELINE))]
+        return big, big + [(-1.0, observation, t0, beta), (1.0, BASELINE, t0, beta)]
+
     def knowledge_growth(self, observation: str, beta: float) -> tuple:
         """(effect, stderr): ``observation``'s gain over the 16 states averaged over :meth:`large_taus` minus
         its gain at the smallest tau, paired flow by flow (the taus share their flows)."""
         self._r(observation)
         self._b(beta)
-        large = self._large()
-
-        def d(t):
-            return self.values(observation, t, beta) - self.values(BASELINE, t, beta)
-
-        per_flow = np.mean([d(t) for t in large], axis=0) - d(self.taus.min())
-        return tuple(float(x) for x in mean_stderr(per_flow))
+        return self.combine(self._growth(observation, self._large().tolist(), beta)[1])
 
     def claim(self, settled=None, level: float = LEVEL) -> dict:
         """The abstract's "large decision times require enhanced knowledge of the flow", on these learners.
@@ -271,15 +409,11 @@ class Knowledge:
         for o in rich:
             at_large[o], growth[o] = [], []
             taus = used[o] or large.tolist()
-            t0 = float(self.taus.min())
             for b in self.betas:
-                d = np.mean([self.values(o, t, b) - self.values(BASELINE, t, b) for t in taus], axis=0)
-                g0 = self.values(o, t0, b) - self.values(BASELINE, t0, b)
-                big = [(w / len(taus), r, t, b) for t in taus for w, r in ((1.0, o), (-1.0, BASELINE))]
-                grow = big + [(-1.0, o, t0, b), (1.0, BASELINE, t0, b)]
+                big, grow = self._growth(o, taus, b)
                 w = self._words(o, BASELINE)
-                at_large[o].append(estimate(*mean_stderr(d), self.run_sd(big), level, m, **w))
-                growth[o].append(estimate(*mean_stderr(d - g0), self.run_sd(grow), level, m, subject=f"{o}'s gain",
+                at_large[o].append(estimate(*self.combine(big), self.run_sd(big), level, m, **w))
+                growth[o].append(estimate(*self.combine(grow), self.run_sd(grow), level, m, subject=f"{o}'s gain",
                                           gain="grows by", loss="shrinks by", over="at the large taus",
                                           against="at the large taus", noun="growth"))
                 pair = (at_large[o][-1].sign, growth[o][-1].sign)
@@ -292,6 +426,18 @@ class Knowledge:
         return {"answer": answer, "large": at_large, "growth": growth, "status": status,
                 "supporting": [k for k, v in status.items() if v == "supports"],
                 "large_taus": large.tolist(), "used_taus": used}
+
+
+def _draw_table(draws: np.ndarray) -> tuple:
+    """(values (..., U), index (..., D)) of draws (..., D): each series' distinct values (padded with its last)
+    and the index of every draw among them, ``values[..., index] == draws`` bit for bit (uint8 while a series
+    holds at most 256 values, int64 beyond)."""
+    series = draws.reshape(-1, draws.shape[-1])
+    found = [np.unique(x, return_inverse=True) for x in series]
+    U = max(u.size for u, _ in found)
+    values = np.array([np.concatenate([u, np.full(U - u.size, u[-1])]) for u, _ in found])
+    index = np.array([i for _, i in found], dtype=np.uint8 if U <= 256 else np.int64)
+    return values.reshape(draws.shape[:-1] + (U,)), index.reshape(draws.shape)
 
 
 def _check_studies(studies) -> tuple:
@@ -326,16 +472,24 @@ def _check_studies(studies) -> tuple:
     return obs, taus, base
 
 
-def compare(studies, n_flows: int | None = None, progress: bool = False) -> Knowledge:
-    """Replay the studies of every observation model on common test flows: a :class:`Knowledge`.
+def replay(studies, n_flows: int | None = None, progress: bool = False, command: str | None = None) -> dict:
+    """Replay the studies of every observation model on common test flows: the per-flow values of :func:`compare`.
 
     ``studies``: {learner: {tau: Study}}, a learner an observation model (:func:`lagpair.study.reproduce.load_extension`
     of "observations") or one learned with coarse coding (:func:`learner_label`, "vorticity, coarse": the set
     "coarse"), the same taus, betas and seed for every learner, "paper" among them; the rows are the tables in
     the order of ``conventions.OBSERVATIONS``, then the coarse learners.  ``n_flows`` (default the
     studies' number of test flows): flows 0..n_flows-1 of stream "test" of their seed.  With all of them,
-    every row equals its study's own test figures to round-off.
+    every row equals its study's own test figures to round-off.  Returns the arguments of
+    :meth:`Knowledge.from_flows`, among them "R_tot" (T, B, rows, V) the per-flow R_tot; its "provenance"
+    (``command``: the command that recomputes it) is taken when the replay starts, with its wall time.
     """
+    import time
+
+    from lagpair.study.protocol import provenance
+
+    prov = provenance(command)
+    start = time.perf_counter()
     obs, taus, base = _check_studies(studies)
     n_flows = base.test.n if n_flows is None else check_count("n_flows", n_flows, 2)
     betas = base.betas
@@ -371,11 +525,20 @@ def compare(studies, n_flows: int | None = None, progress: bool = False) -> Know
             st = studies[o][t]
             if st.selection.R_tot.shape[0] >= 2:
                 draws[i, :, j] = best_run_draws(st.selection.R_tot, st.test.R_tot, DRAWS, seed=j).T
-    return Knowledge(np.array(taus, dtype=float), betas.copy(), names, R, rows,
-                     {o: int(studies[o][taus[0]].params.n_states) for o in obs},
-                     {o: int(studies[o][taus[0]].episodes) for o in obs},
-                     {o: float(studies[o][taus[0]].timings.get("learning_s", np.nan)) for o in obs},
-                     1.0 / lam, int(base.seed), int(n_flows), draws)
+    prov["seconds"] = round(time.perf_counter() - start, 1)
+    return {"taus": np.array(taus, dtype=float), "betas": betas.copy(), "rows": names, "R_tot": R,
+            "heuristic_row": rows, "n_states": {o: int(studies[o][taus[0]].params.n_states) for o in obs},
+            "episodes": {o: int(studies[o][taus[0]].episodes) for o in obs},
+            "learning_s": {o: float(studies[o][taus[0]].timings.get("learning_s", np.nan)) for o in obs},
+            "lyapunov_time": 1.0 / lam, "seed": int(base.seed), "run_draws": draws, "provenance": prov}
+
+
+def compare(studies, n_flows: int | None = None, progress: bool = False, command: str | None = None) -> Knowledge:
+    """Replay the studies of every observation model on common test flows (:func:`replay`, whose arguments
+    these are): a :class:`Knowledge`, the per-flow values kept as their moments (:meth:`Knowledge.from_flows`).
+    With all the test flows every row equals its study's own test figures to round-off.  This is the
+    command that recomputes the committed ``book/data/paper/knowledge.npz`` (:meth:`Knowledge.save`)."""
+    return Knowledge.from_flows(**replay(studies, n_flows, progress, command))
 
 
 def _check_knowledge(kn) -> Knowledge:

@@ -228,9 +228,9 @@ def knowledge():
     T, B, V = 2, 2, 40
     R = rng.normal(size=(T, B, len(rows), V))
     R[:, :, rows.index("forecast")] += 2.0  # the forecast well above the heuristic
-    return kn.Knowledge(np.array([0.3, 1.0]), np.array([0.0, 0.3]), rows, R, np.zeros((T, B), dtype=int),
-                        {"paper": 16, "fine": 64}, {"paper": 100, "fine": 100}, {"paper": 1.0, "fine": 1.0},
-                        0.7, 0, V)
+    return kn.Knowledge.from_flows(np.array([0.3, 1.0]), np.array([0.0, 0.3]), rows, R, np.zeros((T, B), dtype=int),
+                                   {"paper": 16, "fine": 64}, {"paper": 100, "fine": 100},
+                                   {"paper": 1.0, "fine": 1.0}, 0.7, 0)
 
 
 @FUZZ
@@ -249,7 +249,7 @@ def test_knowledge_beta(knowledge, beta):
 @FUZZ
 @given(row=st.one_of(st.just("coarse"), st.integers(), st.none(), st.just(["paper"])))
 def test_knowledge_row(knowledge, row):
-    refused("row", knowledge.values, row, 0.3, 0.0)
+    refused("row", knowledge.mean, row, 0.3, 0.0)
     refused("row", knowledge.knowledge_gains, row)
     refused("row", knowledge.learning_gains, row)
 

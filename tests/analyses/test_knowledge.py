@@ -1,4 +1,7 @@
-"""lagpair.analyses.knowledge: the replay of every observation model on common test flows, and the claim's verdict."""
+"""lagpair.analyses.knowledge: the replay of every observation model on common test flows, the moments it keeps,
+the committed file, and the claim's verdict."""
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -21,6 +24,12 @@ def studies():
                                             validate=512, jobs=1) for t in TAUS])
         out[o] = {t: got[t] for t in TAUS}
     return out
+
+
+@pytest.fixture(scope="module")
+def flows(studies):
+    """The per-flow values of the replay (what compare keeps as moments)."""
+    return knowledge.replay(studies)
 
 
 @pytest.fixture(scope="module")
@@ -48,16 +57,15 @@ def test_replay_is_the_studies_own_test_figures(studies, kn):
             assert kn.mean("heuristic", t, beta)[0] == pytest.approx(st.test.heuristic_R_tot(beta)[0][h], abs=1e-13)
 
 
-def test_forecast_row_and_paired_differences(kn):
+def test_forecast_row_and_paired_differences(kn, flows):
     p = ControlParams(tau=1.0)
     ref = forecast_episodes(p, 0.3, n_flows=kn.n_flows, seed=kn.seed, stream="test")
-    np.testing.assert_array_equal(kn.values("forecast", 1.0, 0.3), ref.R_tot(0.3)[0])
-    d = kn.values("fine", 1.0, 0.3) - kn.values("paper", 1.0, 0.3)
-    assert kn.gain("fine", "paper", 1.0, 0.3) == tuple(float(x) for x in mean_stderr(d))
+    R = flows["R_tot"]
+    np.testing.assert_array_equal(R[1, 1, kn.rows.index("forecast")], ref.R_tot(0.3)[0])
+    assert kn.mean("forecast", 1.0, 0.3) == pytest.approx(mean_stderr(ref.R_tot(0.3)[0]), rel=1e-10)
+    assert g_equal(kn.gain("fine", "paper", 1.0, 0.3), mean_stderr(R[1, 1, 1] - R[1, 1, 0]))
     g = kn.fraction("fine", 1.0, 0.3)
-    ref_gap = gap_fraction(kn.values("fine", 1.0, 0.3), kn.values("heuristic", 1.0, 0.3),
-                           kn.values("forecast", 1.0, 0.3))
-    assert g.fraction[0] == ref_gap.fraction[0] and g.heuristic == kn.heuristic_row[1, 1]
+    assert g.heuristic == kn.heuristic_row[1, 1]
     # the forecast sees the coming interval: above the best heuristic on average at these taus
     for t in TAUS:
         for beta in kn.betas:
@@ -65,6 +73,91 @@ def test_forecast_row_and_paired_differences(kn):
             assert gain > 3 * se
     assert kn.n_states == {"paper": 16, "fine": 64, "change": 64}
     assert 0.5 < kn.lyapunov_time < 1.0  # lambda of passive about 1.4
+
+
+def g_equal(got, want, rel=1e-9):
+    """Two (mean, stderr) equal to round-off: the mean to 1e-13, the stderr to ``rel`` (a quadratic form of the
+    covariance against the sample sd of the per-flow combination)."""
+    return got[0] == pytest.approx(want[0], abs=1e-13) and got[1] == pytest.approx(want[1], rel=rel)
+
+
+def test_compare_keeps_the_moments_of_the_replay(kn, flows):
+    """compare() on the tiny studies: every figure from the moments equals numpy on the replay's per-flow values
+    (the replay plays the same flows twice, bit for bit)."""
+    R = flows["R_tot"]
+    direct = knowledge.Knowledge.from_flows(**flows)
+    np.testing.assert_array_equal(direct.means, kn.means)
+    np.testing.assert_array_equal(direct.covariance, kn.covariance)
+    np.testing.assert_array_equal(direct.run_draws, kn.run_draws)
+    assert kn.n_flows == R.shape[-1] and kn.rows == flows["rows"]
+    for i, t in enumerate(TAUS):
+        for b, beta in enumerate(kn.betas):
+            for r, row in enumerate(kn.rows):
+                assert g_equal(kn.mean(row, t, beta), mean_stderr(R[i, b, r]))
+                for q, over in enumerate(kn.rows):
+                    if q != r:
+                        assert g_equal(kn.gain(row, over, t, beta), mean_stderr(R[i, b, r] - R[i, b, q]))
+                h, f = kn.rows.index("heuristic"), kn.rows.index("forecast")
+                got, want = kn.fraction(row, t, beta), gap_fraction(R[i, b, r], R[i, b, h], R[i, b, f])
+                assert got.fraction[0] == pytest.approx(want.fraction[0], rel=1e-10, abs=1e-13)
+                assert got.stderr[0] == pytest.approx(want.stderr[0], rel=1e-8, abs=1e-13)
+                assert got.reach == pytest.approx(want.reach, abs=1e-13)
+                assert got.gain_stderr[0] == pytest.approx(want.gain_stderr[0], rel=1e-9, abs=1e-13)
+
+
+def test_moments_give_the_per_flow_figures_across_taus():
+    """From correlated made-up per-flow values: the growth of a gain across taus, the claim's two estimates and
+    a combination of any weights are numpy's on the per-flow combination; a combination across betas is
+    refused (the covariance is over the flows of one beta)."""
+    rng = np.random.Generator(np.random.PCG64(11))
+    rows = ("paper", "fine") + knowledge.REFERENCE_ROWS
+    T, B, V = 3, 2, 3000
+    common = rng.normal(-1.0, 0.3, size=(1, B, 1, V))  # the flows, shared by every row and tau
+    R = common + 0.05 * rng.standard_normal((T, B, len(rows), V))
+    R[:, :, 1] += np.array([0.0, 0.01, 0.03])[:, None, None]  # "fine" gains more at the large taus
+    R[:, :, rows.index("forecast")] += 0.2
+    taus = np.array([0.3, 1.0, 2.0])
+    kn = knowledge.Knowledge.from_flows(taus, np.array([0.0, 0.3]), rows, R, np.zeros((T, B), dtype=int),
+                                        {"paper": 16, "fine": 64}, {"paper": 1, "fine": 1},
+                                        {"paper": 0.0, "fine": 0.0}, 0.7, 0)
+    assert kn.covariance.shape == (B, T * len(rows), T * len(rows))
+    np.testing.assert_allclose(kn.covariance[1], np.cov(R[:, 1].reshape(-1, V)), rtol=1e-12, atol=1e-15)
+    for b, beta in enumerate(kn.betas):
+        d = R[:, b, 1] - R[:, b, 0]  # (T, V): fine - paper per flow at each tau
+        growth = d[1:].mean(axis=0) - d[0]
+        assert g_equal(kn.knowledge_growth("fine", beta), mean_stderr(growth))
+        result = kn.claim()
+        assert g_equal((result["large"]["fine"][b].value, result["large"]["fine"][b].flow_stderr),
+                       mean_stderr(d[1:].mean(axis=0)))
+        assert g_equal((result["growth"]["fine"][b].value, result["growth"]["fine"][b].flow_stderr),
+                       mean_stderr(growth))
+        w = [(0.5, "fine", 2.0, beta), (-2.0, "naive", 0.3, beta), (1.5, "forecast", 1.0, beta)]
+        per_flow = 0.5 * R[2, b, 1] - 2.0 * R[0, b, rows.index("naive")] + 1.5 * R[1, b, rows.index("forecast")]
+        assert g_equal(kn.combine(w), mean_stderr(per_flow))
+    with pytest.raises(ValueError, match="^combination: must hold rows at one beta"):
+        kn.combine([(1.0, "fine", 1.0, 0.0), (-1.0, "paper", 1.0, 0.3)])
+    with pytest.raises(ValueError, match="^combination"):
+        kn.combine([])
+
+
+def test_a_knowledge_is_saved_and_read_back(kn, tmp_path):
+    path = tmp_path / "knowledge.npz"
+    kn.save(path, command="knowledge.compare(studies)")
+    got = knowledge.Knowledge.load(path)
+    for f in ("taus", "betas", "means", "covariance", "heuristic_row", "run_draws"):
+        np.testing.assert_array_equal(getattr(got, f), getattr(kn, f))
+    for f in ("rows", "n_states", "episodes", "lyapunov_time", "seed", "n_flows"):
+        assert getattr(got, f) == getattr(kn, f), f
+    assert got.learning_s.keys() == kn.learning_s.keys()
+    assert got.gain("fine", "paper", 1.0, 0.3) == kn.gain("fine", "paper", 1.0, 0.3)
+    assert got.estimate("fine", "heuristic", 0.3, 0.0) == kn.estimate("fine", "heuristic", 0.3, 0.0)
+    assert got.provenance["command"] == "knowledge.compare(studies)"
+    assert got.provenance["date"] and got.provenance["seconds"] >= 0 and "commit" in got.provenance
+    with pytest.raises(ValueError, match="^path"):
+        knowledge.Knowledge.load(tmp_path / "nothing.npz")
+    np.savez(tmp_path / "other.npz", meta=np.array('{"format": 99}'))
+    with pytest.raises(ValueError, match="^path: must be a file of format"):
+        knowledge.Knowledge.load(tmp_path / "other.npz")
 
 
 def test_tables_and_estimates(kn):
@@ -94,9 +187,9 @@ def _synthetic(gain_small, gain_large, noise=0.01, n=4000):
     base = R[:, :, 0].copy()
     R[0, 0, 1] = base[0, 0] + gain_small + noise * rng.standard_normal(n)
     R[1, 0, 1] = base[1, 0] + gain_large + noise * rng.standard_normal(n)
-    return knowledge.Knowledge(np.array([0.3, 1.0]), np.array([0.0]), rows, R, np.zeros((2, 1), dtype=int),
-                               {"paper": 16, "fine": 64}, {"paper": 1, "fine": 1}, {"paper": 0.0, "fine": 0.0},
-                               0.7, 0, n)
+    return knowledge.Knowledge.from_flows(np.array([0.3, 1.0]), np.array([0.0]), rows, R,
+                                          np.zeros((2, 1), dtype=int), {"paper": 16, "fine": 64},
+                                          {"paper": 1, "fine": 1}, {"paper": 0.0, "fine": 0.0}, 0.7, 0)
 
 
 @pytest.mark.parametrize("small, large, answer", [
@@ -124,6 +217,11 @@ def test_bad_input():
         kn.mean("fine", 0.3, 0.2)
     with pytest.raises(ValueError, match="row"):
         kn.mean("vorticity", 0.3, 0.0)
+    with pytest.raises(ValueError, match="^covariance: must have shape"):
+        dataclasses.replace(kn, covariance=kn.covariance[:, :-1])
+    with pytest.raises(ValueError, match="^R_tot"):
+        knowledge.Knowledge.from_flows(kn.taus, kn.betas, kn.rows, np.zeros((2, 1, len(kn.rows), 1)),
+                                       kn.heuristic_row, {}, {}, {}, 0.7, 0)
 
 
 def test_settled_at():
@@ -216,9 +314,7 @@ def test_the_spread_over_runs_widens_the_claims_intervals():
     rng = np.random.Generator(np.random.PCG64(2))
     draws = np.zeros((T, B, R, 4000))
     draws[:, :, 1] = 0.05 * rng.standard_normal((4000,))  # one resample for both taus of "fine"
-    wide = knowledge.Knowledge(*[getattr(kn, f) for f in (
-        "taus", "betas", "rows", "R_tot", "heuristic_row", "n_states", "episodes", "learning_s",
-        "lyapunov_time", "seed", "n_flows")], draws)
+    wide = dataclasses.replace(kn, run_draws=draws)
     narrow, broad = kn.claim(), wide.claim()
     assert narrow["large"]["fine"][0].protocol_sd == 0.0
     assert broad["large"]["fine"][0].protocol_sd == pytest.approx(0.05, rel=0.05)
@@ -272,3 +368,47 @@ def test_the_committed_settling_runs_cover_every_learner():
         assert r["checkpoints"].tolist() == want, o
         assert r["n_states"] == learners[o][1.0].params.n_states
         assert np.all(r["minus_last"][-1] == 0.0)  # the last table minus itself
+
+
+@pytest.mark.paper
+def test_the_committed_knowledge_is_the_studies_own_figures():
+    """book/data/paper/knowledge.npz (knowledge.compare of the committed learners) against the committed studies,
+    without a replay: every learner row's mean and variance at every (tau, beta) is its study's test figure of
+    its best policy, its paired gain over the best heuristic, naive and passive is the study's own paired figure
+    (the heuristics lifted to its observation play as their 16-state tables), and the heuristic rows are the
+    paper study's."""
+    from lagpair.analyses.estimates import DRAWS, best_run_draws
+    from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW
+    from lagpair.study.reproduce import PAPER_DATA
+
+    kn = knowledge.Knowledge.load(PAPER_DATA / "knowledge.npz")
+    learners = knowledge.load_learners(PAPER_DATA)
+    assert set(kn.observations) == set(learners)
+    assert kn.provenance["command"].startswith("knowledge.compare(knowledge.load_learners(")
+    assert kn.provenance["commit"] and kn.provenance["date"]
+    assert (PAPER_DATA / "knowledge.npz").stat().st_size < 400_000
+    paper = learners["paper"]
+    for j, o in enumerate(kn.observations):
+        for i, t in enumerate(kn.taus):
+            st = learners[o][float(t)]
+            assert kn.n_flows == st.test.n and kn.seed == st.seed
+            if st.selection.R_tot.shape[0] >= 2:
+                want = best_run_draws(st.selection.R_tot, st.test.R_tot, DRAWS, seed=j)
+                np.testing.assert_array_equal(kn.run_draws[i, :, j], want.T)
+            for b, beta in enumerate(kn.betas):
+                k, h = st.best_run[b], paper[float(t)].best_heuristic(b)
+                assert kn.heuristic_row[i, b] == h
+                mean, se = kn.mean(o, t, beta)
+                assert mean == pytest.approx(st.test.R_tot[k, b], abs=1e-12), (o, t, beta)
+                assert se == pytest.approx(st.test.R_tot_stderr[k, b], rel=1e-8), (o, t, beta)
+                for row, col in (("heuristic", h), ("naive", NAIVE_ROW), ("passive", PASSIVE_ROW)):
+                    g = kn.gain(o, row, t, beta)
+                    assert g[0] == pytest.approx(st.test.minus_heuristics[b, col], abs=1e-12), (o, row, t, beta)
+                    assert g[1] == pytest.approx(st.test.minus_heuristics_stderr[b, col], rel=1e-6), (o, row, t)
+    for i, t in enumerate(kn.taus):
+        st = paper[float(t)]
+        for b, beta in enumerate(kn.betas):
+            m, s = st.test.heuristic_R_tot(beta)
+            for row, col in (("heuristic", kn.heuristic_row[i, b]), ("naive", NAIVE_ROW), ("passive", PASSIVE_ROW)):
+                got = kn.mean(row, t, beta)
+                assert got[0] == pytest.approx(m[col], abs=1e-12) and got[1] == pytest.approx(s[col], rel=1e-8)
