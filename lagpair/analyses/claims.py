@@ -23,6 +23,7 @@ from lagpair.analyses.mechanism import counter_rotation_line, counter_rotation_t
 from lagpair.control.pareto import dominates
 from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW, heuristic_codes
 from lagpair.chaos.theory import beta_c as critical_beta
+from lagpair.analyses.tables import Table, wrap_lines
 from lagpair.analyses.verdicts import MAX_Z, NOT_RESOLVED, check_study, check_z, verdict
 
 __all__ = ["CONTRACTING_ROTATING", "claims", "claims_report", "results_table", "heights_above_tau0_line", "tau0_line_verdicts", "summary_values",
@@ -98,7 +99,8 @@ def claims(study, z: float = 3.0) -> dict:
 
 
 def claims_report(study, z: float = 3.0) -> str:
-    """:func:`claims` as a short text table (the numbers printed by chapter 7)."""
+    """:func:`claims` as a short text report (the numbers printed by chapter 7), its lines folded at the
+    book's text column (:func:`lagpair.analyses.tables.wrap_lines`)."""
     c = claims(study, z)
     s = c["scale"]
     lines = [f"scale: tau = {s['tau']:g}, {s['seeds']} runs x {s['episodes']:,} episodes per beta, "
@@ -115,32 +117,37 @@ def claims_report(study, z: float = 3.0) -> str:
     dm = c["dominance"]
     lines.append(f"   heuristics dominated by a best learned policy: {dm['heuristics_dominated_by_best_learned']} of 81; "
                  f"best learned policies dominated by a heuristic: {dm['best_learned_dominated_by_a_heuristic'] or 'none'}")
-    lines.append(f"3. beta >= beta_c = f/lambda_norm = {c['beta_c']:.3g}: is the best learned policy passive?")
+    lines.append(f"3. beta >= beta_c = f/lambda_norm = {c['beta_c']:.3g}: is the best learned policy passive? Per "
+                 f"beta: passive or not, the number of states it swims in, best learned - passive")
     for r in c["large_beta"]:
-        lines.append(f"   beta = {r['beta']:<5g} passive: {str(r['is_passive']):5s} (swims in {r['swimming_states']:2d} "
-                     f"states); minus passive {r['R_tot']:+.4f} +- {r['R_tot_stderr']:.4f}  {r['verdict']}")
-    lines.append("4. counter-rotation over the 16 states: the best table's states [contracting | expanding]; share of "
-                 "the runs' states that counter-rotate (+- stderr over runs), contracting / expanding:")
+        lines.append(f"   beta = {r['beta']:<5g} {str(r['is_passive']):5s} swims in {r['swimming_states']:2d} "
+                     f"states; {r['R_tot']:+.4f} +- {r['R_tot_stderr']:.4f}  {r['verdict']}")
+    lines.append("4. counter-rotation over the 16 states, per beta: the best table's counter-rotating states "
+                 "[contracting | expanding]; the share of the runs' states that counter-rotate (+- stderr "
+                 "over runs), contracting / expanding")
     lines += ["   " + counter_rotation_line(r) for r in c["counter_rotation"]]
-    return "\n".join(lines)
+    return wrap_lines("\n".join(lines))
 
 
-def results_table(study) -> str:
+def results_table(study) -> Table:
     """Per beta, on the test flows: the best learned <R_tot> (+- stderr), naive, passive, the best heuristic (chosen
-    on the selection flows) and the relative improvements best - naive and best - passive (chapter 7's table)."""
+    on the selection flows) and the relative improvements best - naive and best - passive (chapter 7's table),
+    as a :class:`~lagpair.analyses.tables.Table` whose caption names the study's scale, runs and flows."""
     study = check_study(study)
-    lines = [f"{study.scale} scale: {study.seeds} runs x {study.episodes:,} episodes per beta; chosen on "
-             f"{study.validate:,} selection flows, shown on {study.test.n:,} test flows, seed {study.seed}",
-             " beta  best learned <R_tot>   naive    passive  best heuristic        best - naive  best - passive"]
+    rows = []
     for b, beta in enumerate(study.betas):
         best, nv, ps = study.best(b), study.baseline("naive", b), study.baseline("passive", b)
         h = study.best_heuristic(b)
         dn, dp = study.best_minus(b, NAIVE_ROW), study.best_minus(b, PASSIVE_ROW)
         code = "".join(str(a) for a in heuristic_codes()[h])
-        lines.append(f"{beta:5.2f}  {best['R_tot']:+.3f} +- {best['R_tot_stderr']:.3f}    {nv['R_tot']:+.3f}   "
-                     f"{ps['R_tot']:+.3f}  {study.heuristic_R_tot(beta)[0][h]:+.3f} ({code})      "
-                     f"{100 * dn['relative']:+6.1f}%        {100 * dp['relative']:+6.1f}%")
-    return "\n".join(lines)
+        rows.append([f"{beta:.2f}", f"{best['R_tot']:+.3f} ± {best['R_tot_stderr']:.3f}", f"{nv['R_tot']:+.3f}",
+                     f"{ps['R_tot']:+.3f}", f"{study.heuristic_R_tot(beta)[0][h]:+.3f} ({code})",
+                     f"{100 * dn['relative']:+.1f}%", f"{100 * dp['relative']:+.1f}%"])
+    header = ["$\\beta$", "best learned $\\langle R_{tot}\\rangle$", "naive", "passive", "best heuristic",
+              "best - naive", "best - passive"]
+    return Table(header, rows, f"{study.scale} scale: {study.seeds} runs x {study.episodes:,} episodes per beta; "
+                               f"chosen on {study.validate:,} selection flows, shown on {study.test.n:,} test "
+                               f"flows, seed {study.seed}")
 
 
 def heights_above_tau0_line(study, flows: str = "test"):

@@ -130,22 +130,25 @@ def _fmt(key, x):
 
 
 def spread_table(spread: dict):
-    """:func:`protocol_spread` as a :class:`~lagpair.analyses.tables.Table`: one row per headline, one column per
-    replication (seed), then the mean, the protocol's standard deviation and one study's flow stderr."""
+    """:func:`protocol_spread` as a :class:`~lagpair.analyses.tables.Table`: one column per headline, one row per
+    replication (seed), then the mean, its 95% interval, the protocol's standard deviation and one study's flow
+    stderr (a table as narrow as the page however many replications there are)."""
     from lagpair.analyses.tables import Table
 
     _check_result(spread, "spread", ("seeds", "beta", "gain_over_naive", "gain", "dominated"), "protocol_spread")
-    rows = []
-    for key in ("gain_over_naive", "gain", "dominated"):
-        r = _check_result(spread[key], "spread", ("values", "mean", "sd", "low", "high", "flow_stderr"),
-                          "protocol_spread")
-        flow = "-" if r["flow_stderr"] is None else _fmt(key, r["flow_stderr"]).lstrip("+")
-        rows.append([_NAMES[key].format(beta=spread["beta"])] + [_fmt(key, v) for v in r["values"]]
-                    + [_fmt(key, r["mean"]), f"{_fmt(key, r['low'])} to {_fmt(key, r['high'])}",
-                       _fmt(key, r["sd"]).lstrip("+"), flow])
+    keys = ("gain_over_naive", "gain", "dominated")
+    results = [_check_result(spread[key], "spread", ("values", "mean", "sd", "low", "high", "flow_stderr"),
+                             "protocol_spread") for key in keys]
+    rows = [[f"seed {seed}"] + [_fmt(key, r["values"][k]) for key, r in zip(keys, results)]
+            for k, seed in enumerate(spread["seeds"])]
+    rows.append(["mean"] + [_fmt(key, r["mean"]) for key, r in zip(keys, results)])
+    rows.append(["95% interval"] + [f"{_fmt(key, r['low'])} to {_fmt(key, r['high'])}"
+                                    for key, r in zip(keys, results)])
+    rows.append(["protocol sd"] + [_fmt(key, r["sd"]).lstrip("+") for key, r in zip(keys, results)])
+    rows.append(["flow stderr"] + ["-" if r["flow_stderr"] is None else _fmt(key, r["flow_stderr"]).lstrip("+")
+                                   for key, r in zip(keys, results)])
     n = len(spread["seeds"])
-    header = ["headline"] + [f"seed {s}" for s in spread["seeds"]] + ["mean", "95% interval", "protocol sd",
-                                                                      "flow stderr"]
+    header = ["replication"] + [_NAMES[key].format(beta=spread["beta"]) for key in keys]
     return Table(header, rows, f"test flows of each replication; the mean's t interval on {n - 1} degrees of "
                                f"freedom; protocol sd: the standard deviation over the replications")
 

@@ -80,6 +80,7 @@ from lagpair.model.rewards import separation_reward
 from lagpair.model.sampling import BLOCK, STREAMS, for_each_block
 from lagpair.model.states import N_LEVELS, N_STATES, sigmas
 from lagpair._runtime.checks import check_choice, check_count, check_int, check_memory, check_seed, fail
+from lagpair.analyses.tables import wrap_lines
 from lagpair.analyses.verdicts import Verdict, Z, verdict
 
 __all__ = [
@@ -186,19 +187,20 @@ class CounterRotationTable:
         return rows
 
     def text(self) -> str:
-        """:meth:`summary` as a short table (one line per beta)."""
-        lines = [f"counter-rotation at tau = {self.tau:g} over {self.K} runs per beta: best table's states "
-                 f"[contracting | expanding]; share of runs counter-rotating (+- stderr over runs) in the "
-                 f"contracting / expanding states"]
+        """:meth:`summary` as a short table (one line per beta), folded at the book's text column."""
+        lines = [f"counter-rotation at tau = {self.tau:g} over {self.K} runs per beta: the best table's "
+                 f"counter-rotating states [contracting | expanding]; share of runs counter-rotating (+- "
+                 f"stderr over runs) in the contracting / expanding states"]
         lines += [counter_rotation_line(r) for r in self.summary()]
-        return "\n".join(lines)
+        return wrap_lines("\n".join(lines))
 
 
 def counter_rotation_line(row: dict) -> str:
     """One beta of :meth:`CounterRotationTable.summary` as a line: the best table's counter-rotating states,
-    contracting | expanding, and the share of the runs' states that counter-rotate in each group."""
+    contracting | expanding, and the share of the runs' states that counter-rotate in each group (+- stderr over
+    runs), contracting / expanding; the headers of the reports name the columns."""
     c, e = row["contracting"], row["expanding"]
-    return (f"beta = {row['beta']:<5g} best {c['best_states']} | {e['best_states']}; runs "
+    return (f"beta = {row['beta']:<5g} {c['best_states']} | {e['best_states']}; "
             f"{c['share_runs']:.3f} +- {c['share_runs_stderr']:.3f} / "
             f"{e['share_runs']:.3f} +- {e['share_runs_stderr']:.3f}")
 
@@ -613,7 +615,7 @@ class Mechanism:
         return out
 
     def text(self) -> str:
-        """:meth:`summary` as lines of text (what chapter 7 prints)."""
+        """:meth:`summary` as lines of text (what chapter 7 prints), folded at the book's text column."""
         al = self.alignment
         na_a, na_s = al.time_average("naive"), al.time_average("naive", "sigma_par")
         pa_a = al.time_average("passive")
@@ -643,7 +645,7 @@ class Mechanism:
                                  f"ln growth {gp[0]:+.4f} +- {gp[1]:.4f}")
                 lines.append(f"   verdict: {r['verdict']['answer']} (effect {r['verdict']['effect']:+.4f}, "
                              f"detectable {r['verdict']['detectable']:.4f})")
-        return "\n".join(lines)
+        return wrap_lines("\n".join(lines))
 
 
 def mechanism_summary(study, betas=(0.0, 0.3, 0.5), n_flows: int = 20_000, seed: int = 0, stream: str = "test",

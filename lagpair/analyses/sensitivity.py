@@ -30,6 +30,7 @@ import numpy as np
 
 from lagpair import conventions as cv
 from lagpair.analyses.diagnostics import trace_episodes
+from lagpair.analyses.tables import Table
 from lagpair.extensions import evaluate
 from lagpair.model.flow import FlowParams
 from lagpair.chaos.lyapunov import flow_realizations, flow_with_dt, pair_series, tangent_series, trajectory
@@ -99,20 +100,22 @@ class Sensitivity:
                             "dR_lambda_stderr": dsl[k, p], "dR_E": de[k, p], "dR_E_stderr": dse[k, p], "z": z})
         return out
 
-    def table(self, digits: int = 3) -> str:
-        """A plain-text table of :meth:`rows` (differences are variant - reference, paired)."""
+    def table(self, digits: int = 3):
+        """:meth:`rows` as a :class:`~lagpair.analyses.tables.Table` (Markdown in the book): per variant and
+        policy the means +- stderr and the paired differences variant - reference; the caption gives the
+        budget.  digits : the decimals shown, an integer in [1, 8]."""
+        digits = check_int("digits", digits, minimum=1, maximum=8)
+
+        def pm(m, s):
+            return f"{m:.{digits}f} ± {s:.{digits}f}"
+
         ref = self.variants[self.reference]
-        head = (f"{self.name:>10} {'policy':>12} {'<R_lambda>':>16} {'<R_E>':>16} "
-                f"{'d<R_lambda> vs ' + str(ref):>24} {'d<R_E>':>16}")
-        lines = [head]
-        for r in self.rows():
-            def pm(m, s):
-                return f"{m:.{digits}f} ± {s:.{digits}f}"
-            lines.append(f"{str(r[self.name]):>10} {r['policy']:>12} {pm(r['R_lambda'], r['R_lambda_stderr']):>16} "
-                         f"{pm(r['R_E'], r['R_E_stderr']):>16} {pm(r['dR_lambda'], r['dR_lambda_stderr']):>24} "
-                         f"{pm(r['dR_E'], r['dR_E_stderr']):>16}")
-        lines.append(f"budget: {self.budget}")
-        return "\n".join(lines)
+        header = [self.name, "policy", r"$\langle R_\lambda\rangle$", r"$\langle R_E\rangle$",
+                  rf"$\Delta\langle R_\lambda\rangle$ vs {ref}", r"$\Delta\langle R_E\rangle$"]
+        rows = [[str(r[self.name]), r["policy"], pm(r["R_lambda"], r["R_lambda_stderr"]),
+                 pm(r["R_E"], r["R_E_stderr"]), pm(r["dR_lambda"], r["dR_lambda_stderr"]),
+                 pm(r["dR_E"], r["dR_E_stderr"])] for r in self.rows()]
+        return Table(header, rows, f"differences: variant - {ref}, paired on the same flows; {self.budget}")
 
 
 def _labels(pol, labels):

@@ -4,12 +4,28 @@ A chapter that prints a table line by line overflows the page as soon as a row h
 their errors.  :class:`Table` holds the already formatted cells; Jupyter shows it as a Markdown table
 (``_repr_markdown_``, rendered by the book, math included), while its ``repr`` is the same table as
 aligned plain text (the caption wrapped at 88 characters), the output a terminal or nbval compares.
+
+:func:`wrap_lines` is the same care for printed reports: it folds every line longer than the page's text
+column (78 characters) under its own hanging indent, so that no printed line scrolls sideways.
 """
 from __future__ import annotations
 
+import re
 import textwrap
 
-__all__ = ["Table"]
+from lagpair._runtime.checks import check_int, check_text, fail
+
+__all__ = ["Table", "wrap_lines", "WIDTH"]
+
+#: the characters of a printed line that the book's HTML column shows without scrolling
+WIDTH = 78
+
+# a line's hanging indent: its leading blanks, then a list mark ("1. ", "- ") or a name column ("NAME   ")
+_HANG = re.compile(r"^( *)(\d+\. |- |\S+ {2,})?")
+# an item named by a quoted word, as a docstring lists the values of a choice: '"fine" (64) ...'
+_ITEM = re.compile(r'"[^"]+" \(')
+# an underline of a section title
+_RULE = re.compile(r"^ *([-=~])\1{2,} *$")
 
 
 class Table:
@@ -46,3 +62,60 @@ class Table:
         lines = ["  ".join(c.rjust(w) for c, w in zip(row, widths)) for row in [self.header, *self.rows]]
         caption = [textwrap.fill(self.caption, width=88)] if self.caption else []
         return "\n".join(lines + caption)
+
+
+def _hang(line: str, deeper: int) -> tuple[int, bool]:
+    """The column a line's continuation starts at, and whether the line opens a list item or a name entry."""
+    lead, mark = _HANG.match(line).groups()
+    if mark:
+        return len(lead) + len(mark), True
+    return len(lead) + deeper, bool(_ITEM.match(line[len(lead):]))
+
+
+def wrap_lines(text: str, width: int = WIDTH, reflow: bool = False) -> str:
+    """``text`` with every line longer than ``width`` folded at blanks (``textwrap.fill``), the continuation
+    lines indented under the line's hanging indent: its leading blanks, then, after a list mark ("1. ",
+    "- ") or a name column (a word and two or more blanks), the column where its text starts; a line
+    without either is continued three blanks deeper.  Lines within ``width`` are kept as they are.
+
+    reflow : also join each line with the lines after it that continue it (indented to its hanging
+    column, not blank, not an underline, not opening an item of their own: a list mark, a name column
+    or a quoted name such as ``"fine" (64)``) and fill the paragraph again, continuation lines at the
+    column of the source's; for a document laid out as a list of names and descriptions (a docstring).
+    width : an integer of at least 20.
+    """
+    text = check_text("text", text)
+    width = check_int("width", width, minimum=20)
+    if not isinstance(reflow, bool):
+        fail("reflow", "must be True or False", reflow)
+    paragraphs = []          # [first line, continuation column, [text of the joined lines]]
+    for line in text.split("\n"):
+        blank = not line.strip() or _RULE.match(line)
+        if reflow and paragraphs and not blank and paragraphs[-1] is not None:
+            column, opens = _hang(line, 0)
+            lead = len(line) - len(line.lstrip(" "))
+            if lead == paragraphs[-1][1] and not opens:
+                paragraphs[-1][2].append(line.strip())
+                continue
+        if blank:
+            paragraphs += [line, None]
+            continue
+        column = _hang(line, 0 if reflow else 3)[0]
+        paragraphs.append([line, column, []])
+    out = []
+    for par in paragraphs:
+        if par is None:
+            continue
+        if isinstance(par, str):
+            out.append(par)
+            continue
+        first, column, rest = par
+        line = " ".join([first.rstrip(), *rest])
+        if len(line) <= width:
+            out.append(line)
+            continue
+        if column > width // 2:
+            column = 3
+        out.append(textwrap.fill(line, width=width, subsequent_indent=" " * column,
+                                 break_long_words=False, break_on_hyphens=False))
+    return "\n".join(out)

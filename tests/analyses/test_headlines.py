@@ -74,3 +74,12 @@ def test_selection_bias_null_of_one_table_is_zero(studies):
     v = full["verdict"]  # the best of 3 runs at 600 flows: a bias far inside 3 stderr of zero, not resolved
     assert v.effect == pytest.approx(full["bias"]) and v.threshold == 0.0
     assert abs(v.effect) <= 3 * v.stderr and v.answer == "not resolved at this scale"
+
+
+def test_spread_table_has_a_row_per_replication_and_a_column_per_headline(studies):
+    sp = hl.protocol_spread(studies)
+    t = hl.spread_table(sp)
+    assert len(t.header) == 4 and t.header[0] == "replication"
+    assert [r[0] for r in t.rows] == ["seed 0", "seed 1", "mean", "95% interval", "protocol sd", "flow stderr"]
+    assert t.rows[0][2] == f"{sp['gain']['values'][0]:+.4f}"
+    assert t.rows[2][3] == f"{sp['dominated']['mean']:.0f}" and t.rows[-1][3] == "-"

@@ -263,6 +263,7 @@ def test_counter_rotation_table_of_known_tables():
     assert row["contracting"]["best_states"] == [0, 1, 3] and row["expanding"]["best_states"] == [8, 14]
     assert row["contracting"]["share_runs"] == pytest.approx(0.5 * 3 / 8)
     assert "beta = 0.3" in t.text()
+    assert max(len(line) for line in t.text().split("\n")) <= 78  # the book's text column
 
 
 @pytest.fixture(scope="module")
@@ -288,6 +289,7 @@ def test_mechanism_summary_and_figures(paper_study):
     assert rows[0.0]["counter_rotating_states"] == [0, 3, 4, 7, 8, 11]
     assert rows[0.0]["verdict"]["answer"] == "yes"  # the mechanism, at 512 test flows already beyond 3 stderr
     assert rows[0.5]["verdict"] is None and "no state" in m.text()
+    assert max(len(line) for line in m.text().split("\n")) <= 78
     figs = [pm.mechanism_figure(m, 0.0), pm.mechanism_figure(m, 0.5, what="growth"),
             pm.counter_rotation_figure(m.table, 0.3)]
     assert len(figs[0].axes) == 2

@@ -1,7 +1,7 @@
 """lagpair.analyses.tables: the book's results tables, Markdown for the page and aligned text for nbval."""
 import pytest
 
-from lagpair.analyses.tables import Table
+from lagpair.analyses.tables import Table, wrap_lines
 
 
 def test_markdown_has_header_separator_and_rows():
@@ -35,3 +35,40 @@ def test_a_long_caption_is_wrapped_in_plain_text_only():
     t = Table(["a"], [["1"]], caption=caption.strip())
     assert max(len(line) for line in repr(t).split("\n")) <= 88
     assert t.markdown().endswith(caption.strip())
+
+
+def test_wrap_lines_folds_only_long_lines_under_their_hanging_indent():
+    short = "beta = 0.3   passive"
+    long = "1. " + " ".join(f"word{k}" for k in range(40))
+    named = "NAME     " + " ".join(f"w{k}" for k in range(40))
+    text = wrap_lines("\n".join([short, long, named]), width=40)
+    lines = text.split("\n")
+    assert lines[0] == short
+    assert max(len(line) for line in lines) <= 40
+    assert lines[1].startswith("1. word0") and lines[2].startswith("   word")
+    folded_named = [line for line in lines if line.startswith("NAME") or line.startswith("         w")]
+    assert folded_named[0].startswith("NAME     w0") and len(folded_named) > 1
+    # folding keeps every word, in order
+    assert text.split() == "\n".join([short, long, named]).split()
+
+
+def test_wrap_lines_reflow_joins_the_continuation_lines_of_an_entry():
+    doc = "\n".join([
+        "Title", "-----",
+        "NAME     first line of the entry",
+        "         continues here.",
+        '         "item" (2) opens an item of its own',
+        "OTHER    a second entry",
+    ])
+    lines = wrap_lines(doc, width=78, reflow=True).split("\n")
+    assert lines == ["Title", "-----", "NAME     first line of the entry continues here.",
+                     '         "item" (2) opens an item of its own', "OTHER    a second entry"]
+    # without reflow the lines within the width are kept as they are
+    assert wrap_lines(doc, width=78) == doc
+
+
+@pytest.mark.parametrize("kwargs, name", [({"text": 3}, "text"), ({"text": "x", "width": 5}, "width"),
+                                          ({"text": "x", "reflow": "yes"}, "reflow")])
+def test_wrap_lines_refuses_bad_input(kwargs, name):
+    with pytest.raises(ValueError, match=f"^{name}:"):
+        wrap_lines(**kwargs)

@@ -332,6 +332,12 @@ def test_sensitivity_c_leaves_state_blind_policies_unchanged():
     np.testing.assert_array_equal(d[:, :2], 0.0)
     # the heuristic does depend on c: with c = 2.0 fewer states are "strong expansion" (passive there)
     assert abs(d[0, 2]) > 4 * se[0, 2]
+    t = sens.table()
+    assert len(t.rows) == 2 * 3 and t.rows[0][:2] == ["2.0", "policy 0"]
+    assert t.rows[5][4] == f"{d[1, 2]:.3f} ± {se[1, 2]:.3f}"  # the reference's own difference: 0
+    assert "variant - 2.8" in t.caption and "300 flows" in t.caption
+    with pytest.raises(ValueError, match="^digits:"):
+        sens.table(digits=0)
 
 
 # ---------------------------------------------------------------------------

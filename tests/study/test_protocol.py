@@ -191,7 +191,18 @@ def test_claims_consistent_with_the_study(study):
     assert c["large_beta"][0]["is_passive"] == bool(np.all(study.best_policies[2] == 0))
     assert _verdict(0.4, 0.1, 3) == "better" and _verdict(-0.4, 0.1, 3) == "worse"
     assert _verdict(0.2, 0.1, 3) == "not resolved at this scale" and _verdict(0.0, 0.0, 3) == "identical"
-    assert "beta = 0" in claims_report(study)
+    report = claims_report(study)
+    assert "beta = 0" in report and max(len(line) for line in report.split("\n")) <= 78
+
+
+def test_results_table_has_a_row_per_beta(study):
+    from lagpair.analyses.claims import results_table
+
+    t = results_table(study)
+    assert len(t.rows) == study.betas.size and len(t.header) == 7
+    best = study.best(0)
+    assert t.rows[0][1] == f"{best['R_tot']:+.3f} ± {best['R_tot_stderr']:.3f}"
+    assert f"{study.seeds} runs" in t.caption and f"{study.test.n:,} test flows" in t.caption
 
 
 def test_learn_study_carries_its_config(one_beta):
