@@ -42,15 +42,7 @@ from pathlib import Path
 #: them without failing, and fails when one of them passes a check it is listed for, so that this list can only
 #: shrink. Keys are pages relative to the HTML folder; a links entry names the page whose titles the links show.
 PENDING = {
-    "book/03_control_problem.html": {"overflow"},
-    "book/04_heuristics_pareto.html": {"overflow"},
-    "book/05_tau_to_zero.html": {"overflow"},
-    "book/06_q_learning.html": {"overflow"},
-    "book/07_morl_results.html": {"overflow"},
     "book/09_decision_time.html": {"overflow"},
-    "book/A1_open_choices.html": {"overflow"},
-    "book/A2_paper_scale.html": {"overflow"},
-    "book/A3_architecture.html": {"overflow"},
 }
 #: The readability checks of point 4, by the names PENDING uses.
 READABILITY_CHECKS = ("links", "figures", "overflow", "latex")
