@@ -16,10 +16,20 @@ on each study's **test** flows:
   hypervolume, the spread over independent batches of the flows;
 * :func:`bend`: the concavity of a front, the mean height of its points above the chord joining its ends,
   in units of the chord's height (0 for a straight front, positive for one bulging toward better values:
-  the paper's "concave", Sec. 4.2, Fig. 7).
+  the paper's "concave", Sec. 4.2, Fig. 7);
+* :func:`replay`: what :func:`hypervolumes` and :func:`gains_across_taus` need of the per-flow values, which
+  the study files do not keep, from one replay of the grid's policies on its test flows, as a
+  :class:`GridReplay` that is saved with the book (:meth:`GridReplay.save`, :meth:`GridReplay.load`), so that
+  both take either the grid or the stored replay and give the same dicts.
+
+Command line (the stored replay of the paper-scale grid):
+``python -m lagpair.analyses.decision_time OUT.npz [--folder book/data/paper]``.
 """
 from __future__ import annotations
 
+import json
+import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -27,14 +37,26 @@ import numpy as np
 from lagpair.control.pareto import nondominated
 from lagpair._runtime.checks import (check_beta, check_count, check_finite_array, check_int,
                                      check_positive, fail)
+from lagpair._runtime.fileio import (BadFile, Dim, FileError, atomic_write, check_comoments, check_finite,
+                                     check_increasing, check_output_path, check_range, read_npz, write_npz)
 from lagpair.analyses.estimates import DRAWS, LEVEL, gain_family, lyapunov_range, number_pair, tau_gains
 from lagpair.analyses.verdicts import check_study, check_study_dict
 
-__all__ = ["REFERENCE", "load_grid", "improvement", "gains", "gains_table", "same_best_table", "gains_across_taus",
-           "front_of", "front_points", "bend", "bends", "hypervolumes"]
+__all__ = ["REFERENCE", "REPLAY_FILE", "load_grid", "improvement", "gains", "gains_table", "same_best_table",
+           "gains_across_taus", "front_of", "front_points", "bend", "bends", "hypervolumes", "GridReplay", "replay"]
 
 #: Reference point (R_lambda, R_E) of the hypervolumes: below passive's R_lambda and naive's R_E (-2 lambda_norm).
 REFERENCE = np.array([-1.6, -3.0])
+
+#: The stored replay of the paper-scale grid, in the folder of its studies (:meth:`GridReplay.load`).
+REPLAY_FILE = "grid_replay.npz"
+
+#: The format of a replay file (:meth:`GridReplay.save`), raised when what it stores changes.
+REPLAY_FORMAT = 1
+
+#: Flows per call of :func:`replay`: a whole number of flow blocks (``lagpair.model.sampling.BLOCK``), so that
+#: the calls cover the flows of one pass, and few enough that the per-flow values of a call stay small.
+_REPLAY_CHUNK = 40 * 256
 
 
 def load_grid(folder, taus) -> dict:
@@ -159,26 +181,31 @@ def gains_across_taus(grid, beta_index: int, n_flows: int | None = None) -> dict
     Every tau of a reproduction is validated on the same test flows (flows 0..V-1 of (seed, "test"), one flow
     pass for all taus: :func:`lagpair.control.evaluation.evaluate_taus`), so the gain at one tau and at another are
     measured on common flows and their difference has the standard error of the per-flow difference of
-    gains, smaller than the two stderrs combined.  The per-flow gains are not stored in the files, so the
-    chosen policies (the best learned and the best heuristic of each tau) are played again on the first
-    ``n_flows`` test flows (default: all of them).  Returns {"taus" (T,), "gain", "stderr" (T,): the gain on
-    those flows; "diff", "diff_stderr" (T, T): gain at row tau minus gain at column tau, paired}.
+    gains, smaller than the two stderrs combined.  The per-flow gains are not stored in the study files:
+    ``grid`` is either the studies ({tau: Study}), whose chosen policies are then played again on the first
+    ``n_flows`` test flows (default: all of them; :func:`replay`), or their :class:`GridReplay` (``n_flows``
+    None or its own count), which keeps the gains' means and covariance across the taus.  With g_t the
+    per-flow gain at tau t (Eq. totreward) over n flows: gain_t = mean(g_t), stderr_t = sqrt(var(g_t) / n),
+    and the difference g_s - g_t has the standard error sqrt((var g_s + var g_t - 2 cov(g_s, g_t)) / n).
+    Returns {"taus" (T,), "gain", "stderr" (T,): the gain on those flows; "diff", "diff_stderr" (T, T): gain at
+    row tau minus gain at column tau, paired; "unpaired_stderr" (T, T): the two stderrs combined}.
     """
-    from lagpair.extensions import evaluate_taus
-
-    taus = _taus(grid)
-    first = grid[taus[0]]
-    b = check_int("beta_index", beta_index, 0, first.betas.size - 1)
-    n = first.test.n if n_flows is None else check_count("n_flows", n_flows, 2)
-    beta = float(first.betas[b])
-    pols = [np.vstack([grid[t].best_policies[b], _heuristics_for(grid[t].params)[grid[t].best_heuristic(b)]])
-            for t in taus]
-    evs = evaluate_taus(pols, [grid[t].params for t in taus], n_flows=n, seed=first.seed, stream="test")
-    g = np.stack([ev.R_tot(beta)[0] - ev.R_tot(beta)[1] for ev in evs])  # (T, n) per-flow gains
-    gain, se = g.mean(axis=1), g.std(axis=1, ddof=1) / np.sqrt(n)
-    d = g[:, None, :] - g[None, :, :]
-    return {"taus": np.array(taus), "beta": beta, "n": n, "gain": gain, "stderr": se, "diff": d.mean(axis=2),
-            "diff_stderr": d.std(axis=2, ddof=1) / np.sqrt(n),
+    if isinstance(grid, GridReplay):
+        stats = grid
+        if n_flows is not None and n_flows != stats.n_flows:
+            fail("n_flows", f"must be None or the replay's own {stats.n_flows} flows", n_flows)
+    else:
+        taus = _taus(grid)
+        n = None if n_flows is None else check_count("n_flows", n_flows, 2)
+        check_int("beta_index", beta_index, 0, grid[taus[0]].betas.size - 1)
+        stats = replay(grid, n_batches=1, n_flows=n)
+    b = check_int("beta_index", beta_index, 0, stats.betas.size - 1)
+    mean, cov, n = stats.gain_mean[b], stats.gain_cov[b], stats.n_flows
+    var = np.diag(cov)
+    se = np.sqrt(var / n)
+    diff_var = np.maximum(var[:, None] + var[None, :] - 2 * cov, 0.0)  # >= 0 but for round-off
+    return {"taus": stats.taus.copy(), "beta": float(stats.betas[b]), "n": int(n), "gain": mean.copy(),
+            "stderr": se, "diff": mean[:, None] - mean[None, :], "diff_stderr": np.sqrt(diff_var / n),
             "unpaired_stderr": np.hypot(se[:, None], se[None, :])}
 
 
@@ -231,34 +258,236 @@ def bend(front) -> float:
 def hypervolumes(grid, reference=REFERENCE, n_batches: int = 8) -> dict:
     """Hypervolume (both objectives maximized, above ``reference``) of the heuristic front and of the
     heuristics with the best learned policies, at every tau, on the test flows, with the book's one error
-    convention for a hypervolume (:func:`lagpair.control.pareto.hypervolume_stderr`): the spread over
-    ``n_batches`` independent batches of the flows.  The files keep moments, not per-flow values, so the 81
-    heuristics and the best learned policies of every tau are played again on all the test flows (one flow pass
-    for every tau, :func:`lagpair.control.evaluation.evaluate_taus`: the same flows, so the means are the studies'); the
-    gain's batches are paired (each batch's gain).  Returns {"taus", "heuristics", "with_learned", "gain", and
-    the same with "_stderr"} as arrays (T,), and "n_flows"."""
-    from lagpair.extensions import evaluate_taus
-    from lagpair.control.pareto import hypervolume_stderr
-    from lagpair.study.validation import HEURISTICS
+    convention for a hypervolume (:func:`lagpair.control.pareto.hypervolume_stderr_of_means`): the spread over
+    ``n_batches`` independent batches of the flows.  The study files keep moments, not per-batch values:
+    ``grid`` is either the studies ({tau: Study}), whose 81 heuristics and best learned policies are then
+    played again on all the test flows (:func:`replay`: one flow pass for every tau, the same flows, so the
+    means are the studies'), or their :class:`GridReplay`, which keeps the batches' means (``n_batches`` must
+    then be its own).  The gain's batches are paired (each batch's gain).  Returns {"taus", "heuristics",
+    "with_learned", "gain", and the same with "_stderr"} as arrays (T,), and "n_flows"."""
+    from lagpair.control.pareto import hypervolume_stderr_of_means
 
-    taus = _taus(grid)
-    first = grid[taus[0]]
     n_batches = check_count("n_batches", n_batches, 2)
     reference = check_finite_array("reference", reference, ndim=1)
     if reference.shape != (2,):
         fail("reference", "must be one point (R_lambda, R_E)", f"shape {reference.shape}")
-    pols = [np.vstack([_heuristics_for(grid[t].params), grid[t].best_policies]) for t in taus]
-    evs = evaluate_taus(pols, [grid[t].params for t in taus], n_flows=first.test.n, seed=first.seed, stream="test")
-    out = {k: np.empty(len(taus)) for k in ("heuristics", "with_learned", "gain", "heuristics_stderr",
-                                            "with_learned_stderr", "gain_stderr")}
-    H = len(HEURISTICS)
-    for i, ev in enumerate(evs):
-        hv_h, se_h, b_h = hypervolume_stderr(ev.R_lambda[:H], ev.R_E[:H], reference, n_batches)
-        hv_a, se_a, b_a = hypervolume_stderr(ev.R_lambda, ev.R_E, reference, n_batches)
+    if isinstance(grid, GridReplay):
+        stats = grid
+        if n_batches != stats.batch_sizes.size:
+            fail("n_batches", f"must be the replay's own {stats.batch_sizes.size} batches", n_batches)
+    else:
+        stats = replay(grid, n_batches=n_batches)
+    out = {k: np.empty(stats.taus.size) for k in ("heuristics", "with_learned", "gain", "heuristics_stderr",
+                                                  "with_learned_stderr", "gain_stderr")}
+    for i in range(stats.taus.size):
+        H, mean, batches = stats.heuristic_rows[i].size, stats.means[i], stats.batch_means[i]
+        hv_h, se_h, b_h = hypervolume_stderr_of_means(mean[:H], batches[:, :H], reference)
+        hv_a, se_a, b_a = hypervolume_stderr_of_means(mean, batches, reference)
         out["heuristics"][i], out["heuristics_stderr"][i] = hv_h, se_h
         out["with_learned"][i], out["with_learned_stderr"][i] = hv_a, se_a
         out["gain"][i] = hv_a - hv_h
         out["gain_stderr"][i] = float(np.std(b_a - b_h, ddof=1) / np.sqrt(n_batches))
-    out["taus"] = np.array(taus)
-    out["n_flows"] = int(first.test.n)
+    out["taus"] = stats.taus.copy()
+    out["n_flows"] = int(stats.n_flows)
     return out
+
+
+# ---------------------------------------------------------------------------
+# the grid replayed once: what hypervolumes and gains_across_taus need
+# ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class GridReplay:
+    """The statistics of a grid's test flows that :func:`hypervolumes` and :func:`gains_across_taus` need, from
+    one replay of its policies (:func:`replay`).
+
+    ``taus`` (T,) and ``betas`` (B,) of the grid; ``n_flows`` test flows of (``seed``, "test"), split into
+    consecutive batches of sizes ``batch_sizes`` (K,) (as ``numpy.array_split``).  Per tau t (tuples of T
+    arrays): ``heuristic_rows[t]`` (H_t,), the indices among the 81 heuristics of those on the front of the
+    heuristics' means over all the flows or over some batch (every other heuristic is dominated, in each of
+    these, by one kept, and so adds nothing to a hypervolume); ``means[t]`` (H_t + B, 2), the (R_lambda, R_E)
+    means over all the flows of those heuristics and then of the best learned policy of each beta;
+    ``batch_means[t]`` (K, H_t + B, 2), the same over each batch.  ``best_heuristic`` (T, B): the best
+    heuristic of each (tau, beta), chosen on the selection flows; ``gain_mean`` (B, T) and ``gain_cov``
+    (B, T, T, ddof 1): the mean and the covariance across the taus of the per-flow gain R_tot(best learned) -
+    R_tot(best heuristic) at each beta (Eq. totreward).  ``provenance``: ``lagpair.study.protocol.provenance``
+    with the wall time in seconds.
+    """
+
+    taus: np.ndarray
+    betas: np.ndarray
+    n_flows: int
+    seed: int
+    batch_sizes: np.ndarray
+    heuristic_rows: tuple
+    means: tuple
+    batch_means: tuple
+    best_heuristic: np.ndarray
+    gain_mean: np.ndarray
+    gain_cov: np.ndarray
+    provenance: dict
+
+    def learned_means(self) -> np.ndarray:
+        """(T, B, 2): the (R_lambda, R_E) means over all the flows of each tau's best learned policies."""
+        return np.stack([m[r.size:] for r, m in zip(self.heuristic_rows, self.means)])
+
+    def save(self, path) -> Path:
+        """Write the replay to ``path`` (.npz), atomically (:func:`lagpair._runtime.fileio.atomic_write`)."""
+        path = check_output_path("path", path, ".npz")
+        meta = {"format": REPLAY_FORMAT, "n_flows": int(self.n_flows), "seed": int(self.seed),
+                "provenance": self.provenance}
+        arrays = {"meta": np.array(json.dumps(meta)), "taus": self.taus, "betas": self.betas,
+                  "batch_sizes": self.batch_sizes,
+                  "heuristic_counts": np.array([r.size for r in self.heuristic_rows], dtype=np.int64),
+                  "heuristic_rows": np.concatenate(self.heuristic_rows),
+                  "means": np.concatenate(self.means), "batch_means": np.concatenate(self.batch_means, axis=1),
+                  "best_heuristic": self.best_heuristic, "gain_mean": self.gain_mean, "gain_cov": self.gain_cov}
+        return atomic_write(path, lambda f: write_npz(f, arrays))
+
+    @classmethod
+    def load(cls, path) -> "GridReplay":
+        """Read a replay written by :meth:`save`, checked: the arrays' names, dtypes and shapes from their
+        headers (:func:`lagpair._runtime.fileio.read_npz`), then the values (finite; the heuristics' indices
+        increasing within each tau; the batches covering the flows; covariances that some flows give); one
+        ValueError ``grid replay '<path>': <member>: <what is wrong>``."""
+        from lagpair.study.validation import HEURISTICS
+
+        f8, i8 = np.dtype("<f8"), np.dtype("<i8")
+        T, B, K = Dim("T", 1, 10_000), Dim("B", 1, 10_000), Dim("K", 1, 1 << 40)
+        R, M = Dim("R", 0, 1 << 40), Dim("M", 1, 1 << 40)
+
+        def schema(meta):
+            if meta.get("format") != REPLAY_FORMAT:
+                raise BadFile(f"has format {meta.get('format')!r}, expected {REPLAY_FORMAT}")
+            for key in ("n_flows", "seed"):
+                if isinstance(meta.get(key), bool) or not isinstance(meta.get(key), int) or meta[key] < 0:
+                    raise BadFile(f"its {key} must be an integer >= 0, got {meta.get(key)!r}")
+            if not isinstance(meta.get("provenance", {}), dict):
+                raise BadFile("its provenance must be a JSON object")
+            return {"taus": ((T,), f8), "betas": ((B,), f8), "batch_sizes": ((K,), i8),
+                    "heuristic_counts": ((T,), i8), "heuristic_rows": ((R,), i8), "means": ((M, 2), f8),
+                    "batch_means": ((K, M, 2), f8), "best_heuristic": ((T, B), i8), "gain_mean": ((B, T), f8),
+                    "gain_cov": ((B, T, T), f8)}
+
+        a = read_npz(path, schema, what="grid replay")
+        meta = a.pop("meta")
+        H = len(HEURISTICS)
+        try:
+            for name, arr in a.items():
+                check_finite(name, arr)
+            check_increasing("taus", a["taus"])
+            check_range("taus", a["taus"], np.finfo(float).tiny, None, "decision times")
+            check_range("batch_sizes", a["batch_sizes"], 1, None, "flows per batch")
+            if int(a["batch_sizes"].sum()) != meta["n_flows"]:
+                raise BadFile(f"must add up to the n_flows = {meta['n_flows']} of its meta", "batch_sizes")
+            counts, rows = a["heuristic_counts"], a["heuristic_rows"]
+            check_range("heuristic_counts", counts, 0, H, "counts of heuristics")
+            if int(counts.sum()) != rows.size:
+                raise BadFile(f"must add up to the {rows.size} heuristic_rows", "heuristic_counts")
+            sizes = counts + a["betas"].size
+            if int(sizes.sum()) != a["means"].shape[0]:
+                raise BadFile(f"must hold {int(sizes.sum())} rows (each tau's heuristics and best learned "
+                              "policies)", "means")
+            check_range("heuristic_rows", rows, 0, H - 1, "indices of heuristics")
+            check_range("best_heuristic", a["best_heuristic"], 0, H - 1, "indices of heuristics")
+            check_range("means", a["means"][:, 1], None, 0.0, "energy rewards <R_E> (its second component)")
+            check_comoments("gain_cov", a["gain_cov"])
+            cut = np.cumsum(counts)[:-1]
+            per_tau = np.split(rows, cut)
+            for t, r in enumerate(per_tau):
+                if (np.diff(r) <= 0).any():
+                    raise BadFile(f"must be increasing within each tau (not at tau index {t})", "heuristic_rows")
+        except BadFile as err:
+            raise FileError("grid replay", path, str(err)) from None
+        cut = np.cumsum(sizes)[:-1]
+        return cls(a["taus"], a["betas"], int(meta["n_flows"]), int(meta["seed"]), a["batch_sizes"],
+                   tuple(per_tau), tuple(np.split(a["means"], cut)), tuple(np.split(a["batch_means"], cut, axis=1)),
+                   a["best_heuristic"], a["gain_mean"], a["gain_cov"], meta.get("provenance", {}))
+
+
+def replay(grid, n_batches: int = 8, n_flows: int | None = None, command: str | None = None) -> GridReplay:
+    """The :class:`GridReplay` of ``grid`` ({tau: Study}, the same betas and seed): the 81 heuristics and the
+    best learned policies of every tau played again on the first ``n_flows`` test flows (default: all of
+    them), in one flow pass for every tau (:func:`lagpair.control.evaluation.evaluate_taus`, in calls of a
+    whole number of flow blocks), kept as the means over the flows and over ``n_batches`` consecutive batches
+    of them (each of at least 2 flows), and the per-flow gains' means and covariance across the taus.
+    ``command`` is recorded in the provenance."""
+    from lagpair.extensions import evaluate_taus
+    from lagpair.model.rewards import total_reward
+    from lagpair.study.protocol import provenance
+    from lagpair.study.validation import HEURISTICS
+
+    taus = _taus(grid)
+    first = grid[taus[0]]
+    betas = first.betas
+    if any(not np.array_equal(grid[t].betas, betas) or grid[t].seed != first.seed for t in taus):
+        fail("grid", "must hold studies of the same betas and seed",
+             [(grid[t].betas.tolist(), grid[t].seed) for t in taus])
+    n = first.test.n if n_flows is None else check_count("n_flows", n_flows, 2)
+    K = check_int("n_batches", n_batches, 1, n // 2)
+    prov = provenance(command)
+    t0 = time.perf_counter()
+    T, B, H = len(taus), betas.size, len(HEURISTICS)
+    pols = [np.vstack([_heuristics_for(grid[t].params), grid[t].best_policies]) for t in taus]
+    best_h = np.array([[grid[t].best_heuristic(b) for b in range(B)] for t in taus], dtype=np.int64)
+    sizes = np.array([g.size for g in np.array_split(np.arange(n), K)], dtype=np.int64)
+    edges = np.concatenate([[0], np.cumsum(sizes)])
+    sums = np.zeros((T, K, H + B, 2))
+    gain = np.empty((B, T, n))
+    for start in range(0, n, _REPLAY_CHUNK):
+        count = min(_REPLAY_CHUNK, n - start)
+        evs = evaluate_taus(pols, [grid[t].params for t in taus], n_flows=count, seed=first.seed, stream="test",
+                            start=start)
+        for i, ev in enumerate(evs):
+            R = np.stack([ev.R_lambda, ev.R_E], axis=-1)  # (H + B, count, 2)
+            for k in range(K):
+                lo, hi = max(edges[k], start) - start, min(edges[k + 1], start + count) - start
+                if lo < hi:
+                    sums[i, k] += R[:, lo:hi].sum(axis=1)
+            for b, beta in enumerate(betas):
+                rows = [H + b, best_h[i, b]]
+                tot = total_reward(ev.R_lambda[rows], ev.R_E[rows], float(beta))
+                gain[b, i, start:start + count] = tot[0] - tot[1]
+    batch_means = sums / sizes[None, :, None, None]
+    means = sums.sum(axis=1) / n
+    heuristic_rows, kept_means, kept_batches = [], [], []
+    for i in range(T):
+        keep = np.zeros(H, dtype=bool)
+        for m in (means[i], *batch_means[i]):
+            keep[nondominated(m[:H])] = True
+        rows = np.flatnonzero(keep)
+        sel = np.concatenate([rows, H + np.arange(B)])
+        heuristic_rows.append(rows.astype(np.int64))
+        kept_means.append(means[i][sel])
+        kept_batches.append(batch_means[i][:, sel])
+    gain_cov = np.stack([np.atleast_2d(np.cov(gain[b], ddof=1)) for b in range(B)])
+    prov["wall_s"] = round(time.perf_counter() - t0, 1)
+    return GridReplay(np.array(taus, dtype=float), np.asarray(betas, dtype=float), int(n), int(first.seed), sizes,
+                      tuple(heuristic_rows), tuple(kept_means), tuple(kept_batches), best_h, gain.mean(axis=2),
+                      gain_cov, prov)
+
+
+def main(argv=None) -> int:
+    import argparse
+
+    from lagpair.study.config import TAU_GRID
+
+    ap = argparse.ArgumentParser(prog="python -m lagpair.analyses.decision_time",
+                                 description="the replay of the paper-scale grid that chapter 9 loads")
+    ap.add_argument("out", type=Path, help=f"the replay file to write (.npz; the book's: book/data/paper/"
+                                           f"{REPLAY_FILE})")
+    ap.add_argument("--folder", type=Path, default=Path("book/data/paper"),
+                    help="the folder of the studies morl_tau<tau>.npz (default: book/data/paper)")
+    args = ap.parse_args(argv)
+    command = f"python -m lagpair.analyses.decision_time {args.out}"
+    if args.folder != Path("book/data/paper"):
+        command += f" --folder {args.folder}"
+    stats = replay(load_grid(args.folder, TAU_GRID), command=command)
+    stats.save(args.out)
+    print(json.dumps({"out": str(args.out), "wall_s": stats.provenance["wall_s"],
+                      "taus": stats.taus.tolist(), "n_flows": stats.n_flows}))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

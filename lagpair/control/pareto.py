@@ -28,7 +28,8 @@ import numpy as np
 
 from lagpair._runtime.checks import check_int
 
-__all__ = ["dominates", "nondominated", "hypervolume_2d", "hypervolume_stderr", "supported"]
+__all__ = ["dominates", "nondominated", "hypervolume_2d", "hypervolume_stderr", "hypervolume_stderr_of_means",
+           "supported"]
 
 
 def _check_points(points, name: str = "points") -> np.ndarray:
@@ -151,15 +152,8 @@ def hypervolume_stderr(R_lambda, R_E, reference, n_batches: int = 8) -> tuple[fl
 
     ``R_lambda``, ``R_E``: per-flow rewards (P policies, N flows), as in
     :class:`lagpair.control.evaluation.Evaluation`; ``reference`` = (R_lambda, R_E).
-    Returns (hv, stderr, hv_batches): ``hv`` is the hypervolume of the P mean
-    points over all N flows; the flows are split into ``n_batches`` consecutive
-    groups of (nearly) equal size, the hypervolume is recomputed from each
-    group's means, and stderr = std(hv_batches) / sqrt(n_batches): the spread of
-    the estimate over independent samples of N / n_batches flows, scaled to N
-    flows as for a mean.  It is a first-order error: the hypervolume of noisy
-    means is biased (a front of noisy points sticks out a little), by an amount
-    that shrinks with N; the batches, each smaller, carry more of it, so compare
-    hv with the batch mean to see that the bias is small.
+    Returns (hv, stderr, hv_batches) of :func:`hypervolume_stderr_of_means`, the
+    flows split into ``n_batches`` consecutive groups of (nearly) equal size.
     """
     R_l = np.asarray(R_lambda, dtype=float)
     R_e = np.asarray(R_E, dtype=float)
@@ -169,9 +163,36 @@ def hypervolume_stderr(R_lambda, R_E, reference, n_batches: int = 8) -> tuple[fl
     if R_l.shape[1] < 2 * n_batches:
         raise ValueError(f"n_batches: {n_batches} batches need at least {2 * n_batches} flows, got {R_l.shape[1]}")
 
-    def hv(cols):
-        return hypervolume_2d(np.column_stack([R_l[:, cols].mean(axis=1), R_e[:, cols].mean(axis=1)]), reference)
+    def means(cols):
+        return np.column_stack([R_l[:, cols].mean(axis=1), R_e[:, cols].mean(axis=1)])
 
     groups = np.array_split(np.arange(R_l.shape[1]), n_batches)
-    batches = np.array([hv(g) for g in groups])
-    return float(hv(slice(None))), float(batches.std(ddof=1) / np.sqrt(n_batches)), batches
+    return hypervolume_stderr_of_means(means(slice(None)), np.stack([means(g) for g in groups]), reference)
+
+
+def hypervolume_stderr_of_means(means, batch_means, reference) -> tuple[float, float, np.ndarray]:
+    """Hypervolume of mean points and its standard error from their means on independent batches of flows.
+
+    ``means`` (P, 2): the (R_lambda, R_E) means of P policies over all N
+    flows; ``batch_means`` (K, P, 2): their means over each of K >= 2
+    independent batches of the flows (of nearly equal size); ``reference`` =
+    (R_lambda, R_E).  Returns (hv, stderr, hv_batches): ``hv`` is the
+    hypervolume of ``means``, ``hv_batches`` (K,) that of each batch's means,
+    and stderr = std(hv_batches) / sqrt(K): the spread of the estimate over
+    independent samples of N / K flows, scaled to N flows as for a mean.  It
+    is a first-order error: the hypervolume of noisy means is biased (a front
+    of noisy points sticks out a little), by an amount that shrinks with N; the
+    batches, each smaller, carry more of it, so compare hv with the batch mean
+    to see that the bias is small.
+    """
+    full = _check_points(means, "means")
+    try:
+        batches = np.asarray(batch_means, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError("batch_means must be an array (K, P, 2) of real numbers") from None
+    if batches.ndim != 3 or batches.shape[1:] != full.shape or batches.shape[0] < 2:
+        raise ValueError(f"batch_means must have shape (K, {full.shape[0]}, 2) with K >= 2 batches (the means' "
+                         f"policies on each batch), got {batches.shape}")
+    hv_batches = np.array([hypervolume_2d(b, reference) for b in batches])
+    stderr = float(hv_batches.std(ddof=1) / np.sqrt(batches.shape[0]))
+    return hypervolume_2d(full, reference), stderr, hv_batches
