@@ -11,6 +11,10 @@ from lagpair.control.pareto import hypervolume_2d, hypervolume_stderr, nondomina
 from lagpair.study.protocol import run_study
 
 PAPER = Path(__file__).resolve().parents[2] / "book" / "data" / "paper"
+#: The committed replay against the committed studies: made by one CPU model, they agree bit for bit up to the
+#: order of the sums; across CPU models the last bits of sin, cos and exp differ (2.5e-10 measured for a mean,
+#: book/data/paper/README.md), so means agree to 1e-8, 10^5 times below their standard errors (1e-3).
+MACHINE_ROUNDOFF = 1e-8
 
 
 @pytest.fixture(scope="module")
@@ -178,7 +182,8 @@ def test_the_replay_gives_the_per_flow_results(grid, tmp_path, monkeypatch):
 
 
 def test_the_committed_replay_holds_the_committed_studies():
-    """Cheap: the stored replay's means against the studies' own test moments (no flow is played again)."""
+    """Cheap: the stored replay's means against the studies' own test moments (no flow is played again), to the
+    round-off of another CPU model."""
     from lagpair.study.config import TAU_GRID
 
     stats = dtime.GridReplay.load(PAPER / dtime.REPLAY_FILE)
@@ -195,16 +200,18 @@ def test_the_committed_replay_holds_the_committed_studies():
         # means over the batches (weighted by their sizes) and over all the flows: the studies' test means
         learned = st.test.mean[st.best_run, np.arange(B)]
         over_batches = np.einsum("k,kpc->pc", stats.batch_sizes, stats.batch_means[i]) / n
-        np.testing.assert_allclose(over_batches[rows.size:], learned, rtol=0, atol=1e-12)
-        np.testing.assert_allclose(stats.means[i][rows.size:], learned, rtol=0, atol=1e-12)
-        np.testing.assert_allclose(stats.means[i][:rows.size], st.test.heuristic_mean[rows], rtol=0, atol=1e-12)
+        tol = dict(rtol=0, atol=MACHINE_ROUNDOFF)
+        np.testing.assert_allclose(over_batches[rows.size:], learned, **tol)
+        np.testing.assert_allclose(stats.means[i][rows.size:], learned, **tol)
+        np.testing.assert_allclose(stats.means[i][:rows.size], st.test.heuristic_mean[rows], **tol)
         # every heuristic of the front of the test means is kept
         assert set(nondominated(st.test.heuristic_mean).tolist()) <= set(rows.tolist())
         for b in range(B):
             d = st.best_minus(b, st.best_heuristic(b))
             assert stats.best_heuristic[i, b] == st.best_heuristic(b)
-            assert stats.gain_mean[b, i] == pytest.approx(d["R_tot"], abs=1e-12)
-            assert np.sqrt(stats.gain_cov[b, i, i] / n) == pytest.approx(d["R_tot_stderr"], rel=1e-9)
+            assert stats.gain_mean[b, i] == pytest.approx(d["R_tot"], abs=MACHINE_ROUNDOFF)
+            # the studies' stderr from their co-moments, the replay's from its per-flow gains: round-off
+            assert np.sqrt(stats.gain_cov[b, i, i] / n) == pytest.approx(d["R_tot_stderr"], rel=1e-6)
     hv = dtime.hypervolumes(stats)
     assert hv["heuristics"] == pytest.approx([hypervolume_2d(grid[t].test.heuristic_mean, dtime.REFERENCE)
-                                              for t in sorted(grid)], abs=1e-12)
+                                              for t in sorted(grid)], abs=MACHINE_ROUNDOFF)
