@@ -41,9 +41,7 @@ from pathlib import Path
 #: (plain-text section titles, captioned figures, tables instead of wide text). The tool prints what it finds on
 #: them without failing, and fails when one of them passes a check it is listed for, so that this list can only
 #: shrink. Keys are pages relative to the HTML folder; a links entry names the page whose titles the links show.
-PENDING = {
-    "book/09_decision_time.html": {"overflow"},
-}
+PENDING: dict[str, set] = {}
 #: The readability checks of point 4, by the names PENDING uses.
 READABILITY_CHECKS = ("links", "figures", "overflow", "latex")
 #: The viewport width (CSS px) at which no block may scroll sideways: the most common laptop screen. The book's
