@@ -161,14 +161,19 @@ def link_text_problems(html_dir: Path) -> dict[str, list[str]]:
     return out
 
 
+def _articles(html_dir: Path):
+    """(page key, the page's article element, or the whole page without one) for every page of the book."""
+    html_dir = Path(html_dir).resolve()
+    for path in _pages(html_dir):
+        soup = _soup(path)
+        yield _key(html_dir, path), soup.select_one("article") or soup
+
+
 def uncaptioned_figures(html_dir: Path) -> dict[str, list[str]]:
     """Figure images not inside a captioned figure: every ``img`` of a page's article (cell outputs and prose)
     must sit in a ``figure`` that has a ``figcaption``; the frames of a JavaScript animation are not figures."""
-    html_dir = Path(html_dir).resolve()
     out: dict[str, list[str]] = {}
-    for path in _pages(html_dir):
-        soup = _soup(path)
-        article = soup.select_one("article") or soup
+    for key, article in _articles(html_dir):
         bare = []
         for img in article.find_all("img"):
             if img.find_parent("div", class_="animation") is not None:
@@ -177,7 +182,7 @@ def uncaptioned_figures(html_dir: Path) -> dict[str, list[str]]:
             if figure is None or figure.find("figcaption") is None:
                 bare.append(img.get("alt") or _snippet(img.get("src", ""), 40))
         if bare:
-            out[_key(html_dir, path)] = [f"{len(bare)} of {len(article.find_all('img'))} images without a "
+            out[key] = [f"{len(bare)} of {len(article.find_all('img'))} images without a "
                                          f"captioned figure (first: {bare[0]!r})"]
     return out
 
@@ -193,11 +198,8 @@ def raw_latex_in_prose(html_dir: Path) -> dict[str, list[str]]:
     """Prose whose text shows LaTeX source (:data:`_RAW_TEX`) outside the math MathJax typesets
     (``span.math``/``div.math``), code and scripts: Markdown pasted without its math, e.g. a glued Markdown
     value pasted as CommonMark.  Keyed by page, one finding per page with the count and the first snippet."""
-    html_dir = Path(html_dir).resolve()
     out: dict[str, list[str]] = {}
-    for path in _pages(html_dir):
-        soup = _soup(path)
-        article = soup.select_one("article") or soup
+    for key, article in _articles(html_dir):
         hits = []
         for text in article.find_all(string=True):
             if any(p.name in _TEX_OK or "math" in (p.get("class") or []) for p in text.parents):
@@ -206,7 +208,7 @@ def raw_latex_in_prose(html_dir: Path) -> dict[str, list[str]]:
             if m:
                 hits.append(text[max(0, m.start() - 20): m.end() + 20])
         if hits:
-            out[_key(html_dir, path)] = [f"{len(hits)} passages of prose show LaTeX source (first: "
+            out[key] = [f"{len(hits)} passages of prose show LaTeX source (first: "
                                          f"{_snippet(hits[0])!r})"]
     return out
 
