@@ -84,7 +84,7 @@ __all__ = [
     "rough_ou_series_reference", "pair_kernel", "pair_kernel_reference", "pair_samples", "PairSamples",
     "ShellStatistics", "shell_statistics", "LawFit", "energy_spectrum", "structure_function", "FSLE", "fsle",
     "Dispersion", "pair_dispersion", "episode_steps", "MAX_SHELLS", "pair_shell", "window_pair_kernel",
-    "window_pair_kernel_reference", "window_ahead", "window_accept", "window_velocities",
+    "window_pair_kernel_reference", "window_ahead", "window_accept", "window_velocities", "WindowShellsReference",
 ]
 
 #: At most this many shells: k_{N-1} / k_0 = 2^23 is beyond any range a double-precision pair can resolve.
@@ -963,31 +963,64 @@ def window_pair_kernel(rng, L, k0, k, sigma, tau, dt_shell, below, frame, delta0
     return steps
 
 
+class WindowShellsReference:
+    """Plain-NumPy reference of the window's shells: the amplitudes A (N, 4, 2) drawn stationary from ``rng``
+    (std sigma, Eq. Amplitudes), each shell advanced by the exact OU update when the window re-enters it and
+    one step ahead for Heun's second stage, as :func:`window_ahead` and :func:`window_accept` do in the
+    kernels; the same draws in the same order.  ``last`` (N,): the time each shell was last advanced to."""
+
+    def __init__(self, rng, sigma, tau):
+        self.rng, self.sigma, self.tau = rng, sigma, tau
+        self.A = np.empty(sigma.shape + (2,))
+        for n in range(sigma.shape[0]):
+            for m in range(4):
+                for r in range(2):
+                    self.A[n, m, r] = sigma[n, m] * rng.standard_normal()
+        self.last = np.zeros(sigma.shape[0])
+
+    def advance(self, A, n, elapsed):
+        """Shell n of A advanced by ``elapsed`` (the exact OU update of Eq. Amplitudes), in place."""
+        decay, noise = np.exp(-elapsed / self.tau[n]), np.sqrt(-np.expm1(-2.0 * elapsed / self.tau[n]))
+        for m in range(4):
+            for r in range(2):
+                A[n, m, r] = decay * A[n, m, r] + noise * self.sigma[n, m] * self.rng.standard_normal()
+
+    def top(self, k0, R, below):
+        """The finest shell the window integrates: ``below`` shells under the separation's (:func:`pair_shell`)."""
+        N = self.sigma.shape[0]
+        return min(N - 1, pair_shell(k0, N, np.sqrt(R @ R)) + below)
+
+    def ahead(self, t, n_hi, h):
+        """Shells 0..n_hi brought up to t, then a copy of A one step h ahead (Heun's second stage)."""
+        for n in range(n_hi + 1):
+            if self.last[n] < t:
+                self.advance(self.A, n, t - self.last[n])
+                self.last[n] = t
+        A1 = self.A.copy()
+        for n in range(n_hi + 1):
+            self.advance(A1, n, h)
+        return A1
+
+    def accept(self, A1, n_hi, t):
+        """The step taken: shells 0..n_hi of A1 become A, advanced to t."""
+        self.A[:n_hi + 1] = A1[:n_hi + 1]
+        self.last[:n_hi + 1] = t
+
+
 def window_pair_kernel_reference(rng, params: RoughParams, below: int, frame: str, delta0: float, t_end: float,
                                  thresholds, record_times):
     """Plain-NumPy reference of :func:`window_pair_kernel`: (exit_times (J,), r2 (T,), steps taken)."""
     L, k, sigma, _, _, dt = params.kernel_args()
-    N, tau, k0 = params.n_shells, params.tau_shell, params.k0
+    tau, k0 = params.tau_shell, params.k0
     dt_shell = dt * tau / tau[-1]
     thresholds, record_times = np.asarray(thresholds, dtype=float), np.asarray(record_times, dtype=float)
     x0, y0, theta = L * rng.random(), L * rng.random(), 2.0 * np.pi * rng.random()
-    A = np.empty(sigma.shape + (2,))
-    for n in range(N):
-        for m in range(4):
-            for r in range(2):
-                A[n, m, r] = sigma[n, m] * rng.standard_normal()
-    last = np.zeros(N)
+    shells = WindowShellsReference(rng, sigma, tau)
     c = np.array([x0, y0])
     R, X1 = delta0 * np.array([np.cos(theta), np.sin(theta)]), c.copy()
 
     def tracers(X1, R):
         return (c - 0.5 * R, c + 0.5 * R) if frame == "pair" else (X1, X1 + R)
-
-    def advance(A, n, elapsed):
-        decay, noise = np.exp(-elapsed / tau[n]), np.sqrt(-np.expm1(-2.0 * elapsed / tau[n]))
-        for m in range(4):
-            for r in range(2):
-                A[n, m, r] = decay * A[n, m, r] + noise * sigma[n, m] * rng.standard_normal()
 
     def velocity(A, n_hi, points):
         return rough_velocity_reference(A[:n_hi + 1], points, k[:n_hi + 1])
@@ -998,21 +1031,14 @@ def window_pair_kernel_reference(rng, params: RoughParams, below: int, frame: st
     r2[:i_rec] = R @ R
     t, steps, j = 0.0, 0, 0
     while t < t_end - tol:
-        n_r = int(min(max(np.floor(np.log2(1.0 / (k0 * np.sqrt(R @ R))) + 0.5), 0.0), N - 1.0))
-        n_hi = min(N - 1, n_r + below)
+        n_hi = shells.top(k0, R, below)
         h = dt_shell[n_hi]
         target = t_end if i_rec >= record_times.size else min(t_end, record_times[i_rec])
         if target - t < h + tol:
             h = target - t
-        for n in range(n_hi + 1):
-            if last[n] < t:
-                advance(A, n, t - last[n])
-                last[n] = t
-        A1 = A.copy()
-        for n in range(n_hi + 1):
-            advance(A1, n, h)
+        A1 = shells.ahead(t, n_hi, h)
         a, b = tracers(X1, R)
-        u1, u2 = velocity(A, n_hi, np.stack([a, b]))
+        u1, u2 = velocity(shells.A, n_hi, np.stack([a, b]))
         v1 = u2 - u1
         a, b = tracers(X1 + h * u1, R + h * v1)
         w1, w2 = velocity(A1, n_hi, np.stack([a, b]))
@@ -1020,8 +1046,7 @@ def window_pair_kernel_reference(rng, params: RoughParams, below: int, frame: st
         R = R + 0.5 * h * (v1 + (w2 - w1))
         t += h
         steps += 1
-        A[:n_hi + 1] = A1[:n_hi + 1]
-        last[:n_hi + 1] = t
+        shells.accept(A1, n_hi, t)
         rr = R @ R
         while j < thresholds.size and rr >= thresholds[j] ** 2:
             exit_times[j] = t

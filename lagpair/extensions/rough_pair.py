@@ -70,8 +70,8 @@ from lagpair._runtime.checks import check_choice, check_finite, check_in_range, 
 from lagpair._runtime.jit import jit, jit_inline
 from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW, all_heuristics, check_policies, heuristic_codes
 from lagpair.control.stats import mean_stderr
-from lagpair.extensions.rough import (RoughParams, pair_shell, rough_stationary, rough_velocity_reference,
-                                      window_accept, window_ahead, window_velocities)
+from lagpair.extensions.rough import (RoughParams, WindowShellsReference, pair_shell, rough_stationary,
+                                      rough_velocity_reference, window_accept, window_ahead, window_velocities)
 from lagpair.model.actions import AGENT_DIRECTIONS, RELATIVE, SWIMMERS
 from lagpair.model.sampling import BLOCK, draw_start, for_each_block
 from lagpair.model.states import N_STATES, state_index, state_of_sigmas
@@ -326,7 +326,6 @@ def episode_reference(rng, control: PairControl, policy):
     (L, k0, u_rms, r_min, r_max, k, sigma, tau, dt_shell, below, delta0, _), durations, times = _kernel_args(control)
     lab = control.frame == "lab"
     policy = np.asarray(policy)
-    N = sigma.shape[0]
     fixed = control.protocol == "fixed"
     dv = control.velocity_scale
 
@@ -334,21 +333,10 @@ def episode_reference(rng, control: PairControl, policy):
         return r / float(dv(r))
 
     x0, y0, theta = L * rng.random(), L * rng.random(), 2.0 * np.pi * rng.random()
-    A = np.empty(sigma.shape + (2,))
-    for n in range(N):
-        for m in range(4):
-            for r in range(2):
-                A[n, m, r] = sigma[n, m] * rng.standard_normal()
-    last = np.zeros(N)
+    shells = WindowShellsReference(rng, sigma, tau)
     c = np.array([x0, y0])
     X1 = c.copy()
     R = delta0 * np.array([np.cos(theta), np.sin(theta)])
-
-    def advance(A, n, elapsed):
-        decay, noise = np.exp(-elapsed / tau[n]), np.sqrt(-np.expm1(-2.0 * elapsed / tau[n]))
-        for m in range(4):
-            for r in range(2):
-                A[n, m, r] = decay * A[n, m, r] + noise * sigma[n, m] * rng.standard_normal()
 
     tol = 1e-9 * dt_shell[-1]
     t_end = times[-1] if fixed else np.inf
@@ -374,22 +362,16 @@ def episode_reference(rng, control: PairControl, policy):
             else:
                 t_next, theta_j = t + durations[j] * t_r(r_j), durations[j]
             deciding = True
-        n_r = int(min(max(np.floor(np.log2(1.0 / (k0 * np.sqrt(R @ R))) + 0.5), 0.0), N - 1.0))
-        n_hi = min(N - 1, n_r + below)
+        n_hi = shells.top(k0, R, below)
         h = dt_shell[n_hi]
         if t_next - t < h + tol:
             h = t_next - t
-        for n in range(n_hi + 1):
-            if last[n] < t:
-                advance(A, n, t - last[n])
-                last[n] = t
-        A1 = A.copy()
-        for n in range(n_hi + 1):
-            advance(A1, n, h)
+        A1 = shells.ahead(t, n_hi, h)
+
         def tracers(X1, R):
             return np.stack([X1, X1 + R]) if lab else np.stack([c - 0.5 * R, c + 0.5 * R])
 
-        u1, u2 = rough_velocity_reference(A[:n_hi + 1], tracers(X1, R), k[:n_hi + 1])
+        u1, u2 = rough_velocity_reference(shells.A[:n_hi + 1], tracers(X1, R), k[:n_hi + 1])
         v1 = u2 - u1
         if deciding:
             e = R / r_j
@@ -409,8 +391,7 @@ def episode_reference(rng, control: PairControl, policy):
         R = R + 0.5 * h * ((v1 + U) + ((w2 - w1) + U))
         t += h
         steps += 1
-        A[:n_hi + 1] = A1[:n_hi + 1]
-        last[:n_hi + 1] = t
+        shells.accept(A1, n_hi, t)
     if fixed:
         R_lambda -= np.log(np.sqrt(R @ R) / r_j) / control.T_max
     return R_lambda, R_E, float(np.sqrt(R @ R)), first, steps, visits
