@@ -84,7 +84,7 @@ __all__ = [
     "rough_ou_series_reference", "pair_kernel", "pair_kernel_reference", "pair_samples", "PairSamples",
     "ShellStatistics", "shell_statistics", "LawFit", "energy_spectrum", "structure_function", "FSLE", "fsle",
     "Dispersion", "pair_dispersion", "episode_steps", "MAX_SHELLS", "pair_shell", "window_pair_kernel",
-    "window_pair_kernel_reference", "window_ahead", "window_accept", "window_velocities", "WindowShellsReference",
+    "window_pair_kernel_reference", "window_start", "window_ahead", "window_accept", "window_velocities", "WindowShellsReference",
 ]
 
 #: At most this many shells: k_{N-1} / k_0 = 2^23 is beyond any range a double-precision pair can resolve.
@@ -867,6 +867,18 @@ def _window_velocity(A, k, n_hi, x, y):
 
 
 @jit_inline
+def window_start(rng, L, sigma, delta0, last, A):
+    """A pair's start in the window scheme: its centre uniform in the box (:func:`draw_start`), the shells'
+    amplitudes A stationary (Eq. Amplitudes), every shell last advanced at t = 0 (``last``), the separation
+    delta0 at the drawn angle.  Returns (x0, y0, rx, ry)."""
+    x0, y0, theta = draw_start(rng, L)
+    rough_stationary(rng, sigma, A)
+    for n in range(sigma.shape[0]):
+        last[n] = 0.0
+    return x0, y0, delta0 * np.cos(theta), delta0 * np.sin(theta)
+
+
+@jit_inline
 def window_ahead(rng, sigma, tau, n_hi, t, h, last, A, A1):
     """The window's shells 0..n_hi at the two ends of a Heun step from t to t + h: in ``A`` at t (the shells
     last advanced before t jump to it by the exact OU update, Eq. Amplitudes), in ``A1`` at t + h."""
@@ -916,11 +928,7 @@ def window_pair_kernel(rng, L, k0, k, sigma, tau, dt_shell, below, frame, delta0
     (NaN if never), ``r2`` (T,) |R|^2 at ``record_times``.  Returns the number of steps taken.
     """
     n_shells = sigma.shape[0]
-    x0, y0, theta = draw_start(rng, L)
-    rough_stationary(rng, sigma, A)
-    for n in range(n_shells):
-        last[n] = 0.0
-    rx, ry = delta0 * np.cos(theta), delta0 * np.sin(theta)
+    x0, y0, rx, ry = window_start(rng, L, sigma, delta0, last, A)
     x1, y1 = x0, y0
     n_thr, n_rec = thresholds.shape[0], record_times.shape[0]
     for j in range(n_thr):

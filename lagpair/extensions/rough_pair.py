@@ -70,10 +70,10 @@ from lagpair._runtime.checks import check_choice, check_finite, check_in_range, 
 from lagpair._runtime.jit import jit, jit_inline
 from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW, all_heuristics, check_policies, heuristic_codes
 from lagpair.control.stats import mean_stderr
-from lagpair.extensions.rough import (RoughParams, WindowShellsReference, pair_shell, rough_stationary,
-                                      rough_velocity_reference, window_accept, window_ahead, window_velocities)
+from lagpair.extensions.rough import (RoughParams, WindowShellsReference, pair_shell, rough_velocity_reference, window_accept, window_ahead, window_start,
+                                      window_velocities)
 from lagpair.model.actions import AGENT_DIRECTIONS, RELATIVE, SWIMMERS
-from lagpair.model.sampling import BLOCK, draw_start, for_each_block
+from lagpair.model.sampling import BLOCK, for_each_block
 from lagpair.model.states import N_STATES, state_index, state_of_sigmas
 
 __all__ = ["PairControl", "velocity_scale", "eddy_time", "episodes_kernel", "episode_reference", "evaluate",
@@ -230,11 +230,7 @@ def episodes_kernel(rng, count, L, k0, u_rms, r_min, r_max, k, sigma, tau_shell,
     n_dec = durations.shape[0]
     tol = 1e-9 * dt_shell[n_shells - 1]
     for i in range(count):
-        x0, y0, theta = draw_start(rng, L)
-        rough_stationary(rng, sigma, A)
-        for n in range(n_shells):
-            last[n] = 0.0
-        rx, ry = delta0 * np.cos(theta), delta0 * np.sin(theta)
+        x0, y0, rx, ry = window_start(rng, L, sigma, delta0, last, A)
         x1, y1 = x0, y0
         t_end = times[n_dec] if protocol == FIXED else np.inf
         t = 0.0
