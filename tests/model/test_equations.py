@@ -1,6 +1,6 @@
 r"""One test per equation of the paper that the code implements: the kernel against its reference.
 
-Each test is named after the equation's ``\label`` in /work/shared/paper/*.tex (eq:streamfunction ->
+Each test is named after the equation's ``\label`` in the paper's LaTeX source (../shared/paper/*.tex) (eq:streamfunction ->
 ``test_eq_streamfunction``; the Appendix-A update has no label: ``test_appendixA_update``).  Where the
 reference does the same arithmetic the comparison is bit for bit; otherwise the tolerance is stated with
 its reason.  The kernels' own properties (incompressibility, OU statistics, learner details) are tested
