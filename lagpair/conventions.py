@@ -130,6 +130,25 @@ CODING               how the learner holds Q(s, a) (``StudyConfig.coding``), one
                      states share (chapter 10: three of them had not settled); the coarse
                      tiling lets the richer learner start from what the 16-state learner
                      learns at its own speed, and learn only the refinement per state.
+
+How the paper's numbers are read
+--------------------------------
+PAPER_PRECISION      a value the paper quotes to d digits stands for the interval of half a
+                     unit of its last digit either side (``quoted_interval``): "lambda ~ 1.4"
+                     is [1.35, 1.45], "12%" is [11.5%, 12.5%], a count "all 81" is [80.5, 81.5];
+                     a value derived from the model's own constants (the slope -f/lambda_norm
+                     = -0.5, f and lambda_norm being set, not measured) is exact; "match or
+                     beat" is the half-line [0, inf).  Our value **agrees** when its 95%
+                     interval (``analyses.estimates``) overlaps that interval and **differs**
+                     otherwise, by the distance from our value to the interval's nearer end in
+                     our standard errors.  A claim that an effect is there ("significantly
+                     improve", "becomes concave", "require enhanced knowledge") is a claim of
+                     a sign, read from the whole interval: agrees when it lies above zero,
+                     differs when below, "not resolved" when it holds zero.  A claim about
+                     every member of a family (every beta, every heuristic) reads the family's
+                     simultaneous intervals and agrees when every member does.  Reason: the
+                     paper gives no error bars; the digits it prints are the precision it
+                     claims, and a test of agreement needs an interval on both sides.
 """
 from __future__ import annotations
 
@@ -226,6 +245,24 @@ def decision_steps(tau: float, T_max: float = T_MAX, dt: float = DT, last: str =
     if rest and last == "truncate":
         steps.append(rest)
     return np.array(steps, dtype=np.int64)
+
+
+def quoted_interval(text: str) -> tuple:
+    """The interval a value quoted by the paper stands for (PAPER_PRECISION): the number written in ``text``
+    ("1.4", "12", "-0.5", "81") with half a unit of its last digit either side, (1.35, 1.45), (11.5, 12.5),
+    (-0.55, -0.45), (80.5, 81.5); ValueError naming ``text`` if it is not a decimal number."""
+    from decimal import Decimal, InvalidOperation
+
+    if not isinstance(text, str):
+        fail("text", "must be a decimal number written as a string, e.g. '1.4'", text)
+    try:
+        value = Decimal(text.strip())
+    except InvalidOperation:
+        fail("text", "must be a decimal number written as a string, e.g. '1.4'", text)
+    if not value.is_finite():
+        fail("text", "must be a finite decimal number, e.g. '1.4'", text)
+    half = Decimal(5).scaleb(value.as_tuple().exponent - 1)
+    return float(value - half), float(value + half)
 
 
 # ---------------------------------------------------------------------------

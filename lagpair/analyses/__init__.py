@@ -6,7 +6,9 @@ search over policy tables; ``search_record``, its paper-scale run, stored),
 ``decision_time`` (where in tau learning pays),
 ``forecast`` (the one-interval clairvoyant reference), ``knowledge`` (what
 richer observations add), ``sensitivity`` (the open choices),
-``diagnostics`` (per-decision traces) and ``tables`` (text tables).
+``diagnostics`` (per-decision traces), ``tables`` (text tables) and
+``results`` (every claim of the paper and finding of the book, with the
+agreement of our intervals with the paper's values).
 """
 
 import lazy_loader as _lazy  # noqa: E402
@@ -16,6 +18,6 @@ __getattr__, __dir__, _modules = _lazy.attach(
     __name__,
     submodules=[
         "claims", "decision_time", "diagnostics", "estimates", "forecast", "headlines", "knowledge", "mechanism",
-        "search", "search_record", "sensitivity", "tables", "verdicts",
+        "results", "search", "search_record", "sensitivity", "tables", "verdicts",
     ],
 )
