@@ -423,26 +423,28 @@ def dominance(files: Files) -> Row:
 
 
 def passive_at_large_beta(files: Files) -> Row:
-    """Sec. 4.1: for large beta (>= beta_c) the best policy is passive: no gain over passive."""
+    """Sec. 4.1: for large beta (>= beta_c) the best policy is passive: at how many of the betas >= beta_c the
+    best table is passive, over the replications of the whole protocol
+    (:func:`lagpair.analyses.estimates.replication_estimate`), with the gain over passive of every best table
+    that swims (flow noise and the bootstrap over the runs, simultaneous over those betas)."""
     from lagpair.chaos.theory import beta_c
 
     st = files.study
     bc = beta_c(st.config.f, st.config.lam_norm)
     large = np.flatnonzero(st.betas >= bc)
-    fam = [_passive_gain(st, int(b), large.size) for b in large]
-    paper = exact(0.0, "passive (gain over passive 0)")
-    word, distance, worst, _ = family_agreement(fam, paper)
-    swims = [b for b in large if np.any(st.best_policies[b] != 0)]
-    n_passive = [sum(not np.any(s.best_policies[b] != 0) for b in np.flatnonzero(s.betas >= bc))
-                 for s in files.replicas]
-    text = (f"passive at {large.size - len(swims)} of {large.size} β ≥ β_c"
-            + "".join(f"; at β = {st.betas[b]:g} it swims and gains {_cell(e)} over passive"
-                      for b, e in zip(large, fam) if b in swims)
-            + f" (95% intervals simultaneous over the {large.size} β); passive at "
-              + (f"{n_passive[0]} of them in each of the" if min(n_passive) == max(n_passive) else
-                 f"{min(n_passive)} to {max(n_passive)} of them in the") + f" {len(files.replicas)} replications")
-    return _claim("Sec. 4.1", f"for large β (≥ β_c = {bc:g}) the best policy is passive", paper, fam[worst], text,
-                  "07_morl_results", word, distance)
+    counts = [float(sum(not np.any(s.best_policies[b] != 0) for b in np.flatnonzero(s.betas >= bc)))
+              for s in files.replicas]
+    ours = replication_estimate(np.array(counts))
+    swims = [int(b) for b in large if np.any(st.best_policies[b] != 0)]
+    gains = [_passive_gain(st, b, large.size) for b in swims]
+    spread = (f"in each of the {len(counts)} replications" if ours.stderr == 0
+              else f"over the {len(counts)} replications")
+    text = (f"passive at {_cell(ours)} of the {large.size} β ≥ β_c {spread}"
+            + "".join(f"; at β = {st.betas[b]:g} the best table swims and gains {_cell(e)} over passive"
+                      for b, e in zip(swims, gains))
+            + (f" (95% intervals simultaneous over the {large.size} β)" if gains else ""))
+    return _claim("Sec. 4.1", f"for large β (≥ β_c = {bc:g}) the best policy is passive",
+                  quoted(str(large.size), f"passive at all {large.size} β ≥ β_c"), ours, text, "07_morl_results")
 
 
 def counter_rotation(files: Files) -> Row:

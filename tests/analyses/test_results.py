@@ -213,8 +213,11 @@ def test_the_rows_of_chapter_7_are_its_analyses(files, rows):
     c = claims(st)
     large = c["large_beta"]
     r = rows["passive_at_large_beta"]
-    assert r.ours.value in [row["R_tot"] for row in large]
-    assert f"passive at {sum(row['is_passive'] for row in large)} of {len(large)}" in r.text
+    counts = [sum(row["is_passive"] for row in claims(s)["large_beta"]) for s in files.replicas]
+    assert r.ours.value == pytest.approx(np.mean(counts), rel=1e-12) and r.ours.dof == len(counts) - 1
+    for row in large:
+        if not row["is_passive"]:
+            assert f"at β = {row['beta']:g} the best table swims" in r.text
     counts = [len(set(claims(s)["counter_rotation"][0]["contracting"]["best_states"]) & set(CONTRACTING_ROTATING))
               for s in files.replicas]
     assert rows["counter_rotation"].ours.value == pytest.approx(np.mean(counts), rel=1e-12)
