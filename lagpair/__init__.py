@@ -30,7 +30,7 @@ book's appendix "The package's architecture" draws it):
 * ``control`` -- policies, evaluation on common flows, Pareto tools, the learner;
 * ``chaos`` -- the Lyapunov exponent and the tau -> 0 theory;
 * ``study`` -- the protocol of Sec. 3: configuration, learning runs, held-out validation, the result file;
-* ``analyses`` -- the book's analyses (mechanism, search, decision time, knowledge, claims);
+* ``analyses`` -- the book's analyses (mechanism, search, decision time, knowledge, claims, the results at a glance);
 * ``envs`` -- Gymnasium environments;  ``plots``, ``widgets`` -- the book's figures and explorers;
 * ``conventions`` -- every choice the paper leaves open, with its reason; ``_runtime`` -- private kernels and
   runtime (numba options, input checks, files, processes).

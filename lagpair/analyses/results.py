@@ -219,8 +219,8 @@ class Files:
 
 
 def load(data) -> Files:
-    """The paper-scale files of the folder ``data`` (a path; the book's ``book/data/paper``); ValueError
-    naming ``data`` if it is not such a folder."""
+    """The paper-scale files of the folder ``data`` (a path; the book's ``book/data/paper``; a :class:`Files`
+    is returned as it is); ValueError naming ``data`` if it is not such a folder or lacks one of the files."""
     from lagpair.analyses import decision_time, knowledge, search_record
     from lagpair.study import reproduce
     from lagpair.conventions import TAU
@@ -233,6 +233,14 @@ def load(data) -> Files:
     folder = Path(data)
     if not folder.is_dir():
         fail("data", "must be an existing folder of paper-scale files (python -m lagpair reproduce)", str(data))
+    needed = [reproduce.study_path(folder, t) for t in TAU_GRID] + [
+        folder / name for name in ("heuristics.npz", decision_time.REPLAY_FILE, "knowledge.npz",
+                                   Path("search") / "search_tau0.3.npz", SETTLING_FILE)]
+    missing = [str(Path(p).relative_to(folder)) for p in needed if not Path(p).is_file()]
+    if missing:
+        fail("data", f"must hold the paper-scale files (python -m lagpair reproduce --scale paper); it lacks "
+                     f"{', '.join(missing[:3])}" + (f" and {len(missing) - 3} more" if len(missing) > 3 else ""),
+             str(data))
     grid = decision_time.load_grid(folder, TAU_GRID)
     study = grid[float(TAU)]
     reps = reproduce.load_extension(folder, "replications")

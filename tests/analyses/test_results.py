@@ -102,6 +102,8 @@ def test_bad_input_names_the_parameter(tmp_path):
         res.paper_claims(tmp_path / "missing")
     with pytest.raises(ValueError, match="^data: must be a folder of paper-scale files"):
         res.book_findings(3.0)
+    with pytest.raises(ValueError, match="^data: must hold the paper-scale files .* it lacks morl_tau0.05.npz"):
+        res.load(tmp_path)
     with pytest.raises(ValueError, match="^data: must be a folder of paper-scale files"):
         res.load(["book/data/paper"])
     with pytest.raises(ValueError, match="^text: must be a decimal number"):
