@@ -10,7 +10,16 @@ Chapter 3 (and chapter 2 for the initial separation):
   on common random numbers;
 * the evidence for ``conventions.DELTA0``: how small the initial separation must
   be for a pair to follow the tangent (linear) prediction over T_max
-  (:func:`linear_regime`, :func:`linear_regime_verdict`, :func:`linear_window`).
+  (:func:`linear_regime`, :func:`linear_regime_verdict`, :func:`linear_window`,
+  :func:`linear_regime_table`);
+* chapter 2's other open choices of the Lyapunov exponent: the integrator and
+  time step (:func:`integrator_table`, ``conventions.INTEGRATOR``) and the
+  transient of the finite-time exponent, which sets how far an episode's
+  exponent lies above lambda and what discarding a transient buys
+  (:func:`ftle_transient`);
+* the policies these comparisons use (:func:`chapter3_policies`) and, at the
+  paper's scale, how far relearning under each open choice moves the headlines
+  of chapter 7 (:func:`open_choice_summary`).
 
 Why the comparisons are paired: every variant is evaluated on the same flow
 realizations.  Changing c, f, delta0 or the model keeps the number of time
@@ -33,11 +42,13 @@ from lagpair.analyses.diagnostics import trace_episodes
 from lagpair.analyses.tables import Table
 from lagpair.extensions import evaluate
 from lagpair.model.flow import FlowParams
-from lagpair.chaos.lyapunov import flow_realizations, flow_with_dt, pair_series, tangent_series, trajectory
+from lagpair.chaos.lyapunov import (DEFAULT_TIME, flow_realizations, flow_with_dt, ftle_statistics, pair_series,
+                                    tangent_series, trajectory)
 from lagpair.model.params import ControlParams, check_params
-from lagpair.control.policies import check_policies
+from lagpair.control.policies import check_policies, heuristic
 from lagpair.control.stats import mean_stderr
-from lagpair._runtime.checks import check_choice, check_multiple, check_int, check_positive, check_seed
+from lagpair._runtime.checks import (check_choice, check_finite, check_finite_array, check_multiple, check_int,
+                                     check_positive, check_seed, fail)
 
 __all__ = [
     "Sensitivity",
@@ -49,6 +60,11 @@ __all__ = [
     "linear_regime",
     "linear_regime_verdict",
     "linear_window",
+    "linear_regime_table",
+    "integrator_table",
+    "ftle_transient",
+    "chapter3_policies",
+    "open_choice_summary",
 ]
 
 
@@ -265,3 +281,167 @@ def linear_regime_verdict(result: dict, delta0: float = cv.DELTA0, tol: float = 
 def linear_window(result: dict, tol: float = 0.01, quantile: float = 0.99) -> np.ndarray:
     """The measured separations delta0 for which :func:`linear_regime_verdict` holds."""
     return np.array([d for d in result["delta0s"] if linear_regime_verdict(result, d, tol, quantile)["holds"]])
+
+
+def linear_regime_table(verdicts: dict, samples: int, seed: int) -> Table:
+    """The verdicts of :func:`linear_regime_verdict` side by side (chapter 2, the choice of ``conventions.DELTA0``).
+
+    ``verdicts`` : {name: verdict} of one :func:`linear_regime` result, ``samples`` and ``seed`` its flows.  One
+    row per verdict: delta0, the quantile of |ln(delta(T_max)/delta0) - ln|R(T_max)||, the rms deviation, the
+    median largest separation (units of L) and the mean deviation with its standard error.
+    """
+    if not isinstance(verdicts, dict) or not verdicts:
+        fail("verdicts", "must be a non-empty dict {name: linear_regime_verdict(...)}", verdicts)
+    samples, seed = check_int("samples", samples, 1), check_seed("seed", seed)
+    rows = [[name, f"{v['delta0']:g}", f"{v['dev_quantile']:.1e}", f"{v['rms_dev']:.1e}",
+             f"{v['median_max_sep']:.1e} L", f"{v['mean_dev']:+.1e} ± {v['mean_dev_stderr']:.1e}"]
+            for name, v in verdicts.items()]
+    q = 100 * next(iter(verdicts.values()))["quantile"]
+    tol = next(iter(verdicts.values()))["tol"]
+    return Table(["", "$\\delta_0$", f"{q:g} % quantile of the deviation", "rms deviation",
+                  "median largest separation", "mean deviation ± stderr"], rows,
+                 caption="deviation of $\\ln\\delta(T_{max})$ from the tangent prediction, "
+                 f"in absolute value (tolerance {tol}), over {samples} flows, seed {seed}")
+
+
+def integrator_table(convergence: dict, reference: str = "rk4") -> Table:
+    """lambda by integrator and time step, +- 1 stderr, from :func:`lagpair.chaos.lyapunov.convergence_study`.
+
+    Chapter 2's check of ``conventions.INTEGRATOR``: one row per time step, one column per integrator; the
+    caption gives the budget and, at the smallest time step, every other integrator minus ``reference``
+    (an integrator of the study) with the two standard errors combined in quadrature.
+    """
+    names = list(convergence["integrators"])
+    reference = check_choice("reference", reference, names)
+    lam, se = np.asarray(convergence["lam"]), np.asarray(convergence["stderr"])
+    dts = np.asarray(convergence["dts"])
+    last = int(np.argmin(dts))
+    r = names.index(reference)
+    vs = "; ".join(f"{n} - {reference} = {lam[last, b] - lam[last, r]:+.3f} ± "
+                   f"{np.hypot(se[last, b], se[last, r]):.3f}" for b, n in enumerate(names) if b != r)
+    rows = [[f"{dt:g}", *(f"{lam[a, b]:.3f} ± {se[a, b]:.3f}" for b in range(len(names)))]
+            for a, dt in enumerate(dts)]
+    return Table(["$dt$", *names], rows,
+                 caption=f"$\\lambda$ by integrator and time step ({convergence['samples']} trajectories x "
+                 f"{convergence['time']:g} time units per point, seed {convergence['seed']}, ± 1 stderr); "
+                 f"at $dt$ = {dts[last]:g}: {vs}")
+
+
+def ftle_transient(gamma_T, horizons, lam: float, lam_stderr: float, T_max: float = cv.T_MAX,
+                   time: float = DEFAULT_TIME, at=(1.0, 2.0, 3.0)) -> dict:
+    """The transient of the finite-time Lyapunov exponent (chapter 2): <gamma_T> - lambda = c / T.
+
+    ``gamma_T`` (samples, H) : the finite-time exponents of each episode at the ``horizons`` (H,), the last
+    of them ``T_max``; ``lam``, ``lam_stderr`` : the long-time exponent and its standard error (independent
+    flows).  At each horizon of ``at`` and at T_max, the offset c = T (<gamma_T> - lambda) with its standard
+    error T sqrt(se(<gamma_T>)^2 + se(lambda)^2): a constant c means the finite-time mean approaches lambda as
+    c / T.  Returns {"rows": [(T, <gamma_T>, c, its stderr)], "values": {"ftle_mean", "ftle_se", "ftle_std"
+    (:func:`lagpair.chaos.lyapunov.ftle_statistics` at T_max), "c" (at T_max), "bias" = c / T_max (how far an
+    episode's exponent lies above lambda on average), "bias_z" (bias over its stderr), "time", "c_long" =
+    c / time (the shift of an estimate of lambda over ``time`` that keeps its transient), "c_long_z" (over
+    lambda's stderr)}, "lines": the rows and the two shifts as printed text}.
+    """
+    horizons = check_finite_array("horizons", horizons, ndim=1)
+    gamma_T = check_finite_array("gamma_T", gamma_T, ndim=2)
+    if gamma_T.shape[1] != horizons.size or gamma_T.shape[0] < 2:
+        fail("gamma_T", f"must be (samples >= 2, {horizons.size}): one column per horizon", gamma_T.shape)
+    T_max, time = check_positive("T_max", T_max), check_positive("time", time)
+    lam, lam_stderr = check_finite("lam", lam), check_positive("lam_stderr", lam_stderr)
+    if not np.isclose(horizons[-1], T_max, rtol=1e-12, atol=0):
+        fail("horizons", f"must end at T_max = {T_max:g}", horizons[-1])
+
+    def column(T):
+        k = np.flatnonzero(np.isclose(horizons, T, rtol=1e-12, atol=0))
+        if k.size == 0:
+            fail("at", f"must be horizons of gamma_T ({horizons.tolist()})", T)
+        return gamma_T[:, int(k[0])]
+
+    rows = []
+    for T in (*(check_positive("at", t) for t in at), T_max):
+        g = column(T)
+        rows.append((float(T), float(g.mean()), float(T * (g.mean() - lam)),
+                     float(T * np.hypot(mean_stderr(g)[1], lam_stderr))))
+    s = ftle_statistics(gamma_T[:, -1])
+    offset = T_max * (s["mean"] - lam)
+    bias_se = np.hypot(s["mean_stderr"], lam_stderr)
+    values = {"ftle_mean": float(s["mean"]), "ftle_se": float(s["mean_stderr"]), "c": float(offset),
+              "bias": float(offset / T_max), "bias_z": float(offset / T_max / bias_se), "ftle_std": float(s["std"]),
+              "time": float(time), "c_long": float(offset / time), "c_long_z": float(offset / time / lam_stderr)}
+    lines = [f"T = {T:3.1f}: <gamma_T> = {m:.4f}, c = T (<gamma_T> - lambda) = {c:.3f} +- {c_se:.3f}"
+             for T, m, c, c_se in rows]
+    lines.append(f"mean over an episode - lambda = c / T_max = {values['bias']:+.4f}")
+    lines.append(f"c / {time:g} = {values['c_long']:.1e}: the shift of the estimate of lambda without its "
+                 "discarded transient")
+    return {"rows": rows, "values": values, "lines": lines}
+
+
+#: The six policies of chapter 3 (and of the appendix on the open choices): naive, passive and four heuristics,
+#: each a code of one action per level of sigma_par, contraction first.
+CHAPTER3_CODES = ((2, 2, 2, 2), (0, 0, 0, 0), (2, 2, 0, 0), (0, 0, 2, 2), (2, 1, 1, 0), (1, 2, 2, 0))
+
+
+def chapter3_policies(codes=CHAPTER3_CODES) -> tuple:
+    """(labels, tables (P, 16, 2)) of heuristic policies given by their codes (:func:`lagpair.control.policies.heuristic`).
+
+    The code (2, 2, 2, 2) is labelled "naive", (0, 0, 0, 0) "passive", every other its code; the default is
+    the six policies of chapter 3 (:data:`CHAPTER3_CODES`).
+    """
+    try:
+        codes = [tuple(int(x) for x in np.asarray(c).reshape(-1)) for c in codes]
+    except (TypeError, ValueError):
+        fail("codes", "must be a sequence of heuristic codes, 4 integers in {0, 1, 2} each", codes)
+    if not codes or any(len(c) != 4 or not set(c) <= {0, 1, 2} for c in codes):
+        fail("codes", "must be a non-empty sequence of heuristic codes, 4 integers in {0, 1, 2} each", codes)
+    names = {(2, 2, 2, 2): "naive", (0, 0, 0, 0): "passive"}
+    return [names.get(c, str(c)) for c in codes], np.stack([heuristic(c) for c in codes])
+
+
+def open_choice_summary(baseline, variants: dict, replications=(), betas=(0.0, 0.3, 0.6),
+                        beta: float = 0.3) -> dict:
+    """The numbers of the appendix on the open choices at the paper's scale: relearning tau = 0.3 under each.
+
+    ``baseline`` : the study learned with the paper's choices; ``variants`` : {name: study} learned again
+    under another value of one open choice; ``replications`` : studies of the whole protocol with other seeds
+    (at least one).  Returns a flat {name: value}:
+
+    * "rep_sd", "rep_n": the protocol's spread (sample sd) of the gain over the best heuristic at ``beta``
+      over the baseline and its replications (:func:`lagpair.analyses.headlines.protocol_spread`), and their count;
+    * "gain", "gain_lo", "gain_hi": the baseline's gain at ``beta`` with its interval
+      (:func:`lagpair.analyses.estimates.gain_estimate`);
+    * per beta of ``betas`` (written ``{beta:g}``): "band_lo_", "band_hi_" the range of the gain's shift over
+      the choices (0 included) and "{variant}_" each variant's shift (:func:`lagpair.analyses.estimates.choice_band`);
+    * per variant: "{variant}_gain_over_naive_shift" (in percent), "_gain_shift", "_gain_shift_stderr",
+      "_dominated_shift" (:func:`lagpair.analyses.headlines.open_choice_shifts`);
+    * "big" (Markdown) the choice whose shift of the gain is largest, "big_shift" that shift, and "reversed"
+      (Markdown) a sentence on the verdicts of chapter 7 that a choice reverses by itself.
+
+    Variant names enter the keys without dots.
+    """
+    from lagpair.analyses import estimates, headlines
+    from lagpair.study.config import OPEN_CHOICE_NAMES
+
+    if not isinstance(variants, dict) or not variants:
+        fail("variants", "must be a non-empty dict {name: Study}", variants)
+    runs = [baseline, *replications]
+    spread = headlines.protocol_spread(runs, beta)
+    gain = estimates.gain_estimate(baseline, beta)
+    out = {"rep_sd": spread["gain"]["sd"], "rep_n": len(runs), "gain": gain.value, "gain_lo": gain.low,
+           "gain_hi": gain.high}
+    for b in betas:
+        band = estimates.choice_band(baseline, variants, b)
+        out[f"band_lo_{b:g}"], out[f"band_hi_{b:g}"] = band["band"]
+        for name, shift in band["shifts"].items():
+            out[f"{name.replace('.', '')}_{b:g}"] = shift
+    shifts = headlines.open_choice_shifts(baseline, variants, beta)
+    for name, r in shifts.items():
+        key = name.replace(".", "")
+        out[f"{key}_gain_over_naive_shift"] = 100 * r["gain_over_naive_shift"]
+        for k in ("gain_shift", "gain_shift_stderr", "dominated_shift"):
+            out[f"{key}_{k}"] = r[k]
+    big = max(shifts, key=lambda n: abs(shifts[n]["gain_shift"]))
+    out["big"], out["big_shift"] = OPEN_CHOICE_NAMES.get(big, big), shifts[big]["gain_shift"]
+    changed = headlines.reversed_verdicts(baseline, variants)
+    text = "; ".join(f'"{v}" turns "{q}" from {a} to {b}' for v, q, a, b in changed)
+    out["reversed"] = (f"A choice reverses a verdict: {text}." if changed
+                       else "None of the choices reverses a verdict of chapter 7 by itself.")
+    return out
