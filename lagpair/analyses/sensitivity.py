@@ -311,6 +311,10 @@ def integrator_table(convergence: dict, reference: str = "rk4") -> Table:
     caption gives the budget and, at the smallest time step, every other integrator minus ``reference``
     (an integrator of the study) with the two standard errors combined in quadrature.
     """
+    keys = ("dts", "integrators", "lam", "stderr", "time", "samples", "seed")
+    if not isinstance(convergence, dict) or any(k not in convergence for k in keys):
+        fail("convergence", f"must be a result of lagpair.chaos.lyapunov.convergence_study (keys {keys})",
+             type(convergence).__name__)
     names = list(convergence["integrators"])
     reference = check_choice("reference", reference, names)
     lam, se = np.asarray(convergence["lam"]), np.asarray(convergence["stderr"])

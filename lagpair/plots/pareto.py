@@ -5,16 +5,18 @@ a dict {tau: HeuristicStudy}, a :class:`lagpair.chaos.theory.TimeBudget`, ... --
 returns a matplotlib Figure whose title says which budget (flows, seed) made it.
 Points are objective vectors, rows (<R_lambda>, <R_E>) as everywhere in the
 package; they are drawn in the plane x = <R_E>, y = <R_lambda>.  Both are
-maximized, so "better" is up and to the right.
+maximized, so "better" is up and to the right.  The values behind chapter 5's efficiency
+figure and table (:func:`efficiency_curves`, :func:`efficiency_table`) are computed here too.
 """
 from __future__ import annotations
 
 import matplotlib.pyplot as plt
 import numpy as np
 
+from lagpair.analyses.tables import Table
 from lagpair.control.pareto import nondominated
-from lagpair.chaos.theory import beta_c, lambda_c_estimate, linear_law
-from lagpair._runtime.checks import check_finite, check_int, check_seed
+from lagpair.chaos.theory import beta_c, lambda_c_estimate, linear_law, swimming_efficiency
+from lagpair._runtime.checks import check_finite, check_int, check_seed, fail
 from lagpair.control.pareto import hypervolume_stderr
 from lagpair.control.stats import ratio_stderr
 from lagpair.plots import errorbars
@@ -29,6 +31,8 @@ __all__ = [
     "tau_dt_fit_figure",
     "time_budget_figure",
     "efficiency_figure",
+    "efficiency_curves",
+    "efficiency_table",
     "bending_figure",
     "hypervolume_figure",
     "hypervolume_table",
@@ -364,6 +368,52 @@ def time_budget_figure(budget, codes, lam: float, order=None):
     ax_c.set_title(f"lambda_c: estimate (lambda = {lam:.3f}) vs measurement", fontsize=10)
     errorbars.label(ax_c)
     return fig
+
+
+def _heuristic_index(study, code) -> int:
+    hit = np.flatnonzero((np.asarray(study.codes) == np.asarray(code)).all(axis=1))
+    if hit.size == 0:
+        fail("codes", "must be heuristic codes of the studies (4 integers in {0, 1, 2})", code)
+    return int(hit[0])
+
+
+def _check_sweep(sweep):
+    if not isinstance(sweep, dict) or not sweep:
+        fail("sweep", "must be a non-empty dict {tau: HeuristicStudy}", sweep)
+
+
+def efficiency_curves(sweep: dict, codes: dict) -> dict:
+    """{label: (eta (T,), stderr (T,))}: the swimming efficiency of each heuristic of ``codes`` {label: code}
+    at every tau of ``sweep`` {tau: HeuristicStudy}, in increasing tau (chapter 5).
+
+    eta is :func:`lagpair.chaos.theory.swimming_efficiency`, the gain over passive in <R_lambda> relative to
+    the tau -> 0 law of Eq. (linearity_Rlambda_Re), paired on each study's flows; the input of
+    :func:`efficiency_figure` with ``taus = sorted(sweep)``.
+    """
+    _check_sweep(sweep)
+    out = {}
+    for label, code in codes.items():
+        vals = [swimming_efficiency(sweep[t].evaluation, _heuristic_index(sweep[t], code), sweep[t].passive_index)
+                for t in sorted(sweep)]
+        out[label] = (np.array([v[0] for v in vals]), np.array([v[1] for v in vals]))
+    return out
+
+
+def efficiency_table(sweep: dict, codes: dict, taus, n_flows: int, of: str = "the heuristics"):
+    """The swimming efficiency eta +- its paired stderr of each heuristic of ``codes`` {label: code} (columns)
+    at each tau of ``taus`` (rows, studies of ``sweep``), as a :class:`~lagpair.analyses.tables.Table` whose
+    caption names ``of`` and the ``n_flows`` per tau (chapter 5)."""
+    _check_sweep(sweep)
+    n_flows = check_int("n_flows", n_flows, 1)
+    rows = []
+    for tau in taus:
+        if tau not in sweep:
+            fail("taus", f"must be taus of the sweep ({sorted(sweep)})", tau)
+        s = sweep[tau]
+        cells = [swimming_efficiency(s.evaluation, _heuristic_index(s, c), s.passive_index) for c in codes.values()]
+        rows.append([f"{tau:g}", *(f"{e:.3f} ± {se:.3f}" for e, se in cells)])
+    return Table(["$\\tau$", *codes], rows,
+                 caption=f"swimming efficiency of {of} ({n_flows} flows per $\\tau$, paired ± 1 stderr)")
 
 
 def efficiency_figure(taus, efficiencies: dict, lam: float, memory=None, n_flows: int | None = None):

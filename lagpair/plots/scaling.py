@@ -1,11 +1,13 @@
-"""The reproduction on a cluster: simulated makespan and efficiency against the number of workers (appendix A2)."""
+"""The reproduction on a cluster: simulated makespan and efficiency against the number of workers (appendix A2),
+as a figure and as a table."""
 from __future__ import annotations
 
 import matplotlib.pyplot as plt
 
-from lagpair._runtime.checks import fail
+from lagpair.analyses.tables import Table
+from lagpair._runtime.checks import check_count, fail
 
-__all__ = ["scaling_rows", "scaling_figure"]
+__all__ = ["scaling_rows", "scaling_table", "scaling_figure"]
 
 #: The parallel efficiency asked of 100 workers: the target the simulated schedule is held to.
 TARGET = 0.8
@@ -29,6 +31,19 @@ def scaling_rows(schedule: dict) -> list[tuple[int, int, float, float, float, fl
             rows.append((int(chunk), int(s["workers"]), s["makespan_s"], s["critical_path_s"], s["ideal_s"],
                          s["efficiency"]))
     return rows
+
+
+def scaling_table(schedule: dict, workers=(10, 100, 1000)) -> Table:
+    """:func:`scaling_rows` at the worker counts ``workers`` as a :class:`~lagpair.analyses.tables.Table`:
+    chunk, workers, simulated makespan, critical path and ideal time in minutes, and the efficiency."""
+    workers = {check_count("workers", w) for w in workers}
+    rows = [[f"{chunk:,}", f"{W:,}", f"{makespan / 60:.2f}", f"{critical / 60:.2f}", f"{ideal / 60:.2f}",
+             f"{eff:.2f}"] for chunk, W, makespan, critical, ideal, eff in scaling_rows(schedule) if W in workers]
+    if not rows:
+        fail("workers", f"must hold simulated worker counts ({sorted({r[1] for r in scaling_rows(schedule)})})",
+             sorted(workers))
+    return Table(["chunk (flows)", "workers $W$", "makespan (min)", "critical path (min)", "ideal (min)",
+                  "efficiency"], rows)
 
 
 def scaling_figure(schedule: dict, figsize=(10, 3.8)):

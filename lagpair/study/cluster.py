@@ -28,6 +28,9 @@ milliseconds the difference is below a second per thousand tasks
 (:attr:`Schedule.scheduler_serial_s` gives that bound).  Only that measurement
 needs Dask (the cluster extra, ``pip install 'lagpair[cluster]'``), imported
 inside it; :func:`dask_available` says whether it can run.
+
+:func:`dask_matches_serial` runs one study serially and on such a cluster and says whether the two hold
+the same arrays bit for bit (appendix A2), as every task's random numbers come from its key.
 """
 from __future__ import annotations
 
@@ -39,7 +42,7 @@ from lagpair._runtime.checks import check_count, check_int, check_nonnegative, f
 from lagpair._runtime.tasks import CLUSTER_EXTRA
 
 __all__ = ["Schedule", "simulate", "reproduction_graph", "project", "validation_chunks",
-           "dask_available", "measure_task_overhead"]
+           "dask_available", "measure_task_overhead", "dask_matches_serial"]
 
 #: Worker counts of the projection shown by ``lagpair bench`` and appendix A2.
 WORKERS = (10, 100, 1000)
@@ -227,3 +230,37 @@ def measure_task_overhead(n_tasks: int = 200) -> float:
         work = sum(client.gather(done))
         wall = time.perf_counter() - t0
     return max(0.0, wall - work) / n * 1e3
+
+
+def dask_matches_serial(config, n_workers: int = 2) -> dict:
+    """Run the study of ``config`` (a :class:`~lagpair.study.config.StudyConfig`) twice: serially and on a
+    ``distributed.LocalCluster`` of ``n_workers`` processes of one thread, and compare the results.
+
+    Every task draws its random numbers from its key (:mod:`lagpair._runtime.tasks`), so the two studies must
+    hold the same arrays bit for bit: every array of :attr:`~lagpair.study.result.Study.ARRAYS` and the test
+    flows' paired differences to the heuristics.  Returns {"serial", "on_dask" (the two studies), "serial_s",
+    "dask_s" (their total times), "scheduler" (the cluster's address), "identical"}.  The cluster is closed
+    before returning, its HTTP server on a free port and its logs below ERROR silenced (a slow shutdown on a
+    busy machine is no result).  Without the cluster extra: one ValueError naming it.
+    """
+    import logging
+
+    import numpy as np
+
+    from lagpair.study.protocol import run_study
+    from lagpair.study.result import Study
+
+    n_workers = check_int("n_workers", n_workers, 1, 64)
+    try:
+        from distributed import LocalCluster
+    except ImportError:
+        raise ValueError("dask_matches_serial: " + CLUSTER_EXTRA) from None
+    serial = run_study(config)
+    with LocalCluster(n_workers=n_workers, threads_per_worker=1, dashboard_address=":0",
+                      silence_logs=logging.ERROR) as cluster:
+        on_dask = run_study(config, scheduler=cluster.scheduler_address)
+    identical = all(np.array_equal(getattr(serial, a), getattr(on_dask, a)) for a in Study.ARRAYS) \
+        and np.array_equal(serial.test.minus_heuristics, on_dask.test.minus_heuristics)
+    return {"serial": serial, "on_dask": on_dask, "serial_s": float(serial.timings["total_s"]),
+            "dask_s": float(on_dask.timings["total_s"]), "scheduler": on_dask.timings["scheduler"],
+            "identical": bool(identical)}

@@ -22,6 +22,9 @@ finished task and its end to the cache's run log (:class:`RunLog`,
 ``CACHE/runs.jsonl``), so that a killed run is still counted with the time it
 ran; with ``--no-timings`` the files hold no date, wall time, run count, speed
 or path, and are the same bytes on every run, interrupted and resumed or not.
+
+:func:`files_provenance` reads back how a folder of these files was made (command, wall time, machine,
+speed, code, size), the provenance table of appendix A2.
 """
 from __future__ import annotations
 
@@ -51,7 +54,8 @@ from lagpair._runtime.tasks import TaskStore, connect
 from lagpair._runtime.codeid import SOURCE_ROOT
 
 __all__ = ["TAU_GRID", "HEURISTIC_TAUS", "EXTENSIONS", "PAPER_DATA", "HeuristicMoments", "load_study", "study_path", "extension_path",
-           "extension_configs", "load_extension", "reproduce", "reproduce_extension", "RunLog", "RUN_LOG"]
+           "extension_configs", "load_extension", "reproduce", "reproduce_extension", "RunLog", "RUN_LOG",
+           "files_provenance"]
 
 #: Layout version of heuristics.npz.
 HEURISTICS_FORMAT = 1
@@ -91,6 +95,42 @@ def load_study(tau: float, folder=None) -> Study:
     (0.3, 100, 50000)
     """
     return Study.load(study_path(PAPER_DATA if folder is None else folder, tau))
+
+
+def files_provenance(folder=None, tau: float = 0.3) -> dict:
+    """How the files of ``folder`` (default :data:`PAPER_DATA`) were made: the provenance of appendix A2.
+
+    Read from the provenance and timings that ``reproduce`` records in the study of ``tau`` (every study of
+    one command holds the same provenance) and from the studies of :data:`TAU_GRID`.  Returns {"rows": [[what,
+    text]] (the command and its run count, wall time with learning and validation, machine, speed, code, size
+    of the files, distinct learned policies per tau), "values": {"total_min", "runs", "cores", "speed_us"
+    (µs per learning episode), "learning_min", "validation_min", "size_mb"}}.  Files written with
+    ``--no-timings`` hold no provenance to read: one ValueError naming ``folder``.
+    """
+    if not isinstance(tau, (int, float)) or float(tau) not in TAU_GRID:
+        fail("tau", f"must be one of the grid {list(TAU_GRID)}", tau)
+    folder = PAPER_DATA if folder is None else Path(folder)
+    files = {t: Study.load(study_path(folder, t)) for t in TAU_GRID}
+    st = files[float(tau)]
+    p, t = st.provenance, st.timings
+    keys = ("command", "runs", "wall_s", "machine", "learning_episode_us", "lagpair", "commit", "date")
+    if any(k not in p for k in keys) or any(k not in t for k in ("learning_s", "validation_s")):
+        fail("folder", "must hold studies written with timings (not --no-timings)", str(folder))
+    m = p["machine"]
+    size = sum(f.stat().st_size for f in folder.glob("*.npz"))
+    distinct = ", ".join(f"{s.timings['distinct_policies']} ({t_grid:g})" for t_grid, s in files.items())
+    rows = [["command", f"`{p['command']}` ({p['runs']} run(s))"],
+            ["wall time", f"{p['wall_s'] / 60:.1f} min (learning {t['learning_s'] / 60:.1f}, "
+                          f"validation {t['validation_s'] / 60:.1f})"],
+            ["machine", f"{m['cores']} cores, {m['memory_GiB']} GiB, {m['platform']}"],
+            ["learning_episode_us", f"{p['learning_episode_us']:.1f}"],
+            ["code", f"lagpair {p['lagpair']}, commit {p['commit']}, {p['date']}"],
+            ["files", f"{size / 1e6:.1f} MB"],
+            ["distinct learned policies (tau)", distinct]]
+    values = {"total_min": p["wall_s"] / 60, "runs": int(p["runs"]), "cores": int(m["cores"]),
+              "speed_us": float(p["learning_episode_us"]), "learning_min": t["learning_s"] / 60,
+              "validation_min": t["validation_s"] / 60, "size_mb": size / 1e6}
+    return {"rows": rows, "values": values}
 
 
 def study_path(folder, tau: float) -> Path:

@@ -72,6 +72,8 @@ def test_integrator_table_cells_and_differences():
     assert t.caption.endswith("at $dt$ = 0.01: euler - rk4 = +0.082 ± 0.018; heun - rk4 = -0.003 ± 0.019")
     with pytest.raises(ValueError, match="^reference: "):
         sensitivity.integrator_table(conv, reference="midpoint")
+    with pytest.raises(ValueError, match="^convergence: "):
+        sensitivity.integrator_table({"lam": conv["lam"]})
 
 
 def test_linear_regime_table_rows_are_the_verdicts():

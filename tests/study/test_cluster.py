@@ -277,3 +277,29 @@ def test_the_overhead_measurement_names_the_extra_without_dask(tmp_path):
         "False", "measure_task_overhead: needs the cluster extra, the packages dask and distributed "
                  "(pip install 'lagpair[cluster]')"]
     assert schedule.dask_available()  # this test run has it
+
+
+# ---------------------------------------------------------------------------
+# a study on a local Dask cluster equals the serial run
+# ---------------------------------------------------------------------------
+
+@pytest.mark.cluster
+def test_a_study_on_dask_matches_the_serial_run():
+    import numpy as np
+
+    from lagpair.study.config import StudyConfig
+    from lagpair.study.protocol import run_study
+
+    small = StudyConfig.book(betas=(0.0,), episodes=40, seeds=2, validate=20, jobs=1)
+    out = schedule.dask_matches_serial(small, n_workers=2)
+    assert out["identical"] and out["scheduler"].startswith("tcp://127.0.0.1:")
+    # a third, independent serial run: every array the same, bit for bit
+    again = run_study(small)
+    for name in again.ARRAYS:
+        assert np.array_equal(getattr(again, name), getattr(out["on_dask"], name)), name
+    assert out["serial_s"] > 0 and out["dask_s"] > 0
+
+
+def test_dask_matches_serial_refuses_no_workers():
+    with pytest.raises(ValueError, match="^n_workers: "):
+        schedule.dask_matches_serial(None, n_workers=0)
