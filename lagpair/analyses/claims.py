@@ -18,16 +18,18 @@ from __future__ import annotations
 
 import numpy as np
 
+from lagpair._runtime.checks import fail
 from lagpair.analyses.headlines import dominated_count, gain_over_best_heuristic, gain_over_naive
 from lagpair.analyses.mechanism import counter_rotation_line, counter_rotation_table
 from lagpair.control.pareto import dominates
 from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW, heuristic_codes
 from lagpair.chaos.theory import beta_c as critical_beta
-from lagpair.analyses.tables import Table, wrap_lines
+from lagpair.analyses.tables import Prose, Table, listed, wrap_lines
 from lagpair.analyses.verdicts import MAX_Z, NOT_RESOLVED, check_study, check_z, verdict
 
 __all__ = ["CONTRACTING_ROTATING", "claims", "claims_report", "results_table", "heights_above_tau0_line", "tau0_line_verdicts", "summary_values",
-           "verdict_lists", "top_tables"]
+           "verdict_lists", "top_tables", "VERDICT_WORDS", "verdict_clause", "summary_glue", "top_tables_glue",
+           "tau0_line_glue", "counter_rotation_glue", "grid_text", "run_text", "scale_comparison"]
 
 
 #: States with strong contraction or weak contraction and a strong rotation: (level_par, level_perp) =
@@ -225,4 +227,167 @@ def top_tables(study) -> dict:
         out["distinct"].append(len(tables))
         out["states_differing"].append(int(np.count_nonzero(tables[order[0]] != tables[order[1]]))
                                        if len(tables) > 1 else None)
+    return out
+
+
+# ---------------------------------------------------------------------------
+# the values chapter 7 glues into its prose
+# ---------------------------------------------------------------------------
+
+#: The verdicts against the best heuristic (and passive), each as the clause that states it (chapter 7, claim 2).
+VERDICT_WORDS = (
+    ("better", "beats the best heuristic beyond three paired standard errors at β = {}"),
+    ("not_resolved_at_this_scale", "is not resolved from it at {}"),
+    ("identical", "is identical to it (the same table: passive) at {}"),
+    ("worse", "is worse than it at {}"),
+    ("worse_than_passive", "loses to passive at {}"),
+)
+
+
+def verdict_clause(values: dict) -> Prose:
+    """The verdicts of :func:`summary_values` (its lists of betas per verdict) as one clause, "beats the best
+    heuristic ... at β = 0, 0.1; is not resolved from it at 0.8, and is identical to it ... at 1" (chapter 7),
+    "has no verdict" when every list is empty."""
+    if not isinstance(values, dict) or any(key not in values for key, _ in VERDICT_WORDS):
+        fail("values", "must be a result of summary_values", type(values).__name__)
+    parts = [words.format(listed(values[key])) for key, words in VERDICT_WORDS if values[key]]
+    if len(parts) > 1:
+        parts = ["; ".join(parts[:-1]) + ", and " + parts[-1]]
+    return Prose(parts[0] if parts else "has no verdict")
+
+
+def summary_glue(study, z: float = 3.0) -> dict:
+    """:func:`summary_values` as the values a page glues: numbers as Python floats and ints, each list of betas
+    as a phrase (:func:`lagpair.analyses.tables.listed`), and "verdicts", the verdicts as one clause
+    (:func:`verdict_clause`)."""
+    values = summary_values(study, z)
+    out = {key: listed(v) if isinstance(v, list) else (v.item() if isinstance(v, np.generic) else v)
+           for key, v in values.items()}
+    out["verdicts"] = verdict_clause(values)
+    return out
+
+
+def top_tables_glue(top: dict, betas) -> dict:
+    """Over the ``betas`` where the best policy swims (the betas of :func:`lagpair.analyses.headlines.selection_bias`),
+    what :func:`top_tables` found: the fewest and the most distinct tables the runs ended in ("distinct_min",
+    "distinct_max") and the median number of states in which the chosen and the runner-up table differ
+    ("states", over the betas with a runner-up)."""
+    if not isinstance(top, dict) or any(k not in top for k in ("betas", "distinct", "states_differing")):
+        fail("top", "must be a result of top_tables", type(top).__name__)
+    swim = [i for i, b in enumerate(top["betas"]) if b in list(betas)]
+    if not swim:
+        fail("betas", f"must hold at least one beta of {top['betas']}", betas)
+    distinct = [top["distinct"][i] for i in swim]
+    states = [top["states_differing"][i] for i in swim if top["states_differing"][i]]
+    return {"distinct_min": int(min(distinct)), "distinct_max": int(max(distinct)),
+            "states": float(np.median(states)) if states else 0.0}
+
+
+def tau0_line_glue(study, efficiency, z: float = 3.0) -> dict:
+    """What chapter 7 says about the tau -> 0 line of Eq. (linearity_Rlambda_Re), on the test flows: the betas
+    where the best learned policy lies above the line and below it beyond ``z`` paired stderr ("above",
+    "below", phrases), the most significant height ("above_max", its z "above_max_z", its beta
+    "above_max_beta") and that height in percent of the range of <R_lambda> the best policies span
+    ("above_frac"); from ``efficiency`` ((16, 2) rows (efficiency, stderr) of
+    :func:`lagpair.analyses.mechanism.swimming_efficiency`) the states where naive swimming buys more than the
+    line's rate beyond ``z`` stderr ("eff_states") and the largest of those efficiencies ("eff_max", 1 if
+    none); and the states the best table of beta = 0.6 swims in ("swim_06", "no state" if none)."""
+    study = check_study(study)
+    eff = np.asarray(efficiency, dtype=float)
+    if eff.ndim != 2 or eff.shape[1] != 2 or not np.all(np.isfinite(eff)):
+        fail("efficiency", "must be rows (efficiency, stderr) of swimming_efficiency", np.shape(efficiency))
+    line = tau0_line_verdicts(study, z=z)
+    betas = [float(b) for b in study.betas]
+    top = max(line, key=lambda v: v.effect / v.stderr if v.stderr else 0.0)
+    span = np.ptp(study.test.mean[study.best_run, np.arange(len(betas)), 0])
+    over = [s for s, (e, se) in enumerate(eff) if e - 1 > z * se]
+    b6 = int(np.flatnonzero(study.betas == 0.6)[0]) if np.any(study.betas == 0.6) else None
+    swim6 = [] if b6 is None else np.flatnonzero(study.best_policies[b6]).tolist()
+    return {"above": listed([b for b, v in zip(betas, line) if v.answer == "above"]),
+            "above_max": float(top.effect), "above_max_z": float(top.effect / top.stderr),
+            "above_max_beta": betas[line.index(top)],
+            "below": listed([b for b, v in zip(betas, line) if v.answer == "below"]),
+            "above_frac": float(100 * top.effect / span), "eff_states": listed(over),
+            "eff_max": float(eff[over, 0].max()) if over else 1.0, "swim_06": listed(swim6, none="no state")}
+
+
+def counter_rotation_glue(mech, betas: dict) -> dict:
+    """What chapter 7 says about claim 4 from ``mech`` (a :class:`~lagpair.analyses.mechanism.Mechanism` of
+    :func:`lagpair.analyses.mechanism.mechanism_summary`): for each ``betas`` entry {tag: beta}, the states
+    where the best table counter-rotates ("<tag>_states", a phrase), the counterfactual gain in alignment over
+    the naive action there with its stderr and the verdict ("<tag>_da", "<tag>_da_se", "<tag>_answer"), and
+    the counterfactual change of the log growth of the separation ("<tag>_dg", "<tag>_dg_se"); and the share
+    of the runs' contracting and expanding states that counter-rotate at the first beta of the table
+    ("share_con", "share_exp")."""
+    from lagpair.analyses.mechanism import Mechanism
+
+    if not isinstance(mech, Mechanism):
+        fail("mech", "must be a result of mechanism_summary", type(mech).__name__)
+    if not isinstance(betas, dict) or not betas:
+        fail("betas", "must be a non-empty dict {tag: beta}", betas)
+    al, out = mech.alignment, {}
+    for tag, beta in betas.items():
+        p = mech.row(beta)
+        states = al.counter_rotating_states(p)
+        v = al.verdict(p)
+        g, gs = al.counterfactual(p, states, "growth")
+        out.update({f"{tag}_states": listed(states), f"{tag}_da": float(v.effect), f"{tag}_da_se": float(v.stderr),
+                    f"{tag}_answer": v.answer, f"{tag}_dg": g, f"{tag}_dg_se": gs})
+    share = mech.table.summary()[0]
+    out["share_con"] = share["contracting"]["share_runs"]
+    out["share_exp"] = share["expanding"]["share_runs"]
+    return out
+
+
+def grid_text(study) -> str:
+    """The study's grid of betas and beta_c = f / lambda_norm of the tau -> 0 theory (Sec. 4.2), as chapter 7
+    prints them."""
+    study = check_study(study)
+    bc = critical_beta(study.config.f, study.config.lam_norm)
+    grid = tuple(float(b) for b in study.betas)
+    return f"beta grid ({len(grid)} values):\n  {grid}\nbeta_c = f / lambda_norm = {bc:g}"
+
+
+def run_text(study) -> str:
+    """What a study's run cost, from its timings: runs x episodes x betas and the learning time, the distinct
+    policies and the flows they were validated on and the validation time (chapter 7's book-scale run)."""
+    study = check_study(study)
+    t = study.timings
+    if any(k not in t for k in ("learning_s", "validation_s", "distinct_policies", "total_s")):
+        fail("study", "must carry the timings of its run (a study just run, or saved with timings)", sorted(t))
+    return wrap_lines(f"{study.scale} scale: {study.seeds} runs x {study.episodes:,} episodes x "
+                      f"{len(study.betas)} betas in {t['learning_s']:.0f} s; {t['distinct_policies']} distinct "
+                      f"policies + 81 heuristics on {study.validate:,} selection and {study.test.n:,} test flows "
+                      f"in {t['validation_s']:.0f} s")
+
+
+def scale_comparison(study, paper, z: float = 3.0) -> dict:
+    """Chapter 7's comparison of a smaller study (the book's scale) with the paper-scale one, as the values it
+    glues: the smaller run's wall time ("book_s"), its gain over naive at beta = 0 and over the best heuristic
+    at beta = 0.3 with their stderrs and the dominated count ("book_beta0_pct", ..., "book_dominated"), its
+    verdicts as one clause ("book_verdicts"), how much wider its stderr at beta = 0.3 is ("book_se_ratio") for
+    how many times fewer test flows ("book_flow_ratio"), the betas above the tau -> 0 line ("book_above"),
+    whether claims 1 and 2 are resolved at both sizes ("book_claim1", "book_claim2") and whether its test of
+    the selection bias can see a bias of the expected size ("bias_book_can")."""
+    from lagpair.analyses.headlines import selection_bias
+
+    study, paper = check_study(study), check_study(paper, "paper")
+    small, big = summary_values(study, z), summary_values(paper, z)
+    if "total_s" not in study.timings:
+        fail("study", "must carry the timings of its run (a study just run, or saved with timings)",
+             sorted(study.timings))
+    out = {"book_s": float(study.timings["total_s"])}
+    for key in ("beta0_pct", "beta0_pct_se", "b03", "b03_se", "dominated"):
+        v = small[key]
+        out[f"book_{key}"] = v.item() if isinstance(v, np.generic) else v
+    out["book_verdicts"] = verdict_clause(small)
+    out["book_se_ratio"] = float(small["b03_se"] / big["b03_se"])
+    line = tau0_line_verdicts(study, z=z)
+    out["book_above"] = listed([float(b) for b, v in zip(study.betas, line) if v.answer == "above"])
+    out["book_flow_ratio"] = paper.test.n / study.test.n
+    out["book_claim1"] = Prose("is resolved at either size" if 0.0 in small["better"]
+                               else "is resolved at the paper's scale only")
+    short = any(small[k] for k in ("worse", "worse_than_passive", "not_resolved_at_this_scale"))
+    out["book_claim2"] = Prose("Claim 2 is not" if short else "Claim 2 holds as well")
+    out["bias_book_can"] = "can" if selection_bias(study, z=z)["can_see_expected"] else "cannot"
     return out

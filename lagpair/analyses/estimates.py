@@ -48,13 +48,13 @@ import numpy as np
 from scipy import stats
 
 from lagpair._runtime.checks import (check_count, check_finite, check_finite_array, check_in_range, check_int,
-                                     check_nonnegative, check_seed, check_text, fail)
+                                     check_nonnegative, check_positive, check_seed, check_text, fail)
 from lagpair.analyses.verdicts import check_studies, check_study, check_study_dict
 
 __all__ = ["LEVEL", "POWER", "DRAWS", "Estimate", "estimate", "critical_value", "replication_estimate",
            "bootstrap_indices", "best_run_draws", "gain_draws", "gain_estimate", "gain_family", "tau_gain_draws",
            "tau_gains", "lyapunov_range", "choice_band", "replications", "bootstrap_spread",
-           "estimates_table", "number_pair"]
+           "estimates_table", "number_pair", "bootstrap_table", "bootstrap_glue"]
 
 #: The coverage of every interval of the book (simultaneous for a family).
 LEVEL = 0.95
@@ -515,3 +515,58 @@ def estimates_table(rows, labels, caption: str | None = None, label: str = "answ
     fam = f", simultaneous over {rows[0].family}" if rows and rows[0].family > 1 else ""
     return Table([label, f"estimate ({level} interval{fam})", "flow stderr", "protocol sd", "mde80",
                   "what the interval says"], body, caption)
+
+
+def _check_replications(result, name: str = "replications") -> dict:
+    """``result`` a result of :func:`replications`."""
+    if not isinstance(result, dict) or any(k not in result for k in ("n", "beta", "gain")):
+        fail(name, "must be a result of replications", type(result).__name__)
+    return result
+
+
+def bootstrap_table(spreads: dict, replications: dict, tau: float):
+    """The bootstrap's predicted spread of the gain over the best heuristic beside the replications' (chapter
+    7), as a :class:`~lagpair.analyses.tables.Table`: per tau of ``spreads`` ({tau: result of
+    :func:`bootstrap_spread`}) the bootstrap sd over the runs, the flow stderr and the predicted spread with
+    its 95% interval; last, at ``tau`` (the decision time of the replications, a result of
+    :func:`replications` at the same beta), the standard deviation over the replications with its chi-square
+    interval."""
+    from lagpair.analyses.tables import Table
+
+    tau = check_positive("tau", tau)
+    reps = _check_replications(replications)
+    if not isinstance(spreads, dict) or not spreads:
+        fail("spreads", "must be a non-empty dict {tau: result of bootstrap_spread}", type(spreads).__name__)
+    for t, b in spreads.items():
+        if not isinstance(b, dict) or any(k not in b for k in ("predicted", "interval", "bootstrap_sd",
+                                                               "flow_stderr")):
+            fail("spreads", "must map each tau to a result of bootstrap_spread", t)
+    rows = [[f"{t:g}", f"{b['bootstrap_sd']:.4f}", f"{b['flow_stderr']:.4f}",
+             f"{b['predicted']:.4f} ({b['interval'][0]:.4f} to {b['interval'][1]:.4f})"]
+            for t, b in spreads.items()]
+    seeds = reps["gain"]
+    lo, hi = seeds["sd_interval"]
+    rows.append([f"{tau:g}, {reps['n']} seeds", "-", "-", f"{seeds['sd']:.4f} ({lo:.4f} to {hi:.4f})"])
+    return Table(["tau", "bootstrap sd (runs)", "flow stderr", "predicted spread (95%)"], rows,
+                 f"gain over the best heuristic at beta = {reps['beta']:g}, test flows; last row: the standard "
+                 f"deviation over the replications, chi-square interval")
+
+
+def bootstrap_glue(spread: dict, replications: dict) -> dict:
+    """The bootstrap's prediction at one tau (``spread`` of :func:`bootstrap_spread`) against the replications'
+    spread of the gain over the best heuristic (``replications``, a result of :func:`replications` at the same
+    tau and beta), as the values chapter 7 glues: the predicted spread and its interval ("boot_pred",
+    "boot_lo", "boot_hi"), the seeds' standard deviation and its chi-square interval ("seed_sd",
+    "seed_sd_lo", "seed_sd_hi"), and whether the two intervals overlap ("boot_agree", a sentence)."""
+    from lagpair.analyses.tables import Prose
+
+    if not isinstance(spread, dict) or any(k not in spread for k in ("predicted", "interval")):
+        fail("spread", "must be a result of bootstrap_spread", type(spread).__name__)
+    seeds = _check_replications(replications)["gain"]
+    (lo, hi), (s_lo, s_hi) = spread["interval"], seeds["sd_interval"]
+    agree = lo <= s_hi and s_lo <= hi
+    return {"boot_pred": spread["predicted"], "boot_lo": lo, "boot_hi": hi, "seed_sd": seeds["sd"],
+            "seed_sd_lo": s_lo, "seed_sd_hi": s_hi,
+            "boot_agree": Prose("the two intervals overlap: the bootstrap agrees with the replications" if agree
+                                else "the two intervals do not overlap: the bootstrap misses part of the "
+                                "protocol's spread")}

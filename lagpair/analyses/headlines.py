@@ -29,7 +29,7 @@ from lagpair.analyses.verdicts import Z, check_studies, check_study, check_study
 
 __all__ = ["HEADLINE_BETA", "gain_over_naive", "gain_over_best_heuristic", "dominated_count", "headlines",
            "protocol_spread", "spread_table", "open_choice_shifts", "shifts_table",
-           "reversed_verdicts", "selection_bias", "study_beta_index"]
+           "reversed_verdicts", "selection_bias", "study_beta_index", "selection_bias_glue", "spread_glue"]
 
 #: The beta at which chapter 7 quotes the gain over the best heuristic (the middle of the swimming range at
 #: tau = 0.3, below beta_c = 0.5).
@@ -249,3 +249,55 @@ def selection_bias(study, draws: int = 4000, seed: int = 0, z: float = Z) -> dic
     exp = float(np.mean(expected))
     return {"bias": mean, "stderr": stderr, "expected": exp, "betas": [float(study.betas[b]) for b in swimming],
             "verdict": v, "can_see_expected": bool(exp > v.detectable)}
+
+
+def selection_bias_glue(study, bias: dict | None = None) -> dict:
+    """The selection bias of ``study`` (``bias``, the result of :func:`selection_bias`, computed if None) as the
+    values chapter 7 glues: its mean and stderr ("mean", "se"), its expected size under the null ("expected"),
+    what the test detects ("detectable", z stderr) and its answer ("answer"), whether it "can" or "cannot" see
+    a bias of the expected size ("can"), and by how much passive's <R_tot> differs between the selection and
+    the test flows, with its stderr ("offset", "offset_se": the offset the margin over passive removes)."""
+    study = check_study(study)
+    bias = selection_bias(study) if bias is None else _check_result(
+        bias, "bias", ("bias", "stderr", "expected", "verdict", "can_see_expected"), "selection_bias")
+    offset = study.selection_bias(0)["offset"]
+    v = bias["verdict"]
+    return {"mean": float(bias["bias"]), "se": float(bias["stderr"]), "expected": float(bias["expected"]),
+            "detectable": float(v.detectable), "answer": v.answer,
+            "can": "can" if bias["can_see_expected"] else "cannot",
+            "offset": float(offset["bias"]), "offset_se": float(offset["bias_stderr"])}
+
+
+def spread_glue(spread: dict, replications: dict, paper_relative: float = 0.12) -> dict:
+    """The protocol's spread over the replications (``spread`` of :func:`protocol_spread`) as the values
+    chapter 7 glues, the gain over naive in percent: per headline ("gain_over_naive", "gain", "dominated")
+    its mean, standard deviation and 95% interval ("<key>_mean", "_sd", "_low", "_high"), the lowest and the
+    highest replication ("_min", "_max"), the standard deviation in units of one study's flow stderr
+    ("_ratio", where there is one) and the chi-square interval of the standard deviation from
+    ``replications`` (the result of :func:`lagpair.analyses.estimates.replications` on the same studies:
+    "_sd_lo", "_sd_hi"); the number of replications and its degrees of freedom ("n", "dof"); and whether the
+    paper's ``paper_relative`` (about 12%) lies inside the interval of the gain over naive ("vs12")."""
+    from lagpair.analyses.tables import Prose
+
+    keys = ("gain_over_naive", "gain", "dominated")
+    _check_result(spread, "spread", ("seeds",) + keys, "protocol_spread")
+    _check_result(replications, "replications", ("n",) + keys, "estimates.replications")
+    paper_relative = check_finite("paper_relative", paper_relative)
+    if replications["n"] != len(spread["seeds"]):
+        fail("replications", f"must be of the {len(spread['seeds'])} studies of spread", replications["n"])
+    out = {}
+    for key in keys:
+        r = spread[key]
+        scale = 100 if key == "gain_over_naive" else 1
+        for stat in ("mean", "sd", "low", "high"):
+            out[f"{key}_{stat}"] = scale * r[stat]
+        out[f"{key}_min"], out[f"{key}_max"] = scale * min(r["values"]), scale * max(r["values"])
+        if r["flow_stderr"] is not None:
+            out[f"{key}_ratio"] = r["sd"] / r["flow_stderr"]
+        sd_lo, sd_hi = replications[key]["sd_interval"]
+        out[f"{key}_sd_lo"], out[f"{key}_sd_hi"] = scale * sd_lo, scale * sd_hi
+    n = len(spread["seeds"])
+    out["n"], out["dof"] = n, n - 1
+    inside = spread["gain_over_naive"]["low"] <= paper_relative <= spread["gain_over_naive"]["high"]
+    out["vs12"] = Prose("inside this interval" if inside else "outside this interval")
+    return out

@@ -7,6 +7,9 @@ aligned plain text (the caption wrapped at 88 characters), the output a terminal
 
 :func:`wrap_lines` is the same care for printed reports: it folds every line longer than the page's text
 column (78 characters) under its own hanging indent, so that no printed line scrolls sideways.
+
+:class:`Prose` is a generated phrase or list (a clause of a sentence, "0.3, 0.5"): a ``str`` that Jupyter
+shows, and a chapter glues, as Markdown.
 """
 from __future__ import annotations
 
@@ -15,7 +18,7 @@ import textwrap
 
 from lagpair._runtime.checks import check_int, check_text, fail
 
-__all__ = ["Table", "wrap_lines", "WIDTH"]
+__all__ = ["Prose", "Table", "listed", "wrap_lines", "WIDTH"]
 
 #: the characters of a printed line that the book's HTML column shows without scrolling
 WIDTH = 78
@@ -26,6 +29,23 @@ _HANG = re.compile(r"^( *)(\d+\. |- |\S+ {2,})?")
 _ITEM = re.compile(r'"[^"]+" \(')
 # an underline of a section title
 _RULE = re.compile(r"^ *([-=~])\1{2,} *$")
+
+
+class Prose(str):
+    """Generated text for a page: a ``str`` whose Markdown form is itself, so that a chapter glues it as Markdown
+    (``{glue:md}``) and prints it as text."""
+
+    def _repr_markdown_(self) -> str:
+        return str(self)
+
+
+def listed(values, none: str = "none") -> Prose:
+    """``values`` (numbers: betas, decision times, states) as one phrase, "0.3, 0.45, 0.5" (each in the shortest
+    form, ``:g``), or ``none`` when there are none."""
+    if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
+        fail("values", "must be a list of numbers", values)
+    none = check_text("none", none)
+    return Prose(", ".join(f"{v:g}" for v in values) or none)
 
 
 class Table:
