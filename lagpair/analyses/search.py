@@ -77,7 +77,7 @@ from lagpair.control.stats import mean_stderr
 from lagpair._runtime.checks import (check_choice, check_finite, check_int, check_nonnegative, check_positive,
                                      check_seed, fail)
 from lagpair.conventions import N_OBSERVATION_STATES
-from lagpair.analyses.verdicts import Verdict, verdict
+from lagpair.analyses.verdicts import Verdict, check_z, verdict
 
 __all__ = [
     "Z_DEFAULT",
@@ -109,6 +109,8 @@ __all__ = [
     "verdicts_markdown",
     "chapter_verdicts",
     "noise_check",
+    "noise_table",
+    "noise_glue",
     "best_searched",
     "comparison_table",
     "moves_table",
@@ -799,6 +801,37 @@ def noise_check(reports, z: float = Z_DEFAULT) -> dict:
     se = np.concatenate([r.move_gain_stderr for r in moved])
     return {"n": int(sel.size), "weak": int(np.sum(out <= z * se)), "negative": int(np.sum(out <= 0)),
             "ratio": float(out.sum() / sel.sum())}
+
+
+def _noise_groups(reports, z: float) -> dict:
+    """:func:`noise_check` of the moves from the learned tables and of those from the other starts."""
+    reports = list(reports)
+    for i, r in enumerate(reports):
+        if not isinstance(r, HeldOutReport):
+            fail(f"reports[{i}]", "must be a HeldOutReport (HeldOut.report of a search)", type(r).__name__)
+    z = check_z(z)
+    return {name: noise_check([r for r in reports if r.label.startswith("learned") == pick], z)
+            for name, pick in (("learned", True), ("heuristic and random", False))}
+
+
+def noise_table(reports, z: float = Z_DEFAULT):
+    """Chapter 8's check of the moves against selection noise as a :class:`~lagpair.analyses.tables.Table`: for
+    the moves from the learned tables and for those from the heuristic and random starts, :func:`noise_check`
+    (the number of moves, those whose held-out gain is at most ``z`` paired stderr and at most 0, and the
+    held-out over the decided gain)."""
+    from lagpair.analyses.tables import Table
+
+    groups = _noise_groups(reports, z)
+    rows = [(name, nc["n"], nc["weak"], nc["negative"], f"{nc['ratio']:.2f}") for name, nc in groups.items()]
+    return Table(["moves from", "moves", f"held-out gain ≤ {z:g} stderr", "held-out gain ≤ 0",
+                  "held-out / decided gain"], rows)
+
+
+def noise_glue(reports, z: float = Z_DEFAULT) -> dict:
+    """The held-out over the decided gain of the moves from the learned tables ("learned_ratio") and from
+    the other starts ("others_ratio"), :func:`noise_check` (chapter 8)."""
+    groups = _noise_groups(reports, z)
+    return {"learned_ratio": groups["learned"]["ratio"], "others_ratio": groups["heuristic and random"]["ratio"]}
 
 
 def verdicts_markdown(verdicts, names=None, digits: int = 4) -> str:

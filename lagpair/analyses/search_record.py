@@ -34,7 +34,11 @@ import numpy as np
 
 from lagpair.analyses import search
 from lagpair.control.policies import check_policies
-from lagpair._runtime.checks import check_int, check_nonnegative, check_positive
+from lagpair._runtime.checks import check_int, check_nonnegative, check_positive, check_text, fail
+from lagpair.analyses.verdicts import NOT_RESOLVED, Verdict, check_z
+
+__all__ = ["FORMAT", "HeldOutMoments", "SearchRecord", "compute", "save", "load", "main", "pair_verdicts",
+           "finding", "verdicts_table", "verdict_glue", "config_glue"]
 
 #: The format of a record file, raised when what it stores changes.
 FORMAT = 1
@@ -206,6 +210,131 @@ def compute(study, z: float = search.Z_DEFAULT, n_select: int = 2_000, confirm_s
 # ---------------------------------------------------------------------------
 # the file: one .npz, the arrays by path, everything else as JSON
 # ---------------------------------------------------------------------------
+
+# ---------------------------------------------------------------------------
+# what chapter 8 says of the record
+# ---------------------------------------------------------------------------
+
+def _check_record(record) -> SearchRecord:
+    if not isinstance(record, SearchRecord):
+        fail("record", "must be a SearchRecord (compute or load)", type(record).__name__)
+    return record
+
+
+def _check_chapter_verdicts(verdicts) -> dict:
+    """``verdicts`` a result of :func:`lagpair.analyses.search.chapter_verdicts`: {beta: {"local", "restart"}}."""
+    if (not isinstance(verdicts, dict) or not verdicts
+            or any(not isinstance(v, dict) or not isinstance(v.get("local"), Verdict) or "restart" not in v
+                   for v in verdicts.values())):
+        fail("verdicts", "must be a result of search.chapter_verdicts", type(verdicts).__name__)
+    return verdicts
+
+
+def _check_verdict_dict(pairs, name: str = "pairs") -> dict:
+    if not isinstance(pairs, dict) or any(not isinstance(v, Verdict) for v in pairs.values()):
+        fail(name, "must be a dict {beta: Verdict} (pair_verdicts)", type(pairs).__name__)
+    return pairs
+
+
+def _betas(values) -> str:
+    return ", ".join(f"{b:g}" for b in values)
+
+
+def pair_verdicts(record, name: str = "the table", z: float = search.Z_DEFAULT) -> dict:
+    """{pair beta: is the learned table a local optimum among the two-state changes?}: the
+    :func:`lagpair.analyses.search.local_optimum_verdict` of the record's two-stage decision among two-state
+    changes at each pair beta, on its held-out flows (the paired <R_tot> difference of Eq. totreward)."""
+    record, z, name = _check_record(record), check_z(z), check_text("name", name)
+    return {b: search.local_optimum_verdict(record.held, d, name, z) for b, d in record.pairs_at().items()}
+
+
+def finding(record, verdicts: dict, pairs: dict) -> str:
+    """Chapter 8's finding as one paragraph (Markdown, its first sentence bold): at how many betas no single
+    change of the learned table beats it on the held-out flows (``verdicts`` of
+    :func:`lagpair.analyses.search.chapter_verdicts`), at which a single change does and by how much, and
+    whether the restarts (from the best heuristic and from a random table) or the two-state changes
+    (``pairs`` of :func:`pair_verdicts`) find a better table that no single change reaches: a two-state
+    change that beats the table, or a restart that beats it and ends elsewhere than the best single change."""
+    from lagpair.analyses.tables import Prose
+
+    record = _check_record(record)
+    verdicts, pairs = _check_chapter_verdicts(verdicts), _check_verdict_dict(pairs)
+    local = {b: v["local"] for b, v in verdicts.items()}
+    no = [b for b, v in local.items() if v.answer == "no"]
+    better = [b for b, v in pairs.items() if v.answer == "no"]
+    for b, v in verdicts.items():
+        if v["restart"] and v["restart"].answer == "yes":
+            end = search.best_searched([r for r in record.others if r.beta == b], b).final
+            first = next(r for r in record.from_learned if r.beta == b)
+            if not np.array_equal(end, first.decisions[0].best_table):
+                better.append(b)
+    n_opt = sum(v.answer != "no" for v in local.values())
+    text = (f"**Q-learning at the paper's scale finds, at {n_opt} of the {len(local)} weights, a table that no "
+            f"change of a single state's action beats by more than {record.held.n_flows:,} held-out flows can "
+            f"detect; ")
+    if no:
+        text += (f"at β = {_betas(no)} a single change does, by at most "
+                 f"{max(local[b].effect for b in no):.4f} in ⟨R_tot⟩.** ")
+    else:
+        text += "at none does a single change do better.** "
+    text += ("Searching on from the best heuristic and from a random table, and trying every change of two "
+             "states, " + ("finds no better table that a single change does not reach." if not better
+                           else f"finds a better table at β = {_betas(sorted(set(better)))}."))
+    return Prose(text)
+
+
+def verdicts_table(verdicts: dict, pairs: dict) -> str:
+    """Chapter 8's verdict table (Markdown, :func:`lagpair.analyses.search.verdicts_markdown`): per beta of
+    ``verdicts`` (:func:`lagpair.analyses.search.chapter_verdicts`) the best single change minus the table,
+    the best restart minus the table where restarts ran, and the best two-state change minus the table where
+    ``pairs`` (:func:`pair_verdicts`) holds the beta."""
+    verdicts, pairs = _check_chapter_verdicts(verdicts), _check_verdict_dict(pairs)
+    ask = {"local": "best single change", "restart": "best restart", "pair": "best two-state change"}
+    rows, names = [], []
+    for b, v in verdicts.items():
+        asked = [("local", v["local"])] + ([("restart", v["restart"])] if v["restart"] else [])
+        asked += [("pair", pairs[b])] if b in pairs else []
+        for key, row in asked:
+            rows.append(row)
+            names.append(rf"$\beta$ = {b:g}: {ask[key]} $-$ table")
+    return search.verdicts_markdown(rows, names)
+
+
+def verdict_glue(record, verdicts: dict, pairs: dict) -> dict:
+    """What chapter 8 says of its verdicts, as the values it glues: "verdict_sentence" (how many learned tables
+    the search moved away from and by how many moves, the betas answered "yes" and "not resolved", the best
+    two-state change at each pair beta), and the range of the single changes' paired stderrs and detectable
+    sizes on the held-out flows ("se_min", "se_max", "det_min", "det_max")."""
+    from lagpair.analyses.tables import Prose
+
+    record = _check_record(record)
+    verdicts, pairs = _check_chapter_verdicts(verdicts), _check_verdict_dict(pairs)
+    local = {b: v["local"] for b, v in verdicts.items()}
+    moved = [r for r in record.from_learned if r.n_moves > 0]
+    moves = sum(r.n_moves for r in moved)
+    nr = [b for b, v in local.items() if v.answer == NOT_RESOLVED]
+    yes = [b for b, v in local.items() if v.answer == "yes"]
+    text = (f"The search moved away from {len(moved)} of the {len(local)} learned tables ({moves} "
+            f"{'move' if moves == 1 else 'moves'} in all). It answers \"yes\" at β = {_betas(yes) or 'none'}: "
+            f"there every single change is detectably worse. ")
+    if nr:
+        text += (f"At β = {_betas(nr)} the best single change is within the detectable size of the table: it "
+                 f"may be a local optimum or tie with a neighbour, and the held-out flows cannot say which. ")
+    text += "Among the two-state changes the best gains " + "; ".join(
+        f"{v.effect:+.4f} ± {v.stderr:.4f} ({v.answer}) at β = {b:g}" for b, v in pairs.items()) + "."
+    return {"verdict_sentence": Prose(text), "se_min": min(v.stderr for v in local.values()),
+            "det_min": min(v.detectable for v in local.values()),
+            "det_max": max(v.detectable for v in local.values()), "se_max": max(v.stderr for v in local.values())}
+
+
+def config_glue(record) -> dict:
+    """The search's budget as chapter 8 states it: the screening, deciding and held-out flows ("n_select",
+    "n_confirm", "n_held"), the most candidates decided at a step ("max_confirm") and the neighbours of a
+    table ("n_neighbours", 16 states x 14 other actions)."""
+    cfg = _check_record(record).config
+    return {"n_select": cfg["n_select"], "n_confirm": cfg["n_confirm"], "n_held": cfg["n_held"],
+            "max_confirm": search.MAX_CONFIRM, "n_neighbours": search.N_NEIGHBOURS}
+
 
 _TYPES = {c.__name__: c for c in (SearchRecord, HeldOutMoments, search.SearchResult, search.Decision, search.Move)}
 
