@@ -36,14 +36,18 @@ import numpy as np
 
 from lagpair.control.pareto import nondominated
 from lagpair._runtime.checks import (check_beta, check_count, check_finite_array, check_int,
-                                     check_positive, fail)
+                                     check_positive, check_text, fail)
 from lagpair._runtime.fileio import (BadFile, Dim, FileError, atomic_write, check_comoments, check_finite,
                                      check_increasing, check_output_path, check_range, read_npz, write_npz)
-from lagpair.analyses.estimates import DRAWS, LEVEL, gain_family, lyapunov_range, number_pair, tau_gains
+from lagpair.analyses.estimates import (DRAWS, LEVEL, Estimate, gain_family, lyapunov_range, number_pair,
+                                       tau_gains)
 from lagpair.analyses.verdicts import check_study, check_study_dict
 
 __all__ = ["REFERENCE", "REPLAY_FILE", "load_grid", "improvement", "gains", "gains_table", "same_best_table",
-           "gains_across_taus", "front_of", "front_points", "bend", "bends", "hypervolumes", "GridReplay", "replay"]
+           "gains_across_taus", "front_of", "front_points", "bend", "bends", "hypervolumes", "GridReplay", "replay",
+           "grid_text", "estimate_glue", "gains_glue", "edge_glue", "runs_compare", "across_text",
+           "across_glue", "budget_glue", "hypervolume_glue", "bends_text", "bends_glue", "scale_text",
+           "scale_glue"]
 
 #: Reference point (R_lambda, R_E) of the hypervolumes: below passive's R_lambda and naive's R_E (-2 lambda_norm).
 REFERENCE = np.array([-1.6, -3.0])
@@ -465,6 +469,246 @@ def replay(grid, n_batches: int = 8, n_flows: int | None = None, command: str | 
     return GridReplay(np.array(taus, dtype=float), np.asarray(betas, dtype=float), int(n), int(first.seed), sizes,
                       tuple(heuristic_rows), tuple(kept_means), tuple(kept_batches), best_h, gain.mean(axis=2),
                       gain_cov, prov)
+
+
+# ---------------------------------------------------------------------------
+# what chapter 9 says of the grid, as the values it glues
+# ---------------------------------------------------------------------------
+
+_GAINS_KEYS = ("taus", "tau_lambda", "lambda", "lyapunov_time", "betas", "estimates", "gaining", "losing", "peak",
+               "range")
+
+
+def _check_gains(result, name: str = "gains") -> dict:
+    if not isinstance(result, dict) or any(k not in result for k in _GAINS_KEYS):
+        fail(name, "must be a result of gains", type(result).__name__)
+    return result
+
+
+def _tau_index(result, tau, name: str = "tau") -> int:
+    hits = [i for i, t in enumerate(result["taus"]) if np.isclose(t, tau)]
+    if not hits:
+        fail(name, f"must be one of the decision times {[float(t) for t in result['taus']]}", tau)
+    return hits[0]
+
+
+def _listed(values):
+    from lagpair.analyses.tables import listed
+
+    return listed(values, none="no value of the grid")
+
+
+def grid_text(grid, edge) -> str:
+    """The decision times of the paper-scale ``grid`` and of the lower ``edge`` ({tau: Study} each), the runs
+    per beta of the edge, and the wall time and cores of the command that made the grid (its tau = 0.3
+    file's provenance), as chapter 9 prints them."""
+    taus, edge_taus = _taus(grid), _taus(edge)
+    runs = sorted({int(edge[t].seeds) for t in edge_taus})
+    prov = grid[0.3 if 0.3 in grid else taus[0]].provenance
+    if "wall_s" not in prov or "machine" not in prov:
+        fail("grid", "must hold studies with their provenance (wall time, machine)", sorted(prov))
+    return "\n".join([f"decision times {', '.join(f'{t:g}' for t in taus)}",
+                      f"and {', '.join(f'{t:g}' for t in edge_taus)} at {', '.join(map(str, runs))} runs per "
+                      f"beta", f"the paper-scale grid took {prov['wall_s'] / 60:.0f} min on "
+                      f"{prov['machine']['cores']} cores"])
+
+
+def estimate_glue(name: str, e) -> dict:
+    """One :class:`~lagpair.analyses.estimates.Estimate` as the values a page glues: "<name>_gain" (its value),
+    "<name>_lo", "<name>_hi" (its interval) and "<name>_words" (what the interval says, a phrase)."""
+    from lagpair.analyses.tables import Prose
+
+    name = check_text("name", name)
+    if not isinstance(e, Estimate):
+        fail("e", "must be an Estimate", type(e).__name__)
+    return {f"{name}_gain": e.value, f"{name}_lo": e.low, f"{name}_hi": e.high, f"{name}_words": Prose(e.words())}
+
+
+def gains_glue(result) -> dict:
+    """What chapter 9 says of the grid's gains (``result`` of :func:`gains`): lambda and the Lyapunov time
+    ("lambda", "TL"); the largest gain, its tau and beta ("peak_*"); at the smallest and the largest tau
+    ("small_*", "large_*") the tau, tau lambda, the chosen beta, the estimate and the betas where learning
+    loses; the abstract's interval in words ("range_words") and the largest tau lambda where learning gains
+    beyond its interval ("last_gain_lam", NaN if none)."""
+    r = _check_gains(result, "result")
+    k = r["peak"]
+    out = {"lambda": float(r["lambda"]), "TL": float(r["lyapunov_time"]),
+           **estimate_glue("peak", r["estimates"][k]), "peak_tau": float(r["taus"][k]),
+           "peak_beta": float(r["betas"][k])}
+    for name, i in (("small", 0), ("large", len(r["taus"]) - 1)):
+        out.update({f"{name}_tau": float(r["taus"][i]), f"{name}_tau_lam": float(r["tau_lambda"][i]),
+                    f"{name}_beta": float(r["betas"][i]), **estimate_glue(name, r["estimates"][i]),
+                    f"{name}_losses": _listed(r["losing"][i])})
+    from lagpair.analyses.tables import Prose
+
+    out["range_words"] = Prose(r["range"]["words"])
+    up = r["range"]["gains"]
+    out["last_gain_lam"] = float(max(up)) if up else float("nan")
+    return out
+
+
+def edge_glue(edge_gains, grid_gains, both) -> dict:
+    """What chapter 9 says of the lower edge: at tau = 0.05 the edge's estimate ("e05_*") beside the grid's
+    gain ("g05_gain"); at tau = 0.01 and 0.02 the estimate, the chosen beta and the betas where learning loses
+    ("e01_*", "e02_*"); and over every decision time at once (``both``, :func:`gains` of the edge and the grid
+    together) the abstract's interval in words ("claim"), the number of decision times ("n_taus") and whether
+    some tau with 0 < tau lambda <= 1 gains beyond its interval ("claim_holds", "yes" or "no")."""
+    from lagpair.analyses.tables import Prose
+
+    e, g, b = (_check_gains(x, n) for x, n in ((edge_gains, "edge_gains"), (grid_gains, "grid_gains"),
+                                               (both, "both")))
+    out = {**estimate_glue("e05", e["estimates"][_tau_index(e, 0.05, "edge_gains")]),
+           "g05_gain": g["estimates"][_tau_index(g, 0.05, "grid_gains")].value}
+    for name, t in (("e01", 0.01), ("e02", 0.02)):
+        j = _tau_index(e, t, "edge_gains")
+        out.update({**estimate_glue(name, e["estimates"][j]), f"{name}_beta": float(e["betas"][j]),
+                    f"{name}_losses": _listed(e["losing"][j])})
+    out.update({"claim": Prose(b["range"]["words"]), "n_taus": len(b["taus"]),
+                "claim_holds": Prose("yes" if b["range"]["holds"] else "no")})
+    return out
+
+
+def runs_compare(fewer, more, beta: float) -> str:
+    """Whether a tau learned with fewer runs per beta (``fewer``, a Study) chose the very table that more runs
+    (``more``) chose at ``beta`` (:func:`same_best_table`), as chapter 9's clause on the lower edge."""
+    from lagpair.analyses.tables import Prose
+
+    fewer, more = check_study(fewer, "fewer"), check_study(more, "more")
+    if same_best_table(fewer, more, beta):
+        return Prose(f"the best of {fewer.seeds} runs is the very table chosen from {more.seeds}, so the edge "
+                     f"does not depend on the number of runs")
+    return Prose(f"the best of fewer runs is a different table; the edge is judged at the {fewer.seeds} runs of "
+                 f"both")
+
+
+def _check_across(across, result):
+    r = _check_gains(result, "result")
+    if not isinstance(across, dict) or any(k not in across for k in ("beta", "diff", "diff_stderr",
+                                                                     "unpaired_stderr")):
+        fail("across", "must be a result of gains_across_taus", type(across).__name__)
+    k = r["peak"]
+    return r, k, [j for j in (k - 1, k + 1) if 0 <= j < len(r["taus"])]
+
+
+def across_text(across, result) -> str:
+    """The gain at the peak tau of ``result`` (:func:`gains`) minus the gain at each neighbouring tau of the
+    grid, paired on the common test flows, beside the stderr as if the flows were independent (``across``:
+    :func:`gains_across_taus` at one beta), as chapter 9 prints it."""
+    r, k, near = _check_across(across, result)
+    lines = []
+    for j in near:
+        d, se = across["diff"][k, j], across["diff_stderr"][k, j]
+        lines += [f"beta = {across['beta']:g}: gain at tau = {r['taus'][k]:g} minus gain at tau = "
+                  f"{r['taus'][j]:g}:", f"  {d:+.4f} +- {se:.4f} paired (+- {across['unpaired_stderr'][k, j]:.4f} "
+                  f"if the flows were independent)"]
+    return "\n".join(lines)
+
+
+def across_glue(across, result) -> dict:
+    """:func:`across_text` as the values chapter 9 glues: the beta ("across_beta") and, for the tau below and
+    the tau above the peak ("lo", "hi"; the same one at an end of the grid), the tau, the paired difference of
+    the gains, its paired and its unpaired stderr ("across_lo_tau", "across_lo_d", "across_lo_se",
+    "across_lo_un", ...)."""
+    r, k, near = _check_across(across, result)
+    out = {"across_beta": float(across["beta"])}
+    for name, j in zip(("lo", "hi"), (near[0], near[-1])):
+        out.update({f"across_{name}_tau": float(r["taus"][j]), f"across_{name}_d": float(across["diff"][k, j]),
+                    f"across_{name}_se": float(across["diff_stderr"][k, j]),
+                    f"across_{name}_un": float(across["unpaired_stderr"][k, j])})
+    return out
+
+
+def budget_glue(longer, longer_gains, grid_gains, tau: float = 2.0) -> dict:
+    """What chapter 9 says of the learning budget at the upper edge: the taus where the longer runs
+    (``longer``, {tau: Study}; ``longer_gains`` its :func:`gains`) gain beyond their interval and the taus
+    they were learned at ("long_gains", "long_taus"), their runs and episodes ("long_runs", "long_episodes"),
+    their estimate at ``tau`` ("long_2_*") and whether they turn the grid's unresolved or negative answer
+    there (``grid_gains``) into a gain ("long_moved", a sentence)."""
+    from lagpair.analyses.tables import Prose
+
+    taus = _taus(longer)
+    lg, g = _check_gains(longer_gains, "longer_gains"), _check_gains(grid_gains, "grid_gains")
+    tau = check_positive("tau", tau)
+    first = longer[0.3 if 0.3 in longer else taus[0]]
+    long_t, short_t = lg["estimates"][_tau_index(lg, tau)], g["estimates"][_tau_index(g, tau)]
+    if long_t.sign > 0 and short_t.sign <= 0:
+        text = (f"The upper edge found above is an edge of the paper's budget of 50,000 episodes per run, not of "
+                f"what the 16 states can tell: a longer run learns a table that gains at tau = {tau:g}.")
+    else:
+        text = (f"At tau = {tau:g} the longer runs do not change what the intervals say: the edge is not one of "
+                f"the budget alone.")
+    return {"long_gains": _listed([t for t, e in zip(lg["taus"], lg["estimates"]) if e.sign > 0]),
+            "long_taus": _listed(lg["taus"]), "long_runs": int(first.seeds), "long_episodes": int(first.episodes),
+            **estimate_glue("long_2", long_t), "long_moved": Prose(text)}
+
+
+def hypervolume_glue(hv, result) -> dict:
+    """What chapter 9 says of the hypervolumes (``hv`` of :func:`hypervolumes`) beside the gains (``result``
+    of :func:`gains`): the tau where learning adds most hypervolume and that gain in percent of the
+    heuristics' ("hv_peak_tau", "hv_peak"), the same at the smallest and the largest tau ("hv_small",
+    "hv_small_tau", "hv_large", "hv_large_tau"), whether it peaks "earlier", "later" or "at the same" tau as
+    the largest single gain ("hv_order"), the betas where learning gains at tau = 0.3 ("hv_b03") and the
+    chosen betas of the larger taus where learning gains ("hv_late_betas")."""
+    r = _check_gains(result, "result")
+    if not isinstance(hv, dict) or any(k not in hv for k in ("taus", "gain", "heuristics")):
+        fail("hv", "must be a result of hypervolumes", type(hv).__name__)
+    k = int(np.argmax(hv["gain"]))
+    pct = hv["gain"] / hv["heuristics"] * 100
+    peak, at = float(hv["taus"][k]), r["taus"][r["peak"]]
+    late = [b for t, b, e in zip(r["taus"], r["betas"], r["estimates"]) if t > peak and e.sign > 0]
+    return {"hv_peak_tau": peak, "hv_peak": float(pct[k]), "hv_small": float(pct[0]), "hv_large": float(pct[-1]),
+            "hv_small_tau": float(hv["taus"][0]), "hv_large_tau": float(hv["taus"][-1]),
+            "hv_order": "earlier" if peak < at else ("later" if peak > at else "at the same"),
+            "hv_b03": _listed(r["gaining"][_tau_index(r, 0.3, "result")]), "hv_late_betas": _listed(sorted(set(late)))}
+
+
+def _check_bends(b):
+    if not isinstance(b, dict) or any(k not in b for k in ("heuristic_taus", "heuristic", "taus", "learned")):
+        fail("b", "must be a result of bends", type(b).__name__)
+    return b
+
+
+def bends_text(b) -> str:
+    """The bend of the heuristic front at every tau of ``b`` (:func:`bends`), with the bend of the front with
+    the best learned policies where the grid has that tau, as chapter 9 prints it."""
+    b, lines = _check_bends(b), []
+    for tau, h in zip(b["heuristic_taus"], b["heuristic"]):
+        learned = b["learned"][b["taus"] == tau]
+        extra = f", with the best learned {learned[0]:+.3f}" if learned.size else ""
+        lines.append(f"tau = {tau:4g}: bend of the heuristic front {h:+.3f}{extra}")
+    return "\n".join(lines)
+
+
+def bends_glue(b) -> dict:
+    """The bend of the heuristic front at the smallest tau ("bend_dt") and at the largest ("bend_end", its tau
+    "bend_end_tau"), from :func:`bends`."""
+    b = _check_bends(b)
+    return {"bend_dt": float(b["heuristic"][0]), "bend_end": float(b["heuristic"][-1]),
+            "bend_end_tau": float(b["heuristic_taus"][-1])}
+
+
+def scale_text(result, label: str = "book scale") -> str:
+    """Per tau of ``result`` (:func:`gains`), what the interval of the gain says, each line folded at the book's
+    text column under a two-space indent (chapter 9's book-scale run)."""
+    import textwrap
+
+    from lagpair.analyses.tables import WIDTH
+
+    r, label = _check_gains(result, "result"), check_text("label", label)
+    return "\n".join(textwrap.fill(f"{label}, tau = {t:g}: {e.words()}", width=WIDTH, subsequent_indent="  ")
+                     for t, e in zip(r["taus"], r["estimates"]))
+
+
+def scale_glue(result, paper) -> dict:
+    """A smaller study's gains (``result`` of :func:`gains`, the book's scale) beside the paper's (``paper``,
+    :func:`gains` of the grid): per tau i of ``result`` its tau ("book<i>_tau"), its estimate ("book<i>_gain",
+    "_lo", "_hi") and the paper-scale gain at that tau ("paper<i>_gain")."""
+    r, p = _check_gains(result, "result"), _check_gains(paper, "paper")
+    out = {}
+    for i, (tau, e) in enumerate(zip(r["taus"], r["estimates"])):
+        out.update({f"book{i}_tau": float(tau), f"book{i}_gain": e.value, f"book{i}_lo": e.low, f"book{i}_hi": e.high,
+                    f"paper{i}_gain": p["estimates"][_tau_index(p, tau, "paper")].value})
+    return out
 
 
 def main(argv=None) -> int:

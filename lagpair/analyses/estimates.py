@@ -54,7 +54,8 @@ from lagpair.analyses.verdicts import check_studies, check_study, check_study_di
 __all__ = ["LEVEL", "POWER", "DRAWS", "Estimate", "estimate", "critical_value", "replication_estimate",
            "bootstrap_indices", "best_run_draws", "gain_draws", "gain_estimate", "gain_family", "tau_gain_draws",
            "tau_gains", "lyapunov_range", "choice_band", "replications", "bootstrap_spread",
-           "estimates_table", "number_pair", "bootstrap_table", "bootstrap_glue"]
+           "estimates_table", "number_pair", "bootstrap_table", "bootstrap_glue",
+           "choice_band_text", "choice_band_glue"]
 
 #: The coverage of every interval of the book (simultaneous for a family).
 LEVEL = 0.95
@@ -411,7 +412,7 @@ def lyapunov_range(gains: dict) -> dict:
 def choice_band(baseline, variants: dict, beta: float) -> dict:
     """The shift of the gain over the best heuristic at ``beta`` when tau is learned again under another value
     of each choice the paper leaves open: {"shifts" {variant: shift}, "band" (lowest, highest shift, 0
-    included: the baseline is one of the choices)}."""
+    included: the baseline is one of the choices), "gain" (the baseline's gain there), "tau", "beta"}."""
     base = check_study(baseline, "baseline")
     b = _beta_index(base, beta)
     g0 = base.best_minus(b, base.best_heuristic(b))["R_tot"]
@@ -420,7 +421,33 @@ def choice_band(baseline, variants: dict, beta: float) -> dict:
         bi = _beta_index(st, beta)
         shifts[name] = st.best_minus(bi, st.best_heuristic(bi))["R_tot"] - g0
     vals = [0.0] + list(shifts.values())
-    return {"shifts": shifts, "band": (float(min(vals)), float(max(vals)))}
+    return {"shifts": shifts, "band": (float(min(vals)), float(max(vals))), "gain": float(g0),
+            "tau": float(base.tau), "beta": float(base.betas[b])}
+
+
+def _check_band(band) -> dict:
+    if not isinstance(band, dict) or any(k not in band for k in ("shifts", "band", "gain", "tau", "beta")):
+        fail("band", "must be a result of choice_band", type(band).__name__)
+    return band
+
+
+def choice_band_text(band) -> str:
+    """Per open choice of ``band`` (:func:`choice_band`), how far learning under it moves the gain over the
+    best heuristic, as chapter 9 prints it."""
+    band = _check_band(band)
+    return "\n".join(f"learned with {name}: the gain at tau = {band['tau']:g}, beta = {band['beta']:g} moves by "
+                     f"{shift:+.4f}" for name, shift in band["shifts"].items())
+
+
+def choice_band_glue(band) -> dict:
+    """The band of :func:`choice_band` as the values chapter 9 glues: its ends ("band_lo", "band_hi"), the
+    baseline's gain ("band_gain") and the widest shift in percent of that gain ("band_ratio")."""
+    band = _check_band(band)
+    lo, hi = band["band"]
+    if band["gain"] == 0.0:
+        fail("band", "must be of a beta where the baseline gains (a band relative to a zero gain)", band["gain"])
+    return {"band_lo": lo, "band_hi": hi, "band_gain": band["gain"],
+            "band_ratio": 100 * max(abs(lo), abs(hi)) / abs(band["gain"])}
 
 
 # ---------------------------------------------------------------------------
