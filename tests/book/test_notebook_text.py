@@ -6,7 +6,7 @@
   backspace, and the page silently shows nonsense;
 * code lines no longer than 88 characters, so that no code cell scrolls
   sideways in the HTML book;
-* every ``{glue:text}`` (and ``{glue}``) key used in prose is glued by a code
+* every ``{glue:text}`` (and ``{glue}``) key used in prose is glued (in the source or the stored outputs) by a code
   cell of the same notebook, or, written ``other.ipynb::key``, of that
   notebook (the introduction's too), so that each number in prose comes from
   the computation;
@@ -109,11 +109,15 @@ def test_lesson_code_lines_are_at_most_80_characters(path):
 
 
 def _glued(cells):
-    """The keys glued by the code cells, and the patterns of the keys glued from f-strings."""
+    """The keys glued by the code cells, and the patterns of the keys glued from f-strings; with the keys
+    the stored outputs hold (a chapter is stored executed), so that a cell gluing a package function's dict
+    of values under a prefix counts too."""
     glued, patterns = set(), []
     for c in cells:
         if c["cell_type"] != "code":
             continue
+        glued.update(out["metadata"]["scrapbook"]["name"] for out in c.get("outputs", [])
+                     if "scrapbook" in out.get("metadata", {}))
         for literal, _name in GLUE_CALL.findall(_text(c["source"])):
             if literal and "{" in literal:         # an f-string key: glue(f"ch_{x}", ...)
                 pieces = re.split(r"\{[^}]*\}?", literal)   # the literal text between placeholders
