@@ -29,7 +29,8 @@ from lagpair.analyses.verdicts import MAX_Z, NOT_RESOLVED, check_study, check_z,
 
 __all__ = ["CONTRACTING_ROTATING", "claims", "claims_report", "results_table", "heights_above_tau0_line", "tau0_line_verdicts", "summary_values",
            "verdict_lists", "top_tables", "VERDICT_WORDS", "verdict_clause", "summary_glue", "top_tables_glue",
-           "tau0_line_glue", "counter_rotation_glue", "grid_text", "run_text", "scale_comparison"]
+           "tau0_line_glue", "counter_rotation_glue", "grid_text",
+           "provenance_text", "selection_text", "run_text", "scale_comparison"]
 
 
 #: States with strong contraction or weak contraction and a strong rotation: (level_par, level_perp) =
@@ -346,6 +347,39 @@ def grid_text(study) -> str:
     bc = critical_beta(study.config.f, study.config.lam_norm)
     grid = tuple(float(b) for b in study.betas)
     return f"beta grid ({len(grid)} values):\n  {grid}\nbeta_c = f / lambda_norm = {bc:g}"
+
+
+def provenance_text(study, name) -> str:
+    """Where a committed study comes from, as chapter 7 prints it: its scale and file ``name`` (a path relative
+    to the project), runs x episodes per beta and its flows; the command that made it, the package version and
+    commit, the machine's cores, the date and the wall time, folded at the book's text column."""
+    study = check_study(study)
+    p = study.provenance
+    if any(k not in p for k in ("command", "lagpair", "commit", "machine", "date", "wall_s")):
+        fail("study", "must carry its provenance (command, version, commit, machine, date, wall time)", sorted(p))
+    return wrap_lines("\n".join([
+        f"{study.scale} scale, {name}: {study.seeds} runs x {study.episodes:,} episodes per beta, "
+        f"{study.validate:,} selection and {study.test.n:,} test flows",
+        f"made by `{p['command']}` (lagpair {p['lagpair']}, commit {p['commit'][:10]}) on a "
+        f"{p['machine']['cores']}-core machine, {p['date']}; tau = {study.tau:g} took {p['wall_s'] / 60:.1f} min"]))
+
+
+def selection_text(study, bias: dict, top: dict) -> str:
+    """The selection of the best run, as chapter 7 prints it: the verdict on the selection bias and its
+    expected size under the null (``bias``, :func:`lagpair.analyses.headlines.selection_bias`), the distinct
+    tables the runs of each beta ended in and the states in which the chosen and the runner-up table differ
+    (``top``, :func:`top_tables`), folded at the book's text column."""
+    study = check_study(study)
+    if not isinstance(bias, dict) or any(k not in bias for k in ("verdict", "expected")):
+        fail("bias", "must be a result of headlines.selection_bias", type(bias).__name__)
+    if not isinstance(top, dict) or any(k not in top for k in ("distinct", "states_differing")):
+        fail("top", "must be a result of top_tables", type(top).__name__)
+    return "\n".join([wrap_lines(f"{study.scale} scale, {bias['verdict'].text()}"),
+                      f"  expected from the best-of-runs choice (null): {bias['expected']:+.4f}",
+                      wrap_lines(f"{study.scale} scale, distinct tables among the {study.seeds} runs: "
+                                 f"{top['distinct']}"),
+                      wrap_lines(f"states in which the chosen and the runner-up table differ: "
+                                 f"{top['states_differing']}")])
 
 
 def run_text(study) -> str:

@@ -389,3 +389,19 @@ def test_choice_band_text_and_glue(grid):
                                                               f"tau = 0.3, beta = 0.3 moves by")
     with pytest.raises(ValueError, match="^band:"):
         es.choice_band_glue({"band": (0, 0)})
+
+
+def test_provenance_and_selection_text(paper):
+    p = paper.provenance
+    lines = claims.provenance_text(paper, "book/data/paper/morl_tau0.3.npz").replace("\n   ", " ").splitlines()
+    assert lines[0] == (f"paper scale, book/data/paper/morl_tau0.3.npz: {paper.seeds} runs x {paper.episodes:,} "
+                        f"episodes per beta, {paper.validate:,} selection and {paper.test.n:,} test flows")
+    assert lines[1].endswith(f"tau = 0.3 took {p['wall_s'] / 60:.1f} min") and p["commit"][:10] in lines[1]
+    bias, top = hl.selection_bias(paper), claims.top_tables(paper)
+    text = claims.selection_text(paper, bias, top)
+    assert f"  expected from the best-of-runs choice (null): {bias['expected']:+.4f}" in text.splitlines()
+    assert all(len(line) <= 78 for line in text.splitlines())
+    with pytest.raises(ValueError, match="^bias:"):
+        claims.selection_text(paper, {}, top)
+    with pytest.raises(ValueError, match="^study: must carry its provenance"):
+        claims.provenance_text(dataclasses.replace(paper, provenance={}), "x")
