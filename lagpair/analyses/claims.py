@@ -30,7 +30,7 @@ from lagpair.analyses.verdicts import MAX_Z, NOT_RESOLVED, check_study, check_z,
 __all__ = ["CONTRACTING_ROTATING", "claims", "claims_report", "results_table", "heights_above_tau0_line", "tau0_line_verdicts", "summary_values",
            "verdict_lists", "top_tables", "VERDICT_WORDS", "verdict_clause", "summary_glue", "top_tables_glue",
            "tau0_line_glue", "counter_rotation_glue", "grid_text",
-           "provenance_text", "selection_text", "run_text", "scale_comparison"]
+           "provenance_text", "selection_text", "efficiency_table", "run_text", "scale_comparison"]
 
 
 #: States with strong contraction or weak contraction and a strong rotation: (level_par, level_perp) =
@@ -338,6 +338,20 @@ def counter_rotation_glue(mech, betas: dict) -> dict:
     out["share_con"] = share["contracting"]["share_runs"]
     out["share_exp"] = share["expanding"]["share_runs"]
     return out
+
+
+def efficiency_table(efficiency, n_flows: int) -> Table:
+    """The efficiency of naive swimming per state (``efficiency``: (16, 2) rows (efficiency, stderr) of
+    :func:`lagpair.analyses.mechanism.swimming_efficiency` on ``n_flows`` test flows) as chapter 7's table:
+    the reduction of ln|R| over one interval against passive, in units of the tau -> 0 line's 2 f tau."""
+    eff = np.asarray(efficiency, dtype=float)
+    if eff.ndim != 2 or eff.shape[1] != 2 or not np.all(np.isfinite(eff)):
+        fail("efficiency", "must be rows (efficiency, stderr) of swimming_efficiency", np.shape(efficiency))
+    if isinstance(n_flows, bool) or not isinstance(n_flows, (int, np.integer)) or n_flows < 2:
+        fail("n_flows", "must be an integer >= 2 (the flows the efficiency was measured on)", n_flows)
+    return Table(["state", "efficiency of naive swimming (line: 1)"],
+                 [[str(s), f"{e:.3f} ± {se:.3f}"] for s, (e, se) in enumerate(eff)],
+                 f"ln|R| reduced over one interval against passive, in units of 2 f tau; {n_flows:,} test flows")
 
 
 def grid_text(study) -> str:

@@ -405,3 +405,14 @@ def test_provenance_and_selection_text(paper):
         claims.selection_text(paper, {}, top)
     with pytest.raises(ValueError, match="^study: must carry its provenance"):
         claims.provenance_text(dataclasses.replace(paper, provenance={}), "x")
+
+
+def test_efficiency_table():
+    eff = np.column_stack([np.linspace(0.5, 1.2, 16), np.full(16, 0.01)])
+    table = claims.efficiency_table(eff, 8_192)
+    assert len(table.rows) == 16 and table.rows[15] == ["15", "1.200 ± 0.010"]
+    assert table.caption.endswith("8,192 test flows")
+    with pytest.raises(ValueError, match="^n_flows:"):
+        claims.efficiency_table(eff, 1)
+    with pytest.raises(ValueError, match="^efficiency:"):
+        claims.efficiency_table(eff[:, 0], 8_192)
