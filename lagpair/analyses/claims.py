@@ -25,6 +25,7 @@ from lagpair.control.pareto import dominates
 from lagpair.control.policies import NAIVE_ROW, PASSIVE_ROW, heuristic_codes
 from lagpair.chaos.theory import beta_c as critical_beta
 from lagpair.analyses.tables import Prose, Table, listed, wrap_lines
+from lagpair.study.reproduce import portable_command
 from lagpair.analyses.verdicts import MAX_Z, NOT_RESOLVED, check_study, check_z, verdict
 
 __all__ = ["CONTRACTING_ROTATING", "claims", "claims_report", "results_table", "heights_above_tau0_line", "tau0_line_verdicts", "summary_values",
@@ -374,7 +375,7 @@ def provenance_text(study, name) -> str:
     return wrap_lines("\n".join([
         f"{study.scale} scale, {name}: {study.seeds} runs x {study.episodes:,} episodes per beta, "
         f"{study.validate:,} selection and {study.test.n:,} test flows",
-        f"made by `{p['command']}` (lagpair {p['lagpair']}, commit {p['commit'][:10]}) on a "
+        f"made by `{portable_command(p['command'])}` (lagpair {p['lagpair']}, commit {p['commit'][:10]}) on a "
         f"{p['machine']['cores']}-core machine, {p['date']}; tau = {study.tau:g} took {p['wall_s'] / 60:.1f} min"]))
 
 

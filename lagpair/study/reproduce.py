@@ -55,7 +55,7 @@ from lagpair._runtime.codeid import SOURCE_ROOT
 
 __all__ = ["TAU_GRID", "HEURISTIC_TAUS", "EXTENSIONS", "PAPER_DATA", "HeuristicMoments", "load_study", "study_path", "extension_path",
            "extension_configs", "load_extension", "reproduce", "reproduce_extension", "RunLog", "RUN_LOG",
-           "files_provenance"]
+           "files_provenance", "portable_command"]
 
 #: Layout version of heuristics.npz.
 HEURISTICS_FORMAT = 1
@@ -97,6 +97,22 @@ def load_study(tau: float, folder=None) -> Study:
     return Study.load(study_path(PAPER_DATA if folder is None else folder, tau))
 
 
+_FOLDER_OPTIONS = {"--out": "OUT", "--cache": "CACHE"}
+
+
+def portable_command(command: str) -> str:
+    """The command recorded in a file's provenance as a reader can type it: the folders given to ``--out`` and
+    ``--cache`` become OUT and CACHE (where the files were written and the finished tasks kept are the
+    machine's, not part of how the result was made); every other word is kept."""
+    if not isinstance(command, str):
+        fail("command", "must be a string", type(command).__name__)
+    words = command.split(" ")
+    for k, word in enumerate(words[:-1]):
+        if word in _FOLDER_OPTIONS:
+            words[k + 1] = _FOLDER_OPTIONS[word]
+    return " ".join(words)
+
+
 def files_provenance(folder=None, tau: float = 0.3) -> dict:
     """How the files of ``folder`` (default :data:`PAPER_DATA`) were made: the provenance of appendix A2.
 
@@ -119,7 +135,7 @@ def files_provenance(folder=None, tau: float = 0.3) -> dict:
     m = p["machine"]
     size = sum(f.stat().st_size for f in folder.glob("*.npz"))
     distinct = ", ".join(f"{s.timings['distinct_policies']} ({t_grid:g})" for t_grid, s in files.items())
-    rows = [["command", f"`{p['command']}` ({p['runs']} run(s))"],
+    rows = [["command", f"`{portable_command(p['command'])}` ({p['runs']} run(s))"],
             ["wall time", f"{p['wall_s'] / 60:.1f} min (learning {t['learning_s'] / 60:.1f}, "
                           f"validation {t['validation_s'] / 60:.1f})"],
             ["machine", f"{m['cores']} cores, {m['memory_GiB']} GiB, {m['platform']}"],

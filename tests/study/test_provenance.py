@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 from lagpair.study.config import TAU_GRID
-from lagpair.study.reproduce import files_provenance, study_path
+from lagpair.study.reproduce import files_provenance, portable_command, study_path
 from lagpair.study.result import Study
 
 DATA = Path(__file__).resolve().parents[2] / "book" / "data" / "paper"
@@ -24,7 +24,7 @@ def test_provenance_of_the_committed_files():
     assert v["size_mb"] == size / 1e6
     assert all(type(x) in (int, float) for x in v.values())
     rows = dict(out["rows"])
-    assert len(out["rows"]) == 7 and rows["command"] == f"`{p['command']}` ({p['runs']} run(s))"
+    assert len(out["rows"]) == 7 and rows["command"] == f"`{portable_command(p['command'])}` ({p['runs']} run(s))"
     distinct = [Study.load(study_path(DATA, tau)).timings["distinct_policies"] for tau in TAU_GRID]
     assert rows["distinct learned policies (tau)"] == ", ".join(
         f"{n} ({tau:g})" for n, tau in zip(distinct, TAU_GRID))
@@ -33,3 +33,12 @@ def test_provenance_of_the_committed_files():
 def test_provenance_refuses_a_tau_off_the_grid():
     with pytest.raises(ValueError, match=r"^tau: must be one of the grid"):
         files_provenance(DATA, tau=0.31)
+
+
+def test_portable_command_names_the_folders_not_the_machines():
+    from lagpair.study.reproduce import portable_command
+    cmd = "python -m lagpair reproduce --scale paper --out /x/p3 --cache /x/p3c --json"
+    assert portable_command(cmd) == "python -m lagpair reproduce --scale paper --out OUT --cache CACHE --json"
+    assert portable_command("python -m lagpair reproduce --scale paper") == "python -m lagpair reproduce --scale paper"
+    with pytest.raises(ValueError, match="command"):
+        portable_command(None)
