@@ -56,7 +56,9 @@ HEURISTIC_TAUS = (0.01, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 2.0)
 #: 50,000 selection and 50,000 test flows (half the paper's: learning, not validation, is what the larger tables need), the
 #: paper's 16 states at the same protocol for a fair comparison.  "coarse" (chapter 10): the four richer
 #: observations again at the protocol of "observations", learned with coarse coding (conventions.CODING) instead
-#: of a table.
+#: of a table.  "budget" (chapter 9): the paper's 16 states at the protocol of "observations" at the other
+#: decision times of TAU_GRID (0.05, 0.1, 0.2, 0.7), so that what eight times the paper's learning budget
+#: changes is read at every tau of the grid, with observations' "paper" at the other four.
 EXTENSIONS = {
     "replications": {f"seed{s}": [{"tau": 0.3, "seed": s}] for s in range(1, 10)},
     "open_choices": {"c2": [{"tau": 0.3, "c": 2.0}], "c3.6": [{"tau": 0.3, "c": 3.6}],
@@ -68,6 +70,8 @@ EXTENSIONS = {
                      for obs, episodes in (("paper", 400_000), ("fine", 400_000), ("vorticity", 400_000),
                                            ("change", 400_000), ("prev_action", 800_000))},
 }
+EXTENSIONS["budget"] = {"paper": [{**EXTENSIONS["observations"]["paper"][0], "tau": t}
+                                   for t in TAU_GRID if t not in (0.3, 0.5, 1.0, 2.0)]}
 EXTENSIONS["coarse"] = {obs: [{**c, "coding": "coarse"} for c in EXTENSIONS["observations"][obs]]
                         for obs in ("fine", "vorticity", "change", "prev_action")}
 #: How a reader names each open choice of "open_choices" (the value that replaces the paper's default).
