@@ -43,7 +43,7 @@ from lagpair.analyses.estimates import (DRAWS, LEVEL, Estimate, gain_family, lya
                                        tau_gains)
 from lagpair.analyses.verdicts import check_study, check_study_dict
 
-__all__ = ["REFERENCE", "REPLAY_FILE", "load_grid", "improvement", "gains", "gains_table", "same_best_table",
+__all__ = ["REFERENCE", "REPLAY_FILE", "load_grid", "longer_runs", "budget_changes", "improvement", "gains", "gains_table", "same_best_table",
            "gains_across_taus", "front_of", "front_points", "bend", "bends", "hypervolumes", "GridReplay", "replay",
            "grid_text", "estimate_glue", "gains_glue", "edge_glue", "runs_compare", "across_text",
            "across_glue", "budget_glue", "hypervolume_glue", "bends_text", "bends_glue", "scale_text",
@@ -618,6 +618,33 @@ def across_glue(across, result) -> dict:
     return out
 
 
+def longer_runs(folder) -> dict:
+    """{tau: Study} of the 16-state learner at eight times the paper's learning budget (10 runs x 400,000
+    episodes, betas 0 and 0.3) at every tau of the grid: the "paper" variant of the extension sets
+    "observations" (tau = 0.3, 0.5, 1, 2) and "budget" (the others), committed under ``folder``."""
+    from lagpair.study.reproduce import load_extension
+
+    longer = {**load_extension(folder, "observations")["paper"], **load_extension(folder, "budget")["paper"]}
+    return dict(sorted(longer.items()))
+
+
+_ANSWER = {1: "gains", 0: "is not resolved", -1: "loses"}
+
+
+def budget_changes(longer_gains, grid_gains) -> list:
+    """[(tau, grid answer, longer answer)] at every tau that both results of :func:`gains` hold and where the
+    signs of their intervals differ ("gains", "is not resolved", "loses"): what eight times the learning
+    budget changes in chapter 9's answer."""
+    lg, g = _check_gains(longer_gains, "longer_gains"), _check_gains(grid_gains, "grid_gains")
+    out = []
+    for t, e in zip(lg["taus"], lg["estimates"]):
+        if t in g["taus"]:
+            short = g["estimates"][_tau_index(g, t, "grid_gains")]
+            if short.sign != e.sign:
+                out.append((float(t), _ANSWER[short.sign], _ANSWER[e.sign]))
+    return out
+
+
 def budget_glue(longer, longer_gains, grid_gains, tau: float = 2.0) -> dict:
     """What chapter 9 says of the learning budget at the upper edge: the taus where the longer runs
     (``longer``, {tau: Study}; ``longer_gains`` its :func:`gains`) gain beyond their interval and the taus
@@ -637,7 +664,12 @@ def budget_glue(longer, longer_gains, grid_gains, tau: float = 2.0) -> dict:
     else:
         text = (f"At tau = {tau:g} the longer runs do not change what the intervals say: the edge is not one of "
                 f"the budget alone.")
+    changes = budget_changes(lg, g)
+    changed = ("; ".join(f"at tau = {t:g} learning {a} at the paper's budget and {b} at eight times it"
+                         for t, a, b in changes) + "." if changes else
+               "At no tau of the grid does the longer budget change what the intervals say.")
     return {"long_gains": _listed([t for t, e in zip(lg["taus"], lg["estimates"]) if e.sign > 0]),
+            "long_changed": Prose(changed[0].upper() + changed[1:]), "long_n_changed": len(changes),
             "long_taus": _listed(lg["taus"]), "long_runs": int(first.seeds), "long_episodes": int(first.episodes),
             **estimate_glue("long_2", long_t), "long_moved": Prose(text)}
 
