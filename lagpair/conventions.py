@@ -63,6 +63,23 @@ OBSERVATION          what the agents see at a decision (``ControlParams.observat
                      decision (no change yet: the previous values are the current ones).
                      Every richer state determines its paper state (the paper part,
                      ``extensions.observations.paper_state``): a 16-state table lifted to it acts the same.
+                     "ahead" (16) the paper's 4 x 4 levels at the same cuts (-c, 0, c), of the velocity
+                     gradient at the END of the coming interval, G(t_{j+1}), projected on the
+                     separation direction at the decision, R(t_j): sigma_par = n.G(t_{j+1}) n,
+                     sigma_perp = n_perp.G(t_{j+1}) n, n = R(t_j) / |R(t_j)|; at the last decision
+                     t_{j+1} is T_max, and the state after it (never acted on) reads G(T_max).
+                     Reason: a rung between the present and the forecast reference
+                     (``analyses.forecast``, which knows the coming interval's maps fully): partial
+                     knowledge of the coming flow, one gradient where the maps hold the whole
+                     interval, in the paper's own 16 states so that each table entry gets the same
+                     experience at the same budget.  A real swimmer does not see G(t_{j+1}) at t_j;
+                     it would need a predictor of it (for the OU flow, the present amplitudes and
+                     their correlation time tau_f): "ahead" is the value of a perfect predictor.
+                     It is a different partition of the flows, not a refinement: its state does
+                     not determine the present paper state, so ``paper_state`` refuses it and
+                     ``lift`` lifts to it only tables that do not depend on the state (naive,
+                     passive); the 81 heuristics are validated beside it on the same flows under
+                     the paper's observation (``study.validation``).
 N_PERP_ROTATION      n_perp is n_par rotated by +90 degrees (anticlockwise), so
                      sigma_perp > 0 means the flow turns the pair anticlockwise.
 INTEGRATOR           Heun's method (explicit trapezoid), the field taken at the
@@ -155,15 +172,21 @@ SCHEDULE_EXPONENT = 0.8
 Q0 = 1.0
 OBSERVATION = "paper"
 #: The observation models, in the order of their kernel codes (``ControlParams.model().observation``).
-OBSERVATIONS = ("paper", "fine", "vorticity", "prev_action", "change")
+OBSERVATIONS = ("paper", "fine", "vorticity", "prev_action", "change", "ahead")
 #: States of each observation model (OBSERVATION above), by name.
-N_OBSERVATION_STATES = {"paper": 16, "fine": 64, "vorticity": 64, "prev_action": 240, "change": 64}
+N_OBSERVATION_STATES = {"paper": 16, "fine": 64, "vorticity": 64, "prev_action": 240, "change": 64,
+                        "ahead": 16}
 #: What each observation model tells the agents beyond the paper's state, in one line (tables of chapter 10).
 OBSERVATION_KNOWS = {"paper": "sigma_par, sigma_perp at 4 levels each (the paper's)",
                      "fine": "sigma_par, sigma_perp at 8 levels each",
                      "vorticity": "the paper's state and the vorticity at 4 levels (the whole gradient)",
                      "prev_action": "the paper's state and the previous action (memory)",
-                     "change": "the paper's state and the signs of the change of sigma_par, sigma_perp (memory)"}
+                     "change": "the paper's state and the signs of the change of sigma_par, sigma_perp (memory)",
+                     "ahead": "sigma_par, sigma_perp at 4 levels each of the gradient at the end of the coming "
+                              "interval (the coming flow, partially)"}
+#: The observation models that read the coming flow, not the present one: their states do not determine the
+#: paper state (OBSERVATION above, "ahead").
+COMING_OBSERVATIONS = ("ahead",)
 CODING = "table"
 #: How the learner holds Q(s, a) (CODING above).
 CODINGS = ("table", "coarse")

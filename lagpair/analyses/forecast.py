@@ -51,6 +51,7 @@ import numpy as np
 from lagpair._runtime.jit import jit, jit_inline
 from lagpair.model.actions import N_ACTIONS
 from lagpair.control.evaluation import Evaluation, check_policies_list, policy_episodes_with
+from lagpair.conventions import COMING_OBSERVATIONS
 from lagpair.extensions import observations as obs
 from lagpair.model.linear import LANES, advance, allocate_maps, allocate_realizations, log_length, pass_maps, pass_unit, rescale
 from lagpair.model.params import ControlParams, check_params
@@ -178,8 +179,15 @@ def _block_change(rng, models, unit, count, betas, policies, re, maps, f_lambda,
                 f_actions, p_lambda, p_E, p_counts, offset)
 
 
+@jit
+def _block_ahead(rng, models, unit, count, betas, policies, re, maps, f_lambda, f_E, f_counts, f_actions,
+                 p_lambda, p_E, p_counts, offset):
+    _block_with(obs.observe_ahead, rng, models, unit, count, betas, policies, re, maps, f_lambda, f_E, f_counts,
+                f_actions, p_lambda, p_E, p_counts, offset)
+
+
 _BLOCKS = {"paper": _block_paper, "fine": _block_fine, "vorticity": _block_vorticity,
-           "prev_action": _block_prev_action, "change": _block_change}
+           "prev_action": _block_prev_action, "change": _block_change, "ahead": _block_ahead}
 
 
 # ---------------------------------------------------------------------------
@@ -424,16 +432,26 @@ def forecast_gap(policies, params: ControlParams | None, beta: float, n_flows: i
     """Where each policy of ``policies`` (P, S) sits between the best heuristic (0) and the forecast (1) at beta.
 
     S: the states of ``params.observation`` (``conventions.N_OBSERVATION_STATES``); the 81 heuristics are
-    lifted to that observation model (``extensions.observations.lift``: each acts as its 16-state table, bit for bit).  The 81 heuristics, the policies and the forecast for ``beta`` on the same flows (one pass, paired);
+    lifted to that observation model (``extensions.observations.lift``: each acts as its 16-state table, bit for bit;
+    under "ahead", which has no paper state, they are evaluated under the paper's observation on the same flows).  The 81 heuristics, the policies and the forecast for ``beta`` on the same flows (one pass, paired);
     ``heuristic``: the row of the heuristic to measure from, default the best of the 81 on these flows at beta.
     The fraction and its standard error are :func:`gap_fraction`'s (delta method, paired over flows).
     """
     params = check_params(params)
     beta = check_beta("beta", beta)
     pol = check_policies(policies, observation=params.observation)
-    H = lift(all_heuristics(), params.observation)  # the 81 heuristics as tables of params' observation model
-    fc = forecast_taus([params], [beta], n_flows, seed, stream, start, policies_list=[np.vstack([H, pol])])[0]
-    R = fc.policies.R_tot(beta)
+    if params.observation in COMING_OBSERVATIONS:  # no paper state to lift to: the heuristics on the same flows
+        from lagpair.extensions import evaluate
+
+        H = all_heuristics()
+        fc = forecast_taus([params.replace(observation="paper")], [beta], n_flows, seed, stream, start,
+                           policies_list=[H])[0]
+        mine = evaluate(pol, params, n_flows=n_flows, seed=seed, stream=stream, start=start)
+        R = np.vstack([fc.policies.R_tot(beta), mine.R_tot(beta)])
+    else:
+        H = lift(all_heuristics(), params.observation)  # the 81 heuristics as tables of params' observation model
+        fc = forecast_taus([params], [beta], n_flows, seed, stream, start, policies_list=[np.vstack([H, pol])])[0]
+        R = fc.policies.R_tot(beta)
     row = int(np.argmax(R[:H.shape[0]].mean(axis=1))) if heuristic is None else \
         check_int("heuristic", heuristic, 0, H.shape[0] - 1)
     return gap_fraction(R[H.shape[0]:], R[row], fc.R_tot(beta), row)

@@ -43,7 +43,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from lagpair.conventions import FIRST_PREV_ACTION
+from lagpair.conventions import COMING_OBSERVATIONS, FIRST_PREV_ACTION
 from lagpair.model.actions import N_ACTIONS, action_label
 from lagpair.model.linear import allocate_realizations, decision, realize, rescale
 from lagpair.model.params import ControlParams, check_params
@@ -81,9 +81,11 @@ OBSERVATION_FORMS = ("discrete", "box")
 #: (n_i, n_k) of the "box" form for each observation model (``conventions.OBSERVATIONS``), the two factors of its
 #: state index in ``conventions.OBSERVATION``: "paper" (sigma_par level, sigma_perp level), "fine" the same at 8
 #: levels, "vorticity" (paper state, level of omega), "prev_action" (paper state, previous action), "change"
-#: (paper state, 2 [sigma_par rose] + [sigma_perp rose]).  Two coordinates for every model, as Pareto
-#: Q-learning of morl-baselines takes the shape of the first two only.
-BOX_SHAPES = {"paper": (4, 4), "fine": (8, 8), "vorticity": (16, 4), "prev_action": (16, N_ACTIONS), "change": (16, 4)}
+#: (paper state, 2 [sigma_par rose] + [sigma_perp rose]), "ahead" (sigma_par level, sigma_perp level of the gradient
+#: at the end of the coming interval).  Two coordinates for every model, as Pareto Q-learning of morl-baselines
+#: takes the shape of the first two only.
+BOX_SHAPES = {"paper": (4, 4), "fine": (8, 8), "vorticity": (16, 4), "prev_action": (16, N_ACTIONS), "change": (16, 4),
+              "ahead": (4, 4)}
 
 
 
@@ -303,7 +305,9 @@ class MOPairEnv(gym.Env):
         else:
             self._box_shape = None
             self.observation_space = spaces.Discrete(self.params.n_states)
-        self._paper_state = paper_state(self.params.observation)
+        # the paper state each state determines; "ahead" determines none (its levels are the coming gradient's)
+        self._paper_state = (None if self.params.observation in COMING_OBSERVATIONS
+                             else paper_state(self.params.observation))
         self._observe = OBSERVERS[self.params.observation]  # the kernel of the observation model
         self.action_space = spaces.Discrete(N_ACTIONS)
         self._model = m = self.params.model()
@@ -399,10 +403,11 @@ class MOPairEnv(gym.Env):
         if self._state is None:
             return f"{head}: no episode yet (call reset)"
         t = float(m.steps[: self._j].sum() * m.dt)
-        paper = int(self._paper_state[self._state])
+        coming = self._paper_state is None  # "ahead": the levels of the gradient at the end of the coming interval
+        paper = int(self._state if coming else self._paper_state[self._state])
         par, perp = divmod(paper, N_LEVELS)
         rich = "" if self.params.observation == "paper" else f"{self.params.observation} "
-        seen = "" if not rich else f"paper state {paper}: "
+        seen = "coming " if coming else "" if not rich else f"paper state {paper}: "
         text = (f"{head}, t = {t:.2f} of {m.T_max:g} (decision {self._j} of {self.n_decisions}): "
                 f"{rich}state {self._state} ({seen}sigma_par level {par}, sigma_perp level {perp}: "
                 f"{state_label(paper)})")

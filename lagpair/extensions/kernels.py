@@ -23,8 +23,8 @@ from lagpair.control import evaluation, learning
 from lagpair.control.evaluation import block_linear_with
 from lagpair.control.learning import learn_block_with, table_tile, table_update
 from lagpair.extensions.coding import coarse_reference, coarse_state, coarse_tile, coarse_update
-from lagpair.extensions.observations import (observation_of, observe_change, observe_fine, observe_prev_action,
-                                             observe_vorticity)
+from lagpair.extensions.observations import (observation_of, observe_ahead, observe_change,
+                                             observe_fine, observe_prev_action, observe_vorticity)
 from lagpair.model.params import check_params
 
 __all__ = ["learn_reference"]
@@ -55,6 +55,13 @@ def learn_prev_action(rng, models, unit, count, lrs, codings, re, maps, out_lamb
 def learn_change(rng, models, unit, count, lrs, codings, re, maps, out_lambda, out_E, first):
     """The table learner of the "change" observation (``learn_block_with``)."""
     learn_block_with(observe_change, table_tile, table_update, rng, models, unit, count, lrs, codings, re, maps,
+                     out_lambda, out_E, first)
+
+
+@jit
+def learn_ahead(rng, models, unit, count, lrs, codings, re, maps, out_lambda, out_E, first):
+    """The table learner of the "ahead" observation (``learn_block_with``)."""
+    learn_block_with(observe_ahead, table_tile, table_update, rng, models, unit, count, lrs, codings, re, maps,
                      out_lambda, out_E, first)
 
 
@@ -114,14 +121,22 @@ def evaluate_change(rng, models, unit, count, policies, re, maps, out_lambda, ou
                       offset)
 
 
+@jit
+def evaluate_ahead(rng, models, unit, count, policies, re, maps, out_lambda, out_E, out_counts, offset):
+    """The evaluation of tables of the "ahead" observation (``block_linear_with``)."""
+    block_linear_with(observe_ahead, rng, models, unit, count, policies, re, maps, out_lambda, out_E, out_counts,
+                      offset)
+
+
 learning.LEARNING_KERNELS.update({
     ("fine", "table"): learn_fine, ("vorticity", "table"): learn_vorticity,
-    ("prev_action", "table"): learn_prev_action, ("change", "table"): learn_change,
+    ("prev_action", "table"): learn_prev_action, ("change", "table"): learn_change, ("ahead", "table"): learn_ahead,
     ("fine", "coarse"): learn_fine_coarse, ("vorticity", "coarse"): learn_vorticity_coarse,
     ("prev_action", "coarse"): learn_prev_action_coarse, ("change", "coarse"): learn_change_coarse})
 learning.CODING_STATES["coarse"] = coarse_state
 evaluation.EVALUATION_KERNELS.update({"fine": evaluate_fine, "vorticity": evaluate_vorticity,
-                                      "prev_action": evaluate_prev_action, "change": evaluate_change})
+                                      "prev_action": evaluate_prev_action, "change": evaluate_change,
+                                      "ahead": evaluate_ahead})
 
 
 def learn_reference(betas, params=None, episodes: int = 10, seed: int = 0, run: int = 0, q0: float = cv.Q0,
@@ -141,8 +156,10 @@ def learn_reference(betas, params=None, episodes: int = 10, seed: int = 0, run: 
 
     def state_of(G, j, R, prev_action, prev_R):
         prev_G = None if prev_R is None else G[j - 1]
+        # "ahead": the gradient at t_{j+1}, G(T_max) after the last decision (as the kernel, written apart)
+        next_G = G[min(j + 1, len(G) - 1)] if observation in cv.COMING_OBSERVATIONS else None
         return int(observation_of(observation, G[j], np.array(R), prev_action, prev_G,
-                                  None if prev_R is None else np.array(prev_R), c))
+                                  None if prev_R is None else np.array(prev_R), c, next_G))
 
     run_ = learning.learn_reference(betas, params, episodes, seed, run, q0, schedule_exponent, maps,
                                     state_of=None if observation == "paper" else state_of,

@@ -56,7 +56,9 @@ HEURISTIC_TAUS = (0.01, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 2.0)
 #: 50,000 selection and 50,000 test flows (half the paper's: learning, not validation, is what the larger tables need), the
 #: paper's 16 states at the same protocol for a fair comparison.  "coarse" (chapter 10): the four richer
 #: observations again at the protocol of "observations", learned with coarse coding (conventions.CODING) instead
-#: of a table.
+#: of a table.  "ladder" (chapter 10): the observation of the coming flow, "ahead" (the paper's 16 states of the
+#: gradient at the end of the coming interval), at the protocol of "observations", whose "paper" variant is its
+#: 16-state learner of the same protocol.
 EXTENSIONS = {
     "replications": {f"seed{s}": [{"tau": 0.3, "seed": s}] for s in range(1, 10)},
     "open_choices": {"c2": [{"tau": 0.3, "c": 2.0}], "c3.6": [{"tau": 0.3, "c": 3.6}],
@@ -70,6 +72,7 @@ EXTENSIONS = {
 }
 EXTENSIONS["coarse"] = {obs: [{**c, "coding": "coarse"} for c in EXTENSIONS["observations"][obs]]
                         for obs in ("fine", "vorticity", "change", "prev_action")}
+EXTENSIONS["ladder"] = {"ahead": [{**c, "observation": "ahead"} for c in EXTENSIONS["observations"]["paper"]]}
 #: How a reader names each open choice of "open_choices" (the value that replaces the paper's default).
 OPEN_CHOICE_NAMES = {"c2": "c = 2", "c3.6": "c = 3.6", "q0_0": "Q0 = 0", "drop": "the last interval dropped"}
 #: Version of the layout written by :meth:`StudyConfig.to_dict`.

@@ -16,12 +16,16 @@ policies see a richer observation (``ControlParams.observation``), each
 heuristic is lifted to its state space (``extensions.observations.lift``: the action of a richer
 state is the heuristic's at its paper state), which acts as the 16-state
 heuristic on every flow, bit for bit: the heuristics' moments do not depend on
-the observation, and the learned and heuristic policies share one flow pass.
+the observation, and the learned and heuristic policies share one flow pass.  An observation of the coming flow
+(``conventions.COMING_OBSERVATIONS``, "ahead") has no paper state to lift to: its policies are evaluated
+under it and the 81 heuristics under the paper's observation, on the same flows (the same seed, stream and
+flow indices, so the same realizations): every difference is paired as before, in two flow passes.
 """
 from __future__ import annotations
 
 import numpy as np
 
+from lagpair.conventions import COMING_OBSERVATIONS
 from lagpair.extensions import evaluate_taus
 from lagpair.model.params import ControlParams, check_params
 from lagpair._runtime.parallel import n_processes, parallel_map
@@ -118,11 +122,24 @@ class ValidationMoments(CrossMoments):
 
 
 def _chunk_moments(policies_list, params_list, first, count, seed, stream) -> list:
-    evs = evaluate_taus([np.vstack([p, heuristics_for(q)]) for p, q in zip(policies_list, params_list)], params_list, n_flows=count, seed=seed,
-                        stream=stream, start=first)
+    # each tau's policies with its heuristics (lifted) in one table list; under an observation of the coming
+    # flow, the heuristics apart, under the paper's observation on the same flows
+    pols, pars, where = [], [], []
+    for p, q in zip(policies_list, params_list):
+        if q.observation in COMING_OBSERVATIONS:
+            where.append((len(pols), len(pols) + 1))
+            pols += [np.asarray(p), HEURISTICS]
+            pars += [q, q.replace(observation="paper")]
+        else:
+            where.append((len(pols), None))
+            pols.append(np.vstack([p, heuristics_for(q)]))
+            pars.append(q)
+    evs = evaluate_taus(pols, pars, n_flows=count, seed=seed, stream=stream, start=first)
     out = []
-    for policies, ev in zip(policies_list, evs):
-        x = np.stack([ev.R_lambda, ev.R_E], axis=1)  # (P + 81, 2, V)
+    for policies, (i, h) in zip(policies_list, where):
+        x = np.stack([evs[i].R_lambda, evs[i].R_E], axis=1)  # (P + 81, 2, V), or (P, 2, V) with h apart
+        if h is not None:
+            x = np.concatenate([x, np.stack([evs[h].R_lambda, evs[h].R_E], axis=1)])
         P = len(policies)
         out.append(ValidationMoments.from_data(x[:P], x[P:]))
     return out
