@@ -60,7 +60,8 @@ from lagpair.analyses.verdicts import MAX_DIGITS, check_study_dict
 __all__ = ["BASELINE", "REFERENCE_ROWS", "KNOWLEDGE_FORMAT", "SETTLING_FRACTIONS", "Knowledge", "replay", "compare",
            "gains_table", "fractions_table", "learning_table", "models_table", "claim_table", "coding_table",
            "settling", "settle_learners", "save_settling", "load_settling", "settled_at", "learner_label",
-           "learner_of", "load_learners"]
+           "learner_of", "load_learners", "AHEAD", "LADDER_RUNGS", "load_ladder", "ladder_gains", "ladder_cells",
+           "ladder_table", "pairs_words", "ladder_finding"]
 
 #: The observation model every other is compared with: the paper's 16 states.
 BASELINE = "paper"
@@ -819,3 +820,126 @@ def load_settling(path) -> tuple:
                             for b in range(r["minus_last"].shape[1])]
             settle[o] = r
     return settle, meta
+
+
+# ---------------------------------------------------------------------------
+# the ladder of knowledge: the present flow, the coming interval partially, the coming interval fully
+# ---------------------------------------------------------------------------
+
+#: The learner of the coming interval on the ladder (``conventions.COMING_OBSERVATIONS``): the paper's 16 states
+#: of the gradient at the end of the coming interval.
+AHEAD = "ahead"
+#: The rungs of chapter 10's ladder of knowledge, lowest first: (row, what it knows of the flow).  "richer" stands
+#: for the present flow's richer observations (the rows of the replay of every learner, ``knowledge.npz``); the
+#: others are rows of the ladder's replay (:func:`load_ladder`, ``ladder.npz``).
+LADDER_RUNGS = (("paper", "the present flow: sigma_par, sigma_perp at the decision, 4 levels each"),
+                ("richer", "the present flow, richer: finer levels, the vorticity, or a short memory"),
+                (AHEAD, "the coming interval, partially: the 16 states of the gradient at its end"),
+                ("forecast", "the coming interval, fully: its maps, one interval ahead"))
+
+
+def load_ladder(folder) -> dict:
+    """{learner: {tau: Study}} of the ladder's replay: the paper's 16 states of extension set "observations" and
+    "ahead" of set "ladder" (the same protocol: 16 states, the same budget), as written by
+    ``reproduce --extension`` into ``folder``."""
+    from lagpair.study.reproduce import load_extension
+
+    return {BASELINE: load_extension(folder, "observations")[BASELINE],
+            AHEAD: load_extension(folder, "ladder")[AHEAD]}
+
+
+def _settled_at(settled, row: str, tau: float) -> bool:
+    return settled is None or any(np.isclose(tau, u) for u in settled.get(row, ()))
+
+
+def ladder_gains(ladder: Knowledge, level: float = LEVEL) -> dict:
+    """The rungs of the ladder's replay as Estimates (:meth:`Knowledge.estimate`: the flow noise and the runs),
+    T lists of B each, every grid simultaneous over its T x B cells: "over_paper", "ahead" minus the paper's
+    16 states; "over_heuristic", "ahead" minus the best heuristic; "paper", the 16 states minus the best
+    heuristic; "forecast", the forecast reference minus the best heuristic."""
+    _check_knowledge(ladder)
+    for row in (BASELINE, AHEAD):
+        ladder._r(row)
+    m = ladder.taus.size * ladder.betas.size
+
+    def grid(row, over):
+        return [[ladder.estimate(row, over, t, b, m, level) for b in ladder.betas] for t in ladder.taus]
+
+    return {"over_paper": grid(AHEAD, BASELINE), "over_heuristic": grid(AHEAD, "heuristic"),
+            "paper": grid(BASELINE, "heuristic"), "forecast": grid("forecast", "heuristic")}
+
+
+def ladder_cells(ladder: Knowledge, settled=None, level: float = LEVEL) -> dict:
+    """Where the coming interval's learner gains, cell by cell, in the reading of the intervals.
+
+    ``settled``: {learner: the taus at which it has settled at every beta} (None: every one everywhere).
+    For "over_paper" (``ahead`` minus the 16 states) and "over_heuristic" (minus the best heuristic), lists
+    of (tau, beta): "gains" (interval above zero; where "ahead" has not settled a lower bound, which stands,
+    but over the 16 states only where the 16-state learner has settled), "loses" (interval below zero, both
+    learners settled), "not resolved" (interval holds zero, settled), "no conclusion" (the rest: a learner not
+    settled gives a lower bound and no conclusion)."""
+    g = ladder_gains(ladder, level)
+    out = {}
+    for key in ("over_paper", "over_heuristic"):
+        cells = {"gains": [], "loses": [], "not resolved": [], "no conclusion": []}
+        for t, row in zip(ladder.taus, g[key]):
+            mine = _settled_at(settled, AHEAD, float(t))
+            base = key == "over_heuristic" or _settled_at(settled, BASELINE, float(t))
+            for b, e in zip(ladder.betas, row):
+                if mine and base:
+                    status = "gains" if e.sign > 0 else "loses" if e.sign < 0 else "not resolved"
+                else:  # "ahead" not settled: a gain over a settled baseline stands as a lower bound
+                    status = "gains" if base and e.sign > 0 else "no conclusion"
+                cells[status].append((float(t), float(b)))
+        out[key] = cells
+    return out
+
+
+def ladder_table(ladder: Knowledge, beta: float, lower_bounds=None, level: float = LEVEL):
+    """Per tau (rows) at ``beta``: the gain over the best heuristic of each rung of the ladder's replay (the
+    16 states, "ahead", the forecast reference) and "ahead"'s gain over the 16 states, each with its 95%
+    interval (:func:`ladder_gains`); ``lower_bounds``: {learner: taus} where the learner has not settled, its
+    cells marked "(lower bound)"."""
+    from lagpair.analyses.tables import Table
+
+    b = _check_knowledge(ladder)._b(beta)
+    g = ladder_gains(ladder, level)
+    lower = {} if lower_bounds is None else lower_bounds
+    rows = []
+    for i, t in enumerate(ladder.taus):
+        cells = []
+        for key, who in (("paper", (BASELINE,)), ("over_heuristic", (AHEAD,)), ("forecast", ()),
+                         ("over_paper", (AHEAD, BASELINE))):
+            mark = any(any(np.isclose(t, u) for u in lower.get(r, ())) for r in who)
+            cells.append(g[key][i][b].cell() + (" (lower bound)" if mark else ""))
+        rows.append([f"{t:g}", f"{t / ladder.lyapunov_time:.2f}"] + cells)
+    return Table(["tau", "tau lambda", "16 states - best heuristic", "ahead - best heuristic",
+                  "forecast - best heuristic", "ahead - 16 states"], rows,
+                 f"the ladder at beta = {float(beta):g}, paired over {ladder.n_flows:,} test flows; 95% intervals "
+                 f"of the flow noise and the runs, simultaneous over each column's "
+                 f"{ladder.taus.size * ladder.betas.size} (tau, beta) cells")
+
+
+def pairs_words(pairs, empty: str = "no $(\\tau, \\beta)$") -> str:
+    """(tau, beta) pairs in words (Markdown): "$(\\tau, \\beta)$ = (1, 0), (2, 0) and (2, 0.3)", or ``empty``."""
+    pairs = [f"({t:g}, {b:g})" for t, b in pairs]
+    if not pairs:
+        return empty
+    return "$(\\tau, \\beta)$ = " + (pairs[0] if len(pairs) == 1 else ", ".join(pairs[:-1]) + " and " + pairs[-1])
+
+
+def ladder_finding(ladder: Knowledge, settled=None, level: float = LEVEL) -> str:
+    """One sentence (Markdown) of what the ladder shows, following the intervals (:func:`ladder_cells`): where the
+    partial knowledge of the coming interval gains over the 16 states, where it loses, and where its learner
+    had not settled (a lower bound, no conclusion)."""
+    cells = ladder_cells(ladder, settled, level)["over_paper"]
+    parts = [f"knowing the 16 states of the gradient at the end of the coming interval gains over the 16 states "
+             f"of the present beyond its interval at {pairs_words(cells['gains'])}"]
+    if cells["loses"]:
+        parts.append(f"loses at {pairs_words(cells['loses'])}")
+    if cells["not resolved"]:
+        parts.append(f"is not resolved at {pairs_words(cells['not resolved'])}")
+    if cells["no conclusion"]:
+        parts.append(f"gives a lower bound and no conclusion at {pairs_words(cells['no conclusion'])} (a learner "
+                     "not settled)")
+    return "; ".join(parts)

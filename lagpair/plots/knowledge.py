@@ -8,7 +8,7 @@ import numpy as np
 from lagpair.conventions import OBSERVATIONS
 from lagpair.analyses.knowledge import BASELINE, learner_of
 
-__all__ = ["knowledge_gains_figure", "fraction_figure", "settling_figure"]
+__all__ = ["knowledge_gains_figure", "fraction_figure", "settling_figure", "ladder_figure"]
 
 
 def _tau_axis(ax, taus, lyapunov_time):
@@ -130,5 +130,56 @@ def settling_figure(settle: dict, betas, figsize=None):
     axes[0, 0].set_ylabel(r"$\langle R_{tot}\rangle$ - last table's")
     axes[0, -1].legend(fontsize=7)
     fig.suptitle("greedy table at each checkpoint minus the last one (paired, validation flows)", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def ladder_figure(ladder, kn=None, lower_bounds=None, figsize=None):
+    """The ladder of knowledge: each rung's <R_tot> minus the best heuristic's against tau lambda (log axis), one
+    panel per beta, with 95% intervals of the flow noise and the runs, simultaneous over each rung's tau x beta
+    cells (:func:`lagpair.analyses.knowledge.ladder_gains`): the paper's 16 states, "ahead" (the 16 states of the
+    gradient at the end of the coming interval) and the forecast reference, from the ladder's replay
+    ``ladder``; with ``kn`` (the replay of every learner, on the same test flows), each table of the present
+    flow's richer observations as a thin grey line.  ``lower_bounds``: {learner: taus} where the learner had
+    not settled, drawn with open markers (a lower bound); dotted: tau lambda = 1."""
+    from lagpair.analyses.knowledge import AHEAD, ladder_gains
+
+    g = ladder_gains(ladder)
+    lower = {} if lower_bounds is None else lower_bounds
+    fig, axes = _panels(ladder, figsize)
+    x = ladder.taus / ladder.lyapunov_time
+    rungs = (("paper", BASELINE, "C0", "o", "the present: 16 states"),
+             ("over_heuristic", AHEAD, "C5", "s", "the coming interval, partially: ahead"),
+             ("forecast", "forecast", "C3", "^", "the coming interval, fully: forecast"))
+    for b, (ax, beta) in enumerate(zip(axes, ladder.betas)):
+        ax.axhline(0.0, color="k", lw=1, label="best heuristic")
+        if kn is not None:
+            m = kn.taus.size * kn.betas.size
+            rich = [o for o in kn.observations if o != BASELINE and learner_of(o)[1] == "table"]
+            for i, o in enumerate(rich):
+                es = [kn.estimate(o, "heuristic", t, beta, m) for t in kn.taus]
+                v = np.array([e.value for e in es])
+                err = np.array([[e.value - e.low for e in es], [e.high - e.value for e in es]])
+                ax.errorbar(kn.taus / kn.lyapunov_time * (1 + 0.025 * (i - 1.5)), v, err, color="0.65", lw=0.8,
+                            marker=".", ms=3, capsize=1, label="the present, richer (each table)" if i == 0 else None)
+        for k, (key, row, color, marker, label) in enumerate(rungs):
+            es = [g[key][i][b] for i in range(ladder.taus.size)]
+            v = np.array([e.value for e in es])
+            err = np.array([[e.value - e.low for e in es], [e.high - e.value for e in es]])
+            shift = 1 + 0.05 * (k - 1)
+            ax.errorbar(x * shift, v, err, color=color, marker=marker, ms=5, capsize=2, label=label)
+            low = [i for i, t in enumerate(ladder.taus) if any(np.isclose(t, u) for u in lower.get(row, ()))]
+            if low:
+                ax.plot(x[low] * shift, v[low], ls="none", marker=marker, ms=5, mfc="white", mec=color)
+        ax.axvline(1.0, color="k", ls=":", lw=1)
+        ax.set_xscale("log")
+        ax.set_xticks(x, [f"{t:.2f}" for t in x], fontsize=7)
+        ax.minorticks_off()
+        ax.set_xlabel(r"$\tau\lambda$")
+        ax.set_title(rf"$\beta = {beta:g}$", fontsize=9)
+    axes[0].set_ylabel(r"$\langle R_{tot}\rangle$ - best heuristic")
+    axes[-1].legend(fontsize=7)
+    fig.suptitle(f"the ladder of knowledge, {ladder.n_flows:,} test flows (95% intervals, flows and runs; "
+                 "open markers: not settled, a lower bound)", fontsize=9)
     fig.tight_layout()
     return fig

@@ -9,7 +9,7 @@ from lagpair.analyses.forecast import forecast_episodes, forecast_gap, forecast_
 from lagpair.model.linear import flow_maps
 from lagpair.model.params import ControlParams
 from lagpair.extensions.observations import lift
-from lagpair.conventions import N_OBSERVATION_STATES, OBSERVATIONS
+from lagpair.conventions import COMING_OBSERVATIONS, N_OBSERVATION_STATES, OBSERVATIONS
 
 
 @pytest.mark.parametrize("tau, beta", [(0.3, 0.0), (0.3, 0.4), (1.0, 0.2), (0.7, 0.0)])
@@ -165,7 +165,7 @@ def paper_gap_forecast(beta):
     return forecast_episodes(ControlParams(), beta, n_flows=256).R_tot(beta)[0]
 
 
-@pytest.mark.parametrize("observation", OBSERVATIONS)
+@pytest.mark.parametrize("observation", [o for o in OBSERVATIONS if o not in COMING_OBSERVATIONS])
 def test_forecast_gap_for_every_observation_model(observation, paper_gap):
     """A 16-state table lifted to a richer model acts as it does on every flow, and the forecast sees no
     observation: the gap of lifted tables is the paper's, bit for bit; a table that uses the richer states is
@@ -183,6 +183,25 @@ def test_forecast_gap_for_every_observation_model(observation, paper_gap):
     np.testing.assert_array_equal(fc.policies.R_lambda, ev.R_lambda)
     np.testing.assert_array_equal(fc.policies.R_E, ev.R_E)
     np.testing.assert_array_equal(fc.R_tot(0.2), paper_gap_forecast(0.2))
+
+
+def test_forecast_gap_of_the_coming_observation(paper_gap):
+    """"ahead" has no paper state: the 81 heuristics are placed under the paper's observation on the same flows,
+    so a table that does not read the state (naive, passive) has the paper's gap bit for bit, and a table
+    that does is placed on the flows evaluate sees."""
+    params = ControlParams(observation="ahead")
+    H = P.all_heuristics()
+    constant = H[[P.NAIVE_ROW, P.PASSIVE_ROW]]
+    gap = forecast_gap(constant, params, 0.2, n_flows=256)
+    want = forecast_gap(constant, ControlParams(), 0.2, n_flows=256)
+    for field in ("fraction", "stderr", "gain", "gain_stderr"):
+        np.testing.assert_array_equal(getattr(gap, field), getattr(want, field))
+    assert (gap.reach, gap.heuristic) == (paper_gap.reach, paper_gap.heuristic)
+    table = np.random.default_rng(8).integers(0, N_ACTIONS, size=(1, 16))
+    gap = forecast_gap(table, params, 0.2, n_flows=256)
+    R = evaluate(table, params, n_flows=256, stream="test").R_tot(0.2)[0]
+    best = evaluate(H[[paper_gap.heuristic]], ControlParams(), n_flows=256, stream="test").R_tot(0.2)[0]
+    np.testing.assert_allclose(gap.gain, np.mean(R - best), rtol=1e-12, atol=1e-15)
 
 
 @pytest.mark.parametrize("observation", OBSERVATIONS)

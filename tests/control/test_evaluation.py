@@ -197,7 +197,7 @@ def test_tables_that_do_not_fit_the_observation_model_are_refused():
         assert "\n" not in got[1]
 
 
-@pytest.mark.parametrize("observation", cv.OBSERVATIONS)
+@pytest.mark.parametrize("observation", [o for o in cv.OBSERVATIONS if o not in cv.COMING_OBSERVATIONS])
 def test_lifted_tables_and_whole_floats_for_every_observation_model(observation):
     from lagpair.extensions import evaluate  # the richer observation models' kernels are the extensions'
     from lagpair.extensions.observations import lift

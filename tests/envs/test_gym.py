@@ -624,7 +624,7 @@ import pickle  # noqa: E402
 from gymnasium.envs.registration import EnvSpec  # noqa: E402
 from gymnasium.utils.env_checker import data_equivalence  # noqa: E402
 
-from lagpair.conventions import N_OBSERVATION_STATES, OBSERVATIONS  # noqa: E402
+from lagpair.conventions import COMING_OBSERVATIONS, N_OBSERVATION_STATES, OBSERVATIONS  # noqa: E402
 from lagpair.envs.pair import BOX_SHAPES, OBSERVATION_FORMS  # noqa: E402
 from lagpair.extensions.observations import paper_state  # noqa: E402
 
@@ -807,7 +807,8 @@ def test_box_form_is_the_discrete_state_in_two_coordinates(observation):
     # the shape Pareto Q-learning of morl-baselines reads from the bounds
     shape = (space.high[0] - space.low[0] + 1, space.high[1] - space.low[1] + 1)
     assert shape == BOX_SHAPES[observation] and int(np.prod(shape)) == n
-    to_paper = paper_state(observation)
+    # "ahead" has no paper state: its two coordinates are the levels of the coming gradient
+    to_paper = None if observation in COMING_OBSERVATIONS else paper_state(observation)
     keys = set()
     for table in np.random.default_rng(3).integers(0, 15, (3, n)):
         for flow in (0, 257):
@@ -820,7 +821,7 @@ def test_box_form_is_the_discrete_state_in_two_coordinates(observation):
                 assert len(key) == 2 and int(np.ravel_multi_index(obs, shape)) == s
                 keys.add(key)
                 # the coordinates are what BOX_SHAPES says: the paper's levels, or the paper state first
-                if observation == "paper":
+                if observation in ("paper", "ahead"):
                     assert key == divmod(s, 4)
                 elif observation == "fine":
                     assert (key[0] // 2, key[1] // 2) == divmod(int(to_paper[s]), 4)

@@ -12,7 +12,7 @@ from lagpair.extensions import evaluate, evaluate_taus, learn, learn_taus
 from lagpair.model.params import ControlParams
 
 #: Every (observation, coding) the configuration accepts.
-PAIRS = [(o, c) for o in cv.OBSERVATIONS for c in cv.CODINGS if not (c == "coarse" and o == "paper")]
+PAIRS = [(o, c) for o in cv.OBSERVATIONS for c in cv.CODINGS if not (c == "coarse" and cv.N_OBSERVATION_STATES[o] == 16)]
 
 
 def test_every_observation_and_coding_has_its_kernels():

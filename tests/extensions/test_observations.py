@@ -15,6 +15,8 @@ from lagpair.control.policies import all_heuristics
 from lagpair.study.validation import validate_policies
 
 RICH = ("fine", "vorticity", "prev_action", "change")
+#: The models of the present flow: every state determines its paper state ("ahead" sees the coming flow).
+PRESENT = tuple(o for o in cv.OBSERVATIONS if o not in cv.COMING_OBSERVATIONS)
 C = cv.C_STATE  # 2.8
 
 
@@ -38,12 +40,13 @@ def _G(*rows):
 
 
 def test_sizes_and_codes():
-    assert cv.OBSERVATIONS == ("paper", "fine", "vorticity", "prev_action", "change")
+    assert cv.OBSERVATIONS == ("paper", "fine", "vorticity", "prev_action", "change", "ahead")
+    assert cv.COMING_OBSERVATIONS == ("ahead",) and PRESENT == cv.OBSERVATIONS[:5]
     for name in cv.OBSERVATIONS:
         p = ControlParams(observation=name)
         m = p.model()
         assert m.observation == cv.OBSERVATIONS.index(name) and m.n_states == p.n_states
-    assert [ControlParams(observation=n).n_states for n in cv.OBSERVATIONS] == [16, 64, 64, 240, 64]
+    assert [ControlParams(observation=n).n_states for n in cv.OBSERVATIONS] == [16, 64, 64, 240, 64, 16]
     assert ControlParams().observation == "paper" and StudyConfig().observation == "paper"
     assert cv.fine_cuts(C).tolist() == [-5.6, -2.8, -1.4, 0.0, 1.4, 2.8, 5.6]
     assert cv.vorticity_cuts(C).tolist() == [-5.6, 0.0, 5.6]
@@ -90,8 +93,11 @@ def test_the_cuts_edges(x, paper_level, fine_level):
     assert first_observation(_model("paper"), G, 1.0, 0.0) == 4 * paper_level + 2
     assert first_observation(_model("fine"), G, 1.0, 0.0) == 8 * fine_level + 4
     assert first_observation(_model("vorticity"), G, 1.0, 0.0) == 4 * (4 * paper_level + 2) + 2
-    for name in cv.OBSERVATIONS:
+    for name in PRESENT:
         assert first_observation(_model(name), G, 1.0, 0.0) == observation_of(name, G[0].reshape(2, 2), [1.0, 0.0])
+    # "ahead" with the same gradient at the end of the coming interval: the paper's state, cut alike
+    G2 = _G((0.0, 0.0, 0.0, 0.0), (x, 0.0, 0.0, -x))
+    assert first_observation(_model("ahead"), G2, 1.0, 0.0) == 4 * paper_level + 2
 
 
 @pytest.mark.parametrize("w, level", [(-2 * C, 1), (np.nextafter(-2 * C, -np.inf), 0), (0.0, 2), (-1e-300, 1),
@@ -113,7 +119,7 @@ def test_kernel_equals_numpy_reference_on_random_gradients():
     R[::10] = (1.0, 0.0)
     Rp = rng.standard_normal((n, 2))
     a_prev = rng.integers(0, 15, n)
-    for name in cv.OBSERVATIONS:
+    for name in PRESENT:
         m = _model(name)
         got = np.array([observe_model(m, G[i], 1, R[i, 0], R[i, 1], a_prev[i], Rp[i, 0], Rp[i, 1]) for i in range(n)])
         want = observation_of(name, G[:, 1].reshape(n, 2, 2), R, a_prev, G[:, 0].reshape(n, 2, 2), Rp)
@@ -138,7 +144,7 @@ def test_paper_model_is_the_old_observe():
 
 def test_lift_and_paper_state():
     H = all_heuristics()
-    for name in cv.OBSERVATIONS:
+    for name in PRESENT:
         ps = paper_state(name)
         assert ps.shape == (ControlParams(observation=name).n_states,) and set(ps.tolist()) == set(range(16))
         assert np.array_equal(lift(H, name)[:, :], H[:, ps])
@@ -282,7 +288,7 @@ def test_command_line_takes_the_observation():
         assert args.observation == "vorticity"
 
 
-@pytest.mark.parametrize("name", cv.OBSERVATIONS)
+@pytest.mark.parametrize("name", PRESENT)
 def test_table_cells_tile_each_paper_cell(name):
     """Each state drawn inside its paper state's cell, the cells of one paper state disjoint and of one size."""
     from lagpair.extensions.observations import table_cells
@@ -343,3 +349,109 @@ def test_policy_table_draws_every_state_of_a_rich_table():
         plt.close(fig)
         with pytest.raises(ValueError, match=rf"^policy: must be a table of {table.size} actions"):
             policy_table(table[:16], observation=name)
+
+
+# -- "ahead": the paper's 16 states of the gradient at the end of the coming interval ------------------------------
+
+def _random_G(rng, rows):
+    return rng.standard_normal((rows, 4)) * 5.0
+
+
+def test_ahead_worked_by_hand():
+    # decision j = 0 of an episode with J = 2 intervals: G holds t_0, t_1, t_2 = T_max.  The present gradient
+    # (row 0) is [[3, 1], [-2, -3]] (paper state 13 along (1, 0)), the one at t_1 (row 1) its negative:
+    # sigma_par = -3 (level 0), sigma_perp = +2 (level 2): "ahead" state 2, not the present 13
+    m = _model("ahead")
+    G = _G((3.0, 1.0, -2.0, -3.0), (-3.0, -1.0, 2.0, 3.0), (0.0, 5.0, 1.0, 0.0))
+    assert observe_model(_model("paper"), G, 0, 1.0, 0.0, 0, 1.0, 0.0) == 13
+    assert first_observation(m, G, 1.0, 0.0) == 2
+    # decision j = 1 reads row 2, G(T_max) = [[0, 5], [1, 0]] along (0, 1): sigma_par = G_11 = 0 (level 2),
+    # sigma_perp = -G_01 = -5 (level 0): state 8
+    assert observe_model(m, G, 1, 0.0, 1.0, 7, 1.0, 0.0) == 8
+    # the state after the last decision (j = J = 2, never acted on) reads G(T_max) too, not past the end
+    assert observe_model(m, G, 2, 0.0, 1.0, 7, 1.0, 0.0) == 8
+    for j, want in ((0, 2), (1, 8), (2, 8)):
+        R = (1.0, 0.0) if j == 0 else (0.0, 1.0)
+        got = observation_of("ahead", G[j].reshape(2, 2), np.array(R), next_G=G[min(j + 1, 2)].reshape(2, 2))
+        assert got == want, j
+    with pytest.raises(ValueError, match="^next_G"):
+        observation_of("ahead", G[0].reshape(2, 2), [1.0, 0.0])
+
+
+def test_ahead_kernel_equals_numpy_reference_and_reads_only_inside_G():
+    rng = np.random.default_rng(12)
+    m = _model("ahead")
+    n, J = 2000, 4
+    G = rng.standard_normal((n, J + 1, 4)) * 5.0
+    G[::10, 2, 0] = C  # on a cut
+    R = rng.standard_normal((n, 2)) * 10.0 ** rng.uniform(-6, 6, (n, 1))
+    for j in range(J + 1):
+        # a copy of G cut to its J + 1 rows: reading beyond them would raise in numba's bounds-checked
+        # Python fallback or read garbage; the kernel reads row min(j + 1, J)
+        got = np.array([observe_model(m, G[i], j, R[i, 0], R[i, 1], 3, 1.0, 0.0) for i in range(n)])
+        k = min(j + 1, J)
+        want = observation_of("ahead", G[:, j].reshape(n, 2, 2), R, next_G=G[:, k].reshape(n, 2, 2))
+        assert np.array_equal(got, want), j
+        # the paper's state of row k along the same R: the same partition, of the coming gradient
+        paper = np.array([observe(G[i], k, R[i, 0], R[i, 1], C) for i in range(n)])
+        assert np.array_equal(got, paper), j
+
+
+def test_ahead_has_no_paper_state_and_lifts_only_constant_tables():
+    from lagpair.extensions.observations import counter_rotation, observation_label, table_cells
+
+    with pytest.raises(ValueError, match="^observation: must be a model of the present flow") as err:
+        paper_state("ahead")
+    assert "'ahead'" in str(err.value) and "\n" not in str(err.value)
+    H = all_heuristics()
+    constant = H[np.flatnonzero((H == H[:, :1]).all(axis=1))]
+    assert len(constant) == 3 and np.array_equal(lift(constant, "ahead"), constant)
+    with pytest.raises(ValueError, match="^observation: must be a model of the present flow"):
+        lift(H[:5], "ahead")
+    assert np.array_equal(table_cells("ahead"), table_cells("paper"))
+    table = np.random.default_rng(1).integers(0, 15, 16)
+    assert np.array_equal(counter_rotation(table, "ahead"), counter_rotation(table, "paper"))
+    assert observation_label("ahead", 13) == "strong expansion, weak CW at the end of the coming interval"
+
+
+@pytest.mark.parametrize("tau, episodes", [(0.3, 40), (0.4, 30), (2.0, 270)])
+def test_ahead_learning_kernel_equals_reference(tau, episodes):
+    # tau = 0.4: a truncated last interval; 270 episodes cross a block boundary (BLOCK = 256)
+    p = ControlParams(tau=tau, observation="ahead")
+    kernel = learn([0.0, 0.3], p, episodes=episodes, seed=5, run=2)
+    ref = learn_reference([0.0, 0.3], p, episodes=episodes, seed=5, run=2)
+    for field in ("Q", "visits", "R_lambda", "R_E"):
+        assert np.array_equal(getattr(kernel, field), getattr(ref, field)), field
+
+
+def test_ahead_evaluation_against_the_numpy_episode():
+    # the paper's episode (its 16 states) on the gradient shifted by one interval, row j + 1 at decision j:
+    # exactly what "ahead" sees, the dynamics (Phi, Psi) unchanged
+    from lagpair.model.actions import RELATIVE, SWIMMERS
+    from lagpair.model.linear import episode_reference
+
+    rng = np.random.default_rng(6)
+    for tau in (0.5, 0.4):
+        p = ControlParams(tau=tau, observation="ahead")
+        tables = rng.integers(0, 15, (3, 16))
+        ev = evaluate(tables, p, n_flows=20, seed=2)
+        G, Phi, Psi, theta = flow_maps(p, 20, 2, "validation")
+        coming = np.concatenate([G[:, 1:], G[:, -1:]], axis=1)
+        for v in range(20):
+            for k in range(3):
+                rl, re, *_ = episode_reference(coming[v], Phi[v], Psi[v], theta[v], tables[k], RELATIVE, SWIMMERS,
+                                               p.steps, p.flow.dt, p.f, p.c, p.lam_norm, p.T_max)
+                assert ev.R_E[k, v] == pytest.approx(re, rel=1e-12, abs=1e-15)
+                assert ev.R_lambda[k, v] == pytest.approx(rl, rel=1e-9, abs=1e-12)
+
+
+def test_ahead_validation_pairs_the_heuristics_of_the_paper_observation():
+    paper = validate_policies(all_heuristics()[:2], ControlParams(), n_flows=300, seed=1)
+    table = np.random.default_rng(0).integers(0, 15, (2, 16))
+    m = validate_policies(np.vstack([all_heuristics()[[0, 2]], table]), ControlParams(observation="ahead"),
+                          n_flows=300, seed=1)
+    assert np.array_equal(m.y.mean, paper.y.mean) and np.array_equal(m.y.M2, paper.y.M2)
+    # passive and naive do not read the state: the same under "ahead"
+    assert np.array_equal(m.x.mean[0], paper.x.mean[0])
+    want = evaluate(table, ControlParams(observation="ahead"), n_flows=300, seed=1)
+    np.testing.assert_allclose(m.x.mean[2:, 0], want.R_lambda.mean(axis=1), rtol=1e-12)

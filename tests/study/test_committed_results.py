@@ -79,7 +79,8 @@ def test_heuristics_file_saw_the_same_flows(grid):
 
 # the extension sets (`reproduce --extension NAME`): chapters 7, 9, 10 and appendix A1 rest on them
 EXTENSION_SLICES = [("replications", "seed1", 0.3), ("open_choices", "c2", 0.3), ("open_choices", "drop", 0.3),
-                    ("lower_edge", "runs20", 0.05), ("observations", "fine", 1.0), ("coarse", "vorticity", 1.0)]
+                    ("lower_edge", "runs20", 0.05), ("observations", "fine", 1.0), ("coarse", "vorticity", 1.0),
+                    ("ladder", "ahead", 2.0)]
 
 
 @pytest.fixture(scope="module")
