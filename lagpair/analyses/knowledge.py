@@ -61,7 +61,7 @@ __all__ = ["BASELINE", "REFERENCE_ROWS", "KNOWLEDGE_FORMAT", "SETTLING_FRACTIONS
            "gains_table", "fractions_table", "learning_table", "models_table", "claim_table", "coding_table",
            "settling", "settle_learners", "save_settling", "load_settling", "settled_at", "learner_label",
            "learner_of", "load_learners", "AHEAD", "LADDER_RUNGS", "load_ladder", "ladder_gains", "ladder_cells",
-           "ladder_table", "pairs_words", "ladder_finding"]
+           "ladder_table", "pairs_words", "ladder_finding", "ladder_reading"]
 
 #: The observation model every other is compared with: the paper's 16 states.
 BASELINE = "paper"
@@ -943,3 +943,16 @@ def ladder_finding(ladder: Knowledge, settled=None, level: float = LEVEL) -> str
         parts.append(f"gives a lower bound and no conclusion at {pairs_words(cells['no conclusion'])} (a learner "
                      "not settled)")
     return "; ".join(parts)
+
+
+def ladder_reading(ladder: Knowledge, settled=None, level: float = LEVEL) -> str:
+    """What "ahead"'s gain over the 16 states says, in words that follow the intervals (:func:`ladder_cells`):
+    worth more or less than the present's wherever the two are resolved, mixed, or resolved nowhere."""
+    cells = ladder_cells(ladder, settled, level)["over_paper"]
+    if cells["gains"] and not cells["loses"]:
+        return "is worth more to this learner than the present's wherever the two are resolved"
+    if cells["loses"] and not cells["gains"]:
+        return "is worth less to this learner than the present's wherever the two are resolved"
+    if cells["gains"]:
+        return "is worth more than the present's at some $(\\tau, \\beta)$ and less at others"
+    return "is not resolved from the present's at any $(\\tau, \\beta)$"

@@ -134,14 +134,16 @@ def settling_figure(settle: dict, betas, figsize=None):
     return fig
 
 
-def ladder_figure(ladder, kn=None, lower_bounds=None, figsize=None):
+def ladder_figure(ladder, kn=None, lower_bounds=None, figsize=None, linear_within: float = 0.05):
     """The ladder of knowledge: each rung's <R_tot> minus the best heuristic's against tau lambda (log axis), one
     panel per beta, with 95% intervals of the flow noise and the runs, simultaneous over each rung's tau x beta
     cells (:func:`lagpair.analyses.knowledge.ladder_gains`): the paper's 16 states, "ahead" (the 16 states of the
     gradient at the end of the coming interval) and the forecast reference, from the ladder's replay
     ``ladder``; with ``kn`` (the replay of every learner, on the same test flows), each table of the present
     flow's richer observations as a thin grey line.  ``lower_bounds``: {learner: taus} where the learner had
-    not settled, drawn with open markers (a lower bound); dotted: tau lambda = 1."""
+    not settled, drawn with open markers (a lower bound); dotted: tau lambda = 1.  The gain axis is
+    symmetric-logarithmic, linear within +- ``linear_within``, so that the learners' gains and the
+    forecast's are read on one axis."""
     from lagpair.analyses.knowledge import AHEAD, ladder_gains
 
     g = ladder_gains(ladder)
@@ -177,9 +179,13 @@ def ladder_figure(ladder, kn=None, lower_bounds=None, figsize=None):
         ax.minorticks_off()
         ax.set_xlabel(r"$\tau\lambda$")
         ax.set_title(rf"$\beta = {beta:g}$", fontsize=9)
+    for ax in axes:
+        ax.set_yscale("symlog", linthresh=linear_within)
+        ax.axhspan(-linear_within, linear_within, color="0.95", zorder=0)
     axes[0].set_ylabel(r"$\langle R_{tot}\rangle$ - best heuristic")
-    axes[-1].legend(fontsize=7)
-    fig.suptitle(f"the ladder of knowledge, {ladder.n_flows:,} test flows (95% intervals, flows and runs; "
-                 "open markers: not settled, a lower bound)", fontsize=9)
-    fig.tight_layout()
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=7, frameon=False)
+    fig.suptitle(f"the ladder of knowledge, {ladder.n_flows:,} test flows (95% intervals; the axis linear "
+                 f"within the grey band, +-{linear_within:g})", fontsize=9)
+    fig.tight_layout(rect=(0, 0.13, 1, 1))
     return fig
