@@ -40,6 +40,11 @@ and taus and evaluates given policies, all on one flow pass;
 :func:`forecast_gap` places a policy between the best heuristic (0) and the
 forecast (1).  :func:`forecast_reference` is the plain-NumPy reference of the
 kernel.
+
+The two-interval forecast (:func:`two_interval_taus`) looks one interval further: at each decision it takes
+the first action of the best pair of actions over the next two intervals, on their true maps, and chooses
+again at the next decision (receding horizon); :func:`two_interval_reference` is its NumPy reference.  It is
+still myopic (two intervals, not the episode) and, for the reason above, not an upper bound either.
 """
 from __future__ import annotations
 
@@ -64,7 +69,8 @@ from lagpair._runtime.checks import (MIN_FLOWS, check_beta, check_choice, check_
                                      check_memory, check_seed, fail)
 
 __all__ = ["forecast_episode", "forecast_episodes", "forecast_taus", "forecast_gap", "gap_fraction", "gap_of_moments",
-           "gains", "forecast_reference", "Forecast", "Gap"]
+           "gains", "forecast_reference", "Forecast", "Gap", "two_interval_episode", "two_interval_taus",
+           "two_interval_reference"]
 
 
 # ---------------------------------------------------------------------------
@@ -514,6 +520,156 @@ def forecast_reference(Phi, Psi, theta, beta, relative, swimmers, steps, dt, f, 
             b = f * (relative[a, 0] * n + relative[a, 1] * perp)
             R = Phi[j] @ n + Psi[j] @ b
             r = -np.log(np.linalg.norm(R)) / T_max - beta * lam_norm * steps[j] * dt * swimmers[a] / T_max
+            if r > best:
+                best, best_a, best_R = r, a, R
+        actions[j] = best_a
+        R_lambda -= np.log(np.linalg.norm(best_R)) / T_max
+        R_E -= lam_norm * steps[j] * dt * swimmers[best_a] / T_max
+        n = best_R / np.linalg.norm(best_R)
+    return R_lambda, R_E, actions
+
+
+# ---------------------------------------------------------------------------
+# the two-interval forecast: the best pair of actions over the next two intervals, acting on the first
+# ---------------------------------------------------------------------------
+
+@jit
+def two_interval_episode(model, Phi, Psi, theta, betas, out_lambda, out_E, v):
+    """The two-interval forecast's episode on one realization's maps, for every beta of ``betas`` (B,).
+
+    At decision j every pair of actions (a, a') is tried on the true maps of intervals j and j + 1
+    (:func:`lagpair.model.linear.advance`, a' from where a leaves R), and the first action of the pair of
+    largest r_tot(j, a) + r_tot(j + 1, a') (Eqs. rlambda, rE, rtot) is taken (receding horizon: at t_{j+1}
+    the choice is made again from the next two intervals); at the last decision only one interval is left
+    and the choice is :func:`forecast_episode`'s.  Ties go to the lowest first action, strict ``>`` as
+    there.  Writes out_lambda[b, v], out_E[b, v] (the episode's R_lambda, R_E).
+    """
+    B = betas.shape[0]
+    T_max = model.T_max
+    J = model.steps.shape[0]
+    c0 = np.cos(theta)
+    s0 = np.sin(theta)
+    start = 0.5 * np.log(c0 * c0 + s0 * s0)
+    for b in range(B):
+        beta = betas[b]
+        rx = c0
+        ry = s0
+        scale = 0
+        counts = np.zeros(3, dtype=np.int64)
+        for j in range(J):
+            r2 = rx * rx + ry * ry
+            best = -np.inf
+            best_a = 0
+            bx = rx
+            by = ry
+            for a in range(N_ACTIONS):
+                nx, ny = advance(model, Phi, Psi, j, rx, ry, a)
+                n2 = nx * nx + ny * ny
+                r = total_reward(separation_reward(0.5 * np.log(n2 / r2), T_max), model.energy[j, a], beta)
+                if j + 1 < J:
+                    second = -np.inf
+                    for a2 in range(N_ACTIONS):
+                        mx, my = advance(model, Phi, Psi, j + 1, nx, ny, a2)
+                        r_next = total_reward(separation_reward(0.5 * np.log((mx * mx + my * my) / n2), T_max),
+                                              model.energy[j + 1, a2], beta)
+                        if r_next > second:
+                            second = r_next
+                    r += second
+                if r > best:
+                    best = r
+                    best_a = a
+                    bx = nx
+                    by = ny
+            rx, ry, k = rescale(bx, by)
+            scale += k
+            counts[model.swimmers[best_a]] += model.steps[j]
+        out_lambda[b, v] = separation_reward(log_length(rx, ry, scale) - start, T_max)
+        out_E[b, v] = energy_reward((counts[1] + 2 * counts[2]) * model.dt, model.lam_norm, T_max)
+
+
+@jit
+def _block_two(rng, models, unit, count, betas, re, maps, f_lambda, f_E, offset):
+    """``count`` realizations of a block on one flow pass: the two-interval forecast at each beta and every tau."""
+    for g in range(0, count, LANES):
+        lanes = min(LANES, count - g)
+        pass_maps(rng, models, unit, re, maps, lanes)
+        for t in range(len(models)):
+            G, Phi, Psi = maps[t]
+            for w in range(lanes):
+                two_interval_episode(models[t], Phi[w], Psi[w], re.theta[w], betas, f_lambda[t], f_E[t],
+                                     offset + g + w)
+
+
+def two_interval_taus(params_list, betas, n_flows: int = 20_000, seed: int = 0, stream: str = "test",
+                      start: int = 0, progress: bool = False) -> list:
+    """The two-interval forecast (:func:`two_interval_episode`) at every beta of ``betas`` for each ControlParams of
+    ``params_list``, on one flow pass: flows ``start .. start + n_flows - 1`` of ``(seed, stream)``, the flows of
+    :func:`forecast_taus` and :func:`lagpair.control.evaluation.evaluate` with these arguments (paired flow by
+    flow).  Returns one :class:`~lagpair.control.evaluation.Evaluation` per ControlParams, one row per beta.
+    Like the one-interval forecast it reads no observation: a clairvoyant, myopic reference (two intervals
+    ahead, not the episode), not an optimum.  ValueErrors as :func:`forecast_taus`."""
+    from lagpair.control.learning import check_pass
+
+    if isinstance(params_list, ControlParams):
+        params_list = [params_list]
+    if not isinstance(params_list, (list, tuple)):
+        fail("params_list", "must be a ControlParams or a list of them", type(params_list).__name__)
+    params_list = check_pass(params_list)
+    betas = np.atleast_1d(np.asarray(betas, dtype=object))
+    if betas.ndim != 1 or betas.size < 1:
+        fail("beta", "must be one beta >= 0 or a list of them", betas.tolist())
+    betas = np.array([check_beta("beta", b) for b in betas], dtype=float)
+    n_flows = check_count("n_flows", n_flows, MIN_FLOWS)
+    seed = check_seed("seed", seed)
+    stream = _check_stream(stream)
+    start = check_int("start", start, 0)
+    if start % BLOCK:
+        fail("start", f"must be a multiple of the block size {BLOCK}", start)
+    B = betas.size
+    check_memory("n_flows", n_flows, 8 * 2 * len(params_list) * B,
+                 split=f"split the flows into calls with start = multiples of {BLOCK} and combine them")
+    models = tuple(p.model() for p in params_list)
+    unit = pass_unit(models)
+    f_lambda = tuple(np.empty((B, n_flows)) for _ in models)
+    f_E = tuple(np.empty((B, n_flows)) for _ in models)
+    re = allocate_realizations(models[0], unit=unit)
+    maps = tuple(allocate_maps(m) for m in models)
+
+    def run(rng, offset, count):
+        _block_two(rng, models, unit, count, betas, re, maps, f_lambda, f_E, offset)
+
+    for_each_block(n_flows, seed, stream, start, run, progress="two-interval forecast" if progress else None)
+    out = []
+    for t, params in enumerate(params_list):
+        if not (np.isfinite(f_lambda[t]).all() and np.isfinite(f_E[t]).all()):
+            fail("params", "must give finite rewards (the model overflows for these parameters)", params)
+        out.append(Evaluation(f_lambda[t], f_E[t], params, seed, "linear", None))
+    return out
+
+
+def two_interval_reference(Phi, Psi, theta, beta, relative, swimmers, steps, dt, f, lam_norm, T_max):
+    """Plain-NumPy two-interval forecast episode on one realization's maps (Phi, Psi (J, 2, 2)): the oracle of
+    :func:`two_interval_episode`.  A plain double loop over the 15 x 15 pairs of actions per decision, with
+    matrices and the unit separation n renormalized at each decision (as :func:`forecast_reference`): the first
+    action of the pair of largest r(j, a) + r(j + 1, a') is taken, a' from the separation a leaves; at the last
+    decision the best single action.  Returns (R_lambda, R_E, actions (J,))."""
+    J = len(steps)
+
+    def reward(j, n, a):
+        perp = np.array([-n[1], n[0]])
+        R = Phi[j] @ n + Psi[j] @ (f * (relative[a, 0] * n + relative[a, 1] * perp))
+        return -np.log(np.linalg.norm(R)) / T_max - beta * lam_norm * steps[j] * dt * swimmers[a] / T_max, R
+
+    n = np.array([np.cos(theta), np.sin(theta)])
+    R_lambda = R_E = 0.0
+    actions = np.empty(J, dtype=np.int64)
+    for j in range(J):
+        best, best_a, best_R = -np.inf, 0, None
+        for a in range(len(swimmers)):
+            r, R = reward(j, n, a)
+            if j + 1 < J:
+                m = R / np.linalg.norm(R)
+                r += max(reward(j + 1, m, a2)[0] for a2 in range(len(swimmers)))
             if r > best:
                 best, best_a, best_R = r, a, R
         actions[j] = best_a

@@ -61,12 +61,15 @@ __all__ = ["BASELINE", "REFERENCE_ROWS", "KNOWLEDGE_FORMAT", "SETTLING_FRACTIONS
            "gains_table", "fractions_table", "learning_table", "models_table", "claim_table", "coding_table",
            "settling", "settle_learners", "save_settling", "load_settling", "settled_at", "learner_label",
            "learner_of", "load_learners", "AHEAD", "LADDER_RUNGS", "load_ladder", "ladder_gains", "ladder_cells",
-           "ladder_table", "pairs_words", "ladder_finding", "ladder_reading"]
+           "ladder_table", "pairs_words", "ladder_finding", "ladder_reading", "TWO_INTERVAL"]
 
 #: The observation model every other is compared with: the paper's 16 states.
 BASELINE = "paper"
 #: The rows of a :class:`Knowledge` that are not learned policies.
 REFERENCE_ROWS = ("heuristic", "naive", "passive", "forecast")
+#: The row of the two-interval forecast (:func:`lagpair.analyses.forecast.two_interval_taus`), in a replay that asks
+#: for it (:func:`replay`'s ``two_interval``), after :data:`REFERENCE_ROWS`.
+TWO_INTERVAL = "forecast2"
 #: The checkpoints of a settling run, as fractions of its learner's episodes (:func:`settle_learners`): from
 #: 1/16 of the budget, doubling, then 3/4 and the last table, which every other is compared with.
 SETTLING_FRACTIONS = (1 / 16, 1 / 8, 1 / 4, 1 / 2, 3 / 4, 1.0)
@@ -170,7 +173,7 @@ class Knowledge:
 
     @property
     def observations(self) -> tuple:
-        return tuple(r for r in self.rows if r not in REFERENCE_ROWS)
+        return tuple(r for r in self.rows if r not in REFERENCE_ROWS and r != TWO_INTERVAL)
 
     def _t(self, tau) -> int:
         hits = np.flatnonzero(np.isclose(self.taus, check_positive("tau", tau)))
@@ -473,7 +476,8 @@ def _check_studies(studies) -> tuple:
     return obs, taus, base
 
 
-def replay(studies, n_flows: int | None = None, progress: bool = False, command: str | None = None) -> dict:
+def replay(studies, n_flows: int | None = None, progress: bool = False, command: str | None = None,
+           two_interval: bool = False) -> dict:
     """Replay the studies of every observation model on common test flows: the per-flow values of :func:`compare`.
 
     ``studies``: {learner: {tau: Study}}, a learner an observation model (:func:`lagpair.study.reproduce.load_extension`
@@ -482,7 +486,8 @@ def replay(studies, n_flows: int | None = None, progress: bool = False, command:
     the order of ``conventions.OBSERVATIONS``, then the coarse learners.  ``n_flows`` (default the
     studies' number of test flows): flows 0..n_flows-1 of stream "test" of their seed.  With all of them,
     every row equals its study's own test figures to round-off.  Returns the arguments of
-    :meth:`Knowledge.from_flows`, among them "R_tot" (T, B, rows, V) the per-flow R_tot; its "provenance"
+    :meth:`Knowledge.from_flows`, among them "R_tot" (T, B, rows, V) the per-flow R_tot; with ``two_interval``,
+    the two-interval forecast on the same flows is the last row (:data:`TWO_INTERVAL`); its "provenance"
     (``command``: the command that recomputes it) is taken when the replay starts, with its wall time.
     """
     import time
@@ -506,7 +511,11 @@ def replay(studies, n_flows: int | None = None, progress: bool = False, command:
     heur_list = [H[np.concatenate([r, fixed])] for r in rows]
     paper = [studies[BASELINE][t].params for t in taus]
     fc = forecast_taus(paper, betas, n_flows, base.seed, "test", policies_list=heur_list, progress=progress)
-    names = tuple(obs) + REFERENCE_ROWS
+    names = tuple(obs) + REFERENCE_ROWS + ((TWO_INTERVAL,) if two_interval else ())
+    if two_interval:
+        from lagpair.analyses.forecast import two_interval_taus
+
+        f2 = two_interval_taus(paper, betas, n_flows, base.seed, "test", progress=progress)
     R = np.empty((len(taus), B, len(names), n_flows))
     for i in range(len(taus)):
         for b, beta in enumerate(betas):
@@ -517,6 +526,8 @@ def replay(studies, n_flows: int | None = None, progress: bool = False, command:
             R[i, b, len(obs) + 1] = h[B]
             R[i, b, len(obs) + 2] = h[B + 1]
             R[i, b, len(obs) + 3] = fc[i].R_tot(beta)
+            if two_interval:
+                R[i, b, len(obs) + 4] = f2[i].R_tot(beta)[b]
     lam = float(np.mean([-fc[i].policies.mean("R_lambda")[0][B + 1] for i in range(len(taus))]))
     # the spread over the learning runs: one resample of a learner's runs for all its taus (one run learns
     # every tau), an independent one for each learner (seed j)
@@ -534,12 +545,13 @@ def replay(studies, n_flows: int | None = None, progress: bool = False, command:
             "lyapunov_time": 1.0 / lam, "seed": int(base.seed), "run_draws": draws, "provenance": prov}
 
 
-def compare(studies, n_flows: int | None = None, progress: bool = False, command: str | None = None) -> Knowledge:
+def compare(studies, n_flows: int | None = None, progress: bool = False, command: str | None = None,
+            two_interval: bool = False) -> Knowledge:
     """Replay the studies of every observation model on common test flows (:func:`replay`, whose arguments
     these are): a :class:`Knowledge`, the per-flow values kept as their moments (:meth:`Knowledge.from_flows`).
     With all the test flows every row equals its study's own test figures to round-off.  This is the
     command that recomputes the committed ``book/data/paper/knowledge.npz`` (:meth:`Knowledge.save`)."""
-    return Knowledge.from_flows(**replay(studies, n_flows, progress, command))
+    return Knowledge.from_flows(**replay(studies, n_flows, progress, command, two_interval))
 
 
 def _check_knowledge(kn) -> Knowledge:
@@ -835,7 +847,8 @@ AHEAD = "ahead"
 LADDER_RUNGS = (("paper", "the present flow: sigma_par, sigma_perp at the decision, 4 levels each"),
                 ("richer", "the present flow, richer: finer levels, the vorticity, or a short memory"),
                 (AHEAD, "the coming interval, partially: the 16 states of the gradient at its end"),
-                ("forecast", "the coming interval, fully: its maps, one interval ahead"))
+                ("forecast", "the coming interval, fully: its maps, one interval ahead"),
+                (TWO_INTERVAL, "the next two intervals, fully: their maps, acting on the first"))
 
 
 def load_ladder(folder) -> dict:
@@ -856,7 +869,8 @@ def ladder_gains(ladder: Knowledge, level: float = LEVEL) -> dict:
     """The rungs of the ladder's replay as Estimates (:meth:`Knowledge.estimate`: the flow noise and the runs),
     T lists of B each, every grid simultaneous over its T x B cells: "over_paper", "ahead" minus the paper's
     16 states; "over_heuristic", "ahead" minus the best heuristic; "paper", the 16 states minus the best
-    heuristic; "forecast", the forecast reference minus the best heuristic."""
+    heuristic; "forecast", the forecast reference minus the best heuristic; "forecast2" (when the replay holds
+    it, :data:`TWO_INTERVAL`), the two-interval forecast minus the best heuristic."""
     _check_knowledge(ladder)
     for row in (BASELINE, AHEAD):
         ladder._r(row)
@@ -865,8 +879,12 @@ def ladder_gains(ladder: Knowledge, level: float = LEVEL) -> dict:
     def grid(row, over):
         return [[ladder.estimate(row, over, t, b, m, level) for b in ladder.betas] for t in ladder.taus]
 
-    return {"over_paper": grid(AHEAD, BASELINE), "over_heuristic": grid(AHEAD, "heuristic"),
-            "paper": grid(BASELINE, "heuristic"), "forecast": grid("forecast", "heuristic")}
+    out = {"over_paper": grid(AHEAD, BASELINE), "over_heuristic": grid(AHEAD, "heuristic"),
+           "paper": grid(BASELINE, "heuristic"), "forecast": grid("forecast", "heuristic")}
+    if TWO_INTERVAL in ladder.rows:
+        out[TWO_INTERVAL] = grid(TWO_INTERVAL, "heuristic")
+        out["two_over_one"] = grid(TWO_INTERVAL, "forecast")
+    return out
 
 
 def ladder_cells(ladder: Knowledge, settled=None, level: float = LEVEL) -> dict:
@@ -898,7 +916,7 @@ def ladder_cells(ladder: Knowledge, settled=None, level: float = LEVEL) -> dict:
 def ladder_table(ladder: Knowledge, beta: float, lower_bounds=None, level: float = LEVEL):
     """Per tau (rows) at ``beta``: the gain over the best heuristic of each rung of the ladder's replay (the
     16 states, "ahead", the forecast reference) and "ahead"'s gain over the 16 states, each with its 95%
-    interval (:func:`ladder_gains`); ``lower_bounds``: {learner: taus} where the learner has not settled, its
+    interval (:func:`ladder_gains`), and the two-interval forecast's when the replay holds it; ``lower_bounds``: {learner: taus} where the learner has not settled, its
     cells marked "(lower bound)"."""
     from lagpair.analyses.tables import Table
 
@@ -908,13 +926,15 @@ def ladder_table(ladder: Knowledge, beta: float, lower_bounds=None, level: float
     rows = []
     for i, t in enumerate(ladder.taus):
         cells = []
-        for key, who in (("paper", (BASELINE,)), ("over_heuristic", (AHEAD,)), ("forecast", ()),
-                         ("over_paper", (AHEAD, BASELINE))):
+        keys = [("paper", (BASELINE,)), ("over_heuristic", (AHEAD,)), ("forecast", ())]
+        keys += [(TWO_INTERVAL, ())] if TWO_INTERVAL in g else []
+        for key, who in keys + [("over_paper", (AHEAD, BASELINE))]:
             mark = any(any(np.isclose(t, u) for u in lower.get(r, ())) for r in who)
             cells.append(g[key][i][b].cell() + (" (lower bound)" if mark else ""))
         rows.append([f"{t:g}", f"{t / ladder.lyapunov_time:.2f}"] + cells)
+    two = ["two-interval forecast - best heuristic"] if TWO_INTERVAL in g else []
     return Table(["tau", "tau lambda", "16 states - best heuristic", "ahead - best heuristic",
-                  "forecast - best heuristic", "ahead - 16 states"], rows,
+                  "forecast - best heuristic"] + two + ["ahead - 16 states"], rows,
                  f"the ladder at beta = {float(beta):g}, paired over {ladder.n_flows:,} test flows; 95% intervals "
                  f"of the flow noise and the runs, simultaneous over each column's "
                  f"{ladder.taus.size * ladder.betas.size} (tau, beta) cells")

@@ -214,8 +214,13 @@ def _on_maps_change(model, G, Phi, Psi, theta, policies, out_lambda, out_E):
     _episodes_on_maps_with(obs.observe_change, model, G, Phi, Psi, theta, policies, out_lambda, out_E)
 
 
+@jit
+def _on_maps_ahead(model, G, Phi, Psi, theta, policies, out_lambda, out_E):
+    _episodes_on_maps_with(obs.observe_ahead, model, G, Phi, Psi, theta, policies, out_lambda, out_E)
+
+
 _ON_MAPS = {"paper": _on_maps_paper, "fine": _on_maps_fine, "vorticity": _on_maps_vorticity,
-            "prev_action": _on_maps_prev_action, "change": _on_maps_change}
+            "prev_action": _on_maps_prev_action, "change": _on_maps_change, "ahead": _on_maps_ahead}
 
 
 def _check_flows(flows, name: str = "flows") -> FlowSet:

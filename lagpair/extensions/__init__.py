@@ -1,6 +1,6 @@
 """What the book adds to the paper's model: richer observation models and coarse coding, with their kernels.
 
-observations  "fine", "vorticity", "prev_action", "change": what each shows the agents (kernels and NumPy)
+observations  "fine", "vorticity", "prev_action", "change", "ahead": what each shows the agents (kernels and NumPy)
 coding        coarse coding of Q(s, a) over two tilings for the richer observations
 kernels       one compiled learner and evaluation per extension, added to the core's tables on import
 rough         the rough flow: a synthetic Kolmogorov flow of many shells, the pair in its inertial range and

@@ -139,7 +139,7 @@ def ladder_figure(ladder, kn=None, lower_bounds=None, figsize=None, linear_withi
     panel per beta, with 95% intervals of the flow noise and the runs, simultaneous over each rung's tau x beta
     cells (:func:`lagpair.analyses.knowledge.ladder_gains`): the paper's 16 states, "ahead" (the 16 states of the
     gradient at the end of the coming interval) and the forecast reference, from the ladder's replay
-    ``ladder``; with ``kn`` (the replay of every learner, on the same test flows), each table of the present
+    ``ladder``, and the two-interval forecast when it holds it; with ``kn`` (the replay of every learner, on the same test flows), each table of the present
     flow's richer observations as a thin grey line.  ``lower_bounds``: {learner: taus} where the learner had
     not settled, drawn with open markers (a lower bound); dotted: tau lambda = 1.  The gain axis is
     symmetric-logarithmic, linear within +- ``linear_within``, so that the learners' gains and the
@@ -153,6 +153,8 @@ def ladder_figure(ladder, kn=None, lower_bounds=None, figsize=None, linear_withi
     rungs = (("paper", BASELINE, "C0", "o", "the present: 16 states"),
              ("over_heuristic", AHEAD, "C5", "s", "the coming interval, partially: ahead"),
              ("forecast", "forecast", "C3", "^", "the coming interval, fully: forecast"))
+    if "forecast2" in g:
+        rungs += (("forecast2", "forecast2", "C1", "v", "the next two intervals, fully: two-interval forecast"),)
     for b, (ax, beta) in enumerate(zip(axes, ladder.betas)):
         ax.axhline(0.0, color="k", lw=1, label="best heuristic")
         if kn is not None:
@@ -168,7 +170,7 @@ def ladder_figure(ladder, kn=None, lower_bounds=None, figsize=None, linear_withi
             es = [g[key][i][b] for i in range(ladder.taus.size)]
             v = np.array([e.value for e in es])
             err = np.array([[e.value - e.low for e in es], [e.high - e.value for e in es]])
-            shift = 1 + 0.05 * (k - 1)
+            shift = 1 + 0.04 * (k - 1)
             ax.errorbar(x * shift, v, err, color=color, marker=marker, ms=5, capsize=2, label=label)
             low = [i for i, t in enumerate(ladder.taus) if any(np.isclose(t, u) for u in lower.get(row, ()))]
             if low:
@@ -182,6 +184,10 @@ def ladder_figure(ladder, kn=None, lower_bounds=None, figsize=None, linear_withi
     for ax in axes:
         ax.set_yscale("symlog", linthresh=linear_within)
         ax.axhspan(-linear_within, linear_within, color="0.95", zorder=0)
+        lo, hi = ax.get_ylim()
+        ticks = [y for y in (-1.0, -0.2, -linear_within, 0.0, linear_within, 0.2, 1.0) if lo <= y <= hi]
+        ax.set_yticks(ticks, [f"{y:g}" for y in ticks])
+        ax.yaxis.set_minor_locator(plt.NullLocator())
     axes[0].set_ylabel(r"$\langle R_{tot}\rangle$ - best heuristic")
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=7, frameon=False)

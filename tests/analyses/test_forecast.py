@@ -214,3 +214,43 @@ def test_tables_of_another_model_are_refused(observation):
             forecast_gap(table, params, 0.0, n_flows=8)
         with pytest.raises(ValueError, match=rf"^policies_list: must have shape \(P, {S}\)"):
             forecast_taus([params], [0.0], n_flows=8, policies_list=[table])
+
+
+# ---------------------------------------------------------------------------
+# the two-interval forecast
+# ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("tau", [0.5, 0.4, 2.0])
+def test_two_interval_kernel_equals_numpy_reference(tau):
+    # tau = 0.4: a shortened last interval; tau = 2: three decisions, the last with one interval left
+    from lagpair.analyses.forecast import two_interval_reference, two_interval_taus
+
+    params = ControlParams(tau=tau)
+    betas = [0.0, 0.3, 1.0]
+    ev = two_interval_taus([params], betas, n_flows=24, seed=3, stream="test")[0]
+    _, Phi, Psi, theta = flow_maps(params, 24, 3, "test")
+    for b, beta in enumerate(betas):
+        for v in range(24):
+            rl, re, _ = two_interval_reference(Phi[v], Psi[v], theta[v], beta, RELATIVE, SWIMMERS, params.steps,
+                                               params.flow.dt, params.f, params.lam_norm, params.T_max)
+            assert ev.R_lambda[b, v] == pytest.approx(rl, rel=1e-9, abs=1e-12)
+            assert ev.R_E[b, v] == pytest.approx(re, rel=1e-12, abs=1e-15)
+
+
+def test_two_interval_worked_case_and_flows():
+    # one decision left (tau = T_max): the two-interval forecast is the one-interval one, bit for bit
+    from lagpair.analyses.forecast import two_interval_taus
+
+    params = ControlParams(tau=5.5)
+    two = two_interval_taus([params], [0.0, 0.5], n_flows=64, seed=1)[0]
+    one = forecast_taus([params], [0.0, 0.5], n_flows=64, seed=1)[0].reference
+    np.testing.assert_array_equal(two.R_lambda, one.R_lambda)
+    np.testing.assert_array_equal(two.R_E, one.R_E)
+    # several taus on one pass: each the same as alone
+    both = two_interval_taus([ControlParams(tau=1.0), ControlParams(tau=2.0)], [0.3], n_flows=64, seed=1)
+    alone = two_interval_taus([ControlParams(tau=2.0)], [0.3], n_flows=64, seed=1)[0]
+    np.testing.assert_array_equal(both[1].R_lambda, alone.R_lambda)
+    with pytest.raises(ValueError, match="^beta"):
+        two_interval_taus([params], [-1.0], n_flows=8)
+    with pytest.raises(ValueError, match="^start"):
+        two_interval_taus([params], [0.0], n_flows=8, start=3)

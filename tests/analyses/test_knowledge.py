@@ -412,3 +412,83 @@ def test_the_committed_knowledge_is_the_studies_own_figures():
             for row, col in (("heuristic", kn.heuristic_row[i, b]), ("naive", NAIVE_ROW), ("passive", PASSIVE_ROW)):
                 got = kn.mean(row, t, beta)
                 assert got[0] == pytest.approx(m[col], abs=1e-12) and got[1] == pytest.approx(s[col], rel=1e-8)
+
+
+# -- the ladder of knowledge: "ahead" beside the 16 states, the two forecasts ---------------------------------
+
+@pytest.mark.paper
+def test_the_committed_ladder_is_the_studies_own_figures_and_the_replays_rows():
+    """book/data/paper/ladder.npz against the committed studies and knowledge.npz, without a replay: the ahead
+    and 16-state rows are their studies' test figures of their best policies and their paired gains over the
+    best heuristic (the heuristics played under the paper's observation on the same flows); the 16-state and
+    forecast rows are knowledge.npz's, bit for bit (the same flows)."""
+    from lagpair.study.reproduce import PAPER_DATA
+
+    ladder = knowledge.Knowledge.load(PAPER_DATA / "ladder.npz")
+    kn = knowledge.Knowledge.load(PAPER_DATA / "knowledge.npz")
+    learners = knowledge.load_ladder(PAPER_DATA)
+    assert ladder.observations == ("paper", "ahead") and ladder.rows[-1] == knowledge.TWO_INTERVAL
+    assert ladder.provenance["command"].startswith("knowledge.compare(knowledge.load_ladder(")
+    assert (PAPER_DATA / "ladder.npz").stat().st_size < 100_000
+    np.testing.assert_array_equal(ladder.taus, kn.taus)
+    for t in ladder.taus:
+        for b, beta in enumerate(ladder.betas):
+            for row in ("paper", "heuristic", "naive", "passive", "forecast"):
+                assert ladder.mean(row, t, beta) == kn.mean(row, t, beta), (row, t, beta)
+            want = kn.gain("forecast", "paper", t, beta)  # the covariance summed in another order: round-off
+            assert ladder.gain("forecast", "paper", t, beta) == pytest.approx(want, rel=1e-12, abs=1e-15)
+            st = learners["ahead"][float(t)]
+            k, h = st.best_run[b], learners["paper"][float(t)].best_heuristic(b)
+            mean, se = ladder.mean("ahead", t, beta)
+            assert mean == pytest.approx(st.test.R_tot[k, b], abs=1e-12), (t, beta)
+            assert se == pytest.approx(st.test.R_tot_stderr[k, b], rel=1e-8), (t, beta)
+            g = ladder.gain("ahead", "heuristic", t, beta)
+            assert g[0] == pytest.approx(st.test.minus_heuristics[b, h], abs=1e-12), (t, beta)
+            assert g[1] == pytest.approx(st.test.minus_heuristics_stderr[b, h], rel=1e-6), (t, beta)
+
+
+def test_ladder_cells_follow_the_intervals_and_the_settling():
+    from lagpair.study.reproduce import PAPER_DATA
+
+    ladder = knowledge.Knowledge.load(PAPER_DATA / "ladder.npz")
+    g = knowledge.ladder_gains(ladder)
+    every = {o: [float(t) for t in ladder.taus] for o in ("paper", "ahead")}
+    cells = knowledge.ladder_cells(ladder, every)
+    for key in ("over_paper", "over_heuristic"):
+        found = sorted(p for pairs in cells[key].values() for p in pairs)
+        assert found == sorted((float(t), float(b)) for t in ladder.taus for b in ladder.betas)  # each once
+        for status, pairs in cells[key].items():
+            for t, b in pairs:
+                e = g[key][list(ladder.taus).index(t)][list(ladder.betas).index(b)]
+                want = {1: "gains", -1: "loses", 0: "not resolved"}[e.sign]
+                assert status == want, (key, t, b)
+    # "ahead" never settled: its gains over a settled 16-state learner stand (lower bounds), the rest concludes
+    # nothing; with the 16 states unsettled too, nothing over them concludes
+    open_ = knowledge.ladder_cells(ladder, {"paper": every["paper"]})
+    for t, b in cells["over_paper"]["loses"] + cells["over_paper"]["not resolved"]:
+        assert (t, b) in open_["over_paper"]["no conclusion"]
+    assert open_["over_paper"]["gains"] == cells["over_paper"]["gains"]
+    none = knowledge.ladder_cells(ladder, {})
+    assert len(none["over_paper"]["no conclusion"]) == ladder.taus.size * ladder.betas.size
+    assert none["over_heuristic"]["gains"] == cells["over_heuristic"]["gains"]
+    assert knowledge.pairs_words([]) == "no $(\\tau, \\beta)$"
+    assert knowledge.pairs_words([(1.0, 0.0), (2.0, 0.3)]) == "$(\\tau, \\beta)$ = (1, 0) and (2, 0.3)"
+    table = knowledge.ladder_table(ladder, 0.0, lower_bounds={"ahead": [2.0]})
+    assert "two-interval forecast - best heuristic" in table.header
+    assert table.rows[-1][3].endswith("(lower bound)") and not table.rows[0][3].endswith("(lower bound)")
+    with pytest.raises(ValueError, match="^kn"):
+        knowledge.ladder_gains("not a Knowledge")
+
+
+def test_the_committed_ladder_settling_covers_both_learners_at_every_tau():
+    from lagpair.study.reproduce import PAPER_DATA
+
+    learners = knowledge.load_ladder(PAPER_DATA)
+    for t in (0.3, 0.5, 1.0, 2.0):
+        settle, meta = knowledge.load_settling(PAPER_DATA / "settling" / f"ladder_tau{t:g}.npz")
+        assert list(settle) == ["paper", "ahead"] and meta["tau"] == t and meta["n_flows"] >= 20_000
+        assert meta["betas"] == learners["paper"][0.3].betas.tolist() and meta["provenance"]["commit"]
+        for o, r in settle.items():
+            n = int(learners[o][t].episodes)
+            assert r["checkpoints"].tolist() == sorted({max(1, int(n * f)) for f in knowledge.SETTLING_FRACTIONS})
+            assert r["n_states"] == 16 and np.all(r["minus_last"][-1] == 0.0)
