@@ -8,7 +8,7 @@ import numpy as np
 from lagpair.conventions import OBSERVATIONS
 from lagpair.analyses.knowledge import BASELINE, learner_of
 
-__all__ = ["knowledge_gains_figure", "fraction_figure", "settling_figure"]
+__all__ = ["knowledge_gains_figure", "fraction_figure", "settling_figure", "ladder_figure"]
 
 
 def _tau_axis(ax, taus, lyapunov_time):
@@ -131,4 +131,67 @@ def settling_figure(settle: dict, betas, figsize=None):
     axes[0, -1].legend(fontsize=7)
     fig.suptitle("greedy table at each checkpoint minus the last one (paired, validation flows)", fontsize=9)
     fig.tight_layout()
+    return fig
+
+
+def ladder_figure(ladder, kn=None, lower_bounds=None, figsize=None, linear_within: float = 0.05):
+    """The ladder of knowledge: each rung's <R_tot> minus the best heuristic's against tau lambda (log axis), one
+    panel per beta, with 95% intervals of the flow noise and the runs, simultaneous over each rung's tau x beta
+    cells (:func:`lagpair.analyses.knowledge.ladder_gains`): the paper's 16 states, "ahead" (the 16 states of the
+    gradient at the end of the coming interval) and the forecast reference, from the ladder's replay
+    ``ladder``, and the two-interval forecast when it holds it; with ``kn`` (the replay of every learner, on the same test flows), each table of the present
+    flow's richer observations as a thin grey line.  ``lower_bounds``: {learner: taus} where the learner had
+    not settled, drawn with open markers (a lower bound); dotted: tau lambda = 1.  The gain axis is
+    symmetric-logarithmic, linear within +- ``linear_within``, so that the learners' gains and the
+    forecast's are read on one axis."""
+    from lagpair.analyses.knowledge import AHEAD, ladder_gains
+
+    g = ladder_gains(ladder)
+    lower = {} if lower_bounds is None else lower_bounds
+    fig, axes = _panels(ladder, figsize)
+    x = ladder.taus / ladder.lyapunov_time
+    rungs = (("paper", BASELINE, "C0", "o", "the present: 16 states"),
+             ("over_heuristic", AHEAD, "C5", "s", "the coming interval, partially: ahead"),
+             ("forecast", "forecast", "C3", "^", "the coming interval, fully: forecast"))
+    if "forecast2" in g:
+        rungs += (("forecast2", "forecast2", "C1", "v", "the next two intervals, fully: two-interval forecast"),)
+    for b, (ax, beta) in enumerate(zip(axes, ladder.betas)):
+        ax.axhline(0.0, color="k", lw=1, label="best heuristic")
+        if kn is not None:
+            m = kn.taus.size * kn.betas.size
+            rich = [o for o in kn.observations if o != BASELINE and learner_of(o)[1] == "table"]
+            for i, o in enumerate(rich):
+                es = [kn.estimate(o, "heuristic", t, beta, m) for t in kn.taus]
+                v = np.array([e.value for e in es])
+                err = np.array([[e.value - e.low for e in es], [e.high - e.value for e in es]])
+                ax.errorbar(kn.taus / kn.lyapunov_time * (1 + 0.025 * (i - 1.5)), v, err, color="0.65", lw=0.8,
+                            marker=".", ms=3, capsize=1, label="the present, richer (each table)" if i == 0 else None)
+        for k, (key, row, color, marker, label) in enumerate(rungs):
+            es = [g[key][i][b] for i in range(ladder.taus.size)]
+            v = np.array([e.value for e in es])
+            err = np.array([[e.value - e.low for e in es], [e.high - e.value for e in es]])
+            shift = 1 + 0.04 * (k - 1)
+            ax.errorbar(x * shift, v, err, color=color, marker=marker, ms=5, capsize=2, label=label)
+            low = [i for i, t in enumerate(ladder.taus) if any(np.isclose(t, u) for u in lower.get(row, ()))]
+            if low:
+                ax.plot(x[low] * shift, v[low], ls="none", marker=marker, ms=5, mfc="white", mec=color)
+        ax.axvline(1.0, color="k", ls=":", lw=1)
+        ax.set_xscale("log")
+        ax.set_xticks(x, [f"{t:.2f}" for t in x], fontsize=7)
+        ax.minorticks_off()
+        ax.set_xlabel(r"$\tau\lambda$")
+        ax.set_title(rf"$\beta = {beta:g}$", fontsize=9)
+    for ax in axes:
+        ax.set_yscale("symlog", linthresh=linear_within)
+        ax.axhspan(-linear_within, linear_within, color="0.95", zorder=0)
+        lo, hi = ax.get_ylim()
+        ticks = [y for y in (-1.0, -0.2, -linear_within, 0.0, linear_within, 0.2, 1.0) if lo <= y <= hi]
+        ax.set_yticks(ticks, [f"{y:g}" for y in ticks])
+        ax.yaxis.set_minor_locator(plt.NullLocator())
+    axes[0].set_ylabel(r"$\langle R_{tot}\rangle$ - best heuristic")
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=7, frameon=False)
+    fig.suptitle(f"the ladder of knowledge, {ladder.n_flows:,} test flows (95% intervals; the axis linear "
+                 f"within the grey band, +-{linear_within:g})", fontsize=9)
+    fig.tight_layout(rect=(0, 0.13, 1, 1))
     return fig
