@@ -59,7 +59,7 @@ from lagpair.analyses.verdicts import MAX_DIGITS, check_study_dict
 
 __all__ = ["BASELINE", "REFERENCE_ROWS", "KNOWLEDGE_FORMAT", "SETTLING_FRACTIONS", "Knowledge", "replay", "compare",
            "gains_table", "fractions_table", "learning_table", "models_table", "claim_table", "coding_table",
-           "settling", "settle_learners", "save_settling", "load_settling", "settled_at", "learner_label",
+           "settling", "settle_learners", "save_settling", "load_settling", "settled_taus", "settled_at", "learner_label",
            "learner_of", "load_learners", "AHEAD", "LADDER_RUNGS", "load_ladder", "ladder_gains", "ladder_cells",
            "ladder_table", "pairs_words", "ladder_finding", "ladder_reading", "TWO_INTERVAL"]
 
@@ -686,6 +686,17 @@ def claim_table(result: dict):
             rows += [big, grow]
             labels += [f"{o}, beta = {key[1]:g}: gain at the large taus{tag}", f"{o}, beta = {key[1]:g}: growth"]
     return estimates_table(rows, labels, caption=f"the claim: {result['answer']}", label="learner")
+
+
+def settled_taus(kn, settle: dict, tau: float) -> dict:
+    """{learner: the taus at which it counts as settled}, chapter 10's reading of its settling runs
+    (:func:`load_settling`, run at decision time ``tau``): a learner whose greedy
+    table settled at every beta counts as settled at every tau of ``kn`` up to ``tau`` (a shorter decision
+    time gives more decisions per episode), at none otherwise (a learner without a settling run too)."""
+    if not isinstance(settle, dict):
+        fail("settle", "must be a dict of settling results (knowledge.load_settling)", type(settle).__name__)
+    return {o: [float(t) for t in kn.taus if t <= tau] if o in settle and None not in settle[o]["settled"] else []
+            for o in kn.observations}
 
 
 def settled_at(differences, stderrs, checkpoints, level: float = LEVEL):

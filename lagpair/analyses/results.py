@@ -34,7 +34,7 @@ from lagpair.analyses.estimates import (Estimate, best_run_draws, critical_value
                                         number_pair, replication_estimate, replications)
 
 __all__ = ["AGREES", "DIFFERS", "NOT_RESOLVED", "CHAPTERS", "SETTLING_FILE", "PaperValue", "quoted", "exact",
-           "at_least", "agreement", "sign_word", "family_agreement", "Row", "Files", "load", "settled_taus",
+           "at_least", "agreement", "sign_word", "family_agreement", "Row", "Files", "load",
            "PAPER_CLAIMS", "BOOK_FINDINGS", "paper_rows", "book_rows", "paper_claims", "book_findings"]
 
 AGREES, DIFFERS, NOT_RESOLVED = "agrees", "differs", "not resolved"
@@ -253,17 +253,6 @@ def load(data) -> Files:
                  decision_time.GridReplay.load(folder / decision_time.REPLAY_FILE),
                  search_record.load(folder / "search" / "search_tau0.3.npz"),
                  knowledge.Knowledge.load(folder / "knowledge.npz"), settle, meta)
-
-
-def settled_taus(kn, settle: dict, tau: float) -> dict:
-    """{learner: the taus at which it counts as settled}, chapter 10's reading of its settling runs
-    (:func:`lagpair.analyses.knowledge.load_settling`, run at decision time ``tau``): a learner whose greedy
-    table settled at every beta counts as settled at every tau of ``kn`` up to ``tau`` (a shorter decision
-    time gives more decisions per episode), at none otherwise (a learner without a settling run too)."""
-    if not isinstance(settle, dict):
-        fail("settle", "must be a dict of settling results (knowledge.load_settling)", type(settle).__name__)
-    return {o: [float(t) for t in kn.taus if t <= tau] if o in settle and None not in settle[o]["settled"] else []
-            for o in kn.observations}
 
 
 # ---------------------------------------------------------------------------
@@ -557,8 +546,10 @@ def long_decisions(files: Files) -> Row:
 def knowledge_claim(files: Files) -> Row:
     """Abstract: large decision times require enhanced knowledge of the flow
     (:meth:`lagpair.analyses.knowledge.Knowledge.claim`, where the learners have settled)."""
+    from lagpair.analyses import knowledge
+
     kn = files.knowledge
-    result = kn.claim(settled=settled_taus(kn, files.settle, files.settle_meta["tau"]))
+    result = kn.claim(settled=knowledge.settled_taus(kn, files.settle, files.settle_meta["tau"]))
     status = list(result["status"].values())
     judged = [(k, e) for k, v in result["status"].items() if v != "lower bound"
               for e in [result["growth"][k[0]][list(kn.betas).index(k[1])]]]

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from lagpair.analyses import knowledge
 from lagpair.analyses import results as res
 from lagpair.analyses.estimates import estimate, lyapunov_range, replication_estimate, tau_gains
 from lagpair.conventions import DT, quoted_interval
@@ -123,7 +124,7 @@ def test_bad_input_names_the_parameter(tmp_path):
     with pytest.raises(ValueError, match="^chapter: must be one of"):
         res.Row("", "c", None, None, "t", "", None, "99_nowhere")
     with pytest.raises(ValueError, match="^settle: must be a dict"):
-        res.settled_taus(None, [], 1.0)
+        knowledge.settled_taus(None, [], 1.0)
 
 
 def test_settled_taus_is_chapter_10_s_reading():
@@ -132,7 +133,7 @@ def test_settled_taus_is_chapter_10_s_reading():
         observations = ("paper", "fine", "vorticity")
 
     settle = {"paper": {"settled": [1000, 2000]}, "fine": {"settled": [1000, None]}}
-    assert res.settled_taus(Kn, settle, 1.0) == {"paper": [0.3, 0.5, 1.0], "fine": [], "vorticity": []}
+    assert knowledge.settled_taus(Kn, settle, 1.0) == {"paper": [0.3, 0.5, 1.0], "fine": [], "vorticity": []}
 
 
 # ---------------------------------------------------------------------------
@@ -257,7 +258,7 @@ def test_the_rows_of_chapter_9_are_its_analyses(files, rows):
 @pytest.mark.slow
 def test_the_rows_of_chapter_10_are_the_knowledge_file_s(files, rows):
     kn = files.knowledge
-    result = kn.claim(settled=res.settled_taus(kn, files.settle, files.settle_meta["tau"]))
+    result = kn.claim(settled=knowledge.settled_taus(kn, files.settle, files.settle_meta["tau"]))
     word = {"holds": res.AGREES, "does not hold": res.DIFFERS}.get(result["answer"], res.NOT_RESOLVED)
     assert rows["knowledge_claim"].word == word and rows["knowledge_claim"].text.startswith(result["answer"])
     for o in kn.observations:

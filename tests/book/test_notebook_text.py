@@ -98,6 +98,18 @@ def test_code_lines_fit_the_page(path):
     assert not long, f"code lines longer than {MAX_CODE_LINE} characters (cell, length, start): {long}"
 
 
+#: The most lines a code cell of a chapter may hold: a reader reads a cell at a glance, the orchestration
+#: lives in the package.
+MAX_CELL_LINES = 30
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=_ids(NOTEBOOKS))
+def test_code_cells_are_read_at_a_glance(path):
+    long = [(k, n) for k, cell in enumerate(c for c in _cells(path) if c["cell_type"] == "code")
+            if (n := len(_text(cell["source"]).rstrip("\n").split("\n"))) > MAX_CELL_LINES]
+    assert not long, f"code cells longer than {MAX_CELL_LINES} lines (code cell, lines): {long}"
+
+
 LESSONS = [p for p in NOTEBOOKS if p.name in LESSON_PAGES]
 
 
