@@ -30,7 +30,8 @@ def _sources():
 
 def test_every_local_cluster_asks_for_a_free_dashboard_port():
     calls = [(name, args) for name, text in _sources() for args in CALL.findall(text)]
-    assert any(name.startswith("A2_paper_scale.ipynb") for name, _ in calls)  # the demonstration is found
+    # the demonstration A2 runs (lagpair.study.cluster.dask_matches_serial) is found
+    assert any(name == str(Path("lagpair", "study", "cluster.py")) for name, _ in calls)
     for name, args in calls:
         assert 'dashboard_address=":0"' in args, f"{name}: LocalCluster({args}) may bind port 8787"
 
