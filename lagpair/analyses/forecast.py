@@ -348,20 +348,10 @@ def _check_stream(stream):
     return check_int("stream", stream, 0)
 
 
-def forecast_taus(params_list, betas, n_flows: int = 20_000, seed: int = 0, stream: str = "test", start: int = 0,
-                  policies_list=None, progress: bool = False) -> list:
-    """The forecast reference at every beta of ``betas`` for each ControlParams of ``params_list``, on one flow pass.
-
-    Flows ``start .. start + n_flows - 1`` of ``(seed, stream)`` (``start`` a multiple of
-    ``sampling.BLOCK``), the same flows as :func:`lagpair.control.evaluation.evaluate_taus` with these arguments;
-    the ControlParams must share the flow, the integrator and the episode length (as there).
-    ``policies_list``: None, or one array of policies (P_t, S_t) per ControlParams (S_t the states of its
-    observation model, ``conventions.N_OBSERVATION_STATES``), evaluated on the same
-    pass (bit for bit :func:`lagpair.control.evaluation.evaluate`).  Returns one :class:`Forecast` per ControlParams.
-    Raises a one-line ValueError naming the parameter for beta < 0 (or beyond ``checks.MAX_BETA``),
-    n_flows < 2, an unknown stream, a start off a block boundary, or tables of the wrong shape for their
-    observation model.
-    """
+def _check_pass_arguments(params_list, betas, n_flows, seed, stream, start) -> tuple:
+    """The arguments of a forecast on one flow pass, checked (ValueErrors naming the parameter): the ControlParams
+    (one or a list sharing the flow, ``check_pass``), the betas as a float array, the flow count, the seed, the
+    stream and a start on a block boundary."""
     from lagpair.control.learning import check_pass
 
     if isinstance(params_list, ControlParams):
@@ -379,6 +369,25 @@ def forecast_taus(params_list, betas, n_flows: int = 20_000, seed: int = 0, stre
     start = check_int("start", start, 0)
     if start % BLOCK:
         fail("start", f"must be a multiple of the block size {BLOCK}", start)
+    return params_list, betas, n_flows, seed, stream, start
+
+
+def forecast_taus(params_list, betas, n_flows: int = 20_000, seed: int = 0, stream: str = "test", start: int = 0,
+                  policies_list=None, progress: bool = False) -> list:
+    """The forecast reference at every beta of ``betas`` for each ControlParams of ``params_list``, on one flow pass.
+
+    Flows ``start .. start + n_flows - 1`` of ``(seed, stream)`` (``start`` a multiple of
+    ``sampling.BLOCK``), the same flows as :func:`lagpair.control.evaluation.evaluate_taus` with these arguments;
+    the ControlParams must share the flow, the integrator and the episode length (as there).
+    ``policies_list``: None, or one array of policies (P_t, S_t) per ControlParams (S_t the states of its
+    observation model, ``conventions.N_OBSERVATION_STATES``), evaluated on the same
+    pass (bit for bit :func:`lagpair.control.evaluation.evaluate`).  Returns one :class:`Forecast` per ControlParams.
+    Raises a one-line ValueError naming the parameter for beta < 0 (or beyond ``checks.MAX_BETA``),
+    n_flows < 2, an unknown stream, a start off a block boundary, or tables of the wrong shape for their
+    observation model.
+    """
+    params_list, betas, n_flows, seed, stream, start = _check_pass_arguments(params_list, betas, n_flows, seed,
+                                                                             stream, start)
     T = len(params_list)
     if policies_list is None:
         pols = tuple(np.zeros((0, p.n_states), dtype=np.int64) for p in params_list)
@@ -608,23 +617,8 @@ def two_interval_taus(params_list, betas, n_flows: int = 20_000, seed: int = 0, 
     flow).  Returns one :class:`~lagpair.control.evaluation.Evaluation` per ControlParams, one row per beta.
     Like the one-interval forecast it reads no observation: a clairvoyant, myopic reference (two intervals
     ahead, not the episode), not an optimum.  ValueErrors as :func:`forecast_taus`."""
-    from lagpair.control.learning import check_pass
-
-    if isinstance(params_list, ControlParams):
-        params_list = [params_list]
-    if not isinstance(params_list, (list, tuple)):
-        fail("params_list", "must be a ControlParams or a list of them", type(params_list).__name__)
-    params_list = check_pass(params_list)
-    betas = np.atleast_1d(np.asarray(betas, dtype=object))
-    if betas.ndim != 1 or betas.size < 1:
-        fail("beta", "must be one beta >= 0 or a list of them", betas.tolist())
-    betas = np.array([check_beta("beta", b) for b in betas], dtype=float)
-    n_flows = check_count("n_flows", n_flows, MIN_FLOWS)
-    seed = check_seed("seed", seed)
-    stream = _check_stream(stream)
-    start = check_int("start", start, 0)
-    if start % BLOCK:
-        fail("start", f"must be a multiple of the block size {BLOCK}", start)
+    params_list, betas, n_flows, seed, stream, start = _check_pass_arguments(params_list, betas, n_flows, seed,
+                                                                             stream, start)
     B = betas.size
     check_memory("n_flows", n_flows, 8 * 2 * len(params_list) * B,
                  split=f"split the flows into calls with start = multiples of {BLOCK} and combine them")
