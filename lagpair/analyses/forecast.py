@@ -77,6 +77,25 @@ __all__ = ["forecast_episode", "forecast_episodes", "forecast_taus", "forecast_g
 # the kernel
 # ---------------------------------------------------------------------------
 
+@jit_inline
+def _interval_reward(model, Phi, Psi, j, rx, ry, r2, a, beta):
+    """The reward r_tot = r_lambda + beta r_E (Eqs. rlambda, rE, rtot) of action ``a`` over interval j from R =
+    (rx, ry), |R|^2 = r2, on the interval's true maps (:func:`lagpair.model.linear.advance`); returns (r_tot,
+    R(t_{j+1}), |R(t_{j+1})|^2)."""
+    nx, ny = advance(model, Phi, Psi, j, rx, ry, a)
+    n2 = nx * nx + ny * ny
+    return total_reward(separation_reward(0.5 * np.log(n2 / r2), model.T_max), model.energy[j, a], beta), nx, ny, n2
+
+
+@jit_inline
+def _episode_rewards(model, rx, ry, scale, start, counts):
+    """The episode's (R_lambda, R_E) (Eqs. Rlambda, RE) from its final separation (rx, ry) x 2^scale, the log
+    length it started from and the steps taken with 0, 1, 2 swimmers."""
+    T_max = model.T_max
+    return (separation_reward(log_length(rx, ry, scale) - start, T_max),
+            energy_reward((counts[1] + 2 * counts[2]) * model.dt, model.lam_norm, T_max))
+
+
 @jit
 def forecast_episode(model, Phi, Psi, theta, betas, out_lambda, out_E, out_counts, out_actions, v):
     """The forecast reference's episode on one realization's maps, for every beta of ``betas`` (B,).
@@ -91,7 +110,6 @@ def forecast_episode(model, Phi, Psi, theta, betas, out_lambda, out_E, out_count
     into out_actions[b, v] (these two only if not empty).
     """
     B = betas.shape[0]
-    T_max = model.T_max
     c0 = np.cos(theta)
     s0 = np.sin(theta)
     start = 0.5 * np.log(c0 * c0 + s0 * s0)
@@ -109,9 +127,7 @@ def forecast_episode(model, Phi, Psi, theta, betas, out_lambda, out_E, out_count
             bx = rx
             by = ry
             for a in range(N_ACTIONS):
-                nx, ny = advance(model, Phi, Psi, j, rx, ry, a)
-                growth = 0.5 * np.log((nx * nx + ny * ny) / r2)
-                r = total_reward(separation_reward(growth, T_max), model.energy[j, a], beta)
+                r, nx, ny, _ = _interval_reward(model, Phi, Psi, j, rx, ry, r2, a, beta)
                 if r > best:
                     best = r
                     best_a = a
@@ -122,8 +138,7 @@ def forecast_episode(model, Phi, Psi, theta, betas, out_lambda, out_E, out_count
             counts[model.swimmers[best_a]] += n_j
             if out_actions.shape[0] > 0:
                 out_actions[b, v, best_a] += 1
-        out_lambda[b, v] = separation_reward(log_length(rx, ry, scale) - start, T_max)
-        out_E[b, v] = energy_reward((counts[1] + 2 * counts[2]) * model.dt, model.lam_norm, T_max)
+        out_lambda[b, v], out_E[b, v] = _episode_rewards(model, rx, ry, scale, start, counts)
         if out_counts.shape[0] > 0:
             for k in range(3):
                 out_counts[b, v, k] = counts[k]
@@ -554,7 +569,6 @@ def two_interval_episode(model, Phi, Psi, theta, betas, out_lambda, out_E, v):
     there.  Writes out_lambda[b, v], out_E[b, v] (the episode's R_lambda, R_E).
     """
     B = betas.shape[0]
-    T_max = model.T_max
     J = model.steps.shape[0]
     c0 = np.cos(theta)
     s0 = np.sin(theta)
@@ -572,15 +586,11 @@ def two_interval_episode(model, Phi, Psi, theta, betas, out_lambda, out_E, v):
             bx = rx
             by = ry
             for a in range(N_ACTIONS):
-                nx, ny = advance(model, Phi, Psi, j, rx, ry, a)
-                n2 = nx * nx + ny * ny
-                r = total_reward(separation_reward(0.5 * np.log(n2 / r2), T_max), model.energy[j, a], beta)
+                r, nx, ny, n2 = _interval_reward(model, Phi, Psi, j, rx, ry, r2, a, beta)
                 if j + 1 < J:
                     second = -np.inf
                     for a2 in range(N_ACTIONS):
-                        mx, my = advance(model, Phi, Psi, j + 1, nx, ny, a2)
-                        r_next = total_reward(separation_reward(0.5 * np.log((mx * mx + my * my) / n2), T_max),
-                                              model.energy[j + 1, a2], beta)
+                        r_next = _interval_reward(model, Phi, Psi, j + 1, nx, ny, n2, a2, beta)[0]
                         if r_next > second:
                             second = r_next
                     r += second
@@ -592,8 +602,7 @@ def two_interval_episode(model, Phi, Psi, theta, betas, out_lambda, out_E, v):
             rx, ry, k = rescale(bx, by)
             scale += k
             counts[model.swimmers[best_a]] += model.steps[j]
-        out_lambda[b, v] = separation_reward(log_length(rx, ry, scale) - start, T_max)
-        out_E[b, v] = energy_reward((counts[1] + 2 * counts[2]) * model.dt, model.lam_norm, T_max)
+        out_lambda[b, v], out_E[b, v] = _episode_rewards(model, rx, ry, scale, start, counts)
 
 
 @jit
