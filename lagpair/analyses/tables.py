@@ -22,6 +22,10 @@ __all__ = ["Prose", "Table", "listed", "wrap_lines", "WIDTH"]
 
 #: the characters of a printed line that the book's HTML column shows without scrolling
 WIDTH = 78
+#: The widest line of a table's plain text (what a terminal and nbval show; the page renders the Markdown).
+PLAIN_WIDTH = 88
+#: The narrowest a column of a table's plain text is folded to.
+MIN_COLUMN = 8
 
 # a line's hanging indent: its leading blanks, then a list mark ("1. ", "- ") or a name column ("NAME   ")
 _HANG = re.compile(r"^( *)(\d+\. |- |\S+ {2,})?")
@@ -78,9 +82,18 @@ class Table:
         return self.markdown()
 
     def __repr__(self) -> str:
-        widths = [max(len(c) for c in column) for column in zip(self.header, *self.rows)]
-        lines = ["  ".join(c.rjust(w) for c, w in zip(row, widths)) for row in [self.header, *self.rows]]
-        caption = [textwrap.fill(self.caption, width=88)] if self.caption else []
+        """Aligned plain text at most ``PLAIN_WIDTH`` characters wide: where the columns do not fit, the widest
+        is narrowed (down to ``MIN_COLUMN``) and its cells folded at blanks onto more lines of the row."""
+        rows = [self.header, *self.rows]
+        widths = [max(len(c) for c in column) for column in zip(*rows)]
+        while sum(widths) + 2 * (len(widths) - 1) > PLAIN_WIDTH and max(widths) > MIN_COLUMN:
+            widths[widths.index(max(widths))] -= 1
+        lines = []
+        for row in rows:
+            parts = [textwrap.wrap(c, w) or [""] if len(c) > w else [c] for c, w in zip(row, widths)]
+            for k in range(max(len(p) for p in parts)):
+                lines.append("  ".join((p[k] if k < len(p) else "").rjust(w) for p, w in zip(parts, widths)))
+        caption = [textwrap.fill(self.caption, width=PLAIN_WIDTH)] if self.caption else []
         return "\n".join(lines + caption)
 
 

@@ -72,3 +72,12 @@ def test_wrap_lines_reflow_joins_the_continuation_lines_of_an_entry():
 def test_wrap_lines_refuses_bad_input(kwargs, name):
     with pytest.raises(ValueError, match=f"^{name}:"):
         wrap_lines(**kwargs)
+
+
+def test_a_wide_table_folds_its_widest_cells_in_plain_text():
+    words = " ".join(f"word{k}" for k in range(30))
+    t = Table(["module", "lines", "what it holds"], [["lagpair.analyses.knowledge", "989", words], ["x", "1", "y"]])
+    lines = repr(t).split("\n")
+    assert max(len(line) for line in lines) <= 88 and len(lines) > 3
+    assert repr(t).split() == " ".join(["module lines what it holds", "lagpair.analyses.knowledge 989", words,
+                                        "x 1 y"]).split()  # every word kept, in order
